@@ -1,0 +1,18 @@
+add_library(facewarp_app
+  json_locations.cpp
+  scene.cpp
+  markers.cpp
+  scene_topology.cpp
+  topology_picture.cpp
+  default_scene.cpp
+  cli.cpp
+)
+target_link_libraries(facewarp_app
+  PUBLIC facewarp_geometry
+  PRIVATE nlohmann_json::nlohmann_json opencv::core opencv::imgproc opencv::imgcodecs)
+facewarp_warnings(facewarp_app)
+
+add_executable(facewarp main.cpp)
+target_link_libraries(facewarp PRIVATE facewarp_app)
+facewarp_warnings(facewarp)
+set_target_properties(facewarp PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -1,0 +1,180 @@
+#include "app/cli.h"
+
+#include <cstdio>
+#include <map>
+#include <optional>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "app/default_scene.h"
+#include "app/scene_topology.h"
+#include "app/topology_picture.h"
+#include "geometry/bvh.h"
+#include "geometry/file_io.h"
+#include "geometry/mesh_io.h"
+
+namespace facewarp {
+namespace {
+
+constexpr int ok = 0, failed = 1, usage_error = 2;
+
+const char* usage_text = R"(usage: facewarp <command> [options]
+
+commands:
+  topology SCENE [--out control.obj] [--picture FILE.png|.svg] [--report FILE.json]
+      Place the scene's markers, fit the projection, build the control topology and report it.
+      --out writes the control polyhedron (markers in scene order, then inserted points);
+      --picture draws the 2-D domain; --report writes the figures as JSON.
+  make-default DIR
+      Write the embedded default scene (procedural head, marker template, boundaries) into DIR.
+  help
+      Show this text.
+)";
+
+// Options of the form --name value after the positional arguments.
+struct Arguments {
+  std::vector<std::string> positional;
+  std::map<std::string, std::string> options;
+};
+
+std::optional<Arguments> parse_arguments(const std::vector<std::string>& words, const std::vector<std::string>& known) {
+  Arguments result;
+  for (size_t i = 0; i < words.size(); ++i) {
+    if (words[i].starts_with("--")) {
+      std::string name = words[i].substr(2);
+      if (std::find(known.begin(), known.end(), name) == known.end()) {
+        fmt::print(stderr, "facewarp: unknown option '{}'\n", words[i]);
+        return std::nullopt;
+      }
+      if (i + 1 >= words.size()) {
+        fmt::print(stderr, "facewarp: option '{}' needs a value\n", words[i]);
+        return std::nullopt;
+      }
+      result.options[name] = words[++i];
+    } else {
+      result.positional.push_back(words[i]);
+    }
+  }
+  return result;
+}
+
+int report_error(const Error& error) {
+  fmt::print(stderr, "facewarp: error: {}\n", error.message);
+  return failed;
+}
+
+struct LoadedScene {
+  Scene scene;
+  Mesh mesh;
+};
+
+std::optional<LoadedScene> load_scene_and_mesh(const std::string& path) {
+  auto text = read_file(path);
+  if (!text) {
+    report_error(text.error());
+    return std::nullopt;
+  }
+  for (const auto& warning : scene_warnings(*text, path)) fmt::print(stderr, "facewarp: warning: {}\n", warning);
+  auto scene = parse_scene(*text, path);
+  if (!scene) {
+    report_error(scene.error());
+    return std::nullopt;
+  }
+  auto mesh = load_mesh(scene->resolve(scene->mesh));
+  if (!mesh) {
+    report_error(Error{fmt::format("{}: mesh: {}", path, mesh.error().message)});
+    return std::nullopt;
+  }
+  return LoadedScene{std::move(*scene), std::move(*mesh)};
+}
+
+int topology_command(const std::vector<std::string>& words) {
+  auto arguments = parse_arguments(words, {"out", "picture", "report"});
+  if (!arguments || arguments->positional.size() != 1) {
+    fmt::print(stderr, "usage: facewarp topology SCENE [--out control.obj] [--picture FILE.png|.svg] "
+                       "[--report FILE.json]\n");
+    return usage_error;
+  }
+  auto loaded = load_scene_and_mesh(arguments->positional[0]);
+  if (!loaded) return failed;
+  TriangleBvh bvh(loaded->mesh);
+  auto built = build_scene_topology(loaded->scene, loaded->mesh, bvh);
+  if (!built) return report_error(built.error());
+  const SceneTopology& result = *built;
+  const ControlTopology& topology = result.topology;
+
+  fmt::print("mesh: {} ({} vertices, {} triangles)\n", loaded->scene.mesh, loaded->mesh.positions.size(),
+             loaded->mesh.triangles.size());
+  for (const auto& line : result.projection_report) fmt::print("{}\n", line);
+  fmt::print("topology: {}{}, {} markers, {} inserted points, {} triangles, {} boundary loops, Euler characteristic {}\n",
+             to_string(loaded->scene.topology_mode), loaded->scene.mirror ? " (mirrored)" : "", topology.marker_count,
+             topology.steiner.size(), topology.triangles.size(), topology.boundary_loop_count(),
+             topology.euler_characteristic());
+  for (const auto& warning : result.warnings) fmt::print(stderr, "facewarp: warning: {}\n", warning);
+
+  if (arguments->options.count("out")) {
+    if (auto saved = write_file_atomically(arguments->options["out"], control_obj_text(result)); !saved)
+      return report_error(saved.error());
+    fmt::print("wrote {}\n", arguments->options["out"]);
+  }
+  if (arguments->options.count("picture")) {
+    if (auto saved = save_domain_picture(arguments->options["picture"], domain_picture(result, loaded->scene)); !saved)
+      return report_error(saved.error());
+    fmt::print("wrote {}\n", arguments->options["picture"]);
+  }
+  if (arguments->options.count("report")) {
+    nlohmann::json report = {
+        {"scene", arguments->positional[0]},
+        {"projection", {{"type", to_string(result.projection.type)},
+                        {"description", result.projection_report},
+                        {"distortion", result.projection.distortion},
+                        {"rms_residual", result.projection.rms_residual}}},
+        {"mode", to_string(loaded->scene.topology_mode)},
+        {"mirrored", loaded->scene.mirror},
+        {"markers", topology.marker_count},
+        {"inserted_points", topology.steiner.size()},
+        {"triangles", topology.triangles.size()},
+        {"boundary_loops", topology.boundary_loop_count()},
+        {"euler_characteristic", topology.euler_characteristic()},
+        {"warnings", result.warnings}};
+    nlohmann::json steiner = nlohmann::json::array();
+    for (const auto& s : topology.steiner) steiner.push_back({{"parent", {s.a, s.b}}, {"t", s.t}});
+    report["inserted"] = steiner;
+    if (auto saved = write_file_atomically(arguments->options["report"], report.dump(2) + "\n"); !saved)
+      return report_error(saved.error());
+    fmt::print("wrote {}\n", arguments->options["report"]);
+  }
+  return ok;
+}
+
+int make_default_command(const std::vector<std::string>& words) {
+  if (words.size() != 1) {
+    fmt::print(stderr, "usage: facewarp make-default DIR\n");
+    return usage_error;
+  }
+  if (auto written = write_default_scenes(words[0]); !written) return report_error(written.error());
+  fmt::print("wrote {}/default.json, default_mirrored.json and default_head.obj\n", words[0]);
+  return ok;
+}
+
+}  // namespace
+
+int run_cli(const std::vector<std::string>& arguments) {
+  if (arguments.empty() || arguments[0] == "help" || arguments[0] == "--help" || arguments[0] == "-h") {
+    fmt::print(arguments.empty() ? stderr : stdout, "{}", usage_text);
+    return arguments.empty() ? usage_error : ok;
+  }
+  std::vector<std::string> rest(arguments.begin() + 1, arguments.end());
+  try {
+    if (arguments[0] == "topology") return topology_command(rest);
+    if (arguments[0] == "make-default") return make_default_command(rest);
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "facewarp: internal error: {}\n", e.what());
+    return failed;
+  }
+  fmt::print(stderr, "facewarp: unknown command '{}'\n\n{}", arguments[0], usage_text);
+  return usage_error;
+}
+
+}  // namespace facewarp

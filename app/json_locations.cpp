@@ -1,0 +1,99 @@
+#include "app/json_locations.h"
+
+#include <cctype>
+#include <vector>
+
+namespace facewarp {
+namespace {
+
+// A tolerant scanner: it only runs on text that nlohmann::json already parsed.
+class Scanner {
+ public:
+  Scanner(std::string_view text, std::map<std::string, int>& lines) : text_(text), lines_(lines) {}
+  void value(const std::string& pointer) {
+    skip_space();
+    lines_[pointer] = line_;
+    if (at_end()) return;
+    char c = text_[pos_];
+    if (c == '{') {
+      ++pos_;
+      for (;;) {
+        skip_space();
+        if (at_end() || text_[pos_] == '}') break;
+        std::string key = string();
+        skip_space();
+        if (!at_end() && text_[pos_] == ':') ++pos_;
+        value(pointer + "/" + escape(key));
+        skip_space();
+        if (!at_end() && text_[pos_] == ',') ++pos_;
+      }
+      if (!at_end()) ++pos_;
+    } else if (c == '[') {
+      ++pos_;
+      for (int index = 0;; ++index) {
+        skip_space();
+        if (at_end() || text_[pos_] == ']') break;
+        value(pointer + "/" + std::to_string(index));
+        skip_space();
+        if (!at_end() && text_[pos_] == ',') ++pos_;
+      }
+      if (!at_end()) ++pos_;
+    } else if (c == '"') {
+      string();
+    } else {
+      while (!at_end() && text_[pos_] != ',' && text_[pos_] != '}' && text_[pos_] != ']' &&
+             !std::isspace(static_cast<unsigned char>(text_[pos_])))
+        ++pos_;
+    }
+  }
+
+ private:
+  bool at_end() const { return pos_ >= text_.size(); }
+  void skip_space() {
+    while (!at_end() && std::isspace(static_cast<unsigned char>(text_[pos_]))) {
+      if (text_[pos_] == '\n') ++line_;
+      ++pos_;
+    }
+  }
+  std::string string() {
+    std::string result;
+    if (at_end() || text_[pos_] != '"') return result;
+    ++pos_;
+    while (!at_end() && text_[pos_] != '"') {
+      if (text_[pos_] == '\\' && pos_ + 1 < text_.size()) ++pos_;
+      result += text_[pos_++];
+    }
+    if (!at_end()) ++pos_;
+    return result;
+  }
+  static std::string escape(const std::string& key) {  // RFC 6901
+    std::string result;
+    for (char c : key) {
+      if (c == '~') result += "~0";
+      else if (c == '/') result += "~1";
+      else result += c;
+    }
+    return result;
+  }
+
+  std::string_view text_;
+  std::map<std::string, int>& lines_;
+  size_t pos_ = 0;
+  int line_ = 1;
+};
+
+}  // namespace
+
+JsonLocations::JsonLocations(std::string_view text) { Scanner(text, lines_).value(""); }
+
+int JsonLocations::line(const std::string& pointer) const {
+  std::string p = pointer;
+  for (;;) {
+    auto found = lines_.find(p);
+    if (found != lines_.end()) return found->second;
+    if (p.empty()) return 0;
+    p = p.substr(0, p.rfind('/'));
+  }
+}
+
+}  // namespace facewarp

@@ -1,0 +1,22 @@
+// Line numbers for the values of a JSON text, keyed by JSON pointer ("/markers/3/vertex"), so that a
+// scene error can say where in the file the offending value is. nlohmann::json keeps no positions.
+#pragma once
+
+#include <map>
+#include <string>
+#include <string_view>
+
+namespace facewarp {
+
+class JsonLocations {
+ public:
+  JsonLocations() = default;
+  explicit JsonLocations(std::string_view text);
+  // The line of the value at `pointer`, or of its nearest located ancestor; 0 when unknown.
+  int line(const std::string& pointer) const;
+
+ private:
+  std::map<std::string, int> lines_;
+};
+
+}  // namespace facewarp

@@ -1,0 +1,398 @@
+#include "app/scene.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <set>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "app/json_locations.h"
+#include "geometry/file_io.h"
+
+namespace facewarp {
+
+using nlohmann::json;
+
+const char* to_string(ProjectionChoice choice) {
+  switch (choice) {
+    case ProjectionChoice::automatic: return "auto";
+    case ProjectionChoice::cylindrical: return "cylindrical";
+    case ProjectionChoice::ellipsoidal: return "ellipsoidal";
+    case ProjectionChoice::planar: return "planar";
+  }
+  return "?";
+}
+
+std::filesystem::path Scene::resolve(const std::string& relative) const {
+  std::filesystem::path p(relative);
+  if (p.is_absolute() || path.empty()) return p;
+  return path.parent_path() / p;
+}
+
+int Scene::marker_index(std::string_view name) const {
+  for (size_t i = 0; i < markers.size(); ++i)
+    if (markers[i].name == name) return static_cast<int>(i);
+  return -1;
+}
+
+namespace {
+
+const std::set<std::string> known_keys = {"format", "version", "units",      "mesh",    "markers",
+                                          "boundaries", "mirror", "projection", "topology", "edge_offsets", "region"};
+
+// Reads typed values out of the parsed document, naming file, line and JSON path on failure.
+class Reader {
+ public:
+  Reader(const std::filesystem::path& path, std::string_view text) : path_(path), locations_(text) {}
+
+  [[noreturn]] void fail(const std::string& pointer, const std::string& what) const {
+    int line = locations_.line(pointer);
+    std::string where = line > 0 ? fmt::format("{}:{}", path_.string(), line) : path_.string();
+    std::string key = pointer.empty() ? "" : fmt::format(" ({})", pointer.substr(1));
+    throw DataError(fmt::format("{}: {}{}", where, what, key));
+  }
+
+  static const char* type_name(const json& j) { return j.type_name(); }
+
+  const json& member(const json& object, const std::string& pointer, const char* key, json::value_t type,
+                     bool required) const {
+    static const json missing;
+    auto found = object.find(key);
+    if (found == object.end()) {
+      if (required) fail(pointer, fmt::format("missing required key '{}'", key));
+      return missing;
+    }
+    expect(*found, pointer + "/" + key, type);
+    return *found;
+  }
+
+  void expect(const json& j, const std::string& pointer, json::value_t type) const {
+    bool ok = j.type() == type ||
+              (type == json::value_t::number_float && j.is_number()) ||
+              (type == json::value_t::number_integer && j.is_number_integer());
+    if (!ok) {
+      const char* wanted = type == json::value_t::object          ? "an object"
+                           : type == json::value_t::array         ? "an array"
+                           : type == json::value_t::string        ? "a string"
+                           : type == json::value_t::boolean       ? "true or false"
+                           : type == json::value_t::number_integer ? "an integer"
+                                                                   : "a number";
+      fail(pointer, fmt::format("expected {}, found {}", wanted, type_name(j)));
+    }
+  }
+
+  template <class Enum>
+  Enum choice(const json& j, const std::string& pointer, const std::map<std::string, Enum>& options) const {
+    expect(j, pointer, json::value_t::string);
+    auto found = options.find(j.get<std::string>());
+    if (found == options.end()) {
+      std::string names;
+      for (const auto& [name, value] : options) names += (names.empty() ? "" : ", ") + name;
+      fail(pointer, fmt::format("unknown value '{}' (expected one of {})", j.get<std::string>(), names));
+    }
+    return found->second;
+  }
+
+ private:
+  std::filesystem::path path_;
+  JsonLocations locations_;
+};
+
+const std::map<std::string, BoundaryKind> boundary_kinds = {
+    {"mask", BoundaryKind::mask}, {"mouth", BoundaryKind::mouth}, {"eye", BoundaryKind::eye},
+    {"midline", BoundaryKind::midline}};
+const std::map<std::string, ProjectionChoice> projection_choices = {
+    {"auto", ProjectionChoice::automatic}, {"cylindrical", ProjectionChoice::cylindrical},
+    {"ellipsoidal", ProjectionChoice::ellipsoidal}, {"planar", ProjectionChoice::planar}};
+const std::map<std::string, TopologyMode> topology_modes = {{"conforming", TopologyMode::conforming},
+                                                            {"constrained", TopologyMode::constrained}};
+const std::set<std::string> unit_names = {"mm", "cm", "m", "in"};
+
+json parse_json(std::string_view text, const std::filesystem::path& path) {
+  try {
+    return json::parse(text);
+  } catch (const json::parse_error& e) {
+    // Turn the byte offset into line and column.
+    size_t offset = std::min<size_t>(e.byte > 0 ? e.byte - 1 : 0, text.size());
+    int line = 1, column = 1;
+    for (size_t i = 0; i < offset; ++i) {
+      if (text[i] == '\n') {
+        ++line;
+        column = 1;
+      } else {
+        ++column;
+      }
+    }
+    std::string what = e.what();
+    auto colon = what.rfind(": ");
+    throw DataError(fmt::format("{}:{}:{}: invalid JSON: {}", path.string(), line, column,
+                                colon == std::string::npos ? what : what.substr(colon + 2)));
+  }
+}
+
+// One key per line, one marker or boundary per line: diffable and easy to edit by hand.
+std::string compact_rows(const json& document) {
+  static const std::vector<std::string> order = {"format",  "version",    "units",       "mesh",
+                                                 "projection", "topology", "mirror",    "markers",
+                                                 "boundaries", "edge_offsets", "region"};
+  std::vector<std::string> keys;
+  for (const auto& key : order)
+    if (document.contains(key)) keys.push_back(key);
+  for (const auto& [key, value] : document.items())
+    if (std::find(order.begin(), order.end(), key) == order.end()) keys.push_back(key);
+  std::string text = "{\n";
+  for (size_t i = 0; i < keys.size(); ++i) {
+    const json& value = document[keys[i]];
+    text += "  " + json(keys[i]).dump() + ": ";
+    if (value.is_array() && !value.empty() && (value[0].is_object() || value[0].is_array())) {
+      text += "[\n";
+      for (size_t k = 0; k < value.size(); ++k) text += "    " + value[k].dump() + (k + 1 < value.size() ? ",\n" : "\n");
+      text += "  ]";
+    } else {
+      text += value.dump();
+    }
+    text += i + 1 < keys.size() ? ",\n" : "\n";
+  }
+  return text + "}\n";
+}
+
+Scene parse_or_throw(std::string_view text, const std::filesystem::path& path) {
+  json document = parse_json(text, path);
+  Reader reader(path, text);
+  using type = json::value_t;
+  reader.expect(document, "", type::object);
+  Scene scene;
+  scene.path = path;
+
+  const json& format = reader.member(document, "", "format", type::string, true);
+  if (format != "facewarp-scene") reader.fail("/format", "format must be \"facewarp-scene\"");
+  const json& version = reader.member(document, "", "version", type::number_integer, true);
+  if (version.get<long>() > Scene::format_version)
+    reader.fail("/version", fmt::format("scene version {} is newer than this facewarp understands ({})",
+                                        version.get<long>(), Scene::format_version));
+  if (version.get<long>() < 1) reader.fail("/version", "version must be 1 or more");
+  if (const json& units = reader.member(document, "", "units", type::string, false); !units.is_null()) {
+    scene.units = units.get<std::string>();
+    if (!unit_names.count(scene.units)) reader.fail("/units", "units must be one of mm, cm, m, in");
+  }
+  scene.mesh = reader.member(document, "", "mesh", type::string, true).get<std::string>();
+  if (scene.mesh.empty()) reader.fail("/mesh", "the mesh path is empty");
+
+  const json& markers = reader.member(document, "", "markers", type::array, false);
+  std::map<std::string, size_t> marker_at;
+  for (size_t i = 0; i < markers.size(); ++i) {
+    std::string pointer = fmt::format("/markers/{}", i);
+    const json& entry = markers[i];
+    reader.expect(entry, pointer, type::object);
+    MarkerSpec marker;
+    marker.name = reader.member(entry, pointer, "name", type::string, true).get<std::string>();
+    if (marker.name.empty()) reader.fail(pointer + "/name", "marker name is empty");
+    if (marker_at.count(marker.name))
+      reader.fail(pointer + "/name", fmt::format("duplicate marker name '{}' (also marker {})", marker.name,
+                                                 marker_at[marker.name]));
+    marker_at[marker.name] = i;
+    const json& vertex = reader.member(entry, pointer, "vertex", type::number_integer, false);
+    const json& position = reader.member(entry, pointer, "position", type::array, false);
+    if (vertex.is_null() == position.is_null())
+      reader.fail(pointer, fmt::format("marker '{}' needs exactly one of \"vertex\" or \"position\"", marker.name));
+    if (!vertex.is_null()) {
+      if (vertex.get<long>() < 0 || vertex.get<long>() > std::numeric_limits<int>::max())
+        reader.fail(pointer + "/vertex", fmt::format("marker '{}': vertex index {} is negative or too large",
+                                                     marker.name, vertex.get<long>()));
+      marker.vertex = vertex.get<int>();
+    } else {
+      if (position.size() != 3) reader.fail(pointer + "/position", "position needs three numbers");
+      glm::dvec3 p;
+      for (int k = 0; k < 3; ++k) {
+        reader.expect(position[k], fmt::format("{}/position/{}", pointer, k), type::number_float);
+        p[k] = position[k].get<double>();
+        if (!std::isfinite(p[k])) reader.fail(pointer + "/position", "position is not finite");
+      }
+      marker.position = p;
+    }
+    for (const auto& [key, value] : entry.items())
+      if (key != "name" && key != "vertex" && key != "position")
+        reader.fail(pointer + "/" + key, fmt::format("marker '{}': unknown key '{}'", marker.name, key));
+    scene.markers.push_back(marker);
+  }
+
+  const json& boundaries = reader.member(document, "", "boundaries", type::array, false);
+  std::set<std::string> boundary_names;
+  for (size_t i = 0; i < boundaries.size(); ++i) {
+    std::string pointer = fmt::format("/boundaries/{}", i);
+    const json& entry = boundaries[i];
+    reader.expect(entry, pointer, type::object);
+    BoundarySpec boundary;
+    boundary.name = reader.member(entry, pointer, "name", type::string, true).get<std::string>();
+    if (!boundary_names.insert(boundary.name).second)
+      reader.fail(pointer + "/name", fmt::format("duplicate boundary name '{}'", boundary.name));
+    boundary.kind = reader.choice(reader.member(entry, pointer, "kind", type::string, true), pointer + "/kind",
+                                  boundary_kinds);
+    const json& names = reader.member(entry, pointer, "markers", type::array, true);
+    for (size_t k = 0; k < names.size(); ++k) {
+      std::string at = fmt::format("{}/markers/{}", pointer, k);
+      reader.expect(names[k], at, type::string);
+      std::string name = names[k].get<std::string>();
+      if (!marker_at.count(name))
+        reader.fail(at, fmt::format("boundary '{}' names unknown marker '{}'", boundary.name, name));
+      boundary.markers.push_back(name);
+    }
+    size_t minimum = boundary.kind == BoundaryKind::midline ? 2 : 3;
+    if (boundary.markers.size() < minimum)
+      reader.fail(pointer + "/markers", fmt::format("boundary '{}' has {} markers; a {} needs at least {}",
+                                                    boundary.name, boundary.markers.size(),
+                                                    boundary.kind == BoundaryKind::midline ? "midline" : "loop",
+                                                    minimum));
+    scene.boundaries.push_back(boundary);
+  }
+
+  if (const json& mirror = reader.member(document, "", "mirror", type::object, false); !mirror.is_null()) {
+    if (const json& enabled = reader.member(mirror, "/mirror", "enabled", type::boolean, false); !enabled.is_null())
+      scene.mirror = enabled.get<bool>();
+    const json& pairs = reader.member(mirror, "/mirror", "pairs", type::array, false);
+    std::set<std::string> paired;
+    for (size_t i = 0; i < pairs.size(); ++i) {
+      std::string pointer = fmt::format("/mirror/pairs/{}", i);
+      reader.expect(pairs[i], pointer, type::array);
+      if (pairs[i].size() != 2) reader.fail(pointer, "a mirror pair has two marker names");
+      std::array<std::string, 2> pair;
+      for (int k = 0; k < 2; ++k) {
+        reader.expect(pairs[i][k], fmt::format("{}/{}", pointer, k), type::string);
+        pair[k] = pairs[i][k].get<std::string>();
+        if (!marker_at.count(pair[k])) reader.fail(pointer, fmt::format("mirror pair names unknown marker '{}'", pair[k]));
+        if (!paired.insert(pair[k]).second)
+          reader.fail(pointer, fmt::format("marker '{}' is in more than one mirror pair", pair[k]));
+      }
+      if (pair[0] == pair[1]) reader.fail(pointer, fmt::format("marker '{}' is paired with itself", pair[0]));
+      scene.mirror_pairs.push_back(pair);
+    }
+  }
+  if (const json& projection = reader.member(document, "", "projection", type::object, false);
+      !projection.is_null()) {
+    if (const json& t = reader.member(projection, "/projection", "type", type::string, false); !t.is_null())
+      scene.projection = reader.choice(t, "/projection/type", projection_choices);
+  }
+  if (const json& topology = reader.member(document, "", "topology", type::object, false); !topology.is_null()) {
+    if (const json& mode = reader.member(topology, "/topology", "mode", type::string, false); !mode.is_null())
+      scene.topology_mode = reader.choice(mode, "/topology/mode", topology_modes);
+  }
+
+  const json& offsets = reader.member(document, "", "edge_offsets", type::array, false);
+  for (size_t i = 0; i < offsets.size(); ++i) {
+    std::string pointer = fmt::format("/edge_offsets/{}", i);
+    const json& entry = offsets[i];
+    reader.expect(entry, pointer, type::object);
+    EdgeOffsetSpec offset;
+    offset.from = reader.member(entry, pointer, "from", type::string, true).get<std::string>();
+    offset.to = reader.member(entry, pointer, "to", type::string, true).get<std::string>();
+    for (const auto& name : {offset.from, offset.to})
+      if (!marker_at.count(name)) reader.fail(pointer, fmt::format("edge offset names unknown marker '{}'", name));
+    if (const json& along = reader.member(entry, pointer, "along", type::number_float, false); !along.is_null())
+      offset.along = along.get<double>();
+    if (const json& across = reader.member(entry, pointer, "across", type::number_float, false); !across.is_null())
+      offset.across = across.get<double>();
+    if (!std::isfinite(offset.along) || !std::isfinite(offset.across)) reader.fail(pointer, "offset is not finite");
+    for (const auto& [key, value] : entry.items())
+      if (key != "from" && key != "to" && key != "along" && key != "across")
+        reader.fail(pointer + "/" + key, fmt::format("edge offset: unknown key '{}'", key));
+    scene.edge_offsets.push_back(offset);
+  }
+
+  const json& region = reader.member(document, "", "region", type::array, false);
+  for (size_t i = 0; i < region.size(); ++i) {
+    std::string pointer = fmt::format("/region/{}", i);
+    std::array<long, 2> range{};
+    if (region[i].is_number_integer()) {
+      range = {region[i].get<long>(), region[i].get<long>()};
+    } else if (region[i].is_array() && region[i].size() == 2 && region[i][0].is_number_integer() &&
+               region[i][1].is_number_integer()) {
+      range = {region[i][0].get<long>(), region[i][1].get<long>()};
+    } else {
+      reader.fail(pointer, "a region entry is a vertex index or a [first, last] pair of vertex indices");
+    }
+    if (range[0] < 0 || range[1] < range[0] || range[1] > std::numeric_limits<int>::max())
+      reader.fail(pointer, fmt::format("region range [{}, {}] is empty or negative", range[0], range[1]));
+    scene.region.push_back({static_cast<int>(range[0]), static_cast<int>(range[1])});
+  }
+
+  json extra = json::object();
+  for (const auto& [key, value] : document.items())
+    if (!known_keys.count(key)) extra[key] = value;
+  scene.extra_json = extra.dump();
+  return scene;
+}
+
+}  // namespace
+
+Expected<Scene> parse_scene(std::string_view text, const std::filesystem::path& path) {
+  return catch_data_errors([&] { return parse_or_throw(text, path); });
+}
+
+Expected<Scene> load_scene(const std::filesystem::path& path) {
+  auto text = read_file(path);
+  if (!text) return text.error();
+  return parse_scene(*text, path);
+}
+
+std::vector<std::string> scene_warnings(std::string_view text, const std::filesystem::path& path) {
+  std::vector<std::string> warnings;
+  json document;
+  try {
+    document = json::parse(text);
+  } catch (const json::exception&) {
+    return warnings;
+  }
+  if (!document.is_object()) return warnings;
+  JsonLocations locations(text);
+  for (const auto& [key, value] : document.items())
+    if (!known_keys.count(key))
+      warnings.push_back(fmt::format("{}:{}: unknown key '{}' is kept but not used by this version", path.string(),
+                                     locations.line("/" + key), key));
+  return warnings;
+}
+
+Expected<bool> save_scene(const Scene& scene, const std::filesystem::path& path) {
+  return write_file_atomically(path, scene_json(scene));
+}
+
+std::string scene_json(const Scene& scene) {
+  json document = json::parse(scene.extra_json);
+  document["format"] = "facewarp-scene";
+  document["version"] = Scene::format_version;
+  document["units"] = scene.units;
+  document["mesh"] = scene.mesh;
+  json markers = json::array();
+  for (const auto& marker : scene.markers) {
+    json entry = {{"name", marker.name}};
+    if (marker.position) entry["position"] = {marker.position->x, marker.position->y, marker.position->z};
+    else entry["vertex"] = marker.vertex;
+    markers.push_back(entry);
+  }
+  document["markers"] = markers;
+  json boundaries = json::array();
+  for (const auto& boundary : scene.boundaries)
+    boundaries.push_back({{"name", boundary.name}, {"kind", to_string(boundary.kind)}, {"markers", boundary.markers}});
+  document["boundaries"] = boundaries;
+  json pairs = json::array();
+  for (const auto& pair : scene.mirror_pairs) pairs.push_back({pair[0], pair[1]});
+  document["mirror"] = {{"enabled", scene.mirror}, {"pairs", pairs}};
+  document["projection"] = {{"type", to_string(scene.projection)}};
+  document["topology"] = {{"mode", to_string(scene.topology_mode)}};
+  if (!scene.region.empty()) {
+    json ranges = json::array();
+    for (const auto& range : scene.region) ranges.push_back({range[0], range[1]});
+    document["region"] = ranges;
+  }
+  if (!scene.edge_offsets.empty()) {
+    json offsets = json::array();
+    for (const auto& offset : scene.edge_offsets)
+      offsets.push_back({{"from", offset.from}, {"to", offset.to}, {"along", offset.along}, {"across", offset.across}});
+    document["edge_offsets"] = offsets;
+  }
+  return compact_rows(document);
+}
+
+}  // namespace facewarp

@@ -1,0 +1,70 @@
+// The scene document: which mesh, which markers, which boundaries, and how to build the control
+// topology. Read from and written to versioned JSON (docs/scene-format.md); paths inside are relative
+// to the scene file. Keys this version does not know are kept and written back on save.
+#pragma once
+
+#include <array>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "geometry/control_topology.h"
+#include "geometry/expected.h"
+
+namespace facewarp {
+
+enum class ProjectionChoice { automatic, cylindrical, ellipsoidal, planar };
+const char* to_string(ProjectionChoice choice);
+
+struct MarkerSpec {
+  std::string name;
+  int vertex = -1;                      // a mesh vertex, or
+  std::optional<glm::dvec3> position;   // a point that snaps to the closest point of the surface
+};
+
+struct BoundarySpec {
+  std::string name;
+  BoundaryKind kind = BoundaryKind::mask;
+  std::vector<std::string> markers;
+};
+
+// Offset of the edge curve from marker `from` to marker `to`, at the `from` end (see ControlSurface).
+struct EdgeOffsetSpec {
+  std::string from, to;
+  double along = 0.0, across = 0.0;
+};
+
+struct Scene {
+  static constexpr int format_version = 1;
+
+  std::filesystem::path path;  // the scene file; empty for a scene not yet saved
+  std::string units = "cm";
+  std::string mesh;            // as written in the file
+  std::vector<MarkerSpec> markers;
+  std::vector<BoundarySpec> boundaries;
+  bool mirror = false;
+  std::vector<std::array<std::string, 2>> mirror_pairs;  // explicit (left, right); _L/_R pair implicitly
+  ProjectionChoice projection = ProjectionChoice::automatic;
+  TopologyMode topology_mode = TopologyMode::conforming;
+  std::vector<EdgeOffsetSpec> edge_offsets;
+  // Vertex ranges [first, last] (inclusive) to bind; empty = every vertex. Others move rigidly.
+  std::vector<std::array<int, 2>> region;
+  std::string extra_json = "{}";  // unknown top-level keys, as a JSON object
+
+  std::filesystem::path resolve(const std::string& relative) const;
+  int marker_index(std::string_view name) const;  // -1 when absent
+};
+
+Expected<Scene> parse_scene(std::string_view text, const std::filesystem::path& path);
+Expected<Scene> load_scene(const std::filesystem::path& path);
+std::string scene_json(const Scene& scene);
+Expected<bool> save_scene(const Scene& scene, const std::filesystem::path& path);  // atomic
+
+// Unknown keys found while parsing, as "file:line: unknown key 'x'" lines.
+std::vector<std::string> scene_warnings(std::string_view text, const std::filesystem::path& path);
+
+}  // namespace facewarp

@@ -1,0 +1,14 @@
+add_library(facewarp_geometry
+  mesh.cpp
+  file_io.cpp
+  mesh_io.cpp
+  bvh.cpp
+  projection.cpp
+  control_topology.cpp
+  procedural_head.cpp
+)
+target_include_directories(facewarp_geometry PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(facewarp_geometry
+  PUBLIC glm::glm fmt::fmt
+  PRIVATE OpenMeshCore CGAL::CGAL Eigen3::Eigen)
+facewarp_warnings(facewarp_geometry)

@@ -1,0 +1,41 @@
+// A triangle mesh as the rest of facewarp sees it: positions in the file's vertex order, triangles
+// (polygons fan-triangulated), optional per-corner texture coordinates. Plain data, no OpenMesh types,
+// so that every stage can include it cheaply.
+#pragma once
+
+#include <array>
+#include <vector>
+
+#include <glm/vec2.hpp>
+#include <glm/vec3.hpp>
+
+namespace facewarp {
+
+struct Mesh {
+  // positions: one per file vertex, in file order, scene units.
+  std::vector<glm::dvec3> positions;
+  // triangles: vertex indices, counter-clockwise seen from outside. Polygon k of the file becomes
+  // consecutive triangles; triangle_polygon[t] names the polygon triangle t came from.
+  std::vector<std::array<int, 3>> triangles;
+  std::vector<int> triangle_polygon;
+  // corner_uvs: empty, or 3 per triangle (corner i of triangle t at 3 t + i).
+  std::vector<glm::dvec2> corner_uvs;
+  int polygon_count = 0;
+
+  bool has_uvs() const { return !corner_uvs.empty(); }
+  glm::dvec3 triangle_normal(int t) const;  // unit; zero for a degenerate triangle
+  double bounding_diagonal() const;
+};
+
+// Area-weighted vertex normals (unit; zero for isolated vertices).
+std::vector<glm::dvec3> vertex_normals(const Mesh& mesh);
+
+// A point on the surface: a triangle and barycentric coordinates (weights of its three corners).
+struct SurfacePoint {
+  int triangle = -1;
+  glm::dvec3 barycentric{0.0};
+};
+
+glm::dvec3 evaluate(const Mesh& mesh, const SurfacePoint& point);
+
+}  // namespace facewarp

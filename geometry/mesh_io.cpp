@@ -1,0 +1,396 @@
+#include "geometry/mesh_io.h"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <map>
+#include <sstream>
+
+#include <OpenMesh/Core/IO/MeshIO.hh>
+#include <OpenMesh/Core/Mesh/PolyMesh_ArrayKernelT.hh>
+
+#include <fmt/format.h>
+
+#include "geometry/file_io.h"
+
+namespace facewarp {
+namespace {
+
+using OpenMeshPoly = OpenMesh::PolyMesh_ArrayKernelT<>;
+
+[[noreturn]] void fail(const std::filesystem::path& path, size_t line, const std::string& what) {
+  if (line == 0) throw DataError(fmt::format("{}: {}", path.string(), what));
+  throw DataError(fmt::format("{}:{}: {}", path.string(), line, what));
+}
+
+std::vector<std::string_view> split_words(std::string_view line) {
+  std::vector<std::string_view> words;
+  size_t i = 0;
+  while (i < line.size()) {
+    while (i < line.size() && std::isspace(static_cast<unsigned char>(line[i]))) ++i;
+    size_t start = i;
+    while (i < line.size() && !std::isspace(static_cast<unsigned char>(line[i]))) ++i;
+    if (i > start) words.push_back(line.substr(start, i - start));
+  }
+  return words;
+}
+
+bool parse_finite(std::string_view word, double& value) {
+  std::string text(word);
+  char* end = nullptr;
+  value = std::strtod(text.c_str(), &end);
+  return end == text.c_str() + text.size() && std::isfinite(value);
+}
+
+bool parse_int(std::string_view word, long& value) {
+  auto [end, ec] = std::from_chars(word.data(), word.data() + word.size(), value);
+  return ec == std::errc() && end == word.data() + word.size();
+}
+
+// Splits into lines, remembering 1-based line numbers.
+std::vector<std::string_view> split_lines(std::string_view text) {
+  std::vector<std::string_view> lines;
+  size_t start = 0;
+  while (start <= text.size()) {
+    size_t end = text.find('\n', start);
+    if (end == std::string_view::npos) end = text.size();
+    std::string_view line = text.substr(start, end - start);
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    lines.push_back(line);
+    start = end + 1;
+  }
+  return lines;
+}
+
+// Each scan returns the number of vertices the file declares.
+size_t scan_obj(const std::filesystem::path& path, std::string_view text) {
+  auto lines = split_lines(text);
+  size_t vertices = 0, texcoords = 0, faces = 0;
+  for (size_t i = 0; i < lines.size(); ++i) {
+    auto words = split_words(lines[i]);
+    if (words.empty() || words[0][0] == '#') continue;
+    size_t line = i + 1;
+    if (words[0] == "v") {
+      if (words.size() < 4) fail(path, line, "vertex needs three coordinates");
+      for (int k = 1; k <= 3; ++k) {
+        double value;
+        if (!parse_finite(words[k], value))
+          fail(path, line, fmt::format("vertex coordinate '{}' is not a finite number", words[k]));
+      }
+      ++vertices;
+    } else if (words[0] == "vt") {
+      double value;
+      if (words.size() < 3 || !parse_finite(words[1], value) || !parse_finite(words[2], value))
+        fail(path, line, "texture coordinate needs two finite numbers");
+      ++texcoords;
+    } else if (words[0] == "f") {
+      if (words.size() < 4) fail(path, line, "face needs at least three corners");
+      for (size_t k = 1; k < words.size(); ++k) {
+        std::string_view corner = words[k];
+        size_t slash = corner.find('/');
+        long index;
+        if (!parse_int(corner.substr(0, slash), index))
+          fail(path, line, fmt::format("face corner '{}' is not a vertex index", corner));
+        long resolved = index < 0 ? static_cast<long>(vertices) + index : index - 1;
+        if (index == 0 || resolved < 0 || resolved >= static_cast<long>(vertices))
+          fail(path, line, fmt::format("face refers to vertex {} but only {} vertices are defined so far",
+                                       index, vertices));
+        if (slash != std::string_view::npos) {
+          std::string_view rest = corner.substr(slash + 1);
+          std::string_view uv = rest.substr(0, rest.find('/'));
+          long t;
+          if (!uv.empty() && (!parse_int(uv, t) || t == 0 ||
+                              (t < 0 ? static_cast<long>(texcoords) + t : t - 1) >= static_cast<long>(texcoords) ||
+                              (t < 0 && static_cast<long>(texcoords) + t < 0)))
+            fail(path, line, fmt::format("face corner '{}' refers to a missing texture coordinate", corner));
+        }
+      }
+      ++faces;
+    }
+  }
+  if (vertices == 0) fail(path, 0, "no vertices (is this an OBJ file?)");
+  if (faces == 0) fail(path, 0, "no faces");
+  return vertices;
+}
+
+size_t scan_off(const std::filesystem::path& path, std::string_view text) {
+  auto lines = split_lines(text);
+  size_t i = 0;
+  auto next_content = [&]() -> std::vector<std::string_view> {
+    while (i < lines.size()) {
+      auto words = split_words(lines[i++]);  // OpenMesh's OFF reader takes no comments
+      if (!words.empty()) return words;
+    }
+    return {};
+  };
+  auto header = next_content();
+  if (header.empty() || header[0].find("OFF") == std::string_view::npos)
+    fail(path, 1, "missing OFF header");
+  if (header.size() > 1 && header[1] == "BINARY") return 0;  // counts checked by OpenMesh
+  std::vector<std::string_view> counts(header.begin() + 1, header.end());
+  if (counts.empty()) counts = next_content();
+  long vertices, faces;
+  if (counts.size() < 2 || !parse_int(counts[0], vertices) || !parse_int(counts[1], faces) || vertices <= 0 ||
+      faces <= 0)
+    fail(path, i, "expected 'vertex_count face_count edge_count'");
+  for (long v = 0; v < vertices; ++v) {
+    auto words = next_content();
+    if (words.size() < 3) fail(path, i, fmt::format("vertex {} of {} missing or short", v, vertices));
+    for (int k = 0; k < 3; ++k) {
+      double value;
+      if (!parse_finite(words[k], value))
+        fail(path, i, fmt::format("vertex coordinate '{}' is not a finite number", words[k]));
+    }
+  }
+  for (long f = 0; f < faces; ++f) {
+    auto words = next_content();
+    long n;
+    if (words.empty() || !parse_int(words[0], n)) fail(path, i, fmt::format("face {} of {} missing", f, faces));
+    if (n < 3 || static_cast<long>(words.size()) < n + 1)
+      fail(path, i, fmt::format("face {} needs at least three vertex indices", f));
+    for (long k = 1; k <= n; ++k) {
+      long index;
+      if (!parse_int(words[k], index) || index < 0 || index >= vertices)
+        fail(path, i, fmt::format("face {} refers to vertex '{}' (file has {} vertices)", f, words[k], vertices));
+    }
+  }
+  return static_cast<size_t>(vertices);
+}
+
+size_t ply_type_size(std::string_view type) {
+  static const std::map<std::string_view, size_t> sizes = {
+      {"char", 1},   {"int8", 1},    {"uchar", 1},  {"uint8", 1},   {"short", 2},   {"int16", 2},
+      {"ushort", 2}, {"uint16", 2},  {"int", 4},    {"int32", 4},   {"uint", 4},    {"uint32", 4},
+      {"float", 4},  {"float32", 4}, {"double", 8}, {"float64", 8}};
+  auto found = sizes.find(type);
+  return found == sizes.end() ? 0 : found->second;
+}
+
+size_t scan_ply(const std::filesystem::path& path, std::string_view text) {
+  auto lines = split_lines(text);
+  if (lines.empty() || lines[0] != "ply") fail(path, 1, "missing 'ply' magic line");
+  struct Element {
+    std::string name;
+    long count = 0;
+    std::vector<std::vector<std::string_view>> properties;
+  };
+  std::vector<Element> elements;
+  std::string format;
+  size_t header_bytes = 0, end_line = 0;
+  for (size_t i = 1; i < lines.size(); ++i) {
+    auto words = split_words(lines[i]);
+    if (words.empty()) continue;
+    if (words[0] == "format" && words.size() >= 2) {
+      format = words[1];
+    } else if (words[0] == "element") {
+      long count;
+      if (words.size() < 3 || !parse_int(words[2], count) || count < 0)
+        fail(path, i + 1, "element line needs a name and a count");
+      elements.push_back({std::string(words[1]), count, {}});
+    } else if (words[0] == "property") {
+      if (elements.empty()) fail(path, i + 1, "property before any element");
+      bool is_list = words.size() >= 5 && words[1] == "list";
+      if (words.size() < 3 || (words[1] == "list" && !is_list) ||
+          ply_type_size(words[1 + (is_list ? 1 : 0)]) == 0 || (is_list && ply_type_size(words[3]) == 0))
+        fail(path, i + 1, "malformed property line");
+      elements.back().properties.push_back(words);
+    } else if (words[0] == "end_header") {
+      end_line = i + 1;
+      header_bytes = static_cast<size_t>(lines[i].data() + lines[i].size() - text.data());
+      header_bytes = text.find('\n', header_bytes) + 1;
+      break;
+    }
+  }
+  if (end_line == 0) fail(path, 0, "header has no end_header");
+  if (format != "ascii" && format != "binary_little_endian" && format != "binary_big_endian")
+    fail(path, 2, "unknown format '" + format + "'");
+  auto vertex = std::find_if(elements.begin(), elements.end(), [](const Element& e) { return e.name == "vertex"; });
+  if (vertex == elements.end() || vertex->count == 0) fail(path, 0, "no vertex element");
+  for (const char* axis : {"x", "y", "z"}) {
+    if (std::none_of(vertex->properties.begin(), vertex->properties.end(),
+                     [&](const auto& p) { return p.back() == axis; }))
+      fail(path, 0, fmt::format("vertex element has no '{}' property", axis));
+  }
+  if (format == "ascii") {
+    size_t line = end_line;
+    for (const auto& element : elements) {
+      for (long k = 0; k < element.count; ++k) {
+        while (line < lines.size() && split_words(lines[line]).empty()) ++line;
+        if (line >= lines.size())
+          fail(path, line, fmt::format("file ends inside element '{}' ({} of {})", element.name, k, element.count));
+        auto words = split_words(lines[line]);
+        ++line;
+        size_t w = 0;
+        for (const auto& property : element.properties) {
+          if (w >= words.size()) fail(path, line, "too few values");
+          if (property[1] == "list") {
+            long n;
+            if (!parse_int(words[w++], n) || n < 0 || w + n > words.size()) fail(path, line, "malformed list");
+            for (long j = 0; j < n; ++j, ++w) {
+              long index;
+              if (element.name == "face" &&
+                  (!parse_int(words[w], index) || index < 0 || index >= vertex->count))
+                fail(path, line, fmt::format("face refers to vertex '{}' (file has {} vertices)", words[w],
+                                             vertex->count));
+            }
+          } else {
+            double value;
+            if (!parse_finite(words[w++], value)) fail(path, line, "value is not a finite number");
+          }
+        }
+      }
+    }
+    return static_cast<size_t>(vertex->count);
+  }
+  // Binary: check that the body is long enough for every fixed-size element before the lists.
+  size_t needed = header_bytes;
+  for (const auto& element : elements) {
+    size_t record = 0;
+    for (const auto& property : element.properties) {
+      if (property[1] == "list") {
+        record = 0;
+        break;
+      }
+      record += ply_type_size(property[1]);
+    }
+    if (record == 0) break;
+    needed += record * static_cast<size_t>(element.count);
+  }
+  if (text.size() < needed)
+    fail(path, 0, fmt::format("binary body is truncated ({} bytes, at least {} needed)", text.size(), needed));
+  return static_cast<size_t>(vertex->count);
+}
+
+size_t scan_stl(const std::filesystem::path& path, std::string_view text) {
+  bool ascii = text.substr(0, 5) == "solid" && text.find("facet", 0) != std::string_view::npos;
+  if (!ascii) {
+    if (text.size() < 84) fail(path, 0, "too short for a binary STL file");
+    uint32_t triangles;
+    std::memcpy(&triangles, text.data() + 80, 4);
+    if (text.size() < 84 + 50 * static_cast<size_t>(triangles))
+      fail(path, 0, fmt::format("binary STL declares {} triangles but is only {} bytes", triangles, text.size()));
+    if (triangles == 0) fail(path, 0, "no triangles");
+  }
+  return 0;  // STL vertices are numbered by first appearance
+}
+
+std::string lowercase_extension(const std::filesystem::path& path) {
+  std::string extension = path.extension().string();
+  std::transform(extension.begin(), extension.end(), extension.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return extension;
+}
+
+Mesh load_mesh_or_throw(const std::filesystem::path& path) {
+  auto content = read_file(path);
+  if (!content) throw DataError(content.error().message);
+  std::string extension = lowercase_extension(path);
+  size_t declared_vertices;
+  if (extension == ".obj") declared_vertices = scan_obj(path, *content);
+  else if (extension == ".off") declared_vertices = scan_off(path, *content);
+  else if (extension == ".ply") declared_vertices = scan_ply(path, *content);
+  else if (extension == ".stl") declared_vertices = scan_stl(path, *content);
+  else fail(path, 0, "unknown mesh format '" + extension + "' (expected .obj, .ply, .off or .stl)");
+
+  OpenMeshPoly source;
+  source.request_vertex_texcoords2D();
+  source.request_halfedge_texcoords2D();
+  OpenMesh::IO::Options options;
+  options += OpenMesh::IO::Options::VertexTexCoord;
+  options += OpenMesh::IO::Options::FaceTexCoord;
+  std::ostringstream discarded;  // OpenMesh's own chatter; our scan reports what matters
+  auto* previous = std::cerr.rdbuf(discarded.rdbuf());
+  bool read = OpenMesh::IO::read_mesh(source, path.string(), options);
+  std::cerr.rdbuf(previous);
+  if (!read) fail(path, 0, "OpenMesh could not read the file");
+  if (declared_vertices == 0) declared_vertices = source.n_vertices();
+  if (source.n_vertices() < declared_vertices)
+    fail(path, 0, fmt::format("read {} vertices, file declares {}", source.n_vertices(), declared_vertices));
+
+  Mesh mesh;
+  mesh.positions.resize(declared_vertices);
+  for (size_t v = 0; v < declared_vertices; ++v) {
+    auto p = source.point(OpenMeshPoly::VertexHandle(static_cast<int>(v)));
+    mesh.positions[v] = {p[0], p[1], p[2]};
+  }
+  // OpenMesh duplicates the vertices of faces that would make the mesh non-manifold and appends the
+  // copies; map each copy back to the file vertex at the same position.
+  std::vector<int> original(source.n_vertices());
+  for (size_t v = 0; v < declared_vertices; ++v) original[v] = static_cast<int>(v);
+  if (source.n_vertices() > declared_vertices) {
+    std::map<std::array<float, 3>, int> by_position;
+    for (size_t v = declared_vertices; v-- > 0;) {
+      auto p = source.point(OpenMeshPoly::VertexHandle(static_cast<int>(v)));
+      by_position[{p[0], p[1], p[2]}] = static_cast<int>(v);
+    }
+    for (size_t v = declared_vertices; v < source.n_vertices(); ++v) {
+      auto p = source.point(OpenMeshPoly::VertexHandle(static_cast<int>(v)));
+      auto found = by_position.find({p[0], p[1], p[2]});
+      if (found == by_position.end()) fail(path, 0, "internal: unmatched duplicated vertex");
+      original[v] = found->second;
+    }
+  }
+
+  bool halfedge_uvs = options.face_has_texcoord();
+  bool vertex_uvs = !halfedge_uvs && options.vertex_has_texcoord();
+  for (auto face : source.faces()) {
+    std::vector<int> corners;
+    std::vector<glm::dvec2> uvs;
+    for (auto halfedge : source.fh_range(face)) {
+      int v = source.to_vertex_handle(halfedge).idx();
+      corners.push_back(original[v]);
+      OpenMesh::Vec2f uv(0.0f, 0.0f);
+      if (halfedge_uvs) uv = source.texcoord2D(halfedge);
+      else if (vertex_uvs) uv = source.texcoord2D(source.to_vertex_handle(halfedge));
+      uvs.push_back({uv[0], uv[1]});
+    }
+    // A face's halfedge points at its first corner in file order, so the fan starts there.
+    for (size_t k = 1; k + 1 < corners.size(); ++k) {
+      mesh.triangles.push_back({corners[0], corners[k], corners[k + 1]});
+      mesh.triangle_polygon.push_back(mesh.polygon_count);
+      if (halfedge_uvs || vertex_uvs) {
+        mesh.corner_uvs.push_back(uvs[0]);
+        mesh.corner_uvs.push_back(uvs[k]);
+        mesh.corner_uvs.push_back(uvs[k + 1]);
+      }
+    }
+    ++mesh.polygon_count;
+  }
+  if (mesh.triangles.empty()) fail(path, 0, "no faces could be read");
+  return mesh;
+}
+
+}  // namespace
+
+Expected<Mesh> load_mesh(const std::filesystem::path& path) {
+  return catch_data_errors([&] { return load_mesh_or_throw(path); });
+}
+
+std::string obj_text(const Mesh& mesh) {
+  std::string text = "# facewarp mesh\n";
+  for (const auto& p : mesh.positions) text += fmt::format("v {:.9g} {:.9g} {:.9g}\n", p.x, p.y, p.z);
+  // Corner UVs are written once per distinct value.
+  std::map<std::pair<double, double>, size_t> uv_index;
+  std::vector<size_t> corner_uv(mesh.corner_uvs.size());
+  for (size_t c = 0; c < mesh.corner_uvs.size(); ++c) {
+    auto [it, inserted] = uv_index.try_emplace({mesh.corner_uvs[c].x, mesh.corner_uvs[c].y}, uv_index.size() + 1);
+    if (inserted) text += fmt::format("vt {:.9g} {:.9g}\n", mesh.corner_uvs[c].x, mesh.corner_uvs[c].y);
+    corner_uv[c] = it->second;
+  }
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+    const auto& tri = mesh.triangles[t];
+    if (mesh.has_uvs())
+      text += fmt::format("f {}/{} {}/{} {}/{}\n", tri[0] + 1, corner_uv[3 * t], tri[1] + 1, corner_uv[3 * t + 1],
+                          tri[2] + 1, corner_uv[3 * t + 2]);
+    else
+      text += fmt::format("f {} {} {}\n", tri[0] + 1, tri[1] + 1, tri[2] + 1);
+  }
+  return text;
+}
+
+Expected<bool> save_obj(const std::filesystem::path& path, const Mesh& mesh) {
+  return write_file_atomically(path, obj_text(mesh));
+}
+
+}  // namespace facewarp

@@ -1,0 +1,19 @@
+// Reading and writing meshes. OBJ, PLY, OFF and STL are read through OpenMesh after a validating scan
+// that reports malformed content with file and line; the vertex count and order are exactly the file's
+// (STL, which has no shared vertices, numbers them by first appearance).
+#pragma once
+
+#include <filesystem>
+
+#include "geometry/expected.h"
+#include "geometry/mesh.h"
+
+namespace facewarp {
+
+Expected<Mesh> load_mesh(const std::filesystem::path& path);
+
+// Writes v (and vt, when the mesh has UVs) and f lines; atomic.
+Expected<bool> save_obj(const std::filesystem::path& path, const Mesh& mesh);
+std::string obj_text(const Mesh& mesh);
+
+}  // namespace facewarp

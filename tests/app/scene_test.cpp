@@ -1,0 +1,120 @@
+// Scene files: the documented keys parse, save/load round-trips (with unknown keys kept), and every
+// kind of bad input names the file, the line and the offending key or marker.
+#include "app/scene.h"
+
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "geometry/file_io.h"
+#include "test_support.h"
+
+namespace facewarp {
+namespace {
+
+const char* example = R"({ "format": "facewarp-scene", "version": 1, "units": "cm",
+  "mesh": "head.obj",
+  "markers": [ {"name": "chin", "vertex": 1234}, {"name": "brow_L", "position": [3.1, 8.0, 9.2]},
+               {"name": "lip0", "vertex": 1}, {"name": "lip1", "vertex": 2}, {"name": "lip2", "vertex": 3},
+               {"name": "lip3", "vertex": 4}, {"name": "brow_R", "vertex": 5} ],
+  "boundaries": [ {"name": "mouth", "kind": "mouth", "markers": ["lip0", "lip1", "lip2", "lip3"]},
+                  {"name": "mask",  "kind": "mask",  "markers": ["chin", "brow_L", "brow_R"]} ],
+  "mirror": {"enabled": false, "pairs": [["brow_L", "brow_R"]]},
+  "projection": {"type": "cylindrical"},
+  "topology": {"mode": "conforming"} }
+)";
+
+std::string error_of(const std::string& text) {
+  auto scene = parse_scene(text, "scene.json");
+  EXPECT_FALSE(scene.ok());
+  return scene.ok() ? "" : scene.error().message;
+}
+
+std::string replace(std::string text, const std::string& from, const std::string& to) {
+  auto at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  return text.replace(at, from.size(), to);
+}
+
+TEST(Scene, DocumentedExampleParses) {
+  auto scene = parse_scene(example, "/data/shots/scene.json");
+  ASSERT_TRUE(scene.ok()) << scene.error().message;
+  EXPECT_EQ(scene->units, "cm");
+  EXPECT_EQ(scene->resolve(scene->mesh), std::filesystem::path("/data/shots/head.obj"));
+  ASSERT_EQ(scene->markers.size(), 7u);
+  EXPECT_EQ(scene->markers[0].vertex, 1234);
+  ASSERT_TRUE(scene->markers[1].position.has_value());
+  EXPECT_EQ(*scene->markers[1].position, glm::dvec3(3.1, 8.0, 9.2));
+  EXPECT_EQ(scene->boundaries[0].kind, BoundaryKind::mouth);
+  EXPECT_EQ(scene->boundaries[1].markers, (std::vector<std::string>{"chin", "brow_L", "brow_R"}));
+  EXPECT_FALSE(scene->mirror);
+  ASSERT_EQ(scene->mirror_pairs.size(), 1u);
+  EXPECT_EQ(scene->projection, ProjectionChoice::cylindrical);
+  EXPECT_EQ(scene->topology_mode, TopologyMode::conforming);
+}
+
+TEST(Scene, DefaultsForOptionalKeys) {
+  auto scene = parse_scene(R"({"format": "facewarp-scene", "version": 1, "mesh": "m.obj"})", "s.json");
+  ASSERT_TRUE(scene.ok()) << scene.error().message;
+  EXPECT_EQ(scene->projection, ProjectionChoice::automatic);
+  EXPECT_EQ(scene->topology_mode, TopologyMode::conforming);
+  EXPECT_TRUE(scene->markers.empty());
+}
+
+TEST(Scene, SaveLoadRoundTripKeepsUnknownKeys) {
+  std::string text = replace(example, R"("units": "cm",)", R"("units": "cm", "camera": {"distance": 40},)");
+  auto scene = parse_scene(text, "in.json");
+  ASSERT_TRUE(scene.ok());
+  auto warnings = scene_warnings(text, "in.json");
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_EQ(warnings[0], "in.json:1: unknown key 'camera' is kept but not used by this version");
+  auto path = test::temporary_dir() / "out.json";
+  ASSERT_TRUE(save_scene(*scene, path).ok());
+  auto again = load_scene(path);
+  ASSERT_TRUE(again.ok()) << again.error().message;
+  EXPECT_EQ(scene_json(*again), scene_json(*scene));
+  EXPECT_NE(read_file(path)->find(R"("camera": {"distance":40})"), std::string::npos);
+  EXPECT_FALSE(std::filesystem::exists(path.string() + ".tmp-" + std::to_string(::getpid())));
+}
+
+TEST(Scene, ErrorsNameFileLineAndKey) {
+  EXPECT_EQ(error_of(replace(example, R"("vertex": 1234)", R"("vertex": "1234")")),
+            "scene.json:3: expected an integer, found string (markers/0/vertex)");
+  EXPECT_EQ(error_of(replace(example, R"({"name": "lip3", "vertex": 4})", R"({"name": "lip2", "vertex": 4})")),
+            "scene.json:5: duplicate marker name 'lip2' (also marker 4) (markers/5/name)");
+  EXPECT_EQ(error_of(replace(example, R"("markers": ["lip0", "lip1", "lip2", "lip3"])",
+                             R"("markers": ["lip0", "lip1", "lipX", "lip3"])")),
+            "scene.json:6: boundary 'mouth' names unknown marker 'lipX' (boundaries/0/markers/2)");
+  EXPECT_EQ(error_of(replace(example, R"("markers": ["chin", "brow_L", "brow_R"])", R"("markers": ["chin", "brow_L"])")),
+            "scene.json:7: boundary 'mask' has 2 markers; a loop needs at least 3 (boundaries/1/markers)");
+  EXPECT_NE(error_of(replace(example, R"("kind": "mouth")", R"("kind": "nose")")).find("unknown value 'nose'"),
+            std::string::npos);
+  EXPECT_NE(error_of(replace(example, R"("type": "cylindrical")", R"("type": "conic")")).find("scene.json:9: unknown value 'conic'"),
+            std::string::npos);
+  EXPECT_NE(error_of(replace(example, R"({"name": "chin", "vertex": 1234})", R"({"name": "chin"})"))
+                .find("marker 'chin' needs exactly one of \"vertex\" or \"position\""),
+            std::string::npos);
+  EXPECT_NE(error_of(replace(example, R"([3.1, 8.0, 9.2])", R"([3.1, 8.0])")).find("three numbers"), std::string::npos);
+  EXPECT_NE(error_of(replace(example, R"("vertex": 1234)", R"("vertex": -3)")).find("negative"), std::string::npos);
+  EXPECT_NE(error_of(replace(example, R"("version": 1)", R"("version": 7)")).find("newer"), std::string::npos);
+  EXPECT_NE(error_of(replace(example, R"("facewarp-scene")", R"("other")")).find("format must be"), std::string::npos);
+  EXPECT_NE(error_of(replace(example, R"("enabled": false)", R"("enabled": "no")")).find("expected true or false"),
+            std::string::npos);
+  EXPECT_NE(error_of(replace(example, R"(["brow_L", "brow_R"])", R"(["brow_L", "brow_L"])")).find("more than one"),
+            std::string::npos);
+  EXPECT_NE(error_of(replace(example, R"("mesh": "head.obj",)", "")).find("missing required key 'mesh'"),
+            std::string::npos);
+  EXPECT_EQ(error_of("{\n  \"format\": \"facewarp-scene\",\n  \"version\": 1,,\n}"),
+            "scene.json:3:16: invalid JSON: syntax error while parsing object key - unexpected ','; expected string "
+            "literal");
+  EXPECT_NE(error_of("[1, 2]").find("expected an object"), std::string::npos);
+}
+
+TEST(Scene, MissingFileIsAnError) {
+  auto scene = load_scene(test::temporary_dir() / "none.json");
+  ASSERT_FALSE(scene.ok());
+  EXPECT_NE(scene.error().message.find("none.json: cannot open"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace facewarp

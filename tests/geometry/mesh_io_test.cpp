@@ -1,0 +1,142 @@
+// Mesh reading: every format keeps the file's vertex count and order, polygons are fanned from their
+// first corner, UVs survive, and malformed files are reported with file and line.
+#include "geometry/mesh_io.h"
+
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "test_support.h"
+
+namespace facewarp {
+namespace {
+
+std::filesystem::path write(const std::string& name, const std::string& content) {
+  auto path = test::temporary_dir() / name;
+  std::ofstream(path, std::ios::binary) << content;
+  return path;
+}
+
+std::string error_of(const std::filesystem::path& path) {
+  auto mesh = load_mesh(path);
+  EXPECT_FALSE(mesh.ok());
+  return mesh.ok() ? "" : mesh.error().message;
+}
+
+// A quad and a pentagon sharing an edge, an unreferenced vertex in the middle of the list, UVs.
+const char* quad_and_pentagon_obj =
+    "# test\n"
+    "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 9 9 9\nv 2 0 0\nv 2.5 0.5 0\nv 2 1 0\n"
+    "vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvt 0.5 0.5\n"
+    "f 1/1 2/2 3/3 4/4\n"
+    "f 2/2 6/5 7/5 8/5 3/3\n";
+
+TEST(MeshIo, ObjKeepsVertexOrderAndFansPolygons) {
+  auto mesh = load_mesh(write("a.obj", quad_and_pentagon_obj));
+  ASSERT_TRUE(mesh.ok()) << mesh.error().message;
+  ASSERT_EQ(mesh->positions.size(), 8u);
+  EXPECT_EQ(mesh->positions[4], glm::dvec3(9, 9, 9));
+  EXPECT_EQ(mesh->positions[6], glm::dvec3(2.5, 0.5, 0));
+  EXPECT_EQ(mesh->polygon_count, 2);
+  std::vector<std::array<int, 3>> expected = {{0, 1, 2}, {0, 2, 3}, {1, 5, 6}, {1, 6, 7}, {1, 7, 2}};
+  EXPECT_EQ(mesh->triangles, expected);
+  EXPECT_EQ(mesh->triangle_polygon, (std::vector<int>{0, 0, 1, 1, 1}));
+  ASSERT_TRUE(mesh->has_uvs());
+  EXPECT_EQ(mesh->corner_uvs[0], glm::dvec2(0, 0));
+  EXPECT_EQ(mesh->corner_uvs[4], glm::dvec2(1, 1));
+  EXPECT_EQ(mesh->corner_uvs[5], glm::dvec2(0, 1));
+  EXPECT_EQ(mesh->corner_uvs[6], glm::dvec2(1, 0));
+}
+
+TEST(MeshIo, SaveAndLoadRoundTrip) {
+  auto mesh = load_mesh(write("a.obj", quad_and_pentagon_obj));
+  ASSERT_TRUE(mesh.ok());
+  auto path = test::temporary_dir() / "b.obj";
+  ASSERT_TRUE(save_obj(path, *mesh).ok());
+  auto again = load_mesh(path);
+  ASSERT_TRUE(again.ok()) << again.error().message;
+  EXPECT_EQ(again->positions, mesh->positions);
+  EXPECT_EQ(again->triangles, mesh->triangles);
+  EXPECT_EQ(again->corner_uvs, mesh->corner_uvs);
+}
+
+TEST(MeshIo, OffPlyAndStl) {
+  auto off = load_mesh(write("a.off", "OFF\n5 2 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n7 7 7\n4 0 1 2 3\n3 1 0 4\n"));
+  ASSERT_TRUE(off.ok()) << off.error().message;
+  EXPECT_EQ(off->positions.size(), 5u);
+  EXPECT_EQ(off->triangles, (std::vector<std::array<int, 3>>{{0, 1, 2}, {0, 2, 3}, {1, 0, 4}}));
+
+  auto ply = load_mesh(write("a.ply",
+                             "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n"
+                             "property float z\nproperty float u\nproperty float v\nelement face 1\n"
+                             "property list uchar int vertex_indices\nend_header\n"
+                             "0 0 0 0 0\n1 0 0 1 0\n1 1 0 1 1\n0 1 0 0 1\n4 3 0 1 2\n"));
+  ASSERT_TRUE(ply.ok()) << ply.error().message;
+  EXPECT_EQ(ply->positions[3], glm::dvec3(0, 1, 0));
+  EXPECT_EQ(ply->triangles, (std::vector<std::array<int, 3>>{{3, 0, 1}, {3, 1, 2}}));
+  ASSERT_TRUE(ply->has_uvs());
+  EXPECT_EQ(ply->corner_uvs[0], glm::dvec2(0, 1));
+
+  auto stl = load_mesh(write("a.stl",
+                             "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\n"
+                             "endloop\nendfacet\nfacet normal 0 0 1\nouter loop\nvertex 1 0 0\nvertex 1 1 0\n"
+                             "vertex 0 1 0\nendloop\nendfacet\nendsolid t\n"));
+  ASSERT_TRUE(stl.ok()) << stl.error().message;
+  EXPECT_EQ(stl->positions.size(), 4u);  // shared corners merged, numbered by first appearance
+  EXPECT_EQ(stl->positions[2], glm::dvec3(0, 1, 0));
+  EXPECT_EQ(stl->triangles.size(), 2u);
+}
+
+// Three triangles on one edge: OpenMesh duplicates vertices to stay manifold; they map back.
+TEST(MeshIo, NonManifoldFileKeepsItsVertices) {
+  auto mesh = load_mesh(write("nm.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 -1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\nf 1 2 5\n"));
+  ASSERT_TRUE(mesh.ok()) << mesh.error().message;
+  EXPECT_EQ(mesh->positions.size(), 5u);
+  EXPECT_EQ(mesh->triangles, (std::vector<std::array<int, 3>>{{0, 1, 2}, {0, 1, 3}, {0, 1, 4}}));
+}
+
+TEST(MeshIo, MalformedFilesNameFileAndLine) {
+  auto bad_index = write("bad_index.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n");
+  EXPECT_EQ(error_of(bad_index), bad_index.string() + ":4: face refers to vertex 7 but only 3 vertices are defined so far");
+  auto bad_number = write("bad_number.obj", "v 0 0 0\nv 1 0 x\nv 0 1 0\nf 1 2 3\n");
+  EXPECT_EQ(error_of(bad_number), bad_number.string() + ":2: vertex coordinate 'x' is not a finite number");
+  EXPECT_NE(error_of(write("nan.obj", "v 0 0 nan\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")).find(":1: vertex coordinate"),
+            std::string::npos);
+  EXPECT_NE(error_of(write("empty.obj", "")).find("no vertices"), std::string::npos);
+  EXPECT_NE(error_of(write("nofaces.obj", "v 0 0 0\n")).find("no faces"), std::string::npos);
+  EXPECT_NE(error_of(write("bad.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 9\n")).find(":6: face 0 refers to vertex '9'"),
+            std::string::npos);
+  EXPECT_NE(error_of(write("short.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n")).find("vertex 2 of 3 missing"), std::string::npos);
+  EXPECT_NE(error_of(write("garbage.ply", "garbage")).find(":1: missing 'ply' magic line"), std::string::npos);
+  EXPECT_NE(error_of(write("truncated.ply",
+                           "ply\nformat binary_little_endian 1.0\nelement vertex 100\nproperty float x\n"
+                           "property float y\nproperty float z\nend_header\n\x01\x02"))
+                .find("truncated"),
+            std::string::npos);
+  EXPECT_NE(error_of(write("short.stl", "not an stl")).find("too short"), std::string::npos);
+  EXPECT_NE(error_of(write("a.fbx", "x")).find("unknown mesh format '.fbx'"), std::string::npos);
+  EXPECT_NE(error_of(test::temporary_dir() / "missing.obj").find("cannot open"), std::string::npos);
+}
+
+TEST(MeshIo, IctNeutralHeadKeepsItsVertices) {
+  FACEWARP_REQUIRE_DATA("ict/generic_neutral_mesh.obj");
+  auto mesh = load_mesh(test::data_dir() / "ict/generic_neutral_mesh.obj");
+  ASSERT_TRUE(mesh.ok()) << mesh.error().message;
+  EXPECT_EQ(mesh->positions.size(), 26719u);
+  EXPECT_EQ(mesh->polygon_count, 26384);
+  EXPECT_TRUE(mesh->has_uvs());
+  // The first vertex of the file, as written there.
+  EXPECT_NEAR(mesh->positions[0].y, -2.48251, 1e-5);
+}
+
+TEST(MeshIo, MediaPipeCanonicalFace) {
+  FACEWARP_REQUIRE_DATA("meshes/mediapipe/canonical_face_model.obj");
+  auto mesh = load_mesh(test::data_dir() / "meshes/mediapipe/canonical_face_model.obj");
+  ASSERT_TRUE(mesh.ok()) << mesh.error().message;
+  EXPECT_EQ(mesh->positions.size(), 468u);
+  EXPECT_EQ(mesh->triangles.size(), 898u);
+  EXPECT_NEAR(mesh->positions[0].z, 5.979507, 1e-5);
+}
+
+}  // namespace
+}  // namespace facewarp

@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages facewarp needs (only those missing), then configures and builds it
+# in build/. Run as root on a fresh machine; later runs only rebuild what changed.
+#   FACEWARP_WERROR=ON   treat compiler warnings as errors (CI does)
+#   FACEWARP_BUILD_TYPE  CMake build type (default RelWithDebInfo)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+packages=(
+  build-essential cmake ninja-build pkg-config   # compiler and build tools
+  libopenmesh-dev                                # mesh reading (OBJ, PLY, OFF, STL)
+  libcgal-dev libgmp-dev libmpfr-dev             # Delaunay triangulations
+  libeigen3-dev libglm-dev                       # linear algebra, small vectors
+  nlohmann-json3-dev libfmt-dev                  # scene files, formatting
+  libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev  # pictures
+  libgtest-dev libbenchmark-dev                  # tests and benchmarks
+)
+
+missing=()
+for package in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$package" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$package")
+  fi
+done
+if ((${#missing[@]})); then
+  echo "facewarp setup: installing ${missing[*]}"
+  if [[ $(id -u) -ne 0 ]]; then
+    echo "facewarp setup: run as root (or install these packages first)" >&2
+    exit 1
+  fi
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update -qq
+  apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE="${FACEWARP_BUILD_TYPE:-RelWithDebInfo}" \
+  -DFACEWARP_WERROR="${FACEWARP_WERROR:-OFF}" > build-configure.log 2>&1 || { cat build-configure.log; exit 1; }
+rm -f build-configure.log
+cmake --build build -j "$(nproc)"
