@@ -3,6 +3,7 @@ add_library(facewarp_app
   scene.cpp
   markers.cpp
   scene_topology.cpp
+  scene_surface.cpp
   topology_picture.cpp
   default_scene.cpp
   cli.cpp

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/default_scene.h"
+#include "app/scene_surface.h"
 #include "app/scene_topology.h"
 #include "app/topology_picture.h"
 #include "geometry/bvh.h"
@@ -26,6 +27,10 @@ commands:
       Place the scene's markers, fit the projection, build the control topology and report it.
       --out writes the control polyhedron (markers in scene order, then inserted points);
       --picture draws the 2-D domain; --report writes the figures as JSON.
+  surface SCENE [--obj surface.obj] [--subdivisions N] [--report FILE.json]
+      Build the control surface (cubic Bézier micro-patches over the control topology) and report its
+      G1 defect: the largest normal-angle jump sampled along the macro-edges and inside macro-patches.
+      --obj writes it tessellated (N subdivisions per micro-patch edge, default 6) with normals.
   make-default DIR
       Write the embedded default scene (procedural head, marker template, boundaries) into DIR.
   help
@@ -148,6 +153,74 @@ int topology_command(const std::vector<std::string>& words) {
   return ok;
 }
 
+std::string vertex_label(const SceneTopology& topology, int v) {
+  if (v < topology.topology.marker_count) return topology.markers.names[v];
+  const auto& s = topology.topology.steiner[v - topology.topology.marker_count];
+  return fmt::format("midpoint({}, {})", vertex_label(topology, s.a), vertex_label(topology, s.b));
+}
+
+int surface_command(const std::vector<std::string>& words) {
+  auto arguments = parse_arguments(words, {"obj", "subdivisions", "report"});
+  if (!arguments || arguments->positional.size() != 1) {
+    fmt::print(stderr, "usage: facewarp surface SCENE [--obj surface.obj] [--subdivisions N] [--report FILE.json]\n");
+    return usage_error;
+  }
+  int subdivisions = 6;
+  if (arguments->options.count("subdivisions")) {
+    try {
+      subdivisions = std::stoi(arguments->options["subdivisions"]);
+    } catch (const std::exception&) {
+      subdivisions = 0;
+    }
+    if (subdivisions < 1 || subdivisions > 64) {
+      fmt::print(stderr, "facewarp: --subdivisions takes a whole number from 1 to 64\n");
+      return usage_error;
+    }
+  }
+  auto loaded = load_scene_and_mesh(arguments->positional[0]);
+  if (!loaded) return failed;
+  TriangleBvh bvh(loaded->mesh);
+  auto topology = build_scene_topology(loaded->scene, loaded->mesh, bvh);
+  if (!topology) return report_error(topology.error());
+  for (const auto& warning : topology->warnings) fmt::print(stderr, "facewarp: warning: {}\n", warning);
+  auto built = build_scene_surface(loaded->scene, *topology);
+  if (!built) return report_error(built.error());
+  const G1Defect& defect = built->defect;
+  const ControlMesh& mesh = built->surface.mesh();
+  fmt::print("control surface: {} macro-triangles, {} micro-patches, {} edges\n", mesh.triangles.size(),
+             built->surface.micro_patches().size(), mesh.edges.size());
+  std::string worst = "none";
+  if (defect.worst_edge >= 0)
+    worst = fmt::format("{}–{}", vertex_label(*topology, mesh.edges[defect.worst_edge][0]),
+                        vertex_label(*topology, mesh.edges[defect.worst_edge][1]));
+  fmt::print("G1 defect: {:.4f}° max across macro-edges (edge {}), {:.2e}° max across split edges\n",
+             defect.max_macro_edge_degrees, worst, defect.max_split_edge_degrees);
+  if (arguments->options.count("obj")) {
+    if (auto saved = write_file_atomically(arguments->options["obj"], tessellation_obj_text(built->surface, subdivisions));
+        !saved)
+      return report_error(saved.error());
+    fmt::print("wrote {}\n", arguments->options["obj"]);
+  }
+  if (arguments->options.count("report")) {
+    nlohmann::json edges = nlohmann::json::array();
+    for (size_t e = 0; e < mesh.edges.size(); ++e)
+      edges.push_back({{"from", vertex_label(*topology, mesh.edges[e][0])},
+                       {"to", vertex_label(*topology, mesh.edges[e][1])},
+                       {"border", mesh.edge_triangles[e][1] < 0},
+                       {"g1_defect_degrees", defect.per_edge_degrees[e]}});
+    nlohmann::json report = {{"scene", arguments->positional[0]},
+                             {"macro_triangles", mesh.triangles.size()},
+                             {"micro_patches", built->surface.micro_patches().size()},
+                             {"g1_defect_macro_edges_degrees", defect.max_macro_edge_degrees},
+                             {"g1_defect_split_edges_degrees", defect.max_split_edge_degrees},
+                             {"edges", edges}};
+    if (auto saved = write_file_atomically(arguments->options["report"], report.dump(2) + "\n"); !saved)
+      return report_error(saved.error());
+    fmt::print("wrote {}\n", arguments->options["report"]);
+  }
+  return ok;
+}
+
 int make_default_command(const std::vector<std::string>& words) {
   if (words.size() != 1) {
     fmt::print(stderr, "usage: facewarp make-default DIR\n");
@@ -168,6 +241,7 @@ int run_cli(const std::vector<std::string>& arguments) {
   std::vector<std::string> rest(arguments.begin() + 1, arguments.end());
   try {
     if (arguments[0] == "topology") return topology_command(rest);
+    if (arguments[0] == "surface") return surface_command(rest);
     if (arguments[0] == "make-default") return make_default_command(rest);
   } catch (const std::exception& e) {
     fmt::print(stderr, "facewarp: internal error: {}\n", e.what());

@@ -5,6 +5,7 @@ add_library(facewarp_geometry
   bvh.cpp
   projection.cpp
   control_topology.cpp
+  control_surface.cpp
   procedural_head.cpp
 )
 target_include_directories(facewarp_geometry PUBLIC ${PROJECT_SOURCE_DIR})

@@ -12,6 +12,7 @@ add_executable(geometry_tests
   geometry/bvh_test.cpp
   geometry/projection_test.cpp
   geometry/control_topology_test.cpp
+  geometry/control_surface_test.cpp
   geometry/procedural_head_test.cpp
 )
 target_link_libraries(geometry_tests PRIVATE facewarp_geometry GTest::gtest_main)
