@@ -4,7 +4,12 @@ add_library(facewarp_app
   markers.cpp
   scene_topology.cpp
   scene_surface.cpp
+  scene_binding.cpp
+  scene_animation.cpp
+  scene_bake.cpp
+  pipeline.cpp
   topology_picture.cpp
+  mesh_picture.cpp
   default_scene.cpp
   cli.cpp
 )

@@ -8,10 +8,11 @@
 #include <nlohmann/json.hpp>
 
 #include "app/default_scene.h"
-#include "app/scene_surface.h"
-#include "app/scene_topology.h"
+#include "app/pipeline.h"
+#include "app/scene_animation.h"
+#include "app/scene_bake.h"
 #include "app/topology_picture.h"
-#include "geometry/bvh.h"
+#include "geometry/deformer.h"
 #include "geometry/file_io.h"
 #include "geometry/mesh_io.h"
 
@@ -31,6 +32,13 @@ commands:
       Build the control surface (cubic Bézier micro-patches over the control topology) and report its
       G1 defect: the largest normal-angle jump sampled along the macro-edges and inside macro-patches.
       --obj writes it tessellated (N subdivisions per micro-patch edge, default 6) with normals.
+  bind SCENE [--report report.json] [--colored FILE.ply] [--picture FILE.png]
+      Bind every vertex of the scene's region to the control surface and report how: counts per
+      status (bound, outside the coverage, singular, rigid), the singular and outside vertices, folds.
+      --colored writes the mesh with the status and |h| as vertex colours, --picture a front view of it.
+  bake SCENE --out DIR [--format obj|ply|pc2] [--frames A:B]
+      Play the scene's take through the deformer: DIR/frame_NNNN.obj (or .ply) per frame, with the
+      input mesh's vertex count and order, faces and UVs, or one PC2 point cache DIR/take.pc2.
   make-default DIR
       Write the embedded default scene (procedural head, marker template, boundaries) into DIR.
   help
@@ -69,29 +77,16 @@ int report_error(const Error& error) {
   return failed;
 }
 
-struct LoadedScene {
-  Scene scene;
-  Mesh mesh;
-};
-
-std::optional<LoadedScene> load_scene_and_mesh(const std::string& path) {
-  auto text = read_file(path);
-  if (!text) {
-    report_error(text.error());
+// Runs the pipeline, printing its warnings; reports the error and returns nullopt on failure.
+std::optional<ScenePipeline> pipeline_or_report(const std::string& scene, Stage last, const BindOptions& options = {}) {
+  if (last == Stage::binding) fmt::print(stderr, "facewarp: binding the mesh to the control surface...\n");
+  auto pipeline = run_pipeline(scene, last, options);
+  if (!pipeline) {
+    report_error(pipeline.error());
     return std::nullopt;
   }
-  for (const auto& warning : scene_warnings(*text, path)) fmt::print(stderr, "facewarp: warning: {}\n", warning);
-  auto scene = parse_scene(*text, path);
-  if (!scene) {
-    report_error(scene.error());
-    return std::nullopt;
-  }
-  auto mesh = load_mesh(scene->resolve(scene->mesh));
-  if (!mesh) {
-    report_error(Error{fmt::format("{}: mesh: {}", path, mesh.error().message)});
-    return std::nullopt;
-  }
-  return LoadedScene{std::move(*scene), std::move(*mesh)};
+  for (const auto& warning : pipeline->warnings) fmt::print(stderr, "facewarp: warning: {}\n", warning);
+  return std::move(*pipeline);
 }
 
 int topology_command(const std::vector<std::string>& words) {
@@ -101,12 +96,9 @@ int topology_command(const std::vector<std::string>& words) {
                        "[--report FILE.json]\n");
     return usage_error;
   }
-  auto loaded = load_scene_and_mesh(arguments->positional[0]);
+  auto loaded = pipeline_or_report(arguments->positional[0], Stage::topology);
   if (!loaded) return failed;
-  TriangleBvh bvh(loaded->mesh);
-  auto built = build_scene_topology(loaded->scene, loaded->mesh, bvh);
-  if (!built) return report_error(built.error());
-  const SceneTopology& result = *built;
+  const SceneTopology& result = loaded->topology;
   const ControlTopology& topology = result.topology;
 
   fmt::print("mesh: {} ({} vertices, {} triangles)\n", loaded->scene.mesh, loaded->mesh.positions.size(),
@@ -116,8 +108,6 @@ int topology_command(const std::vector<std::string>& words) {
              to_string(loaded->scene.topology_mode), loaded->scene.mirror ? " (mirrored)" : "", topology.marker_count,
              topology.steiner.size(), topology.triangles.size(), topology.boundary_loop_count(),
              topology.euler_characteristic());
-  for (const auto& warning : result.warnings) fmt::print(stderr, "facewarp: warning: {}\n", warning);
-
   if (arguments->options.count("out")) {
     if (auto saved = write_file_atomically(arguments->options["out"], control_obj_text(result)); !saved)
       return report_error(saved.error());
@@ -177,14 +167,10 @@ int surface_command(const std::vector<std::string>& words) {
       return usage_error;
     }
   }
-  auto loaded = load_scene_and_mesh(arguments->positional[0]);
+  auto loaded = pipeline_or_report(arguments->positional[0], Stage::surface);
   if (!loaded) return failed;
-  TriangleBvh bvh(loaded->mesh);
-  auto topology = build_scene_topology(loaded->scene, loaded->mesh, bvh);
-  if (!topology) return report_error(topology.error());
-  for (const auto& warning : topology->warnings) fmt::print(stderr, "facewarp: warning: {}\n", warning);
-  auto built = build_scene_surface(loaded->scene, *topology);
-  if (!built) return report_error(built.error());
+  const SceneTopology* topology = &loaded->topology;
+  const SceneSurface* built = &*loaded->surface;
   const G1Defect& defect = built->defect;
   const ControlMesh& mesh = built->surface.mesh();
   fmt::print("control surface: {} macro-triangles, {} micro-patches, {} edges\n", mesh.triangles.size(),
@@ -221,6 +207,84 @@ int surface_command(const std::vector<std::string>& words) {
   return ok;
 }
 
+int bind_command(const std::vector<std::string>& words) {
+  auto arguments = parse_arguments(words, {"report", "colored", "picture"});
+  if (!arguments || arguments->positional.size() != 1) {
+    fmt::print(stderr, "usage: facewarp bind SCENE [--report report.json] [--colored FILE.ply] [--picture FILE.png]\n");
+    return usage_error;
+  }
+  auto loaded = pipeline_or_report(arguments->positional[0], Stage::binding);
+  if (!loaded) return failed;
+  const SceneTopology* topology = &loaded->topology;
+  const SceneBinding* bound = &*loaded->binding;
+  const auto& counts = bound->binding.counts;
+  fmt::print("bound {} vertices in {:.3f} s: {} bound, {} outside the coverage, {} singular, {} rigid; {} folded triangles\n",
+             loaded->mesh.positions.size(), bound->seconds, counts[0], counts[1], counts[2], counts[3],
+             bound->binding.folded_triangles.size());
+  if (arguments->options.count("report")) {
+    if (auto saved = write_file_atomically(arguments->options["report"], binding_report_json(*bound, loaded->mesh)); !saved)
+      return report_error(saved.error());
+    fmt::print("wrote {}\n", arguments->options["report"]);
+  }
+  if (arguments->options.count("colored")) {
+    if (auto saved = write_file_atomically(arguments->options["colored"], binding_colored_ply(bound->binding, loaded->mesh));
+        !saved)
+      return report_error(saved.error());
+    fmt::print("wrote {}\n", arguments->options["colored"]);
+  }
+  if (arguments->options.count("picture")) {
+    if (auto saved = save_binding_picture(arguments->options["picture"], bound->binding, loaded->mesh, *topology); !saved)
+      return report_error(saved.error());
+    fmt::print("wrote {}\n", arguments->options["picture"]);
+  }
+  return ok;
+}
+
+int bake_command(const std::vector<std::string>& words) {
+  auto arguments = parse_arguments(words, {"out", "format", "frames"});
+  const char* usage = "usage: facewarp bake SCENE --out DIR [--format obj|ply|pc2] [--frames A:B]\n";
+  if (!arguments || arguments->positional.size() != 1 || !arguments->options.count("out")) {
+    fmt::print(stderr, "{}", usage);
+    return usage_error;
+  }
+  std::string format_name = arguments->options.count("format") ? arguments->options["format"] : "obj";
+  static const std::map<std::string, BakeFormat> formats = {
+      {"obj", BakeFormat::obj}, {"ply", BakeFormat::ply}, {"pc2", BakeFormat::pc2}};
+  if (!formats.count(format_name)) {
+    fmt::print(stderr, "facewarp: unknown format '{}'\n{}", format_name, usage);
+    return usage_error;
+  }
+  auto loaded = pipeline_or_report(arguments->positional[0], Stage::binding);
+  if (!loaded) return failed;
+  auto animation = load_scene_animation(loaded->scene);
+  if (!animation) return report_error(animation.error());
+  for (const auto& line : describe_gaps(*animation, loaded->scene)) fmt::print(stderr, "facewarp: filled gap: {}\n", line);
+  if (!animation->unused.empty())
+    fmt::print(stderr, "facewarp: warning: take markers not in the scene, ignored: {}\n", fmt::join(animation->unused, ", "));
+  BakeRange range;
+  if (arguments->options.count("frames")) {
+    auto parsed = parse_frame_range(arguments->options["frames"], *animation);
+    if (!parsed) return report_error(parsed.error());
+    range = *parsed;
+  }
+  Deformer deformer(loaded->surface->surface, loaded->binding->binding, loaded->mesh, loaded->surface->offsets);
+  FrameDeform deform = [&](std::span<const glm::dvec3> markers) -> const std::vector<glm::dvec3>& {
+    deformer.deform(markers);
+    return deformer.positions();
+  };
+  int reported = -1;
+  auto progress = [&](int done, int total) {
+    int percent = 100 * done / total;
+    if (percent / 10 == reported / 10 && done != total) return;
+    reported = percent;
+    fmt::print(stderr, "facewarp: baking frame {}/{} ({}%)\n", done, total, percent);
+  };
+  auto baked = bake(loaded->mesh, *animation, deform, arguments->options["out"], formats.at(format_name), range, progress);
+  if (!baked) return report_error(baked.error());
+  fmt::print("baked {} frames of {} vertices into {}\n", *baked, loaded->mesh.positions.size(), arguments->options["out"]);
+  return ok;
+}
+
 int make_default_command(const std::vector<std::string>& words) {
   if (words.size() != 1) {
     fmt::print(stderr, "usage: facewarp make-default DIR\n");
@@ -242,6 +306,8 @@ int run_cli(const std::vector<std::string>& arguments) {
   try {
     if (arguments[0] == "topology") return topology_command(rest);
     if (arguments[0] == "surface") return surface_command(rest);
+    if (arguments[0] == "bind") return bind_command(rest);
+    if (arguments[0] == "bake") return bake_command(rest);
     if (arguments[0] == "make-default") return make_default_command(rest);
   } catch (const std::exception& e) {
     fmt::print(stderr, "facewarp: internal error: {}\n", e.what());

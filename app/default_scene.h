@@ -6,12 +6,17 @@
 
 #include "app/scene.h"
 #include "geometry/procedural_head.h"
+#include "geometry/trc.h"
 
 namespace facewarp {
 
 Scene default_scene(const ProceduralHead& head, bool mirrored = false);
 
-// Writes default_head.obj, default.json and default_mirrored.json into `folder`.
+// A synthetic performance of the template's markers, 30 frames per second, in cm: jaw open, smile,
+// brow raise and a blink one after the other, with a slow head turn throughout.
+MarkerTake default_performance(const ProceduralHead& head);
+
+// Writes default_head.obj, default_take.trc, default.json and default_mirrored.json into `folder`.
 Expected<bool> write_default_scenes(const std::filesystem::path& folder);
 
 }  // namespace facewarp

@@ -16,6 +16,8 @@ namespace facewarp {
 
 using nlohmann::json;
 
+const char* to_string(DeformerChoice choice) { return choice == DeformerChoice::bids ? "bids" : "rbf"; }
+
 const char* to_string(ProjectionChoice choice) {
   switch (choice) {
     case ProjectionChoice::automatic: return "auto";
@@ -41,7 +43,7 @@ int Scene::marker_index(std::string_view name) const {
 namespace {
 
 const std::set<std::string> known_keys = {"format", "version", "units",      "mesh",    "markers",
-                                          "boundaries", "mirror", "projection", "topology", "edge_offsets", "region"};
+                                          "boundaries", "mirror", "projection", "topology", "edge_offsets", "region", "animation", "deformer"};
 
 // Reads typed values out of the parsed document, naming file, line and JSON path on failure.
 class Reader {
@@ -109,6 +111,8 @@ const std::map<std::string, ProjectionChoice> projection_choices = {
     {"ellipsoidal", ProjectionChoice::ellipsoidal}, {"planar", ProjectionChoice::planar}};
 const std::map<std::string, TopologyMode> topology_modes = {{"conforming", TopologyMode::conforming},
                                                             {"constrained", TopologyMode::constrained}};
+const std::map<std::string, DeformerChoice> deformer_choices = {{"bids", DeformerChoice::bids},
+                                                               {"rbf", DeformerChoice::rbf}};
 const std::set<std::string> unit_names = {"mm", "cm", "m", "in"};
 
 json parse_json(std::string_view text, const std::filesystem::path& path) {
@@ -137,7 +141,8 @@ json parse_json(std::string_view text, const std::filesystem::path& path) {
 std::string compact_rows(const json& document) {
   static const std::vector<std::string> order = {"format",  "version",    "units",       "mesh",
                                                  "projection", "topology", "mirror",    "markers",
-                                                 "boundaries", "edge_offsets", "region"};
+                                                 "boundaries", "edge_offsets", "region",      "deformer",
+                                                 "animation"};
   std::vector<std::string> keys;
   for (const auto& key : order)
     if (document.contains(key)) keys.push_back(key);
@@ -318,6 +323,14 @@ Scene parse_or_throw(std::string_view text, const std::filesystem::path& path) {
     scene.region.push_back({static_cast<int>(range[0]), static_cast<int>(range[1])});
   }
 
+  if (const json& animation = reader.member(document, "", "animation", type::object, false); !animation.is_null()) {
+    scene.animation_trc = reader.member(animation, "/animation", "trc", type::string, true).get<std::string>();
+    for (const auto& [key, value] : animation.items())
+      if (key != "trc") reader.fail("/animation/" + key, fmt::format("animation: unknown key '{}'", key));
+  }
+  if (const json& deformer = reader.member(document, "", "deformer", type::string, false); !deformer.is_null())
+    scene.deformer = reader.choice(deformer, "/deformer", deformer_choices);
+
   json extra = json::object();
   for (const auto& [key, value] : document.items())
     if (!known_keys.count(key)) extra[key] = value;
@@ -381,6 +394,8 @@ std::string scene_json(const Scene& scene) {
   document["mirror"] = {{"enabled", scene.mirror}, {"pairs", pairs}};
   document["projection"] = {{"type", to_string(scene.projection)}};
   document["topology"] = {{"mode", to_string(scene.topology_mode)}};
+  document["deformer"] = to_string(scene.deformer);
+  if (!scene.animation_trc.empty()) document["animation"] = {{"trc", scene.animation_trc}};
   if (!scene.region.empty()) {
     json ranges = json::array();
     for (const auto& range : scene.region) ranges.push_back({range[0], range[1]});

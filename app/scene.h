@@ -38,6 +38,9 @@ struct EdgeOffsetSpec {
   double along = 0.0, across = 0.0;
 };
 
+enum class DeformerChoice { bids, rbf };
+const char* to_string(DeformerChoice choice);
+
 struct Scene {
   static constexpr int format_version = 1;
 
@@ -53,6 +56,8 @@ struct Scene {
   std::vector<EdgeOffsetSpec> edge_offsets;
   // Vertex ranges [first, last] (inclusive) to bind; empty = every vertex. Others move rigidly.
   std::vector<std::array<int, 2>> region;
+  std::string animation_trc;  // a TRC take whose marker names match the scene's; empty = none
+  DeformerChoice deformer = DeformerChoice::bids;
   std::string extra_json = "{}";  // unknown top-level keys, as a JSON object
 
   std::filesystem::path resolve(const std::string& relative) const;

@@ -6,10 +6,15 @@ add_library(facewarp_geometry
   projection.cpp
   control_topology.cpp
   control_surface.cpp
+  binding.cpp
+  deformer.cpp
+  rigid_transform.cpp
+  trc.cpp
+  parallel.cpp
   procedural_head.cpp
 )
 target_include_directories(facewarp_geometry PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(facewarp_geometry
-  PUBLIC glm::glm fmt::fmt
+  PUBLIC glm::glm fmt::fmt Threads::Threads
   PRIVATE OpenMeshCore CGAL::CGAL Eigen3::Eigen)
 facewarp_warnings(facewarp_geometry)

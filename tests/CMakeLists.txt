@@ -14,6 +14,7 @@ add_executable(geometry_tests
   geometry/control_topology_test.cpp
   geometry/control_surface_test.cpp
   geometry/procedural_head_test.cpp
+  geometry/trc_test.cpp
 )
 target_link_libraries(geometry_tests PRIVATE facewarp_geometry GTest::gtest_main)
 target_compile_definitions(geometry_tests PRIVATE ${FACEWARP_TEST_DEFINITIONS})
@@ -26,6 +27,8 @@ add_executable(app_tests
   app/scene_topology_test.cpp
   app/cli_test.cpp
   app/real_data_test.cpp
+  app/deformation_test.cpp
+  app/bake_test.cpp
 )
 target_link_libraries(app_tests PRIVATE facewarp_app GTest::gtest_main)
 target_compile_definitions(app_tests PRIVATE ${FACEWARP_TEST_DEFINITIONS})

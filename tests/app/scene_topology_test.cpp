@@ -19,7 +19,7 @@ const std::filesystem::path default_scene_path() { return test::source_dir() / "
 TEST(DefaultScene, CommittedFilesAreWhatTheGeneratorWrites) {
   auto dir = test::temporary_dir();
   ASSERT_TRUE(write_default_scenes(dir).ok());
-  for (const char* name : {"default.json", "default_mirrored.json", "default_head.obj"})
+  for (const char* name : {"default.json", "default_mirrored.json", "default_head.obj", "default_take.trc"})
     EXPECT_TRUE(*read_file(dir / name) == *read_file(test::source_dir() / "scenes" / name))
         << name << " differs from the generator's output; run: facewarp make-default scenes";
 }

@@ -1,0 +1,105 @@
+#include "app/scene_bake.h"
+
+#include <cstring>
+
+#include <fmt/format.h>
+
+#include "geometry/file_io.h"
+#include "geometry/mesh_io.h"
+
+namespace facewarp {
+
+Expected<BakeRange> parse_frame_range(const std::string& text, const SceneAnimation& animation) {
+  auto colon = text.find(':');
+  if (colon == std::string::npos) return Error{fmt::format("frame range '{}' is not of the form A:B", text)};
+  int first_number = animation.take.first_frame;
+  int last_number = first_number + animation.frame_count() - 1;
+  auto number = [&](const std::string& part, int fallback) -> Expected<int> {
+    if (part.empty()) return fallback;
+    try {
+      size_t used = 0;
+      int value = std::stoi(part, &used);
+      if (used == part.size()) return value;
+    } catch (const std::exception&) {
+    }
+    return Error{fmt::format("frame range '{}': '{}' is not a frame number", text, part)};
+  };
+  auto a = number(text.substr(0, colon), first_number);
+  if (!a) return a.error();
+  auto b = number(text.substr(colon + 1), last_number);
+  if (!b) return b.error();
+  if (*a < first_number || *b > last_number || *a > *b)
+    return Error{fmt::format("frame range {}:{} is outside the take's frames {}:{}", *a, *b, first_number, last_number)};
+  return BakeRange{*a - first_number, *b - first_number};
+}
+
+namespace {
+
+std::string ply_text(const Mesh& mesh, const std::vector<glm::dvec3>& positions) {
+  std::string text = fmt::format(
+      "ply\nformat ascii 1.0\ncomment facewarp bake\nelement vertex {}\nproperty float x\nproperty float y\n"
+      "property float z\nelement face {}\nproperty list uchar int vertex_indices\nend_header\n",
+      positions.size(), mesh.triangles.size());
+  for (const auto& p : positions) text += fmt::format("{:.7g} {:.7g} {:.7g}\n", p.x, p.y, p.z);
+  for (const auto& t : mesh.triangles) text += fmt::format("3 {} {} {}\n", t[0], t[1], t[2]);
+  return text;
+}
+
+template <class T>
+void append(std::string& bytes, T value) {
+  char raw[sizeof(T)];
+  std::memcpy(raw, &value, sizeof(T));
+  bytes.append(raw, sizeof(T));
+}
+
+}  // namespace
+
+Expected<int> bake(const Mesh& mesh, const SceneAnimation& animation, const FrameDeform& deform,
+                   const std::filesystem::path& folder, BakeFormat format, BakeRange range,
+                   const std::function<void(int, int)>& progress) {
+  int last = range.last < 0 ? animation.frame_count() - 1 : range.last;
+  int total = last - range.first + 1;
+  std::error_code error;
+  std::filesystem::create_directories(folder, error);
+  if (error) return Error{fmt::format("{}: cannot create the folder: {}", folder.string(), error.message())};
+  std::string cache;
+  if (format == BakeFormat::pc2) {
+    // PC2: "POINTCACHE2\0", version, points, start frame, sample rate (frames between samples), samples.
+    cache.append("POINTCACHE2", 11);
+    cache.push_back('\0');
+    append<int32_t>(cache, 1);
+    append<int32_t>(cache, static_cast<int32_t>(mesh.positions.size()));
+    append<float>(cache, static_cast<float>(animation.take.first_frame + range.first));
+    append<float>(cache, 1.0f);
+    append<int32_t>(cache, total);
+    cache.reserve(cache.size() + static_cast<size_t>(total) * mesh.positions.size() * 12);
+  }
+  Mesh frame_mesh = mesh;
+  for (int f = range.first; f <= last; ++f) {
+    const auto& positions = deform(animation.take.frames[f]);
+    int number = animation.take.first_frame + f;
+    if (format == BakeFormat::pc2) {
+      for (const auto& p : positions) {
+        append<float>(cache, static_cast<float>(p.x));
+        append<float>(cache, static_cast<float>(p.y));
+        append<float>(cache, static_cast<float>(p.z));
+      }
+    } else {
+      std::filesystem::path file = folder / fmt::format("frame_{:04d}.{}", number, format == BakeFormat::obj ? "obj" : "ply");
+      Expected<bool> saved = true;
+      if (format == BakeFormat::obj) {
+        frame_mesh.positions = positions;
+        saved = write_file_atomically(file, obj_text(frame_mesh));
+      } else {
+        saved = write_file_atomically(file, ply_text(mesh, positions));
+      }
+      if (!saved) return saved.error();
+    }
+    if (progress) progress(f - range.first + 1, total);
+  }
+  if (format == BakeFormat::pc2)
+    if (auto saved = write_file_atomically(folder / "take.pc2", cache); !saved) return saved.error();
+  return total;
+}
+
+}  // namespace facewarp

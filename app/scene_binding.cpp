@@ -1,0 +1,145 @@
+#include "app/scene_binding.h"
+
+#include <algorithm>
+#include <chrono>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "app/mesh_picture.h"
+
+namespace facewarp {
+
+BindInput scene_bind_input(const Scene& scene, const Mesh& mesh, const SceneTopology& topology) {
+  BindInput input;
+  input.marker_points = topology.markers.points;
+  input.on_opening.assign(topology.topology.vertex_count(), false);
+  for (size_t k = 0; k < scene.boundaries.size(); ++k)
+    if (is_opening(scene.boundaries[k].kind))
+      for (int v : topology.topology.boundary_vertices[k]) input.on_opening[v] = true;
+  if (!scene.region.empty()) {
+    input.region.assign(mesh.positions.size(), false);
+    for (const auto& [first, last] : scene.region)
+      for (int v = first; v <= last && v < static_cast<int>(mesh.positions.size()); ++v) input.region[v] = true;
+  }
+  // Each opening's chord between its leftmost and rightmost marker in the domain (mouth corners,
+  // eye corners) keeps the region growing from crossing between the lips or lids where the mesh
+  // joins them.
+  for (const auto& boundary : scene.boundaries) {
+    if (!is_opening(boundary.kind)) continue;
+    glm::dvec2 left(0.0), right(0.0);
+    bool first = true;
+    for (const auto& name : boundary.markers) {
+      glm::dvec2 p = topology.topology.domain_points[scene.marker_index(name)];
+      if (first || p.x < left.x) left = p;
+      if (first || p.x > right.x) right = p;
+      first = false;
+    }
+    input.barriers.push_back({left, right});
+  }
+  if (!input.barriers.empty()) {
+    input.domain_positions.reserve(mesh.positions.size());
+    for (const auto& p : mesh.positions) input.domain_positions.push_back(topology.projection.project(p));
+  }
+  return input;
+}
+
+Expected<SceneBinding> build_scene_binding(const Scene& scene, const Mesh& mesh, const SceneTopology& topology,
+                                           const SceneSurface& surface, const BindOptions& options) {
+  for (const auto& [first, last] : scene.region)
+    if (last >= static_cast<int>(mesh.positions.size()))
+      return Error{fmt::format("{}: region [{}, {}] goes beyond the mesh's {} vertices", scene.path.string(), first,
+                               last, mesh.positions.size())};
+  BindInput input = scene_bind_input(scene, mesh, topology);
+  auto start = std::chrono::steady_clock::now();
+  SceneBinding result{bind(mesh, surface.surface, input, options), 0.0};
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+std::string binding_report_json(const SceneBinding& scene_binding, const Mesh& mesh) {
+  const Binding& binding = scene_binding.binding;
+  nlohmann::json singular = nlohmann::json::array(), outside = nlohmann::json::array();
+  double max_height = 0.0, sum_height = 0.0;
+  int heights = 0;
+  for (size_t v = 0; v < binding.vertices.size(); ++v) {
+    const auto& b = binding.vertices[v];
+    if (b.status == BindStatus::singular) singular.push_back(v);
+    if (b.status == BindStatus::outside) outside.push_back(v);
+    if (b.status == BindStatus::bound || b.status == BindStatus::singular) {
+      max_height = std::max(max_height, std::abs(b.offset.z));
+      sum_height += std::abs(b.offset.z);
+      ++heights;
+    }
+  }
+  nlohmann::json report = {
+      {"vertices", mesh.positions.size()},
+      {"bind_seconds", scene_binding.seconds},
+      {"counts",
+       {{"bound", binding.counts[0]}, {"outside", binding.counts[1]}, {"singular", binding.counts[2]}, {"rigid", binding.counts[3]}}},
+      {"height", {{"max", max_height}, {"mean", heights ? sum_height / heights : 0.0}}},
+      {"singular_vertices", singular},
+      {"outside_vertices", outside},
+      {"folded_triangles", binding.folded_triangles}};
+  return report.dump(2) + "\n";
+}
+
+namespace {
+
+double largest_height(const Binding& binding) {
+  double max_height = 1e-12;
+  for (const auto& b : binding.vertices)
+    if (b.status == BindStatus::bound) max_height = std::max(max_height, std::abs(b.offset.z));
+  return max_height;
+}
+
+std::array<int, 3> status_colour(const VertexBinding& b, double max_height) {
+  switch (b.status) {
+    case BindStatus::outside: return {230, 40, 230};
+    case BindStatus::singular: return {240, 20, 20};
+    case BindStatus::rigid: return {150, 150, 150};
+    case BindStatus::bound: break;
+  }
+  double t = std::sqrt(std::abs(b.offset.z) / max_height);
+  return {static_cast<int>(20 + 230 * t), static_cast<int>(30 + 200 * t), static_cast<int>(140 * (1 - t))};
+}
+
+}  // namespace
+
+Expected<bool> save_binding_picture(const std::filesystem::path& path, const Binding& binding, const Mesh& mesh,
+                                    const SceneTopology& topology) {
+  double max_height = largest_height(binding);
+  std::vector<std::array<int, 3>> colours;
+  for (const auto& b : binding.vertices) colours.push_back(status_colour(b, max_height));
+  MeshView view{topology.projection.right, topology.projection.up, topology.projection.forward, 1024,
+                fmt::format("binding: {} bound, {} outside, {} singular, {} rigid", binding.counts[0], binding.counts[1],
+                            binding.counts[2], binding.counts[3]),
+                {{"bound, |h| = 0", status_colour({.offset = {0, 0, 0}, .status = BindStatus::bound}, 1.0)},
+                 {fmt::format("bound, |h| = {:.3g}", max_height),
+                  status_colour({.offset = {0, 0, max_height}, .status = BindStatus::bound}, max_height)},
+                 {"outside the coverage", status_colour({.status = BindStatus::outside}, 1.0)},
+                 {"singular", status_colour({.status = BindStatus::singular}, 1.0)},
+                 {"rigid", status_colour({.status = BindStatus::rigid}, 1.0)}}};
+  return save_mesh_picture(path, mesh, colours, view);
+}
+
+std::string binding_colored_ply(const Binding& binding, const Mesh& mesh) {
+  double max_height = largest_height(binding);
+  std::string text = fmt::format(
+      "ply\nformat ascii 1.0\ncomment facewarp binding: colour = status, |h| for bound vertices\n"
+      "element vertex {}\nproperty float x\nproperty float y\nproperty float z\nproperty uchar red\n"
+      "property uchar green\nproperty uchar blue\nproperty float height\nproperty float status\n"
+      "element face {}\nproperty list uchar int vertex_indices\nend_header\n",
+      mesh.positions.size(), mesh.triangles.size());
+  for (size_t v = 0; v < mesh.positions.size(); ++v) {
+    const auto& b = binding.vertices[v];
+    auto [r, g, bl] = status_colour(b, max_height);
+    const auto& p = mesh.positions[v];
+    text += fmt::format("{:.7g} {:.7g} {:.7g} {} {} {} {:.6g} {}\n", p.x, p.y, p.z, r, g, bl, b.offset.z,
+                        static_cast<int>(b.status));
+  }
+  for (const auto& t : mesh.triangles) text += fmt::format("3 {} {} {}\n", t[0], t[1], t[2]);
+  return text;
+}
+
+}  // namespace facewarp

@@ -1,0 +1,31 @@
+// The binding stage of a scene: every vertex of the scene's region bound to the control surface, with
+// the openings' chords as barriers for the candidate search, and the result as a report and a
+// coloured mesh.
+#pragma once
+
+#include <string>
+
+#include "app/scene_surface.h"
+#include "geometry/binding.h"
+
+namespace facewarp {
+
+struct SceneBinding {
+  Binding binding;
+  double seconds = 0.0;  // wall time of bind()
+};
+
+BindInput scene_bind_input(const Scene& scene, const Mesh& mesh, const SceneTopology& topology);
+Expected<SceneBinding> build_scene_binding(const Scene& scene, const Mesh& mesh, const SceneTopology& topology,
+                                           const SceneSurface& surface, const BindOptions& options = {});
+
+// JSON: counts per status, the singular, outside and folded elements, |h| statistics.
+std::string binding_report_json(const SceneBinding& binding, const Mesh& mesh);
+// PLY with vertex colours: bound vertices by |h| (dark blue 0 → yellow at the largest), outside
+// magenta, singular red, rigid grey; and the float properties `height` and `status`.
+std::string binding_colored_ply(const Binding& binding, const Mesh& mesh);
+// The same colours, seen from the front of the face (the projection's forward direction).
+Expected<bool> save_binding_picture(const std::filesystem::path& path, const Binding& binding, const Mesh& mesh,
+                                    const SceneTopology& topology);
+
+}  // namespace facewarp

@@ -1,0 +1,46 @@
+#include "geometry/deformer.h"
+
+#include <glm/geometric.hpp>
+
+#include "geometry/rigid_transform.h"
+
+namespace facewarp {
+
+Deformer::Deformer(const ControlSurface& surface, Binding binding, const Mesh& rest, EdgeOffsets offsets, int threads)
+    : surface_(surface),
+      binding_(std::move(binding)),
+      offsets_(std::move(offsets)),
+      rest_positions_(rest.positions),
+      rest_normals_(vertex_normals(rest)),
+      positions_(rest.positions),
+      normals_(rest_normals_),
+      parallel_(threads) {}
+
+void Deformer::deform(std::span<const glm::dvec3> markers) {
+  surface_.update(markers, offsets_);
+  const RigidTransform rigid = best_rigid_transform(binding_.rest_markers, markers);
+  const auto& patches = surface_.micro_patches();
+  parallel_.run(positions_.size(), [this, &patches, &rigid](size_t begin, size_t end) {
+    for (size_t i = begin; i < end; ++i) {
+      const VertexBinding& b = binding_.vertices[i];
+      glm::dvec3 rigid_position = rigid.apply(rest_positions_[i]);
+      glm::dvec3 rigid_normal = rigid.rotation * rest_normals_[i];
+      if (b.status == BindStatus::rigid) {
+        positions_[i] = rigid_position;
+        normals_[i] = rigid_normal;
+        continue;
+      }
+      FootFrame f = foot_frame(patches[b.patch], b.u, b.v);
+      glm::dvec3 p = f.position + b.offset.x * f.tangent + b.offset.y * f.bitangent + b.offset.z * f.normal;
+      glm::dvec3 n = b.normal.x * f.tangent + b.normal.y * f.bitangent + b.normal.z * f.normal;
+      if (b.weight < 1.0) {
+        p = rigid_position + b.weight * (p - rigid_position);
+        n = glm::normalize(rigid_normal + b.weight * (n - rigid_normal));
+      }
+      positions_[i] = p;
+      normals_[i] = n;
+    }
+  });
+}
+
+}  // namespace facewarp

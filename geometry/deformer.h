@@ -1,0 +1,39 @@
+// The BIDS deformer (Sect. 2.5): keeps a binding and, per frame, rebuilds the control surface S' from
+// the marker positions and places every vertex at q' = s'(u, v) + T' a + B' b + h N' (a = b = 0 for
+// bound vertices), with its normal turned by the same frame. Vertices outside the coverage blend
+// towards, and rigid vertices follow, the markers' best rigid motion. Multithreaded; a frame does not
+// allocate.
+#pragma once
+
+#include <span>
+#include <vector>
+
+#include "geometry/binding.h"
+#include "geometry/control_surface.h"
+#include "geometry/parallel.h"
+
+namespace facewarp {
+
+class Deformer {
+ public:
+  // `surface` is copied and updated per frame; `rest` gives the rigid vertices' positions and normals.
+  Deformer(const ControlSurface& surface, Binding binding, const Mesh& rest, EdgeOffsets offsets = {}, int threads = 0);
+
+  // One position per marker, scene units.
+  void deform(std::span<const glm::dvec3> markers);
+
+  const std::vector<glm::dvec3>& positions() const { return positions_; }
+  const std::vector<glm::dvec3>& normals() const { return normals_; }
+  const ControlSurface& surface() const { return surface_; }
+  const Binding& binding() const { return binding_; }
+  int threads() const { return parallel_.threads(); }
+
+ private:
+  ControlSurface surface_;
+  Binding binding_;
+  EdgeOffsets offsets_;
+  std::vector<glm::dvec3> rest_positions_, rest_normals_, positions_, normals_;
+  ParallelFor parallel_;
+};
+
+}  // namespace facewarp

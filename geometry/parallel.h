@@ -1,0 +1,38 @@
+// A small persistent thread pool for data-parallel loops over index ranges: the workers are created
+// once, so a per-frame loop neither allocates nor starts threads.
+#pragma once
+
+#include <condition_variable>
+#include <functional>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+namespace facewarp {
+
+class ParallelFor {
+ public:
+  explicit ParallelFor(int threads = 0);  // 0: one per hardware thread
+  ~ParallelFor();
+  ParallelFor(const ParallelFor&) = delete;
+  ParallelFor& operator=(const ParallelFor&) = delete;
+
+  int threads() const { return static_cast<int>(workers_.size()) + 1; }
+  // Calls body(begin, end) on contiguous chunks of [0, count), one per thread (the caller's included),
+  // and returns when all are done. `body` must not throw.
+  void run(size_t count, const std::function<void(size_t, size_t)>& body);
+
+ private:
+  void work(int index);
+
+  std::vector<std::thread> workers_;
+  std::mutex mutex_;
+  std::condition_variable start_, done_;
+  const std::function<void(size_t, size_t)>* body_ = nullptr;
+  size_t count_ = 0;
+  long generation_ = 0;
+  int pending_ = 0;
+  bool stopping_ = false;
+};
+
+}  // namespace facewarp

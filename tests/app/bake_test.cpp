@@ -1,0 +1,116 @@
+// Baking the default scene's take, and the take's problems: names that do not match, missing samples.
+#include <cmath>
+#include <cstring>
+#include <fstream>
+
+#include <glm/geometric.hpp>
+
+#include <gtest/gtest.h>
+
+#include "app/scene_animation.h"
+#include "app/scene_bake.h"
+#include "geometry/file_io.h"
+#include "geometry/mesh_io.h"
+#include "test_support.h"
+
+namespace facewarp {
+namespace {
+
+Scene default_scene_copy(const std::filesystem::path& dir) {
+  auto scene = load_scene(test::source_dir() / "scenes/default.json");
+  EXPECT_TRUE(scene.ok());
+  Scene copy = *scene;
+  copy.path = dir / "scene.json";
+  copy.mesh = (test::source_dir() / "scenes/default_head.obj").string();
+  return copy;
+}
+
+TEST(Animation, DefaultTakeMatchesTheScene) {
+  auto scene = load_scene(test::source_dir() / "scenes/default.json");
+  ASSERT_TRUE(scene.ok());
+  auto animation = load_scene_animation(*scene);
+  ASSERT_TRUE(animation.ok()) << animation.error().message;
+  EXPECT_EQ(animation->frame_count(), 144);
+  EXPECT_EQ(animation->take.rate, 30.0);
+  EXPECT_TRUE(animation->filled.empty());
+  EXPECT_TRUE(animation->unused.empty());
+}
+
+TEST(Animation, MissingNamesAreListedAndGapsFilled) {
+  auto dir = test::temporary_dir();
+  Scene scene = default_scene_copy(dir);
+  auto take = load_trc(test::source_dir() / "scenes/default_take.trc");
+  ASSERT_TRUE(take.ok());
+  MarkerTake renamed = *take;
+  renamed.names[0] = "forehead_top_typo";
+  renamed.names[3] = "nose_bridge_typo";
+  ASSERT_TRUE(save_trc(dir / "renamed.trc", renamed).ok());
+  scene.animation_trc = "renamed.trc";
+  auto animation = load_scene_animation(scene);
+  ASSERT_FALSE(animation.ok());
+  EXPECT_NE(animation.error().message.find("2 scene marker(s) have no trajectory in the take: forehead_top, nose_bridge"),
+            std::string::npos)
+      << animation.error().message;
+
+  // A frame of NaNs and a millimetre take: the frame is interpolated and reported, units converted.
+  MarkerTake holes = *take;
+  for (auto& p : holes.frames[10]) p = glm::dvec3(std::nan(""));
+  holes.units = "mm";
+  for (auto& frame : holes.frames)
+    for (auto& p : frame) p *= 10.0;
+  ASSERT_TRUE(save_trc(dir / "holes.trc", holes).ok());
+  scene.animation_trc = "holes.trc";
+  animation = load_scene_animation(scene);
+  ASSERT_TRUE(animation.ok()) << animation.error().message;
+  EXPECT_EQ(animation->filled.size(), take->names.size());
+  EXPECT_NEAR(animation->take.frames[20][5].x, take->frames[20][5].x, 1e-12);
+  EXPECT_NEAR(glm::length(animation->take.frames[10][5] - take->frames[10][5]), 0.0, 0.01);
+  auto lines = describe_gaps(*animation, scene);
+  EXPECT_EQ(lines[0], "marker 'forehead_top': frame 11 interpolated");
+}
+
+TEST(Bake, ObjFramesAndPointCache) {
+  auto dir = test::temporary_dir();
+  auto scene = load_scene(test::source_dir() / "scenes/default.json");
+  ASSERT_TRUE(scene.ok());
+  auto animation = load_scene_animation(*scene);
+  ASSERT_TRUE(animation.ok());
+  auto mesh = load_mesh(scene->resolve(scene->mesh));
+  ASSERT_TRUE(mesh.ok());
+  // A stand-in deformer that moves everything by the first marker's displacement.
+  std::vector<glm::dvec3> out;
+  FrameDeform shift = [&](std::span<const glm::dvec3> markers) -> const std::vector<glm::dvec3>& {
+    out = mesh->positions;
+    for (auto& p : out) p += markers[0] - animation->take.frames[0][0];
+    return out;
+  };
+  auto range = parse_frame_range("5:7", *animation);
+  ASSERT_TRUE(range.ok());
+  auto baked = bake(*mesh, *animation, shift, dir / "obj", BakeFormat::obj, *range);
+  ASSERT_TRUE(baked.ok());
+  EXPECT_EQ(*baked, 3);
+  auto frame = load_mesh(dir / "obj/frame_0006.obj");
+  ASSERT_TRUE(frame.ok()) << frame.error().message;
+  EXPECT_EQ(frame->positions.size(), mesh->positions.size());
+  EXPECT_EQ(frame->triangles, mesh->triangles);
+  EXPECT_EQ(frame->corner_uvs.size(), mesh->corner_uvs.size());
+  EXPECT_FALSE(std::filesystem::exists(dir / "obj/frame_0008.obj"));
+
+  ASSERT_TRUE(bake(*mesh, *animation, shift, dir / "pc2", BakeFormat::pc2, {}).ok());
+  auto cache = read_file(dir / "pc2/take.pc2");
+  ASSERT_TRUE(cache.ok());
+  EXPECT_EQ(cache->substr(0, 11), "POINTCACHE2");
+  int32_t points, samples;
+  std::memcpy(&points, cache->data() + 16, 4);
+  std::memcpy(&samples, cache->data() + 28, 4);
+  EXPECT_EQ(points, static_cast<int32_t>(mesh->positions.size()));
+  EXPECT_EQ(samples, 144);
+  EXPECT_EQ(cache->size(), 32u + 144u * mesh->positions.size() * 12u);
+
+  EXPECT_FALSE(parse_frame_range("0:500", *animation).ok());
+  EXPECT_FALSE(parse_frame_range("x:3", *animation).ok());
+  EXPECT_FALSE(parse_frame_range("9:3", *animation).ok());
+}
+
+}  // namespace
+}  // namespace facewarp
