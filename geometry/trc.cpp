@@ -1,0 +1,351 @@
+// TRC reading and writing, unit conversion and gap filling. Fields are split on tabs when a line has
+// any (so empty fields mark missing samples and names may hold spaces), otherwise on runs of spaces.
+#include "geometry/trc.h"
+
+#include <array>
+#include <charconv>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <optional>
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+#include "geometry/file_io.h"
+
+namespace facewarp {
+namespace {
+
+[[noreturn]] void fail(const std::filesystem::path& path, size_t line, const std::string& what) {
+  if (line == 0) throw DataError(fmt::format("{}: {}", path.string(), what));
+  throw DataError(fmt::format("{}:{}: {}", path.string(), line, what));
+}
+
+bool is_space(char c) {
+  return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f';
+}
+
+std::string_view trim(std::string_view text) {
+  while (!text.empty() && is_space(text.front())) text.remove_prefix(1);
+  while (!text.empty() && is_space(text.back())) text.remove_suffix(1);
+  return text;
+}
+
+// Line i of the result is line i + 1 of the file. Lines end with LF, CRLF or a lone CR (old Mac
+// exporters); a final line break does not start another line.
+std::vector<std::string_view> split_lines(std::string_view text) {
+  std::vector<std::string_view> lines;
+  size_t start = 0;
+  while (start < text.size()) {
+    size_t end = text.find_first_of("\r\n", start);
+    if (end == std::string_view::npos) end = text.size();
+    lines.push_back(text.substr(start, end - start));
+    start = end + 1;
+    if (end + 1 < text.size() && text[end] == '\r' && text[end + 1] == '\n') ++start;
+  }
+  return lines;
+}
+
+std::vector<std::string_view> split_fields(std::string_view line) {
+  std::vector<std::string_view> fields;
+  if (line.find('\t') != std::string_view::npos) {
+    size_t start = 0;
+    while (true) {
+      size_t end = line.find('\t', start);
+      fields.push_back(trim(line.substr(start, end == std::string_view::npos ? end : end - start)));
+      if (end == std::string_view::npos) break;
+      start = end + 1;
+    }
+  } else {
+    size_t i = 0;
+    while (i < line.size()) {
+      while (i < line.size() && is_space(line[i])) ++i;
+      size_t start = i;
+      while (i < line.size() && !is_space(line[i])) ++i;
+      if (i > start) fields.push_back(line.substr(start, i - start));
+    }
+  }
+  return fields;
+}
+
+// Locale-independent, and exact: the nearest double, as a compiler reads the same literal.
+bool parse_number(std::string_view text, double& value) {
+  if (!text.empty() && text.front() == '+') text.remove_prefix(1);
+  auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+  return ec == std::errc() && end == text.data() + text.size() && !text.empty();
+}
+
+bool parse_int(std::string_view text, int& value) {
+  if (!text.empty() && text.front() == '+') text.remove_prefix(1);
+  auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+  return ec == std::errc() && end == text.data() + text.size() && !text.empty();
+}
+
+// Millimetres per unit; every scale is a quotient of two of these, so mm<->cm<->m are correctly rounded.
+std::optional<double> millimetres_per(std::string_view unit) {
+  static constexpr std::array<std::pair<std::string_view, double>, 4> units = {
+      {{"mm", 1.0}, {"cm", 10.0}, {"m", 1000.0}, {"in", 25.4}}};
+  for (const auto& [name, millimetres] : units)
+    if (name == unit) return millimetres;
+  return std::nullopt;
+}
+
+const char* axis_name(int axis) {
+  return axis == 0 ? "X" : axis == 1 ? "Y" : "Z";
+}
+
+bool is_valid(const glm::dvec3& p) {
+  return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
+}
+
+MarkerTake load_trc_or_throw(const std::filesystem::path& path) {
+  auto content = read_file(path);
+  if (!content) throw DataError(content.error().message);
+  if (content->empty()) fail(path, 0, "empty file (not a TRC file)");
+  std::string_view text = *content;
+  if (text.substr(0, 3) == "\xEF\xBB\xBF") text.remove_prefix(3);  // a UTF-8 byte order mark
+  auto lines = split_lines(text);
+  auto header_line = [&](size_t number, const char* expected) {
+    if (number > lines.size()) fail(path, number, fmt::format("file ends in the header; expected {}", expected));
+    return lines[number - 1];
+  };
+
+  auto first = split_fields(lines[0]);
+  if (first.empty() || first[0] != "PathFileType")
+    fail(path, 1, "not a TRC file (line 1 does not start with 'PathFileType')");
+
+  auto keys = split_fields(header_line(2, "the header keywords (DataRate, NumMarkers, Units, ...)"));
+  auto values = split_fields(header_line(3, "the values of the keywords on line 2"));
+  auto value_of = [&](std::string_view key) -> std::optional<std::string_view> {
+    for (size_t k = 0; k < keys.size(); ++k)
+      if (keys[k] == key) return k < values.size() ? values[k] : std::string_view();
+    return std::nullopt;
+  };
+
+  MarkerTake take;
+  auto rate = value_of("DataRate");
+  if (!rate) fail(path, 2, "no DataRate keyword");
+  if (!parse_number(*rate, take.rate) || !std::isfinite(take.rate) || take.rate <= 0.0)
+    fail(path, 3, fmt::format("DataRate '{}' is not a positive number", *rate));
+  auto units = value_of("Units");
+  if (!units) fail(path, 2, "no Units keyword");
+  if (!millimetres_per(*units)) fail(path, 3, fmt::format("unknown Units '{}' (expected mm, cm, m or in)", *units));
+  take.units = std::string(*units);
+  std::optional<int> declared_markers;
+  if (auto count_text = value_of("NumMarkers")) {
+    int count;
+    if (!parse_int(*count_text, count) || count < 0)
+      fail(path, 3, fmt::format("NumMarkers '{}' is not a count", *count_text));
+    declared_markers = count;
+  }
+
+  auto name_fields = split_fields(header_line(4, "the marker names ('Frame#  Time  name ...')"));
+  if (name_fields.empty() || name_fields[0].substr(0, 5) != "Frame")
+    fail(path, 4, "expected the marker names line ('Frame#  Time  name ...')");
+  std::map<std::string_view, size_t> marker_of_name;
+  for (size_t k = 2; k < name_fields.size(); ++k) {
+    if (name_fields[k].empty()) continue;
+    auto [found, inserted] = marker_of_name.try_emplace(name_fields[k], take.names.size());
+    if (!inserted)
+      fail(path, 4,
+           fmt::format("marker name '{}' is used twice (markers {} and {})", name_fields[k], found->second + 1,
+                       take.names.size() + 1));
+    take.names.emplace_back(name_fields[k]);
+  }
+  if (declared_markers && static_cast<size_t>(*declared_markers) != take.names.size())
+    fail(path, 4,
+         fmt::format("{} marker names, but NumMarkers on line 3 says {}", take.names.size(), *declared_markers));
+  if (take.names.empty()) fail(path, 4, "no marker names");
+  header_line(5, "the coordinate labels (X1 Y1 Z1 ...)");
+
+  const size_t markers = take.names.size();
+  const double missing = std::numeric_limits<double>::quiet_NaN();
+  for (size_t i = 5; i < lines.size(); ++i) {
+    if (trim(lines[i]).empty()) continue;
+    auto fields = split_fields(lines[i]);
+    size_t line = i + 1;
+    int frame;
+    if (!parse_int(fields[0], frame)) fail(path, line, fmt::format("frame number '{}' is not an integer", fields[0]));
+    if (take.frames.empty()) take.first_frame = frame;
+    long long previous = static_cast<long long>(take.first_frame) + static_cast<long long>(take.frames.size()) - 1;
+    if (!take.frames.empty() && frame != previous + 1)
+      fail(path, line, fmt::format("frame {} follows frame {}; frames must be consecutive", frame, previous));
+    double time;
+    if (fields.size() > 1 && !fields[1].empty() && !parse_number(fields[1], time))
+      fail(path, line, fmt::format("frame {}: time '{}' is not a number", frame, fields[1]));
+
+    auto& samples = take.frames.emplace_back(markers, glm::dvec3(missing));
+    for (size_t m = 0; m < markers; ++m) {
+      glm::dvec3 p;
+      bool complete = true;
+      for (int axis = 0; axis < 3; ++axis) {
+        size_t column = 2 + 3 * m + static_cast<size_t>(axis);
+        if (column >= fields.size() || fields[column].empty()) {
+          complete = false;
+          continue;
+        }
+        if (!parse_number(fields[column], p[axis]))
+          fail(path, line,
+               fmt::format("frame {}, marker '{}' {}: '{}' is not a number", frame, take.names[m], axis_name(axis),
+                           fields[column]));
+      }
+      // A sample with any component absent or non-finite is occluded as a whole.
+      if (complete && is_valid(p)) samples[m] = p;
+    }
+    for (size_t column = 2 + 3 * markers; column < fields.size(); ++column)
+      if (!fields[column].empty())
+        fail(path, line,
+             fmt::format("value '{}' in column {} lies beyond the {} markers named on line 4", fields[column],
+                         column + 1, markers));
+  }
+  if (take.frames.empty()) {
+    auto declared_frames = value_of("NumFrames");
+    if (declared_frames && !declared_frames->empty())
+      fail(path, 0, fmt::format("no data rows (the header says {} frames)", *declared_frames));
+    fail(path, 0, "no data rows");
+  }
+  return take;
+}
+
+std::optional<std::string> unwritable_reason(const MarkerTake& take) {
+  if (take.names.empty()) return "a take needs at least one marker";
+  if (take.frames.empty()) return "a take needs at least one frame";
+  if (!std::isfinite(take.rate) || take.rate <= 0.0) return fmt::format("rate {} is not positive", take.rate);
+  if (!millimetres_per(take.units)) return fmt::format("unknown units '{}' (expected mm, cm, m or in)", take.units);
+  std::map<std::string_view, size_t> marker_of_name;
+  for (size_t m = 0; m < take.names.size(); ++m) {
+    const std::string& name = take.names[m];
+    if (name.empty()) return fmt::format("marker {} has no name", m + 1);
+    if (name.find_first_of("\t\r\n") != std::string::npos || trim(name) != name)
+      return fmt::format("marker name '{}' has a tab, a line break or surrounding spaces", name);
+    auto [found, inserted] = marker_of_name.try_emplace(name, m);
+    if (!inserted)
+      return fmt::format("marker name '{}' is used twice (markers {} and {})", name, found->second + 1, m + 1);
+  }
+  for (size_t f = 0; f < take.frames.size(); ++f)
+    if (take.frames[f].size() != take.names.size())
+      return fmt::format("frame index {} has {} samples for {} markers", f, take.frames[f].size(), take.names.size());
+  return std::nullopt;
+}
+
+// The polynomial through (nodes[i], values[i]), evaluated at t.
+glm::dvec3 lagrange(const std::vector<int>& nodes, const std::vector<glm::dvec3>& values, double t) {
+  glm::dvec3 sum(0.0);
+  for (size_t i = 0; i < nodes.size(); ++i) {
+    double weight = 1.0;
+    for (size_t j = 0; j < nodes.size(); ++j)
+      if (j != i) weight *= (t - nodes[j]) / static_cast<double>(nodes[i] - nodes[j]);
+    sum += weight * values[i];
+  }
+  return sum;
+}
+
+}  // namespace
+
+int MarkerTake::marker_index(std::string_view name) const {
+  for (size_t m = 0; m < names.size(); ++m)
+    if (names[m] == name) return static_cast<int>(m);
+  return -1;
+}
+
+Expected<MarkerTake> load_trc(const std::filesystem::path& path) {
+  return catch_data_errors([&] { return load_trc_or_throw(path); });
+}
+
+std::string trc_text(const MarkerTake& take, std::string_view file_name) {
+  if (auto reason = unwritable_reason(take)) throw std::invalid_argument("trc_text: " + *reason);
+  const size_t frame_count = take.frames.size();
+  std::string text = fmt::format("PathFileType\t4\t(X/Y/Z)\t{}\n", file_name);
+  text += "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame\tOrigNumFrames\n";
+  text += fmt::format("{}\t{}\t{}\t{}\t{}\t{}\t{}\t{}\n", take.rate, take.rate, frame_count, take.names.size(),
+                      take.units, take.rate, take.first_frame, frame_count);
+  text += "Frame#\tTime";
+  for (const auto& name : take.names) text += fmt::format("\t{}\t\t", name);
+  text += "\n\t";
+  for (size_t m = 1; m <= take.names.size(); ++m) text += fmt::format("\tX{0}\tY{0}\tZ{0}", m);
+  text += "\n\n";  // the blank line Motion Analysis writes before the data
+  for (size_t f = 0; f < frame_count; ++f) {
+    text += fmt::format("{}\t{:.6f}", static_cast<long long>(take.first_frame) + static_cast<long long>(f),
+                        static_cast<double>(f) / take.rate);
+    for (const auto& p : take.frames[f]) {
+      if (is_valid(p))
+        text += fmt::format("\t{}\t{}\t{}", p.x, p.y, p.z);
+      else
+        text += "\t\t\t";
+    }
+    text += '\n';
+  }
+  return text;
+}
+
+Expected<bool> save_trc(const std::filesystem::path& path, const MarkerTake& take) {
+  if (auto reason = unwritable_reason(take)) return Error{fmt::format("{}: cannot write: {}", path.string(), *reason)};
+  return write_file_atomically(path, trc_text(take, path.filename().string()));
+}
+
+Expected<double> unit_scale(std::string_view from, std::string_view to) {
+  auto from_mm = millimetres_per(from);
+  auto to_mm = millimetres_per(to);
+  if (!from_mm) return Error{fmt::format("unknown unit '{}' (expected mm, cm, m or in)", from)};
+  if (!to_mm) return Error{fmt::format("unknown unit '{}' (expected mm, cm, m or in)", to)};
+  return *from_mm / *to_mm;
+}
+
+void convert_units(MarkerTake& take, std::string_view to) {
+  auto scale = unit_scale(take.units, to);
+  if (!scale) throw std::invalid_argument("convert_units: " + scale.error().message);
+  for (auto& frame : take.frames)
+    for (auto& p : frame) p *= *scale;
+  take.units = std::string(to);
+}
+
+std::vector<FilledGap> fill_gaps(MarkerTake& take, int max_spline_gap) {
+  for (size_t f = 0; f < take.frames.size(); ++f)
+    if (take.frames[f].size() != take.names.size())
+      throw std::invalid_argument(fmt::format("fill_gaps: frame index {} has {} samples for {} markers", f,
+                                              take.frames[f].size(), take.names.size()));
+  std::vector<FilledGap> gaps;
+  const int frame_count = static_cast<int>(take.frames.size());
+  std::vector<char> measured(take.frames.size());
+  for (size_t m = 0; m < take.names.size(); ++m) {
+    auto at = [&](int f) -> glm::dvec3& { return take.frames[f][m]; };
+    bool any = false;
+    for (int f = 0; f < frame_count; ++f) {
+      measured[f] = is_valid(at(f));
+      any = any || measured[f];
+    }
+    int marker = static_cast<int>(m);
+    if (!any) {
+      if (frame_count > 0) gaps.push_back({marker, 0, frame_count, false, true});
+      continue;
+    }
+    for (int start = 0; start < frame_count;) {
+      if (measured[start]) {
+        ++start;
+        continue;
+      }
+      int end = start;
+      while (end < frame_count && !measured[end]) ++end;
+      bool held = start == 0 || end == frame_count;
+      if (held) {
+        glm::dvec3 hold = at(start == 0 ? end : start - 1);
+        for (int f = start; f < end; ++f) at(f) = hold;
+      } else {
+        std::vector<int> nodes;
+        if (end - start <= max_spline_gap && start >= 2 && measured[start - 2]) nodes.push_back(start - 2);
+        nodes.push_back(start - 1);
+        nodes.push_back(end);
+        if (end - start <= max_spline_gap && end + 1 < frame_count && measured[end + 1]) nodes.push_back(end + 1);
+        std::vector<glm::dvec3> values;
+        for (int node : nodes) values.push_back(at(node));
+        for (int f = start; f < end; ++f) at(f) = lagrange(nodes, values, f);
+      }
+      gaps.push_back({marker, start, end - start, held, false});
+      start = end;
+    }
+  }
+  return gaps;
+}
+
+}  // namespace facewarp

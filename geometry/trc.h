@@ -1,0 +1,73 @@
+// Marker takes in the Motion Analysis TRC text format: reading (tolerant of the variants real exporters
+// write, strict about anything that would misplace a value), writing that reads back bit for bit, unit
+// conversion, and filling of occlusion gaps.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "geometry/expected.h"
+
+namespace facewarp {
+
+// A take of marker trajectories.
+struct MarkerTake {
+  std::vector<std::string> names;  // one per marker, unique
+  double rate = 0.0;               // frames per second (the header's DataRate)
+  std::string units;               // "mm", "cm", "m" or "in", as the file says
+  int first_frame = 1;             // frame number of frames[0], as written in the file's first data row
+  // frames[f][m]: position of marker m at frame first_frame + f, in `units`; a missing (occluded)
+  // sample has NaN components.
+  std::vector<std::vector<glm::dvec3>> frames;
+
+  int marker_index(std::string_view name) const;  // -1 when absent
+};
+
+// Reads a TRC file. Tabs or spaces, CRLF, a blank line before the data or not, empty trailing columns
+// and short rows are accepted; an empty field, a short row's absent markers and NaN/inf literals are
+// missing samples. Errors name the file and line (and frame, marker and axis for a bad value): not a
+// TRC file, a header cut short, DataRate or Units absent or invalid, NumMarkers disagreeing with the
+// names, no or duplicate names, a value that is not a number, values beyond the named markers,
+// non-consecutive frame numbers, no data rows. The header's NumFrames is not trusted: the rows are.
+Expected<MarkerTake> load_trc(const std::filesystem::path& path);
+
+// A standard TRC (PathFileType 4, (X/Y/Z)), tab separated, values in shortest round-trip form; missing
+// samples are written as empty fields. `file_name` goes in the first line, as TRC writers do. Throws
+// std::invalid_argument for a take that cannot be written (see save_trc).
+std::string trc_text(const MarkerTake& take, std::string_view file_name = {});
+
+// Writes trc_text atomically. A take is refused, with the reason, when a name is empty, repeated,
+// contains a tab or line break or begins or ends with a space, when the units are unknown, the rate is
+// not positive, there are no markers or no frames, or a frame's size differs from the marker count.
+Expected<bool> save_trc(const std::filesystem::path& path, const MarkerTake& take);
+
+// Factor that turns a length in `from` units into `to` units ("mm", "cm", "m", "in").
+Expected<double> unit_scale(std::string_view from, std::string_view to);
+// Rescales every sample and sets take.units; throws std::invalid_argument for unknown units.
+void convert_units(MarkerTake& take, std::string_view to);
+
+// One run of missing samples of one marker, as fill_gaps filled it: frames[first_frame_index ...
+// first_frame_index + frame_count - 1]. `held`: before the first or after the last valid sample.
+// `unfillable`: the marker has no valid sample at all and was left missing.
+struct FilledGap {
+  int marker;
+  int first_frame_index;
+  int frame_count;
+  bool held;
+  bool unfillable;
+  bool operator==(const FilledGap&) const = default;
+};
+
+// Fills missing samples (any non-finite component) of every marker in time. An interior gap of up to
+// `max_spline_gap` frames is filled with the cubic through the two frames either side of it (so cubic
+// motion is recovered exactly; where the second frame on a side is missing too, that side gives one
+// and the degree drops); a longer gap linearly; a leading or trailing gap holds the nearest valid sample. Only measured
+// samples support a fill. Returns the gaps, by marker and then by frame. Throws std::invalid_argument when a frame does
+// not hold one sample per marker.
+std::vector<FilledGap> fill_gaps(MarkerTake& take, int max_spline_gap = 30);
+
+}  // namespace facewarp
