@@ -29,6 +29,7 @@ find_package(glm REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(Threads REQUIRED)
 find_package(fmt REQUIRED)
+find_package(ZLIB REQUIRED)
 
 # Debian ships the split OpenCV modules without a CMake package unless libopencv-dev is
 # installed whole; the three modules used here are found directly.
@@ -42,6 +43,7 @@ endforeach()
 
 add_subdirectory(geometry)
 add_subdirectory(app)
+add_subdirectory(bench)
 
 if(FACEWARP_BUILD_TESTS)
   enable_testing()

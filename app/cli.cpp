@@ -1,5 +1,7 @@
 #include "app/cli.h"
 
+#include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <map>
 #include <optional>
@@ -13,6 +15,7 @@
 #include "app/scene_bake.h"
 #include "app/topology_picture.h"
 #include "geometry/deformer.h"
+#include "geometry/rbf_deformer.h"
 #include "geometry/file_io.h"
 #include "geometry/mesh_io.h"
 
@@ -39,6 +42,9 @@ commands:
   bake SCENE --out DIR [--format obj|ply|pc2] [--frames A:B]
       Play the scene's take through the deformer: DIR/frame_NNNN.obj (or .ply) per frame, with the
       input mesh's vertex count and order, faces and UVs, or one PC2 point cache DIR/take.pc2.
+  bench SCENE [--threads N] [--frames N] [--subdivide K] [--json yes]
+      Time binding (median of 3) and per-frame deformation (median over N frames of the scene's take)
+      with N threads (0: all); --subdivide splits every mesh triangle in four K times first.
   make-default DIR
       Write the embedded default scene (procedural head, marker template, boundaries) into DIR.
   help
@@ -268,7 +274,18 @@ int bake_command(const std::vector<std::string>& words) {
     range = *parsed;
   }
   Deformer deformer(loaded->surface->surface, loaded->binding->binding, loaded->mesh, loaded->surface->offsets);
+  std::optional<RbfDeformer> rbf;
+  std::vector<glm::dvec3> rbf_positions(loaded->mesh.positions.size());
+  if (loaded->scene.deformer == DeformerChoice::rbf) {
+    auto made = make_rbf_deformer(loaded->topology.markers.positions, loaded->mesh.positions);
+    if (!made) return report_error(Error{loaded->scene.path.string() + ": rbf deformer: " + made.error().message});
+    rbf.emplace(std::move(*made));
+  }
   FrameDeform deform = [&](std::span<const glm::dvec3> markers) -> const std::vector<glm::dvec3>& {
+    if (rbf) {
+      rbf->deform(markers, rbf_positions);
+      return rbf_positions;
+    }
     deformer.deform(markers);
     return deformer.positions();
   };
@@ -282,6 +299,102 @@ int bake_command(const std::vector<std::string>& words) {
   auto baked = bake(loaded->mesh, *animation, deform, arguments->options["out"], formats.at(format_name), range, progress);
   if (!baked) return report_error(baked.error());
   fmt::print("baked {} frames of {} vertices into {}\n", *baked, loaded->mesh.positions.size(), arguments->options["out"]);
+  return ok;
+}
+
+double median(std::vector<double> values) {
+  std::sort(values.begin(), values.end());
+  return values.empty() ? 0.0 : values[values.size() / 2];
+}
+
+template <class Body>
+double milliseconds(Body&& body) {
+  auto start = std::chrono::steady_clock::now();
+  body();
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+}
+
+int bench_command(const std::vector<std::string>& words) {
+  auto arguments = parse_arguments(words, {"threads", "frames", "subdivide", "json"});
+  const char* usage = "usage: facewarp bench SCENE [--threads N] [--frames N] [--subdivide K] [--json yes]\n";
+  if (!arguments || arguments->positional.size() != 1) {
+    fmt::print(stderr, "{}", usage);
+    return usage_error;
+  }
+  int threads = 0, frames = 200, subdivide = 0;
+  try {
+    if (arguments->options.count("threads")) threads = std::stoi(arguments->options["threads"]);
+    if (arguments->options.count("frames")) frames = std::stoi(arguments->options["frames"]);
+    if (arguments->options.count("subdivide")) subdivide = std::stoi(arguments->options["subdivide"]);
+  } catch (const std::exception&) {
+    fmt::print(stderr, "facewarp: --threads, --frames and --subdivide take whole numbers\n{}", usage);
+    return usage_error;
+  }
+  if (threads < 0 || frames < 1 || subdivide < 0 || subdivide > 4) {
+    fmt::print(stderr, "facewarp: bad --threads, --frames or --subdivide (0 to 4)\n{}", usage);
+    return usage_error;
+  }
+  auto loaded = pipeline_or_report(arguments->positional[0], Stage::surface);
+  if (!loaded) return failed;
+  Mesh mesh = loaded->mesh;
+  for (int k = 0; k < subdivide; ++k) mesh = subdivide_midpoint(mesh);
+  Scene scene = loaded->scene;
+  if (subdivide > 0) scene.region.clear();  // ranges name the original vertices only
+
+  BindOptions options;
+  options.threads = threads;
+  std::vector<double> bind_times;
+  std::optional<SceneBinding> bound;
+  for (int run = 0; run < 3; ++run) {
+    auto result = build_scene_binding(scene, mesh, loaded->topology, *loaded->surface, options);
+    if (!result) return report_error(result.error());
+    bind_times.push_back(1000.0 * result->seconds);
+    bound.emplace(std::move(*result));
+  }
+  // Frames: the scene's take when it has one, otherwise the rest pose with a smooth wobble.
+  std::vector<std::vector<glm::dvec3>> poses;
+  if (!scene.animation_trc.empty()) {
+    auto animation = load_scene_animation(scene);
+    if (!animation) return report_error(animation.error());
+    poses = animation->take.frames;
+  } else {
+    for (int f = 0; f < 60; ++f) {
+      auto markers = loaded->topology.markers.positions;
+      for (size_t m = 0; m < markers.size(); ++m)
+        markers[m] += 0.3 * std::sin(0.1 * f + static_cast<double>(m)) * loaded->topology.markers.normals[m];
+      poses.push_back(markers);
+    }
+  }
+  Deformer deformer(loaded->surface->surface, bound->binding, mesh, loaded->surface->offsets, threads);
+  std::vector<double> deform_times;
+  for (int f = 0; f < frames; ++f)
+    deform_times.push_back(milliseconds([&] { deformer.deform(poses[f % poses.size()]); }));
+  // The RBF deformer in the same run, for the ratio.
+  double rbf_ms = 0.0;
+  if (auto rbf = make_rbf_deformer(loaded->topology.markers.positions, mesh.positions, {.threads = threads}); rbf) {
+    std::vector<glm::dvec3> out(mesh.positions.size());
+    std::vector<double> times;
+    for (int f = 0; f < frames; ++f) times.push_back(milliseconds([&] { rbf->deform(poses[f % poses.size()], out); }));
+    rbf_ms = median(times);
+  }
+  nlohmann::json result = {{"scene", arguments->positional[0]},
+                           {"rbf_deform_ms_median", rbf_ms},
+                           {"rbf_over_bids", rbf_ms / median(deform_times)},
+                           {"vertices", mesh.positions.size()},
+                           {"markers", loaded->topology.markers.size()},
+                           {"micro_patches", loaded->surface->surface.micro_patches().size()},
+                           {"threads", deformer.threads()},
+                           {"bind_ms", median(bind_times)},
+                           {"deform_ms_median", median(deform_times)},
+                           {"frames", frames}};
+  if (arguments->options.count("json")) {
+    fmt::print("{}\n", result.dump(2));
+  } else {
+    fmt::print("{} vertices, {} markers, {} threads: bind {:.1f} ms, deform {:.3f} ms per frame (median of {}); "
+               "RBF {:.3f} ms per frame ({:.2f}x)\n",
+               mesh.positions.size(), loaded->topology.markers.size(), deformer.threads(), median(bind_times),
+               median(deform_times), frames, rbf_ms, rbf_ms / median(deform_times));
+  }
   return ok;
 }
 
@@ -308,6 +421,7 @@ int run_cli(const std::vector<std::string>& arguments) {
     if (arguments[0] == "surface") return surface_command(rest);
     if (arguments[0] == "bind") return bind_command(rest);
     if (arguments[0] == "bake") return bake_command(rest);
+    if (arguments[0] == "bench") return bench_command(rest);
     if (arguments[0] == "make-default") return make_default_command(rest);
   } catch (const std::exception& e) {
     fmt::print(stderr, "facewarp: internal error: {}\n", e.what());

@@ -10,11 +10,12 @@ add_library(facewarp_geometry
   deformer.cpp
   rigid_transform.cpp
   trc.cpp
+  rbf_deformer.cpp
   parallel.cpp
   procedural_head.cpp
 )
 target_include_directories(facewarp_geometry PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(facewarp_geometry
   PUBLIC glm::glm fmt::fmt Threads::Threads
-  PRIVATE OpenMeshCore CGAL::CGAL Eigen3::Eigen)
+  PRIVATE OpenMeshCore CGAL::CGAL Eigen3::Eigen ZLIB::ZLIB)
 facewarp_warnings(facewarp_geometry)

@@ -235,10 +235,13 @@ Binding bind(const Mesh& mesh, const ControlSurface& surface, const BindInput& i
       const glm::dvec3& nv = normals[vi];
       result.normal = {glm::dot(nv, frame.tangent), glm::dot(nv, frame.bitangent), glm::dot(nv, frame.normal)};
       double tangential = std::hypot(result.offset.x, result.offset.y);
-      if (best.clamped_to_border && tangential > 1e-9 * scale + 1e-6 * best.distance) {
+      // No normal foot: the closest point is on S's border, or on the border of the patches this
+      // vertex may bind to (beyond the mask, where the markers nearest along the mesh are far).
+      if (tangential > 1e-9 * scale + 1e-6 * best.distance) {
         result.status = BindStatus::outside;
         const auto& edge = control.edges[control.triangle_edges[best.patch / 3][best.patch % 3]];
-        bool opening = !input.on_opening.empty() && input.on_opening[edge[0]] && input.on_opening[edge[1]];
+        bool opening = best.clamped_to_border && !input.on_opening.empty() && input.on_opening[edge[0]] &&
+                       input.on_opening[edge[1]];
         double t = opening ? 0.0 : std::min(1.0, tangential / falloff);
         result.weight = 1.0 - t * t * (3.0 - 2.0 * t);  // smoothstep: C1 at the border and at the falloff distance
       } else {

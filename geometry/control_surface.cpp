@@ -46,7 +46,7 @@ glm::dvec3 edge_curve_point(const glm::dvec3& pl, const glm::dvec3& pm, const gl
   return third - (glm::dot(pm - pl, nl) / (3.0 * along)) * push;
 }
 
-ControlSurface::ControlSurface(ControlMesh mesh) : mesh_(std::move(mesh)) {
+ControlSurface::ControlSurface(ControlMesh mesh, SurfaceKind kind) : mesh_(std::move(mesh)), kind_(kind) {
   positions_.resize(mesh_.vertex_count);
   vertex_normals_.resize(mesh_.vertex_count);
   face_normals_.resize(mesh_.triangles.size());
@@ -200,10 +200,46 @@ void ControlSurface::update(std::span<const glm::dvec3> marker_positions, const 
   if (!offsets.empty() && offsets.size() != mesh_.edges.size())
     throw std::invalid_argument("ControlSurface::update: one offset pair per edge expected");
   std::copy(marker_positions.begin(), marker_positions.end(), positions_.begin());
+  if (kind_ == SurfaceKind::flat) {
+    for (size_t k = 0; k < mesh_.steiner.size(); ++k) {
+      const auto& s = mesh_.steiner[k];
+      positions_[mesh_.marker_count + k] = (1.0 - s.t) * positions_[s.a] + s.t * positions_[s.b];
+    }
+    compute_normals();
+    build_flat_patches();
+    return;
+  }
   place_steiner_points();
   compute_normals();
   build_edge_points(offsets);
   build_patches();
+}
+
+// Each micro-patch is its flat sub-triangle: control points at the Bézier domain points.
+void ControlSurface::build_flat_patches() {
+  for (size_t t = 0; t < mesh_.triangles.size(); ++t) {
+    const auto& tri = mesh_.triangles[t];
+    glm::dvec3 centre = (positions_[tri[0]] + positions_[tri[1]] + positions_[tri[2]]) / 3.0;
+    for (int k = 0; k < 3; ++k) {
+      const glm::dvec3 &a = positions_[tri[(k + 1) % 3]], &b = positions_[tri[(k + 2) % 3]];
+      CubicTriangle& patch = patches_[3 * t + k];
+      patch[b300] = a;
+      patch[b030] = b;
+      patch[b003] = centre;
+      patch[b210] = (2.0 * a + b) / 3.0;
+      patch[b120] = (a + 2.0 * b) / 3.0;
+      patch[b021] = (2.0 * b + centre) / 3.0;
+      patch[b012] = (b + 2.0 * centre) / 3.0;
+      patch[b102] = (a + 2.0 * centre) / 3.0;
+      patch[b201] = (2.0 * a + centre) / 3.0;
+      patch[b111] = (a + b + centre) / 3.0;
+    }
+  }
+  for (size_t e = 0; e < mesh_.edges.size(); ++e)
+    for (int end = 0; end < 2; ++end) {
+      const glm::dvec3 &l = positions_[mesh_.edges[e][end]], &m = positions_[mesh_.edges[e][1 - end]];
+      edge_points_[2 * e + end] = (2.0 * l + m) / 3.0;
+    }
 }
 
 ControlSurface::MicroPoint ControlSurface::to_micro(int triangle, const glm::dvec3& weights) {

@@ -37,15 +37,21 @@ struct EdgeOffset {
 // offsets[e][end]: end 0 at vertex edges[e][0], end 1 at edges[e][1]. Empty: no offsets.
 using EdgeOffsets = std::vector<std::array<EdgeOffset, 2>>;
 
+// `bids` is the smooth surface of Sect. 2.4; `flat` puts every micro-patch in the plane of its macro-
+// triangle (the control polyhedron itself, as a baseline that interpolates flat triangles the way
+// surface-deform tools do).
+enum class SurfaceKind { bids, flat };
+
 class ControlSurface {
  public:
-  explicit ControlSurface(ControlMesh mesh);
+  explicit ControlSurface(ControlMesh mesh, SurfaceKind kind = SurfaceKind::bids);
 
   // Rebuilds S from the marker positions (one per marker, scene units). Allocation-free after the
   // first call.
   void update(std::span<const glm::dvec3> marker_positions, const EdgeOffsets& offsets = {});
 
   const ControlMesh& mesh() const { return mesh_; }
+  SurfaceKind kind() const { return kind_; }
   // Micro-patch 3 t + k of triangle t has corners (P[k+1], P[k+2], centre), P the triangle's corners.
   const std::vector<CubicTriangle>& micro_patches() const { return patches_; }
   const std::vector<glm::dvec3>& positions() const { return positions_; }  // markers, then Steiner points
@@ -66,8 +72,10 @@ class ControlSurface {
   void place_steiner_points();
   void build_edge_points(const EdgeOffsets& offsets);
   void build_patches();
+  void build_flat_patches();
 
   ControlMesh mesh_;
+  SurfaceKind kind_;
   std::vector<glm::dvec3> positions_, vertex_normals_, face_normals_, edge_normals_, edge_points_;
   std::vector<CubicTriangle> patches_;
 };

@@ -1,5 +1,8 @@
 #include "geometry/mesh.h"
 
+#include <algorithm>
+#include <map>
+
 #include <glm/geometric.hpp>
 
 namespace facewarp {
@@ -33,6 +36,36 @@ std::vector<glm::dvec3> vertex_normals(const Mesh& mesh) {
     if (length > 0.0) n /= length;
   }
   return normals;
+}
+
+Mesh subdivide_midpoint(const Mesh& mesh) {
+  Mesh result;
+  result.positions = mesh.positions;
+  std::map<std::pair<int, int>, int> midpoint;
+  auto middle = [&](int a, int b) {
+    auto key = std::minmax(a, b);
+    auto [it, inserted] = midpoint.try_emplace(key, static_cast<int>(result.positions.size()));
+    if (inserted) result.positions.push_back(0.5 * (mesh.positions[a] + mesh.positions[b]));
+    return it->second;
+  };
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+    int a = mesh.triangles[t][0], b = mesh.triangles[t][1], c = mesh.triangles[t][2];
+    int ab = middle(a, b);
+    int bc = middle(b, c);
+    int ca = middle(c, a);
+    std::array<std::array<int, 3>, 4> children = {{{a, ab, ca}, {ab, b, bc}, {ca, bc, c}, {ab, bc, ca}}};
+    for (const auto& child : children) {
+      result.triangles.push_back(child);
+      result.triangle_polygon.push_back(mesh.triangle_polygon.empty() ? static_cast<int>(t) : mesh.triangle_polygon[t]);
+    }
+    if (mesh.has_uvs()) {
+      glm::dvec2 ua = mesh.corner_uvs[3 * t], ub = mesh.corner_uvs[3 * t + 1], uc = mesh.corner_uvs[3 * t + 2];
+      glm::dvec2 uab = 0.5 * (ua + ub), ubc = 0.5 * (ub + uc), uca = 0.5 * (uc + ua);
+      for (const auto& uv : {ua, uab, uca, uab, ub, ubc, uca, ubc, uc, uab, ubc, uca}) result.corner_uvs.push_back(uv);
+    }
+  }
+  result.polygon_count = mesh.polygon_count;
+  return result;
 }
 
 glm::dvec3 evaluate(const Mesh& mesh, const SurfacePoint& point) {

@@ -27,6 +27,10 @@ struct Mesh {
   double bounding_diagonal() const;
 };
 
+// Each triangle split into four at its edge midpoints (shared midpoints, corner UVs interpolated):
+// the original vertices keep their indices, new ones follow. Used to benchmark large meshes.
+Mesh subdivide_midpoint(const Mesh& mesh);
+
 // Area-weighted vertex normals (unit; zero for isolated vertices).
 std::vector<glm::dvec3> vertex_normals(const Mesh& mesh);
 

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include <OpenMesh/Core/IO/MeshIO.hh>
+#include <zlib.h>
 #include <OpenMesh/Core/Mesh/PolyMesh_ArrayKernelT.hh>
 
 #include <fmt/format.h>
@@ -282,10 +283,34 @@ std::string lowercase_extension(const std::filesystem::path& path) {
   return extension;
 }
 
+std::string gunzip(const std::filesystem::path& path, const std::string& compressed) {
+  z_stream stream{};
+  if (inflateInit2(&stream, 15 + 32) != Z_OK) fail(path, 0, "cannot start decompression");
+  stream.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(compressed.data()));
+  stream.avail_in = static_cast<uInt>(compressed.size());
+  std::string out;
+  char buffer[1 << 16];
+  int status = Z_OK;
+  while (status == Z_OK) {
+    stream.next_out = reinterpret_cast<Bytef*>(buffer);
+    stream.avail_out = sizeof buffer;
+    status = inflate(&stream, Z_NO_FLUSH);
+    out.append(buffer, sizeof buffer - stream.avail_out);
+    if (status == Z_BUF_ERROR && stream.avail_in == 0) break;
+  }
+  inflateEnd(&stream);
+  if (status != Z_STREAM_END) fail(path, 0, "not a complete gzip file");
+  return out;
+}
+
 Mesh load_mesh_or_throw(const std::filesystem::path& path) {
   auto content = read_file(path);
   if (!content) throw DataError(content.error().message);
   std::string extension = lowercase_extension(path);
+  if (extension == ".gz") {
+    *content = gunzip(path, *content);
+    extension = lowercase_extension(path.stem());
+  }
   size_t declared_vertices;
   if (extension == ".obj") declared_vertices = scan_obj(path, *content);
   else if (extension == ".off") declared_vertices = scan_off(path, *content);
@@ -301,7 +326,8 @@ Mesh load_mesh_or_throw(const std::filesystem::path& path) {
   options += OpenMesh::IO::Options::FaceTexCoord;
   std::ostringstream discarded;  // OpenMesh's own chatter; our scan reports what matters
   auto* previous = std::cerr.rdbuf(discarded.rdbuf());
-  bool read = OpenMesh::IO::read_mesh(source, path.string(), options);
+  std::istringstream stream(*content, std::ios::binary);
+  bool read = OpenMesh::IO::read_mesh(source, stream, extension.substr(1), options);
   std::cerr.rdbuf(previous);
   if (!read) fail(path, 0, "OpenMesh could not read the file");
   if (declared_vertices == 0) declared_vertices = source.n_vertices();

@@ -2,6 +2,7 @@
 // once, so a per-frame loop neither allocates nor starts threads.
 #pragma once
 
+#include <atomic>
 #include <condition_variable>
 #include <functional>
 #include <mutex>
@@ -18,18 +19,21 @@ class ParallelFor {
   ParallelFor& operator=(const ParallelFor&) = delete;
 
   int threads() const { return static_cast<int>(workers_.size()) + 1; }
-  // Calls body(begin, end) on contiguous chunks of [0, count), one per thread (the caller's included),
-  // and returns when all are done. `body` must not throw.
+  // Calls body(begin, end) on contiguous chunks of [0, count), taken in turn by the threads (the
+  // caller's included) so that uneven work balances, and returns when all are done. `body` must not
+  // throw.
   void run(size_t count, const std::function<void(size_t, size_t)>& body);
 
  private:
-  void work(int index);
+  void work();
+  void take_chunks();
 
   std::vector<std::thread> workers_;
   std::mutex mutex_;
   std::condition_variable start_, done_;
   const std::function<void(size_t, size_t)>* body_ = nullptr;
-  size_t count_ = 0;
+  size_t count_ = 0, chunk_ = 1;
+  std::atomic<size_t> next_{0};
   long generation_ = 0;
   int pending_ = 0;
   bool stopping_ = false;

@@ -7,10 +7,10 @@
 #include <random>
 #include <vector>
 
+#include <gtest/gtest.h>
 #include <glm/geometric.hpp>
 #include <glm/gtc/quaternion.hpp>
 #include <glm/mat3x3.hpp>
-#include <gtest/gtest.h>
 
 namespace facewarp {
 namespace {
@@ -62,7 +62,7 @@ Affine rotation_scale_translation() {
 
 Affine shear() {
   glm::dmat3 s(1.0);
-  s[1][0] = 0.4;   // x += 0.4 y
+  s[1][0] = 0.4;    // x += 0.4 y
   s[2][1] = -0.25;  // y -= 0.25 z
   return {s, {-1.0, 0.5, 0.0}};
 }
@@ -84,7 +84,8 @@ struct Variant {
   Kernel kernel;
   bool precomputed;
 };
-const Variant variants[] = {{Kernel::linear, true}, {Kernel::linear, false}, {Kernel::cubic, true}, {Kernel::cubic, false}};
+const Variant variants[] = {
+    {Kernel::linear, true}, {Kernel::linear, false}, {Kernel::cubic, true}, {Kernel::cubic, false}};
 
 RbfOptions options_for(const Variant& variant) {
   RbfOptions options;
@@ -140,7 +141,8 @@ TEST(RbfDeformer, ReproducesAffineMotionsExactly) {
         RbfOptions options = options_for(variant);
         options.regularization = regularization;
         RbfDeformer deformer = make(scene, options);
-        EXPECT_LE(max_distance(deformed(deformer, transformed(map, scene.markers)), transformed(map, scene.vertices)), 1e-9)
+        EXPECT_LE(max_distance(deformed(deformer, transformed(map, scene.markers)), transformed(map, scene.vertices)),
+                  1e-9)
             << name(variant) << ", λ = " << regularization;
       }
 }
@@ -199,7 +201,8 @@ TEST(RbfDeformer, IsContinuous) {
     RbfDeformer deformer = make(scene, options_for(variant));
     std::vector<glm::dvec3> out = deformed(deformer, moved);
     double largest_jump = 0.0;
-    for (std::size_t i = 1; i < out.size(); ++i) largest_jump = std::max(largest_jump, glm::distance(out[i], out[i - 1]));
+    for (std::size_t i = 1; i < out.size(); ++i)
+      largest_jump = std::max(largest_jump, glm::distance(out[i], out[i - 1]));
     EXPECT_LT(largest_jump, 5.0 * step) << name(variant);  // Lipschitz: no tears or spikes
   }
 }
@@ -345,7 +348,9 @@ std::string error_of(std::span<const glm::dvec3> markers, std::span<const glm::d
   return deformer ? "" : deformer.error().message;
 }
 
-bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
+bool contains(const std::string& text, const std::string& part) {
+  return text.find(part) != std::string::npos;
+}
 
 TEST(RbfDeformer, RejectsDegenerateMarkerLayouts) {
   std::vector<glm::dvec3> three = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
