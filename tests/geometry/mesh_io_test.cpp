@@ -129,6 +129,14 @@ TEST(MeshIo, IctNeutralHeadKeepsItsVertices) {
   EXPECT_NEAR(mesh->positions[0].y, -2.48251, 1e-5);
 }
 
+TEST(MeshIo, GzippedMeshes) {
+  FACEWARP_REQUIRE_DATA("ict/expressions/jawOpen.obj.gz");
+  auto mesh = load_mesh(test::data_dir() / "ict/expressions/jawOpen.obj.gz");
+  ASSERT_TRUE(mesh.ok()) << mesh.error().message;
+  EXPECT_EQ(mesh->positions.size(), 26719u);
+  EXPECT_NE(error_of(write("broken.obj.gz", "\x1f\x8b not really")).find("not a complete gzip file"), std::string::npos);
+}
+
 TEST(MeshIo, MediaPipeCanonicalFace) {
   FACEWARP_REQUIRE_DATA("meshes/mediapipe/canonical_face_model.obj");
   auto mesh = load_mesh(test::data_dir() / "meshes/mediapipe/canonical_face_model.obj");
