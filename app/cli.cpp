@@ -42,7 +42,7 @@ commands:
   bake SCENE --out DIR [--format obj|ply|pc2] [--frames A:B]
       Play the scene's take through the deformer: DIR/frame_NNNN.obj (or .ply) per frame, with the
       input mesh's vertex count and order, faces and UVs, or one PC2 point cache DIR/take.pc2.
-  bench SCENE [--threads N] [--frames N] [--subdivide K] [--json yes]
+  bench SCENE [--threads N] [--frames N] [--subdivide K] [--json]
       Time binding (median of 3) and per-frame deformation (median over N frames of the scene's take)
       with N threads (0: all); --subdivide splits every mesh triangle in four K times first.
   make-default DIR
@@ -57,11 +57,17 @@ struct Arguments {
   std::map<std::string, std::string> options;
 };
 
-std::optional<Arguments> parse_arguments(const std::vector<std::string>& words, const std::vector<std::string>& known) {
+// `known` options take a value; `flags` stand alone (and read as "yes").
+std::optional<Arguments> parse_arguments(const std::vector<std::string>& words, const std::vector<std::string>& known,
+                                         const std::vector<std::string>& flags = {}) {
   Arguments result;
   for (size_t i = 0; i < words.size(); ++i) {
     if (words[i].starts_with("--")) {
       std::string name = words[i].substr(2);
+      if (std::find(flags.begin(), flags.end(), name) != flags.end()) {
+        result.options[name] = "yes";
+        continue;
+      }
       if (std::find(known.begin(), known.end(), name) == known.end()) {
         fmt::print(stderr, "facewarp: unknown option '{}'\n", words[i]);
         return std::nullopt;
@@ -315,8 +321,8 @@ double milliseconds(Body&& body) {
 }
 
 int bench_command(const std::vector<std::string>& words) {
-  auto arguments = parse_arguments(words, {"threads", "frames", "subdivide", "json"});
-  const char* usage = "usage: facewarp bench SCENE [--threads N] [--frames N] [--subdivide K] [--json yes]\n";
+  auto arguments = parse_arguments(words, {"threads", "frames", "subdivide"}, {"json"});
+  const char* usage = "usage: facewarp bench SCENE [--threads N] [--frames N] [--subdivide K] [--json]\n";
   if (!arguments || arguments->positional.size() != 1) {
     fmt::print(stderr, "{}", usage);
     return usage_error;

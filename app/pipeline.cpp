@@ -36,6 +36,22 @@ Expected<ScenePipeline> run_pipeline(const std::filesystem::path& scene_path, St
   if (!binding) return binding.error();
   pipeline.binding.emplace(std::move(*binding));
   const auto& counts = pipeline.binding->binding.counts;
+  // Markers that leave much of the region uncovered: most of it then only follows the fallback.
+  int in_region = 0, uncovered = 0;
+  for (size_t v = 0; v < pipeline.mesh.positions.size(); ++v) {
+    if (!pipeline.scene.region.empty()) {
+      bool inside = false;
+      for (const auto& [first, last] : pipeline.scene.region) inside = inside || (int(v) >= first && int(v) <= last);
+      if (!inside) continue;
+    }
+    ++in_region;
+    const auto& b = pipeline.binding->binding.vertices[v];
+    uncovered += b.status == BindStatus::rigid || (b.status == BindStatus::outside && b.weight < 1.0);
+  }
+  if (in_region > 0 && uncovered > in_region / 2)
+    pipeline.warnings.push_back(fmt::format("the markers' mask covers only {:.0f}% of the bound region ({} of {} "
+                                            "vertices are beyond it or unreachable from every marker)",
+                                            100.0 * (in_region - uncovered) / in_region, uncovered, in_region));
   if (counts[static_cast<int>(BindStatus::singular)] > 0)
     pipeline.warnings.push_back(fmt::format("{} vertices are singular (two nearly equally close feet, or in a folded "
                                             "triangle); `facewarp bind --report` lists them",

@@ -2,7 +2,6 @@
 
 #include <glm/geometric.hpp>
 
-#include "geometry/rigid_transform.h"
 
 namespace facewarp {
 
@@ -18,9 +17,11 @@ Deformer::Deformer(const ControlSurface& surface, Binding binding, const Mesh& r
 
 void Deformer::deform(std::span<const glm::dvec3> markers) {
   surface_.update(markers, offsets_);
-  const RigidTransform rigid = best_rigid_transform(binding_.rest_markers, markers);
-  const auto& patches = surface_.micro_patches();
-  parallel_.run(positions_.size(), [this, &patches, &rigid](size_t begin, size_t end) {
+  rigid_ = best_rigid_transform(binding_.rest_markers, markers);
+  // The loop body captures only `this`, so that std::function keeps it without allocating.
+  parallel_.run(positions_.size(), [this](size_t begin, size_t end) {
+    const auto& patches = surface_.micro_patches();
+    const RigidTransform& rigid = rigid_;
     for (size_t i = begin; i < end; ++i) {
       const VertexBinding& b = binding_.vertices[i];
       glm::dvec3 rigid_position = rigid.apply(rest_positions_[i]);

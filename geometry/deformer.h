@@ -11,6 +11,7 @@
 #include "geometry/binding.h"
 #include "geometry/control_surface.h"
 #include "geometry/parallel.h"
+#include "geometry/rigid_transform.h"
 
 namespace facewarp {
 
@@ -33,6 +34,7 @@ class Deformer {
   Binding binding_;
   EdgeOffsets offsets_;
   std::vector<glm::dvec3> rest_positions_, rest_normals_, positions_, normals_;
+  RigidTransform rigid_;  // this frame's best rigid motion of the markers
   ParallelFor parallel_;
 };
 

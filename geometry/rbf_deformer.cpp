@@ -12,7 +12,6 @@
 #include <vector>
 
 #include <fmt/format.h>
-#include <fmt/ranges.h>
 #include <Eigen/Dense>
 #include <glm/geometric.hpp>
 #include <glm/mat3x3.hpp>
@@ -101,17 +100,19 @@ void check_input(std::span<const glm::dvec3> markers, std::span<const glm::dvec3
 // leave the affine part's component along the plane normal free. Both make the system singular.
 void check_marker_layout(std::span<const glm::dvec3> markers, const MarkerFrame& frame) {
   const double tolerance = 1e-9 * frame.scale;
-  std::vector<std::string> pairs;
+  std::string pairs;
   std::size_t pair_count = 0;
   for (std::size_t i = 0; i < markers.size(); ++i)
     for (std::size_t j = i + 1; j < markers.size(); ++j)
       if (glm::distance(markers[i], markers[j]) <= tolerance) {
-        if (pairs.size() < 8) pairs.push_back(fmt::format("{} and {} at {}", i, j, format_point(markers[i])));
+        if (pair_count < 8)
+          pairs += fmt::format("{}{} and {} at {}", pair_count ? "; " : "", i, j, format_point(markers[i]));
+        else if (pair_count == 8)
+          pairs += "; …";
         ++pair_count;
       }
   if (pair_count > 0)
-    throw DataError(fmt::format("RBF deformer: {} pair(s) of rest markers coincide: {}{}", pair_count,
-                                fmt::join(pairs, "; "), pair_count > pairs.size() ? "; …" : ""));
+    throw DataError(fmt::format("RBF deformer: {} pair(s) of rest markers coincide: {}", pair_count, pairs));
 
   // Principal axes of the unit-size layout; how far the markers lie from the main axis, and from the
   // plane of the two main axes, decides.

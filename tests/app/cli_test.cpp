@@ -54,6 +54,34 @@ TEST(Cli, BadSceneFailsWithoutWriting) {
   EXPECT_NE(result.output.find("none.obj: cannot open"), std::string::npos) << result.output;
 }
 
+TEST(Cli, SurfaceBindBakeAndBench) {
+  auto dir = test::temporary_dir();
+  auto scene = quoted(test::source_dir() / "scenes/default.json");
+  auto surface = run("surface " + scene + " --obj " + quoted(dir / "surface.obj") + " --subdivisions 3");
+  ASSERT_EQ(surface.exit_code, 0) << surface.output;
+  EXPECT_NE(surface.output.find("G1 defect:"), std::string::npos);
+  EXPECT_TRUE(std::filesystem::exists(dir / "surface.obj"));
+
+  auto bound = run("bind " + scene + " --report " + quoted(dir / "bind.json") + " --colored " + quoted(dir / "bind.ply") +
+                   " --picture " + quoted(dir / "bind.png"));
+  ASSERT_EQ(bound.exit_code, 0) << bound.output;
+  EXPECT_NE(read_file(dir / "bind.json")->find("\"counts\""), std::string::npos);
+  EXPECT_TRUE(std::filesystem::exists(dir / "bind.ply") && std::filesystem::exists(dir / "bind.png"));
+
+  auto baked = run("bake " + scene + " --out " + quoted(dir / "bake") + " --frames 10:12");
+  ASSERT_EQ(baked.exit_code, 0) << baked.output;
+  EXPECT_NE(baked.output.find("baking frame 3/3 (100%)"), std::string::npos) << baked.output;
+  EXPECT_TRUE(std::filesystem::exists(dir / "bake/frame_0012.obj"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "bake/frame_0013.obj"));
+  EXPECT_EQ(run("bake " + scene + " --out " + quoted(dir / "bake") + " --frames 1:999").exit_code, 1);
+  EXPECT_EQ(run("bake " + scene + " --out " + quoted(dir / "bake") + " --format fbx").exit_code, 2);
+
+  auto bench = run("bench " + scene + " --frames 5 --json");
+  ASSERT_EQ(bench.exit_code, 0) << bench.output;
+  for (const char* key : {"\"vertices\"", "\"markers\"", "\"bind_ms\"", "\"deform_ms_median\"", "\"threads\""})
+    EXPECT_NE(bench.output.find(key), std::string::npos) << key;
+}
+
 TEST(Cli, UsageErrors) {
   EXPECT_EQ(run("").exit_code, 2);
   EXPECT_EQ(run("frobnicate").exit_code, 2);

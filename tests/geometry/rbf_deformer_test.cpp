@@ -4,7 +4,12 @@
 #include "geometry/rbf_deformer.h"
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <random>
+#include <span>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -17,8 +22,6 @@ namespace {
 
 using Kernel = RbfOptions::Kernel;
 
-// Markers scattered over a face-sized half-ellipsoid shell (cm), at least 1.5 cm apart as on a performer,
-// vertices in and around the shell.
 struct Scene {
   std::vector<glm::dvec3> markers, vertices;
 };
@@ -29,6 +32,8 @@ glm::dvec3 on_face(std::mt19937& random) {
   return {8.0 * std::sin(a), 11.0 * h, 9.0 * std::cos(a) + depth(random)};
 }
 
+// Markers scattered over a face-sized half-ellipsoid shell (cm), at least 1.5 cm apart as on a performer,
+// vertices in and around the shell.
 Scene make_scene(int marker_count, int vertex_count, unsigned seed = 7) {
   std::mt19937 random(seed);
   Scene scene;
@@ -116,7 +121,8 @@ TEST(RbfDeformer, RestMarkersReproduceTheMesh) {
   for (const Variant& variant : variants) {
     RbfDeformer deformer = make(scene, options_for(variant));
     EXPECT_EQ(deformer.precomputed_influence(), variant.precomputed);
-    EXPECT_LE(max_distance(deformed(deformer, scene.markers), scene.vertices), 1e-12 * 22.0) << name(variant);
+    const double face_size = 22.0;
+    EXPECT_LE(max_distance(deformed(deformer, scene.markers), scene.vertices), 1e-12 * face_size) << name(variant);
   }
 }
 
@@ -278,7 +284,7 @@ TEST(RbfDeformer, BothEvaluationsAgree) {
     RbfDeformer precomputed = make(scene, options);
     options.max_influence_bytes = 0;
     RbfDeformer on_the_fly = make(scene, options);
-    // Float rows carry only the non-affine part of the motion (≈ 1 cm here): ~1e-7 of it.
+    // Float rows carry only the non-affine part of the motion (≈ 1 cm here): ~1e-6 of it.
     EXPECT_LE(max_distance(deformed(precomputed, moved), deformed(on_the_fly, moved)), 1e-5);
   }
 }
@@ -302,20 +308,23 @@ TEST(RbfDeformer, ThreadCountDoesNotChangeTheResult) {
 }
 
 TEST(RbfDeformer, IsScaleInvariant) {
+  // Centimetres to 10 µm units: the same deformation, to 1e-9 of the scaled face size.
+  const double factor = 1000.0, scaled_face_size = 22.0 * factor;
   Scene scene = make_scene(40, 1000);
   std::vector<glm::dvec3> moved = jittered(scene.markers, 1.0, 12);
   Scene scaled = scene;
-  for (auto& p : scaled.markers) p *= 1000.0;
-  for (auto& p : scaled.vertices) p *= 1000.0;
+  for (auto& p : scaled.markers) p *= factor;
+  for (auto& p : scaled.vertices) p *= factor;
   std::vector<glm::dvec3> scaled_moved = moved;
-  for (auto& p : scaled_moved) p *= 1000.0;
+  for (auto& p : scaled_moved) p *= factor;
   for (Kernel kernel : {Kernel::linear, Kernel::cubic}) {
     RbfOptions options;
     options.kernel = kernel;
     RbfDeformer deformer = make(scene, options), scaled_deformer = make(scaled, options);
     std::vector<glm::dvec3> out = deformed(deformer, moved), scaled_out = deformed(scaled_deformer, scaled_moved);
-    for (auto& p : out) p *= 1000.0;
-    EXPECT_LE(max_distance(out, scaled_out), 1e-9 * 1000.0 * 20.0) << (kernel == Kernel::linear ? "linear" : "cubic");
+    for (auto& p : out) p *= factor;
+    EXPECT_LE(max_distance(out, scaled_out), 1e-9 * scaled_face_size)
+        << (kernel == Kernel::linear ? "linear" : "cubic");
   }
 }
 
