@@ -15,6 +15,7 @@
 #include "app/scene_bake.h"
 #include "app/topology_picture.h"
 #include "geometry/deformer.h"
+#include "geometry/medial_surface.h"
 #include "geometry/rbf_deformer.h"
 #include "geometry/file_io.h"
 #include "geometry/mesh_io.h"
@@ -35,10 +36,11 @@ commands:
       Build the control surface (cubic Bézier micro-patches over the control topology) and report its
       G1 defect: the largest normal-angle jump sampled along the macro-edges and inside macro-patches.
       --obj writes it tessellated (N subdivisions per micro-patch edge, default 6) with normals.
-  bind SCENE [--report report.json] [--colored FILE.ply] [--picture FILE.png]
+  bind SCENE [--report report.json] [--colored FILE.ply] [--picture FILE.png] [--medial FILE.ply]
       Bind every vertex of the scene's region to the control surface and report how: counts per
       status (bound, outside the coverage, singular, rigid), the singular and outside vertices, folds.
-      --colored writes the mesh with the status and |h| as vertex colours, --picture a front view of it.
+      --colored writes the mesh with the status and |h| as vertex colours, --picture a front view of it;
+      --medial writes the medial-surface approximation (Voronoi poles of a dense sampling of S).
   bake SCENE --out DIR [--format obj|ply|pc2] [--frames A:B]
       Play the scene's take through the deformer: DIR/frame_NNNN.obj (or .ply) per frame, with the
       input mesh's vertex count and order, faces and UVs, or one PC2 point cache DIR/take.pc2.
@@ -220,9 +222,10 @@ int surface_command(const std::vector<std::string>& words) {
 }
 
 int bind_command(const std::vector<std::string>& words) {
-  auto arguments = parse_arguments(words, {"report", "colored", "picture"});
+  auto arguments = parse_arguments(words, {"report", "colored", "picture", "medial"});
   if (!arguments || arguments->positional.size() != 1) {
-    fmt::print(stderr, "usage: facewarp bind SCENE [--report report.json] [--colored FILE.ply] [--picture FILE.png]\n");
+    fmt::print(stderr, "usage: facewarp bind SCENE [--report report.json] [--colored FILE.ply] [--picture FILE.png] "
+                       "[--medial FILE.ply]\n");
     return usage_error;
   }
   auto loaded = pipeline_or_report(arguments->positional[0], Stage::binding);
@@ -233,8 +236,17 @@ int bind_command(const std::vector<std::string>& words) {
   fmt::print("bound {} vertices in {:.3f} s: {} bound, {} outside the coverage, {} singular, {} rigid; {} folded triangles\n",
              loaded->mesh.positions.size(), bound->seconds, counts[0], counts[1], counts[2], counts[3],
              bound->binding.folded_triangles.size());
+  MedialSurface medial = approximate_medial_surface(loaded->surface->surface);
+  std::vector<int> beyond = vertices_beyond_medial_surface(bound->binding, medial);
+  fmt::print("{} bound vertices lie beyond the medial surface of S (|h| larger than the medial radius at their foot)\n",
+             beyond.size());
+  if (arguments->options.count("medial")) {
+    if (auto saved = write_file_atomically(arguments->options["medial"], medial_surface_ply(medial)); !saved)
+      return report_error(saved.error());
+    fmt::print("wrote {}\n", arguments->options["medial"]);
+  }
   if (arguments->options.count("report")) {
-    if (auto saved = write_file_atomically(arguments->options["report"], binding_report_json(*bound, loaded->mesh)); !saved)
+    if (auto saved = write_file_atomically(arguments->options["report"], binding_report_json(*bound, loaded->mesh, beyond)); !saved)
       return report_error(saved.error());
     fmt::print("wrote {}\n", arguments->options["report"]);
   }

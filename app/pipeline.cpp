@@ -41,7 +41,7 @@ Expected<ScenePipeline> run_pipeline(const std::filesystem::path& scene_path, St
   for (size_t v = 0; v < pipeline.mesh.positions.size(); ++v) {
     if (!pipeline.scene.region.empty()) {
       bool inside = false;
-      for (const auto& [first, last] : pipeline.scene.region) inside = inside || (int(v) >= first && int(v) <= last);
+      for (const auto& [from, to] : pipeline.scene.region) inside = inside || (int(v) >= from && int(v) <= to);
       if (!inside) continue;
     }
     ++in_region;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -57,7 +58,8 @@ Expected<SceneBinding> build_scene_binding(const Scene& scene, const Mesh& mesh,
   return result;
 }
 
-std::string binding_report_json(const SceneBinding& scene_binding, const Mesh& mesh) {
+std::string binding_report_json(const SceneBinding& scene_binding, const Mesh& mesh,
+                                const std::vector<int>& beyond_medial_surface) {
   const Binding& binding = scene_binding.binding;
   nlohmann::json singular = nlohmann::json::array(), outside = nlohmann::json::array();
   double max_height = 0.0, sum_height = 0.0;
@@ -80,7 +82,8 @@ std::string binding_report_json(const SceneBinding& scene_binding, const Mesh& m
       {"height", {{"max", max_height}, {"mean", heights ? sum_height / heights : 0.0}}},
       {"singular_vertices", singular},
       {"outside_vertices", outside},
-      {"folded_triangles", binding.folded_triangles}};
+      {"folded_triangles", binding.folded_triangles},
+      {"beyond_medial_surface", beyond_medial_surface}};
   return report.dump(2) + "\n";
 }
 
@@ -140,6 +143,30 @@ std::string binding_colored_ply(const Binding& binding, const Mesh& mesh) {
   }
   for (const auto& t : mesh.triangles) text += fmt::format("3 {} {} {}\n", t[0], t[1], t[2]);
   return text;
+}
+
+}  // namespace facewarp
+
+namespace facewarp {
+
+std::string medial_surface_ply(const MedialSurface& medial) {
+  std::string body;
+  size_t count = 0;
+  for (size_t k = 0; k < medial.samples.size(); ++k) {
+    for (bool above : {true, false}) {
+      double radius = above ? medial.radius_above[k] : medial.radius_below[k];
+      if (!std::isfinite(radius)) continue;
+      const glm::dvec3& p = above ? medial.pole_above[k] : medial.pole_below[k];
+      body += fmt::format("{:.7g} {:.7g} {:.7g} {} {} {} {:.6g}\n", p.x, p.y, p.z, above ? 240 : 40, above ? 140 : 90,
+                          above ? 20 : 230, radius);
+      ++count;
+    }
+  }
+  return fmt::format("ply\nformat ascii 1.0\ncomment facewarp medial-surface approximation (Voronoi poles)\n"
+                     "element vertex {}\nproperty float x\nproperty float y\nproperty float z\nproperty uchar red\n"
+                     "property uchar green\nproperty uchar blue\nproperty float radius\nend_header\n",
+                     count) +
+         body;
 }
 
 }  // namespace facewarp

@@ -7,6 +7,7 @@
 
 #include "app/scene_surface.h"
 #include "geometry/binding.h"
+#include "geometry/medial_surface.h"
 
 namespace facewarp {
 
@@ -20,7 +21,11 @@ Expected<SceneBinding> build_scene_binding(const Scene& scene, const Mesh& mesh,
                                            const SceneSurface& surface, const BindOptions& options = {});
 
 // JSON: counts per status, the singular, outside and folded elements, |h| statistics.
-std::string binding_report_json(const SceneBinding& binding, const Mesh& mesh);
+std::string binding_report_json(const SceneBinding& binding, const Mesh& mesh,
+                                const std::vector<int>& beyond_medial_surface = {});
+// The medial-surface approximation as a PLY point cloud: the finite poles on both sides, coloured by
+// side (above S orange, below S blue), with their radius as a property.
+std::string medial_surface_ply(const MedialSurface& medial);
 // PLY with vertex colours: bound vertices by |h| (dark blue 0 → yellow at the largest), outside
 // magenta, singular red, rigid grey; and the float properties `height` and `status`.
 std::string binding_colored_ply(const Binding& binding, const Mesh& mesh);

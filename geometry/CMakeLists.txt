@@ -7,6 +7,7 @@ add_library(facewarp_geometry
   control_topology.cpp
   control_surface.cpp
   binding.cpp
+  medial_surface.cpp
   deformer.cpp
   rigid_transform.cpp
   trc.cpp

@@ -16,6 +16,7 @@ add_executable(geometry_tests
   geometry/procedural_head_test.cpp
   geometry/trc_test.cpp
   geometry/rbf_deformer_test.cpp
+  geometry/medial_surface_test.cpp
 )
 target_link_libraries(geometry_tests PRIVATE facewarp_geometry GTest::gtest_main)
 target_compile_definitions(geometry_tests PRIVATE ${FACEWARP_TEST_DEFINITIONS})
