@@ -35,6 +35,15 @@ ControlMesh make_control_mesh(const ControlTopology& topology) {
   return mesh;
 }
 
+glm::dvec3 weights_on_edge(const ControlMesh& mesh, int triangle, int a, int b, double s) {
+  glm::dvec3 w(0.0);
+  for (int i = 0; i < 3; ++i) {
+    if (mesh.triangles[triangle][i] == a) w[i] = 1.0 - s;
+    if (mesh.triangles[triangle][i] == b) w[i] = s;
+  }
+  return w;
+}
+
 glm::dvec3 edge_curve_point(const glm::dvec3& pl, const glm::dvec3& pm, const glm::dvec3& nl,
                             const glm::dvec3& nlm) {
   glm::dvec3 third = (2.0 * pl + pm) / 3.0;
@@ -262,22 +271,14 @@ G1Defect measure_g1_defect(const ControlSurface& surface, int samples) {
   const ControlMesh& mesh = surface.mesh();
   G1Defect defect;
   defect.per_edge_degrees.assign(mesh.edges.size(), 0.0);
-  auto weights_on_edge = [&](int t, int a, int b, double s) {
-    glm::dvec3 w(0.0);
-    for (int i = 0; i < 3; ++i) {
-      if (mesh.triangles[t][i] == a) w[i] = 1.0 - s;
-      if (mesh.triangles[t][i] == b) w[i] = s;
-    }
-    return w;
-  };
   for (size_t e = 0; e < mesh.edges.size(); ++e) {
     auto [t0, t1] = mesh.edge_triangles[e];
     if (t1 < 0) continue;
     auto [a, b] = mesh.edges[e];
     for (int i = 1; i <= samples; ++i) {
       double s = double(i) / (samples + 1);
-      glm::dvec3 n0 = surface.evaluate(t0, weights_on_edge(t0, a, b, s)).normal;
-      glm::dvec3 n1 = surface.evaluate(t1, weights_on_edge(t1, a, b, s)).normal;
+      glm::dvec3 n0 = surface.evaluate(t0, weights_on_edge(mesh, t0, a, b, s)).normal;
+      glm::dvec3 n1 = surface.evaluate(t1, weights_on_edge(mesh, t1, a, b, s)).normal;
       defect.per_edge_degrees[e] = std::max(defect.per_edge_degrees[e], angle_degrees(n0, n1));
     }
     if (defect.per_edge_degrees[e] > defect.max_macro_edge_degrees) {

@@ -27,6 +27,9 @@ struct ControlMesh {
 
 ControlMesh make_control_mesh(const ControlTopology& topology);
 
+// Macro-triangle coordinates of the point at s ∈ [0, 1] from vertex a to vertex b on an edge of triangle t.
+glm::dvec3 weights_on_edge(const ControlMesh& mesh, int triangle, int a, int b, double s);
+
 // Offset of an edge curve's inner point at one end, in the tangent plane there: `along` the edge's
 // tangent direction and `across` it (n × along), both in units of the edge's length, so that offsets
 // follow the deformation and keep the point in the tangent plane.

@@ -152,14 +152,7 @@ TEST(Deformer, DeformedMeshStaysContinuous) {
     auto [t0, t1] = control.edge_triangles[e];
     if (t1 < 0) continue;
     for (double along : {0.2, 0.5, 0.8}) {
-      auto weights = [&](int t) {
-        glm::dvec3 w(0.0);
-        for (int i = 0; i < 3; ++i) {
-          if (control.triangles[t][i] == control.edges[e][0]) w[i] = 1 - along;
-          if (control.triangles[t][i] == control.edges[e][1]) w[i] = along;
-        }
-        return w;
-      };
+      auto weights = [&](int t) { return weights_on_edge(control, t, control.edges[e][0], control.edges[e][1], along); };
       EXPECT_LT(glm::length(deformed.evaluate(t0, weights(t0)).position - deformed.evaluate(t1, weights(t1)).position),
                 1e-12 * f.diagonal);
     }

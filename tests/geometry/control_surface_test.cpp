@@ -61,14 +61,7 @@ TEST(ControlSurface, InterpolatesMarkersAndIsContinuous) {
     auto [t0, t1] = mesh.edge_triangles[e];
     if (t1 < 0) continue;
     for (double s : {0.1, 0.37, 0.5, 0.9}) {
-      auto weights = [&](int t) {
-        glm::dvec3 w(0.0);
-        for (int i = 0; i < 3; ++i) {
-          if (mesh.triangles[t][i] == mesh.edges[e][0]) w[i] = 1 - s;
-          if (mesh.triangles[t][i] == mesh.edges[e][1]) w[i] = s;
-        }
-        return w;
-      };
+      auto weights = [&](int t) { return weights_on_edge(mesh, t, mesh.edges[e][0], mesh.edges[e][1], s); };
       EXPECT_LT(glm::length(surface.evaluate(t0, weights(t0)).position - surface.evaluate(t1, weights(t1)).position),
                 1e-14);
     }
@@ -151,14 +144,7 @@ TEST(ControlSurface, G1AtCornersAndMidpointsWithASmallDefect) {
     auto [t0, t1] = mesh.edge_triangles[e];
     if (t1 < 0) continue;
     for (double s : {1e-9, 0.5, 1.0 - 1e-9}) {
-      auto weights = [&](int t) {
-        glm::dvec3 w(0.0);
-        for (int i = 0; i < 3; ++i) {
-          if (mesh.triangles[t][i] == mesh.edges[e][0]) w[i] = 1 - s;
-          if (mesh.triangles[t][i] == mesh.edges[e][1]) w[i] = s;
-        }
-        return w;
-      };
+      auto weights = [&](int t) { return weights_on_edge(mesh, t, mesh.edges[e][0], mesh.edges[e][1], s); };
       glm::dvec3 n0 = surface.evaluate(t0, weights(t0)).normal, n1 = surface.evaluate(t1, weights(t1)).normal;
       EXPECT_LT(glm::length(glm::cross(n0, n1)), 1e-7) << "edge " << e << " at " << s;
       EXPECT_GT(glm::dot(n0, n1), 0.0);
