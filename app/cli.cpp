@@ -15,10 +15,10 @@
 #include "app/scene_bake.h"
 #include "app/topology_picture.h"
 #include "geometry/deformer.h"
-#include "geometry/medial_surface.h"
-#include "geometry/rbf_deformer.h"
 #include "geometry/file_io.h"
+#include "geometry/medial_surface.h"
 #include "geometry/mesh_io.h"
+#include "geometry/rbf_deformer.h"
 
 namespace facewarp {
 namespace {
@@ -106,8 +106,9 @@ std::optional<ScenePipeline> pipeline_or_report(const std::string& scene, Stage 
 int topology_command(const std::vector<std::string>& words) {
   auto arguments = parse_arguments(words, {"out", "picture", "report"});
   if (!arguments || arguments->positional.size() != 1) {
-    fmt::print(stderr, "usage: facewarp topology SCENE [--out control.obj] [--picture FILE.png|.svg] "
-                       "[--report FILE.json]\n");
+    fmt::print(stderr,
+               "usage: facewarp topology SCENE [--out control.obj] [--picture FILE.png|.svg] "
+               "[--report FILE.json]\n");
     return usage_error;
   }
   auto loaded = pipeline_or_report(arguments->positional[0], Stage::topology);
@@ -118,10 +119,11 @@ int topology_command(const std::vector<std::string>& words) {
   fmt::print("mesh: {} ({} vertices, {} triangles)\n", loaded->scene.mesh, loaded->mesh.positions.size(),
              loaded->mesh.triangles.size());
   for (const auto& line : result.projection_report) fmt::print("{}\n", line);
-  fmt::print("topology: {}{}, {} markers, {} inserted points, {} triangles, {} boundary loops, Euler characteristic {}\n",
-             to_string(loaded->scene.topology_mode), loaded->scene.mirror ? " (mirrored)" : "", topology.marker_count,
-             topology.steiner.size(), topology.triangles.size(), topology.boundary_loop_count(),
-             topology.euler_characteristic());
+  fmt::print(
+      "topology: {}{}, {} markers, {} inserted points, {} triangles, {} boundary loops, Euler characteristic {}\n",
+      to_string(loaded->scene.topology_mode), loaded->scene.mirror ? " (mirrored)" : "", topology.marker_count,
+      topology.steiner.size(), topology.triangles.size(), topology.boundary_loop_count(),
+      topology.euler_characteristic());
   if (arguments->options.count("out")) {
     if (auto saved = write_file_atomically(arguments->options["out"], control_obj_text(result)); !saved)
       return report_error(saved.error());
@@ -133,20 +135,20 @@ int topology_command(const std::vector<std::string>& words) {
     fmt::print("wrote {}\n", arguments->options["picture"]);
   }
   if (arguments->options.count("report")) {
-    nlohmann::json report = {
-        {"scene", arguments->positional[0]},
-        {"projection", {{"type", to_string(result.projection.type)},
-                        {"description", result.projection_report},
-                        {"distortion", result.projection.distortion},
-                        {"rms_residual", result.projection.rms_residual}}},
-        {"mode", to_string(loaded->scene.topology_mode)},
-        {"mirrored", loaded->scene.mirror},
-        {"markers", topology.marker_count},
-        {"inserted_points", topology.steiner.size()},
-        {"triangles", topology.triangles.size()},
-        {"boundary_loops", topology.boundary_loop_count()},
-        {"euler_characteristic", topology.euler_characteristic()},
-        {"warnings", result.warnings}};
+    nlohmann::json report = {{"scene", arguments->positional[0]},
+                             {"projection",
+                              {{"type", to_string(result.projection.type)},
+                               {"description", result.projection_report},
+                               {"distortion", result.projection.distortion},
+                               {"rms_residual", result.projection.rms_residual}}},
+                             {"mode", to_string(loaded->scene.topology_mode)},
+                             {"mirrored", loaded->scene.mirror},
+                             {"markers", topology.marker_count},
+                             {"inserted_points", topology.steiner.size()},
+                             {"triangles", topology.triangles.size()},
+                             {"boundary_loops", topology.boundary_loop_count()},
+                             {"euler_characteristic", topology.euler_characteristic()},
+                             {"warnings", result.warnings}};
     nlohmann::json steiner = nlohmann::json::array();
     for (const auto& s : topology.steiner) steiner.push_back({{"parent", {s.a, s.b}}, {"t", s.t}});
     report["inserted"] = steiner;
@@ -196,7 +198,8 @@ int surface_command(const std::vector<std::string>& words) {
   fmt::print("G1 defect: {:.4f}° max across macro-edges (edge {}), {:.2e}° max across split edges\n",
              defect.max_macro_edge_degrees, worst, defect.max_split_edge_degrees);
   if (arguments->options.count("obj")) {
-    if (auto saved = write_file_atomically(arguments->options["obj"], tessellation_obj_text(built->surface, subdivisions));
+    if (auto saved =
+            write_file_atomically(arguments->options["obj"], tessellation_obj_text(built->surface, subdivisions));
         !saved)
       return report_error(saved.error());
     fmt::print("wrote {}\n", arguments->options["obj"]);
@@ -224,8 +227,9 @@ int surface_command(const std::vector<std::string>& words) {
 int bind_command(const std::vector<std::string>& words) {
   auto arguments = parse_arguments(words, {"report", "colored", "picture", "medial"});
   if (!arguments || arguments->positional.size() != 1) {
-    fmt::print(stderr, "usage: facewarp bind SCENE [--report report.json] [--colored FILE.ply] [--picture FILE.png] "
-                       "[--medial FILE.ply]\n");
+    fmt::print(stderr,
+               "usage: facewarp bind SCENE [--report report.json] [--colored FILE.ply] [--picture FILE.png] "
+               "[--medial FILE.ply]\n");
     return usage_error;
   }
   auto loaded = pipeline_or_report(arguments->positional[0], Stage::binding);
@@ -233,9 +237,10 @@ int bind_command(const std::vector<std::string>& words) {
   const SceneTopology* topology = &loaded->topology;
   const SceneBinding* bound = &*loaded->binding;
   const auto& counts = bound->binding.counts;
-  fmt::print("bound {} vertices in {:.3f} s: {} bound, {} outside the coverage, {} singular, {} rigid; {} folded triangles\n",
-             loaded->mesh.positions.size(), bound->seconds, counts[0], counts[1], counts[2], counts[3],
-             bound->binding.folded_triangles.size());
+  fmt::print(
+      "bound {} vertices in {:.3f} s: {} bound, {} outside the coverage, {} singular, {} rigid; {} folded triangles\n",
+      loaded->mesh.positions.size(), bound->seconds, counts[0], counts[1], counts[2], counts[3],
+      bound->binding.folded_triangles.size());
   MedialSurface medial = approximate_medial_surface(loaded->surface->surface);
   std::vector<int> beyond = vertices_beyond_medial_surface(bound->binding, medial);
   fmt::print("{} bound vertices lie beyond the medial surface of S (|h| larger than the medial radius at their foot)\n",
@@ -246,18 +251,22 @@ int bind_command(const std::vector<std::string>& words) {
     fmt::print("wrote {}\n", arguments->options["medial"]);
   }
   if (arguments->options.count("report")) {
-    if (auto saved = write_file_atomically(arguments->options["report"], binding_report_json(*bound, loaded->mesh, beyond)); !saved)
+    if (auto saved =
+            write_file_atomically(arguments->options["report"], binding_report_json(*bound, loaded->mesh, beyond));
+        !saved)
       return report_error(saved.error());
     fmt::print("wrote {}\n", arguments->options["report"]);
   }
   if (arguments->options.count("colored")) {
-    if (auto saved = write_file_atomically(arguments->options["colored"], binding_colored_ply(bound->binding, loaded->mesh));
+    if (auto saved =
+            write_file_atomically(arguments->options["colored"], binding_colored_ply(bound->binding, loaded->mesh));
         !saved)
       return report_error(saved.error());
     fmt::print("wrote {}\n", arguments->options["colored"]);
   }
   if (arguments->options.count("picture")) {
-    if (auto saved = save_binding_picture(arguments->options["picture"], bound->binding, loaded->mesh, *topology); !saved)
+    if (auto saved = save_binding_picture(arguments->options["picture"], bound->binding, loaded->mesh, *topology);
+        !saved)
       return report_error(saved.error());
     fmt::print("wrote {}\n", arguments->options["picture"]);
   }
@@ -282,9 +291,11 @@ int bake_command(const std::vector<std::string>& words) {
   if (!loaded) return failed;
   auto animation = load_scene_animation(loaded->scene);
   if (!animation) return report_error(animation.error());
-  for (const auto& line : describe_gaps(*animation, loaded->scene)) fmt::print(stderr, "facewarp: filled gap: {}\n", line);
+  for (const auto& line : describe_gaps(*animation, loaded->scene))
+    fmt::print(stderr, "facewarp: filled gap: {}\n", line);
   if (!animation->unused.empty())
-    fmt::print(stderr, "facewarp: warning: take markers not in the scene, ignored: {}\n", fmt::join(animation->unused, ", "));
+    fmt::print(stderr, "facewarp: warning: take markers not in the scene, ignored: {}\n",
+               fmt::join(animation->unused, ", "));
   BakeRange range;
   if (arguments->options.count("frames")) {
     auto parsed = parse_frame_range(arguments->options["frames"], *animation);
@@ -314,9 +325,11 @@ int bake_command(const std::vector<std::string>& words) {
     reported = percent;
     fmt::print(stderr, "facewarp: baking frame {}/{} ({}%)\n", done, total, percent);
   };
-  auto baked = bake(loaded->mesh, *animation, deform, arguments->options["out"], formats.at(format_name), range, progress);
+  auto baked =
+      bake(loaded->mesh, *animation, deform, arguments->options["out"], formats.at(format_name), range, progress);
   if (!baked) return report_error(baked.error());
-  fmt::print("baked {} frames of {} vertices into {}\n", *baked, loaded->mesh.positions.size(), arguments->options["out"]);
+  fmt::print("baked {} frames of {} vertices into {}\n", *baked, loaded->mesh.positions.size(),
+             arguments->options["out"]);
   return ok;
 }
 
@@ -408,10 +421,11 @@ int bench_command(const std::vector<std::string>& words) {
   if (arguments->options.count("json")) {
     fmt::print("{}\n", result.dump(2));
   } else {
-    fmt::print("{} vertices, {} markers, {} threads: bind {:.1f} ms, deform {:.3f} ms per frame (median of {}); "
-               "RBF {:.3f} ms per frame ({:.2f}x)\n",
-               mesh.positions.size(), loaded->topology.markers.size(), deformer.threads(), median(bind_times),
-               median(deform_times), frames, rbf_ms, rbf_ms / median(deform_times));
+    fmt::print(
+        "{} vertices, {} markers, {} threads: bind {:.1f} ms, deform {:.3f} ms per frame (median of {}); "
+        "RBF {:.3f} ms per frame ({:.2f}x)\n",
+        mesh.positions.size(), loaded->topology.markers.size(), deformer.threads(), median(bind_times),
+        median(deform_times), frames, rbf_ms, rbf_ms / median(deform_times));
   }
   return ok;
 }

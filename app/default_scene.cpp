@@ -23,12 +23,14 @@ double smoothstep(double x) {
 
 glm::dvec3 rotate_x(const glm::dvec3& p, const glm::dvec3& centre, double angle) {
   glm::dvec3 d = p - centre;
-  return centre + glm::dvec3(d.x, std::cos(angle) * d.y - std::sin(angle) * d.z, std::sin(angle) * d.y + std::cos(angle) * d.z);
+  return centre +
+         glm::dvec3(d.x, std::cos(angle) * d.y - std::sin(angle) * d.z, std::sin(angle) * d.y + std::cos(angle) * d.z);
 }
 
 glm::dvec3 rotate_y(const glm::dvec3& p, const glm::dvec3& centre, double angle) {
   glm::dvec3 d = p - centre;
-  return centre + glm::dvec3(std::cos(angle) * d.x + std::sin(angle) * d.z, d.y, -std::sin(angle) * d.x + std::cos(angle) * d.z);
+  return centre +
+         glm::dvec3(std::cos(angle) * d.x + std::sin(angle) * d.z, d.y, -std::sin(angle) * d.x + std::cos(angle) * d.z);
 }
 
 }  // namespace
@@ -59,14 +61,17 @@ MarkerTake default_performance(const ProceduralHead& head) {
       if (starts(name, "lip_corner")) below = 0.5;
       p = rotate_x(p, hinge, 0.22 * jaw * below);
       // Smile: mouth corners up, out and back; the lips and cheeks follow part of the way.
-      double pull = starts(name, "lip_corner") ? 1.0
+      double pull = starts(name, "lip_corner")                                 ? 1.0
                     : starts(name, "lip_upper_") || starts(name, "lip_lower_") ? 0.5
-                    : starts(name, "cheek_") || starts(name, "nasolabial") ? 0.45
-                    : starts(name, "cheek_low") || starts(name, "chin_side") ? 0.25
-                                                                             : 0.0;
+                    : starts(name, "cheek_") || starts(name, "nasolabial")     ? 0.45
+                    : starts(name, "cheek_low") || starts(name, "chin_side")   ? 0.25
+                                                                               : 0.0;
       p += smile * pull * glm::dvec3(0.45 * side(name), 0.55, -0.3);
       // Brows: raised, the forehead half as much, the upper lids a little.
-      double raise = starts(name, "brow") ? 1.0 : starts(name, "forehead_") ? 0.45 : starts(name, "eyelid_upper") ? 0.15 : 0.0;
+      double raise = starts(name, "brow")           ? 1.0
+                     : starts(name, "forehead_")    ? 0.45
+                     : starts(name, "eyelid_upper") ? 0.15
+                                                    : 0.0;
       p.y += 0.7 * brow * raise;
       // Blink: each upper lid marker closes onto its lower partner.
       if (starts(name, "eyelid_upper")) {

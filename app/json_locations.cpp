@@ -69,9 +69,12 @@ class Scanner {
   static std::string escape(const std::string& key) {  // RFC 6901
     std::string result;
     for (char c : key) {
-      if (c == '~') result += "~0";
-      else if (c == '/') result += "~1";
-      else result += c;
+      if (c == '~')
+        result += "~0";
+      else if (c == '/')
+        result += "~1";
+      else
+        result += c;
     }
     return result;
   }
@@ -84,7 +87,9 @@ class Scanner {
 
 }  // namespace
 
-JsonLocations::JsonLocations(std::string_view text) { Scanner(text, lines_).value(""); }
+JsonLocations::JsonLocations(std::string_view text) {
+  Scanner(text, lines_).value("");
+}
 
 int JsonLocations::line(const std::string& pointer) const {
   std::string p = pointer;

@@ -17,9 +17,9 @@ class TriangleBvh;
 struct MarkerSet {
   std::vector<std::string> names;
   std::vector<SurfacePoint> points;
-  std::vector<glm::dvec3> positions;     // on the surface, scene units
-  std::vector<glm::dvec3> normals;       // unit, interpolated vertex normals
-  std::vector<double> snap_distances;    // how far a "position" marker moved to reach the surface
+  std::vector<glm::dvec3> positions;              // on the surface, scene units
+  std::vector<glm::dvec3> normals;                // unit, interpolated vertex normals
+  std::vector<double> snap_distances;             // how far a "position" marker moved to reach the surface
   std::vector<std::pair<int, int>> mirror_pairs;  // (left, right)
   std::vector<std::string> warnings;
 

@@ -14,7 +14,8 @@ namespace facewarp {
 
 std::array<int, 3> ramp_colour(double t) {
   t = std::clamp(t, 0.0, 1.0);
-  static const std::array<std::array<double, 3>, 4> stops = {{{20, 30, 140}, {40, 190, 220}, {250, 230, 60}, {220, 30, 30}}};
+  static const std::array<std::array<double, 3>, 4> stops = {
+      {{20, 30, 140}, {40, 190, 220}, {250, 230, 60}, {220, 30, 30}}};
   double x = t * 3.0;
   int i = std::min(2, static_cast<int>(x));
   double f = x - i;
@@ -38,7 +39,8 @@ Expected<bool> save_mesh_picture(const std::filesystem::path& path, const Mesh& 
   const int margin = view.width / 20, title_height = view.title.empty() ? 0 : 40;
   double extent = std::max(hi.x - lo.x, 1e-12);
   double scale = (view.width - 2.0 * margin) / extent;
-  int height = static_cast<int>((hi.y - lo.y) * scale) + 2 * margin + title_height + 30 * static_cast<int>(view.legend.size());
+  int height =
+      static_cast<int>((hi.y - lo.y) * scale) + 2 * margin + title_height + 30 * static_cast<int>(view.legend.size());
   cv::Mat image(height, view.width, CV_8UC3, cv::Scalar(255, 255, 255));
   std::vector<double> depth(static_cast<size_t>(height) * view.width, -std::numeric_limits<double>::infinity());
   auto to_pixel = [&](const glm::dvec3& s) {
@@ -75,11 +77,12 @@ Expected<bool> save_mesh_picture(const std::filesystem::path& path, const Mesh& 
       }
   }
   if (!view.title.empty())
-    cv::putText(image, view.title, cv::Point(margin, 28), cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+    cv::putText(image, view.title, cv::Point(margin, 28), cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(0, 0, 0), 1,
+                cv::LINE_AA);
   int y = height - 30 * static_cast<int>(view.legend.size()) - margin / 2;
   for (const auto& [label, colour] : view.legend) {
-    cv::rectangle(image, cv::Point(margin, y), cv::Point(margin + 18, y + 18), cv::Scalar(colour[2], colour[1], colour[0]),
-                  cv::FILLED);
+    cv::rectangle(image, cv::Point(margin, y), cv::Point(margin + 18, y + 18),
+                  cv::Scalar(colour[2], colour[1], colour[0]), cv::FILLED);
     cv::putText(image, label, cv::Point(margin + 26, y + 15), cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1,
                 cv::LINE_AA);
     y += 30;

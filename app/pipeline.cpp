@@ -49,13 +49,15 @@ Expected<ScenePipeline> run_pipeline(const std::filesystem::path& scene_path, St
     uncovered += b.status == BindStatus::rigid || (b.status == BindStatus::outside && b.weight < 1.0);
   }
   if (in_region > 0 && uncovered > in_region / 2)
-    pipeline.warnings.push_back(fmt::format("the markers' mask covers only {:.0f}% of the bound region ({} of {} "
-                                            "vertices are beyond it or unreachable from every marker)",
-                                            100.0 * (in_region - uncovered) / in_region, uncovered, in_region));
+    pipeline.warnings.push_back(
+        fmt::format("the markers' mask covers only {:.0f}% of the bound region ({} of {} "
+                    "vertices are beyond it or unreachable from every marker)",
+                    100.0 * (in_region - uncovered) / in_region, uncovered, in_region));
   if (counts[static_cast<int>(BindStatus::singular)] > 0)
-    pipeline.warnings.push_back(fmt::format("{} vertices are singular (two nearly equally close feet, or in a folded "
-                                            "triangle); `facewarp bind --report` lists them",
-                                            counts[static_cast<int>(BindStatus::singular)]));
+    pipeline.warnings.push_back(
+        fmt::format("{} vertices are singular (two nearly equally close feet, or in a folded "
+                    "triangle); `facewarp bind --report` lists them",
+                    counts[static_cast<int>(BindStatus::singular)]));
   return pipeline;
 }
 

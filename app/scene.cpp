@@ -16,14 +16,20 @@ namespace facewarp {
 
 using nlohmann::json;
 
-const char* to_string(DeformerChoice choice) { return choice == DeformerChoice::bids ? "bids" : "rbf"; }
+const char* to_string(DeformerChoice choice) {
+  return choice == DeformerChoice::bids ? "bids" : "rbf";
+}
 
 const char* to_string(ProjectionChoice choice) {
   switch (choice) {
-    case ProjectionChoice::automatic: return "auto";
-    case ProjectionChoice::cylindrical: return "cylindrical";
-    case ProjectionChoice::ellipsoidal: return "ellipsoidal";
-    case ProjectionChoice::planar: return "planar";
+    case ProjectionChoice::automatic:
+      return "auto";
+    case ProjectionChoice::cylindrical:
+      return "cylindrical";
+    case ProjectionChoice::ellipsoidal:
+      return "ellipsoidal";
+    case ProjectionChoice::planar:
+      return "planar";
   }
   return "?";
 }
@@ -42,8 +48,9 @@ int Scene::marker_index(std::string_view name) const {
 
 namespace {
 
-const std::set<std::string> known_keys = {"format", "version", "units",      "mesh",    "markers",
-                                          "boundaries", "mirror", "projection", "topology", "edge_offsets", "region", "animation", "deformer"};
+const std::set<std::string> known_keys = {"format",     "version",   "units",      "mesh",     "markers",
+                                          "boundaries", "mirror",    "projection", "topology", "edge_offsets",
+                                          "region",     "animation", "deformer"};
 
 // Reads typed values out of the parsed document, naming file, line and JSON path on failure.
 class Reader {
@@ -72,14 +79,13 @@ class Reader {
   }
 
   void expect(const json& j, const std::string& pointer, json::value_t type) const {
-    bool ok = j.type() == type ||
-              (type == json::value_t::number_float && j.is_number()) ||
+    bool ok = j.type() == type || (type == json::value_t::number_float && j.is_number()) ||
               (type == json::value_t::number_integer && j.is_number_integer());
     if (!ok) {
-      const char* wanted = type == json::value_t::object          ? "an object"
-                           : type == json::value_t::array         ? "an array"
-                           : type == json::value_t::string        ? "a string"
-                           : type == json::value_t::boolean       ? "true or false"
+      const char* wanted = type == json::value_t::object           ? "an object"
+                           : type == json::value_t::array          ? "an array"
+                           : type == json::value_t::string         ? "a string"
+                           : type == json::value_t::boolean        ? "true or false"
                            : type == json::value_t::number_integer ? "an integer"
                                                                    : "a number";
       fail(pointer, fmt::format("expected {}, found {}", wanted, type_name(j)));
@@ -103,16 +109,18 @@ class Reader {
   JsonLocations locations_;
 };
 
-const std::map<std::string, BoundaryKind> boundary_kinds = {
-    {"mask", BoundaryKind::mask}, {"mouth", BoundaryKind::mouth}, {"eye", BoundaryKind::eye},
-    {"midline", BoundaryKind::midline}};
-const std::map<std::string, ProjectionChoice> projection_choices = {
-    {"auto", ProjectionChoice::automatic}, {"cylindrical", ProjectionChoice::cylindrical},
-    {"ellipsoidal", ProjectionChoice::ellipsoidal}, {"planar", ProjectionChoice::planar}};
+const std::map<std::string, BoundaryKind> boundary_kinds = {{"mask", BoundaryKind::mask},
+                                                            {"mouth", BoundaryKind::mouth},
+                                                            {"eye", BoundaryKind::eye},
+                                                            {"midline", BoundaryKind::midline}};
+const std::map<std::string, ProjectionChoice> projection_choices = {{"auto", ProjectionChoice::automatic},
+                                                                    {"cylindrical", ProjectionChoice::cylindrical},
+                                                                    {"ellipsoidal", ProjectionChoice::ellipsoidal},
+                                                                    {"planar", ProjectionChoice::planar}};
 const std::map<std::string, TopologyMode> topology_modes = {{"conforming", TopologyMode::conforming},
                                                             {"constrained", TopologyMode::constrained}};
 const std::map<std::string, DeformerChoice> deformer_choices = {{"bids", DeformerChoice::bids},
-                                                               {"rbf", DeformerChoice::rbf}};
+                                                                {"rbf", DeformerChoice::rbf}};
 const std::set<std::string> unit_names = {"mm", "cm", "m", "in"};
 
 json parse_json(std::string_view text, const std::filesystem::path& path) {
@@ -139,10 +147,9 @@ json parse_json(std::string_view text, const std::filesystem::path& path) {
 
 // One key per line, one marker or boundary per line: diffable and easy to edit by hand.
 std::string compact_rows(const json& document) {
-  static const std::vector<std::string> order = {"format",  "version",    "units",       "mesh",
-                                                 "projection", "topology", "mirror",    "markers",
-                                                 "boundaries", "edge_offsets", "region",      "deformer",
-                                                 "animation"};
+  static const std::vector<std::string> order = {"format",   "version",  "units",    "mesh",       "projection",
+                                                 "topology", "mirror",   "markers",  "boundaries", "edge_offsets",
+                                                 "region",   "deformer", "animation"};
   std::vector<std::string> keys;
   for (const auto& key : order)
     if (document.contains(key)) keys.push_back(key);
@@ -154,7 +161,8 @@ std::string compact_rows(const json& document) {
     text += "  " + json(keys[i]).dump() + ": ";
     if (value.is_array() && !value.empty() && (value[0].is_object() || value[0].is_array())) {
       text += "[\n";
-      for (size_t k = 0; k < value.size(); ++k) text += "    " + value[k].dump() + (k + 1 < value.size() ? ",\n" : "\n");
+      for (size_t k = 0; k < value.size(); ++k)
+        text += "    " + value[k].dump() + (k + 1 < value.size() ? ",\n" : "\n");
       text += "  ]";
     } else {
       text += value.dump();
@@ -196,8 +204,8 @@ Scene parse_or_throw(std::string_view text, const std::filesystem::path& path) {
     marker.name = reader.member(entry, pointer, "name", type::string, true).get<std::string>();
     if (marker.name.empty()) reader.fail(pointer + "/name", "marker name is empty");
     if (marker_at.count(marker.name))
-      reader.fail(pointer + "/name", fmt::format("duplicate marker name '{}' (also marker {})", marker.name,
-                                                 marker_at[marker.name]));
+      reader.fail(pointer + "/name",
+                  fmt::format("duplicate marker name '{}' (also marker {})", marker.name, marker_at[marker.name]));
     marker_at[marker.name] = i;
     const json& vertex = reader.member(entry, pointer, "vertex", type::number_integer, false);
     const json& position = reader.member(entry, pointer, "position", type::array, false);
@@ -234,8 +242,8 @@ Scene parse_or_throw(std::string_view text, const std::filesystem::path& path) {
     boundary.name = reader.member(entry, pointer, "name", type::string, true).get<std::string>();
     if (!boundary_names.insert(boundary.name).second)
       reader.fail(pointer + "/name", fmt::format("duplicate boundary name '{}'", boundary.name));
-    boundary.kind = reader.choice(reader.member(entry, pointer, "kind", type::string, true), pointer + "/kind",
-                                  boundary_kinds);
+    boundary.kind =
+        reader.choice(reader.member(entry, pointer, "kind", type::string, true), pointer + "/kind", boundary_kinds);
     const json& names = reader.member(entry, pointer, "markers", type::array, true);
     for (size_t k = 0; k < names.size(); ++k) {
       std::string at = fmt::format("{}/markers/{}", pointer, k);
@@ -247,10 +255,10 @@ Scene parse_or_throw(std::string_view text, const std::filesystem::path& path) {
     }
     size_t minimum = boundary.kind == BoundaryKind::midline ? 2 : 3;
     if (boundary.markers.size() < minimum)
-      reader.fail(pointer + "/markers", fmt::format("boundary '{}' has {} markers; a {} needs at least {}",
-                                                    boundary.name, boundary.markers.size(),
-                                                    boundary.kind == BoundaryKind::midline ? "midline" : "loop",
-                                                    minimum));
+      reader.fail(
+          pointer + "/markers",
+          fmt::format("boundary '{}' has {} markers; a {} needs at least {}", boundary.name, boundary.markers.size(),
+                      boundary.kind == BoundaryKind::midline ? "midline" : "loop", minimum));
     scene.boundaries.push_back(boundary);
   }
 
@@ -267,7 +275,8 @@ Scene parse_or_throw(std::string_view text, const std::filesystem::path& path) {
       for (int k = 0; k < 2; ++k) {
         reader.expect(pairs[i][k], fmt::format("{}/{}", pointer, k), type::string);
         pair[k] = pairs[i][k].get<std::string>();
-        if (!marker_at.count(pair[k])) reader.fail(pointer, fmt::format("mirror pair names unknown marker '{}'", pair[k]));
+        if (!marker_at.count(pair[k]))
+          reader.fail(pointer, fmt::format("mirror pair names unknown marker '{}'", pair[k]));
         if (!paired.insert(pair[k]).second)
           reader.fail(pointer, fmt::format("marker '{}' is in more than one mirror pair", pair[k]));
       }
@@ -275,8 +284,7 @@ Scene parse_or_throw(std::string_view text, const std::filesystem::path& path) {
       scene.mirror_pairs.push_back(pair);
     }
   }
-  if (const json& projection = reader.member(document, "", "projection", type::object, false);
-      !projection.is_null()) {
+  if (const json& projection = reader.member(document, "", "projection", type::object, false); !projection.is_null()) {
     if (const json& t = reader.member(projection, "/projection", "type", type::string, false); !t.is_null())
       scene.projection = reader.choice(t, "/projection/type", projection_choices);
   }
@@ -380,8 +388,10 @@ std::string scene_json(const Scene& scene) {
   json markers = json::array();
   for (const auto& marker : scene.markers) {
     json entry = {{"name", marker.name}};
-    if (marker.position) entry["position"] = {marker.position->x, marker.position->y, marker.position->z};
-    else entry["vertex"] = marker.vertex;
+    if (marker.position)
+      entry["position"] = {marker.position->x, marker.position->y, marker.position->z};
+    else
+      entry["vertex"] = marker.vertex;
     markers.push_back(entry);
   }
   document["markers"] = markers;

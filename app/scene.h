@@ -22,8 +22,8 @@ const char* to_string(ProjectionChoice choice);
 
 struct MarkerSpec {
   std::string name;
-  int vertex = -1;                      // a mesh vertex, or
-  std::optional<glm::dvec3> position;   // a point that snaps to the closest point of the surface
+  int vertex = -1;                     // a mesh vertex, or
+  std::optional<glm::dvec3> position;  // a point that snaps to the closest point of the surface
 };
 
 struct BoundarySpec {
@@ -46,7 +46,7 @@ struct Scene {
 
   std::filesystem::path path;  // the scene file; empty for a scene not yet saved
   std::string units = "cm";
-  std::string mesh;            // as written in the file
+  std::string mesh;  // as written in the file
   std::vector<MarkerSpec> markers;
   std::vector<BoundarySpec> boundaries;
   bool mirror = false;

@@ -22,8 +22,8 @@ Expected<SceneAnimation> load_scene_animation(const Scene& scene) {
     if (column.back() < 0) missing.push_back(marker.name);
   }
   if (!missing.empty())
-    return Error{fmt::format("{}: {} scene marker(s) have no trajectory in the take: {} (the take has: {})", path.string(),
-                             missing.size(), fmt::join(missing, ", "), fmt::join(source.names, ", "))};
+    return Error{fmt::format("{}: {} scene marker(s) have no trajectory in the take: {} (the take has: {})",
+                             path.string(), missing.size(), fmt::join(missing, ", "), fmt::join(source.names, ", "))};
   SceneAnimation animation;
   for (const auto& name : source.names)
     if (scene.marker_index(name) < 0) animation.unused.push_back(name);

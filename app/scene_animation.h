@@ -11,9 +11,9 @@
 namespace facewarp {
 
 struct SceneAnimation {
-  MarkerTake take;                      // in scene units, one column per scene marker in scene order
-  std::vector<FilledGap> filled;        // what gap filling did, by scene marker index
-  std::vector<std::string> unused;      // take markers that no scene marker names
+  MarkerTake take;                  // in scene units, one column per scene marker in scene order
+  std::vector<FilledGap> filled;    // what gap filling did, by scene marker index
+  std::vector<std::string> unused;  // take markers that no scene marker names
   int frame_count() const { return static_cast<int>(take.frames.size()); }
 };
 

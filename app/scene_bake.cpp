@@ -29,7 +29,8 @@ Expected<BakeRange> parse_frame_range(const std::string& text, const SceneAnimat
   auto b = number(text.substr(colon + 1), last_number);
   if (!b) return b.error();
   if (*a < first_number || *b > last_number || *a > *b)
-    return Error{fmt::format("frame range {}:{} is outside the take's frames {}:{}", *a, *b, first_number, last_number)};
+    return Error{
+        fmt::format("frame range {}:{} is outside the take's frames {}:{}", *a, *b, first_number, last_number)};
   return BakeRange{*a - first_number, *b - first_number};
 }
 
@@ -85,7 +86,8 @@ Expected<int> bake(const Mesh& mesh, const SceneAnimation& animation, const Fram
         append<float>(cache, static_cast<float>(p.z));
       }
     } else {
-      std::filesystem::path file = folder / fmt::format("frame_{:04d}.{}", number, format == BakeFormat::obj ? "obj" : "ply");
+      std::filesystem::path file =
+          folder / fmt::format("frame_{:04d}.{}", number, format == BakeFormat::obj ? "obj" : "ply");
       Expected<bool> saved = true;
       if (format == BakeFormat::obj) {
         frame_mesh.positions = positions;

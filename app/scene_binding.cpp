@@ -74,16 +74,18 @@ std::string binding_report_json(const SceneBinding& scene_binding, const Mesh& m
       ++heights;
     }
   }
-  nlohmann::json report = {
-      {"vertices", mesh.positions.size()},
-      {"bind_seconds", scene_binding.seconds},
-      {"counts",
-       {{"bound", binding.counts[0]}, {"outside", binding.counts[1]}, {"singular", binding.counts[2]}, {"rigid", binding.counts[3]}}},
-      {"height", {{"max", max_height}, {"mean", heights ? sum_height / heights : 0.0}}},
-      {"singular_vertices", singular},
-      {"outside_vertices", outside},
-      {"folded_triangles", binding.folded_triangles},
-      {"beyond_medial_surface", beyond_medial_surface}};
+  nlohmann::json report = {{"vertices", mesh.positions.size()},
+                           {"bind_seconds", scene_binding.seconds},
+                           {"counts",
+                            {{"bound", binding.counts[0]},
+                             {"outside", binding.counts[1]},
+                             {"singular", binding.counts[2]},
+                             {"rigid", binding.counts[3]}}},
+                           {"height", {{"max", max_height}, {"mean", heights ? sum_height / heights : 0.0}}},
+                           {"singular_vertices", singular},
+                           {"outside_vertices", outside},
+                           {"folded_triangles", binding.folded_triangles},
+                           {"beyond_medial_surface", beyond_medial_surface}};
   return report.dump(2) + "\n";
 }
 
@@ -98,10 +100,14 @@ double largest_height(const Binding& binding) {
 
 std::array<int, 3> status_colour(const VertexBinding& b, double max_height) {
   switch (b.status) {
-    case BindStatus::outside: return {230, 40, 230};
-    case BindStatus::singular: return {240, 20, 20};
-    case BindStatus::rigid: return {150, 150, 150};
-    case BindStatus::bound: break;
+    case BindStatus::outside:
+      return {230, 40, 230};
+    case BindStatus::singular:
+      return {240, 20, 20};
+    case BindStatus::rigid:
+      return {150, 150, 150};
+    case BindStatus::bound:
+      break;
   }
   double t = std::sqrt(std::abs(b.offset.z) / max_height);
   return {static_cast<int>(20 + 230 * t), static_cast<int>(30 + 200 * t), static_cast<int>(140 * (1 - t))};
@@ -114,9 +120,12 @@ Expected<bool> save_binding_picture(const std::filesystem::path& path, const Bin
   double max_height = largest_height(binding);
   std::vector<std::array<int, 3>> colours;
   for (const auto& b : binding.vertices) colours.push_back(status_colour(b, max_height));
-  MeshView view{topology.projection.right, topology.projection.up, topology.projection.forward, 1024,
-                fmt::format("binding: {} bound, {} outside, {} singular, {} rigid", binding.counts[0], binding.counts[1],
-                            binding.counts[2], binding.counts[3]),
+  MeshView view{topology.projection.right,
+                topology.projection.up,
+                topology.projection.forward,
+                1024,
+                fmt::format("binding: {} bound, {} outside, {} singular, {} rigid", binding.counts[0],
+                            binding.counts[1], binding.counts[2], binding.counts[3]),
                 {{"bound, |h| = 0", status_colour({.offset = {0, 0, 0}, .status = BindStatus::bound}, 1.0)},
                  {fmt::format("bound, |h| = {:.3g}", max_height),
                   status_colour({.offset = {0, 0, max_height}, .status = BindStatus::bound}, max_height)},
@@ -162,10 +171,11 @@ std::string medial_surface_ply(const MedialSurface& medial) {
       ++count;
     }
   }
-  return fmt::format("ply\nformat ascii 1.0\ncomment facewarp medial-surface approximation (Voronoi poles)\n"
-                     "element vertex {}\nproperty float x\nproperty float y\nproperty float z\nproperty uchar red\n"
-                     "property uchar green\nproperty uchar blue\nproperty float radius\nend_header\n",
-                     count) +
+  return fmt::format(
+             "ply\nformat ascii 1.0\ncomment facewarp medial-surface approximation (Voronoi poles)\n"
+             "element vertex {}\nproperty float x\nproperty float y\nproperty float z\nproperty uchar red\n"
+             "property uchar green\nproperty uchar blue\nproperty float radius\nend_header\n",
+             count) +
          body;
 }
 

@@ -13,7 +13,8 @@ Expected<SceneSurface> build_scene_surface(const Scene& scene, const SceneTopolo
     offsets.resize(mesh.edges.size());
     for (const auto& spec : scene.edge_offsets) {
       int from = scene.marker_index(spec.from), to = scene.marker_index(spec.to);
-      auto found = std::find(mesh.edges.begin(), mesh.edges.end(), std::array<int, 2>{std::min(from, to), std::max(from, to)});
+      auto found =
+          std::find(mesh.edges.begin(), mesh.edges.end(), std::array<int, 2>{std::min(from, to), std::max(from, to)});
       if (found == mesh.edges.end())
         return Error{fmt::format("{}: edge offset {}–{}: the control topology has no such edge", scene.path.string(),
                                  spec.from, spec.to)};
@@ -42,8 +43,8 @@ Mesh tessellate(const ControlSurface& surface, int subdivisions) {
       }
     for (int j = 0; j < n; ++j)
       for (int i = 0; i + j < n; ++i) {
-        std::array<std::array<int, 3>, 2> triangles = {{{index(i, j), index(i + 1, j), index(i, j + 1)},
-                                                        {index(i + 1, j), index(i + 1, j + 1), index(i, j + 1)}}};
+        std::array<std::array<int, 3>, 2> triangles = {
+            {{index(i, j), index(i + 1, j), index(i, j + 1)}, {index(i + 1, j), index(i + 1, j + 1), index(i, j + 1)}}};
         for (int k = 0; k < (i + j + 1 < n ? 2 : 1); ++k) {
           mesh.triangles.push_back(triangles[k]);
           mesh.triangle_polygon.push_back(mesh.polygon_count++);

@@ -12,10 +12,11 @@ Projection fit_scene_projection(const Scene& scene, const MarkerSet& markers, Sc
     auto fitted = fit_auto_projection(input);
     if (!fitted) throw DataError(fitted.error().message);
     for (const auto& [type, candidate] : fitted->candidates)
-      result.projection_report.push_back(candidate ? candidate->describe()
-                                                   : fmt::format("{} projection: {}", to_string(type),
-                                                                 candidate.error().message));
-    result.projection_report.push_back(fmt::format("auto: chose {} (least distortion)", to_string(fitted->chosen.type)));
+      result.projection_report.push_back(
+          candidate ? candidate->describe()
+                    : fmt::format("{} projection: {}", to_string(type), candidate.error().message));
+    result.projection_report.push_back(
+        fmt::format("auto: chose {} (least distortion)", to_string(fitted->chosen.type)));
     return fitted->chosen;
   }
   ProjectionType type = scene.projection == ProjectionChoice::cylindrical   ? ProjectionType::cylindrical
@@ -69,17 +70,18 @@ SceneTopology build_or_throw(const Scene& scene, const Mesh& mesh, const Triangl
   // The domain is set up so that counter-clockwise triangles face outwards; compare with the mesh.
   int against = 0;
   for (const auto& t : result.topology.triangles) {
-    glm::dvec3 n = glm::cross(result.positions[t[1]] - result.positions[t[0]],
-                              result.positions[t[2]] - result.positions[t[0]]);
+    glm::dvec3 n =
+        glm::cross(result.positions[t[1]] - result.positions[t[0]], result.positions[t[2]] - result.positions[t[0]]);
     glm::dvec3 surface(0.0);
     for (int v : t)
       if (v < static_cast<int>(result.markers.size())) surface += result.markers.normals[v];
     if (glm::dot(n, surface) < 0.0) ++against;
   }
   if (against > 0)
-    result.warnings.push_back(fmt::format("{} of {} control triangles face against the mesh normals (folds in the "
-                                          "projection, or a mesh with inward normals)",
-                                          against, result.topology.triangles.size()));
+    result.warnings.push_back(
+        fmt::format("{} of {} control triangles face against the mesh normals (folds in the "
+                    "projection, or a mesh with inward normals)",
+                    against, result.topology.triangles.size()));
   return result;
 }
 
@@ -92,9 +94,9 @@ Expected<SceneTopology> build_scene_topology(const Scene& scene, const Mesh& mes
 }
 
 std::string control_obj_text(const SceneTopology& topology) {
-  std::string text = fmt::format("# facewarp control polyhedron: {} markers, {} inserted points, {} triangles\n",
-                                 topology.topology.marker_count, topology.topology.steiner.size(),
-                                 topology.topology.triangles.size());
+  std::string text =
+      fmt::format("# facewarp control polyhedron: {} markers, {} inserted points, {} triangles\n",
+                  topology.topology.marker_count, topology.topology.steiner.size(), topology.topology.triangles.size());
   for (const auto& p : topology.positions) text += fmt::format("v {:.9g} {:.9g} {:.9g}\n", p.x, p.y, p.z);
   for (const auto& t : topology.topology.triangles) text += fmt::format("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1);
   return text;

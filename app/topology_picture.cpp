@@ -19,11 +19,11 @@ DomainPicture domain_picture(const SceneTopology& topology, const Scene& scene) 
   picture.triangles = topology.topology.triangles;
   for (size_t k = 0; k < scene.boundaries.size(); ++k)
     picture.boundaries.push_back({topology.topology.boundary_vertices[k], scene.boundaries[k].kind});
-  picture.title = fmt::format("{}: {} projection, {} topology{}, {} markers, {} inserted, {} triangles, chi = {}",
-                              scene.path.filename().string(), to_string(topology.projection.type),
-                              to_string(scene.topology_mode), scene.mirror ? " (mirrored)" : "",
-                              topology.topology.marker_count, topology.topology.steiner.size(),
-                              topology.topology.triangles.size(), topology.topology.euler_characteristic());
+  picture.title =
+      fmt::format("{}: {} projection, {} topology{}, {} markers, {} inserted, {} triangles, chi = {}",
+                  scene.path.filename().string(), to_string(topology.projection.type), to_string(scene.topology_mode),
+                  scene.mirror ? " (mirrored)" : "", topology.topology.marker_count, topology.topology.steiner.size(),
+                  topology.topology.triangles.size(), topology.topology.euler_characteristic());
   return picture;
 }
 
@@ -34,10 +34,14 @@ struct Colour {
 };
 Colour kind_colour(BoundaryKind kind) {
   switch (kind) {
-    case BoundaryKind::mask: return {40, 90, 200};
-    case BoundaryKind::mouth: return {210, 40, 40};
-    case BoundaryKind::eye: return {20, 150, 60};
-    case BoundaryKind::midline: return {230, 140, 0};
+    case BoundaryKind::mask:
+      return {40, 90, 200};
+    case BoundaryKind::mouth:
+      return {210, 40, 40};
+    case BoundaryKind::eye:
+      return {20, 150, 60};
+    case BoundaryKind::midline:
+      return {230, 140, 0};
   }
   return {0, 0, 0};
 }
@@ -87,26 +91,28 @@ std::string domain_svg(const DomainPicture& picture) {
       f.width, f.height, f.width, f.height, f.margin, f.margin, picture.title);
   for (const auto& t : picture.triangles) {
     glm::dvec2 a = f(picture.points[t[0]]), b = f(picture.points[t[1]]), c = f(picture.points[t[2]]);
-    svg += fmt::format("<polygon points=\"{:.1f},{:.1f} {:.1f},{:.1f} {:.1f},{:.1f}\" fill=\"#f4f4f8\" "
-                       "stroke=\"#9a9aa8\" stroke-width=\"1\"/>\n",
-                       a.x, a.y, b.x, b.y, c.x, c.y);
+    svg += fmt::format(
+        "<polygon points=\"{:.1f},{:.1f} {:.1f},{:.1f} {:.1f},{:.1f}\" fill=\"#f4f4f8\" "
+        "stroke=\"#9a9aa8\" stroke-width=\"1\"/>\n",
+        a.x, a.y, b.x, b.y, c.x, c.y);
   }
   for (const auto& line : picture.boundaries) {
     Colour c = kind_colour(line.kind);
     for (auto [i, j] : boundary_pieces(line)) {
       glm::dvec2 a = f(picture.points[i]), b = f(picture.points[j]);
-      svg += fmt::format("<line x1=\"{:.1f}\" y1=\"{:.1f}\" x2=\"{:.1f}\" y2=\"{:.1f}\" stroke=\"rgb({},{},{})\" "
-                         "stroke-width=\"3\"{}/>\n",
-                         a.x, a.y, b.x, b.y, c.r, c.g, c.b,
-                         line.kind == BoundaryKind::midline ? " stroke-dasharray=\"8,5\"" : "");
+      svg += fmt::format(
+          "<line x1=\"{:.1f}\" y1=\"{:.1f}\" x2=\"{:.1f}\" y2=\"{:.1f}\" stroke=\"rgb({},{},{})\" "
+          "stroke-width=\"3\"{}/>\n",
+          a.x, a.y, b.x, b.y, c.r, c.g, c.b, line.kind == BoundaryKind::midline ? " stroke-dasharray=\"8,5\"" : "");
     }
   }
   for (size_t v = 0; v < picture.points.size(); ++v) {
     glm::dvec2 p = f(picture.points[v]);
     if (picture.labels[v].empty()) {
-      svg += fmt::format("<rect x=\"{:.1f}\" y=\"{:.1f}\" width=\"8\" height=\"8\" fill=\"none\" "
-                         "stroke=\"rgb(200,0,200)\" stroke-width=\"2\"/>\n",
-                         p.x - 4, p.y - 4);
+      svg += fmt::format(
+          "<rect x=\"{:.1f}\" y=\"{:.1f}\" width=\"8\" height=\"8\" fill=\"none\" "
+          "stroke=\"rgb(200,0,200)\" stroke-width=\"2\"/>\n",
+          p.x - 4, p.y - 4);
     } else {
       svg += fmt::format("<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"4\" fill=\"black\"/>\n", p.x, p.y);
       svg += fmt::format("<text x=\"{:.1f}\" y=\"{:.1f}\" font-family=\"sans-serif\" font-size=\"11\">{}</text>\n",
@@ -150,8 +156,8 @@ Expected<bool> save_domain_picture(const std::filesystem::path& path, const Doma
                   cv::Scalar(30, 30, 30), 1, cv::LINE_AA);
     }
   }
-  cv::putText(image, picture.title, cv::Point(f.margin, f.margin), cv::FONT_HERSHEY_SIMPLEX, 0.6,
-              cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  cv::putText(image, picture.title, cv::Point(f.margin, f.margin), cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(0, 0, 0),
+              1, cv::LINE_AA);
   std::vector<uchar> png;
   if (!cv::imencode(".png", image, png)) return Error{path.string() + ": PNG encoding failed"};
   return write_file_atomically(path, std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));

@@ -116,8 +116,8 @@ int main(int argc, char** argv) {
     if (!loaded.count("jawOpen") || !loaded.count(other)) continue;
     Case combined{fmt::format("jawOpen+{}", other), neutral};
     for (size_t v = 0; v < neutral.positions.size(); ++v)
-      combined.target.positions[v] += (loaded["jawOpen"].positions[v] - neutral.positions[v]) +
-                                      (loaded[other].positions[v] - neutral.positions[v]);
+      combined.target.positions[v] +=
+          (loaded["jawOpen"].positions[v] - neutral.positions[v]) + (loaded[other].positions[v] - neutral.positions[v]);
     cases.push_back(std::move(combined));
   }
   fmt::print(stderr, "{} cases, {} scored vertices ({} upper lip, {} lower lip)\n", cases.size(), scored.size(),
@@ -137,10 +137,12 @@ int main(int argc, char** argv) {
   std::vector<glm::dvec3> rbf_positions(neutral.positions.size());
 
   std::string table =
-      "| expression | BIDS mean | BIDS p95 | BIDS max | flat mean | flat p95 | flat max | RBF mean | RBF p95 | RBF max |\n"
+      "| expression | BIDS mean | BIDS p95 | BIDS max | flat mean | flat p95 | flat max | RBF mean | RBF p95 | RBF max "
+      "|\n"
       "|---|---|---|---|---|---|---|---|---|---|\n";
-  std::string lips = "| expression | lip | BIDS mean | BIDS max | flat mean | flat max | RBF mean | RBF max |\n"
-                     "|---|---|---|---|---|---|---|---|\n";
+  std::string lips =
+      "| expression | lip | BIDS mean | BIDS max | flat mean | flat max | RBF mean | RBF max |\n"
+      "|---|---|---|---|---|---|---|---|\n";
   int bids_best = 0;
   for (const auto& c : cases) {
     std::vector<glm::dvec3> driven;
@@ -156,11 +158,12 @@ int main(int argc, char** argv) {
     Statistics b = statistics(errors(bids.positions(), scored)), f = statistics(errors(flat.positions(), scored)),
                r = statistics(errors(rbf_positions, scored));
     bids_best += b.mean <= std::min(f.mean, r.mean);
-    table += fmt::format("| {} | {:.3f} | {:.3f} | {:.2f} | {:.3f} | {:.3f} | {:.2f} | {:.3f} | {:.3f} | {:.2f} |\n", c.name,
-                         b.mean, b.p95, b.max, f.mean, f.p95, f.max, r.mean, r.p95, r.max);
+    table += fmt::format("| {} | {:.3f} | {:.3f} | {:.2f} | {:.3f} | {:.3f} | {:.2f} | {:.3f} | {:.3f} | {:.2f} |\n",
+                         c.name, b.mean, b.p95, b.max, f.mean, f.p95, f.max, r.mean, r.p95, r.max);
     if (c.name.rfind("jawOpen", 0) == 0 || c.name.rfind("mouth", 0) == 0) {
       for (const auto& [lip, vertices] : {std::pair{"upper", &upper_lip}, std::pair{"lower", &lower_lip}}) {
-        Statistics lb = statistics(errors(bids.positions(), *vertices)), lf = statistics(errors(flat.positions(), *vertices)),
+        Statistics lb = statistics(errors(bids.positions(), *vertices)),
+                   lf = statistics(errors(flat.positions(), *vertices)),
                    lr = statistics(errors(rbf_positions, *vertices));
         lips += fmt::format("| {} | {} | {:.3f} | {:.2f} | {:.3f} | {:.2f} | {:.3f} | {:.2f} |\n", c.name, lip, lb.mean,
                             lb.max, lf.mean, lf.max, lr.mean, lr.max);
@@ -170,12 +173,16 @@ int main(int argc, char** argv) {
     if (c.name == "jawOpen" || c.name == "jawOpen+mouthSmile_L" || c.name == "mouthSmile_L") {
       const double range = 3.0;  // mm at the top of the colour ramp
       for (const auto& [label, positions] :
-           {std::pair{"bids", &bids.positions()}, std::pair{"flat", &flat.positions()}, std::pair{"rbf", static_cast<const std::vector<glm::dvec3>*>(&rbf_positions)}}) {
+           {std::pair{"bids", &bids.positions()}, std::pair{"flat", &flat.positions()},
+            std::pair{"rbf", static_cast<const std::vector<glm::dvec3>*>(&rbf_positions)}}) {
         Mesh shown = c.target;
         std::vector<std::array<int, 3>> colours(neutral.positions.size(), {-1, -1, -1});
-        for (int v : scored) colours[v] = ramp_colour(to_mm * glm::length((*positions)[v] - c.target.positions[v]) / range);
-        MeshView view{pipeline->topology.projection.right, pipeline->topology.projection.up,
-                      pipeline->topology.projection.forward, 700,
+        for (int v : scored)
+          colours[v] = ramp_colour(to_mm * glm::length((*positions)[v] - c.target.positions[v]) / range);
+        MeshView view{pipeline->topology.projection.right,
+                      pipeline->topology.projection.up,
+                      pipeline->topology.projection.forward,
+                      700,
                       fmt::format("{} - {}: vertex error", c.name, label),
                       {{"0 mm", ramp_colour(0)}, {"1.5 mm", ramp_colour(0.5)}, {"3 mm or more", ramp_colour(1)}}};
         auto saved = save_mesh_picture(out / fmt::format("error_{}_{}.png", c.name, label), shown, colours, view);
@@ -186,16 +193,20 @@ int main(int argc, char** argv) {
     if (std::getenv("FACEWARP_ACCURACY_WORST")) {
       int worst = scored[0];
       for (int v : scored)
-        if (glm::length(bids.positions()[v] - c.target.positions[v]) > glm::length(bids.positions()[worst] - c.target.positions[worst])) worst = v;
+        if (glm::length(bids.positions()[v] - c.target.positions[v]) >
+            glm::length(bids.positions()[worst] - c.target.positions[worst]))
+          worst = v;
       const auto& wb = binding.vertices[worst];
       const auto& tri = pipeline->surface->surface.mesh().triangles[wb.patch / 3];
       auto label = [&](int cv) { return cv < (int)markers.size() ? markers.names[cv] : std::string("steiner"); };
-      fmt::print(stderr, "  worst vertex {} status {} offset ({:.3f},{:.3f},{:.3f}) weight {} patch on {} {} {}\n", worst,
-                 to_string(wb.status), wb.offset.x, wb.offset.y, wb.offset.z, wb.weight, label(tri[0]), label(tri[1]), label(tri[2]));
+      fmt::print(stderr, "  worst vertex {} status {} offset ({:.3f},{:.3f},{:.3f}) weight {} patch on {} {} {}\n",
+                 worst, to_string(wb.status), wb.offset.x, wb.offset.y, wb.offset.z, wb.weight, label(tri[0]),
+                 label(tri[1]), label(tri[2]));
     }
   }
   std::string report = fmt::format(
-      "Scene `{}`: {} markers, {} macro-triangles; {} scored vertices (those inside the mask that follow S fully), {} upper-lip and {} "
+      "Scene `{}`: {} markers, {} macro-triangles; {} scored vertices (those inside the mask that follow S fully), {} "
+      "upper-lip and {} "
       "lower-lip vertices. Errors in mm against the expression meshes. BIDS has the lowest mean error in {} of {} "
       "cases.\n\n{}\n### Lips\n\n{}",
       argv[1], markers.size(), pipeline->surface->surface.mesh().triangles.size(), scored.size(), upper_lip.size(),

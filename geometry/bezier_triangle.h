@@ -24,8 +24,8 @@ struct PatchSample {
 inline glm::dvec3 evaluate_position(const CubicTriangle& b, double u, double v) {
   double w = 1.0 - u - v;
   return u * u * u * b[b300] + v * v * v * b[b030] + w * w * w * b[b003] + 3.0 * u * u * v * b[b210] +
-         3.0 * u * v * v * b[b120] + 3.0 * v * v * w * b[b021] + 3.0 * v * w * w * b[b012] +
-         3.0 * u * w * w * b[b102] + 3.0 * u * u * w * b[b201] + 6.0 * u * v * w * b[b111];
+         3.0 * u * v * v * b[b120] + 3.0 * v * v * w * b[b021] + 3.0 * v * w * w * b[b012] + 3.0 * u * w * w * b[b102] +
+         3.0 * u * u * w * b[b201] + 6.0 * u * v * w * b[b111];
 }
 
 inline PatchSample evaluate(const CubicTriangle& b, double u, double v) {

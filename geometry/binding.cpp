@@ -14,10 +14,14 @@ namespace facewarp {
 
 const char* to_string(BindStatus status) {
   switch (status) {
-    case BindStatus::bound: return "bound";
-    case BindStatus::outside: return "outside";
-    case BindStatus::singular: return "singular";
-    case BindStatus::rigid: return "rigid";
+    case BindStatus::bound:
+      return "bound";
+    case BindStatus::outside:
+      return "outside";
+    case BindStatus::singular:
+      return "singular";
+    case BindStatus::rigid:
+      return "rigid";
   }
   return "?";
 }
@@ -55,7 +59,8 @@ std::vector<std::vector<int>> nearest_markers(const Mesh& mesh, const BindInput&
       bool blocked = false;
       if (!input.domain_positions.empty())
         for (const auto& barrier : input.barriers)
-          if (segments_cross(input.domain_positions[a], input.domain_positions[b], barrier[0], barrier[1])) blocked = true;
+          if (segments_cross(input.domain_positions[a], input.domain_positions[b], barrier[0], barrier[1]))
+            blocked = true;
       if (blocked) continue;
       neighbours[a].push_back(b);
       neighbours[b].push_back(a);
@@ -73,8 +78,7 @@ std::vector<std::vector<int>> nearest_markers(const Mesh& mesh, const BindInput&
   for (size_t m = 0; m < input.marker_points.size(); ++m) {
     const SurfacePoint& p = input.marker_points[m];
     glm::dvec3 x = evaluate(mesh, p);
-    for (int v : mesh.triangles[p.triangle])
-      queue.push({glm::length(mesh.positions[v] - x), v, static_cast<int>(m)});
+    for (int v : mesh.triangles[p.triangle]) queue.push({glm::length(mesh.positions[v] - x), v, static_cast<int>(m)});
   }
   std::vector<std::vector<int>> result(n);
   while (!queue.empty()) {
@@ -217,7 +221,8 @@ Binding bind(const Mesh& mesh, const ControlSurface& surface, const BindInput& i
         foot.patch = p;
         int macro_edge = control.triangle_edges[p / 3][p % 3];
         foot.clamped_to_border = foot.u + foot.v >= 1.0 - 1e-12 && control.edge_triangles[macro_edge][1] < 0;
-        bool distinct_from_best = glm::length(foot.position - best.position) > std::max(2.0 * best.distance, 1e-3 * scale);
+        bool distinct_from_best =
+            glm::length(foot.position - best.position) > std::max(2.0 * best.distance, 1e-3 * scale);
         if (foot.distance < best.distance) {
           if (glm::length(foot.position - best.position) > std::max(2.0 * foot.distance, 1e-3 * scale)) second = best;
           best = foot;
@@ -269,8 +274,8 @@ Binding bind(const Mesh& mesh, const ControlSurface& surface, const BindInput& i
       feet[i] = s.position;
       normal += s.normal;
     }
-    glm::dvec3 triangle_normal = glm::cross(mesh.positions[tri[1]] - mesh.positions[tri[0]],
-                                            mesh.positions[tri[2]] - mesh.positions[tri[0]]);
+    glm::dvec3 triangle_normal =
+        glm::cross(mesh.positions[tri[1]] - mesh.positions[tri[0]], mesh.positions[tri[2]] - mesh.positions[tri[0]]);
     glm::dvec3 feet_normal = glm::cross(feet[1] - feet[0], feet[2] - feet[0]);
     if (glm::dot(triangle_normal, normal) * glm::dot(feet_normal, normal) < 0.0) {
       binding.folded_triangles.push_back(static_cast<int>(t));

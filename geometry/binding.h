@@ -68,7 +68,7 @@ struct BindInput {
 };
 
 struct Binding {
-  std::vector<VertexBinding> vertices;  // one per mesh vertex, in mesh order
+  std::vector<VertexBinding> vertices;   // one per mesh vertex, in mesh order
   std::vector<glm::dvec3> rest_markers;  // for the rigid part of the motion
   std::array<int, 4> counts{};           // per BindStatus
   std::vector<int> folded_triangles;     // mesh triangles whose feet are folded over

@@ -27,8 +27,10 @@ ControlMesh make_control_mesh(const ControlTopology& topology) {
       edges[k] = it->second;
       auto& sides = mesh.edge_triangles[it->second];
       int triangle = static_cast<int>(mesh.triangle_edges.size());
-      if (sides[0] < 0) sides[0] = triangle;
-      else sides[1] = triangle;
+      if (sides[0] < 0)
+        sides[0] = triangle;
+      else
+        sides[1] = triangle;
     }
     mesh.triangle_edges.push_back(edges);
   }
@@ -44,8 +46,7 @@ glm::dvec3 weights_on_edge(const ControlMesh& mesh, int triangle, int a, int b, 
   return w;
 }
 
-glm::dvec3 edge_curve_point(const glm::dvec3& pl, const glm::dvec3& pm, const glm::dvec3& nl,
-                            const glm::dvec3& nlm) {
+glm::dvec3 edge_curve_point(const glm::dvec3& pl, const glm::dvec3& pm, const glm::dvec3& nl, const glm::dvec3& nlm) {
   glm::dvec3 third = (2.0 * pl + pm) / 3.0;
   double along = glm::dot(nlm, nl);
   // Where the edge normal is nearly perpendicular to the vertex normal, pushing along it would shoot
@@ -168,7 +169,8 @@ void ControlSurface::build_patches() {
       // Linear cross derivative (the Clough–Tocher default), then corrected so that at the edge
       // midpoint it lies in the plane of the curve tangent and the edge normal's perpendicular.
       glm::dvec3 D1 = 0.5 * (D0 + D2);
-      glm::dvec3 tangent = 0.25 * (near_start[k] - pa) + 0.5 * (near_end[k] - near_start[k]) + 0.25 * (pb - near_end[k]);
+      glm::dvec3 tangent =
+          0.25 * (near_start[k] - pa) + 0.5 * (near_end[k] - near_start[k]) + 0.25 * (pb - near_end[k]);
       glm::dvec3 n = edge_normals_[mesh_.triangle_edges[t][k]];
       double tangent_length2 = glm::dot(tangent, tangent);
       if (tangent_length2 > 0.0) n -= (glm::dot(n, tangent) / tangent_length2) * tangent;

@@ -17,10 +17,10 @@ namespace facewarp {
 // Connectivity of the control polyhedron, fixed while the markers move.
 struct ControlMesh {
   int marker_count = 0;
-  int vertex_count = 0;                      // markers, then Steiner points
-  std::vector<std::array<int, 3>> triangles;  // counter-clockwise seen from outside
-  std::vector<SteinerPoint> steiner;          // vertex marker_count + k, parents first
-  std::vector<std::array<int, 2>> edges;      // unique, edges[e][0] < edges[e][1]
+  int vertex_count = 0;                            // markers, then Steiner points
+  std::vector<std::array<int, 3>> triangles;       // counter-clockwise seen from outside
+  std::vector<SteinerPoint> steiner;               // vertex marker_count + k, parents first
+  std::vector<std::array<int, 2>> edges;           // unique, edges[e][0] < edges[e][1]
   std::vector<std::array<int, 3>> triangle_edges;  // edge of corners (k+1, k+2) for k = 0, 1, 2
   std::vector<std::array<int, 2>> edge_triangles;  // -1 on the border
 };

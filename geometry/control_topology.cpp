@@ -15,15 +15,21 @@ namespace facewarp {
 
 const char* to_string(BoundaryKind kind) {
   switch (kind) {
-    case BoundaryKind::mask: return "mask";
-    case BoundaryKind::mouth: return "mouth";
-    case BoundaryKind::eye: return "eye";
-    case BoundaryKind::midline: return "midline";
+    case BoundaryKind::mask:
+      return "mask";
+    case BoundaryKind::mouth:
+      return "mouth";
+    case BoundaryKind::eye:
+      return "eye";
+    case BoundaryKind::midline:
+      return "midline";
   }
   return "?";
 }
 
-bool is_opening(BoundaryKind kind) { return kind == BoundaryKind::mouth || kind == BoundaryKind::eye; }
+bool is_opening(BoundaryKind kind) {
+  return kind == BoundaryKind::mouth || kind == BoundaryKind::eye;
+}
 
 const char* to_string(TopologyMode mode) {
   return mode == TopologyMode::conforming ? "conforming" : "constrained";
@@ -39,9 +45,13 @@ using Tds = CGAL::Triangulation_data_structure_2<VertexBase, FaceBase>;
 using Cdt = CGAL::Constrained_Delaunay_triangulation_2<Kernel, Tds, CGAL::No_constraint_intersection_tag>;
 
 using Edge = std::pair<int, int>;
-Edge undirected(int a, int b) { return a < b ? Edge{a, b} : Edge{b, a}; }
+Edge undirected(int a, int b) {
+  return a < b ? Edge{a, b} : Edge{b, a};
+}
 
-Point to_point(const glm::dvec2& p) { return {p.x, p.y}; }
+Point to_point(const glm::dvec2& p) {
+  return {p.x, p.y};
+}
 
 // A boundary segment between two markers, with where it came from (for messages).
 struct Segment {
@@ -134,8 +144,8 @@ class Builder {
         if (static_cast<int>(m) == s.a || static_cast<int>(m) == s.b) continue;
         Point a = to_point(p[s.a]), b = to_point(p[s.b]), q = to_point(p[m]);
         if (CGAL::collinear(a, b, q) && CGAL::collinear_are_strictly_ordered_along_line(a, q, b))
-          throw DataError(fmt::format("marker '{}' lies on {}; add it to that boundary or move it", name(int(m)),
-                                      segment_name(s)));
+          throw DataError(
+              fmt::format("marker '{}' lies on {}; add it to that boundary or move it", name(int(m)), segment_name(s)));
       }
     }
     for (size_t i = 0; i < segments_.size(); ++i) {
@@ -144,7 +154,7 @@ class Builder {
         int shared = (s.a == t.a) + (s.a == t.b) + (s.b == t.a) + (s.b == t.b);
         if (shared == 2) {
           if (s.boundary == t.boundary) continue;  // a loop of a midline, reported elsewhere if at all
-          continue;  // two boundaries sharing one segment keep it once
+          continue;                                // two boundaries sharing one segment keep it once
         }
         if (shared == 1) continue;  // meet at a common marker; overlap is excluded by the on-segment test
         if (CGAL::do_intersect(Kernel::Segment_2(to_point(p[s.a]), to_point(p[s.b])),
@@ -152,8 +162,8 @@ class Builder {
           if (s.boundary == t.boundary)
             throw DataError(fmt::format("boundary '{}' crosses itself: {} crosses segment {}–{}",
                                         input_.boundaries[s.boundary].name, segment_name(s), name(t.a), name(t.b)));
-          throw DataError(fmt::format("boundaries cross in the 2-D domain: {} crosses {}", segment_name(s),
-                                      segment_name(t)));
+          throw DataError(
+              fmt::format("boundaries cross in the 2-D domain: {} crosses {}", segment_name(s), segment_name(t)));
         }
       }
     }
@@ -235,8 +245,8 @@ class Builder {
     for (const auto& s : segments_) edges.insert(undirected(s.a, s.b));
     for (const auto& s : segments_)
       if (!edges.count(undirected(partner[s.a], partner[s.b])))
-        throw DataError(fmt::format("{} has no mirror image: no boundary segment joins '{}' and '{}'",
-                                    segment_name(s), name(partner[s.a]), name(partner[s.b])));
+        throw DataError(fmt::format("{} has no mirror image: no boundary segment joins '{}' and '{}'", segment_name(s),
+                                    name(partner[s.a]), name(partner[s.b])));
     // The half outline.
     int first = midline->markers.front(), last = midline->markers.back();
     auto position = [&](int marker) {
@@ -256,7 +266,8 @@ class Builder {
       }
       if (!left || chain.size() < 3) continue;
       half_outline_ = polygon(chain);
-      for (size_t k = midline->markers.size() - 1; k-- > 1;) half_outline_.push_back(input_.points[midline->markers[k]]);
+      for (size_t k = midline->markers.size() - 1; k-- > 1;)
+        half_outline_.push_back(input_.points[midline->markers[k]]);
     }
     if (half_outline_.empty())
       throw DataError("the mask has no chain of left-side markers between the midline's two ends");
@@ -301,9 +312,10 @@ class Builder {
             int a = vertices[i], b = vertices[i + 1];
             if (cdt.is_edge(handles[a], handles[b])) continue;
             if (glm::length(points_[a] - points_[b]) < shortest)
-              throw DataError(fmt::format("cannot keep {} by midpoint insertion: it meets another boundary or a "
-                                          "marker at too small an angle",
-                                          segment_name(s)));
+              throw DataError(
+                  fmt::format("cannot keep {} by midpoint insertion: it meets another boundary or a "
+                              "marker at too small an angle",
+                              segment_name(s)));
             int m = add_steiner(a, b);
             handles.push_back(cdt.insert(to_point(points_[m])));
             handles.back()->info() = m;
@@ -407,15 +419,17 @@ class Builder {
       const auto tri = triangles_[t];
       std::array<int, 3> image = {mirror[tri[0]], mirror[tri[2]], mirror[tri[1]]};
       if (seen.count(canonical(image)) || seen.count(canonical({image[0], image[2], image[1]})))
-        throw DataError(fmt::format("the triangle of midline points {}, {}, {} is its own mirror image; add a marker "
-                                    "beside the midline there",
-                                    vertex_name(tri[0]), vertex_name(tri[1]), vertex_name(tri[2])));
+        throw DataError(
+            fmt::format("the triangle of midline points {}, {}, {} is its own mirror image; add a marker "
+                        "beside the midline there",
+                        vertex_name(tri[0]), vertex_name(tri[1]), vertex_name(tri[2])));
       const auto &a = points_[image[0]], &b = points_[image[1]], &c = points_[image[2]];
       double area = (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
       if (area <= 0.0)
-        throw DataError(fmt::format("the mirrored triangle {}, {}, {} is folded over in the 2-D domain: the right-side "
-                                    "markers are too far from mirror images of the left ones",
-                                    vertex_name(image[0]), vertex_name(image[1]), vertex_name(image[2])));
+        throw DataError(
+            fmt::format("the mirrored triangle {}, {}, {} is folded over in the 2-D domain: the right-side "
+                        "markers are too far from mirror images of the left ones",
+                        vertex_name(image[0]), vertex_name(image[1]), vertex_name(image[2])));
       triangles_.push_back(image);
     }
     result_.mirror = mirror;
@@ -454,8 +468,8 @@ class Builder {
       unused[where].push_back(name(m));
     }
     for (const auto& [where, names] : unused)
-      result_.warnings.push_back(fmt::format("{} marker(s) {} belong to no triangle: {}", names.size(), where,
-                                             fmt::join(names, ", ")));
+      result_.warnings.push_back(
+          fmt::format("{} marker(s) {} belong to no triangle: {}", names.size(), where, fmt::join(names, ", ")));
     if (triangles_.empty()) throw DataError("no triangle is left inside the mask and outside the openings");
   }
 

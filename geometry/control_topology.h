@@ -50,8 +50,8 @@ struct SteinerPoint {
 
 struct ControlTopology {
   int marker_count = 0;
-  std::vector<glm::dvec2> domain_points;  // markers, then Steiner points
-  std::vector<SteinerPoint> steiner;      // steiner[k] is vertex marker_count + k
+  std::vector<glm::dvec2> domain_points;      // markers, then Steiner points
+  std::vector<SteinerPoint> steiner;          // steiner[k] is vertex marker_count + k
   std::vector<std::array<int, 3>> triangles;  // counter-clockwise in the domain (outward normals)
   // Per input boundary, its vertices in the given order with the Steiner points of each segment.
   std::vector<std::vector<int>> boundary_vertices;

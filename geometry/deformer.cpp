@@ -2,7 +2,6 @@
 
 #include <glm/geometric.hpp>
 
-
 namespace facewarp {
 
 Deformer::Deformer(const ControlSurface& surface, Binding binding, const Mesh& rest, EdgeOffsets offsets, int threads)

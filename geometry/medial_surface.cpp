@@ -18,8 +18,12 @@ using Delaunay = CGAL::Delaunay_triangulation_3<Kernel, Tds>;
 
 constexpr double pole_alignment = 0.8;  // cosine of the largest angle between a pole and the normal
 
-int samples_per_patch(int n) { return (n + 1) * (n + 2) / 2; }
-int sample_index(int n, int i, int j) { return j * (n + 1) - j * (j - 1) / 2 + i; }  // i + j <= n
+int samples_per_patch(int n) {
+  return (n + 1) * (n + 2) / 2;
+}
+int sample_index(int n, int i, int j) {
+  return j * (n + 1) - j * (j - 1) / 2 + i;
+}  // i + j <= n
 
 }  // namespace
 

@@ -7,8 +7,8 @@
 #include <map>
 #include <sstream>
 
-#include <OpenMesh/Core/IO/MeshIO.hh>
 #include <zlib.h>
+#include <OpenMesh/Core/IO/MeshIO.hh>
 #include <OpenMesh/Core/Mesh/PolyMesh_ArrayKernelT.hh>
 
 #include <fmt/format.h>
@@ -95,8 +95,8 @@ size_t scan_obj(const std::filesystem::path& path, std::string_view text) {
           fail(path, line, fmt::format("face corner '{}' is not a vertex index", corner));
         long resolved = index < 0 ? static_cast<long>(vertices) + index : index - 1;
         if (index == 0 || resolved < 0 || resolved >= static_cast<long>(vertices))
-          fail(path, line, fmt::format("face refers to vertex {} but only {} vertices are defined so far",
-                                       index, vertices));
+          fail(path, line,
+               fmt::format("face refers to vertex {} but only {} vertices are defined so far", index, vertices));
         if (slash != std::string_view::npos) {
           std::string_view rest = corner.substr(slash + 1);
           std::string_view uv = rest.substr(0, rest.find('/'));
@@ -126,8 +126,7 @@ size_t scan_off(const std::filesystem::path& path, std::string_view text) {
     return {};
   };
   auto header = next_content();
-  if (header.empty() || header[0].find("OFF") == std::string_view::npos)
-    fail(path, 1, "missing OFF header");
+  if (header.empty() || header[0].find("OFF") == std::string_view::npos) fail(path, 1, "missing OFF header");
   if (header.size() > 1 && header[1] == "BINARY") return 0;  // counts checked by OpenMesh
   std::vector<std::string_view> counts(header.begin() + 1, header.end());
   if (counts.empty()) counts = next_content();
@@ -160,10 +159,10 @@ size_t scan_off(const std::filesystem::path& path, std::string_view text) {
 }
 
 size_t ply_type_size(std::string_view type) {
-  static const std::map<std::string_view, size_t> sizes = {
-      {"char", 1},   {"int8", 1},    {"uchar", 1},  {"uint8", 1},   {"short", 2},   {"int16", 2},
-      {"ushort", 2}, {"uint16", 2},  {"int", 4},    {"int32", 4},   {"uint", 4},    {"uint32", 4},
-      {"float", 4},  {"float32", 4}, {"double", 8}, {"float64", 8}};
+  static const std::map<std::string_view, size_t> sizes = {{"char", 1},  {"int8", 1},    {"uchar", 1},  {"uint8", 1},
+                                                           {"short", 2}, {"int16", 2},   {"ushort", 2}, {"uint16", 2},
+                                                           {"int", 4},   {"int32", 4},   {"uint", 4},   {"uint32", 4},
+                                                           {"float", 4}, {"float32", 4}, {"double", 8}, {"float64", 8}};
   auto found = sizes.find(type);
   return found == sizes.end() ? 0 : found->second;
 }
@@ -192,8 +191,8 @@ size_t scan_ply(const std::filesystem::path& path, std::string_view text) {
     } else if (words[0] == "property") {
       if (elements.empty()) fail(path, i + 1, "property before any element");
       bool is_list = words.size() >= 5 && words[1] == "list";
-      if (words.size() < 3 || (words[1] == "list" && !is_list) ||
-          ply_type_size(words[1 + (is_list ? 1 : 0)]) == 0 || (is_list && ply_type_size(words[3]) == 0))
+      if (words.size() < 3 || (words[1] == "list" && !is_list) || ply_type_size(words[1 + (is_list ? 1 : 0)]) == 0 ||
+          (is_list && ply_type_size(words[3]) == 0))
         fail(path, i + 1, "malformed property line");
       elements.back().properties.push_back(words);
     } else if (words[0] == "end_header") {
@@ -230,10 +229,9 @@ size_t scan_ply(const std::filesystem::path& path, std::string_view text) {
             if (!parse_int(words[w++], n) || n < 0 || w + n > words.size()) fail(path, line, "malformed list");
             for (long j = 0; j < n; ++j, ++w) {
               long index;
-              if (element.name == "face" &&
-                  (!parse_int(words[w], index) || index < 0 || index >= vertex->count))
-                fail(path, line, fmt::format("face refers to vertex '{}' (file has {} vertices)", words[w],
-                                             vertex->count));
+              if (element.name == "face" && (!parse_int(words[w], index) || index < 0 || index >= vertex->count))
+                fail(path, line,
+                     fmt::format("face refers to vertex '{}' (file has {} vertices)", words[w], vertex->count));
             }
           } else {
             double value;
@@ -312,11 +310,16 @@ Mesh load_mesh_or_throw(const std::filesystem::path& path) {
     extension = lowercase_extension(path.stem());
   }
   size_t declared_vertices;
-  if (extension == ".obj") declared_vertices = scan_obj(path, *content);
-  else if (extension == ".off") declared_vertices = scan_off(path, *content);
-  else if (extension == ".ply") declared_vertices = scan_ply(path, *content);
-  else if (extension == ".stl") declared_vertices = scan_stl(path, *content);
-  else fail(path, 0, "unknown mesh format '" + extension + "' (expected .obj, .ply, .off or .stl)");
+  if (extension == ".obj")
+    declared_vertices = scan_obj(path, *content);
+  else if (extension == ".off")
+    declared_vertices = scan_off(path, *content);
+  else if (extension == ".ply")
+    declared_vertices = scan_ply(path, *content);
+  else if (extension == ".stl")
+    declared_vertices = scan_stl(path, *content);
+  else
+    fail(path, 0, "unknown mesh format '" + extension + "' (expected .obj, .ply, .off or .stl)");
 
   OpenMeshPoly source;
   source.request_vertex_texcoords2D();
@@ -367,8 +370,10 @@ Mesh load_mesh_or_throw(const std::filesystem::path& path) {
       int v = source.to_vertex_handle(halfedge).idx();
       corners.push_back(original[v]);
       OpenMesh::Vec2f uv(0.0f, 0.0f);
-      if (halfedge_uvs) uv = source.texcoord2D(halfedge);
-      else if (vertex_uvs) uv = source.texcoord2D(source.to_vertex_handle(halfedge));
+      if (halfedge_uvs)
+        uv = source.texcoord2D(halfedge);
+      else if (vertex_uvs)
+        uv = source.texcoord2D(source.to_vertex_handle(halfedge));
       uvs.push_back({uv[0], uv[1]});
     }
     // A face's halfedge points at its first corner in file order, so the fan starts there.

@@ -16,8 +16,8 @@ struct HeadOptions {
 };
 
 struct TemplateMarker {
-  std::string name;      // unique; left/right partners end in _L / _R (performer's left = +x)
-  glm::dvec3 position;   // on the surface of the generated mesh, cm
+  std::string name;     // unique; left/right partners end in _L / _R (performer's left = +x)
+  glm::dvec3 position;  // on the surface of the generated mesh, cm
 };
 
 struct TemplateBoundary {

@@ -4,17 +4,20 @@
 #include <cmath>
 #include <numeric>
 
-#include <Eigen/Dense>
 #include <fmt/format.h>
+#include <Eigen/Dense>
 #include <glm/geometric.hpp>
 
 namespace facewarp {
 
 const char* to_string(ProjectionType type) {
   switch (type) {
-    case ProjectionType::cylindrical: return "cylindrical";
-    case ProjectionType::ellipsoidal: return "ellipsoidal";
-    case ProjectionType::planar: return "planar";
+    case ProjectionType::cylindrical:
+      return "cylindrical";
+    case ProjectionType::ellipsoidal:
+      return "ellipsoidal";
+    case ProjectionType::planar:
+      return "planar";
   }
   return "?";
 }
@@ -23,8 +26,10 @@ glm::dvec2 Projection::project(const glm::dvec3& p) const {
   glm::dvec3 d = p - centre;
   double x = glm::dot(d, right), y = glm::dot(d, up), z = glm::dot(d, forward);
   switch (type) {
-    case ProjectionType::planar: return {x, y};
-    case ProjectionType::cylindrical: return {radii.x * std::atan2(x, z), y};
+    case ProjectionType::planar:
+      return {x, y};
+    case ProjectionType::cylindrical:
+      return {radii.x * std::atan2(x, z), y};
     case ProjectionType::ellipsoidal: {
       glm::dvec3 s(x / radii.x, y / radii.y, z / radii.z);
       double longitude = std::atan2(s.x, s.z);
@@ -92,8 +97,8 @@ Projection fit_frame(const ProjectionFitInput& input) {
 }
 
 // Circle x² + z² + D x + E z + F = 0 fitted by least squares (Kåsa) in the plane across `up`.
-bool fit_circle(const Projection& frame, const std::vector<glm::dvec3>& points, glm::dvec2& centre,
-                double& radius, double& rms) {
+bool fit_circle(const Projection& frame, const std::vector<glm::dvec3>& points, glm::dvec2& centre, double& radius,
+                double& rms) {
   Eigen::MatrixXd a(points.size(), 3);
   Eigen::VectorXd b(points.size());
   for (size_t i = 0; i < points.size(); ++i) {
@@ -156,7 +161,8 @@ Projection fit_cylinder(const ProjectionFitInput& input) {
   for (const auto& p : input.positions) plane_sum += std::pow(glm::dot(p - base.centre, base.forward), 2);
   double plane_rms = std::sqrt(plane_sum / static_cast<double>(input.positions.size()));
   if (best_rms > 0.5 * plane_rms)
-    throw DataError("the markers are too flat for a cylinder (it fits no better than their plane); use a planar projection");
+    throw DataError(
+        "the markers are too flat for a cylinder (it fits no better than their plane); use a planar projection");
   best.type = ProjectionType::cylindrical;
   best.rms_residual = best_rms;
   // Re-centre the axis point at the markers' mean height so v = 0 is mid-face.

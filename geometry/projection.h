@@ -21,11 +21,11 @@ const char* to_string(ProjectionType type);
 // left, +right), v grows up, so counter-clockwise domain triangles have outward normals.
 struct Projection {
   ProjectionType type = ProjectionType::planar;
-  glm::dvec3 centre{0.0};   // cylinder axis point, ellipsoid centre, or plane origin (marker centroid)
+  glm::dvec3 centre{0.0};  // cylinder axis point, ellipsoid centre, or plane origin (marker centroid)
   glm::dvec3 right{1, 0, 0};
-  glm::dvec3 up{0, 1, 0};   // cylinder axis, ellipsoid polar axis, or plane's v direction
+  glm::dvec3 up{0, 1, 0};       // cylinder axis, ellipsoid polar axis, or plane's v direction
   glm::dvec3 forward{0, 0, 1};  // the direction the face looks; right × up = forward
-  glm::dvec3 radii{0.0};    // ellipsoid radii along (right, up, forward); cylinder radius in .x
+  glm::dvec3 radii{0.0};        // ellipsoid radii along (right, up, forward); cylinder radius in .x
   double rms_residual = 0.0;    // RMS distance of the markers from the fitted primitive, scene units
   double distortion = 0.0;      // RMS log length ratio of neighbouring marker pairs (0 = isometric)
 
@@ -34,8 +34,8 @@ struct Projection {
 };
 
 struct ProjectionFitInput {
-  std::vector<glm::dvec3> positions;  // one per marker, scene units
-  std::vector<glm::dvec3> normals;    // unit surface normal of the mesh at each marker
+  std::vector<glm::dvec3> positions;              // one per marker, scene units
+  std::vector<glm::dvec3> normals;                // unit surface normal of the mesh at each marker
   std::vector<std::pair<int, int>> mirror_pairs;  // (left, right) marker indices
 };
 

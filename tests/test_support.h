@@ -13,7 +13,9 @@ inline std::filesystem::path data_dir() {
   if (const char* override_dir = std::getenv("FACEWARP_DATA_DIR")) return override_dir;
   return FACEWARP_DATA_DIR;
 }
-inline std::filesystem::path source_dir() { return FACEWARP_SOURCE_DIR; }
+inline std::filesystem::path source_dir() {
+  return FACEWARP_SOURCE_DIR;
+}
 
 // A fresh, empty folder for the running test, removed at the start of the next run.
 inline std::filesystem::path temporary_dir() {
@@ -29,13 +31,13 @@ inline std::filesystem::path temporary_dir() {
 
 // Skips the running test, with the reason, when a third-party data file is missing; fails instead
 // when FACEWARP_DATA_REQUIRED=1 (as in CI, where the data must be there).
-#define FACEWARP_REQUIRE_DATA(relative)                                                                      \
-  do {                                                                                                       \
-    auto facewarp_data_path = ::facewarp::test::data_dir() / (relative);                                     \
-    if (!std::filesystem::exists(facewarp_data_path)) {                                                      \
-      const char* required = std::getenv("FACEWARP_DATA_REQUIRED");                                          \
+#define FACEWARP_REQUIRE_DATA(relative)                                                                             \
+  do {                                                                                                              \
+    auto facewarp_data_path = ::facewarp::test::data_dir() / (relative);                                            \
+    if (!std::filesystem::exists(facewarp_data_path)) {                                                             \
+      const char* required = std::getenv("FACEWARP_DATA_REQUIRED");                                                 \
       if (required && std::string(required) == "1") FAIL() << "required test data missing: " << facewarp_data_path; \
-      GTEST_SKIP() << "third-party data not found: " << facewarp_data_path.string()                          \
-                   << " (set FACEWARP_DATA_DIR or the CMake variable of the same name)";                    \
-    }                                                                                                        \
+      GTEST_SKIP() << "third-party data not found: " << facewarp_data_path.string()                                 \
+                   << " (set FACEWARP_DATA_DIR or the CMake variable of the same name)";                            \
+    }                                                                                                               \
   } while (false)

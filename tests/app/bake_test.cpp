@@ -48,8 +48,9 @@ TEST(Animation, MissingNamesAreListedAndGapsFilled) {
   scene.animation_trc = "renamed.trc";
   auto animation = load_scene_animation(scene);
   ASSERT_FALSE(animation.ok());
-  EXPECT_NE(animation.error().message.find("2 scene marker(s) have no trajectory in the take: forehead_top, nose_bridge"),
-            std::string::npos)
+  EXPECT_NE(
+      animation.error().message.find("2 scene marker(s) have no trajectory in the take: forehead_top, nose_bridge"),
+      std::string::npos)
       << animation.error().message;
 
   // A frame of NaNs and a millimetre take: the frame is interpolated and reported, units converted.

@@ -25,13 +25,15 @@ Run run(const std::string& arguments) {
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
 }
 
-std::string quoted(const std::filesystem::path& path) { return "'" + path.string() + "'"; }
+std::string quoted(const std::filesystem::path& path) {
+  return "'" + path.string() + "'";
+}
 
 TEST(Cli, TopologyOfTheDefaultScene) {
   auto dir = test::temporary_dir();
-  auto result = run("topology " + quoted(test::source_dir() / "scenes/default.json") + " --out " +
-                    quoted(dir / "control.obj") + " --picture " + quoted(dir / "topology.png") + " --report " +
-                    quoted(dir / "report.json"));
+  auto result =
+      run("topology " + quoted(test::source_dir() / "scenes/default.json") + " --out " + quoted(dir / "control.obj") +
+          " --picture " + quoted(dir / "topology.png") + " --report " + quoted(dir / "report.json"));
   ASSERT_EQ(result.exit_code, 0) << result.output;
   EXPECT_NE(result.output.find("Euler characteristic -2"), std::string::npos) << result.output;
   EXPECT_NE(result.output.find("auto: chose"), std::string::npos);
@@ -45,7 +47,8 @@ TEST(Cli, BadSceneFailsWithoutWriting) {
   std::ofstream(dir / "bad.json") << "{\"format\": \"facewarp-scene\", \"version\": 1,\n \"mesh\": 3}\n";
   auto result = run("topology " + quoted(dir / "bad.json") + " --out " + quoted(dir / "control.obj"));
   EXPECT_EQ(result.exit_code, 1);
-  EXPECT_NE(result.output.find("bad.json:2: expected a string, found number (mesh)"), std::string::npos) << result.output;
+  EXPECT_NE(result.output.find("bad.json:2: expected a string, found number (mesh)"), std::string::npos)
+      << result.output;
   EXPECT_FALSE(std::filesystem::exists(dir / "control.obj"));
 
   std::ofstream(dir / "nomesh.json") << R"({"format": "facewarp-scene", "version": 1, "mesh": "none.obj"})";
@@ -62,8 +65,8 @@ TEST(Cli, SurfaceBindBakeAndBench) {
   EXPECT_NE(surface.output.find("G1 defect:"), std::string::npos);
   EXPECT_TRUE(std::filesystem::exists(dir / "surface.obj"));
 
-  auto bound = run("bind " + scene + " --report " + quoted(dir / "bind.json") + " --colored " + quoted(dir / "bind.ply") +
-                   " --picture " + quoted(dir / "bind.png"));
+  auto bound = run("bind " + scene + " --report " + quoted(dir / "bind.json") + " --colored " +
+                   quoted(dir / "bind.ply") + " --picture " + quoted(dir / "bind.png"));
   ASSERT_EQ(bound.exit_code, 0) << bound.output;
   EXPECT_NE(read_file(dir / "bind.json")->find("\"counts\""), std::string::npos);
   EXPECT_TRUE(std::filesystem::exists(dir / "bind.ply") && std::filesystem::exists(dir / "bind.png"));

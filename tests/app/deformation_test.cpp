@@ -2,8 +2,8 @@
 // marker changes only the patches around it, and the deformed mesh stays continuous.
 #include <random>
 
-#include <glm/gtc/quaternion.hpp>
 #include <gtest/gtest.h>
+#include <glm/gtc/quaternion.hpp>
 
 #include "app/pipeline.h"
 #include "geometry/deformer.h"
@@ -42,7 +42,7 @@ TEST(Deformer, BindingCoversTheDefaultFace) {
   const auto& binding = default_fixture().pipeline.binding->binding;
   EXPECT_EQ(binding.vertices.size(), default_fixture().pipeline.mesh.positions.size());
   EXPECT_GT(binding.counts[static_cast<int>(BindStatus::bound)], 2500);  // the shell beyond the mask is outside
-  EXPECT_EQ(binding.counts[static_cast<int>(BindStatus::rigid)], 0);  // every vertex reaches a marker
+  EXPECT_EQ(binding.counts[static_cast<int>(BindStatus::rigid)], 0);     // every vertex reaches a marker
 }
 
 TEST(Deformer, RestPoseIsReproduced) {
@@ -59,7 +59,8 @@ TEST(Deformer, RigidMotionsAreRigid) {
   std::mt19937 random(11);
   std::uniform_real_distribution<double> angle(-1.0, 1.0);
   for (int trial = 0; trial < 5; ++trial) {
-    glm::dquat rotation = glm::angleAxis(angle(random), glm::normalize(glm::dvec3(angle(random), angle(random), angle(random))));
+    glm::dquat rotation =
+        glm::angleAxis(angle(random), glm::normalize(glm::dvec3(angle(random), angle(random), angle(random))));
     glm::dvec3 shift(5 * angle(random), 5 * angle(random), 5 * angle(random));
     std::vector<glm::dvec3> markers, expected, expected_normals;
     for (const auto& p : f.pipeline.topology.markers.positions) markers.push_back(rotation * p + shift);
@@ -152,7 +153,9 @@ TEST(Deformer, DeformedMeshStaysContinuous) {
     auto [t0, t1] = control.edge_triangles[e];
     if (t1 < 0) continue;
     for (double along : {0.2, 0.5, 0.8}) {
-      auto weights = [&](int t) { return weights_on_edge(control, t, control.edges[e][0], control.edges[e][1], along); };
+      auto weights = [&](int t) {
+        return weights_on_edge(control, t, control.edges[e][0], control.edges[e][1], along);
+      };
       EXPECT_LT(glm::length(deformed.evaluate(t0, weights(t0)).position - deformed.evaluate(t1, weights(t1)).position),
                 1e-12 * f.diagonal);
     }

@@ -85,11 +85,13 @@ TEST(Scene, ErrorsNameFileLineAndKey) {
   EXPECT_EQ(error_of(replace(example, R"("markers": ["lip0", "lip1", "lip2", "lip3"])",
                              R"("markers": ["lip0", "lip1", "lipX", "lip3"])")),
             "scene.json:6: boundary 'mouth' names unknown marker 'lipX' (boundaries/0/markers/2)");
-  EXPECT_EQ(error_of(replace(example, R"("markers": ["chin", "brow_L", "brow_R"])", R"("markers": ["chin", "brow_L"])")),
-            "scene.json:7: boundary 'mask' has 2 markers; a loop needs at least 3 (boundaries/1/markers)");
+  EXPECT_EQ(
+      error_of(replace(example, R"("markers": ["chin", "brow_L", "brow_R"])", R"("markers": ["chin", "brow_L"])")),
+      "scene.json:7: boundary 'mask' has 2 markers; a loop needs at least 3 (boundaries/1/markers)");
   EXPECT_NE(error_of(replace(example, R"("kind": "mouth")", R"("kind": "nose")")).find("unknown value 'nose'"),
             std::string::npos);
-  EXPECT_NE(error_of(replace(example, R"("type": "cylindrical")", R"("type": "conic")")).find("scene.json:9: unknown value 'conic'"),
+  EXPECT_NE(error_of(replace(example, R"("type": "cylindrical")", R"("type": "conic")"))
+                .find("scene.json:9: unknown value 'conic'"),
             std::string::npos);
   EXPECT_NE(error_of(replace(example, R"({"name": "chin", "vertex": 1234})", R"({"name": "chin"})"))
                 .find("marker 'chin' needs exactly one of \"vertex\" or \"position\""),

@@ -14,7 +14,9 @@
 namespace facewarp {
 namespace {
 
-const std::filesystem::path default_scene_path() { return test::source_dir() / "scenes/default.json"; }
+const std::filesystem::path default_scene_path() {
+  return test::source_dir() / "scenes/default.json";
+}
 
 TEST(DefaultScene, CommittedFilesAreWhatTheGeneratorWrites) {
   auto dir = test::temporary_dir();
@@ -86,7 +88,8 @@ TEST(SceneTopology, MarkerErrorsAreNamed) {
   Scene out_of_range = built.scene;
   out_of_range.markers[3].position.reset();
   out_of_range.markers[3].vertex = 1 << 30;
-  fails_with(out_of_range, fmt::format("marker '{}': vertex {} is out of range", out_of_range.markers[3].name, 1 << 30));
+  fails_with(out_of_range,
+             fmt::format("marker '{}': vertex {} is out of range", out_of_range.markers[3].name, 1 << 30));
   Scene coincident = built.scene;
   coincident.markers[5].position = coincident.markers[2].position;
   fails_with(coincident, fmt::format("markers '{}' and '{}' are at the same place", coincident.markers[2].name,

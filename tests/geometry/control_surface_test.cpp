@@ -5,8 +5,8 @@
 
 #include <random>
 
-#include <glm/gtc/quaternion.hpp>
 #include <gtest/gtest.h>
+#include <glm/gtc/quaternion.hpp>
 
 namespace facewarp {
 namespace {
@@ -88,7 +88,8 @@ TEST(ControlSurface, EdgeCurvePointsLieInTheTangentPlanes) {
     for (size_t e = 0; e < surface.mesh().edges.size(); ++e)
       for (int end = 0; end < 2; ++end) {
         int l = surface.mesh().edges[e][end];
-        double off_plane = glm::dot(surface.edge_point(int(e), end) - surface.positions()[l], surface.vertex_normals()[l]);
+        double off_plane =
+            glm::dot(surface.edge_point(int(e), end) - surface.positions()[l], surface.vertex_normals()[l]);
         EXPECT_NEAR(off_plane, 0.0, 1e-15) << "edge " << e << " end " << end;
       }
   }
@@ -108,8 +109,10 @@ TEST(ControlSurface, OffsetsMoveTheirEdgeOnly) {
   for (size_t e = 0; e < plain.mesh().edges.size(); ++e)
     for (int end = 0; end < 2; ++end) {
       double moved = glm::length(offset.edge_point(int(e), end) - plain.edge_point(int(e), end));
-      if (e == 5 && end == 0) EXPECT_GT(moved, 0.01);
-      else EXPECT_EQ(moved, 0.0);
+      if (e == 5 && end == 0)
+        EXPECT_GT(moved, 0.01);
+      else
+        EXPECT_EQ(moved, 0.0);
     }
 }
 

@@ -150,8 +150,10 @@ TEST(ControlTopology, RandomLayoutsKeepLoopsAndAreDelaunay) {
       EXPECT_EQ(topology.boundary_loop_count(), 4) << "trial " << trial;
       test::expect_loops_kept(topology, input);
       test::expect_oriented_manifold(topology);
-      if (mode == TopologyMode::conforming) test::expect_empty_circumcircles(topology, topology.domain_points);
-      else EXPECT_TRUE(topology.steiner.empty());
+      if (mode == TopologyMode::conforming)
+        test::expect_empty_circumcircles(topology, topology.domain_points);
+      else
+        EXPECT_TRUE(topology.steiner.empty());
     }
   }
 }
@@ -238,8 +240,8 @@ TEST(ControlTopology, BadLayoutsAreNamed) {
   crossing.push_back({2, 0.5});
   crossing.push_back({2.5, 2});
   crossing.push_back({1.5, 2});
-  EXPECT_NE(error_of(layout(crossing, {mask, {"eye", BoundaryKind::eye, {4, 5, 6}},
-                                       {"mouth", BoundaryKind::mouth, {8, 9, 10}}}))
+  EXPECT_NE(error_of(layout(crossing,
+                            {mask, {"eye", BoundaryKind::eye, {4, 5, 6}}, {"mouth", BoundaryKind::mouth, {8, 9, 10}}}))
                 .find("boundaries cross"),
             std::string::npos);
   // An opening outside the mask.
@@ -268,10 +270,11 @@ TEST(ControlTopology, BadLayoutsAreNamed) {
   nested.push_back({1.8, 1.8});
   nested.push_back({2.2, 1.8});
   nested.push_back({2, 2.2});
-  EXPECT_NE(error_of(layout(nested, {mask, {"eye", BoundaryKind::eye, {4, 5, 6, 7}},
-                                     {"mouth", BoundaryKind::mouth, {8, 9, 10}}}))
-                .find("inside opening"),
-            std::string::npos);
+  EXPECT_NE(
+      error_of(
+          layout(nested, {mask, {"eye", BoundaryKind::eye, {4, 5, 6, 7}}, {"mouth", BoundaryKind::mouth, {8, 9, 10}}}))
+          .find("inside opening"),
+      std::string::npos);
   // A marker twice in one loop.
   EXPECT_NE(error_of(layout(square, {{"mask", BoundaryKind::mask, {0, 1, 2, 1}}})).find("twice"), std::string::npos);
 }

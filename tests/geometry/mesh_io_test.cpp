@@ -97,16 +97,19 @@ TEST(MeshIo, NonManifoldFileKeepsItsVertices) {
 
 TEST(MeshIo, MalformedFilesNameFileAndLine) {
   auto bad_index = write("bad_index.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n");
-  EXPECT_EQ(error_of(bad_index), bad_index.string() + ":4: face refers to vertex 7 but only 3 vertices are defined so far");
+  EXPECT_EQ(error_of(bad_index),
+            bad_index.string() + ":4: face refers to vertex 7 but only 3 vertices are defined so far");
   auto bad_number = write("bad_number.obj", "v 0 0 0\nv 1 0 x\nv 0 1 0\nf 1 2 3\n");
   EXPECT_EQ(error_of(bad_number), bad_number.string() + ":2: vertex coordinate 'x' is not a finite number");
   EXPECT_NE(error_of(write("nan.obj", "v 0 0 nan\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")).find(":1: vertex coordinate"),
             std::string::npos);
   EXPECT_NE(error_of(write("empty.obj", "")).find("no vertices"), std::string::npos);
   EXPECT_NE(error_of(write("nofaces.obj", "v 0 0 0\n")).find("no faces"), std::string::npos);
-  EXPECT_NE(error_of(write("bad.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 9\n")).find(":6: face 0 refers to vertex '9'"),
+  EXPECT_NE(
+      error_of(write("bad.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 9\n")).find(":6: face 0 refers to vertex '9'"),
+      std::string::npos);
+  EXPECT_NE(error_of(write("short.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n")).find("vertex 2 of 3 missing"),
             std::string::npos);
-  EXPECT_NE(error_of(write("short.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n")).find("vertex 2 of 3 missing"), std::string::npos);
   EXPECT_NE(error_of(write("garbage.ply", "garbage")).find(":1: missing 'ply' magic line"), std::string::npos);
   EXPECT_NE(error_of(write("truncated.ply",
                            "ply\nformat binary_little_endian 1.0\nelement vertex 100\nproperty float x\n"
@@ -134,7 +137,8 @@ TEST(MeshIo, GzippedMeshes) {
   auto mesh = load_mesh(test::data_dir() / "ict/expressions/jawOpen.obj.gz");
   ASSERT_TRUE(mesh.ok()) << mesh.error().message;
   EXPECT_EQ(mesh->positions.size(), 26719u);
-  EXPECT_NE(error_of(write("broken.obj.gz", "\x1f\x8b not really")).find("not a complete gzip file"), std::string::npos);
+  EXPECT_NE(error_of(write("broken.obj.gz", "\x1f\x8b not really")).find("not a complete gzip file"),
+            std::string::npos);
 }
 
 TEST(MeshIo, MediaPipeCanonicalFace) {

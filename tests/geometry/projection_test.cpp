@@ -4,8 +4,8 @@
 
 #include <random>
 
-#include <glm/geometric.hpp>
 #include <gtest/gtest.h>
+#include <glm/geometric.hpp>
 
 namespace facewarp {
 namespace {
@@ -61,7 +61,8 @@ TEST(Projection, TiltedCylinderAxisIsFound) {
   auto input = sample([&](double s, double t) {
     auto [p, n] = cylinder({0, 0, 0}, 7.0)(s, t);
     auto rotate = [&](glm::dvec3 v) {  // about x
-      return glm::dvec3(v.x, std::cos(pitch) * v.y - std::sin(pitch) * v.z, std::sin(pitch) * v.y + std::cos(pitch) * v.z);
+      return glm::dvec3(v.x, std::cos(pitch) * v.y - std::sin(pitch) * v.z,
+                        std::sin(pitch) * v.y + std::cos(pitch) * v.z);
     };
     return std::pair{rotate(p), rotate(n)};
   });
@@ -75,7 +76,8 @@ TEST(Projection, EllipsoidIsRecovered) {
   glm::dvec3 radii(7, 10, 9);
   auto input = sample([&](double s, double t) {
     double longitude = 1.2 * s, latitude = 0.9 * t;
-    glm::dvec3 d(std::sin(longitude) * std::cos(latitude), std::sin(latitude), std::cos(longitude) * std::cos(latitude));
+    glm::dvec3 d(std::sin(longitude) * std::cos(latitude), std::sin(latitude),
+                 std::cos(longitude) * std::cos(latitude));
     glm::dvec3 p = radii * d;
     glm::dvec3 n = glm::normalize(p / (radii * radii));
     return std::pair{p + glm::dvec3(0, 1, 0), n};
@@ -90,7 +92,9 @@ TEST(Projection, EllipsoidIsRecovered) {
 }
 
 TEST(Projection, AutoPicksTheLeastDistortion) {
-  auto plane = sample([](double s, double t) { return std::pair{glm::dvec3(5 * s, 6 * t, 0.01 * s * s), glm::dvec3(0, 0, 1)}; });
+  auto plane = sample([](double s, double t) {
+    return std::pair{glm::dvec3(5 * s, 6 * t, 0.01 * s * s), glm::dvec3(0, 0, 1)};
+  });
   auto on_plane = fit_auto_projection(plane);
   ASSERT_TRUE(on_plane.ok()) << on_plane.error().message;
   EXPECT_EQ(on_plane->chosen.type, ProjectionType::planar);
@@ -102,7 +106,8 @@ TEST(Projection, AutoPicksTheLeastDistortion) {
 
   auto sphere = sample([](double s, double t) {
     double longitude = 1.3 * s, latitude = 1.1 * t;
-    glm::dvec3 d(std::sin(longitude) * std::cos(latitude), std::sin(latitude), std::cos(longitude) * std::cos(latitude));
+    glm::dvec3 d(std::sin(longitude) * std::cos(latitude), std::sin(latitude),
+                 std::cos(longitude) * std::cos(latitude));
     return std::pair{8.0 * d, d};
   });
   auto on_sphere = fit_auto_projection(sphere);

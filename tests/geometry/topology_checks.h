@@ -5,8 +5,8 @@
 #include <map>
 #include <set>
 
-#include <glm/geometric.hpp>
 #include <gtest/gtest.h>
+#include <glm/geometric.hpp>
 
 #include "geometry/control_topology.h"
 
@@ -75,8 +75,11 @@ inline void expect_loops_kept(const ControlTopology& topology, const TopologyInp
     for (size_t i = 0; i + (loop ? 0 : 1) < vertices.size(); ++i) {
       int a = vertices[i], b = vertices[(i + 1) % vertices.size()];
       if (loop) loop_pieces.insert(std::minmax(a, b));
-      if (loop) EXPECT_EQ(count[std::minmax(a, b)], 1) << boundary.name << " piece " << a << "-" << b << " is not a border edge";
-      else EXPECT_GE(count[std::minmax(a, b)], 0);
+      if (loop)
+        EXPECT_EQ(count[std::minmax(a, b)], 1)
+            << boundary.name << " piece " << a << "-" << b << " is not a border edge";
+      else
+        EXPECT_GE(count[std::minmax(a, b)], 0);
     }
     // Inserted points lie strictly between the two markers of their segment.
     for (size_t i = 0; i < vertices.size();) {
@@ -103,8 +106,8 @@ inline void expect_mirror_symmetric(const ControlTopology& topology) {
   auto triangles = triangle_set(topology.triangles);
   for (const auto& t : topology.triangles) {
     std::array<int, 3> image = {topology.mirror[t[0]], topology.mirror[t[2]], topology.mirror[t[1]]};
-    EXPECT_TRUE(triangles.count(canonical(image))) << "triangle " << t[0] << " " << t[1] << " " << t[2]
-                                                   << " has no mirror image";
+    EXPECT_TRUE(triangles.count(canonical(image)))
+        << "triangle " << t[0] << " " << t[1] << " " << t[2] << " has no mirror image";
   }
   for (size_t v = 0; v < topology.mirror.size(); ++v) EXPECT_EQ(topology.mirror[topology.mirror[v]], int(v));
 }
