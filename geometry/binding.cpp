@@ -48,15 +48,17 @@ bool segments_cross(const glm::dvec2& a, const glm::dvec2& b, const glm::dvec2& 
   return ((d1 > 0) != (d2 > 0)) && ((d3 > 0) != (d4 > 0));
 }
 
-// The `count` markers nearest to each mesh vertex along the mesh's edges (multi-source Dijkstra that
-// keeps up to `count` distinct markers per vertex).
+// The `count` markers nearest to each mesh vertex along the mesh's edges inside the region
+// (multi-source Dijkstra that keeps up to `count` distinct markers per vertex).
 std::vector<std::vector<int>> nearest_markers(const Mesh& mesh, const BindInput& input, int count) {
   size_t n = mesh.positions.size();
   std::vector<std::vector<int>> neighbours(n);
   for (const auto& t : mesh.triangles)
     for (int i = 0; i < 3; ++i) {
       int a = t[i], b = t[(i + 1) % 3];
-      bool blocked = false;
+      // The growth stays inside the bound region: outside it (a mouth bag behind the lips, say) the
+      // mesh may join what the region keeps apart.
+      bool blocked = !input.region.empty() && (!input.region[a] || !input.region[b]);
       if (!input.domain_positions.empty())
         for (const auto& barrier : input.barriers)
           if (segments_cross(input.domain_positions[a], input.domain_positions[b], barrier[0], barrier[1]))
