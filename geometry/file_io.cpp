@@ -21,6 +21,11 @@ Expected<std::string> read_file(const std::filesystem::path& path) {
 }
 
 Expected<bool> write_file_atomically(const std::filesystem::path& path, std::string_view content) {
+  if (path.has_parent_path()) {
+    std::error_code error;
+    std::filesystem::create_directories(path.parent_path(), error);
+    if (error) return Error{path.string() + ": cannot create its folder: " + error.message()};
+  }
   std::filesystem::path temporary = path;
   temporary += ".tmp-" + std::to_string(::getpid());
   int fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);

@@ -1,5 +1,6 @@
 // Whole-file reads and atomic writes. A save never leaves a half-written file: content goes to a
-// temporary file beside the target, is flushed, and replaces the target with one rename.
+// temporary file beside the target, is flushed, and replaces the target with one rename. Missing
+// folders on the way to the target are created.
 #pragma once
 
 #include <filesystem>

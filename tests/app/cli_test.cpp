@@ -38,7 +38,7 @@ TEST(Cli, TopologyOfTheDefaultScene) {
   EXPECT_NE(result.output.find("Euler characteristic -2"), std::string::npos) << result.output;
   EXPECT_NE(result.output.find("auto: chose"), std::string::npos);
   EXPECT_TRUE(std::filesystem::exists(dir / "control.obj"));
-  EXPECT_TRUE(std::filesystem::exists(dir / "topology.png"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "new/folder/topology.png"));  // folders are created
   EXPECT_NE(read_file(dir / "report.json")->find("\"euler_characteristic\": -2"), std::string::npos);
 }
 
