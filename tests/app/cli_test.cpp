@@ -33,7 +33,7 @@ TEST(Cli, TopologyOfTheDefaultScene) {
   auto dir = test::temporary_dir();
   auto result =
       run("topology " + quoted(test::source_dir() / "scenes/default.json") + " --out " + quoted(dir / "control.obj") +
-          " --picture " + quoted(dir / "topology.png") + " --report " + quoted(dir / "report.json"));
+          " --picture " + quoted(dir / "new/folder/topology.png") + " --report " + quoted(dir / "report.json"));
   ASSERT_EQ(result.exit_code, 0) << result.output;
   EXPECT_NE(result.output.find("Euler characteristic -2"), std::string::npos) << result.output;
   EXPECT_NE(result.output.find("auto: chose"), std::string::npos);
