@@ -27,7 +27,7 @@ Expected<SceneSurface> build_scene_surface(const Scene& scene, const SceneTopolo
   return result;
 }
 
-Mesh tessellate(const ControlSurface& surface, int subdivisions) {
+Mesh tessellate(const ControlSurface& surface, int subdivisions, std::vector<glm::dvec3>* normals) {
   Mesh mesh;
   const int n = subdivisions;
   const auto& patches = surface.micro_patches();
@@ -38,7 +38,9 @@ Mesh tessellate(const ControlSurface& surface, int subdivisions) {
     for (int j = 0; j <= n; ++j)
       for (int i = 0; i + j <= n; ++i) {
         double u = double(i) / n, v = double(j) / n;
-        mesh.positions.push_back(evaluate_position(patch, u, v));
+        PatchSample sample = evaluate(patch, u, v);
+        mesh.positions.push_back(sample.position);
+        if (normals) normals->push_back(sample.normal);
         uv.push_back({u, v});
       }
     for (int j = 0; j < n; ++j)
@@ -56,17 +58,13 @@ Mesh tessellate(const ControlSurface& surface, int subdivisions) {
 }
 
 std::string tessellation_obj_text(const ControlSurface& surface, int subdivisions) {
-  Mesh mesh = tessellate(surface, subdivisions);
+  std::vector<glm::dvec3> normals;
+  Mesh mesh = tessellate(surface, subdivisions, &normals);
   std::string text = fmt::format("# facewarp control surface: {} micro-patches, {} subdivisions\n",
                                  surface.micro_patches().size(), subdivisions);
-  for (size_t p = 0; p < surface.micro_patches().size(); ++p) {
-    const auto& patch = surface.micro_patches()[p];
-    for (int j = 0; j <= subdivisions; ++j)
-      for (int i = 0; i + j <= subdivisions; ++i) {
-        PatchSample s = evaluate(patch, double(i) / subdivisions, double(j) / subdivisions);
-        text += fmt::format("v {:.9g} {:.9g} {:.9g}\nvn {:.6f} {:.6f} {:.6f}\n", s.position.x, s.position.y,
-                            s.position.z, s.normal.x, s.normal.y, s.normal.z);
-      }
+  for (size_t k = 0; k < mesh.positions.size(); ++k) {
+    const auto &p = mesh.positions[k], &n = normals[k];
+    text += fmt::format("v {:.9g} {:.9g} {:.9g}\nvn {:.6f} {:.6f} {:.6f}\n", p.x, p.y, p.z, n.x, n.y, n.z);
   }
   for (const auto& t : mesh.triangles)
     text += fmt::format("f {0}//{0} {1}//{1} {2}//{2}\n", t[0] + 1, t[1] + 1, t[2] + 1);

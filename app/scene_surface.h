@@ -19,7 +19,8 @@ struct SceneSurface {
 Expected<SceneSurface> build_scene_surface(const Scene& scene, const SceneTopology& topology);
 
 // Each micro-patch split into `subdivisions`² triangles; corner UVs hold the micro-patch coordinates.
-Mesh tessellate(const ControlSurface& surface, int subdivisions);
+// With `normals`, also the surface's unit normal at each vertex.
+Mesh tessellate(const ControlSurface& surface, int subdivisions, std::vector<glm::dvec3>* normals = nullptr);
 // Tessellation as OBJ with per-vertex normals of the surface.
 std::string tessellation_obj_text(const ControlSurface& surface, int subdivisions);
 

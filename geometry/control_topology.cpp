@@ -152,11 +152,9 @@ class Builder {
       for (size_t j = i + 1; j < segments_.size(); ++j) {
         const Segment &s = segments_[i], &t = segments_[j];
         int shared = (s.a == t.a) + (s.a == t.b) + (s.b == t.a) + (s.b == t.b);
-        if (shared == 2) {
-          if (s.boundary == t.boundary) continue;  // a loop of a midline, reported elsewhere if at all
-          continue;                                // two boundaries sharing one segment keep it once
-        }
-        if (shared == 1) continue;  // meet at a common marker; overlap is excluded by the on-segment test
+        // Segments that share a marker meet there (overlap is excluded by the on-segment test); two
+        // boundaries sharing a whole segment keep it once.
+        if (shared > 0) continue;
         if (CGAL::do_intersect(Kernel::Segment_2(to_point(p[s.a]), to_point(p[s.b])),
                                Kernel::Segment_2(to_point(p[t.a]), to_point(p[t.b])))) {
           if (s.boundary == t.boundary)
