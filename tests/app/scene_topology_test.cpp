@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "app/default_scene.h"
+#include "app/scene_surface.h"
 #include "app/topology_checks.h"
 #include "app/topology_picture.h"
 #include "geometry/file_io.h"
@@ -98,6 +99,42 @@ TEST(SceneTopology, MarkerErrorsAreNamed) {
   unpaired.mirror = true;
   unpaired.markers.push_back({"lonely", -1, glm::dvec3(3, 1, 8)});
   fails_with(unpaired, "marker 'lonely' has no mirror partner");
+}
+
+}  // namespace
+}  // namespace facewarp
+
+namespace facewarp {
+namespace {
+
+// Edge offsets from the scene reach the surface, and round-trip through the scene file.
+TEST(DefaultScene, EdgeOffsetsFromTheScene) {
+  auto built = test::build_scene(default_scene_path());
+  auto plain = build_scene_surface(built.scene, built.topology);
+  ASSERT_TRUE(plain.ok()) << plain.error().message;
+  const ControlMesh& mesh = plain->surface.mesh();
+  int from = built.scene.marker_index("cheek_L"), to = -1;
+  for (const auto& edge : mesh.edges)
+    if (edge[0] == from || edge[1] == from) to = edge[0] == from ? edge[1] : edge[0];
+  ASSERT_GE(to, 0);
+  Scene scene = built.scene;
+  scene.edge_offsets.push_back({"cheek_L", scene.markers[to].name, 0.1, -0.05});
+  auto again = parse_scene(scene_json(scene), scene.path);
+  ASSERT_TRUE(again.ok()) << again.error().message;
+  ASSERT_EQ(again->edge_offsets.size(), 1u);
+  EXPECT_EQ(again->edge_offsets[0].across, -0.05);
+  auto offset = build_scene_surface(*again, built.topology);
+  ASSERT_TRUE(offset.ok()) << offset.error().message;
+  int moved = 0;
+  for (size_t e = 0; e < mesh.edges.size(); ++e)
+    for (int end = 0; end < 2; ++end)
+      moved += glm::length(offset->surface.edge_point(int(e), end) - plain->surface.edge_point(int(e), end)) > 1e-9;
+  EXPECT_EQ(moved, 1);
+  scene.edge_offsets = {{"cheek_L", "forehead_top", 0.1, 0.0}};
+  auto missing = build_scene_surface(scene, built.topology);
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.error().message.find("edge offset cheek_L–forehead_top: the control topology has no such edge"),
+            std::string::npos);
 }
 
 }  // namespace
