@@ -384,7 +384,7 @@ int bench_command(const std::vector<std::string>& words) {
   }
   // Frames: the scene's take when it has one, otherwise the rest pose with a smooth wobble.
   std::vector<std::vector<glm::dvec3>> poses;
-  if (!scene.animation_trc.empty()) {
+  if (!scene.animation.empty()) {
     auto animation = load_scene_animation(scene);
     if (!animation) return report_error(animation.error());
     poses = animation->take.frames;

@@ -101,7 +101,7 @@ Scene default_scene(const ProceduralHead& head, bool mirrored) {
     scene.boundaries.push_back({boundary.name, kind, boundary.markers});
   }
   scene.mirror = mirrored;
-  scene.animation_trc = "default_take.trc";
+  scene.animation = "default_take.trc";
   scene.projection = ProjectionChoice::automatic;
   scene.topology_mode = TopologyMode::conforming;
   return scene;

@@ -332,9 +332,14 @@ Scene parse_or_throw(std::string_view text, const std::filesystem::path& path) {
   }
 
   if (const json& animation = reader.member(document, "", "animation", type::object, false); !animation.is_null()) {
-    scene.animation_trc = reader.member(animation, "/animation", "trc", type::string, true).get<std::string>();
-    for (const auto& [key, value] : animation.items())
-      if (key != "trc") reader.fail("/animation/" + key, fmt::format("animation: unknown key '{}'", key));
+    for (const auto& [key, value] : animation.items()) {
+      if (key != "trc" && key != "c3d")
+        reader.fail("/animation/" + key, fmt::format("animation: unknown key '{}' (expected \"trc\" or \"c3d\")", key));
+      reader.expect(value, "/animation/" + key, type::string);
+      scene.animation = value.get<std::string>();
+      scene.animation_format = key;
+    }
+    if (animation.size() != 1) reader.fail("/animation", "animation names one take: {\"trc\": …} or {\"c3d\": …}");
   }
   if (const json& deformer = reader.member(document, "", "deformer", type::string, false); !deformer.is_null())
     scene.deformer = reader.choice(deformer, "/deformer", deformer_choices);
@@ -405,7 +410,7 @@ std::string scene_json(const Scene& scene) {
   document["projection"] = {{"type", to_string(scene.projection)}};
   document["topology"] = {{"mode", to_string(scene.topology_mode)}};
   document["deformer"] = to_string(scene.deformer);
-  if (!scene.animation_trc.empty()) document["animation"] = {{"trc", scene.animation_trc}};
+  if (!scene.animation.empty()) document["animation"] = {{scene.animation_format, scene.animation}};
   if (!scene.region.empty()) {
     json ranges = json::array();
     for (const auto& range : scene.region) ranges.push_back({range[0], range[1]});

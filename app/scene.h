@@ -56,7 +56,9 @@ struct Scene {
   std::vector<EdgeOffsetSpec> edge_offsets;
   // Vertex ranges [first, last] (inclusive) to bind; empty = every vertex. Others move rigidly.
   std::vector<std::array<int, 2>> region;
-  std::string animation_trc;  // a TRC take whose marker names match the scene's; empty = none
+  // A take whose marker names match the scene's: a TRC or C3D file (by `animation_format`); empty = none.
+  std::string animation;
+  std::string animation_format = "trc";
   DeformerChoice deformer = DeformerChoice::bids;
   std::string extra_json = "{}";  // unknown top-level keys, as a JSON object
 

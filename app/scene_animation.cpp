@@ -4,12 +4,14 @@
 
 #include <fmt/format.h>
 
+#include "geometry/c3d.h"
+
 namespace facewarp {
 
 Expected<SceneAnimation> load_scene_animation(const Scene& scene) {
-  if (scene.animation_trc.empty()) return Error{scene.path.string() + ": the scene has no \"animation\""};
-  auto path = scene.resolve(scene.animation_trc);
-  auto loaded = load_trc(path);
+  if (scene.animation.empty()) return Error{scene.path.string() + ": the scene has no \"animation\""};
+  auto path = scene.resolve(scene.animation);
+  auto loaded = scene.animation_format == "c3d" ? load_c3d(path) : load_trc(path);
   if (!loaded) return loaded.error();
   MarkerTake& source = *loaded;
   auto scale = unit_scale(source.units, scene.units);

@@ -11,6 +11,7 @@ add_library(facewarp_geometry
   deformer.cpp
   rigid_transform.cpp
   trc.cpp
+  c3d.cpp
   rbf_deformer.cpp
   parallel.cpp
   procedural_head.cpp

@@ -15,6 +15,7 @@ add_executable(geometry_tests
   geometry/control_surface_test.cpp
   geometry/procedural_head_test.cpp
   geometry/trc_test.cpp
+  geometry/c3d_test.cpp
   geometry/rbf_deformer_test.cpp
   geometry/medial_surface_test.cpp
 )

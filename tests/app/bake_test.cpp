@@ -9,6 +9,7 @@
 
 #include "app/scene_animation.h"
 #include "app/scene_bake.h"
+#include "geometry/c3d.h"
 #include "geometry/file_io.h"
 #include "geometry/mesh_io.h"
 #include "test_support.h"
@@ -45,7 +46,7 @@ TEST(Animation, MissingNamesAreListedAndGapsFilled) {
   renamed.names[0] = "forehead_top_typo";
   renamed.names[3] = "nose_bridge_typo";
   ASSERT_TRUE(save_trc(dir / "renamed.trc", renamed).ok());
-  scene.animation_trc = "renamed.trc";
+  scene.animation = "renamed.trc";
   auto animation = load_scene_animation(scene);
   ASSERT_FALSE(animation.ok());
   EXPECT_NE(
@@ -60,7 +61,7 @@ TEST(Animation, MissingNamesAreListedAndGapsFilled) {
   for (auto& frame : holes.frames)
     for (auto& p : frame) p *= 10.0;
   ASSERT_TRUE(save_trc(dir / "holes.trc", holes).ok());
-  scene.animation_trc = "holes.trc";
+  scene.animation = "holes.trc";
   animation = load_scene_animation(scene);
   ASSERT_TRUE(animation.ok()) << animation.error().message;
   EXPECT_EQ(animation->filled.size(), take->names.size());
@@ -111,6 +112,40 @@ TEST(Bake, ObjFramesAndPointCache) {
   EXPECT_FALSE(parse_frame_range("0:500", *animation).ok());
   EXPECT_FALSE(parse_frame_range("x:3", *animation).ok());
   EXPECT_FALSE(parse_frame_range("9:3", *animation).ok());
+}
+
+}  // namespace
+}  // namespace facewarp
+
+namespace facewarp {
+namespace {
+
+// A C3D take through the scene: names matched, millimetres converted to the scene's centimetres,
+// the markers the scene does not name listed.
+TEST(Animation, C3dTake) {
+  FACEWARP_REQUIRE_DATA("c3d/btkdata/Input/C3DSamples/c3d.org/sample01/Eb015pr.c3d");
+  auto path = test::data_dir() / "c3d/btkdata/Input/C3DSamples/c3d.org/sample01/Eb015pr.c3d";
+  auto take = load_c3d(path);
+  ASSERT_TRUE(take.ok()) << take.error().message;
+  auto dir = test::temporary_dir();
+  Scene scene;
+  scene.path = dir / "scene.json";
+  scene.units = "cm";
+  scene.mesh = "head.obj";
+  for (int m : {3, 0, 5}) scene.markers.push_back({take->names[m], -1, glm::dvec3(0.0)});
+  scene.animation = path.string();
+  scene.animation_format = "c3d";
+  auto reparsed = parse_scene(scene_json(scene), scene.path);
+  ASSERT_TRUE(reparsed.ok()) << reparsed.error().message;
+  EXPECT_EQ(reparsed->animation_format, "c3d");
+  auto animation = load_scene_animation(*reparsed);
+  ASSERT_TRUE(animation.ok()) << animation.error().message;
+  EXPECT_EQ(animation->frame_count(), 450);
+  EXPECT_EQ(animation->take.rate, 50.0);
+  EXPECT_EQ(animation->unused.size(), take->names.size() - 3);
+  const auto& original = take->frames[200][3];
+  ASSERT_FALSE(std::isnan(original.x));
+  EXPECT_NEAR(animation->take.frames[200][0].x, 0.1 * original.x, 1e-9);
 }
 
 }  // namespace

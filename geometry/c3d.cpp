@@ -1,0 +1,361 @@
+// C3D reader written from the C3D.org specification. The header and parameter section are read whole
+// (both are small); point data is read one frame at a time, so memory stays bounded for long takes.
+// Numbers are decoded by the file's processor type: Intel, DEC (VAX F_floating) or MIPS (big-endian).
+#include "geometry/c3d.h"
+
+#include <bit>
+#include <cctype>
+#include <cmath>
+#include <cstdint>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+
+namespace facewarp {
+namespace {
+
+constexpr size_t block_size = 512;
+constexpr uint8_t c3d_key = 0x50;
+
+enum class Processor { intel, dec, mips };
+
+[[noreturn]] void fail(const std::filesystem::path& path, const std::string& what) {
+  throw DataError(fmt::format("{}: {}", path.string(), what));
+}
+
+// Decodes integers and floats as the file's processor wrote them.
+struct Decoder {
+  Processor processor = Processor::intel;
+
+  uint16_t u16(const uint8_t* p) const {
+    if (processor == Processor::mips) return static_cast<uint16_t>(p[0] << 8 | p[1]);
+    return static_cast<uint16_t>(p[1] << 8 | p[0]);
+  }
+  int16_t i16(const uint8_t* p) const { return static_cast<int16_t>(u16(p)); }
+
+  double f32(const uint8_t* p) const {
+    if (processor == Processor::mips) {
+      uint32_t bits = uint32_t(p[0]) << 24 | uint32_t(p[1]) << 16 | uint32_t(p[2]) << 8 | p[3];
+      return std::bit_cast<float>(bits);
+    }
+    if (processor == Processor::intel) {
+      uint32_t bits = uint32_t(p[3]) << 24 | uint32_t(p[2]) << 16 | uint32_t(p[1]) << 8 | p[0];
+      return std::bit_cast<float>(bits);
+    }
+    // VAX F_floating: two little-endian words, the first holding sign, exponent (bias 128) and the
+    // high mantissa bits, with the hidden bit worth 0.5 rather than IEEE's 1. Decoding it directly
+    // (instead of swapping words into an IEEE float and dividing by 4) keeps the largest exponents
+    // finite and gives the exact value.
+    uint32_t bits = uint32_t(p[1]) << 24 | uint32_t(p[0]) << 16 | uint32_t(p[3]) << 8 | p[2];
+    int exponent = static_cast<int>((bits >> 23) & 0xFF);
+    if (exponent == 0) return 0.0;  // zero (or the reserved operand, which no writer should emit)
+    double mantissa = 1.0 + static_cast<double>(bits & 0x7FFFFF) / 8388608.0;
+    double value = std::ldexp(mantissa, exponent - 129);
+    return (bits >> 31) ? -value : value;
+  }
+};
+
+struct Parameter {
+  int type = 0;               // -1 char, 1 byte, 2 int16, 4 float
+  std::vector<size_t> dims;   // empty for a scalar
+  std::vector<uint8_t> data;  // raw, in the file's byte order
+};
+
+class Parameters {
+ public:
+  Parameters(const std::filesystem::path& path, const Decoder& decoder) : path_(path), decoder_(decoder) {}
+
+  // Walks the group and parameter records of `section` (which starts with the 4-byte preamble).
+  void parse(const std::vector<uint8_t>& section) {
+    std::map<int, std::string> group_names;
+    std::vector<std::pair<int, std::pair<std::string, Parameter>>> pending;
+    size_t pos = 4;
+    while (pos + 2 <= section.size()) {
+      int name_length = std::abs(static_cast<int8_t>(section[pos]));  // negative means locked
+      int group_id = static_cast<int8_t>(section[pos + 1]);
+      if (name_length == 0 || group_id == 0) break;  // end of the records
+      size_t name_at = pos + 2;
+      size_t offset_at = name_at + static_cast<size_t>(name_length);
+      need(section, offset_at + 2, pos, "name");
+      std::string name = upper(std::string(reinterpret_cast<const char*>(&section[name_at]), name_length));
+      int offset = decoder_.i16(&section[offset_at]);
+      if (group_id < 0) {
+        group_names[-group_id] = name;
+      } else {
+        size_t at = offset_at + 2;
+        need(section, at + 2, pos, fmt::format("parameter {}", name));
+        Parameter parameter;
+        parameter.type = static_cast<int8_t>(section[at]);
+        if (parameter.type != -1 && parameter.type != 1 && parameter.type != 2 && parameter.type != 4)
+          fail(path_, fmt::format("bad parameter section: parameter {} at byte {} has unknown type {}", name, pos,
+                                  parameter.type));
+        size_t dim_count = section[at + 1];
+        at += 2;
+        need(section, at + dim_count, pos, fmt::format("parameter {}", name));
+        size_t bytes = static_cast<size_t>(std::abs(parameter.type));
+        for (size_t d = 0; d < dim_count; ++d) {
+          parameter.dims.push_back(section[at + d]);
+          bytes *= section[at + d];
+        }
+        at += dim_count;
+        need(section, at + bytes, pos, fmt::format("parameter {}'s data", name));
+        parameter.data.assign(section.begin() + static_cast<std::ptrdiff_t>(at),
+                              section.begin() + static_cast<std::ptrdiff_t>(at + bytes));
+        pending.push_back({group_id, {name, std::move(parameter)}});
+      }
+      if (offset == 0) break;  // the last record says so
+      if (offset < 0) fail(path_, fmt::format("bad parameter section: record at byte {} points backwards", pos));
+      pos = offset_at + static_cast<size_t>(offset);
+    }
+    // A parameter may precede its group's record, so names are attached once all are read.
+    for (auto& [group_id, named] : pending) {
+      auto group = group_names.find(group_id);
+      if (group != group_names.end()) parameters_[group->second + ":" + named.first] = std::move(named.second);
+    }
+  }
+
+  const Parameter* find(const std::string& key) const {
+    auto it = parameters_.find(key);
+    return it == parameters_.end() ? nullptr : &it->second;
+  }
+
+  // The first value of a numeric parameter, as a double.
+  bool number(const std::string& key, double& value) const {
+    const Parameter* parameter = find(key);
+    if (!parameter || parameter->data.empty()) return false;
+    switch (parameter->type) {
+      case 1:
+        value = parameter->data[0];
+        return true;
+      case 2:
+        if (parameter->data.size() < 2) return false;
+        value = decoder_.i16(parameter->data.data());
+        return true;
+      case 4:
+        if (parameter->data.size() < 4) return false;
+        value = decoder_.f32(parameter->data.data());
+        return true;
+      default:
+        return false;
+    }
+  }
+
+  // int16 word `index` read as unsigned: counts in C3D go up to 65535.
+  bool word(const std::string& key, size_t index, uint16_t& value) const {
+    const Parameter* parameter = find(key);
+    if (!parameter || parameter->type != 2 || parameter->data.size() < 2 * (index + 1)) return false;
+    value = decoder_.u16(&parameter->data[2 * index]);
+    return true;
+  }
+
+  // A character array of dims [length, count...]: its strings, trimmed of spaces and NULs.
+  std::vector<std::string> strings(const std::string& key) const {
+    const Parameter* parameter = find(key);
+    if (!parameter || parameter->type != -1) return {};
+    size_t length = parameter->dims.empty() ? parameter->data.size() : parameter->dims[0];
+    std::vector<std::string> result;
+    if (length == 0) return result;
+    for (size_t at = 0; at + length <= parameter->data.size(); at += length)
+      result.push_back(trim(std::string(reinterpret_cast<const char*>(&parameter->data[at]), length)));
+    return result;
+  }
+
+ private:
+  void need(const std::vector<uint8_t>& section, size_t end, size_t record, const std::string& what) const {
+    if (end > section.size())
+      fail(path_,
+           fmt::format("bad parameter section: {} of the record at byte {} runs past the section's end ({} bytes)",
+                       what, record, section.size()));
+  }
+
+  static std::string upper(std::string text) {
+    for (char& c : text) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+    return text;
+  }
+  static std::string trim(std::string text) {
+    auto blank = [](char c) { return c == ' ' || c == '\0' || c == '\t'; };
+    while (!text.empty() && blank(text.back())) text.pop_back();
+    size_t start = 0;
+    while (start < text.size() && blank(text[start])) ++start;
+    return text.substr(start);
+  }
+
+  const std::filesystem::path& path_;
+  const Decoder& decoder_;
+  std::map<std::string, Parameter> parameters_;
+};
+
+// Empty and repeated labels, and points beyond the labels, get "point<n>" (made unique in turn).
+std::vector<std::string> unique_names(std::vector<std::string> labels, size_t count) {
+  labels.resize(count);
+  std::set<std::string> taken;
+  std::vector<bool> keep(count);
+  for (size_t i = 0; i < count; ++i) keep[i] = !labels[i].empty() && taken.insert(labels[i]).second;
+  for (size_t i = 0; i < count; ++i) {
+    if (keep[i]) continue;
+    std::string name = fmt::format("point{}", i + 1);
+    for (int suffix = 2; taken.count(name); ++suffix) name = fmt::format("point{}_{}", i + 1, suffix);
+    taken.insert(name);
+    labels[i] = name;
+  }
+  return labels;
+}
+
+std::string units_of(const std::filesystem::path& path, const Parameters& parameters) {
+  auto values = parameters.strings("POINT:UNITS");
+  if (values.empty() || values[0].empty()) return "mm";
+  std::string units = values[0];
+  std::string lower;
+  for (char c : units) lower += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  for (const char* known : {"mm", "cm", "m", "in"})
+    if (lower == known) return lower;
+  fail(path, fmt::format("POINT:UNITS '{}' is not supported (mm, cm, m or in)", units));
+}
+
+MarkerTake load_c3d_or_throw(const std::filesystem::path& path) {
+  std::ifstream file(path, std::ios::binary);
+  if (!file) fail(path, "cannot open the file");
+  auto read_at = [&](size_t offset, size_t size) {
+    std::vector<uint8_t> bytes(size);
+    file.seekg(static_cast<std::streamoff>(offset));
+    file.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(size));
+    bytes.resize(file ? size : static_cast<size_t>(file.gcount()));
+    file.clear();
+    return bytes;
+  };
+
+  std::vector<uint8_t> header = read_at(0, block_size);
+  if (header.size() < 2 || header[1] != c3d_key)
+    fail(path, "not a C3D file (the header's second byte is not the 0x50 key)");
+  if (header.size() < block_size) fail(path, "truncated file: the header block is cut short");
+  size_t parameter_block = header[0];
+  if (parameter_block == 0) fail(path, "bad parameter section: the header gives block 0 for it");
+
+  std::vector<uint8_t> preamble = read_at((parameter_block - 1) * block_size, 4);
+  if (preamble.size() < 4) fail(path, fmt::format("truncated file: parameter block {} is absent", parameter_block));
+  Decoder decoder;
+  switch (preamble[3]) {
+    case 84:
+      decoder.processor = Processor::intel;
+      break;
+    case 85:
+      decoder.processor = Processor::dec;
+      break;
+    case 86:
+      decoder.processor = Processor::mips;
+      break;
+    default:
+      fail(path, fmt::format("unknown processor type {} (84 Intel, 85 DEC, 86 MIPS expected)", preamble[3]));
+  }
+  size_t parameter_blocks = preamble[2];
+  if (parameter_blocks == 0) fail(path, "bad parameter section: its block count is 0");
+  std::vector<uint8_t> section = read_at((parameter_block - 1) * block_size, parameter_blocks * block_size);
+  if (section.size() < parameter_blocks * block_size)
+    fail(path, fmt::format("truncated file: the parameter section ({} blocks) is cut short", parameter_blocks));
+  Parameters parameters(path, decoder);
+  parameters.parse(section);
+
+  auto header_word = [&](size_t word) { return decoder.u16(&header[2 * (word - 1)]); };
+  uint16_t word = 0;
+  double number = 0.0;
+  size_t points = parameters.word("POINT:USED", 0, word) ? word : header_word(2);
+  double scale = parameters.number("POINT:SCALE", number) ? number : decoder.f32(&header[12]);
+  double rate = parameters.number("POINT:RATE", number) ? number : decoder.f32(&header[20]);
+  size_t data_block = parameters.word("POINT:DATA_START", 0, word) ? word : header_word(9);
+  if (!(rate > 0.0) || !std::isfinite(rate)) fail(path, fmt::format("the point rate {} is not positive", rate));
+  if (!std::isfinite(scale) || scale == 0.0) fail(path, fmt::format("POINT:SCALE {} is not usable", scale));
+  if (data_block == 0) fail(path, "the data start block is 0");
+  if (points == 0) fail(path, "the file holds no 3D points (POINT:USED is 0)");
+  bool float_data = scale < 0.0;
+
+  // Analog samples per point frame: ANALOG:USED channels at ANALOG:RATE / POINT:RATE samples each,
+  // falling back on the header's total, which older writers alone fill in.
+  size_t analog_values = header_word(3);
+  double analog_rate = 0.0;
+  if (parameters.word("ANALOG:USED", 0, word) && parameters.number("ANALOG:RATE", analog_rate) && analog_rate > 0.0) {
+    double per_frame = std::round(analog_rate / rate);
+    if (!(per_frame <= 65535.0))
+      fail(path, fmt::format("ANALOG:RATE {} gives an impossible {} analog samples per frame", analog_rate, per_frame));
+    analog_values = word * static_cast<size_t>(per_frame);
+  }
+
+  // Frame range: the TRIAL fields hold 32-bit frame numbers as two words; otherwise the header's
+  // 16-bit words, with POINT:FRAMES (a float, or an unsigned word) for takes the header cannot count.
+  int64_t first_frame = header_word(4);
+  int64_t frame_count = int64_t(header_word(5)) - first_frame + 1;
+  uint16_t start_low, start_high, end_low, end_high;
+  if (parameters.word("TRIAL:ACTUAL_START_FIELD", 0, start_low) &&
+      parameters.word("TRIAL:ACTUAL_START_FIELD", 1, start_high) &&
+      parameters.word("TRIAL:ACTUAL_END_FIELD", 0, end_low) && parameters.word("TRIAL:ACTUAL_END_FIELD", 1, end_high)) {
+    first_frame = int64_t(start_high) << 16 | start_low;
+    frame_count = (int64_t(end_high) << 16 | end_low) - first_frame + 1;
+  } else if (const Parameter* frames = parameters.find("POINT:FRAMES")) {
+    if (frames->type == 4 && parameters.number("POINT:FRAMES", number)) {
+      if (!(number >= 0.0 && number <= double(std::numeric_limits<int>::max())))
+        fail(path, fmt::format("POINT:FRAMES {} is not a frame count", number));
+      frame_count = std::llround(number);
+    } else if (header_word(5) == 0xFFFF && parameters.word("POINT:FRAMES", 0, word))
+      frame_count = word;
+  }
+  if (frame_count <= 0) fail(path, fmt::format("no frames (first frame {}, frame count {})", first_frame, frame_count));
+  if (first_frame > std::numeric_limits<int>::max() || first_frame + frame_count - 1 > std::numeric_limits<int>::max())
+    fail(path, fmt::format("frame numbers beyond {} are not supported", std::numeric_limits<int>::max()));
+
+  MarkerTake take;
+  take.rate = rate;
+  take.units = units_of(path, parameters);
+  take.first_frame = static_cast<int>(first_frame);
+  std::vector<std::string> labels;
+  for (int n = 1; labels.size() < points; ++n) {
+    auto more = parameters.strings(n == 1 ? "POINT:LABELS" : fmt::format("POINT:LABELS{}", n));
+    if (more.empty()) break;
+    labels.insert(labels.end(), more.begin(), more.end());
+  }
+  take.names = unique_names(std::move(labels), points);
+
+  size_t value_size = float_data ? 4 : 2;
+  size_t frame_bytes = (points * 4 + analog_values) * value_size;
+  std::vector<uint8_t> buffer(frame_bytes);
+  file.seekg(static_cast<std::streamoff>((data_block - 1) * block_size));
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  double integer_scale = std::abs(scale);
+  for (int64_t f = 0; f < frame_count; ++f) {
+    file.read(reinterpret_cast<char*>(buffer.data()), static_cast<std::streamsize>(frame_bytes));
+    if (!file)
+      fail(path, fmt::format("truncated file: frame {} ({} of {}) is cut short", first_frame + f, f + 1, frame_count));
+    std::vector<glm::dvec3> frame(points);
+    for (size_t m = 0; m < points; ++m) {
+      const uint8_t* p = &buffer[m * 4 * value_size];
+      if (float_data) {
+        if (decoder.f32(p + 12) < 0.0)
+          frame[m] = glm::dvec3(nan);
+        else
+          frame[m] = glm::dvec3(decoder.f32(p), decoder.f32(p + 4), decoder.f32(p + 8));
+      } else {
+        // The residual word holds the camera mask in its high byte and the residual in its low byte;
+        // the whole word negative marks a missing sample. Testing the low byte alone would miss the
+        // 0x8000 that some writers use (BTK's integer rewrite of ADemo1 flags samples so, which its
+        // float rewrite flags with -32768.0) and would drop valid samples with residuals of 128-255.
+        if (decoder.i16(p + 6) < 0)
+          frame[m] = glm::dvec3(nan);
+        else
+          frame[m] = glm::dvec3(decoder.i16(p), decoder.i16(p + 2), decoder.i16(p + 4)) * integer_scale;
+      }
+    }
+    take.frames.push_back(std::move(frame));
+  }
+  return take;
+}
+
+}  // namespace
+
+Expected<MarkerTake> load_c3d(const std::filesystem::path& path) {
+  return catch_data_errors([&] { return load_c3d_or_throw(path); });
+}
+
+}  // namespace facewarp

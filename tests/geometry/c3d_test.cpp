@@ -1,0 +1,214 @@
+// C3D takes: the c3d.org sample01 capture in all six encodings (Intel, MIPS, DEC x integer, float) reads
+// to the same labels, frames and positions; missing samples follow the residual word; broken and
+// truncated files are reported as errors naming the file (and the frame, for a cut-short file).
+#include "geometry/c3d.h"
+
+#include <cmath>
+#include <fstream>
+#include <iterator>
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include "test_support.h"
+
+namespace facewarp {
+namespace {
+
+const std::filesystem::path samples = "c3d/btkdata/Input/C3DSamples";
+const std::filesystem::path sample01 = samples / "c3d.org/sample01";
+const char* const encodings[] = {"Eb015pi.c3d", "Eb015pr.c3d", "Eb015si.c3d",
+                                 "Eb015sr.c3d", "Eb015vi.c3d", "Eb015vr.c3d"};
+// Eb015?i.c3d stores POINT:SCALE 0.0833333 (mm per integer step).
+const double integer_step = 0.0833334;
+
+bool missing(const glm::dvec3& p) {
+  return std::isnan(p.x) && std::isnan(p.y) && std::isnan(p.z);
+}
+
+MarkerTake load(const std::filesystem::path& relative) {
+  auto take = load_c3d(test::data_dir() / relative);
+  EXPECT_TRUE(take.ok()) << (take.ok() ? "" : take.error().message);
+  return take.ok() ? *take : MarkerTake{};
+}
+
+std::string error_of(const std::filesystem::path& path) {
+  auto take = load_c3d(path);
+  EXPECT_FALSE(take.ok());
+  return take.ok() ? "" : take.error().message;
+}
+
+TEST(C3d, AllSixEncodingsOfSample01AgreeOnTheTake) {
+  FACEWARP_REQUIRE_DATA(sample01 / "Eb015pi.c3d");
+  const MarkerTake reference = load(sample01 / "Eb015pr.c3d");
+  ASSERT_EQ(reference.names.size(), 26u);
+  EXPECT_EQ(reference.names.front(), "RFT1");
+  EXPECT_EQ(reference.names[22], "PV1");
+  EXPECT_EQ(reference.names.back(), "pv4");  // the file's own spelling
+  for (const char* name : encodings) {
+    SCOPED_TRACE(name);
+    const MarkerTake take = load(sample01 / name);
+    EXPECT_EQ(take.names, reference.names);
+    EXPECT_EQ(take.rate, 50.0);
+    EXPECT_EQ(take.units, "mm");
+    EXPECT_EQ(take.first_frame, 1);
+    ASSERT_EQ(take.frames.size(), 450u);
+    bool integer = name[6] == 'i';
+    size_t differing = 0;
+    for (size_t f = 0; f < take.frames.size(); ++f) {
+      ASSERT_EQ(take.frames[f].size(), 26u);
+      for (size_t m = 0; m < 26; ++m) {
+        const glm::dvec3& a = take.frames[f][m];
+        const glm::dvec3& b = reference.frames[f][m];
+        if (missing(a) || missing(b)) {
+          differing += missing(a) != missing(b);
+          continue;
+        }
+        for (int axis = 0; axis < 3; ++axis)
+          differing += integer ? std::abs(a[axis] - b[axis]) > integer_step : a[axis] != b[axis];
+      }
+    }
+    EXPECT_EQ(differing, 0u);
+  }
+}
+
+TEST(C3d, SameTypeEncodingsAgreeExactly) {
+  FACEWARP_REQUIRE_DATA(sample01 / "Eb015pi.c3d");
+  const MarkerTake intel = load(sample01 / "Eb015pi.c3d");
+  for (const char* name : {"Eb015si.c3d", "Eb015vi.c3d"}) {
+    SCOPED_TRACE(name);
+    const MarkerTake take = load(sample01 / name);
+    ASSERT_EQ(take.frames.size(), intel.frames.size());
+    size_t differing = 0;
+    for (size_t f = 0; f < take.frames.size(); ++f)
+      for (size_t m = 0; m < 26; ++m)
+        for (int axis = 0; axis < 3; ++axis) {
+          double a = take.frames[f][m][axis], b = intel.frames[f][m][axis];
+          differing += !(a == b || (std::isnan(a) && std::isnan(b)));
+        }
+    EXPECT_EQ(differing, 0u);
+  }
+}
+
+TEST(C3d, SpotValuesAndMissingSamples) {
+  FACEWARP_REQUIRE_DATA(sample01 / "Eb015vr.c3d");
+  for (const char* name : {"Eb015pr.c3d", "Eb015sr.c3d", "Eb015vr.c3d"}) {
+    SCOPED_TRACE(name);
+    const MarkerTake take = load(sample01 / name);
+    ASSERT_EQ(take.frames.size(), 450u);
+    EXPECT_EQ(take.frames[0][0], glm::dvec3(248.58334f, 226.83334f, 37.416668f));
+    EXPECT_EQ(take.frames[200][7], glm::dvec3(272.58334f, 793.16669f, 303.33334f));
+    // LFT1 is occluded at the start and pv4 at the end: their residual words are negative.
+    EXPECT_TRUE(missing(take.frames[0][3]));
+    EXPECT_TRUE(missing(take.frames[1][3]));
+    EXPECT_TRUE(missing(take.frames[449][25]));
+    size_t missing_count = 0;
+    for (const auto& frame : take.frames)
+      for (const auto& p : frame) missing_count += missing(p);
+    EXPECT_EQ(missing_count, 226u);
+  }
+}
+
+// BTK rewrote one capture as float and integer; the integer file flags invalid samples with residual
+// word 0x8000 (low byte 0), the float file with -32768.0: both must give the same missing samples.
+TEST(C3d, NegativeResidualWordMarksMissingInIntegerData) {
+  FACEWARP_REQUIRE_DATA(samples / "others/ADemo1_rewrite_c3d_pc_integer.c3d");
+  const MarkerTake integer = load(samples / "others/ADemo1_rewrite_c3d_pc_integer.c3d");
+  const MarkerTake real = load(samples / "others/ADemo1_rewrite_c3d_pc_float.c3d");
+  ASSERT_EQ(integer.frames.size(), real.frames.size());
+  EXPECT_EQ(integer.names, real.names);
+  size_t missing_count = 0, disagreeing = 0;
+  for (size_t f = 0; f < integer.frames.size(); ++f)
+    for (size_t m = 0; m < integer.names.size(); ++m) {
+      missing_count += missing(integer.frames[f][m]);
+      disagreeing += missing(integer.frames[f][m]) != missing(real.frames[f][m]);
+    }
+  EXPECT_EQ(missing_count, 85u);
+  EXPECT_EQ(disagreeing, 0u);
+}
+
+TEST(C3d, BrokenFilesAreErrors) {
+  FACEWARP_REQUIRE_DATA(samples / "others/parameterOverflow.c3d");
+  // README: "Parameter ANALYSIS:VALUES is outside of the parameter section."
+  std::string message = error_of(test::data_dir() / samples / "others/parameterOverflow.c3d");
+  EXPECT_NE(message.find("parameterOverflow.c3d"), std::string::npos) << message;
+  EXPECT_NE(message.find("bad parameter section"), std::string::npos) << message;
+  // c3d.org readme: an "empty" group record whose offset to the next record is -1.
+  message = error_of(test::data_dir() / samples / "c3d.org/sample18/bad_parameter_section.c3d");
+  EXPECT_NE(message.find("bad parameter section"), std::string::npos) << message;
+  // c3d.org readme: "a 3D data block but no parameters to describe the data".
+  message = error_of(test::data_dir() / samples / "c3d.org/sample20/phasespace_sample.c3d");
+  EXPECT_NE(message.find("bad parameter section"), std::string::npos) << message;
+  // c3d.org readme: POINT:DATA_START is 0 and string parameters have length 0 (critical errors).
+  EXPECT_FALSE(error_of(test::data_dir() / samples / "c3d.org/sample13/Dance.c3d").empty());
+}
+
+// README: POINT:LABELS lacks its description length byte; records are found by their offsets, so the
+// take still reads.
+TEST(C3d, MissingDescriptionLengthByteStillReads) {
+  FACEWARP_REQUIRE_DATA(samples / "others/mocap36.c3d");
+  const MarkerTake take = load(samples / "others/mocap36.c3d");
+  EXPECT_EQ(take.names.size(), 36u);
+  EXPECT_EQ(take.frames.size(), 1380u);
+  EXPECT_EQ(take.rate, 100.0);
+}
+
+std::string read_bytes(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+std::filesystem::path write(const std::string& name, const std::string& content) {
+  auto path = test::temporary_dir() / name;
+  std::ofstream(path, std::ios::binary) << content;
+  return path;
+}
+
+TEST(C3d, TruncatedFileNamesTheFrame) {
+  FACEWARP_REQUIRE_DATA(sample01 / "Eb015pi.c3d");
+  std::string bytes = read_bytes(test::data_dir() / sample01 / "Eb015pi.c3d");
+  // Data starts at block 11; a frame is 26 points x 4 words + 64 analog words, 2 bytes each. Cutting
+  // 10 bytes into the 101st frame also checks that the analog samples were skipped.
+  const size_t data_start = 10 * 512, frame_bytes = (26 * 4 + 64) * 2;
+  auto path = write("cut.c3d", bytes.substr(0, data_start + 100 * frame_bytes + 10));
+  std::string message = error_of(path);
+  EXPECT_NE(message.find("cut.c3d"), std::string::npos) << message;
+  EXPECT_NE(message.find("truncated file: frame 101 "), std::string::npos) << message;
+
+  // Exactly 100 whole frames: still the 101st that is missing.
+  message = error_of(write("cut.c3d", bytes.substr(0, data_start + 100 * frame_bytes)));
+  EXPECT_NE(message.find("frame 101 "), std::string::npos) << message;
+}
+
+TEST(C3d, NotAC3dFileAndUnknownProcessor) {
+  FACEWARP_REQUIRE_DATA(sample01 / "Eb015pi.c3d");
+  std::string message = error_of(write("text.c3d", "PathFileType\t4\t(X/Y/Z)\n"));
+  EXPECT_NE(message.find("text.c3d"), std::string::npos) << message;
+  EXPECT_NE(message.find("not a C3D file"), std::string::npos) << message;
+
+  std::string bytes = read_bytes(test::data_dir() / sample01 / "Eb015pi.c3d");
+  bytes[512 + 3] = 90;  // processor type byte of the parameter section (block 2)
+  message = error_of(write("cpu.c3d", bytes));
+  EXPECT_NE(message.find("unknown processor type 90"), std::string::npos) << message;
+}
+
+TEST(C3d, UnsupportedUnitsAreNamed) {
+  FACEWARP_REQUIRE_DATA(sample01 / "Eb015pi.c3d");
+  std::string bytes = read_bytes(test::data_dir() / sample01 / "Eb015pi.c3d");
+  // A UNITS record: name, offset word, type, dimension count, dimensions, then the characters. ANALOG
+  // has a UNITS parameter too ("nt  "); POINT's is the one holding "mm".
+  size_t text = std::string::npos;
+  for (size_t at = bytes.find("UNITS"); at != std::string::npos && text == std::string::npos;
+       at = bytes.find("UNITS", at + 1)) {
+    size_t candidate = at + 5 + 4 + static_cast<unsigned char>(bytes[at + 5 + 3]);
+    if (bytes.compare(candidate, 2, "mm") == 0) text = candidate;
+  }
+  ASSERT_NE(text, std::string::npos);
+  bytes[text] = 'f';
+  bytes[text + 1] = 't';
+  std::string message = error_of(write("feet.c3d", bytes));
+  EXPECT_NE(message.find("POINT:UNITS 'ft"), std::string::npos) << message;
+}
+
+}  // namespace
+}  // namespace facewarp
