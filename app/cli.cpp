@@ -14,6 +14,7 @@
 #include "app/scene_animation.h"
 #include "app/scene_bake.h"
 #include "app/topology_picture.h"
+#include "geometry/c3d.h"
 #include "geometry/deformer.h"
 #include "geometry/file_io.h"
 #include "geometry/medial_surface.h"
@@ -47,6 +48,14 @@ commands:
   bench SCENE [--threads N] [--frames N] [--subdivide K] [--json]
       Time binding (median of 3) and per-frame deformation (median over N frames of the scene's take)
       with N threads (0: all); --subdivide splits every mesh triangle in four K times first.
+  mocap info FILE [--json]
+      Markers, frames, rate, units and the gaps of each marker of a TRC or C3D take.
+  mocap convert IN OUT.trc
+      Write a TRC or C3D take as TRC.
+  mocap info FILE [--json]
+      Markers, frames, rate, units and the gaps of each marker of a TRC or C3D take.
+  mocap convert IN OUT.trc
+      Write a TRC or C3D take as TRC.
   make-default DIR
       Write the embedded default scene (procedural head, marker template, boundaries) into DIR.
   help
@@ -430,6 +439,77 @@ int bench_command(const std::vector<std::string>& words) {
   return ok;
 }
 
+Expected<MarkerTake> load_take(const std::filesystem::path& path) {
+  std::string extension = path.extension().string();
+  std::transform(extension.begin(), extension.end(), extension.begin(),
+                 [](unsigned char c) { return std::tolower(c); });
+  if (extension == ".c3d") return load_c3d(path);
+  if (extension == ".trc") return load_trc(path);
+  return Error{path.string() + ": unknown take format (expected .trc or .c3d)"};
+}
+
+int mocap_command(const std::vector<std::string>& words) {
+  const char* usage = "usage: facewarp mocap info FILE [--json] | facewarp mocap convert IN OUT.trc\n";
+  if (words.empty()) {
+    fmt::print(stderr, "{}", usage);
+    return usage_error;
+  }
+  std::vector<std::string> rest(words.begin() + 1, words.end());
+  auto arguments = parse_arguments(rest, {}, {"json"});
+  if (!arguments) return usage_error;
+  if (words[0] == "convert") {
+    if (arguments->positional.size() != 2) {
+      fmt::print(stderr, "{}", usage);
+      return usage_error;
+    }
+    auto take = load_take(arguments->positional[0]);
+    if (!take) return report_error(take.error());
+    if (auto saved = save_trc(arguments->positional[1], *take); !saved) return report_error(saved.error());
+    fmt::print("wrote {} ({} markers, {} frames)\n", arguments->positional[1], take->names.size(), take->frames.size());
+    return ok;
+  }
+  if (words[0] != "info" || arguments->positional.size() != 1) {
+    fmt::print(stderr, "{}", usage);
+    return usage_error;
+  }
+  auto take = load_take(arguments->positional[0]);
+  if (!take) return report_error(take.error());
+  // Gaps: runs of missing samples per marker, before any filling.
+  nlohmann::json markers = nlohmann::json::array();
+  for (size_t m = 0; m < take->names.size(); ++m) {
+    int missing = 0, gaps = 0, longest = 0, run = 0;
+    for (const auto& frame : take->frames) {
+      if (std::isnan(frame[m].x)) {
+        ++missing;
+        gaps += run == 0;
+        longest = std::max(longest, ++run);
+      } else {
+        run = 0;
+      }
+    }
+    markers.push_back(
+        {{"name", take->names[m]}, {"missing_samples", missing}, {"gaps", gaps}, {"longest_gap", longest}});
+  }
+  nlohmann::json info = {{"file", arguments->positional[0]},
+                         {"markers", take->names.size()},
+                         {"frames", take->frames.size()},
+                         {"first_frame", take->first_frame},
+                         {"rate", take->rate},
+                         {"units", take->units},
+                         {"per_marker", markers}};
+  if (arguments->options.count("json")) {
+    fmt::print("{}\n", info.dump(2));
+    return ok;
+  }
+  fmt::print("{}: {} markers, {} frames from frame {} at {} Hz ({:.2f} s), units {}\n", arguments->positional[0],
+             take->names.size(), take->frames.size(), take->first_frame, take->rate,
+             take->rate > 0 ? static_cast<double>(take->frames.size()) / take->rate : 0.0, take->units);
+  for (const auto& marker : markers)
+    fmt::print("  {:<24} {:>6} missing samples in {} gap(s), longest {}\n", marker["name"].get<std::string>(),
+               marker["missing_samples"].get<int>(), marker["gaps"].get<int>(), marker["longest_gap"].get<int>());
+  return ok;
+}
+
 int make_default_command(const std::vector<std::string>& words) {
   if (words.size() != 1) {
     fmt::print(stderr, "usage: facewarp make-default DIR\n");
@@ -454,6 +534,7 @@ int run_cli(const std::vector<std::string>& arguments) {
     if (arguments[0] == "bind") return bind_command(rest);
     if (arguments[0] == "bake") return bake_command(rest);
     if (arguments[0] == "bench") return bench_command(rest);
+    if (arguments[0] == "mocap") return mocap_command(rest);
     if (arguments[0] == "make-default") return make_default_command(rest);
   } catch (const std::exception& e) {
     fmt::print(stderr, "facewarp: internal error: {}\n", e.what());

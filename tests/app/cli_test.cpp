@@ -85,6 +85,22 @@ TEST(Cli, SurfaceBindBakeAndBench) {
     EXPECT_NE(bench.output.find(key), std::string::npos) << key;
 }
 
+TEST(Cli, MocapInfoAndConvert) {
+  FACEWARP_REQUIRE_DATA("c3d/btkdata/Input/C3DSamples/c3d.org/sample01/Eb015si.c3d");
+  auto dir = test::temporary_dir();
+  auto c3d = quoted(test::data_dir() / "c3d/btkdata/Input/C3DSamples/c3d.org/sample01/Eb015si.c3d");
+  auto info = run("mocap info " + c3d);
+  ASSERT_EQ(info.exit_code, 0) << info.output;
+  EXPECT_NE(info.output.find("26 markers, 450 frames from frame 1 at 50 Hz"), std::string::npos) << info.output;
+  auto converted = run("mocap convert " + c3d + " " + quoted(dir / "take.trc"));
+  ASSERT_EQ(converted.exit_code, 0) << converted.output;
+  auto json = run("mocap info " + quoted(dir / "take.trc") + " --json");
+  ASSERT_EQ(json.exit_code, 0);
+  EXPECT_NE(json.output.find("\"frames\": 450"), std::string::npos);
+  EXPECT_EQ(run("mocap info " + quoted(dir / "missing.c3d")).exit_code, 1);
+  EXPECT_EQ(run("mocap frobnicate x").exit_code, 2);
+}
+
 TEST(Cli, UsageErrors) {
   EXPECT_EQ(run("").exit_code, 2);
   EXPECT_EQ(run("frobnicate").exit_code, 2);
