@@ -38,12 +38,9 @@ Expected<ScenePipeline> run_pipeline(const std::filesystem::path& scene_path, St
   const auto& counts = pipeline.binding->binding.counts;
   // Markers that leave much of the region uncovered: most of it then only follows the fallback.
   int in_region = 0, uncovered = 0;
+  std::vector<bool> region = region_mask(pipeline.scene, pipeline.mesh.positions.size());
   for (size_t v = 0; v < pipeline.mesh.positions.size(); ++v) {
-    if (!pipeline.scene.region.empty()) {
-      bool inside = false;
-      for (const auto& [from, to] : pipeline.scene.region) inside = inside || (int(v) >= from && int(v) <= to);
-      if (!inside) continue;
-    }
+    if (!region[v]) continue;
     ++in_region;
     const auto& b = pipeline.binding->binding.vertices[v];
     uncovered += b.status == BindStatus::rigid || (b.status == BindStatus::outside && b.weight < 1.0);

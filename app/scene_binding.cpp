@@ -11,6 +11,24 @@
 
 namespace facewarp {
 
+std::vector<bool> region_mask(const Scene& scene, size_t vertex_count) {
+  std::vector<bool> mask(vertex_count, scene.region.empty());
+  for (const auto& [first, last] : scene.region)
+    for (int v = first; v <= last && v < static_cast<int>(vertex_count); ++v) mask[v] = true;
+  return mask;
+}
+
+std::array<glm::dvec2, 2> opening_chord(const Scene& scene, const SceneTopology& topology,
+                                        const BoundarySpec& opening) {
+  glm::dvec2 left = topology.topology.domain_points[scene.marker_index(opening.markers[0])], right = left;
+  for (const auto& name : opening.markers) {
+    glm::dvec2 p = topology.topology.domain_points[scene.marker_index(name)];
+    if (p.x < left.x) left = p;
+    if (p.x > right.x) right = p;
+  }
+  return {left, right};
+}
+
 BindInput scene_bind_input(const Scene& scene, const Mesh& mesh, const SceneTopology& topology) {
   BindInput input;
   input.marker_points = topology.markers.points;
@@ -18,26 +36,11 @@ BindInput scene_bind_input(const Scene& scene, const Mesh& mesh, const SceneTopo
   for (size_t k = 0; k < scene.boundaries.size(); ++k)
     if (is_opening(scene.boundaries[k].kind))
       for (int v : topology.topology.boundary_vertices[k]) input.on_opening[v] = true;
-  if (!scene.region.empty()) {
-    input.region.assign(mesh.positions.size(), false);
-    for (const auto& [first, last] : scene.region)
-      for (int v = first; v <= last && v < static_cast<int>(mesh.positions.size()); ++v) input.region[v] = true;
-  }
-  // Each opening's chord between its leftmost and rightmost marker in the domain (mouth corners,
-  // eye corners) keeps the region growing from crossing between the lips or lids where the mesh
-  // joins them.
-  for (const auto& boundary : scene.boundaries) {
-    if (!is_opening(boundary.kind)) continue;
-    glm::dvec2 left(0.0), right(0.0);
-    bool first = true;
-    for (const auto& name : boundary.markers) {
-      glm::dvec2 p = topology.topology.domain_points[scene.marker_index(name)];
-      if (first || p.x < left.x) left = p;
-      if (first || p.x > right.x) right = p;
-      first = false;
-    }
-    input.barriers.push_back({left, right});
-  }
+  if (!scene.region.empty()) input.region = region_mask(scene, mesh.positions.size());
+  // The openings' chords keep the region growing from crossing between the lips or lids where the
+  // mesh joins them.
+  for (const auto& boundary : scene.boundaries)
+    if (is_opening(boundary.kind)) input.barriers.push_back(opening_chord(scene, topology, boundary));
   if (!input.barriers.empty()) {
     input.domain_positions.reserve(mesh.positions.size());
     for (const auto& p : mesh.positions) input.domain_positions.push_back(topology.projection.project(p));

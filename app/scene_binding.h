@@ -16,6 +16,12 @@ struct SceneBinding {
   double seconds = 0.0;  // wall time of bind()
 };
 
+// Per mesh vertex: in the scene's region (every vertex when the scene names none).
+std::vector<bool> region_mask(const Scene& scene, size_t vertex_count);
+// An opening's chord in the domain, between its leftmost and rightmost marker (the mouth or eye
+// corners): it separates the upper from the lower lip or lid.
+std::array<glm::dvec2, 2> opening_chord(const Scene& scene, const SceneTopology& topology, const BoundarySpec& opening);
+
 BindInput scene_bind_input(const Scene& scene, const Mesh& mesh, const SceneTopology& topology);
 Expected<SceneBinding> build_scene_binding(const Scene& scene, const Mesh& mesh, const SceneTopology& topology,
                                            const SceneSurface& surface, const BindOptions& options = {});

@@ -41,15 +41,6 @@ struct Case {
   Mesh target;
 };
 
-bool inside(const std::vector<glm::dvec2>& polygon, const glm::dvec2& q) {
-  bool in = false;
-  for (size_t i = 0, j = polygon.size() - 1; i < polygon.size(); j = i++) {
-    const auto &a = polygon[i], &b = polygon[j];
-    if ((a.y > q.y) != (b.y > q.y) && q.x < (b.x - a.x) * (q.y - a.y) / (b.y - a.y) + a.x) in = !in;
-  }
-  return in;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -74,21 +65,21 @@ int main(int argc, char** argv) {
   // by its corner-to-corner chord.
   std::vector<int> scored, upper_lip, lower_lip;
   std::vector<glm::dvec2> mouth;
-  glm::dvec2 left(1e300), right(-1e300);
+  glm::dvec2 left(0.0), right(0.0);
   for (const auto& boundary : pipeline->scene.boundaries)
-    if (boundary.kind == BoundaryKind::mouth)
-      for (const auto& name : boundary.markers) {
-        glm::dvec2 p = pipeline->topology.topology.domain_points[pipeline->scene.marker_index(name)];
-        mouth.push_back(p);
-        if (p.x < left.x) left = p;
-        if (p.x > right.x) right = p;
-      }
+    if (boundary.kind == BoundaryKind::mouth) {
+      for (const auto& name : boundary.markers)
+        mouth.push_back(pipeline->topology.topology.domain_points[pipeline->scene.marker_index(name)]);
+      auto chord = opening_chord(pipeline->scene, pipeline->topology, boundary);
+      left = chord[0];
+      right = chord[1];
+    }
   const auto& binding = pipeline->binding->binding;
   for (size_t v = 0; v < neutral.positions.size(); ++v) {
     if (binding.vertices[v].status == BindStatus::rigid || binding.vertices[v].weight < 1.0) continue;
     scored.push_back(static_cast<int>(v));
     glm::dvec2 d = pipeline->topology.projection.project(neutral.positions[v]);
-    if (!mouth.empty() && inside(mouth, d)) {
+    if (!mouth.empty() && inside_polygon(mouth, d)) {
       double side = (right.x - left.x) * (d.y - left.y) - (right.y - left.y) * (d.x - left.x);
       (side > 0 ? upper_lip : lower_lip).push_back(static_cast<int>(v));
     }
@@ -190,19 +181,6 @@ int main(int argc, char** argv) {
       }
     }
     fmt::print(stderr, "{}: BIDS {:.3f} mm, flat {:.3f} mm, RBF {:.3f} mm (mean)\n", c.name, b.mean, f.mean, r.mean);
-    if (std::getenv("FACEWARP_ACCURACY_WORST")) {
-      int worst = scored[0];
-      for (int v : scored)
-        if (glm::length(bids.positions()[v] - c.target.positions[v]) >
-            glm::length(bids.positions()[worst] - c.target.positions[worst]))
-          worst = v;
-      const auto& wb = binding.vertices[worst];
-      const auto& tri = pipeline->surface->surface.mesh().triangles[wb.patch / 3];
-      auto label = [&](int cv) { return cv < (int)markers.size() ? markers.names[cv] : std::string("steiner"); };
-      fmt::print(stderr, "  worst vertex {} status {} offset ({:.3f},{:.3f},{:.3f}) weight {} patch on {} {} {}\n",
-                 worst, to_string(wb.status), wb.offset.x, wb.offset.y, wb.offset.z, wb.weight, label(tri[0]),
-                 label(tri[1]), label(tri[2]));
-    }
   }
   std::string report = fmt::format(
       "Scene `{}`: {} markers, {} macro-triangles; {} scored vertices (those inside the mask that follow S fully), {} "

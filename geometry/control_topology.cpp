@@ -173,16 +173,6 @@ class Builder {
     return result;
   }
 
-  static bool inside(const std::vector<glm::dvec2>& polygon, const glm::dvec2& q) {
-    // Crossing-number test; the queries here are never on the polygon.
-    bool in = false;
-    for (size_t i = 0, j = polygon.size() - 1; i < polygon.size(); j = i++) {
-      const auto &a = polygon[i], &b = polygon[j];
-      if ((a.y > q.y) != (b.y > q.y) && q.x < (b.x - a.x) * (q.y - a.y) / (b.y - a.y) + a.x) in = !in;
-    }
-    return in;
-  }
-
   void validate_nesting() {
     const TopologyBoundary* mask = nullptr;
     for (const auto& boundary : input_.boundaries)
@@ -192,13 +182,13 @@ class Builder {
         if (mask) {
           auto outline = polygon(mask->markers);
           for (int m : boundary.markers)
-            if (!inside(outline, input_.points[m]))
+            if (!inside_polygon(outline, input_.points[m]))
               throw DataError(fmt::format("opening '{}' is not inside the mask '{}': marker '{}' is outside",
                                           boundary.name, mask->name, name(m)));
         }
         for (const auto& other : input_.boundaries) {
           if (&other == &boundary || !is_opening(other.kind)) continue;
-          if (inside(polygon(other.markers), input_.points[boundary.markers[0]]))
+          if (inside_polygon(polygon(other.markers), input_.points[boundary.markers[0]]))
             throw DataError(fmt::format("opening '{}' lies inside opening '{}'", boundary.name, other.name));
         }
       }
@@ -206,7 +196,7 @@ class Builder {
         auto outline = polygon(mask->markers);
         std::set<int> on_mask(mask->markers.begin(), mask->markers.end());
         for (int m : boundary.markers)
-          if (!on_mask.count(m) && !inside(outline, input_.points[m]))
+          if (!on_mask.count(m) && !inside_polygon(outline, input_.points[m]))
             throw DataError(fmt::format("midline '{}' leaves the mask at marker '{}'", boundary.name, name(m)));
       }
     }
@@ -377,10 +367,10 @@ class Builder {
       }
       const auto& tri = triangles_[seed];
       glm::dvec2 centre = (points_[tri[0]] + points_[tri[1]] + points_[tri[2]]) / 3.0;
-      bool keep = !mask || inside(polygon(mask->markers), centre);
+      bool keep = !mask || inside_polygon(polygon(mask->markers), centre);
       for (const auto& boundary : input_.boundaries)
-        if (is_opening(boundary.kind) && inside(polygon(boundary.markers), centre)) keep = false;
-      if (input_.mirror && !inside(half_outline_, centre)) keep = false;
+        if (is_opening(boundary.kind) && inside_polygon(polygon(boundary.markers), centre)) keep = false;
+      if (input_.mirror && !inside_polygon(half_outline_, centre)) keep = false;
       keep_region.push_back(keep);
     }
     std::vector<std::array<int, 3>> kept;
@@ -461,7 +451,7 @@ class Builder {
       if (used[m]) continue;
       std::string where = "outside the mask";
       for (const auto& boundary : input_.boundaries)
-        if (is_opening(boundary.kind) && inside(polygon(boundary.markers), input_.points[m]))
+        if (is_opening(boundary.kind) && inside_polygon(polygon(boundary.markers), input_.points[m]))
           where = "inside opening '" + boundary.name + "'";
       unused[where].push_back(name(m));
     }
@@ -484,6 +474,15 @@ class Builder {
 };
 
 }  // namespace
+
+bool inside_polygon(const std::vector<glm::dvec2>& polygon, const glm::dvec2& q) {
+  bool in = false;
+  for (size_t i = 0, j = polygon.size() - 1; i < polygon.size(); j = i++) {
+    const auto &a = polygon[i], &b = polygon[j];
+    if ((a.y > q.y) != (b.y > q.y) && q.x < (b.x - a.x) * (q.y - a.y) / (b.y - a.y) + a.x) in = !in;
+  }
+  return in;
+}
 
 int ControlTopology::euler_characteristic() const {
   std::set<int> vertices;

@@ -66,4 +66,7 @@ struct ControlTopology {
 
 Expected<ControlTopology> build_control_topology(const TopologyInput& input);
 
+// Crossing-number test of q against a closed polygon (either orientation); q must not be on it.
+bool inside_polygon(const std::vector<glm::dvec2>& polygon, const glm::dvec2& q);
+
 }  // namespace facewarp

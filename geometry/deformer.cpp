@@ -23,17 +23,17 @@ void Deformer::deform(std::span<const glm::dvec3> markers) {
     const RigidTransform& rigid = rigid_;
     for (size_t i = begin; i < end; ++i) {
       const VertexBinding& b = binding_.vertices[i];
-      glm::dvec3 rigid_position = rigid.apply(rest_positions_[i]);
-      glm::dvec3 rigid_normal = rigid.rotation * rest_normals_[i];
       if (b.status == BindStatus::rigid) {
-        positions_[i] = rigid_position;
-        normals_[i] = rigid_normal;
+        positions_[i] = rigid.apply(rest_positions_[i]);
+        normals_[i] = rigid.rotation * rest_normals_[i];
         continue;
       }
       FootFrame f = foot_frame(patches[b.patch], b.u, b.v);
       glm::dvec3 p = f.position + b.offset.x * f.tangent + b.offset.y * f.bitangent + b.offset.z * f.normal;
       glm::dvec3 n = b.normal.x * f.tangent + b.normal.y * f.bitangent + b.normal.z * f.normal;
       if (b.weight < 1.0) {
+        glm::dvec3 rigid_position = rigid.apply(rest_positions_[i]);
+        glm::dvec3 rigid_normal = rigid.rotation * rest_normals_[i];
         p = rigid_position + b.weight * (p - rigid_position);
         n = glm::normalize(rigid_normal + b.weight * (n - rigid_normal));
       }
