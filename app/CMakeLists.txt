@@ -11,7 +11,9 @@ add_library(facewarp_app
   topology_picture.cpp
   mesh_picture.cpp
   default_scene.cpp
+  cli_support.cpp
   cli.cpp
+  cli_mocap.cpp
 )
 target_link_libraries(facewarp_app
   PUBLIC facewarp_geometry

@@ -1,5 +1,6 @@
 #include "app/cli.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -9,12 +10,12 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "app/cli_support.h"
 #include "app/default_scene.h"
 #include "app/pipeline.h"
 #include "app/scene_animation.h"
 #include "app/scene_bake.h"
 #include "app/topology_picture.h"
-#include "geometry/c3d.h"
 #include "geometry/deformer.h"
 #include "geometry/file_io.h"
 #include "geometry/medial_surface.h"
@@ -24,93 +25,8 @@
 namespace facewarp {
 namespace {
 
-constexpr int ok = 0, failed = 1, usage_error = 2;
+using namespace cli;
 
-const char* usage_text = R"(usage: facewarp <command> [options]
-
-commands:
-  topology SCENE [--out control.obj] [--picture FILE.png|.svg] [--report FILE.json]
-      Place the scene's markers, fit the projection, build the control topology and report it.
-      --out writes the control polyhedron (markers in scene order, then inserted points);
-      --picture draws the 2-D domain; --report writes the figures as JSON.
-  surface SCENE [--obj surface.obj] [--subdivisions N] [--report FILE.json]
-      Build the control surface (cubic Bézier micro-patches over the control topology) and report its
-      G1 defect: the largest normal-angle jump sampled along the macro-edges and inside macro-patches.
-      --obj writes it tessellated (N subdivisions per micro-patch edge, default 6) with normals.
-  bind SCENE [--report report.json] [--colored FILE.ply] [--picture FILE.png] [--medial FILE.ply]
-      Bind every vertex of the scene's region to the control surface and report how: counts per
-      status (bound, outside the coverage, singular, rigid), the singular and outside vertices, folds.
-      --colored writes the mesh with the status and |h| as vertex colours, --picture a front view of it;
-      --medial writes the medial-surface approximation (Voronoi poles of a dense sampling of S).
-  bake SCENE --out DIR [--format obj|ply|pc2] [--frames A:B]
-      Play the scene's take through the deformer: DIR/frame_NNNN.obj (or .ply) per frame, with the
-      input mesh's vertex count and order, faces and UVs, or one PC2 point cache DIR/take.pc2.
-  bench SCENE [--threads N] [--frames N] [--subdivide K] [--json]
-      Time binding (median of 3) and per-frame deformation (median over N frames of the scene's take)
-      with N threads (0: all); --subdivide splits every mesh triangle in four K times first.
-  mocap info FILE [--json]
-      Markers, frames, rate, units and the gaps of each marker of a TRC or C3D take.
-  mocap convert IN OUT.trc
-      Write a TRC or C3D take as TRC.
-  mocap info FILE [--json]
-      Markers, frames, rate, units and the gaps of each marker of a TRC or C3D take.
-  mocap convert IN OUT.trc
-      Write a TRC or C3D take as TRC.
-  make-default DIR
-      Write the embedded default scene (procedural head, marker template, boundaries) into DIR.
-  help
-      Show this text.
-)";
-
-// Options of the form --name value after the positional arguments.
-struct Arguments {
-  std::vector<std::string> positional;
-  std::map<std::string, std::string> options;
-};
-
-// `known` options take a value; `flags` stand alone (and read as "yes").
-std::optional<Arguments> parse_arguments(const std::vector<std::string>& words, const std::vector<std::string>& known,
-                                         const std::vector<std::string>& flags = {}) {
-  Arguments result;
-  for (size_t i = 0; i < words.size(); ++i) {
-    if (words[i].starts_with("--")) {
-      std::string name = words[i].substr(2);
-      if (std::find(flags.begin(), flags.end(), name) != flags.end()) {
-        result.options[name] = "yes";
-        continue;
-      }
-      if (std::find(known.begin(), known.end(), name) == known.end()) {
-        fmt::print(stderr, "facewarp: unknown option '{}'\n", words[i]);
-        return std::nullopt;
-      }
-      if (i + 1 >= words.size()) {
-        fmt::print(stderr, "facewarp: option '{}' needs a value\n", words[i]);
-        return std::nullopt;
-      }
-      result.options[name] = words[++i];
-    } else {
-      result.positional.push_back(words[i]);
-    }
-  }
-  return result;
-}
-
-int report_error(const Error& error) {
-  fmt::print(stderr, "facewarp: error: {}\n", error.message);
-  return failed;
-}
-
-// Runs the pipeline, printing its warnings; reports the error and returns nullopt on failure.
-std::optional<ScenePipeline> pipeline_or_report(const std::string& scene, Stage last, const BindOptions& options = {}) {
-  if (last == Stage::binding) fmt::print(stderr, "facewarp: binding the mesh to the control surface...\n");
-  auto pipeline = run_pipeline(scene, last, options);
-  if (!pipeline) {
-    report_error(pipeline.error());
-    return std::nullopt;
-  }
-  for (const auto& warning : pipeline->warnings) fmt::print(stderr, "facewarp: warning: {}\n", warning);
-  return std::move(*pipeline);
-}
 
 int topology_command(const std::vector<std::string>& words) {
   auto arguments = parse_arguments(words, {"out", "picture", "report"});
@@ -439,77 +355,6 @@ int bench_command(const std::vector<std::string>& words) {
   return ok;
 }
 
-Expected<MarkerTake> load_take(const std::filesystem::path& path) {
-  std::string extension = path.extension().string();
-  std::transform(extension.begin(), extension.end(), extension.begin(),
-                 [](unsigned char c) { return std::tolower(c); });
-  if (extension == ".c3d") return load_c3d(path);
-  if (extension == ".trc") return load_trc(path);
-  return Error{path.string() + ": unknown take format (expected .trc or .c3d)"};
-}
-
-int mocap_command(const std::vector<std::string>& words) {
-  const char* usage = "usage: facewarp mocap info FILE [--json] | facewarp mocap convert IN OUT.trc\n";
-  if (words.empty()) {
-    fmt::print(stderr, "{}", usage);
-    return usage_error;
-  }
-  std::vector<std::string> rest(words.begin() + 1, words.end());
-  auto arguments = parse_arguments(rest, {}, {"json"});
-  if (!arguments) return usage_error;
-  if (words[0] == "convert") {
-    if (arguments->positional.size() != 2) {
-      fmt::print(stderr, "{}", usage);
-      return usage_error;
-    }
-    auto take = load_take(arguments->positional[0]);
-    if (!take) return report_error(take.error());
-    if (auto saved = save_trc(arguments->positional[1], *take); !saved) return report_error(saved.error());
-    fmt::print("wrote {} ({} markers, {} frames)\n", arguments->positional[1], take->names.size(), take->frames.size());
-    return ok;
-  }
-  if (words[0] != "info" || arguments->positional.size() != 1) {
-    fmt::print(stderr, "{}", usage);
-    return usage_error;
-  }
-  auto take = load_take(arguments->positional[0]);
-  if (!take) return report_error(take.error());
-  // Gaps: runs of missing samples per marker, before any filling.
-  nlohmann::json markers = nlohmann::json::array();
-  for (size_t m = 0; m < take->names.size(); ++m) {
-    int missing = 0, gaps = 0, longest = 0, run = 0;
-    for (const auto& frame : take->frames) {
-      if (std::isnan(frame[m].x)) {
-        ++missing;
-        gaps += run == 0;
-        longest = std::max(longest, ++run);
-      } else {
-        run = 0;
-      }
-    }
-    markers.push_back(
-        {{"name", take->names[m]}, {"missing_samples", missing}, {"gaps", gaps}, {"longest_gap", longest}});
-  }
-  nlohmann::json info = {{"file", arguments->positional[0]},
-                         {"markers", take->names.size()},
-                         {"frames", take->frames.size()},
-                         {"first_frame", take->first_frame},
-                         {"rate", take->rate},
-                         {"units", take->units},
-                         {"per_marker", markers}};
-  if (arguments->options.count("json")) {
-    fmt::print("{}\n", info.dump(2));
-    return ok;
-  }
-  fmt::print("{}: {} markers, {} frames from frame {} at {} Hz ({:.2f} s), units {}\n", arguments->positional[0],
-             take->names.size(), take->frames.size(), take->first_frame, take->rate,
-             take->rate > 0 ? static_cast<double>(take->frames.size()) / take->rate : 0.0, take->units);
-  for (const auto& marker : markers)
-    fmt::print("  {:<24} {:>6} missing samples in {} gap(s), longest {}\n", marker["name"].get<std::string>(),
-               marker["missing_samples"].get<int>(), marker["gaps"].get<int>(), marker["longest_gap"].get<int>());
-  return ok;
-}
-
 int make_default_command(const std::vector<std::string>& words) {
   if (words.size() != 1) {
     fmt::print(stderr, "usage: facewarp make-default DIR\n");
@@ -522,26 +367,71 @@ int make_default_command(const std::vector<std::string>& words) {
 
 }  // namespace
 
-int run_cli(const std::vector<std::string>& arguments) {
+std::vector<CliCommand> app_commands() {
+  return {
+          {"topology",
+           "  topology SCENE [--out control.obj] [--picture FILE.png|.svg] [--report FILE.json]\n"
+           "      Place the scene's markers, fit the projection, build the control topology and report it.\n"
+           "      --out writes the control polyhedron (markers in scene order, then inserted points);\n"
+           "      --picture draws the 2-D domain; --report writes the figures as JSON.\n",
+           topology_command},
+          {"surface",
+           "  surface SCENE [--obj surface.obj] [--subdivisions N] [--report FILE.json]\n"
+           "      Build the control surface (cubic Bézier micro-patches over the control topology) and report its\n"
+           "      G1 defect: the largest normal-angle jump sampled along the macro-edges and inside macro-patches.\n"
+           "      --obj writes it tessellated (N subdivisions per micro-patch edge, default 6) with normals.\n",
+           surface_command},
+          {"bind",
+           "  bind SCENE [--report report.json] [--colored FILE.ply] [--picture FILE.png] [--medial FILE.ply]\n"
+           "      Bind every vertex of the scene's region to the control surface and report how: counts per\n"
+           "      status (bound, outside the coverage, singular, rigid), the singular and outside vertices, folds.\n"
+           "      --colored writes the mesh with the status and |h| as vertex colours, --picture a front view of it;\n"
+           "      --medial writes the medial-surface approximation (Voronoi poles of a dense sampling of S).\n",
+           bind_command},
+          {"bake",
+           "  bake SCENE --out DIR [--format obj|ply|pc2] [--frames A:B]\n"
+           "      Play the scene's take through the deformer: DIR/frame_NNNN.obj (or .ply) per frame, with the\n"
+           "      input mesh's vertex count and order, faces and UVs, or one PC2 point cache DIR/take.pc2.\n",
+           bake_command},
+          {"bench",
+           "  bench SCENE [--threads N] [--frames N] [--subdivide K] [--json]\n"
+           "      Time binding (median of 3) and per-frame deformation (median over N frames of the scene's take)\n"
+           "      with N threads (0: all); --subdivide splits every mesh triangle in four K times first.\n",
+           bench_command},
+          {"make-default",
+           "  make-default DIR\n"
+           "      Write the embedded default scene (procedural head, marker template, boundaries) into DIR.\n",
+           make_default_command}};
+}
+
+namespace {
+
+std::string usage_text(const std::vector<CliCommand>& commands) {
+  std::string text = "usage: facewarp <command> [options]\n\ncommands:\n";
+  for (const auto& command : commands) text += command.usage;
+  text += "  help\n      Show this text.\n";
+  return text;
+}
+
+}  // namespace
+
+int run_cli(const std::vector<std::string>& arguments, const std::vector<CliCommand>& commands) {
   if (arguments.empty() || arguments[0] == "help" || arguments[0] == "--help" || arguments[0] == "-h") {
-    fmt::print(arguments.empty() ? stderr : stdout, "{}", usage_text);
+    fmt::print(arguments.empty() ? stderr : stdout, "{}", usage_text(commands));
     return arguments.empty() ? usage_error : ok;
   }
   std::vector<std::string> rest(arguments.begin() + 1, arguments.end());
+  auto command = std::find_if(commands.begin(), commands.end(), [&](const CliCommand& c) { return c.name == arguments[0]; });
+  if (command == commands.end()) {
+    fmt::print(stderr, "facewarp: unknown command '{}'\n\n{}", arguments[0], usage_text(commands));
+    return usage_error;
+  }
   try {
-    if (arguments[0] == "topology") return topology_command(rest);
-    if (arguments[0] == "surface") return surface_command(rest);
-    if (arguments[0] == "bind") return bind_command(rest);
-    if (arguments[0] == "bake") return bake_command(rest);
-    if (arguments[0] == "bench") return bench_command(rest);
-    if (arguments[0] == "mocap") return mocap_command(rest);
-    if (arguments[0] == "make-default") return make_default_command(rest);
+    return command->run(rest);
   } catch (const std::exception& e) {
     fmt::print(stderr, "facewarp: internal error: {}\n", e.what());
     return failed;
   }
-  fmt::print(stderr, "facewarp: unknown command '{}'\n\n{}", arguments[0], usage_text);
-  return usage_error;
 }
 
 }  // namespace facewarp

@@ -14,6 +14,10 @@ packages=(
   nlohmann-json3-dev libfmt-dev zlib1g-dev       # scene files, formatting, .gz meshes
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev  # pictures
   libgtest-dev libbenchmark-dev                  # tests and benchmarks
+  libepoxy-dev libegl-dev libegl-mesa0 libgl1-mesa-dri  # OpenGL 4.3 through EGL (llvmpipe without a GPU)
+  libglfw3-dev libimgui-dev                      # the studio's window and panels
+  xvfb xdotool xauth ffmpeg                      # studio tests in a real X window; render --video
+  clang libclang-rt-14-dev                       # fuzz targets (libFuzzer)
 )
 
 missing=()

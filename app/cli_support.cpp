@@ -1,0 +1,51 @@
+#include "app/cli_support.h"
+
+#include <algorithm>
+
+#include <fmt/format.h>
+
+namespace facewarp::cli {
+
+std::optional<Arguments> parse_arguments(const std::vector<std::string>& words, const std::vector<std::string>& known,
+                                         const std::vector<std::string>& flags) {
+  Arguments result;
+  for (size_t i = 0; i < words.size(); ++i) {
+    if (words[i].starts_with("--")) {
+      std::string name = words[i].substr(2);
+      if (std::find(flags.begin(), flags.end(), name) != flags.end()) {
+        result.options[name] = "yes";
+        continue;
+      }
+      if (std::find(known.begin(), known.end(), name) == known.end()) {
+        fmt::print(stderr, "facewarp: unknown option '{}'\n", words[i]);
+        return std::nullopt;
+      }
+      if (i + 1 >= words.size()) {
+        fmt::print(stderr, "facewarp: option '{}' needs a value\n", words[i]);
+        return std::nullopt;
+      }
+      result.options[name] = words[++i];
+    } else {
+      result.positional.push_back(words[i]);
+    }
+  }
+  return result;
+}
+
+int report_error(const Error& error) {
+  fmt::print(stderr, "facewarp: error: {}\n", error.message);
+  return failed;
+}
+
+std::optional<ScenePipeline> pipeline_or_report(const std::string& scene, Stage last, const BindOptions& options) {
+  if (last == Stage::binding) fmt::print(stderr, "facewarp: binding the mesh to the control surface...\n");
+  auto pipeline = run_pipeline(scene, last, options);
+  if (!pipeline) {
+    report_error(pipeline.error());
+    return std::nullopt;
+  }
+  for (const auto& warning : pipeline->warnings) fmt::print(stderr, "facewarp: warning: {}\n", warning);
+  return std::move(*pipeline);
+}
+
+}  // namespace facewarp::cli
