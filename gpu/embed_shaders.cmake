@@ -1,0 +1,15 @@
+# Writes OUTPUT, a C++ file with the text of every shader in SOURCES (full paths separated by |) keyed
+# by file name.
+string(REPLACE "|" ";" SOURCES "${SOURCES}")
+set(text "// Generated from gpu/shaders by gpu/embed_shaders.cmake; do not edit.\n")
+string(APPEND text "#include \"gpu/shader_sources.h\"\n\nnamespace facewarp {\n\n")
+string(APPEND text "const std::vector<ShaderSource>& shader_sources() {\n  static const std::vector<ShaderSource> sources = {\n")
+foreach(source IN LISTS SOURCES)
+  get_filename_component(name "${source}" NAME)
+  file(READ "${source}" body)
+  string(APPEND text "      {\"${name}\", R\"glsl(${body})glsl\"},\n")
+endforeach()
+string(APPEND text "  };\n  return sources;\n}\n\n}  // namespace facewarp\n")
+file(WRITE "${OUTPUT}.tmp" "${text}")
+file(COPY_FILE "${OUTPUT}.tmp" "${OUTPUT}" ONLY_IF_DIFFERENT)
+file(REMOVE "${OUTPUT}.tmp")

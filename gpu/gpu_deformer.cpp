@@ -1,0 +1,348 @@
+#include "gpu/gpu_deformer.h"
+
+#include <epoxy/gl.h>
+
+#include <cmath>
+#include <cstddef>
+#include <map>
+
+#include <glm/geometric.hpp>
+
+namespace facewarp {
+namespace {
+
+// Static data of one render vertex, as the vertex shader's attributes 0-9 read it.
+struct StaticVertex {
+  int32_t patch;
+  float uv[2];
+  float offset[3];
+  float frame_normal[3];
+  float frame_tangent[4];
+  float rest_position[3];
+  float rest_normal[3];
+  float rest_tangent[4];
+  float weight;
+  float texcoord[2];
+};
+
+void put(float* out, const glm::dvec3& v) {
+  out[0] = static_cast<float>(v.x);
+  out[1] = static_cast<float>(v.y);
+  out[2] = static_cast<float>(v.z);
+}
+
+glm::dvec3 any_perpendicular(const glm::dvec3& n) {
+  glm::dvec3 axis = std::abs(n.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
+  glm::dvec3 t = glm::cross(n, axis);
+  double length = glm::length(t);
+  return length > 0.0 ? t / length : glm::dvec3(1, 0, 0);
+}
+
+struct RenderVertices {
+  std::vector<int> mesh_vertex;              // per render vertex
+  std::vector<glm::dvec2> texcoord;          // per render vertex
+  std::vector<std::array<int, 3>> triangles;  // over render vertices
+};
+
+// One render vertex per mesh vertex (with the first UV it is seen with), then one more per further UV.
+RenderVertices split_at_uv_seams(const Mesh& mesh) {
+  RenderVertices result;
+  int n = static_cast<int>(mesh.positions.size());
+  result.mesh_vertex.resize(n);
+  for (int v = 0; v < n; ++v) result.mesh_vertex[v] = v;
+  result.texcoord.assign(n, glm::dvec2(0.0));
+  std::vector<bool> seen(n, false);
+  std::map<std::pair<int, std::pair<double, double>>, int> extra;
+  result.triangles.resize(mesh.triangles.size());
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+    for (int k = 0; k < 3; ++k) {
+      int v = mesh.triangles[t][k];
+      int render = v;
+      if (mesh.has_uvs()) {
+        glm::dvec2 uv = mesh.corner_uvs[3 * t + k];
+        if (!seen[v]) {
+          seen[v] = true;
+          result.texcoord[v] = uv;
+        } else if (result.texcoord[v] != uv) {
+          auto [it, inserted] = extra.try_emplace({v, {uv.x, uv.y}}, static_cast<int>(result.mesh_vertex.size()));
+          if (inserted) {
+            result.mesh_vertex.push_back(v);
+            result.texcoord.push_back(uv);
+          }
+          render = it->second;
+        }
+      }
+      result.triangles[t][k] = render;
+    }
+  }
+  return result;
+}
+
+// Per render vertex: the UV tangent (Lengyel's accumulation over the triangles, made perpendicular to
+// the normal) with its handedness in w; any perpendicular where the mesh has no UVs.
+std::vector<glm::dvec4> uv_tangents(const Mesh& mesh, const RenderVertices& render,
+                                    const std::vector<glm::dvec3>& normals) {
+  size_t count = render.mesh_vertex.size();
+  std::vector<glm::dvec3> tangent(count, glm::dvec3(0.0)), bitangent(count, glm::dvec3(0.0));
+  if (mesh.has_uvs()) {
+    for (size_t t = 0; t < render.triangles.size(); ++t) {
+      const auto& corners = render.triangles[t];
+      glm::dvec3 p0 = mesh.positions[render.mesh_vertex[corners[0]]];
+      glm::dvec3 e1 = mesh.positions[render.mesh_vertex[corners[1]]] - p0;
+      glm::dvec3 e2 = mesh.positions[render.mesh_vertex[corners[2]]] - p0;
+      glm::dvec2 d1 = render.texcoord[corners[1]] - render.texcoord[corners[0]];
+      glm::dvec2 d2 = render.texcoord[corners[2]] - render.texcoord[corners[0]];
+      double det = d1.x * d2.y - d2.x * d1.y;
+      if (std::abs(det) < 1e-20) continue;
+      glm::dvec3 s = (e1 * d2.y - e2 * d1.y) / det, r = (e2 * d1.x - e1 * d2.x) / det;
+      for (int k : corners) {
+        tangent[k] += s;
+        bitangent[k] += r;
+      }
+    }
+  }
+  std::vector<glm::dvec4> result(count);
+  for (size_t i = 0; i < count; ++i) {
+    glm::dvec3 n = normals[render.mesh_vertex[i]];
+    glm::dvec3 t = tangent[i] - glm::dot(tangent[i], n) * n;
+    double length = glm::length(t);
+    if (length < 1e-12) {
+      result[i] = glm::dvec4(any_perpendicular(n), 1.0);
+      continue;
+    }
+    t /= length;
+    double handedness = glm::dot(glm::cross(n, t), bitangent[i]) < 0.0 ? -1.0 : 1.0;
+    result[i] = glm::dvec4(t, handedness);
+  }
+  return result;
+}
+
+}  // namespace
+
+Expected<std::unique_ptr<GpuDeformer>> GpuDeformer::create(const Mesh& rest, const ControlSurface& surface,
+                                                           const Binding& binding, EdgeOffsets offsets) {
+  std::unique_ptr<GpuDeformer> d(new GpuDeformer);
+  auto program = ShaderProgram::build({"deform.vert"}, {"v_position", "v_normal"});
+  if (!program) return program.error();
+  d->feedback_program_ = std::move(*program);
+  d->surface_ = surface;
+  d->binding_ = binding;
+  d->offsets_ = std::move(offsets);
+  d->mesh_vertex_count_ = static_cast<int>(rest.positions.size());
+  d->triangle_count_ = static_cast<int>(rest.triangles.size());
+
+  glm::dvec3 lo(std::numeric_limits<double>::max()), hi(std::numeric_limits<double>::lowest());
+  for (const auto& p : rest.positions) {
+    lo = glm::min(lo, p);
+    hi = glm::max(hi, p);
+  }
+  d->centre_ = rest.positions.empty() ? glm::dvec3(0.0) : (lo + hi) / 2.0;
+
+  RenderVertices render = split_at_uv_seams(rest);
+  d->render_to_mesh_ = render.mesh_vertex;
+  d->render_vertex_count_ = static_cast<int>(render.mesh_vertex.size());
+  std::vector<glm::dvec3> normals = vertex_normals(rest);
+  std::vector<glm::dvec4> tangents = uv_tangents(rest, render, normals);
+
+  std::vector<StaticVertex> vertices(render.mesh_vertex.size());
+  const auto& patches = surface.micro_patches();
+  for (size_t i = 0; i < vertices.size(); ++i) {
+    int v = render.mesh_vertex[i];
+    const VertexBinding& b = binding.vertices[v];
+    StaticVertex& out = vertices[i];
+    out = {};
+    out.patch = b.status == BindStatus::rigid ? -1 : b.patch;
+    out.uv[0] = static_cast<float>(b.u);
+    out.uv[1] = static_cast<float>(b.v);
+    put(out.offset, b.offset);
+    put(out.frame_normal, b.normal);
+    glm::dvec3 t(tangents[i]);
+    if (out.patch >= 0) {
+      FootFrame f = foot_frame(patches[b.patch], b.u, b.v);
+      put(out.frame_tangent, {glm::dot(t, f.tangent), glm::dot(t, f.bitangent), glm::dot(t, f.normal)});
+    }
+    out.frame_tangent[3] = static_cast<float>(tangents[i].w);
+    put(out.rest_position, rest.positions[v] - d->centre_);
+    put(out.rest_normal, normals[v]);
+    put(out.rest_tangent, t);
+    out.rest_tangent[3] = static_cast<float>(tangents[i].w);
+    out.weight = static_cast<float>(b.weight);
+    out.texcoord[0] = static_cast<float>(render.texcoord[i].x);
+    out.texcoord[1] = static_cast<float>(render.texcoord[i].y);
+  }
+
+  glGenVertexArrays(1, &d->vertex_array_);
+  glBindVertexArray(d->vertex_array_);
+  glGenBuffers(1, &d->static_buffer_);
+  glBindBuffer(GL_ARRAY_BUFFER, d->static_buffer_);
+  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(vertices.size() * sizeof(StaticVertex)), vertices.data(),
+               GL_STATIC_DRAW);
+  constexpr GLsizei stride = sizeof(StaticVertex);
+  auto attribute = [&](GLuint location, GLint size, size_t offset) {
+    glEnableVertexAttribArray(location);
+    glVertexAttribPointer(location, size, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<const void*>(offset));
+  };
+  glEnableVertexAttribArray(0);
+  glVertexAttribIPointer(0, 1, GL_INT, stride, reinterpret_cast<const void*>(offsetof(StaticVertex, patch)));
+  attribute(1, 2, offsetof(StaticVertex, uv));
+  attribute(2, 3, offsetof(StaticVertex, offset));
+  attribute(3, 3, offsetof(StaticVertex, frame_normal));
+  attribute(4, 4, offsetof(StaticVertex, frame_tangent));
+  attribute(5, 3, offsetof(StaticVertex, rest_position));
+  attribute(6, 3, offsetof(StaticVertex, rest_normal));
+  attribute(7, 4, offsetof(StaticVertex, rest_tangent));
+  attribute(8, 1, offsetof(StaticVertex, weight));
+  attribute(9, 2, offsetof(StaticVertex, texcoord));
+  glVertexAttrib3f(10, 0.8f, 0.8f, 0.8f);
+  glVertexAttrib3f(11, 0.0f, 0.0f, 0.0f);
+  glVertexAttrib3f(12, 0.0f, 0.0f, 1.0f);
+
+  std::vector<uint32_t> indices;
+  indices.reserve(render.triangles.size() * 3);
+  for (const auto& t : render.triangles)
+    for (int k : t) indices.push_back(static_cast<uint32_t>(k));
+  glGenBuffers(1, &d->triangle_buffer_);
+  glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, d->triangle_buffer_);
+  glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(indices.size() * sizeof(uint32_t)), indices.data(),
+               GL_STATIC_DRAW);
+  glBindVertexArray(0);
+
+  glGenBuffers(1, &d->patch_buffer_);
+  d->patch_staging_.resize(patches.size() * 40);
+  glBindBuffer(GL_SHADER_STORAGE_BUFFER, d->patch_buffer_);
+  glBufferData(GL_SHADER_STORAGE_BUFFER, static_cast<GLsizeiptr>(std::max<size_t>(d->patch_staging_.size(), 4) * 4),
+               nullptr, GL_STREAM_DRAW);
+  glGenBuffers(1, &d->feedback_buffer_);
+  glBindBuffer(GL_TRANSFORM_FEEDBACK_BUFFER, d->feedback_buffer_);
+  glBufferData(GL_TRANSFORM_FEEDBACK_BUFFER, static_cast<GLsizeiptr>(vertices.size() * 6 * sizeof(float)), nullptr,
+               GL_STREAM_READ);
+  glBindBuffer(GL_TRANSFORM_FEEDBACK_BUFFER, 0);
+  glGenFramebuffers(1, &d->feedback_framebuffer_);
+  glBindFramebuffer(GL_FRAMEBUFFER, d->feedback_framebuffer_);
+  glFramebufferParameteri(GL_FRAMEBUFFER, GL_FRAMEBUFFER_DEFAULT_WIDTH, 1);
+  glFramebufferParameteri(GL_FRAMEBUFFER, GL_FRAMEBUFFER_DEFAULT_HEIGHT, 1);
+  glBindFramebuffer(GL_FRAMEBUFFER, 0);
+  d->upload_patches();
+  return d;
+}
+
+GpuDeformer::~GpuDeformer() {
+  GLuint buffers[] = {static_buffer_, colour_buffer_, predeformed_buffer_, triangle_buffer_, patch_buffer_,
+                      feedback_buffer_};
+  glDeleteBuffers(6, buffers);
+  glDeleteVertexArrays(1, &vertex_array_);
+  glDeleteFramebuffers(1, &feedback_framebuffer_);
+}
+
+void GpuDeformer::deform(std::span<const glm::dvec3> markers) {
+  surface_.update(markers, offsets_);
+  rigid_ = best_rigid_transform(binding_.rest_markers, markers);
+  predeformed_ = false;
+  upload_patches();
+}
+
+void GpuDeformer::upload_patches() {
+  const auto& patches = surface_.micro_patches();
+  float* out = patch_staging_.data();
+  for (const auto& patch : patches)
+    for (const auto& point : patch) {
+      put(out, point - centre_);
+      out[3] = 0.0f;
+      out += 4;
+    }
+  glBindBuffer(GL_SHADER_STORAGE_BUFFER, patch_buffer_);
+  glBufferSubData(GL_SHADER_STORAGE_BUFFER, 0, static_cast<GLsizeiptr>(patch_staging_.size() * sizeof(float)),
+                  patch_staging_.data());
+  // The rigid motion goes as two uniforms (a 3×3 matrix and a vector) when drawing.
+  last_upload_bytes_ = patch_staging_.size() * sizeof(float) + 12 * sizeof(float);
+}
+
+void GpuDeformer::upload_predeformed(std::span<const glm::dvec3> positions, std::span<const glm::dvec3> normals) {
+  predeformed_staging_.resize(static_cast<size_t>(render_vertex_count_) * 6);
+  for (int i = 0; i < render_vertex_count_; ++i) {
+    int v = render_to_mesh_[i];
+    put(&predeformed_staging_[6 * i], positions[v] - centre_);
+    put(&predeformed_staging_[6 * i + 3], normals[v]);
+  }
+  glBindVertexArray(vertex_array_);
+  if (!predeformed_buffer_) {
+    glGenBuffers(1, &predeformed_buffer_);
+    glBindBuffer(GL_ARRAY_BUFFER, predeformed_buffer_);
+    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(predeformed_staging_.size() * sizeof(float)), nullptr,
+                 GL_STREAM_DRAW);
+    glEnableVertexAttribArray(11);
+    glVertexAttribPointer(11, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), nullptr);
+    glEnableVertexAttribArray(12);
+    glVertexAttribPointer(12, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), reinterpret_cast<const void*>(12));
+  }
+  glBindBuffer(GL_ARRAY_BUFFER, predeformed_buffer_);
+  glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(predeformed_staging_.size() * sizeof(float)),
+                  predeformed_staging_.data());
+  glBindVertexArray(0);
+  predeformed_ = true;
+  last_upload_bytes_ = predeformed_staging_.size() * sizeof(float);
+}
+
+void GpuDeformer::set_vertex_colours(std::span<const std::array<float, 3>> colours) {
+  glBindVertexArray(vertex_array_);
+  if (colours.empty()) {
+    glDisableVertexAttribArray(10);
+    glVertexAttrib3f(10, 0.8f, 0.8f, 0.8f);
+    glBindVertexArray(0);
+    return;
+  }
+  std::vector<float> data(static_cast<size_t>(render_vertex_count_) * 3);
+  for (int i = 0; i < render_vertex_count_; ++i)
+    for (int k = 0; k < 3; ++k) data[3 * i + k] = colours[render_to_mesh_[i]][k];
+  if (!colour_buffer_) glGenBuffers(1, &colour_buffer_);
+  glBindBuffer(GL_ARRAY_BUFFER, colour_buffer_);
+  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(data.size() * sizeof(float)), data.data(), GL_STATIC_DRAW);
+  glEnableVertexAttribArray(10);
+  glVertexAttribPointer(10, 3, GL_FLOAT, GL_FALSE, 0, nullptr);
+  glBindVertexArray(0);
+}
+
+void GpuDeformer::bind_patches() const { glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, patch_buffer_); }
+
+void GpuDeformer::bind_for_drawing(const ShaderProgram& program) const {
+  glBindVertexArray(vertex_array_);
+  bind_patches();
+  glm::dvec3 translation = rigid_.rotation * centre_ + rigid_.translation - centre_;
+  program.set("rigid_rotation", glm::mat3(rigid_.rotation));
+  program.set("rigid_translation", glm::vec3(translation));
+  program.set("predeformed", predeformed_ ? 1 : 0);
+}
+
+void GpuDeformer::read_back(std::vector<glm::dvec3>& positions, std::vector<glm::dvec3>& normals) {
+  feedback_program_.use();
+  bind_for_drawing(feedback_program_);
+  feedback_program_.set("model_view_projection", glm::mat4(1.0f));
+  feedback_program_.set("point_size", 1.0f);
+  feedback_program_.set("depth_bias", 0.0f);
+  // A framebuffer without attachments: a surfaceless context has no default one to draw into.
+  GLint previous_framebuffer = 0;
+  glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &previous_framebuffer);
+  glBindFramebuffer(GL_DRAW_FRAMEBUFFER, feedback_framebuffer_);
+  glEnable(GL_RASTERIZER_DISCARD);
+  glBindBufferBase(GL_TRANSFORM_FEEDBACK_BUFFER, 0, feedback_buffer_);
+  glBeginTransformFeedback(GL_POINTS);
+  glDrawArrays(GL_POINTS, 0, mesh_vertex_count_);
+  glEndTransformFeedback();
+  glDisable(GL_RASTERIZER_DISCARD);
+  glBindFramebuffer(GL_DRAW_FRAMEBUFFER, static_cast<GLuint>(previous_framebuffer));
+  std::vector<float> data(static_cast<size_t>(mesh_vertex_count_) * 6);
+  glBindBuffer(GL_TRANSFORM_FEEDBACK_BUFFER, feedback_buffer_);
+  glGetBufferSubData(GL_TRANSFORM_FEEDBACK_BUFFER, 0, static_cast<GLsizeiptr>(data.size() * sizeof(float)),
+                     data.data());
+  glBindBufferBase(GL_TRANSFORM_FEEDBACK_BUFFER, 0, 0);
+  glBindVertexArray(0);
+  positions.resize(mesh_vertex_count_);
+  normals.resize(mesh_vertex_count_);
+  for (int v = 0; v < mesh_vertex_count_; ++v) {
+    const float* f = &data[6 * static_cast<size_t>(v)];
+    positions[v] = glm::dvec3(f[0], f[1], f[2]) + centre_;
+    normals[v] = glm::dvec3(f[3], f[4], f[5]);
+  }
+}
+
+}  // namespace facewarp

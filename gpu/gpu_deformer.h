@@ -1,0 +1,84 @@
+// The BIDS deformer on the GPU (Sect. 4): the binding of every vertex is static vertex data; per frame
+// only the deformed control surface's micro-patches (ten control points each) and the markers' rigid
+// motion cross the bus, so the upload does not depend on the vertex count. The vertex shader
+// (gpu/shaders/deform.vert) places each vertex and turns its normal and UV tangent; the same shader,
+// with transform feedback, reads the deformed positions back for tests and baking.
+//
+// Vertices are split where their UVs differ ("render vertices"); render vertex i < mesh vertex count
+// is mesh vertex i, so the first part of every per-render-vertex array is in mesh order.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "geometry/binding.h"
+#include "geometry/control_surface.h"
+#include "geometry/expected.h"
+#include "geometry/mesh.h"
+#include "geometry/rigid_transform.h"
+#include "gpu/shader.h"
+
+namespace facewarp {
+
+class GpuDeformer {
+ public:
+  // Needs a current GL 4.3 context. `surface` is the rest surface the binding was made on.
+  static Expected<std::unique_ptr<GpuDeformer>> create(const Mesh& rest, const ControlSurface& surface,
+                                                       const Binding& binding, EdgeOffsets offsets = {});
+  ~GpuDeformer();
+  GpuDeformer(const GpuDeformer&) = delete;
+  GpuDeformer& operator=(const GpuDeformer&) = delete;
+
+  // Rebuilds S' from the markers (one per marker, scene units) on the CPU and uploads its micro-patches
+  // and the rigid motion; the vertices move when they are next drawn or read back.
+  void deform(std::span<const glm::dvec3> markers);
+  // The CPU path, for comparison: positions and normals per mesh vertex, uploaded whole (the shader
+  // then only passes them through). deform() switches back.
+  void upload_predeformed(std::span<const glm::dvec3> positions, std::span<const glm::dvec3> normals);
+  // Per-vertex colours (RGB in 0..1, one per mesh vertex) for the colour shading mode; empty clears.
+  void set_vertex_colours(std::span<const std::array<float, 3>> colours);
+
+  // Deformed positions and normals per mesh vertex, through the vertex shader and transform feedback.
+  void read_back(std::vector<glm::dvec3>& positions, std::vector<glm::dvec3>& normals);
+
+  // Bytes sent to the GPU by the last deform() or upload_predeformed().
+  size_t last_upload_bytes() const { return last_upload_bytes_; }
+
+  // For the renderer.
+  const ControlSurface& surface() const { return surface_; }  // S' of the last deform()
+  const RigidTransform& rigid_motion() const { return rigid_; }
+  const glm::dvec3& centre() const { return centre_; }  // GPU positions are relative to it
+  int mesh_vertex_count() const { return mesh_vertex_count_; }
+  int render_vertex_count() const { return render_vertex_count_; }
+  int triangle_count() const { return triangle_count_; }
+  // Binds the vertex array (and the patch buffer) and sets the deformation uniforms of `program`
+  // (which must be in use).
+  void bind_for_drawing(const ShaderProgram& program) const;
+  void bind_patches() const;
+  unsigned triangle_buffer() const { return triangle_buffer_; }
+
+ private:
+  GpuDeformer() = default;
+  void upload_patches();
+
+  ControlSurface surface_{ControlMesh{}};
+  Binding binding_;
+  EdgeOffsets offsets_;
+  RigidTransform rigid_;
+  glm::dvec3 centre_{0.0};
+  int mesh_vertex_count_ = 0, render_vertex_count_ = 0, triangle_count_ = 0;
+  bool predeformed_ = false;
+  size_t last_upload_bytes_ = 0;
+  std::vector<float> patch_staging_, predeformed_staging_;
+  ShaderProgram feedback_program_;
+  unsigned vertex_array_ = 0, static_buffer_ = 0, colour_buffer_ = 0, predeformed_buffer_ = 0, triangle_buffer_ = 0,
+           patch_buffer_ = 0, feedback_buffer_ = 0, feedback_framebuffer_ = 0;
+  std::vector<int> render_to_mesh_;  // mesh vertex of each render vertex
+};
+
+}  // namespace facewarp

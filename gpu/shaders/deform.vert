@@ -1,0 +1,66 @@
+#version 430 core
+// The BIDS vertex stage (Sect. 2.5): q' = s'(u, v) + T' a + B' b + h N', the normal and the UV tangent
+// turned by the same frame; vertices outside the coverage blend towards, and rigid vertices follow,
+// the markers' best rigid motion. With `predeformed`, positions and normals come from the CPU instead.
+#include "bids.glsl"
+
+layout(location = 0) in int a_patch;  // -1: rigid
+layout(location = 1) in vec2 a_uv;
+layout(location = 2) in vec3 a_offset;        // in the rest foot frame (T, B, N)
+layout(location = 3) in vec3 a_frame_normal;  // rest normal in the rest foot frame
+layout(location = 4) in vec4 a_frame_tangent; // rest UV tangent in the rest foot frame, w = handedness
+layout(location = 5) in vec3 a_rest_position;
+layout(location = 6) in vec3 a_rest_normal;
+layout(location = 7) in vec4 a_rest_tangent;
+layout(location = 8) in float a_weight;
+layout(location = 9) in vec2 a_texcoord;
+layout(location = 10) in vec3 a_colour;
+layout(location = 11) in vec3 a_cpu_position;
+layout(location = 12) in vec3 a_cpu_normal;
+
+uniform mat3 rigid_rotation;
+uniform vec3 rigid_translation;  // of positions relative to the centre
+uniform mat4 model_view_projection;
+uniform bool predeformed;
+uniform float point_size;  // for vertices drawn as points
+uniform float depth_bias;  // share of w pulled towards the viewer (points over the surface)
+
+out vec3 v_position;  // relative to the centre
+out vec3 v_normal;
+out vec4 v_tangent;
+out vec2 v_texcoord;
+out vec3 v_colour;
+
+void main() {
+  vec3 rigid_position = rigid_rotation * a_rest_position + rigid_translation;
+  vec3 rigid_normal = rigid_rotation * a_rest_normal;
+  vec3 rigid_tangent = rigid_rotation * a_rest_tangent.xyz;
+  vec3 p, n, t;
+  if (predeformed) {
+    p = a_cpu_position;
+    n = a_cpu_normal;
+    t = rigid_tangent;
+  } else if (a_patch < 0) {
+    p = rigid_position;
+    n = rigid_normal;
+    t = rigid_tangent;
+  } else {
+    Foot f = foot_frame(a_patch, a_uv.x, a_uv.y);
+    p = f.position + a_offset.x * f.tangent + a_offset.y * f.bitangent + a_offset.z * f.normal;
+    n = a_frame_normal.x * f.tangent + a_frame_normal.y * f.bitangent + a_frame_normal.z * f.normal;
+    t = a_frame_tangent.x * f.tangent + a_frame_tangent.y * f.bitangent + a_frame_tangent.z * f.normal;
+    if (a_weight < 1.0) {
+      p = rigid_position + a_weight * (p - rigid_position);
+      n = normalize(rigid_normal + a_weight * (n - rigid_normal));
+      t = rigid_tangent + a_weight * (t - rigid_tangent);
+    }
+  }
+  v_position = p;
+  v_normal = n;
+  v_tangent = vec4(t, a_rest_tangent.w);
+  v_texcoord = a_texcoord;
+  v_colour = a_colour;
+  gl_Position = model_view_projection * vec4(p, 1.0);
+  gl_Position.z -= depth_bias * gl_Position.w;
+  gl_PointSize = point_size;
+}

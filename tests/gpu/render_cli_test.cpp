@@ -1,0 +1,91 @@
+// `facewarp render` end to end: frames of the requested size, video through ffmpeg, and bad options or
+// files rejected with a message and a non-zero exit code.
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include "test_support.h"
+
+namespace facewarp {
+namespace {
+
+struct CommandRun {
+  int status = -1;
+  std::string output;
+};
+
+CommandRun run(const std::string& arguments) {
+  std::string command = std::string(FACEWARP_BINARY) + " " + arguments + " 2>&1";
+  CommandRun result;
+  FILE* pipe = ::popen(command.c_str(), "r");
+  char buffer[4096];
+  while (size_t n = std::fread(buffer, 1, sizeof buffer, pipe)) result.output.append(buffer, n);
+  int status = ::pclose(pipe);
+  result.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return result;
+}
+
+std::string fmt_frame(int frame) {
+  char name[32];
+  std::snprintf(name, sizeof name, "frame_%04d.png", frame);
+  return name;
+}
+
+std::string scene_path() { return (test::source_dir() / "scenes/default.json").string(); }
+
+TEST(RenderCommand, WritesFramesOfTheRequestedSize) {
+  auto out = test::temporary_dir();
+  CommandRun r = run("render " + scene_path() + " --out " + out.string() +
+              " --frames 10:12 --size 200x150 --overlay markers,patches --shading flat");
+  ASSERT_EQ(r.status, 0) << r.output;
+  // Files are named by the take's frame numbers, which start at 1.
+  for (int frame = 11; frame <= 13; ++frame) {
+    cv::Mat image = cv::imread((out / fmt_frame(frame)).string());
+    ASSERT_FALSE(image.empty()) << frame;
+    EXPECT_EQ(image.cols, 200);
+    EXPECT_EQ(image.rows, 150);
+  }
+  EXPECT_FALSE(std::filesystem::exists(out / "frame_0010.png"));
+  EXPECT_FALSE(std::filesystem::exists(out / "frame_0014.png"));
+}
+
+TEST(RenderCommand, EncodesAVideoWithFfmpeg) {
+  if (std::system("command -v ffmpeg > /dev/null 2>&1") != 0) GTEST_SKIP() << "ffmpeg is not on the PATH";
+  auto out = test::temporary_dir();
+  CommandRun r = run("render " + scene_path() + " --out " + out.string() + " --frames 0:9 --size 160x120 --video " +
+              (out / "take.mp4").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  ASSERT_TRUE(std::filesystem::exists(out / "take.mp4"));
+  EXPECT_GT(std::filesystem::file_size(out / "take.mp4"), 1000u);
+}
+
+TEST(RenderCommand, BadOptionsAndFilesAreRejected) {
+  auto out = test::temporary_dir();
+  CommandRun size = run("render " + scene_path() + " --out " + out.string() + " --size 12x9000000");
+  EXPECT_EQ(size.status, 2);
+  EXPECT_NE(size.output.find("--size takes WIDTHxHEIGHT"), std::string::npos) << size.output;
+  CommandRun frames = run("render " + scene_path() + " --out " + out.string() + " --frames 100:400");
+  EXPECT_EQ(frames.status, 2);
+  EXPECT_NE(frames.output.find("outside the take's frames 0:143"), std::string::npos) << frames.output;
+  CommandRun overlay = run("render " + scene_path() + " --out " + out.string() + " --frames 0:0 --overlay markers,glow");
+  EXPECT_EQ(overlay.status, 1);
+  EXPECT_NE(overlay.output.find("unknown overlay 'glow'"), std::string::npos) << overlay.output;
+
+  // A texture that is not there: the error names it.
+  std::ifstream in(scene_path());
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  text.insert(text.rfind('}'), R"(, "textures": {"diffuse": "missing_skin.png"})");
+  std::filesystem::copy(test::source_dir() / "scenes/default_head.obj", out / "default_head.obj");
+  std::filesystem::copy(test::source_dir() / "scenes/default_take.trc", out / "default_take.trc");
+  std::ofstream(out / "textured.json") << text;
+  CommandRun texture = run("render " + (out / "textured.json").string() + " --out " + (out / "frames").string());
+  EXPECT_EQ(texture.status, 1);
+  EXPECT_NE(texture.output.find("missing_skin.png: cannot read the image"), std::string::npos) << texture.output;
+  EXPECT_FALSE(std::filesystem::exists(out / "frames"));
+}
+
+}  // namespace
+}  // namespace facewarp

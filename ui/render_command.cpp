@@ -1,0 +1,243 @@
+#include "ui/render_command.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+
+#include <fmt/format.h>
+#include <glm/geometric.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "app/cli_support.h"
+#include "app/scene_animation.h"
+#include "geometry/file_io.h"
+
+namespace facewarp {
+namespace {
+
+using namespace cli;
+
+Expected<RgbaImage> load_image(const std::filesystem::path& path) {
+  cv::Mat image = cv::imread(path.string(), cv::IMREAD_COLOR);
+  if (image.empty()) return Error{path.string() + ": cannot read the image (PNG, JPEG, TIFF, EXR)"};
+  cv::Mat rgba;
+  cv::cvtColor(image, rgba, cv::COLOR_BGR2RGBA);
+  RgbaImage result;
+  result.width = rgba.cols;
+  result.height = rgba.rows;
+  result.pixels.assign(rgba.data, rgba.data + rgba.total() * 4);
+  return result;
+}
+
+std::optional<std::pair<int, int>> parse_size(const std::string& text) {
+  int width = 0, height = 0;
+  char x = 0;
+  if (std::sscanf(text.c_str(), "%d%c%d", &width, &x, &height) != 3 || x != 'x' || width < 16 || height < 16 ||
+      width > 16384 || height > 16384)
+    return std::nullopt;
+  return std::pair{width, height};
+}
+
+const char* render_usage =
+    "usage: facewarp render SCENE --out DIR [--frames A:B] [--size WxH] [--overlay LIST] [--shading MODE]\n"
+    "                       [--video FILE.mp4]\n";
+
+int render_command(const std::vector<std::string>& words) {
+  auto arguments = parse_arguments(words, {"out", "frames", "size", "overlay", "shading", "video"});
+  if (!arguments || arguments->positional.size() != 1 || !arguments->has("out")) {
+    fmt::print(stderr, "{}", render_usage);
+    return usage_error;
+  }
+  std::pair<int, int> size{1280, 720};
+  if (arguments->has("size")) {
+    auto parsed = parse_size(arguments->options["size"]);
+    if (!parsed) {
+      fmt::print(stderr, "facewarp: --size takes WIDTHxHEIGHT, 16..16384 each (got '{}')\n", arguments->options["size"]);
+      return usage_error;
+    }
+    size = *parsed;
+  }
+  auto context = GlContext::headless();
+  if (!context) return report_error(context.error());
+  fmt::print(stderr, "facewarp: OpenGL: {}\n", (*context)->description());
+
+  auto pipeline = pipeline_or_report(arguments->positional[0], Stage::binding);
+  if (!pipeline) return failed;
+  std::optional<SceneAnimation> animation;
+  if (!pipeline->scene.animation.empty()) {
+    auto loaded = load_scene_animation(pipeline->scene, pipeline->topology.markers.positions);
+    if (!loaded) return report_error(loaded.error());
+    animation = std::move(*loaded);
+  }
+  int frame_count = animation ? animation->frame_count() : 1;
+  int first = 0, last = frame_count - 1;
+  if (arguments->has("frames")) {
+    const std::string& range = arguments->options["frames"];
+    if (std::sscanf(range.c_str(), "%d:%d", &first, &last) != 2 || first < 0 || last < first || last >= frame_count) {
+      fmt::print(stderr, "facewarp: --frames {} is outside the take's frames 0:{}\n", range, frame_count - 1);
+      return usage_error;
+    }
+  }
+
+  auto gpu = make_gpu_scene(*pipeline);
+  if (!gpu) return report_error(gpu.error());
+  RenderSettings settings;
+  settings.width = size.first;
+  settings.height = size.second;
+  settings.camera = scene_camera(*pipeline, static_cast<double>(size.first) / size.second);
+  if (arguments->has("shading")) {
+    const std::string& mode = arguments->options["shading"];
+    if (mode == "skin") settings.shading = Shading::skin;
+    else if (mode == "flat") settings.shading = Shading::flat;
+    else if (mode == "normals") settings.shading = Shading::normals;
+    else {
+      fmt::print(stderr, "facewarp: --shading takes skin, flat or normals (got '{}')\n", mode);
+      return usage_error;
+    }
+  }
+  if (arguments->has("overlay"))
+    if (auto applied = apply_overlay_list(arguments->options["overlay"], *pipeline, *gpu, settings); !applied)
+      return report_error(applied.error());
+  auto target = OffscreenTarget::create(settings.width, settings.height);
+  if (!target) return report_error(target.error());
+
+  std::filesystem::path out = arguments->options["out"];
+  std::error_code error;
+  std::filesystem::create_directories(out, error);
+  if (error) return report_error(Error{out.string() + ": cannot create the folder: " + error.message()});
+  int first_number = animation ? animation->take.first_frame : 0;
+  auto start = std::chrono::steady_clock::now();
+  for (int frame = first; frame <= last; ++frame) {
+    gpu->deformer->deform(animation ? animation->take.frames[frame] : pipeline->topology.markers.positions);
+    (*target)->bind();
+    gpu->renderer->draw(settings);
+    // Named by the take's frame numbers, as `bake` names its meshes.
+    auto path = out / fmt::format("frame_{:04d}.png", first_number + frame);
+    if (auto saved = save_png(path, (*target)->read()); !saved) return report_error(saved.error());
+    fmt::print(stderr, "\rfacewarp: rendered frame {} of {}:{}", frame, first, last);
+  }
+  double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  fmt::print(stderr, "\n");
+  fmt::print("rendered {} frame(s) at {}x{} to {} in {:.2f} s ({:.1f} ms per frame incl. PNG)\n", last - first + 1,
+             settings.width, settings.height, out.string(), seconds, 1000.0 * seconds / (last - first + 1));
+
+  if (arguments->has("video")) {
+    double rate = animation && animation->take.rate > 0 ? animation->take.rate : 30.0;
+    if (std::system("command -v ffmpeg > /dev/null 2>&1") != 0)
+      return report_error(Error{"--video needs ffmpeg on the PATH (the PNG frames are written)"});
+    std::string command =
+        fmt::format("ffmpeg -y -loglevel error -framerate {} -start_number {} -i '{}' -c:v libx264 -pix_fmt yuv420p "
+                    "-vf 'pad=ceil(iw/2)*2:ceil(ih/2)*2' '{}'",
+                    rate, first_number + first, (out / "frame_%04d.png").string(), arguments->options["video"]);
+    if (std::system(command.c_str()) != 0)
+      return report_error(Error{"ffmpeg failed to write " + arguments->options["video"]});
+    fmt::print("wrote {}\n", arguments->options["video"]);
+  }
+  return ok;
+}
+
+}  // namespace
+
+OrbitCamera scene_camera(const ScenePipeline& pipeline, double aspect) {
+  if (pipeline.scene.camera) return *pipeline.scene.camera;
+  OrbitCamera camera;
+  glm::dvec3 forward = pipeline.topology.projection.forward;
+  camera.yaw = glm::degrees(std::atan2(forward.x, forward.z));
+  camera.pitch = glm::degrees(std::asin(std::clamp(forward.y, -1.0, 1.0)));
+  glm::dvec3 lo(1e300), hi(-1e300);
+  for (const auto& p : pipeline.mesh.positions) {
+    lo = glm::min(lo, p);
+    hi = glm::max(hi, p);
+  }
+  camera.frame((lo + hi) / 2.0, glm::length(hi - lo) / 2.0, aspect);
+  return camera;
+}
+
+Expected<GpuScene> make_gpu_scene(const ScenePipeline& pipeline) {
+  GpuScene scene;
+  auto deformer = GpuDeformer::create(pipeline.mesh, pipeline.surface->surface, pipeline.binding->binding,
+                                      pipeline.surface->offsets);
+  if (!deformer) return deformer.error();
+  scene.deformer = std::move(*deformer);
+  auto renderer = Renderer::create(*scene.deformer);
+  if (!renderer) return renderer.error();
+  scene.renderer = std::move(*renderer);
+  std::optional<RgbaImage> diffuse, normal_map;
+  if (!pipeline.scene.diffuse_texture.empty()) {
+    auto image = load_image(pipeline.scene.resolve(pipeline.scene.diffuse_texture));
+    if (!image) return image.error();
+    diffuse = std::move(*image);
+  }
+  if (!pipeline.scene.normal_texture.empty()) {
+    auto image = load_image(pipeline.scene.resolve(pipeline.scene.normal_texture));
+    if (!image) return image.error();
+    normal_map = std::move(*image);
+  }
+  if ((diffuse || normal_map) && !pipeline.mesh.has_uvs())
+    return Error{pipeline.scene.path.string() + ": the scene has textures but its mesh has no texture coordinates"};
+  scene.renderer->set_textures(diffuse ? &*diffuse : nullptr, normal_map ? &*normal_map : nullptr);
+  std::vector<int> singular;
+  const auto& vertices = pipeline.binding->binding.vertices;
+  for (size_t v = 0; v < vertices.size(); ++v)
+    if (vertices[v].status == BindStatus::singular) singular.push_back(static_cast<int>(v));
+  scene.renderer->set_singular_vertices(singular);
+  return scene;
+}
+
+Expected<bool> apply_overlay_list(const std::string& list, const ScenePipeline& pipeline, GpuScene& scene,
+                                  RenderSettings& settings) {
+  size_t begin = 0;
+  while (begin <= list.size()) {
+    size_t end = list.find(',', begin);
+    if (end == std::string::npos) end = list.size();
+    std::string word = list.substr(begin, end - begin);
+    begin = end + 1;
+    if (word.empty()) continue;
+    if (word == "markers") settings.overlays.markers = true;
+    else if (word == "polyhedron") settings.overlays.control_polyhedron = true;
+    else if (word == "patches") settings.overlays.patch_edges = true;
+    else if (word == "singular") settings.overlays.singular_vertices = true;
+    else if (word == "wireframe") settings.overlays.wireframe = true;
+    else if (word == "binding") {
+      scene.deformer->set_vertex_colours(binding_vertex_colours(pipeline.binding->binding));
+      settings.shading = Shading::colours;
+    } else {
+      return Error{fmt::format(
+          "unknown overlay '{}' (expected markers, polyhedron, patches, binding, singular, wireframe)", word)};
+    }
+  }
+  return true;
+}
+
+std::vector<std::array<float, 3>> binding_vertex_colours(const Binding& binding) {
+  std::vector<std::array<float, 3>> colours;
+  for (const auto& c : binding_colours(binding))
+    colours.push_back({static_cast<float>(c[0]) / 255.0f, static_cast<float>(c[1]) / 255.0f,
+                       static_cast<float>(c[2]) / 255.0f});
+  return colours;
+}
+
+Expected<bool> save_png(const std::filesystem::path& path, const RgbaImage& image) {
+  cv::Mat rgba(image.height, image.width, CV_8UC4, const_cast<uint8_t*>(image.pixels.data()));
+  cv::Mat bgr;
+  cv::cvtColor(rgba, bgr, cv::COLOR_RGBA2BGR);
+  std::vector<uchar> png;
+  if (!cv::imencode(".png", bgr, png)) return Error{path.string() + ": cannot encode the PNG"};
+  return write_file_atomically(path, std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
+}
+
+std::vector<CliCommand> render_commands() {
+  return {{"render",
+           "  render SCENE --out DIR [--frames A:B] [--size WxH] [--overlay LIST] [--shading skin|flat|normals]\n"
+           "         [--video FILE.mp4]\n"
+           "      Render the scene's take (or its rest pose) with the GPU deformer, headless (EGL), to\n"
+           "      DIR/frame_NNNN.png at WxH (default 1280x720, 4x MSAA) from the scene's camera. LIST is\n"
+           "      comma-separated: markers, polyhedron (control polyhedron), patches (micro-patch borders),\n"
+           "      binding (status and |h| colours), singular (singular vertices), wireframe. --video also\n"
+           "      encodes the frames at the take's rate with ffmpeg.\n",
+           render_command}};
+}
+
+}  // namespace facewarp

@@ -1,0 +1,41 @@
+// `facewarp render` and what it shares with the studio: a scene's pipeline put on the GPU (deformer,
+// renderer, textures, camera) and rendered frame by frame to PNG (and to video through ffmpeg).
+#pragma once
+
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "app/cli.h"
+#include "app/pipeline.h"
+#include "gpu/gl_context.h"
+#include "gpu/gpu_deformer.h"
+#include "gpu/renderer.h"
+
+namespace facewarp {
+
+// The camera of the scene, or a front view (along the projection's forward direction) framing the mesh.
+OrbitCamera scene_camera(const ScenePipeline& pipeline, double aspect);
+
+// A bound scene on the GPU. Needs a current context.
+struct GpuScene {
+  std::unique_ptr<GpuDeformer> deformer;
+  std::unique_ptr<Renderer> renderer;
+};
+Expected<GpuScene> make_gpu_scene(const ScenePipeline& pipeline);
+
+// "markers,polyhedron,patches,binding,singular,wireframe" → overlays and shading; an error names the
+// unknown word.
+Expected<bool> apply_overlay_list(const std::string& list, const ScenePipeline& pipeline, GpuScene& scene,
+                                  RenderSettings& settings);
+
+// The binding's status and |h| colours (app/scene_binding.h) as 0..1 floats, one per mesh vertex.
+std::vector<std::array<float, 3>> binding_vertex_colours(const Binding& binding);
+
+Expected<bool> save_png(const std::filesystem::path& path, const RgbaImage& image);  // atomic
+
+std::vector<CliCommand> render_commands();
+
+}  // namespace facewarp
