@@ -1,0 +1,443 @@
+#include "app/commands.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+namespace facewarp {
+namespace {
+
+using json = nlohmann::json;
+
+// Thrown inside a command; becomes the command's error.
+struct CommandError {
+  std::string message;
+};
+
+class Arguments {
+ public:
+  Arguments(const Command& command, json object) : command_(command), object_(std::move(object)) {}
+
+  [[noreturn]] void fail(const std::string& what) const { throw CommandError{command_.name + ": " + what}; }
+  bool has(const char* key) const { return object_.contains(key) && !object_[key].is_null(); }
+  const json& raw(const char* key) const {
+    if (!has(key)) fail(fmt::format("missing argument \"{}\"", key));
+    return object_[key];
+  }
+  std::string text(const char* key) const {
+    const json& value = raw(key);
+    if (!value.is_string() || value.get<std::string>().empty()) fail(fmt::format("\"{}\" must be a non-empty string", key));
+    return value.get<std::string>();
+  }
+  double number(const char* key) const {
+    const json& value = raw(key);
+    if (!value.is_number() || !std::isfinite(value.get<double>())) fail(fmt::format("\"{}\" must be a number", key));
+    return value.get<double>();
+  }
+  int integer(const char* key) const {
+    const json& value = raw(key);
+    if (!value.is_number_integer()) fail(fmt::format("\"{}\" must be an integer", key));
+    return value.get<int>();
+  }
+  bool flag(const char* key) const {
+    const json& value = raw(key);
+    if (!value.is_boolean()) fail(fmt::format("\"{}\" must be true or false", key));
+    return value.get<bool>();
+  }
+  glm::dvec3 point(const char* key) const {
+    const json& value = raw(key);
+    if (!value.is_array() || value.size() != 3) fail(fmt::format("\"{}\" must be [x, y, z]", key));
+    glm::dvec3 p;
+    for (int k = 0; k < 3; ++k) {
+      if (!value[k].is_number() || !std::isfinite(value[k].get<double>()))
+        fail(fmt::format("\"{}\" must be three finite numbers", key));
+      p[k] = value[k].get<double>();
+    }
+    return p;
+  }
+  std::vector<std::string> names(const char* key) const {
+    const json& value = raw(key);
+    if (!value.is_array()) fail(fmt::format("\"{}\" must be an array of marker names", key));
+    std::vector<std::string> result;
+    for (const auto& item : value) {
+      if (!item.is_string()) fail(fmt::format("\"{}\" must be an array of marker names", key));
+      result.push_back(item.get<std::string>());
+    }
+    return result;
+  }
+  const json& object() const { return object_; }
+
+ private:
+  const Command& command_;
+  json object_;
+};
+
+template <class Enum>
+Enum parse_choice(const Arguments& a, const char* key, std::initializer_list<Enum> values) {
+  std::string text = a.text(key);
+  std::string names;
+  for (Enum value : values) {
+    if (text == to_string(value)) return value;
+    names += (names.empty() ? "" : ", ") + std::string(to_string(value));
+  }
+  a.fail(fmt::format("unknown {} '{}' (expected one of {})", key, text, names));
+}
+
+int find_marker(const Scene& scene, const Arguments& a, const std::string& name) {
+  int index = scene.marker_index(name);
+  if (index < 0) a.fail(fmt::format("no marker named '{}'", name));
+  return index;
+}
+
+BoundarySpec& find_boundary(Scene& scene, const Arguments& a, const std::string& name) {
+  for (auto& boundary : scene.boundaries)
+    if (boundary.name == name) return boundary;
+  a.fail(fmt::format("no boundary named '{}'", name));
+}
+
+void check_new_marker_name(const Scene& scene, const Arguments& a, const std::string& name) {
+  if (scene.marker_index(name) >= 0) a.fail(fmt::format("a marker named '{}' already exists", name));
+}
+
+void check_boundary_markers(const Scene& scene, const Arguments& a, const std::vector<std::string>& markers) {
+  for (const auto& name : markers) find_marker(scene, a, name);
+}
+
+// A marker's place: {"vertex": i} or {"position": [x, y, z]}.
+void read_place(const Arguments& a, MarkerSpec& marker) {
+  if (a.has("vertex") == a.has("position")) a.fail("give exactly one of \"vertex\" and \"position\"");
+  if (a.has("vertex")) {
+    marker.vertex = a.integer("vertex");
+    if (marker.vertex < 0) a.fail("\"vertex\" must not be negative");
+    marker.position.reset();
+  } else {
+    marker.position = a.point("position");
+    marker.vertex = -1;
+  }
+}
+
+void rename_everywhere(Scene& scene, const std::string& from, const std::string& to) {
+  scene.markers[scene.marker_index(from)].name = to;
+  for (auto& boundary : scene.boundaries)
+    for (auto& name : boundary.markers)
+      if (name == from) name = to;
+  for (auto& pair : scene.mirror_pairs)
+    for (auto& name : pair)
+      if (name == from) name = to;
+  for (auto& offset : scene.edge_offsets) {
+    if (offset.from == from) offset.from = to;
+    if (offset.to == from) offset.to = to;
+  }
+}
+
+void remove_everywhere(Scene& scene, const std::string& name) {
+  scene.markers.erase(scene.markers.begin() + scene.marker_index(name));
+  for (auto& boundary : scene.boundaries) std::erase(boundary.markers, name);
+  std::erase_if(scene.mirror_pairs, [&](const auto& pair) { return pair[0] == name || pair[1] == name; });
+  std::erase_if(scene.edge_offsets, [&](const auto& offset) { return offset.from == name || offset.to == name; });
+}
+
+using Apply = void (*)(Scene&, const Arguments&);
+
+struct Definition {
+  CommandInfo info;
+  Apply apply;
+};
+
+const std::vector<Definition>& definitions() {
+  static const std::vector<Definition> list = {
+      {{"add_marker",
+        R"({"name": string, "vertex": int or "position": [x, y, z], "mirror": {"name": string, "point": [x, y, z], "normal": [x, y, z]}?})",
+        "adds a marker on a vertex or at a point (snapped to the surface); with \"mirror\", also its partner "
+        "reflected across the plane through point with that normal, and pairs them"},
+       [](Scene& scene, const Arguments& a) {
+         MarkerSpec marker;
+         marker.name = a.text("name");
+         check_new_marker_name(scene, a, marker.name);
+         read_place(a, marker);
+         scene.markers.push_back(marker);
+         if (!a.has("mirror")) return;
+         Arguments mirror(Command{"add_marker", "{}"}, a.raw("mirror"));
+         if (!marker.position) a.fail("\"mirror\" needs a \"position\"");
+         MarkerSpec partner;
+         partner.name = mirror.text("name");
+         check_new_marker_name(scene, a, partner.name);
+         glm::dvec3 point = mirror.point("point"), normal = mirror.point("normal");
+         if (glm::length(normal) == 0.0) a.fail("the mirror plane's normal is zero");
+         normal = glm::normalize(normal);
+         partner.position = *marker.position - 2.0 * glm::dot(*marker.position - point, normal) * normal;
+         scene.markers.push_back(partner);
+         scene.mirror_pairs.push_back({marker.name, partner.name});
+       }},
+      {{"move_marker", R"({"name": string, "vertex": int or "position": [x, y, z]})",
+        "moves a marker to a vertex or to a point (snapped to the surface)"},
+       [](Scene& scene, const Arguments& a) { read_place(a, scene.markers[find_marker(scene, a, a.text("name"))]); }},
+      {{"rename_marker", R"({"name": string, "to": string})",
+        "renames a marker, in the boundaries, pairs and edge offsets too"},
+       [](Scene& scene, const Arguments& a) {
+         std::string from = a.text("name"), to = a.text("to");
+         find_marker(scene, a, from);
+         if (from != to) check_new_marker_name(scene, a, to);
+         rename_everywhere(scene, from, to);
+       }},
+      {{"delete_marker", R"({"name": string})",
+        "deletes a marker and removes it from boundaries, pairs and edge offsets"},
+       [](Scene& scene, const Arguments& a) {
+         std::string name = a.text("name");
+         find_marker(scene, a, name);
+         remove_everywhere(scene, name);
+       }},
+      {{"pair_markers", R"({"left": string, "right": string})", "makes two markers mirror partners"},
+       [](Scene& scene, const Arguments& a) {
+         std::string left = a.text("left"), right = a.text("right");
+         find_marker(scene, a, left);
+         find_marker(scene, a, right);
+         if (left == right) a.fail("a marker cannot be its own partner");
+         std::erase_if(scene.mirror_pairs, [&](const auto& pair) {
+           return pair[0] == left || pair[1] == left || pair[0] == right || pair[1] == right;
+         });
+         scene.mirror_pairs.push_back({left, right});
+       }},
+      {{"unpair_marker", R"({"name": string})", "removes the explicit pair a marker is in"},
+       [](Scene& scene, const Arguments& a) {
+         std::string name = a.text("name");
+         find_marker(scene, a, name);
+         if (!std::erase_if(scene.mirror_pairs, [&](const auto& pair) { return pair[0] == name || pair[1] == name; }))
+           a.fail(fmt::format("marker '{}' is in no explicit pair", name));
+       }},
+      {{"add_boundary", R"({"name": string, "kind": "mask" or "mouth" or "eye" or "midline", "markers": [string, ...]})",
+        "adds a boundary polyline (loops close implicitly)"},
+       [](Scene& scene, const Arguments& a) {
+         BoundarySpec boundary;
+         boundary.name = a.text("name");
+         for (const auto& existing : scene.boundaries)
+           if (existing.name == boundary.name) a.fail(fmt::format("a boundary named '{}' already exists", boundary.name));
+         boundary.kind = parse_choice(a, "kind", {BoundaryKind::mask, BoundaryKind::mouth, BoundaryKind::eye,
+                                                  BoundaryKind::midline});
+         boundary.markers = a.has("markers") ? a.names("markers") : std::vector<std::string>{};
+         check_boundary_markers(scene, a, boundary.markers);
+         scene.boundaries.push_back(boundary);
+       }},
+      {{"delete_boundary", R"({"name": string})", "deletes a boundary"},
+       [](Scene& scene, const Arguments& a) {
+         BoundarySpec& boundary = find_boundary(scene, a, a.text("name"));
+         scene.boundaries.erase(scene.boundaries.begin() + (&boundary - scene.boundaries.data()));
+       }},
+      {{"set_boundary", R"({"name": string, "kind": string?, "markers": [string, ...]?})",
+        "changes a boundary's kind or its whole marker list"},
+       [](Scene& scene, const Arguments& a) {
+         BoundarySpec& boundary = find_boundary(scene, a, a.text("name"));
+         if (a.has("kind"))
+           boundary.kind = parse_choice(a, "kind", {BoundaryKind::mask, BoundaryKind::mouth, BoundaryKind::eye,
+                                                    BoundaryKind::midline});
+         if (a.has("markers")) {
+           std::vector<std::string> markers = a.names("markers");
+           check_boundary_markers(scene, a, markers);
+           boundary.markers = markers;
+         }
+       }},
+      {{"insert_boundary_marker", R"({"boundary": string, "marker": string, "index": int?})",
+        "inserts a marker into a boundary before position index (default: at the end)"},
+       [](Scene& scene, const Arguments& a) {
+         std::string marker = a.text("marker");
+         find_marker(scene, a, marker);
+         BoundarySpec& boundary = find_boundary(scene, a, a.text("boundary"));
+         int index = a.has("index") ? a.integer("index") : static_cast<int>(boundary.markers.size());
+         if (index < 0 || index > static_cast<int>(boundary.markers.size()))
+           a.fail(fmt::format("index {} is outside 0..{}", index, boundary.markers.size()));
+         if (std::find(boundary.markers.begin(), boundary.markers.end(), marker) != boundary.markers.end())
+           a.fail(fmt::format("marker '{}' is already in boundary '{}'", marker, boundary.name));
+         boundary.markers.insert(boundary.markers.begin() + index, marker);
+       }},
+      {{"remove_boundary_marker", R"({"boundary": string, "marker": string})", "removes a marker from a boundary"},
+       [](Scene& scene, const Arguments& a) {
+         BoundarySpec& boundary = find_boundary(scene, a, a.text("boundary"));
+         std::string marker = a.text("marker");
+         if (!std::erase(boundary.markers, marker))
+           a.fail(fmt::format("marker '{}' is not in boundary '{}'", marker, boundary.name));
+       }},
+      {{"reverse_boundary", R"({"name": string})", "reverses the order of a boundary's markers"},
+       [](Scene& scene, const Arguments& a) {
+         BoundarySpec& boundary = find_boundary(scene, a, a.text("name"));
+         std::reverse(boundary.markers.begin(), boundary.markers.end());
+       }},
+      {{"set_projection", R"({"type": "auto" or "cylindrical" or "ellipsoidal" or "planar"})", "chooses the projection"},
+       [](Scene& scene, const Arguments& a) {
+         scene.projection = parse_choice(a, "type", {ProjectionChoice::automatic, ProjectionChoice::cylindrical,
+                                                     ProjectionChoice::ellipsoidal, ProjectionChoice::planar});
+       }},
+      {{"set_topology_mode", R"({"mode": "conforming" or "constrained"})", "chooses the triangulation"},
+       [](Scene& scene, const Arguments& a) {
+         scene.topology_mode = parse_choice(a, "mode", {TopologyMode::conforming, TopologyMode::constrained});
+       }},
+      {{"mirror", R"({"enabled": bool})", "turns mirrored triangulation on or off"},
+       [](Scene& scene, const Arguments& a) { scene.mirror = a.flag("enabled"); }},
+      {{"set_edge_offset", R"({"from": string, "to": string, "along": number, "across": number})",
+        "offsets the edge curve from marker `from` to `to` at the `from` end (units of the edge length)"},
+       [](Scene& scene, const Arguments& a) {
+         EdgeOffsetSpec offset{a.text("from"), a.text("to"), a.number("along"), a.number("across")};
+         find_marker(scene, a, offset.from);
+         find_marker(scene, a, offset.to);
+         std::erase_if(scene.edge_offsets, [&](const auto& o) { return o.from == offset.from && o.to == offset.to; });
+         if (offset.along != 0.0 || offset.across != 0.0) scene.edge_offsets.push_back(offset);
+       }},
+      {{"reset_edge_offsets", R"({"from": string?, "to": string?})",
+        "removes the offsets of one edge end, or all of them"},
+       [](Scene& scene, const Arguments& a) {
+         if (!a.has("from")) {
+           scene.edge_offsets.clear();
+           return;
+         }
+         std::string from = a.text("from"), to = a.text("to");
+         std::erase_if(scene.edge_offsets, [&](const auto& o) { return o.from == from && o.to == to; });
+       }},
+      {{"set_deformer", R"({"deformer": "bids" or "rbf"})", "chooses the deformer"},
+       [](Scene& scene, const Arguments& a) {
+         scene.deformer = parse_choice(a, "deformer", {DeformerChoice::bids, DeformerChoice::rbf});
+       }},
+      {{"set_animation", R"({"trc" or "c3d" or "csv": path})", "sets the take, relative to the scene file"},
+       [](Scene& scene, const Arguments& a) {
+         for (const char* format : {"trc", "c3d", "csv"})
+           if (a.has(format)) {
+             scene.animation = a.text(format);
+             scene.animation_format = format;
+             return;
+           }
+         a.fail("give one of \"trc\", \"c3d\" or \"csv\"");
+       }},
+      {{"set_camera", R"({"target": [x, y, z], "yaw": number, "pitch": number, "distance": number, "fov": number})",
+        "stores the view in the scene"},
+       [](Scene& scene, const Arguments& a) {
+         OrbitCamera camera = scene.camera.value_or(OrbitCamera{});
+         if (a.has("target")) camera.target = a.point("target");
+         if (a.has("yaw")) camera.yaw = a.number("yaw");
+         if (a.has("pitch")) camera.pitch = std::clamp(a.number("pitch"), -89.9, 89.9);
+         if (a.has("distance")) camera.distance = a.number("distance");
+         if (a.has("fov")) camera.fov_y = std::clamp(a.number("fov"), 1.0, 170.0);
+         if (camera.distance <= 0.0) a.fail("\"distance\" must be positive");
+         scene.camera = camera;
+       }},
+  };
+  return list;
+}
+
+}  // namespace
+
+std::string Command::describe() const {
+  return arguments.empty() || arguments == "{}" ? name : name + " " + arguments;
+}
+
+const std::vector<CommandInfo>& scene_commands() {
+  static const std::vector<CommandInfo> infos = [] {
+    std::vector<CommandInfo> result;
+    for (const auto& definition : definitions()) result.push_back(definition.info);
+    return result;
+  }();
+  return infos;
+}
+
+bool is_scene_command(const std::string& name) {
+  for (const auto& definition : definitions())
+    if (definition.info.name == name) return true;
+  return false;
+}
+
+Expected<Scene> apply_command(const Scene& scene, const Command& command) {
+  for (const auto& definition : definitions()) {
+    if (definition.info.name != command.name) continue;
+    json arguments;
+    try {
+      arguments = json::parse(command.arguments.empty() ? "{}" : command.arguments);
+    } catch (const json::exception& e) {
+      return Error{fmt::format("{}: the arguments are not JSON: {}", command.name, e.what())};
+    }
+    if (!arguments.is_object()) return Error{command.name + ": the arguments must be a JSON object"};
+    Scene result = scene;
+    try {
+      definition.apply(result, Arguments(command, std::move(arguments)));
+    } catch (const CommandError& e) {
+      return Error{e.message};
+    }
+    return result;
+  }
+  return Error{fmt::format("unknown command '{}'", command.name)};
+}
+
+Expected<bool> CommandStack::run(const Command& command) {
+  cancel_preview();
+  auto next = apply_command(scene_, command);
+  if (!next) return next.error();
+  steps_.resize(position_);
+  steps_.push_back({command, scene_, *next});
+  ++position_;
+  scene_ = std::move(*next);
+  committed_ = scene_;
+  ++revision_;
+  return true;
+}
+
+Expected<bool> CommandStack::preview(const Command& command) {
+  auto next = apply_command(committed_, command);
+  if (!next) return next.error();
+  scene_ = std::move(*next);
+  previewing_ = command;
+  ++revision_;
+  return true;
+}
+
+void CommandStack::commit() {
+  if (!previewing_) return;
+  steps_.resize(position_);
+  steps_.push_back({*previewing_, committed_, scene_});
+  ++position_;
+  committed_ = scene_;
+  previewing_.reset();
+}
+
+void CommandStack::cancel_preview() {
+  if (!previewing_) return;
+  scene_ = committed_;
+  previewing_.reset();
+  ++revision_;
+}
+
+void CommandStack::replace(const Command& command, Scene scene) {
+  cancel_preview();
+  steps_.resize(position_);
+  steps_.push_back({command, scene_, scene});
+  ++position_;
+  scene_ = std::move(scene);
+  committed_ = scene_;
+  ++revision_;
+}
+
+bool CommandStack::undo() {
+  cancel_preview();
+  if (position_ == 0) return false;
+  scene_ = steps_[--position_].before;
+  committed_ = scene_;
+  ++revision_;
+  return true;
+}
+
+bool CommandStack::redo() {
+  cancel_preview();
+  if (position_ == steps_.size()) return false;
+  scene_ = steps_[position_++].after;
+  committed_ = scene_;
+  ++revision_;
+  return true;
+}
+
+void CommandStack::reset(Scene scene) {
+  scene_ = std::move(scene);
+  committed_ = scene_;
+  previewing_.reset();
+  steps_.clear();
+  position_ = 0;
+  ++revision_;
+}
+
+}  // namespace facewarp

@@ -1,0 +1,258 @@
+// The studio's command layer without any window: every scene command applies, undoes and redoes
+// exactly; a drag of previews is one undo step; bad arguments name the command and the problem; a
+// script builds the same scene as the same commands from the panels; the session rebuilds only the
+// stages an edit invalidates.
+#include "app/commands.h"
+
+#include <fstream>
+#include <map>
+
+#include <gtest/gtest.h>
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "app/studio_session.h"
+#include "geometry/file_io.h"
+#include "test_support.h"
+
+namespace facewarp {
+namespace {
+
+Scene default_scene() {
+  auto scene = load_scene(test::source_dir() / "scenes/default.json");
+  if (!scene) throw std::runtime_error(scene.error().message);
+  return *scene;
+}
+
+// One example per scene command, on the default scene.
+const std::map<std::string, std::string> examples = {
+    {"add_marker", R"({"name": "cheek_extra_L", "position": [4.0, -1.0, 8.0],
+                       "mirror": {"name": "cheek_extra_R", "point": [0, 0, 0], "normal": [1, 0, 0]}})"},
+    {"move_marker", R"({"name": "chin", "position": [0.0, -9.0, 8.5]})"},
+    {"rename_marker", R"({"name": "chin", "to": "chin_point"})"},
+    {"delete_marker", R"({"name": "nose_tip"})"},
+    {"pair_markers", R"({"left": "forehead_top", "right": "forehead_mid"})"},
+    {"unpair_marker", R"({"name": "forehead_top"})"},
+    {"add_boundary", R"({"name": "extra", "kind": "midline", "markers": ["forehead_top", "forehead_mid"]})"},
+    {"delete_boundary", R"({"name": "midline"})"},
+    {"set_boundary", R"({"name": "eye_L", "kind": "mouth"})"},
+    {"insert_boundary_marker", R"({"boundary": "midline", "marker": "cheek_L", "index": 0})"},
+    {"remove_boundary_marker", R"({"boundary": "midline", "marker": "chin"})"},
+    {"reverse_boundary", R"({"name": "mouth"})"},
+    {"set_projection", R"({"type": "ellipsoidal"})"},
+    {"set_topology_mode", R"({"mode": "constrained"})"},
+    {"mirror", R"({"enabled": true})"},
+    {"set_edge_offset", R"({"from": "cheek_L", "to": "cheekbone_L", "along": 0.05, "across": -0.02})"},
+    {"reset_edge_offsets", R"({})"},
+    {"set_deformer", R"({"deformer": "rbf"})"},
+    {"set_animation", R"({"c3d": "other.c3d"})"},
+    {"set_camera", R"({"yaw": 25, "pitch": 5, "distance": 40})"},
+};
+
+TEST(Commands, EveryCommandAppliesUndoesAndRedoesExactly) {
+  Scene original = default_scene();
+  // unpair_marker needs a pair and reset_edge_offsets an offset: start from a scene that has both.
+  CommandStack setup(original);
+  ASSERT_TRUE(setup.run({"pair_markers", R"({"left": "forehead_top", "right": "forehead_mid"})"}).ok());
+  ASSERT_TRUE(setup.run({"set_edge_offset", R"({"from": "cheek_L", "to": "cheekbone_L", "along": 0.1, "across": 0})"}).ok());
+  for (const auto& info : scene_commands()) {
+    SCOPED_TRACE(info.name);
+    auto example = examples.find(info.name);
+    ASSERT_NE(example, examples.end()) << "no example for " << info.name;
+    Scene start = info.name == "unpair_marker" || info.name == "reset_edge_offsets" ? setup.scene() : original;
+    CommandStack stack(start);
+    auto ran = stack.run({info.name, example->second});
+    ASSERT_TRUE(ran.ok()) << ran.error().message;
+    std::string after = scene_json(stack.scene());
+    EXPECT_NE(after, scene_json(start));
+    ASSERT_TRUE(stack.undo());
+    EXPECT_EQ(scene_json(stack.scene()), scene_json(start));
+    EXPECT_FALSE(stack.undo());
+    ASSERT_TRUE(stack.redo());
+    EXPECT_EQ(scene_json(stack.scene()), after);
+    EXPECT_FALSE(stack.redo());
+    // The edited scene is still a valid scene file.
+    auto reparsed = parse_scene(after, "scene.json");
+    EXPECT_TRUE(reparsed.ok()) << (reparsed.ok() ? "" : reparsed.error().message);
+  }
+  EXPECT_EQ(examples.size(), scene_commands().size());
+}
+
+TEST(Commands, EveryCommandIsDocumented) {
+  auto text = read_file(test::source_dir() / "docs/studio.md");
+  ASSERT_TRUE(text.ok());
+  for (const auto& info : scene_commands()) {
+    EXPECT_NE(text->find("| `" + info.name + "` | `" + info.arguments + "` |"), std::string::npos) << info.name;
+  }
+  for (const char* action : {"rebuild_topology", "bind", "load_animation", "set_frame", "save", "export_obj",
+                             "show_panel", "select_marker", "select_edge", "set_view", "frame_vertex", "play",
+                             "screenshot"})
+    EXPECT_NE(text->find(std::string("| `") + action + "`"), std::string::npos) << action;
+}
+
+TEST(Commands, EditsReachEveryReference) {
+  CommandStack stack(default_scene());
+  ASSERT_TRUE(stack.run({"rename_marker", R"({"name": "chin", "to": "chin_point"})"}).ok());
+  const Scene& renamed = stack.scene();
+  for (const auto& boundary : renamed.boundaries)
+    EXPECT_EQ(std::count(boundary.markers.begin(), boundary.markers.end(), "chin"), 0) << boundary.name;
+  EXPECT_GE(renamed.marker_index("chin_point"), 0);
+  ASSERT_TRUE(stack.run({"add_marker", examples.at("add_marker")}).ok());
+  const Scene& mirrored = stack.scene();
+  const auto& left = *mirrored.markers[mirrored.marker_index("cheek_extra_L")].position;
+  const auto& right = *mirrored.markers[mirrored.marker_index("cheek_extra_R")].position;
+  EXPECT_EQ(right, glm::dvec3(-left.x, left.y, left.z));
+  EXPECT_EQ(mirrored.mirror_pairs.back(), (std::array<std::string, 2>{"cheek_extra_L", "cheek_extra_R"}));
+  ASSERT_TRUE(stack.run({"delete_marker", R"({"name": "cheek_extra_R"})"}).ok());
+  EXPECT_TRUE(stack.scene().mirror_pairs.empty() || stack.scene().mirror_pairs.back()[1] != "cheek_extra_R");
+}
+
+TEST(Commands, ADragIsOneUndoStep) {
+  Scene start = default_scene();
+  CommandStack stack(start);
+  for (int k = 0; k < 10; ++k)
+    ASSERT_TRUE(stack.preview({"move_marker", fmt::format(R"({{"name": "chin", "position": [0, {}, 8.5]}})", -9.0 - 0.1 * k)}).ok());
+  stack.commit();
+  ASSERT_EQ(stack.history().size(), 1u);
+  EXPECT_EQ(stack.scene().markers[start.marker_index("chin")].position, glm::dvec3(0, -9.9, 8.5));
+  ASSERT_TRUE(stack.undo());
+  EXPECT_EQ(scene_json(stack.scene()), scene_json(start));
+  ASSERT_TRUE(stack.preview({"move_marker", R"({"name": "chin", "position": [0, -5, 8.5]})"}).ok());
+  stack.cancel_preview();
+  EXPECT_EQ(scene_json(stack.scene()), scene_json(start));
+  EXPECT_TRUE(stack.can_redo());  // cancelling a preview keeps the redo step
+}
+
+TEST(Commands, BadArgumentsNameTheCommandAndTheProblem) {
+  Scene scene = default_scene();
+  auto error = [&](const std::string& name, const std::string& arguments) {
+    auto result = apply_command(scene, {name, arguments});
+    EXPECT_FALSE(result.ok()) << name << " " << arguments;
+    return result.ok() ? std::string() : result.error().message;
+  };
+  EXPECT_EQ(error("move_marker", R"({"name": "nobody", "vertex": 3})"), "move_marker: no marker named 'nobody'");
+  EXPECT_EQ(error("add_marker", R"({"name": "chin", "vertex": 3})"), "add_marker: a marker named 'chin' already exists");
+  EXPECT_EQ(error("add_marker", R"({"name": "x"})"), "add_marker: give exactly one of \"vertex\" and \"position\"");
+  EXPECT_EQ(error("set_projection", R"({"type": "conical"})"),
+            "set_projection: unknown type 'conical' (expected one of auto, cylindrical, ellipsoidal, planar)");
+  EXPECT_EQ(error("add_boundary", R"({"name": "mouth", "kind": "mouth"})"),
+            "add_boundary: a boundary named 'mouth' already exists");
+  EXPECT_EQ(error("fly", "{}"), "unknown command 'fly'");
+  EXPECT_NE(error("mirror", "{not json"), "");
+}
+
+// A rigger's set-up replayed: from the default scene's markers alone, a script draws the boundaries,
+// picks projection and mode, builds and binds, and saves; the saved scene is the shipped one.
+TEST(Commands, AScriptBuildsTheSameSceneAsThePanels) {
+  auto dir = test::temporary_dir();
+  Scene shipped = default_scene();
+  Scene bare = shipped;
+  bare.boundaries.clear();
+  bare.projection = ProjectionChoice::planar;
+  bare.topology_mode = TopologyMode::constrained;
+  bare.mesh = std::filesystem::absolute(shipped.resolve(shipped.mesh)).string();
+  bare.animation = std::filesystem::absolute(shipped.resolve(shipped.animation)).string();
+  ASSERT_TRUE(save_scene(bare, dir / "bare.json").ok());
+
+  std::string script = "# set-up of the default head\n";
+  for (const auto& boundary : shipped.boundaries) {
+    nlohmann::json arguments = {{"name", boundary.name}, {"kind", to_string(boundary.kind)}, {"markers", nlohmann::json::array()}};
+    script += "add_boundary " + arguments.dump() + "\n";
+    for (const auto& marker : boundary.markers)  // clicked one by one
+      script += "insert_boundary_marker " + nlohmann::json({{"boundary", boundary.name}, {"marker", marker}}).dump() + "\n";
+  }
+  script += "set_projection {\"type\": \"" + std::string(to_string(shipped.projection)) + "\"}\n";
+  script += "set_topology_mode {\"mode\": \"" + std::string(to_string(shipped.topology_mode)) + "\"}\n\n";
+  script += "rebuild_topology\nbind\nsave {\"path\": \"" + (dir / "built.json").string() + "\"}\n";
+  ASSERT_TRUE(write_file_atomically(dir / "setup.txt", script).ok());
+
+  auto session = StudioSession::open(dir / "bare.json");
+  ASSERT_TRUE(session.ok()) << session.error().message;
+  auto ran = (*session)->run_script(dir / "setup.txt");
+  ASSERT_TRUE(ran.ok()) << ran.error().message;
+  EXPECT_GT(*ran, 40);
+  EXPECT_TRUE((*session)->has_binding());
+  auto built = load_scene(dir / "built.json");
+  ASSERT_TRUE(built.ok()) << built.error().message;
+  // Only the mesh and take paths differ (absolute in the bare scene).
+  built->mesh = shipped.mesh;
+  built->animation = shipped.animation;
+  built->path = shipped.path;
+  EXPECT_EQ(scene_json(*built), scene_json(shipped));
+
+  // A failing line stops the script and is named.
+  ASSERT_TRUE(write_file_atomically(dir / "bad.txt", "mirror {\"enabled\": false}\n\nmove_marker {\"name\": \"ghost\", \"vertex\": 1}\n").ok());
+  auto failed = (*session)->run_script(dir / "bad.txt");
+  ASSERT_FALSE(failed.ok());
+  EXPECT_EQ(failed.error().message, (dir / "bad.txt").string() + ":3: move_marker: no marker named 'ghost'");
+}
+
+TEST(Commands, TheSessionRebuildsOnlyWhatAnEditInvalidates) {
+  auto session = StudioSession::open(test::source_dir() / "scenes/default.json");
+  ASSERT_TRUE(session.ok()) << session.error().message;
+  StudioSession& s = **session;
+  s.update(true);
+  ASSERT_TRUE(s.has_binding());
+  unsigned long bound = s.binding_revision();
+  ASSERT_TRUE(s.run({"set_camera", R"({"yaw": 10})"}).ok());
+  s.update();
+  EXPECT_EQ(s.binding_revision(), bound);  // the camera invalidates nothing
+  ASSERT_TRUE(s.run({"set_edge_offset", R"({"from": "cheek_L", "to": "cheekbone_L", "along": 0.05, "across": 0})"}).ok());
+  s.update();
+  EXPECT_EQ(s.binding_revision(), bound + 1);  // surface and binding
+  ASSERT_TRUE(s.run({"move_marker", R"({"name": "ghost", "vertex": 1})"}).ok() == false);
+  ASSERT_TRUE(s.run({"add_boundary", R"({"name": "bad", "kind": "eye", "markers": ["chin", "nose_tip"]})"}).ok());
+  s.update();
+  ASSERT_TRUE(s.stage_error().has_value());  // a two-marker loop: the topology says why
+  EXPECT_NE(s.stage_error()->message.find("bad"), std::string::npos) << s.stage_error()->message;
+  EXPECT_FALSE(s.has_binding());
+  ASSERT_TRUE(s.run({"undo", "{}"}).ok());
+  s.update();
+  EXPECT_FALSE(s.stage_error().has_value());
+  EXPECT_TRUE(s.has_binding());
+  EXPECT_TRUE(s.dirty());
+}
+
+// Dragging a marker rebinds only the neighbourhood whose surface changed, with the same result as
+// binding everything again.
+TEST(Commands, RebindingAfterAMarkerMoveEqualsAFullBind) {
+  auto session = StudioSession::open(test::source_dir() / "scenes/default.json");
+  ASSERT_TRUE(session.ok()) << session.error().message;
+  StudioSession& s = **session;
+  s.update(true);
+  ASSERT_TRUE(s.has_binding());
+  int n = static_cast<int>(s.pipeline().mesh.positions.size());
+  EXPECT_EQ(s.last_projected_vertices(), s.pipeline().binding->binding.counts[0] +
+                                             s.pipeline().binding->binding.counts[1] +
+                                             s.pipeline().binding->binding.counts[2]);
+  glm::dvec3 p = s.pipeline().topology.markers.positions[s.scene().marker_index("cheek_L")];
+  for (int step = 1; step <= 3; ++step) {
+    glm::dvec3 moved = p + glm::dvec3(0.0, -0.15 * step, 0.0);
+    ASSERT_TRUE(s.stack().preview({"move_marker", nlohmann::json({{"name", "cheek_L"}, {"position", {moved.x, moved.y, moved.z}}}).dump()}).ok());
+    s.update();
+    ASSERT_FALSE(s.stage_error().has_value()) << s.stage_error()->message;
+    const Binding& incremental = s.pipeline().binding->binding;
+    // The first step also refits the projection, which re-triangulates more widely; later steps
+    // change only the neighbourhood of the marker.
+    if (step > 1) EXPECT_LT(incremental.projected_vertices, n / 2) << "step " << step;
+    EXPECT_GT(incremental.projected_vertices, 0) << "step " << step;
+    auto full = build_scene_binding(s.scene(), s.pipeline().mesh, s.pipeline().topology, *s.pipeline().surface);
+    ASSERT_TRUE(full.ok()) << full.error().message;
+    const Binding& reference = full->binding;
+    ASSERT_EQ(incremental.vertices.size(), reference.vertices.size());
+    int different = 0;
+    for (size_t v = 0; v < reference.vertices.size(); ++v) {
+      const auto& a = incremental.vertices[v];
+      const auto& b = reference.vertices[v];
+      different += a.patch != b.patch || a.u != b.u || a.v != b.v || a.offset != b.offset || a.normal != b.normal ||
+                   a.weight != b.weight || a.status != b.status;
+    }
+    EXPECT_EQ(different, 0) << "step " << step;
+    EXPECT_EQ(incremental.counts, reference.counts);
+    EXPECT_EQ(incremental.folded_triangles, reference.folded_triangles);
+  }
+  s.stack().commit();
+}
+
+}  // namespace
+}  // namespace facewarp

@@ -1,0 +1,169 @@
+// The studio as riggers use it: a script drives the panels headless (EGL) and each panel's screenshot
+// matches its reference (these are also the user guide's pictures, docs/images/studio); in a real X
+// window (Xvfb), xdotool drags a marker and clicks Save, and the saved scene has the marker moved.
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <thread>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "app/scene.h"
+#include "geometry/file_io.h"
+#include "reference_images.h"
+#include "test_support.h"
+
+namespace facewarp {
+namespace {
+
+struct CommandRun {
+  int status = -1;
+  std::string output;
+};
+
+CommandRun run(const std::string& command) {
+  CommandRun result;
+  FILE* pipe = ::popen((command + " 2>&1").c_str(), "r");
+  char buffer[4096];
+  while (size_t n = std::fread(buffer, 1, sizeof buffer, pipe)) result.output.append(buffer, n);
+  int status = ::pclose(pipe);
+  result.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return result;
+}
+
+std::string fmt_move(int x, int y) { return "mousemove " + std::to_string(x) + " " + std::to_string(y); }
+
+// A copy of the default scene in a fresh folder (so that saving touches nothing of the project's).
+std::filesystem::path copy_default_scene(const std::filesystem::path& dir) {
+  for (const char* file : {"default.json", "default_head.obj", "default_take.trc"})
+    std::filesystem::copy_file(test::source_dir() / "scenes" / file, dir / file);
+  return dir / "default.json";
+}
+
+TEST(Studio, PanelsMatchTheirReferenceScreenshots) {
+  auto dir = test::temporary_dir();
+  auto scene = copy_default_scene(dir);
+  auto shot = [&](const char* name) {
+    return "screenshot {\"path\": \"" + (dir / (std::string(name) + ".png")).string() + "\"}\n";
+  };
+  std::string script = "show_panel {\"name\": \"Markers\"}\nselect_marker {\"name\": \"cheek_L\"}\n" +
+                       shot("markers") +
+                       "show_panel {\"name\": \"Boundaries\"}\nset_view {\"names\": true}\n" + shot("boundaries") +
+                       "set_view {\"names\": false}\nshow_panel {\"name\": \"Topology\"}\nrebuild_topology\n" +
+                       shot("topology") +
+                       "show_panel {\"name\": \"Surface\"}\n"
+                       "select_edge {\"from\": \"cheek_L\", \"to\": \"cheekbone_L\"}\n"
+                       "set_edge_offset {\"from\": \"cheek_L\", \"to\": \"cheekbone_L\", \"along\": 0.08, \"across\": 0.05}\n"
+                       "set_view {\"edge_points\": true, \"patches\": true}\n" +
+                       shot("surface") +
+                       "set_view {\"edge_points\": false, \"patches\": false}\nbind\nshow_panel {\"name\": \"Binding\"}\n"
+                       "set_view {\"shading\": \"binding\", \"singular\": true}\n" +
+                       shot("binding") +
+                       "set_view {\"shading\": \"skin\", \"singular\": false}\nload_animation\n"
+                       "show_panel {\"name\": \"Animation\"}\nset_frame {\"frame\": 72}\nplay {\"playing\": false}\n" +
+                       shot("animation") + "save\n";
+  ASSERT_TRUE(write_file_atomically(dir / "panels.txt", script).ok());
+  CommandRun r = run(std::string(FACEWARP_BINARY) + " studio " + scene.string() + " --headless --size 1280x720 --script " +
+                     (dir / "panels.txt").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  for (const char* name : {"markers", "boundaries", "topology", "surface", "binding", "animation"}) {
+    SCOPED_TRACE(name);
+    // Text that changes from run to run (timings) is small: 1 % of the pixels may differ.
+    test::expect_png_matches_reference(dir / (std::string(name) + ".png"),
+                                       test::source_dir() / "tests/ui/references" / (std::string(name) + ".png"), 12,
+                                       0.01, {test::source_dir() / "docs/images/studio" / (std::string(name) + ".png")});
+  }
+  // The script's edit was saved.
+  auto saved = load_scene(scene);
+  ASSERT_TRUE(saved.ok()) << saved.error().message;
+  ASSERT_EQ(saved->edge_offsets.size(), 1u);
+  EXPECT_EQ(saved->edge_offsets[0].from, "cheek_L");
+  EXPECT_DOUBLE_EQ(saved->edge_offsets[0].along, 0.08);
+}
+
+TEST(Studio, ScriptErrorsNameTheLine) {
+  auto dir = test::temporary_dir();
+  auto scene = copy_default_scene(dir);
+  ASSERT_TRUE(write_file_atomically(dir / "bad.txt", "show_panel {\"name\": \"Markers\"}\nselect_marker {\"name\": \"nobody\"}\n").ok());
+  CommandRun r = run(std::string(FACEWARP_BINARY) + " studio " + scene.string() + " --headless --script " +
+                     (dir / "bad.txt").string());
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.output.find("bad.txt:2: select_marker: no marker named 'nobody'"), std::string::npos) << r.output;
+}
+
+// Real input in a real window: Xvfb, the studio, xdotool.
+TEST(Studio, DraggingAMarkerInAWindowAndSavingIt) {
+  if (run("command -v Xvfb && command -v xdotool").status != 0) {
+    const char* required = std::getenv("FACEWARP_DATA_REQUIRED");
+    if (required && std::string(required) == "1") FAIL() << "Xvfb and xdotool are needed (tools/setup.sh installs them)";
+    GTEST_SKIP() << "Xvfb or xdotool is not installed";
+  }
+  auto dir = test::temporary_dir();
+  auto scene = copy_default_scene(dir);
+  auto probe = dir / "probe.json";
+  std::string display = ":" + std::to_string(90 + ::getpid() % 100);
+  pid_t xvfb = ::fork();
+  if (xvfb == 0) {
+    ::execlp("Xvfb", "Xvfb", display.c_str(), "-screen", "0", "1280x720x24", "-nolisten", "tcp", nullptr);
+    ::_exit(127);
+  }
+  ::setenv("DISPLAY", display.c_str(), 1);
+  std::this_thread::sleep_for(std::chrono::milliseconds(800));
+  pid_t studio = ::fork();
+  if (studio == 0) {
+    ::execl(FACEWARP_BINARY, FACEWARP_BINARY, "studio", scene.c_str(), "--size", "1280x720", "--probe", probe.c_str(),
+            nullptr);
+    ::_exit(127);
+  }
+  auto cleanup = [&] {
+    ::kill(studio, SIGTERM);
+    ::waitpid(studio, nullptr, 0);
+    ::kill(xvfb, SIGTERM);
+    ::waitpid(xvfb, nullptr, 0);
+  };
+  nlohmann::json where;
+  for (int attempt = 0; attempt < 100 && where.is_null(); ++attempt) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    auto text = read_file(probe);
+    if (text) where = nlohmann::json::parse(*text, nullptr, false);
+    if (where.is_discarded() || (!where.is_null() && !where["markers"].contains("cheek_L"))) where = nullptr;
+  }
+  if (where.is_null()) {
+    cleanup();
+    FAIL() << "the studio did not come up in the X window";
+  }
+  auto xdotool = [&](const std::string& arguments) {
+    ASSERT_EQ(run("xdotool " + arguments).status, 0) << arguments;
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  };
+  int x = where["markers"]["cheek_L"][0].get<int>(), y = where["markers"]["cheek_L"][1].get<int>();
+  // Press on the marker, drag it 25 pixels down, release: one move_marker step.
+  xdotool(fmt_move(x, y));
+  xdotool("mousedown 1");
+  for (int k = 1; k <= 5; ++k) xdotool(fmt_move(x, y + 5 * k));
+  xdotool("mouseup 1");
+  // Save with the shortcut, held over a few frames as a person's key press is.
+  xdotool("keydown ctrl+s");
+  xdotool("keyup ctrl+s");
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  cleanup();
+
+  auto original = load_scene(test::source_dir() / "scenes/default.json");
+  auto saved = load_scene(scene);
+  ASSERT_TRUE(saved.ok()) << saved.error().message;
+  int m = saved->marker_index("cheek_L");
+  ASSERT_GE(m, 0);
+  ASSERT_TRUE(saved->markers[m].position.has_value());
+  glm::dvec3 before = *original->markers[m].position, after = *saved->markers[m].position;
+  EXPECT_LT(after.y, before.y - 0.3) << "the marker moved down the face";
+  EXPECT_EQ(saved->markers.size(), original->markers.size());
+}
+
+}  // namespace
+}  // namespace facewarp
