@@ -1,0 +1,435 @@
+#include "app/scene_wrinkles.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "app/image_files.h"
+#include "app/mesh_picture.h"
+#include "geometry/file_io.h"
+#include "geometry/mesh_io.h"
+
+namespace facewarp {
+
+namespace {
+
+bool follows_surface(const VertexBinding& b) {
+  return b.status != BindStatus::rigid && b.weight >= 1.0;
+}
+
+glm::dvec3 orthogonal_part(const glm::dvec3& a, const glm::dvec3& unit) {
+  return a - glm::dot(a, unit) * unit;
+}
+
+glm::dvec3 normalised(const glm::dvec3& a) {
+  double length = glm::length(a);
+  return length > 0.0 ? a / length : glm::dvec3(0.0);
+}
+
+}  // namespace
+
+WrinkleSpace make_wrinkle_space(const ScenePipeline& pipeline, int size) {
+  WrinkleSpace space;
+  const Mesh& mesh = pipeline.mesh;
+  const std::vector<bool> region = region_mask(pipeline.scene, mesh.positions.size());
+  if (mesh.has_uvs()) {
+    space.mesh = mesh;
+  } else {
+    space.mesh = with_projection_uvs(mesh, pipeline.topology.projection, region);
+    space.projected_uvs = true;
+  }
+  // Only the region's triangles: the rest of a head may share the face's UVs.
+  std::vector<bool> in_region(mesh.triangles.size());
+  for (size_t t = 0; t < in_region.size(); ++t)
+    in_region[t] = region[mesh.triangles[t][0]] && region[mesh.triangles[t][1]] && region[mesh.triangles[t][2]];
+  space.coverage = rasterize_uvs(space.mesh, size, size, 2, in_region);
+  space.derivatives = vertex_texture_derivatives(space.mesh);
+  const Binding& binding = pipeline.binding->binding;
+  space.directions = vertex_texture_directions(space.mesh, pipeline.surface->surface, binding);
+  space.scored.assign(space.coverage.texels.size(), 0);
+  for (size_t texel = 0; texel < space.scored.size(); ++texel) {
+    const SurfacePoint& p = space.coverage.texels[texel];
+    if (p.triangle < 0) continue;
+    const auto& c = space.mesh.triangles[p.triangle];
+    space.scored[texel] = follows_surface(binding.vertices[c[0]]) && follows_surface(binding.vertices[c[1]]) &&
+                          follows_surface(binding.vertices[c[2]]);
+  }
+  return space;
+}
+
+PoseBake bake_pose(const WrinkleSpace& space, const ControlSurface& rest, Deformer& deformer,
+                   std::span<const glm::dvec3> markers, const StrainOptions& options) {
+  deformer.deform(markers);
+  PoseBake bake;
+  const Binding& binding = deformer.binding();
+  vertex_strains(rest, deformer.surface(), binding, space.directions, options, bake.vertex_strain);
+  // Per vertex: the texture axes pushed onto S' (or the rest axes where a vertex has no patch).
+  const size_t vertices = space.mesh.positions.size();
+  std::vector<glm::dvec3> tangents(vertices), bitangents(vertices);
+  const auto& patches = deformer.surface().micro_patches();
+  for (size_t i = 0; i < vertices; ++i) {
+    const VertexBinding& b = binding.vertices[i];
+    if (b.patch >= 0 && glm::length(space.directions[i].s) > 0.0) {
+      auto axes = texture_axes(patches[b.patch], b.u, b.v, space.directions[i]);
+      tangents[i] = axes[0];
+      bitangents[i] = axes[1];
+    } else {
+      tangents[i] = space.derivatives[i][0];
+      bitangents[i] = space.derivatives[i][1];
+    }
+  }
+  const size_t texels = space.coverage.texels.size();
+  bake.strain.assign(3 * texels, 0.0f);
+  bake.tangent.assign(texels, glm::vec3(1, 0, 0));
+  bake.bitangent.assign(texels, glm::vec3(0, 1, 0));
+  bake.normal.assign(texels, glm::vec3(0, 0, 1));
+  for (size_t texel = 0; texel < texels; ++texel) {
+    const SurfacePoint& p = space.coverage.texels[texel];
+    if (p.triangle < 0) continue;
+    const auto& corners = space.mesh.triangles[p.triangle];
+    for (int k = 0; k < 3; ++k) {
+      const TextureStrain& s = bake.vertex_strain[corners[k]];
+      bake.strain[3 * texel] += static_cast<float>(p.barycentric[k] * s.ss);
+      bake.strain[3 * texel + 1] += static_cast<float>(p.barycentric[k] * s.tt);
+      bake.strain[3 * texel + 2] += static_cast<float>(p.barycentric[k] * s.st);
+    }
+    glm::dvec3 n = normalised(interpolate<glm::dvec3>(space.mesh, p, deformer.normals()));
+    glm::dvec3 t = normalised(orthogonal_part(interpolate<glm::dvec3>(space.mesh, p, tangents), n));
+    glm::dvec3 b =
+        normalised(orthogonal_part(orthogonal_part(interpolate<glm::dvec3>(space.mesh, p, bitangents), n), t));
+    if (glm::length(n) == 0.0 || glm::length(t) == 0.0 || glm::length(b) == 0.0) continue;
+    bake.tangent[texel] = glm::vec3(t);
+    bake.bitangent[texel] = glm::vec3(b);
+    bake.normal[texel] = glm::vec3(n);
+  }
+  return bake;
+}
+
+Expected<bool> save_strain_maps(const std::filesystem::path& dir, const WrinkleSpace& space, const PoseBake& pose,
+                                double range) {
+  const int size = space.coverage.width, height = space.coverage.height;
+  const size_t texels = space.coverage.texels.size();
+  const char* names[3] = {"strain_ss.exr", "strain_tt.exr", "strain_st.exr"};
+  for (int c = 0; c < 3; ++c) {
+    FloatImage image{size, height, 1, std::vector<float>(texels, 0.0f)};
+    for (size_t texel = 0; texel < texels; ++texel)
+      if (space.scored[texel]) image.values[texel] = pose.strain[3 * texel + c];
+    if (auto saved = save_float_image(dir / names[c], image); !saved) return saved;
+  }
+  std::vector<unsigned char> picture(3 * texels, 0);
+  for (size_t texel = 0; texel < texels; ++texel) {
+    if (!space.scored[texel]) continue;
+    double ss = pose.strain[3 * texel], tt = pose.strain[3 * texel + 1], shear = 0.5 * pose.strain[3 * texel + 2];
+    double smallest = 0.5 * (ss + tt) - std::hypot(0.5 * (ss - tt), shear);
+    auto colour = ramp_colour(std::max(0.0, -smallest) / range);
+    for (int k = 0; k < 3; ++k) picture[3 * texel + k] = static_cast<unsigned char>(colour[k]);
+  }
+  return save_png(dir / "compression.png", size, height, 3, picture);
+}
+
+std::vector<glm::vec3> tangent_space_normals(const WrinkleSpace& space, const PoseBake& pose, const Mesh& expression) {
+  std::vector<glm::dvec3> normals = vertex_normals(expression);
+  std::vector<glm::vec3> result(space.coverage.texels.size(), glm::vec3(0, 0, 1));
+  for (size_t texel = 0; texel < result.size(); ++texel) {
+    if (!space.scored[texel]) continue;
+    glm::dvec3 n = normalised(interpolate<glm::dvec3>(space.mesh, space.coverage.texels[texel], normals));
+    result[texel] =
+        glm::vec3(glm::dot(n, glm::dvec3(pose.tangent[texel])), glm::dot(n, glm::dvec3(pose.bitangent[texel])),
+                  glm::dot(n, glm::dvec3(pose.normal[texel])));
+  }
+  return result;
+}
+
+Expected<WrinklePoseSet> load_pose_set(const std::filesystem::path& path) {
+  auto text = read_file(path);
+  if (!text) return text.error();
+  nlohmann::json json;
+  try {
+    json = nlohmann::json::parse(*text);
+  } catch (const nlohmann::json::parse_error& e) {
+    return Error{fmt::format("{}: {}", path.string(), e.what())};
+  }
+  WrinklePoseSet set;
+  try {
+    if (json.value("format", "") != "facewarp-wrinkle-poses")
+      return Error{fmt::format("{}: not a facewarp-wrinkle-poses file", path.string())};
+    set.scene = json.at("scene").get<std::string>();
+    set.size = json.at("size").get<int>();
+    set.projected_uvs = json.value("uv", "mesh") == "projection";
+    set.marker_names = json.at("marker_names").get<std::vector<std::string>>();
+    for (size_t i = 0; i < json.at("poses").size(); ++i) {
+      const auto& entry = json["poses"][i];
+      WrinklePose pose;
+      pose.name = entry.at("name").get<std::string>();
+      pose.normal_map = entry.at("normal_map").get<std::string>();
+      for (const auto& p : entry.at("markers")) pose.markers.push_back({p.at(0), p.at(1), p.at(2)});
+      if (pose.markers.size() != set.marker_names.size())
+        return Error{fmt::format("{}: pose {} ('{}') has {} markers, the file names {}", path.string(), i + 1,
+                                 pose.name, pose.markers.size(), set.marker_names.size())};
+      set.poses.push_back(std::move(pose));
+    }
+  } catch (const nlohmann::json::exception& e) {
+    return Error{fmt::format("{}: {}", path.string(), e.what())};
+  }
+  return set;
+}
+
+Expected<bool> save_pose_set(const std::filesystem::path& path, const WrinklePoseSet& set) {
+  nlohmann::json poses = nlohmann::json::array();
+  for (const auto& pose : set.poses) {
+    nlohmann::json markers = nlohmann::json::array();
+    for (const auto& p : pose.markers) markers.push_back({p.x, p.y, p.z});
+    poses.push_back({{"name", pose.name}, {"normal_map", pose.normal_map}, {"markers", markers}});
+  }
+  nlohmann::json json = {
+      {"format", "facewarp-wrinkle-poses"},
+      {"version", 1},
+      {"scene", set.scene},
+      {"size", set.size},
+      {"uv", set.projected_uvs ? "projection" : "mesh"},
+      {"normal_maps", "tangent-space unit normals (x, y, z) in RGB, float32 OpenEXR, row 0 at t = 1"},
+      {"marker_names", set.marker_names},
+      {"poses", poses}};
+  return write_file_atomically(path, json.dump(1) + "\n");
+}
+
+namespace {
+
+std::vector<unsigned char> normal_picture(const std::vector<glm::vec3>& normals) {
+  std::vector<unsigned char> bytes(3 * normals.size());
+  for (size_t i = 0; i < normals.size(); ++i)
+    for (int k = 0; k < 3; ++k)
+      bytes[3 * i + k] =
+          static_cast<unsigned char>(std::lround(255.0 * std::clamp((normals[i][k] + 1.0) / 2.0, 0.0, 1.0)));
+  return bytes;
+}
+
+}  // namespace
+
+Expected<WrinklePoseSet> make_expression_poses(const ScenePipeline& pipeline, const std::filesystem::path& expressions,
+                                               const std::filesystem::path& out, int size) {
+  std::vector<std::filesystem::path> files;
+  std::error_code error;
+  for (const auto& entry : std::filesystem::directory_iterator(expressions, error))
+    if (entry.path().string().ends_with(".obj.gz") || entry.path().extension() == ".obj") files.push_back(entry.path());
+  if (error) return Error{fmt::format("{}: {}", expressions.string(), error.message())};
+  if (files.empty()) return Error{fmt::format("{}: no expression meshes (*.obj, *.obj.gz)", expressions.string())};
+  std::sort(files.begin(), files.end());
+  WrinkleSpace space = make_wrinkle_space(pipeline, size);
+  Deformer deformer(pipeline.surface->surface, pipeline.binding->binding, pipeline.mesh, pipeline.surface->offsets);
+  WrinklePoseSet set;
+  set.scene = pipeline.scene.path.string();
+  set.size = size;
+  set.projected_uvs = space.projected_uvs;
+  set.marker_names = pipeline.topology.markers.names;
+  std::vector<unsigned char> mask(space.scored.size());
+  for (size_t i = 0; i < mask.size(); ++i) mask[i] = space.scored[i] ? 255 : 0;
+  if (auto saved = save_png(out / "mask.png", size, size, 1, mask); !saved) return saved.error();
+  for (size_t f = 0; f < files.size(); ++f) {
+    auto expression = load_mesh(files[f]);
+    if (!expression) return expression.error();
+    if (expression->positions.size() != pipeline.mesh.positions.size())
+      return Error{fmt::format("{}: {} vertices, the scene's mesh has {}", files[f].string(),
+                               expression->positions.size(), pipeline.mesh.positions.size())};
+    WrinklePose pose;
+    pose.name = files[f].filename().string();
+    pose.name = pose.name.substr(0, pose.name.find('.'));
+    for (const auto& p : pipeline.topology.markers.points) pose.markers.push_back(evaluate(*expression, p));
+    PoseBake bake = bake_pose(space, pipeline.surface->surface, deformer, pose.markers);
+    auto target = tangent_space_normals(space, bake, *expression);
+    FloatImage image{size, size, 3, std::vector<float>(3 * target.size())};
+    for (size_t i = 0; i < target.size(); ++i)
+      for (int k = 0; k < 3; ++k) image.values[3 * i + k] = target[i][k];
+    pose.normal_map = pose.name + ".exr";
+    if (auto saved = save_float_image(out / pose.normal_map, image); !saved) return saved.error();
+    if (auto saved = save_png(out / (pose.name + ".png"), size, size, 3, normal_picture(target)); !saved)
+      return saved.error();
+    fmt::print(stderr, "facewarp: pose {}/{} {}\n", f + 1, files.size(), pose.name);
+    set.poses.push_back(std::move(pose));
+  }
+  if (auto saved = save_pose_set(out / "poses.json", set); !saved) return saved.error();
+  return set;
+}
+
+PoseScore score_pose(const std::string& name, const WrinkleSpace& space, const PoseBake& pose,
+                     const WrinkleModel& model, const std::vector<glm::vec3>& target, double detail_degrees) {
+  PoseScore score{name};
+  double count = 0.0, detail = 0.0;
+  auto angle = [](const glm::dvec3& a, const glm::dvec3& b) {
+    return std::acos(std::clamp(glm::dot(normalised(a), normalised(b)), -1.0, 1.0)) * 180.0 / M_PI;
+  };
+  for (size_t texel = 0; texel < target.size(); ++texel) {
+    if (!space.scored[texel]) continue;
+    TextureStrain s{pose.strain[3 * texel], pose.strain[3 * texel + 1], pose.strain[3 * texel + 2]};
+    double warp = angle(target[texel], {0, 0, 1}), wrinkles = angle(target[texel], model.normal(texel, s));
+    score.warp_degrees += warp;
+    score.wrinkles_degrees += wrinkles;
+    count += 1.0;
+    if (warp > detail_degrees) {
+      score.warp_detail_degrees += warp;
+      score.wrinkles_detail_degrees += wrinkles;
+      detail += 1.0;
+    }
+  }
+  if (count > 0.0) {
+    score.warp_degrees /= count;
+    score.wrinkles_degrees /= count;
+    score.detail_share = detail / count;
+  }
+  if (detail > 0.0) {
+    score.warp_detail_degrees /= detail;
+    score.wrinkles_detail_degrees /= detail;
+  }
+  return score;
+}
+
+Expected<bool> save_comparison_picture(const std::filesystem::path& path, const ScenePipeline& pipeline,
+                                       const WrinkleSpace& space, const PoseBake& pose, const WrinkleModel& model,
+                                       const std::vector<glm::vec3>& target) {
+  const int width = space.coverage.width, height = space.coverage.height;
+  int x0 = width, x1 = -1, y0 = height, y1 = -1;
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x)
+      if (space.scored[static_cast<size_t>(y) * width + x]) {
+        x0 = std::min(x0, x);
+        x1 = std::max(x1, x);
+        y0 = std::min(y0, y);
+        y1 = std::max(y1, y);
+      }
+  if (x1 < 0) return Error{fmt::format("{}: no scored texels to show", path.string())};
+  const Projection& projection = pipeline.topology.projection;
+  const glm::dvec3 light = glm::normalize(-0.45 * projection.right + 0.55 * projection.up + 0.7 * projection.forward);
+  const int panel = x1 - x0 + 1, rows = y1 - y0 + 1, gap = 8, caption = 28;
+  const double error_range = 5.0;  // degrees at the top of the ramp
+  // Top row: shaded normals; bottom row: the pose's compression, and each method's angle error.
+  cv::Mat picture(2 * (rows + caption), 3 * panel + 2 * gap, CV_8UC3, cv::Scalar(255, 255, 255));
+  auto put = [&](int row, int column, int x, int y, const std::array<int, 3>& rgb) {
+    picture.at<cv::Vec3b>(row * (rows + caption) + caption + y - y0, column * (panel + gap) + x - x0) = cv::Vec3b(
+        static_cast<unsigned char>(rgb[2]), static_cast<unsigned char>(rgb[1]), static_cast<unsigned char>(rgb[0]));
+  };
+  for (int y = y0; y <= y1; ++y)
+    for (int x = x0; x <= x1; ++x) {
+      size_t texel = static_cast<size_t>(y) * width + x;
+      if (!space.scored[texel]) continue;
+      glm::dvec3 t(pose.tangent[texel]), b(pose.bitangent[texel]), n(pose.normal[texel]);
+      TextureStrain s{pose.strain[3 * texel], pose.strain[3 * texel + 1], pose.strain[3 * texel + 2]};
+      glm::dvec3 local[3] = {glm::dvec3(target[texel]), {0, 0, 1}, model.normal(texel, s)};
+      for (int k = 0; k < 3; ++k) {
+        glm::dvec3 world = local[k].x * t + local[k].y * b + local[k].z * n;
+        int grey =
+            static_cast<int>(std::lround(255.0 * (0.08 + 0.92 * std::max(0.0, glm::dot(normalised(world), light)))));
+        put(0, k, x, y, {grey, grey, grey});
+        if (k == 0) continue;
+        double error = std::acos(std::clamp(glm::dot(normalised(local[0]), normalised(local[k])), -1.0, 1.0));
+        put(1, k, x, y, ramp_colour(error * 180.0 / M_PI / error_range));
+      }
+      double smallest = 0.5 * (s.ss + s.tt) - std::hypot(0.5 * (s.ss - s.tt), 0.5 * s.st);
+      put(1, 0, x, y, ramp_colour(std::max(0.0, -smallest) / 0.2));
+    }
+  const char* labels[6] = {
+      "ground truth",          "warp only", "warp + wrinkles", "compression (0-0.2)", "error, warp only (0-5 deg)",
+      "error, warp + wrinkles"};
+  for (int k = 0; k < 6; ++k)
+    cv::putText(picture, labels[k], cv::Point((k % 3) * (panel + gap) + 4, (k / 3) * (rows + caption) + 20),
+                cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  std::vector<unsigned char> bytes(picture.total() * 3);
+  for (int y = 0; y < picture.rows; ++y)
+    for (int x = 0; x < picture.cols; ++x)
+      for (int k = 0; k < 3; ++k)
+        bytes[3 * (static_cast<size_t>(y) * picture.cols + x) + k] = picture.at<cv::Vec3b>(y, x)[2 - k];
+  return save_png(path, picture.cols, picture.rows, 3, bytes);
+}
+
+Expected<bool> save_wrinkle_model(const std::filesystem::path& dir, const WrinkleModel& model,
+                                  const nlohmann::json& fit) {
+  CoefficientTextures textures = coefficient_textures(model);
+  nlohmann::json files = nlohmann::json::array();
+  for (size_t i = 0; i < textures.rgba.size(); ++i) {
+    std::string base = fmt::format("coefficients_{}", i);
+    if (auto saved = save_float_image(dir / (base + ".exr"), {textures.width, textures.height, 4, textures.rgba[i]});
+        !saved)
+      return saved;
+    if (auto saved = save_png(dir / (base + ".png"), textures.width, textures.height, 4, textures.rgba8[i]); !saved)
+      return saved;
+    files.push_back({{"float", base + ".exr"}, {"rgba8", base + ".png"}});
+  }
+  const int terms = model.degrees.terms();
+  nlohmann::json order = nlohmann::json::array();
+  for (int k = 0; k < 2; ++k) {
+    for (int d = 1; d <= model.degrees.ss; ++d) order.push_back(fmt::format("{}: ss^{}", k ? "y" : "x", d));
+    for (int d = 1; d <= model.degrees.tt; ++d) order.push_back(fmt::format("{}: tt^{}", k ? "y" : "x", d));
+    for (int d = 1; d <= model.degrees.st; ++d) order.push_back(fmt::format("{}: st^{}", k ? "y" : "x", d));
+  }
+  nlohmann::json json = {{"format", "facewarp-wrinkle-model"},
+                         {"version", 1},
+                         {"width", model.width},
+                         {"height", model.height},
+                         {"degrees", {{"ss", model.degrees.ss}, {"tt", model.degrees.tt}, {"st", model.degrees.st}}},
+                         {"terms", terms},
+                         {"coefficients", order},
+                         {"layout", "coefficient i is channel i % 4 (R, G, B, A) of texture i / 4; unused channels 0"},
+                         {"rgba8", "c = scale[i] * (2 * byte / 255 - 1)"},
+                         {"rows", "row 0 is t = 1 (the top of the picture): flip when uploading bottom-up"},
+                         {"scales", textures.scales},
+                         {"textures", files},
+                         {"fit", fit}};
+  return write_file_atomically(dir / "wrinkle_model.json", json.dump(2) + "\n");
+}
+
+Expected<bool> save_degree_table(const std::filesystem::path& csv, const std::filesystem::path& png,
+                                 const DegreeSelection& selection) {
+  std::vector<DegreeScore> table = selection.table;
+  std::stable_sort(table.begin(), table.end(),
+                   [](const DegreeScore& a, const DegreeScore& b) { return a.degrees.terms() < b.degrees.terms(); });
+  std::string text = "L,M,N,terms,training_ratio,validation_ratio,chosen\n";
+  double top = 0.0;
+  for (const auto& score : table) {
+    text += fmt::format("{},{},{},{},{:.6g},{:.6g},{}\n", score.degrees.ss, score.degrees.tt, score.degrees.st,
+                        score.degrees.terms(), score.training_ratio, score.validation_ratio,
+                        score.degrees == selection.chosen ? 1 : 0);
+    top = std::max({top, score.training_ratio, score.validation_ratio});
+  }
+  if (auto saved = write_file_atomically(csv, text); !saved) return saved;
+  // Two polylines over the table in terms order: training (blue) and leave-one-out validation (red).
+  const int width = 900, height = 420, left = 60, right = 20, bottom = 70, upper = 40;
+  cv::Mat plot(height, width, CV_8UC3, cv::Scalar(255, 255, 255));
+  top = top > 0.0 ? top * 1.05 : 1.0;
+  auto at = [&](size_t i, double ratio) {
+    double x = left + (width - left - right) *
+                          (table.size() > 1 ? static_cast<double>(i) / static_cast<double>(table.size() - 1) : 0.5);
+    double y = height - bottom - (height - bottom - upper) * ratio / top;
+    return cv::Point(static_cast<int>(std::lround(x)), static_cast<int>(std::lround(y)));
+  };
+  cv::line(plot, {left, height - bottom}, {width - right, height - bottom}, cv::Scalar(0, 0, 0));
+  cv::line(plot, {left, upper}, {left, height - bottom}, cv::Scalar(0, 0, 0));
+  for (size_t i = 0; i < table.size(); ++i) {
+    if (i > 0) {
+      cv::line(plot, at(i - 1, table[i - 1].training_ratio), at(i, table[i].training_ratio), cv::Scalar(200, 80, 30),
+               2);
+      cv::line(plot, at(i - 1, table[i - 1].validation_ratio), at(i, table[i].validation_ratio),
+               cv::Scalar(40, 40, 220), 2);
+    }
+    const auto& d = table[i].degrees;
+    cv::Point label = at(i, 0.0);
+    cv::putText(plot, fmt::format("{}{}{}", d.ss, d.tt, d.st),
+                {label.x - 10, height - bottom + 18 + 14 * static_cast<int>(i % 2)}, cv::FONT_HERSHEY_PLAIN, 0.8,
+                cv::Scalar(0, 0, 0));
+    if (d == selection.chosen) cv::circle(plot, at(i, table[i].validation_ratio), 7, cv::Scalar(0, 0, 0), 2);
+  }
+  cv::putText(plot,
+              "Eq. 9 error/variance ratio per {L,M,N}: training (blue), leave-one-pose-out (red), chosen (circle)",
+              {left, 24}, cv::FONT_HERSHEY_PLAIN, 1.0, cv::Scalar(0, 0, 0));
+  cv::putText(plot, fmt::format("{:.3g}", top), {4, upper + 4}, cv::FONT_HERSHEY_PLAIN, 0.9, cv::Scalar(0, 0, 0));
+  cv::putText(plot, "0", {40, height - bottom + 4}, cv::FONT_HERSHEY_PLAIN, 0.9, cv::Scalar(0, 0, 0));
+  std::vector<unsigned char> bytes(plot.total() * 3);
+  for (int y = 0; y < plot.rows; ++y)
+    for (int x = 0; x < plot.cols; ++x)
+      for (int k = 0; k < 3; ++k)
+        bytes[3 * (static_cast<size_t>(y) * plot.cols + x) + k] = plot.at<cv::Vec3b>(y, x)[2 - k];
+  return save_png(png, width, height, 3, bytes);
+}
+
+}  // namespace facewarp

@@ -1,0 +1,180 @@
+// The wrinkle tier over scenes: strain maps of the default scene (compression only, zero at rest and
+// under rigid motion), the strain, normals and wrinkles commands end to end with their errors, and
+// training poses and a fit from the ICT expressions with held-out poses scored.
+#include <cstdio>
+#include <fstream>
+
+#include <gtest/gtest.h>
+#include <glm/gtc/matrix_transform.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include "app/image_files.h"
+#include "app/scene_wrinkles.h"
+#include "geometry/file_io.h"
+#include "test_support.h"
+
+namespace facewarp {
+namespace {
+
+struct Run {
+  int exit_code;
+  std::string output;  // stdout and stderr
+};
+
+Run run(const std::string& arguments) {
+  std::string command = std::string(FACEWARP_BINARY) + " " + arguments + " 2>&1";
+  FILE* pipe = ::popen(command.c_str(), "r");
+  std::string output;
+  char buffer[4096];
+  while (size_t n = std::fread(buffer, 1, sizeof buffer, pipe)) output.append(buffer, n);
+  int status = ::pclose(pipe);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
+}
+
+std::string quoted(const std::filesystem::path& path) {
+  return "'" + path.string() + "'";
+}
+
+TEST(Wrinkles, StrainIsZeroAtRestAndUnderRigidMotion) {
+  auto pipeline = run_pipeline(test::source_dir() / "scenes/default.json", Stage::binding);
+  ASSERT_TRUE(pipeline.ok()) << pipeline.error().message;
+  WrinkleSpace space = make_wrinkle_space(*pipeline, 64);
+  Deformer deformer(pipeline->surface->surface, pipeline->binding->binding, pipeline->mesh, pipeline->surface->offsets);
+  const auto& rest = pipeline->topology.markers.positions;
+  glm::dmat4 motion = glm::translate(glm::dmat4(1.0), {1.0, -2.0, 3.0}) *
+                      glm::rotate(glm::dmat4(1.0), 0.7, glm::normalize(glm::dvec3(0.2, 1.0, 0.3)));
+  std::vector<glm::dvec3> moved;
+  const std::vector<glm::dvec3>* cases[2] = {&rest, &moved};
+  for (const auto& p : rest) moved.push_back(glm::dvec3(motion * glm::dvec4(p, 1.0)));
+  for (const auto* markers : cases) {
+    PoseBake pose = bake_pose(space, pipeline->surface->surface, deformer, *markers);
+    double largest = 0.0;
+    for (const auto& s : pose.vertex_strain)
+      largest = std::max({largest, std::abs(s.ss), std::abs(s.tt), std::abs(s.st)});
+    EXPECT_LT(largest, 1e-9);
+  }
+}
+
+TEST(Wrinkles, StrainCommandWritesCompressionMaps) {
+  auto dir = test::temporary_dir();
+  auto result = run("strain " + quoted(test::source_dir() / "scenes/default.json") + " --frame 50 --out " +
+                    quoted(dir / "out") + " --size 128");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  for (const char* name : {"strain_ss.exr", "strain_tt.exr", "strain_st.exr"}) {
+    auto image = load_float_image(dir / "out" / name);
+    ASSERT_TRUE(image.ok()) << image.error().message;
+    EXPECT_EQ(image->width, 128);
+    EXPECT_EQ(image->channels, 1);
+    if (std::string(name) == "strain_st.exr") continue;
+    // Normal strains of a compression-only tensor are never positive; the smile compresses the cheeks.
+    float lowest = 0.0f, highest = 0.0f;
+    for (float v : image->values) {
+      lowest = std::min(lowest, v);
+      highest = std::max(highest, v);
+    }
+    EXPECT_LE(highest, 1e-7f);
+    EXPECT_LT(lowest, -0.02f);
+  }
+  EXPECT_TRUE(std::filesystem::exists(dir / "out/compression.png"));
+  auto bad = run("strain " + quoted(test::source_dir() / "scenes/default.json") + " --frame 100000 --out " +
+                 quoted(dir / "bad"));
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.output.find("frame '100000'"), std::string::npos) << bad.output;
+}
+
+TEST(Wrinkles, NormalsCommandOnASyntheticSphereAndItsErrors) {
+  auto dir = test::temporary_dir();
+  // Three pictures of a Lambertian sphere (8-bit), lights along ±x and +z.
+  const int size = 48;
+  const glm::dvec3 lights[3] = {glm::normalize(glm::dvec3(0.5, 0.2, 1)), glm::normalize(glm::dvec3(-0.5, 0.3, 1)),
+                                glm::normalize(glm::dvec3(0.1, -0.6, 1))};
+  std::string images;
+  std::ofstream(dir / "lights.txt") << "0.5 0.2 1\n-0.5 0.3 1\n0.1 -0.6 1\n";
+  for (int k = 0; k < 3; ++k) {
+    std::vector<unsigned char> bytes(3 * size * size, 0);
+    for (int y = 0; y < size; ++y)
+      for (int x = 0; x < size; ++x) {
+        double nx = (x - 23.5) / 22.0, ny = -(y - 23.5) / 22.0, z2 = 1 - nx * nx - ny * ny;
+        if (z2 <= 0) continue;
+        double shade = std::max(0.0, glm::dot(glm::dvec3(nx, ny, std::sqrt(z2)), lights[k]));
+        for (int c = 0; c < 3; ++c)
+          bytes[3 * (y * size + x) + c] = static_cast<unsigned char>(std::lround(200 * shade));
+      }
+    auto path = dir / ("image" + std::to_string(k) + ".png");
+    ASSERT_TRUE(save_png(path, size, size, 3, bytes).ok());
+    images += " " + quoted(path);
+  }
+  auto result =
+      run("normals --images" + images + " --lights " + quoted(dir / "lights.txt") + " --out " + quoted(dir / "out"));
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  auto normal = load_float_image(dir / "out/normal.exr");
+  ASSERT_TRUE(normal.ok());
+  // The sphere's centre faces the camera; right of it, x > 0; above it, y > 0.
+  auto at = [&](int x, int y, int c) { return normal->values[3 * (y * size + x) + c]; };
+  EXPECT_GT(at(24, 24, 2), 0.99f);
+  EXPECT_GT(at(40, 24, 0), 0.5f);
+  EXPECT_GT(at(24, 8, 1), 0.5f);
+  for (const char* name : {"normal.png", "albedo.png", "albedo.exr"})
+    EXPECT_TRUE(std::filesystem::exists(dir / "out" / name)) << name;
+
+  std::ofstream(dir / "bad_lights.txt") << "0.5 0.2 1\n-0.5 0.3\n0.1 -0.6 1\n";
+  auto bad = run("normals --images" + images + " --lights " + quoted(dir / "bad_lights.txt") + " --out " +
+                 quoted(dir / "bad"));
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.output.find("bad_lights.txt:2: expected three numbers"), std::string::npos) << bad.output;
+  std::ofstream(dir / "short.txt") << "0.5 0.2 1\n";
+  bad = run("normals --images" + images + " --lights " + quoted(dir / "short.txt") + " --out " + quoted(dir / "bad"));
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.output.find("1 lines for 3 images"), std::string::npos) << bad.output;
+}
+
+TEST(WrinklesRealData, IctPosesFitAndHeldOutScores) {
+  FACEWARP_REQUIRE_DATA("ict/expressions/browInnerUp_L.obj.gz");
+  auto dir = test::temporary_dir();
+  // A subset of the expressions keeps the test short.
+  std::filesystem::create_directories(dir / "expressions");
+  for (const char* name : {"browInnerUp_L", "browOuterUp_L", "browDown_L", "eyeSquint_L", "cheekSquint_L",
+                           "cheekRaiser_L", "mouthSmile_L", "mouthDimple_L", "noseSneer_L", "mouthFrown_L"})
+    std::filesystem::create_symlink(test::data_dir() / "ict/expressions" / (std::string(name) + ".obj.gz"),
+                                    dir / "expressions" / (std::string(name) + ".obj.gz"));
+  const auto scene = quoted(test::source_dir() / "scenes/ict_neutral.json");
+  auto poses = run("wrinkles poses " + scene + " --expressions " + quoted(dir / "expressions") + " --out " +
+                   quoted(dir / "poses") + " --size 128");
+  ASSERT_EQ(poses.exit_code, 0) << poses.output;
+  auto set = load_pose_set(dir / "poses/poses.json");
+  ASSERT_TRUE(set.ok()) << set.error().message;
+  EXPECT_EQ(set->poses.size(), 10u);
+  EXPECT_FALSE(set->projected_uvs);
+  // The expression's normals relative to the warp: mostly (0, 0, 1), with real differences.
+  auto map = load_float_image(dir / "poses/browInnerUp_L.exr");
+  ASSERT_TRUE(map.ok());
+  double largest_tilt = 0.0;
+  for (size_t i = 0; i < map->values.size(); i += 3)
+    largest_tilt = std::max(largest_tilt, std::hypot(double{map->values[i]}, double{map->values[i + 1]}));
+  EXPECT_GT(largest_tilt, 0.05);
+
+  auto fit = run("wrinkles fit " + scene + " --poses " + quoted(dir / "poses/poses.json") + " --out " +
+                 quoted(dir / "model") + " --hold-out eyeSquint_L,mouthSmile_L --max-degree 2");
+  ASSERT_EQ(fit.exit_code, 0) << fit.output;
+  for (const char* name : {"wrinkle_model.json", "coefficients_0.exr", "coefficients_0.png", "degrees.csv",
+                           "degrees.png", "evaluation.md", "compare_mouthSmile_L.png"})
+    EXPECT_TRUE(std::filesystem::exists(dir / "model" / name)) << name;
+  auto text = read_file(dir / "model/evaluation.json");
+  ASSERT_TRUE(text.ok());
+  auto scores = nlohmann::json::parse(*text);
+  ASSERT_EQ(scores.size(), 2u);
+  for (const auto& score : scores) {
+    double warp = score["warp_degrees"], wrinkles = score["wrinkles_degrees"];
+    EXPECT_GT(warp, 0.1) << score.dump();
+    // On poses it never saw, the model must not make the warp's normals worse.
+    EXPECT_LT(wrinkles, warp * 1.02) << score.dump();
+  }
+  auto bad = run("wrinkles fit " + scene + " --poses " + quoted(dir / "poses/poses.json") + " --out " +
+                 quoted(dir / "bad") + " --hold-out noSuchPose");
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.output.find("no pose named 'noSuchPose'"), std::string::npos) << bad.output;
+}
+
+}  // namespace
+}  // namespace facewarp
