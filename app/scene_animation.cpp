@@ -1,63 +1,271 @@
+// The animation stage: the steps in the order docs/MOCAP.md gives them (units, name map, gap filling,
+// head stabilisation, retargeting), each recorded in the SceneAnimation for reports and the studio.
 #include "app/scene_animation.h"
 
+#include <algorithm>
+#include <cctype>
 #include <cmath>
+#include <map>
 
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
+#include "app/markers.h"
+#include "geometry/bvh.h"
 #include "geometry/c3d.h"
+#include "geometry/mesh_io.h"
+#include "geometry/mocap_csv.h"
 
 namespace facewarp {
+namespace {
+
+Expected<MarkerTake> load_take(const std::filesystem::path& path, const std::string& format) {
+  if (format == "c3d") return load_c3d(path);
+  if (format == "csv") return load_csv_take(path);
+  return load_trc(path);
+}
+
+// A take frame number as an index, or an error naming the key and the take's range.
+Expected<int> frame_index(const std::optional<int>& number, const MarkerTake& take, const std::string& what,
+                          const std::filesystem::path& path) {
+  if (!number) return 0;
+  long long index = static_cast<long long>(*number) - take.first_frame;
+  if (index < 0 || index >= static_cast<long long>(take.frames.size()))
+    return Error{fmt::format("{}: {} {} is outside the take's frames {}-{}", path.string(), what, *number,
+                             take.first_frame, take.first_frame + static_cast<long long>(take.frames.size()) - 1)};
+  return static_cast<int>(index);
+}
+
+Expected<std::vector<glm::dvec3>> placed_rest_markers(const Scene& scene) {
+  auto mesh = load_mesh(scene.resolve(scene.mesh));
+  if (!mesh) return mesh.error();
+  TriangleBvh bvh(*mesh);
+  auto markers = place_markers(scene, *mesh, bvh);
+  if (!markers) return markers.error();
+  return markers->positions;
+}
+
+}  // namespace
 
 Expected<SceneAnimation> load_scene_animation(const Scene& scene) {
-  if (scene.animation.empty()) return Error{scene.path.string() + ": the scene has no \"animation\""};
-  auto path = scene.resolve(scene.animation);
-  auto loaded = scene.animation_format == "c3d" ? load_c3d(path) : load_trc(path);
-  if (!loaded) return loaded.error();
-  MarkerTake& source = *loaded;
-  auto scale = unit_scale(source.units, scene.units);
-  if (!scale) return Error{path.string() + ": " + scale.error().message};
+  if (scene.animation_options.retarget) {
+    auto rest = placed_rest_markers(scene);
+    if (!rest) return rest.error();
+    return load_scene_animation(scene, *rest);
+  }
+  return load_scene_animation(scene, {});
+}
 
-  std::vector<int> column;
+Expected<SceneAnimation> load_scene_animation(const Scene& scene, std::span<const glm::dvec3> rest_markers) {
+  if (scene.animation.empty()) return Error{scene.path.string() + ": the scene has no \"animation\""};
+  const AnimationSpec& spec = scene.animation_options;
+  auto path = scene.resolve(scene.animation);
+  auto loaded = load_take(path, scene.animation_format);
+  if (!loaded) return loaded.error();
+  SceneAnimation animation;
+  animation.performer = std::move(*loaded);
+  MarkerTake& performer = animation.performer;
+  auto scale = unit_scale(performer.units, scene.units);
+  if (!scale) return Error{path.string() + ": " + scale.error().message};
+  convert_units(performer, scene.units);
+
+  // Which take marker drives which scene marker: the name map first, then equal names.
+  std::map<std::string, std::string> scene_name_of;
+  for (const auto& [take_name, scene_name] : spec.names) {
+    if (performer.marker_index(take_name) < 0)
+      return Error{
+          fmt::format("{}: the scene's name map names take marker '{}', which the take does not have "
+                      "(the take has: {})",
+                      path.string(), take_name, fmt::join(performer.names, ", "))};
+    scene_name_of[take_name] = scene_name;
+  }
+  // Map entries claim their scene markers first; then a take marker outside the map drives the scene
+  // marker of its own name, if no entry claimed it.
+  std::map<std::string, int> performer_of;
+  for (size_t m = 0; m < performer.names.size(); ++m)
+    if (auto mapped = scene_name_of.find(performer.names[m]); mapped != scene_name_of.end())
+      performer_of[mapped->second] = static_cast<int>(m);
+  for (size_t m = 0; m < performer.names.size(); ++m) {
+    const std::string& name = performer.names[m];
+    if (scene_name_of.count(name)) continue;
+    if (scene.marker_index(name) >= 0 && !performer_of.count(name))
+      performer_of[name] = static_cast<int>(m);
+    else
+      animation.unused.push_back(name);
+  }
   std::vector<std::string> missing;
   for (const auto& marker : scene.markers) {
-    column.push_back(source.marker_index(marker.name));
-    if (column.back() < 0) missing.push_back(marker.name);
+    auto found = performer_of.find(marker.name);
+    animation.source.push_back(found == performer_of.end() ? -1 : found->second);
+    if (found == performer_of.end()) missing.push_back(marker.name);
   }
-  if (!missing.empty())
+  if (!missing.empty() && !spec.retarget)
     return Error{fmt::format("{}: {} scene marker(s) have no trajectory in the take: {} (the take has: {})",
-                             path.string(), missing.size(), fmt::join(missing, ", "), fmt::join(source.names, ", "))};
-  SceneAnimation animation;
-  for (const auto& name : source.names)
-    if (scene.marker_index(name) < 0) animation.unused.push_back(name);
-  animation.take.rate = source.rate;
-  animation.take.units = scene.units;
-  animation.take.first_frame = source.first_frame;
-  for (const auto& marker : scene.markers) animation.take.names.push_back(marker.name);
-  animation.take.frames.reserve(source.frames.size());
-  for (const auto& frame : source.frames) {
-    std::vector<glm::dvec3> positions;
-    positions.reserve(column.size());
-    for (int c : column) positions.push_back(frame[c] * *scale);
-    animation.take.frames.push_back(std::move(positions));
-  }
-  animation.filled = fill_gaps(animation.take);
+                             path.string(), missing.size(), fmt::join(missing, ", "),
+                             fmt::join(performer.names, ", "))};
+
+  animation.filled =
+      fill_gaps(performer, {.max_spline_gap = spec.max_spline_gap, .rigid_neighbours = spec.rigid_neighbours});
   for (const auto& gap : animation.filled)
-    if (gap.unfillable)
+    if (gap.method == GapFillMethod::unfillable &&
+        std::find(animation.source.begin(), animation.source.end(), gap.gap.marker) != animation.source.end())
       return Error{fmt::format("{}: marker '{}' has no valid sample in the whole take", path.string(),
-                               scene.markers[gap.marker].name)};
+                               performer.names[static_cast<size_t>(gap.gap.marker)])};
+
+  if (spec.stabilise) {
+    std::vector<int> stable;
+    for (const auto& name : spec.stabilise->markers) {
+      int m = performer.marker_index(name);
+      if (m < 0)
+        return Error{fmt::format("{}: stable marker '{}' is not in the take (the take has: {})", path.string(), name,
+                                 fmt::join(performer.names, ", "))};
+      stable.push_back(m);
+    }
+    if (stable.empty()) {
+      stable = default_stable_markers(performer.names);
+      if (stable.size() < 3)
+        return Error{
+            fmt::format("{}: head stabilisation found {} stable marker(s) by name (forehead, temple, nose "
+                        "bridge); list at least 3 in \"animation\": {{\"stabilise\": {{\"markers\": […]}}}}",
+                        path.string(), stable.size())};
+    }
+    auto reference = frame_index(spec.stabilise->reference_frame, performer, "stabilise.reference_frame", path);
+    if (!reference) return reference.error();
+    auto motion = stabilise_head(performer, stable, *reference);
+    if (!motion) return Error{path.string() + ": " + motion.error().message};
+    animation.head_motion = std::move(*motion);
+  }
+
+  animation.take.rate = performer.rate;
+  animation.take.units = scene.units;
+  animation.take.first_frame = performer.first_frame;
+  for (const auto& marker : scene.markers) animation.take.names.push_back(marker.name);
+  if (spec.retarget) {
+    if (rest_markers.size() != scene.markers.size())
+      return Error{fmt::format("{}: retargeting needs the {} scene markers' rest positions, {} given",
+                               scene.path.string(), scene.markers.size(), rest_markers.size())};
+    std::vector<int> carried_markers, completed_markers;
+    std::vector<glm::dvec3> model_rest, completed_rest;
+    for (size_t s = 0; s < scene.markers.size(); ++s) {
+      (animation.source[s] >= 0 ? carried_markers : completed_markers).push_back(static_cast<int>(s));
+      (animation.source[s] >= 0 ? model_rest : completed_rest).push_back(rest_markers[s]);
+    }
+    std::vector<std::vector<glm::dvec3>> carried(performer.frames.size());
+    for (size_t f = 0; f < performer.frames.size(); ++f)
+      for (int s : carried_markers) carried[f].push_back(performer.frames[f][static_cast<size_t>(animation.source[s])]);
+    auto neutral = frame_index(spec.retarget->neutral_frame, performer, "retarget.neutral_frame", path);
+    if (!neutral) return neutral.error();
+    auto result = retarget(carried, model_rest, completed_rest,
+                           {.neutral_frame_index = *neutral,
+                            .kernel = spec.retarget->kernel,
+                            .regularization = spec.retarget->regularization});
+    if (!result) return Error{path.string() + ": " + result.error().message};
+    animation.take.frames.reserve(result->frames.size());
+    for (const auto& frame : result->frames) {
+      std::vector<glm::dvec3> positions(scene.markers.size());
+      for (size_t i = 0; i < carried_markers.size(); ++i) positions[static_cast<size_t>(carried_markers[i])] = frame[i];
+      for (size_t i = 0; i < completed_markers.size(); ++i)
+        positions[static_cast<size_t>(completed_markers[i])] = frame[carried_markers.size() + i];
+      animation.take.frames.push_back(std::move(positions));
+    }
+    result->frames.clear();
+    animation.retarget = std::move(*result);
+  } else {
+    animation.take.frames.reserve(performer.frames.size());
+    for (const auto& frame : performer.frames) {
+      std::vector<glm::dvec3> positions;
+      positions.reserve(animation.source.size());
+      for (int m : animation.source) positions.push_back(frame[static_cast<size_t>(m)]);
+      animation.take.frames.push_back(std::move(positions));
+    }
+  }
   return animation;
 }
 
-std::vector<std::string> describe_gaps(const SceneAnimation& animation, const Scene& scene) {
+std::vector<std::string> describe_gaps(const SceneAnimation& animation, const Scene&) {
   std::vector<std::string> lines;
-  for (const auto& gap : animation.filled) {
-    int first = animation.take.first_frame + gap.first_frame_index;
-    lines.push_back(fmt::format("marker '{}': frame{} {}{} {}", scene.markers[gap.marker].name,
-                                gap.frame_count > 1 ? "s" : "", first,
-                                gap.frame_count > 1 ? fmt::format("-{}", first + gap.frame_count - 1) : "",
-                                gap.held ? "held from the nearest sample" : "interpolated"));
+  for (const auto& gap : animation.filled)
+    lines.push_back(describe(gap, animation.performer.names, animation.performer.first_frame));
+  return lines;
+}
+
+std::vector<std::string> describe_clean_up(const SceneAnimation& animation) {
+  std::vector<std::string> lines;
+  const std::string& units = animation.take.units;
+  if (const auto& motion = animation.head_motion) {
+    std::vector<std::string> names;
+    for (int m : motion->stable_markers) names.push_back(animation.performer.names[static_cast<size_t>(m)]);
+    lines.push_back(fmt::format(
+        "head motion removed (stable markers {}; reference frame {}): translation max {:.4g} {} mean {:.4g} {}, "
+        "rotation max {:.3g}° mean {:.3g}°; stable markers within {:.3g} {} of rigid (worst at frame {})",
+        fmt::join(names, ", "), animation.performer.first_frame + motion->reference_frame_index,
+        motion->max_translation, units, motion->mean_translation, units, motion->max_rotation_degrees,
+        motion->mean_rotation_degrees, motion->max_stable_residual, units,
+        animation.performer.first_frame + motion->max_stable_residual_frame_index));
+  }
+  if (const auto& result = animation.retarget) {
+    int carried =
+        static_cast<int>(std::count_if(animation.source.begin(), animation.source.end(), [](int m) { return m >= 0; }));
+    lines.push_back(fmt::format(
+        "retargeted {} take markers onto the model ({} more scene markers follow them): at the neutral frame "
+        "retargeted markers lie mean {:.3g} max {:.3g} {} from the model's (best affine map alone: mean {:.3g} max "
+        "{:.3g} {})",
+        carried, animation.source.size() - static_cast<size_t>(carried), result->neutral_mean_distance,
+        result->neutral_max_distance, units, result->affine_mean_distance, result->affine_max_distance, units));
   }
   return lines;
+}
+
+std::string animation_report_json(const SceneAnimation& animation, const Scene& scene) {
+  using nlohmann::json;
+  const MarkerTake& performer = animation.performer;
+  json gaps = json::array();
+  for (const auto& filled : animation.filled) {
+    json neighbours = json::array();
+    for (int n : filled.neighbours) neighbours.push_back(performer.names[static_cast<size_t>(n)]);
+    gaps.push_back({{"marker", performer.names[static_cast<size_t>(filled.gap.marker)]},
+                    {"first_frame", performer.first_frame + filled.gap.first_frame_index},
+                    {"frames", filled.gap.frame_count},
+                    {"method", to_string(filled.method)},
+                    {"neighbours", neighbours}});
+  }
+  json sources = json::object();
+  for (size_t s = 0; s < scene.markers.size() && s < animation.source.size(); ++s)
+    sources[scene.markers[s].name] =
+        animation.source[s] >= 0 ? json(performer.names[static_cast<size_t>(animation.source[s])]) : json(nullptr);
+  json report = {{"take", scene.resolve(scene.animation).string()},
+                 {"frames", animation.frame_count()},
+                 {"first_frame", animation.take.first_frame},
+                 {"rate", animation.take.rate},
+                 {"units", animation.take.units},
+                 {"scene_marker_sources", sources},
+                 {"unused_take_markers", animation.unused},
+                 {"gaps", gaps}};
+  if (const auto& motion = animation.head_motion) {
+    json stable = json::array();
+    for (int m : motion->stable_markers) stable.push_back(performer.names[static_cast<size_t>(m)]);
+    json frames = json::array();
+    for (const auto& head : motion->head) {
+      const glm::dmat3& r = head.rotation;
+      frames.push_back(
+          {{"rotation", {{r[0][0], r[1][0], r[2][0]}, {r[0][1], r[1][1], r[2][1]}, {r[0][2], r[1][2], r[2][2]}}},
+           {"translation", {head.translation.x, head.translation.y, head.translation.z}}});
+    }
+    report["head_motion"] = {{"stable_markers", stable},
+                             {"reference_frame", performer.first_frame + motion->reference_frame_index},
+                             {"max_translation", motion->max_translation},
+                             {"mean_translation", motion->mean_translation},
+                             {"max_rotation_degrees", motion->max_rotation_degrees},
+                             {"mean_rotation_degrees", motion->mean_rotation_degrees},
+                             {"max_stable_residual", motion->max_stable_residual},
+                             {"per_frame", frames}};
+  }
+  if (const auto& result = animation.retarget)
+    report["retarget"] = {{"neutral_mean_distance", result->neutral_mean_distance},
+                          {"neutral_max_distance", result->neutral_max_distance},
+                          {"affine_mean_distance", result->affine_mean_distance},
+                          {"affine_max_distance", result->affine_max_distance}};
+  return report.dump(1) + "\n";
 }
 
 }  // namespace facewarp

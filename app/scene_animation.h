@@ -1,27 +1,47 @@
-// The animation stage of a scene: its take read, matched to the scene's markers by name, converted
-// to the scene's units, gaps filled (and reported), ready to drive a deformer frame by frame.
+// The animation stage of a scene: its take read (TRC, C3D or CSV), converted to the scene's units, gaps
+// filled, head motion removed and the performer's markers retargeted onto the model when the scene asks
+// for it, and matched to the scene's markers (by name, through the scene's name map): marker positions
+// ready to drive a deformer frame by frame, with a record of every step for reports and the studio.
 #pragma once
 
+#include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
 #include "app/scene.h"
+#include "geometry/gap_fill.h"
+#include "geometry/head_stabilisation.h"
+#include "geometry/retarget.h"
 #include "geometry/trc.h"
 
 namespace facewarp {
 
 struct SceneAnimation {
-  MarkerTake take;                  // in scene units, one column per scene marker in scene order
-  std::vector<FilledGap> filled;    // what gap filling did, by scene marker index
-  std::vector<std::string> unused;  // take markers that no scene marker names
+  MarkerTake take;                  // what drives the deformer: scene units, one column per scene marker in scene order
+  MarkerTake performer;             // every take marker, in scene units, gaps filled and (if asked) stabilised
+  std::vector<int> source;          // per scene marker: its performer marker, or -1 (completed by retargeting)
+  std::vector<FilledGap> filled;    // what gap filling did, by performer marker
+  std::vector<std::string> unused;  // take markers that drive no scene marker
+  std::optional<HeadMotion> head_motion;   // with "stabilise": per-frame head transforms, in scene units
+  std::optional<RetargetResult> retarget;  // with "retarget": the map and its figures (frames moved into take)
   int frame_count() const { return static_cast<int>(take.frames.size()); }
 };
 
-// Fails when the scene has no animation, the file cannot be read, a scene marker is missing from the
-// take (all missing names listed) or never has a valid sample.
+// Fails when the scene has no animation, the file cannot be read, a name map entry names no take marker,
+// a scene marker has no trajectory in the take and is not completed by retargeting (all missing names
+// listed), a used marker is never measured, or stabilisation or retargeting fails (naming frame or
+// marker). Retargeting needs the model's rest markers: this overload loads the mesh and places them.
 Expected<SceneAnimation> load_scene_animation(const Scene& scene);
+// The same with the scene's markers as placed on the mesh (MarkerSet::positions, scene order).
+Expected<SceneAnimation> load_scene_animation(const Scene& scene, std::span<const glm::dvec3> rest_markers);
 
-// Human-readable lines describing the filled gaps ("marker 'x': frames 10-14 interpolated").
+// One line per filled gap: "marker 'x': frames 10-14 (5) spline" (see describe(FilledGap)).
 std::vector<std::string> describe_gaps(const SceneAnimation& animation, const Scene& scene);
+// Lines for the head motion removed and the retargeting figures (none when neither was asked for).
+std::vector<std::string> describe_clean_up(const SceneAnimation& animation);
+// Everything above as JSON: the take, the gaps (marker, frames, method, neighbours), the head motion
+// (figures and one rotation and translation per frame) and the retargeting figures.
+std::string animation_report_json(const SceneAnimation& animation, const Scene& scene);
 
 }  // namespace facewarp

@@ -3,6 +3,7 @@
 // Numbers are decoded by the file's processor type: Intel, DEC (VAX F_floating) or MIPS (big-endian).
 #include "geometry/c3d.h"
 
+#include <algorithm>
 #include <bit>
 #include <cctype>
 #include <cmath>
@@ -11,6 +12,7 @@
 #include <limits>
 #include <map>
 #include <set>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -217,9 +219,10 @@ std::string units_of(const std::filesystem::path& path, const Parameters& parame
   fail(path, fmt::format("POINT:UNITS '{}' is not supported (mm, cm, m or in)", units));
 }
 
-MarkerTake load_c3d_or_throw(const std::filesystem::path& path) {
-  std::ifstream file(path, std::ios::binary);
-  if (!file) fail(path, "cannot open the file");
+MarkerTake read_c3d_or_throw(std::istream& file, const std::filesystem::path& path) {
+  file.seekg(0, std::ios::end);
+  const auto file_size = static_cast<uint64_t>(std::max<std::streamoff>(file.tellg(), 0));
+  file.clear();
   auto read_at = [&](size_t offset, size_t size) {
     std::vector<uint8_t> bytes(size);
     file.seekg(static_cast<std::streamoff>(offset));
@@ -320,7 +323,17 @@ MarkerTake load_c3d_or_throw(const std::filesystem::path& path) {
 
   size_t value_size = float_data ? 4 : 2;
   size_t frame_bytes = (points * 4 + analog_values) * value_size;
+  // Checked before anything is allocated for the frames, so that a corrupt count cannot ask for more
+  // memory than the file could fill.
+  const uint64_t data_offset = uint64_t(data_block - 1) * block_size;
+  if (data_offset + frame_bytes > file_size)
+    fail(path, fmt::format("truncated file: frame {} (1 of {}) is cut short", first_frame, frame_count));
+  const uint64_t whole_frames = (file_size - data_offset) / frame_bytes;
+  if (uint64_t(frame_count) > whole_frames)
+    fail(path, fmt::format("truncated file: frame {} ({} of {}) is cut short", first_frame + int64_t(whole_frames),
+                           whole_frames + 1, frame_count));
   std::vector<uint8_t> buffer(frame_bytes);
+  take.frames.reserve(static_cast<size_t>(frame_count));
   file.seekg(static_cast<std::streamoff>((data_block - 1) * block_size));
   const double nan = std::numeric_limits<double>::quiet_NaN();
   double integer_scale = std::abs(scale);
@@ -355,7 +368,14 @@ MarkerTake load_c3d_or_throw(const std::filesystem::path& path) {
 }  // namespace
 
 Expected<MarkerTake> load_c3d(const std::filesystem::path& path) {
-  return catch_data_errors([&] { return load_c3d_or_throw(path); });
+  std::ifstream file(path, std::ios::binary);
+  if (!file) return Error{path.string() + ": cannot open the file"};
+  return catch_data_errors([&] { return read_c3d_or_throw(file, path); });
+}
+
+Expected<MarkerTake> parse_c3d(std::string_view bytes, const std::filesystem::path& path) {
+  std::istringstream stream{std::string(bytes)};
+  return catch_data_errors([&] { return read_c3d_or_throw(stream, path); });
 }
 
 }  // namespace facewarp

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <filesystem>
+#include <string_view>
 
 #include "geometry/expected.h"
 #include "geometry/trc.h"
@@ -18,5 +19,7 @@ namespace facewarp {
 // file: not a C3D file, unknown processor type, a bad parameter section, unsupported units, a file cut
 // short (naming the frame).
 Expected<MarkerTake> load_c3d(const std::filesystem::path& path);
+// The same for a file's bytes already in memory; `path` only names it in errors.
+Expected<MarkerTake> parse_c3d(std::string_view bytes, const std::filesystem::path& path);
 
 }  // namespace facewarp

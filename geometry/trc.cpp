@@ -1,9 +1,8 @@
-// TRC reading and writing, unit conversion and gap filling. Fields are split on tabs when a line has
+// TRC reading and writing, and unit conversion. Fields are split on tabs when a line has
 // any (so empty fields mark missing samples and names may hold spaces), otherwise on runs of spaces.
 #include "geometry/trc.h"
 
 #include <array>
-#include <charconv>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -13,6 +12,7 @@
 #include <fmt/format.h>
 
 #include "geometry/file_io.h"
+#include "geometry/mocap_text.h"
 
 namespace facewarp {
 namespace {
@@ -22,30 +22,11 @@ namespace {
   throw DataError(fmt::format("{}:{}: {}", path.string(), line, what));
 }
 
-bool is_space(char c) {
-  return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f';
-}
-
-std::string_view trim(std::string_view text) {
-  while (!text.empty() && is_space(text.front())) text.remove_prefix(1);
-  while (!text.empty() && is_space(text.back())) text.remove_suffix(1);
-  return text;
-}
-
-// Line i of the result is line i + 1 of the file. Lines end with LF, CRLF or a lone CR (old Mac
-// exporters); a final line break does not start another line.
-std::vector<std::string_view> split_lines(std::string_view text) {
-  std::vector<std::string_view> lines;
-  size_t start = 0;
-  while (start < text.size()) {
-    size_t end = text.find_first_of("\r\n", start);
-    if (end == std::string_view::npos) end = text.size();
-    lines.push_back(text.substr(start, end - start));
-    start = end + 1;
-    if (end + 1 < text.size() && text[end] == '\r' && text[end + 1] == '\n') ++start;
-  }
-  return lines;
-}
+using mocap_text::is_space;
+using mocap_text::parse_int;
+using mocap_text::parse_number;
+using mocap_text::split_lines;
+using mocap_text::trim;
 
 std::vector<std::string_view> split_fields(std::string_view line) {
   std::vector<std::string_view> fields;
@@ -69,19 +50,6 @@ std::vector<std::string_view> split_fields(std::string_view line) {
   return fields;
 }
 
-// Locale-independent, and exact: the nearest double, as a compiler reads the same literal.
-bool parse_number(std::string_view text, double& value) {
-  if (!text.empty() && text.front() == '+') text.remove_prefix(1);
-  auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
-  return ec == std::errc() && end == text.data() + text.size() && !text.empty();
-}
-
-bool parse_int(std::string_view text, int& value) {
-  if (!text.empty() && text.front() == '+') text.remove_prefix(1);
-  auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
-  return ec == std::errc() && end == text.data() + text.size() && !text.empty();
-}
-
 // Millimetres per unit; every scale is a quotient of two of these, so mm<->cm<->m are correctly rounded.
 std::optional<double> millimetres_per(std::string_view unit) {
   static constexpr std::array<std::pair<std::string_view, double>, 4> units = {
@@ -99,13 +67,9 @@ bool is_valid(const glm::dvec3& p) {
   return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
 }
 
-MarkerTake load_trc_or_throw(const std::filesystem::path& path) {
-  auto content = read_file(path);
-  if (!content) throw DataError(content.error().message);
-  if (content->empty()) fail(path, 0, "empty file (not a TRC file)");
-  std::string_view text = *content;
-  if (text.substr(0, 3) == "\xEF\xBB\xBF") text.remove_prefix(3);  // a UTF-8 byte order mark
+MarkerTake parse_trc_or_throw(std::string_view text, const std::filesystem::path& path) {
   auto lines = split_lines(text);
+  if (lines.empty()) fail(path, 0, "empty file (not a TRC file)");
   auto header_line = [&](size_t number, const char* expected) {
     if (number > lines.size()) fail(path, number, fmt::format("file ends in the header; expected {}", expected));
     return lines[number - 1];
@@ -229,18 +193,6 @@ std::optional<std::string> unwritable_reason(const MarkerTake& take) {
   return std::nullopt;
 }
 
-// The polynomial through (nodes[i], values[i]), evaluated at t.
-glm::dvec3 lagrange(const std::vector<int>& nodes, const std::vector<glm::dvec3>& values, double t) {
-  glm::dvec3 sum(0.0);
-  for (size_t i = 0; i < nodes.size(); ++i) {
-    double weight = 1.0;
-    for (size_t j = 0; j < nodes.size(); ++j)
-      if (j != i) weight *= (t - nodes[j]) / static_cast<double>(nodes[i] - nodes[j]);
-    sum += weight * values[i];
-  }
-  return sum;
-}
-
 }  // namespace
 
 int MarkerTake::marker_index(std::string_view name) const {
@@ -249,8 +201,14 @@ int MarkerTake::marker_index(std::string_view name) const {
   return -1;
 }
 
+Expected<MarkerTake> parse_trc(std::string_view text, const std::filesystem::path& path) {
+  return catch_data_errors([&] { return parse_trc_or_throw(text, path); });
+}
+
 Expected<MarkerTake> load_trc(const std::filesystem::path& path) {
-  return catch_data_errors([&] { return load_trc_or_throw(path); });
+  auto content = read_file(path);
+  if (!content) return content.error();
+  return parse_trc(*content, path);
 }
 
 std::string trc_text(const MarkerTake& take, std::string_view file_name) {
@@ -298,54 +256,6 @@ void convert_units(MarkerTake& take, std::string_view to) {
   for (auto& frame : take.frames)
     for (auto& p : frame) p *= *scale;
   take.units = std::string(to);
-}
-
-std::vector<FilledGap> fill_gaps(MarkerTake& take, int max_spline_gap) {
-  for (size_t f = 0; f < take.frames.size(); ++f)
-    if (take.frames[f].size() != take.names.size())
-      throw std::invalid_argument(fmt::format("fill_gaps: frame index {} has {} samples for {} markers", f,
-                                              take.frames[f].size(), take.names.size()));
-  std::vector<FilledGap> gaps;
-  const int frame_count = static_cast<int>(take.frames.size());
-  std::vector<char> measured(take.frames.size());
-  for (size_t m = 0; m < take.names.size(); ++m) {
-    auto at = [&](int f) -> glm::dvec3& { return take.frames[f][m]; };
-    bool any = false;
-    for (int f = 0; f < frame_count; ++f) {
-      measured[f] = is_valid(at(f));
-      any = any || measured[f];
-    }
-    int marker = static_cast<int>(m);
-    if (!any) {
-      if (frame_count > 0) gaps.push_back({marker, 0, frame_count, false, true});
-      continue;
-    }
-    for (int start = 0; start < frame_count;) {
-      if (measured[start]) {
-        ++start;
-        continue;
-      }
-      int end = start;
-      while (end < frame_count && !measured[end]) ++end;
-      bool held = start == 0 || end == frame_count;
-      if (held) {
-        glm::dvec3 hold = at(start == 0 ? end : start - 1);
-        for (int f = start; f < end; ++f) at(f) = hold;
-      } else {
-        std::vector<int> nodes;
-        if (end - start <= max_spline_gap && start >= 2 && measured[start - 2]) nodes.push_back(start - 2);
-        nodes.push_back(start - 1);
-        nodes.push_back(end);
-        if (end - start <= max_spline_gap && end + 1 < frame_count && measured[end + 1]) nodes.push_back(end + 1);
-        std::vector<glm::dvec3> values;
-        for (int node : nodes) values.push_back(at(node));
-        for (int f = start; f < end; ++f) at(f) = lagrange(nodes, values, f);
-      }
-      gaps.push_back({marker, start, end - start, held, false});
-      start = end;
-    }
-  }
-  return gaps;
 }
 
 }  // namespace facewarp

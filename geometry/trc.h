@@ -1,6 +1,6 @@
 // Marker takes in the Motion Analysis TRC text format: reading (tolerant of the variants real exporters
-// write, strict about anything that would misplace a value), writing that reads back bit for bit, unit
-// conversion, and filling of occlusion gaps.
+// write, strict about anything that would misplace a value), writing that reads back bit for bit, and
+// unit conversion. Gap filling is in gap_fill.h.
 #pragma once
 
 #include <filesystem>
@@ -34,6 +34,8 @@ struct MarkerTake {
 // names, no or duplicate names, a value that is not a number, values beyond the named markers,
 // non-consecutive frame numbers, no data rows. The header's NumFrames is not trusted: the rows are.
 Expected<MarkerTake> load_trc(const std::filesystem::path& path);
+// The same for a file's content already in memory; `path` only names it in errors.
+Expected<MarkerTake> parse_trc(std::string_view text, const std::filesystem::path& path);
 
 // A standard TRC (PathFileType 4, (X/Y/Z)), tab separated, values in shortest round-trip form; missing
 // samples are written as empty fields. `file_name` goes in the first line, as TRC writers do. Throws
@@ -49,25 +51,5 @@ Expected<bool> save_trc(const std::filesystem::path& path, const MarkerTake& tak
 Expected<double> unit_scale(std::string_view from, std::string_view to);
 // Rescales every sample and sets take.units; throws std::invalid_argument for unknown units.
 void convert_units(MarkerTake& take, std::string_view to);
-
-// One run of missing samples of one marker, as fill_gaps filled it: frames[first_frame_index ...
-// first_frame_index + frame_count - 1]. `held`: before the first or after the last valid sample.
-// `unfillable`: the marker has no valid sample at all and was left missing.
-struct FilledGap {
-  int marker;
-  int first_frame_index;
-  int frame_count;
-  bool held;
-  bool unfillable;
-  bool operator==(const FilledGap&) const = default;
-};
-
-// Fills missing samples (any non-finite component) of every marker in time. An interior gap of up to
-// `max_spline_gap` frames is filled with the cubic through the two frames either side of it (so cubic
-// motion is recovered exactly; where the second frame on a side is missing too, that side gives one
-// and the degree drops); a longer gap linearly; a leading or trailing gap holds the nearest valid sample. Only measured
-// samples support a fill. Returns the gaps, by marker and then by frame. Throws std::invalid_argument when a frame does
-// not hold one sample per marker.
-std::vector<FilledGap> fill_gaps(MarkerTake& take, int max_spline_gap = 30);
 
 }  // namespace facewarp

@@ -68,7 +68,7 @@ TEST(Animation, MissingNamesAreListedAndGapsFilled) {
   EXPECT_NEAR(animation->take.frames[20][5].x, take->frames[20][5].x, 1e-12);
   EXPECT_NEAR(glm::length(animation->take.frames[10][5] - take->frames[10][5]), 0.0, 0.01);
   auto lines = describe_gaps(*animation, scene);
-  EXPECT_EQ(lines[0], "marker 'forehead_top': frame 11 interpolated");
+  EXPECT_EQ(lines[0], "marker 'forehead_top': frame 11 spline");
 }
 
 TEST(Bake, ObjFramesAndPointCache) {

@@ -1,6 +1,6 @@
 // TRC takes: real files (BTK samples, AnimFace facial capture) read to the exact values in their text,
-// save then load is bit-exact, bad files are reported with file and line, and gap filling recovers
-// known motion exactly.
+// save then load is bit-exact, bad files are reported with file and line. Gap filling is tested in
+// gap_fill_test.cpp.
 #include "geometry/trc.h"
 
 #include <bit>
@@ -342,68 +342,6 @@ TEST(Trc, UnitsConvertExactlyWhereTheRatioIsExact) {
   EXPECT_NEAR(take.frames[0][0].x, 0.1412384, 1e-15);
   EXPECT_THROW(convert_units(take, "yd"), std::invalid_argument);
   EXPECT_EQ(take.units, "m");
-}
-
-// Marker trajectories with known closed forms, sampled at frame indices.
-glm::dvec3 cubic(double t) {
-  return {1 + 0.5 * t - 0.02 * t * t + 0.001 * t * t * t, 2 - 0.3 * t + 0.004 * t * t * t,
-          -1 + 0.7 * t * t - 0.01 * t * t * t};
-}
-glm::dvec3 quadratic(double t) {
-  return {3 - 0.2 * t + 0.05 * t * t, 1 + t * t, -0.5 * t};
-}
-
-TEST(Trc, FillGapsRecoversKnownMotion) {
-  const int frame_count = 60;
-  MarkerTake take;
-  take.names = {"cubic", "long gap", "held", "never seen", "isolated sample", "partly missing"};
-  take.rate = 60;
-  take.units = "mm";
-  for (int f = 0; f < frame_count; ++f)
-    take.frames.push_back({cubic(f), cubic(f), cubic(f), glm::dvec3(nan), quadratic(f), quadratic(f)});
-  for (int f = 20; f < 30; ++f) take.frames[f][0] = glm::dvec3(nan);
-  for (int f = 10; f < 50; ++f) take.frames[f][1] = glm::dvec3(nan);
-  for (int f : {0, 1, 2, 3, 4, 55, 56, 57, 58, 59}) take.frames[f][2] = glm::dvec3(nan);
-  // Frame 13 is measured between two gaps, so each gap has a single measured neighbour on that side.
-  for (int f : {10, 11, 12, 14, 15}) take.frames[f][4] = glm::dvec3(nan);
-  take.frames[30][5].y = nan;
-  MarkerTake original = take;
-
-  auto gaps = fill_gaps(take, 30);
-  std::vector<FilledGap> expected = {{0, 20, 10, false, false}, {1, 10, 40, false, false}, {2, 0, 5, true, false},
-                                     {2, 55, 5, true, false},   {3, 0, 60, false, true},   {4, 10, 3, false, false},
-                                     {4, 14, 2, false, false},  {5, 30, 1, false, false}};
-  EXPECT_EQ(gaps, expected);
-
-  for (int f = 20; f < 30; ++f)
-    for (int axis = 0; axis < 3; ++axis) EXPECT_NEAR(take.frames[f][0][axis], cubic(f)[axis], 1e-9) << f;
-  for (int f = 10; f < 50; ++f) {
-    double s = (f - 9) / 41.0;
-    glm::dvec3 line = (1 - s) * cubic(9) + s * cubic(50);
-    for (int axis = 0; axis < 3; ++axis) EXPECT_NEAR(take.frames[f][1][axis], line[axis], 1e-12) << f;
-  }
-  for (int f = 0; f < 5; ++f) EXPECT_EQ(take.frames[f][2], cubic(5));
-  for (int f = 55; f < 60; ++f) EXPECT_EQ(take.frames[f][2], cubic(54));
-  for (int f = 0; f < frame_count; ++f) EXPECT_TRUE(missing(take.frames[f][3]));
-  for (int f : {10, 11, 12, 14, 15})
-    for (int axis = 0; axis < 3; ++axis) EXPECT_NEAR(take.frames[f][4][axis], quadratic(f)[axis], 1e-9) << f;
-  for (int axis = 0; axis < 3; ++axis) EXPECT_NEAR(take.frames[30][5][axis], quadratic(30)[axis], 1e-9);
-  // Measured samples are untouched.
-  EXPECT_EQ(take.frames[19][0], original.frames[19][0]);
-  EXPECT_EQ(take.frames[13][4], original.frames[13][4]);
-
-  // A gap one frame longer than the spline limit is filled linearly.
-  MarkerTake linear = original;
-  fill_gaps(linear, 9);
-  for (int f = 20; f < 30; ++f) {
-    double s = (f - 19) / 11.0;
-    glm::dvec3 line = (1 - s) * cubic(19) + s * cubic(30);
-    for (int axis = 0; axis < 3; ++axis) EXPECT_NEAR(linear.frames[f][0][axis], line[axis], 1e-12) << f;
-  }
-  EXPECT_EQ(fill_gaps(take).size(), 1u);  // only the marker never seen is left to report
-
-  take.frames[7].pop_back();
-  EXPECT_THROW(fill_gaps(take), std::invalid_argument);
 }
 
 }  // namespace

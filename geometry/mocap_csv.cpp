@@ -1,0 +1,280 @@
+// CSV takes: a small RFC 4180 field splitter per line, then the layout of mocap_csv.h on top of it.
+#include "geometry/mocap_csv.h"
+
+#include <cctype>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <optional>
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+#include "geometry/file_io.h"
+#include "geometry/mocap_text.h"
+
+namespace facewarp {
+namespace {
+
+using mocap_text::parse_int;
+using mocap_text::parse_number;
+using mocap_text::split_lines;
+using mocap_text::trim;
+
+[[noreturn]] void fail(const std::filesystem::path& path, size_t line, const std::string& what) {
+  if (line == 0) throw DataError(fmt::format("{}: {}", path.string(), what));
+  throw DataError(fmt::format("{}:{}: {}", path.string(), line, what));
+}
+
+// The fields of one line. Outside quotes, spaces around a field are dropped; a quoted field keeps
+// everything between its quotes, with "" for a quote.
+std::vector<std::string> split_fields(std::string_view line, const std::filesystem::path& path, size_t number) {
+  std::vector<std::string> fields;
+  size_t i = 0;
+  while (true) {
+    while (i < line.size() && (line[i] == ' ' || line[i] == '\t')) ++i;
+    std::string field;
+    if (i < line.size() && line[i] == '"') {
+      ++i;
+      while (true) {
+        if (i >= line.size()) fail(path, number, "a quoted field is not closed on its line");
+        if (line[i] == '"') {
+          if (i + 1 < line.size() && line[i + 1] == '"') {
+            field += '"';
+            i += 2;
+            continue;
+          }
+          ++i;
+          break;
+        }
+        field += line[i++];
+      }
+      while (i < line.size() && (line[i] == ' ' || line[i] == '\t')) ++i;
+      if (i < line.size() && line[i] != ',')
+        fail(path, number, fmt::format("text after the closing quote of field {}", fields.size() + 1));
+    } else {
+      size_t end = line.find(',', i);
+      if (end == std::string_view::npos) end = line.size();
+      std::string_view raw = trim(line.substr(i, end - i));
+      if (raw.find('"') != std::string_view::npos)
+        fail(path, number, fmt::format("field {} has a quote but does not start with one", fields.size() + 1));
+      field = std::string(raw);
+      i = end;
+    }
+    fields.push_back(std::move(field));
+    if (i >= line.size()) break;
+    ++i;  // the comma
+  }
+  return fields;
+}
+
+bool is_valid(const glm::dvec3& p) {
+  return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
+}
+
+bool known_units(std::string_view units) {
+  return units == "mm" || units == "cm" || units == "m" || units == "in";
+}
+
+std::string lower(std::string_view text) {
+  std::string result(text);
+  for (char& c : result) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return result;
+}
+
+MarkerTake parse_or_throw(std::string_view text, const std::filesystem::path& path) {
+  auto lines = split_lines(text);
+  MarkerTake take;
+  std::optional<size_t> rate_line, units_line;
+  size_t i = 0;
+  auto skippable = [&](size_t k) {
+    std::string_view line = trim(lines[k]);
+    return line.empty() || line.front() == '#';
+  };
+  // The header: rate and units, then the column line.
+  std::vector<std::string> columns;
+  size_t columns_line = 0;
+  for (; i < lines.size(); ++i) {
+    if (skippable(i)) continue;
+    auto fields = split_fields(lines[i], path, i + 1);
+    std::string key = lower(fields[0]);
+    if (key == "rate" || key == "units") {
+      if (fields.size() < 2 || fields[1].empty())
+        fail(path, i + 1, fmt::format("'{}' needs a value in its second field", fields[0]));
+      for (size_t k = 2; k < fields.size(); ++k)
+        if (!fields[k].empty()) fail(path, i + 1, fmt::format("'{}' takes one value, found '{}' too", key, fields[k]));
+      if (key == "rate") {
+        if (rate_line) fail(path, i + 1, fmt::format("a second rate line (the first is line {})", *rate_line));
+        if (!parse_number(fields[1], take.rate) || !std::isfinite(take.rate) || take.rate <= 0.0)
+          fail(path, i + 1, fmt::format("rate '{}' is not a positive number", fields[1]));
+        rate_line = i + 1;
+      } else {
+        if (units_line) fail(path, i + 1, fmt::format("a second units line (the first is line {})", *units_line));
+        if (!known_units(fields[1]))
+          fail(path, i + 1, fmt::format("unknown units '{}' (expected mm, cm, m or in)", fields[1]));
+        take.units = fields[1];
+        units_line = i + 1;
+      }
+      continue;
+    }
+    if (key == "frame") {
+      columns = std::move(fields);
+      columns_line = i + 1;
+      ++i;
+      break;
+    }
+    fail(path, i + 1,
+         fmt::format("expected 'rate', 'units' or the column line starting with 'frame', found '{}'", fields[0]));
+  }
+  if (lines.empty() || (!rate_line && !units_line && columns.empty()))
+    fail(path, 0, "empty file (no 'rate', 'units' or column line)");
+  if (columns.empty()) fail(path, lines.size(), "file ends before the column line ('frame,time,NAME.x,...')");
+  if (!rate_line) fail(path, columns_line, "no 'rate' line before the column line");
+  if (!units_line) fail(path, columns_line, "no 'units' line before the column line");
+
+  size_t first_value = 1;
+  if (columns.size() > 1 && lower(columns[1]) == "time") first_value = 2;
+  size_t value_columns = columns.size() - first_value;
+  if (value_columns == 0) fail(path, columns_line, "no marker columns (NAME.x, NAME.y, NAME.z)");
+  if (value_columns % 3 != 0)
+    fail(path, columns_line,
+         fmt::format("{} marker columns is not a multiple of three (NAME.x, NAME.y, NAME.z)", value_columns));
+  std::map<std::string, size_t> marker_of_name;
+  for (size_t c = first_value; c < columns.size(); c += 3) {
+    std::string name;
+    for (int axis = 0; axis < 3; ++axis) {
+      const std::string& column = columns[c + static_cast<size_t>(axis)];
+      static const char* const suffixes[] = {".x", ".y", ".z"};
+      size_t dot = column.rfind('.');
+      if (dot == std::string::npos || dot == 0 || lower(column.substr(dot)) != suffixes[axis])
+        fail(path, columns_line,
+             fmt::format("column {} is '{}'; expected a marker's {} column (NAME{})", c + static_cast<size_t>(axis) + 1,
+                         column, "xyz"[axis], suffixes[axis]));
+      std::string part = column.substr(0, dot);
+      if (axis == 0) {
+        name = part;
+      } else if (part != name) {
+        fail(path, columns_line,
+             fmt::format("column {} is '{}' but follows '{}.x': a marker's x, y, z columns go together",
+                         c + static_cast<size_t>(axis) + 1, column, name));
+      }
+    }
+    auto [found, inserted] = marker_of_name.try_emplace(name, take.names.size());
+    if (!inserted)
+      fail(path, columns_line,
+           fmt::format("marker name '{}' is used twice (markers {} and {})", name, found->second + 1,
+                       take.names.size() + 1));
+    take.names.push_back(name);
+  }
+
+  const size_t markers = take.names.size();
+  const double missing = std::numeric_limits<double>::quiet_NaN();
+  for (; i < lines.size(); ++i) {
+    if (skippable(i)) continue;
+    size_t line = i + 1;
+    auto fields = split_fields(lines[i], path, line);
+    int frame;
+    if (!parse_int(fields[0], frame)) fail(path, line, fmt::format("frame number '{}' is not an integer", fields[0]));
+    if (take.frames.empty()) take.first_frame = frame;
+    long long previous = static_cast<long long>(take.first_frame) + static_cast<long long>(take.frames.size()) - 1;
+    if (!take.frames.empty() && frame != previous + 1)
+      fail(path, line, fmt::format("frame {} follows frame {}; frames must be consecutive", frame, previous));
+    if (fields.size() > columns.size())
+      fail(path, line,
+           fmt::format("{} fields, but the column line (line {}) names {}", fields.size(), columns_line,
+                       columns.size()));
+    double time;
+    if (first_value == 2 && fields.size() > 1 && !fields[1].empty() && !parse_number(fields[1], time))
+      fail(path, line, fmt::format("frame {}: time '{}' is not a number", frame, fields[1]));
+    auto& samples = take.frames.emplace_back(markers, glm::dvec3(missing));
+    for (size_t m = 0; m < markers; ++m) {
+      glm::dvec3 p;
+      bool complete = true;
+      for (int axis = 0; axis < 3; ++axis) {
+        size_t column = first_value + 3 * m + static_cast<size_t>(axis);
+        if (column >= fields.size() || fields[column].empty()) {
+          complete = false;
+          continue;
+        }
+        if (!parse_number(fields[column], p[axis]))
+          fail(path, line,
+               fmt::format("frame {}, marker '{}' {}: '{}' is not a number", frame, take.names[m], "xyz"[axis],
+                           fields[column]));
+      }
+      if (complete && is_valid(p)) samples[m] = p;
+    }
+  }
+  if (take.frames.empty()) fail(path, 0, "no data rows after the column line");
+  return take;
+}
+
+bool needs_quotes(const std::string& name) {
+  return name.find_first_of(",\"#") != std::string::npos;
+}
+
+std::string quoted(const std::string& field) {
+  if (!needs_quotes(field)) return field;
+  std::string text = "\"";
+  for (char c : field) text += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return text + "\"";
+}
+
+std::optional<std::string> unwritable_reason(const MarkerTake& take) {
+  if (take.names.empty()) return "a take needs at least one marker";
+  if (take.frames.empty()) return "a take needs at least one frame";
+  if (!std::isfinite(take.rate) || take.rate <= 0.0) return fmt::format("rate {} is not positive", take.rate);
+  if (!known_units(take.units)) return fmt::format("unknown units '{}' (expected mm, cm, m or in)", take.units);
+  std::map<std::string_view, size_t> marker_of_name;
+  for (size_t m = 0; m < take.names.size(); ++m) {
+    const std::string& name = take.names[m];
+    if (name.empty()) return fmt::format("marker {} has no name", m + 1);
+    if (name.find_first_of("\r\n") != std::string::npos || trim(name) != name)
+      return fmt::format("marker name '{}' has a line break or surrounding spaces", name);
+    auto [found, inserted] = marker_of_name.try_emplace(name, m);
+    if (!inserted)
+      return fmt::format("marker name '{}' is used twice (markers {} and {})", name, found->second + 1, m + 1);
+  }
+  for (size_t f = 0; f < take.frames.size(); ++f)
+    if (take.frames[f].size() != take.names.size())
+      return fmt::format("frame index {} has {} samples for {} markers", f, take.frames[f].size(), take.names.size());
+  return std::nullopt;
+}
+
+}  // namespace
+
+Expected<MarkerTake> parse_csv_take(std::string_view text, const std::filesystem::path& path) {
+  return catch_data_errors([&] { return parse_or_throw(text, path); });
+}
+
+Expected<MarkerTake> load_csv_take(const std::filesystem::path& path) {
+  auto content = read_file(path);
+  if (!content) return content.error();
+  return parse_csv_take(*content, path);
+}
+
+std::string csv_take_text(const MarkerTake& take) {
+  if (auto reason = unwritable_reason(take)) throw std::invalid_argument("csv_take_text: " + *reason);
+  std::string text = fmt::format("rate,{}\nunits,{}\nframe,time", take.rate, take.units);
+  for (const auto& name : take.names)
+    for (const char* axis : {".x", ".y", ".z"}) text += "," + quoted(name + axis);
+  text += '\n';
+  for (size_t f = 0; f < take.frames.size(); ++f) {
+    text += fmt::format("{},{:.6f}", static_cast<long long>(take.first_frame) + static_cast<long long>(f),
+                        static_cast<double>(f) / take.rate);
+    for (const auto& p : take.frames[f]) {
+      if (is_valid(p))
+        text += fmt::format(",{},{},{}", p.x, p.y, p.z);
+      else
+        text += ",,,";
+    }
+    text += '\n';
+  }
+  return text;
+}
+
+Expected<bool> save_csv_take(const std::filesystem::path& path, const MarkerTake& take) {
+  if (auto reason = unwritable_reason(take)) return Error{fmt::format("{}: cannot write: {}", path.string(), *reason)};
+  return write_file_atomically(path, csv_take_text(take));
+}
+
+}  // namespace facewarp

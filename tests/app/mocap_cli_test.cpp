@@ -1,0 +1,99 @@
+// facewarp mocap end to end for the parts of issue 6 added after the first readers: CSV in and out,
+// gaps per marker in the JSON info, and `mocap prepare` with its report (gaps, head motion, retargeting).
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "geometry/file_io.h"
+#include "geometry/mocap_csv.h"
+#include "test_support.h"
+
+namespace facewarp {
+namespace {
+
+struct Run {
+  int exit_code;
+  std::string output;  // stdout and stderr
+};
+
+Run run(const std::string& arguments) {
+  std::string command = std::string(FACEWARP_BINARY) + " " + arguments + " 2>&1";
+  FILE* pipe = ::popen(command.c_str(), "r");
+  std::string output;
+  char buffer[4096];
+  while (size_t n = std::fread(buffer, 1, sizeof buffer, pipe)) output.append(buffer, n);
+  int status = ::pclose(pipe);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
+}
+
+std::string quoted(const std::filesystem::path& path) {
+  return "'" + path.string() + "'";
+}
+
+TEST(MocapCli, CsvInAndOutWithGapsPerMarker) {
+  auto dir = test::temporary_dir();
+  auto trc = quoted(test::source_dir() / "scenes/default_take.trc");
+  auto converted = run("mocap convert " + trc + " " + quoted(dir / "take.csv"));
+  ASSERT_EQ(converted.exit_code, 0) << converted.output;
+  auto take = load_csv_take(dir / "take.csv");
+  ASSERT_TRUE(take.ok()) << take.error().message;
+  for (int f = 10; f < 14; ++f) take->frames[f][2] = glm::dvec3(std::nan(""));
+  ASSERT_TRUE(save_csv_take(dir / "holes.csv", *take).ok());
+  auto info = run("mocap info " + quoted(dir / "holes.csv") + " --json");
+  ASSERT_EQ(info.exit_code, 0) << info.output;
+  auto report = nlohmann::json::parse(info.output);
+  EXPECT_EQ(report["frames"], 144);
+  const auto& marker = report["per_marker"][2];
+  EXPECT_EQ(marker["missing_samples"], 4);
+  EXPECT_EQ(marker["gap_runs"][0]["first_frame"], take->first_frame + 10);
+  EXPECT_EQ(marker["gap_runs"][0]["frames"], 4);
+  auto back = run("mocap convert " + quoted(dir / "holes.csv") + " " + quoted(dir / "back.trc"));
+  EXPECT_EQ(back.exit_code, 0) << back.output;
+  EXPECT_EQ(run("mocap convert " + trc + " " + quoted(dir / "take.c3d")).exit_code, 2);
+
+  ASSERT_TRUE(write_file_atomically(dir / "bad.csv", "rate,60\nunits,cm\nframe,a.x,a.y\n").ok());
+  auto bad = run("mocap info " + quoted(dir / "bad.csv"));
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.output.find("bad.csv:3: 2 marker columns is not a multiple of three"), std::string::npos) << bad.output;
+}
+
+TEST(MocapCli, PrepareReportsWhatTheAnimationStageDid) {
+  auto dir = test::temporary_dir();
+  auto prepared = run("mocap prepare " + quoted(test::source_dir() / "scenes/default.json") + " --report " +
+                      quoted(dir / "report.json"));
+  ASSERT_EQ(prepared.exit_code, 0) << prepared.output;
+  EXPECT_NE(prepared.output.find("144 frames at 30 Hz, 82 scene markers driven"), std::string::npos) << prepared.output;
+  auto text = read_file(dir / "report.json");
+  ASSERT_TRUE(text.ok());
+  auto report = nlohmann::json::parse(*text);
+  EXPECT_EQ(report["frames"], 144);
+  EXPECT_TRUE(report["gaps"].empty());
+  EXPECT_FALSE(report.contains("head_motion"));
+  EXPECT_EQ(run("mocap prepare").exit_code, 2);
+  EXPECT_EQ(run("mocap prepare " + quoted(dir / "missing.json")).exit_code, 1);
+}
+
+TEST(MocapCli, PrepareTheJawMoCapScene) {
+  FACEWARP_REQUIRE_DATA("mocap/animface/JawMoCap.trc");
+  FACEWARP_REQUIRE_DATA("ict/generic_neutral_mesh.obj");
+  auto dir = test::temporary_dir();
+  auto prepared = run("mocap prepare " + quoted(test::source_dir() / "scenes/ict_jawmocap.json") + " --report " +
+                      quoted(dir / "report.json"));
+  ASSERT_EQ(prepared.exit_code, 0) << prepared.output;
+  EXPECT_NE(prepared.output.find("rotation max 4.49°"), std::string::npos) << prepared.output;
+  EXPECT_NE(prepared.output.find("retargeted 41 take markers onto the model (59 more scene markers follow them)"),
+            std::string::npos)
+      << prepared.output;
+  auto text = read_file(dir / "report.json");
+  ASSERT_TRUE(text.ok());
+  auto report = nlohmann::json::parse(*text);
+  EXPECT_EQ(report["head_motion"]["per_frame"].size(), 1590u);
+  EXPECT_EQ(report["scene_marker_sources"]["chin_mid"], "Chin");
+  EXPECT_TRUE(report["scene_marker_sources"]["chin"].is_null());
+}
+
+}  // namespace
+}  // namespace facewarp
