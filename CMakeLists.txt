@@ -43,6 +43,8 @@ endforeach()
 
 add_subdirectory(geometry)
 add_subdirectory(app)
+add_subdirectory(gpu)
+add_subdirectory(ui)
 add_subdirectory(bench)
 
 if(FACEWARP_BUILD_TESTS)

@@ -11,9 +11,14 @@ add_library(facewarp_app
   topology_picture.cpp
   mesh_picture.cpp
   default_scene.cpp
+  commands.cpp
+  studio_session.cpp
   cli_support.cpp
   cli.cpp
   cli_mocap.cpp
+  image_files.cpp
+  scene_wrinkles.cpp
+  cli_wrinkles.cpp
 )
 target_link_libraries(facewarp_app
   PUBLIC facewarp_geometry
@@ -21,6 +26,6 @@ target_link_libraries(facewarp_app
 facewarp_warnings(facewarp_app)
 
 add_executable(facewarp main.cpp)
-target_link_libraries(facewarp PRIVATE facewarp_app)
+target_link_libraries(facewarp PRIVATE facewarp_app facewarp_ui)
 facewarp_warnings(facewarp)
 set_target_properties(facewarp PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

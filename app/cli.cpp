@@ -214,10 +214,11 @@ int bake_command(const std::vector<std::string>& words) {
   }
   auto loaded = pipeline_or_report(arguments->positional[0], Stage::binding);
   if (!loaded) return failed;
-  auto animation = load_scene_animation(loaded->scene);
+  auto animation = load_scene_animation(loaded->scene, loaded->topology.markers.positions);
   if (!animation) return report_error(animation.error());
   for (const auto& line : describe_gaps(*animation, loaded->scene))
     fmt::print(stderr, "facewarp: filled gap: {}\n", line);
+  for (const auto& line : describe_clean_up(*animation)) fmt::print(stderr, "facewarp: {}\n", line);
   if (!animation->unused.empty())
     fmt::print(stderr, "facewarp: warning: take markers not in the scene, ignored: {}\n",
                fmt::join(animation->unused, ", "));
@@ -253,6 +254,10 @@ int bake_command(const std::vector<std::string>& words) {
   auto baked =
       bake(loaded->mesh, *animation, deform, arguments->options["out"], formats.at(format_name), range, progress);
   if (!baked) return report_error(baked.error());
+  // What the take's clean-up did (gaps, head motion and its per-frame transforms, retargeting).
+  auto report = std::filesystem::path(arguments->options["out"]) / "take_report.json";
+  if (auto saved = write_file_atomically(report, animation_report_json(*animation, loaded->scene)); !saved)
+    return report_error(saved.error());
   fmt::print("baked {} frames of {} vertices into {}\n", *baked, loaded->mesh.positions.size(),
              arguments->options["out"]);
   return ok;

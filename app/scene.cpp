@@ -50,7 +50,7 @@ namespace {
 
 const std::set<std::string> known_keys = {"format",     "version",   "units",      "mesh",     "markers",
                                           "boundaries", "mirror",    "projection", "topology", "edge_offsets",
-                                          "region",     "animation", "deformer"};
+                                          "region",     "animation", "deformer",   "camera",   "textures"};
 
 // Reads typed values out of the parsed document, naming file, line and JSON path on failure.
 class Reader {
@@ -109,6 +109,33 @@ class Reader {
   JsonLocations locations_;
 };
 
+OrbitCamera read_camera(const Reader& reader, const json& camera) {
+  OrbitCamera result;
+  auto number = [&](const char* key, double& out, double lo, double hi) {
+    const json& value = reader.member(camera, "/camera", key, json::value_t::number_float, false);
+    if (value.is_null()) return;
+    out = value.get<double>();
+    if (!std::isfinite(out) || out < lo || out > hi)
+      reader.fail(std::string("/camera/") + key, fmt::format("camera {} {} is outside [{}, {}]", key, out, lo, hi));
+  };
+  const json& target = reader.member(camera, "/camera", "target", json::value_t::array, false);
+  if (!target.is_null()) {
+    if (target.size() != 3) reader.fail("/camera/target", "camera target needs three numbers");
+    for (int k = 0; k < 3; ++k) {
+      reader.expect(target[k], fmt::format("/camera/target/{}", k), json::value_t::number_float);
+      result.target[k] = target[k].get<double>();
+    }
+  }
+  number("yaw", result.yaw, -360.0, 360.0);
+  number("pitch", result.pitch, -89.9, 89.9);
+  number("distance", result.distance, 1e-9, 1e12);
+  number("fov", result.fov_y, 1.0, 170.0);
+  for (const auto& [key, value] : camera.items())
+    if (key != "target" && key != "yaw" && key != "pitch" && key != "distance" && key != "fov")
+      reader.fail("/camera/" + key, fmt::format("camera: unknown key '{}'", key));
+  return result;
+}
+
 const std::map<std::string, BoundaryKind> boundary_kinds = {{"mask", BoundaryKind::mask},
                                                             {"mouth", BoundaryKind::mouth},
                                                             {"eye", BoundaryKind::eye},
@@ -122,6 +149,140 @@ const std::map<std::string, TopologyMode> topology_modes = {{"conforming", Topol
 const std::map<std::string, DeformerChoice> deformer_choices = {{"bids", DeformerChoice::bids},
                                                                 {"rbf", DeformerChoice::rbf}};
 const std::set<std::string> unit_names = {"mm", "cm", "m", "in"};
+
+const std::map<std::string, RbfOptions::Kernel> kernel_choices = {{"cubic", RbfOptions::Kernel::cubic},
+                                                                  {"linear", RbfOptions::Kernel::linear}};
+
+// The "animation" object: the take (exactly one of trc, c3d, csv) and its clean-up and retargeting.
+void parse_animation(const Reader& reader, const json& animation, const std::map<std::string, size_t>& marker_at,
+                     Scene& scene) {
+  using type = json::value_t;
+  int takes = 0;
+  for (const char* format : {"trc", "c3d", "csv"})
+    if (const json& file = reader.member(animation, "/animation", format, type::string, false); !file.is_null()) {
+      scene.animation = file.get<std::string>();
+      scene.animation_format = format;
+      if (scene.animation.empty()) reader.fail(fmt::format("/animation/{}", format), "the take's path is empty");
+      ++takes;
+    }
+
+  AnimationSpec& spec = scene.animation_options;
+  auto frame_number = [&](const json& object, const std::string& pointer, const char* key) -> std::optional<int> {
+    const json& value = reader.member(object, pointer, key, type::number_integer, false);
+    if (value.is_null()) return std::nullopt;
+    if (value.get<long>() < std::numeric_limits<int>::min() || value.get<long>() > std::numeric_limits<int>::max())
+      reader.fail(pointer + "/" + key, "frame number out of range");
+    return value.get<int>();
+  };
+  auto only_keys = [&](const json& object, const std::string& pointer, std::set<std::string> keys) {
+    for (const auto& [key, value] : object.items())
+      if (!keys.count(key)) {
+        std::string expected;
+        for (const auto& known : keys) expected += (expected.empty() ? "\"" : ", \"") + known + "\"";
+        reader.fail(pointer + "/" + key,
+                    fmt::format("{}: unknown key '{}' (expected {})", pointer.substr(1), key, expected));
+      }
+  };
+  only_keys(animation, "/animation", {"trc", "c3d", "csv", "names", "gaps", "stabilise", "retarget"});
+  if (takes != 1) reader.fail("/animation", "animation names one take: {\"trc\": …}, {\"c3d\": …} or {\"csv\": …}");
+
+  const json& names = reader.member(animation, "/animation", "names", type::object, false);
+  std::map<std::string, std::string> taken_by;
+  for (const auto& [take_name, value] : names.items()) {
+    std::string pointer = "/animation/names/" + take_name;
+    reader.expect(value, pointer, type::string);
+    std::string scene_name = value.get<std::string>();
+    if (!marker_at.count(scene_name))
+      reader.fail(pointer, fmt::format("take marker '{}' is mapped to '{}', which is not a scene marker", take_name,
+                                       scene_name));
+    if (auto [found, inserted] = taken_by.try_emplace(scene_name, take_name); !inserted)
+      reader.fail(pointer, fmt::format("take markers '{}' and '{}' are both mapped to scene marker '{}'", found->second,
+                                       take_name, scene_name));
+    spec.names.push_back({take_name, scene_name});
+  }
+  if (const json& gaps = reader.member(animation, "/animation", "gaps", type::object, false); !gaps.is_null()) {
+    only_keys(gaps, "/animation/gaps", {"max_spline_gap", "rigid_neighbours"});
+    if (const json& n = reader.member(gaps, "/animation/gaps", "max_spline_gap", type::number_integer, false);
+        !n.is_null()) {
+      if (n.get<long>() < 0 || n.get<long>() > 100000)
+        reader.fail("/animation/gaps/max_spline_gap", "max_spline_gap must be 0 to 100000 frames");
+      spec.max_spline_gap = n.get<int>();
+    }
+    if (const json& n = reader.member(gaps, "/animation/gaps", "rigid_neighbours", type::number_integer, false);
+        !n.is_null()) {
+      if (n.get<long>() < 3 || n.get<long>() > 1000)
+        reader.fail("/animation/gaps/rigid_neighbours", "rigid_neighbours must be 3 to 1000");
+      spec.rigid_neighbours = n.get<int>();
+    }
+  }
+  if (auto found = animation.find("stabilise"); found != animation.end()) {
+    const std::string pointer = "/animation/stabilise";
+    if (found->is_boolean()) {
+      if (found->get<bool>()) spec.stabilise.emplace();
+    } else {
+      reader.expect(*found, pointer, type::object);
+      only_keys(*found, pointer, {"markers", "reference_frame"});
+      AnimationSpec::Stabilise& stabilise = spec.stabilise.emplace();
+      const json& markers = reader.member(*found, pointer, "markers", type::array, false);
+      std::set<std::string> seen;
+      for (size_t k = 0; k < markers.size(); ++k) {
+        std::string at = fmt::format("{}/markers/{}", pointer, k);
+        reader.expect(markers[k], at, type::string);
+        if (!seen.insert(markers[k].get<std::string>()).second)
+          reader.fail(at, fmt::format("stable marker '{}' is listed twice", markers[k].get<std::string>()));
+        stabilise.markers.push_back(markers[k].get<std::string>());
+      }
+      if (!markers.is_null() && stabilise.markers.size() < 3)
+        reader.fail(pointer + "/markers", "head stabilisation needs at least 3 stable markers");
+      stabilise.reference_frame = frame_number(*found, pointer, "reference_frame");
+    }
+  }
+  if (auto found = animation.find("retarget"); found != animation.end()) {
+    const std::string pointer = "/animation/retarget";
+    if (found->is_boolean()) {
+      if (found->get<bool>()) spec.retarget.emplace();
+    } else {
+      reader.expect(*found, pointer, type::object);
+      only_keys(*found, pointer, {"neutral_frame", "kernel", "regularization"});
+      AnimationSpec::Retarget& retarget = spec.retarget.emplace();
+      retarget.neutral_frame = frame_number(*found, pointer, "neutral_frame");
+      if (const json& kernel = reader.member(*found, pointer, "kernel", type::string, false); !kernel.is_null())
+        retarget.kernel = reader.choice(kernel, pointer + "/kernel", kernel_choices);
+      if (const json& value = reader.member(*found, pointer, "regularization", type::number_float, false);
+          !value.is_null()) {
+        retarget.regularization = value.get<double>();
+        if (!std::isfinite(retarget.regularization) || retarget.regularization < 0.0)
+          reader.fail(pointer + "/regularization", "regularization must be a number ≥ 0");
+      }
+    }
+  }
+}
+
+json animation_json(const Scene& scene) {
+  const AnimationSpec& spec = scene.animation_options;
+  json animation = {{scene.animation_format, scene.animation}};
+  if (!spec.names.empty()) {
+    json names = json::object();
+    for (const auto& [take_name, scene_name] : spec.names) names[take_name] = scene_name;
+    animation["names"] = names;
+  }
+  const AnimationSpec defaults;
+  if (spec.max_spline_gap != defaults.max_spline_gap || spec.rigid_neighbours != defaults.rigid_neighbours)
+    animation["gaps"] = {{"max_spline_gap", spec.max_spline_gap}, {"rigid_neighbours", spec.rigid_neighbours}};
+  if (spec.stabilise) {
+    json stabilise = json::object();
+    if (!spec.stabilise->markers.empty()) stabilise["markers"] = spec.stabilise->markers;
+    if (spec.stabilise->reference_frame) stabilise["reference_frame"] = *spec.stabilise->reference_frame;
+    animation["stabilise"] = stabilise;
+  }
+  if (spec.retarget) {
+    json retarget = {{"kernel", spec.retarget->kernel == RbfOptions::Kernel::cubic ? "cubic" : "linear"},
+                     {"regularization", spec.retarget->regularization}};
+    if (spec.retarget->neutral_frame) retarget["neutral_frame"] = *spec.retarget->neutral_frame;
+    animation["retarget"] = retarget;
+  }
+  return animation;
+}
 
 json parse_json(std::string_view text, const std::filesystem::path& path) {
   try {
@@ -149,7 +310,7 @@ json parse_json(std::string_view text, const std::filesystem::path& path) {
 std::string compact_rows(const json& document) {
   static const std::vector<std::string> order = {"format",   "version",  "units",    "mesh",       "projection",
                                                  "topology", "mirror",   "markers",  "boundaries", "edge_offsets",
-                                                 "region",   "deformer", "animation"};
+                                                 "region",   "deformer", "animation", "camera", "textures"};
   std::vector<std::string> keys;
   for (const auto& key : order)
     if (document.contains(key)) keys.push_back(key);
@@ -331,18 +492,20 @@ Scene parse_or_throw(std::string_view text, const std::filesystem::path& path) {
     scene.region.push_back({static_cast<int>(range[0]), static_cast<int>(range[1])});
   }
 
-  if (const json& animation = reader.member(document, "", "animation", type::object, false); !animation.is_null()) {
-    for (const auto& [key, value] : animation.items()) {
-      if (key != "trc" && key != "c3d")
-        reader.fail("/animation/" + key, fmt::format("animation: unknown key '{}' (expected \"trc\" or \"c3d\")", key));
-      reader.expect(value, "/animation/" + key, type::string);
-      scene.animation = value.get<std::string>();
-      scene.animation_format = key;
-    }
-    if (animation.size() != 1) reader.fail("/animation", "animation names one take: {\"trc\": …} or {\"c3d\": …}");
-  }
+  if (const json& animation = reader.member(document, "", "animation", type::object, false); !animation.is_null())
+    parse_animation(reader, animation, marker_at, scene);
   if (const json& deformer = reader.member(document, "", "deformer", type::string, false); !deformer.is_null())
     scene.deformer = reader.choice(deformer, "/deformer", deformer_choices);
+  if (const json& camera = reader.member(document, "", "camera", type::object, false); !camera.is_null())
+    scene.camera = read_camera(reader, camera);
+  if (const json& textures = reader.member(document, "", "textures", type::object, false); !textures.is_null()) {
+    for (const auto& [key, value] : textures.items()) {
+      if (key != "diffuse" && key != "normal")
+        reader.fail("/textures/" + key, fmt::format("textures: unknown key '{}' (expected diffuse, normal)", key));
+      reader.expect(value, "/textures/" + key, type::string);
+      (key == "diffuse" ? scene.diffuse_texture : scene.normal_texture) = value.get<std::string>();
+    }
+  }
 
   json extra = json::object();
   for (const auto& [key, value] : document.items())
@@ -410,7 +573,17 @@ std::string scene_json(const Scene& scene) {
   document["projection"] = {{"type", to_string(scene.projection)}};
   document["topology"] = {{"mode", to_string(scene.topology_mode)}};
   document["deformer"] = to_string(scene.deformer);
-  if (!scene.animation.empty()) document["animation"] = {{scene.animation_format, scene.animation}};
+  if (scene.camera) {
+    const OrbitCamera& c = *scene.camera;
+    document["camera"] = {{"target", {c.target.x, c.target.y, c.target.z}},
+                          {"yaw", c.yaw},
+                          {"pitch", c.pitch},
+                          {"distance", c.distance},
+                          {"fov", c.fov_y}};
+  }
+  if (!scene.diffuse_texture.empty()) document["textures"]["diffuse"] = scene.diffuse_texture;
+  if (!scene.normal_texture.empty()) document["textures"]["normal"] = scene.normal_texture;
+  if (!scene.animation.empty()) document["animation"] = animation_json(scene);
   if (!scene.region.empty()) {
     json ranges = json::array();
     for (const auto& range : scene.region) ranges.push_back({range[0], range[1]});

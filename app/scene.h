@@ -12,8 +12,10 @@
 
 #include <glm/vec3.hpp>
 
+#include "geometry/camera.h"
 #include "geometry/control_topology.h"
 #include "geometry/expected.h"
+#include "geometry/rbf_deformer.h"
 
 namespace facewarp {
 
@@ -38,6 +40,24 @@ struct EdgeOffsetSpec {
   double along = 0.0, across = 0.0;
 };
 
+// How the scene's take is cleaned up and retargeted (docs/scene-format.md, docs/MOCAP.md).
+struct AnimationSpec {
+  std::vector<std::array<std::string, 2>> names;  // (take marker, scene marker), by take marker
+  int max_spline_gap = 10;                        // gaps up to this many frames: cubic spline, longer: rigid
+  int rigid_neighbours = 4;
+  struct Stabilise {
+    std::vector<std::string> markers;    // take markers; empty = by name (forehead, temple, nose bridge)
+    std::optional<int> reference_frame;  // a take frame number; default its first frame
+  };
+  std::optional<Stabilise> stabilise;
+  struct Retarget {
+    std::optional<int> neutral_frame;  // a take frame number; default its first frame
+    RbfOptions::Kernel kernel = RbfOptions::Kernel::cubic;
+    double regularization = 0.0;
+  };
+  std::optional<Retarget> retarget;
+};
+
 enum class DeformerChoice { bids, rbf };
 const char* to_string(DeformerChoice choice);
 
@@ -56,10 +76,14 @@ struct Scene {
   std::vector<EdgeOffsetSpec> edge_offsets;
   // Vertex ranges [first, last] (inclusive) to bind; empty = every vertex. Others move rigidly.
   std::vector<std::array<int, 2>> region;
-  // A take whose marker names match the scene's: a TRC or C3D file (by `animation_format`); empty = none.
+  // A take (a TRC, C3D or CSV file, by `animation_format`); empty = none. Its markers drive the scene's
+  // markers of the same name, or of the name `animation_names` maps them to.
   std::string animation;
   std::string animation_format = "trc";
+  AnimationSpec animation_options;
   DeformerChoice deformer = DeformerChoice::bids;
+  std::optional<OrbitCamera> camera;          // the renderer's and the studio's view; none: framed front view
+  std::string diffuse_texture, normal_texture;  // image files for the renderer; empty = none
   std::string extra_json = "{}";  // unknown top-level keys, as a JSON object
 
   std::filesystem::path resolve(const std::string& relative) const;

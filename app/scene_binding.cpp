@@ -49,12 +49,15 @@ BindInput scene_bind_input(const Scene& scene, const Mesh& mesh, const SceneTopo
 }
 
 Expected<SceneBinding> build_scene_binding(const Scene& scene, const Mesh& mesh, const SceneTopology& topology,
-                                           const SceneSurface& surface, const BindOptions& options) {
+                                           const SceneSurface& surface, const BindOptions& options,
+                                           const Binding* previous, const ControlSurface* previous_surface) {
   for (const auto& [first, last] : scene.region)
     if (last >= static_cast<int>(mesh.positions.size()))
       return Error{fmt::format("{}: region [{}, {}] goes beyond the mesh's {} vertices", scene.path.string(), first,
                                last, mesh.positions.size())};
   BindInput input = scene_bind_input(scene, mesh, topology);
+  input.previous = previous;
+  input.previous_surface = previous_surface;
   auto start = std::chrono::steady_clock::now();
   SceneBinding result{bind(mesh, surface.surface, input, options), 0.0};
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -118,11 +121,18 @@ std::array<int, 3> status_colour(const VertexBinding& b, double max_height) {
 
 }  // namespace
 
+std::vector<std::array<int, 3>> binding_colours(const Binding& binding) {
+  double max_height = largest_height(binding);
+  std::vector<std::array<int, 3>> colours;
+  colours.reserve(binding.vertices.size());
+  for (const auto& b : binding.vertices) colours.push_back(status_colour(b, max_height));
+  return colours;
+}
+
 Expected<bool> save_binding_picture(const std::filesystem::path& path, const Binding& binding, const Mesh& mesh,
                                     const SceneTopology& topology) {
   double max_height = largest_height(binding);
-  std::vector<std::array<int, 3>> colours;
-  for (const auto& b : binding.vertices) colours.push_back(status_colour(b, max_height));
+  std::vector<std::array<int, 3>> colours = binding_colours(binding);
   MeshView view{topology.projection.right,
                 topology.projection.up,
                 topology.projection.forward,

@@ -23,8 +23,12 @@ std::vector<bool> region_mask(const Scene& scene, size_t vertex_count);
 std::array<glm::dvec2, 2> opening_chord(const Scene& scene, const SceneTopology& topology, const BoundarySpec& opening);
 
 BindInput scene_bind_input(const Scene& scene, const Mesh& mesh, const SceneTopology& topology);
+// `previous` (with the surface it was made on): an earlier binding of the same mesh to reuse where
+// the surface did not change (see BindInput).
 Expected<SceneBinding> build_scene_binding(const Scene& scene, const Mesh& mesh, const SceneTopology& topology,
-                                           const SceneSurface& surface, const BindOptions& options = {});
+                                           const SceneSurface& surface, const BindOptions& options = {},
+                                           const Binding* previous = nullptr,
+                                           const ControlSurface* previous_surface = nullptr);
 
 // JSON: counts per status, the singular, outside and folded elements, |h| statistics.
 std::string binding_report_json(const SceneBinding& binding, const Mesh& mesh,
@@ -35,6 +39,8 @@ std::string medial_surface_ply(const MedialSurface& medial);
 // PLY with vertex colours: bound vertices by |h| (dark blue 0 → yellow at the largest), outside
 // magenta, singular red, rigid grey; and the float properties `height` and `status`.
 std::string binding_colored_ply(const Binding& binding, const Mesh& mesh);
+// Those colours (RGB 0..255), one per mesh vertex.
+std::vector<std::array<int, 3>> binding_colours(const Binding& binding);
 // The same colours, seen from the front of the face (the projection's forward direction).
 Expected<bool> save_binding_picture(const std::filesystem::path& path, const Binding& binding, const Mesh& mesh,
                                     const SceneTopology& topology);

@@ -62,12 +62,23 @@ int main(int argc, char** argv) {
     projected.push_back(s.last_projected_vertices());
   }
   s.stack().commit();
+  // The baseline, same run: binding the last step's surface from scratch.
+  std::vector<double> full;
+  for (int k = 0; k < 5; ++k) {
+    auto bound = build_scene_binding(s.scene(), s.pipeline().mesh, s.pipeline().topology, *s.pipeline().surface);
+    if (!bound) {
+      fmt::print(stderr, "facewarp_studio_drag: {}\n", bound.error().message);
+      return 1;
+    }
+    full.push_back(1000.0 * bound->seconds);
+  }
+  std::sort(full.begin(), full.end());
   std::sort(total.begin(), total.end());
   std::sort(topology_ms.begin(), topology_ms.end());
   std::sort(projected.begin(), projected.end());
   fmt::print("{}: {} vertices, dragging '{}' over {} steps: median {:.1f} ms per step (max {:.1f}), of which binding "
-             "{:.1f} ms ({:.0f} vertices projected again, median)\n",
+             "{:.1f} ms ({:.0f} vertices projected again, median); a full bind takes {:.1f} ms\n",
              argv[1], s.pipeline().mesh.positions.size(), argv[2], steps, total[total.size() / 2], total.back(),
-             topology_ms[topology_ms.size() / 2], projected[projected.size() / 2]);
+             topology_ms[topology_ms.size() / 2], projected[projected.size() / 2], full[full.size() / 2]);
   return 0;
 }

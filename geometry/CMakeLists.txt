@@ -12,9 +12,17 @@ add_library(facewarp_geometry
   rigid_transform.cpp
   trc.cpp
   c3d.cpp
+  mocap_csv.cpp
+  gap_fill.cpp
+  head_stabilisation.cpp
+  retarget.cpp
   rbf_deformer.cpp
   parallel.cpp
   procedural_head.cpp
+  strain.cpp
+  texture_space.cpp
+  photometric_stereo.cpp
+  wrinkle_model.cpp
 )
 target_include_directories(facewarp_geometry PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(facewarp_geometry

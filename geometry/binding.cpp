@@ -1,5 +1,8 @@
 #include "geometry/binding.h"
 
+#include <atomic>
+#include <map>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -196,8 +199,45 @@ Binding bind(const Mesh& mesh, const ControlSurface& surface, const BindInput& i
       }
     }
 
-  auto nearest = nearest_markers(mesh, input, std::max(1, options.nearest_markers));
+  const int nearest_count = std::max(1, options.nearest_markers);
+  auto nearest = nearest_markers(mesh, input, nearest_count);
   std::vector<glm::dvec3> normals = vertex_normals(mesh);
+  binding.nearest_count = nearest_count;
+  binding.extent = scale;
+  binding.nearest.assign(n * nearest_count, -1);
+  for (size_t v = 0; v < n; ++v)
+    for (size_t k = 0; k < nearest[v].size() && k < static_cast<size_t>(nearest_count); ++k)
+      binding.nearest[v * nearest_count + k] = nearest[v][k];
+
+  // Reuse of an earlier binding: macro-triangles that did not change map to their earlier index.
+  const Binding* previous = input.previous;
+  std::vector<int> unchanged_from(control.triangles.size(), -1);
+  if (previous && input.previous_surface && previous->vertices.size() == n && previous->extent == scale &&
+      previous->nearest_count == nearest_count) {
+    const ControlSurface& before = *input.previous_surface;
+    std::map<std::array<int, 3>, int> earlier;
+    for (size_t t = 0; t < before.mesh().triangles.size(); ++t) earlier[before.mesh().triangles[t]] = static_cast<int>(t);
+    for (size_t t = 0; t < control.triangles.size(); ++t) {
+      auto found = earlier.find(control.triangles[t]);
+      if (found == earlier.end()) continue;
+      bool same = true;
+      for (int k = 0; k < 3 && same; ++k) same = patches[3 * t + k] == before.micro_patches()[3 * found->second + k];
+      if (same) unchanged_from[t] = found->second;
+    }
+  } else {
+    previous = nullptr;
+  }
+  std::vector<int> renumbered;  // earlier macro-triangle → its index now, for the unchanged ones
+  std::vector<bool> in_earlier_fold;
+  if (previous) {
+    renumbered.assign(input.previous_surface->mesh().triangles.size(), -1);
+    for (size_t t = 0; t < unchanged_from.size(); ++t)
+      if (unchanged_from[t] >= 0) renumbered[unchanged_from[t]] = static_cast<int>(t);
+    in_earlier_fold.assign(n, false);
+    for (int t : previous->folded_triangles)
+      for (int v : mesh.triangles[t]) in_earlier_fold[v] = true;
+  }
+  std::atomic<int> projected{0};
 
   ParallelFor parallel(options.threads);
   parallel.run(n, [&](size_t begin, size_t end) {
@@ -212,6 +252,18 @@ Binding bind(const Mesh& mesh, const ControlSurface& surface, const BindInput& i
         for (int t : marker_triangles[m]) candidates.push_back(t);
       std::sort(candidates.begin(), candidates.end());
       candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
+      if (previous && std::equal(previous->nearest.begin() + vi * nearest_count,
+                                 previous->nearest.begin() + (vi + 1) * nearest_count,
+                                 binding.nearest.begin() + vi * nearest_count) &&
+          std::all_of(candidates.begin(), candidates.end(), [&](int t) { return unchanged_from[t] >= 0; })) {
+        // The same candidates with the same patches: the same result (its patch renumbered), before
+        // the fold test (which only ever turns bound vertices singular).
+        result = previous->vertices[vi];
+        if (result.patch >= 0) result.patch = 3 * renumbered[result.patch / 3] + result.patch % 3;
+        if (in_earlier_fold[vi]) result.status = BindStatus::bound;
+        continue;
+      }
+      ++projected;
       order.clear();
       for (int t : candidates)
         for (int k = 0; k < 3; ++k) order.push_back({box_distance(q, lo[3 * t + k], hi[3 * t + k]), 3 * t + k});
@@ -285,6 +337,7 @@ Binding bind(const Mesh& mesh, const ControlSurface& surface, const BindInput& i
     }
   }
   for (const auto& v : binding.vertices) ++binding.counts[static_cast<int>(v.status)];
+  binding.projected_vertices = projected;
   return binding;
 }
 

@@ -53,6 +53,8 @@ struct BindOptions {
   int threads = 0;  // 0: one per hardware thread
 };
 
+struct Binding;
+
 // What the candidate search needs besides the mesh and the surface.
 struct BindInput {
   std::vector<SurfacePoint> marker_points;  // each marker's place on the mesh
@@ -65,6 +67,12 @@ struct BindInput {
   // lips inside a mouth loop, the lids inside an eye loop) follow S fully; only beyond the mask's
   // border do they fade to the rigid motion.
   std::vector<bool> on_opening;
+  // A binding of the same mesh to an earlier surface (a marker drag's previous step). Vertices whose
+  // nearest markers are the same and whose candidate macro-triangles are unchanged (same corners in
+  // the same order, the same control points) keep their result, so that the result equals a full
+  // bind while only the changed neighbourhood is projected again.
+  const Binding* previous = nullptr;
+  const ControlSurface* previous_surface = nullptr;
 };
 
 struct Binding {
@@ -72,6 +80,12 @@ struct Binding {
   std::vector<glm::dvec3> rest_markers;  // for the rigid part of the motion
   std::array<int, 4> counts{};           // per BindStatus
   std::vector<int> folded_triangles;     // mesh triangles whose feet are folded over
+  // For rebinding after an edit: each vertex's nearest markers (nearest_count per vertex, -1 padded),
+  // the surface's extent, and how many vertices the last bind projected (the rest were reused).
+  std::vector<int> nearest;
+  int nearest_count = 0;
+  double extent = 0.0;
+  int projected_vertices = 0;
 };
 
 Binding bind(const Mesh& mesh, const ControlSurface& surface, const BindInput& input, const BindOptions& options = {});

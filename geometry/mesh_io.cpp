@@ -179,9 +179,15 @@ size_t scan_ply(const std::filesystem::path& path, std::string_view text) {
   std::string format;
   size_t header_bytes = 0, end_line = 0;
   for (size_t i = 1; i < lines.size(); ++i) {
+    // OpenMesh's header parser can loop forever on malformed headers: only well-formed ones pass.
+    if (std::any_of(lines[i].begin(), lines[i].end(),
+                    [](char c) { return (static_cast<unsigned char>(c) < 32 && c != '\t' && c != '\r') || c == 127; }))
+      fail(path, i + 1, "header line has control characters");
     auto words = split_words(lines[i]);
     if (words.empty()) continue;
-    if (words[0] == "format" && words.size() >= 2) {
+    if (words[0] == "comment" || words[0] == "obj_info") continue;
+    if (words[0] == "format") {
+      if (words.size() != 3 || words[2] != "1.0") fail(path, i + 1, "format line must be 'format TYPE 1.0'");
       format = words[1];
     } else if (words[0] == "element") {
       long count;
@@ -196,10 +202,13 @@ size_t scan_ply(const std::filesystem::path& path, std::string_view text) {
         fail(path, i + 1, "malformed property line");
       elements.back().properties.push_back(words);
     } else if (words[0] == "end_header") {
+      if (words.size() != 1) fail(path, i + 1, "malformed end_header line");
       end_line = i + 1;
       header_bytes = static_cast<size_t>(lines[i].data() + lines[i].size() - text.data());
       header_bytes = text.find('\n', header_bytes) + 1;
       break;
+    } else {
+      fail(path, i + 1, fmt::format("unknown header line '{}'", words[0]));
     }
   }
   if (end_line == 0) fail(path, 0, "header has no end_header");

@@ -16,8 +16,15 @@ add_executable(geometry_tests
   geometry/procedural_head_test.cpp
   geometry/trc_test.cpp
   geometry/c3d_test.cpp
+  geometry/mocap_csv_test.cpp
+  geometry/gap_fill_test.cpp
+  geometry/head_stabilisation_test.cpp
+  geometry/retarget_test.cpp
   geometry/rbf_deformer_test.cpp
   geometry/medial_surface_test.cpp
+  geometry/strain_test.cpp
+  geometry/photometric_stereo_test.cpp
+  geometry/wrinkle_model_test.cpp
 )
 target_link_libraries(geometry_tests PRIVATE facewarp_geometry GTest::gtest_main)
 target_compile_definitions(geometry_tests PRIVATE ${FACEWARP_TEST_DEFINITIONS})
@@ -32,10 +39,38 @@ add_executable(app_tests
   app/real_data_test.cpp
   app/deformation_test.cpp
   app/bake_test.cpp
+  app/commands_test.cpp
+  app/mocap_scene_test.cpp
+  app/jawmocap_test.cpp
+  app/mocap_cli_test.cpp
+  app/wrinkles_test.cpp
+  app/photometric_real_data_test.cpp
 )
-target_link_libraries(app_tests PRIVATE facewarp_app GTest::gtest_main)
+target_link_libraries(app_tests PRIVATE facewarp_app fmt::fmt nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_definitions(app_tests PRIVATE ${FACEWARP_TEST_DEFINITIONS})
 target_include_directories(app_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 facewarp_warnings(app_tests)
 add_dependencies(app_tests facewarp)
 gtest_discover_tests(app_tests DISCOVERY_TIMEOUT 60)
+
+add_executable(gpu_tests
+  gpu/gpu_deformer_test.cpp
+  gpu/render_test.cpp
+  gpu/render_cli_test.cpp
+)
+target_link_libraries(gpu_tests PRIVATE facewarp_ui opencv::core opencv::imgcodecs fmt::fmt GTest::gtest_main)
+target_compile_definitions(gpu_tests PRIVATE ${FACEWARP_TEST_DEFINITIONS})
+target_include_directories(gpu_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+facewarp_warnings(gpu_tests)
+add_dependencies(gpu_tests facewarp)
+gtest_discover_tests(gpu_tests DISCOVERY_TIMEOUT 60)
+
+add_executable(ui_tests
+  ui/studio_test.cpp
+)
+target_link_libraries(ui_tests PRIVATE facewarp_app opencv::core opencv::imgcodecs nlohmann_json::nlohmann_json GTest::gtest_main)
+target_compile_definitions(ui_tests PRIVATE ${FACEWARP_TEST_DEFINITIONS})
+target_include_directories(ui_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+facewarp_warnings(ui_tests)
+add_dependencies(ui_tests facewarp)
+gtest_discover_tests(ui_tests DISCOVERY_TIMEOUT 60)

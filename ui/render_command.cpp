@@ -12,6 +12,7 @@
 
 #include "app/cli_support.h"
 #include "app/scene_animation.h"
+#include "app/scene_bake.h"
 #include "geometry/file_io.h"
 
 namespace facewarp {
@@ -71,14 +72,20 @@ int render_command(const std::vector<std::string>& words) {
     if (!loaded) return report_error(loaded.error());
     animation = std::move(*loaded);
   }
-  int frame_count = animation ? animation->frame_count() : 1;
-  int first = 0, last = frame_count - 1;
+  // Frames as `bake` takes them: the take's frame numbers, inclusive.
+  int first = 0, last = animation ? animation->frame_count() - 1 : 0;
   if (arguments->has("frames")) {
-    const std::string& range = arguments->options["frames"];
-    if (std::sscanf(range.c_str(), "%d:%d", &first, &last) != 2 || first < 0 || last < first || last >= frame_count) {
-      fmt::print(stderr, "facewarp: --frames {} is outside the take's frames 0:{}\n", range, frame_count - 1);
+    if (!animation) {
+      fmt::print(stderr, "facewarp: --frames needs a scene with an animation\n");
       return usage_error;
     }
+    auto range = parse_frame_range(arguments->options["frames"], *animation);
+    if (!range) {
+      fmt::print(stderr, "facewarp: {}\n", range.error().message);
+      return usage_error;
+    }
+    first = range->first;
+    last = range->last < 0 ? animation->frame_count() - 1 : range->last;
   }
 
   auto gpu = make_gpu_scene(*pipeline);
@@ -116,7 +123,8 @@ int render_command(const std::vector<std::string>& words) {
     // Named by the take's frame numbers, as `bake` names its meshes.
     auto path = out / fmt::format("frame_{:04d}.png", first_number + frame);
     if (auto saved = save_png(path, (*target)->read()); !saved) return report_error(saved.error());
-    fmt::print(stderr, "\rfacewarp: rendered frame {} of {}:{}", frame, first, last);
+    fmt::print(stderr, "\rfacewarp: rendered frame {} of {}:{}", first_number + frame, first_number + first,
+               first_number + last);
   }
   double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   fmt::print(stderr, "\n");
@@ -233,7 +241,7 @@ std::vector<CliCommand> render_commands() {
            "  render SCENE --out DIR [--frames A:B] [--size WxH] [--overlay LIST] [--shading skin|flat|normals]\n"
            "         [--video FILE.mp4]\n"
            "      Render the scene's take (or its rest pose) with the GPU deformer, headless (EGL), to\n"
-           "      DIR/frame_NNNN.png at WxH (default 1280x720, 4x MSAA) from the scene's camera. LIST is\n"
+           "      DIR/frame_NNNN.png (the take's frame numbers, as bake) at WxH (default 1280x720, 4x MSAA) from the scene's camera. LIST is\n"
            "      comma-separated: markers, polyhedron (control polyhedron), patches (micro-patch borders),\n"
            "      binding (status and |h| colours), singular (singular vertices), wireframe. --video also\n"
            "      encodes the frames at the take's rate with ffmpeg.\n",

@@ -62,18 +62,18 @@ TEST(Scene, DefaultsForOptionalKeys) {
 }
 
 TEST(Scene, SaveLoadRoundTripKeepsUnknownKeys) {
-  std::string text = replace(example, R"("units": "cm",)", R"("units": "cm", "camera": {"distance": 40},)");
+  std::string text = replace(example, R"("units": "cm",)", R"("units": "cm", "lighting": {"exposure": 40},)");
   auto scene = parse_scene(text, "in.json");
   ASSERT_TRUE(scene.ok());
   auto warnings = scene_warnings(text, "in.json");
   ASSERT_EQ(warnings.size(), 1u);
-  EXPECT_EQ(warnings[0], "in.json:1: unknown key 'camera' is kept but not used by this version");
+  EXPECT_EQ(warnings[0], "in.json:1: unknown key 'lighting' is kept but not used by this version");
   auto path = test::temporary_dir() / "out.json";
   ASSERT_TRUE(save_scene(*scene, path).ok());
   auto again = load_scene(path);
   ASSERT_TRUE(again.ok()) << again.error().message;
   EXPECT_EQ(scene_json(*again), scene_json(*scene));
-  EXPECT_NE(read_file(path)->find(R"("camera": {"distance":40})"), std::string::npos);
+  EXPECT_NE(read_file(path)->find(R"("lighting": {"exposure":40})"), std::string::npos);
   EXPECT_FALSE(std::filesystem::exists(path.string() + ".tmp-" + std::to_string(::getpid())));
 }
 
@@ -110,6 +110,33 @@ TEST(Scene, ErrorsNameFileLineAndKey) {
             "scene.json:3:16: invalid JSON: syntax error while parsing object key - unexpected ','; expected string "
             "literal");
   EXPECT_NE(error_of("[1, 2]").find("expected an object"), std::string::npos);
+}
+
+TEST(Scene, CameraAndTexturesRoundTrip) {
+  std::string text = replace(example, R"("topology": {"mode": "conforming"} })",
+                             R"("topology": {"mode": "conforming"},
+  "camera": {"target": [0, 1.5, 2], "yaw": 30, "pitch": -10, "distance": 42, "fov": 25},
+  "textures": {"diffuse": "skin.png", "normal": "pores.png"} })");
+  auto scene = parse_scene(text, "scene.json");
+  ASSERT_TRUE(scene.ok()) << scene.error().message;
+  ASSERT_TRUE(scene->camera.has_value());
+  EXPECT_EQ(scene->camera->target, glm::dvec3(0, 1.5, 2));
+  EXPECT_EQ(scene->camera->yaw, 30.0);
+  EXPECT_EQ(scene->camera->pitch, -10.0);
+  EXPECT_EQ(scene->camera->distance, 42.0);
+  EXPECT_EQ(scene->camera->fov_y, 25.0);
+  EXPECT_EQ(scene->diffuse_texture, "skin.png");
+  EXPECT_EQ(scene->normal_texture, "pores.png");
+  auto again = parse_scene(scene_json(*scene), "scene.json");
+  ASSERT_TRUE(again.ok()) << again.error().message;
+  EXPECT_EQ(again->camera, scene->camera);
+  EXPECT_EQ(again->normal_texture, "pores.png");
+  EXPECT_TRUE(scene_warnings(text, "scene.json").empty());
+
+  std::string bad_pitch = replace(text, R"("pitch": -10)", R"("pitch": 95)");
+  EXPECT_EQ(error_of(bad_pitch), "scene.json:11: camera pitch 95 is outside [-89.9, 89.9] (camera/pitch)");
+  std::string bad_key = replace(text, R"("normal": "pores.png")", R"("bump": "pores.png")");
+  EXPECT_EQ(error_of(bad_key), "scene.json:12: textures: unknown key 'bump' (expected diffuse, normal) (textures/bump)");
 }
 
 TEST(Scene, MissingFileIsAnError) {

@@ -48,6 +48,17 @@ TEST(MeshIo, ObjKeepsVertexOrderAndFansPolygons) {
   EXPECT_EQ(mesh->corner_uvs[6], glm::dvec2(1, 0));
 }
 
+// Headers OpenMesh would loop on forever are rejected first.
+TEST(MeshIo, MalformedPlyHeadersAreRejected) {
+  using namespace std::string_literals;
+  auto path = write("bad.ply", "ply\nformat ascii\t\0\0\0\nelement vertex 3\nend_header\n"s);
+  EXPECT_NE(error_of(path).find("bad.ply:2: header line has control characters"), std::string::npos) << error_of(path);
+  path = write("version.ply", "ply\nformat ascii 2\nelement vertex 1\nproperty float x\nend_header\n0\n");
+  EXPECT_NE(error_of(path).find("version.ply:2: format line must be 'format TYPE 1.0'"), std::string::npos);
+  path = write("keyword.ply", "ply\nformat ascii 1.0\nelemnt vertex 1\nend_header\n");
+  EXPECT_NE(error_of(path).find("keyword.ply:3: unknown header line 'elemnt'"), std::string::npos);
+}
+
 TEST(MeshIo, SaveAndLoadRoundTrip) {
   auto mesh = load_mesh(write("a.obj", quad_and_pentagon_obj));
   ASSERT_TRUE(mesh.ok());

@@ -39,9 +39,9 @@ std::string scene_path() { return (test::source_dir() / "scenes/default.json").s
 TEST(RenderCommand, WritesFramesOfTheRequestedSize) {
   auto out = test::temporary_dir();
   CommandRun r = run("render " + scene_path() + " --out " + out.string() +
-              " --frames 10:12 --size 200x150 --overlay markers,patches --shading flat");
+              " --frames 11:13 --size 200x150 --overlay markers,patches --shading flat");
   ASSERT_EQ(r.status, 0) << r.output;
-  // Files are named by the take's frame numbers, which start at 1.
+  // Frames are the take's frame numbers (from 1), as bake takes them.
   for (int frame = 11; frame <= 13; ++frame) {
     cv::Mat image = cv::imread((out / fmt_frame(frame)).string());
     ASSERT_FALSE(image.empty()) << frame;
@@ -55,7 +55,7 @@ TEST(RenderCommand, WritesFramesOfTheRequestedSize) {
 TEST(RenderCommand, EncodesAVideoWithFfmpeg) {
   if (std::system("command -v ffmpeg > /dev/null 2>&1") != 0) GTEST_SKIP() << "ffmpeg is not on the PATH";
   auto out = test::temporary_dir();
-  CommandRun r = run("render " + scene_path() + " --out " + out.string() + " --frames 0:9 --size 160x120 --video " +
+  CommandRun r = run("render " + scene_path() + " --out " + out.string() + " --frames 1:10 --size 160x120 --video " +
               (out / "take.mp4").string());
   ASSERT_EQ(r.status, 0) << r.output;
   ASSERT_TRUE(std::filesystem::exists(out / "take.mp4"));
@@ -69,8 +69,8 @@ TEST(RenderCommand, BadOptionsAndFilesAreRejected) {
   EXPECT_NE(size.output.find("--size takes WIDTHxHEIGHT"), std::string::npos) << size.output;
   CommandRun frames = run("render " + scene_path() + " --out " + out.string() + " --frames 100:400");
   EXPECT_EQ(frames.status, 2);
-  EXPECT_NE(frames.output.find("outside the take's frames 0:143"), std::string::npos) << frames.output;
-  CommandRun overlay = run("render " + scene_path() + " --out " + out.string() + " --frames 0:0 --overlay markers,glow");
+  EXPECT_NE(frames.output.find("outside the take's frames 1:144"), std::string::npos) << frames.output;
+  CommandRun overlay = run("render " + scene_path() + " --out " + out.string() + " --frames 1:1 --overlay markers,glow");
   EXPECT_EQ(overlay.status, 1);
   EXPECT_NE(overlay.output.find("unknown overlay 'glow'"), std::string::npos) << overlay.output;
 
