@@ -219,26 +219,6 @@ std::string quoted(const std::string& field) {
   return text + "\"";
 }
 
-std::optional<std::string> unwritable_reason(const MarkerTake& take) {
-  if (take.names.empty()) return "a take needs at least one marker";
-  if (take.frames.empty()) return "a take needs at least one frame";
-  if (!std::isfinite(take.rate) || take.rate <= 0.0) return fmt::format("rate {} is not positive", take.rate);
-  if (!known_units(take.units)) return fmt::format("unknown units '{}' (expected mm, cm, m or in)", take.units);
-  std::map<std::string_view, size_t> marker_of_name;
-  for (size_t m = 0; m < take.names.size(); ++m) {
-    const std::string& name = take.names[m];
-    if (name.empty()) return fmt::format("marker {} has no name", m + 1);
-    if (name.find_first_of("\r\n") != std::string::npos || trim(name) != name)
-      return fmt::format("marker name '{}' has a line break or surrounding spaces", name);
-    auto [found, inserted] = marker_of_name.try_emplace(name, m);
-    if (!inserted)
-      return fmt::format("marker name '{}' is used twice (markers {} and {})", name, found->second + 1, m + 1);
-  }
-  for (size_t f = 0; f < take.frames.size(); ++f)
-    if (take.frames[f].size() != take.names.size())
-      return fmt::format("frame index {} has {} samples for {} markers", f, take.frames[f].size(), take.names.size());
-  return std::nullopt;
-}
 
 }  // namespace
 
@@ -253,7 +233,7 @@ Expected<MarkerTake> load_csv_take(const std::filesystem::path& path) {
 }
 
 std::string csv_take_text(const MarkerTake& take) {
-  if (auto reason = unwritable_reason(take)) throw std::invalid_argument("csv_take_text: " + *reason);
+  if (auto reason = unwritable_reason(take, "\r\n")) throw std::invalid_argument("csv_take_text: " + *reason);
   std::string text = fmt::format("rate,{}\nunits,{}\nframe,time", take.rate, take.units);
   for (const auto& name : take.names)
     for (const char* axis : {".x", ".y", ".z"}) text += "," + quoted(name + axis);
@@ -273,7 +253,7 @@ std::string csv_take_text(const MarkerTake& take) {
 }
 
 Expected<bool> save_csv_take(const std::filesystem::path& path, const MarkerTake& take) {
-  if (auto reason = unwritable_reason(take)) return Error{fmt::format("{}: cannot write: {}", path.string(), *reason)};
+  if (auto reason = unwritable_reason(take, "\r\n")) return Error{fmt::format("{}: cannot write: {}", path.string(), *reason)};
   return write_file_atomically(path, csv_take_text(take));
 }
 

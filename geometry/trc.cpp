@@ -172,7 +172,10 @@ MarkerTake parse_trc_or_throw(std::string_view text, const std::filesystem::path
   return take;
 }
 
-std::optional<std::string> unwritable_reason(const MarkerTake& take) {
+
+}  // namespace
+
+std::optional<std::string> unwritable_reason(const MarkerTake& take, std::string_view forbidden_in_names) {
   if (take.names.empty()) return "a take needs at least one marker";
   if (take.frames.empty()) return "a take needs at least one frame";
   if (!std::isfinite(take.rate) || take.rate <= 0.0) return fmt::format("rate {} is not positive", take.rate);
@@ -181,7 +184,7 @@ std::optional<std::string> unwritable_reason(const MarkerTake& take) {
   for (size_t m = 0; m < take.names.size(); ++m) {
     const std::string& name = take.names[m];
     if (name.empty()) return fmt::format("marker {} has no name", m + 1);
-    if (name.find_first_of("\t\r\n") != std::string::npos || trim(name) != name)
+    if (name.find_first_of(forbidden_in_names) != std::string::npos || trim(name) != name)
       return fmt::format("marker name '{}' has a tab, a line break or surrounding spaces", name);
     auto [found, inserted] = marker_of_name.try_emplace(name, m);
     if (!inserted)
@@ -192,8 +195,6 @@ std::optional<std::string> unwritable_reason(const MarkerTake& take) {
       return fmt::format("frame index {} has {} samples for {} markers", f, take.frames[f].size(), take.names.size());
   return std::nullopt;
 }
-
-}  // namespace
 
 int MarkerTake::marker_index(std::string_view name) const {
   for (size_t m = 0; m < names.size(); ++m)
@@ -212,7 +213,7 @@ Expected<MarkerTake> load_trc(const std::filesystem::path& path) {
 }
 
 std::string trc_text(const MarkerTake& take, std::string_view file_name) {
-  if (auto reason = unwritable_reason(take)) throw std::invalid_argument("trc_text: " + *reason);
+  if (auto reason = unwritable_reason(take, "\t\r\n")) throw std::invalid_argument("trc_text: " + *reason);
   const size_t frame_count = take.frames.size();
   std::string text = fmt::format("PathFileType\t4\t(X/Y/Z)\t{}\n", file_name);
   text += "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame\tOrigNumFrames\n";
@@ -238,7 +239,7 @@ std::string trc_text(const MarkerTake& take, std::string_view file_name) {
 }
 
 Expected<bool> save_trc(const std::filesystem::path& path, const MarkerTake& take) {
-  if (auto reason = unwritable_reason(take)) return Error{fmt::format("{}: cannot write: {}", path.string(), *reason)};
+  if (auto reason = unwritable_reason(take, "\t\r\n")) return Error{fmt::format("{}: cannot write: {}", path.string(), *reason)};
   return write_file_atomically(path, trc_text(take, path.filename().string()));
 }
 

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -51,5 +52,10 @@ Expected<bool> save_trc(const std::filesystem::path& path, const MarkerTake& tak
 Expected<double> unit_scale(std::string_view from, std::string_view to);
 // Rescales every sample and sets take.units; throws std::invalid_argument for unknown units.
 void convert_units(MarkerTake& take, std::string_view to);
+
+// Why a take cannot be written (no markers or frames, bad rate or units, empty, repeated or badly
+// formed marker names — names may not hold any of `forbidden_in_names` — or frames of the wrong
+// size), or nothing.
+std::optional<std::string> unwritable_reason(const MarkerTake& take, std::string_view forbidden_in_names);
 
 }  // namespace facewarp

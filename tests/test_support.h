@@ -2,6 +2,9 @@
 // temporary folder per test.
 #pragma once
 
+#include <sys/wait.h>
+
+#include <cstdio>
 #include <filesystem>
 #include <string>
 
@@ -26,6 +29,26 @@ inline std::filesystem::path temporary_dir() {
   std::filesystem::create_directories(dir);
   return dir;
 }
+
+// A shell command's exit code and everything it printed (stdout and stderr).
+struct Run {
+  int exit_code = -1;
+  std::string output;
+};
+inline Run run_command(const std::string& command) {
+  Run result;
+  FILE* pipe = ::popen((command + " 2>&1").c_str(), "r");
+  char buffer[4096];
+  while (size_t n = std::fread(buffer, 1, sizeof buffer, pipe)) result.output.append(buffer, n);
+  int status = ::pclose(pipe);
+  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return result;
+}
+#ifdef FACEWARP_BINARY
+// The facewarp executable with these arguments.
+inline Run run(const std::string& arguments) { return run_command(std::string(FACEWARP_BINARY) + " " + arguments); }
+#endif
+inline std::string quoted(const std::filesystem::path& path) { return "'" + path.string() + "'"; }
 
 }  // namespace facewarp::test
 

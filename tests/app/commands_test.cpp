@@ -234,7 +234,9 @@ TEST(Commands, RebindingAfterAMarkerMoveEqualsAFullBind) {
     const Binding& incremental = s.pipeline().binding->binding;
     // The first step also refits the projection, which re-triangulates more widely; later steps
     // change only the neighbourhood of the marker.
-    if (step > 1) EXPECT_LT(incremental.projected_vertices, n / 2) << "step " << step;
+    if (step > 1) {
+      EXPECT_LT(incremental.projected_vertices, n / 2) << "step " << step;
+    }
     EXPECT_GT(incremental.projected_vertices, 0) << "step " << step;
     auto full = build_scene_binding(s.scene(), s.pipeline().mesh, s.pipeline().topology, *s.pipeline().surface);
     ASSERT_TRUE(full.ok()) << full.error().message;

@@ -14,24 +14,8 @@
 namespace facewarp {
 namespace {
 
-struct Run {
-  int exit_code;
-  std::string output;  // stdout and stderr
-};
-
-Run run(const std::string& arguments) {
-  std::string command = std::string(FACEWARP_BINARY) + " " + arguments + " 2>&1";
-  FILE* pipe = ::popen(command.c_str(), "r");
-  std::string output;
-  char buffer[4096];
-  while (size_t n = std::fread(buffer, 1, sizeof buffer, pipe)) output.append(buffer, n);
-  int status = ::pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
-}
-
-std::string quoted(const std::filesystem::path& path) {
-  return "'" + path.string() + "'";
-}
+using test::quoted;
+using test::run;
 
 TEST(MocapCli, CsvInAndOutWithGapsPerMarker) {
   auto dir = test::temporary_dir();

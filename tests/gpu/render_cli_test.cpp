@@ -12,21 +12,7 @@
 namespace facewarp {
 namespace {
 
-struct CommandRun {
-  int status = -1;
-  std::string output;
-};
-
-CommandRun run(const std::string& arguments) {
-  std::string command = std::string(FACEWARP_BINARY) + " " + arguments + " 2>&1";
-  CommandRun result;
-  FILE* pipe = ::popen(command.c_str(), "r");
-  char buffer[4096];
-  while (size_t n = std::fread(buffer, 1, sizeof buffer, pipe)) result.output.append(buffer, n);
-  int status = ::pclose(pipe);
-  result.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return result;
-}
+using test::run;
 
 std::string fmt_frame(int frame) {
   char name[32];
@@ -38,9 +24,9 @@ std::string scene_path() { return (test::source_dir() / "scenes/default.json").s
 
 TEST(RenderCommand, WritesFramesOfTheRequestedSize) {
   auto out = test::temporary_dir();
-  CommandRun r = run("render " + scene_path() + " --out " + out.string() +
+  test::Run r = run("render " + scene_path() + " --out " + out.string() +
               " --frames 11:13 --size 200x150 --overlay markers,patches --shading flat");
-  ASSERT_EQ(r.status, 0) << r.output;
+  ASSERT_EQ(r.exit_code, 0) << r.output;
   // Frames are the take's frame numbers (from 1), as bake takes them.
   for (int frame = 11; frame <= 13; ++frame) {
     cv::Mat image = cv::imread((out / fmt_frame(frame)).string());
@@ -55,23 +41,23 @@ TEST(RenderCommand, WritesFramesOfTheRequestedSize) {
 TEST(RenderCommand, EncodesAVideoWithFfmpeg) {
   if (std::system("command -v ffmpeg > /dev/null 2>&1") != 0) GTEST_SKIP() << "ffmpeg is not on the PATH";
   auto out = test::temporary_dir();
-  CommandRun r = run("render " + scene_path() + " --out " + out.string() + " --frames 1:10 --size 160x120 --video " +
+  test::Run r = run("render " + scene_path() + " --out " + out.string() + " --frames 1:10 --size 160x120 --video " +
               (out / "take.mp4").string());
-  ASSERT_EQ(r.status, 0) << r.output;
+  ASSERT_EQ(r.exit_code, 0) << r.output;
   ASSERT_TRUE(std::filesystem::exists(out / "take.mp4"));
   EXPECT_GT(std::filesystem::file_size(out / "take.mp4"), 1000u);
 }
 
 TEST(RenderCommand, BadOptionsAndFilesAreRejected) {
   auto out = test::temporary_dir();
-  CommandRun size = run("render " + scene_path() + " --out " + out.string() + " --size 12x9000000");
-  EXPECT_EQ(size.status, 2);
+  test::Run size = run("render " + scene_path() + " --out " + out.string() + " --size 12x9000000");
+  EXPECT_EQ(size.exit_code, 2);
   EXPECT_NE(size.output.find("--size takes WIDTHxHEIGHT"), std::string::npos) << size.output;
-  CommandRun frames = run("render " + scene_path() + " --out " + out.string() + " --frames 100:400");
-  EXPECT_EQ(frames.status, 2);
+  test::Run frames = run("render " + scene_path() + " --out " + out.string() + " --frames 100:400");
+  EXPECT_EQ(frames.exit_code, 2);
   EXPECT_NE(frames.output.find("outside the take's frames 1:144"), std::string::npos) << frames.output;
-  CommandRun overlay = run("render " + scene_path() + " --out " + out.string() + " --frames 1:1 --overlay markers,glow");
-  EXPECT_EQ(overlay.status, 1);
+  test::Run overlay = run("render " + scene_path() + " --out " + out.string() + " --frames 1:1 --overlay markers,glow");
+  EXPECT_EQ(overlay.exit_code, 1);
   EXPECT_NE(overlay.output.find("unknown overlay 'glow'"), std::string::npos) << overlay.output;
 
   // A texture that is not there: the error names it.
@@ -81,8 +67,8 @@ TEST(RenderCommand, BadOptionsAndFilesAreRejected) {
   std::filesystem::copy(test::source_dir() / "scenes/default_head.obj", out / "default_head.obj");
   std::filesystem::copy(test::source_dir() / "scenes/default_take.trc", out / "default_take.trc");
   std::ofstream(out / "textured.json") << text;
-  CommandRun texture = run("render " + (out / "textured.json").string() + " --out " + (out / "frames").string());
-  EXPECT_EQ(texture.status, 1);
+  test::Run texture = run("render " + (out / "textured.json").string() + " --out " + (out / "frames").string());
+  EXPECT_EQ(texture.exit_code, 1);
   EXPECT_NE(texture.output.find("missing_skin.png: cannot read the image"), std::string::npos) << texture.output;
   EXPECT_FALSE(std::filesystem::exists(out / "frames"));
 }

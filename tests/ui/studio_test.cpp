@@ -22,20 +22,7 @@
 namespace facewarp {
 namespace {
 
-struct CommandRun {
-  int status = -1;
-  std::string output;
-};
-
-CommandRun run(const std::string& command) {
-  CommandRun result;
-  FILE* pipe = ::popen((command + " 2>&1").c_str(), "r");
-  char buffer[4096];
-  while (size_t n = std::fread(buffer, 1, sizeof buffer, pipe)) result.output.append(buffer, n);
-  int status = ::pclose(pipe);
-  result.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return result;
-}
+using test::run_command;
 
 std::string fmt_move(int x, int y) { return "mousemove " + std::to_string(x) + " " + std::to_string(y); }
 
@@ -69,9 +56,9 @@ TEST(Studio, PanelsMatchTheirReferenceScreenshots) {
                        "show_panel {\"name\": \"Animation\"}\nset_frame {\"frame\": 72}\nplay {\"playing\": false}\n" +
                        shot("animation") + "save\n";
   ASSERT_TRUE(write_file_atomically(dir / "panels.txt", script).ok());
-  CommandRun r = run(std::string(FACEWARP_BINARY) + " studio " + scene.string() + " --headless --size 1280x720 --script " +
+  test::Run r = run_command(std::string(FACEWARP_BINARY) + " studio " + scene.string() + " --headless --size 1280x720 --script " +
                      (dir / "panels.txt").string());
-  ASSERT_EQ(r.status, 0) << r.output;
+  ASSERT_EQ(r.exit_code, 0) << r.output;
   for (const char* name : {"markers", "boundaries", "topology", "surface", "binding", "animation"}) {
     SCOPED_TRACE(name);
     // Text that changes from run to run (timings) is small: 1 % of the pixels may differ.
@@ -91,15 +78,15 @@ TEST(Studio, ScriptErrorsNameTheLine) {
   auto dir = test::temporary_dir();
   auto scene = copy_default_scene(dir);
   ASSERT_TRUE(write_file_atomically(dir / "bad.txt", "show_panel {\"name\": \"Markers\"}\nselect_marker {\"name\": \"nobody\"}\n").ok());
-  CommandRun r = run(std::string(FACEWARP_BINARY) + " studio " + scene.string() + " --headless --script " +
+  test::Run r = run_command(std::string(FACEWARP_BINARY) + " studio " + scene.string() + " --headless --script " +
                      (dir / "bad.txt").string());
-  EXPECT_EQ(r.status, 1);
+  EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.output.find("bad.txt:2: select_marker: no marker named 'nobody'"), std::string::npos) << r.output;
 }
 
 // Real input in a real window: Xvfb, the studio, xdotool.
 TEST(Studio, DraggingAMarkerInAWindowAndSavingIt) {
-  if (run("command -v Xvfb && command -v xdotool").status != 0) {
+  if (run_command("command -v Xvfb && command -v xdotool").exit_code != 0) {
     const char* required = std::getenv("FACEWARP_DATA_REQUIRED");
     if (required && std::string(required) == "1") FAIL() << "Xvfb and xdotool are needed (tools/setup.sh installs them)";
     GTEST_SKIP() << "Xvfb or xdotool is not installed";
@@ -139,7 +126,7 @@ TEST(Studio, DraggingAMarkerInAWindowAndSavingIt) {
     FAIL() << "the studio did not come up in the X window";
   }
   auto xdotool = [&](const std::string& arguments) {
-    ASSERT_EQ(run("xdotool " + arguments).status, 0) << arguments;
+    ASSERT_EQ(run_command("xdotool " + arguments).exit_code, 0) << arguments;
     std::this_thread::sleep_for(std::chrono::milliseconds(300));
   };
   int x = where["markers"]["cheek_L"][0].get<int>(), y = where["markers"]["cheek_L"][1].get<int>();
