@@ -27,7 +27,6 @@ namespace {
 
 using namespace cli;
 
-
 int topology_command(const std::vector<std::string>& words) {
   auto arguments = parse_arguments(words, {"out", "picture", "report"});
   if (!arguments || arguments->positional.size() != 1) {
@@ -373,8 +372,7 @@ int make_default_command(const std::vector<std::string>& words) {
 }  // namespace
 
 std::vector<CliCommand> app_commands() {
-  return {
-          {"topology",
+  return {{"topology",
            "  topology SCENE [--out control.obj] [--picture FILE.png|.svg] [--report FILE.json]\n"
            "      Place the scene's markers, fit the projection, build the control topology and report it.\n"
            "      --out writes the control polyhedron (markers in scene order, then inserted points);\n"
@@ -426,7 +424,8 @@ int run_cli(const std::vector<std::string>& arguments, const std::vector<CliComm
     return arguments.empty() ? usage_error : ok;
   }
   std::vector<std::string> rest(arguments.begin() + 1, arguments.end());
-  auto command = std::find_if(commands.begin(), commands.end(), [&](const CliCommand& c) { return c.name == arguments[0]; });
+  auto command =
+      std::find_if(commands.begin(), commands.end(), [&](const CliCommand& c) { return c.name == arguments[0]; });
   if (command == commands.end()) {
     fmt::print(stderr, "facewarp: unknown command '{}'\n\n{}", arguments[0], usage_text(commands));
     return usage_error;

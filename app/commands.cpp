@@ -28,7 +28,8 @@ class Arguments {
   }
   std::string text(const char* key) const {
     const json& value = raw(key);
-    if (!value.is_string() || value.get<std::string>().empty()) fail(fmt::format("\"{}\" must be a non-empty string", key));
+    if (!value.is_string() || value.get<std::string>().empty())
+      fail(fmt::format("\"{}\" must be a non-empty string", key));
     return value.get<std::string>();
   }
   double number(const char* key) const {
@@ -207,15 +208,17 @@ const std::vector<Definition>& definitions() {
          if (!std::erase_if(scene.mirror_pairs, [&](const auto& pair) { return pair[0] == name || pair[1] == name; }))
            a.fail(fmt::format("marker '{}' is in no explicit pair", name));
        }},
-      {{"add_boundary", R"({"name": string, "kind": "mask" or "mouth" or "eye" or "midline", "markers": [string, ...]})",
+      {{"add_boundary",
+        R"({"name": string, "kind": "mask" or "mouth" or "eye" or "midline", "markers": [string, ...]})",
         "adds a boundary polyline (loops close implicitly)"},
        [](Scene& scene, const Arguments& a) {
          BoundarySpec boundary;
          boundary.name = a.text("name");
          for (const auto& existing : scene.boundaries)
-           if (existing.name == boundary.name) a.fail(fmt::format("a boundary named '{}' already exists", boundary.name));
-         boundary.kind = parse_choice(a, "kind", {BoundaryKind::mask, BoundaryKind::mouth, BoundaryKind::eye,
-                                                  BoundaryKind::midline});
+           if (existing.name == boundary.name)
+             a.fail(fmt::format("a boundary named '{}' already exists", boundary.name));
+         boundary.kind = parse_choice(
+             a, "kind", {BoundaryKind::mask, BoundaryKind::mouth, BoundaryKind::eye, BoundaryKind::midline});
          boundary.markers = a.has("markers") ? a.names("markers") : std::vector<std::string>{};
          check_boundary_markers(scene, a, boundary.markers);
          scene.boundaries.push_back(boundary);
@@ -230,8 +233,8 @@ const std::vector<Definition>& definitions() {
        [](Scene& scene, const Arguments& a) {
          BoundarySpec& boundary = find_boundary(scene, a, a.text("name"));
          if (a.has("kind"))
-           boundary.kind = parse_choice(a, "kind", {BoundaryKind::mask, BoundaryKind::mouth, BoundaryKind::eye,
-                                                    BoundaryKind::midline});
+           boundary.kind = parse_choice(
+               a, "kind", {BoundaryKind::mask, BoundaryKind::mouth, BoundaryKind::eye, BoundaryKind::midline});
          if (a.has("markers")) {
            std::vector<std::string> markers = a.names("markers");
            check_boundary_markers(scene, a, markers);
@@ -263,10 +266,12 @@ const std::vector<Definition>& definitions() {
          BoundarySpec& boundary = find_boundary(scene, a, a.text("name"));
          std::reverse(boundary.markers.begin(), boundary.markers.end());
        }},
-      {{"set_projection", R"({"type": "auto" or "cylindrical" or "ellipsoidal" or "planar"})", "chooses the projection"},
+      {{"set_projection", R"({"type": "auto" or "cylindrical" or "ellipsoidal" or "planar"})",
+        "chooses the projection"},
        [](Scene& scene, const Arguments& a) {
-         scene.projection = parse_choice(a, "type", {ProjectionChoice::automatic, ProjectionChoice::cylindrical,
-                                                     ProjectionChoice::ellipsoidal, ProjectionChoice::planar});
+         scene.projection = parse_choice(a, "type",
+                                         {ProjectionChoice::automatic, ProjectionChoice::cylindrical,
+                                          ProjectionChoice::ellipsoidal, ProjectionChoice::planar});
        }},
       {{"set_topology_mode", R"({"mode": "conforming" or "constrained"})", "chooses the triangulation"},
        [](Scene& scene, const Arguments& a) {

@@ -107,13 +107,14 @@ void StudioSession::update(bool with_binding) {
 
 Expected<bool> StudioSession::load_animation() {
   const Scene& scene = stack_.scene();
-  std::string key = scene.animation_format + ":" + scene.animation + ":" + key_of(json::parse(scene_json(scene)), {"units", "markers"});
+  std::string key = scene.animation_format + ":" + scene.animation + ":" +
+                    key_of(json::parse(scene_json(scene)), {"units", "markers"});
   if (animation_ && animation_key_ == key) return true;
   animation_.reset();
   if (scene.animation.empty()) return Error{"the scene has no animation"};
   update();
-  auto animation = has_topology() ? load_scene_animation(scene, pipeline_.topology.markers.positions)
-                                  : load_scene_animation(scene);
+  auto animation =
+      has_topology() ? load_scene_animation(scene, pipeline_.topology.markers.positions) : load_scene_animation(scene);
   if (!animation) return animation.error();
   animation_ = std::move(*animation);
   animation_key_ = key;
@@ -151,8 +152,8 @@ Expected<bool> StudioSession::save(const std::filesystem::path& path) {
   std::filesystem::path target = path.empty() ? scene.path : path;
   if (target.empty()) return Error{"the scene has no file yet: save it under a name"};
   // Paths inside the scene are relative to its file: keep them pointing at the same files.
-  if (!scene.path.empty() && std::filesystem::absolute(target).parent_path() !=
-                                 std::filesystem::absolute(scene.path).parent_path()) {
+  if (!scene.path.empty() &&
+      std::filesystem::absolute(target).parent_path() != std::filesystem::absolute(scene.path).parent_path()) {
     auto relocate = [&](std::string& relative) {
       if (relative.empty()) return;
       relative = std::filesystem::relative(std::filesystem::absolute(scene.resolve(relative)),

@@ -45,8 +45,8 @@ int main(int argc, char** argv) {
   for (int k = 1; k <= steps; ++k) {
     glm::dvec3 p = start + (towards - start) * (0.3 * k / steps);
     auto begin = std::chrono::steady_clock::now();
-    auto previewed = s.stack().preview(
-        {"move_marker", nlohmann::json({{"name", argv[2]}, {"position", {p.x, p.y, p.z}}}).dump()});
+    auto previewed =
+        s.stack().preview({"move_marker", nlohmann::json({{"name", argv[2]}, {"position", {p.x, p.y, p.z}}}).dump()});
     if (!previewed) {
       fmt::print(stderr, "facewarp_studio_drag: {}\n", previewed.error().message);
       return 1;
@@ -76,9 +76,10 @@ int main(int argc, char** argv) {
   std::sort(total.begin(), total.end());
   std::sort(topology_ms.begin(), topology_ms.end());
   std::sort(projected.begin(), projected.end());
-  fmt::print("{}: {} vertices, dragging '{}' over {} steps: median {:.1f} ms per step (max {:.1f}), of which binding "
-             "{:.1f} ms ({:.0f} vertices projected again, median); a full bind takes {:.1f} ms\n",
-             argv[1], s.pipeline().mesh.positions.size(), argv[2], steps, total[total.size() / 2], total.back(),
-             topology_ms[topology_ms.size() / 2], projected[projected.size() / 2], full[full.size() / 2]);
+  fmt::print(
+      "{}: {} vertices, dragging '{}' over {} steps: median {:.1f} ms per step (max {:.1f}), of which binding "
+      "{:.1f} ms ({:.0f} vertices projected again, median); a full bind takes {:.1f} ms\n",
+      argv[1], s.pipeline().mesh.positions.size(), argv[2], steps, total[total.size() / 2], total.back(),
+      topology_ms[topology_ms.size() / 2], projected[projected.size() / 2], full[full.size() / 2]);
   return 0;
 }

@@ -216,7 +216,8 @@ Binding bind(const Mesh& mesh, const ControlSurface& surface, const BindInput& i
       previous->nearest_count == nearest_count) {
     const ControlSurface& before = *input.previous_surface;
     std::map<std::array<int, 3>, int> earlier;
-    for (size_t t = 0; t < before.mesh().triangles.size(); ++t) earlier[before.mesh().triangles[t]] = static_cast<int>(t);
+    for (size_t t = 0; t < before.mesh().triangles.size(); ++t)
+      earlier[before.mesh().triangles[t]] = static_cast<int>(t);
     for (size_t t = 0; t < control.triangles.size(); ++t) {
       auto found = earlier.find(control.triangles[t]);
       if (found == earlier.end()) continue;
@@ -252,9 +253,10 @@ Binding bind(const Mesh& mesh, const ControlSurface& surface, const BindInput& i
         for (int t : marker_triangles[m]) candidates.push_back(t);
       std::sort(candidates.begin(), candidates.end());
       candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
-      if (previous && std::equal(previous->nearest.begin() + vi * nearest_count,
-                                 previous->nearest.begin() + (vi + 1) * nearest_count,
-                                 binding.nearest.begin() + vi * nearest_count) &&
+      if (previous &&
+          std::equal(previous->nearest.begin() + vi * nearest_count,
+                     previous->nearest.begin() + (vi + 1) * nearest_count,
+                     binding.nearest.begin() + vi * nearest_count) &&
           std::all_of(candidates.begin(), candidates.end(), [&](int t) { return unchanged_from[t] >= 0; })) {
         // The same candidates with the same patches: the same result (its patch renumbered), before
         // the fold test (which only ever turns bound vertices singular).

@@ -2,6 +2,8 @@
 
 #include <epoxy/egl.h>
 #include <epoxy/gl.h>
+// GLFW after epoxy, which must come before any GL header.
+#define GLFW_INCLUDE_NONE
 #include <GLFW/glfw3.h>
 
 #include <fmt/format.h>
@@ -18,13 +20,20 @@ std::string gl_string(GLenum name) {
 
 std::string egl_error_name(EGLint error) {
   switch (error) {
-    case EGL_BAD_MATCH: return "EGL_BAD_MATCH";
-    case EGL_BAD_ATTRIBUTE: return "EGL_BAD_ATTRIBUTE";
-    case EGL_BAD_CONFIG: return "EGL_BAD_CONFIG";
-    case EGL_BAD_DISPLAY: return "EGL_BAD_DISPLAY";
-    case EGL_NOT_INITIALIZED: return "EGL_NOT_INITIALIZED";
-    case EGL_BAD_ALLOC: return "EGL_BAD_ALLOC";
-    default: return fmt::format("EGL error 0x{:x}", error);
+    case EGL_BAD_MATCH:
+      return "EGL_BAD_MATCH";
+    case EGL_BAD_ATTRIBUTE:
+      return "EGL_BAD_ATTRIBUTE";
+    case EGL_BAD_CONFIG:
+      return "EGL_BAD_CONFIG";
+    case EGL_BAD_DISPLAY:
+      return "EGL_BAD_DISPLAY";
+    case EGL_NOT_INITIALIZED:
+      return "EGL_NOT_INITIALIZED";
+    case EGL_BAD_ALLOC:
+      return "EGL_BAD_ALLOC";
+    default:
+      return fmt::format("EGL error 0x{:x}", error);
   }
 }
 
@@ -61,7 +70,8 @@ Expected<std::unique_ptr<GlContext>> GlContext::headless() {
   EGLDisplay display = open_egl_display(tried);
   if (display == EGL_NO_DISPLAY) return Error{"no EGL display for headless OpenGL: " + tried};
   context->egl_display_ = display;
-  if (!eglBindAPI(EGL_OPENGL_API)) return Error{"EGL has no desktop OpenGL API (" + egl_error_name(eglGetError()) + ")"};
+  if (!eglBindAPI(EGL_OPENGL_API))
+    return Error{"EGL has no desktop OpenGL API (" + egl_error_name(eglGetError()) + ")"};
   const EGLint attributes[] = {EGL_CONTEXT_MAJOR_VERSION,
                                required_major,
                                EGL_CONTEXT_MINOR_VERSION,
@@ -81,8 +91,7 @@ Expected<std::unique_ptr<GlContext>> GlContext::headless() {
   return context;
 }
 
-Expected<std::unique_ptr<GlContext>> GlContext::window(const std::string& title, int width, int height,
-                                                        bool visible) {
+Expected<std::unique_ptr<GlContext>> GlContext::window(const std::string& title, int width, int height, bool visible) {
   if (!glfwInit()) {
     const char* description = nullptr;
     glfwGetError(&description);
@@ -120,11 +129,15 @@ GlContext::~GlContext() {
 }
 
 void GlContext::make_current() {
-  if (window_) glfwMakeContextCurrent(window_);
-  else eglMakeCurrent(egl_display_, EGL_NO_SURFACE, EGL_NO_SURFACE, egl_context_);
+  if (window_)
+    glfwMakeContextCurrent(window_);
+  else
+    eglMakeCurrent(egl_display_, EGL_NO_SURFACE, EGL_NO_SURFACE, egl_context_);
 }
 
-void GlContext::finish() { glFinish(); }
+void GlContext::finish() {
+  glFinish();
+}
 
 bool GlContext::software() const {
   return description_.find("llvmpipe") != std::string::npos || description_.find("softpipe") != std::string::npos ||

@@ -16,7 +16,7 @@ class GlContext {
  public:
   static Expected<std::unique_ptr<GlContext>> headless();
   static Expected<std::unique_ptr<GlContext>> window(const std::string& title, int width, int height,
-                                                      bool visible = true);
+                                                     bool visible = true);
   ~GlContext();
   GlContext(const GlContext&) = delete;
   GlContext& operator=(const GlContext&) = delete;

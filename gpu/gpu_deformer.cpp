@@ -39,8 +39,8 @@ glm::dvec3 any_perpendicular(const glm::dvec3& n) {
 }
 
 struct RenderVertices {
-  std::vector<int> mesh_vertex;              // per render vertex
-  std::vector<glm::dvec2> texcoord;          // per render vertex
+  std::vector<int> mesh_vertex;               // per render vertex
+  std::vector<glm::dvec2> texcoord;           // per render vertex
   std::vector<std::array<int, 3>> triangles;  // over render vertices
 };
 
@@ -227,8 +227,8 @@ Expected<std::unique_ptr<GpuDeformer>> GpuDeformer::create(const Mesh& rest, con
 }
 
 GpuDeformer::~GpuDeformer() {
-  GLuint buffers[] = {static_buffer_, colour_buffer_, predeformed_buffer_, triangle_buffer_, patch_buffer_,
-                      feedback_buffer_};
+  GLuint buffers[] = {static_buffer_,   colour_buffer_, predeformed_buffer_,
+                      triangle_buffer_, patch_buffer_,  feedback_buffer_};
   glDeleteBuffers(6, buffers);
   glDeleteVertexArrays(1, &vertex_array_);
   glDeleteFramebuffers(1, &feedback_framebuffer_);
@@ -302,7 +302,9 @@ void GpuDeformer::set_vertex_colours(std::span<const std::array<float, 3>> colou
   glBindVertexArray(0);
 }
 
-void GpuDeformer::bind_patches() const { glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, patch_buffer_); }
+void GpuDeformer::bind_patches() const {
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, patch_buffer_);
+}
 
 void GpuDeformer::bind_for_drawing(const ShaderProgram& program) const {
   glBindVertexArray(vertex_array_);

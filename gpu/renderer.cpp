@@ -56,8 +56,8 @@ Expected<std::unique_ptr<Renderer>> Renderer::create(const GpuDeformer& deformer
   glBindVertexArray(r->overlay_array_);
   glGenBuffers(1, &r->overlay_buffer_);
   glBindBuffer(GL_ARRAY_BUFFER, r->overlay_buffer_);
-  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(std::max(control.vertex_count, 1) * 3 * sizeof(float)),
-               nullptr, GL_STREAM_DRAW);
+  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(std::max(control.vertex_count, 1) * 3 * sizeof(float)), nullptr,
+               GL_STREAM_DRAW);
   glEnableVertexAttribArray(0);
   glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 0, nullptr);
   std::vector<uint32_t> edges;
@@ -287,7 +287,9 @@ void Renderer::draw_lines(std::span<const glm::dvec3> segment_ends, const glm::v
   glBindVertexArray(0);
 }
 
-void bind_window_framebuffer() { glBindFramebuffer(GL_FRAMEBUFFER, 0); }
+void bind_window_framebuffer() {
+  glBindFramebuffer(GL_FRAMEBUFFER, 0);
+}
 
 RgbaImage read_window_pixels(int width, int height) {
   RgbaImage image;
@@ -344,7 +346,9 @@ OffscreenTarget::~OffscreenTarget() {
   glDeleteRenderbuffers(3, renderbuffers);
 }
 
-void OffscreenTarget::bind() const { glBindFramebuffer(GL_FRAMEBUFFER, framebuffer_); }
+void OffscreenTarget::bind() const {
+  glBindFramebuffer(GL_FRAMEBUFFER, framebuffer_);
+}
 
 RgbaImage OffscreenTarget::read() const {
   glBindFramebuffer(GL_READ_FRAMEBUFFER, framebuffer_);

@@ -47,7 +47,7 @@ struct RenderSettings {
   Overlays overlays;
   glm::vec3 background{0.17f, 0.18f, 0.20f};
   glm::vec3 skin_albedo{0.58f, 0.36f, 0.27f};  // linear RGB where the mesh has no diffuse texture
-  float marker_size = 9.0f;                      // pixels
+  float marker_size = 9.0f;                    // pixels
   glm::vec4 marker_colour{0.15f, 1.0f, 0.35f, 1.0f};
   glm::vec4 polyhedron_colour{1.0f, 0.78f, 0.15f, 1.0f};
   glm::vec4 patch_edge_colour{0.25f, 0.62f, 1.0f, 1.0f};

@@ -28,11 +28,15 @@ GLenum stage_of(const std::string& name) {
 
 std::string info_log(GLuint object, bool program) {
   GLint length = 0;
-  if (program) glGetProgramiv(object, GL_INFO_LOG_LENGTH, &length);
-  else glGetShaderiv(object, GL_INFO_LOG_LENGTH, &length);
+  if (program)
+    glGetProgramiv(object, GL_INFO_LOG_LENGTH, &length);
+  else
+    glGetShaderiv(object, GL_INFO_LOG_LENGTH, &length);
   std::string log(static_cast<size_t>(std::max(length, 1)), '\0');
-  if (program) glGetProgramInfoLog(object, length, nullptr, log.data());
-  else glGetShaderInfoLog(object, length, nullptr, log.data());
+  if (program)
+    glGetProgramInfoLog(object, length, nullptr, log.data());
+  else
+    glGetShaderInfoLog(object, length, nullptr, log.data());
   while (!log.empty() && (log.back() == '\0' || log.back() == '\n')) log.pop_back();
   return log;
 }
@@ -109,7 +113,9 @@ Expected<ShaderProgram> ShaderProgram::build(const std::vector<std::string>& sta
   return result;
 }
 
-ShaderProgram::ShaderProgram(ShaderProgram&& other) noexcept : program_(other.program_) { other.program_ = 0; }
+ShaderProgram::ShaderProgram(ShaderProgram&& other) noexcept : program_(other.program_) {
+  other.program_ = 0;
+}
 
 ShaderProgram& ShaderProgram::operator=(ShaderProgram&& other) noexcept {
   std::swap(program_, other.program_);
@@ -120,9 +126,13 @@ ShaderProgram::~ShaderProgram() {
   if (program_) glDeleteProgram(program_);
 }
 
-void ShaderProgram::use() const { glUseProgram(program_); }
+void ShaderProgram::use() const {
+  glUseProgram(program_);
+}
 
-void ShaderProgram::set(const char* name, int value) const { glUniform1i(glGetUniformLocation(program_, name), value); }
+void ShaderProgram::set(const char* name, int value) const {
+  glUniform1i(glGetUniformLocation(program_, name), value);
+}
 void ShaderProgram::set(const char* name, float value) const {
   glUniform1f(glGetUniformLocation(program_, name), value);
 }

@@ -46,9 +46,13 @@ inline Run run_command(const std::string& command) {
 }
 #ifdef FACEWARP_BINARY
 // The facewarp executable with these arguments.
-inline Run run(const std::string& arguments) { return run_command(std::string(FACEWARP_BINARY) + " " + arguments); }
+inline Run run(const std::string& arguments) {
+  return run_command(std::string(FACEWARP_BINARY) + " " + arguments);
+}
 #endif
-inline std::string quoted(const std::filesystem::path& path) { return "'" + path.string() + "'"; }
+inline std::string quoted(const std::filesystem::path& path) {
+  return "'" + path.string() + "'";
+}
 
 }  // namespace facewarp::test
 

@@ -55,7 +55,8 @@ int render_command(const std::vector<std::string>& words) {
   if (arguments->has("size")) {
     auto parsed = parse_size(arguments->options["size"]);
     if (!parsed) {
-      fmt::print(stderr, "facewarp: --size takes WIDTHxHEIGHT, 16..16384 each (got '{}')\n", arguments->options["size"]);
+      fmt::print(stderr, "facewarp: --size takes WIDTHxHEIGHT, 16..16384 each (got '{}')\n",
+                 arguments->options["size"]);
       return usage_error;
     }
     size = *parsed;
@@ -96,9 +97,12 @@ int render_command(const std::vector<std::string>& words) {
   settings.camera = scene_camera(*pipeline, static_cast<double>(size.first) / size.second);
   if (arguments->has("shading")) {
     const std::string& mode = arguments->options["shading"];
-    if (mode == "skin") settings.shading = Shading::skin;
-    else if (mode == "flat") settings.shading = Shading::flat;
-    else if (mode == "normals") settings.shading = Shading::normals;
+    if (mode == "skin")
+      settings.shading = Shading::skin;
+    else if (mode == "flat")
+      settings.shading = Shading::flat;
+    else if (mode == "normals")
+      settings.shading = Shading::normals;
     else {
       fmt::print(stderr, "facewarp: --shading takes skin, flat or normals (got '{}')\n", mode);
       return usage_error;
@@ -135,10 +139,10 @@ int render_command(const std::vector<std::string>& words) {
     double rate = animation && animation->take.rate > 0 ? animation->take.rate : 30.0;
     if (std::system("command -v ffmpeg > /dev/null 2>&1") != 0)
       return report_error(Error{"--video needs ffmpeg on the PATH (the PNG frames are written)"});
-    std::string command =
-        fmt::format("ffmpeg -y -loglevel error -framerate {} -start_number {} -i '{}' -c:v libx264 -pix_fmt yuv420p "
-                    "-vf 'pad=ceil(iw/2)*2:ceil(ih/2)*2' '{}'",
-                    rate, first_number + first, (out / "frame_%04d.png").string(), arguments->options["video"]);
+    std::string command = fmt::format(
+        "ffmpeg -y -loglevel error -framerate {} -start_number {} -i '{}' -c:v libx264 -pix_fmt yuv420p "
+        "-vf 'pad=ceil(iw/2)*2:ceil(ih/2)*2' '{}'",
+        rate, first_number + first, (out / "frame_%04d.png").string(), arguments->options["video"]);
     if (std::system(command.c_str()) != 0)
       return report_error(Error{"ffmpeg failed to write " + arguments->options["video"]});
     fmt::print("wrote {}\n", arguments->options["video"]);
@@ -203,11 +207,16 @@ Expected<bool> apply_overlay_list(const std::string& list, const ScenePipeline& 
     std::string word = list.substr(begin, end - begin);
     begin = end + 1;
     if (word.empty()) continue;
-    if (word == "markers") settings.overlays.markers = true;
-    else if (word == "polyhedron") settings.overlays.control_polyhedron = true;
-    else if (word == "patches") settings.overlays.patch_edges = true;
-    else if (word == "singular") settings.overlays.singular_vertices = true;
-    else if (word == "wireframe") settings.overlays.wireframe = true;
+    if (word == "markers")
+      settings.overlays.markers = true;
+    else if (word == "polyhedron")
+      settings.overlays.control_polyhedron = true;
+    else if (word == "patches")
+      settings.overlays.patch_edges = true;
+    else if (word == "singular")
+      settings.overlays.singular_vertices = true;
+    else if (word == "wireframe")
+      settings.overlays.wireframe = true;
     else if (word == "binding") {
       scene.deformer->set_vertex_colours(binding_vertex_colours(pipeline.binding->binding));
       settings.shading = Shading::colours;
@@ -222,8 +231,8 @@ Expected<bool> apply_overlay_list(const std::string& list, const ScenePipeline& 
 std::vector<std::array<float, 3>> binding_vertex_colours(const Binding& binding) {
   std::vector<std::array<float, 3>> colours;
   for (const auto& c : binding_colours(binding))
-    colours.push_back({static_cast<float>(c[0]) / 255.0f, static_cast<float>(c[1]) / 255.0f,
-                       static_cast<float>(c[2]) / 255.0f});
+    colours.push_back(
+        {static_cast<float>(c[0]) / 255.0f, static_cast<float>(c[1]) / 255.0f, static_cast<float>(c[2]) / 255.0f});
   return colours;
 }
 
@@ -241,7 +250,8 @@ std::vector<CliCommand> render_commands() {
            "  render SCENE --out DIR [--frames A:B] [--size WxH] [--overlay LIST] [--shading skin|flat|normals]\n"
            "         [--video FILE.mp4]\n"
            "      Render the scene's take (or its rest pose) with the GPU deformer, headless (EGL), to\n"
-           "      DIR/frame_NNNN.png (the take's frame numbers, as bake) at WxH (default 1280x720, 4x MSAA) from the scene's camera. LIST is\n"
+           "      DIR/frame_NNNN.png (the take's frame numbers, as bake) at WxH (default 1280x720, 4x MSAA) from the "
+           "scene's camera. LIST is\n"
            "      comma-separated: markers, polyhedron (control polyhedron), patches (micro-patch borders),\n"
            "      binding (status and |h| colours), singular (singular vertices), wireframe. --video also\n"
            "      encodes the frames at the take's rate with ffmpeg.\n",

@@ -2,10 +2,10 @@
 
 #define GLFW_INCLUDE_NONE
 #include <GLFW/glfw3.h>
-#include <imgui.h>
-#include <imgui_stdlib.h>
 #include <backends/imgui_impl_glfw.h>
 #include <backends/imgui_impl_opengl3.h>
+#include <imgui.h>
+#include <imgui_stdlib.h>
 
 #include <algorithm>
 #include <chrono>
@@ -62,7 +62,9 @@ void remember_recent_file(const std::filesystem::path& path) {
   (void)write_file_atomically(recent_files_path(), text);
 }
 
-ImU32 colour_u32(const std::array<int, 3>& c, int alpha = 255) { return IM_COL32(c[0], c[1], c[2], alpha); }
+ImU32 colour_u32(const std::array<int, 3>& c, int alpha = 255) {
+  return IM_COL32(c[0], c[1], c[2], alpha);
+}
 
 // The partner's name for mirror placement: x_L ↔ x_R.
 std::string partner_name(const std::string& name) {
@@ -169,7 +171,8 @@ class Studio {
       return std::string("view set");
     }
     if (command.name == "frame_vertex") {
-      if (!a.contains("vertex") || !a["vertex"].is_number_integer()) return Error{"frame_vertex: needs {\"vertex\": n}"};
+      if (!a.contains("vertex") || !a["vertex"].is_number_integer())
+        return Error{"frame_vertex: needs {\"vertex\": n}"};
       int v = a["vertex"].get<int>();
       if (v < 0 || v >= static_cast<int>(session_->pipeline().mesh.positions.size()))
         return Error{fmt::format("frame_vertex: vertex {} is outside the mesh", v)};
@@ -206,7 +209,11 @@ class Studio {
     }
     json buttons = json::object();
     for (const auto& [name, at] : buttons_) buttons[name] = {at.x, at.y};
-    return {{"markers", markers}, {"buttons", buttons}, {"dirty", session_->dirty()}};
+    json handles = json::array();
+    for (int end = 0; end < 2; ++end)
+      if (auto handle = edge_handle(end))
+        if (auto pixel = to_screen(*handle)) handles.push_back({pixel->x, pixel->y});
+    return {{"markers", markers}, {"buttons", buttons}, {"handles", handles}, {"dirty", session_->dirty()}};
   }
 
  private:
@@ -222,7 +229,7 @@ class Studio {
        show_medial_ = false;
   std::vector<glm::dvec3> medial_points_, medial_crossings_;
   std::string medial_key_;
-  int selected_marker_ = -1, hovered_marker_ = -1, selected_edge_ = -1, dragging_marker_ = -1;
+  int selected_marker_ = -1, hovered_marker_ = -1, selected_edge_ = -1, dragging_marker_ = -1, dragging_handle_ = -1;
   int active_panel_ = markers_panel, requested_panel_ = -1;
   bool adding_markers_ = false, mirror_mode_ = false;
   std::string marker_filter_, new_marker_name_ = "marker", rename_buffer_;
@@ -248,8 +255,10 @@ class Studio {
 
   void run(const Command& command) {
     auto result = session_->run(command, [this](const Command& c) { return action(c); });
-    if (!result) message(result.error().message, true);
-    else message(*result);
+    if (!result)
+      message(result.error().message, true);
+    else
+      message(*result);
   }
   void preview(const Command& command) {
     if (auto previewed = session_->stack().preview(command); !previewed) message(previewed.error().message, true);
@@ -346,7 +355,8 @@ class Studio {
     play_clock_ -= steps;
     int next = session_->frame() + steps, count = session_->animation()->frame_count();
     if (next >= count) {
-      if (loop_) next %= count;
+      if (loop_)
+        next %= count;
       else {
         next = count - 1;
         playing_ = false;
@@ -459,6 +469,15 @@ class Studio {
     hovered_marker_ = pick_marker(mouse);
     hover_point_ = pick_surface(mouse);
     bool editing = !show_take_;
+    if (dragging_handle_ >= 0) {
+      if (ImGui::IsMouseDown(ImGuiMouseButton_Left))
+        drag_edge_handle(mouse);
+      else {
+        session_->stack().commit();
+        dragging_handle_ = -1;
+      }
+      return;
+    }
     if (dragging_marker_ >= 0) {
       if (ImGui::IsMouseDown(ImGuiMouseButton_Left)) {
         if (hover_point_ && std::abs(io.MouseDelta.x) + std::abs(io.MouseDelta.y) > 0.0f)
@@ -476,6 +495,7 @@ class Studio {
       message("the take is shown: markers are edited on the rest pose (Animation: untick \"show take\")");
       return;
     }
+    if (active_panel_ == surface_panel && (dragging_handle_ = pick_edge_handle(mouse)) >= 0) return;
     if (active_panel_ == boundaries_panel && drawing_boundary_ >= 0 && hovered_marker_ >= 0 &&
         drawing_boundary_ < static_cast<int>(session_->scene().boundaries.size())) {
       run({"insert_boundary_marker", json({{"boundary", session_->scene().boundaries[drawing_boundary_].name},
@@ -491,6 +511,59 @@ class Studio {
     if (active_panel_ == markers_panel && adding_markers_ && hover_point_) add_marker_at(*hover_point_);
   }
 
+  // The selected edge's inner control point at `end`, on the rest surface, if both ends are markers.
+  std::optional<glm::dvec3> edge_handle(int end) const {
+    if (!session_->has_surface() || selected_edge_ < 0) return std::nullopt;
+    const ControlSurface& surface = session_->pipeline().surface->surface;
+    if (selected_edge_ >= static_cast<int>(surface.mesh().edges.size())) return std::nullopt;
+    const auto& edge = surface.mesh().edges[selected_edge_];
+    if (edge[0] >= surface.mesh().marker_count || edge[1] >= surface.mesh().marker_count) return std::nullopt;
+    return surface.edge_point(selected_edge_, end);
+  }
+
+  int pick_edge_handle(const ImVec2& mouse) const {
+    for (int end = 0; end < 2; ++end) {
+      auto handle = edge_handle(end);
+      if (!handle) continue;
+      auto pixel = to_screen(*handle);
+      if (pixel && glm::length(*pixel - glm::dvec2(mouse.x, mouse.y)) < 10.0) return end;
+    }
+    return -1;
+  }
+
+  // Moves the dragged handle to where the mouse ray meets the tangent plane at its end, as an edge
+  // offset (along the edge and across it, in units of the edge length; see ControlSurface).
+  void drag_edge_handle(const ImVec2& mouse) {
+    auto handle = edge_handle(dragging_handle_);
+    if (!handle) return;
+    const SceneSurface& scene_surface = *session_->pipeline().surface;
+    const ControlSurface& surface = scene_surface.surface;
+    const auto& edge = surface.mesh().edges[selected_edge_];
+    int l = edge[dragging_handle_], m = edge[1 - dragging_handle_];
+    const glm::dvec3& pl = surface.positions()[l];
+    const glm::dvec3& n = surface.vertex_normals()[l];
+    glm::dvec3 chord = surface.positions()[m] - pl;
+    glm::dvec3 along = chord - glm::dot(chord, n) * n;
+    double length = glm::length(chord);
+    if (glm::length(along) == 0.0 || length == 0.0) return;
+    along = glm::normalize(along);
+    glm::dvec3 across = glm::cross(n, along);
+    auto [origin, direction] = mouse_ray(mouse);
+    double facing = glm::dot(direction, n);
+    if (std::abs(facing) < 1e-9) return;
+    glm::dvec3 hit = origin + (glm::dot(pl - origin, n) / facing) * direction;
+    EdgeOffset current =
+        scene_surface.offsets.empty() ? EdgeOffset{} : scene_surface.offsets[selected_edge_][dragging_handle_];
+    glm::dvec3 unoffset = *handle - length * (current.along * along + current.across * across);
+    glm::dvec3 d = hit - unoffset;
+    // The committed offset is the drag's origin: previews replace each other.
+    preview({"set_edge_offset", json({{"from", session_->scene().markers[l].name},
+                                      {"to", session_->scene().markers[m].name},
+                                      {"along", std::clamp(glm::dot(d, along) / length, -0.5, 0.5)},
+                                      {"across", std::clamp(glm::dot(d, across) / length, -0.5, 0.5)}})
+                                    .dump()});
+  }
+
   void add_marker_at(const glm::dvec3& p) {
     std::string name = new_marker_name_;
     while (session_->scene().marker_index(name) >= 0) name = fmt::format("{}_{}", new_marker_name_, marker_counter_++);
@@ -503,8 +576,8 @@ class Studio {
         partner = name + "_R";
       }
       glm::dvec3 point = projection.centre, normal = projection.right;
-      arguments["mirror"] = {{"name", partner}, {"point", {point.x, point.y, point.z}},
-                             {"normal", {normal.x, normal.y, normal.z}}};
+      arguments["mirror"] = {
+          {"name", partner}, {"point", {point.x, point.y, point.z}}, {"normal", {normal.x, normal.y, normal.z}}};
     }
     run({"add_marker", arguments.dump()});
     selected_marker_ = static_cast<int>(session_->scene().markers.size()) - (arguments.contains("mirror") ? 2 : 1);
@@ -516,7 +589,8 @@ class Studio {
     auto start = std::chrono::steady_clock::now();
     bool bound = session_->has_binding();
     if (bound) {
-      std::vector<glm::dvec3> markers = show_take_ ? session_->frame_markers() : session_->pipeline().topology.markers.positions;
+      std::vector<glm::dvec3> markers =
+          show_take_ ? session_->frame_markers() : session_->pipeline().topology.markers.positions;
       if (use_gpu_ || !show_take_) {
         gpu_->deformer->deform(markers);
       } else if (auto mesh = session_->deformed_mesh(); mesh) {
@@ -524,8 +598,10 @@ class Studio {
         gpu_->deformer->upload_predeformed(mesh->positions, vertex_normals(*mesh));
       }
     }
-    settings_.shading = shading_ == 0 ? Shading::skin : shading_ == 1 ? Shading::flat
-                        : shading_ == 2 ? Shading::normals : Shading::colours;
+    settings_.shading = shading_ == 0   ? Shading::skin
+                        : shading_ == 1 ? Shading::flat
+                        : shading_ == 2 ? Shading::normals
+                                        : Shading::colours;
     if (shading_ == 3 && !bound) settings_.shading = Shading::skin;
     settings_.overlays.markers = false;
     RenderSettings drawn = settings_;
@@ -593,7 +669,8 @@ class Studio {
       gpu_->renderer->draw_points(hover, {1.0f, 1.0f, 1.0f, 0.8f}, 5.0f);
     }
     context_.finish();
-    frame_ms_ = 0.9 * frame_ms_ + 0.1 * std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    frame_ms_ = 0.9 * frame_ms_ +
+                0.1 * std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   }
 
   void marker_names() {
@@ -605,7 +682,9 @@ class Studio {
       ImVec2 at(static_cast<float>(pixel->x) + 7, static_cast<float>(pixel->y) - 7);
       const char* name = session_->scene().markers[m].name.c_str();
       draw->AddText(ImVec2(at.x + 1, at.y + 1), IM_COL32(0, 0, 0, 200), name);
-      draw->AddText(at, static_cast<int>(m) == selected_marker_ ? IM_COL32(255, 255, 255, 255) : IM_COL32(190, 255, 200, 255), name);
+      draw->AddText(
+          at, static_cast<int>(m) == selected_marker_ ? IM_COL32(255, 255, 255, 255) : IM_COL32(190, 255, 200, 255),
+          name);
     }
   }
 
@@ -642,12 +721,13 @@ class Studio {
       }
       if (ImGui::MenuItem("Frame selected", "F")) frame_selection();
       if (ImGui::MenuItem("Store view in scene"))
-        run({"set_camera", json({{"target", {settings_.camera.target.x, settings_.camera.target.y, settings_.camera.target.z}},
-                                 {"yaw", settings_.camera.yaw},
-                                 {"pitch", settings_.camera.pitch},
-                                 {"distance", settings_.camera.distance},
-                                 {"fov", settings_.camera.fov_y}})
-                               .dump()});
+        run({"set_camera",
+             json({{"target", {settings_.camera.target.x, settings_.camera.target.y, settings_.camera.target.z}},
+                   {"yaw", settings_.camera.yaw},
+                   {"pitch", settings_.camera.pitch},
+                   {"distance", settings_.camera.distance},
+                   {"fov", settings_.camera.fov_y}})
+                 .dump()});
       ImGui::Separator();
       int previous = shading_;
       for (int s = 0; s < 4; ++s)
@@ -727,10 +807,14 @@ class Studio {
       ImGui::InputText("file", &path_buffer_);
       if (button("OK") && !path_buffer_.empty()) {
         std::string n = name;
-        if (n == "Open") open_scene(path_buffer_);
-        else if (n == "Save as") run({"save", json({{"path", path_buffer_}}).dump()});
-        else if (n == "Export OBJ") run({"export_obj", json({{"path", path_buffer_}}).dump()});
-        else run({"screenshot", json({{"path", path_buffer_}}).dump()});
+        if (n == "Open")
+          open_scene(path_buffer_);
+        else if (n == "Save as")
+          run({"save", json({{"path", path_buffer_}}).dump()});
+        else if (n == "Export OBJ")
+          run({"export_obj", json({{"path", path_buffer_}}).dump()});
+        else
+          run({"screenshot", json({{"path", path_buffer_}}).dump()});
         ImGui::CloseCurrentPopup();
       }
       ImGui::SameLine();
@@ -748,12 +832,24 @@ class Studio {
         if (ImGui::BeginTabItem(panel_names[p], nullptr, flags)) {
           active_panel_ = p;
           switch (p) {
-            case markers_panel: markers_tab(); break;
-            case boundaries_panel: boundaries_tab(); break;
-            case topology_panel: topology_tab(); break;
-            case surface_panel: surface_tab(); break;
-            case binding_panel: binding_tab(); break;
-            case animation_panel: animation_tab(); break;
+            case markers_panel:
+              markers_tab();
+              break;
+            case boundaries_panel:
+              boundaries_tab();
+              break;
+            case topology_panel:
+              topology_tab();
+              break;
+            case surface_panel:
+              surface_tab();
+              break;
+            case binding_panel:
+              binding_tab();
+              break;
+            case animation_panel:
+              animation_tab();
+              break;
           }
           ImGui::EndTabItem();
         }
@@ -789,8 +885,10 @@ class Studio {
     const MarkerSpec& marker = scene.markers[selected_marker_];
     ImGui::Separator();
     ImGui::Text("%s", marker.name.c_str());
-    if (marker.position) ImGui::Text("at (%.3f, %.3f, %.3f)", marker.position->x, marker.position->y, marker.position->z);
-    else ImGui::Text("on vertex %d", marker.vertex);
+    if (marker.position)
+      ImGui::Text("at (%.3f, %.3f, %.3f)", marker.position->x, marker.position->y, marker.position->z);
+    else
+      ImGui::Text("on vertex %d", marker.vertex);
     if (rename_buffer_.empty()) rename_buffer_ = marker.name;
     ImGui::SetNextItemWidth(200);
     ImGui::InputText("##rename", &rename_buffer_);
@@ -847,14 +945,14 @@ class Studio {
           ImGui::Text("%2zu %s", k, boundary.markers[k].c_str());
           ImGui::SameLine(220);
           if (ImGui::SmallButton("remove"))
-            run({"remove_boundary_marker", json({{"boundary", boundary.name}, {"marker", boundary.markers[k]}}).dump()});
+            run({"remove_boundary_marker",
+                 json({{"boundary", boundary.name}, {"marker", boundary.markers[k]}}).dump()});
           if (selected_marker_ >= 0 && selected_marker_ < static_cast<int>(scene.markers.size())) {
             ImGui::SameLine();
             if (ImGui::SmallButton("insert selected before"))
-              run({"insert_boundary_marker", json({{"boundary", boundary.name},
-                                                   {"marker", scene.markers[selected_marker_].name},
-                                                   {"index", k}})
-                                                 .dump()});
+              run({"insert_boundary_marker",
+                   json({{"boundary", boundary.name}, {"marker", scene.markers[selected_marker_].name}, {"index", k}})
+                       .dump()});
           }
           ImGui::PopID();
         }
@@ -869,7 +967,9 @@ class Studio {
     ImGui::Combo("##kind", &new_boundary_kind_, kinds, 4);
     ImGui::SameLine();
     if (button("New boundary")) {
-      run({"add_boundary", json({{"name", new_boundary_name_}, {"kind", kinds[new_boundary_kind_]}, {"markers", json::array()}}).dump()});
+      run({"add_boundary",
+           json({{"name", new_boundary_name_}, {"kind", kinds[new_boundary_kind_]}, {"markers", json::array()}})
+               .dump()});
       drawing_boundary_ = static_cast<int>(session_->scene().boundaries.size()) - 1;
     }
     ImGui::TextDisabled("Draw: click markers in the viewport in order (loops close by themselves)");
@@ -918,7 +1018,7 @@ class Studio {
     const Scene& scene = session_->scene();
     ImGui::Text("G1 defect: %.2f deg at most across control edges (%.2g inside patches)",
                 surface.defect.max_macro_edge_degrees, surface.defect.max_split_edge_degrees);
-    ImGui::TextDisabled("click an edge in the domain view to edit its curve");
+    ImGui::TextDisabled("click an edge in the domain view, then drag its handles in the viewport");
     if (button("Reset all offsets")) run({"reset_edge_offsets", "{}"});
     const ControlMesh& mesh = surface.surface.mesh();
     if (selected_edge_ < 0 || selected_edge_ >= static_cast<int>(mesh.edges.size())) return;
@@ -932,16 +1032,16 @@ class Studio {
     for (int end = 0; end < 2; ++end) {
       const std::string& from = scene.markers[edge[end]].name;
       const std::string& to = scene.markers[edge[1 - end]].name;
-      EdgeOffset offset = surface.offsets[selected_edge_][end];
+      EdgeOffset offset = surface.offsets.empty() ? EdgeOffset{} : surface.offsets[selected_edge_][end];
       float values[2] = {static_cast<float>(offset.along), static_cast<float>(offset.across)};
       ImGui::PushID(end);
       ImGui::Text("at %s (towards %s)", from.c_str(), to.c_str());
       if (ImGui::DragFloat2("along, across", values, 0.002f, -0.5f, 0.5f, "%.3f"))
-        preview({"set_edge_offset", json({{"from", from}, {"to", to}, {"along", values[0]}, {"across", values[1]}}).dump()});
+        preview({"set_edge_offset",
+                 json({{"from", from}, {"to", to}, {"along", values[0]}, {"across", values[1]}}).dump()});
       if (ImGui::IsItemDeactivatedAfterEdit()) session_->stack().commit();
       ImGui::SameLine();
-      if (ImGui::SmallButton("reset"))
-        run({"reset_edge_offsets", json({{"from", from}, {"to", to}}).dump()});
+      if (ImGui::SmallButton("reset")) run({"reset_edge_offsets", json({{"from", from}, {"to", to}}).dump()});
       ImGui::PopID();
     }
   }
@@ -1014,7 +1114,8 @@ class Studio {
     double count = std::max(1, session_->animation()->frame_count() - 1);
     for (const auto& gap : session_->animation()->filled) {
       float x0 = lo.x + static_cast<float>(gap.gap.first_frame_index / count) * (hi.x - lo.x);
-      float x1 = lo.x + static_cast<float>((gap.gap.first_frame_index + gap.gap.frame_count - 1) / count) * (hi.x - lo.x);
+      float x1 =
+          lo.x + static_cast<float>((gap.gap.first_frame_index + gap.gap.frame_count - 1) / count) * (hi.x - lo.x);
       draw->AddRectFilled(ImVec2(x0, hi.y), ImVec2(std::max(x1, x0 + 2), hi.y + 4), IM_COL32(255, 190, 60, 255));
     }
     ImGui::End();
@@ -1104,7 +1205,8 @@ class Studio {
     }
     for (size_t b = 0; b < topology.boundary_vertices.size(); ++b) {
       const auto& loop = topology.boundary_vertices[b];
-      bool open = b < session_->scene().boundaries.size() && session_->scene().boundaries[b].kind == BoundaryKind::midline;
+      bool open =
+          b < session_->scene().boundaries.size() && session_->scene().boundaries[b].kind == BoundaryKind::midline;
       for (size_t k = 0; k + (open ? 1 : 0) < loop.size() && loop.size() > 1; ++k)
         draw->AddLine(at(loop[k]), at(loop[(k + 1) % loop.size()]), IM_COL32(255, 150, 40, 255), 2.0f);
     }
@@ -1127,8 +1229,10 @@ class Studio {
     ImGui::Begin("##status", nullptr,
                  ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoSavedSettings |
                      ImGuiWindowFlags_NoFocusOnAppearing | ImGuiWindowFlags_NoBringToFrontOnFocus);
-    if (message_is_error_) ImGui::TextColored(ImVec4(1.0f, 0.45f, 0.45f, 1.0f), "%s", message_.c_str());
-    else ImGui::TextUnformatted(message_.c_str());
+    if (message_is_error_)
+      ImGui::TextColored(ImVec4(1.0f, 0.45f, 0.45f, 1.0f), "%s", message_.c_str());
+    else
+      ImGui::TextUnformatted(message_.c_str());
     ImGui::End();
   }
 };
@@ -1137,8 +1241,9 @@ int studio_command(const std::vector<std::string>& words) {
   using namespace cli;
   auto arguments = parse_arguments(words, {"script", "screenshot", "size", "probe"}, {"exit", "headless"});
   if (!arguments || arguments->positional.size() > 1) {
-    fmt::print(stderr, "usage: facewarp studio [SCENE] [--script FILE] [--screenshot out.png] [--exit] [--headless] "
-                       "[--size WxH]\n");
+    fmt::print(stderr,
+               "usage: facewarp studio [SCENE] [--script FILE] [--screenshot out.png] [--exit] [--headless] "
+               "[--size WxH]\n");
     return usage_error;
   }
   StudioOptions options;
@@ -1166,8 +1271,8 @@ int run_studio(const StudioOptions& options) {
     fmt::print(stderr, "facewarp: error: {}\n", session.error().message);
     return failed;
   }
-  auto context = options.headless ? GlContext::headless()
-                                  : GlContext::window("facewarp studio", options.width, options.height);
+  auto context =
+      options.headless ? GlContext::headless() : GlContext::window("facewarp studio", options.width, options.height);
   if (!context) {
     fmt::print(stderr, "facewarp: error: {}\n", context.error().message);
     return failed;

@@ -7,8 +7,8 @@
 #include <fstream>
 #include <map>
 
-#include <gtest/gtest.h>
 #include <fmt/format.h>
+#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 #include "app/studio_session.h"
@@ -54,7 +54,8 @@ TEST(Commands, EveryCommandAppliesUndoesAndRedoesExactly) {
   // unpair_marker needs a pair and reset_edge_offsets an offset: start from a scene that has both.
   CommandStack setup(original);
   ASSERT_TRUE(setup.run({"pair_markers", R"({"left": "forehead_top", "right": "forehead_mid"})"}).ok());
-  ASSERT_TRUE(setup.run({"set_edge_offset", R"({"from": "cheek_L", "to": "cheekbone_L", "along": 0.1, "across": 0})"}).ok());
+  ASSERT_TRUE(
+      setup.run({"set_edge_offset", R"({"from": "cheek_L", "to": "cheekbone_L", "along": 0.1, "across": 0})"}).ok());
   for (const auto& info : scene_commands()) {
     SCOPED_TRACE(info.name);
     auto example = examples.find(info.name);
@@ -84,9 +85,9 @@ TEST(Commands, EveryCommandIsDocumented) {
   for (const auto& info : scene_commands()) {
     EXPECT_NE(text->find("| `" + info.name + "` | `" + info.arguments + "` |"), std::string::npos) << info.name;
   }
-  for (const char* action : {"rebuild_topology", "bind", "load_animation", "set_frame", "save", "export_obj",
-                             "show_panel", "select_marker", "select_edge", "set_view", "frame_vertex", "play",
-                             "screenshot"})
+  for (const char* action :
+       {"rebuild_topology", "bind", "load_animation", "set_frame", "save", "export_obj", "show_panel", "select_marker",
+        "select_edge", "set_view", "frame_vertex", "play", "screenshot"})
     EXPECT_NE(text->find(std::string("| `") + action + "`"), std::string::npos) << action;
 }
 
@@ -111,7 +112,9 @@ TEST(Commands, ADragIsOneUndoStep) {
   Scene start = default_scene();
   CommandStack stack(start);
   for (int k = 0; k < 10; ++k)
-    ASSERT_TRUE(stack.preview({"move_marker", fmt::format(R"({{"name": "chin", "position": [0, {}, 8.5]}})", -9.0 - 0.1 * k)}).ok());
+    ASSERT_TRUE(
+        stack.preview({"move_marker", fmt::format(R"({{"name": "chin", "position": [0, {}, 8.5]}})", -9.0 - 0.1 * k)})
+            .ok());
   stack.commit();
   ASSERT_EQ(stack.history().size(), 1u);
   EXPECT_EQ(stack.scene().markers[start.marker_index("chin")].position, glm::dvec3(0, -9.9, 8.5));
@@ -131,7 +134,8 @@ TEST(Commands, BadArgumentsNameTheCommandAndTheProblem) {
     return result.ok() ? std::string() : result.error().message;
   };
   EXPECT_EQ(error("move_marker", R"({"name": "nobody", "vertex": 3})"), "move_marker: no marker named 'nobody'");
-  EXPECT_EQ(error("add_marker", R"({"name": "chin", "vertex": 3})"), "add_marker: a marker named 'chin' already exists");
+  EXPECT_EQ(error("add_marker", R"({"name": "chin", "vertex": 3})"),
+            "add_marker: a marker named 'chin' already exists");
   EXPECT_EQ(error("add_marker", R"({"name": "x"})"), "add_marker: give exactly one of \"vertex\" and \"position\"");
   EXPECT_EQ(error("set_projection", R"({"type": "conical"})"),
             "set_projection: unknown type 'conical' (expected one of auto, cylindrical, ellipsoidal, planar)");
@@ -156,10 +160,12 @@ TEST(Commands, AScriptBuildsTheSameSceneAsThePanels) {
 
   std::string script = "# set-up of the default head\n";
   for (const auto& boundary : shipped.boundaries) {
-    nlohmann::json arguments = {{"name", boundary.name}, {"kind", to_string(boundary.kind)}, {"markers", nlohmann::json::array()}};
+    nlohmann::json arguments = {
+        {"name", boundary.name}, {"kind", to_string(boundary.kind)}, {"markers", nlohmann::json::array()}};
     script += "add_boundary " + arguments.dump() + "\n";
     for (const auto& marker : boundary.markers)  // clicked one by one
-      script += "insert_boundary_marker " + nlohmann::json({{"boundary", boundary.name}, {"marker", marker}}).dump() + "\n";
+      script +=
+          "insert_boundary_marker " + nlohmann::json({{"boundary", boundary.name}, {"marker", marker}}).dump() + "\n";
   }
   script += "set_projection {\"type\": \"" + std::string(to_string(shipped.projection)) + "\"}\n";
   script += "set_topology_mode {\"mode\": \"" + std::string(to_string(shipped.topology_mode)) + "\"}\n\n";
@@ -181,7 +187,9 @@ TEST(Commands, AScriptBuildsTheSameSceneAsThePanels) {
   EXPECT_EQ(scene_json(*built), scene_json(shipped));
 
   // A failing line stops the script and is named.
-  ASSERT_TRUE(write_file_atomically(dir / "bad.txt", "mirror {\"enabled\": false}\n\nmove_marker {\"name\": \"ghost\", \"vertex\": 1}\n").ok());
+  ASSERT_TRUE(write_file_atomically(dir / "bad.txt",
+                                    "mirror {\"enabled\": false}\n\nmove_marker {\"name\": \"ghost\", \"vertex\": 1}\n")
+                  .ok());
   auto failed = (*session)->run_script(dir / "bad.txt");
   ASSERT_FALSE(failed.ok());
   EXPECT_EQ(failed.error().message, (dir / "bad.txt").string() + ":3: move_marker: no marker named 'ghost'");
@@ -197,7 +205,8 @@ TEST(Commands, TheSessionRebuildsOnlyWhatAnEditInvalidates) {
   ASSERT_TRUE(s.run({"set_camera", R"({"yaw": 10})"}).ok());
   s.update();
   EXPECT_EQ(s.binding_revision(), bound);  // the camera invalidates nothing
-  ASSERT_TRUE(s.run({"set_edge_offset", R"({"from": "cheek_L", "to": "cheekbone_L", "along": 0.05, "across": 0})"}).ok());
+  ASSERT_TRUE(
+      s.run({"set_edge_offset", R"({"from": "cheek_L", "to": "cheekbone_L", "along": 0.05, "across": 0})"}).ok());
   s.update();
   EXPECT_EQ(s.binding_revision(), bound + 1);  // surface and binding
   ASSERT_TRUE(s.run({"move_marker", R"({"name": "ghost", "vertex": 1})"}).ok() == false);
@@ -228,7 +237,10 @@ TEST(Commands, RebindingAfterAMarkerMoveEqualsAFullBind) {
   glm::dvec3 p = s.pipeline().topology.markers.positions[s.scene().marker_index("cheek_L")];
   for (int step = 1; step <= 3; ++step) {
     glm::dvec3 moved = p + glm::dvec3(0.0, -0.15 * step, 0.0);
-    ASSERT_TRUE(s.stack().preview({"move_marker", nlohmann::json({{"name", "cheek_L"}, {"position", {moved.x, moved.y, moved.z}}}).dump()}).ok());
+    ASSERT_TRUE(s.stack()
+                    .preview({"move_marker",
+                              nlohmann::json({{"name", "cheek_L"}, {"position", {moved.x, moved.y, moved.z}}}).dump()})
+                    .ok());
     s.update();
     ASSERT_FALSE(s.stage_error().has_value()) << s.stage_error()->message;
     const Binding& incremental = s.pipeline().binding->binding;

@@ -4,8 +4,8 @@
 #include <cmath>
 #include <filesystem>
 
-#include <gtest/gtest.h>
 #include <fmt/format.h>
+#include <gtest/gtest.h>
 #include <glm/geometric.hpp>
 
 #include "app/pipeline.h"
@@ -40,6 +40,22 @@ Agreement compare(const Deformer& cpu, GpuDeformer& gpu, double diagonal) {
   return worst;
 }
 
+// The worst agreement over every frame of a take, recorded as test properties.
+Agreement worst_over(const std::vector<std::vector<glm::dvec3>>& frames, Deformer& cpu, GpuDeformer& gpu,
+                     double diagonal) {
+  Agreement worst;
+  for (const auto& frame : frames) {
+    cpu.deform(frame);
+    gpu.deform(frame);
+    Agreement a = compare(cpu, gpu, diagonal);
+    worst.position = std::max(worst.position, a.position);
+    worst.normal_degrees = std::max(worst.normal_degrees, a.normal_degrees);
+  }
+  ::testing::Test::RecordProperty("max_position_error_per_diagonal", fmt::format("{:.3g}", worst.position));
+  ::testing::Test::RecordProperty("max_normal_error_degrees", fmt::format("{:.3g}", worst.normal_degrees));
+  return worst;
+}
+
 ScenePipeline load(const std::filesystem::path& scene) {
   auto pipeline = run_pipeline(scene, Stage::binding);
   if (!pipeline) throw std::runtime_error(pipeline.error().message);
@@ -56,16 +72,7 @@ TEST(GpuDeformer, AgreesWithTheCpuOnEveryFrameOfTheDefaultTake) {
                                  pipeline.surface->offsets);
   ASSERT_TRUE(gpu.ok()) << gpu.error().message;
   double diagonal = pipeline.mesh.bounding_diagonal();
-  Agreement worst;
-  for (const auto& frame : animation->take.frames) {
-    cpu.deform(frame);
-    (*gpu)->deform(frame);
-    Agreement a = compare(cpu, **gpu, diagonal);
-    worst.position = std::max(worst.position, a.position);
-    worst.normal_degrees = std::max(worst.normal_degrees, a.normal_degrees);
-  }
-  RecordProperty("max_position_error_per_diagonal", fmt::format("{:.3g}", worst.position));
-  RecordProperty("max_normal_error_degrees", fmt::format("{:.3g}", worst.normal_degrees));
+  Agreement worst = worst_over(animation->take.frames, cpu, **gpu, diagonal);
   EXPECT_EQ(animation->frame_count(), 144);
   EXPECT_LE(worst.position, 1e-5);
   EXPECT_LE(worst.normal_degrees, 0.01);
@@ -90,16 +97,7 @@ TEST(GpuDeformer, AgreesWithTheCpuOnTheIctHead) {
     for (const auto& p : pipeline.topology.markers.points) markers.push_back(evaluate(*shape, p));
     frames.push_back(std::move(markers));
   }
-  Agreement worst;
-  for (const auto& frame : frames) {
-    cpu.deform(frame);
-    (*gpu)->deform(frame);
-    Agreement a = compare(cpu, **gpu, diagonal);
-    worst.position = std::max(worst.position, a.position);
-    worst.normal_degrees = std::max(worst.normal_degrees, a.normal_degrees);
-  }
-  RecordProperty("max_position_error_per_diagonal", fmt::format("{:.3g}", worst.position));
-  RecordProperty("max_normal_error_degrees", fmt::format("{:.3g}", worst.normal_degrees));
+  Agreement worst = worst_over(frames, cpu, **gpu, diagonal);
   EXPECT_LE(worst.position, 1e-5);
   EXPECT_LE(worst.normal_degrees, 0.01);
 }

@@ -20,12 +20,14 @@ std::string fmt_frame(int frame) {
   return name;
 }
 
-std::string scene_path() { return (test::source_dir() / "scenes/default.json").string(); }
+std::string scene_path() {
+  return (test::source_dir() / "scenes/default.json").string();
+}
 
 TEST(RenderCommand, WritesFramesOfTheRequestedSize) {
   auto out = test::temporary_dir();
   test::Run r = run("render " + scene_path() + " --out " + out.string() +
-              " --frames 11:13 --size 200x150 --overlay markers,patches --shading flat");
+                    " --frames 11:13 --size 200x150 --overlay markers,patches --shading flat");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   // Frames are the take's frame numbers (from 1), as bake takes them.
   for (int frame = 11; frame <= 13; ++frame) {
@@ -42,7 +44,7 @@ TEST(RenderCommand, EncodesAVideoWithFfmpeg) {
   if (std::system("command -v ffmpeg > /dev/null 2>&1") != 0) GTEST_SKIP() << "ffmpeg is not on the PATH";
   auto out = test::temporary_dir();
   test::Run r = run("render " + scene_path() + " --out " + out.string() + " --frames 1:10 --size 160x120 --video " +
-              (out / "take.mp4").string());
+                    (out / "take.mp4").string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   ASSERT_TRUE(std::filesystem::exists(out / "take.mp4"));
   EXPECT_GT(std::filesystem::file_size(out / "take.mp4"), 1000u);

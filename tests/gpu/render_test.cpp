@@ -72,7 +72,9 @@ glm::dvec2 project(const Rendered& r, const glm::dvec3& p) {
   return {(ndc.x + 1.0) / 2.0 * r.settings.width, (1.0 - ndc.y) / 2.0 * r.settings.height};
 }
 
-TEST(Render, RestPoseSkinMatchesTheReference) { expect_matches_reference(render_default(0, "").image, "default_rest"); }
+TEST(Render, RestPoseSkinMatchesTheReference) {
+  expect_matches_reference(render_default(0, "").image, "default_rest");
+}
 
 TEST(Render, SmileFrameMatchesTheReference) {
   expect_matches_reference(render_default(70, "").image, "default_frame70");

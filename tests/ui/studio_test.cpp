@@ -1,6 +1,7 @@
 // The studio as riggers use it: a script drives the panels headless (EGL) and each panel's screenshot
 // matches its reference (these are also the user guide's pictures, docs/images/studio); in a real X
-// window (Xvfb), xdotool drags a marker and clicks Save, and the saved scene has the marker moved.
+// window (Xvfb), xdotool drags an edge-curve handle and a marker and saves, and the saved scene has both
+// edits.
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -9,6 +10,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -24,7 +26,9 @@ namespace {
 
 using test::run_command;
 
-std::string fmt_move(int x, int y) { return "mousemove " + std::to_string(x) + " " + std::to_string(y); }
+std::string fmt_move(int x, int y) {
+  return "mousemove " + std::to_string(x) + " " + std::to_string(y);
+}
 
 // A copy of the default scene in a fresh folder (so that saving touches nothing of the project's).
 std::filesystem::path copy_default_scene(const std::filesystem::path& dir) {
@@ -39,32 +43,31 @@ TEST(Studio, PanelsMatchTheirReferenceScreenshots) {
   auto shot = [&](const char* name) {
     return "screenshot {\"path\": \"" + (dir / (std::string(name) + ".png")).string() + "\"}\n";
   };
-  std::string script = "show_panel {\"name\": \"Markers\"}\nselect_marker {\"name\": \"cheek_L\"}\n" +
-                       shot("markers") +
-                       "show_panel {\"name\": \"Boundaries\"}\nset_view {\"names\": true}\n" + shot("boundaries") +
-                       "set_view {\"names\": false}\nshow_panel {\"name\": \"Topology\"}\nrebuild_topology\n" +
-                       shot("topology") +
-                       "show_panel {\"name\": \"Surface\"}\n"
-                       "select_edge {\"from\": \"cheek_L\", \"to\": \"cheekbone_L\"}\n"
-                       "set_edge_offset {\"from\": \"cheek_L\", \"to\": \"cheekbone_L\", \"along\": 0.08, \"across\": 0.05}\n"
-                       "set_view {\"edge_points\": true, \"patches\": true}\n" +
-                       shot("surface") +
-                       "set_view {\"edge_points\": false, \"patches\": false}\nbind\nshow_panel {\"name\": \"Binding\"}\n"
-                       "set_view {\"shading\": \"binding\", \"singular\": true}\n" +
-                       shot("binding") +
-                       "set_view {\"shading\": \"skin\", \"singular\": false}\nload_animation\n"
-                       "show_panel {\"name\": \"Animation\"}\nset_frame {\"frame\": 72}\nplay {\"playing\": false}\n" +
-                       shot("animation") + "save\n";
+  std::string script =
+      "show_panel {\"name\": \"Markers\"}\nselect_marker {\"name\": \"cheek_L\"}\n" + shot("markers") +
+      "show_panel {\"name\": \"Boundaries\"}\nset_view {\"names\": true}\n" + shot("boundaries") +
+      "set_view {\"names\": false}\nshow_panel {\"name\": \"Topology\"}\nrebuild_topology\n" + shot("topology") +
+      "show_panel {\"name\": \"Surface\"}\n"
+      "select_edge {\"from\": \"cheek_L\", \"to\": \"cheekbone_L\"}\n"
+      "set_edge_offset {\"from\": \"cheek_L\", \"to\": \"cheekbone_L\", \"along\": 0.08, \"across\": 0.05}\n"
+      "set_view {\"edge_points\": true, \"patches\": true}\n" +
+      shot("surface") +
+      "set_view {\"edge_points\": false, \"patches\": false}\nbind\nshow_panel {\"name\": \"Binding\"}\n"
+      "set_view {\"shading\": \"binding\", \"singular\": true}\n" +
+      shot("binding") +
+      "set_view {\"shading\": \"skin\", \"singular\": false}\nload_animation\n"
+      "show_panel {\"name\": \"Animation\"}\nset_frame {\"frame\": 72}\nplay {\"playing\": false}\n" +
+      shot("animation") + "save\n";
   ASSERT_TRUE(write_file_atomically(dir / "panels.txt", script).ok());
-  test::Run r = run_command(std::string(FACEWARP_BINARY) + " studio " + scene.string() + " --headless --size 1280x720 --script " +
-                     (dir / "panels.txt").string());
+  test::Run r = run_command(std::string(FACEWARP_BINARY) + " studio " + scene.string() +
+                            " --headless --size 1280x720 --script " + (dir / "panels.txt").string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   for (const char* name : {"markers", "boundaries", "topology", "surface", "binding", "animation"}) {
     SCOPED_TRACE(name);
     // Text that changes from run to run (timings) is small: 1 % of the pixels may differ.
-    test::expect_png_matches_reference(dir / (std::string(name) + ".png"),
-                                       test::source_dir() / "tests/ui/references" / (std::string(name) + ".png"), 12,
-                                       0.01, {test::source_dir() / "docs/images/studio" / (std::string(name) + ".png")});
+    test::expect_png_matches_reference(
+        dir / (std::string(name) + ".png"), test::source_dir() / "tests/ui/references" / (std::string(name) + ".png"),
+        12, 0.01, {test::source_dir() / "docs/images/studio" / (std::string(name) + ".png")});
   }
   // The script's edit was saved.
   auto saved = load_scene(scene);
@@ -77,9 +80,11 @@ TEST(Studio, PanelsMatchTheirReferenceScreenshots) {
 TEST(Studio, ScriptErrorsNameTheLine) {
   auto dir = test::temporary_dir();
   auto scene = copy_default_scene(dir);
-  ASSERT_TRUE(write_file_atomically(dir / "bad.txt", "show_panel {\"name\": \"Markers\"}\nselect_marker {\"name\": \"nobody\"}\n").ok());
+  ASSERT_TRUE(write_file_atomically(dir / "bad.txt",
+                                    "show_panel {\"name\": \"Markers\"}\nselect_marker {\"name\": \"nobody\"}\n")
+                  .ok());
   test::Run r = run_command(std::string(FACEWARP_BINARY) + " studio " + scene.string() + " --headless --script " +
-                     (dir / "bad.txt").string());
+                            (dir / "bad.txt").string());
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.output.find("bad.txt:2: select_marker: no marker named 'nobody'"), std::string::npos) << r.output;
 }
@@ -88,12 +93,19 @@ TEST(Studio, ScriptErrorsNameTheLine) {
 TEST(Studio, DraggingAMarkerInAWindowAndSavingIt) {
   if (run_command("command -v Xvfb && command -v xdotool").exit_code != 0) {
     const char* required = std::getenv("FACEWARP_DATA_REQUIRED");
-    if (required && std::string(required) == "1") FAIL() << "Xvfb and xdotool are needed (tools/setup.sh installs them)";
+    if (required && std::string(required) == "1")
+      FAIL() << "Xvfb and xdotool are needed (tools/setup.sh installs them)";
     GTEST_SKIP() << "Xvfb or xdotool is not installed";
   }
   auto dir = test::temporary_dir();
   auto scene = copy_default_scene(dir);
   auto probe = dir / "probe.json";
+  // The Surface panel with one control edge selected, so that its handles are in the viewport.
+  auto script = dir / "select.txt";
+  ASSERT_TRUE(write_file_atomically(script,
+                                    "show_panel {\"name\": \"Surface\"}\n"
+                                    "select_edge {\"from\": \"cheek_L\", \"to\": \"cheekbone_L\"}\n")
+                  .ok());
   std::string display = ":" + std::to_string(90 + ::getpid() % 100);
   pid_t xvfb = ::fork();
   if (xvfb == 0) {
@@ -105,7 +117,7 @@ TEST(Studio, DraggingAMarkerInAWindowAndSavingIt) {
   pid_t studio = ::fork();
   if (studio == 0) {
     ::execl(FACEWARP_BINARY, FACEWARP_BINARY, "studio", scene.c_str(), "--size", "1280x720", "--probe", probe.c_str(),
-            nullptr);
+            "--script", script.c_str(), nullptr);
     ::_exit(127);
   }
   auto cleanup = [&] {
@@ -119,7 +131,9 @@ TEST(Studio, DraggingAMarkerInAWindowAndSavingIt) {
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
     auto text = read_file(probe);
     if (text) where = nlohmann::json::parse(*text, nullptr, false);
-    if (where.is_discarded() || (!where.is_null() && !where["markers"].contains("cheek_L"))) where = nullptr;
+    if (where.is_discarded() ||
+        (!where.is_null() && (!where["markers"].contains("cheek_L") || where["handles"].size() != 2)))
+      where = nullptr;
   }
   if (where.is_null()) {
     cleanup();
@@ -129,6 +143,12 @@ TEST(Studio, DraggingAMarkerInAWindowAndSavingIt) {
     ASSERT_EQ(run_command("xdotool " + arguments).exit_code, 0) << arguments;
     std::this_thread::sleep_for(std::chrono::milliseconds(300));
   };
+  // Drag the edge's first handle 20 pixels sideways: one set_edge_offset step.
+  int hx = where["handles"][0][0].get<int>(), hy = where["handles"][0][1].get<int>();
+  xdotool(fmt_move(hx, hy));
+  xdotool("mousedown 1");
+  for (int k = 1; k <= 4; ++k) xdotool(fmt_move(hx + 5 * k, hy));
+  xdotool("mouseup 1");
   int x = where["markers"]["cheek_L"][0].get<int>(), y = where["markers"]["cheek_L"][1].get<int>();
   // Press on the marker, drag it 25 pixels down, release: one move_marker step.
   xdotool(fmt_move(x, y));
@@ -150,6 +170,10 @@ TEST(Studio, DraggingAMarkerInAWindowAndSavingIt) {
   glm::dvec3 before = *original->markers[m].position, after = *saved->markers[m].position;
   EXPECT_LT(after.y, before.y - 0.3) << "the marker moved down the face";
   EXPECT_EQ(saved->markers.size(), original->markers.size());
+  ASSERT_EQ(saved->edge_offsets.size(), 1u);
+  std::set<std::string> ends{saved->edge_offsets[0].from, saved->edge_offsets[0].to};
+  EXPECT_EQ(ends, (std::set<std::string>{"cheek_L", "cheekbone_L"}));
+  EXPECT_GT(std::abs(saved->edge_offsets[0].along) + std::abs(saved->edge_offsets[0].across), 0.02);
 }
 
 }  // namespace
