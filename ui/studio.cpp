@@ -164,6 +164,7 @@ class Studio {
       flag("singular", settings_.overlays.singular_vertices);
       flag("wireframe", settings_.overlays.wireframe);
       flag("medial", show_medial_);
+      flag("performer", show_performer_);
       if (a.contains("yaw") && a["yaw"].is_number()) settings_.camera.yaw = a["yaw"].get<double>();
       if (a.contains("pitch") && a["pitch"].is_number()) settings_.camera.pitch = a["pitch"].get<double>();
       if (show_medial_) compute_medial();
@@ -226,7 +227,7 @@ class Studio {
   std::string gpu_key_;
   int shading_ = 0;
   bool show_markers_ = true, show_names_ = false, show_boundaries_ = true, show_edge_points_ = false,
-       show_medial_ = false;
+       show_medial_ = false, show_performer_ = true;
   std::vector<glm::dvec3> medial_points_, medial_crossings_;
   std::string medial_key_;
   int selected_marker_ = -1, hovered_marker_ = -1, selected_edge_ = -1, dragging_marker_ = -1, dragging_handle_ = -1;
@@ -664,6 +665,7 @@ class Studio {
         gpu_->renderer->draw_points(hovered, {1.0f, 0.9f, 0.3f, 1.0f}, settings_.marker_size + 3.0f);
       }
     }
+    if (show_performer_ && show_take_ && session_->animation()) performer_markers();
     if (hover_point_ && !show_take_) {
       std::vector<glm::dvec3> hover{*hover_point_};
       gpu_->renderer->draw_points(hover, {1.0f, 1.0f, 1.0f, 0.8f}, 5.0f);
@@ -671,6 +673,37 @@ class Studio {
     context_.finish();
     frame_ms_ = 0.9 * frame_ms_ +
                 0.1 * std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  }
+
+  // The performer's markers at the current frame, beside the model: turned into the model's frame by
+  // the rigid motion that best maps the performer's first frame onto the markers they drive, then moved
+  // 1.25 marker-layout widths to the right. What drives the retargeted markers, in the performer's shape.
+  void performer_markers() {
+    const SceneAnimation& animation = *session_->animation();
+    const auto& frames = animation.performer.frames;
+    int frame = std::clamp(session_->frame(), 0, static_cast<int>(frames.size()) - 1);
+    if (frames.empty() || marker_positions().empty()) return;
+    // Scene markers driven by a performer marker pair the two layouts at the first frame.
+    std::vector<glm::dvec3> from, to;
+    for (size_t i = 0; i < animation.source.size() && !animation.take.frames.empty(); ++i) {
+      int m = animation.source[i];
+      if (m >= 0 && std::isfinite(frames[0][m].x)) {
+        from.push_back(frames[0][m]);
+        to.push_back(animation.take.frames[0][i]);
+      }
+    }
+    RigidTransform to_model = best_rigid_transform(from, to);
+    glm::dvec3 right = glm::transpose(glm::dmat3(settings_.camera.view()))[0];
+    double lo = 1e300, hi = -1e300;
+    for (const auto& p : marker_positions()) {
+      lo = std::min(lo, glm::dot(p, right));
+      hi = std::max(hi, glm::dot(p, right));
+    }
+    glm::dvec3 shift = 1.25 * (hi - lo) * right;
+    std::vector<glm::dvec3> points;
+    for (const auto& p : frames[frame])
+      if (std::isfinite(p.x)) points.push_back(to_model.apply(p) + shift);
+    gpu_->renderer->draw_points(points, {1.0f, 0.55f, 0.2f, 1.0f}, settings_.marker_size);
   }
 
   void marker_names() {
@@ -735,6 +768,7 @@ class Studio {
       if (previous != shading_) apply_shading_colours();
       ImGui::Separator();
       ImGui::MenuItem("Markers", nullptr, &show_markers_);
+      ImGui::MenuItem("Performer's markers (with a take)", nullptr, &show_performer_);
       ImGui::MenuItem("Boundaries", nullptr, &show_boundaries_);
       ImGui::MenuItem("Control polyhedron", nullptr, &settings_.overlays.control_polyhedron);
       ImGui::MenuItem("Micro-patches", nullptr, &settings_.overlays.patch_edges);
