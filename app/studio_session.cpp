@@ -91,18 +91,27 @@ void StudioSession::update(bool with_binding) {
   }
   if (binding_key_ != binding_key && keep_bound_) {
     bool reuse = reuse_binding_ && reuse_surface_;
-    auto binding = build_scene_binding(scene, pipeline_.mesh, pipeline_.topology, *pipeline_.surface, {},
+    bind_progress_ = 0;
+    BindOptions options;
+    options.progress = &bind_progress_;
+    auto binding = build_scene_binding(scene, pipeline_.mesh, pipeline_.topology, *pipeline_.surface, options,
                                        reuse ? &*reuse_binding_ : nullptr, reuse ? &*reuse_surface_ : nullptr);
     if (!binding) {
       pipeline_.binding.reset();
       stage_error_ = binding.error();
       return;
     }
+    bind_progress_ = static_cast<int>(pipeline_.mesh.positions.size());
     last_bind_seconds_ = binding->seconds;
     pipeline_.binding.emplace(std::move(*binding));
     binding_key_ = binding_key;
     ++binding_revision_;
   }
+}
+
+double StudioSession::bind_progress() const {
+  double total = static_cast<double>(std::max<size_t>(pipeline_.mesh.positions.size(), 1));
+  return std::min(1.0, bind_progress_.load(std::memory_order_relaxed) / total);
 }
 
 Expected<bool> StudioSession::load_animation() {

@@ -5,6 +5,7 @@
 // command or one of the session's actions (docs/studio.md).
 #pragma once
 
+#include <atomic>
 #include <filesystem>
 #include <functional>
 #include <memory>
@@ -37,6 +38,8 @@ class StudioSession {
   // Counts rebuilds of the binding (for caches of GPU data that follow it).
   unsigned long binding_revision() const { return binding_revision_; }
   double last_bind_seconds() const { return last_bind_seconds_; }
+  // Share of the vertices the running (or last) bind has done, 0..1; safe to read from another thread.
+  double bind_progress() const;
   // Vertices the last bind projected anew (the others kept their earlier result).
   int last_projected_vertices() const { return pipeline_.binding ? pipeline_.binding->binding.projected_vertices : 0; }
 
@@ -78,6 +81,7 @@ class StudioSession {
   std::optional<ControlSurface> reuse_surface_;
   bool keep_bound_ = false;
   unsigned long updated_revision_ = ~0ul;
+  std::atomic<int> bind_progress_{0};
   std::optional<SceneAnimation> animation_;
   std::string animation_key_;
   int frame_ = 0;

@@ -245,6 +245,7 @@ Binding bind(const Mesh& mesh, const ControlSurface& surface, const BindInput& i
     std::vector<int> candidates;
     std::vector<std::pair<double, int>> order;
     for (size_t vi = begin; vi < end; ++vi) {
+      if (options.progress && (vi - begin) % 512 == 511) options.progress->fetch_add(512, std::memory_order_relaxed);
       VertexBinding& result = binding.vertices[vi];
       if ((!input.region.empty() && !input.region[vi]) || nearest[vi].empty()) continue;  // rigid
       const glm::dvec3& q = mesh.positions[vi];

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <array>
+#include <atomic>
 #include <cstdint>
 #include <vector>
 
@@ -51,6 +52,9 @@ struct BindOptions {
   // Markers considered per vertex (nearest along the mesh); their incident triangles are the candidates.
   int nearest_markers = 4;
   int threads = 0;  // 0: one per hardware thread
+  // When set, counts the vertices done so far (out of the mesh's), for a progress display on another
+  // thread.
+  std::atomic<int>* progress = nullptr;
 };
 
 struct Binding;

@@ -287,6 +287,12 @@ void Renderer::draw_lines(std::span<const glm::dvec3> segment_ends, const glm::v
   glBindVertexArray(0);
 }
 
+void clear_framebuffer(int width, int height, const glm::vec3& colour) {
+  glViewport(0, 0, width, height);
+  glClearColor(colour.r, colour.g, colour.b, 1.0f);
+  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+}
+
 void bind_window_framebuffer() {
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
 }

@@ -92,6 +92,9 @@ class Renderer {
   std::vector<float> overlay_staging_;
 };
 
+// Clears the bound framebuffer (width × height) to a colour.
+void clear_framebuffer(int width, int height, const glm::vec3& colour);
+
 // The window's own framebuffer (number 0): binding it, and reading its back buffer.
 void bind_window_framebuffer();
 RgbaImage read_window_pixels(int width, int height);

@@ -8,12 +8,14 @@
 #include <imgui_stdlib.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <map>
 #include <optional>
+#include <thread>
 
 #include <fmt/format.h>
 #include <glm/geometric.hpp>
@@ -92,6 +94,18 @@ class Studio {
     height_ = height;
     settings_.width = width;
     settings_.height = height;
+    if (binding_thread_.joinable()) {
+      // The session is the binding thread's until it is done: show its progress and nothing else.
+      if (!binding_done_) {
+        binding_progress_frame();
+        return;
+      }
+      binding_thread_.join();
+      if (session_->stage_error())
+        message(session_->stage_error()->message, true);
+      else
+        message(fmt::format("bound in {:.0f} ms", 1000.0 * session_->last_bind_seconds()));
+    }
     advance_playback(seconds);
     session_->update();
     refresh_gpu_scene();
@@ -112,6 +126,10 @@ class Studio {
       autosave_clock_ = 0.0;
       if (auto saved = session_->autosave(); !saved) message(saved.error().message, true);
     }
+  }
+
+  ~Studio() {
+    if (binding_thread_.joinable()) binding_thread_.join();
   }
 
   // The studio's own actions, for scripts (the session runs scene commands and its own actions).
@@ -214,7 +232,11 @@ class Studio {
     for (int end = 0; end < 2; ++end)
       if (auto handle = edge_handle(end))
         if (auto pixel = to_screen(*handle)) handles.push_back({pixel->x, pixel->y});
-    return {{"markers", markers}, {"buttons", buttons}, {"handles", handles}, {"dirty", session_->dirty()}};
+    return {{"markers", markers},
+            {"buttons", buttons},
+            {"handles", handles},
+            {"dirty", session_->dirty()},
+            {"bound", !binding_thread_.joinable() && session_->has_binding()}};
   }
 
  private:
@@ -248,6 +270,31 @@ class Studio {
   bool message_is_error_ = false;
   std::vector<std::filesystem::path> pending_screenshots_;
   std::map<std::string, ImVec2> buttons_;
+  std::thread binding_thread_;
+  std::atomic<bool> binding_done_{false};
+
+  // Binds on a thread of its own, so that the window keeps drawing (a progress bar) on large meshes.
+  void start_binding() {
+    if (binding_thread_.joinable()) return;
+    binding_done_ = false;
+    binding_thread_ = std::thread([this] {
+      session_->update(true);
+      binding_done_ = true;
+    });
+  }
+
+  void binding_progress_frame() {
+    ImGui::NewFrame();
+    ImGui::SetNextWindowPos(ImVec2(static_cast<float>(width_) / 2 - 200, static_cast<float>(height_) / 2 - 40));
+    ImGui::SetNextWindowSize(ImVec2(400, 80));
+    ImGui::Begin("Binding", nullptr, ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_NoSavedSettings);
+    ImGui::Text("binding %zu vertices to the control surface...", session_->pipeline().mesh.positions.size());
+    ImGui::ProgressBar(static_cast<float>(session_->bind_progress()), ImVec2(-1, 0));
+    ImGui::End();
+    ImGui::Render();
+    clear_framebuffer(width_, height_, settings_.background);
+    ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+  }
 
   void message(const std::string& text, bool error = false) {
     message_ = text;
@@ -863,7 +910,10 @@ class Studio {
     if (ImGui::BeginTabBar("panels")) {
       for (int p = 0; p < 6; ++p) {
         ImGuiTabItemFlags flags = requested_panel_ == p ? ImGuiTabItemFlags_SetSelected : 0;
-        if (ImGui::BeginTabItem(panel_names[p], nullptr, flags)) {
+        bool open = ImGui::BeginTabItem(panel_names[p], nullptr, flags);
+        ImVec2 lo = ImGui::GetItemRectMin(), hi = ImGui::GetItemRectMax();
+        buttons_[std::string("tab ") + panel_names[p]] = ImVec2((lo.x + hi.x) / 2, (lo.y + hi.y) / 2);
+        if (open) {
           active_panel_ = p;
           switch (p) {
             case markers_panel:
@@ -1081,7 +1131,7 @@ class Studio {
   }
 
   void binding_tab() {
-    if (button("Bind")) run({"bind", "{}"});
+    if (button("Bind")) start_binding();
     validation_message();
     if (!session_->has_binding()) {
       ImGui::TextDisabled("not bound yet");

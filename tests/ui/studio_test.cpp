@@ -1,7 +1,7 @@
 // The studio as riggers use it: a script drives the panels headless (EGL) and each panel's screenshot
 // matches its reference (these are also the user guide's pictures, docs/images/studio); in a real X
 // window (Xvfb), xdotool drags an edge-curve handle and a marker and saves, and the saved scene has both
-// edits.
+// edits; then it clicks the Binding tab and Bind, and the studio comes back bound.
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -158,6 +158,30 @@ TEST(Studio, DraggingAMarkerInAWindowAndSavingIt) {
   // Save with the shortcut, held over a few frames as a person's key press is.
   xdotool("keydown ctrl+s");
   xdotool("keyup ctrl+s");
+  // The Binding tab, then its Bind button: the binding runs on its own thread behind a progress bar,
+  // and the studio comes back bound.
+  auto probe_now = [&] {
+    auto text = read_file(probe);
+    return text ? nlohmann::json::parse(*text, nullptr, false) : nlohmann::json();
+  };
+  auto tab = where["buttons"]["tab Binding"];
+  xdotool(fmt_move(tab[0].get<int>(), tab[1].get<int>()));
+  xdotool("click 1");
+  nlohmann::json state = probe_now();
+  for (int attempt = 0; attempt < 20 && !(state.is_object() && state["buttons"].contains("Bind")); ++attempt) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    state = probe_now();
+  }
+  ASSERT_TRUE(state.is_object() && state["buttons"].contains("Bind")) << "no Bind button after clicking the tab";
+  xdotool(fmt_move(state["buttons"]["Bind"][0].get<int>(), state["buttons"]["Bind"][1].get<int>()));
+  xdotool("click 1");
+  bool bound = false;
+  for (int attempt = 0; attempt < 50 && !bound; ++attempt) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    state = probe_now();
+    bound = state.is_object() && state["bound"].get<bool>();
+  }
+  EXPECT_TRUE(bound) << "the studio did not finish binding";
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
   cleanup();
 
