@@ -222,6 +222,31 @@ TEST(Commands, TheSessionRebuildsOnlyWhatAnEditInvalidates) {
   EXPECT_TRUE(s.dirty());
 }
 
+// Unsaved edits go to SCENE.autosave.json beside the scene (the studio offers to recover it); saving
+// removes it.
+TEST(Commands, AutosaveKeepsUnsavedEditsUntilSaved) {
+  auto dir = test::temporary_dir();
+  for (const char* file : {"default.json", "default_head.obj", "default_take.trc"})
+    std::filesystem::copy_file(test::source_dir() / "scenes" / file, dir / file);
+  auto session = StudioSession::open(dir / "default.json");
+  ASSERT_TRUE(session.ok()) << session.error().message;
+  StudioSession& s = **session;
+  EXPECT_EQ(s.autosave_path(), dir / "default.autosave.json");
+  EXPECT_FALSE(s.dirty());
+  ASSERT_TRUE(s.run({"rename_marker", R"({"name": "chin", "to": "chin_point"})"}).ok());
+  EXPECT_TRUE(s.dirty());
+  ASSERT_TRUE(s.autosave().ok());
+  auto kept = load_scene(s.autosave_path());
+  ASSERT_TRUE(kept.ok()) << kept.error().message;
+  EXPECT_GE(kept->marker_index("chin_point"), 0);
+  auto original = load_scene(dir / "default.json");
+  EXPECT_GE(original->marker_index("chin"), 0);  // the scene file itself is untouched
+  ASSERT_TRUE(s.run({"save", "{}"}).ok());
+  EXPECT_FALSE(s.dirty());
+  EXPECT_FALSE(std::filesystem::exists(s.autosave_path()));
+  EXPECT_GE(load_scene(dir / "default.json")->marker_index("chin_point"), 0);
+}
+
 // Dragging a marker rebinds only the neighbourhood whose surface changed, with the same result as
 // binding everything again.
 TEST(Commands, RebindingAfterAMarkerMoveEqualsAFullBind) {
