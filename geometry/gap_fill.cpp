@@ -19,10 +19,6 @@
 namespace facewarp {
 namespace {
 
-bool is_valid(const glm::dvec3& p) {
-  return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
-}
-
 void check_frames(const MarkerTake& take, const char* caller) {
   for (size_t f = 0; f < take.frames.size(); ++f)
     if (take.frames[f].size() != take.names.size())
@@ -115,12 +111,12 @@ std::vector<Gap> find_gaps(const MarkerTake& take) {
   const int frame_count = static_cast<int>(take.frames.size());
   for (size_t m = 0; m < take.names.size(); ++m) {
     for (int start = 0; start < frame_count;) {
-      if (is_valid(take.frames[start][m])) {
+      if (is_measured(take.frames[start][m])) {
         ++start;
         continue;
       }
       int end = start;
-      while (end < frame_count && !is_valid(take.frames[end][m])) ++end;
+      while (end < frame_count && !is_measured(take.frames[end][m])) ++end;
       gaps.push_back({static_cast<int>(m), start, end - start});
       start = end;
     }
@@ -136,7 +132,7 @@ std::vector<FilledGap> fill_gaps(MarkerTake& take, const GapFillOptions& options
   const int frame_count = static_cast<int>(take.frames.size());
   std::vector<std::vector<char>> measured(take.frames.size());
   for (int f = 0; f < frame_count; ++f)
-    for (const auto& p : take.frames[f]) measured[f].push_back(is_valid(p));
+    for (const auto& p : take.frames[f]) measured[f].push_back(is_measured(p));
   // Estimates are computed from the measured samples only and written after every gap is done.
   const MarkerTake original = take;
   RigidFiller rigid(original, measured, options.rigid_neighbours);

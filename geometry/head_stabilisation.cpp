@@ -13,10 +13,6 @@
 namespace facewarp {
 namespace {
 
-bool is_valid(const glm::dvec3& p) {
-  return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
-}
-
 std::string squeezed_lower(const std::string& name) {
   std::string result;
   for (char c : name)
@@ -70,7 +66,7 @@ Expected<HeadMotion> stabilise_head(MarkerTake& take, const std::vector<int>& st
     std::vector<glm::dvec3> from, to;
     std::vector<int> used;
     for (int m : stable_markers)
-      if (is_valid(reference[m]) && is_valid(frame[m])) {
+      if (is_measured(reference[m]) && is_measured(frame[m])) {
         from.push_back(reference[m]);
         to.push_back(frame[m]);
         used.push_back(m);
@@ -92,7 +88,7 @@ Expected<HeadMotion> stabilise_head(MarkerTake& take, const std::vector<int>& st
     RigidTransform head = best_rigid_transform(from, to);
     glm::dmat3 inverse_rotation = glm::transpose(head.rotation);
     for (auto& p : frame)
-      if (is_valid(p)) p = inverse_rotation * (p - head.translation);
+      if (is_measured(p)) p = inverse_rotation * (p - head.translation);
     glm::dvec3 centre(0.0);
     for (const auto& p : from) centre += p;
     centre /= static_cast<double>(from.size());

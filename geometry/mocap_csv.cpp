@@ -68,10 +68,6 @@ std::vector<std::string> split_fields(std::string_view line, const std::filesyst
   return fields;
 }
 
-bool is_valid(const glm::dvec3& p) {
-  return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
-}
-
 bool known_units(std::string_view units) {
   return units == "mm" || units == "cm" || units == "m" || units == "in";
 }
@@ -201,7 +197,7 @@ MarkerTake parse_or_throw(std::string_view text, const std::filesystem::path& pa
                fmt::format("frame {}, marker '{}' {}: '{}' is not a number", frame, take.names[m], "xyz"[axis],
                            fields[column]));
       }
-      if (complete && is_valid(p)) samples[m] = p;
+      if (complete && is_measured(p)) samples[m] = p;
     }
   }
   if (take.frames.empty()) fail(path, 0, "no data rows after the column line");
@@ -218,7 +214,6 @@ std::string quoted(const std::string& field) {
   for (char c : field) text += c == '"' ? std::string("\"\"") : std::string(1, c);
   return text + "\"";
 }
-
 
 }  // namespace
 
@@ -238,22 +233,12 @@ std::string csv_take_text(const MarkerTake& take) {
   for (const auto& name : take.names)
     for (const char* axis : {".x", ".y", ".z"}) text += "," + quoted(name + axis);
   text += '\n';
-  for (size_t f = 0; f < take.frames.size(); ++f) {
-    text += fmt::format("{},{:.6f}", static_cast<long long>(take.first_frame) + static_cast<long long>(f),
-                        static_cast<double>(f) / take.rate);
-    for (const auto& p : take.frames[f]) {
-      if (is_valid(p))
-        text += fmt::format(",{},{},{}", p.x, p.y, p.z);
-      else
-        text += ",,,";
-    }
-    text += '\n';
-  }
-  return text;
+  return text + take_rows(take, ',');
 }
 
 Expected<bool> save_csv_take(const std::filesystem::path& path, const MarkerTake& take) {
-  if (auto reason = unwritable_reason(take, "\r\n")) return Error{fmt::format("{}: cannot write: {}", path.string(), *reason)};
+  if (auto reason = unwritable_reason(take, "\r\n"))
+    return Error{fmt::format("{}: cannot write: {}", path.string(), *reason)};
   return write_file_atomically(path, csv_take_text(take));
 }
 

@@ -63,10 +63,6 @@ const char* axis_name(int axis) {
   return axis == 0 ? "X" : axis == 1 ? "Y" : "Z";
 }
 
-bool is_valid(const glm::dvec3& p) {
-  return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
-}
-
 MarkerTake parse_trc_or_throw(std::string_view text, const std::filesystem::path& path) {
   auto lines = split_lines(text);
   if (lines.empty()) fail(path, 0, "empty file (not a TRC file)");
@@ -155,7 +151,7 @@ MarkerTake parse_trc_or_throw(std::string_view text, const std::filesystem::path
                            fields[column]));
       }
       // A sample with any component absent or non-finite is occluded as a whole.
-      if (complete && is_valid(p)) samples[m] = p;
+      if (complete && is_measured(p)) samples[m] = p;
     }
     for (size_t column = 2 + 3 * markers; column < fields.size(); ++column)
       if (!fields[column].empty())
@@ -171,7 +167,6 @@ MarkerTake parse_trc_or_throw(std::string_view text, const std::filesystem::path
   }
   return take;
 }
-
 
 }  // namespace
 
@@ -224,14 +219,19 @@ std::string trc_text(const MarkerTake& take, std::string_view file_name) {
   text += "\n\t";
   for (size_t m = 1; m <= take.names.size(); ++m) text += fmt::format("\tX{0}\tY{0}\tZ{0}", m);
   text += "\n\n";  // the blank line Motion Analysis writes before the data
-  for (size_t f = 0; f < frame_count; ++f) {
-    text += fmt::format("{}\t{:.6f}", static_cast<long long>(take.first_frame) + static_cast<long long>(f),
+  return text + take_rows(take, '\t');
+}
+
+std::string take_rows(const MarkerTake& take, char separator) {
+  std::string text;
+  for (size_t f = 0; f < take.frames.size(); ++f) {
+    text += fmt::format("{}{}{:.6f}", static_cast<long long>(take.first_frame) + static_cast<long long>(f), separator,
                         static_cast<double>(f) / take.rate);
     for (const auto& p : take.frames[f]) {
-      if (is_valid(p))
-        text += fmt::format("\t{}\t{}\t{}", p.x, p.y, p.z);
+      if (is_measured(p))
+        text += fmt::format("{0}{1}{0}{2}{0}{3}", separator, p.x, p.y, p.z);
       else
-        text += "\t\t\t";
+        text += std::string(3, separator);
     }
     text += '\n';
   }
@@ -239,7 +239,8 @@ std::string trc_text(const MarkerTake& take, std::string_view file_name) {
 }
 
 Expected<bool> save_trc(const std::filesystem::path& path, const MarkerTake& take) {
-  if (auto reason = unwritable_reason(take, "\t\r\n")) return Error{fmt::format("{}: cannot write: {}", path.string(), *reason)};
+  if (auto reason = unwritable_reason(take, "\t\r\n"))
+    return Error{fmt::format("{}: cannot write: {}", path.string(), *reason)};
   return write_file_atomically(path, trc_text(take, path.filename().string()));
 }
 

@@ -3,6 +3,7 @@
 // unit conversion. Gap filling is in gap_fill.h.
 #pragma once
 
+#include <cmath>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -27,6 +28,15 @@ struct MarkerTake {
 
   int marker_index(std::string_view name) const;  // -1 when absent
 };
+
+// Whether a take's sample was measured (missing ones are NaN).
+inline bool is_measured(const glm::dvec3& p) {
+  return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
+}
+
+// The data rows of a take as TRC and CSV write them: frame number, time, then x, y, z of every marker
+// (empty fields for a missing sample), fields separated by `separator`, one line per frame.
+std::string take_rows(const MarkerTake& take, char separator);
 
 // Reads a TRC file. Tabs or spaces, CRLF, a blank line before the data or not, empty trailing columns
 // and short rows are accepted; an empty field, a short row's absent markers and NaN/inf literals are

@@ -734,7 +734,7 @@ class Studio {
     std::vector<glm::dvec3> from, to;
     for (size_t i = 0; i < animation.source.size() && !animation.take.frames.empty(); ++i) {
       int m = animation.source[i];
-      if (m >= 0 && std::isfinite(frames[0][m].x)) {
+      if (m >= 0 && is_measured(frames[0][m])) {
         from.push_back(frames[0][m]);
         to.push_back(animation.take.frames[0][i]);
       }
@@ -749,7 +749,7 @@ class Studio {
     glm::dvec3 shift = 1.25 * (hi - lo) * right;
     std::vector<glm::dvec3> points;
     for (const auto& p : frames[frame])
-      if (std::isfinite(p.x)) points.push_back(to_model.apply(p) + shift);
+      if (is_measured(p)) points.push_back(to_model.apply(p) + shift);
     gpu_->renderer->draw_points(points, {1.0f, 0.55f, 0.2f, 1.0f}, settings_.marker_size);
   }
 

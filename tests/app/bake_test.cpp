@@ -12,19 +12,13 @@
 #include "geometry/c3d.h"
 #include "geometry/file_io.h"
 #include "geometry/mesh_io.h"
+#include "scene_test_support.h"
 #include "test_support.h"
 
 namespace facewarp {
 namespace {
 
-Scene default_scene_copy(const std::filesystem::path& dir) {
-  auto scene = load_scene(test::source_dir() / "scenes/default.json");
-  EXPECT_TRUE(scene.ok());
-  Scene copy = *scene;
-  copy.path = dir / "scene.json";
-  copy.mesh = (test::source_dir() / "scenes/default_head.obj").string();
-  return copy;
-}
+using test::default_scene_in;
 
 TEST(Animation, DefaultTakeMatchesTheScene) {
   auto scene = load_scene(test::source_dir() / "scenes/default.json");
@@ -39,7 +33,7 @@ TEST(Animation, DefaultTakeMatchesTheScene) {
 
 TEST(Animation, MissingNamesAreListedAndGapsFilled) {
   auto dir = test::temporary_dir();
-  Scene scene = default_scene_copy(dir);
+  Scene scene = default_scene_in(dir);
   auto take = load_trc(test::source_dir() / "scenes/default_take.trc");
   ASSERT_TRUE(take.ok());
   MarkerTake renamed = *take;

@@ -11,10 +11,15 @@
 #include "app/pipeline.h"
 #include "app/scene_animation.h"
 #include "geometry/mocap_csv.h"
+#include "scene_test_support.h"
 #include "test_support.h"
 
 namespace facewarp {
 namespace {
+
+using test::default_scene_in;
+using test::error_of;
+using test::replace;
 
 const char* scene_text = R"({ "format": "facewarp-scene", "version": 1, "mesh": "head.obj",
   "markers": [ {"name": "chin", "vertex": 1}, {"name": "brow_L", "vertex": 2}, {"name": "brow_R", "vertex": 3} ],
@@ -24,18 +29,6 @@ const char* scene_text = R"({ "format": "facewarp-scene", "version": 1, "mesh": 
                 "stabilise": {"markers": ["a", "b", "c"], "reference_frame": 12},
                 "retarget": {"neutral_frame": 3, "kernel": "linear", "regularization": 0.5}} }
 )";
-
-std::string error_of(const std::string& text) {
-  auto scene = parse_scene(text, "scene.json");
-  EXPECT_FALSE(scene.ok());
-  return scene.ok() ? "" : scene.error().message;
-}
-
-std::string replace(std::string text, const std::string& from, const std::string& to) {
-  auto at = text.find(from);
-  EXPECT_NE(at, std::string::npos) << from;
-  return text.replace(at, from.size(), to);
-}
 
 TEST(AnimationScene, KeysParseAndRoundTrip) {
   auto scene = parse_scene(scene_text, "/shots/scene.json");
@@ -101,15 +94,6 @@ TEST(AnimationScene, BadKeysNameFileLineAndKey) {
     std::string message = error_of(replace(scene_text, c.from, c.to));
     EXPECT_NE(message.find(c.expected), std::string::npos) << "got: " << message << "\nexpected: " << c.expected;
   }
-}
-
-Scene default_scene_in(const std::filesystem::path& dir) {
-  auto scene = load_scene(test::source_dir() / "scenes/default.json");
-  EXPECT_TRUE(scene.ok());
-  Scene copy = *scene;
-  copy.path = dir / "scene.json";
-  copy.mesh = (test::source_dir() / "scenes/default_head.obj").string();
-  return copy;
 }
 
 TEST(AnimationScene, NameMapAndCsvTakeDriveTheSceneAsTheOriginalDoes) {

@@ -7,10 +7,14 @@
 #include <gtest/gtest.h>
 
 #include "geometry/file_io.h"
+#include "scene_test_support.h"
 #include "test_support.h"
 
 namespace facewarp {
 namespace {
+
+using test::error_of;
+using test::replace;
 
 const char* example = R"({ "format": "facewarp-scene", "version": 1, "units": "cm",
   "mesh": "head.obj",
@@ -23,18 +27,6 @@ const char* example = R"({ "format": "facewarp-scene", "version": 1, "units": "c
   "projection": {"type": "cylindrical"},
   "topology": {"mode": "conforming"} }
 )";
-
-std::string error_of(const std::string& text) {
-  auto scene = parse_scene(text, "scene.json");
-  EXPECT_FALSE(scene.ok());
-  return scene.ok() ? "" : scene.error().message;
-}
-
-std::string replace(std::string text, const std::string& from, const std::string& to) {
-  auto at = text.find(from);
-  EXPECT_NE(at, std::string::npos) << from;
-  return text.replace(at, from.size(), to);
-}
 
 TEST(Scene, DocumentedExampleParses) {
   auto scene = parse_scene(example, "/data/shots/scene.json");
@@ -136,7 +128,8 @@ TEST(Scene, CameraAndTexturesRoundTrip) {
   std::string bad_pitch = replace(text, R"("pitch": -10)", R"("pitch": 95)");
   EXPECT_EQ(error_of(bad_pitch), "scene.json:11: camera pitch 95 is outside [-89.9, 89.9] (camera/pitch)");
   std::string bad_key = replace(text, R"("normal": "pores.png")", R"("bump": "pores.png")");
-  EXPECT_EQ(error_of(bad_key), "scene.json:12: textures: unknown key 'bump' (expected diffuse, normal) (textures/bump)");
+  EXPECT_EQ(error_of(bad_key),
+            "scene.json:12: textures: unknown key 'bump' (expected diffuse, normal) (textures/bump)");
 }
 
 TEST(Scene, MissingFileIsAnError) {
