@@ -17,6 +17,7 @@
 #include <glm/mat3x3.hpp>
 
 #include "geometry/parallel.h"
+#include "geometry/rbf_system.h"
 
 namespace facewarp {
 namespace {
@@ -49,10 +50,6 @@ R phi_gradient_factor(const R& r) {
     return (r > 0.0).select(-r.inverse(), 0.0);
   else
     return 3.0 * r;
-}
-
-double phi(Kernel kernel, double r) {
-  return kernel == Kernel::linear ? phi<Kernel::linear>(r) : phi<Kernel::cubic>(r);
 }
 
 // Where the unit coordinates of the system are: the markers' centroid and RMS distance from it.
@@ -215,18 +212,8 @@ RbfDeformer::Impl::Impl(std::span<const glm::dvec3> markers, std::span<const glm
     block[2 * block_size + v] = u.z;
   }
 
-  // The saddle-point system [Φ + λI  P; Pᵀ  0] with P = [c 1]: its last four rows are the side conditions
-  // Σ wᵢ = 0, Σ wᵢ cᵢᵀ = 0 that make the kernel part vanish on affine motions.
   const double lambda = options.regularization / (options.kernel == Kernel::linear ? scale : scale * scale * scale);
-  Eigen::MatrixXd system = Eigen::MatrixXd::Zero(m + 4, m + 4);
-  for (Eigen::Index i = 0; i < m; ++i) {
-    for (Eigen::Index j = 0; j < m; ++j)
-      system(i, j) = phi(options.kernel, (unit_markers.row(i) - unit_markers.row(j)).norm());
-    system(i, i) += lambda;
-    system.block(i, m, 1, 3) = unit_markers.row(i);
-    system(i, m + 3) = 1.0;
-  }
-  system.bottomLeftCorner(4, m) = system.topRightCorner(m, 4).transpose();
+  Eigen::MatrixXd system = rbf_saddle_system(options.kernel, unit_markers, lambda);
   Eigen::PartialPivLU<Eigen::MatrixXd> lu(system);
   if (double rcond = lu.rcond(); !(rcond > 1e-14))
     throw DataError(
@@ -257,7 +244,7 @@ RbfDeformer::Impl::Impl(std::span<const glm::dvec3> markers, std::span<const glm
       for (std::size_t v = 0; v < block_size; ++v) {
         auto row = static_cast<Eigen::Index>(v);
         Eigen::RowVector3d u(x[v], x[block_size + v], x[2 * block_size + v]);
-        for (Eigen::Index j = 0; j < m; ++j) k(row, j) = phi(options.kernel, (u - unit_markers.row(j)).norm());
+        for (Eigen::Index j = 0; j < m; ++j) k(row, j) = rbf_phi(options.kernel, (u - unit_markers.row(j)).norm());
         k.block(row, m, 1, 3) = u;
         k(row, m + 3) = 1.0;
       }

@@ -9,15 +9,11 @@
 #include <Eigen/Dense>
 #include <glm/geometric.hpp>
 
+#include "geometry/rbf_system.h"
 #include "geometry/rigid_transform.h"
 
 namespace facewarp {
 namespace {
-
-// The kernel in its conditionally positive definite form: −r for the linear kernel, r³ for the cubic.
-double phi(RbfOptions::Kernel kernel, double r) {
-  return kernel == RbfOptions::Kernel::linear ? -r : r * r * r;
-}
 
 bool is_finite(const glm::dvec3& p) {
   return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
@@ -27,7 +23,7 @@ bool is_finite(const glm::dvec3& p) {
 
 glm::dvec3 RbfMap::operator()(const glm::dvec3& x) const {
   glm::dvec3 result = linear_ * x + offset_;
-  for (size_t j = 0; j < centres_.size(); ++j) result += phi(kernel_, glm::length(x - centres_[j])) * weights_[j];
+  for (size_t j = 0; j < centres_.size(); ++j) result += rbf_phi(kernel_, glm::length(x - centres_[j])) * weights_[j];
   return result;
 }
 
@@ -60,14 +56,7 @@ Expected<RbfSystem> RbfSystem::make(std::span<const glm::dvec3> centres, RbfOpti
 
   const auto m = static_cast<Eigen::Index>(n);
   const double lambda = regularization / (kernel == RbfOptions::Kernel::linear ? scale : scale * scale * scale);
-  Eigen::MatrixXd system = Eigen::MatrixXd::Zero(m + 4, m + 4);
-  for (Eigen::Index i = 0; i < m; ++i) {
-    for (Eigen::Index j = 0; j < m; ++j) system(i, j) = phi(kernel, (unit.row(i) - unit.row(j)).norm());
-    system(i, i) += lambda;
-    system.block(i, m, 1, 3) = unit.row(i);
-    system(i, m + 3) = 1.0;
-  }
-  system.bottomLeftCorner(4, m) = system.topRightCorner(m, 4).transpose();
+  Eigen::MatrixXd system = rbf_saddle_system(kernel, unit, lambda);
   Eigen::PartialPivLU<Eigen::MatrixXd> lu(system);
   if (double rcond = lu.rcond(); !(rcond > 1e-14))
     return Error{
