@@ -42,7 +42,8 @@ WrinkleSpace make_wrinkle_space(const ScenePipeline& pipeline, int size) {
     space.projected_uvs = true;
   }
   // Only the region's triangles: the rest of a head may share the face's UVs.
-  std::vector<bool> in_region(mesh.triangles.size());
+  std::vector<bool>& in_region = space.triangles;
+  in_region.resize(mesh.triangles.size());
   for (size_t t = 0; t < in_region.size(); ++t)
     in_region[t] = region[mesh.triangles[t][0]] && region[mesh.triangles[t][1]] && region[mesh.triangles[t][2]];
   space.coverage = rasterize_uvs(space.mesh, size, size, 2, in_region);

@@ -11,6 +11,9 @@
 namespace facewarp {
 namespace {
 
+// Captured per vertex by transform feedback: position, normal, strain.
+constexpr size_t feedback_floats = 9;
+
 // Static data of one render vertex, as the vertex shader's attributes 0-9 read it.
 struct StaticVertex {
   int32_t patch;
@@ -36,6 +39,21 @@ glm::dvec3 any_perpendicular(const glm::dvec3& n) {
   glm::dvec3 t = glm::cross(n, axis);
   double length = glm::length(t);
   return length > 0.0 ? t / length : glm::dvec3(1, 0, 0);
+}
+
+// Micro-patches as gpu/shaders/bids.glsl reads them: per patch ten vec4, xyz = control point − the
+// patch's origin (its first control point), the origin (relative to the mesh's centre) in w of the
+// first three. Derivatives, and so strain, then keep float's precision relative to the patch's size
+// rather than to the distance from the centre.
+void pack_patches(const std::vector<CubicTriangle>& patches, const glm::dvec3& centre, float* out) {
+  for (const auto& patch : patches) {
+    const glm::dvec3 origin = patch[0];
+    for (int i = 0; i < 10; ++i) {
+      put(out + 4 * i, patch[i] - origin);
+      out[4 * i + 3] = i < 3 ? static_cast<float>((origin - centre)[i]) : 0.0f;
+    }
+    out += 40;
+  }
 }
 
 struct RenderVertices {
@@ -122,7 +140,7 @@ std::vector<glm::dvec4> uv_tangents(const Mesh& mesh, const RenderVertices& rend
 Expected<std::unique_ptr<GpuDeformer>> GpuDeformer::create(const Mesh& rest, const ControlSurface& surface,
                                                            const Binding& binding, EdgeOffsets offsets) {
   std::unique_ptr<GpuDeformer> d(new GpuDeformer);
-  auto program = ShaderProgram::build({"deform.vert"}, {"v_position", "v_normal"});
+  auto program = ShaderProgram::build({"deform.vert"}, {"v_position", "v_normal", "v_strain"});
   if (!program) return program.error();
   d->feedback_program_ = std::move(*program);
   d->surface_ = surface;
@@ -196,8 +214,9 @@ Expected<std::unique_ptr<GpuDeformer>> GpuDeformer::create(const Mesh& rest, con
   glVertexAttrib3f(10, 0.8f, 0.8f, 0.8f);
   glVertexAttrib3f(11, 0.0f, 0.0f, 0.0f);
   glVertexAttrib3f(12, 0.0f, 0.0f, 1.0f);
+  glVertexAttrib4f(13, 0.0f, 0.0f, 0.0f, 0.0f);
 
-  std::vector<uint32_t> indices;
+  std::vector<uint32_t>& indices = d->triangle_indices_;
   indices.reserve(render.triangles.size() * 3);
   for (const auto& t : render.triangles)
     for (int k : t) indices.push_back(static_cast<uint32_t>(k));
@@ -212,10 +231,17 @@ Expected<std::unique_ptr<GpuDeformer>> GpuDeformer::create(const Mesh& rest, con
   glBindBuffer(GL_SHADER_STORAGE_BUFFER, d->patch_buffer_);
   glBufferData(GL_SHADER_STORAGE_BUFFER, static_cast<GLsizeiptr>(std::max<size_t>(d->patch_staging_.size(), 4) * 4),
                nullptr, GL_STREAM_DRAW);
+  // The rest surface's micro-patches, once: the strain compares S' with them.
+  std::vector<float> rest_points(std::max<size_t>(d->patch_staging_.size(), 4));
+  pack_patches(patches, d->centre_, rest_points.data());
+  glGenBuffers(1, &d->rest_patch_buffer_);
+  glBindBuffer(GL_SHADER_STORAGE_BUFFER, d->rest_patch_buffer_);
+  glBufferData(GL_SHADER_STORAGE_BUFFER, static_cast<GLsizeiptr>(rest_points.size() * sizeof(float)),
+               rest_points.data(), GL_STATIC_DRAW);
   glGenBuffers(1, &d->feedback_buffer_);
   glBindBuffer(GL_TRANSFORM_FEEDBACK_BUFFER, d->feedback_buffer_);
-  glBufferData(GL_TRANSFORM_FEEDBACK_BUFFER, static_cast<GLsizeiptr>(vertices.size() * 6 * sizeof(float)), nullptr,
-               GL_STREAM_READ);
+  glBufferData(GL_TRANSFORM_FEEDBACK_BUFFER,
+               static_cast<GLsizeiptr>(vertices.size() * feedback_floats * sizeof(float)), nullptr, GL_STREAM_READ);
   glBindBuffer(GL_TRANSFORM_FEEDBACK_BUFFER, 0);
   glGenFramebuffers(1, &d->feedback_framebuffer_);
   glBindFramebuffer(GL_FRAMEBUFFER, d->feedback_framebuffer_);
@@ -227,9 +253,9 @@ Expected<std::unique_ptr<GpuDeformer>> GpuDeformer::create(const Mesh& rest, con
 }
 
 GpuDeformer::~GpuDeformer() {
-  GLuint buffers[] = {static_buffer_,   colour_buffer_, predeformed_buffer_,
-                      triangle_buffer_, patch_buffer_,  feedback_buffer_};
-  glDeleteBuffers(6, buffers);
+  GLuint buffers[] = {static_buffer_, colour_buffer_,      predeformed_buffer_, triangle_buffer_,
+                      patch_buffer_,  rest_patch_buffer_, directions_buffer_,  feedback_buffer_};
+  glDeleteBuffers(8, buffers);
   glDeleteVertexArrays(1, &vertex_array_);
   glDeleteFramebuffers(1, &feedback_framebuffer_);
 }
@@ -242,14 +268,7 @@ void GpuDeformer::deform(std::span<const glm::dvec3> markers) {
 }
 
 void GpuDeformer::upload_patches() {
-  const auto& patches = surface_.micro_patches();
-  float* out = patch_staging_.data();
-  for (const auto& patch : patches)
-    for (const auto& point : patch) {
-      put(out, point - centre_);
-      out[3] = 0.0f;
-      out += 4;
-    }
+  pack_patches(surface_.micro_patches(), centre_, patch_staging_.data());
   glBindBuffer(GL_SHADER_STORAGE_BUFFER, patch_buffer_);
   glBufferSubData(GL_SHADER_STORAGE_BUFFER, 0, static_cast<GLsizeiptr>(patch_staging_.size() * sizeof(float)),
                   patch_staging_.data());
@@ -302,8 +321,36 @@ void GpuDeformer::set_vertex_colours(std::span<const std::array<float, 3>> colou
   glBindVertexArray(0);
 }
 
+void GpuDeformer::set_texture_directions(std::span<const TextureDirections> directions) {
+  glBindVertexArray(vertex_array_);
+  if (directions.empty()) {
+    glDisableVertexAttribArray(13);
+    glVertexAttrib4f(13, 0.0f, 0.0f, 0.0f, 0.0f);
+    glDeleteBuffers(1, &directions_buffer_);
+    directions_buffer_ = 0;
+    glBindVertexArray(0);
+    return;
+  }
+  std::vector<float> data(static_cast<size_t>(render_vertex_count_) * 4);
+  for (int i = 0; i < render_vertex_count_; ++i) {
+    const TextureDirections& q = directions[render_to_mesh_[i]];
+    float* out = &data[4 * static_cast<size_t>(i)];
+    out[0] = static_cast<float>(q.s.x);
+    out[1] = static_cast<float>(q.s.y);
+    out[2] = static_cast<float>(q.t.x);
+    out[3] = static_cast<float>(q.t.y);
+  }
+  if (!directions_buffer_) glGenBuffers(1, &directions_buffer_);
+  glBindBuffer(GL_ARRAY_BUFFER, directions_buffer_);
+  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(data.size() * sizeof(float)), data.data(), GL_STATIC_DRAW);
+  glEnableVertexAttribArray(13);
+  glVertexAttribPointer(13, 4, GL_FLOAT, GL_FALSE, 0, nullptr);
+  glBindVertexArray(0);
+}
+
 void GpuDeformer::bind_patches() const {
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, patch_buffer_);
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, rest_patch_buffer_);
 }
 
 void GpuDeformer::bind_for_drawing(const ShaderProgram& program) const {
@@ -313,9 +360,12 @@ void GpuDeformer::bind_for_drawing(const ShaderProgram& program) const {
   program.set("rigid_rotation", glm::mat3(rigid_.rotation));
   program.set("rigid_translation", glm::vec3(translation));
   program.set("predeformed", predeformed_ ? 1 : 0);
+  program.set("linear_strain", strain_options_.measure == StrainMeasure::linear ? 1 : 0);
+  program.set("compression_only", strain_options_.compression_only ? 1 : 0);
 }
 
-void GpuDeformer::read_back(std::vector<glm::dvec3>& positions, std::vector<glm::dvec3>& normals) {
+void GpuDeformer::read_back(std::vector<glm::dvec3>& positions, std::vector<glm::dvec3>& normals,
+                            std::vector<TextureStrain>* strains) {
   feedback_program_.use();
   bind_for_drawing(feedback_program_);
   feedback_program_.set("model_view_projection", glm::mat4(1.0f));
@@ -332,7 +382,7 @@ void GpuDeformer::read_back(std::vector<glm::dvec3>& positions, std::vector<glm:
   glEndTransformFeedback();
   glDisable(GL_RASTERIZER_DISCARD);
   glBindFramebuffer(GL_DRAW_FRAMEBUFFER, static_cast<GLuint>(previous_framebuffer));
-  std::vector<float> data(static_cast<size_t>(mesh_vertex_count_) * 6);
+  std::vector<float> data(static_cast<size_t>(mesh_vertex_count_) * feedback_floats);
   glBindBuffer(GL_TRANSFORM_FEEDBACK_BUFFER, feedback_buffer_);
   glGetBufferSubData(GL_TRANSFORM_FEEDBACK_BUFFER, 0, static_cast<GLsizeiptr>(data.size() * sizeof(float)),
                      data.data());
@@ -340,10 +390,12 @@ void GpuDeformer::read_back(std::vector<glm::dvec3>& positions, std::vector<glm:
   glBindVertexArray(0);
   positions.resize(mesh_vertex_count_);
   normals.resize(mesh_vertex_count_);
+  if (strains) strains->resize(mesh_vertex_count_);
   for (int v = 0; v < mesh_vertex_count_; ++v) {
-    const float* f = &data[6 * static_cast<size_t>(v)];
+    const float* f = &data[feedback_floats * static_cast<size_t>(v)];
     positions[v] = glm::dvec3(f[0], f[1], f[2]) + centre_;
     normals[v] = glm::dvec3(f[3], f[4], f[5]);
+    if (strains) (*strains)[v] = {f[6], f[7], f[8]};
   }
 }
 

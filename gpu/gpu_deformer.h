@@ -21,6 +21,7 @@
 #include "geometry/expected.h"
 #include "geometry/mesh.h"
 #include "geometry/rigid_transform.h"
+#include "geometry/strain.h"
 #include "gpu/shader.h"
 
 namespace facewarp {
@@ -43,8 +44,18 @@ class GpuDeformer {
   // Per-vertex colours (RGB in 0..1, one per mesh vertex) for the colour shading mode; empty clears.
   void set_vertex_colours(std::span<const std::array<float, 3>> colours);
 
-  // Deformed positions and normals per mesh vertex, through the vertex shader and transform feedback.
-  void read_back(std::vector<glm::dvec3>& positions, std::vector<glm::dvec3>& normals);
+  // Per mesh vertex, the map from its micro-patch's parameters to the orthonormal texture frame
+  // (vertex_texture_directions, made with the UVs of the mesh given to create()): with them the vertex
+  // shader evaluates the skin strain and the texture axes on S' for the wrinkle model. Empty clears
+  // (no strain).
+  void set_texture_directions(std::span<const TextureDirections> directions);
+  bool has_texture_directions() const { return directions_buffer_ != 0; }
+  void set_strain_options(const StrainOptions& options) { strain_options_ = options; }
+
+  // Deformed positions and normals per mesh vertex, through the vertex shader and transform feedback;
+  // with `strains`, also the vertex shader's strain (0 without texture directions).
+  void read_back(std::vector<glm::dvec3>& positions, std::vector<glm::dvec3>& normals,
+                 std::vector<TextureStrain>* strains = nullptr);
 
   // Bytes sent to the GPU by the last deform() or upload_predeformed().
   size_t last_upload_bytes() const { return last_upload_bytes_; }
@@ -61,6 +72,8 @@ class GpuDeformer {
   void bind_for_drawing(const ShaderProgram& program) const;
   void bind_patches() const;
   unsigned triangle_buffer() const { return triangle_buffer_; }
+  // Render-vertex indices, three per mesh triangle, in mesh order.
+  const std::vector<uint32_t>& triangle_indices() const { return triangle_indices_; }
 
  private:
   GpuDeformer() = default;
@@ -73,12 +86,15 @@ class GpuDeformer {
   glm::dvec3 centre_{0.0};
   int mesh_vertex_count_ = 0, render_vertex_count_ = 0, triangle_count_ = 0;
   bool predeformed_ = false;
+  StrainOptions strain_options_;
   size_t last_upload_bytes_ = 0;
   std::vector<float> patch_staging_, predeformed_staging_;
   ShaderProgram feedback_program_;
   unsigned vertex_array_ = 0, static_buffer_ = 0, colour_buffer_ = 0, predeformed_buffer_ = 0, triangle_buffer_ = 0,
-           patch_buffer_ = 0, feedback_buffer_ = 0, feedback_framebuffer_ = 0;
+           patch_buffer_ = 0, rest_patch_buffer_ = 0, directions_buffer_ = 0, feedback_buffer_ = 0,
+           feedback_framebuffer_ = 0;
   std::vector<int> render_to_mesh_;  // mesh vertex of each render vertex
+  std::vector<uint32_t> triangle_indices_;
 };
 
 }  // namespace facewarp

@@ -8,6 +8,8 @@
 #include <glm/ext/matrix_transform.hpp>
 #include <glm/matrix.hpp>
 
+#include "geometry/wrinkle_model.h"
+
 namespace facewarp {
 namespace {
 
@@ -108,17 +110,18 @@ Expected<std::unique_ptr<Renderer>> Renderer::create(const GpuDeformer& deformer
 }
 
 Renderer::~Renderer() {
-  GLuint buffers[] = {overlay_buffer_, polyhedron_edges_, singular_indices_, patch_buffer_, scratch_buffer_};
-  glDeleteBuffers(5, buffers);
+  GLuint buffers[] = {overlay_buffer_, polyhedron_edges_,       singular_indices_,
+                      patch_buffer_,   scratch_buffer_,        texture_space_indices_};
+  glDeleteBuffers(6, buffers);
   GLuint arrays[] = {overlay_array_, patch_array_, scratch_array_};
   glDeleteVertexArrays(3, arrays);
-  GLuint textures[] = {diffuse_texture_, normal_texture_};
-  glDeleteTextures(2, textures);
+  GLuint textures[] = {diffuse_texture_, normal_texture_, wrinkle_texture_};
+  glDeleteTextures(3, textures);
 }
 
 void Renderer::set_textures(const RgbaImage* diffuse, const RgbaImage* normal_map) {
-  GLuint textures[] = {diffuse_texture_, normal_texture_};
-  glDeleteTextures(2, textures);
+  GLuint textures[] = {diffuse_texture_, normal_texture_, wrinkle_texture_};
+  glDeleteTextures(3, textures);
   diffuse_texture_ = diffuse ? make_texture(*diffuse, true) : 0;
   normal_texture_ = normal_map ? make_texture(*normal_map, false) : 0;
 }
@@ -151,11 +154,61 @@ void Renderer::upload_overlay_positions() {
                   overlay_staging_.data());
 }
 
+void Renderer::set_wrinkle_model(const WrinkleModel* model) {
+  glDeleteTextures(1, &wrinkle_texture_);
+  wrinkle_texture_ = 0;
+  if (!model || model->width <= 0 || model->height <= 0) return;
+  CoefficientTextures textures = coefficient_textures(*model);
+  const int width = textures.width, height = textures.height, layers = static_cast<int>(textures.rgba.size());
+  glGenTextures(1, &wrinkle_texture_);
+  glBindTexture(GL_TEXTURE_2D_ARRAY, wrinkle_texture_);
+  int levels = 1;
+  while ((std::max(width, height) >> levels) > 0) ++levels;
+  glTexStorage3D(GL_TEXTURE_2D_ARRAY, levels, GL_RGBA32F, width, height, layers);
+  // The maps are stored top row first (t = 1); UV t = 0 is the texture's first row.
+  std::vector<float> flipped(4 * static_cast<size_t>(width) * height);
+  size_t row = 4 * static_cast<size_t>(width);
+  for (int layer = 0; layer < layers; ++layer) {
+    for (int y = 0; y < height; ++y)
+      std::memcpy(&flipped[row * y], &textures.rgba[layer][row * (height - 1 - y)], row * sizeof(float));
+    glTexSubImage3D(GL_TEXTURE_2D_ARRAY, 0, 0, 0, layer, width, height, 1, GL_RGBA, GL_FLOAT, flipped.data());
+  }
+  // The model is linear in its coefficients, so averaging them (mipmaps, bilinear) averages the
+  // normals' polynomials: filtering is sound.
+  glGenerateMipmap(GL_TEXTURE_2D_ARRAY);
+  glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+  glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+  glBindTexture(GL_TEXTURE_2D_ARRAY, 0);
+  wrinkle_degrees_ = {model->degrees.ss, model->degrees.tt, model->degrees.st};
+}
+
+void Renderer::set_texture_space_triangles(const std::vector<bool>& triangles) {
+  glDeleteBuffers(1, &texture_space_indices_);
+  texture_space_indices_ = 0;
+  texture_space_index_count_ = 0;
+  if (triangles.empty()) return;
+  std::vector<uint32_t> indices;
+  const auto& all = deformer_.triangle_indices();
+  for (size_t t = 0; t < triangles.size() && 3 * t + 2 < all.size(); ++t)
+    if (triangles[t]) indices.insert(indices.end(), {all[3 * t], all[3 * t + 1], all[3 * t + 2]});
+  glGenBuffers(1, &texture_space_indices_);
+  glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, texture_space_indices_);
+  glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(std::max<size_t>(indices.size(), 1) * sizeof(uint32_t)),
+               indices.data(), GL_STATIC_DRAW);
+  glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, 0);
+  texture_space_index_count_ = static_cast<int>(indices.size());
+}
+
 void Renderer::draw(const RenderSettings& settings) {
   glViewport(0, 0, settings.width, settings.height);
   glClearColor(settings.background.r, settings.background.g, settings.background.b, 1.0f);
   glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-  glEnable(GL_DEPTH_TEST);
+  if (settings.texture_space)
+    glDisable(GL_DEPTH_TEST);
+  else
+    glEnable(GL_DEPTH_TEST);
   glEnable(GL_MULTISAMPLE);
   glEnable(GL_PROGRAM_POINT_SIZE);
   glDisable(GL_CULL_FACE);
@@ -179,13 +232,30 @@ void Renderer::draw(const RenderSettings& settings) {
   skin_program_.set("has_normal_map", normal_texture_ ? 1 : 0);
   skin_program_.set("diffuse_map", 0);
   skin_program_.set("normal_map", 1);
+  skin_program_.set("wrinkle_coefficients", 2);
+  const bool wrinkles = settings.wrinkles && wrinkle_texture_ && deformer_.has_texture_directions();
+  skin_program_.set("wrinkles", wrinkles ? 1 : 0);
+  skin_program_.set("wrinkle_degrees", wrinkle_degrees_);
+  skin_program_.set("compression_range", settings.compression_range);
+  skin_program_.set("texture_space", settings.texture_space ? 1 : 0);
   glActiveTexture(GL_TEXTURE0);
   glBindTexture(GL_TEXTURE_2D, diffuse_texture_);
   glActiveTexture(GL_TEXTURE1);
   glBindTexture(GL_TEXTURE_2D, normal_texture_);
+  glActiveTexture(GL_TEXTURE2);
+  glBindTexture(GL_TEXTURE_2D_ARRAY, wrinkle_texture_);
   glActiveTexture(GL_TEXTURE0);
-  glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, deformer_.triangle_buffer());
-  glDrawElements(GL_TRIANGLES, 3 * deformer_.triangle_count(), GL_UNSIGNED_INT, nullptr);
+  if (settings.texture_space && texture_space_indices_) {
+    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, texture_space_indices_);
+    glDrawElements(GL_TRIANGLES, texture_space_index_count_, GL_UNSIGNED_INT, nullptr);
+  } else {
+    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, deformer_.triangle_buffer());
+    glDrawElements(GL_TRIANGLES, 3 * deformer_.triangle_count(), GL_UNSIGNED_INT, nullptr);
+  }
+  if (settings.texture_space) {
+    glBindVertexArray(0);
+    return;
+  }
 
   const Overlays& overlays = settings.overlays;
   if (overlays.wireframe || (overlays.singular_vertices && singular_count_ > 0)) {
@@ -312,7 +382,9 @@ RgbaImage read_window_pixels(int width, int height) {
   return image;
 }
 
-Expected<std::unique_ptr<OffscreenTarget>> OffscreenTarget::create(int width, int height, int samples) {
+Expected<std::unique_ptr<OffscreenTarget>> OffscreenTarget::create(int width, int height, int samples,
+                                                                   bool float_colour) {
+  const GLenum format = float_colour ? GL_RGBA32F : GL_RGBA8;
   std::unique_ptr<OffscreenTarget> t(new OffscreenTarget);
   t->width_ = width;
   t->height_ = height;
@@ -327,11 +399,18 @@ Expected<std::unique_ptr<OffscreenTarget>> OffscreenTarget::create(int width, in
   glBindFramebuffer(GL_FRAMEBUFFER, t->framebuffer_);
   glGenRenderbuffers(1, &t->colour_);
   glBindRenderbuffer(GL_RENDERBUFFER, t->colour_);
-  glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_RGBA8, width, height);
+  // One sample: a plain buffer (some drivers round a multisampled request of one sample up).
+  if (samples > 1)
+    glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, format, width, height);
+  else
+    glRenderbufferStorage(GL_RENDERBUFFER, format, width, height);
   glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, t->colour_);
   glGenRenderbuffers(1, &t->depth_);
   glBindRenderbuffer(GL_RENDERBUFFER, t->depth_);
-  glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_DEPTH_COMPONENT24, width, height);
+  if (samples > 1)
+    glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_DEPTH_COMPONENT24, width, height);
+  else
+    glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, width, height);
   glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, t->depth_);
   if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
     return Error{fmt::format("cannot make a {}x{} framebuffer with {} samples", width, height, samples)};
@@ -339,7 +418,7 @@ Expected<std::unique_ptr<OffscreenTarget>> OffscreenTarget::create(int width, in
   glBindFramebuffer(GL_FRAMEBUFFER, t->resolved_framebuffer_);
   glGenRenderbuffers(1, &t->resolved_colour_);
   glBindRenderbuffer(GL_RENDERBUFFER, t->resolved_colour_);
-  glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, width, height);
+  glRenderbufferStorage(GL_RENDERBUFFER, format, width, height);
   glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, t->resolved_colour_);
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
   return t;
@@ -356,11 +435,31 @@ void OffscreenTarget::bind() const {
   glBindFramebuffer(GL_FRAMEBUFFER, framebuffer_);
 }
 
-RgbaImage OffscreenTarget::read() const {
+void OffscreenTarget::resolve() const {
   glBindFramebuffer(GL_READ_FRAMEBUFFER, framebuffer_);
   glBindFramebuffer(GL_DRAW_FRAMEBUFFER, resolved_framebuffer_);
   glBlitFramebuffer(0, 0, width_, height_, 0, 0, width_, height_, GL_COLOR_BUFFER_BIT, GL_NEAREST);
   glBindFramebuffer(GL_READ_FRAMEBUFFER, resolved_framebuffer_);
+}
+
+RgbaFloatImage OffscreenTarget::read_float() const {
+  resolve();
+  RgbaFloatImage image;
+  image.width = width_;
+  image.height = height_;
+  std::vector<float> bottom_up(4 * static_cast<size_t>(width_) * height_);
+  glPixelStorei(GL_PACK_ALIGNMENT, 4);
+  glReadPixels(0, 0, width_, height_, GL_RGBA, GL_FLOAT, bottom_up.data());
+  image.pixels.resize(bottom_up.size());
+  size_t row = 4 * static_cast<size_t>(width_);
+  for (int y = 0; y < height_; ++y)
+    std::memcpy(&image.pixels[row * y], &bottom_up[row * (height_ - 1 - y)], row * sizeof(float));
+  glBindFramebuffer(GL_FRAMEBUFFER, 0);
+  return image;
+}
+
+RgbaImage OffscreenTarget::read() const {
+  resolve();
   RgbaImage image;
   image.width = width_;
   image.height = height_;

@@ -12,6 +12,7 @@
 
 #include <glm/mat4x4.hpp>
 #include <glm/vec4.hpp>
+#include <glm/vec3.hpp>
 
 #include "geometry/camera.h"
 #include "geometry/expected.h"
@@ -19,6 +20,8 @@
 #include "gpu/shader.h"
 
 namespace facewarp {
+
+struct WrinkleModel;
 
 // Pixels top row first, 4 bytes (RGBA) each.
 struct RgbaImage {
@@ -30,7 +33,17 @@ struct RgbaImage {
   }
 };
 
-enum class Shading { skin, flat, normals, colours };  // colours: the per-vertex colours, lit
+// Pixels top row first, 4 floats (RGBA) each: from float targets (shading normals, texture coordinates).
+struct RgbaFloatImage {
+  int width = 0, height = 0;
+  std::vector<float> pixels;
+  const float* at(int x, int y) const { return &pixels[4 * (static_cast<size_t>(y) * width + x)]; }
+};
+
+// colours: the per-vertex colours, lit. normals: the shading normal (with normal map and wrinkles) as
+// (n + 1) / 2. compression: |λ_min| of the skin strain on the colour ramp of Fig. 8 (needs texture
+// directions). texcoords: (s, t, 0), unlit.
+enum class Shading { skin, flat, normals, colours, compression, texcoords };
 
 struct Overlays {
   bool markers = false;
@@ -45,6 +58,9 @@ struct RenderSettings {
   int width = 1280, height = 720;
   Shading shading = Shading::skin;
   Overlays overlays;
+  bool wrinkles = true;            // evaluate the wrinkle model, where one is set
+  bool texture_space = false;      // rasterise in UV space (texel-for-pixel maps; no overlays)
+  float compression_range = 0.2f;  // compression drawn red in the compression mode
   glm::vec3 background{0.17f, 0.18f, 0.20f};
   glm::vec3 skin_albedo{0.58f, 0.36f, 0.27f};  // linear RGB where the mesh has no diffuse texture
   float marker_size = 9.0f;                    // pixels
@@ -66,6 +82,13 @@ class Renderer {
   // Either may be null (no texture). Diffuse in sRGB; normal map RGB = (n + 1) / 2 in tangent space.
   void set_textures(const RgbaImage* diffuse, const RgbaImage* normal_map);
   void set_singular_vertices(const std::vector<int>& mesh_vertices);
+  // The wrinkle model's coefficient textures (made in the UV space of the deformer's mesh; the deformer
+  // needs texture directions for strain). Null clears.
+  void set_wrinkle_model(const WrinkleModel* model);
+  bool has_wrinkle_model() const { return wrinkle_texture_ != 0; }
+  // The mesh triangles that own the UV space in texture-space renders (one per mesh triangle; empty:
+  // all). Heads often map eyes, teeth or the back of the head onto the face's UVs.
+  void set_texture_space_triangles(const std::vector<bool>& triangles);
 
   // Draws into the bound framebuffer, whose size is settings.width × settings.height.
   void draw(const RenderSettings& settings);
@@ -83,8 +106,11 @@ class Renderer {
 
   const GpuDeformer& deformer_;
   ShaderProgram skin_program_, solid_mesh_program_, overlay_program_, patch_program_;
-  unsigned diffuse_texture_ = 0, normal_texture_ = 0;
+  unsigned diffuse_texture_ = 0, normal_texture_ = 0, wrinkle_texture_ = 0;
+  glm::ivec3 wrinkle_degrees_{0};
   unsigned overlay_array_ = 0, overlay_buffer_ = 0, polyhedron_edges_ = 0, singular_indices_ = 0;
+  unsigned texture_space_indices_ = 0;
+  int texture_space_index_count_ = 0;
   unsigned patch_array_ = 0, patch_buffer_ = 0, scratch_array_ = 0, scratch_buffer_ = 0;
   size_t scratch_capacity_ = 0;
   glm::mat4 last_mvp_{1.0f};
@@ -102,18 +128,22 @@ RgbaImage read_window_pixels(int width, int height);
 // A multisampled framebuffer of a fixed size, resolved on read.
 class OffscreenTarget {
  public:
-  static Expected<std::unique_ptr<OffscreenTarget>> create(int width, int height, int samples = 4);
+  // `float_colour`: 32-bit float channels (exact normals and texture coordinates; read_float()).
+  static Expected<std::unique_ptr<OffscreenTarget>> create(int width, int height, int samples = 4,
+                                                           bool float_colour = false);
   ~OffscreenTarget();
   OffscreenTarget(const OffscreenTarget&) = delete;
   OffscreenTarget& operator=(const OffscreenTarget&) = delete;
 
   void bind() const;
   RgbaImage read() const;
+  RgbaFloatImage read_float() const;
   int width() const { return width_; }
   int height() const { return height_; }
 
  private:
   OffscreenTarget() = default;
+  void resolve() const;
   int width_ = 0, height_ = 0;
   unsigned framebuffer_ = 0, colour_ = 0, depth_ = 0, resolved_framebuffer_ = 0, resolved_colour_ = 0;
 };

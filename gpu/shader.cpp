@@ -139,6 +139,9 @@ void ShaderProgram::set(const char* name, float value) const {
 void ShaderProgram::set(const char* name, const glm::vec3& value) const {
   glUniform3fv(glGetUniformLocation(program_, name), 1, glm::value_ptr(value));
 }
+void ShaderProgram::set(const char* name, const glm::ivec3& value) const {
+  glUniform3iv(glGetUniformLocation(program_, name), 1, glm::value_ptr(value));
+}
 void ShaderProgram::set(const char* name, const glm::vec4& value) const {
   glUniform4fv(glGetUniformLocation(program_, name), 1, glm::value_ptr(value));
 }

@@ -2,6 +2,8 @@
 // The BIDS vertex stage (Sect. 2.5): q' = s'(u, v) + T' a + B' b + h N', the normal and the UV tangent
 // turned by the same frame; vertices outside the coverage blend towards, and rigid vertices follow,
 // the markers' best rigid motion. With `predeformed`, positions and normals come from the CPU instead.
+// The skin strain at the vertex's foot (Sect. 3.2) and the texture axes pushed onto S' go to the
+// fragment stage for the wrinkle model (docs/WRINKLES.md).
 #include "bids.glsl"
 
 layout(location = 0) in int a_patch;  // -1: rigid
@@ -17,25 +19,35 @@ layout(location = 9) in vec2 a_texcoord;
 layout(location = 10) in vec3 a_colour;
 layout(location = 11) in vec3 a_cpu_position;
 layout(location = 12) in vec3 a_cpu_normal;
+layout(location = 13) in vec4 a_texture_directions;  // q_s, q_t in patch parameters; 0: no strain
 
 uniform mat3 rigid_rotation;
 uniform vec3 rigid_translation;  // of positions relative to the centre
 uniform mat4 model_view_projection;
 uniform bool predeformed;
-uniform float point_size;  // for vertices drawn as points
-uniform float depth_bias;  // share of w pulled towards the viewer (points over the surface)
+uniform bool linear_strain;
+uniform bool compression_only;
+uniform bool texture_space;  // rasterise at the texture coordinates (maps baked in UV space)
+uniform float point_size;    // for vertices drawn as points
+uniform float depth_bias;    // share of w pulled towards the viewer (points over the surface)
 
 out vec3 v_position;  // relative to the centre
 out vec3 v_normal;
 out vec4 v_tangent;
 out vec2 v_texcoord;
 out vec3 v_colour;
+out vec3 v_strain;     // ε_ss, ε_tt, γ_st
+out vec3 v_texture_s;  // A' q_s, A' q_t: the texture axes on S'
+out vec3 v_texture_t;
 
 void main() {
   vec3 rigid_position = rigid_rotation * a_rest_position + rigid_translation;
   vec3 rigid_normal = rigid_rotation * a_rest_normal;
   vec3 rigid_tangent = rigid_rotation * a_rest_tangent.xyz;
   vec3 p, n, t;
+  v_strain = vec3(0.0);
+  v_texture_s = rigid_tangent;
+  v_texture_t = cross(rigid_normal, rigid_tangent) * a_rest_tangent.w;
   if (predeformed) {
     p = a_cpu_position;
     n = a_cpu_normal;
@@ -45,7 +57,8 @@ void main() {
     n = rigid_normal;
     t = rigid_tangent;
   } else {
-    Foot f = foot_frame(a_patch, a_uv.x, a_uv.y);
+    PatchSample s = deformed_patch(a_patch, a_uv.x, a_uv.y);
+    Foot f = foot_frame(s);
     p = f.position + a_offset.x * f.tangent + a_offset.y * f.bitangent + a_offset.z * f.normal;
     n = a_frame_normal.x * f.tangent + a_frame_normal.y * f.bitangent + a_frame_normal.z * f.normal;
     t = a_frame_tangent.x * f.tangent + a_frame_tangent.y * f.bitangent + a_frame_tangent.z * f.normal;
@@ -54,13 +67,19 @@ void main() {
       n = normalize(rigid_normal + a_weight * (n - rigid_normal));
       t = rigid_tangent + a_weight * (t - rigid_tangent);
     }
+    if (a_texture_directions != vec4(0.0)) {
+      PatchSample r = rest_patch(a_patch, a_uv.x, a_uv.y), d = displacement_patch(a_patch, a_uv.x, a_uv.y);
+      v_strain = a_weight * texture_strain(r, d, a_texture_directions, linear_strain, compression_only);
+      v_texture_s = a_texture_directions.x * s.du + a_texture_directions.y * s.dv;
+      v_texture_t = a_texture_directions.z * s.du + a_texture_directions.w * s.dv;
+    }
   }
   v_position = p;
   v_normal = n;
   v_tangent = vec4(t, a_rest_tangent.w);
   v_texcoord = a_texcoord;
   v_colour = a_colour;
-  gl_Position = model_view_projection * vec4(p, 1.0);
+  gl_Position = texture_space ? vec4(2.0 * a_texcoord - 1.0, 0.0, 1.0) : model_view_projection * vec4(p, 1.0);
   gl_Position.z -= depth_bias * gl_Position.w;
   gl_PointSize = point_size;
 }

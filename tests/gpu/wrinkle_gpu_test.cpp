@@ -1,0 +1,265 @@
+// The wrinkle tier on the GPU against the CPU: the vertex shader's skin strain (read back by
+// transform feedback) equals geometry/strain.h's on every frame of the default take and on ICT
+// expressions; the fragment shader's wrinkle normals, rasterised in UV space texel for pixel, equal
+// the CPU model's per texel; the compression mode draws the CPU's Fig. 8 colours; wrinkles switch off.
+#include <cmath>
+#include <random>
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+#include <glm/geometric.hpp>
+
+#include "app/mesh_picture.h"
+#include "app/pipeline.h"
+#include "app/scene_animation.h"
+#include "app/scene_wrinkles.h"
+#include "geometry/deformer.h"
+#include "geometry/mesh_io.h"
+#include "gpu/gpu_deformer.h"
+#include "gpu/renderer.h"
+#include "gpu_test_support.h"
+#include "test_support.h"
+
+namespace facewarp {
+namespace {
+
+ScenePipeline load(const std::filesystem::path& scene) {
+  auto pipeline = run_pipeline(scene, Stage::binding);
+  if (!pipeline) throw std::runtime_error(pipeline.error().message);
+  return std::move(*pipeline);
+}
+
+struct StrainAgreement {
+  double largest = 0.0;     // largest |component| on the CPU over the take
+  double difference = 0.0;  // largest |GPU − CPU| of a component
+};
+
+StrainAgreement compare_strains(const ScenePipeline& pipeline, const WrinkleSpace& space,
+                                const std::vector<std::vector<glm::dvec3>>& frames, const StrainOptions& options) {
+  const ControlSurface& rest = pipeline.surface->surface;
+  const Binding& binding = pipeline.binding->binding;
+  Deformer cpu(rest, binding, space.mesh, pipeline.surface->offsets, 2);
+  auto gpu = GpuDeformer::create(space.mesh, rest, binding, pipeline.surface->offsets);
+  if (!gpu) throw std::runtime_error(gpu.error().message);
+  (*gpu)->set_texture_directions(space.directions);
+  (*gpu)->set_strain_options(options);
+  StrainAgreement result;
+  std::vector<TextureStrain> expected, actual;
+  std::vector<glm::dvec3> positions, normals;
+  for (const auto& frame : frames) {
+    cpu.deform(frame);
+    (*gpu)->deform(frame);
+    vertex_strains(rest, cpu.surface(), binding, space.directions, options, expected);
+    (*gpu)->read_back(positions, normals, &actual);
+    for (size_t v = 0; v < expected.size(); ++v) {
+      const TextureStrain &e = expected[v], &a = actual[v];
+      result.largest = std::max({result.largest, std::abs(e.ss), std::abs(e.tt), std::abs(e.st)});
+      result.difference = std::max({result.difference, std::abs(a.ss - e.ss), std::abs(a.tt - e.tt), std::abs(a.st - e.st)});
+    }
+  }
+  return result;
+}
+
+TEST(GpuStrain, AgreesWithTheCpuOnEveryFrameOfTheDefaultTake) {
+  test::gl_context();
+  ScenePipeline pipeline = load(test::source_dir() / "scenes/default.json");
+  auto animation = load_scene_animation(pipeline.scene);
+  ASSERT_TRUE(animation.ok()) << animation.error().message;
+  WrinkleSpace space = make_wrinkle_space(pipeline, 16);
+  StrainAgreement green = compare_strains(pipeline, space, animation->take.frames, {});
+  RecordProperty("largest_strain", fmt::format("{:.3g}", green.largest));
+  RecordProperty("max_strain_difference", fmt::format("{:.3g}", green.difference));
+  EXPECT_GT(green.largest, 0.05);  // the smile compresses the cheeks
+  EXPECT_LE(green.difference, 5e-6);
+  // The linear measure and the unclamped tensor (stretch too), on a few frames.
+  std::vector<std::vector<glm::dvec3>> some{animation->take.frames[25], animation->take.frames[50],
+                                            animation->take.frames[100]};
+  StrainAgreement linear = compare_strains(pipeline, space, some, {StrainMeasure::linear, false});
+  EXPECT_GT(linear.largest, 0.05);
+  EXPECT_LE(linear.difference, 5e-6);
+}
+
+TEST(GpuStrain, AgreesWithTheCpuOnIctExpressions) {
+  FACEWARP_REQUIRE_DATA("ict/expressions/jawOpen.obj.gz");
+  test::gl_context();
+  ScenePipeline pipeline = load(test::source_dir() / "scenes/ict_neutral.json");
+  WrinkleSpace space = make_wrinkle_space(pipeline, 16);
+  std::vector<std::vector<glm::dvec3>> frames;
+  for (const char* name : {"jawOpen", "mouthSmile_L", "browDown_L", "eyeSquint_L", "mouthPucker", "noseSneer_L"}) {
+    auto shape = load_mesh(test::data_dir() / "ict/expressions" / (std::string(name) + ".obj.gz"));
+    ASSERT_TRUE(shape.ok()) << shape.error().message;
+    std::vector<glm::dvec3> markers;
+    for (const auto& p : pipeline.topology.markers.points) markers.push_back(evaluate(*shape, p));
+    frames.push_back(std::move(markers));
+  }
+  StrainAgreement green = compare_strains(pipeline, space, frames, {});
+  RecordProperty("largest_strain", fmt::format("{:.3g}", green.largest));
+  RecordProperty("max_strain_difference", fmt::format("{:.3g}", green.difference));
+  EXPECT_GT(green.largest, 0.05);
+  EXPECT_LE(green.difference, 5e-6);
+}
+
+// A model with random coefficients per texel: any mix-up of layers, channels or terms shows.
+WrinkleModel random_model(int size, const WrinkleDegrees& degrees, unsigned seed) {
+  WrinkleModel model;
+  model.width = model.height = size;
+  model.degrees = degrees;
+  std::mt19937 random(seed);
+  std::uniform_real_distribution<float> coefficient(-4.0f, 4.0f);
+  model.coefficients.resize(static_cast<size_t>(size) * size * 2 * degrees.terms());
+  for (float& c : model.coefficients) c = coefficient(random);
+  return model;
+}
+
+// The default scene's frame 50 (a smile) on the GPU and the CPU, in UV space at the model's size.
+struct TextureSpaceRender {
+  ScenePipeline pipeline = load(test::source_dir() / "scenes/default.json");
+  static constexpr int size = 128;
+  WrinkleSpace space = make_wrinkle_space(pipeline, size);
+  std::vector<glm::dvec3> markers;
+  std::unique_ptr<GpuDeformer> gpu;
+  std::unique_ptr<Renderer> renderer;
+  std::unique_ptr<OffscreenTarget> target;
+  RenderSettings settings;
+
+  TextureSpaceRender(bool float_colour) {
+    auto animation = load_scene_animation(pipeline.scene);
+    if (!animation) throw std::runtime_error(animation.error().message);
+    markers = animation->take.frames[50];
+    auto created = GpuDeformer::create(space.mesh, pipeline.surface->surface, pipeline.binding->binding,
+                                       pipeline.surface->offsets);
+    if (!created) throw std::runtime_error(created.error().message);
+    gpu = std::move(*created);
+    gpu->set_texture_directions(space.directions);
+    gpu->deform(markers);
+    auto made = Renderer::create(*gpu);
+    if (!made) throw std::runtime_error(made.error().message);
+    renderer = std::move(*made);
+    renderer->set_texture_space_triangles(space.triangles);
+    auto offscreen = OffscreenTarget::create(size, size, 1, float_colour);
+    if (!offscreen) throw std::runtime_error(offscreen.error().message);
+    target = std::move(*offscreen);
+    settings.width = settings.height = size;
+    settings.texture_space = true;
+  }
+  // The texels the comparison covers: inside a triangle that follows S fully.
+  bool compared(size_t texel) const { return space.scored[texel] && space.coverage.inside[texel]; }
+  PoseBake cpu_pose() const {
+    Deformer cpu(pipeline.surface->surface, pipeline.binding->binding, space.mesh, pipeline.surface->offsets, 2);
+    return bake_pose(space, pipeline.surface->surface, cpu, markers);
+  }
+};
+
+double angle_degrees(const glm::dvec3& a, const glm::dvec3& b) {
+  return glm::degrees(std::atan2(glm::length(glm::cross(a, b)), glm::dot(a, b)));
+}
+
+TEST(GpuWrinkles, TextureSpaceNormalsEqualTheCpuModelPerTexel) {
+  test::gl_context();
+  TextureSpaceRender render(true);
+  PoseBake pose = render.cpu_pose();
+  // 5 terms: 10 coefficients in 3 textures, the last half used.
+  WrinkleModel model = random_model(render.size, {2, 1, 2}, 7);
+  render.renderer->set_wrinkle_model(&model);
+  render.settings.shading = Shading::normals;
+  double worst = 0.0, sum = 0.0, mean_tilt = 0.0, worst_without = 0.0;
+  size_t count = 0;
+  for (bool wrinkles : {true, false}) {
+    render.settings.wrinkles = wrinkles;
+    render.target->bind();
+    render.renderer->draw(render.settings);
+    RgbaFloatImage image = render.target->read_float();
+    for (size_t texel = 0; texel < render.space.scored.size(); ++texel) {
+      if (!render.compared(texel)) continue;
+      const float* p = &image.pixels[4 * texel];
+      glm::dvec3 gpu_normal(2.0 * p[0] - 1.0, 2.0 * p[1] - 1.0, 2.0 * p[2] - 1.0);
+      glm::dvec3 t(pose.tangent[texel]), b(pose.bitangent[texel]), n(pose.normal[texel]);
+      if (!wrinkles) {
+        worst_without = std::max(worst_without, angle_degrees(gpu_normal, n));
+        continue;
+      }
+      glm::dvec3 m = model.normal(texel, {pose.strain[3 * texel], pose.strain[3 * texel + 1], pose.strain[3 * texel + 2]});
+      glm::dvec3 cpu_normal = m.x * t + m.y * b + m.z * n;
+      double angle = angle_degrees(gpu_normal, cpu_normal);
+      worst = std::max(worst, angle);
+      sum += angle;
+      mean_tilt += angle_degrees(cpu_normal, n);
+      ++count;
+    }
+  }
+  ASSERT_GT(count, 2000u);
+  mean_tilt /= static_cast<double>(count);
+  RecordProperty("texels", static_cast<int>(count));
+  RecordProperty("max_angle_degrees", fmt::format("{:.3g}", worst));
+  RecordProperty("mean_angle_degrees", fmt::format("{:.3g}", sum / static_cast<double>(count)));
+  RecordProperty("mean_wrinkle_tilt_degrees", fmt::format("{:.3g}", mean_tilt));
+  EXPECT_GT(mean_tilt, 3.0);  // the model tilts the normals a lot: the agreement is not trivial
+  EXPECT_LE(worst, 0.01);
+  EXPECT_LE(sum / static_cast<double>(count), 0.001);
+  // Off: the interpolated normal of the warp.
+  EXPECT_LE(worst_without, 0.01);
+}
+
+TEST(GpuWrinkles, CompressionModeDrawsTheCpuColours) {
+  test::gl_context();
+  TextureSpaceRender render(false);
+  PoseBake pose = render.cpu_pose();
+  render.settings.shading = Shading::compression;
+  render.target->bind();
+  render.renderer->draw(render.settings);
+  RgbaImage image = render.target->read();
+  int worst = 0;
+  size_t compressed = 0;
+  for (size_t texel = 0; texel < render.space.scored.size(); ++texel) {
+    if (!render.compared(texel)) continue;
+    double ss = pose.strain[3 * texel], tt = pose.strain[3 * texel + 1], shear = 0.5 * pose.strain[3 * texel + 2];
+    double smallest = 0.5 * (ss + tt) - std::hypot(0.5 * (ss - tt), shear);
+    compressed += smallest < -0.02;
+    auto expected = ramp_colour(std::max(0.0, -smallest) / 0.2);
+    for (int k = 0; k < 3; ++k) worst = std::max(worst, std::abs(int{image.pixels[4 * texel + k]} - expected[k]));
+  }
+  EXPECT_GT(compressed, 100u);
+  EXPECT_LE(worst, 2);
+}
+
+TEST(GpuWrinkles, SwitchOnAndOffInTheSkinRender) {
+  test::gl_context();
+  ScenePipeline pipeline = load(test::source_dir() / "scenes/default.json");
+  WrinkleSpace space = make_wrinkle_space(pipeline, 16);
+  auto gpu = GpuDeformer::create(space.mesh, pipeline.surface->surface, pipeline.binding->binding,
+                                 pipeline.surface->offsets);
+  ASSERT_TRUE(gpu.ok());
+  (*gpu)->set_texture_directions(space.directions);
+  auto animation = load_scene_animation(pipeline.scene);
+  ASSERT_TRUE(animation.ok());
+  auto renderer = Renderer::create(**gpu);
+  ASSERT_TRUE(renderer.ok());
+  WrinkleModel model = random_model(64, {1, 1, 1}, 3);
+  (*renderer)->set_wrinkle_model(&model);
+  auto target = OffscreenTarget::create(160, 160);
+  ASSERT_TRUE(target.ok());
+  RenderSettings settings;
+  settings.width = settings.height = 160;
+  glm::dvec3 lo(1e300), hi(-1e300);
+  for (const auto& p : pipeline.mesh.positions) lo = glm::min(lo, p), hi = glm::max(hi, p);
+  settings.camera.frame((lo + hi) / 2.0, glm::length(hi - lo) / 2.0, 1.0);
+  auto draw = [&](bool wrinkles, int frame) {
+    settings.wrinkles = wrinkles;
+    (*gpu)->deform(frame < 0 ? pipeline.topology.markers.positions : animation->take.frames[frame]);
+    (**target).bind();
+    (*renderer)->draw(settings);
+    return (**target).read().pixels;
+  };
+  // At rest there is no strain: the model adds nothing. In the smile it does, unless switched off.
+  EXPECT_EQ(draw(true, -1), draw(false, -1));
+  auto on = draw(true, 50), off = draw(false, 50);
+  size_t differing = 0;
+  for (size_t i = 0; i < on.size(); i += 4)
+    differing += std::abs(int{on[i]} - int{off[i]}) > 8 || std::abs(int{on[i + 1]} - int{off[i + 1]}) > 8;
+  EXPECT_GT(differing, 200u);
+  (*renderer)->set_wrinkle_model(nullptr);
+  EXPECT_EQ(draw(true, 50), off);
+}
+
+}  // namespace
+}  // namespace facewarp
