@@ -423,9 +423,18 @@ int run_cli(const std::vector<std::string>& arguments, const std::vector<CliComm
     fmt::print(arguments.empty() ? stderr : stdout, "{}", usage_text(commands));
     return arguments.empty() ? usage_error : ok;
   }
-  std::vector<std::string> rest(arguments.begin() + 1, arguments.end());
-  auto command =
-      std::find_if(commands.begin(), commands.end(), [&](const CliCommand& c) { return c.name == arguments[0]; });
+  // A two-word name ("wrinkles compare") takes precedence over its first word.
+  size_t words = 1;
+  auto command = commands.end();
+  if (arguments.size() > 1) {
+    const std::string two = arguments[0] + " " + arguments[1];
+    command = std::find_if(commands.begin(), commands.end(), [&](const CliCommand& c) { return c.name == two; });
+    if (command != commands.end()) words = 2;
+  }
+  if (command == commands.end())
+    command =
+        std::find_if(commands.begin(), commands.end(), [&](const CliCommand& c) { return c.name == arguments[0]; });
+  std::vector<std::string> rest(arguments.begin() + static_cast<std::ptrdiff_t>(words), arguments.end());
   if (command == commands.end()) {
     fmt::print(stderr, "facewarp: unknown command '{}'\n\n{}", arguments[0], usage_text(commands));
     return usage_error;

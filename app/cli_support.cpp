@@ -1,6 +1,7 @@
 #include "app/cli_support.h"
 
 #include <algorithm>
+#include <sstream>
 
 #include <fmt/format.h>
 
@@ -46,6 +47,15 @@ std::optional<ScenePipeline> pipeline_or_report(const std::string& scene, Stage 
   }
   for (const auto& warning : pipeline->warnings) fmt::print(stderr, "facewarp: warning: {}\n", warning);
   return std::move(*pipeline);
+}
+
+std::vector<std::string> split_list(const std::string& text) {
+  std::vector<std::string> items;
+  std::istringstream stream(text);
+  std::string item;
+  while (std::getline(stream, item, ','))
+    if (!item.empty()) items.push_back(item);
+  return items;
 }
 
 }  // namespace facewarp::cli

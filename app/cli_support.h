@@ -28,6 +28,9 @@ std::optional<Arguments> parse_arguments(const std::vector<std::string>& words, 
 
 int report_error(const Error& error);
 
+// "a,b,,c" → {"a", "b", "c"}.
+std::vector<std::string> split_list(const std::string& text);
+
 // Runs the pipeline, printing its warnings; reports the error and returns nullopt on failure.
 std::optional<ScenePipeline> pipeline_or_report(const std::string& scene, Stage last, const BindOptions& options = {});
 

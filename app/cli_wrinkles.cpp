@@ -186,15 +186,6 @@ int normals_command(const std::vector<std::string>& words) {
   return ok;
 }
 
-std::vector<std::string> split_list(const std::string& text) {
-  std::vector<std::string> items;
-  std::istringstream stream(text);
-  std::string item;
-  while (std::getline(stream, item, ','))
-    if (!item.empty()) items.push_back(item);
-  return items;
-}
-
 int poses_command(const std::vector<std::string>& words) {
   const char* usage = "usage: facewarp wrinkles poses SCENE --expressions DIR --out DIR [--size 512]\n";
   auto arguments = parse_arguments(words, {"expressions", "out", "size"});

@@ -5,12 +5,14 @@
 #include "app/cli_wrinkles.h"
 #include "ui/render_command.h"
 #include "ui/studio.h"
+#include "ui/wrinkle_compare.h"
 
 int main(int argc, char** argv) {
   std::vector<facewarp::CliCommand> commands = facewarp::app_commands();
   for (auto& command : facewarp::mocap_commands()) commands.push_back(std::move(command));
   for (auto& command : facewarp::wrinkle_commands()) commands.push_back(std::move(command));
   for (auto& command : facewarp::render_commands()) commands.push_back(std::move(command));
+  for (auto& command : facewarp::wrinkle_compare_commands()) commands.push_back(std::move(command));
   for (auto& command : facewarp::studio_commands()) commands.push_back(std::move(command));
   return facewarp::run_cli(std::vector<std::string>(argv + 1, argv + argc), commands);
 }

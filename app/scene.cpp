@@ -50,7 +50,8 @@ namespace {
 
 const std::set<std::string> known_keys = {"format",     "version",   "units",      "mesh",     "markers",
                                           "boundaries", "mirror",    "projection", "topology", "edge_offsets",
-                                          "region",     "animation", "deformer",   "camera",   "textures"};
+                                          "region",     "animation", "deformer",   "camera",   "textures",
+                                          "wrinkles"};
 
 // Reads typed values out of the parsed document, naming file, line and JSON path on failure.
 class Reader {
@@ -507,6 +508,9 @@ Scene parse_or_throw(std::string_view text, const std::filesystem::path& path) {
     }
   }
 
+  if (const json& wrinkles = reader.member(document, "", "wrinkles", type::string, false); !wrinkles.is_null())
+    scene.wrinkle_model = wrinkles.get<std::string>();
+
   json extra = json::object();
   for (const auto& [key, value] : document.items())
     if (!known_keys.count(key)) extra[key] = value;
@@ -583,6 +587,7 @@ std::string scene_json(const Scene& scene) {
   }
   if (!scene.diffuse_texture.empty()) document["textures"]["diffuse"] = scene.diffuse_texture;
   if (!scene.normal_texture.empty()) document["textures"]["normal"] = scene.normal_texture;
+  if (!scene.wrinkle_model.empty()) document["wrinkles"] = scene.wrinkle_model;
   if (!scene.animation.empty()) document["animation"] = animation_json(scene);
   if (!scene.region.empty()) {
     json ranges = json::array();

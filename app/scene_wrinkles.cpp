@@ -31,16 +31,18 @@ glm::dvec3 normalised(const glm::dvec3& a) {
 
 }  // namespace
 
+Mesh wrinkle_mesh(const ScenePipeline& pipeline, bool* projected) {
+  const Mesh& mesh = pipeline.mesh;
+  if (projected) *projected = !mesh.has_uvs();
+  if (mesh.has_uvs()) return mesh;
+  return with_projection_uvs(mesh, pipeline.topology.projection, region_mask(pipeline.scene, mesh.positions.size()));
+}
+
 WrinkleSpace make_wrinkle_space(const ScenePipeline& pipeline, int size) {
   WrinkleSpace space;
   const Mesh& mesh = pipeline.mesh;
   const std::vector<bool> region = region_mask(pipeline.scene, mesh.positions.size());
-  if (mesh.has_uvs()) {
-    space.mesh = mesh;
-  } else {
-    space.mesh = with_projection_uvs(mesh, pipeline.topology.projection, region);
-    space.projected_uvs = true;
-  }
+  space.mesh = wrinkle_mesh(pipeline, &space.projected_uvs);
   // Only the region's triangles: the rest of a head may share the face's UVs.
   std::vector<bool>& in_region = space.triangles;
   in_region.resize(mesh.triangles.size());
@@ -378,6 +380,54 @@ Expected<bool> save_wrinkle_model(const std::filesystem::path& dir, const Wrinkl
                          {"textures", files},
                          {"fit", fit}};
   return write_file_atomically(dir / "wrinkle_model.json", json.dump(2) + "\n");
+}
+
+Expected<WrinkleModel> load_wrinkle_model(const std::filesystem::path& path) {
+  std::filesystem::path file = std::filesystem::is_directory(path) ? path / "wrinkle_model.json" : path;
+  auto text = read_file(file);
+  if (!text) return text.error();
+  const std::string name = file.string();
+  nlohmann::json json = nlohmann::json::parse(*text, nullptr, false);
+  if (json.is_discarded() || !json.is_object()) return Error{name + ": not a JSON object"};
+  if (json.value("format", "") != "facewarp-wrinkle-model")
+    return Error{name + ": not a wrinkle model (format should be 'facewarp-wrinkle-model')"};
+  WrinkleModel model;
+  try {
+    model.width = json.at("width").get<int>();
+    model.height = json.at("height").get<int>();
+    const auto& degrees = json.at("degrees");
+    model.degrees = {degrees.at("ss").get<int>(), degrees.at("tt").get<int>(), degrees.at("st").get<int>()};
+  } catch (const nlohmann::json::exception& e) {
+    return Error{name + ": " + e.what()};
+  }
+  const int terms = model.degrees.terms();
+  if (model.width < 1 || model.height < 1 || model.degrees.ss < 1 || model.degrees.tt < 1 || model.degrees.st < 1 ||
+      terms > max_wrinkle_terms)
+    return Error{fmt::format("{}: size {}x{} or degrees {{{}, {}, {}}} out of range", name, model.width, model.height,
+                             model.degrees.ss, model.degrees.tt, model.degrees.st)};
+  const size_t texels = static_cast<size_t>(model.width) * static_cast<size_t>(model.height);
+  const int textures = (2 * terms + 3) / 4;
+  if (!json.contains("textures") || !json["textures"].is_array() || static_cast<int>(json["textures"].size()) != textures)
+    return Error{fmt::format("{}: {} coefficient textures expected for {} terms", name, textures, terms)};
+  model.coefficients.assign(texels * 2 * static_cast<size_t>(terms), 0.0f);
+  for (int t = 0; t < textures; ++t) {
+    const auto& entry = json["textures"][t];
+    if (!entry.is_object() || !entry.contains("float") || !entry["float"].is_string())
+      return Error{fmt::format("{}: textures[{}] has no 'float' file", name, t)};
+    auto image = load_float_image(file.parent_path() / entry["float"].get<std::string>());
+    if (!image) return image.error();
+    if (image->width != model.width || image->height != model.height || image->channels != 4)
+      return Error{fmt::format("{}: {}x{} with {} channels, expected {}x{} RGBA", entry["float"].get<std::string>(),
+                               image->width, image->height, image->channels, model.width, model.height)};
+    for (int c = 0; c < 4; ++c) {
+      const int i = 4 * t + c;  // coefficient i = k·terms + j
+      if (i >= 2 * terms) break;
+      for (size_t texel = 0; texel < texels; ++texel)
+        model.coefficients[texel * 2 * static_cast<size_t>(terms) + static_cast<size_t>(i)] =
+            image->values[4 * texel + static_cast<size_t>(c)];
+    }
+  }
+  return model;
 }
 
 Expected<bool> save_degree_table(const std::filesystem::path& csv, const std::filesystem::path& png,

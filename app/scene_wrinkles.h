@@ -32,6 +32,9 @@ struct WrinkleSpace {
 };
 // `pipeline` must have run to the binding stage.
 WrinkleSpace make_wrinkle_space(const ScenePipeline& pipeline, int size);
+// The scene's mesh with the UVs its wrinkle maps use: its own, or the projection's where it has none
+// (`projected` says which). The renderer draws this mesh so that its texture coordinates are the maps'.
+Mesh wrinkle_mesh(const ScenePipeline& pipeline, bool* projected = nullptr);
 
 // A pose in texture space: per-vertex strain and, per texel, the strain and the warped mesh's
 // orthonormal tangent frame (T, B along the texture axes pushed onto S', N the deformed normal).
@@ -99,6 +102,9 @@ Expected<bool> save_comparison_picture(const std::filesystem::path& path, const 
 // and `fit` (how it was fitted) for the renderer.
 Expected<bool> save_wrinkle_model(const std::filesystem::path& dir, const WrinkleModel& model,
                                   const nlohmann::json& fit);
+// Reads what save_wrinkle_model wrote: `path` is its folder or its wrinkle_model.json (the float
+// textures are read). Errors name the file.
+Expected<WrinkleModel> load_wrinkle_model(const std::filesystem::path& path);
 // The degree table as CSV (L, M, N, terms, training and validation ratios) and as a plot: the ratios
 // of every {L, M, N}, ordered by terms, the chosen one marked.
 Expected<bool> save_degree_table(const std::filesystem::path& csv, const std::filesystem::path& png,

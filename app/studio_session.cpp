@@ -173,6 +173,7 @@ Expected<bool> StudioSession::save(const std::filesystem::path& path) {
     relocate(scene.animation);
     relocate(scene.diffuse_texture);
     relocate(scene.normal_texture);
+    relocate(scene.wrinkle_model);
   }
   if (auto saved = save_scene(scene, target); !saved) return saved.error();
   std::error_code ignored;

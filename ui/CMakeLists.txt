@@ -5,6 +5,7 @@ find_path(IMGUI_INCLUDE_DIR imgui.h PATH_SUFFIXES imgui REQUIRED)
 
 add_library(facewarp_ui
   render_command.cpp
+  wrinkle_compare.cpp
   studio.cpp
 )
 target_include_directories(facewarp_ui PRIVATE ${IMGUI_INCLUDE_DIR})

@@ -13,6 +13,7 @@
 #include "app/cli_support.h"
 #include "app/scene_animation.h"
 #include "app/scene_bake.h"
+#include "app/scene_wrinkles.h"
 #include "geometry/file_io.h"
 
 namespace facewarp {
@@ -43,10 +44,10 @@ std::optional<std::pair<int, int>> parse_size(const std::string& text) {
 
 const char* render_usage =
     "usage: facewarp render SCENE --out DIR [--frames A:B] [--size WxH] [--overlay LIST] [--shading MODE]\n"
-    "                       [--video FILE.mp4]\n";
+    "                       [--wrinkles on|off|MODEL] [--video FILE.mp4]\n";
 
 int render_command(const std::vector<std::string>& words) {
-  auto arguments = parse_arguments(words, {"out", "frames", "size", "overlay", "shading", "video"});
+  auto arguments = parse_arguments(words, {"out", "frames", "size", "overlay", "shading", "wrinkles", "video"});
   if (!arguments || arguments->positional.size() != 1 || !arguments->has("out")) {
     fmt::print(stderr, "{}", render_usage);
     return usage_error;
@@ -103,9 +104,23 @@ int render_command(const std::vector<std::string>& words) {
       settings.shading = Shading::flat;
     else if (mode == "normals")
       settings.shading = Shading::normals;
+    else if (mode == "compression")
+      settings.shading = Shading::compression;
+    else if (mode == "texcoords")
+      settings.shading = Shading::texcoords;
     else {
-      fmt::print(stderr, "facewarp: --shading takes skin, flat or normals (got '{}')\n", mode);
+      fmt::print(stderr, "facewarp: --shading takes skin, flat, normals, compression or texcoords (got '{}')\n", mode);
       return usage_error;
+    }
+  }
+  if (arguments->has("wrinkles")) {
+    const std::string& choice = arguments->options["wrinkles"];
+    if (choice == "off") {
+      settings.wrinkles = false;
+    } else if (choice != "on") {
+      if (auto set = set_gpu_wrinkle_model(*gpu, choice); !set) return report_error(set.error());
+    } else if (!gpu->renderer->has_wrinkle_model()) {
+      return report_error(Error{"--wrinkles on: the scene names no wrinkle model (its \"wrinkles\" key)"});
     }
   }
   if (arguments->has("overlay"))
@@ -169,13 +184,20 @@ OrbitCamera scene_camera(const ScenePipeline& pipeline, double aspect) {
 
 Expected<GpuScene> make_gpu_scene(const ScenePipeline& pipeline) {
   GpuScene scene;
-  auto deformer = GpuDeformer::create(pipeline.mesh, pipeline.surface->surface, pipeline.binding->binding,
-                                      pipeline.surface->offsets);
+  // The mesh with the UVs the wrinkle maps use, so that its texture coordinates are theirs.
+  const Mesh mesh = wrinkle_mesh(pipeline);
+  auto deformer =
+      GpuDeformer::create(mesh, pipeline.surface->surface, pipeline.binding->binding, pipeline.surface->offsets);
   if (!deformer) return deformer.error();
   scene.deformer = std::move(*deformer);
+  scene.deformer->set_texture_directions(
+      vertex_texture_directions(mesh, pipeline.surface->surface, pipeline.binding->binding));
   auto renderer = Renderer::create(*scene.deformer);
   if (!renderer) return renderer.error();
   scene.renderer = std::move(*renderer);
+  if (!pipeline.scene.wrinkle_model.empty())
+    if (auto set = set_gpu_wrinkle_model(scene, pipeline.scene.resolve(pipeline.scene.wrinkle_model)); !set)
+      return Error{pipeline.scene.path.string() + ": wrinkles: " + set.error().message};
   std::optional<RgbaImage> diffuse, normal_map;
   if (!pipeline.scene.diffuse_texture.empty()) {
     auto image = load_image(pipeline.scene.resolve(pipeline.scene.diffuse_texture));
@@ -196,6 +218,13 @@ Expected<GpuScene> make_gpu_scene(const ScenePipeline& pipeline) {
     if (vertices[v].status == BindStatus::singular) singular.push_back(static_cast<int>(v));
   scene.renderer->set_singular_vertices(singular);
   return scene;
+}
+
+Expected<bool> set_gpu_wrinkle_model(GpuScene& scene, const std::filesystem::path& model) {
+  auto loaded = load_wrinkle_model(model);
+  if (!loaded) return loaded.error();
+  scene.renderer->set_wrinkle_model(&*loaded);
+  return true;
 }
 
 Expected<bool> apply_overlay_list(const std::string& list, const ScenePipeline& pipeline, GpuScene& scene,
@@ -247,14 +276,16 @@ Expected<bool> save_png(const std::filesystem::path& path, const RgbaImage& imag
 
 std::vector<CliCommand> render_commands() {
   return {{"render",
-           "  render SCENE --out DIR [--frames A:B] [--size WxH] [--overlay LIST] [--shading skin|flat|normals]\n"
-           "         [--video FILE.mp4]\n"
+           "  render SCENE --out DIR [--frames A:B] [--size WxH] [--overlay LIST]\n"
+           "         [--shading skin|flat|normals|compression|texcoords] [--wrinkles on|off|MODEL] [--video FILE.mp4]\n"
            "      Render the scene's take (or its rest pose) with the GPU deformer, headless (EGL), to\n"
            "      DIR/frame_NNNN.png (the take's frame numbers, as bake) at WxH (default 1280x720, 4x MSAA) from the "
            "scene's camera. LIST is\n"
            "      comma-separated: markers, polyhedron (control polyhedron), patches (micro-patch borders),\n"
-           "      binding (status and |h| colours), singular (singular vertices), wireframe. --video also\n"
-           "      encodes the frames at the take's rate with ffmpeg.\n",
+           "      binding (status and |h| colours), singular (singular vertices), wireframe. Shading\n"
+           "      compression: the skin's compression (Fig. 8's colours, red at 0.2). The scene's wrinkle\n"
+           "      model (\"wrinkles\") is evaluated unless --wrinkles off; MODEL: a 'wrinkles fit' folder.\n"
+           "      --video also encodes the frames at the take's rate with ffmpeg.\n",
            render_command}};
 }
 

@@ -19,12 +19,16 @@ namespace facewarp {
 // The camera of the scene, or a front view (along the projection's forward direction) framing the mesh.
 OrbitCamera scene_camera(const ScenePipeline& pipeline, double aspect);
 
-// A bound scene on the GPU. Needs a current context.
+// A bound scene on the GPU, with the texture directions for strain (the mesh's UVs, or the
+// projection's where it has none) and the scene's wrinkle model, if it names one. Needs a current
+// context.
 struct GpuScene {
   std::unique_ptr<GpuDeformer> deformer;
   std::unique_ptr<Renderer> renderer;
 };
 Expected<GpuScene> make_gpu_scene(const ScenePipeline& pipeline);
+// Loads a wrinkle model (app/scene_wrinkles.h's load_wrinkle_model) into the scene's renderer.
+Expected<bool> set_gpu_wrinkle_model(GpuScene& scene, const std::filesystem::path& model);
 
 // "markers,polyhedron,patches,binding,singular,wireframe" → overlays and shading; an error names the
 // unknown word.
