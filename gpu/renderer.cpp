@@ -120,8 +120,8 @@ Renderer::~Renderer() {
 }
 
 void Renderer::set_textures(const RgbaImage* diffuse, const RgbaImage* normal_map) {
-  GLuint textures[] = {diffuse_texture_, normal_texture_, wrinkle_texture_};
-  glDeleteTextures(3, textures);
+  GLuint textures[] = {diffuse_texture_, normal_texture_};
+  glDeleteTextures(2, textures);
   diffuse_texture_ = diffuse ? make_texture(*diffuse, true) : 0;
   normal_texture_ = normal_map ? make_texture(*normal_map, false) : 0;
 }

@@ -58,6 +58,7 @@ add_executable(gpu_tests
   gpu/render_test.cpp
   gpu/render_cli_test.cpp
   gpu/wrinkle_gpu_test.cpp
+  gpu/wrinkle_cli_test.cpp
 )
 target_link_libraries(gpu_tests PRIVATE facewarp_ui opencv::core opencv::imgcodecs fmt::fmt GTest::gtest_main)
 target_compile_definitions(gpu_tests PRIVATE ${FACEWARP_TEST_DEFINITIONS})
