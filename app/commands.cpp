@@ -312,6 +312,13 @@ const std::vector<Definition>& definitions() {
            }
          a.fail("give one of \"trc\", \"c3d\" or \"csv\"");
        }},
+      {{"set_wrinkle_model", R"({"path": path})",
+        "sets the wrinkle model (a `wrinkles fit` folder), relative to the scene file; \"\" removes it"},
+       [](Scene& scene, const Arguments& a) {
+         const json& path = a.raw("path");
+         if (!path.is_string()) a.fail("\"path\" must be a string");
+         scene.wrinkle_model = path.get<std::string>();
+       }},
       {{"set_camera", R"({"target": [x, y, z], "yaw": number, "pitch": number, "distance": number, "fov": number})",
         "stores the view in the scene"},
        [](Scene& scene, const Arguments& a) {

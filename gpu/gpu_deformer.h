@@ -39,7 +39,8 @@ class GpuDeformer {
   // and the rigid motion; the vertices move when they are next drawn or read back.
   void deform(std::span<const glm::dvec3> markers);
   // The CPU path, for comparison: positions and normals per mesh vertex, uploaded whole (the shader
-  // then only passes them through). deform() switches back.
+  // then only passes them through; strain and texture axes still come from S' of the last deform()).
+  // deform() switches back.
   void upload_predeformed(std::span<const glm::dvec3> positions, std::span<const glm::dvec3> normals);
   // Per-vertex colours (RGB in 0..1, one per mesh vertex) for the colour shading mode; empty clears.
   void set_vertex_colours(std::span<const std::array<float, 3>> colours);

@@ -70,7 +70,7 @@ gtest_discover_tests(gpu_tests DISCOVERY_TIMEOUT 60)
 add_executable(ui_tests
   ui/studio_test.cpp
 )
-target_link_libraries(ui_tests PRIVATE facewarp_app opencv::core opencv::imgcodecs nlohmann_json::nlohmann_json GTest::gtest_main)
+target_link_libraries(ui_tests PRIVATE facewarp_app opencv::core opencv::imgproc opencv::imgcodecs nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_definitions(ui_tests PRIVATE ${FACEWARP_TEST_DEFINITIONS})
 target_include_directories(ui_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 facewarp_warnings(ui_tests)

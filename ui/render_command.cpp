@@ -182,7 +182,7 @@ OrbitCamera scene_camera(const ScenePipeline& pipeline, double aspect) {
   return camera;
 }
 
-Expected<GpuScene> make_gpu_scene(const ScenePipeline& pipeline) {
+Expected<GpuScene> make_gpu_scene(const ScenePipeline& pipeline, bool load_wrinkle_model) {
   GpuScene scene;
   // The mesh with the UVs the wrinkle maps use, so that its texture coordinates are theirs.
   const Mesh mesh = wrinkle_mesh(pipeline);
@@ -195,7 +195,7 @@ Expected<GpuScene> make_gpu_scene(const ScenePipeline& pipeline) {
   auto renderer = Renderer::create(*scene.deformer);
   if (!renderer) return renderer.error();
   scene.renderer = std::move(*renderer);
-  if (!pipeline.scene.wrinkle_model.empty())
+  if (load_wrinkle_model && !pipeline.scene.wrinkle_model.empty())
     if (auto set = set_gpu_wrinkle_model(scene, pipeline.scene.resolve(pipeline.scene.wrinkle_model)); !set)
       return Error{pipeline.scene.path.string() + ": wrinkles: " + set.error().message};
   std::optional<RgbaImage> diffuse, normal_map;

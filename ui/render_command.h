@@ -26,7 +26,7 @@ struct GpuScene {
   std::unique_ptr<GpuDeformer> deformer;
   std::unique_ptr<Renderer> renderer;
 };
-Expected<GpuScene> make_gpu_scene(const ScenePipeline& pipeline);
+Expected<GpuScene> make_gpu_scene(const ScenePipeline& pipeline, bool load_wrinkle_model = true);
 // Loads a wrinkle model (app/scene_wrinkles.h's load_wrinkle_model) into the scene's renderer.
 Expected<bool> set_gpu_wrinkle_model(GpuScene& scene, const std::filesystem::path& model);
 

@@ -25,6 +25,7 @@
 #include "app/cli_support.h"
 #include "app/mesh_picture.h"
 #include "app/scene_binding.h"
+#include "app/scene_wrinkles.h"
 #include "app/studio_session.h"
 #include "geometry/file_io.h"
 #include "geometry/medial_surface.h"
@@ -38,7 +39,7 @@ using json = nlohmann::json;
 const char* const panel_names[] = {"Markers", "Boundaries", "Topology", "Surface", "Binding", "Animation"};
 enum Panel { markers_panel, boundaries_panel, topology_panel, surface_panel, binding_panel, animation_panel };
 
-const char* const shading_names[] = {"skin", "flat", "normals", "binding"};
+const char* const shading_names[] = {"skin", "flat", "normals", "binding", "compression"};
 
 std::filesystem::path recent_files_path() {
   const char* home = std::getenv("HOME");
@@ -183,6 +184,7 @@ class Studio {
       flag("wireframe", settings_.overlays.wireframe);
       flag("medial", show_medial_);
       flag("performer", show_performer_);
+      flag("wrinkles", settings_.wrinkles);
       if (a.contains("yaw") && a["yaw"].is_number()) settings_.camera.yaw = a["yaw"].get<double>();
       if (a.contains("pitch") && a["pitch"].is_number()) settings_.camera.pitch = a["pitch"].get<double>();
       if (show_medial_) compute_medial();
@@ -266,6 +268,7 @@ class Studio {
   double play_clock_ = 0.0, autosave_clock_ = 0.0, frame_ms_ = 0.0;
   bool show_history_ = false, recovery_offered_ = false, quit_ = false;
   std::string popup_, path_buffer_;
+  std::string wrinkle_path_, wrinkle_info_;  // the Animation tab's model field; the loaded model
   std::string message_;
   bool message_is_error_ = false;
   std::vector<std::filesystem::path> pending_screenshots_;
@@ -329,17 +332,30 @@ class Studio {
 
   // --- GPU data ---------------------------------------------------------------------------------
   void refresh_gpu_scene() {
-    std::string key = fmt::format("{}:{}", session_->has_binding(), session_->binding_revision());
+    std::string key = fmt::format("{}:{}:{}", session_->has_binding(), session_->binding_revision(),
+                                  session_->scene().wrinkle_model);
     if (gpu_ && key == gpu_key_) return;
     gpu_key_ = key;
     gpu_.reset();
+    wrinkle_info_.clear();
     if (session_->has_binding()) {
-      auto scene = make_gpu_scene(session_->pipeline());
+      auto scene = make_gpu_scene(session_->pipeline(), false);
       if (!scene) {
         message(scene.error().message, true);
         return;
       }
       gpu_ = std::move(*scene);
+      // A model that cannot be read leaves the scene drawn without it.
+      if (const Scene& s = session_->scene(); !s.wrinkle_model.empty()) {
+        auto model = load_wrinkle_model(s.resolve(s.wrinkle_model));
+        if (!model) {
+          message("wrinkles: " + model.error().message, true);
+        } else {
+          gpu_->renderer->set_wrinkle_model(&*model);
+          wrinkle_info_ = fmt::format("{}x{}, degrees {{{}, {}, {}}}", model->width, model->height,
+                                      model->degrees.ss, model->degrees.tt, model->degrees.st);
+        }
+      }
     } else {
       // Not bound yet: the rest mesh, every vertex rigid.
       const Mesh& mesh = session_->pipeline().mesh;
@@ -649,8 +665,10 @@ class Studio {
     settings_.shading = shading_ == 0   ? Shading::skin
                         : shading_ == 1 ? Shading::flat
                         : shading_ == 2 ? Shading::normals
-                                        : Shading::colours;
-    if (shading_ == 3 && !bound) settings_.shading = Shading::skin;
+                        : shading_ == 3 ? Shading::colours
+                                        : Shading::compression;
+    // Binding colours and strain need a binding.
+    if (shading_ >= 3 && !bound) settings_.shading = Shading::skin;
     settings_.overlays.markers = false;
     RenderSettings drawn = settings_;
     if (!bound) drawn.overlays = {};
@@ -810,9 +828,10 @@ class Studio {
                  .dump()});
       ImGui::Separator();
       int previous = shading_;
-      for (int s = 0; s < 4; ++s)
+      for (int s = 0; s < static_cast<int>(std::size(shading_names)); ++s)
         if (ImGui::MenuItem(shading_names[s], nullptr, shading_ == s)) shading_ = s;
       if (previous != shading_) apply_shading_colours();
+      ImGui::MenuItem("Wrinkles", nullptr, &settings_.wrinkles, gpu_ && gpu_->renderer->has_wrinkle_model());
       ImGui::Separator();
       ImGui::MenuItem("Markers", nullptr, &show_markers_);
       ImGui::MenuItem("Performer's markers (with a take)", nullptr, &show_performer_);
@@ -1157,6 +1176,33 @@ class Studio {
   }
 
   void animation_tab() {
+    take_section();
+    wrinkles_section();
+  }
+
+  void wrinkles_section() {
+    ImGui::Separator();
+    ImGui::TextUnformatted("Wrinkles");
+    if (wrinkle_info_.empty())
+      ImGui::TextDisabled(session_->scene().wrinkle_model.empty() ? "no wrinkle model" : "the model is not loaded");
+    else
+      ImGui::Text("model %s", wrinkle_info_.c_str());
+    if (wrinkle_path_.empty()) wrinkle_path_ = session_->scene().wrinkle_model;
+    ImGui::SetNextItemWidth(220);
+    ImGui::InputTextWithHint("##wrinkle_model", "wrinkles fit folder", &wrinkle_path_);
+    ImGui::SameLine();
+    if (button("Set model")) run({"set_wrinkle_model", json({{"path", wrinkle_path_}}).dump()});
+    ImGui::BeginDisabled(wrinkle_info_.empty());
+    ImGui::Checkbox("wrinkles on", &settings_.wrinkles);
+    ImGui::EndDisabled();
+    bool compression = shading_ == 4;
+    if (ImGui::Checkbox("show compression", &compression)) {
+      shading_ = compression ? 4 : 0;
+      apply_shading_colours();
+    }
+  }
+
+  void take_section() {
     if (session_->scene().animation.empty()) {
       ImGui::TextDisabled("the scene has no take (set_animation)");
       return;

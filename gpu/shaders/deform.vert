@@ -48,6 +48,8 @@ void main() {
   v_strain = vec3(0.0);
   v_texture_s = rigid_tangent;
   v_texture_t = cross(rigid_normal, rigid_tangent) * a_rest_tangent.w;
+  PatchSample s;
+  if (a_patch >= 0) s = deformed_patch(a_patch, a_uv.x, a_uv.y);
   if (predeformed) {
     p = a_cpu_position;
     n = a_cpu_normal;
@@ -57,7 +59,6 @@ void main() {
     n = rigid_normal;
     t = rigid_tangent;
   } else {
-    PatchSample s = deformed_patch(a_patch, a_uv.x, a_uv.y);
     Foot f = foot_frame(s);
     p = f.position + a_offset.x * f.tangent + a_offset.y * f.bitangent + a_offset.z * f.normal;
     n = a_frame_normal.x * f.tangent + a_frame_normal.y * f.bitangent + a_frame_normal.z * f.normal;
@@ -67,12 +68,13 @@ void main() {
       n = normalize(rigid_normal + a_weight * (n - rigid_normal));
       t = rigid_tangent + a_weight * (t - rigid_tangent);
     }
-    if (a_texture_directions != vec4(0.0)) {
-      PatchSample r = rest_patch(a_patch, a_uv.x, a_uv.y), d = displacement_patch(a_patch, a_uv.x, a_uv.y);
-      v_strain = a_weight * texture_strain(r, d, a_texture_directions, linear_strain, compression_only);
-      v_texture_s = a_texture_directions.x * s.du + a_texture_directions.y * s.dv;
-      v_texture_t = a_texture_directions.z * s.du + a_texture_directions.w * s.dv;
-    }
+  }
+  // Strain and texture axes from S' of the last deform(), also under CPU positions (the same markers).
+  if (a_patch >= 0 && a_texture_directions != vec4(0.0)) {
+    PatchSample r = rest_patch(a_patch, a_uv.x, a_uv.y), d = displacement_patch(a_patch, a_uv.x, a_uv.y);
+    v_strain = a_weight * texture_strain(r, d, a_texture_directions, linear_strain, compression_only);
+    v_texture_s = a_texture_directions.x * s.du + a_texture_directions.y * s.dv;
+    v_texture_t = a_texture_directions.z * s.du + a_texture_directions.w * s.dv;
   }
   v_position = p;
   v_normal = n;

@@ -46,6 +46,7 @@ const std::map<std::string, std::string> examples = {
     {"reset_edge_offsets", R"({})"},
     {"set_deformer", R"({"deformer": "rbf"})"},
     {"set_animation", R"({"c3d": "other.c3d"})"},
+    {"set_wrinkle_model", R"({"path": "wrinkles/ict"})"},
     {"set_camera", R"({"yaw": 25, "pitch": 5, "distance": 40})"},
 };
 

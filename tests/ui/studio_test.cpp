@@ -10,13 +10,18 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <random>
 #include <set>
 #include <thread>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
 #include "app/scene.h"
+#include "app/scene_wrinkles.h"
 #include "geometry/file_io.h"
 #include "reference_images.h"
 #include "test_support.h"
@@ -75,6 +80,48 @@ TEST(Studio, PanelsMatchTheirReferenceScreenshots) {
   ASSERT_EQ(saved->edge_offsets.size(), 1u);
   EXPECT_EQ(saved->edge_offsets[0].from, "cheek_L");
   EXPECT_DOUBLE_EQ(saved->edge_offsets[0].along, 0.08);
+}
+
+// The Animation tab's wrinkle model: set as a scene command (saved with the scene), switched on and
+// off in the view, and the compression view of a smile.
+TEST(Studio, WrinkleModelAndCompressionView) {
+  auto dir = test::temporary_dir();
+  auto scene = copy_default_scene(dir);
+  WrinkleModel model;
+  model.width = model.height = 64;
+  model.degrees = {1, 1, 1};
+  std::mt19937 random(5);
+  std::uniform_real_distribution<float> coefficient(-4.0f, 4.0f);
+  model.coefficients.resize(64 * 64 * 6);
+  for (float& c : model.coefficients) c = coefficient(random);
+  std::filesystem::create_directories(dir / "model");
+  ASSERT_TRUE(save_wrinkle_model(dir / "model", model, nlohmann::json::object()).ok());
+  auto shot = [&](const char* name) {
+    return "screenshot {\"path\": \"" + (dir / (std::string(name) + ".png")).string() + "\"}\n";
+  };
+  std::string script =
+      "bind\nset_wrinkle_model {\"path\": \"model\"}\nload_animation\nshow_panel {\"name\": \"Animation\"}\n"
+      "set_frame {\"frame\": 50}\nplay {\"playing\": false}\n"
+      "set_view {\"markers\": false, \"performer\": false, \"wrinkles\": true}\n" +
+      shot("on") + "set_view {\"wrinkles\": false}\n" + shot("off") + "set_view {\"shading\": \"compression\"}\n" +
+      shot("compression") + "save\n";
+  ASSERT_TRUE(write_file_atomically(dir / "wrinkles.txt", script).ok());
+  test::Run r = run_command(std::string(FACEWARP_BINARY) + " studio " + scene.string() +
+                            " --headless --size 1280x720 --script " + (dir / "wrinkles.txt").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  cv::Mat on = cv::imread((dir / "on.png").string()), off = cv::imread((dir / "off.png").string());
+  cv::Mat compression = cv::imread((dir / "compression.png").string());
+  ASSERT_FALSE(on.empty() || off.empty() || compression.empty());
+  cv::Mat difference, changed, warm;
+  cv::absdiff(on, off, difference);
+  cv::cvtColor(difference, difference, cv::COLOR_BGR2GRAY);
+  cv::threshold(difference, changed, 10, 255, cv::THRESH_BINARY);
+  EXPECT_GT(cv::countNonZero(changed), 500);  // the wrinkles tilt the cheeks' shading
+  cv::inRange(compression, cv::Scalar(0, 0, 180), cv::Scalar(120, 255, 255), warm);
+  EXPECT_GT(cv::countNonZero(warm), 200);  // yellow to red in the smile's cheeks
+  auto saved = load_scene(scene);
+  ASSERT_TRUE(saved.ok()) << saved.error().message;
+  EXPECT_EQ(saved->wrinkle_model, "model");
 }
 
 TEST(Studio, ScriptErrorsNameTheLine) {
