@@ -28,3 +28,9 @@ facewarp_warnings(facewarp_wrinkle_fit)
 add_executable(facewarp_studio_drag studio_drag.cpp)
 target_link_libraries(facewarp_studio_drag PRIVATE facewarp_app nlohmann_json::nlohmann_json fmt::fmt)
 facewarp_warnings(facewarp_studio_drag)
+
+# The cost of strain and of the wrinkle model's fragment shader, on and off in one run (docs/PERFORMANCE.md).
+add_executable(facewarp_wrinkle_bench wrinkle_shading.cpp)
+target_link_libraries(facewarp_wrinkle_bench PRIVATE facewarp_app facewarp_gpu nlohmann_json::nlohmann_json fmt::fmt)
+target_compile_definitions(facewarp_wrinkle_bench PRIVATE FACEWARP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+facewarp_warnings(facewarp_wrinkle_bench)
