@@ -10,7 +10,7 @@
 namespace facewarp {
 
 struct CliCommand {
-  std::string name;  // one word, or two ("wrinkles compare": matched before "wrinkles")
+  std::string name;   // one word, or two ("wrinkles compare": matched before "wrinkles")
   std::string usage;  // the lines of the help text, indented by two spaces
   std::function<int(const std::vector<std::string>& arguments)> run;
 };

@@ -351,7 +351,9 @@ int fit_command(const std::vector<std::string>& words) {
 int wrinkles_command(const std::vector<std::string>& words) {
   if (!words.empty() && words[0] == "poses") return poses_command({words.begin() + 1, words.end()});
   if (!words.empty() && words[0] == "fit") return fit_command({words.begin() + 1, words.end()});
-  fmt::print(stderr, "usage: facewarp wrinkles poses SCENE ... | facewarp wrinkles fit SCENE ...\n");
+  fmt::print(stderr,
+             "usage: facewarp wrinkles poses SCENE ... | facewarp wrinkles fit SCENE ... | "
+             "facewarp wrinkles compare SCENE ...\n");
   return usage_error;
 }
 

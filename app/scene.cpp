@@ -48,10 +48,9 @@ int Scene::marker_index(std::string_view name) const {
 
 namespace {
 
-const std::set<std::string> known_keys = {"format",     "version",   "units",      "mesh",     "markers",
-                                          "boundaries", "mirror",    "projection", "topology", "edge_offsets",
-                                          "region",     "animation", "deformer",   "camera",   "textures",
-                                          "wrinkles"};
+const std::set<std::string> known_keys = {"format",   "version",    "units",    "mesh",         "markers", "boundaries",
+                                          "mirror",   "projection", "topology", "edge_offsets", "region",  "animation",
+                                          "deformer", "camera",     "textures", "wrinkles"};
 
 // Reads typed values out of the parsed document, naming file, line and JSON path on failure.
 class Reader {
@@ -309,9 +308,9 @@ json parse_json(std::string_view text, const std::filesystem::path& path) {
 
 // One key per line, one marker or boundary per line: diffable and easy to edit by hand.
 std::string compact_rows(const json& document) {
-  static const std::vector<std::string> order = {"format",   "version",  "units",    "mesh",       "projection",
-                                                 "topology", "mirror",   "markers",  "boundaries", "edge_offsets",
-                                                 "region",   "deformer", "animation", "camera", "textures"};
+  static const std::vector<std::string> order = {
+      "format",     "version",      "units",  "mesh",     "projection", "topology", "mirror",   "markers",
+      "boundaries", "edge_offsets", "region", "deformer", "animation",  "camera",   "textures", "wrinkles"};
   std::vector<std::string> keys;
   for (const auto& key : order)
     if (document.contains(key)) keys.push_back(key);

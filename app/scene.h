@@ -82,10 +82,10 @@ struct Scene {
   std::string animation_format = "trc";
   AnimationSpec animation_options;
   DeformerChoice deformer = DeformerChoice::bids;
-  std::optional<OrbitCamera> camera;          // the renderer's and the studio's view; none: framed front view
+  std::optional<OrbitCamera> camera;            // the renderer's and the studio's view; none: framed front view
   std::string diffuse_texture, normal_texture;  // image files for the renderer; empty = none
-  std::string wrinkle_model;  // the folder (or wrinkle_model.json) of `wrinkles fit`; empty = none
-  std::string extra_json = "{}";  // unknown top-level keys, as a JSON object
+  std::string wrinkle_model;                    // the folder (or wrinkle_model.json) of `wrinkles fit`; empty = none
+  std::string extra_json = "{}";                // unknown top-level keys, as a JSON object
 
   std::filesystem::path resolve(const std::string& relative) const;
   int marker_index(std::string_view name) const;  // -1 when absent

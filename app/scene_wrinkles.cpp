@@ -407,7 +407,8 @@ Expected<WrinkleModel> load_wrinkle_model(const std::filesystem::path& path) {
                              model.degrees.ss, model.degrees.tt, model.degrees.st)};
   const size_t texels = static_cast<size_t>(model.width) * static_cast<size_t>(model.height);
   const int textures = (2 * terms + 3) / 4;
-  if (!json.contains("textures") || !json["textures"].is_array() || static_cast<int>(json["textures"].size()) != textures)
+  if (!json.contains("textures") || !json["textures"].is_array() ||
+      static_cast<int>(json["textures"].size()) != textures)
     return Error{fmt::format("{}: {} coefficient textures expected for {} terms", name, textures, terms)};
   model.coefficients.assign(texels * 2 * static_cast<size_t>(terms), 0.0f);
   for (int t = 0; t < textures; ++t) {

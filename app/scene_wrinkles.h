@@ -20,8 +20,8 @@
 namespace facewarp {
 
 struct WrinkleSpace {
-  Mesh mesh;                   // the scene's mesh, with the UVs used
-  bool projected_uvs = false;  // the mesh had none: UVs from the projection's domain
+  Mesh mesh;                    // the scene's mesh, with the UVs used
+  bool projected_uvs = false;   // the mesh had none: UVs from the projection's domain
   std::vector<bool> triangles;  // per mesh triangle: in the scene's region, so owning its texels
   TexelCoverage coverage;
   std::vector<std::array<glm::dvec3, 2>> derivatives;  // per vertex ∂x/∂s, ∂x/∂t at rest

@@ -94,8 +94,8 @@ int main(int argc, char** argv) {
     std::vector<double> ms;
   };
   std::vector<Configuration> configurations;
-  for (const char* name : {"baseline (no strain)", "strain in the vertex stage", "wrinkles {1,1,1}",
-                           "wrinkles {3,3,3}"}) {
+  for (const char* name :
+       {"baseline (no strain)", "strain in the vertex stage", "wrinkles {1,1,1}", "wrinkles {3,3,3}"}) {
     GpuDeformer* deformer = configurations.empty() ? plain->get() : strained->get();
     auto renderer = Renderer::create(*deformer);
     if (!renderer) return fail(renderer.error().message);
@@ -147,8 +147,12 @@ int main(int argc, char** argv) {
     results.push_back({{"configuration", c.name}, {"ms", m}, {"over_baseline", m / baseline}});
   }
   if (!json_path.empty()) {
-    nlohmann::json document = {{"renderer", (*context)->description()}, {"scene", scene_path}, {"width", width},
-                               {"height", height},  {"frames", frames},  {"model_size", model_size},
+    nlohmann::json document = {{"renderer", (*context)->description()},
+                               {"scene", scene_path},
+                               {"width", width},
+                               {"height", height},
+                               {"frames", frames},
+                               {"model_size", model_size},
                                {"results", results}};
     if (auto saved = write_file_atomically(json_path, document.dump(2)); !saved) return fail(saved.error().message);
   }

@@ -240,8 +240,8 @@ Expected<std::unique_ptr<GpuDeformer>> GpuDeformer::create(const Mesh& rest, con
                rest_points.data(), GL_STATIC_DRAW);
   glGenBuffers(1, &d->feedback_buffer_);
   glBindBuffer(GL_TRANSFORM_FEEDBACK_BUFFER, d->feedback_buffer_);
-  glBufferData(GL_TRANSFORM_FEEDBACK_BUFFER,
-               static_cast<GLsizeiptr>(vertices.size() * feedback_floats * sizeof(float)), nullptr, GL_STREAM_READ);
+  glBufferData(GL_TRANSFORM_FEEDBACK_BUFFER, static_cast<GLsizeiptr>(vertices.size() * feedback_floats * sizeof(float)),
+               nullptr, GL_STREAM_READ);
   glBindBuffer(GL_TRANSFORM_FEEDBACK_BUFFER, 0);
   glGenFramebuffers(1, &d->feedback_framebuffer_);
   glBindFramebuffer(GL_FRAMEBUFFER, d->feedback_framebuffer_);
@@ -253,7 +253,7 @@ Expected<std::unique_ptr<GpuDeformer>> GpuDeformer::create(const Mesh& rest, con
 }
 
 GpuDeformer::~GpuDeformer() {
-  GLuint buffers[] = {static_buffer_, colour_buffer_,      predeformed_buffer_, triangle_buffer_,
+  GLuint buffers[] = {static_buffer_, colour_buffer_,     predeformed_buffer_, triangle_buffer_,
                       patch_buffer_,  rest_patch_buffer_, directions_buffer_,  feedback_buffer_};
   glDeleteBuffers(8, buffers);
   glDeleteVertexArrays(1, &vertex_array_);

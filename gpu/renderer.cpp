@@ -110,8 +110,8 @@ Expected<std::unique_ptr<Renderer>> Renderer::create(const GpuDeformer& deformer
 }
 
 Renderer::~Renderer() {
-  GLuint buffers[] = {overlay_buffer_, polyhedron_edges_,       singular_indices_,
-                      patch_buffer_,   scratch_buffer_,        texture_space_indices_};
+  GLuint buffers[] = {overlay_buffer_, polyhedron_edges_, singular_indices_,
+                      patch_buffer_,   scratch_buffer_,   texture_space_indices_};
   glDeleteBuffers(6, buffers);
   GLuint arrays[] = {overlay_array_, patch_array_, scratch_array_};
   glDeleteVertexArrays(3, arrays);

@@ -11,8 +11,8 @@
 #include <vector>
 
 #include <glm/mat4x4.hpp>
-#include <glm/vec4.hpp>
 #include <glm/vec3.hpp>
+#include <glm/vec4.hpp>
 
 #include "geometry/camera.h"
 #include "geometry/expected.h"

@@ -332,8 +332,8 @@ class Studio {
 
   // --- GPU data ---------------------------------------------------------------------------------
   void refresh_gpu_scene() {
-    std::string key = fmt::format("{}:{}:{}", session_->has_binding(), session_->binding_revision(),
-                                  session_->scene().wrinkle_model);
+    std::string key =
+        fmt::format("{}:{}:{}", session_->has_binding(), session_->binding_revision(), session_->scene().wrinkle_model);
     if (gpu_ && key == gpu_key_) return;
     gpu_key_ = key;
     gpu_.reset();
@@ -352,8 +352,8 @@ class Studio {
           message("wrinkles: " + model.error().message, true);
         } else {
           gpu_->renderer->set_wrinkle_model(&*model);
-          wrinkle_info_ = fmt::format("{}x{}, degrees {{{}, {}, {}}}", model->width, model->height,
-                                      model->degrees.ss, model->degrees.tt, model->degrees.st);
+          wrinkle_info_ = fmt::format("{}x{}, degrees {{{}, {}, {}}}", model->width, model->height, model->degrees.ss,
+                                      model->degrees.tt, model->degrees.st);
         }
       }
     } else {

@@ -179,7 +179,8 @@ cv::Mat error_picture(const std::vector<double>& error, int width, int height) {
       double e = error[static_cast<size_t>(y) * width + x];
       if (e < 0.0) continue;
       auto c = ramp_colour(e / error_range);
-      picture.at<cv::Vec3b>(y, x) = cv::Vec3b(static_cast<uchar>(c[2]), static_cast<uchar>(c[1]), static_cast<uchar>(c[0]));
+      picture.at<cv::Vec3b>(y, x) =
+          cv::Vec3b(static_cast<uchar>(c[2]), static_cast<uchar>(c[1]), static_cast<uchar>(c[0]));
     }
   return picture;
 }
@@ -191,9 +192,12 @@ Expected<bool> save_side_by_side(const std::filesystem::path& path, const Expres
                                  const RenderedScore& score) {
   const int w = r.truth.width, h = r.truth.height, label = 26;
   cv::Mat sheet(2 * (h + label), 3 * w, CV_8UC3, cv::Scalar(255, 255, 255));
-  cv::Mat panels[6] = {to_bgr(r.truth),     to_bgr(r.warp),
-                       to_bgr(r.wrinkles),  to_bgr(r.compression),
-                       error_picture(warp_error, w, h), error_picture(wrinkle_error, w, h)};
+  cv::Mat panels[6] = {to_bgr(r.truth),
+                       to_bgr(r.warp),
+                       to_bgr(r.wrinkles),
+                       to_bgr(r.compression),
+                       error_picture(warp_error, w, h),
+                       error_picture(wrinkle_error, w, h)};
   const std::string labels[6] = {
       "ground truth: " + score.name,
       "warp only",
@@ -205,8 +209,7 @@ Expected<bool> save_side_by_side(const std::filesystem::path& path, const Expres
   for (int i = 0; i < 6; ++i) {
     int x = (i % 3) * w, y = (i / 3) * (h + label);
     panels[i].copyTo(sheet(cv::Rect(x, y + label, w, h)));
-    cv::putText(sheet, labels[i], {x + 6, y + 18}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1,
-                cv::LINE_AA);
+    cv::putText(sheet, labels[i], {x + 6, y + 18}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   }
   std::vector<unsigned char> bytes(sheet.total() * 3);
   for (int y = 0; y < sheet.rows; ++y)
@@ -237,8 +240,8 @@ const char* compare_usage =
 
 int compare_command(const std::vector<std::string>& words) {
   auto arguments = parse_arguments(words, {"model", "expressions", "out", "poses", "size"});
-  if (!arguments || arguments->positional.size() != 1 || !arguments->has("model") ||
-      !arguments->has("expressions") || !arguments->has("out")) {
+  if (!arguments || arguments->positional.size() != 1 || !arguments->has("model") || !arguments->has("expressions") ||
+      !arguments->has("out")) {
     fmt::print(stderr, "{}", compare_usage);
     return usage_error;
   }
@@ -246,8 +249,7 @@ int compare_command(const std::vector<std::string>& words) {
   if (arguments->has("size")) {
     auto parsed = parse_size(arguments->options["size"]);
     if (!parsed) {
-      fmt::print(stderr, "facewarp: --size takes WIDTHxHEIGHT, 16..8192 each (got '{}')\n",
-                 arguments->options["size"]);
+      fmt::print(stderr, "facewarp: --size takes WIDTHxHEIGHT, 16..8192 each (got '{}')\n", arguments->options["size"]);
       return usage_error;
     }
     size = *parsed;
@@ -306,8 +308,8 @@ int compare_command(const std::vector<std::string>& words) {
     ExpressionRenders renders = comparer.render(*expression, markers);
     std::vector<double> warp_error, wrinkle_error;
     scores.push_back(score_renders(names[i], comparer, renders, warp_error, wrinkle_error));
-    if (auto saved = save_side_by_side(out / fmt::format("render_{}.png", names[i]), renders, warp_error,
-                                       wrinkle_error, scores.back());
+    if (auto saved = save_side_by_side(out / fmt::format("render_{}.png", names[i]), renders, warp_error, wrinkle_error,
+                                       scores.back());
         !saved)
       return report_error(saved.error());
   }
@@ -319,9 +321,9 @@ int compare_command(const std::vector<std::string>& words) {
   nlohmann::json json = nlohmann::json::array();
   double warp_sum = 0.0, wrinkles_sum = 0.0;
   for (const auto& s : scores) {
-    table += fmt::format("| {} | {} | {:.3f} | {:.3f} | {:.1f} % | {:.2f} | {:.2f} |\n", s.name, s.pixels,
-                         s.warp_degrees, s.wrinkles_degrees, 100.0 * s.detail_share, s.warp_detail_degrees,
-                         s.wrinkles_detail_degrees);
+    table +=
+        fmt::format("| {} | {} | {:.3f} | {:.3f} | {:.1f} % | {:.2f} | {:.2f} |\n", s.name, s.pixels, s.warp_degrees,
+                    s.wrinkles_degrees, 100.0 * s.detail_share, s.warp_detail_degrees, s.wrinkles_detail_degrees);
     json.push_back({{"name", s.name},
                     {"pixels", s.pixels},
                     {"warp_degrees", s.warp_degrees},

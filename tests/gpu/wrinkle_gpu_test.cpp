@@ -54,7 +54,8 @@ StrainAgreement compare_strains(const ScenePipeline& pipeline, const WrinkleSpac
     for (size_t v = 0; v < expected.size(); ++v) {
       const TextureStrain &e = expected[v], &a = actual[v];
       result.largest = std::max({result.largest, std::abs(e.ss), std::abs(e.tt), std::abs(e.st)});
-      result.difference = std::max({result.difference, std::abs(a.ss - e.ss), std::abs(a.tt - e.tt), std::abs(a.st - e.st)});
+      result.difference =
+          std::max({result.difference, std::abs(a.ss - e.ss), std::abs(a.tt - e.tt), std::abs(a.st - e.st)});
     }
   }
   return result;
@@ -178,7 +179,8 @@ TEST(GpuWrinkles, TextureSpaceNormalsEqualTheCpuModelPerTexel) {
         worst_without = std::max(worst_without, angle_degrees(gpu_normal, n));
         continue;
       }
-      glm::dvec3 m = model.normal(texel, {pose.strain[3 * texel], pose.strain[3 * texel + 1], pose.strain[3 * texel + 2]});
+      glm::dvec3 m =
+          model.normal(texel, {pose.strain[3 * texel], pose.strain[3 * texel + 1], pose.strain[3 * texel + 2]});
       glm::dvec3 cpu_normal = m.x * t + m.y * b + m.z * n;
       double angle = angle_degrees(gpu_normal, cpu_normal);
       worst = std::max(worst, angle);
@@ -226,8 +228,8 @@ TEST(GpuWrinkles, SwitchOnAndOffInTheSkinRender) {
   test::gl_context();
   ScenePipeline pipeline = load(test::source_dir() / "scenes/default.json");
   WrinkleSpace space = make_wrinkle_space(pipeline, 16);
-  auto gpu = GpuDeformer::create(space.mesh, pipeline.surface->surface, pipeline.binding->binding,
-                                 pipeline.surface->offsets);
+  auto gpu =
+      GpuDeformer::create(space.mesh, pipeline.surface->surface, pipeline.binding->binding, pipeline.surface->offsets);
   ASSERT_TRUE(gpu.ok());
   (*gpu)->set_texture_directions(space.directions);
   auto animation = load_scene_animation(pipeline.scene);
