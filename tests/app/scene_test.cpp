@@ -104,11 +104,12 @@ TEST(Scene, ErrorsNameFileLineAndKey) {
   EXPECT_NE(error_of("[1, 2]").find("expected an object"), std::string::npos);
 }
 
-TEST(Scene, CameraAndTexturesRoundTrip) {
+TEST(Scene, CameraTexturesAndWrinklesRoundTrip) {
   std::string text = replace(example, R"("topology": {"mode": "conforming"} })",
                              R"("topology": {"mode": "conforming"},
   "camera": {"target": [0, 1.5, 2], "yaw": 30, "pitch": -10, "distance": 42, "fov": 25},
-  "textures": {"diffuse": "skin.png", "normal": "pores.png"} })");
+  "textures": {"diffuse": "skin.png", "normal": "pores.png"},
+  "wrinkles": "wrinkles/model" })");
   auto scene = parse_scene(text, "scene.json");
   ASSERT_TRUE(scene.ok()) << scene.error().message;
   ASSERT_TRUE(scene->camera.has_value());
@@ -123,7 +124,10 @@ TEST(Scene, CameraAndTexturesRoundTrip) {
   ASSERT_TRUE(again.ok()) << again.error().message;
   EXPECT_EQ(again->camera, scene->camera);
   EXPECT_EQ(again->normal_texture, "pores.png");
+  EXPECT_EQ(scene->wrinkle_model, "wrinkles/model");
+  EXPECT_EQ(again->wrinkle_model, "wrinkles/model");
   EXPECT_TRUE(scene_warnings(text, "scene.json").empty());
+  EXPECT_NE(error_of(replace(text, R"("wrinkles/model")", "3")).find("(wrinkles)"), std::string::npos);
 
   std::string bad_pitch = replace(text, R"("pitch": -10)", R"("pitch": 95)");
   EXPECT_EQ(error_of(bad_pitch), "scene.json:11: camera pitch 95 is outside [-89.9, 89.9] (camera/pitch)");
