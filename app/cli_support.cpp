@@ -1,6 +1,7 @@
 #include "app/cli_support.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -47,6 +48,19 @@ std::optional<ScenePipeline> pipeline_or_report(const std::string& scene, Stage 
   }
   for (const auto& warning : pipeline->warnings) fmt::print(stderr, "facewarp: warning: {}\n", warning);
   return std::move(*pipeline);
+}
+
+std::optional<std::pair<int, int>> image_size_option(const Arguments& arguments, std::pair<int, int> fallback) {
+  if (!arguments.has("size")) return fallback;
+  const std::string& text = arguments.options.at("size");
+  int width = 0, height = 0;
+  char x = 0;
+  if (std::sscanf(text.c_str(), "%d%c%d", &width, &x, &height) != 3 || x != 'x' || width < 16 || height < 16 ||
+      width > 16384 || height > 16384) {
+    fmt::print(stderr, "facewarp: --size takes WIDTHxHEIGHT, 16..16384 each (got '{}')\n", text);
+    return std::nullopt;
+  }
+  return std::pair{width, height};
 }
 
 std::vector<std::string> split_list(const std::string& text) {

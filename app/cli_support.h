@@ -28,6 +28,10 @@ std::optional<Arguments> parse_arguments(const std::vector<std::string>& words, 
 
 int report_error(const Error& error);
 
+// The --size option as WIDTHxHEIGHT (16..16384 each), or `fallback` without one; prints what is wrong
+// and returns nullopt on a bad value.
+std::optional<std::pair<int, int>> image_size_option(const Arguments& arguments, std::pair<int, int> fallback);
+
 // "a,b,,c" → {"a", "b", "c"}.
 std::vector<std::string> split_list(const std::string& text);
 

@@ -157,4 +157,8 @@ Expected<bool> save_png(const std::filesystem::path& path, int width, int height
   return save_encoded(path, swap_red_blue(values), ".png");
 }
 
+Expected<bool> save_bgr_png(const std::filesystem::path& path, const cv::Mat& picture) {
+  return save_encoded(path, picture, ".png");
+}
+
 }  // namespace facewarp

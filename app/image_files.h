@@ -10,6 +10,10 @@
 #include "geometry/expected.h"
 #include "geometry/photometric_stereo.h"
 
+namespace cv {
+class Mat;
+}
+
 namespace facewarp {
 
 Expected<RgbImage> load_rgb_image(const std::filesystem::path& path);
@@ -26,5 +30,7 @@ Expected<bool> save_float_image(const std::filesystem::path& path, const FloatIm
 // Row-major bytes, `channels` (1, 3 or 4) per pixel, in R, G, B(, A) order.
 Expected<bool> save_png(const std::filesystem::path& path, int width, int height, int channels,
                         const std::vector<unsigned char>& bytes);
+// A picture drawn with OpenCV (8-bit, BGR order) as PNG.
+Expected<bool> save_bgr_png(const std::filesystem::path& path, const cv::Mat& picture);
 
 }  // namespace facewarp

@@ -338,12 +338,7 @@ Expected<bool> save_comparison_picture(const std::filesystem::path& path, const 
   for (int k = 0; k < 6; ++k)
     cv::putText(picture, labels[k], cv::Point((k % 3) * (panel + gap) + 4, (k / 3) * (rows + caption) + 20),
                 cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
-  std::vector<unsigned char> bytes(picture.total() * 3);
-  for (int y = 0; y < picture.rows; ++y)
-    for (int x = 0; x < picture.cols; ++x)
-      for (int k = 0; k < 3; ++k)
-        bytes[3 * (static_cast<size_t>(y) * picture.cols + x) + k] = picture.at<cv::Vec3b>(y, x)[2 - k];
-  return save_png(path, picture.cols, picture.rows, 3, bytes);
+  return save_bgr_png(path, picture);
 }
 
 Expected<bool> save_wrinkle_model(const std::filesystem::path& dir, const WrinkleModel& model,
@@ -476,12 +471,7 @@ Expected<bool> save_degree_table(const std::filesystem::path& csv, const std::fi
               {left, 24}, cv::FONT_HERSHEY_PLAIN, 1.0, cv::Scalar(0, 0, 0));
   cv::putText(plot, fmt::format("{:.3g}", top), {4, upper + 4}, cv::FONT_HERSHEY_PLAIN, 0.9, cv::Scalar(0, 0, 0));
   cv::putText(plot, "0", {40, height - bottom + 4}, cv::FONT_HERSHEY_PLAIN, 0.9, cv::Scalar(0, 0, 0));
-  std::vector<unsigned char> bytes(plot.total() * 3);
-  for (int y = 0; y < plot.rows; ++y)
-    for (int x = 0; x < plot.cols; ++x)
-      for (int k = 0; k < 3; ++k)
-        bytes[3 * (static_cast<size_t>(y) * plot.cols + x) + k] = plot.at<cv::Vec3b>(y, x)[2 - k];
-  return save_png(png, width, height, 3, bytes);
+  return save_bgr_png(png, plot);
 }
 
 }  // namespace facewarp

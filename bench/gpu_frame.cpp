@@ -15,6 +15,7 @@
 
 #include "app/pipeline.h"
 #include "app/scene_animation.h"
+#include "bench/bench_support.h"
 #include "geometry/bvh.h"
 #include "geometry/deformer.h"
 #include "geometry/file_io.h"
@@ -24,13 +25,9 @@
 #include "gpu/renderer.h"
 
 using namespace facewarp;
+using facewarp::bench::median;
 
 namespace {
-
-double median(std::vector<double> values) {
-  std::sort(values.begin(), values.end());
-  return values[values.size() / 2];
-}
 
 int fail(const std::string& message) {
   fmt::print(stderr, "facewarp_gpu_bench: {}\n", message);

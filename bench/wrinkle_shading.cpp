@@ -18,19 +18,16 @@
 #include "app/pipeline.h"
 #include "app/scene_animation.h"
 #include "app/scene_wrinkles.h"
+#include "bench/bench_support.h"
 #include "geometry/file_io.h"
 #include "gpu/gl_context.h"
 #include "gpu/gpu_deformer.h"
 #include "gpu/renderer.h"
 
 using namespace facewarp;
+using facewarp::bench::median;
 
 namespace {
-
-double median(std::vector<double> values) {
-  std::sort(values.begin(), values.end());
-  return values[values.size() / 2];
-}
 
 int fail(const std::string& message) {
   fmt::print(stderr, "facewarp_wrinkle_bench: {}\n", message);

@@ -13,6 +13,28 @@
 namespace facewarp {
 namespace {
 
+// Rows reversed (`row` elements each): files store the top row first, OpenGL the bottom row.
+template <class T>
+void copy_flipped(const T* from, T* to, size_t row, int rows) {
+  for (int y = 0; y < rows; ++y) std::memcpy(to + row * y, from + row * (rows - 1 - y), row * sizeof(T));
+}
+
+// The bound read framebuffer's RGBA pixels (GL_UNSIGNED_BYTE or GL_FLOAT), top row first.
+template <class Image>
+Image read_rgba(int width, int height, GLenum type) {
+  Image image;
+  image.width = width;
+  image.height = height;
+  using Value = typename decltype(image.pixels)::value_type;
+  std::vector<Value> bottom_up(4 * static_cast<size_t>(width) * height);
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  glReadPixels(0, 0, width, height, GL_RGBA, type, bottom_up.data());
+  image.pixels.resize(bottom_up.size());
+  copy_flipped(bottom_up.data(), image.pixels.data(), 4 * static_cast<size_t>(width), height);
+  glBindFramebuffer(GL_FRAMEBUFFER, 0);
+  return image;
+}
+
 // Samples per micro-patch border edge for the patch-edge overlay.
 constexpr int border_samples = 8;
 
@@ -23,8 +45,7 @@ unsigned make_texture(const RgbaImage& image, bool srgb) {
   // Images are stored top row first; UV v = 0 is the bottom row.
   std::vector<uint8_t> flipped(image.pixels.size());
   size_t row = 4 * static_cast<size_t>(image.width);
-  for (int y = 0; y < image.height; ++y)
-    std::memcpy(&flipped[row * y], &image.pixels[row * (image.height - 1 - y)], row);
+  copy_flipped(image.pixels.data(), flipped.data(), row, image.height);
   glTexImage2D(GL_TEXTURE_2D, 0, srgb ? GL_SRGB8_ALPHA8 : GL_RGBA8, image.width, image.height, 0, GL_RGBA,
                GL_UNSIGNED_BYTE, flipped.data());
   glGenerateMipmap(GL_TEXTURE_2D);
@@ -169,8 +190,7 @@ void Renderer::set_wrinkle_model(const WrinkleModel* model) {
   std::vector<float> flipped(4 * static_cast<size_t>(width) * height);
   size_t row = 4 * static_cast<size_t>(width);
   for (int layer = 0; layer < layers; ++layer) {
-    for (int y = 0; y < height; ++y)
-      std::memcpy(&flipped[row * y], &textures.rgba[layer][row * (height - 1 - y)], row * sizeof(float));
+    copy_flipped(textures.rgba[layer].data(), flipped.data(), row, height);
     glTexSubImage3D(GL_TEXTURE_2D_ARRAY, 0, 0, 0, layer, width, height, 1, GL_RGBA, GL_FLOAT, flipped.data());
   }
   // The model is linear in its coefficients, so averaging them (mipmaps, bilinear) averages the
@@ -368,18 +388,9 @@ void bind_window_framebuffer() {
 }
 
 RgbaImage read_window_pixels(int width, int height) {
-  RgbaImage image;
-  image.width = width;
-  image.height = height;
-  std::vector<uint8_t> bottom_up(4 * static_cast<size_t>(width) * height);
   glBindFramebuffer(GL_READ_FRAMEBUFFER, 0);
   glReadBuffer(GL_BACK);
-  glPixelStorei(GL_PACK_ALIGNMENT, 1);
-  glReadPixels(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, bottom_up.data());
-  image.pixels.resize(bottom_up.size());
-  size_t row = 4 * static_cast<size_t>(width);
-  for (int y = 0; y < height; ++y) std::memcpy(&image.pixels[row * y], &bottom_up[row * (height - 1 - y)], row);
-  return image;
+  return read_rgba<RgbaImage>(width, height, GL_UNSIGNED_BYTE);
 }
 
 Expected<std::unique_ptr<OffscreenTarget>> OffscreenTarget::create(int width, int height, int samples,
@@ -444,33 +455,12 @@ void OffscreenTarget::resolve() const {
 
 RgbaFloatImage OffscreenTarget::read_float() const {
   resolve();
-  RgbaFloatImage image;
-  image.width = width_;
-  image.height = height_;
-  std::vector<float> bottom_up(4 * static_cast<size_t>(width_) * height_);
-  glPixelStorei(GL_PACK_ALIGNMENT, 4);
-  glReadPixels(0, 0, width_, height_, GL_RGBA, GL_FLOAT, bottom_up.data());
-  image.pixels.resize(bottom_up.size());
-  size_t row = 4 * static_cast<size_t>(width_);
-  for (int y = 0; y < height_; ++y)
-    std::memcpy(&image.pixels[row * y], &bottom_up[row * (height_ - 1 - y)], row * sizeof(float));
-  glBindFramebuffer(GL_FRAMEBUFFER, 0);
-  return image;
+  return read_rgba<RgbaFloatImage>(width_, height_, GL_FLOAT);
 }
 
 RgbaImage OffscreenTarget::read() const {
   resolve();
-  RgbaImage image;
-  image.width = width_;
-  image.height = height_;
-  std::vector<uint8_t> bottom_up(4 * static_cast<size_t>(width_) * height_);
-  glPixelStorei(GL_PACK_ALIGNMENT, 1);
-  glReadPixels(0, 0, width_, height_, GL_RGBA, GL_UNSIGNED_BYTE, bottom_up.data());
-  image.pixels.resize(bottom_up.size());
-  size_t row = 4 * static_cast<size_t>(width_);
-  for (int y = 0; y < height_; ++y) std::memcpy(&image.pixels[row * y], &bottom_up[row * (height_ - 1 - y)], row);
-  glBindFramebuffer(GL_FRAMEBUFFER, 0);
-  return image;
+  return read_rgba<RgbaImage>(width_, height_, GL_UNSIGNED_BYTE);
 }
 
 }  // namespace facewarp

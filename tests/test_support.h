@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -50,6 +51,17 @@ inline Run run(const std::string& arguments) {
   return run_command(std::string(FACEWARP_BINARY) + " " + arguments);
 }
 #endif
+// `dir`/expressions with links to the named ICT expression meshes of the shared data (a subset keeps a
+// test short).
+inline std::filesystem::path link_ict_expressions(const std::filesystem::path& dir,
+                                                  const std::vector<std::string>& names) {
+  std::filesystem::create_directories(dir / "expressions");
+  for (const auto& name : names)
+    std::filesystem::create_symlink(data_dir() / "ict/expressions" / (name + ".obj.gz"),
+                                    dir / "expressions" / (name + ".obj.gz"));
+  return dir / "expressions";
+}
+
 inline std::string quoted(const std::filesystem::path& path) {
   return "'" + path.string() + "'";
 }

@@ -33,15 +33,6 @@ Expected<RgbaImage> load_image(const std::filesystem::path& path) {
   return result;
 }
 
-std::optional<std::pair<int, int>> parse_size(const std::string& text) {
-  int width = 0, height = 0;
-  char x = 0;
-  if (std::sscanf(text.c_str(), "%d%c%d", &width, &x, &height) != 3 || x != 'x' || width < 16 || height < 16 ||
-      width > 16384 || height > 16384)
-    return std::nullopt;
-  return std::pair{width, height};
-}
-
 const char* render_usage =
     "usage: facewarp render SCENE --out DIR [--frames A:B] [--size WxH] [--overlay LIST] [--shading MODE]\n"
     "                       [--wrinkles on|off|MODEL] [--video FILE.mp4]\n";
@@ -52,16 +43,8 @@ int render_command(const std::vector<std::string>& words) {
     fmt::print(stderr, "{}", render_usage);
     return usage_error;
   }
-  std::pair<int, int> size{1280, 720};
-  if (arguments->has("size")) {
-    auto parsed = parse_size(arguments->options["size"]);
-    if (!parsed) {
-      fmt::print(stderr, "facewarp: --size takes WIDTHxHEIGHT, 16..16384 each (got '{}')\n",
-                 arguments->options["size"]);
-      return usage_error;
-    }
-    size = *parsed;
-  }
+  auto size = image_size_option(*arguments, {1280, 720});
+  if (!size) return usage_error;
   auto context = GlContext::headless();
   if (!context) return report_error(context.error());
   fmt::print(stderr, "facewarp: OpenGL: {}\n", (*context)->description());
@@ -93,9 +76,9 @@ int render_command(const std::vector<std::string>& words) {
   auto gpu = make_gpu_scene(*pipeline);
   if (!gpu) return report_error(gpu.error());
   RenderSettings settings;
-  settings.width = size.first;
-  settings.height = size.second;
-  settings.camera = scene_camera(*pipeline, static_cast<double>(size.first) / size.second);
+  settings.width = size->first;
+  settings.height = size->second;
+  settings.camera = scene_camera(*pipeline, static_cast<double>(size->first) / size->second);
   if (arguments->has("shading")) {
     const std::string& mode = arguments->options["shading"];
     if (mode == "skin")

@@ -211,21 +211,7 @@ Expected<bool> save_side_by_side(const std::filesystem::path& path, const Expres
     panels[i].copyTo(sheet(cv::Rect(x, y + label, w, h)));
     cv::putText(sheet, labels[i], {x + 6, y + 18}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   }
-  std::vector<unsigned char> bytes(sheet.total() * 3);
-  for (int y = 0; y < sheet.rows; ++y)
-    for (int x = 0; x < sheet.cols; ++x)
-      for (int k = 0; k < 3; ++k)
-        bytes[3 * (static_cast<size_t>(y) * sheet.cols + x) + k] = sheet.at<cv::Vec3b>(y, x)[2 - k];
-  return save_png(path, sheet.cols, sheet.rows, 3, bytes);
-}
-
-std::optional<std::pair<int, int>> parse_size(const std::string& text) {
-  int width = 0, height = 0;
-  char x = 0;
-  if (std::sscanf(text.c_str(), "%d%c%d", &width, &x, &height) != 3 || x != 'x' || width < 16 || height < 16 ||
-      width > 8192 || height > 8192)
-    return std::nullopt;
-  return std::pair{width, height};
+  return save_bgr_png(path, sheet);
 }
 
 Expected<std::filesystem::path> expression_file(const std::filesystem::path& folder, const std::string& name) {
@@ -245,15 +231,8 @@ int compare_command(const std::vector<std::string>& words) {
     fmt::print(stderr, "{}", compare_usage);
     return usage_error;
   }
-  std::pair<int, int> size{512, 512};
-  if (arguments->has("size")) {
-    auto parsed = parse_size(arguments->options["size"]);
-    if (!parsed) {
-      fmt::print(stderr, "facewarp: --size takes WIDTHxHEIGHT, 16..8192 each (got '{}')\n", arguments->options["size"]);
-      return usage_error;
-    }
-    size = *parsed;
-  }
+  auto size = image_size_option(*arguments, {512, 512});
+  if (!size) return usage_error;
   const std::filesystem::path model_path = arguments->options["model"];
   auto model = load_wrinkle_model(model_path);
   if (!model) return report_error(model.error());
@@ -287,7 +266,7 @@ int compare_command(const std::vector<std::string>& words) {
   if (!gpu) return report_error(gpu.error());
   gpu->renderer->set_wrinkle_model(&*model);
   const WrinkleSpace space = make_wrinkle_space(*pipeline, model->width);
-  Comparer comparer(*pipeline, *gpu, space, size.first, size.second);
+  Comparer comparer(*pipeline, *gpu, space, size->first, size->second);
   if (auto made = comparer.make_targets(); !made) return report_error(made.error());
 
   std::filesystem::path out = arguments->options["out"];

@@ -35,19 +35,15 @@ PatchSample evaluate_patch(vec3 b[10], vec3 origin, float u, float v) {
   return s;
 }
 
-PatchSample deformed_patch(int patch_index, float u, float v) {
-  vec3 b[10];
-  for (int i = 0; i < 10; ++i) b[i] = control_points[10 * patch_index + i].xyz;
-  int base = 10 * patch_index;
-  vec3 origin = vec3(control_points[base].w, control_points[base + 1].w, control_points[base + 2].w);
-  return evaluate_patch(b, origin, u, v);
-}
+// Control point i of S' (rest = false) or of S (rest = true).
+vec4 patch_point(int i, bool rest) { return rest ? rest_control_points[i] : control_points[i]; }
 
-PatchSample rest_patch(int patch_index, float u, float v) {
-  vec3 b[10];
-  for (int i = 0; i < 10; ++i) b[i] = rest_control_points[10 * patch_index + i].xyz;
+// Micro-patch `patch_index` of S' or S at (u, v).
+PatchSample patch_sample(int patch_index, bool rest, float u, float v) {
   int base = 10 * patch_index;
-  vec3 origin = vec3(rest_control_points[base].w, rest_control_points[base + 1].w, rest_control_points[base + 2].w);
+  vec3 b[10];
+  for (int i = 0; i < 10; ++i) b[i] = patch_point(base + i, rest).xyz;
+  vec3 origin = vec3(patch_point(base, rest).w, patch_point(base + 1, rest).w, patch_point(base + 2, rest).w);
   return evaluate_patch(b, origin, u, v);
 }
 

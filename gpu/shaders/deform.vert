@@ -49,7 +49,7 @@ void main() {
   v_texture_s = rigid_tangent;
   v_texture_t = cross(rigid_normal, rigid_tangent) * a_rest_tangent.w;
   PatchSample s;
-  if (a_patch >= 0) s = deformed_patch(a_patch, a_uv.x, a_uv.y);
+  if (a_patch >= 0) s = patch_sample(a_patch, false, a_uv.x, a_uv.y);
   if (predeformed) {
     p = a_cpu_position;
     n = a_cpu_normal;
@@ -71,7 +71,7 @@ void main() {
   }
   // Strain and texture axes from S' of the last deform(), also under CPU positions (the same markers).
   if (a_patch >= 0 && a_texture_directions != vec4(0.0)) {
-    PatchSample r = rest_patch(a_patch, a_uv.x, a_uv.y), d = displacement_patch(a_patch, a_uv.x, a_uv.y);
+    PatchSample r = patch_sample(a_patch, true, a_uv.x, a_uv.y), d = displacement_patch(a_patch, a_uv.x, a_uv.y);
     v_strain = a_weight * texture_strain(r, d, a_texture_directions, linear_strain, compression_only);
     v_texture_s = a_texture_directions.x * s.du + a_texture_directions.y * s.dv;
     v_texture_t = a_texture_directions.z * s.du + a_texture_directions.w * s.dv;

@@ -116,12 +116,8 @@ TEST(Wrinkles, NormalsCommandOnASyntheticSphereAndItsErrors) {
 TEST(WrinklesRealData, IctPosesFitAndHeldOutScores) {
   FACEWARP_REQUIRE_DATA("ict/expressions/browInnerUp_L.obj.gz");
   auto dir = test::temporary_dir();
-  // A subset of the expressions keeps the test short.
-  std::filesystem::create_directories(dir / "expressions");
-  for (const char* name : {"browInnerUp_L", "browOuterUp_L", "browDown_L", "eyeSquint_L", "cheekSquint_L",
-                           "cheekRaiser_L", "mouthSmile_L", "mouthDimple_L", "noseSneer_L", "mouthFrown_L"})
-    std::filesystem::create_symlink(test::data_dir() / "ict/expressions" / (std::string(name) + ".obj.gz"),
-                                    dir / "expressions" / (std::string(name) + ".obj.gz"));
+  test::link_ict_expressions(dir, {"browInnerUp_L", "browOuterUp_L", "browDown_L", "eyeSquint_L", "cheekSquint_L",
+                                   "cheekRaiser_L", "mouthSmile_L", "mouthDimple_L", "noseSneer_L", "mouthFrown_L"});
   const auto scene = quoted(test::source_dir() / "scenes/ict_neutral.json");
   auto poses = run("wrinkles poses " + scene + " --expressions " + quoted(dir / "expressions") + " --out " +
                    quoted(dir / "poses") + " --size 128");
