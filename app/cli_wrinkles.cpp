@@ -303,6 +303,7 @@ int fit_command(const std::vector<std::string>& words) {
   std::vector<std::string> training_names;
   for (const auto* pose : training) training_names.push_back(pose->name);
   nlohmann::json fit = {{"poses", poses_path.string()},
+                        {"uvs", set->projected_uvs ? "projection" : "mesh"},
                         {"training_poses", training_names},
                         {"held_out", std::vector<std::string>(held_out.begin(), held_out.end())},
                         {"regularisation", options.regularisation},

@@ -377,7 +377,7 @@ Expected<bool> save_wrinkle_model(const std::filesystem::path& dir, const Wrinkl
   return write_file_atomically(dir / "wrinkle_model.json", json.dump(2) + "\n");
 }
 
-Expected<WrinkleModel> load_wrinkle_model(const std::filesystem::path& path) {
+Expected<WrinkleModel> load_wrinkle_model(const std::filesystem::path& path, const ScenePipeline* pipeline) {
   std::filesystem::path file = std::filesystem::is_directory(path) ? path / "wrinkle_model.json" : path;
   auto text = read_file(file);
   if (!text) return text.error();
@@ -394,6 +394,13 @@ Expected<WrinkleModel> load_wrinkle_model(const std::filesystem::path& path) {
     model.degrees = {degrees.at("ss").get<int>(), degrees.at("tt").get<int>(), degrees.at("st").get<int>()};
   } catch (const nlohmann::json::exception& e) {
     return Error{name + ": " + e.what()};
+  }
+  if (pipeline && json.contains("fit") && json["fit"].is_object() && json["fit"].contains("uvs")) {
+    const bool projected = json["fit"]["uvs"] == "projection", scene_projected = !pipeline->mesh.has_uvs();
+    if (projected != scene_projected)
+      return Error{fmt::format("{}: fitted in the {} UVs, but the mesh of {} has {}", name,
+                               projected ? "projection's" : "mesh's", pipeline->scene.path.filename().string(),
+                               scene_projected ? "none (its wrinkle maps use the projection's)" : "UVs of its own")};
   }
   const int terms = model.degrees.terms();
   if (model.width < 1 || model.height < 1 || model.degrees.ss < 1 || model.degrees.tt < 1 || model.degrees.st < 1 ||

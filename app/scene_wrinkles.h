@@ -103,8 +103,9 @@ Expected<bool> save_comparison_picture(const std::filesystem::path& path, const 
 Expected<bool> save_wrinkle_model(const std::filesystem::path& dir, const WrinkleModel& model,
                                   const nlohmann::json& fit);
 // Reads what save_wrinkle_model wrote: `path` is its folder or its wrinkle_model.json (the float
-// textures are read). Errors name the file.
-Expected<WrinkleModel> load_wrinkle_model(const std::filesystem::path& path);
+// textures are read). Errors name the file. With `pipeline`, a model whose fit records the other
+// texture space (the mesh's UVs or the projection's, `fit.uvs`) than the scene's is an error.
+Expected<WrinkleModel> load_wrinkle_model(const std::filesystem::path& path, const ScenePipeline* pipeline = nullptr);
 // The degree table as CSV (L, M, N, terms, training and validation ratios) and as a plot: the ratios
 // of every {L, M, N}, ordered by terms, the chosen one marked.
 Expected<bool> save_degree_table(const std::filesystem::path& csv, const std::filesystem::path& png,

@@ -101,7 +101,7 @@ int render_command(const std::vector<std::string>& words) {
     if (choice == "off") {
       settings.wrinkles = false;
     } else if (choice != "on") {
-      if (auto set = set_gpu_wrinkle_model(*gpu, choice); !set) return report_error(set.error());
+      if (auto set = set_gpu_wrinkle_model(*gpu, *pipeline, choice); !set) return report_error(set.error());
     } else if (!gpu->renderer->has_wrinkle_model()) {
       return report_error(Error{"--wrinkles on: the scene names no wrinkle model (its \"wrinkles\" key)"});
     }
@@ -179,7 +179,7 @@ Expected<GpuScene> make_gpu_scene(const ScenePipeline& pipeline, bool load_wrink
   if (!renderer) return renderer.error();
   scene.renderer = std::move(*renderer);
   if (load_wrinkle_model && !pipeline.scene.wrinkle_model.empty())
-    if (auto set = set_gpu_wrinkle_model(scene, pipeline.scene.resolve(pipeline.scene.wrinkle_model)); !set)
+    if (auto set = set_gpu_wrinkle_model(scene, pipeline, pipeline.scene.resolve(pipeline.scene.wrinkle_model)); !set)
       return Error{pipeline.scene.path.string() + ": wrinkles: " + set.error().message};
   std::optional<RgbaImage> diffuse, normal_map;
   if (!pipeline.scene.diffuse_texture.empty()) {
@@ -203,8 +203,9 @@ Expected<GpuScene> make_gpu_scene(const ScenePipeline& pipeline, bool load_wrink
   return scene;
 }
 
-Expected<bool> set_gpu_wrinkle_model(GpuScene& scene, const std::filesystem::path& model) {
-  auto loaded = load_wrinkle_model(model);
+Expected<bool> set_gpu_wrinkle_model(GpuScene& scene, const ScenePipeline& pipeline,
+                                     const std::filesystem::path& model) {
+  auto loaded = load_wrinkle_model(model, &pipeline);
   if (!loaded) return loaded.error();
   scene.renderer->set_wrinkle_model(&*loaded);
   return true;

@@ -27,8 +27,10 @@ struct GpuScene {
   std::unique_ptr<Renderer> renderer;
 };
 Expected<GpuScene> make_gpu_scene(const ScenePipeline& pipeline, bool load_wrinkle_model = true);
-// Loads a wrinkle model (app/scene_wrinkles.h's load_wrinkle_model) into the scene's renderer.
-Expected<bool> set_gpu_wrinkle_model(GpuScene& scene, const std::filesystem::path& model);
+// Loads a wrinkle model (app/scene_wrinkles.h's load_wrinkle_model) for `pipeline`'s scene into its
+// GPU scene's renderer.
+Expected<bool> set_gpu_wrinkle_model(GpuScene& scene, const ScenePipeline& pipeline,
+                                     const std::filesystem::path& model);
 
 // "markers,polyhedron,patches,binding,singular,wireframe" → overlays and shading; an error names the
 // unknown word.

@@ -347,7 +347,7 @@ class Studio {
       gpu_ = std::move(*scene);
       // A model that cannot be read leaves the scene drawn without it.
       if (const Scene& s = session_->scene(); !s.wrinkle_model.empty()) {
-        auto model = load_wrinkle_model(s.resolve(s.wrinkle_model));
+        auto model = load_wrinkle_model(s.resolve(s.wrinkle_model), &session_->pipeline());
         if (!model) {
           message("wrinkles: " + model.error().message, true);
         } else {

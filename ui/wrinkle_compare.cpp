@@ -234,8 +234,6 @@ int compare_command(const std::vector<std::string>& words) {
   auto size = image_size_option(*arguments, {512, 512});
   if (!size) return usage_error;
   const std::filesystem::path model_path = arguments->options["model"];
-  auto model = load_wrinkle_model(model_path);
-  if (!model) return report_error(model.error());
   // The expressions: those named, or the ones the model was not fitted to.
   std::vector<std::string> names;
   if (arguments->has("poses")) {
@@ -262,7 +260,9 @@ int compare_command(const std::vector<std::string>& words) {
   fmt::print(stderr, "facewarp: OpenGL: {}\n", (*context)->description());
   auto pipeline = pipeline_or_report(arguments->positional[0], Stage::binding);
   if (!pipeline) return failed;
-  auto gpu = make_gpu_scene(*pipeline);
+  auto model = load_wrinkle_model(model_path, &*pipeline);
+  if (!model) return report_error(model.error());
+  auto gpu = make_gpu_scene(*pipeline, false);
   if (!gpu) return report_error(gpu.error());
   gpu->renderer->set_wrinkle_model(&*model);
   const WrinkleSpace space = make_wrinkle_space(*pipeline, model->width);

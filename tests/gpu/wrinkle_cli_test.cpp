@@ -102,6 +102,18 @@ TEST(WrinkleCommands, RenderEvaluatesTheScenesModelUnlessSwitchedOff) {
   cv::inRange(smile, cv::Scalar(0, 0, 180), cv::Scalar(120, 255, 255), warm);
   EXPECT_GT(cv::countNonZero(warm), 20);
 
+  // A model fitted in the projection's UVs does not fit a mesh with UVs of its own.
+  auto json = nlohmann::json::parse(*read_file(dir / "model/wrinkle_model.json"));
+  json["fit"] = {{"uvs", "projection"}};
+  ASSERT_TRUE(write_file_atomically(dir / "model/wrinkle_model.json", json.dump()).ok());
+  auto other = run("render " + path + " --frames 50:50 --out " + quoted(dir / "other"));
+  EXPECT_EQ(other.exit_code, 1);
+  EXPECT_NE(other.output.find("fitted in the projection's UVs, but the mesh of scene.json has UVs of its own"),
+            std::string::npos)
+      << other.output;
+  json["fit"] = {{"uvs", "mesh"}};
+  ASSERT_TRUE(write_file_atomically(dir / "model/wrinkle_model.json", json.dump()).ok());
+
   std::filesystem::remove(dir / "model/coefficients_0.exr");
   auto broken = run("render " + path + " --frames 50:50 --out " + quoted(dir / "broken"));
   EXPECT_EQ(broken.exit_code, 1);
