@@ -115,7 +115,12 @@ size_t scan_obj(const std::filesystem::path& path, std::string_view text) {
   return vertices;
 }
 
-size_t scan_off(const std::filesystem::path& path, std::string_view text) {
+// OpenMesh reads OFF from a stream as text whatever its header says, takes the counts from the tokens
+// after the first line and one face's indices straight after another's. So the file is checked here
+// and handed to OpenMesh rewritten as exactly what was checked: "OFF", the counts on their own line,
+// three coordinates per vertex line and "n i1 .. in" per face (counts on the header line, per-vertex
+// extras and face colours are allowed in the file and dropped).
+std::string canonical_off(const std::filesystem::path& path, std::string_view text, size_t& vertex_count) {
   auto lines = split_lines(text);
   size_t i = 0;
   auto next_content = [&]() -> std::vector<std::string_view> {
@@ -126,14 +131,25 @@ size_t scan_off(const std::filesystem::path& path, std::string_view text) {
     return {};
   };
   auto header = next_content();
-  if (header.empty() || header[0].find("OFF") == std::string_view::npos) fail(path, 1, "missing OFF header");
-  if (header.size() > 1 && header[1] == "BINARY") return 0;  // counts checked by OpenMesh
+  // [ST][C][N][4][n]OFF
+  auto is_off_keyword = [](std::string_view word) {
+    if (!word.ends_with("OFF")) return false;
+    word.remove_suffix(3);
+    for (std::string_view prefix : {"ST", "C", "N", "4", "n"})
+      if (word.starts_with(prefix)) word.remove_prefix(prefix.size());
+    return word.empty();
+  };
+  if (header.empty() || !is_off_keyword(header[0])) fail(path, 1, "missing OFF header");
+  if (header.size() > 1 && header[1] == "BINARY")
+    fail(path, i, "binary OFF is not supported: write the mesh as text OFF, OBJ or PLY");
   std::vector<std::string_view> counts(header.begin() + 1, header.end());
   if (counts.empty()) counts = next_content();
   long vertices, faces;
   if (counts.size() < 2 || !parse_int(counts[0], vertices) || !parse_int(counts[1], faces) || vertices <= 0 ||
       faces <= 0)
     fail(path, i, "expected 'vertex_count face_count edge_count'");
+  std::string out = fmt::format("OFF\n{} {} 0\n", vertices, faces);
+  out.reserve(text.size() + out.size());
   for (long v = 0; v < vertices; ++v) {
     auto words = next_content();
     if (words.size() < 3) fail(path, i, fmt::format("vertex {} of {} missing or short", v, vertices));
@@ -141,6 +157,7 @@ size_t scan_off(const std::filesystem::path& path, std::string_view text) {
       double value;
       if (!parse_finite(words[k], value))
         fail(path, i, fmt::format("vertex coordinate '{}' is not a finite number", words[k]));
+      out.append(words[k]).push_back(k < 2 ? ' ' : '\n');
     }
   }
   for (long f = 0; f < faces; ++f) {
@@ -154,8 +171,10 @@ size_t scan_off(const std::filesystem::path& path, std::string_view text) {
       if (!parse_int(words[k], index) || index < 0 || index >= vertices)
         fail(path, i, fmt::format("face {} refers to vertex '{}' (file has {} vertices)", f, words[k], vertices));
     }
+    for (long k = 0; k <= n; ++k) out.append(words[k]).push_back(k < n ? ' ' : '\n');
   }
-  return static_cast<size_t>(vertices);
+  vertex_count = static_cast<size_t>(vertices);
+  return out;
 }
 
 size_t ply_type_size(std::string_view type) {
@@ -322,7 +341,7 @@ Mesh load_mesh_or_throw(const std::filesystem::path& path) {
   if (extension == ".obj")
     declared_vertices = scan_obj(path, *content);
   else if (extension == ".off")
-    declared_vertices = scan_off(path, *content);
+    *content = canonical_off(path, *content, declared_vertices);
   else if (extension == ".ply")
     declared_vertices = scan_ply(path, *content);
   else if (extension == ".stl")

@@ -7,7 +7,7 @@
 #   tools/fuzz.sh [c3d] [trc] [csv] [mesh]     (default: all four)
 # The mesh target fuzzes OBJ/PLY/OFF/STL reading, which goes through OpenMesh after facewarp's own
 # validating scan (OpenMesh's PLY header parser loops forever on some malformed headers, which the scan
-# rejects).
+# rejects; OFF goes to OpenMesh rewritten as exactly what the scan checked).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds="${FUZZ_SECONDS:-25}"

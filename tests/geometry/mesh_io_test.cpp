@@ -59,6 +59,29 @@ TEST(MeshIo, MalformedPlyHeadersAreRejected) {
   EXPECT_NE(error_of(path).find("keyword.ply:3: unknown header line 'elemnt'"), std::string::npos);
 }
 
+// OpenMesh reads OFF streams as text with the counts after the first line, faces one after another:
+// counts on the header line, vertex extras and face colours must not shift what it reads, and binary
+// OFF (which it would read as text) is refused.
+TEST(MeshIo, OffHeadersAndExtrasAreReadAsChecked) {
+  using namespace std::string_literals;
+  auto inline_counts = load_mesh(write("inline.off",
+                                       "COFF 4 2 0\n0 0 0 255 0 0\n1 0 0 0 255 0\n1 1 0 0 0 255\n"
+                                       "0 1 0 9 9 9\n3 0 1 2 200 10 10\n3 0 2 3 10 200 10\n"));
+  ASSERT_TRUE(inline_counts.ok()) << inline_counts.error().message;
+  EXPECT_EQ(inline_counts->positions.size(), 4u);
+  EXPECT_EQ(inline_counts->positions[2], glm::dvec3(1, 1, 0));
+  EXPECT_EQ(inline_counts->triangles, (std::vector<std::array<int, 3>>{{0, 1, 2}, {0, 2, 3}}));
+  auto binary = write("binary.off", "OFF BINARY\n\x03\0\0\0\x01\0\0\0\0\0\0\0"s);
+  EXPECT_NE(error_of(binary).find("binary OFF is not supported"), std::string::npos) << error_of(binary);
+  // Found by the mesh fuzzer: a header word that only contains "OFF", then huge counts.
+  auto fuzzed = write("fuzzed.off", "\0\0aF\xf7\x03OFFJ\x10\x03"
+                                    "at BINARY \xff\xff\xff\xff\xff\xff\xff\xdf"
+                                    "3\n"s);
+  EXPECT_NE(error_of(fuzzed).find("fuzzed.off:1: missing OFF header"), std::string::npos) << error_of(fuzzed);
+  auto counts_only = write("counts.off", "OFF\n4000000000 1 0\n0 0 0\n");
+  EXPECT_NE(error_of(counts_only).find("vertex 1 of 4000000000 missing"), std::string::npos) << error_of(counts_only);
+}
+
 TEST(MeshIo, SaveAndLoadRoundTrip) {
   auto mesh = load_mesh(write("a.obj", quad_and_pentagon_obj));
   ASSERT_TRUE(mesh.ok());
