@@ -20,6 +20,7 @@ add_library(facewarp_gpu
   shader.cpp
   gpu_deformer.cpp
   renderer.cpp
+  gpu_timer.cpp
   ${embedded}
 )
 target_include_directories(facewarp_gpu PUBLIC ${PROJECT_SOURCE_DIR})

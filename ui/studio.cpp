@@ -29,6 +29,7 @@
 #include "app/studio_session.h"
 #include "geometry/file_io.h"
 #include "geometry/medial_surface.h"
+#include "gpu/gpu_timer.h"
 #include "ui/render_command.h"
 
 namespace facewarp {
@@ -265,7 +266,11 @@ class Studio {
   std::optional<glm::dvec3> hover_point_;
   bool show_take_ = false, playing_ = false, loop_ = true, use_gpu_ = true;
   float speed_ = 1.0f;
-  double play_clock_ = 0.0, autosave_clock_ = 0.0, frame_ms_ = 0.0;
+  double play_clock_ = 0.0, autosave_clock_ = 0.0;
+  // The viewport's CPU time per frame (deformation, uploads, commands; with a software renderer, the
+  // drawing too), smoothed, and its GPU time, read frames later.
+  double cpu_ms_ = 0.0;
+  GpuTimer gpu_timer_;
   bool show_history_ = false, recovery_offered_ = false, quit_ = false;
   std::string popup_, path_buffer_;
   std::string wrinkle_path_, wrinkle_info_;  // the Animation tab's model field; the loaded model
@@ -672,6 +677,7 @@ class Studio {
     settings_.overlays.markers = false;
     RenderSettings drawn = settings_;
     if (!bound) drawn.overlays = {};
+    gpu_timer_.begin();  // after the CPU's part: the GPU would idle waiting for it
     gpu_->renderer->draw(drawn);
     const auto& markers = marker_positions();
     const auto& scene = session_->scene();
@@ -735,9 +741,11 @@ class Studio {
       std::vector<glm::dvec3> hover{*hover_point_};
       gpu_->renderer->draw_points(hover, {1.0f, 1.0f, 1.0f, 0.8f}, 5.0f);
     }
-    context_.finish();
-    frame_ms_ = 0.9 * frame_ms_ +
-                0.1 * std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    gpu_timer_.end();
+    // A software renderer (llvmpipe) draws on these CPUs, later, when flushed: time it with the rest.
+    if (context_.software()) context_.finish();
+    cpu_ms_ = 0.9 * cpu_ms_ +
+              0.1 * std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   }
 
   // The performer's markers at the current frame, beside the model: turned into the model's frame by
@@ -1217,7 +1225,10 @@ class Studio {
       ImGui::TextColored(ImVec4(1.0f, 0.8f, 0.3f, 1.0f), "%zu gaps filled", session_->animation()->filled.size());
     ImGui::Checkbox("show take", &show_take_);
     ImGui::Checkbox("GPU deformer", &use_gpu_);
-    ImGui::Text("frame %.2f ms (%.0f fps)", frame_ms_, frame_ms_ > 0 ? 1000.0 / frame_ms_ : 0.0);
+    if (context_.software())
+      ImGui::Text("viewport %.2f ms (software renderer)", cpu_ms_);
+    else
+      ImGui::Text("viewport: CPU %.2f ms, GPU %.2f ms", cpu_ms_, gpu_timer_.last_ms());
   }
 
   void timeline_window() {
