@@ -1,5 +1,6 @@
 // Rendered images of fixed scenes against stored references (tests/gpu/references, compared as
 // tests/reference_images.h says), and overlays that show what they claim.
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -9,6 +10,7 @@
 #include "app/pipeline.h"
 #include "app/scene_animation.h"
 #include "app/scene_binding.h"
+#include "gpu/gpu_timer.h"
 #include "gpu_test_support.h"
 #include "reference_images.h"
 #include "test_support.h"
@@ -172,6 +174,37 @@ TEST(Render, FlatTexturesLeaveTheImageUnchanged) {
   };
   EXPECT_LT(count_differences(textured(skin, {128, 128, 255, 255})), 50);
   EXPECT_GT(count_differences(textured(skin, {200, 128, 220, 255})), 5000);
+}
+
+}  // namespace
+}  // namespace facewarp
+
+namespace facewarp {
+namespace {
+
+// Timer queries: results arrive frames later without the CPU waiting; once the GPU has finished,
+// the most recent draw's time is positive and no longer than the wall time around it.
+TEST(GpuTimer, ReportsTheTimeOfFinishedDraws) {
+  Rendered r = render_default(10, "");
+  auto target = OffscreenTarget::create(r.settings.width, r.settings.height);
+  ASSERT_TRUE(target.ok());
+  (*target)->bind();
+  GpuTimer timer;
+  EXPECT_EQ(timer.last_ms(), 0.0);
+  double wall_ms = 0.0;
+  for (int frame = 0; frame < 3; ++frame) {
+    auto start = std::chrono::steady_clock::now();
+    timer.begin();
+    r.scene.renderer->draw(r.settings);
+    timer.end();
+    test::gl_context().finish();
+    wall_ms =
+        std::max(wall_ms, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+  }
+  timer.begin();  // collects the finished results
+  timer.end();
+  EXPECT_GT(timer.last_ms(), 0.0);
+  EXPECT_LE(timer.last_ms(), wall_ms);
 }
 
 }  // namespace
