@@ -408,21 +408,18 @@ Expected<std::unique_ptr<OffscreenTarget>> OffscreenTarget::create(int width, in
     return Error{fmt::format("image size {}x{} is outside 1..{}", width, height, max_size)};
   glGenFramebuffers(1, &t->framebuffer_);
   glBindFramebuffer(GL_FRAMEBUFFER, t->framebuffer_);
-  glGenRenderbuffers(1, &t->colour_);
-  glBindRenderbuffer(GL_RENDERBUFFER, t->colour_);
-  // One sample: a plain buffer (some drivers round a multisampled request of one sample up).
-  if (samples > 1)
-    glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, format, width, height);
-  else
-    glRenderbufferStorage(GL_RENDERBUFFER, format, width, height);
-  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, t->colour_);
-  glGenRenderbuffers(1, &t->depth_);
-  glBindRenderbuffer(GL_RENDERBUFFER, t->depth_);
-  if (samples > 1)
-    glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_DEPTH_COMPONENT24, width, height);
-  else
-    glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, width, height);
-  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, t->depth_);
+  auto attach = [&](unsigned& renderbuffer, GLenum internal_format, GLenum attachment) {
+    glGenRenderbuffers(1, &renderbuffer);
+    glBindRenderbuffer(GL_RENDERBUFFER, renderbuffer);
+    // One sample: a plain buffer (some drivers round a multisampled request of one sample up).
+    if (samples > 1)
+      glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, internal_format, width, height);
+    else
+      glRenderbufferStorage(GL_RENDERBUFFER, internal_format, width, height);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, attachment, GL_RENDERBUFFER, renderbuffer);
+  };
+  attach(t->colour_, format, GL_COLOR_ATTACHMENT0);
+  attach(t->depth_, GL_DEPTH_COMPONENT24, GL_DEPTH_ATTACHMENT);
   if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
     return Error{fmt::format("cannot make a {}x{} framebuffer with {} samples", width, height, samples)};
   glGenFramebuffers(1, &t->resolved_framebuffer_);

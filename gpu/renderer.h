@@ -37,7 +37,6 @@ struct RgbaImage {
 struct RgbaFloatImage {
   int width = 0, height = 0;
   std::vector<float> pixels;
-  const float* at(int x, int y) const { return &pixels[4 * (static_cast<size_t>(y) * width + x)]; }
 };
 
 // colours: the per-vertex colours, lit. normals: the shading normal (with normal map and wrinkles) as
