@@ -377,8 +377,13 @@ Expected<bool> save_wrinkle_model(const std::filesystem::path& dir, const Wrinkl
   return write_file_atomically(dir / "wrinkle_model.json", json.dump(2) + "\n");
 }
 
+std::filesystem::path wrinkle_model_file(const std::filesystem::path& path) {
+  std::error_code ignored;
+  return std::filesystem::is_directory(path, ignored) ? path / "wrinkle_model.json" : path;
+}
+
 Expected<WrinkleModel> load_wrinkle_model(const std::filesystem::path& path, const ScenePipeline* pipeline) {
-  std::filesystem::path file = std::filesystem::is_directory(path) ? path / "wrinkle_model.json" : path;
+  const std::filesystem::path file = wrinkle_model_file(path);
   auto text = read_file(file);
   if (!text) return text.error();
   const std::string name = file.string();

@@ -102,6 +102,8 @@ Expected<bool> save_comparison_picture(const std::filesystem::path& path, const 
 // and `fit` (how it was fitted) for the renderer.
 Expected<bool> save_wrinkle_model(const std::filesystem::path& dir, const WrinkleModel& model,
                                   const nlohmann::json& fit);
+// The model's wrinkle_model.json: `path` itself, or inside it when it is a folder.
+std::filesystem::path wrinkle_model_file(const std::filesystem::path& path);
 // Reads what save_wrinkle_model wrote: `path` is its folder or its wrinkle_model.json (the float
 // textures are read). Errors name the file. With `pipeline`, a model whose fit records the other
 // texture space (the mesh's UVs or the projection's, `fit.uvs`) than the scene's is an error.

@@ -136,8 +136,8 @@ Renderer::~Renderer() {
   glDeleteBuffers(6, buffers);
   GLuint arrays[] = {overlay_array_, patch_array_, scratch_array_};
   glDeleteVertexArrays(3, arrays);
-  GLuint textures[] = {diffuse_texture_, normal_texture_, wrinkle_texture_};
-  glDeleteTextures(3, textures);
+  GLuint textures[] = {diffuse_texture_, normal_texture_};
+  glDeleteTextures(2, textures);
 }
 
 void Renderer::set_textures(const RgbaImage* diffuse, const RgbaImage* normal_map) {
@@ -175,14 +175,11 @@ void Renderer::upload_overlay_positions() {
                   overlay_staging_.data());
 }
 
-void Renderer::set_wrinkle_model(const WrinkleModel* model) {
-  glDeleteTextures(1, &wrinkle_texture_);
-  wrinkle_texture_ = 0;
-  if (!model || model->width <= 0 || model->height <= 0) return;
-  CoefficientTextures textures = coefficient_textures(*model);
+WrinkleTextures::WrinkleTextures(const WrinkleModel& model) {
+  CoefficientTextures textures = coefficient_textures(model);
   const int width = textures.width, height = textures.height, layers = static_cast<int>(textures.rgba.size());
-  glGenTextures(1, &wrinkle_texture_);
-  glBindTexture(GL_TEXTURE_2D_ARRAY, wrinkle_texture_);
+  glGenTextures(1, &texture_);
+  glBindTexture(GL_TEXTURE_2D_ARRAY, texture_);
   int levels = 1;
   while ((std::max(width, height) >> levels) > 0) ++levels;
   glTexStorage3D(GL_TEXTURE_2D_ARRAY, levels, GL_RGBA32F, width, height, layers);
@@ -201,7 +198,16 @@ void Renderer::set_wrinkle_model(const WrinkleModel* model) {
   glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
   glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
   glBindTexture(GL_TEXTURE_2D_ARRAY, 0);
-  wrinkle_degrees_ = {model->degrees.ss, model->degrees.tt, model->degrees.st};
+  degrees_ = {model.degrees.ss, model.degrees.tt, model.degrees.st};
+}
+
+WrinkleTextures::~WrinkleTextures() {
+  glDeleteTextures(1, &texture_);
+}
+
+void Renderer::set_wrinkle_model(const WrinkleModel* model) {
+  wrinkles_ =
+      model && model->width > 0 && model->height > 0 ? std::make_shared<const WrinkleTextures>(*model) : nullptr;
 }
 
 void Renderer::set_texture_space_triangles(const std::vector<bool>& triangles) {
@@ -253,9 +259,9 @@ void Renderer::draw(const RenderSettings& settings) {
   skin_program_.set("diffuse_map", 0);
   skin_program_.set("normal_map", 1);
   skin_program_.set("wrinkle_coefficients", 2);
-  const bool wrinkles = settings.wrinkles && wrinkle_texture_ && deformer_.has_texture_directions();
+  const bool wrinkles = settings.wrinkles && wrinkles_ && deformer_.has_texture_directions();
   skin_program_.set("wrinkles", wrinkles ? 1 : 0);
-  skin_program_.set("wrinkle_degrees", wrinkle_degrees_);
+  skin_program_.set("wrinkle_degrees", wrinkles_ ? wrinkles_->degrees() : glm::ivec3(0));
   skin_program_.set("compression_range", settings.compression_range);
   skin_program_.set("texture_space", settings.texture_space ? 1 : 0);
   glActiveTexture(GL_TEXTURE0);
@@ -263,7 +269,7 @@ void Renderer::draw(const RenderSettings& settings) {
   glActiveTexture(GL_TEXTURE1);
   glBindTexture(GL_TEXTURE_2D, normal_texture_);
   glActiveTexture(GL_TEXTURE2);
-  glBindTexture(GL_TEXTURE_2D_ARRAY, wrinkle_texture_);
+  glBindTexture(GL_TEXTURE_2D_ARRAY, wrinkles_ ? wrinkles_->texture() : 0);
   glActiveTexture(GL_TEXTURE0);
   if (settings.texture_space && texture_space_indices_) {
     glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, texture_space_indices_);

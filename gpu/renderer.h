@@ -70,6 +70,23 @@ struct RenderSettings {
   glm::vec4 wire_colour{0.05f, 0.05f, 0.05f, 1.0f};
 };
 
+// A wrinkle model's coefficients on the GPU (docs/WRINKLES.md): one RGBA32F array texture, a layer
+// per coefficient texture, mipmapped. Needs a current context.
+class WrinkleTextures {
+ public:
+  explicit WrinkleTextures(const WrinkleModel& model);
+  ~WrinkleTextures();
+  WrinkleTextures(const WrinkleTextures&) = delete;
+  WrinkleTextures& operator=(const WrinkleTextures&) = delete;
+
+  unsigned texture() const { return texture_; }
+  const glm::ivec3& degrees() const { return degrees_; }  // L, M, N
+
+ private:
+  unsigned texture_ = 0;
+  glm::ivec3 degrees_{0};
+};
+
 class Renderer {
  public:
   // For one deformer (its mesh and control surface); needs a current GL 4.3 context.
@@ -82,9 +99,11 @@ class Renderer {
   void set_textures(const RgbaImage* diffuse, const RgbaImage* normal_map);
   void set_singular_vertices(const std::vector<int>& mesh_vertices);
   // The wrinkle model's coefficient textures (made in the UV space of the deformer's mesh; the deformer
-  // needs texture directions for strain). Null clears.
+  // needs texture directions for strain), shared: renderers of the same scene can draw with one upload.
+  // Null clears. set_wrinkle_model uploads a model for this renderer alone.
+  void set_wrinkle_textures(std::shared_ptr<const WrinkleTextures> textures) { wrinkles_ = std::move(textures); }
   void set_wrinkle_model(const WrinkleModel* model);
-  bool has_wrinkle_model() const { return wrinkle_texture_ != 0; }
+  bool has_wrinkle_model() const { return wrinkles_ != nullptr; }
   // The mesh triangles that own the UV space in texture-space renders (one per mesh triangle; empty:
   // all). Heads often map eyes, teeth or the back of the head onto the face's UVs.
   void set_texture_space_triangles(const std::vector<bool>& triangles);
@@ -105,8 +124,8 @@ class Renderer {
 
   const GpuDeformer& deformer_;
   ShaderProgram skin_program_, solid_mesh_program_, overlay_program_, patch_program_;
-  unsigned diffuse_texture_ = 0, normal_texture_ = 0, wrinkle_texture_ = 0;
-  glm::ivec3 wrinkle_degrees_{0};
+  unsigned diffuse_texture_ = 0, normal_texture_ = 0;
+  std::shared_ptr<const WrinkleTextures> wrinkles_;
   unsigned overlay_array_ = 0, overlay_buffer_ = 0, polyhedron_edges_ = 0, singular_indices_ = 0;
   unsigned texture_space_indices_ = 0;
   int texture_space_index_count_ = 0;

@@ -274,6 +274,8 @@ class Studio {
   bool show_history_ = false, recovery_offered_ = false, quit_ = false;
   std::string popup_, path_buffer_;
   std::string wrinkle_path_, wrinkle_info_;  // the Animation tab's model field; the loaded model
+  std::string wrinkle_key_;                  // what wrinkle_textures_ were loaded from
+  std::shared_ptr<const WrinkleTextures> wrinkle_textures_;
   std::string message_;
   bool message_is_error_ = false;
   std::vector<std::filesystem::path> pending_screenshots_;
@@ -342,7 +344,6 @@ class Studio {
     if (gpu_ && key == gpu_key_) return;
     gpu_key_ = key;
     gpu_.reset();
-    wrinkle_info_.clear();
     if (session_->has_binding()) {
       auto scene = make_gpu_scene(session_->pipeline(), false);
       if (!scene) {
@@ -350,17 +351,7 @@ class Studio {
         return;
       }
       gpu_ = std::move(*scene);
-      // A model that cannot be read leaves the scene drawn without it.
-      if (const Scene& s = session_->scene(); !s.wrinkle_model.empty()) {
-        auto model = load_wrinkle_model(s.resolve(s.wrinkle_model), &session_->pipeline());
-        if (!model) {
-          message("wrinkles: " + model.error().message, true);
-        } else {
-          gpu_->renderer->set_wrinkle_model(&*model);
-          wrinkle_info_ = fmt::format("{}x{}, degrees {{{}, {}, {}}}", model->width, model->height, model->degrees.ss,
-                                      model->degrees.tt, model->degrees.st);
-        }
-      }
+      gpu_->renderer->set_wrinkle_textures(wrinkle_textures());
     } else {
       // Not bound yet: the rest mesh, every vertex rigid.
       const Mesh& mesh = session_->pipeline().mesh;
@@ -384,6 +375,38 @@ class Studio {
       gpu_ = std::move(scene);
     }
     apply_shading_colours();
+  }
+
+  // The scene's wrinkle model on the GPU, loaded and uploaded again only when its file, or the kind of
+  // texture space of the mesh, changes (the GPU scene is remade after every binding edit). A model
+  // that cannot be read leaves the scene drawn without it, with the message.
+  std::shared_ptr<const WrinkleTextures> wrinkle_textures() {
+    const Scene& scene = session_->scene();
+    if (scene.wrinkle_model.empty()) {
+      wrinkle_key_.clear();
+      wrinkle_textures_.reset();
+      wrinkle_info_.clear();
+      return nullptr;
+    }
+    const std::filesystem::path path = scene.resolve(scene.wrinkle_model);
+    std::error_code ignored;
+    const std::filesystem::path file = wrinkle_model_file(path);
+    std::string key = fmt::format("{}:{}:{}", path.string(),
+                                  std::filesystem::last_write_time(file, ignored).time_since_epoch().count(),
+                                  session_->pipeline().mesh.has_uvs());
+    if (key == wrinkle_key_) return wrinkle_textures_;
+    wrinkle_key_ = key;
+    wrinkle_textures_.reset();
+    wrinkle_info_.clear();
+    auto model = load_wrinkle_model(path, &session_->pipeline());
+    if (!model) {
+      message("wrinkles: " + model.error().message, true);
+      return nullptr;
+    }
+    wrinkle_textures_ = std::make_shared<const WrinkleTextures>(*model);
+    wrinkle_info_ = fmt::format("{}x{}, degrees {{{}, {}, {}}}", model->width, model->height, model->degrees.ss,
+                                model->degrees.tt, model->degrees.st);
+    return wrinkle_textures_;
   }
 
   void apply_shading_colours() {

@@ -239,7 +239,7 @@ int compare_command(const std::vector<std::string>& words) {
   if (arguments->has("poses")) {
     names = split_list(arguments->options["poses"]);
   } else {
-    auto text = read_file(std::filesystem::is_directory(model_path) ? model_path / "wrinkle_model.json" : model_path);
+    auto text = read_file(wrinkle_model_file(model_path));
     if (!text) return report_error(text.error());
     auto json = nlohmann::json::parse(*text, nullptr, false);
     if (!json.is_discarded() && json.contains("fit") && json["fit"].contains("held_out"))
