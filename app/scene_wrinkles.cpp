@@ -38,17 +38,21 @@ Mesh wrinkle_mesh(const ScenePipeline& pipeline, bool* projected) {
   return with_projection_uvs(mesh, pipeline.topology.projection, region_mask(pipeline.scene, mesh.positions.size()));
 }
 
-WrinkleSpace make_wrinkle_space(const ScenePipeline& pipeline, int size) {
-  WrinkleSpace space;
+std::vector<bool> region_triangles(const ScenePipeline& pipeline) {
   const Mesh& mesh = pipeline.mesh;
   const std::vector<bool> region = region_mask(pipeline.scene, mesh.positions.size());
-  space.mesh = wrinkle_mesh(pipeline, &space.projected_uvs);
-  // Only the region's triangles: the rest of a head may share the face's UVs.
-  std::vector<bool>& in_region = space.triangles;
-  in_region.resize(mesh.triangles.size());
+  std::vector<bool> in_region(mesh.triangles.size());
   for (size_t t = 0; t < in_region.size(); ++t)
     in_region[t] = region[mesh.triangles[t][0]] && region[mesh.triangles[t][1]] && region[mesh.triangles[t][2]];
-  space.coverage = rasterize_uvs(space.mesh, size, size, 2, in_region);
+  return in_region;
+}
+
+WrinkleSpace make_wrinkle_space(const ScenePipeline& pipeline, int size) {
+  WrinkleSpace space;
+  space.mesh = wrinkle_mesh(pipeline, &space.projected_uvs);
+  // Only the region's triangles: the rest of a head may share the face's UVs.
+  space.triangles = region_triangles(pipeline);
+  space.coverage = rasterize_uvs(space.mesh, size, size, 2, space.triangles);
   space.derivatives = vertex_texture_derivatives(space.mesh);
   const Binding& binding = pipeline.binding->binding;
   space.directions = vertex_texture_directions(space.mesh, pipeline.surface->surface, binding);

@@ -22,7 +22,7 @@ namespace facewarp {
 struct WrinkleSpace {
   Mesh mesh;                    // the scene's mesh, with the UVs used
   bool projected_uvs = false;   // the mesh had none: UVs from the projection's domain
-  std::vector<bool> triangles;  // per mesh triangle: in the scene's region, so owning its texels
+  std::vector<bool> triangles;  // region_triangles: those owning the texels
   TexelCoverage coverage;
   std::vector<std::array<glm::dvec3, 2>> derivatives;  // per vertex ∂x/∂s, ∂x/∂t at rest
   std::vector<TextureDirections> directions;           // per vertex, at its foot on S
@@ -32,6 +32,9 @@ struct WrinkleSpace {
 };
 // `pipeline` must have run to the binding stage.
 WrinkleSpace make_wrinkle_space(const ScenePipeline& pipeline, int size);
+// Per mesh triangle: all three vertices in the scene's region, so the triangle owns its texels (the
+// rest of a head may share the face's UVs).
+std::vector<bool> region_triangles(const ScenePipeline& pipeline);
 // The scene's mesh with the UVs its wrinkle maps use: its own, or the projection's where it has none
 // (`projected` says which). The renderer draws this mesh so that its texture coordinates are the maps'.
 Mesh wrinkle_mesh(const ScenePipeline& pipeline, bool* projected = nullptr);

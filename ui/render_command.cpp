@@ -35,10 +35,11 @@ Expected<RgbaImage> load_image(const std::filesystem::path& path) {
 
 const char* render_usage =
     "usage: facewarp render SCENE --out DIR [--frames A:B] [--size WxH] [--overlay LIST] [--shading MODE]\n"
-    "                       [--wrinkles on|off|MODEL] [--video FILE.mp4]\n";
+    "                       [--wrinkles on|off|MODEL] [--texture-space] [--video FILE.mp4]\n";
 
 int render_command(const std::vector<std::string>& words) {
-  auto arguments = parse_arguments(words, {"out", "frames", "size", "overlay", "shading", "wrinkles", "video"});
+  auto arguments = parse_arguments(words, {"out", "frames", "size", "overlay", "shading", "wrinkles", "video"},
+                                   {"texture-space"});
   if (!arguments || arguments->positional.size() != 1 || !arguments->has("out")) {
     fmt::print(stderr, "{}", render_usage);
     return usage_error;
@@ -105,6 +106,16 @@ int render_command(const std::vector<std::string>& words) {
     } else if (!gpu->renderer->has_wrinkle_model()) {
       return report_error(Error{"--wrinkles on: the scene names no wrinkle model (its \"wrinkles\" key)"});
     }
+  }
+  if (arguments->has("texture-space")) {
+    // Texel for pixel in the mesh's UV space (the projection's where it has none), the region's
+    // triangles owning it.
+    if (arguments->has("overlay")) {
+      fmt::print(stderr, "facewarp: --overlay draws over the view; it does not go with --texture-space\n");
+      return usage_error;
+    }
+    settings.texture_space = true;
+    gpu->renderer->set_texture_space_triangles(region_triangles(*pipeline));
   }
   if (arguments->has("overlay"))
     if (auto applied = apply_overlay_list(arguments->options["overlay"], *pipeline, *gpu, settings); !applied)
@@ -269,6 +280,8 @@ std::vector<CliCommand> render_commands() {
            "      binding (status and |h| colours), singular (singular vertices), wireframe. Shading\n"
            "      compression: the skin's compression (Fig. 8's colours, red at 0.2). The scene's wrinkle\n"
            "      model (\"wrinkles\") is evaluated unless --wrinkles off; MODEL: a 'wrinkles fit' folder.\n"
+           "      --texture-space renders in the mesh's UV space instead (row 0 = t near 1), e.g. per-frame\n"
+           "      compression or normal maps.\n"
            "      --video also encodes the frames at the take's rate with ffmpeg.\n",
            render_command}};
 }

@@ -75,5 +75,36 @@ TEST(RenderCommand, BadOptionsAndFilesAreRejected) {
   EXPECT_FALSE(std::filesystem::exists(out / "frames"));
 }
 
+// In UV space the GPU's compression picture is the CPU's strain map of the same frame (`facewarp
+// strain`), except at the charts' borders, which the CPU's maps dilate.
+TEST(RenderCommand, TextureSpaceCompressionIsTheStrainCommandsMap) {
+  auto out = test::temporary_dir();
+  test::Run gpu = run("render " + scene_path() + " --out " + (out / "gpu").string() +
+                      " --frames 50:50 --size 256x256 --texture-space --shading compression");
+  ASSERT_EQ(gpu.exit_code, 0) << gpu.output;
+  test::Run cpu = run("strain " + scene_path() + " --frame 50 --size 256 --out " + (out / "cpu").string());
+  ASSERT_EQ(cpu.exit_code, 0) << cpu.output;
+  cv::Mat rendered = cv::imread((out / "gpu" / fmt_frame(50)).string());
+  cv::Mat map = cv::imread((out / "cpu/compression.png").string());
+  ASSERT_EQ(rendered.size(), map.size());
+  int face = 0, agreeing = 0;
+  for (int y = 0; y < map.rows; ++y)
+    for (int x = 0; x < map.cols; ++x) {
+      cv::Vec3b expected = map.at<cv::Vec3b>(y, x), actual = rendered.at<cv::Vec3b>(y, x);
+      if (expected == cv::Vec3b(0, 0, 0)) continue;  // no face there
+      ++face;
+      int worst = 0;
+      for (int k = 0; k < 3; ++k) worst = std::max(worst, std::abs(int{expected[k]} - int{actual[k]}));
+      agreeing += worst <= 3;
+    }
+  EXPECT_GT(face, 10000);
+  EXPECT_GE(agreeing, 0.95 * face);
+
+  test::Run both = run("render " + scene_path() + " --out " + (out / "both").string() +
+                       " --texture-space --overlay markers");
+  EXPECT_EQ(both.exit_code, 2);
+  EXPECT_NE(both.output.find("does not go with --texture-space"), std::string::npos) << both.output;
+}
+
 }  // namespace
 }  // namespace facewarp
