@@ -149,6 +149,19 @@ TEST(WrinkleCommands, CompareOnHeldOutIctExpressions) {
     // Expressions the model never saw: it must not make the rendered normals worse.
     EXPECT_LT(wrinkles, warp * 1.02) << score.dump();
   }
+  // The shipped scene that names the model `wrinkles fit` writes to out/wrinkles, here pointed at this
+  // test's model: the renderer evaluates it.
+  auto shipped = load_scene(test::source_dir() / "scenes/ict_wrinkles.json");
+  ASSERT_TRUE(shipped.ok()) << shipped.error().message;
+  EXPECT_EQ(shipped->wrinkle_model, "../out/wrinkles");
+  Scene copy = *shipped;
+  copy.mesh = shipped->resolve(shipped->mesh).string();
+  copy.wrinkle_model = (dir / "model").string();
+  ASSERT_TRUE(save_scene(copy, dir / "ict_wrinkles.json").ok());
+  auto rendered = run("render " + quoted(dir / "ict_wrinkles.json") + " --size 96x96 --wrinkles on --out " +
+                      quoted(dir / "rendered"));
+  EXPECT_EQ(rendered.exit_code, 0) << rendered.output;
+
   auto bad = run("wrinkles compare " + scene + " --model " + quoted(dir / "model") + " --expressions " +
                  quoted(dir / "expressions") + " --out " + quoted(dir / "bad") + " --poses jawOpen");
   EXPECT_EQ(bad.exit_code, 1);
