@@ -1,5 +1,7 @@
 add_library(facewarp_geometry
   mesh.cpp
+  symmetry.cpp
+  template_fit.cpp
   file_io.cpp
   mesh_io.cpp
   bvh.cpp

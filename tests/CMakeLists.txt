@@ -9,6 +9,8 @@ set(FACEWARP_TEST_DEFINITIONS
 
 add_executable(geometry_tests
   geometry/mesh_io_test.cpp
+  geometry/symmetry_test.cpp
+  geometry/template_fit_test.cpp
   geometry/bvh_test.cpp
   geometry/projection_test.cpp
   geometry/control_topology_test.cpp
@@ -26,7 +28,7 @@ add_executable(geometry_tests
   geometry/photometric_stereo_test.cpp
   geometry/wrinkle_model_test.cpp
 )
-target_link_libraries(geometry_tests PRIVATE facewarp_geometry GTest::gtest_main)
+target_link_libraries(geometry_tests PRIVATE facewarp_geometry nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_definitions(geometry_tests PRIVATE ${FACEWARP_TEST_DEFINITIONS})
 target_include_directories(geometry_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 facewarp_warnings(geometry_tests)
