@@ -25,6 +25,8 @@ add_library(facewarp_geometry
   texture_space.cpp
   photometric_stereo.cpp
   wrinkle_model.cpp
+  mesh_setup.cpp
+  openings.cpp
 )
 target_include_directories(facewarp_geometry PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(facewarp_geometry
