@@ -21,6 +21,13 @@ struct PatchSample {
   glm::dvec3 normal{0.0};       // unit (du × dv); zero where the patch is singular
 };
 
+// The cubic Bézier curve with control points p0..p3 at t ∈ [0, 1] (an edge curve of the surface).
+inline glm::dvec3 cubic_bezier(const glm::dvec3& p0, const glm::dvec3& p1, const glm::dvec3& p2, const glm::dvec3& p3,
+                               double t) {
+  double s = 1.0 - t;
+  return s * s * s * p0 + 3.0 * s * s * t * p1 + 3.0 * s * t * t * p2 + t * t * t * p3;
+}
+
 inline glm::dvec3 evaluate_position(const CubicTriangle& b, double u, double v) {
   double w = 1.0 - u - v;
   return u * u * u * b[b300] + v * v * v * b[b030] + w * w * w * b[b003] + 3.0 * u * u * v * b[b210] +

@@ -11,6 +11,7 @@
 #include <glm/geometric.hpp>
 
 #include "geometry/bvh.h"
+#include "geometry/mesh_setup.h"
 #include "geometry/parallel.h"
 
 namespace facewarp {
@@ -70,6 +71,19 @@ std::vector<std::vector<int>> nearest_markers(const Mesh& mesh, const BindInput&
       neighbours[a].push_back(b);
       neighbours[b].push_back(a);
     }
+  // UV seams split one surface point into several file vertices: they are one point for the growth
+  // (the mesh's pieces along its seams stay joined), inside the region.
+  WeldMap weld = weld_uv_seams(mesh);
+  std::vector<int> first(weld.welded_count(), -1);
+  for (size_t v = 0; v < n; ++v) {
+    int& f = first[weld.welded_of[v]];
+    if (f < 0) {
+      f = static_cast<int>(v);
+    } else if (input.region.empty() || (input.region[v] && input.region[f])) {
+      neighbours[v].push_back(f);
+      neighbours[f].push_back(static_cast<int>(v));
+    }
+  }
   for (auto& list : neighbours) {
     std::sort(list.begin(), list.end());
     list.erase(std::unique(list.begin(), list.end()), list.end());

@@ -112,8 +112,7 @@ void ControlSurface::place_steiner_points() {
     glm::dvec3 mean = na + nb;
     glm::dvec3 nab = glm::length(mean) > 0.0 ? glm::normalize(mean) : na;
     glm::dvec3 ba = edge_curve_point(pa, pb, na, nab), bb = edge_curve_point(pb, pa, nb, nab);
-    double t = s.t, r = 1.0 - t;
-    positions_[mesh_.marker_count + k] = r * r * r * pa + 3.0 * r * r * t * ba + 3.0 * r * t * t * bb + t * t * t * pb;
+    positions_[mesh_.marker_count + k] = cubic_bezier(pa, ba, bb, pb, s.t);
   }
 }
 
@@ -124,20 +123,42 @@ void ControlSurface::build_edge_points(const EdgeOffsets& offsets) {
       glm::dvec3 b = edge_curve_point(positions_[l], positions_[m], vertex_normals_[l], edge_normals_[e]);
       if (!offsets.empty()) {
         const EdgeOffset& offset = offsets[e][end];
-        if (offset.along != 0.0 || offset.across != 0.0) {
-          const glm::dvec3& n = vertex_normals_[l];
-          glm::dvec3 chord = positions_[m] - positions_[l];
-          glm::dvec3 along = chord - glm::dot(chord, n) * n;
-          double length = glm::length(along);
-          if (length > 0.0) {
-            along /= length;
-            b += glm::length(chord) * (offset.along * along + offset.across * glm::cross(n, along));
-          }
-        }
+        if (offset.along != 0.0 || offset.across != 0.0)
+          if (auto frame = offset_frame(static_cast<int>(e), end))
+            b += frame->length * (offset.along * frame->along + offset.across * frame->across);
       }
       edge_points_[2 * e + end] = b;
     }
   }
+}
+
+std::optional<ControlSurface::OffsetFrame> ControlSurface::offset_frame(int e, int end) const {
+  int l = mesh_.edges[e][end], m = mesh_.edges[e][1 - end];
+  const glm::dvec3& n = vertex_normals_[l];
+  glm::dvec3 chord = positions_[m] - positions_[l];
+  glm::dvec3 along = chord - glm::dot(chord, n) * n;
+  double length = glm::length(along);
+  if (length == 0.0) return std::nullopt;
+  along /= length;
+  return OffsetFrame{positions_[l], n, along, glm::cross(n, along), glm::length(chord)};
+}
+
+EdgeOffset ControlSurface::offset_towards(int e, int end, const glm::dvec3& point, const EdgeOffset& current) const {
+  auto frame = offset_frame(e, end);
+  if (!frame) return current;
+  glm::dvec3 unoffset =
+      edge_point(e, end) - frame->length * (current.along * frame->along + current.across * frame->across);
+  glm::dvec3 d = point - unoffset;
+  return {glm::dot(d, frame->along) / frame->length, glm::dot(d, frame->across) / frame->length};
+}
+
+std::vector<glm::dvec3> ControlSurface::edge_curve(int e, int samples) const {
+  const auto& edge = mesh_.edges[e];
+  std::vector<glm::dvec3> points;
+  for (int k = 0; k <= samples; ++k)
+    points.push_back(cubic_bezier(positions_[edge[0]], edge_point(e, 0), edge_point(e, 1), positions_[edge[1]],
+                                  static_cast<double>(k) / samples));
+  return points;
 }
 
 void ControlSurface::build_patches() {

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <array>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -61,6 +62,20 @@ class ControlSurface {
   const std::vector<glm::dvec3>& vertex_normals() const { return vertex_normals_; }
   // Inner control point of edge e at `end` (0: near edges[e][0]).
   const glm::dvec3& edge_point(int e, int end) const { return edge_points_[2 * e + end]; }
+  // Edge e's cubic curve at samples + 1 equal parameter steps, from edges[e][0] to edges[e][1].
+  std::vector<glm::dvec3> edge_curve(int e, int samples) const;
+
+  // The frame an edge end's offset is measured in: the end's vertex and normal, the unit direction
+  // along the chord in the tangent plane, across = normal × along, and the chord's length. None where
+  // the chord runs along the normal.
+  struct OffsetFrame {
+    glm::dvec3 origin, normal, along, across;
+    double length;
+  };
+  std::optional<OffsetFrame> offset_frame(int e, int end) const;
+  // The offset that moves edge e's inner point at `end` to `point`'s projection onto the tangent plane
+  // there, the point being at `current` offset now (a handle dragged in the studio).
+  EdgeOffset offset_towards(int e, int end, const glm::dvec3& point, const EdgeOffset& current) const;
 
   // Macro-triangle coordinates (weights of its three corners) → micro-patch and its (u, v).
   struct MicroPoint {

@@ -5,6 +5,8 @@
 
 #include <glm/geometric.hpp>
 
+#include "geometry/mesh_setup.h"
+
 namespace facewarp {
 
 glm::dvec3 Mesh::triangle_normal(int t) const {
@@ -30,6 +32,13 @@ std::vector<glm::dvec3> vertex_normals(const Mesh& mesh) {
     const auto& p = mesh.positions;
     glm::dvec3 n = glm::cross(p[tri[1]] - p[tri[0]], p[tri[2]] - p[tri[0]]);  // |n| = 2 area
     for (int v : tri) normals[v] += n;
+  }
+  // The file vertices of one surface point (split by a UV seam) get one normal: no crease along seams.
+  WeldMap weld = weld_uv_seams(mesh);
+  if (weld.duplicates() > 0) {
+    std::vector<glm::dvec3> welded(weld.welded_count(), glm::dvec3(0.0));
+    for (size_t v = 0; v < normals.size(); ++v) welded[weld.welded_of[v]] += normals[v];
+    for (size_t v = 0; v < normals.size(); ++v) normals[v] = welded[weld.welded_of[v]];
   }
   for (auto& n : normals) {
     double length = glm::length(n);

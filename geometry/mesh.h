@@ -31,7 +31,8 @@ struct Mesh {
 // the original vertices keep their indices, new ones follow. Used to benchmark large meshes.
 Mesh subdivide_midpoint(const Mesh& mesh);
 
-// Area-weighted vertex normals (unit; zero for isolated vertices).
+// Area-weighted vertex normals (unit; zero for isolated vertices). The file vertices that a UV seam
+// splits share one normal (geometry/mesh_setup.h: weld_uv_seams).
 std::vector<glm::dvec3> vertex_normals(const Mesh& mesh);
 
 // A point on the surface: a triangle and barycentric coordinates (weights of its three corners).

@@ -19,6 +19,7 @@
 #include <Eigen/Eigenvalues>
 #include <glm/geometric.hpp>
 
+#include "geometry/control_topology.h"
 #include "geometry/mesh_setup.h"
 
 namespace facewarp {
@@ -74,15 +75,6 @@ LoopFrame loop_frame(const std::vector<Vec3>& loop) {
       }
     }
   return frame;
-}
-
-bool inside_polygon(const std::vector<Vec2>& polygon, Vec2 p) {
-  bool inside = false;
-  for (size_t i = 0, j = polygon.size() - 1; i < polygon.size(); j = i++) {
-    Vec2 a = polygon[j], b = polygon[i];
-    if ((a.y > p.y) != (b.y > p.y) && p.x < a.x + (p.y - a.y) * (b.x - a.x) / (b.y - a.y)) inside = !inside;
-  }
-  return inside;
 }
 
 double distance_to_segment(Vec2 p, Vec2 a, Vec2 b) {
@@ -209,6 +201,7 @@ std::vector<int> cheapest_path(const std::vector<std::vector<std::pair<int, doub
 }
 
 }  // namespace
+
 
 std::optional<int> opening_inside(const Mesh& mesh, const std::vector<Vec3>& loop) {
   if (loop.size() < 3) return std::nullopt;

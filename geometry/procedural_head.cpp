@@ -21,6 +21,8 @@
 #include <CGAL/Triangulation_vertex_base_with_info_2.h>
 #include <glm/geometric.hpp>
 
+#include "geometry/mesh_setup.h"
+
 namespace facewarp {
 namespace {
 
@@ -758,6 +760,48 @@ Mesh mirror_to_full(const HalfMesh& half, std::vector<Vec2>& full_domain) {
   return mesh;
 }
 
+// The mouth's hole triangulated as a zipper from its left corner to its right one: each new triangle
+// joins the next vertex of the upper or of the lower border, whichever is further left, and takes the
+// texture coordinates its vertices have in the head.
+void close_mouth(Mesh& mesh, const glm::dvec3& mouth_centre) {
+  std::vector<std::vector<int>> loops = boundary_loops(mesh);
+  auto centre_of = [&](const std::vector<int>& loop) {
+    glm::dvec3 sum(0.0);
+    for (int v : loop) sum += mesh.positions[v];
+    return sum / static_cast<double>(loop.size());
+  };
+  auto mouth = std::min_element(loops.begin(), loops.end(), [&](const auto& a, const auto& b) {
+    return glm::length(centre_of(a) - mouth_centre) < glm::length(centre_of(b) - mouth_centre);
+  });
+  std::vector<Vec2> uv_of(mesh.positions.size());
+  for (size_t t = 0; t < mesh.triangles.size(); ++t)
+    for (int k = 0; k < 3; ++k) uv_of[mesh.triangles[t][k]] = mesh.corner_uvs[3 * t + k];
+  // Filled the other way round from its border, from its corner of smallest x.
+  std::vector<int> hole(mouth->rbegin(), mouth->rend());
+  auto by_x = [&](int a, int b) { return mesh.positions[a].x < mesh.positions[b].x; };
+  std::rotate(hole.begin(), std::min_element(hole.begin(), hole.end(), by_x), hole.end());
+  const int n = static_cast<int>(hole.size());
+  const int far_corner = static_cast<int>(std::max_element(hole.begin(), hole.end(), by_x) - hole.begin());
+  auto at = [&](int k) { return hole[k % n]; };
+  auto add = [&](int a, int b, int c) {
+    mesh.triangles.push_back({a, b, c});
+    for (int v : {a, b, c}) mesh.corner_uvs.push_back(uv_of[v]);
+    mesh.triangle_polygon.push_back(mesh.polygon_count++);
+  };
+  add(at(0), at(1), at(n - 1));
+  int i = 1, j = n - 1;
+  while (j - i >= 2) {
+    bool advance_i = i < far_corner && (j <= far_corner || mesh.positions[at(i + 1)].x <= mesh.positions[at(j - 1)].x);
+    if (advance_i) {
+      add(at(i), at(i + 1), at(j));
+      ++i;
+    } else {
+      add(at(i), at(j - 1), at(j));
+      --j;
+    }
+  }
+}
+
 }  // namespace
 
 ProceduralHead make_procedural_head(const HeadOptions& options) {
@@ -791,6 +835,7 @@ ProceduralHead make_procedural_head(const HeadOptions& options) {
     head.markers.push_back({marker.name + "_R", head_point({-marker.domain.x, marker.domain.y})});
   }
   head.boundaries = layout.boundaries;
+  if (options.closed_mouth) close_mouth(head.mesh, head_point({0.0, kMouthCentreV}));
   return head;
 }
 

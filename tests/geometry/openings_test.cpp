@@ -308,46 +308,16 @@ TEST(Openings, ProceduralHeadMouthAndEyesAreOpen) {
   EXPECT_NE(cut.error().message.find("already has an opening"), std::string::npos) << cut.error().message;
 }
 
-// The head with the hole of its mouth triangulated as a zipper from corner to corner, so that the lips are
-// one surface. New triangles take the UVs of their vertices and one polygon each.
-Mesh zip_opening(const Mesh& mesh, const std::vector<int>& border) {
-  std::vector<Vec2> uv_of(mesh.positions.size());
-  for (size_t t = 0; t < mesh.triangles.size(); ++t)
-    for (int k = 0; k < 3; ++k) uv_of[mesh.triangles[t][k]] = mesh.corner_uvs[3 * t + k];
-  // The hole is filled the other way round from its border, starting at its corner of smallest x.
-  std::vector<int> hole(border.rbegin(), border.rend());
-  auto by_x = [&](int a, int b) { return mesh.positions[a].x < mesh.positions[b].x; };
-  std::rotate(hole.begin(), std::min_element(hole.begin(), hole.end(), by_x), hole.end());
-  const int n = static_cast<int>(hole.size());
-  const int far_corner = static_cast<int>(std::max_element(hole.begin(), hole.end(), by_x) - hole.begin());
-  auto at = [&](int k) { return hole[k % n]; };
-  Mesh zipped = mesh;
-  auto add = [&](int a, int b, int c) {
-    zipped.triangles.push_back({a, b, c});
-    for (int v : {a, b, c}) zipped.corner_uvs.push_back(uv_of[v]);
-    zipped.triangle_polygon.push_back(zipped.polygon_count++);
-  };
-  add(at(0), at(1), at(n - 1));
-  int i = 1, j = n - 1;
-  while (j - i >= 2) {
-    bool advance_i = i < far_corner && (j <= far_corner || mesh.positions[at(i + 1)].x <= mesh.positions[at(j - 1)].x);
-    if (advance_i) {
-      add(at(i), at(i + 1), at(j));
-      ++i;
-    } else {
-      add(at(i), at(j - 1), at(j));
-      --j;
-    }
-  }
-  return zipped;
-}
-
 TEST(Openings, ClosedMouthOfTheProceduralHeadIsCutOpen) {
   const Mesh& head = default_head().mesh;
   const std::vector<Vec3> loop = default_scene_loops().at("mouth");
   const std::optional<int> mouth = opening_inside(head, loop);
   ASSERT_TRUE(mouth.has_value());
-  const Mesh closed = zip_opening(head, seam_welded_loops(head)[*mouth]);
+  // The same head with its mouth's hole filled corner to corner: the lips are one surface.
+  HeadOptions closed_mouth;
+  closed_mouth.closed_mouth = true;
+  const Mesh closed = make_procedural_head(closed_mouth).mesh;
+  ASSERT_EQ(closed.positions, head.positions);
   ASSERT_EQ(seam_welded_loops(closed).size(), 3u);
   EXPECT_EQ(opening_inside(closed, loop), std::nullopt);
 

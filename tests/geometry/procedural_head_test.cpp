@@ -19,6 +19,8 @@
 
 #include <glm/geometric.hpp>
 
+#include "geometry/control_topology.h"
+
 namespace facewarp {
 namespace {
 
@@ -121,15 +123,6 @@ double signed_area(const std::vector<Vec2>& polygon) {
   for (size_t i = 0, j = polygon.size() - 1; i < polygon.size(); j = i++)
     area += polygon[j].x * polygon[i].y - polygon[i].x * polygon[j].y;
   return 0.5 * area;
-}
-
-bool inside_polygon(const std::vector<Vec2>& polygon, Vec2 p) {
-  bool inside = false;
-  for (size_t i = 0, j = polygon.size() - 1; i < polygon.size(); j = i++) {
-    Vec2 a = polygon[j], b = polygon[i];
-    if ((a.y > p.y) != (b.y > p.y) && p.x < a.x + (p.y - a.y) * (b.x - a.x) / (b.y - a.y)) inside = !inside;
-  }
-  return inside;
 }
 
 double cross(Vec2 a, Vec2 b, Vec2 c) {
