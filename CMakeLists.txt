@@ -44,6 +44,7 @@ endforeach()
 add_subdirectory(geometry)
 add_subdirectory(app)
 add_subdirectory(gpu)
+add_subdirectory(cli)
 add_subdirectory(ui)
 add_subdirectory(bench)
 

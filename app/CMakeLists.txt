@@ -11,6 +11,7 @@ add_library(facewarp_app
   topology_picture.cpp
   mesh_picture.cpp
   default_scene.cpp
+  command_arguments.cpp
   commands.cpp
   studio_session.cpp
   cli_support.cpp
@@ -24,8 +25,3 @@ target_link_libraries(facewarp_app
   PUBLIC facewarp_geometry
   PRIVATE nlohmann_json::nlohmann_json opencv::core opencv::imgproc opencv::imgcodecs)
 facewarp_warnings(facewarp_app)
-
-add_executable(facewarp main.cpp)
-target_link_libraries(facewarp PRIVATE facewarp_app facewarp_ui)
-facewarp_warnings(facewarp)
-set_target_properties(facewarp PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

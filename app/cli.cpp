@@ -15,11 +15,13 @@
 #include "app/pipeline.h"
 #include "app/scene_animation.h"
 #include "app/scene_bake.h"
+#include "app/studio_session.h"
 #include "app/topology_picture.h"
 #include "geometry/deformer.h"
 #include "geometry/file_io.h"
 #include "geometry/medial_surface.h"
 #include "geometry/mesh_io.h"
+#include "geometry/openings.h"
 #include "geometry/rbf_deformer.h"
 
 namespace facewarp {
@@ -369,42 +371,86 @@ int make_default_command(const std::vector<std::string>& words) {
   return ok;
 }
 
+// Every mouth and eye loop of the scene without an opening in the mesh is cut open (the scene's mesh
+// replaced by the cut one, saved beside it), and the scene saved (in place, or to --out).
+int cut_openings_command(const std::vector<std::string>& words) {
+  auto arguments = parse_arguments(words, {"out"}, {});
+  if (!arguments || arguments->positional.size() != 1) {
+    fmt::print(stderr, "usage: facewarp cut-openings SCENE [--out SCENE.json]\n");
+    return usage_error;
+  }
+  auto session = StudioSession::open(arguments->positional[0]);
+  if (!session) return report_error(session.error());
+  StudioSession& s = **session;
+  s.update();
+  if (s.marker_error()) return report_error(*s.marker_error());
+  int cut = 0;
+  for (const auto& boundary : Scene(s.scene()).boundaries) {
+    if (boundary.kind != BoundaryKind::mouth && boundary.kind != BoundaryKind::eye) continue;
+    std::vector<glm::dvec3> loop;
+    for (const auto& name : boundary.markers) loop.push_back(s.marker_positions()[s.scene().marker_index(name)]);
+    if (opening_inside(s.pipeline().mesh, loop)) {
+      fmt::print("boundary '{}': the mesh is open inside\n", boundary.name);
+      continue;
+    }
+    auto ran = s.run({"cut_opening", nlohmann::json({{"boundary", boundary.name}}).dump()});
+    if (!ran) return report_error(ran.error());
+    fmt::print("{}\n", *ran);
+    ++cut;
+  }
+  std::string out = arguments->has("out") ? arguments->options["out"] : s.scene().path.string();
+  if (cut == 0 && !arguments->has("out")) {
+    fmt::print("nothing to cut: every mouth and eye loop has its opening\n");
+    return ok;
+  }
+  if (auto saved = s.save(out); !saved) return report_error(saved.error());
+  fmt::print("wrote {} (mesh {})\n", out, s.scene().mesh);
+  return ok;
+}
+
 }  // namespace
 
 std::vector<CliCommand> app_commands() {
-  return {{"topology",
-           "  topology SCENE [--out control.obj] [--picture FILE.png|.svg] [--report FILE.json]\n"
-           "      Place the scene's markers, fit the projection, build the control topology and report it.\n"
-           "      --out writes the control polyhedron (markers in scene order, then inserted points);\n"
-           "      --picture draws the 2-D domain; --report writes the figures as JSON.\n",
-           topology_command},
-          {"surface",
-           "  surface SCENE [--obj surface.obj] [--subdivisions N] [--report FILE.json]\n"
-           "      Build the control surface (cubic Bézier micro-patches over the control topology) and report its\n"
-           "      G1 defect: the largest normal-angle jump sampled along the macro-edges and inside macro-patches.\n"
-           "      --obj writes it tessellated (N subdivisions per micro-patch edge, default 6) with normals.\n",
-           surface_command},
-          {"bind",
-           "  bind SCENE [--report report.json] [--colored FILE.ply] [--picture FILE.png] [--medial FILE.ply]\n"
-           "      Bind every vertex of the scene's region to the control surface and report how: counts per\n"
-           "      status (bound, outside the coverage, singular, rigid), the singular and outside vertices, folds.\n"
-           "      --colored writes the mesh with the status and |h| as vertex colours, --picture a front view of it;\n"
-           "      --medial writes the medial-surface approximation (Voronoi poles of a dense sampling of S).\n",
-           bind_command},
-          {"bake",
-           "  bake SCENE --out DIR [--format obj|ply|pc2] [--frames A:B]\n"
-           "      Play the scene's take through the deformer: DIR/frame_NNNN.obj (or .ply) per frame, with the\n"
-           "      input mesh's vertex count and order, faces and UVs, or one PC2 point cache DIR/take.pc2.\n",
-           bake_command},
-          {"bench",
-           "  bench SCENE [--threads N] [--frames N] [--subdivide K] [--json]\n"
-           "      Time binding (median of 3) and per-frame deformation (median over N frames of the scene's take)\n"
-           "      with N threads (0: all); --subdivide splits every mesh triangle in four K times first.\n",
-           bench_command},
-          {"make-default",
-           "  make-default DIR\n"
-           "      Write the embedded default scene (procedural head, marker template, boundaries) into DIR.\n",
-           make_default_command}};
+  return {
+      {"topology",
+       "  topology SCENE [--out control.obj] [--picture FILE.png|.svg] [--report FILE.json]\n"
+       "      Place the scene's markers, fit the projection, build the control topology and report it.\n"
+       "      --out writes the control polyhedron (markers in scene order, then inserted points);\n"
+       "      --picture draws the 2-D domain; --report writes the figures as JSON.\n",
+       topology_command},
+      {"surface",
+       "  surface SCENE [--obj surface.obj] [--subdivisions N] [--report FILE.json]\n"
+       "      Build the control surface (cubic Bézier micro-patches over the control topology) and report its\n"
+       "      G1 defect: the largest normal-angle jump sampled along the macro-edges and inside macro-patches.\n"
+       "      --obj writes it tessellated (N subdivisions per micro-patch edge, default 6) with normals.\n",
+       surface_command},
+      {"bind",
+       "  bind SCENE [--report report.json] [--colored FILE.ply] [--picture FILE.png] [--medial FILE.ply]\n"
+       "      Bind every vertex of the scene's region to the control surface and report how: counts per\n"
+       "      status (bound, outside the coverage, singular, rigid), the singular and outside vertices, folds.\n"
+       "      --colored writes the mesh with the status and |h| as vertex colours, --picture a front view of it;\n"
+       "      --medial writes the medial-surface approximation (Voronoi poles of a dense sampling of S).\n",
+       bind_command},
+      {"bake",
+       "  bake SCENE --out DIR [--format obj|ply|pc2] [--frames A:B]\n"
+       "      Play the scene's take through the deformer: DIR/frame_NNNN.obj (or .ply) per frame, with the\n"
+       "      input mesh's vertex count and order, faces and UVs, or one PC2 point cache DIR/take.pc2.\n",
+       bake_command},
+      {"bench",
+       "  bench SCENE [--threads N] [--frames N] [--subdivide K] [--json]\n"
+       "      Time binding (median of 3) and per-frame deformation (median over N frames of the scene's take)\n"
+       "      with N threads (0: all); --subdivide splits every mesh triangle in four K times first.\n",
+       bench_command},
+      {"cut-openings",
+       "  cut-openings SCENE [--out SCENE.json]\n"
+       "      Cut open every mouth and eye loop that has no opening in the mesh (a closed mouth): the mesh is\n"
+       "      split from corner to corner through the loop and written as MESH_open.obj beside it (its\n"
+       "      vertices first, in order, the cut's copies appended); the scene, using it, saved in place or to --out.\n",
+       cut_openings_command},
+      {"make-default",
+       "  make-default DIR\n"
+       "      Write the embedded default scene (procedural head, marker template, boundaries) into DIR.\n",
+       make_default_command}};
 }
 
 namespace {

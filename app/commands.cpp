@@ -1,7 +1,10 @@
 #include "app/commands.h"
 
+#include "app/command_arguments.h"
+
 #include <algorithm>
 #include <cmath>
+#include <set>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -11,69 +14,7 @@ namespace {
 
 using json = nlohmann::json;
 
-// Thrown inside a command; becomes the command's error.
-struct CommandError {
-  std::string message;
-};
-
-class Arguments {
- public:
-  Arguments(const Command& command, json object) : command_(command), object_(std::move(object)) {}
-
-  [[noreturn]] void fail(const std::string& what) const { throw CommandError{command_.name + ": " + what}; }
-  bool has(const char* key) const { return object_.contains(key) && !object_[key].is_null(); }
-  const json& raw(const char* key) const {
-    if (!has(key)) fail(fmt::format("missing argument \"{}\"", key));
-    return object_[key];
-  }
-  std::string text(const char* key) const {
-    const json& value = raw(key);
-    if (!value.is_string() || value.get<std::string>().empty())
-      fail(fmt::format("\"{}\" must be a non-empty string", key));
-    return value.get<std::string>();
-  }
-  double number(const char* key) const {
-    const json& value = raw(key);
-    if (!value.is_number() || !std::isfinite(value.get<double>())) fail(fmt::format("\"{}\" must be a number", key));
-    return value.get<double>();
-  }
-  int integer(const char* key) const {
-    const json& value = raw(key);
-    if (!value.is_number_integer()) fail(fmt::format("\"{}\" must be an integer", key));
-    return value.get<int>();
-  }
-  bool flag(const char* key) const {
-    const json& value = raw(key);
-    if (!value.is_boolean()) fail(fmt::format("\"{}\" must be true or false", key));
-    return value.get<bool>();
-  }
-  glm::dvec3 point(const char* key) const {
-    const json& value = raw(key);
-    if (!value.is_array() || value.size() != 3) fail(fmt::format("\"{}\" must be [x, y, z]", key));
-    glm::dvec3 p;
-    for (int k = 0; k < 3; ++k) {
-      if (!value[k].is_number() || !std::isfinite(value[k].get<double>()))
-        fail(fmt::format("\"{}\" must be three finite numbers", key));
-      p[k] = value[k].get<double>();
-    }
-    return p;
-  }
-  std::vector<std::string> names(const char* key) const {
-    const json& value = raw(key);
-    if (!value.is_array()) fail(fmt::format("\"{}\" must be an array of marker names", key));
-    std::vector<std::string> result;
-    for (const auto& item : value) {
-      if (!item.is_string()) fail(fmt::format("\"{}\" must be an array of marker names", key));
-      result.push_back(item.get<std::string>());
-    }
-    return result;
-  }
-  const json& object() const { return object_; }
-
- private:
-  const Command& command_;
-  json object_;
-};
+using Arguments = CommandArguments;
 
 template <class Enum>
 Enum parse_choice(const Arguments& a, const char* key, std::initializer_list<Enum> values) {
@@ -140,6 +81,28 @@ void remove_everywhere(Scene& scene, const std::string& name) {
   std::erase_if(scene.edge_offsets, [&](const auto& offset) { return offset.from == name || offset.to == name; });
 }
 
+// The region as a sorted vertex list (empty: every vertex), and back to the scene's ranges.
+std::vector<int> region_vertex_list(const Scene& scene) {
+  std::vector<int> vertices;
+  for (const auto& range : scene.region)
+    for (int v = range[0]; v <= range[1]; ++v) vertices.push_back(v);
+  return vertices;
+}
+
+void set_region_vertices(Scene& scene, std::vector<int> vertices, const Arguments& a) {
+  for (int v : vertices)
+    if (v < 0) a.fail(fmt::format("vertex {} is negative", v));
+  std::sort(vertices.begin(), vertices.end());
+  vertices.erase(std::unique(vertices.begin(), vertices.end()), vertices.end());
+  scene.region.clear();
+  for (int v : vertices) {
+    if (!scene.region.empty() && scene.region.back()[1] + 1 == v)
+      scene.region.back()[1] = v;
+    else
+      scene.region.push_back({v, v});
+  }
+}
+
 using Apply = void (*)(Scene&, const Arguments&);
 
 struct Definition {
@@ -160,7 +123,7 @@ const std::vector<Definition>& definitions() {
          read_place(a, marker);
          scene.markers.push_back(marker);
          if (!a.has("mirror")) return;
-         Arguments mirror(Command{"add_marker", "{}"}, a.raw("mirror"));
+         Arguments mirror = a.nested("mirror");
          if (!marker.position) a.fail("\"mirror\" needs a \"position\"");
          MarkerSpec partner;
          partner.name = mirror.text("name");
@@ -298,26 +261,146 @@ const std::vector<Definition>& definitions() {
          std::string from = a.text("from"), to = a.text("to");
          std::erase_if(scene.edge_offsets, [&](const auto& o) { return o.from == from && o.to == to; });
        }},
+      {{"set_units", R"({"units": "mm" or "cm" or "m" or "in"})",
+        "declares the mesh's length unit (the take is converted to it)"},
+       [](Scene& scene, const Arguments& a) {
+         std::string units = a.text("units");
+         if (units != "mm" && units != "cm" && units != "m" && units != "in")
+           a.fail(fmt::format("unknown units '{}' (expected one of mm, cm, m, in)", units));
+         scene.units = units;
+       }},
+      {{"set_mesh", R"({"path": path})",
+        "uses another mesh file (relative to the scene file), e.g. one with its openings cut"},
+       [](Scene& scene, const Arguments& a) { scene.mesh = a.text("path"); }},
+      {{"place_markers",
+        R"({"markers": [{"name": string, "position": [x, y, z]}, ...], "boundaries": [{"name", "kind", "markers"}, ...]?, "pairs": [[left, right], ...]?})",
+        "replaces every marker (and the boundaries, pairs and edge offsets that named them) at once, e.g. a "
+        "template placed from landmarks"},
+       [](Scene& scene, const Arguments& a) {
+         const auto& given = a.raw("markers");
+         if (!given.is_array()) a.fail("\"markers\" must be an array");
+         std::vector<MarkerSpec> markers;
+         for (size_t k = 0; k < given.size(); ++k) {
+           if (!given[k].is_object()) a.fail("\"markers\" must be an array of objects");
+           Command entry{a.command(), given[k].dump()};
+           auto item = CommandArguments::parse(entry);
+           if (!item) a.fail(item.error().message);
+           MarkerSpec marker;
+           marker.name = item->text("name");
+           read_place(*item, marker);
+           for (const auto& other : markers)
+             if (other.name == marker.name) a.fail(fmt::format("marker '{}' is given twice", marker.name));
+           markers.push_back(marker);
+         }
+         scene.markers = markers;
+         scene.edge_offsets.clear();
+         scene.mirror_pairs.clear();
+         scene.boundaries.clear();
+         if (a.has("boundaries")) {
+           const auto& boundaries = a.raw("boundaries");
+           if (!boundaries.is_array()) a.fail("\"boundaries\" must be an array");
+           for (const auto& value : boundaries) {
+             auto item = CommandArguments::parse(Command{a.command(), value.dump()});
+             if (!item) a.fail(item.error().message);
+             BoundarySpec boundary;
+             boundary.name = item->text("name");
+             boundary.kind = parse_choice(
+                 *item, "kind", {BoundaryKind::mask, BoundaryKind::mouth, BoundaryKind::eye, BoundaryKind::midline});
+             boundary.markers = item->names("markers");
+             check_boundary_markers(scene, *item, boundary.markers);
+             scene.boundaries.push_back(boundary);
+           }
+         }
+         if (a.has("pairs")) {
+           const auto& pairs = a.raw("pairs");
+           if (!pairs.is_array()) a.fail("\"pairs\" must be an array of [left, right]");
+           for (const auto& pair : pairs) {
+             if (!pair.is_array() || pair.size() != 2 || !pair[0].is_string() || !pair[1].is_string())
+               a.fail("\"pairs\" must be an array of [left, right]");
+             std::array<std::string, 2> names{pair[0].get<std::string>(), pair[1].get<std::string>()};
+             for (const auto& name : names) find_marker(scene, a, name);
+             scene.mirror_pairs.push_back(names);
+           }
+         }
+       }},
+      {{"set_region", R"({"vertices": [int, ...]})",
+        "the vertices to bind (a vertex set; the others move rigidly); [] binds every vertex"},
+       [](Scene& scene, const Arguments& a) { set_region_vertices(scene, a.integers("vertices"), a); }},
+      {{"paint_region", R"({"add": [int, ...]?, "remove": [int, ...]?})",
+        "adds vertices to the region to bind, or removes them (a brush stroke)"},
+       [](Scene& scene, const Arguments& a) {
+         std::vector<int> vertices = region_vertex_list(scene);
+         std::set<int> set(vertices.begin(), vertices.end());
+         if (a.has("add"))
+           for (int v : a.integers("add")) set.insert(v);
+         if (a.has("remove"))
+           for (int v : a.integers("remove")) set.erase(v);
+         if (set.empty() && a.has("remove") && !vertices.empty())
+           a.fail("the stroke would remove every vertex of the region (set_region {\"vertices\": []} binds all)");
+         set_region_vertices(scene, std::vector<int>(set.begin(), set.end()), a);
+       }},
       {{"set_deformer", R"({"deformer": "bids" or "rbf"})", "chooses the deformer"},
        [](Scene& scene, const Arguments& a) {
          scene.deformer = parse_choice(a, "deformer", {DeformerChoice::bids, DeformerChoice::rbf});
        }},
-      {{"set_animation", R"({"trc" or "c3d" or "csv": path})", "sets the take, relative to the scene file"},
+      {{"set_animation",
+        R"({"trc" or "c3d" or "csv": path, "names": [[take marker, scene marker], ...]?, "stabilise": {"markers": [take marker, ...]?, "reference_frame": int?} or false?, "retarget": {"neutral_frame": int?} or false?})",
+        "sets the take, relative to the scene file, with its name table and clean-up (omitted keys keep their value)"},
        [](Scene& scene, const Arguments& a) {
+         bool found = false;
          for (const char* format : {"trc", "c3d", "csv"})
            if (a.has(format)) {
+             if (found) a.fail("give only one of \"trc\", \"c3d\" or \"csv\"");
              scene.animation = a.text(format);
              scene.animation_format = format;
-             return;
+             found = true;
            }
-         a.fail("give one of \"trc\", \"c3d\" or \"csv\"");
+         if (!found) a.fail("give one of \"trc\", \"c3d\" or \"csv\"");
+         AnimationSpec& options = scene.animation_options;
+         if (a.has("names")) {
+           const auto& names = a.raw("names");
+           if (!names.is_array()) a.fail("\"names\" must be an array of [take marker, scene marker]");
+           options.names.clear();
+           for (const auto& pair : names) {
+             if (!pair.is_array() || pair.size() != 2 || !pair[0].is_string() || !pair[1].is_string())
+               a.fail("\"names\" must be an array of [take marker, scene marker]");
+             find_marker(scene, a, pair[1].get<std::string>());
+             options.names.push_back({pair[0].get<std::string>(), pair[1].get<std::string>()});
+           }
+         }
+         if (a.has("stabilise")) {
+           if (a.raw("stabilise").is_boolean()) {
+             if (a.flag("stabilise"))
+               options.stabilise.emplace();
+             else
+               options.stabilise.reset();
+           } else {
+             Arguments stabilise = a.nested("stabilise");
+             AnimationSpec::Stabilise value;
+             if (stabilise.has("markers")) value.markers = stabilise.names("markers");
+             if (stabilise.has("reference_frame")) value.reference_frame = stabilise.integer("reference_frame");
+             options.stabilise = value;
+           }
+         }
+         if (a.has("retarget")) {
+           if (a.raw("retarget").is_boolean()) {
+             if (a.flag("retarget"))
+               options.retarget.emplace();
+             else
+               options.retarget.reset();
+           } else {
+             Arguments retarget = a.nested("retarget");
+             AnimationSpec::Retarget value = options.retarget.value_or(AnimationSpec::Retarget{});
+             if (retarget.has("neutral_frame")) value.neutral_frame = retarget.integer("neutral_frame");
+             options.retarget = value;
+           }
+         }
        }},
       {{"set_wrinkle_model", R"({"path": path})",
         "sets the wrinkle model (a `wrinkles fit` folder), relative to the scene file; \"\" removes it"},
        [](Scene& scene, const Arguments& a) {
-         const json& path = a.raw("path");
-         if (!path.is_string()) a.fail("\"path\" must be a string");
-         scene.wrinkle_model = path.get<std::string>();
+         if (!a.has("path")) a.fail("missing argument \"path\"");
+         scene.wrinkle_model = a.text_or("path", "");
        }},
       {{"set_camera", R"({"target": [x, y, z], "yaw": number, "pitch": number, "distance": number, "fov": number})",
         "stores the view in the scene"},
@@ -359,20 +442,11 @@ bool is_scene_command(const std::string& name) {
 Expected<Scene> apply_command(const Scene& scene, const Command& command) {
   for (const auto& definition : definitions()) {
     if (definition.info.name != command.name) continue;
-    json arguments;
-    try {
-      arguments = json::parse(command.arguments.empty() ? "{}" : command.arguments);
-    } catch (const json::exception& e) {
-      return Error{fmt::format("{}: the arguments are not JSON: {}", command.name, e.what())};
-    }
-    if (!arguments.is_object()) return Error{command.name + ": the arguments must be a JSON object"};
-    Scene result = scene;
-    try {
-      definition.apply(result, Arguments(command, std::move(arguments)));
-    } catch (const CommandError& e) {
-      return Error{e.message};
-    }
-    return result;
+    return run_with_arguments(command, [&](const CommandArguments& arguments) -> Expected<Scene> {
+      Scene result = scene;
+      definition.apply(result, arguments);
+      return result;
+    });
   }
   return Error{fmt::format("unknown command '{}'", command.name)};
 }

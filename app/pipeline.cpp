@@ -7,36 +7,95 @@
 
 namespace facewarp {
 
+Expected<bool> StageCache::load_mesh(const Scene& scene) {
+  std::filesystem::path path = scene.resolve(scene.mesh);
+  if (pipeline_.bvh && path == mesh_path_) return true;
+  auto mesh = facewarp::load_mesh(path);
+  if (!mesh) return Error{fmt::format("{}: mesh: {}", scene.path.string(), mesh.error().message)};
+  clear();
+  reuse_binding_.reset();
+  reuse_surface_.reset();
+  pipeline_.mesh = std::move(*mesh);
+  pipeline_.bvh = std::make_unique<TriangleBvh>(pipeline_.mesh);
+  mesh_path_ = path;
+  ++mesh_revision_;
+  return true;
+}
+
+void StageCache::clear() {
+  topology_inputs_.reset();
+  surface_inputs_.reset();
+  binding_inputs_.reset();
+  pipeline_.surface.reset();
+  pipeline_.binding.reset();
+}
+
+std::optional<Error> StageCache::update(const Scene& scene, Stage last, const BindOptions& options) {
+  if (auto loaded = load_mesh(scene); !loaded) return loaded.error();
+  pipeline_.scene = scene;
+  TopologyInputs topology{scene.units,        scene.markers,    scene.boundaries,   scene.mirror,
+                          scene.mirror_pairs, scene.projection, scene.topology_mode};
+  SurfaceInputs surface{topology, scene.edge_offsets};
+  BindingInputs binding{surface, scene.region};
+
+  // The last binding and its surface, kept for reuse where the edit leaves the surface as it was.
+  bool changed = topology_inputs_ != topology || surface_inputs_ != surface || binding_inputs_ != binding;
+  if (changed && pipeline_.binding && pipeline_.surface) {
+    reuse_binding_ = std::move(pipeline_.binding->binding);
+    reuse_surface_.emplace(std::move(pipeline_.surface->surface));
+    pipeline_.binding.reset();
+    pipeline_.surface.reset();
+    surface_inputs_.reset();
+    binding_inputs_.reset();
+  }
+  if (topology_inputs_ != topology) {
+    clear();
+    auto built = build_scene_topology(scene, pipeline_.mesh, *pipeline_.bvh);
+    if (!built) return built.error();
+    pipeline_.topology = std::move(*built);
+    topology_inputs_ = topology;
+  }
+  if (last == Stage::topology) return std::nullopt;
+  if (surface_inputs_ != surface) {
+    binding_inputs_.reset();
+    pipeline_.binding.reset();
+    auto built = build_scene_surface(scene, pipeline_.topology);
+    if (!built) {
+      pipeline_.surface.reset();
+      return built.error();
+    }
+    pipeline_.surface.emplace(std::move(*built));
+    surface_inputs_ = surface;
+  }
+  if (last == Stage::surface || binding_inputs_ == binding) return std::nullopt;
+  bool reuse = reuse_binding_ && reuse_surface_;
+  auto built = build_scene_binding(scene, pipeline_.mesh, pipeline_.topology, *pipeline_.surface, options,
+                                   reuse ? &*reuse_binding_ : nullptr, reuse ? &*reuse_surface_ : nullptr);
+  if (!built) {
+    pipeline_.binding.reset();
+    return built.error();
+  }
+  pipeline_.binding.emplace(std::move(*built));
+  binding_inputs_ = binding;
+  ++binding_revision_;
+  return std::nullopt;
+}
+
 Expected<ScenePipeline> run_pipeline(const std::filesystem::path& scene_path, Stage last,
                                      const BindOptions& bind_options) {
-  ScenePipeline pipeline;
   auto text = read_file(scene_path);
   if (!text) return text.error();
-  pipeline.warnings = scene_warnings(*text, scene_path);
   auto scene = parse_scene(*text, scene_path);
   if (!scene) return scene.error();
-  pipeline.scene = std::move(*scene);
-  auto mesh = load_mesh(pipeline.scene.resolve(pipeline.scene.mesh));
-  if (!mesh) return Error{fmt::format("{}: mesh: {}", scene_path.string(), mesh.error().message)};
-  pipeline.mesh = std::move(*mesh);
-  pipeline.bvh = std::make_unique<TriangleBvh>(pipeline.mesh);
-
-  auto topology = build_scene_topology(pipeline.scene, pipeline.mesh, *pipeline.bvh);
-  if (!topology) return topology.error();
-  pipeline.topology = std::move(*topology);
+  StageCache stages;
+  if (auto failed = stages.update(*scene, last, bind_options)) return *failed;
+  ScenePipeline pipeline = std::move(stages.pipeline());
+  pipeline.warnings = scene_warnings(*text, scene_path);
   for (const auto& warning : pipeline.topology.warnings) pipeline.warnings.push_back(warning);
-  if (last == Stage::topology) return pipeline;
-
-  auto surface = build_scene_surface(pipeline.scene, pipeline.topology);
-  if (!surface) return surface.error();
-  pipeline.surface.emplace(std::move(*surface));
-  if (last == Stage::surface) return pipeline;
-
-  auto binding = build_scene_binding(pipeline.scene, pipeline.mesh, pipeline.topology, *pipeline.surface, bind_options);
-  if (!binding) return binding.error();
-  pipeline.binding.emplace(std::move(*binding));
-  const auto& counts = pipeline.binding->binding.counts;
-  // Markers that leave much of the region uncovered: most of it then only follows the fallback.
+  if (last != Stage::binding) return pipeline;
+  const auto& counts =
+      pipeline.binding->binding
+          .counts;  // Markers that leave much of the region uncovered: most of it then only follows the fallback.
   int in_region = 0, uncovered = 0;
   std::vector<bool> region = region_mask(pipeline.scene, pipeline.mesh.positions.size());
   for (size_t v = 0; v < pipeline.mesh.positions.size(); ++v) {

@@ -26,18 +26,21 @@ struct MarkerSpec {
   std::string name;
   int vertex = -1;                     // a mesh vertex, or
   std::optional<glm::dvec3> position;  // a point that snaps to the closest point of the surface
+  bool operator==(const MarkerSpec&) const = default;
 };
 
 struct BoundarySpec {
   std::string name;
   BoundaryKind kind = BoundaryKind::mask;
   std::vector<std::string> markers;
+  bool operator==(const BoundarySpec&) const = default;
 };
 
 // Offset of the edge curve from marker `from` to marker `to`, at the `from` end (see ControlSurface).
 struct EdgeOffsetSpec {
   std::string from, to;
   double along = 0.0, across = 0.0;
+  bool operator==(const EdgeOffsetSpec&) const = default;
 };
 
 // How the scene's take is cleaned up and retargeted (docs/scene-format.md, docs/MOCAP.md).
@@ -48,14 +51,17 @@ struct AnimationSpec {
   struct Stabilise {
     std::vector<std::string> markers;    // take markers; empty = by name (forehead, temple, nose bridge)
     std::optional<int> reference_frame;  // a take frame number; default its first frame
+    bool operator==(const Stabilise&) const = default;
   };
   std::optional<Stabilise> stabilise;
   struct Retarget {
     std::optional<int> neutral_frame;  // a take frame number; default its first frame
     RbfOptions::Kernel kernel = RbfOptions::Kernel::cubic;
     double regularization = 0.0;
+    bool operator==(const Retarget&) const = default;
   };
   std::optional<Retarget> retarget;
+  bool operator==(const AnimationSpec&) const = default;
 };
 
 enum class DeformerChoice { bids, rbf };
@@ -87,6 +93,7 @@ struct Scene {
   std::string wrinkle_model;                    // the folder (or wrinkle_model.json) of `wrinkles fit`; empty = none
   std::string extra_json = "{}";                // unknown top-level keys, as a JSON object
 
+  bool operator==(const Scene&) const = default;
   std::filesystem::path resolve(const std::string& relative) const;
   int marker_index(std::string_view name) const;  // -1 when absent
 };

@@ -6,6 +6,7 @@
 #include <cctype>
 #include <cmath>
 #include <map>
+#include <set>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -18,12 +19,6 @@
 
 namespace facewarp {
 namespace {
-
-Expected<MarkerTake> load_take(const std::filesystem::path& path, const std::string& format) {
-  if (format == "c3d") return load_c3d(path);
-  if (format == "csv") return load_csv_take(path);
-  return load_trc(path);
-}
 
 // A take frame number as an index, or an error naming the key and the take's range.
 Expected<int> frame_index(const std::optional<int>& number, const MarkerTake& take, const std::string& what,
@@ -46,6 +41,85 @@ Expected<std::vector<glm::dvec3>> placed_rest_markers(const Scene& scene) {
 }
 
 }  // namespace
+
+RigidTransform performer_to_model(const SceneAnimation& animation) {
+  std::vector<glm::dvec3> from, to;
+  const auto& frames = animation.performer.frames;
+  for (size_t i = 0; i < animation.source.size() && !animation.take.frames.empty() && !frames.empty(); ++i) {
+    int m = animation.source[i];
+    if (m >= 0 && is_measured(frames[0][m])) {
+      from.push_back(frames[0][m]);
+      to.push_back(animation.take.frames[0][i]);
+    }
+  }
+  return best_rigid_transform(from, to);
+}
+
+Expected<MarkerTake> load_take(const std::filesystem::path& path, const std::string& format) {
+  if (format == "c3d") return load_c3d(path);
+  if (format == "csv") return load_csv_take(path);
+  return load_trc(path);
+}
+
+std::string take_format(const std::filesystem::path& path) {
+  std::string extension = path.extension().string();
+  std::transform(extension.begin(), extension.end(), extension.begin(),
+                 [](unsigned char c) { return std::tolower(c); });
+  if (extension == ".trc" || extension == ".c3d" || extension == ".csv") return extension.substr(1);
+  return "";
+}
+
+namespace {
+
+std::string name_key(const std::string& name) {
+  std::string key = name.substr(name.find_last_of(':') == std::string::npos ? 0 : name.find_last_of(':') + 1);
+  std::transform(key.begin(), key.end(), key.begin(), [](unsigned char c) { return std::tolower(c); });
+  return key;
+}
+
+double spread(std::span<const glm::dvec3> points) {
+  glm::dvec3 centre(0.0);
+  int count = 0;
+  for (const auto& p : points)
+    if (is_measured(p)) {
+      centre += p;
+      ++count;
+    }
+  if (count < 2) return 0.0;
+  centre /= count;
+  double sum = 0.0;
+  for (const auto& p : points)
+    if (is_measured(p)) sum += glm::dot(p - centre, p - centre);
+  return std::sqrt(sum / count);
+}
+
+}  // namespace
+
+std::vector<std::array<std::string, 2>> match_take_names(const std::vector<std::string>& take_names,
+                                                         const std::vector<std::string>& scene_names) {
+  std::map<std::string, std::string> scene_by_key;
+  for (const auto& name : scene_names) scene_by_key.emplace(name_key(name), name);
+  std::vector<std::array<std::string, 2>> pairs;
+  std::set<std::string> used;
+  for (const auto& take_name : take_names) {
+    auto found = scene_by_key.find(name_key(take_name));
+    if (found == scene_by_key.end() || !used.insert(found->second).second) continue;
+    pairs.push_back({take_name, found->second});
+  }
+  return pairs;
+}
+
+std::string take_units_warning(const SceneAnimation& animation, std::span<const glm::dvec3> scene_markers,
+                               const std::string& scene_units) {
+  if (animation.performer.frames.empty()) return "";
+  double take = spread(animation.performer.frames.front()), scene = spread(scene_markers);
+  if (take <= 0.0 || scene <= 0.0) return "";
+  double ratio = take / scene;
+  if (ratio < 2.0 && ratio > 0.5) return "";
+  return fmt::format(
+      "the take's markers span {:.2g}x the scene's markers (both in {}): are the mesh's units right? (Setup: units)",
+      ratio, scene_units);
+}
 
 Expected<SceneAnimation> load_scene_animation(const Scene& scene) {
   if (scene.animation_options.retarget) {

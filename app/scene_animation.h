@@ -4,6 +4,7 @@
 // ready to drive a deformer frame by frame, with a record of every step for reports and the studio.
 #pragma once
 
+#include <array>
 #include <optional>
 #include <span>
 #include <string>
@@ -13,6 +14,7 @@
 #include "geometry/gap_fill.h"
 #include "geometry/head_stabilisation.h"
 #include "geometry/retarget.h"
+#include "geometry/rigid_transform.h"
 #include "geometry/trc.h"
 
 namespace facewarp {
@@ -33,6 +35,21 @@ struct SceneAnimation {
 // listed), a used marker is never measured, or stabilisation or retargeting fails (naming frame or
 // marker). Retargeting needs the model's rest markers: this overload loads the mesh and places them.
 Expected<SceneAnimation> load_scene_animation(const Scene& scene);
+// The rigid motion that best maps the performer's markers at the take's first frame onto the scene
+// markers they drive there (for showing the performer beside the model, in its frame).
+RigidTransform performer_to_model(const SceneAnimation& animation);
+// A take file as it is (format "trc", "c3d" or "csv").
+Expected<MarkerTake> load_take(const std::filesystem::path& path, const std::string& format);
+// The take format of a file, by its extension ("trc", "c3d", "csv"); empty when unknown.
+std::string take_format(const std::filesystem::path& path);
+// Take markers matched to scene markers by name, ignoring case and a subject prefix ("Subject:LBRO"
+// matches "lbro"): (take marker, scene marker) pairs, in take order; each scene marker at most once.
+std::vector<std::array<std::string, 2>> match_take_names(const std::vector<std::string>& take_names,
+                                                         const std::vector<std::string>& scene_names);
+// A warning when the take's markers (converted to the scene's units) and the scene's markers differ in
+// size by more than 2× (the mesh's units are probably wrong); empty otherwise.
+std::string take_units_warning(const SceneAnimation& animation, std::span<const glm::dvec3> scene_markers,
+                               const std::string& scene_units);
 // The same with the scene's markers as placed on the mesh (MarkerSet::positions, scene order).
 Expected<SceneAnimation> load_scene_animation(const Scene& scene, std::span<const glm::dvec3> rest_markers);
 

@@ -1,129 +1,218 @@
 #include "app/studio_session.h"
 
+#include <algorithm>
+#include <cctype>
 #include <fstream>
 #include <sstream>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 
+#include "app/default_scene.h"
+#include "app/markers.h"
 #include "geometry/file_io.h"
 #include "geometry/mesh_io.h"
+#include "geometry/openings.h"
+#include "geometry/procedural_head.h"
+#include "geometry/template_fit.h"
 
 namespace facewarp {
 namespace {
 
 using json = nlohmann::json;
 
-// The part of the scene's JSON that a stage depends on, as text to compare.
-std::string key_of(const json& document, std::initializer_list<const char*> keys) {
-  json part = json::object();
-  for (const char* key : keys)
-    if (document.contains(key)) part[key] = document[key];
-  return part.dump();
+// A boundary that is still being drawn: too few markers for a loop (or a midline) yet.
+bool incomplete(const BoundarySpec& boundary) {
+  return boundary.markers.size() < (boundary.kind == BoundaryKind::midline ? 2u : 3u);
 }
 
 }  // namespace
 
-Expected<std::unique_ptr<StudioSession>> StudioSession::open(const std::filesystem::path& scene_path) {
-  auto text = read_file(scene_path);
-  if (!text) return text.error();
-  auto scene = parse_scene(*text, scene_path);
-  if (!scene) return scene.error();
-  std::unique_ptr<StudioSession> session(new StudioSession(*scene));
-  session->pipeline_.warnings = scene_warnings(*text, scene_path);
-  session->pipeline_.scene = *scene;
-  auto mesh = load_mesh(scene->resolve(scene->mesh));
-  if (!mesh) return Error{fmt::format("{}: mesh: {}", scene_path.string(), mesh.error().message)};
-  session->pipeline_.mesh = std::move(*mesh);
-  session->pipeline_.bvh = std::make_unique<TriangleBvh>(session->pipeline_.mesh);
+const std::vector<CommandInfo>& session_actions() {
+  static const std::vector<CommandInfo> actions = {
+      {"undo", "", "one step back"},
+      {"redo", "", "one step forward"},
+      {"rebuild_topology", "", "builds the topology and the control surface now (and reports their figures)"},
+      {"bind", "", "binds the mesh, and keeps the binding current after later edits"},
+      {"load_animation", "", "reads the scene's take"},
+      {"set_frame", R"({"frame": int})", "the take's frame to show (from 0)"},
+      {"save", R"({"path": string}?)", "saves the scene (atomically), to its own file or to `path`"},
+      {"export_obj", R"({"path": string})", "writes the mesh deformed at the current frame"},
+      {"place_template", R"({"landmarks": [[x, y, z], ...], "template": path?, "smoothness": number?})",
+       "places a template's markers, boundaries and pairs on this mesh from the landmarks clicked on it (in the "
+       "order template_landmarks gives; the default scene's layout when no template is named): similarity plus a "
+       "smooth non-rigid fit, then every marker onto the surface; one undo step"},
+      {"cut_opening", R"({"boundary": string, "path": string?})",
+       "splits the mesh along the middle of a closed mouth or eye loop, writes it (default MESH_open.obj beside "
+       "the scene: the original vertices first, in order, new ones appended) and uses it (set_mesh)"},
+      {"attach_take", R"({"path": string, "stabilise": bool?, "retarget": bool?})",
+       "sets the take with its name table matched automatically (case and subject prefix ignored); "
+       "stabilisation and retargeting on or off (default: as the scene has them)"},
+      {"region_from_mask", "", "the region to bind: the mesh inside the mask loop (set_region)"},
+      {"paint", R"({"centre": [x, y, z], "radius": number, "remove": bool?})",
+       "adds the mesh vertices within radius of centre to the region (or removes them): one paint_region step"},
+  };
+  return actions;
+}
+
+const TemplateHead& default_template() {
+  static const TemplateHead head = [] {
+    ProceduralHead procedural = make_procedural_head();
+    return TemplateHead{default_scene(procedural), procedural.mesh};
+  }();
+  return head;
+}
+
+std::vector<std::string> template_landmarks(const Scene& template_scene) {
+  std::vector<std::string> names;
+  for (const char* name : {"eye_outer_R", "eye_inner_R", "eye_inner_L", "eye_outer_L", "nose_tip", "lip_corner_R",
+                           "lip_corner_L", "chin", "forehead_mid"})
+    if (template_scene.marker_index(name) >= 0) names.push_back(name);
+  return names;
+}
+
+bool StudioSession::is_mesh_file(const std::filesystem::path& path) {
+  std::string name = path.filename().string();
+  std::transform(name.begin(), name.end(), name.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (name.ends_with(".gz")) name.resize(name.size() - 3);
+  for (const char* extension : {".obj", ".ply", ".off", ".stl"})
+    if (name.ends_with(extension)) return true;
+  return false;
+}
+
+Expected<std::unique_ptr<StudioSession>> StudioSession::open(const std::filesystem::path& path) {
+  Scene scene;
+  std::vector<std::string> warnings;
+  bool from_mesh = is_mesh_file(path);
+  if (from_mesh) {
+    std::filesystem::path absolute = std::filesystem::absolute(path);
+    std::string stem = absolute.filename().string();
+    if (stem.ends_with(".gz")) stem.resize(stem.size() - 3);
+    stem = std::filesystem::path(stem).stem().string();
+    scene.path = absolute.parent_path() / (stem + ".json");
+    scene.mesh = absolute.filename().string();
+  } else {
+    auto text = read_file(path);
+    if (!text) return text.error();
+    auto parsed = parse_scene(*text, path);
+    if (!parsed) return parsed.error();
+    scene = std::move(*parsed);
+    warnings = scene_warnings(*text, path);
+  }
+  std::unique_ptr<StudioSession> session(new StudioSession(scene));
+  if (auto loaded = session->load_scene_mesh(); !loaded) return loaded.error();
+  session->stages_.pipeline().warnings = warnings;
+  if (from_mesh) {
+    // A new scene: the guessed units, as the scene's first state (confirmed or changed with set_units).
+    Scene guessed = scene;
+    guessed.units = to_string(session->mesh_check_.units.unit);
+    session->stack_.reset(guessed);
+    session->units_unconfirmed_ = true;
+  } else {
+    session->saved_scene_ = scene;
+  }
   return session;
+}
+
+// The scene's mesh in the stage cache, and what import finds in a mesh it has not seen yet.
+Expected<bool> StudioSession::load_scene_mesh() {
+  if (auto loaded = stages_.load_mesh(stack_.scene()); !loaded) return loaded.error();
+  if (checked_mesh_revision_ == stages_.mesh_revision()) return true;
+  checked_mesh_revision_ = stages_.mesh_revision();
+  const Mesh& mesh = stages_.pipeline().mesh;
+  WeldMap weld = weld_uv_seams(mesh);
+  mesh_check_ = {guess_units(mesh), weld.duplicates(), mesh_pieces(mesh, weld), {}};
+  mesh_check_.piece_of.assign(mesh.positions.size(), -1);
+  for (size_t p = 0; p < mesh_check_.pieces.size(); ++p)
+    for (int v : mesh_check_.pieces[p].vertices) mesh_check_.piece_of[v] = static_cast<int>(p);
+  symmetry_.reset();
+  placed_key_.reset();
+  animation_.reset();
+  return true;
 }
 
 void StudioSession::update(bool with_binding) {
   // Nothing changed since the last update (the usual case: one call per drawn frame).
   if (updated_revision_ == stack_.revision() && (!with_binding || keep_bound_)) return;
   updated_revision_ = stack_.revision();
-  const Scene& scene = stack_.scene();
-  json document = json::parse(scene_json(scene));
-  std::string topology_key = key_of(document, {"units", "markers", "boundaries", "mirror", "projection", "topology"});
-  std::string surface_key = topology_key + key_of(document, {"edge_offsets"});
-  std::string binding_key = surface_key + key_of(document, {"region"});
   keep_bound_ = keep_bound_ || with_binding;
-  pipeline_.scene = scene;
   stage_error_.reset();
+  if (auto loaded = load_scene_mesh(); !loaded) {
+    stage_error_ = loaded.error();
+    return;
+  }
+  // Boundaries still being drawn are left out of the topology (and said so), not an error.
+  Scene scene = stack_.scene();
+  notes_.clear();
+  for (const auto& boundary : scene.boundaries)
+    if (incomplete(boundary))
+      notes_.push_back(fmt::format("boundary '{}' has {} marker{}: it is left out until it has {}", boundary.name,
+                                   boundary.markers.size(), boundary.markers.size() == 1 ? "" : "s",
+                                   boundary.kind == BoundaryKind::midline ? 2 : 3));
+  std::erase_if(scene.boundaries, incomplete);
+  if (std::erase_if(scene.boundaries, [&](const BoundarySpec& b) { return b.name == drawn_boundary_; }))
+    notes_.push_back(
+        fmt::format("boundary '{}' is being drawn: it joins the topology when it is closed", drawn_boundary_));
 
-  // The last binding and its surface, kept for reuse where the edit leaves the surface as it was.
-  bool changed = topology_key_ != topology_key || surface_key_ != surface_key || binding_key_ != binding_key;
-  if (changed && pipeline_.binding && pipeline_.surface) {
-    reuse_binding_ = std::move(pipeline_.binding->binding);
-    reuse_surface_.emplace(std::move(pipeline_.surface->surface));
-    pipeline_.binding.reset();
-    pipeline_.surface.reset();
-    surface_key_.reset();
-    binding_key_.reset();
-  }
-  if (topology_key_ != topology_key) {
-    surface_key_.reset();
-    binding_key_.reset();
-    pipeline_.surface.reset();
-    pipeline_.binding.reset();
-    auto topology = build_scene_topology(scene, pipeline_.mesh, *pipeline_.bvh);
-    if (!topology) {
-      topology_key_.reset();
-      stage_error_ = topology.error();
-      return;
+  // The markers on the mesh, for the viewport, whatever becomes of the topology.
+  const ScenePipeline& pipeline = stages_.pipeline();
+  if (placed_key_ != scene.markers) {
+    placed_key_ = scene.markers;
+    marker_error_.reset();
+    marker_positions_.clear();
+    marker_points_.clear();
+    if (auto placed = place_markers(scene, pipeline.mesh, *pipeline.bvh)) {
+      marker_positions_ = placed->positions;
+      marker_points_ = placed->points;
+    } else {
+      marker_error_ = placed.error();
     }
-    pipeline_.topology = std::move(*topology);
-    topology_key_ = topology_key;
   }
-  if (surface_key_ != surface_key) {
-    binding_key_.reset();
-    pipeline_.binding.reset();
-    auto surface = build_scene_surface(scene, pipeline_.topology);
-    if (!surface) {
-      surface_key_.reset();
-      pipeline_.surface.reset();
-      stage_error_ = surface.error();
-      return;
-    }
-    pipeline_.surface.emplace(std::move(*surface));
-    surface_key_ = surface_key;
+  if (scene.markers.size() < 3) {
+    stages_.clear();
+    stages_.pipeline().scene = scene;
+    stage_error_ =
+        Error{fmt::format("{} marker{}: a control topology needs at least 3 (Markers: add on click, or "
+                          "Setup: place a template)",
+                          scene.markers.size(), scene.markers.size() == 1 ? "" : "s")};
+    return;
   }
-  if (binding_key_ != binding_key && keep_bound_) {
-    bool reuse = reuse_binding_ && reuse_surface_;
-    bind_progress_ = 0;
-    BindOptions options;
-    options.progress = &bind_progress_;
-    auto binding = build_scene_binding(scene, pipeline_.mesh, pipeline_.topology, *pipeline_.surface, options,
-                                       reuse ? &*reuse_binding_ : nullptr, reuse ? &*reuse_surface_ : nullptr);
-    if (!binding) {
-      pipeline_.binding.reset();
-      stage_error_ = binding.error();
-      return;
-    }
-    bind_progress_ = static_cast<int>(pipeline_.mesh.positions.size());
-    last_bind_seconds_ = binding->seconds;
-    pipeline_.binding.emplace(std::move(*binding));
-    binding_key_ = binding_key;
-    ++binding_revision_;
+  bind_progress_ = 0;
+  BindOptions options;
+  options.progress = &bind_progress_;
+  unsigned long bound = stages_.binding_revision();
+  stage_error_ = stages_.update(scene, keep_bound_ ? Stage::binding : Stage::surface, options);
+  if (stages_.binding_revision() != bound) {
+    bind_progress_ = static_cast<int>(pipeline.mesh.positions.size());
+    last_bind_seconds_ = pipeline.binding->seconds;
   }
 }
 
+void StudioSession::set_drawn_boundary(const std::string& name) {
+  if (name == drawn_boundary_) return;
+  drawn_boundary_ = name;
+  updated_revision_ = ~0ul;
+}
+
 double StudioSession::bind_progress() const {
-  double total = static_cast<double>(std::max<size_t>(pipeline_.mesh.positions.size(), 1));
+  double total = static_cast<double>(std::max<size_t>(pipeline().mesh.positions.size(), 1));
   return std::min(1.0, bind_progress_.load(std::memory_order_relaxed) / total);
 }
 
 Expected<bool> StudioSession::load_animation() {
   const Scene& scene = stack_.scene();
-  std::string key = scene.animation_format + ":" + scene.animation + ":" +
-                    key_of(json::parse(scene_json(scene)), {"units", "markers"});
+  Scene key = scene;
+  key.boundaries.clear();
+  key.edge_offsets.clear();
+  key.region.clear();
+  key.camera.reset();
   if (animation_ && animation_key_ == key) return true;
   animation_.reset();
   if (scene.animation.empty()) return Error{"the scene has no animation"};
   update();
   auto animation =
-      has_topology() ? load_scene_animation(scene, pipeline_.topology.markers.positions) : load_scene_animation(scene);
+      marker_positions_.empty() ? load_scene_animation(scene) : load_scene_animation(scene, marker_positions_);
   if (!animation) return animation.error();
   animation_ = std::move(*animation);
   animation_key_ = key;
@@ -137,21 +226,21 @@ void StudioSession::set_frame(int frame) {
 
 std::vector<glm::dvec3> StudioSession::frame_markers() const {
   if (animation_ && animation_->take.frames.size() > static_cast<size_t>(frame_) &&
-      animation_->take.frames[frame_].size() == pipeline_.topology.markers.size())
+      animation_->take.frames[frame_].size() == marker_positions_.size())
     return animation_->take.frames[frame_];
-  return pipeline_.topology.markers.positions;
+  return marker_positions_;
 }
 
 Expected<Mesh> StudioSession::deformed_mesh() {
   update(true);
   if (stage_error_) return *stage_error_;
-  if (!deformer_ || deformer_revision_ != binding_revision_) {
-    deformer_ = std::make_unique<Deformer>(pipeline_.surface->surface, pipeline_.binding->binding, pipeline_.mesh,
-                                           pipeline_.surface->offsets);
-    deformer_revision_ = binding_revision_;
+  if (!deformer_ || deformer_revision_ != binding_revision()) {
+    deformer_ = std::make_unique<Deformer>(pipeline().surface->surface, pipeline().binding->binding, pipeline().mesh,
+                                           pipeline().surface->offsets);
+    deformer_revision_ = binding_revision();
   }
   deformer_->deform(frame_markers());
-  Mesh mesh = pipeline_.mesh;
+  Mesh mesh = pipeline().mesh;
   mesh.positions = deformer_->positions();
   return mesh;
 }
@@ -183,7 +272,8 @@ Expected<bool> StudioSession::save(const std::filesystem::path& path) {
     // The scene now lives elsewhere: the history keeps working on the relocated scene.
     stack_.reset(scene);
   }
-  saved_revision_ = stack_.revision();
+  saved_scene_ = stack_.scene();
+  units_unconfirmed_ = false;
   return true;
 }
 
@@ -198,57 +288,259 @@ Expected<bool> StudioSession::autosave() {
   return save_scene(stack_.scene(), autosave_path());
 }
 
+const std::vector<OpeningCheck>& StudioSession::opening_checks() {
+  update();
+  if (openings_revision_ == stack_.revision()) return opening_checks_;
+  openings_revision_ = stack_.revision();
+  opening_checks_.clear();
+  const Scene& scene = stack_.scene();
+  if (marker_positions_.size() != scene.markers.size()) return opening_checks_;
+  for (const auto& boundary : scene.boundaries) {
+    if ((boundary.kind != BoundaryKind::mouth && boundary.kind != BoundaryKind::eye) || incomplete(boundary)) continue;
+    std::vector<glm::dvec3> loop;
+    for (const auto& name : boundary.markers) loop.push_back(marker_positions_[scene.marker_index(name)]);
+    opening_checks_.push_back({boundary.name, opening_inside(pipeline().mesh, loop).has_value()});
+  }
+  return opening_checks_;
+}
+
+const SymmetryPlane& StudioSession::symmetry_plane() {
+  if (!symmetry_) symmetry_ = fit_symmetry_plane(pipeline().mesh);
+  return *symmetry_;
+}
+
+std::vector<int> StudioSession::vertices_near(const glm::dvec3& centre, double radius) const {
+  std::vector<int> vertices;
+  for (size_t v = 0; v < pipeline().mesh.positions.size(); ++v)
+    if (glm::distance(pipeline().mesh.positions[v], centre) <= radius) vertices.push_back(static_cast<int>(v));
+  return vertices;
+}
+
+std::vector<bool> StudioSession::region() const {
+  return region_mask(stack_.scene(), pipeline().mesh.positions.size());
+}
+
+Expected<std::string> StudioSession::place_template(const CommandArguments& a) {
+  // The template: a scene file with its mesh, or the default scene's layout on the procedural head.
+  Scene template_scene;
+  Mesh template_mesh;
+  std::string template_name = a.text_or("template", "");
+  if (template_name.empty()) {
+    template_scene = default_template().scene;
+    template_mesh = default_template().mesh;
+    template_name = "the default layout";
+  } else {
+    auto loaded = load_scene(stack_.scene().resolve(template_name));
+    if (!loaded) return loaded.error();
+    template_scene = std::move(*loaded);
+    auto mesh = load_mesh(template_scene.resolve(template_scene.mesh));
+    if (!mesh) return Error{fmt::format("{}: mesh: {}", template_scene.path.string(), mesh.error().message)};
+    template_mesh = std::move(*mesh);
+  }
+  TriangleBvh template_bvh(template_mesh);
+  auto placed = place_markers(template_scene, template_mesh, template_bvh);
+  if (!placed) return placed.error();
+  std::vector<std::string> landmarks = template_landmarks(template_scene);
+  std::vector<glm::dvec3> clicked = a.points("landmarks");
+  if (landmarks.size() < 4)
+    a.fail(fmt::format("{} has too few landmark markers ({})", template_name, landmarks.size()));
+  if (clicked.size() != landmarks.size())
+    a.fail(fmt::format("{} landmarks given; {} needs {} ({})", clicked.size(), template_name, landmarks.size(),
+                       fmt::join(landmarks, ", ")));
+  std::vector<glm::dvec3> from;
+  for (const auto& name : landmarks) from.push_back(placed->positions[template_scene.marker_index(name)]);
+  TemplateFitOptions options;
+  options.smoothness = a.number_or("smoothness", options.smoothness);
+  auto fit = fit_template(from, clicked, placed->positions, options);
+  if (!fit) return Error{"place_template: " + fit.error().message};
+  std::vector<glm::dvec3> on_surface = project_onto_surface(*pipeline().bvh, fit->markers);
+  json markers = json::array(), boundaries = json::array(), pairs = json::array();
+  for (size_t m = 0; m < on_surface.size(); ++m)
+    markers.push_back(
+        {{"name", template_scene.markers[m].name}, {"position", {on_surface[m].x, on_surface[m].y, on_surface[m].z}}});
+  for (const auto& boundary : template_scene.boundaries)
+    boundaries.push_back({{"name", boundary.name}, {"kind", to_string(boundary.kind)}, {"markers", boundary.markers}});
+  for (const auto& pair : template_scene.mirror_pairs) pairs.push_back({pair[0], pair[1]});
+  Command command{"place_markers", json({{"markers", markers}, {"boundaries", boundaries}, {"pairs", pairs}}).dump()};
+  if (auto ran = stack_.run(command); !ran) return ran.error();
+  return fmt::format(
+      "placed {} markers and {} boundaries of {} (landmarks {:.3g} {} RMS after the similarity, {:.3g} "
+      "after the fit)",
+      on_surface.size(), template_scene.boundaries.size(), template_name, fit->landmark_rms_similarity,
+      stack_.scene().units, fit->landmark_rms);
+}
+
+Expected<std::string> StudioSession::cut_opening(const CommandArguments& a) {
+  update();
+  const Scene& scene = stack_.scene();
+  std::string name = a.text("boundary");
+  const BoundarySpec* boundary = nullptr;
+  for (const auto& b : scene.boundaries)
+    if (b.name == name) boundary = &b;
+  if (!boundary) a.fail(fmt::format("no boundary named '{}'", name));
+  if (boundary->kind != BoundaryKind::mouth && boundary->kind != BoundaryKind::eye)
+    a.fail(fmt::format("boundary '{}' is a {} loop: only mouth and eye loops are cut open", name,
+                       to_string(boundary->kind)));
+  if (marker_error_) return *marker_error_;
+  std::vector<glm::dvec3> loop;
+  for (const auto& marker : boundary->markers) loop.push_back(marker_positions_[scene.marker_index(marker)]);
+  auto cut = facewarp::cut_opening(pipeline().mesh, loop);
+  if (!cut) return Error{fmt::format("cut_opening: boundary '{}': {}", name, cut.error().message)};
+  std::filesystem::path mesh_path = scene.resolve(scene.mesh);
+  std::string stem = mesh_path.filename().string();
+  if (stem.ends_with(".gz")) stem.resize(stem.size() - 3);
+  stem = std::filesystem::path(stem).stem().string();
+  std::filesystem::path out =
+      a.has("path") ? scene.resolve(a.text("path")) : mesh_path.parent_path() / (stem + "_open.obj");
+  if (auto saved = save_obj(out, cut->mesh); !saved) return saved.error();
+  std::filesystem::path base = scene.path.empty() ? std::filesystem::current_path() : scene.path.parent_path();
+  std::string relative =
+      std::filesystem::relative(std::filesystem::absolute(out), std::filesystem::absolute(base)).string();
+  if (auto ran = stack_.run({"set_mesh", json({{"path", relative}}).dump()}); !ran) return ran.error();
+  update();
+  return fmt::format("cut boundary '{}' open along {} vertices ({} new vertices appended): {}", name,
+                     cut->cut_path.size(), cut->duplicated_from.size(), out.string());
+}
+
+Expected<std::string> StudioSession::attach_take(const CommandArguments& a) {
+  std::filesystem::path path = a.text("path");
+  std::string format = take_format(path);
+  if (format.empty()) a.fail(fmt::format("'{}' is not a TRC, C3D or CSV take", path.string()));
+  const Scene& scene = stack_.scene();
+  std::filesystem::path absolute = scene.resolve(path.string());
+  auto take = load_take(absolute, format);
+  if (!take) return take.error();
+  std::vector<std::string> scene_names;
+  for (const auto& marker : scene.markers) scene_names.push_back(marker.name);
+  auto matched = match_take_names(take->names, scene_names);
+  json names = json::array();
+  int renamed = 0;
+  for (const auto& [take_name, scene_name] : matched)
+    if (take_name != scene_name) {
+      names.push_back({take_name, scene_name});
+      ++renamed;
+    }
+  std::filesystem::path base = scene.path.empty() ? std::filesystem::current_path() : scene.path.parent_path();
+  json arguments = {{format, std::filesystem::relative(std::filesystem::absolute(absolute), base).string()},
+                    {"names", names}};
+  if (a.has("stabilise")) arguments["stabilise"] = a.flag("stabilise");
+  if (a.has("retarget")) arguments["retarget"] = a.flag("retarget");
+  if (auto ran = stack_.run({"set_animation", arguments.dump()}); !ran) return ran.error();
+  if (auto loaded = load_animation(); !loaded) return loaded.error();
+  std::string warning = take_units_warning(*animation_, marker_positions_, stack_.scene().units);
+  return fmt::format(
+      "take {}: {} of its {} markers drive scene markers ({} by a name table entry), {} scene markers "
+      "{}{}",
+      path.filename().string(), matched.size(), take->names.size(), renamed, scene.markers.size() - matched.size(),
+      scene.animation_options.retarget ? "completed by retargeting" : "not driven",
+      warning.empty() ? "" : "; warning: " + warning);
+}
+
+Expected<std::string> StudioSession::region_from_mask() {
+  update();
+  if (!has_topology()) return stage_error_ ? *stage_error_ : Error{"region_from_mask: no control topology"};
+  const Scene& scene = pipeline().scene;
+  const BoundarySpec* mask = nullptr;
+  for (const auto& b : scene.boundaries)
+    if (b.kind == BoundaryKind::mask) mask = &b;
+  if (!mask) return Error{"region_from_mask: the scene has no mask boundary"};
+  const Projection& projection = pipeline().topology.projection;
+  std::vector<glm::dvec2> polygon;
+  for (const auto& name : mask->markers)
+    polygon.push_back(projection.project(marker_positions_[scene.marker_index(name)]));
+  // A vertex is inside when its projection is inside the mask polygon and it faces the same way as
+  // the face (the back of the head projects onto the face too).
+  std::vector<glm::dvec3> normals = vertex_normals(pipeline().mesh);
+  std::vector<int> inside;
+  for (size_t v = 0; v < pipeline().mesh.positions.size(); ++v) {
+    glm::dvec2 q = projection.project(pipeline().mesh.positions[v]);
+    bool in = inside_polygon(polygon, q);
+    glm::dvec3 outward = pipeline().mesh.positions[v] - projection.centre;
+    if (in && glm::dot(normals[v], projection.forward) > -0.5 &&
+        glm::dot(outward, projection.forward) > -0.25 * glm::length(outward))
+      inside.push_back(static_cast<int>(v));
+  }
+  if (inside.empty()) return Error{"region_from_mask: no vertex lies inside the mask loop"};
+  if (auto ran = stack_.run({"set_region", json({{"vertices", inside}}).dump()}); !ran) return ran.error();
+  return fmt::format("region: {} of {} vertices, inside boundary '{}'", inside.size(), pipeline().mesh.positions.size(),
+                     mask->name);
+}
+
+Expected<std::string> StudioSession::paint(const CommandArguments& a) {
+  double radius = a.number("radius");
+  if (radius <= 0.0) a.fail("\"radius\" must be positive");
+  std::vector<int> stroke = vertices_near(a.point("centre"), radius);
+  bool remove = a.flag_or("remove", false);
+  if (stroke.empty()) return std::string("paint: no vertex within the brush");
+  if (stack_.scene().region.empty()) {
+    // The region is every vertex: a removal starts from all of them, an addition from none.
+    std::vector<bool> in(pipeline().mesh.positions.size(), remove);
+    for (int v : stroke) in[v] = !remove;
+    std::vector<int> vertices;
+    for (size_t v = 0; v < in.size(); ++v)
+      if (in[v]) vertices.push_back(static_cast<int>(v));
+    if (auto ran = stack_.run({"set_region", json({{"vertices", vertices}}).dump()}); !ran) return ran.error();
+  } else if (auto ran = stack_.run({"paint_region", json({{remove ? "remove" : "add", stroke}}).dump()}); !ran) {
+    return ran.error();
+  }
+  return fmt::format("{} {} vertices {} the region", remove ? "removed" : "added", stroke.size(),
+                     remove ? "from" : "to");
+}
+
 Expected<std::string> StudioSession::run(const Command& command, const Host& host) {
   if (is_scene_command(command.name)) {
     if (auto ran = stack_.run(command); !ran) return ran.error();
+    if (command.name == "set_units") units_unconfirmed_ = false;
     return command.describe();
   }
-  json arguments;
-  try {
-    arguments = json::parse(command.arguments.empty() ? "{}" : command.arguments);
-  } catch (const json::exception&) {
-    return Error{command.name + ": the arguments are not JSON"};
+  bool known = false;
+  for (const auto& action : session_actions()) known = known || action.name == command.name;
+  if (!known) {
+    if (host) return host(command);
+    return Error{fmt::format("unknown command '{}'", command.name)};
   }
-  auto path_argument = [&]() -> std::string {
-    return arguments.contains("path") && arguments["path"].is_string() ? arguments["path"].get<std::string>() : "";
-  };
-  if (command.name == "undo") return std::string(stack_.undo() ? "undone" : "nothing to undo");
-  if (command.name == "redo") return std::string(stack_.redo() ? "redone" : "nothing to redo");
-  if (command.name == "rebuild_topology" || command.name == "bind") {
-    update(command.name == "bind");
-    if (stage_error_) return *stage_error_;
-    const auto& t = pipeline_.topology.topology;
-    if (command.name == "rebuild_topology")
-      return fmt::format("topology: {} markers, {} inserted points, {} triangles", t.marker_count, t.steiner.size(),
-                         t.triangles.size());
-    const auto& counts = pipeline_.binding->binding.counts;
-    return fmt::format("bound in {:.0f} ms: {} bound, {} outside, {} singular, {} rigid", 1000.0 * last_bind_seconds_,
-                       counts[0], counts[1], counts[2], counts[3]);
-  }
-  if (command.name == "load_animation") {
-    if (auto loaded = load_animation(); !loaded) return loaded.error();
-    return fmt::format("take: {} frames at {} Hz", animation_->frame_count(), animation_->take.rate);
-  }
-  if (command.name == "set_frame") {
-    if (!arguments.contains("frame") || !arguments["frame"].is_number_integer())
-      return Error{"set_frame: needs {\"frame\": n}"};
-    if (auto loaded = load_animation(); !loaded) return loaded.error();
-    set_frame(arguments["frame"].get<int>());
-    return fmt::format("frame {}", frame_);
-  }
-  if (command.name == "save") {
-    if (auto saved = save(path_argument()); !saved) return saved.error();
-    return std::string("saved ") + stack_.scene().path.string();
-  }
-  if (command.name == "export_obj") {
-    if (path_argument().empty()) return Error{"export_obj: needs {\"path\": file}"};
-    auto mesh = deformed_mesh();
-    if (!mesh) return mesh.error();
-    if (auto saved = save_obj(path_argument(), *mesh); !saved) return saved.error();
-    return std::string("exported ") + path_argument();
-  }
-  if (host) return host(command);
-  return Error{fmt::format("unknown command '{}'", command.name)};
+  return run_with_arguments(command, [&](const CommandArguments& a) -> Expected<std::string> {
+    const std::string& name = command.name;
+    if (name == "undo") return std::string(stack_.undo() ? "undone" : "nothing to undo");
+    if (name == "redo") return std::string(stack_.redo() ? "redone" : "nothing to redo");
+    if (name == "rebuild_topology" || name == "bind") {
+      update(name == "bind");
+      if (stage_error_) return *stage_error_;
+      const auto& t = pipeline().topology.topology;
+      if (name == "rebuild_topology")
+        return fmt::format("topology: {} markers, {} inserted points, {} triangles", t.marker_count, t.steiner.size(),
+                           t.triangles.size());
+      const auto& counts = pipeline().binding->binding.counts;
+      return fmt::format("bound in {:.0f} ms: {} bound, {} outside, {} singular, {} rigid", 1000.0 * last_bind_seconds_,
+                         counts[0], counts[1], counts[2], counts[3]);
+    }
+    if (name == "load_animation") {
+      if (auto loaded = load_animation(); !loaded) return loaded.error();
+      std::string warning = take_units_warning(*animation_, marker_positions_, stack_.scene().units);
+      return fmt::format("take: {} frames at {} Hz{}", animation_->frame_count(), animation_->take.rate,
+                         warning.empty() ? "" : "; warning: " + warning);
+    }
+    if (name == "set_frame") {
+      if (auto loaded = load_animation(); !loaded) return loaded.error();
+      set_frame(a.integer("frame"));
+      return fmt::format("frame {}", frame_);
+    }
+    if (name == "save") {
+      if (auto saved = save(a.text_or("path", "")); !saved) return saved.error();
+      return std::string("saved ") + stack_.scene().path.string();
+    }
+    if (name == "export_obj") {
+      auto mesh = deformed_mesh();
+      if (!mesh) return mesh.error();
+      if (auto saved = save_obj(a.text("path"), *mesh); !saved) return saved.error();
+      return std::string("exported ") + a.text("path");
+    }
+    if (name == "place_template") return place_template(a);
+    if (name == "cut_opening") return cut_opening(a);
+    if (name == "attach_take") return attach_take(a);
+    if (name == "region_from_mask") return region_from_mask();
+    return paint(a);
+  });
 }
 
 Expected<int> StudioSession::run_script(const std::filesystem::path& script, const Host& host) {

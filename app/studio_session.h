@@ -1,8 +1,10 @@
 // What the studio works on, without any window: the scene under the command stack, its pipeline
-// stages kept up to date with it (an edit rebuilds only the stages it invalidates: markers and
-// boundaries → topology onwards, edge offsets → surface onwards, the region → binding), the take and
-// its current frame, saving (atomic), autosave and recovery. Scripts run here too: each line is a scene
-// command or one of the session's actions (docs/studio.md).
+// stages kept up to date with it (an edit rebuilds only the stages it invalidates: the mesh → all;
+// markers and boundaries → topology onwards, edge offsets → surface onwards, the region → binding),
+// the markers placed on the mesh whatever the state of the topology, the take and its current frame,
+// saving (atomic), autosave and recovery, and the set-up of a new face from a bare mesh (units,
+// pieces, openings, a marker template from landmarks, the region, the take's name table). Scripts run
+// here too: each line is a scene command or one of the session's actions (docs/studio.md).
 #pragma once
 
 #include <atomic>
@@ -12,16 +14,58 @@
 #include <optional>
 #include <string>
 
+#include "app/command_arguments.h"
 #include "app/commands.h"
 #include "app/pipeline.h"
 #include "app/scene_animation.h"
 #include "geometry/deformer.h"
+#include "geometry/mesh_setup.h"
+#include "geometry/symmetry.h"
 
 namespace facewarp {
 
+// What import found in a mesh: its units, the UV-seam duplicates welded for binding, its pieces.
+struct MeshCheck {
+  UnitsGuess units;
+  int welded_duplicates = 0;
+  std::vector<MeshPiece> pieces;  // largest first
+  std::vector<int> piece_of;      // per file vertex: its piece, -1 for a vertex of no triangle
+};
+
+// The session's actions (not undoable themselves; those that edit the scene do it through scene
+// commands), as documented.
+const std::vector<CommandInfo>& session_actions();
+
+// The default template: the default scene's layout on the procedural head (made once, then shared).
+struct TemplateHead {
+  Scene scene;
+  Mesh mesh;
+};
+const TemplateHead& default_template();
+
+// Whether the mesh has an opening inside a mouth or eye loop (Setup panel, cut_opening).
+struct OpeningCheck {
+  std::string boundary;
+  bool open = false;
+};
+
+// Landmarks a template is placed from, in the order they are asked for (those of the template's
+// markers that it has, of: eye corners, nose tip, mouth corners, chin, mid-forehead; the forehead
+// keeps the smooth fit from carrying the jaw's proportions over the brow).
+std::vector<std::string> template_landmarks(const Scene& template_scene);
+
 class StudioSession {
  public:
-  static Expected<std::unique_ptr<StudioSession>> open(const std::filesystem::path& scene_path);
+  // A scene file, or a mesh (OBJ, PLY, OFF, STL, optionally .gz): a new scene of that mesh with no
+  // markers, beside it as MESH.json (not written until saved), units guessed (see mesh_check()).
+  static Expected<std::unique_ptr<StudioSession>> open(const std::filesystem::path& path);
+  static bool is_mesh_file(const std::filesystem::path& path);
+  // True for a session opened from a bare mesh until its units are confirmed (set_units).
+  bool units_unconfirmed() const { return units_unconfirmed_; }
+  const MeshCheck& mesh_check() const { return mesh_check_; }
+  // Every complete mouth and eye loop of the scene, in order, with whether the mesh is open inside it
+  // (recomputed when the mesh, the markers or the boundaries change).
+  const std::vector<OpeningCheck>& opening_checks();
 
   CommandStack& stack() { return stack_; }
   const Scene& scene() const { return stack_.scene(); }
@@ -30,18 +74,32 @@ class StudioSession {
   // for (`with_binding`): from then on every update keeps it current. The error of the first stage that
   // fails is kept; later stages are then absent.
   void update(bool with_binding = false);
-  const ScenePipeline& pipeline() const { return pipeline_; }
+  const ScenePipeline& pipeline() const { return stages_.pipeline(); }
   const std::optional<Error>& stage_error() const { return stage_error_; }
-  bool has_topology() const { return topology_key_.has_value(); }
-  bool has_surface() const { return pipeline_.surface.has_value(); }
-  bool has_binding() const { return pipeline_.binding.has_value(); }
+  bool has_topology() const { return stages_.has_topology(); }
+  // The scene's markers on the mesh (scene order), kept whether or not a topology can be built; empty
+  // when they cannot be placed (marker_error() says why).
+  const std::vector<glm::dvec3>& marker_positions() const { return marker_positions_; }
+  // Where they are on the mesh (triangle and barycentric weights), in the same order.
+  const std::vector<SurfacePoint>& marker_points() const { return marker_points_; }
+  const std::optional<Error>& marker_error() const { return marker_error_; }
+  // Boundaries left out of the topology because they are still being drawn (too few markers), as
+  // messages.
+  const std::vector<std::string>& notes() const { return notes_; }
+  // The boundary being drawn in the studio (empty: none) is left out of the topology too, until the
+  // drawing ends: a half-drawn loop closes across the face.
+  void set_drawn_boundary(const std::string& name);
+  bool has_surface() const { return pipeline().surface.has_value(); }
+  bool has_binding() const { return pipeline().binding.has_value(); }
   // Counts rebuilds of the binding (for caches of GPU data that follow it).
-  unsigned long binding_revision() const { return binding_revision_; }
+  unsigned long binding_revision() const { return stages_.binding_revision(); }
   double last_bind_seconds() const { return last_bind_seconds_; }
   // Share of the vertices the running (or last) bind has done, 0..1; safe to read from another thread.
   double bind_progress() const;
   // Vertices the last bind projected anew (the others kept their earlier result).
-  int last_projected_vertices() const { return pipeline_.binding ? pipeline_.binding->binding.projected_vertices : 0; }
+  int last_projected_vertices() const {
+    return pipeline().binding ? pipeline().binding->binding.projected_vertices : 0;
+  }
 
   // The scene's take (loaded on demand) and the markers at a frame; the rest pose without a take.
   Expected<bool> load_animation();
@@ -53,15 +111,22 @@ class StudioSession {
   Expected<Mesh> deformed_mesh();
 
   Expected<bool> save(const std::filesystem::path& path = {});  // empty: the scene's own path
-  bool dirty() const { return saved_revision_ != stack_.revision(); }
+  // The scene differs from the file it was opened from or last saved to (a new scene always does).
+  bool dirty() const { return !saved_scene_ || stack_.scene() != *saved_scene_; }
   // Beside the scene: SCENE.autosave.json, written by autosave() and removed by save().
   std::filesystem::path autosave_path() const;
   Expected<bool> autosave();
 
-  // Runs a scene command (one undo step) or an action: rebuild_topology, bind, load_animation,
-  // set_frame {"frame": n}, save {"path": p}?, export_obj {"path": p}, undo, redo. Unknown names go to
-  // `host` (the studio's own actions: screenshot, play, select …) when given. Returns what happened,
-  // as a line for the log.
+  // The plane the mesh is mirror-symmetric about (fitted once per mesh).
+  const SymmetryPlane& symmetry_plane();
+  // Mesh vertices within `radius` of `centre` (scene units), for the region brush.
+  std::vector<int> vertices_near(const glm::dvec3& centre, double radius) const;
+  // Per mesh vertex, whether it is in the scene's region (all when the scene names none).
+  std::vector<bool> region() const;
+
+  // Runs a scene command (one undo step) or one of session_actions(). Unknown names go to `host` (the
+  // studio's own actions: screenshot, play, select …) when given. Returns what happened, as a line for
+  // the log.
   using Host = std::function<Expected<std::string>(const Command&)>;
   Expected<std::string> run(const Command& command, const Host& host = {});
   // One command per line: `name` or `name {json arguments}`; blank lines and lines starting with #
@@ -70,20 +135,35 @@ class StudioSession {
 
  private:
   StudioSession(Scene scene) : stack_(std::move(scene)) {}
+  Expected<bool> load_scene_mesh();
+  Expected<std::string> place_template(const CommandArguments& a);
+  Expected<std::string> cut_opening(const CommandArguments& a);
+  Expected<std::string> attach_take(const CommandArguments& a);
+  Expected<std::string> region_from_mask();
+  Expected<std::string> paint(const CommandArguments& a);
 
   CommandStack stack_;
-  ScenePipeline pipeline_;
-  std::optional<std::string> topology_key_, surface_key_, binding_key_;
+  StageCache stages_;
+  unsigned long checked_mesh_revision_ = 0;  // the mesh mesh_check_ describes
+  std::vector<glm::dvec3> marker_positions_;
+  std::vector<SurfacePoint> marker_points_;
+  std::optional<Error> marker_error_;
+  std::vector<std::string> notes_;
+  std::string drawn_boundary_;
+  std::optional<std::vector<MarkerSpec>> placed_key_;
+  MeshCheck mesh_check_;
+  bool units_unconfirmed_ = false;
+  std::optional<SymmetryPlane> symmetry_;
+  std::vector<OpeningCheck> opening_checks_;
+  unsigned long openings_revision_ = ~0ul;
+  std::optional<Scene> saved_scene_;
   std::optional<Error> stage_error_;
-  unsigned long binding_revision_ = 0, saved_revision_ = 0;
   double last_bind_seconds_ = 0.0;
-  std::optional<Binding> reuse_binding_;
-  std::optional<ControlSurface> reuse_surface_;
   bool keep_bound_ = false;
   unsigned long updated_revision_ = ~0ul;
   std::atomic<int> bind_progress_{0};
   std::optional<SceneAnimation> animation_;
-  std::string animation_key_;
+  std::optional<Scene> animation_key_;
   int frame_ = 0;
   std::unique_ptr<Deformer> deformer_;
   unsigned long deformer_revision_ = ~0ul;
