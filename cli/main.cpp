@@ -3,9 +3,9 @@
 
 #include "app/cli.h"
 #include "app/cli_wrinkles.h"
-#include "ui/render_command.h"
+#include "cli/render_command.h"
+#include "cli/wrinkle_compare.h"
 #include "ui/studio.h"
-#include "ui/wrinkle_compare.h"
 
 int main(int argc, char** argv) {
   std::vector<facewarp::CliCommand> commands = facewarp::app_commands();

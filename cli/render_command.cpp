@@ -1,4 +1,4 @@
-#include "ui/render_command.h"
+#include "cli/render_command.h"
 
 #include <chrono>
 #include <cmath>
@@ -38,8 +38,8 @@ const char* render_usage =
     "                       [--wrinkles on|off|MODEL] [--texture-space] [--video FILE.mp4]\n";
 
 int render_command(const std::vector<std::string>& words) {
-  auto arguments = parse_arguments(words, {"out", "frames", "size", "overlay", "shading", "wrinkles", "video"},
-                                   {"texture-space"});
+  auto arguments =
+      parse_arguments(words, {"out", "frames", "size", "overlay", "shading", "wrinkles", "video"}, {"texture-space"});
   if (!arguments || arguments->positional.size() != 1 || !arguments->has("out")) {
     fmt::print(stderr, "{}", render_usage);
     return usage_error;

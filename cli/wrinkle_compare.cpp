@@ -1,4 +1,4 @@
-#include "ui/wrinkle_compare.h"
+#include "cli/wrinkle_compare.h"
 
 #include <cmath>
 
@@ -11,9 +11,9 @@
 #include "app/image_files.h"
 #include "app/mesh_picture.h"
 #include "app/scene_wrinkles.h"
+#include "cli/render_command.h"
 #include "geometry/file_io.h"
 #include "geometry/mesh_io.h"
-#include "ui/render_command.h"
 
 namespace facewarp {
 namespace {

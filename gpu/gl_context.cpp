@@ -155,4 +155,20 @@ Expected<bool> GlContext::check_version(const std::string& how) {
   return true;
 }
 
+void GlContext::poll_events() {
+  if (window_) glfwPollEvents();
+}
+
+void GlContext::swap_buffers() {
+  if (window_) glfwSwapBuffers(window_);
+}
+
+bool GlContext::should_close() const {
+  return window_ && glfwWindowShouldClose(window_);
+}
+
+void GlContext::framebuffer_size(int& width, int& height) const {
+  if (window_) glfwGetFramebufferSize(window_, &width, &height);
+}
+
 }  // namespace facewarp

@@ -24,6 +24,11 @@ class GlContext {
   void make_current();
   void finish();  // waits until the GPU has done all the work given so far (for timing)
   GLFWwindow* glfw_window() const { return window_; }  // null for a headless context
+  // The window's events, buffers and size (a headless context has none: no-ops, never closes).
+  void poll_events();
+  void swap_buffers();
+  bool should_close() const;
+  void framebuffer_size(int& width, int& height) const;
   // "vendor | renderer | version", as the driver reports them.
   const std::string& description() const { return description_; }
   bool software() const;  // llvmpipe, softpipe or swrast

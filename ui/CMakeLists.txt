@@ -4,14 +4,23 @@ find_library(STB_LIBRARY stb REQUIRED)
 find_path(IMGUI_INCLUDE_DIR imgui.h PATH_SUFFIXES imgui REQUIRED)
 
 add_library(facewarp_ui
-  render_command.cpp
-  wrinkle_compare.cpp
   studio.cpp
+  studio_actions.cpp
+  viewport.cpp
+  menus.cpp
+  domain_view.cpp
+  panel_setup.cpp
+  panel_markers.cpp
+  panel_boundaries.cpp
+  panel_topology.cpp
+  panel_surface.cpp
+  panel_binding.cpp
+  panel_animation.cpp
 )
 target_include_directories(facewarp_ui PRIVATE ${IMGUI_INCLUDE_DIR})
 target_compile_definitions(facewarp_ui PRIVATE FACEWARP_DEFAULT_SCENE="${PROJECT_SOURCE_DIR}/scenes/default.json")
 target_link_libraries(facewarp_ui
-  PUBLIC facewarp_app facewarp_gpu
+  PUBLIC facewarp_cli
   PRIVATE ${IMGUI_LIBRARY} ${STB_LIBRARY} glfw ${CMAKE_DL_LIBS} opencv::core opencv::imgproc opencv::imgcodecs fmt::fmt
           nlohmann_json::nlohmann_json)
 facewarp_warnings(facewarp_ui)

@@ -1,0 +1,15 @@
+# The facewarp executable, and the commands that join the scene pipeline (app/) with the GPU (gpu/)
+# without any user interface: render and wrinkles compare. The studio (ui/) uses them too.
+add_library(facewarp_cli
+  render_command.cpp
+  wrinkle_compare.cpp
+)
+target_link_libraries(facewarp_cli
+  PUBLIC facewarp_app facewarp_gpu
+  PRIVATE opencv::core opencv::imgproc opencv::imgcodecs fmt::fmt nlohmann_json::nlohmann_json)
+facewarp_warnings(facewarp_cli)
+
+add_executable(facewarp main.cpp)
+target_link_libraries(facewarp PRIVATE facewarp_cli facewarp_ui)
+facewarp_warnings(facewarp)
+set_target_properties(facewarp PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

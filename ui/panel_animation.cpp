@@ -1,0 +1,172 @@
+// The Animation panel and the Timeline: the take, playback, the CPU or GPU deformer, wrinkles.
+#include <algorithm>
+#include <cmath>
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <imgui.h>
+#include <imgui_stdlib.h>
+#include <glm/geometric.hpp>
+#include <nlohmann/json.hpp>
+
+#include "app/scene_animation.h"
+#include "ui/studio_window.h"
+
+namespace facewarp {
+
+using json = nlohmann::json;
+
+void Studio::animation_tab() {
+  take_section();
+  wrinkles_section();
+  name_table();
+}
+
+// The take's markers and the scene markers they drive, editable one by one (the scene's name table;
+// equal names need no entry).
+void Studio::name_table() {
+  if (!session_->animation()) return;
+  const Scene& scene = session_->scene();
+  const AnimationSpec& options = scene.animation_options;
+  const SceneAnimation& animation = *session_->animation();
+  std::string file_key = scene.animation_format;
+  ImGui::Separator();
+  ImGui::SetNextItemOpen(true, ImGuiCond_Once);
+  if (ImGui::TreeNode("names", "name table (%zu take markers)", animation.performer.names.size())) {
+    // One row per take marker: the scene marker it drives (by the table, or by equal name), editable.
+    ImGui::TextDisabled("take marker");
+    ImGui::SameLine(220);
+    ImGui::TextDisabled("drives scene marker");
+    std::vector<std::string> scene_names{"(none)"};
+    for (const auto& marker : scene.markers) scene_names.push_back(marker.name);
+    for (size_t m = 0; m < animation.performer.names.size(); ++m) {
+      const std::string& take_name = animation.performer.names[m];
+      std::string driven = "(none)";
+      for (size_t s = 0; s < animation.source.size(); ++s)
+        if (animation.source[s] == static_cast<int>(m)) driven = scene.markers[s].name;
+      ImGui::PushID(static_cast<int>(m));
+      ImGui::TextUnformatted(take_name.c_str());
+      ImGui::SameLine(220);
+      ImGui::SetNextItemWidth(220);
+      if (ImGui::BeginCombo("##drives", driven.c_str())) {
+        for (const auto& name : scene_names)
+          if (ImGui::Selectable(name.c_str(), name == driven)) {
+            json names = json::array();
+            for (const auto& pair : options.names)
+              if (pair[0] != take_name && pair[1] != name) names.push_back({pair[0], pair[1]});
+            if (name != "(none)") names.push_back({take_name, name});
+            run({"set_animation", json({{file_key, scene.animation}, {"names", names}}).dump()});
+          }
+        ImGui::EndCombo();
+      }
+      ImGui::PopID();
+    }
+    ImGui::TreePop();
+  }
+}
+
+void Studio::wrinkles_section() {
+  ImGui::Separator();
+  ImGui::TextUnformatted("Wrinkles");
+  if (wrinkle_info_.empty())
+    ImGui::TextDisabled(session_->scene().wrinkle_model.empty() ? "no wrinkle model" : "the model is not loaded");
+  else
+    ImGui::Text("model %s", wrinkle_info_.c_str());
+  if (wrinkle_path_.empty()) wrinkle_path_ = session_->scene().wrinkle_model;
+  ImGui::SetNextItemWidth(220);
+  ImGui::InputTextWithHint("##wrinkle_model", "wrinkles fit folder", &wrinkle_path_);
+  ImGui::SameLine();
+  if (button("Set model")) run({"set_wrinkle_model", json({{"path", wrinkle_path_}}).dump()});
+  ImGui::BeginDisabled(wrinkle_info_.empty());
+  ImGui::Checkbox("wrinkles on", &settings_.wrinkles);
+  ImGui::EndDisabled();
+  bool compression = shading_ == 4;
+  if (ImGui::Checkbox("show compression", &compression)) {
+    shading_ = compression ? 4 : 0;
+    apply_shading_colours();
+  }
+}
+
+void Studio::take_section() {
+  const Scene& scene = session_->scene();
+  // Attaching a take: its file; the names are matched automatically and shown as an editable table.
+  if (take_path_.empty()) take_path_ = scene.animation;
+  ImGui::SetNextItemWidth(260);
+  ImGui::InputTextWithHint("##take", "TRC, C3D or CSV take", &take_path_);
+  record("take file");
+  ImGui::SameLine();
+  if (button("Attach take") && !take_path_.empty()) run({"attach_take", json({{"path", take_path_}}).dump()});
+  if (scene.animation.empty()) {
+    ImGui::TextDisabled("the scene has no take");
+    return;
+  }
+  const AnimationSpec& options = scene.animation_options;
+  bool stabilise = options.stabilise.has_value(), retarget = options.retarget.has_value();
+  std::string file_key = scene.animation_format;
+  if (ImGui::Checkbox("stabilise the head", &stabilise))
+    run({"set_animation", json({{file_key, scene.animation}, {"stabilise", stabilise}}).dump()});
+  if (stabilise && options.stabilise) {
+    ImGui::SameLine();
+    ImGui::TextDisabled("%s", options.stabilise->markers.empty()
+                                  ? "(forehead, temples, nose bridge by name)"
+                                  : fmt::format("({})", fmt::join(options.stabilise->markers, ", ")).c_str());
+  }
+  if (ImGui::Checkbox("retarget (performer to model)", &retarget))
+    run({"set_animation", json({{file_key, scene.animation}, {"retarget", retarget}}).dump()});
+  if (retarget && options.retarget) {
+    int neutral = options.retarget->neutral_frame.value_or(0);
+    ImGui::SameLine();
+    ImGui::SetNextItemWidth(90);
+    if (ImGui::InputInt("neutral frame", &neutral) && neutral > 0)
+      run({"set_animation", json({{file_key, scene.animation}, {"retarget", {{"neutral_frame", neutral}}}}).dump()});
+  }
+  if (!session_->animation()) {
+    if (button("Load take")) run({"load_animation", "{}"});
+    return;
+  }
+  const SceneAnimation& animation = *session_->animation();
+  std::string warning = take_units_warning(animation, session_->marker_positions(), scene.units);
+  if (!warning.empty()) ImGui::TextColored(ImVec4(1.0f, 0.8f, 0.3f, 1.0f), "%s", ascii_text(warning).c_str());
+  const auto& take = session_->animation()->take;
+  ImGui::Text("%zu frames at %.0f Hz, %zu markers", take.frames.size(), take.rate, take.names.size());
+  if (!session_->animation()->filled.empty())
+    ImGui::TextColored(ImVec4(1.0f, 0.8f, 0.3f, 1.0f), "%zu gaps filled", session_->animation()->filled.size());
+  ImGui::Checkbox("show take", &show_take_);
+  ImGui::Checkbox("GPU deformer", &use_gpu_);
+  if (context_.software())
+    ImGui::Text("viewport %.2f ms (software renderer)", cpu_ms_);
+  else
+    ImGui::Text("viewport: CPU %.2f ms, GPU %.2f ms", cpu_ms_, gpu_timer_.last_ms());
+}
+
+void Studio::timeline_window() {
+  if (!session_->animation()) return;
+  ImGui::SetNextWindowPos(ImVec2(560, static_cast<float>(height_) - 110), ImGuiCond_FirstUseEver);
+  ImGui::SetNextWindowSize(ImVec2(static_cast<float>(width_) - 570, 80), ImGuiCond_FirstUseEver);
+  ImGui::Begin("Timeline");
+  if (button(playing_ ? "Pause" : "Play")) run({"play", playing_ ? R"({"playing": false})" : "{}"});
+  ImGui::SameLine();
+  ImGui::Checkbox("loop", &loop_);
+  ImGui::SameLine();
+  ImGui::SetNextItemWidth(100);
+  ImGui::SliderFloat("speed", &speed_, 0.1f, 2.0f, "%.2fx");
+  ImGui::SameLine();
+  int frame = session_->frame();
+  ImGui::SetNextItemWidth(-1);
+  if (ImGui::SliderInt("##frame", &frame, 0, session_->animation()->frame_count() - 1)) {
+    session_->set_frame(frame);
+    show_take_ = true;
+  }
+  // Filled gaps drawn under the slider.
+  ImVec2 lo = ImGui::GetItemRectMin(), hi = ImGui::GetItemRectMax();
+  ImDrawList* draw = ImGui::GetWindowDrawList();
+  double count = std::max(1, session_->animation()->frame_count() - 1);
+  for (const auto& gap : session_->animation()->filled) {
+    float x0 = lo.x + static_cast<float>(gap.gap.first_frame_index / count) * (hi.x - lo.x);
+    float x1 = lo.x + static_cast<float>((gap.gap.first_frame_index + gap.gap.frame_count - 1) / count) * (hi.x - lo.x);
+    draw->AddRectFilled(ImVec2(x0, hi.y), ImVec2(std::max(x1, x0 + 2), hi.y + 4), IM_COL32(255, 190, 60, 255));
+  }
+  ImGui::End();
+}
+
+}  // namespace facewarp

@@ -1,0 +1,154 @@
+// The Setup panel: a new face from a bare mesh. The mesh's units, its UV-seam duplicates and pieces
+// (and how each will move), the openings inside the mouth and eye loops (with a fix for closed ones),
+// a marker template placed from a few landmark clicks, guided placement of the rest, the region.
+#include <algorithm>
+
+#include <fmt/format.h>
+#include <imgui.h>
+#include <imgui_stdlib.h>
+#include <glm/geometric.hpp>
+#include <nlohmann/json.hpp>
+
+#include "ui/studio_window.h"
+
+namespace facewarp {
+
+using json = nlohmann::json;
+
+Studio::PieceMotion Studio::piece_moves(size_t index) const {
+  const MeshCheck& check = session_->mesh_check();
+  const MeshPiece& piece = check.pieces[index];
+  std::vector<bool> in_region = session_->region();
+  if (std::none_of(piece.vertices.begin(), piece.vertices.end(), [&](int v) { return in_region[v]; }))
+    return PieceMotion::outside_region;
+  // A marker lies on the piece when the triangle it is placed on is the piece's.
+  const Mesh& mesh = session_->pipeline().mesh;
+  for (const auto& point : session_->marker_points())
+    if (point.triangle >= 0 && check.piece_of[mesh.triangles[point.triangle][0]] == static_cast<int>(index))
+      return PieceMotion::follows;
+  return PieceMotion::no_marker;
+}
+
+void Studio::setup_tab() {
+  const Scene& scene = session_->scene();
+  const MeshCheck& check = session_->mesh_check();
+  const Mesh& mesh = session_->pipeline().mesh;
+  ImGui::TextWrapped("%s: %zu vertices, %zu triangles", scene.mesh.c_str(), mesh.positions.size(),
+                     mesh.triangles.size());
+
+  // Units.
+  ImGui::Separator();
+  ImGui::Text("units: %s", scene.units.c_str());
+  ImGui::SameLine();
+  if (button("Change units")) popup_ = "Units";
+  if (session_->units_unconfirmed()) {
+    ImGui::PushStyleColor(ImGuiCol_Text, IM_COL32(255, 200, 80, 255));
+    ImGui::TextWrapped("guessed, not confirmed: %s", check.units.explanation.c_str());
+    ImGui::PopStyleColor();
+  }
+
+  // Welded duplicates and pieces.
+  ImGui::Separator();
+  if (check.welded_duplicates > 0)
+    ImGui::TextWrapped("%d vertices duplicated along UV seams: welded for binding (the output keeps every vertex)",
+                       check.welded_duplicates);
+  ImGui::Text("%zu piece%s:", check.pieces.size(), check.pieces.size() == 1 ? "" : "s");
+  ImGui::Checkbox("show the region to bind", &show_region_);
+  std::vector<bool> in_region = session_->region();
+  bool pieces_shown = shading_ == 5;
+  if (ImGui::Checkbox("colour the pieces", &pieces_shown)) {
+    shading_ = pieces_shown ? 5 : 0;
+    apply_shading_colours();
+  }
+  for (size_t p = 0; p < check.pieces.size() && p < 40; ++p) {
+    const MeshPiece& piece = check.pieces[p];
+    glm::dvec3 size = piece.hi - piece.lo;
+    ImGui::PushID(static_cast<int>(p));
+    if (ImGui::SmallButton("frame")) frame_point((piece.lo + piece.hi) / 2.0, 0.6 * glm::length(size) + 1e-9);
+    ImGui::PopID();
+    ImGui::SameLine();
+    PieceMotion motion = piece_moves(p);
+    const char* moves = motion == PieceMotion::follows     ? "follows the markers"
+                        : motion == PieceMotion::no_marker ? "no marker on it: rigid with the head"
+                                                           : "rigid (outside the region)";
+    ImGui::TextWrapped("%zu vertices%s, %.3g x %.3g x %.3g: %s", piece.vertices.size(),
+                       piece.closed() ? ", closed" : "", size.x, size.y, size.z, moves);
+  }
+  if (check.pieces.size() > 40) ImGui::TextDisabled("... and %zu smaller pieces", check.pieces.size() - 40);
+
+  // Openings inside mouth and eye loops.
+  ImGui::Separator();
+  const auto& openings = session_->opening_checks();
+  for (const auto& opening : openings) {
+    ImGui::PushID(opening.boundary.c_str());
+    if (opening.open) {
+      ImGui::Text("'%s': the mesh is open inside", opening.boundary.c_str());
+    } else {
+      ImGui::PushStyleColor(ImGuiCol_Text, IM_COL32(255, 200, 80, 255));
+      ImGui::TextWrapped("'%s' is closed: no opening in the mesh inside the loop, so both sides would move together",
+                         opening.boundary.c_str());
+      ImGui::PopStyleColor();
+      if (button(("Cut open " + opening.boundary).c_str()))
+        run({"cut_opening", json({{"boundary", opening.boundary}}).dump()});
+    }
+    ImGui::PopID();
+  }
+  if (openings.empty()) ImGui::TextDisabled("openings are checked once the scene has mouth or eye loops");
+
+  // Template from landmarks, and guided placement.
+  ImGui::Separator();
+  ImGui::TextUnformatted("Markers from a template");
+  ImGui::SetNextItemWidth(260);
+  ImGui::InputTextWithHint("template", "default layout (or a scene file)", &template_path_);
+  // The template's scene, read again only when its field changes.
+  if (!template_scene_ || template_scene_path_ != template_path_) {
+    template_scene_path_ = template_path_;
+    template_scene_ =
+        template_path_.empty() ? Expected<Scene>(default_template().scene) : load_scene(scene.resolve(template_path_));
+  }
+  const Expected<Scene>& chosen = *template_scene_;
+  if (!chosen) {
+    ImGui::TextColored(ImVec4(1.0f, 0.45f, 0.45f, 1.0f), "%s", ascii_text(chosen.error().message).c_str());
+    return;
+  }
+  std::vector<std::string> landmarks = template_landmarks(*chosen);
+  ImGui::TextWrapped("click %zu landmarks (%s); the template's %zu markers and %zu boundaries follow", landmarks.size(),
+                     fmt::format("{}", fmt::join(landmarks, ", ")).c_str(), chosen->markers.size(),
+                     chosen->boundaries.size());
+  if (button("Place template"))
+    run({"place_landmarks", template_path_.empty() ? "{}" : json({{"template", template_path_}}).dump()});
+  ImGui::SameLine();
+  if (button(guided_ ? "Stop guided placement" : "Guided placement")) {
+    guided_ = !guided_;
+    adding_markers_ = guided_;
+    guided_names_.clear();
+    for (const auto& marker : chosen->markers) guided_names_.push_back(marker.name);
+  }
+  if (guided_) {
+    std::vector<std::string> next = unplaced_template_names();
+    if (next.empty())
+      ImGui::Text("every template marker is placed");
+    else
+      ImGui::TextColored(ImVec4(0.4f, 0.9f, 1.0f, 1.0f), "next: %s (%zu to go; click on the mesh)",
+                         next.front().c_str(), next.size());
+  }
+
+  // The region.
+  ImGui::Separator();
+  ImGui::Text("region: %s",
+              scene.region.empty()
+                  ? "every vertex"
+                  : fmt::format("{} vertices", std::count(in_region.begin(), in_region.end(), true)).c_str());
+  if (button("Inside the mask")) run({"region_from_mask", "{}"});
+  ImGui::SameLine();
+  if (button("Every vertex")) run({"set_region", R"({"vertices": []})"});
+  if (ImGui::Checkbox("paint", &painting_) && painting_) show_region_ = true;
+  record("paint");
+  ImGui::SameLine();
+  ImGui::SetNextItemWidth(160);
+  float diagonal = static_cast<float>(mesh.bounding_diagonal());
+  ImGui::SliderFloat("brush", &brush_radius_, 0.002f * diagonal, 0.2f * diagonal, "%.3g");
+  ImGui::TextDisabled("paint: left drag adds, Shift + left drag removes (one undo step per stroke)");
+}
+
+}  // namespace facewarp
