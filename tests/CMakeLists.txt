@@ -44,6 +44,7 @@ add_executable(app_tests
   app/deformation_test.cpp
   app/bake_test.cpp
   app/commands_test.cpp
+  app/studio_setup_test.cpp
   app/mocap_scene_test.cpp
   app/jawmocap_test.cpp
   app/mocap_cli_test.cpp
@@ -64,7 +65,7 @@ add_executable(gpu_tests
   gpu/wrinkle_gpu_test.cpp
   gpu/wrinkle_cli_test.cpp
 )
-target_link_libraries(gpu_tests PRIVATE facewarp_ui opencv::core opencv::imgcodecs fmt::fmt GTest::gtest_main)
+target_link_libraries(gpu_tests PRIVATE facewarp_cli opencv::core opencv::imgcodecs fmt::fmt GTest::gtest_main)
 target_compile_definitions(gpu_tests PRIVATE ${FACEWARP_TEST_DEFINITIONS})
 target_include_directories(gpu_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 facewarp_warnings(gpu_tests)
@@ -73,6 +74,7 @@ gtest_discover_tests(gpu_tests DISCOVERY_TIMEOUT 60)
 
 add_executable(ui_tests
   ui/studio_test.cpp
+  ui/new_face_test.cpp
 )
 target_link_libraries(ui_tests PRIVATE facewarp_app opencv::core opencv::imgproc opencv::imgcodecs nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_definitions(ui_tests PRIVATE ${FACEWARP_TEST_DEFINITIONS})

@@ -45,7 +45,16 @@ const std::map<std::string, std::string> examples = {
     {"set_edge_offset", R"({"from": "cheek_L", "to": "cheekbone_L", "along": 0.05, "across": -0.02})"},
     {"reset_edge_offsets", R"({})"},
     {"set_deformer", R"({"deformer": "rbf"})"},
-    {"set_animation", R"({"c3d": "other.c3d"})"},
+    {"set_animation", R"({"c3d": "other.c3d", "names": [["Actor:CHIN", "chin"]], "stabilise": true,
+                          "retarget": {"neutral_frame": 2}})"},
+    {"set_units", R"({"units": "mm"})"},
+    {"set_mesh", R"({"path": "other_head.obj"})"},
+    {"place_markers", R"({"markers": [{"name": "a", "position": [0, 0, 10]}, {"name": "b", "vertex": 3},
+                                      {"name": "c", "position": [1, 0, 10]}],
+                          "boundaries": [{"name": "m", "kind": "mouth", "markers": ["a", "b", "c"]}],
+                          "pairs": [["a", "c"]]})"},
+    {"set_region", R"({"vertices": [5, 3, 4, 10]})"},
+    {"paint_region", R"({"add": [1, 2, 3]})"},
     {"set_wrinkle_model", R"({"path": "wrinkles/ict"})"},
     {"set_camera", R"({"yaw": 25, "pitch": 5, "distance": 40})"},
 };
@@ -86,10 +95,11 @@ TEST(Commands, EveryCommandIsDocumented) {
   for (const auto& info : scene_commands()) {
     EXPECT_NE(text->find("| `" + info.name + "` | `" + info.arguments + "` |"), std::string::npos) << info.name;
   }
-  for (const char* action :
-       {"rebuild_topology", "bind", "load_animation", "set_frame", "save", "export_obj", "show_panel", "select_marker",
-        "select_edge", "set_view", "frame_vertex", "play", "screenshot"})
-    EXPECT_NE(text->find(std::string("| `") + action + "`"), std::string::npos) << action;
+  for (const auto& info : session_actions())
+    EXPECT_NE(
+        text->find("| `" + info.name + "` | " + (info.arguments.empty() ? "" : "`" + info.arguments + "`") + " |"),
+        std::string::npos)
+        << info.name;
 }
 
 TEST(Commands, EditsReachEveryReference) {
@@ -211,9 +221,10 @@ TEST(Commands, TheSessionRebuildsOnlyWhatAnEditInvalidates) {
   s.update();
   EXPECT_EQ(s.binding_revision(), bound + 1);  // surface and binding
   ASSERT_TRUE(s.run({"move_marker", R"({"name": "ghost", "vertex": 1})"}).ok() == false);
-  ASSERT_TRUE(s.run({"add_boundary", R"({"name": "bad", "kind": "eye", "markers": ["chin", "nose_tip"]})"}).ok());
+  ASSERT_TRUE(
+      s.run({"add_boundary", R"({"name": "bad", "kind": "eye", "markers": ["chin", "nose_tip", "cheek_L"]})"}).ok());
   s.update();
-  ASSERT_TRUE(s.stage_error().has_value());  // a two-marker loop: the topology says why
+  ASSERT_TRUE(s.stage_error().has_value());  // a loop across the mouth: the topology says why
   EXPECT_NE(s.stage_error()->message.find("bad"), std::string::npos) << s.stage_error()->message;
   EXPECT_FALSE(s.has_binding());
   ASSERT_TRUE(s.run({"undo", "{}"}).ok());

@@ -1,18 +1,14 @@
 // The studio as riggers use it: a script drives the panels headless (EGL) and each panel's screenshot
-// matches its reference (these are also the user guide's pictures, docs/images/studio); in a real X
-// window (Xvfb), xdotool drags an edge-curve handle and a marker and saves, and the saved scene has both
-// edits; then it clicks the Binding tab and Bind, and the studio comes back bound.
-#include <signal.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
+// matches its reference (these are also the user guide's pictures, docs/images/studio), the steps of
+// setting up a new face too; in a real X window (Xvfb), xdotool drags an edge-curve handle and a marker
+// and saves, and the saved scene has both edits; then it clicks the Binding tab and Bind, and the
+// studio comes back bound.
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <random>
 #include <set>
-#include <thread>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -22,18 +18,16 @@
 
 #include "app/scene.h"
 #include "app/scene_wrinkles.h"
+#include "app/studio_session.h"
 #include "geometry/file_io.h"
 #include "reference_images.h"
 #include "test_support.h"
+#include "ui/window_studio.h"
 
 namespace facewarp {
 namespace {
 
 using test::run_command;
-
-std::string fmt_move(int x, int y) {
-  return "mousemove " + std::to_string(x) + " " + std::to_string(y);
-}
 
 // A copy of the default scene in a fresh folder (so that saving touches nothing of the project's).
 std::filesystem::path copy_default_scene(const std::filesystem::path& dir) {
@@ -80,6 +74,56 @@ TEST(Studio, PanelsMatchTheirReferenceScreenshots) {
   ASSERT_EQ(saved->edge_offsets.size(), 1u);
   EXPECT_EQ(saved->edge_offsets[0].from, "cheek_L");
   EXPECT_DOUBLE_EQ(saved->edge_offsets[0].along, 0.08);
+}
+
+// Setting up a new face, the pictures of docs/studio.md's guide: the units prompt of a bare mesh, the
+// landmark prompt, the template placed, a mouth loop drawn from nothing, the region inside the mask,
+// a take attached with its name table.
+TEST(Studio, NewFaceStepsMatchTheirReferenceScreenshots) {
+  auto dir = test::temporary_dir();
+  std::filesystem::copy_file(test::source_dir() / "scenes/default_head.obj", dir / "head.obj");
+  std::filesystem::copy_file(test::source_dir() / "scenes/default_take.trc", dir / "take.trc");
+  auto shipped = load_scene(test::source_dir() / "scenes/default.json");
+  ASSERT_TRUE(shipped.ok()) << shipped.error().message;
+  nlohmann::json landmarks = nlohmann::json::array();
+  for (const auto& name : template_landmarks(*shipped)) {
+    const glm::dvec3& p = *shipped->markers[shipped->marker_index(name)].position;
+    landmarks.push_back({p.x, p.y, p.z});
+  }
+  auto shot = [&](const char* name) {
+    return "screenshot {\"path\": \"" + (dir / (std::string(name) + ".png")).string() + "\"}\n";
+  };
+  std::string script = shot("setup_units") + "set_units {\"units\": \"cm\"}\nplace_landmarks\n" +
+                       shot("setup_landmarks") + "place_template " + nlohmann::json({{"landmarks", landmarks}}).dump() +
+                       "\nset_view {\"names\": true}\n" + shot("setup_template") +
+                       "set_view {\"names\": false}\n"
+                       "delete_boundary {\"name\": \"mouth\"}\n"
+                       "add_boundary {\"name\": \"mouth\", \"kind\": \"mouth\", \"markers\": []}\n"
+                       "draw_boundary {\"name\": \"mouth\"}\n";
+  for (const char* marker : {"lip_corner_L", "lip_upper_L", "lip_upper", "lip_upper_R"})
+    script += "insert_boundary_marker {\"boundary\": \"mouth\", \"marker\": \"" + std::string(marker) + "\"}\n";
+  script += shot("setup_drawing");
+  for (const char* marker : {"lip_corner_R", "lip_lower_R", "lip_lower", "lip_lower_L"})
+    script += "insert_boundary_marker {\"boundary\": \"mouth\", \"marker\": \"" + std::string(marker) + "\"}\n";
+  // A loop that crosses the mouth: the viewport shows the markers and the boundary it names in red.
+  script +=
+      "draw_boundary\nadd_boundary {\"name\": \"crossing\", \"kind\": \"eye\", \"markers\": "
+      "[\"chin\", \"nose_tip\", \"cheek_L\"]}\n" +
+      shot("setup_invalid") + "delete_boundary {\"name\": \"crossing\"}\n";
+  script += "show_panel {\"name\": \"Setup\"}\nregion_from_mask\nset_view {\"region\": true}\n" + shot("setup_region") +
+            "set_view {\"region\": false}\nattach_take {\"path\": \"take.trc\"}\n" +
+            "show_panel {\"name\": \"Animation\"}\n" + shot("setup_take");
+  ASSERT_TRUE(write_file_atomically(dir / "setup.txt", script).ok());
+  test::Run r = run_command(std::string(FACEWARP_BINARY) + " studio " + (dir / "head.obj").string() +
+                            " --headless --size 1280x720 --script " + (dir / "setup.txt").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* name : {"setup_units", "setup_landmarks", "setup_template", "setup_drawing", "setup_invalid",
+                           "setup_region", "setup_take"}) {
+    SCOPED_TRACE(name);
+    test::expect_png_matches_reference(
+        dir / (std::string(name) + ".png"), test::source_dir() / "tests/ui/references" / (std::string(name) + ".png"),
+        12, 0.01, {test::source_dir() / "docs/images/studio" / (std::string(name) + ".png")});
+  }
 }
 
 // The Animation tab's wrinkle model: set as a scene command (saved with the scene), switched on and
@@ -138,99 +182,36 @@ TEST(Studio, ScriptErrorsNameTheLine) {
 
 // Real input in a real window: Xvfb, the studio, xdotool.
 TEST(Studio, DraggingAMarkerInAWindowAndSavingIt) {
-  if (run_command("command -v Xvfb && command -v xdotool").exit_code != 0) {
-    const char* required = std::getenv("FACEWARP_DATA_REQUIRED");
-    if (required && std::string(required) == "1")
-      FAIL() << "Xvfb and xdotool are needed (tools/setup.sh installs them)";
-    GTEST_SKIP() << "Xvfb or xdotool is not installed";
-  }
+  FACEWARP_REQUIRE_WINDOW_TOOLS();
   auto dir = test::temporary_dir();
   auto scene = copy_default_scene(dir);
-  auto probe = dir / "probe.json";
   // The Surface panel with one control edge selected, so that its handles are in the viewport.
   auto script = dir / "select.txt";
   ASSERT_TRUE(write_file_atomically(script,
                                     "show_panel {\"name\": \"Surface\"}\n"
                                     "select_edge {\"from\": \"cheek_L\", \"to\": \"cheekbone_L\"}\n")
                   .ok());
-  std::string display = ":" + std::to_string(90 + ::getpid() % 100);
-  pid_t xvfb = ::fork();
-  if (xvfb == 0) {
-    ::execlp("Xvfb", "Xvfb", display.c_str(), "-screen", "0", "1280x720x24", "-nolisten", "tcp", nullptr);
-    ::_exit(127);
-  }
-  ::setenv("DISPLAY", display.c_str(), 1);
-  std::this_thread::sleep_for(std::chrono::milliseconds(800));
-  pid_t studio = ::fork();
-  if (studio == 0) {
-    ::execl(FACEWARP_BINARY, FACEWARP_BINARY, "studio", scene.c_str(), "--size", "1280x720", "--probe", probe.c_str(),
-            "--script", script.c_str(), nullptr);
-    ::_exit(127);
-  }
-  auto cleanup = [&] {
-    ::kill(studio, SIGTERM);
-    ::waitpid(studio, nullptr, 0);
-    ::kill(xvfb, SIGTERM);
-    ::waitpid(xvfb, nullptr, 0);
-  };
-  nlohmann::json where;
-  for (int attempt = 0; attempt < 100 && where.is_null(); ++attempt) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(200));
-    auto text = read_file(probe);
-    if (text) where = nlohmann::json::parse(*text, nullptr, false);
-    if (where.is_discarded() ||
-        (!where.is_null() && (!where["markers"].contains("cheek_L") || where["handles"].size() != 2)))
-      where = nullptr;
-  }
-  if (where.is_null()) {
-    cleanup();
-    FAIL() << "the studio did not come up in the X window";
-  }
-  auto xdotool = [&](const std::string& arguments) {
-    ASSERT_EQ(run_command("xdotool " + arguments).exit_code, 0) << arguments;
-    std::this_thread::sleep_for(std::chrono::milliseconds(300));
-  };
+  test::WindowStudio studio({scene.string(), "--script", script.string()}, dir / "probe.json");
+  nlohmann::json where = studio.wait_for(
+      [](const nlohmann::json& s) { return s["markers"].contains("cheek_L") && s["handles"].size() == 2; }, 20);
+  ASSERT_FALSE(where.is_null()) << "the studio did not come up in the X window";
   // Drag the edge's first handle 20 pixels sideways: one set_edge_offset step.
-  int hx = where["handles"][0][0].get<int>(), hy = where["handles"][0][1].get<int>();
-  xdotool(fmt_move(hx, hy));
-  xdotool("mousedown 1");
-  for (int k = 1; k <= 4; ++k) xdotool(fmt_move(hx + 5 * k, hy));
-  xdotool("mouseup 1");
-  int x = where["markers"]["cheek_L"][0].get<int>(), y = where["markers"]["cheek_L"][1].get<int>();
+  glm::dvec2 handle(where["handles"][0][0].get<double>(), where["handles"][0][1].get<double>());
+  studio.drag({handle, handle + glm::dvec2(20.0, 0.0)}, 4);
   // Press on the marker, drag it 25 pixels down, release: one move_marker step.
-  xdotool(fmt_move(x, y));
-  xdotool("mousedown 1");
-  for (int k = 1; k <= 5; ++k) xdotool(fmt_move(x, y + 5 * k));
-  xdotool("mouseup 1");
-  // Save with the shortcut, held over a few frames as a person's key press is.
-  xdotool("keydown ctrl+s");
-  xdotool("keyup ctrl+s");
+  glm::dvec2 marker(where["markers"]["cheek_L"][0].get<double>(), where["markers"]["cheek_L"][1].get<double>());
+  studio.drag({marker, marker + glm::dvec2(0.0, 25.0)}, 5);
+  // Save with the shortcut.
+  studio.key("ctrl+s");
+  ASSERT_FALSE(studio.wait_for([](const nlohmann::json& s) { return !s["dirty"].get<bool>(); }).is_null())
+      << "not saved: " << studio.probe()["message"];
   // The Binding tab, then its Bind button: the binding runs on its own thread behind a progress bar,
   // and the studio comes back bound.
-  auto probe_now = [&] {
-    auto text = read_file(probe);
-    return text ? nlohmann::json::parse(*text, nullptr, false) : nlohmann::json();
-  };
-  auto tab = where["buttons"]["tab Binding"];
-  xdotool(fmt_move(tab[0].get<int>(), tab[1].get<int>()));
-  xdotool("click 1");
-  nlohmann::json state = probe_now();
-  for (int attempt = 0; attempt < 20 && !(state.is_object() && state["buttons"].contains("Bind")); ++attempt) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(200));
-    state = probe_now();
-  }
-  ASSERT_TRUE(state.is_object() && state["buttons"].contains("Bind")) << "no Bind button after clicking the tab";
-  xdotool(fmt_move(state["buttons"]["Bind"][0].get<int>(), state["buttons"]["Bind"][1].get<int>()));
-  xdotool("click 1");
-  bool bound = false;
-  for (int attempt = 0; attempt < 50 && !bound; ++attempt) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(200));
-    state = probe_now();
-    bound = state.is_object() && state["bound"].get<bool>();
-  }
-  EXPECT_TRUE(bound) << "the studio did not finish binding";
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
-  cleanup();
+  studio.click_button("tab Binding");
+  studio.click_button("Bind");
+  EXPECT_FALSE(studio.wait_for([](const nlohmann::json& s) { return s["bound"].get<bool>(); }, 30).is_null())
+      << "the studio did not finish binding";
+  studio.stop();
 
   auto original = load_scene(test::source_dir() / "scenes/default.json");
   auto saved = load_scene(scene);

@@ -1,0 +1,316 @@
+// Setting up a new face in the studio's command layer, without a window: a bare mesh opens as a new
+// scene with its units guessed; a template lands on the head from landmark clicks; a boundary drawn
+// from nothing never invalidates the scene; the region is painted; a take is attached with its name
+// table matched automatically; the title's unsaved mark follows undo back to the saved state.
+#include <fstream>
+#include <map>
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+#include <glm/geometric.hpp>
+#include <nlohmann/json.hpp>
+
+#include "app/studio_session.h"
+#include "geometry/file_io.h"
+#include "geometry/mesh_io.h"
+#include "geometry/trc.h"
+#include "test_support.h"
+
+namespace facewarp {
+namespace {
+
+using json = nlohmann::json;
+
+// The default head written alone, in mm (×10), as a scanned head arrives: no scene, other units.
+std::filesystem::path bare_head_mm(const std::filesystem::path& dir) {
+  auto mesh = load_mesh(test::source_dir() / "scenes/default_head.obj");
+  if (!mesh) throw std::runtime_error(mesh.error().message);
+  for (auto& p : mesh->positions) p *= 10.0;
+  auto path = dir / "scan.obj";
+  if (auto saved = save_obj(path, *mesh); !saved) throw std::runtime_error(saved.error().message);
+  return path;
+}
+
+Scene shipped_scene() {
+  auto scene = load_scene(test::source_dir() / "scenes/default.json");
+  if (!scene) throw std::runtime_error(scene.error().message);
+  return *scene;
+}
+
+// Where the shipped scene's markers are on its mesh, ×10.
+std::vector<glm::dvec3> shipped_markers_mm() {
+  auto session = StudioSession::open(test::source_dir() / "scenes/default.json");
+  if (!session) throw std::runtime_error(session.error().message);
+  (*session)->update();
+  std::vector<glm::dvec3> positions = (*session)->marker_positions();
+  for (auto& p : positions) p *= 10.0;
+  return positions;
+}
+
+json landmark_clicks(const Scene& scene, const std::vector<glm::dvec3>& positions, double jitter = 0.0) {
+  json points = json::array();
+  int k = 0;
+  for (const auto& name : template_landmarks(scene)) {
+    glm::dvec3 p = positions[scene.marker_index(name)];
+    // A person's clicks are a little off: alternate small offsets along the surface.
+    p.x += (k % 2 ? jitter : -jitter);
+    p.y += (k % 3 == 0 ? jitter : 0.0);
+    ++k;
+    points.push_back({p.x, p.y, p.z});
+  }
+  return points;
+}
+
+TEST(StudioSetup, ABareMeshOpensAsANewSceneWithItsUnitsGuessed) {
+  auto dir = test::temporary_dir();
+  auto session = StudioSession::open(bare_head_mm(dir));
+  ASSERT_TRUE(session.ok()) << session.error().message;
+  StudioSession& s = **session;
+  EXPECT_EQ(s.scene().path, dir / "scan.json");
+  EXPECT_EQ(s.scene().mesh, "scan.obj");
+  EXPECT_EQ(s.scene().units, "mm");
+  EXPECT_EQ(s.mesh_check().units.unit, LengthUnit::mm);
+  EXPECT_TRUE(s.units_unconfirmed());
+  EXPECT_TRUE(s.dirty());  // never saved
+  EXPECT_TRUE(s.scene().markers.empty());
+  // The procedural head is one piece, without UV seams.
+  ASSERT_EQ(s.mesh_check().pieces.size(), 1u);
+  EXPECT_EQ(s.mesh_check().welded_duplicates, 0);
+  s.update();
+  EXPECT_FALSE(s.has_topology());
+  ASSERT_TRUE(s.stage_error().has_value());
+  EXPECT_NE(s.stage_error()->message.find("at least 3"), std::string::npos) << s.stage_error()->message;
+  ASSERT_TRUE(s.run({"set_units", R"({"units": "mm"})"}).ok());
+  EXPECT_FALSE(s.units_unconfirmed());
+  EXPECT_FALSE(s.run({"set_units", R"({"units": "furlong"})"}).ok());
+  // Saved, it is an ordinary scene file beside the mesh.
+  ASSERT_TRUE(s.run({"save", "{}"}).ok());
+  EXPECT_FALSE(s.dirty());
+  auto saved = load_scene(dir / "scan.json");
+  ASSERT_TRUE(saved.ok()) << saved.error().message;
+  EXPECT_EQ(saved->units, "mm");
+}
+
+TEST(StudioSetup, TheTemplateLandsOnANewHeadFromLandmarkClicks) {
+  auto dir = test::temporary_dir();
+  auto session = StudioSession::open(bare_head_mm(dir));
+  ASSERT_TRUE(session.ok()) << session.error().message;
+  StudioSession& s = **session;
+  Scene shipped = shipped_scene();
+  std::vector<glm::dvec3> truth = shipped_markers_mm();
+  ASSERT_EQ(template_landmarks(shipped).size(), 9u);
+  // Clicks 1 mm off: every marker lands within a few mm of where the shipped scene has it, on the surface.
+  json arguments = {{"landmarks", landmark_clicks(shipped, truth, 1.0)}};
+  auto placed = s.run({"place_template", arguments.dump()});
+  ASSERT_TRUE(placed.ok()) << placed.error().message;
+  EXPECT_EQ(s.stack().history().size(), 1u);  // one undo step
+  ASSERT_EQ(s.scene().markers.size(), shipped.markers.size());
+  EXPECT_EQ(s.scene().boundaries, shipped.boundaries);
+  s.update();
+  ASSERT_EQ(s.marker_positions().size(), truth.size());
+  double worst = 0.0, sum = 0.0;
+  for (size_t m = 0; m < truth.size(); ++m) {
+    double d = glm::distance(s.marker_positions()[m], truth[m]);
+    worst = std::max(worst, d);
+    sum += d;
+  }
+  EXPECT_LT(sum / static_cast<double>(truth.size()), 1.5) << *placed;  // mm; the head is ~250 mm tall
+  EXPECT_LT(worst, 4.0) << *placed;
+  EXPECT_TRUE(s.has_topology()) << (s.stage_error() ? s.stage_error()->message : "");
+  // Exact clicks reproduce the layout exactly (a pure similarity: scale 10).
+  ASSERT_TRUE(s.run({"undo", "{}"}).ok());
+  ASSERT_TRUE(s.run({"place_template", json({{"landmarks", landmark_clicks(shipped, truth)}}).dump()}).ok());
+  s.update();
+  for (size_t m = 0; m < truth.size(); ++m)
+    EXPECT_LT(glm::distance(s.marker_positions()[m], truth[m]), 1e-3) << shipped.markers[m].name;
+  // Wrong count of clicks: the error lists what is needed.
+  auto wrong = s.run({"place_template", R"({"landmarks": [[0, 0, 0], [1, 0, 0], [0, 1, 0]]})"});
+  ASSERT_FALSE(wrong.ok());
+  EXPECT_NE(wrong.error().message.find("eye_outer_R"), std::string::npos) << wrong.error().message;
+}
+
+TEST(StudioSetup, ABoundaryDrawnFromNothingNeverInvalidatesTheScene) {
+  auto session = StudioSession::open(test::source_dir() / "scenes/default.json");
+  ASSERT_TRUE(session.ok()) << session.error().message;
+  StudioSession& s = **session;
+  ASSERT_TRUE(s.run({"delete_boundary", R"({"name": "mouth"})"}).ok());
+  ASSERT_TRUE(s.run({"add_boundary", R"({"name": "mouth", "kind": "mouth", "markers": []})"}).ok());
+  const char* loop[] = {"lip_corner_L", "lip_upper_L", "lip_upper", "lip_upper_R",
+                        "lip_corner_R", "lip_lower_R", "lip_lower", "lip_lower_L"};
+  for (int k = 0; k < 8; ++k) {
+    s.update();
+    // Markers stay placed and the topology stays built while the loop is short.
+    EXPECT_EQ(s.marker_positions().size(), s.scene().markers.size());
+    if (k < 3) {
+      EXPECT_TRUE(s.has_topology()) << k << ": " << (s.stage_error() ? s.stage_error()->message : "");
+      ASSERT_EQ(s.notes().size(), 1u);
+      EXPECT_NE(s.notes()[0].find("'mouth'"), std::string::npos);
+    }
+    ASSERT_TRUE(s.run({"insert_boundary_marker", json({{"boundary", "mouth"}, {"marker", loop[k]}}).dump()}).ok());
+  }
+  s.update();
+  EXPECT_TRUE(s.notes().empty());
+  EXPECT_TRUE(s.has_topology()) << (s.stage_error() ? s.stage_error()->message : "");
+  // Redrawn, the mouth is the shipped one up to where the loop starts.
+  Scene shipped = shipped_scene();
+  const auto& drawn = s.scene().boundaries.back().markers;
+  const auto& original = std::find_if(shipped.boundaries.begin(), shipped.boundaries.end(), [](const BoundarySpec& b) {
+                           return b.name == "mouth";
+                         })->markers;
+  ASSERT_EQ(drawn.size(), original.size());
+  auto start = std::find(original.begin(), original.end(), drawn[0]);
+  ASSERT_NE(start, original.end());
+  std::vector<std::string> rotated(start, original.end());
+  rotated.insert(rotated.end(), original.begin(), start);
+  std::vector<std::string> reversed(rotated.rbegin(), rotated.rend());
+  std::rotate(reversed.begin(), reversed.end() - 1, reversed.end());
+  EXPECT_TRUE(drawn == rotated || drawn == reversed);
+}
+
+TEST(StudioSetup, TheUnsavedMarkClearsWhenUndoReturnsToTheSavedState) {
+  auto session = StudioSession::open(test::source_dir() / "scenes/default.json");
+  ASSERT_TRUE(session.ok()) << session.error().message;
+  StudioSession& s = **session;
+  EXPECT_FALSE(s.dirty());
+  ASSERT_TRUE(s.run({"rename_marker", R"({"name": "chin", "to": "chin_point"})"}).ok());
+  EXPECT_TRUE(s.dirty());
+  ASSERT_TRUE(s.run({"undo", "{}"}).ok());
+  EXPECT_FALSE(s.dirty());
+  ASSERT_TRUE(s.run({"redo", "{}"}).ok());
+  EXPECT_TRUE(s.dirty());
+}
+
+TEST(StudioSetup, TheRegionIsPaintedAndDefaultsToTheMask) {
+  auto session = StudioSession::open(test::source_dir() / "scenes/default.json");
+  ASSERT_TRUE(session.ok()) << session.error().message;
+  StudioSession& s = **session;
+  size_t n = s.pipeline().mesh.positions.size();
+  auto count = [&] {
+    auto in = s.region();
+    return static_cast<size_t>(std::count(in.begin(), in.end(), true));
+  };
+  EXPECT_EQ(count(), n);
+  auto masked = s.run({"region_from_mask", "{}"});
+  ASSERT_TRUE(masked.ok()) << masked.error().message;
+  size_t inside = count();
+  EXPECT_GT(inside, n / 4);
+  EXPECT_LT(inside, n);
+  // The chin's vertices are inside the mask; a vertex at the back of the head is not.
+  s.update();
+  glm::dvec3 chin = s.marker_positions()[s.scene().marker_index("chin")];
+  std::vector<int> near_chin = s.vertices_near(chin, 0.5);
+  ASSERT_FALSE(near_chin.empty());
+  for (int v : near_chin) EXPECT_TRUE(s.region()[v]) << v;
+  // A stroke removes vertices around the chin, as one undo step; undo brings them back.
+  size_t steps = s.stack().history().size();
+  ASSERT_TRUE(
+      s.run({"paint", json({{"centre", {chin.x, chin.y, chin.z}}, {"radius", 1.0}, {"remove", true}}).dump()}).ok());
+  EXPECT_EQ(s.stack().history().size(), steps + 1);
+  for (int v : near_chin) EXPECT_FALSE(s.region()[v]) << v;
+  EXPECT_LT(count(), inside);
+  ASSERT_TRUE(s.run({"undo", "{}"}).ok());
+  EXPECT_EQ(count(), inside);
+  // The painted region is a vertex set in the saved scene (ranges of indices).
+  Scene reread = *parse_scene(scene_json(s.scene()), s.scene().path);
+  EXPECT_EQ(reread.region, s.scene().region);
+  EXPECT_FALSE(s.run({"paint", R"({"centre": [0, 0, 0], "radius": -1})"}).ok());
+}
+
+TEST(StudioSetup, ATakeIsAttachedWithItsNameTableMatched) {
+  auto dir = test::temporary_dir();
+  for (const char* file : {"default.json", "default_head.obj"})
+    std::filesystem::copy_file(test::source_dir() / "scenes" / file, dir / file);
+  // The default take as a Vicon export names it: subject prefix, upper case.
+  auto take = load_trc(test::source_dir() / "scenes/default_take.trc");
+  ASSERT_TRUE(take.ok()) << take.error().message;
+  MarkerTake renamed = *take;
+  for (auto& name : renamed.names) {
+    std::string upper = name;
+    std::transform(upper.begin(), upper.end(), upper.begin(), [](unsigned char c) { return std::toupper(c); });
+    name = "Actor01:" + upper;
+  }
+  ASSERT_TRUE(write_file_atomically(dir / "vicon.trc", trc_text(renamed)).ok());
+  auto session = StudioSession::open(dir / "default.json");
+  ASSERT_TRUE(session.ok()) << session.error().message;
+  StudioSession& s = **session;
+  auto attached = s.run({"attach_take", R"({"path": "vicon.trc"})"});
+  ASSERT_TRUE(attached.ok()) << attached.error().message;
+  EXPECT_EQ(s.scene().animation, "vicon.trc");
+  EXPECT_EQ(s.scene().animation_options.names.size(), take->names.size()) << *attached;
+  EXPECT_EQ(attached->find("warning"), std::string::npos) << *attached;
+  ASSERT_TRUE(s.animation().has_value());
+  // It drives the scene exactly as the original take does.
+  s.set_frame(40);
+  std::vector<glm::dvec3> driven = s.frame_markers();
+  auto reference = StudioSession::open(test::source_dir() / "scenes/default.json");
+  ASSERT_TRUE(reference.ok());
+  ASSERT_TRUE((*reference)->load_animation().ok());
+  (*reference)->set_frame(40);
+  std::vector<glm::dvec3> expected = (*reference)->frame_markers();
+  ASSERT_EQ(driven.size(), expected.size());
+  for (size_t m = 0; m < driven.size(); ++m) EXPECT_LT(glm::distance(driven[m], expected[m]), 1e-4) << m;
+  // Stabilisation and retargeting switched on from the same command.
+  ASSERT_TRUE(s.run({"attach_take", R"({"path": "vicon.trc", "stabilise": true, "retarget": true})"}).ok());
+  EXPECT_TRUE(s.scene().animation_options.stabilise.has_value());
+  EXPECT_TRUE(s.scene().animation_options.retarget.has_value());
+  // A take whose units disagree with the mesh's (the mesh declared in m) is pointed out.
+  ASSERT_TRUE(s.run({"set_units", R"({"units": "m"})"}).ok());
+  auto mismatched = s.run({"attach_take", R"({"path": "vicon.trc", "stabilise": false, "retarget": false})"});
+  ASSERT_TRUE(mismatched.ok()) << mismatched.error().message;
+  EXPECT_NE(mismatched->find("warning"), std::string::npos) << *mismatched;
+  EXPECT_FALSE(s.run({"attach_take", R"({"path": "take.mov"})"}).ok());
+}
+
+// A head split along its midline into two pieces, as UV seams split scanned heads (the vertices on
+// the seam duplicated, with other texture coordinates on one side), binds and deforms exactly as the
+// whole head: the seam is welded for binding, and the output keeps every file vertex.
+TEST(StudioSetup, UvSeamsAreWeldedForBinding) {
+  auto dir = test::temporary_dir();
+  auto whole = load_mesh(test::source_dir() / "scenes/default_head.obj");
+  ASSERT_TRUE(whole.ok()) << whole.error().message;
+  Mesh split = *whole;
+  std::map<int, int> copy_of;
+  for (size_t t = 0; t < split.triangles.size(); ++t) {
+    glm::dvec3 centre(0.0);
+    for (int v : split.triangles[t]) centre += split.positions[v] / 3.0;
+    if (centre.x >= 0.0) continue;
+    for (int k = 0; k < 3; ++k) {
+      int& v = split.triangles[t][k];
+      if (std::abs(split.positions[v].x) > 1e-9) continue;
+      auto [found, added] = copy_of.emplace(v, static_cast<int>(split.positions.size()));
+      if (added) split.positions.push_back(split.positions[v]);
+      v = found->second;
+      split.corner_uvs[3 * t + k] += glm::dvec2(0.5, 0.0);
+    }
+  }
+  ASSERT_GT(copy_of.size(), 20u);
+  ASSERT_TRUE(save_obj(dir / "split.obj", split).ok());
+  ASSERT_TRUE(save_obj(dir / "whole.obj", *whole).ok());
+  std::filesystem::copy_file(test::source_dir() / "scenes/default_take.trc", dir / "default_take.trc");
+  Scene scene = shipped_scene();
+  for (const char* name : {"whole", "split"}) {
+    scene.mesh = std::string(name) + ".obj";
+    ASSERT_TRUE(save_scene(scene, dir / (std::string(name) + ".json")).ok());
+  }
+  auto deformed = [&](const char* name) {
+    auto session = StudioSession::open(dir / (std::string(name) + ".json"));
+    if (!session) throw std::runtime_error(session.error().message);
+    if (auto loaded = (*session)->load_animation(); !loaded) throw std::runtime_error(loaded.error().message);
+    (*session)->set_frame(36);  // the jaw open
+    auto mesh = (*session)->deformed_mesh();
+    if (!mesh) throw std::runtime_error(mesh.error().message);
+    EXPECT_EQ((*session)->mesh_check().pieces.size(), 1u) << name;
+    return *mesh;
+  };
+  Mesh ours = deformed("split"), theirs = deformed("whole");
+  ASSERT_EQ(ours.positions.size(), split.positions.size());
+  double worst = 0.0;
+  for (size_t v = 0; v < theirs.positions.size(); ++v)
+    worst = std::max(worst, glm::distance(ours.positions[v], theirs.positions[v]));
+  for (const auto& [original, copy] : copy_of)
+    worst = std::max(worst, glm::distance(ours.positions[copy], theirs.positions[original]));
+  EXPECT_LT(worst, 1e-9);
+}
+
+}  // namespace
+}  // namespace facewarp
