@@ -760,9 +760,10 @@ Mesh mirror_to_full(const HalfMesh& half, std::vector<Vec2>& full_domain) {
   return mesh;
 }
 
-// The mouth's hole triangulated as a zipper from its left corner to its right one: each new triangle
-// joins the next vertex of the upper or of the lower border, whichever is further left, and takes the
-// texture coordinates its vertices have in the head.
+// The mouth's hole closed as lips that touch: a contact line of new vertices (appended) halfway
+// between the upper and the lower lip's border, from corner to corner, and each border joined to it
+// by a strip of triangles facing the way the lips do. The texture coordinates of a new vertex are
+// halfway between the borders' too.
 void close_mouth(Mesh& mesh, const glm::dvec3& mouth_centre) {
   std::vector<std::vector<int>> loops = boundary_loops(mesh);
   auto centre_of = [&](const std::vector<int>& loop) {
@@ -770,36 +771,81 @@ void close_mouth(Mesh& mesh, const glm::dvec3& mouth_centre) {
     for (int v : loop) sum += mesh.positions[v];
     return sum / static_cast<double>(loop.size());
   };
-  auto mouth = std::min_element(loops.begin(), loops.end(), [&](const auto& a, const auto& b) {
+  const std::vector<int>& hole = *std::min_element(loops.begin(), loops.end(), [&](const auto& a, const auto& b) {
     return glm::length(centre_of(a) - mouth_centre) < glm::length(centre_of(b) - mouth_centre);
   });
   std::vector<Vec2> uv_of(mesh.positions.size());
   for (size_t t = 0; t < mesh.triangles.size(); ++t)
     for (int k = 0; k < 3; ++k) uv_of[mesh.triangles[t][k]] = mesh.corner_uvs[3 * t + k];
-  // Filled the other way round from its border, from its corner of smallest x.
-  std::vector<int> hole(mouth->rbegin(), mouth->rend());
-  auto by_x = [&](int a, int b) { return mesh.positions[a].x < mesh.positions[b].x; };
-  std::rotate(hole.begin(), std::min_element(hole.begin(), hole.end(), by_x), hole.end());
+  const std::vector<Vec3> normals = vertex_normals(mesh);
+
+  // The two borders from the left corner (smallest x) to the right one.
   const int n = static_cast<int>(hole.size());
-  const int far_corner = static_cast<int>(std::max_element(hole.begin(), hole.end(), by_x) - hole.begin());
-  auto at = [&](int k) { return hole[k % n]; };
-  auto add = [&](int a, int b, int c) {
+  auto x_of = [&](int k) { return mesh.positions[hole[((k % n) + n) % n]].x; };
+  int left = 0, right = 0;
+  for (int k = 0; k < n; ++k) {
+    if (x_of(k) < x_of(left)) left = k;
+    if (x_of(k) > x_of(right)) right = k;
+  }
+  std::vector<int> one, other;
+  for (int k = left;; ++k) {
+    one.push_back(hole[k % n]);
+    if (k % n == right) break;
+  }
+  for (int k = left;; --k) {
+    other.push_back(hole[((k % n) + n) % n]);
+    if (((k % n) + n) % n == right) break;
+  }
+  // A border's point (and texture coordinates) at x, interpolated along it.
+  auto along = [&](const std::vector<int>& border, double x, bool uv) {
+    for (size_t k = 0; k + 1 < border.size(); ++k) {
+      double x0 = mesh.positions[border[k]].x, x1 = mesh.positions[border[k + 1]].x;
+      if (x < std::min(x0, x1) || x > std::max(x0, x1) || x0 == x1) continue;
+      double t = (x - x0) / (x1 - x0);
+      if (uv) return Vec3((1.0 - t) * uv_of[border[k]] + t * uv_of[border[k + 1]], 0.0);
+      return (1.0 - t) * mesh.positions[border[k]] + t * mesh.positions[border[k + 1]];
+    }
+    return uv ? Vec3(uv_of[border.back()], 0.0) : mesh.positions[border.back()];
+  };
+  // The contact line: as many points as the longer border has inside, evenly in x.
+  std::vector<int> line{one.front()};
+  const size_t inner = std::max(one.size(), other.size()) - 2;
+  const double x0 = mesh.positions[one.front()].x, x1 = mesh.positions[one.back()].x;
+  std::vector<Vec2> new_uvs;
+  for (size_t k = 1; k <= inner; ++k) {
+    double x = x0 + (x1 - x0) * static_cast<double>(k) / static_cast<double>(inner + 1);
+    line.push_back(static_cast<int>(mesh.positions.size()));
+    mesh.positions.push_back(0.5 * (along(one, x, false) + along(other, x, false)));
+    uv_of.push_back(Vec2(0.5 * (along(one, x, true) + along(other, x, true))));
+  }
+  line.push_back(one.back());
+
+  // A strip between a border and the line, each triangle turned to face as the lips around it.
+  auto add = [&](int a, int b, int c, const Vec3& facing) {
+    if (a == b || b == c || a == c) return;
+    Vec3 normal = glm::cross(mesh.positions[b] - mesh.positions[a], mesh.positions[c] - mesh.positions[a]);
+    if (glm::dot(normal, facing) < 0.0) std::swap(b, c);
     mesh.triangles.push_back({a, b, c});
     for (int v : {a, b, c}) mesh.corner_uvs.push_back(uv_of[v]);
     mesh.triangle_polygon.push_back(mesh.polygon_count++);
   };
-  add(at(0), at(1), at(n - 1));
-  int i = 1, j = n - 1;
-  while (j - i >= 2) {
-    bool advance_i = i < far_corner && (j <= far_corner || mesh.positions[at(i + 1)].x <= mesh.positions[at(j - 1)].x);
-    if (advance_i) {
-      add(at(i), at(i + 1), at(j));
-      ++i;
-    } else {
-      add(at(i), at(j - 1), at(j));
-      --j;
+  auto strip = [&](const std::vector<int>& border) {
+    size_t i = 0, j = 0;
+    while (i + 1 < border.size() || j + 1 < line.size()) {
+      Vec3 facing = normals[border[std::min(i, border.size() - 1)]];
+      bool advance_border = j + 1 == line.size() ||
+                            (i + 1 < border.size() && mesh.positions[border[i + 1]].x <= mesh.positions[line[j + 1]].x);
+      if (advance_border) {
+        add(border[i], border[i + 1], line[j], facing);
+        ++i;
+      } else {
+        add(border[i], line[j + 1], line[j], facing);
+        ++j;
+      }
     }
-  }
+  };
+  strip(one);
+  strip(other);
 }
 
 }  // namespace

@@ -13,8 +13,9 @@ namespace facewarp {
 struct HeadOptions {
   double spacing_cm = 0.45;  // target edge length of the shell
   double lip_gap_cm = 0.12;  // half-height of the mouth opening at its centre
-  // The mouth's hole filled, corner to corner, so that the lips are one surface (as closed-mouth
-  // scans are); the vertices are those of the open head, the new triangles appended.
+  // The mouth's hole closed, the lips touching along a contact line, so that they are one surface (as
+  // closed-mouth scans are): the open head's vertices first, in order, then the contact line's; the
+  // open head's triangles first, then those that close the mouth.
   bool closed_mouth = false;
 };
 

@@ -13,6 +13,7 @@
 #include "app/studio_session.h"
 #include "geometry/file_io.h"
 #include "geometry/mesh_io.h"
+#include "geometry/procedural_head.h"
 #include "geometry/trc.h"
 #include "test_support.h"
 
@@ -310,6 +311,56 @@ TEST(StudioSetup, UvSeamsAreWeldedForBinding) {
   for (const auto& [original, copy] : copy_of)
     worst = std::max(worst, glm::distance(ours.positions[copy], theirs.positions[original]));
   EXPECT_LT(worst, 1e-9);
+}
+
+// A closed mouth is cut open from the command line: the scene then uses MESH_open.obj, whose first
+// vertices are the mesh's; a second run finds nothing to cut.
+TEST(StudioSetup, CutOpeningsOpensAClosedMouthFromTheCommandLine) {
+  auto dir = test::temporary_dir();
+  HeadOptions closed_mouth;
+  closed_mouth.closed_mouth = true;
+  Mesh closed = make_procedural_head(closed_mouth).mesh;
+  ASSERT_TRUE(save_obj(dir / "closed.obj", closed).ok());
+  Scene scene = shipped_scene();
+  scene.mesh = "closed.obj";
+  scene.animation.clear();
+  ASSERT_TRUE(save_scene(scene, dir / "closed.json").ok());
+  test::Run first = test::run("cut-openings " + (dir / "closed.json").string());
+  ASSERT_EQ(first.exit_code, 0) << first.output;
+  EXPECT_NE(first.output.find("cut boundary 'mouth' open"), std::string::npos) << first.output;
+  EXPECT_NE(first.output.find("boundary 'eye_L': the mesh is open inside"), std::string::npos) << first.output;
+  auto saved = load_scene(dir / "closed.json");
+  ASSERT_TRUE(saved.ok()) << saved.error().message;
+  EXPECT_EQ(saved->mesh, "closed_open.obj");
+  auto imported = load_mesh(dir / "closed.obj"), cut = load_mesh(dir / "closed_open.obj");
+  ASSERT_TRUE(imported.ok() && cut.ok());
+  ASSERT_GT(cut->positions.size(), imported->positions.size());
+  for (size_t v = 0; v < imported->positions.size(); ++v) ASSERT_EQ(cut->positions[v], imported->positions[v]) << v;
+  test::Run second = test::run("cut-openings " + (dir / "closed.json").string());
+  ASSERT_EQ(second.exit_code, 0) << second.output;
+  EXPECT_NE(second.output.find("nothing to cut"), std::string::npos) << second.output;
+  test::Run missing = test::run("cut-openings " + (dir / "nowhere.json").string());
+  EXPECT_EQ(missing.exit_code, 1) << missing.output;
+  EXPECT_NE(missing.output.find("nowhere.json"), std::string::npos) << missing.output;
+}
+
+// The mirror plane that mirror placement uses is the mesh's own (x = 0 for the procedural head), and
+// a template can be any scene file.
+TEST(StudioSetup, TheMirrorPlaneIsTheMeshsAndTheTemplateAnyScene) {
+  auto dir = test::temporary_dir();
+  auto session = StudioSession::open(bare_head_mm(dir));
+  ASSERT_TRUE(session.ok()) << session.error().message;
+  StudioSession& s = **session;
+  const SymmetryPlane& plane = s.symmetry_plane();
+  EXPECT_GT(plane.normal.x, 0.9999);
+  EXPECT_LT(std::abs(plane.point.x), 1e-3);  // mm
+  Scene shipped = shipped_scene();
+  json arguments = {{"landmarks", landmark_clicks(shipped, shipped_markers_mm())},
+                    {"template", (test::source_dir() / "scenes/default.json").string()}};
+  auto placed = s.run({"place_template", arguments.dump()});
+  ASSERT_TRUE(placed.ok()) << placed.error().message;
+  EXPECT_NE(placed->find("default.json"), std::string::npos) << *placed;
+  EXPECT_EQ(s.scene().markers.size(), shipped.markers.size());
 }
 
 }  // namespace

@@ -313,11 +313,12 @@ TEST(Openings, ClosedMouthOfTheProceduralHeadIsCutOpen) {
   const std::vector<Vec3> loop = default_scene_loops().at("mouth");
   const std::optional<int> mouth = opening_inside(head, loop);
   ASSERT_TRUE(mouth.has_value());
-  // The same head with its mouth's hole filled corner to corner: the lips are one surface.
+  // The same head with its lips touching along a contact line: they are one surface.
   HeadOptions closed_mouth;
   closed_mouth.closed_mouth = true;
   const Mesh closed = make_procedural_head(closed_mouth).mesh;
-  ASSERT_EQ(closed.positions, head.positions);
+  ASSERT_GT(closed.positions.size(), head.positions.size());
+  ASSERT_TRUE(std::equal(head.positions.begin(), head.positions.end(), closed.positions.begin()));
   ASSERT_EQ(seam_welded_loops(closed).size(), 3u);
   EXPECT_EQ(opening_inside(closed, loop), std::nullopt);
 
