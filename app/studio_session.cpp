@@ -363,6 +363,11 @@ Expected<std::string> StudioSession::place_template(const CommandArguments& a) {
   for (const auto& pair : template_scene.mirror_pairs) pairs.push_back({pair[0], pair[1]});
   Command command{"place_markers", json({{"markers", markers}, {"boundaries", boundaries}, {"pairs", pairs}}).dump()};
   if (auto ran = stack_.run(command); !ran) return ran.error();
+  template_review_.clear();
+  for (size_t m = 0; m < on_surface.size(); ++m)
+    template_review_.emplace_back(template_scene.markers[m].name, glm::distance(on_surface[m], fit->markers[m]));
+  std::stable_sort(template_review_.begin(), template_review_.end(),
+                   [](const auto& x, const auto& y) { return x.second > y.second; });
   return fmt::format(
       "placed {} markers and {} boundaries of {} (landmarks {:.3g} {} RMS after the similarity, {:.3g} "
       "after the fit)",

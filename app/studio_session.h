@@ -63,6 +63,9 @@ class StudioSession {
   // True for a session opened from a bare mesh until its units are confirmed (set_units).
   bool units_unconfirmed() const { return units_unconfirmed_; }
   const MeshCheck& mesh_check() const { return mesh_check_; }
+  // After place_template: the template's markers by how far the fit left them off the surface
+  // (farthest first; projecting them moved them that far), the ones to review first.
+  const std::vector<std::pair<std::string, double>>& template_review() const { return template_review_; }
   // Every complete mouth and eye loop of the scene, in order, with whether the mesh is open inside it
   // (recomputed when the mesh, the markers or the boundaries change).
   const std::vector<OpeningCheck>& opening_checks();
@@ -155,6 +158,7 @@ class StudioSession {
   bool units_unconfirmed_ = false;
   std::optional<SymmetryPlane> symmetry_;
   std::vector<OpeningCheck> opening_checks_;
+  std::vector<std::pair<std::string, double>> template_review_;
   unsigned long openings_revision_ = ~0ul;
   std::optional<Scene> saved_scene_;
   std::optional<Error> stage_error_;

@@ -105,11 +105,27 @@ void Studio::take_section() {
   std::string file_key = scene.animation_format;
   if (ImGui::Checkbox("stabilise the head", &stabilise))
     run({"set_animation", json({{file_key, scene.animation}, {"stabilise", stabilise}}).dump()});
-  if (stabilise && options.stabilise) {
-    ImGui::SameLine();
-    ImGui::TextDisabled("%s", options.stabilise->markers.empty()
-                                  ? "(forehead, temples, nose bridge by name)"
-                                  : fmt::format("({})", fmt::join(options.stabilise->markers, ", ")).c_str());
+  if (stabilise && options.stabilise && session_->animation()) {
+    // The stable markers: ticked ones, or by name when none is (forehead, temples, nose bridge).
+    const auto& names = session_->animation()->performer.names;
+    std::vector<std::string> stable = options.stabilise->markers;
+    if (ImGui::TreeNode("stable", "stable markers: %s",
+                        stable.empty() ? "by name" : fmt::format("{}", stable.size()).c_str())) {
+      for (const auto& name : names) {
+        bool ticked = std::find(stable.begin(), stable.end(), name) != stable.end();
+        if (ImGui::Checkbox(name.c_str(), &ticked)) {
+          if (ticked)
+            stable.push_back(name);
+          else
+            std::erase(stable, name);
+          json value = json::object();
+          if (!stable.empty()) value["markers"] = stable;
+          if (options.stabilise->reference_frame) value["reference_frame"] = *options.stabilise->reference_frame;
+          run({"set_animation", json({{file_key, scene.animation}, {"stabilise", value}}).dump()});
+        }
+      }
+      ImGui::TreePop();
+    }
   }
   if (ImGui::Checkbox("retarget (performer to model)", &retarget))
     run({"set_animation", json({{file_key, scene.animation}, {"retarget", retarget}}).dump()});

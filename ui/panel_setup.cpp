@@ -133,6 +133,21 @@ void Studio::setup_tab() {
                          next.front().c_str(), next.size());
   }
 
+  // Review: the markers the fit left farthest off the surface first (click: select and frame).
+  const auto& review = session_->template_review();
+  if (!review.empty() && ImGui::TreeNode("review", "review the placed markers (%zu)", review.size())) {
+    ImGui::TextDisabled("farthest from the surface before projection first; click to select and frame");
+    for (size_t k = 0; k < review.size() && k < 12; ++k) {
+      std::string label = fmt::format("{}  ({:.2g} {})", review[k].first, review[k].second, scene.units);
+      int index = scene.marker_index(review[k].first);
+      if (ImGui::Selectable(label.c_str(), index == selected_marker_) && index >= 0) {
+        selected_marker_ = index;
+        frame_selection();
+      }
+    }
+    ImGui::TreePop();
+  }
+
   // The region.
   ImGui::Separator();
   ImGui::Text("region: %s",

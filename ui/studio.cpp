@@ -48,6 +48,7 @@ void Studio::frame(int width, int height, double seconds) {
     else
       message(fmt::format("bound in {:.0f} ms", 1000.0 * session_->last_bind_seconds()));
   }
+  ++frames_drawn_;
   buttons_.clear();  // the probe lists what this frame shows
   follow_history();
   session_->set_drawn_boundary(drawing_boundary_);
@@ -204,6 +205,7 @@ json Studio::probe() const {
           {"dirty", session_->dirty()},
           {"bound", !binding_thread_.joinable() && session_->has_binding()},
           {"playing", playing_},
+          {"frames_drawn", frames_drawn_},
           {"frame", session_->frame()},
           {"landmark", landmarks_to_click_.empty() ? "" : landmarks_to_click_.front()},
           {"drawing", drawing_boundary_},

@@ -159,6 +159,7 @@ class Studio {
   std::thread binding_thread_;
   std::atomic<bool> binding_done_{false};
   size_t seen_steps_ = 0, seen_position_ = 0;  // the stack's history when tool modes were last checked
+  unsigned long frames_drawn_ = 0;             // for the probe: tests hold input until frames later
 
   // ui/studio.cpp
   void start_binding();

@@ -118,6 +118,11 @@ TEST(StudioSetup, TheTemplateLandsOnANewHeadFromLandmarkClicks) {
   EXPECT_LT(sum / static_cast<double>(truth.size()), 1.5) << *placed;  // mm; the head is ~250 mm tall
   EXPECT_LT(worst, 4.0) << *placed;
   EXPECT_TRUE(s.has_topology()) << (s.stage_error() ? s.stage_error()->message : "");
+  // The markers to review, farthest from the surface (before projection) first.
+  const auto& review = s.template_review();
+  ASSERT_EQ(review.size(), shipped.markers.size());
+  for (size_t k = 1; k < review.size(); ++k) EXPECT_GE(review[k - 1].second, review[k].second);
+  EXPECT_GT(review.front().second, 0.0);
   // Exact clicks reproduce the layout exactly (a pure similarity: scale 10).
   ASSERT_TRUE(s.run({"undo", "{}"}).ok());
   ASSERT_TRUE(s.run({"place_template", json({{"landmarks", landmark_clicks(shipped, truth)}}).dump()}).ok());

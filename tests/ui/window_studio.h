@@ -120,13 +120,26 @@ class WindowStudio {
     return glm::dvec2((clip.x / clip.w + 1.0) / 2.0 * width, (1.0 - clip.y / clip.w) / 2.0 * height);
   }
 
-  // Press and release a few frames apart: a software-rendered frame can take 100 ms, and the studio
-  // sees a button only in the frames it is down.
+  // Waits until the studio has drawn `count` more frames (it sees a button or key only in the frames
+  // it is down, and a software-rendered frame on a busy machine can take long).
+  void wait_frames(int count = 2) const {
+    auto drawn = [&] {
+      nlohmann::json state = probe();
+      return state.is_object() && state.contains("frames_drawn") ? state["frames_drawn"].get<long>() : -1L;
+    };
+    long start = drawn();
+    auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    while (std::chrono::steady_clock::now() < until && drawn() < start + count)
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  // Press, hold for two frames, release (and two frames more, so that the next input is apart).
   void click(double x, double y) {
     xdotool(move_to(x, y));
+    wait_frames();
     xdotool("mousedown 1");
-    std::this_thread::sleep_for(std::chrono::milliseconds(150));
+    wait_frames();
     xdotool("mouseup 1");
+    wait_frames();
     ++clicks_;
   }
   // Clicks the button (or field) once it is on screen and in the same place in two frames (a layout
@@ -152,21 +165,26 @@ class WindowStudio {
   void drag(const std::vector<glm::dvec2>& path, int steps = 6, const std::string& modifier = "") {
     if (!modifier.empty()) xdotool("keydown " + modifier);
     xdotool(move_to(path[0].x, path[0].y));
+    wait_frames();
     xdotool("mousedown 1");
+    wait_frames();
     for (size_t p = 1; p < path.size(); ++p)
       for (int k = 1; k <= steps; ++k) {
         glm::dvec2 at = path[p - 1] + (path[p] - path[p - 1]) * (static_cast<double>(k) / steps);
         xdotool(move_to(at.x, at.y));
+        wait_frames(1);
       }
     xdotool("mouseup 1");
+    wait_frames();
     if (!modifier.empty()) xdotool("keyup " + modifier);
     ++clicks_;
   }
   // A key or shortcut ("space", "ctrl+s"), held over a few frames as a person's press is.
   void key(const std::string& keys) {
     xdotool("keydown " + keys);
-    std::this_thread::sleep_for(std::chrono::milliseconds(150));
+    wait_frames();
     xdotool("keyup " + keys);
+    wait_frames();
     ++keys_;
   }
   void type(const std::string& text) {
