@@ -269,13 +269,17 @@ const std::vector<Definition>& definitions() {
            a.fail(fmt::format("unknown units '{}' (expected one of mm, cm, m, in)", units));
          scene.units = units;
        }},
-      {{"set_mesh", R"({"path": path})",
-        "uses another mesh file (relative to the scene file), e.g. one with its openings cut"},
-       [](Scene& scene, const Arguments& a) { scene.mesh = a.text("path"); }},
+      {{"set_mesh", R"({"path": path, "region": [int, ...]?})",
+        "uses another mesh file (relative to the scene file), e.g. one with its openings cut, with \"region\" the "
+        "vertices to bind on it"},
+       [](Scene& scene, const Arguments& a) {
+         scene.mesh = a.text("path");
+         if (a.has("region")) set_region_vertices(scene, a.integers("region"), a);
+       }},
       {{"place_markers",
-        R"({"markers": [{"name": string, "position": [x, y, z]}, ...], "boundaries": [{"name", "kind", "markers"}, ...]?, "pairs": [[left, right], ...]?})",
+        R"({"markers": [{"name": string, "position": [x, y, z]}, ...], "boundaries": [{"name", "kind", "markers"}, ...]?, "pairs": [[left, right], ...]?, "region": [int, ...]?})",
         "replaces every marker (and the boundaries, pairs and edge offsets that named them) at once, e.g. a "
-        "template placed from landmarks"},
+        "template placed from landmarks, and with \"region\" the vertices to bind"},
        [](Scene& scene, const Arguments& a) {
          const auto& given = a.raw("markers");
          if (!given.is_array()) a.fail("\"markers\" must be an array");
@@ -322,6 +326,7 @@ const std::vector<Definition>& definitions() {
              scene.mirror_pairs.push_back(names);
            }
          }
+         if (a.has("region")) set_region_vertices(scene, a.integers("region"), a);
        }},
       {{"set_region", R"({"vertices": [int, ...]})",
         "the vertices to bind (a vertex set; the others move rigidly); [] binds every vertex"},

@@ -29,6 +29,27 @@ std::array<glm::dvec2, 2> opening_chord(const Scene& scene, const SceneTopology&
   return {left, right};
 }
 
+std::vector<int> vertices_inside_mask(const Scene& scene, const Mesh& mesh, const SceneTopology& topology) {
+  const BoundarySpec* mask = nullptr;
+  for (const auto& b : scene.boundaries)
+    if (b.kind == BoundaryKind::mask) mask = &b;
+  if (!mask) return {};
+  const Projection& projection = topology.projection;
+  std::vector<glm::dvec2> polygon;
+  for (const auto& name : mask->markers)
+    polygon.push_back(projection.project(topology.markers.positions[scene.marker_index(name)]));
+  std::vector<glm::dvec3> normals = vertex_normals(mesh);
+  std::vector<int> inside;
+  for (size_t v = 0; v < mesh.positions.size(); ++v) {
+    glm::dvec3 outward = mesh.positions[v] - projection.centre;
+    if (inside_polygon(polygon, projection.project(mesh.positions[v])) &&
+        glm::dot(normals[v], projection.forward) > -0.5 &&
+        glm::dot(outward, projection.forward) > -0.25 * glm::length(outward))
+      inside.push_back(static_cast<int>(v));
+  }
+  return inside;
+}
+
 BindInput scene_bind_input(const Scene& scene, const Mesh& mesh, const SceneTopology& topology) {
   BindInput input;
   input.marker_points = topology.markers.points;

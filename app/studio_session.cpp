@@ -361,7 +361,15 @@ Expected<std::string> StudioSession::place_template(const CommandArguments& a) {
   for (const auto& boundary : template_scene.boundaries)
     boundaries.push_back({{"name", boundary.name}, {"kind", to_string(boundary.kind)}, {"markers", boundary.markers}});
   for (const auto& pair : template_scene.mirror_pairs) pairs.push_back({pair[0], pair[1]});
-  Command command{"place_markers", json({{"markers", markers}, {"boundaries", boundaries}, {"pairs", pairs}}).dump()};
+  json arguments = {{"markers", markers}, {"boundaries", boundaries}, {"pairs", pairs}};
+  // A scene without a region gets the mesh inside the template's mask, in the same step.
+  if (stack_.scene().region.empty()) {
+    auto placed_scene = apply_command(stack_.scene(), {"place_markers", arguments.dump()});
+    if (!placed_scene) return placed_scene.error();
+    if (auto topology = build_scene_topology(*placed_scene, pipeline().mesh, *pipeline().bvh))
+      arguments["region"] = vertices_inside_mask(*placed_scene, pipeline().mesh, *topology);
+  }
+  Command command{"place_markers", arguments.dump()};
   if (auto ran = stack_.run(command); !ran) return ran.error();
   template_review_.clear();
   for (size_t m = 0; m < on_surface.size(); ++m)
@@ -398,10 +406,23 @@ Expected<std::string> StudioSession::cut_opening(const CommandArguments& a) {
   std::filesystem::path out =
       a.has("path") ? scene.resolve(a.text("path")) : mesh_path.parent_path() / (stem + "_open.obj");
   if (auto saved = save_obj(out, cut->mesh); !saved) return saved.error();
-  std::filesystem::path base = scene.path.empty() ? std::filesystem::current_path() : scene.path.parent_path();
+  // Paths in the scene are relative to its folder (the working folder for a scene not saved yet).
+  std::filesystem::path base =
+      scene.path.empty() ? std::filesystem::current_path() : std::filesystem::absolute(scene.path).parent_path();
   std::string relative =
       std::filesystem::relative(std::filesystem::absolute(out), std::filesystem::absolute(base)).string();
-  if (auto ran = stack_.run({"set_mesh", json({{"path", relative}}).dump()}); !ran) return ran.error();
+  json arguments = {{"path", relative}};
+  if (!scene.region.empty()) {
+    // The copies bind where their originals do.
+    std::vector<bool> in = region();
+    std::vector<int> vertices;
+    for (size_t v = 0; v < in.size(); ++v)
+      if (in[v]) vertices.push_back(static_cast<int>(v));
+    for (size_t k = 0; k < cut->duplicated_from.size(); ++k)
+      if (in[cut->duplicated_from[k]]) vertices.push_back(static_cast<int>(in.size() + k));
+    arguments["region"] = vertices;
+  }
+  if (auto ran = stack_.run({"set_mesh", arguments.dump()}); !ran) return ran.error();
   update();
   return fmt::format("cut boundary '{}' open along {} vertices ({} new vertices appended): {}", name,
                      cut->cut_path.size(), cut->duplicated_from.size(), out.string());
@@ -425,7 +446,9 @@ Expected<std::string> StudioSession::attach_take(const CommandArguments& a) {
       names.push_back({take_name, scene_name});
       ++renamed;
     }
-  std::filesystem::path base = scene.path.empty() ? std::filesystem::current_path() : scene.path.parent_path();
+  // Paths in the scene are relative to its folder (the working folder for a scene not saved yet).
+  std::filesystem::path base =
+      scene.path.empty() ? std::filesystem::current_path() : std::filesystem::absolute(scene.path).parent_path();
   json arguments = {{format, std::filesystem::relative(std::filesystem::absolute(absolute), base).string()},
                     {"names", names}};
   if (a.has("stabilise")) arguments["stabilise"] = a.flag("stabilise");
@@ -445,26 +468,10 @@ Expected<std::string> StudioSession::region_from_mask() {
   update();
   if (!has_topology()) return stage_error_ ? *stage_error_ : Error{"region_from_mask: no control topology"};
   const Scene& scene = pipeline().scene;
-  const BoundarySpec* mask = nullptr;
-  for (const auto& b : scene.boundaries)
-    if (b.kind == BoundaryKind::mask) mask = &b;
-  if (!mask) return Error{"region_from_mask: the scene has no mask boundary"};
-  const Projection& projection = pipeline().topology.projection;
-  std::vector<glm::dvec2> polygon;
-  for (const auto& name : mask->markers)
-    polygon.push_back(projection.project(marker_positions_[scene.marker_index(name)]));
-  // A vertex is inside when its projection is inside the mask polygon and it faces the same way as
-  // the face (the back of the head projects onto the face too).
-  std::vector<glm::dvec3> normals = vertex_normals(pipeline().mesh);
-  std::vector<int> inside;
-  for (size_t v = 0; v < pipeline().mesh.positions.size(); ++v) {
-    glm::dvec2 q = projection.project(pipeline().mesh.positions[v]);
-    bool in = inside_polygon(polygon, q);
-    glm::dvec3 outward = pipeline().mesh.positions[v] - projection.centre;
-    if (in && glm::dot(normals[v], projection.forward) > -0.5 &&
-        glm::dot(outward, projection.forward) > -0.25 * glm::length(outward))
-      inside.push_back(static_cast<int>(v));
-  }
+  std::vector<int> inside = vertices_inside_mask(scene, pipeline().mesh, pipeline().topology);
+  auto mask = std::find_if(scene.boundaries.begin(), scene.boundaries.end(),
+                           [](const BoundarySpec& b) { return b.kind == BoundaryKind::mask; });
+  if (mask == scene.boundaries.end()) return Error{"region_from_mask: the scene has no mask boundary"};
   if (inside.empty()) return Error{"region_from_mask: no vertex lies inside the mask loop"};
   if (auto ran = stack_.run({"set_region", json({{"vertices", inside}}).dump()}); !ran) return ran.error();
   return fmt::format("region: {} of {} vertices, inside boundary '{}'", inside.size(), pipeline().mesh.positions.size(),

@@ -107,6 +107,11 @@ TEST(StudioSetup, TheTemplateLandsOnANewHeadFromLandmarkClicks) {
   EXPECT_EQ(s.stack().history().size(), 1u);  // one undo step
   ASSERT_EQ(s.scene().markers.size(), shipped.markers.size());
   EXPECT_EQ(s.scene().boundaries, shipped.boundaries);
+  // The region is the mesh inside the template's mask, in the same step.
+  auto in_region = s.region();
+  size_t bound = static_cast<size_t>(std::count(in_region.begin(), in_region.end(), true));
+  EXPECT_GT(bound, in_region.size() / 4);
+  EXPECT_LT(bound, in_region.size());
   s.update();
   ASSERT_EQ(s.marker_positions().size(), truth.size());
   double worst = 0.0, sum = 0.0;
@@ -330,7 +335,9 @@ TEST(StudioSetup, CutOpeningsOpensAClosedMouthFromTheCommandLine) {
   scene.mesh = "closed.obj";
   scene.animation.clear();
   ASSERT_TRUE(save_scene(scene, dir / "closed.json").ok());
-  test::Run first = test::run("cut-openings " + (dir / "closed.json").string());
+  // From the scene's folder, by a relative path, as a user types it.
+  test::Run first =
+      test::run_command("cd " + test::quoted(dir) + " && " + FACEWARP_BINARY + " cut-openings closed.json");
   ASSERT_EQ(first.exit_code, 0) << first.output;
   EXPECT_NE(first.output.find("cut boundary 'mouth' open"), std::string::npos) << first.output;
   EXPECT_NE(first.output.find("boundary 'eye_L': the mesh is open inside"), std::string::npos) << first.output;
@@ -341,6 +348,8 @@ TEST(StudioSetup, CutOpeningsOpensAClosedMouthFromTheCommandLine) {
   ASSERT_TRUE(imported.ok() && cut.ok());
   ASSERT_GT(cut->positions.size(), imported->positions.size());
   for (size_t v = 0; v < imported->positions.size(); ++v) ASSERT_EQ(cut->positions[v], imported->positions[v]) << v;
+  // The scene's region (every vertex here) is kept; an explicit region would gain the copies.
+  EXPECT_EQ(saved->region, scene.region);
   test::Run second = test::run("cut-openings " + (dir / "closed.json").string());
   ASSERT_EQ(second.exit_code, 0) << second.output;
   EXPECT_NE(second.output.find("nothing to cut"), std::string::npos) << second.output;

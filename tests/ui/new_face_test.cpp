@@ -155,17 +155,14 @@ TEST(NewFace, SetUpFromABareMeshWithTheMouseAndKeys) {
   state = studio.wait_for([](const json& s) { return s["drawing"].get<std::string>().empty(); });
   ASSERT_FALSE(state.is_null()) << "the loop did not close";
 
-  // 5. The region: the mesh inside the mask (Setup), then one brush stroke that adds the forehead's
-  //    top back.
+  // 5. The region: the template brought the mesh inside its mask; one brush stroke adds the
+  //    forehead's top back (Setup panel).
   studio.click_button("tab Setup");
-  state = studio.wait_for_button("Inside the mask");
-  studio.click_button("Inside the mask");
-  state = studio.wait_for_button("paint");
   studio.click_button("paint");
   {
     int top = shipped.scene.marker_index("forehead_top");
-    auto a = WindowStudio::screen(state, shipped.markers[top] + glm::dvec3(-1.5, 0.2, 0.0));
-    auto b = WindowStudio::screen(state, shipped.markers[top] + glm::dvec3(1.5, 0.2, 0.0));
+    auto a = WindowStudio::screen(state, shipped.markers[top] + glm::dvec3(-1.5, 0.4, 0.0));
+    auto b = WindowStudio::screen(state, shipped.markers[top] + glm::dvec3(1.5, 0.4, 0.0));
     ASSERT_TRUE(a && b);
     studio.drag({*a, *b}, 6);
   }
@@ -205,6 +202,16 @@ TEST(NewFace, SetUpFromABareMeshWithTheMouseAndKeys) {
   EXPECT_EQ(saved->markers.size(), shipped.scene.markers.size());
   EXPECT_EQ(saved->boundaries.size(), shipped.scene.boundaries.size());
   EXPECT_FALSE(saved->region.empty());
+  // The stroke added vertices above the mask's top.
+  {
+    auto head = load_mesh(dir / "head.obj");
+    ASSERT_TRUE(head.ok());
+    auto in_region = region_mask(*saved, head->positions.size());
+    double top = shipped.markers[shipped.scene.marker_index("forehead_top")].y;
+    int above = 0;
+    for (size_t v = 0; v < head->positions.size(); ++v) above += in_region[v] && head->positions[v].y > top + 0.2;
+    EXPECT_GT(above, 5) << "the brush stroke added nothing";
+  }
   EXPECT_EQ(saved->animation, "vicon_take.trc");
   EXPECT_EQ(saved->animation_options.names.size(), shipped.scene.markers.size());
 
@@ -271,6 +278,11 @@ TEST(NewFace, AClosedMouthIsCutOpenFromTheSetupPanel) {
                                             [](const BoundarySpec& b) { return b.name == "mouth"; });
   for (const auto& name : mouth.markers) loop.push_back(shipped.markers[shipped.scene.marker_index(name)]);
   EXPECT_TRUE(opening_inside(*cut, loop).has_value());
+  // The copies are in the region where their originals are.
+  auto in_region = region_mask(*saved, cut->positions.size());
+  int copies_bound = 0;
+  for (size_t v = imported->positions.size(); v < cut->positions.size(); ++v) copies_bound += in_region[v];
+  EXPECT_EQ(copies_bound, static_cast<int>(cut->positions.size() - imported->positions.size()));
 
   // Driven by the default take, the cut head opens its jaw as the shipped (open) head does: the lips
   // part (frame 36). Every face of the open head (the cut head's first faces; the fill follows them)
@@ -280,11 +292,16 @@ TEST(NewFace, AClosedMouthIsCutOpenFromTheSetupPanel) {
   auto ours = deformed_frames(dir / "closed_take.json");
   auto theirs = deformed_frames(test::source_dir() / "scenes/default.json");
   ASSERT_GT(ours[1].triangles.size(), theirs[1].triangles.size());
+  // Faces inside the region (the template's mask; the shipped scene fades to rigid beyond it).
   std::vector<double> corners;
-  for (size_t t = 0; t < theirs[1].triangles.size(); ++t)
+  auto region = region_mask(*saved, ours[1].positions.size());
+  for (size_t t = 0; t < theirs[1].triangles.size(); ++t) {
+    const auto& face = ours[1].triangles[t];
+    if (!region[face[0]] || !region[face[1]] || !region[face[2]]) continue;
     for (int k = 0; k < 3; ++k)
       corners.push_back(
           glm::distance(ours[1].positions[ours[1].triangles[t][k]], theirs[1].positions[theirs[1].triangles[t][k]]));
+  }
   Spread error = spread(corners);
   std::fprintf(stderr,
                "cut head against the shipped head, jaw open: mean %.4f cm, 99.5 %% within %.4f cm, max %.4f cm\n",
