@@ -48,16 +48,26 @@ class WindowStudio {
   WindowStudio(const std::vector<std::string>& arguments, const std::filesystem::path& probe, int width = 1280,
                int height = 720)
       : probe_(probe) {
-    static int next_display = 0;
-    std::string display = ":" + std::to_string(90 + (::getpid() + 7 * next_display++) % 100);
+    // Xvfb picks a free display and writes its number to the pipe (-displayfd): tests that run side by
+    // side never share one.
+    int pipe_fds[2];
+    if (::pipe(pipe_fds) != 0) return;
     xvfb_ = ::fork();
     if (xvfb_ == 0) {
+      ::close(pipe_fds[0]);
       std::string screen = std::to_string(width) + "x" + std::to_string(height) + "x24";
-      ::execlp("Xvfb", "Xvfb", display.c_str(), "-screen", "0", screen.c_str(), "-nolisten", "tcp", nullptr);
+      std::string fd = std::to_string(pipe_fds[1]);
+      ::execlp("Xvfb", "Xvfb", "-displayfd", fd.c_str(), "-screen", "0", screen.c_str(), "-nolisten", "tcp", nullptr);
       ::_exit(127);
     }
+    ::close(pipe_fds[1]);
+    std::string number;
+    char c;
+    while (::read(pipe_fds[0], &c, 1) == 1 && c != '\n') number += c;
+    ::close(pipe_fds[0]);
+    if (number.empty()) return;
+    std::string display = ":" + number;
     ::setenv("DISPLAY", display.c_str(), 1);
-    std::this_thread::sleep_for(std::chrono::milliseconds(800));
     std::vector<std::string> words = {FACEWARP_BINARY, "studio"};
     words.insert(words.end(), arguments.begin(), arguments.end());
     for (const std::string& word : {std::string("--size"), std::to_string(width) + "x" + std::to_string(height),
