@@ -1,6 +1,7 @@
 #include "app/command_arguments.h"
 
 #include <cmath>
+#include <set>
 
 #include <fmt/format.h>
 
@@ -21,6 +22,26 @@ Expected<CommandArguments> CommandArguments::parse(const Command& command) {
 
 void CommandArguments::fail(const std::string& what) const {
   throw CommandError{command_ + ": " + what};
+}
+
+void CommandArguments::check_keys(const std::string& spec) const {
+  // The quoted words of the spec are the keys it knows (and a few values, which do no harm); those
+  // followed by ':' are listed in the error.
+  std::set<std::string> known, keys;
+  std::string listed;
+  for (size_t open = spec.find('"'); open != std::string::npos; open = spec.find('"', open + 1)) {
+    size_t close = spec.find('"', open + 1);
+    if (close == std::string::npos) break;
+    std::string word = spec.substr(open + 1, close - open - 1);
+    known.insert(word);
+    if (close + 1 < spec.size() && spec[close + 1] == ':' && keys.insert(word).second)
+      listed += (listed.empty() ? "" : ", ") + word;
+    open = close;
+  }
+  for (const auto& item : object_.items())
+    if (!known.count(item.key()))
+      fail(fmt::format("unknown argument \"{}\" ({})", item.key(),
+                       listed.empty() ? "it takes none" : "it takes " + listed));
 }
 
 const json& CommandArguments::raw(const char* key) const {

@@ -25,6 +25,9 @@ class CommandArguments {
   static Expected<CommandArguments> parse(const Command& command);
 
   [[noreturn]] void fail(const std::string& what) const;
+  // Fails on a key that `spec` (the command's documented arguments, e.g. {"name": string, "to":
+  // string}) does not name: a misspelt argument is an error, not silently left out.
+  void check_keys(const std::string& spec) const;
   const std::string& command() const { return command_; }
   bool has(const char* key) const { return object_.contains(key) && !object_[key].is_null(); }
   const nlohmann::json& raw(const char* key) const;

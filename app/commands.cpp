@@ -448,6 +448,7 @@ Expected<Scene> apply_command(const Scene& scene, const Command& command) {
   for (const auto& definition : definitions()) {
     if (definition.info.name != command.name) continue;
     return run_with_arguments(command, [&](const CommandArguments& arguments) -> Expected<Scene> {
+      arguments.check_keys(definition.info.arguments);
       Scene result = scene;
       definition.apply(result, arguments);
       return result;

@@ -505,13 +505,15 @@ Expected<std::string> StudioSession::run(const Command& command, const Host& hos
     if (command.name == "set_units") units_unconfirmed_ = false;
     return command.describe();
   }
-  bool known = false;
-  for (const auto& action : session_actions()) known = known || action.name == command.name;
-  if (!known) {
+  const CommandInfo* info = nullptr;
+  for (const auto& action : session_actions())
+    if (action.name == command.name) info = &action;
+  if (!info) {
     if (host) return host(command);
     return Error{fmt::format("unknown command '{}'", command.name)};
   }
   return run_with_arguments(command, [&](const CommandArguments& a) -> Expected<std::string> {
+    a.check_keys(info->arguments);
     const std::string& name = command.name;
     if (name == "undo") return std::string(stack_.undo() ? "undone" : "nothing to undo");
     if (name == "redo") return std::string(stack_.redo() ? "redone" : "nothing to redo");

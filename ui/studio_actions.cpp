@@ -59,7 +59,10 @@ const std::vector<StudioAction>& studio_actions() {
 Expected<std::string> Studio::action(const Command& command) {
   for (const auto& entry : studio_actions())
     if (entry.info.name == command.name)
-      return run_with_arguments(command, [&](const CommandArguments& a) { return (this->*entry.run)(a); });
+      return run_with_arguments(command, [&](const CommandArguments& a) {
+        a.check_keys(entry.info.arguments);
+        return (this->*entry.run)(a);
+      });
   return Error{fmt::format("unknown command '{}'", command.name)};
 }
 

@@ -153,6 +153,9 @@ TEST(Commands, BadArgumentsNameTheCommandAndTheProblem) {
   EXPECT_EQ(error("add_boundary", R"({"name": "mouth", "kind": "mouth"})"),
             "add_boundary: a boundary named 'mouth' already exists");
   EXPECT_EQ(error("fly", "{}"), "unknown command 'fly'");
+  // A misspelt argument is an error, naming what the command takes.
+  EXPECT_EQ(error("move_marker", R"({"name": "chin", "postion": [0, 0, 0]})"),
+            "move_marker: unknown argument \"postion\" (it takes name, vertex, position)");
   EXPECT_NE(error("mirror", "{not json"), "");
 }
 
