@@ -89,6 +89,8 @@ glm::dvec3 read_point(const CommandArguments& a, const json& value, const char* 
   for (int k = 0; k < 3; ++k) {
     if (!value[k].is_number() || !std::isfinite(value[k].get<double>()))
       a.fail(fmt::format("\"{}\" must be three finite numbers", key));
+    // A point of a scene is within a kilometre of its origin in any unit; beyond that it is a mistake.
+    if (std::abs(value[k].get<double>()) > 1e9) a.fail(fmt::format("\"{}\" must lie within ±1e9 of the origin", key));
     p[k] = value[k].get<double>();
   }
   return p;

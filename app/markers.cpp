@@ -48,6 +48,13 @@ MarkerSet place_or_throw(const Scene& scene, const Mesh& mesh, const TriangleBvh
     double snap = 0.0;
     if (marker.position) {
       ClosestPoint closest = bvh.closest_point(*marker.position);
+      // Positions so far out that distances overflow find no triangle; far beyond the head, they are a
+      // mistake, not a marker to snap.
+      if (closest.point.triangle < 0 || closest.distance > 10.0 * diagonal)
+        throw DataError(fmt::format(
+            "marker '{}': its position ({:.6g}, {:.6g}, {:.6g}) is too far from the mesh "
+            "(which is {:.3g} {} across) to be placed on it",
+            marker.name, marker.position->x, marker.position->y, marker.position->z, diagonal, scene.units));
       point = closest.point;
       snap = closest.distance;
       if (snap > 0.05 * diagonal)

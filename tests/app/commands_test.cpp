@@ -153,6 +153,9 @@ TEST(Commands, BadArgumentsNameTheCommandAndTheProblem) {
   EXPECT_EQ(error("add_boundary", R"({"name": "mouth", "kind": "mouth"})"),
             "add_boundary: a boundary named 'mouth' already exists");
   EXPECT_EQ(error("fly", "{}"), "unknown command 'fly'");
+  // Points far out (their distances overflow) are refused, not placed.
+  EXPECT_EQ(error("add_marker", R"({"name": "far", "position": [1e200, 0, 0]})"),
+            "add_marker: \"position\" must lie within ±1e9 of the origin");
   // A misspelt argument is an error, naming what the command takes.
   EXPECT_EQ(error("move_marker", R"({"name": "chin", "postion": [0, 0, 0]})"),
             "move_marker: unknown argument \"postion\" (it takes name, vertex, position)");

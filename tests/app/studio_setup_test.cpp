@@ -377,5 +377,26 @@ TEST(StudioSetup, TheMirrorPlaneIsTheMeshsAndTheTemplateAnyScene) {
   EXPECT_EQ(s.scene().markers.size(), shipped.markers.size());
 }
 
+// A marker far off the mesh in a scene file (distances overflow, no triangle is found) is an error
+// naming the marker, in the studio's session and on the command line, never a crash.
+TEST(StudioSetup, AMarkerFarOffTheMeshIsAnErrorNamingIt) {
+  auto dir = test::temporary_dir();
+  std::filesystem::copy_file(test::source_dir() / "scenes/default_head.obj", dir / "default_head.obj");
+  Scene scene = shipped_scene();
+  scene.animation.clear();
+  scene.markers[scene.marker_index("chin")].position = glm::dvec3(1e160, 0.0, 0.0);
+  ASSERT_TRUE(save_scene(scene, dir / "far.json").ok());
+  auto session = StudioSession::open(dir / "far.json");
+  ASSERT_TRUE(session.ok()) << session.error().message;
+  (*session)->update();
+  ASSERT_TRUE((*session)->marker_error().has_value());
+  EXPECT_NE((*session)->marker_error()->message.find("marker 'chin'"), std::string::npos)
+      << (*session)->marker_error()->message;
+  EXPECT_FALSE((*session)->has_topology());
+  test::Run topology = test::run("topology " + (dir / "far.json").string());
+  EXPECT_EQ(topology.exit_code, 1) << topology.output;
+  EXPECT_NE(topology.output.find("marker 'chin'"), std::string::npos) << topology.output;
+}
+
 }  // namespace
 }  // namespace facewarp
