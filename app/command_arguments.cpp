@@ -5,11 +5,15 @@
 
 #include <fmt/format.h>
 
+#include "app/json_locations.h"
+
 namespace facewarp {
 
 using json = nlohmann::json;
 
 Expected<CommandArguments> CommandArguments::parse(const Command& command) {
+  if (line_nested_deeper(command.arguments))
+    return Error{fmt::format("{}: the arguments nest more than {} levels deep", command.name, max_json_depth)};
   json object;
   try {
     object = json::parse(command.arguments.empty() ? "{}" : command.arguments);

@@ -10,9 +10,13 @@ namespace {
 class Scanner {
  public:
   Scanner(std::string_view text, std::map<std::string, int>& lines) : text_(text), lines_(lines) {}
-  void value(const std::string& pointer) {
+  void value(const std::string& pointer, int depth = 0) {
     skip_space();
     lines_[pointer] = line_;
+    if (depth > max_json_depth) {  // not located deeper (scenes refuse such text: line_nested_deeper)
+      skip_value();
+      return;
+    }
     if (at_end()) return;
     char c = text_[pos_];
     if (c == '{') {
@@ -23,7 +27,7 @@ class Scanner {
         std::string key = string();
         skip_space();
         if (!at_end() && text_[pos_] == ':') ++pos_;
-        value(pointer + "/" + escape(key));
+        value(pointer + "/" + escape(key), depth + 1);
         skip_space();
         if (!at_end() && text_[pos_] == ',') ++pos_;
       }
@@ -33,7 +37,7 @@ class Scanner {
       for (int index = 0;; ++index) {
         skip_space();
         if (at_end() || text_[pos_] == ']') break;
-        value(pointer + "/" + std::to_string(index));
+        value(pointer + "/" + std::to_string(index), depth + 1);
         skip_space();
         if (!at_end() && text_[pos_] == ',') ++pos_;
       }
@@ -49,6 +53,37 @@ class Scanner {
 
  private:
   bool at_end() const { return pos_ >= text_.size(); }
+  // Past one value, without recursion.
+  void skip_value() {
+    if (at_end()) return;
+    char c = text_[pos_];
+    if (c == '"') {
+      string();
+      return;
+    }
+    if (c != '[' && c != '{') {
+      while (!at_end() && text_[pos_] != ',' && text_[pos_] != '}' && text_[pos_] != ']' &&
+             !std::isspace(static_cast<unsigned char>(text_[pos_])))
+        ++pos_;
+      return;
+    }
+    int depth = 0;
+    while (!at_end()) {
+      char d = text_[pos_];
+      if (d == '"') {
+        string();
+        continue;
+      }
+      if (d == '\n') ++line_;
+      if (d == '[' || d == '{') {
+        ++depth;
+      } else if ((d == ']' || d == '}') && --depth == 0) {
+        ++pos_;
+        return;
+      }
+      ++pos_;
+    }
+  }
   void skip_space() {
     while (!at_end() && std::isspace(static_cast<unsigned char>(text_[pos_]))) {
       if (text_[pos_] == '\n') ++line_;
@@ -86,6 +121,28 @@ class Scanner {
 };
 
 }  // namespace
+
+int line_nested_deeper(std::string_view text, int limit) {
+  int depth = 0, line = 1;
+  for (size_t i = 0; i < text.size(); ++i) {
+    char c = text[i];
+    if (c == '\n') {
+      ++line;
+    } else if (c == '"') {
+      for (++i; i < text.size() && text[i] != '"'; ++i) {
+        if (text[i] == '\\')
+          ++i;
+        else if (text[i] == '\n')
+          ++line;
+      }
+    } else if (c == '[' || c == '{') {
+      if (++depth > limit) return line;
+    } else if (c == ']' || c == '}') {
+      --depth;
+    }
+  }
+  return 0;
+}
 
 JsonLocations::JsonLocations(std::string_view text) {
   Scanner(text, lines_).value("");

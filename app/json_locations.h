@@ -8,6 +8,12 @@
 
 namespace facewarp {
 
+// Scene files nest a few levels; a value nested deeper than this is refused (parsing, locating and
+// writing deeply nested JSON recurse).
+inline constexpr int max_json_depth = 64;
+// The line where the text first nests deeper than `limit` arrays and objects (strings skipped), or 0.
+int line_nested_deeper(std::string_view text, int limit = max_json_depth);
+
 class JsonLocations {
  public:
   JsonLocations() = default;

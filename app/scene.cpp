@@ -285,6 +285,9 @@ json animation_json(const Scene& scene) {
 }
 
 json parse_json(std::string_view text, const std::filesystem::path& path) {
+  if (int line = line_nested_deeper(text))
+    throw DataError(fmt::format("{}:{}: values nested more than {} levels deep (a scene has a few)", path.string(),
+                                line, max_json_depth));
   try {
     return json::parse(text);
   } catch (const json::parse_error& e) {
@@ -532,6 +535,7 @@ Expected<Scene> load_scene(const std::filesystem::path& path) {
 std::vector<std::string> scene_warnings(std::string_view text, const std::filesystem::path& path) {
   std::vector<std::string> warnings;
   json document;
+  if (line_nested_deeper(text)) return warnings;
   try {
     document = json::parse(text);
   } catch (const json::exception&) {

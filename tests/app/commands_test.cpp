@@ -156,6 +156,8 @@ TEST(Commands, BadArgumentsNameTheCommandAndTheProblem) {
   // Points far out (their distances overflow) are refused, not placed.
   EXPECT_EQ(error("add_marker", R"({"name": "far", "position": [1e200, 0, 0]})"),
             "add_marker: \"position\" must lie within ±1e9 of the origin");
+  EXPECT_EQ(error("set_camera", "{\"target\": " + std::string(5000, '[') + std::string(5000, ']') + "}"),
+            "set_camera: the arguments nest more than 64 levels deep");
   // A misspelt argument is an error, naming what the command takes.
   EXPECT_EQ(error("move_marker", R"({"name": "chin", "postion": [0, 0, 0]})"),
             "move_marker: unknown argument \"postion\" (it takes name, vertex, position)");

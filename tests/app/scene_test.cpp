@@ -142,5 +142,21 @@ TEST(Scene, MissingFileIsAnError) {
   EXPECT_NE(scene.error().message.find("none.json: cannot open"), std::string::npos);
 }
 
+// An unknown key holding 40,000 nested arrays (80 KB) is refused at once with its line, not parsed,
+// located and written back (each recursing as deep as the file nests).
+TEST(Scene, DeeplyNestedValuesAreRefusedWithTheirLine) {
+  std::string deep = std::string(example);
+  deep.insert(deep.rfind('}'), ",\n  \"extra\":\n" + std::string(40000, '[') + std::string(40000, ']'));
+  auto scene = parse_scene(deep, "/data/shots/deep.json");
+  ASSERT_FALSE(scene.ok());
+  EXPECT_EQ(scene.error().message,
+            "/data/shots/deep.json:12: values nested more than 64 levels deep (a scene has a few)");
+  EXPECT_TRUE(scene_warnings(deep, "/data/shots/deep.json").empty());
+  // Nesting within the limit, in an unknown key, is kept.
+  std::string nested = std::string(example);
+  nested.insert(nested.rfind('}'), ",\n  \"extra\": " + std::string(20, '[') + std::string(20, ']'));
+  EXPECT_TRUE(parse_scene(nested, "/data/shots/nested.json").ok());
+}
+
 }  // namespace
 }  // namespace facewarp
