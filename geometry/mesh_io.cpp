@@ -41,7 +41,8 @@ bool parse_finite(std::string_view word, double& value) {
   std::string text(word);
   char* end = nullptr;
   value = std::strtod(text.c_str(), &end);
-  return end == text.c_str() + text.size() && std::isfinite(value);
+  // Beyond ±1e9 a coordinate is a mistake in any unit (and single-precision readers overflow).
+  return end == text.c_str() + text.size() && std::isfinite(value) && std::abs(value) <= 1e9;
 }
 
 bool parse_int(std::string_view word, long& value) {
@@ -77,7 +78,7 @@ size_t scan_obj(const std::filesystem::path& path, std::string_view text) {
       for (int k = 1; k <= 3; ++k) {
         double value;
         if (!parse_finite(words[k], value))
-          fail(path, line, fmt::format("vertex coordinate '{}' is not a finite number", words[k]));
+          fail(path, line, fmt::format("vertex coordinate '{}' is not a finite number within \u00b11e9", words[k]));
       }
       ++vertices;
     } else if (words[0] == "vt") {
@@ -156,7 +157,7 @@ std::string canonical_off(const std::filesystem::path& path, std::string_view te
     for (int k = 0; k < 3; ++k) {
       double value;
       if (!parse_finite(words[k], value))
-        fail(path, i, fmt::format("vertex coordinate '{}' is not a finite number", words[k]));
+        fail(path, i, fmt::format("vertex coordinate '{}' is not a finite number within \u00b11e9", words[k]));
       out.append(words[k]).push_back(k < 2 ? ' ' : '\n');
     }
   }
@@ -298,6 +299,24 @@ size_t scan_stl(const std::filesystem::path& path, std::string_view text) {
     if (text.size() < 84 + 50 * static_cast<size_t>(triangles))
       fail(path, 0, fmt::format("binary STL declares {} triangles but is only {} bytes", triangles, text.size()));
     if (triangles == 0) fail(path, 0, "no triangles");
+  } else {
+    // Every "vertex x y z" line has three finite numbers (OpenMesh would keep a NaN as a vertex).
+    size_t line = 1;
+    for (size_t start = 0; start < text.size(); ++line) {
+      size_t end = text.find('\n', start);
+      if (end == std::string_view::npos) end = text.size();
+      std::string_view row = text.substr(start, end - start);
+      start = end + 1;
+      size_t first = row.find_first_not_of(" \t\r");
+      if (first == std::string_view::npos || row.substr(first, 7) != "vertex ") continue;
+      std::istringstream words{std::string(row.substr(first + 7))};
+      std::string word;
+      for (int k = 0; k < 3; ++k) {
+        double value;
+        if (!(words >> word) || !parse_finite(word, value))
+          fail(path, line, fmt::format("vertex coordinate '{}' is not a finite number within \u00b11e9", word));
+      }
+    }
   }
   return 0;  // STL vertices are numbered by first appearance
 }
@@ -370,6 +389,13 @@ Mesh load_mesh_or_throw(const std::filesystem::path& path) {
   for (size_t v = 0; v < declared_vertices; ++v) {
     auto p = source.point(OpenMeshPoly::VertexHandle(static_cast<int>(v)));
     mesh.positions[v] = {p[0], p[1], p[2]};
+    // Binary PLY and STL carry raw floats that no text scan checked: a NaN or an overflowing value
+    // would later break every distance.
+    for (int k = 0; k < 3; ++k)
+      if (!std::isfinite(mesh.positions[v][k]) || std::abs(mesh.positions[v][k]) > 1e9)
+        fail(path, 0,
+             fmt::format("vertex {} has the coordinate {} (not a finite number within \u00b11e9)", v,
+                         mesh.positions[v][k]));
   }
   // OpenMesh duplicates the vertices of faces that would make the mesh non-manifold and appends the
   // copies; map each copy back to the file vertex at the same position.

@@ -4,6 +4,8 @@
 
 #include <fstream>
 
+#include <cmath>
+
 #include <gtest/gtest.h>
 
 #include "test_support.h"
@@ -74,9 +76,10 @@ TEST(MeshIo, OffHeadersAndExtrasAreReadAsChecked) {
   auto binary = write("binary.off", "OFF BINARY\n\x03\0\0\0\x01\0\0\0\0\0\0\0"s);
   EXPECT_NE(error_of(binary).find("binary OFF is not supported"), std::string::npos) << error_of(binary);
   // Found by the mesh fuzzer: a header word that only contains "OFF", then huge counts.
-  auto fuzzed = write("fuzzed.off", "\0\0aF\xf7\x03OFFJ\x10\x03"
-                                    "at BINARY \xff\xff\xff\xff\xff\xff\xff\xdf"
-                                    "3\n"s);
+  auto fuzzed = write("fuzzed.off",
+                      "\0\0aF\xf7\x03OFFJ\x10\x03"
+                      "at BINARY \xff\xff\xff\xff\xff\xff\xff\xdf"
+                      "3\n"s);
   EXPECT_NE(error_of(fuzzed).find("fuzzed.off:1: missing OFF header"), std::string::npos) << error_of(fuzzed);
   auto counts_only = write("counts.off", "OFF\n4000000000 1 0\n0 0 0\n");
   EXPECT_NE(error_of(counts_only).find("vertex 1 of 4000000000 missing"), std::string::npos) << error_of(counts_only);
@@ -134,7 +137,7 @@ TEST(MeshIo, MalformedFilesNameFileAndLine) {
   EXPECT_EQ(error_of(bad_index),
             bad_index.string() + ":4: face refers to vertex 7 but only 3 vertices are defined so far");
   auto bad_number = write("bad_number.obj", "v 0 0 0\nv 1 0 x\nv 0 1 0\nf 1 2 3\n");
-  EXPECT_EQ(error_of(bad_number), bad_number.string() + ":2: vertex coordinate 'x' is not a finite number");
+  EXPECT_EQ(error_of(bad_number), bad_number.string() + ":2: vertex coordinate 'x' is not a finite number within ±1e9");
   EXPECT_NE(error_of(write("nan.obj", "v 0 0 nan\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")).find(":1: vertex coordinate"),
             std::string::npos);
   EXPECT_NE(error_of(write("empty.obj", "")).find("no vertices"), std::string::npos);
@@ -151,6 +154,28 @@ TEST(MeshIo, MalformedFilesNameFileAndLine) {
                 .find("truncated"),
             std::string::npos);
   EXPECT_NE(error_of(write("short.stl", "not an stl")).find("too short"), std::string::npos);
+  // Raw floats that no text scan reads: a NaN in a binary PLY, in an ASCII STL, a huge value.
+  {
+    std::string ply =
+        "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+        "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n";
+    float coordinates[9] = {0, 0, 0, 1, 0, 0, 0, std::nanf(""), 0};
+    ply.append(reinterpret_cast<const char*>(coordinates), sizeof(coordinates));
+    unsigned char count = 3;
+    int indices[3] = {0, 1, 2};
+    ply.append(reinterpret_cast<const char*>(&count), 1);
+    ply.append(reinterpret_cast<const char*>(indices), sizeof(indices));
+    EXPECT_NE(error_of(write("nan.ply", ply)).find("vertex 2 has the coordinate nan"), std::string::npos)
+        << error_of(write("nan.ply", ply));
+  }
+  EXPECT_NE(error_of(write("nan.stl",
+                           "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\n"
+                           "vertex 0 nan 0\nendloop\nendfacet\nendsolid t\n"))
+                .find("not a finite number"),
+            std::string::npos);
+  EXPECT_NE(error_of(write("huge.obj", "v 0 0 0\nv 1e200 0 0\nv 0 1 0\nf 1 2 3\n"))
+                .find(":2: vertex coordinate '1e200' is not a finite number"),
+            std::string::npos);
   EXPECT_NE(error_of(write("a.fbx", "x")).find("unknown mesh format '.fbx'"), std::string::npos);
   EXPECT_NE(error_of(test::temporary_dir() / "missing.obj").find("cannot open"), std::string::npos);
 }
