@@ -3,6 +3,7 @@
 #include "geometry/trc.h"
 
 #include <array>
+#include <charconv>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -164,6 +165,19 @@ MarkerTake parse_trc_or_throw(std::string_view text, const std::filesystem::path
     if (declared_frames && !declared_frames->empty())
       fail(path, 0, fmt::format("no data rows (the header says {} frames)", *declared_frames));
     fail(path, 0, "no data rows");
+  }
+  // A file cut short (a copy interrupted, a disk full) must not pass as a shorter take: its last row
+  // ends without a line break. A complete last row is trusted over NumFrames, which some exporters
+  // write wrong.
+  bool cut_in_a_row = !text.empty() && text.back() != '\n' && text.back() != '\r';
+  if (auto declared = value_of("NumFrames"); cut_in_a_row && declared && !declared->empty()) {
+    long long frames = 0;
+    auto [end, error] = std::from_chars(declared->data(), declared->data() + declared->size(), frames);
+    if (error == std::errc() && end == declared->data() + declared->size() &&
+        frames > static_cast<long long>(take.frames.size()))
+      fail(path, 0,
+           fmt::format("the header declares {} frames (NumFrames) but the file holds {}: is it cut short?", frames,
+                       take.frames.size()));
   }
   return take;
 }

@@ -287,6 +287,9 @@ TEST(Trc, BadFilesAreReportedWithFileAndLine) {
       {header("CameraRate\tNumMarkers\tUnits", "100\t2\tmm") + row, ":2: no DataRate keyword"},
       {header("DataRate\tUnits", "fast\tmm") + row, ":3: DataRate 'fast' is not a positive number"},
       {header("DataRate\tUnits", "0\tmm") + row, ":3: DataRate '0' is not a positive number"},
+      // Cut short: the header's NumFrames says more frames than there are rows.
+      {header("DataRate\tNumFrames\tUnits", "60\t3\tmm") + row + "2\t0.1\t1\t2\t3\t4",
+       ": the header declares 3 frames (NumFrames) but the file holds 2: is it cut short?"},
       {header("DataRate\tUnits", "\tmm") + row, ":3: DataRate '' is not a positive number"},
       {header("DataRate\tNumMarkers", "100\t2") + row, ":2: no Units keyword"},
       {header("DataRate\tUnits", "100\tft") + row, ":3: unknown Units 'ft' (expected mm, cm, m or in)"},
