@@ -1,6 +1,7 @@
 #include "app/json_locations.h"
 
 #include <cctype>
+#include <set>
 #include <vector>
 
 namespace facewarp {
@@ -9,7 +10,9 @@ namespace {
 // A tolerant scanner: it only runs on text that nlohmann::json already parsed.
 class Scanner {
  public:
-  Scanner(std::string_view text, std::map<std::string, int>& lines) : text_(text), lines_(lines) {}
+  Scanner(std::string_view text, std::map<std::string, int>& lines,
+          std::vector<std::pair<std::string, int>>& duplicates)
+      : text_(text), lines_(lines), duplicates_(duplicates) {}
   void value(const std::string& pointer, int depth = 0) {
     skip_space();
     lines_[pointer] = line_;
@@ -21,10 +24,13 @@ class Scanner {
     char c = text_[pos_];
     if (c == '{') {
       ++pos_;
+      std::set<std::string> keys;
       for (;;) {
         skip_space();
         if (at_end() || text_[pos_] == '}') break;
+        int key_line = line_;
         std::string key = string();
+        if (!keys.insert(key).second) duplicates_.emplace_back(pointer + "/" + escape(key), key_line);
         skip_space();
         if (!at_end() && text_[pos_] == ':') ++pos_;
         value(pointer + "/" + escape(key), depth + 1);
@@ -116,6 +122,7 @@ class Scanner {
 
   std::string_view text_;
   std::map<std::string, int>& lines_;
+  std::vector<std::pair<std::string, int>>& duplicates_;
   size_t pos_ = 0;
   int line_ = 1;
 };
@@ -145,7 +152,7 @@ int line_nested_deeper(std::string_view text, int limit) {
 }
 
 JsonLocations::JsonLocations(std::string_view text) {
-  Scanner(text, lines_).value("");
+  Scanner(text, lines_, duplicates_).value("");
 }
 
 int JsonLocations::line(const std::string& pointer) const {

@@ -5,6 +5,8 @@
 #include <map>
 #include <string>
 #include <string_view>
+#include <utility>
+#include <vector>
 
 namespace facewarp {
 
@@ -20,9 +22,12 @@ class JsonLocations {
   explicit JsonLocations(std::string_view text);
   // The line of the value at `pointer`, or of its nearest located ancestor; 0 when unknown.
   int line(const std::string& pointer) const;
+  // Keys given twice in one object (JSON parsers keep the last): the pointer and line of each repeat.
+  const std::vector<std::pair<std::string, int>>& duplicate_keys() const { return duplicates_; }
 
  private:
   std::map<std::string, int> lines_;
+  std::vector<std::pair<std::string, int>> duplicates_;
 };
 
 }  // namespace facewarp

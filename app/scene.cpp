@@ -547,6 +547,9 @@ std::vector<std::string> scene_warnings(std::string_view text, const std::filesy
     if (!known_keys.count(key))
       warnings.push_back(fmt::format("{}:{}: unknown key '{}' is kept but not used by this version", path.string(),
                                      locations.line("/" + key), key));
+  for (const auto& [pointer, line] : locations.duplicate_keys())
+    warnings.push_back(fmt::format("{}:{}: key '{}' is given twice; the last one is used", path.string(), line,
+                                   pointer.substr(pointer.rfind('/') + 1)));
   return warnings;
 }
 

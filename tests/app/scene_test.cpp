@@ -158,5 +158,17 @@ TEST(Scene, DeeplyNestedValuesAreRefusedWithTheirLine) {
   EXPECT_TRUE(parse_scene(nested, "/data/shots/nested.json").ok());
 }
 
+// A key given twice (the parser keeps the last) is warned about with its line.
+TEST(Scene, DuplicateKeysAreWarnedWithTheirLine) {
+  std::string twice = std::string(example);
+  twice.insert(twice.find("\"mesh\""), "\"units\": \"mm\",\n  ");
+  auto scene = parse_scene(twice, "/data/shots/twice.json");
+  ASSERT_TRUE(scene.ok()) << scene.error().message;
+  EXPECT_EQ(scene->units, "mm");  // the last one
+  auto warnings = scene_warnings(twice, "/data/shots/twice.json");
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_EQ(warnings[0], "/data/shots/twice.json:2: key 'units' is given twice; the last one is used");
+}
+
 }  // namespace
 }  // namespace facewarp
