@@ -136,6 +136,14 @@ Expected<SceneAnimation> load_scene_animation(const Scene& scene, std::span<cons
   auto path = scene.resolve(scene.animation);
   auto loaded = load_take(path, scene.animation_format);
   if (!loaded) return loaded.error();
+  // A sample beyond ±1e9 (in any unit) is a broken value, not a position to bake.
+  for (size_t f = 0; f < loaded->frames.size(); ++f)
+    for (size_t m = 0; m < loaded->frames[f].size(); ++m)
+      for (int k = 0; k < 3; ++k)
+        if (std::isfinite(loaded->frames[f][m][k]) && std::abs(loaded->frames[f][m][k]) > 1e9)
+          return Error{fmt::format("{}: frame {}, marker '{}': the value {:.6g} lies beyond \u00b11e9 {}",
+                                   path.string(), loaded->first_frame + static_cast<long long>(f), loaded->names[m],
+                                   loaded->frames[f][m][k], loaded->units)};
   SceneAnimation animation;
   animation.performer = std::move(*loaded);
   MarkerTake& performer = animation.performer;

@@ -398,5 +398,20 @@ TEST(StudioSetup, AMarkerFarOffTheMeshIsAnErrorNamingIt) {
   EXPECT_NE(topology.output.find("marker 'chin'"), std::string::npos) << topology.output;
 }
 
+// A take sample of 1e300 is an error naming the frame and the marker, not a position to bake.
+TEST(StudioSetup, ATakeValueFarOutIsAnErrorNamingFrameAndMarker) {
+  auto dir = test::temporary_dir();
+  for (const char* file : {"default.json", "default_head.obj"})
+    std::filesystem::copy_file(test::source_dir() / "scenes" / file, dir / file);
+  auto take = load_trc(test::source_dir() / "scenes/default_take.trc");
+  ASSERT_TRUE(take.ok()) << take.error().message;
+  take->frames[9][take->marker_index("chin")].y = 1e300;
+  ASSERT_TRUE(write_file_atomically(dir / "default_take.trc", trc_text(*take)).ok());
+  test::Run bake = test::run("bake " + (dir / "default.json").string() + " --out " + (dir / "bake").string());
+  EXPECT_EQ(bake.exit_code, 1) << bake.output;
+  EXPECT_NE(bake.output.find("frame 10, marker 'chin': the value 1e+300 lies beyond"), std::string::npos)
+      << bake.output;
+}
+
 }  // namespace
 }  // namespace facewarp
