@@ -252,8 +252,11 @@ int bake_command(const std::vector<std::string>& words) {
     reported = percent;
     fmt::print(stderr, "facewarp: baking frame {}/{} ({}%)\n", done, total, percent);
   };
-  auto baked =
-      bake(loaded->mesh, *animation, deform, arguments->options["out"], formats.at(format_name), range, progress);
+  nlohmann::json about = {{"scene", std::filesystem::absolute(loaded->scene.path).string()},
+                          {"deformer", to_string(loaded->scene.deformer)},
+                          {"take", std::filesystem::absolute(loaded->scene.resolve(loaded->scene.animation)).string()}};
+  auto baked = bake(loaded->mesh, *animation, deform, arguments->options["out"], formats.at(format_name), range,
+                    progress, about.dump());
   if (!baked) return report_error(baked.error());
   // What the take's clean-up did (gaps, head motion and its per-frame transforms, retargeting).
   auto report = std::filesystem::path(arguments->options["out"]) / "take_report.json";

@@ -1,8 +1,10 @@
 #include "app/scene_bake.h"
 
+#include <cctype>
 #include <cstring>
 
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include "geometry/file_io.h"
 #include "geometry/mesh_io.h"
@@ -53,16 +55,45 @@ void append(std::string& bytes, T value) {
   bytes.append(raw, sizeof(T));
 }
 
+// Files an earlier bake wrote: frame_NNNN.obj|ply, take.pc2, the manifest, the take report, and the
+// temporary files of writes a kill interrupted (NAME.tmp-PID).
+bool written_by_a_bake(const std::string& name) {
+  if (name.find(".tmp-") != std::string::npos) return true;
+  if (name == "take.pc2" || name == bake_manifest_name || name == "take_report.json") return true;
+  if (!name.starts_with("frame_")) return false;
+  size_t dot = name.find('.');
+  if (dot == std::string::npos || dot == 6) return false;
+  for (size_t i = 6; i < dot; ++i)
+    if (!std::isdigit(static_cast<unsigned char>(name[i]))) return false;
+  std::string extension = name.substr(dot);
+  return extension == ".obj" || extension == ".ply";
+}
+
 }  // namespace
 
 Expected<int> bake(const Mesh& mesh, const SceneAnimation& animation, const FrameDeform& deform,
                    const std::filesystem::path& folder, BakeFormat format, BakeRange range,
-                   const std::function<void(int, int)>& progress) {
+                   const std::function<void(int, int)>& progress, const std::string& about) {
   int last = range.last < 0 ? animation.frame_count() - 1 : range.last;
   int total = last - range.first + 1;
   std::error_code error;
   std::filesystem::create_directories(folder, error);
   if (error) return Error{fmt::format("{}: cannot create the folder: {}", folder.string(), error.message())};
+  // The manifest first, incomplete: a bake that dies says so.
+  nlohmann::json manifest = nlohmann::json::parse(about, nullptr, false);
+  if (!manifest.is_object()) manifest = nlohmann::json::object();
+  manifest["format"] = "facewarp-bake";
+  manifest["version"] = 1;
+  manifest["complete"] = false;
+  manifest["mesh_format"] = format == BakeFormat::obj ? "obj" : format == BakeFormat::ply ? "ply" : "pc2";
+  manifest["frames"] = {animation.take.first_frame + range.first, animation.take.first_frame + last};
+  manifest["count"] = total;
+  manifest["vertices"] = mesh.positions.size();
+  for (const auto& entry : std::filesystem::directory_iterator(folder, error))
+    if (entry.is_regular_file() && written_by_a_bake(entry.path().filename().string()))
+      std::filesystem::remove(entry.path(), error);
+  if (auto saved = write_file_atomically(folder / bake_manifest_name, manifest.dump(2) + "\n"); !saved)
+    return saved.error();
   std::string cache;
   if (format == BakeFormat::pc2) {
     // PC2: "POINTCACHE2\0", version, points, start frame, sample rate (frames between samples), samples.
@@ -101,6 +132,9 @@ Expected<int> bake(const Mesh& mesh, const SceneAnimation& animation, const Fram
   }
   if (format == BakeFormat::pc2)
     if (auto saved = write_file_atomically(folder / "take.pc2", cache); !saved) return saved.error();
+  manifest["complete"] = true;
+  if (auto saved = write_file_atomically(folder / bake_manifest_name, manifest.dump(2) + "\n"); !saved)
+    return saved.error();
   return total;
 }
 

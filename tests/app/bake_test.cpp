@@ -2,10 +2,12 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <set>
 
 #include <glm/geometric.hpp>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "app/scene_animation.h"
 #include "app/scene_bake.h"
@@ -102,6 +104,26 @@ TEST(Bake, ObjFramesAndPointCache) {
   EXPECT_EQ(points, static_cast<int32_t>(mesh->positions.size()));
   EXPECT_EQ(samples, 144);
   EXPECT_EQ(cache->size(), 32u + 144u * mesh->positions.size() * 12u);
+
+  // A second bake into the same folder replaces the first: its frames, manifest and a killed write's
+  // temporary file go, other files stay; the manifest says what the folder holds, and that it is complete.
+  ASSERT_TRUE(write_file_atomically(dir / "obj/notes.txt", "keep me").ok());
+  ASSERT_TRUE(write_file_atomically(dir / "obj/frame_0100.obj.tmp-12345", "half").ok());
+  auto later = parse_frame_range("10:11", *animation);
+  ASSERT_TRUE(later.ok());
+  ASSERT_TRUE(bake(*mesh, *animation, shift, dir / "obj", BakeFormat::obj, *later, {}, R"({"deformer": "bids"})").ok());
+  std::set<std::string> files;
+  for (const auto& entry : std::filesystem::directory_iterator(dir / "obj"))
+    files.insert(entry.path().filename().string());
+  EXPECT_EQ(files, (std::set<std::string>{"bake.json", "frame_0010.obj", "frame_0011.obj", "notes.txt"}));
+  auto manifest = read_file(dir / "obj/bake.json");
+  ASSERT_TRUE(manifest.ok());
+  auto json = nlohmann::json::parse(*manifest);
+  EXPECT_EQ(json["complete"], true);
+  EXPECT_EQ(json["frames"], nlohmann::json({10, 11}));
+  EXPECT_EQ(json["count"], 2);
+  EXPECT_EQ(json["deformer"], "bids");
+  EXPECT_EQ(json["mesh_format"], "obj");
 
   EXPECT_FALSE(parse_frame_range("0:500", *animation).ok());
   EXPECT_FALSE(parse_frame_range("x:3", *animation).ok());
