@@ -265,8 +265,13 @@ Expected<bool> StudioSession::save(const std::filesystem::path& path) {
     relocate(scene.wrinkle_model);
   }
   if (auto saved = save_scene(scene, target); !saved) return saved.error();
-  std::error_code ignored;
-  std::filesystem::remove(autosave_path(), ignored);
+  // This session's autosave is now out of date; one that another session left (offered for
+  // recovery, or not seen by a script) is that session's work and stays.
+  if (wrote_autosave_) {
+    std::error_code ignored;
+    std::filesystem::remove(autosave_path(), ignored);
+    wrote_autosave_ = false;
+  }
   scene.path = target;
   if (scene.path != stack_.scene().path || scene.mesh != stack_.scene().mesh) {
     // The scene now lives elsewhere: the history keeps working on the relocated scene.
@@ -284,8 +289,11 @@ std::filesystem::path StudioSession::autosave_path() const {
 }
 
 Expected<bool> StudioSession::autosave() {
-  if (!dirty()) return true;
-  return save_scene(stack_.scene(), autosave_path());
+  if (!dirty() || autosaved_revision_ == stack_.revision()) return true;
+  if (auto saved = save_scene(stack_.scene(), autosave_path()); !saved) return saved.error();
+  wrote_autosave_ = true;
+  autosaved_revision_ = stack_.revision();
+  return true;
 }
 
 const std::vector<OpeningCheck>& StudioSession::opening_checks() {

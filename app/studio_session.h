@@ -116,7 +116,8 @@ class StudioSession {
   Expected<bool> save(const std::filesystem::path& path = {});  // empty: the scene's own path
   // The scene differs from the file it was opened from or last saved to (a new scene always does).
   bool dirty() const { return !saved_scene_ || stack_.scene() != *saved_scene_; }
-  // Beside the scene: SCENE.autosave.json, written by autosave() and removed by save().
+  // Beside the scene: SCENE.autosave.json, written by autosave() and removed by save() when this
+  // session wrote it (another session's autosave is left for its recovery).
   std::filesystem::path autosave_path() const;
   Expected<bool> autosave();
 
@@ -161,6 +162,8 @@ class StudioSession {
   std::vector<std::pair<std::string, double>> template_review_;
   unsigned long openings_revision_ = ~0ul;
   std::optional<Scene> saved_scene_;
+  bool wrote_autosave_ = false;
+  unsigned long autosaved_revision_ = ~0ul;  // the stack's revision the autosave file holds
   std::optional<Error> stage_error_;
   double last_bind_seconds_ = 0.0;
   bool keep_bound_ = false;

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <csignal>
 
 #include <backends/imgui_impl_glfw.h>
 #include <backends/imgui_impl_opengl3.h>
@@ -70,7 +71,8 @@ void Studio::frame(int width, int height, double seconds) {
   ImGui::Render();
   draw_viewport();
   ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
-  if (autosave_clock_ += seconds; autosave_clock_ > 60.0) {
+  // Unsaved edits reach the autosave file within a few seconds (it is rewritten only after changes).
+  if (autosave_clock_ += seconds; autosave_clock_ > 3.0) {
     autosave_clock_ = 0.0;
     if (auto saved = session_->autosave(); !saved) message(saved.error().message, true);
   }
@@ -243,7 +245,18 @@ int studio_command(const std::vector<std::string>& words) {
 
 }  // namespace
 
+namespace {
+
+// SIGTERM, SIGINT or SIGHUP: leave the frame loop as if the window were closed (edits are kept).
+volatile std::sig_atomic_t stop_signal = 0;
+void request_stop(int) {
+  stop_signal = 1;
+}
+
+}  // namespace
+
 int run_studio(const StudioOptions& options) {
+  for (int signal : {SIGTERM, SIGINT, SIGHUP}) std::signal(signal, request_stop);
   using cli::failed;
   auto session = StudioSession::open(options.scene);
   if (!session) {
@@ -341,7 +354,7 @@ int run_studio(const StudioOptions& options) {
     if (!options.screenshot.empty()) write_screenshots({options.screenshot});
     if (!options.exit_after && !options.headless && status == 0) {
       auto last = std::chrono::steady_clock::now();
-      while (!(*context)->should_close() && !studio.quit_requested()) {
+      while (!(*context)->should_close() && !studio.quit_requested() && !stop_signal) {
         auto now = std::chrono::steady_clock::now();
         double seconds = std::chrono::duration<double>(now - last).count();
         last = now;
@@ -350,9 +363,13 @@ int run_studio(const StudioOptions& options) {
         (*context)->swap_buffers();
         if (!options.probe.empty()) (void)write_file_atomically(options.probe, studio.probe().dump());
       }
-      if (studio.session().dirty())
-        if (auto saved = studio.session().autosave(); saved)
-          fmt::print(stderr, "facewarp: unsaved changes kept in {}\n", studio.session().autosave_path().string());
+    }
+    // Leaving with unsaved edits (the window closed, a signal, the end of a script) keeps them.
+    if (studio.session().dirty()) {
+      if (auto saved = studio.session().autosave(); saved)
+        fmt::print(stderr, "facewarp: unsaved changes kept in {}\n", studio.session().autosave_path().string());
+      else
+        fmt::print(stderr, "facewarp: error: unsaved changes could not be kept: {}\n", saved.error().message);
     }
     ImGui_ImplOpenGL3_Shutdown();
     if (!options.headless) ImGui_ImplGlfw_Shutdown();

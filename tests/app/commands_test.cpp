@@ -265,6 +265,14 @@ TEST(Commands, AutosaveKeepsUnsavedEditsUntilSaved) {
   EXPECT_FALSE(s.dirty());
   EXPECT_FALSE(std::filesystem::exists(s.autosave_path()));
   EXPECT_GE(load_scene(dir / "default.json")->marker_index("chin_point"), 0);
+
+  // An autosave that another session left (its edits not recovered here) survives this one's save.
+  ASSERT_TRUE(write_file_atomically(s.autosave_path(), scene_json(s.scene())).ok());
+  auto other = StudioSession::open(dir / "default.json");
+  ASSERT_TRUE(other.ok());
+  ASSERT_TRUE((*other)->run({"rename_marker", R"({"name": "chin_point", "to": "chin"})"}).ok());
+  ASSERT_TRUE((*other)->run({"save", "{}"}).ok());
+  EXPECT_TRUE(std::filesystem::exists(s.autosave_path()));
 }
 
 // Dragging a marker rebinds only the neighbourhood whose surface changed, with the same result as

@@ -180,6 +180,22 @@ TEST(Studio, ScriptErrorsNameTheLine) {
   EXPECT_NE(r.output.find("bad.txt:2: select_marker: no marker named 'nobody'"), std::string::npos) << r.output;
 }
 
+// A headless run whose script leaves unsaved edits says so and keeps them in the autosave file.
+TEST(Studio, AHeadlessRunKeepsUnsavedEdits) {
+  auto dir = test::temporary_dir();
+  auto scene = copy_default_scene(dir);
+  ASSERT_TRUE(
+      write_file_atomically(dir / "edit.txt", "rename_marker {\"name\": \"chin\", \"to\": \"chin_tip\"}\n").ok());
+  test::Run r = run_command(std::string(FACEWARP_BINARY) + " studio " + scene.string() + " --headless --script " +
+                            (dir / "edit.txt").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("unsaved changes kept in " + (dir / "default.autosave.json").string()), std::string::npos)
+      << r.output;
+  auto kept = load_scene(dir / "default.autosave.json");
+  ASSERT_TRUE(kept.ok()) << kept.error().message;
+  EXPECT_GE(kept->marker_index("chin_tip"), 0);
+}
+
 // Real input in a real window: Xvfb, the studio, xdotool.
 TEST(Studio, DraggingAMarkerInAWindowAndSavingIt) {
   FACEWARP_REQUIRE_WINDOW_TOOLS();
@@ -226,6 +242,25 @@ TEST(Studio, DraggingAMarkerInAWindowAndSavingIt) {
   std::set<std::string> ends{saved->edge_offsets[0].from, saved->edge_offsets[0].to};
   EXPECT_EQ(ends, (std::set<std::string>{"cheek_L", "cheekbone_L"}));
   EXPECT_GT(std::abs(saved->edge_offsets[0].along) + std::abs(saved->edge_offsets[0].across), 0.02);
+}
+
+// SIGTERM to a studio with an unsaved edit (a marker dragged) keeps the edit in the autosave file.
+TEST(Studio, SigtermKeepsUnsavedEdits) {
+  FACEWARP_REQUIRE_WINDOW_TOOLS();
+  auto dir = test::temporary_dir();
+  auto scene = copy_default_scene(dir);
+  test::WindowStudio studio({scene.string()}, dir / "probe.json");
+  nlohmann::json where = studio.wait_for([](const nlohmann::json& s) { return s["markers"].contains("cheek_L"); }, 20);
+  ASSERT_FALSE(where.is_null()) << "the studio did not come up in the X window";
+  glm::dvec2 marker(where["markers"]["cheek_L"][0].get<double>(), where["markers"]["cheek_L"][1].get<double>());
+  studio.drag({marker, marker + glm::dvec2(0.0, 25.0)}, 5);
+  ASSERT_FALSE(studio.wait_for([](const nlohmann::json& s) { return s["dirty"].get<bool>(); }).is_null());
+  studio.stop();  // SIGTERM
+  auto kept = load_scene(dir / "default.autosave.json");
+  ASSERT_TRUE(kept.ok()) << kept.error().message;
+  auto original = load_scene(scene);
+  int m = kept->marker_index("cheek_L");
+  EXPECT_LT(kept->markers[m].position->y, original->markers[m].position->y - 0.3);
 }
 
 }  // namespace
