@@ -290,8 +290,14 @@ size_t scan_ply(const std::filesystem::path& path, std::string_view text) {
   return static_cast<size_t>(vertex->count);
 }
 
+// ASCII STL starts with "solid" and has facets; a binary one has an 80-byte header (which may start
+// with "solid" too) and no "facet" keyword.
+bool is_ascii_stl(std::string_view text) {
+  return text.substr(0, 5) == "solid" && text.find("facet", 0) != std::string_view::npos;
+}
+
 size_t scan_stl(const std::filesystem::path& path, std::string_view text) {
-  bool ascii = text.substr(0, 5) == "solid" && text.find("facet", 0) != std::string_view::npos;
+  bool ascii = is_ascii_stl(text);
   if (!ascii) {
     if (text.size() < 84) fail(path, 0, "too short for a binary STL file");
     uint32_t triangles;
@@ -374,6 +380,8 @@ Mesh load_mesh_or_throw(const std::filesystem::path& path) {
   OpenMesh::IO::Options options;
   options += OpenMesh::IO::Options::VertexTexCoord;
   options += OpenMesh::IO::Options::FaceTexCoord;
+  // From a stream OpenMesh cannot tell a binary STL from an ASCII one: it must be told.
+  if (extension == ".stl" && !is_ascii_stl(*content)) options += OpenMesh::IO::Options::Binary;
   std::ostringstream discarded;  // OpenMesh's own chatter; our scan reports what matters
   auto* previous = std::cerr.rdbuf(discarded.rdbuf());
   std::istringstream stream(*content, std::ios::binary);

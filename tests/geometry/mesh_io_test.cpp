@@ -5,6 +5,7 @@
 #include <fstream>
 
 #include <cmath>
+#include <cstdint>
 
 #include <gtest/gtest.h>
 
@@ -122,6 +123,21 @@ TEST(MeshIo, OffPlyAndStl) {
   EXPECT_EQ(stl->positions.size(), 4u);  // shared corners merged, numbered by first appearance
   EXPECT_EQ(stl->positions[2], glm::dvec3(0, 1, 0));
   EXPECT_EQ(stl->triangles.size(), 2u);
+
+  // The same square as a binary STL: an 80-byte header, a count, 50 bytes per triangle.
+  std::string binary(80, ' ');
+  uint32_t count = 2;
+  binary.append(reinterpret_cast<const char*>(&count), 4);
+  const float facets[2][12] = {{0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 0}, {0, 0, 1, 1, 0, 0, 1, 1, 0, 0, 1, 0}};
+  for (const auto& facet : facets) {
+    binary.append(reinterpret_cast<const char*>(facet), sizeof(facet));
+    binary.append(2, '\0');
+  }
+  auto binary_stl = load_mesh(write("binary.stl", binary));
+  ASSERT_TRUE(binary_stl.ok()) << binary_stl.error().message;
+  EXPECT_EQ(binary_stl->positions.size(), 4u);
+  EXPECT_EQ(binary_stl->triangles.size(), 2u);
+  EXPECT_EQ(binary_stl->positions[2], glm::dvec3(0, 1, 0));
 }
 
 // Three triangles on one edge: OpenMesh duplicates vertices to stay manifold; they map back.
