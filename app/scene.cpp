@@ -547,6 +547,23 @@ std::vector<std::string> scene_warnings(std::string_view text, const std::filesy
     if (!known_keys.count(key))
       warnings.push_back(fmt::format("{}:{}: unknown key '{}' is kept but not used by this version", path.string(),
                                      locations.line("/" + key), key));
+  // Keys inside the scene's own objects that this version does not read: not kept on save (entries of
+  // markers, boundaries and edge offsets refuse unknown keys outright).
+  static const std::map<std::string, std::set<std::string>> known_inside = {
+      {"mirror", {"enabled", "pairs"}},
+      {"projection", {"type"}},
+      {"topology", {"mode"}},
+  };
+  auto unknown_inside = [&](const json& object, const std::string& pointer, const std::set<std::string>& known) {
+    if (!object.is_object()) return;
+    for (const auto& item : object.items())
+      if (!known.count(item.key()))
+        warnings.push_back(
+            fmt::format("{}:{}: unknown key '{}' in {} is not used, and not kept when the scene is saved",
+                        path.string(), locations.line(pointer + "/" + item.key()), item.key(), pointer.substr(1)));
+  };
+  for (const auto& [key, known] : known_inside)
+    if (document.contains(key)) unknown_inside(document[key], "/" + key, known);
   for (const auto& [pointer, line] : locations.duplicate_keys())
     warnings.push_back(fmt::format("{}:{}: key '{}' is given twice; the last one is used", path.string(), line,
                                    pointer.substr(pointer.rfind('/') + 1)));

@@ -170,5 +170,22 @@ TEST(Scene, DuplicateKeysAreWarnedWithTheirLine) {
   EXPECT_EQ(warnings[0], "/data/shots/twice.json:2: key 'units' is given twice; the last one is used");
 }
 
+// Keys this version does not read inside the scene's own objects are warned about with their line.
+TEST(Scene, UnknownNestedKeysAreWarnedWithTheirLine) {
+  std::string nested = replace(example, "\"projection\": {\"type\": \"cylindrical\"}",
+                               "\"projection\": {\"type\": \"cylindrical\", \"fov\": 3}");
+  nested = replace(nested, "\"mode\": \"conforming\"", "\"mode\": \"conforming\", \"seed\": 1");
+  auto parsed = parse_scene(nested, "/data/shots/nested.json");
+  ASSERT_TRUE(parsed.ok()) << parsed.error().message;
+  auto warnings = scene_warnings(nested, "/data/shots/nested.json");
+  ASSERT_EQ(warnings.size(), 2u);
+  EXPECT_EQ(warnings[0],
+            "/data/shots/nested.json:9: unknown key 'fov' in projection is not used, and not kept when the scene "
+            "is saved");
+  EXPECT_EQ(warnings[1],
+            "/data/shots/nested.json:10: unknown key 'seed' in topology is not used, and not kept when the scene is "
+            "saved");
+}
+
 }  // namespace
 }  // namespace facewarp
