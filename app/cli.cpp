@@ -21,7 +21,6 @@
 #include "geometry/file_io.h"
 #include "geometry/medial_surface.h"
 #include "geometry/mesh_io.h"
-#include "geometry/openings.h"
 #include "geometry/rbf_deformer.h"
 
 namespace facewarp {
@@ -388,15 +387,14 @@ int cut_openings_command(const std::vector<std::string>& words) {
   s.update();
   if (s.marker_error()) return report_error(*s.marker_error());
   int cut = 0;
-  for (const auto& boundary : Scene(s.scene()).boundaries) {
-    if (boundary.kind != BoundaryKind::mouth && boundary.kind != BoundaryKind::eye) continue;
-    std::vector<glm::dvec3> loop;
-    for (const auto& name : boundary.markers) loop.push_back(s.marker_positions()[s.scene().marker_index(name)]);
-    if (opening_inside(s.pipeline().mesh, loop)) {
-      fmt::print("boundary '{}': the mesh is open inside\n", boundary.name);
+  // Checked before any cut (a cut changes the mesh, and with it the session's checks).
+  const std::vector<OpeningCheck> checks = s.opening_checks();
+  for (const auto& opening : checks) {
+    if (opening.open) {
+      fmt::print("boundary '{}': the mesh is open inside\n", opening.boundary);
       continue;
     }
-    auto ran = s.run({"cut_opening", nlohmann::json({{"boundary", boundary.name}}).dump()});
+    auto ran = s.run({"cut_opening", nlohmann::json({{"boundary", opening.boundary}}).dump()});
     if (!ran) return report_error(ran.error());
     fmt::print("{}\n", *ran);
     ++cut;

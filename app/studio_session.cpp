@@ -27,6 +27,21 @@ bool incomplete(const BoundarySpec& boundary) {
   return boundary.markers.size() < (boundary.kind == BoundaryKind::midline ? 2u : 3u);
 }
 
+// A mesh file's name without its extension (and without .gz): "head.obj.gz" → "head".
+std::string mesh_stem(const std::filesystem::path& path) {
+  std::string name = path.filename().string();
+  if (name.ends_with(".gz")) name.resize(name.size() - 3);
+  return std::filesystem::path(name).stem().string();
+}
+
+// A path as the scene writes it: relative to the scene's folder (the working folder for a scene not
+// saved yet).
+std::string relative_to_scene(const Scene& scene, const std::filesystem::path& path) {
+  std::filesystem::path base =
+      scene.path.empty() ? std::filesystem::current_path() : std::filesystem::absolute(scene.path).parent_path();
+  return std::filesystem::relative(std::filesystem::absolute(path), base).string();
+}
+
 }  // namespace
 
 const std::vector<CommandInfo>& session_actions() {
@@ -87,10 +102,7 @@ Expected<std::unique_ptr<StudioSession>> StudioSession::open(const std::filesyst
   bool from_mesh = is_mesh_file(path);
   if (from_mesh) {
     std::filesystem::path absolute = std::filesystem::absolute(path);
-    std::string stem = absolute.filename().string();
-    if (stem.ends_with(".gz")) stem.resize(stem.size() - 3);
-    stem = std::filesystem::path(stem).stem().string();
-    scene.path = absolute.parent_path() / (stem + ".json");
+    scene.path = absolute.parent_path() / (mesh_stem(absolute) + ".json");
     scene.mesh = absolute.filename().string();
   } else {
     auto text = read_file(path);
@@ -305,9 +317,7 @@ const std::vector<OpeningCheck>& StudioSession::opening_checks() {
   if (marker_positions_.size() != scene.markers.size()) return opening_checks_;
   for (const auto& boundary : scene.boundaries) {
     if ((boundary.kind != BoundaryKind::mouth && boundary.kind != BoundaryKind::eye) || incomplete(boundary)) continue;
-    std::vector<glm::dvec3> loop;
-    for (const auto& name : boundary.markers) loop.push_back(marker_positions_[scene.marker_index(name)]);
-    opening_checks_.push_back({boundary.name, opening_inside(pipeline().mesh, loop).has_value()});
+    opening_checks_.push_back({boundary.name, opening_inside(pipeline().mesh, loop_positions(boundary)).has_value()});
   }
   return opening_checks_;
 }
@@ -324,8 +334,29 @@ std::vector<int> StudioSession::vertices_near(const glm::dvec3& centre, double r
   return vertices;
 }
 
-std::vector<bool> StudioSession::region() const {
-  return region_mask(stack_.scene(), pipeline().mesh.positions.size());
+std::vector<glm::dvec3> StudioSession::loop_positions(const BoundarySpec& boundary) const {
+  std::vector<glm::dvec3> loop;
+  for (const auto& name : boundary.markers) loop.push_back(marker_positions_[stack_.scene().marker_index(name)]);
+  return loop;
+}
+
+const std::vector<bool>& StudioSession::region() {
+  std::pair<unsigned long, unsigned long> key{stack_.revision(), stages_.mesh_revision()};
+  if (region_key_ != key) {
+    region_ = region_mask(stack_.scene(), pipeline().mesh.positions.size());
+    region_key_ = key;
+  }
+  return region_;
+}
+
+Command StudioSession::region_stroke(const std::vector<int>& stroke, bool remove) {
+  if (!stack_.scene().region.empty()) return {"paint_region", json({{remove ? "remove" : "add", stroke}}).dump()};
+  std::vector<bool> in(pipeline().mesh.positions.size(), remove);
+  for (int v : stroke) in[v] = !remove;
+  std::vector<int> vertices;
+  for (size_t v = 0; v < in.size(); ++v)
+    if (in[v]) vertices.push_back(static_cast<int>(v));
+  return {"set_region", json({{"vertices", vertices}}).dump()};
 }
 
 Expected<std::string> StudioSession::place_template(const CommandArguments& a) {
@@ -403,26 +434,16 @@ Expected<std::string> StudioSession::cut_opening(const CommandArguments& a) {
     a.fail(fmt::format("boundary '{}' is a {} loop: only mouth and eye loops are cut open", name,
                        to_string(boundary->kind)));
   if (marker_error_) return *marker_error_;
-  std::vector<glm::dvec3> loop;
-  for (const auto& marker : boundary->markers) loop.push_back(marker_positions_[scene.marker_index(marker)]);
-  auto cut = facewarp::cut_opening(pipeline().mesh, loop);
+  auto cut = facewarp::cut_opening(pipeline().mesh, loop_positions(*boundary));
   if (!cut) return Error{fmt::format("cut_opening: boundary '{}': {}", name, cut.error().message)};
   std::filesystem::path mesh_path = scene.resolve(scene.mesh);
-  std::string stem = mesh_path.filename().string();
-  if (stem.ends_with(".gz")) stem.resize(stem.size() - 3);
-  stem = std::filesystem::path(stem).stem().string();
   std::filesystem::path out =
-      a.has("path") ? scene.resolve(a.text("path")) : mesh_path.parent_path() / (stem + "_open.obj");
+      a.has("path") ? scene.resolve(a.text("path")) : mesh_path.parent_path() / (mesh_stem(mesh_path) + "_open.obj");
   if (auto saved = save_obj(out, cut->mesh); !saved) return saved.error();
-  // Paths in the scene are relative to its folder (the working folder for a scene not saved yet).
-  std::filesystem::path base =
-      scene.path.empty() ? std::filesystem::current_path() : std::filesystem::absolute(scene.path).parent_path();
-  std::string relative =
-      std::filesystem::relative(std::filesystem::absolute(out), std::filesystem::absolute(base)).string();
-  json arguments = {{"path", relative}};
+  json arguments = {{"path", relative_to_scene(scene, out)}};
   if (!scene.region.empty()) {
     // The copies bind where their originals do.
-    std::vector<bool> in = region();
+    const std::vector<bool>& in = region();
     std::vector<int> vertices;
     for (size_t v = 0; v < in.size(); ++v)
       if (in[v]) vertices.push_back(static_cast<int>(v));
@@ -454,11 +475,7 @@ Expected<std::string> StudioSession::attach_take(const CommandArguments& a) {
       names.push_back({take_name, scene_name});
       ++renamed;
     }
-  // Paths in the scene are relative to its folder (the working folder for a scene not saved yet).
-  std::filesystem::path base =
-      scene.path.empty() ? std::filesystem::current_path() : std::filesystem::absolute(scene.path).parent_path();
-  json arguments = {{format, std::filesystem::relative(std::filesystem::absolute(absolute), base).string()},
-                    {"names", names}};
+  json arguments = {{format, relative_to_scene(scene, absolute)}, {"names", names}};
   if (a.has("stabilise")) arguments["stabilise"] = a.flag("stabilise");
   if (a.has("retarget")) arguments["retarget"] = a.flag("retarget");
   if (auto ran = stack_.run({"set_animation", arguments.dump()}); !ran) return ran.error();
@@ -492,17 +509,7 @@ Expected<std::string> StudioSession::paint(const CommandArguments& a) {
   std::vector<int> stroke = vertices_near(a.point("centre"), radius);
   bool remove = a.flag_or("remove", false);
   if (stroke.empty()) return std::string("paint: no vertex within the brush");
-  if (stack_.scene().region.empty()) {
-    // The region is every vertex: a removal starts from all of them, an addition from none.
-    std::vector<bool> in(pipeline().mesh.positions.size(), remove);
-    for (int v : stroke) in[v] = !remove;
-    std::vector<int> vertices;
-    for (size_t v = 0; v < in.size(); ++v)
-      if (in[v]) vertices.push_back(static_cast<int>(v));
-    if (auto ran = stack_.run({"set_region", json({{"vertices", vertices}}).dump()}); !ran) return ran.error();
-  } else if (auto ran = stack_.run({"paint_region", json({{remove ? "remove" : "add", stroke}}).dump()}); !ran) {
-    return ran.error();
-  }
+  if (auto ran = stack_.run(region_stroke(stroke, remove)); !ran) return ran.error();
   return fmt::format("{} {} vertices {} the region", remove ? "removed" : "added", stroke.size(),
                      remove ? "from" : "to");
 }

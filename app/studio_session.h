@@ -125,8 +125,12 @@ class StudioSession {
   const SymmetryPlane& symmetry_plane();
   // Mesh vertices within `radius` of `centre` (scene units), for the region brush.
   std::vector<int> vertices_near(const glm::dvec3& centre, double radius) const;
-  // Per mesh vertex, whether it is in the scene's region (all when the scene names none).
-  std::vector<bool> region() const;
+  // Per mesh vertex, whether it is in the scene's region (all when the scene names none); kept until
+  // the scene or the mesh changes.
+  const std::vector<bool>& region();
+  // The scene command for a brush stroke over `stroke`'s vertices: paint_region, or set_region when
+  // the region is every vertex (a removal then starts from all of them, an addition from none).
+  Command region_stroke(const std::vector<int>& stroke, bool remove);
 
   // Runs a scene command (one undo step) or one of session_actions(). Unknown names go to `host` (the
   // studio's own actions: screenshot, play, select …) when given. Returns what happened, as a line for
@@ -145,6 +149,8 @@ class StudioSession {
   Expected<std::string> attach_take(const CommandArguments& a);
   Expected<std::string> region_from_mask();
   Expected<std::string> paint(const CommandArguments& a);
+  // The positions of a boundary's markers on the mesh, in its order (needs marker_positions()).
+  std::vector<glm::dvec3> loop_positions(const BoundarySpec& boundary) const;
 
   CommandStack stack_;
   StageCache stages_;
@@ -159,6 +165,8 @@ class StudioSession {
   bool units_unconfirmed_ = false;
   std::optional<SymmetryPlane> symmetry_;
   std::vector<OpeningCheck> opening_checks_;
+  std::vector<bool> region_;
+  std::optional<std::pair<unsigned long, unsigned long>> region_key_;  // stack revision, mesh revision
   std::vector<std::pair<std::string, double>> template_review_;
   unsigned long openings_revision_ = ~0ul;
   std::optional<Scene> saved_scene_;

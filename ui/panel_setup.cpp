@@ -15,10 +15,19 @@ namespace facewarp {
 
 using json = nlohmann::json;
 
+const Expected<Scene>& Studio::chosen_template() {
+  if (!template_scene_ || template_scene_path_ != template_path_) {
+    template_scene_path_ = template_path_;
+    template_scene_ = template_path_.empty() ? Expected<Scene>(default_template().scene)
+                                             : load_scene(session_->scene().resolve(template_path_));
+  }
+  return *template_scene_;
+}
+
 Studio::PieceMotion Studio::piece_moves(size_t index) const {
   const MeshCheck& check = session_->mesh_check();
   const MeshPiece& piece = check.pieces[index];
-  std::vector<bool> in_region = session_->region();
+  const std::vector<bool>& in_region = session_->region();
   if (std::none_of(piece.vertices.begin(), piece.vertices.end(), [&](int v) { return in_region[v]; }))
     return PieceMotion::outside_region;
   // A marker lies on the piece when the triangle it is placed on is the piece's.
@@ -54,7 +63,7 @@ void Studio::setup_tab() {
                        check.welded_duplicates);
   ImGui::Text("%zu piece%s:", check.pieces.size(), check.pieces.size() == 1 ? "" : "s");
   ImGui::Checkbox("show the region to bind", &show_region_);
-  std::vector<bool> in_region = session_->region();
+  const std::vector<bool>& in_region = session_->region();
   bool pieces_shown = shading_ == 5;
   if (ImGui::Checkbox("colour the pieces", &pieces_shown)) {
     shading_ = pieces_shown ? 5 : 0;
@@ -100,13 +109,7 @@ void Studio::setup_tab() {
   ImGui::TextUnformatted("Markers from a template");
   ImGui::SetNextItemWidth(260);
   ImGui::InputTextWithHint("template", "default layout (or a scene file)", &template_path_);
-  // The template's scene, read again only when its field changes.
-  if (!template_scene_ || template_scene_path_ != template_path_) {
-    template_scene_path_ = template_path_;
-    template_scene_ =
-        template_path_.empty() ? Expected<Scene>(default_template().scene) : load_scene(scene.resolve(template_path_));
-  }
-  const Expected<Scene>& chosen = *template_scene_;
+  const Expected<Scene>& chosen = chosen_template();
   if (!chosen) {
     ImGui::TextColored(ImVec4(1.0f, 0.45f, 0.45f, 1.0f), "%s", ascii_text(chosen.error().message).c_str());
     return;

@@ -159,18 +159,11 @@ Expected<std::string> Studio::draw_boundary_action(const CommandArguments& a) {
 }
 
 Expected<std::string> Studio::place_landmarks_action(const CommandArguments& a) {
-  std::string path = a.text_or("template", template_path_);
-  Scene chosen;
-  if (path.empty()) {
-    chosen = default_template().scene;
-  } else {
-    auto loaded = load_scene(session_->scene().resolve(path));
-    if (!loaded) return loaded.error();
-    chosen = std::move(*loaded);
-  }
+  template_path_ = a.text_or("template", template_path_);
+  const Expected<Scene>& chosen = chosen_template();
+  if (!chosen) return chosen.error();
   reset_tool_modes();
-  template_path_ = path;
-  pending_landmarks_ = landmarks_to_click_ = template_landmarks(chosen);
+  pending_landmarks_ = landmarks_to_click_ = template_landmarks(*chosen);
   if (landmarks_to_click_.size() < 4) {
     landmarks_to_click_.clear();
     a.fail("the template has too few landmark markers");

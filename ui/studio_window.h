@@ -179,7 +179,10 @@ class Studio {
   // How a piece of the mesh will move: with the markers (a marker on it, inside the region), or
   // rigidly with the head.
   enum class PieceMotion { follows, no_marker, outside_region };
-  PieceMotion piece_moves(size_t piece) const;  // an index into the session's mesh_check().pieces
+  PieceMotion piece_moves(size_t piece) const;
+  // The template that template_path_ names (the default layout when empty), read again only when the
+  // field changes.
+  const Expected<Scene>& chosen_template();  // an index into the session's mesh_check().pieces
 
   // ui/viewport.cpp
   const std::vector<glm::dvec3>& marker_positions() const;

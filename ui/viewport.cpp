@@ -340,18 +340,7 @@ void Studio::viewport_input() {
       }
     } else {
       std::vector<int> stroke = std::exchange(stroke_, {});
-      if (!stroke.empty()) {
-        if (session_->scene().region.empty()) {
-          std::vector<bool> in(session_->pipeline().mesh.positions.size(), stroke_removes_);
-          for (int v : stroke) in[v] = !stroke_removes_;
-          std::vector<int> vertices;
-          for (size_t v = 0; v < in.size(); ++v)
-            if (in[v]) vertices.push_back(static_cast<int>(v));
-          run({"set_region", json({{"vertices", vertices}}).dump()});
-        } else {
-          run({"paint_region", json({{stroke_removes_ ? "remove" : "add", stroke}}).dump()});
-        }
-      }
+      if (!stroke.empty()) run(session_->region_stroke(stroke, stroke_removes_));
     }
     return;
   }
@@ -519,7 +508,7 @@ void Studio::draw_viewport() {
   const auto& markers = marker_positions();
   if (show_boundaries_ && markers.size() == session_->scene().markers.size()) draw_boundaries(markers);
   if (show_region_ && !session_->scene().region.empty()) {
-    std::vector<bool> in = session_->region();
+    const std::vector<bool>& in = session_->region();
     std::vector<glm::dvec3> points;
     const auto& positions = session_->pipeline().mesh.positions;
     for (size_t v = 0; v < positions.size(); v += 1)
