@@ -19,6 +19,7 @@ add_library(facewarp_geometry
   head_stabilisation.cpp
   retarget.cpp
   rbf_deformer.cpp
+  shell_deformer.cpp
   parallel.cpp
   procedural_head.cpp
   strain.cpp

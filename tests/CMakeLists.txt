@@ -23,6 +23,7 @@ add_executable(geometry_tests
   geometry/head_stabilisation_test.cpp
   geometry/retarget_test.cpp
   geometry/rbf_deformer_test.cpp
+  geometry/shell_deformer_test.cpp
   geometry/medial_surface_test.cpp
   geometry/strain_test.cpp
   geometry/photometric_stereo_test.cpp

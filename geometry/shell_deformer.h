@@ -1,0 +1,100 @@
+// The thin-shell deformer: the markers' displacement spread over the mesh itself as the smoothest field a
+// linear thin shell allows, bending plus a little stretching, with every marker exact. With L the
+// cotangent Laplacian and M the lumped mass of the region, the field d minimises
+// dᵀ (L M⁻¹ L + α L) d subject to each marker's surface point (its barycentric combination of three
+// vertices) moving by the marker's displacement. The field is linear in the displacements, so each vertex
+// keeps its largest weights and their gradients, and a frame is a short weighted sum per vertex.
+//
+// The markers' best rigid motion is factored out first (displacements are taken in the head's frame) and
+// applied last, so rigid head motion is exact. Normals and strain come from the field's deformation
+// gradient F = I + Σ_k D_k ∇w_kᵀ. Vertices outside the region, and region pieces that no marker reaches
+// (when the region is the whole mesh), follow the rigid motion.
+#pragma once
+
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <glm/mat3x3.hpp>
+#include <glm/vec3.hpp>
+
+#include "geometry/expected.h"
+#include "geometry/mesh.h"
+#include "geometry/parallel.h"
+#include "geometry/rigid_transform.h"
+
+namespace facewarp {
+
+struct ShellOptions {
+  // Stretching against bending, unit-free: α = stretch / h², h the region's mean edge length. 0 is pure
+  // bending (the displacement extrapolates linearly away from the markers); larger values pull the
+  // field towards the markers' nearest values (membrane-like).
+  double stretch = 0.1;
+  // Weights kept per vertex (the largest by magnitude, renormalised to sum to one); 0 keeps all. The
+  // vertices of the markers' own triangles keep all, so that the markers stay exact.
+  int weights_per_vertex = 16;
+  int threads = 0;  // 0 = hardware concurrency
+};
+
+// What a shell covers, for the user.
+struct ShellReport {
+  int solved_vertices = 0;  // moved by the field
+  int rigid_vertices = 0;   // outside the region or on a markerless piece: rigid motion
+  std::vector<int> markerless_pieces;  // vertex counts of region pieces without a marker (moving rigidly)
+  std::vector<int> markers_off_region;  // marker indices not on a region triangle (used for the rigid fit only)
+  double precompute_ms = 0.0;
+  double mean_weights_per_vertex = 0.0;
+};
+
+// One vertex's weights: markers, weights summing to one, and the gradients of the weights (rest frame).
+struct ShellWeights {
+  std::vector<int> offsets;  // per solved vertex + 1, into the arrays below (CSR); empty rows for rigid vertices
+  std::vector<int> markers;
+  std::vector<double> weights;
+  std::vector<glm::dvec3> gradients;
+};
+
+class ShellDeformer {
+ public:
+  // One position per marker, scene units, finite.
+  void deform(std::span<const glm::dvec3> markers);
+
+  const std::vector<glm::dvec3>& positions() const { return positions_; }
+  const std::vector<glm::dvec3>& normals() const { return normals_; }
+  // Per vertex, the deformation gradient of the last deform() in world space (R F; R for rigid vertices).
+  const std::vector<glm::dmat3>& gradients() const { return gradients_; }
+  const RigidTransform& rigid_motion() const { return rigid_; }
+  // Marker displacements of the last deform() in the head's frame (Rᵀ(m − t) − m_rest).
+  const std::vector<glm::dvec3>& local_displacements() const { return displacements_; }
+
+  const ShellWeights& weights() const { return weights_; }
+  const std::vector<glm::dvec3>& rest_markers() const { return rest_markers_; }
+  const ShellReport& report() const { return report_; }
+  int threads() const { return parallel_->threads(); }
+
+ private:
+  friend Expected<ShellDeformer> make_shell_deformer(const Mesh&, std::span<const SurfacePoint>,
+                                                     std::span<const std::string>, const std::vector<bool>&, bool,
+                                                     const ShellOptions&);
+  ShellDeformer() = default;
+
+  std::vector<glm::dvec3> rest_positions_, rest_normals_, rest_markers_;
+  ShellWeights weights_;
+  ShellReport report_;
+  std::vector<glm::dvec3> displacements_, positions_, normals_;
+  std::vector<glm::dmat3> gradients_;
+  RigidTransform rigid_;
+  std::unique_ptr<ParallelFor> parallel_;
+};
+
+// `markers`: each marker's place on `rest`; `names` (one per marker, or empty) for messages. `region`: per vertex, or empty for all. A region piece that
+// no marker reaches is an error when `region_named` (the scene chose the region), otherwise it moves
+// rigidly and is reported. Errors, naming what is wrong: fewer than 3 markers, a marker outside the mesh,
+// two markers constraining the same point, a non-manifold region edge, a system that cannot be solved.
+Expected<ShellDeformer> make_shell_deformer(const Mesh& rest, std::span<const SurfacePoint> markers,
+                                            std::span<const std::string> names, const std::vector<bool>& region,
+                                            bool region_named,
+                                            const ShellOptions& options = {});
+
+}  // namespace facewarp

@@ -1,0 +1,283 @@
+// The thin-shell deformer: exact at rest, rigid motions exact (positions, normals, gradients), every marker
+// met exactly also between vertices, the same up to scale in other units, a hole separating its two sides,
+// truncated weights close to the full field, and clear errors for layouts it cannot solve.
+#include "geometry/shell_deformer.h"
+
+#include <cmath>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <glm/geometric.hpp>
+#include <glm/gtc/quaternion.hpp>
+
+namespace facewarp {
+namespace {
+
+// A face-sized curved sheet (cm): a cylinder section, 4 cm radius ... 12 cm wide, 14 cm tall, with a
+// rectangular hole (a mouth) in the middle, triangulated on a grid; optionally a separate small piece.
+Mesh curved_sheet(bool with_hole, bool with_island = false) {
+  Mesh mesh;
+  const int columns = 36, rows = 40;
+  auto index = [&](int i, int j) { return j * (columns + 1) + i; };
+  for (int j = 0; j <= rows; ++j)
+    for (int i = 0; i <= columns; ++i) {
+      double angle = (i / static_cast<double>(columns) - 0.5) * 1.6;
+      mesh.positions.push_back({8.0 * std::sin(angle), 14.0 * j / rows - 7.0, 8.0 * std::cos(angle)});
+    }
+  auto in_hole = [&](int i, int j) { return with_hole && i >= 12 && i < 24 && j == 14; };
+  for (int j = 0; j < rows; ++j)
+    for (int i = 0; i < columns; ++i) {
+      if (in_hole(i, j)) continue;
+      mesh.triangles.push_back({index(i, j), index(i + 1, j), index(i + 1, j + 1)});
+      mesh.triangles.push_back({index(i, j), index(i + 1, j + 1), index(i, j + 1)});
+    }
+  if (with_island) {
+    int base = static_cast<int>(mesh.positions.size());
+    mesh.positions.push_back({0.0, 2.0, 6.0});
+    mesh.positions.push_back({1.0, 2.0, 6.0});
+    mesh.positions.push_back({0.0, 3.0, 6.0});
+    mesh.triangles.push_back({base, base + 1, base + 2});
+  }
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) mesh.triangle_polygon.push_back(static_cast<int>(t));
+  mesh.polygon_count = static_cast<int>(mesh.triangles.size());
+  return mesh;
+}
+
+// Markers ~2 cm apart, each inside a triangle (not on a vertex).
+std::vector<SurfacePoint> scatter_markers(const Mesh& mesh, unsigned seed = 3) {
+  std::mt19937 random(seed);
+  std::uniform_real_distribution<double> unit(0.15, 0.7);
+  std::vector<SurfacePoint> points;
+  std::vector<glm::dvec3> placed;
+  for (int attempt = 0; attempt < 4000 && points.size() < 40; ++attempt) {
+    int t = static_cast<int>(random() % (mesh.triangles.size() - 1));
+    double a = unit(random), b = unit(random) * (1.0 - a);
+    SurfacePoint p{t, {a, b, 1.0 - a - b}};
+    glm::dvec3 x = evaluate(mesh, p);
+    bool far = true;
+    for (const auto& q : placed) far = far && glm::distance(q, x) > 2.0;
+    if (!far) continue;
+    points.push_back(p);
+    placed.push_back(x);
+  }
+  return points;
+}
+
+std::vector<glm::dvec3> rest_positions(const Mesh& mesh, const std::vector<SurfacePoint>& points) {
+  std::vector<glm::dvec3> out;
+  for (const auto& p : points) out.push_back(evaluate(mesh, p));
+  return out;
+}
+
+ShellDeformer make(const Mesh& mesh, const std::vector<SurfacePoint>& points, ShellOptions options = {}) {
+  auto made = make_shell_deformer(mesh, points, {}, {}, false, options);
+  EXPECT_TRUE(made.ok()) << (made.ok() ? "" : made.error().message);
+  return std::move(*made);
+}
+
+// A smooth non-rigid motion of the markers (a few mm), as skin moves.
+std::vector<glm::dvec3> smooth_motion(const std::vector<glm::dvec3>& rest) {
+  std::vector<glm::dvec3> out;
+  for (const auto& p : rest)
+    out.push_back(p + glm::dvec3(0.3 * std::sin(0.4 * p.y), 0.5 * std::cos(0.3 * p.x) - 0.2 * p.y * 0.05,
+                                 0.2 * std::sin(0.5 * p.x + 0.2 * p.y)));
+  return out;
+}
+
+TEST(ShellDeformer, RestPoseIsReproducedExactly) {
+  Mesh mesh = curved_sheet(true);
+  auto points = scatter_markers(mesh);
+  ShellDeformer deformer = make(mesh, points);
+  deformer.deform(rest_positions(mesh, points));
+  auto normals = vertex_normals(mesh);
+  for (size_t i = 0; i < mesh.positions.size(); ++i) {
+    EXPECT_LT(glm::distance(deformer.positions()[i], mesh.positions[i]), 1e-12) << i;
+    EXPECT_LT(glm::distance(deformer.normals()[i], normals[i]), 1e-12) << i;
+  }
+}
+
+TEST(ShellDeformer, RigidMotionsAreExact) {
+  Mesh mesh = curved_sheet(true);
+  auto points = scatter_markers(mesh);
+  ShellDeformer deformer = make(mesh, points);
+  auto normals = vertex_normals(mesh);
+  glm::dmat3 rotation = glm::mat3_cast(glm::angleAxis(1.1, glm::normalize(glm::dvec3(0.3, 1.0, -0.4))));
+  glm::dvec3 translation(4.0, -20.0, 7.5);
+  std::vector<glm::dvec3> moved;
+  for (const auto& p : rest_positions(mesh, points)) moved.push_back(rotation * p + translation);
+  deformer.deform(moved);
+  for (size_t i = 0; i < mesh.positions.size(); ++i) {
+    EXPECT_LT(glm::distance(deformer.positions()[i], rotation * mesh.positions[i] + translation), 1e-9) << i;
+    EXPECT_LT(glm::distance(deformer.normals()[i], rotation * normals[i]), 1e-9) << i;
+  }
+}
+
+TEST(ShellDeformer, MarkersBetweenVerticesAreMetExactly) {
+  Mesh mesh = curved_sheet(true);
+  auto points = scatter_markers(mesh);
+  ASSERT_GE(points.size(), 25u);
+  auto targets = smooth_motion(rest_positions(mesh, points));
+  for (int k : {16, 0}) {
+    ShellOptions options;
+    options.weights_per_vertex = k;
+    ShellDeformer deformer = make(mesh, points, options);
+    deformer.deform(targets);
+    Mesh deformed = mesh;
+    deformed.positions = deformer.positions();
+    for (size_t m = 0; m < points.size(); ++m)
+      EXPECT_LT(glm::distance(evaluate(deformed, points[m]), targets[m]), 1e-9) << "k " << k << " marker " << m;
+  }
+}
+
+TEST(ShellDeformer, TheSameSceneInMillimetresDeformsTheSameUpToScale) {
+  Mesh mesh = curved_sheet(true);
+  auto points = scatter_markers(mesh);
+  auto targets = smooth_motion(rest_positions(mesh, points));
+  Mesh millimetres = mesh;
+  for (auto& p : millimetres.positions) p *= 10.0;
+  std::vector<glm::dvec3> scaled_targets;
+  for (const auto& p : targets) scaled_targets.push_back(10.0 * p);
+  ShellDeformer cm = make(mesh, points), mm = make(millimetres, points);
+  cm.deform(targets);
+  mm.deform(scaled_targets);
+  for (size_t i = 0; i < mesh.positions.size(); ++i) {
+    EXPECT_LT(glm::distance(mm.positions()[i], 10.0 * cm.positions()[i]), 1e-8) << i;
+    EXPECT_LT(glm::distance(mm.normals()[i], cm.normals()[i]), 1e-9) << i;
+  }
+}
+
+TEST(ShellDeformer, NormalsFollowTheDeformedSurface) {
+  Mesh mesh = curved_sheet(false);
+  auto points = scatter_markers(mesh);
+  auto targets = smooth_motion(rest_positions(mesh, points));
+  ShellDeformer deformer = make(mesh, points);
+  deformer.deform(targets);
+  Mesh deformed = mesh;
+  deformed.positions = deformer.positions();
+  auto mesh_normals = vertex_normals(deformed);
+  double worst = 0.0, sum = 0.0;
+  int count = 0;
+  for (size_t i = 0; i < mesh.positions.size(); ++i) {
+    double y = std::abs(mesh.positions[i].y), x = std::abs(mesh.positions[i].x);
+    if (y > 6.0 || x > 5.5) continue;  // the sheet's border, where vertex normals are one-sided
+    double angle = std::acos(std::min(1.0, glm::dot(deformer.normals()[i], mesh_normals[i]))) * 180.0 / M_PI;
+    worst = std::max(worst, angle);
+    sum += angle;
+    ++count;
+  }
+  // Both are discrete estimates of the deformed surface's normal; they agree to a few tenths of a degree.
+  EXPECT_LT(sum / count, 0.5);
+  EXPECT_LT(worst, 3.0);
+}
+
+TEST(ShellDeformer, TruncatedWeightsStayCloseToTheFullField) {
+  Mesh mesh = curved_sheet(true);
+  auto points = scatter_markers(mesh);
+  auto targets = smooth_motion(rest_positions(mesh, points));
+  ShellOptions full_options;
+  full_options.weights_per_vertex = 0;
+  ShellDeformer truncated = make(mesh, points), full = make(mesh, points, full_options);
+  EXPECT_LE(truncated.report().mean_weights_per_vertex, 18.0);  // the markers' own triangles keep all
+  truncated.deform(targets);
+  full.deform(targets);
+  double worst = 0.0, largest = 0.0;
+  for (size_t i = 0; i < mesh.positions.size(); ++i) {
+    worst = std::max(worst, glm::distance(truncated.positions()[i], full.positions()[i]));
+    largest = std::max(largest, glm::distance(full.positions()[i], mesh.positions[i]));
+  }
+  EXPECT_LT(worst, 0.05 * largest) << "largest displacement " << largest;
+}
+
+TEST(ShellDeformer, AHoleSeparatesItsSides) {
+  // Markers just above and below the mouth pulled apart: the lips part, the far side of the hole does not
+  // follow the near side's marker.
+  Mesh mesh = curved_sheet(true);
+  std::vector<SurfacePoint> points;
+  auto triangle_at = [&](int i, int j) {  // the first triangle of grid cell (i, j)
+    int t = 0;
+    for (; t < static_cast<int>(mesh.triangles.size()); ++t)
+      if (mesh.triangles[t][0] == j * 37 + i) break;
+    return t;
+  };
+  for (int i = 2; i < 36; i += 5)
+    for (int j = 2; j < 40; j += 5) points.push_back({triangle_at(i, j), {0.4, 0.3, 0.3}});
+  points.push_back({triangle_at(18, 15), {0.4, 0.3, 0.3}});  // just above the hole (row 14)
+  points.push_back({triangle_at(18, 13), {0.4, 0.3, 0.3}});  // just below
+  auto rest = rest_positions(mesh, points);
+  auto targets = rest;
+  targets[targets.size() - 1].y -= 1.0;  // the lower lip down by 1 cm
+  ShellDeformer deformer = make(mesh, points);
+  deformer.deform(targets);
+  int above = 15 * 37 + 18, below = 14 * 37 + 18;  // the hole's two rims at its middle column
+  double rim_above = deformer.positions()[above].y - mesh.positions[above].y;
+  double rim_below = deformer.positions()[below].y - mesh.positions[below].y;
+  EXPECT_LT(rim_below, -0.5);
+  EXPECT_GT(rim_above, -0.25) << "the upper rim follows the lower lip's marker";
+}
+
+TEST(ShellDeformer, PiecesWithoutMarkersMoveRigidlyOrAreRefused) {
+  Mesh mesh = curved_sheet(true, true);
+  auto points = scatter_markers(mesh);
+  auto made = make_shell_deformer(mesh, points, {}, {}, false, {});
+  ASSERT_TRUE(made.ok()) << made.error().message;
+  EXPECT_EQ(made->report().markerless_pieces, std::vector<int>{3});
+  EXPECT_EQ(made->report().rigid_vertices, 3);
+  glm::dmat3 rotation = glm::mat3_cast(glm::angleAxis(0.4, glm::dvec3(0.0, 1.0, 0.0)));
+  std::vector<glm::dvec3> moved;
+  for (const auto& p : rest_positions(mesh, points)) moved.push_back(rotation * p);
+  made->deform(moved);
+  EXPECT_LT(glm::distance(made->positions().back(), rotation * mesh.positions.back()), 1e-9);
+
+  std::vector<bool> region(mesh.positions.size(), true);
+  auto refused = make_shell_deformer(mesh, points, {}, region, true, {});
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.error().message.find("has no marker"), std::string::npos) << refused.error().message;
+}
+
+TEST(ShellDeformer, BadLayoutsAreRefusedWithTheReason) {
+  Mesh mesh = curved_sheet(true);
+  auto points = scatter_markers(mesh);
+  std::vector<std::string> names;
+  for (size_t m = 0; m < points.size(); ++m) names.push_back("m" + std::to_string(m));
+  {
+    auto twice = points;
+    twice.push_back(points[4]);
+    names.push_back("again");
+    auto made = make_shell_deformer(mesh, twice, names, {}, false, {});
+    ASSERT_FALSE(made.ok());
+    EXPECT_NE(made.error().message.find("'m4' and 'again' are on the same point"), std::string::npos)
+        << made.error().message;
+  }
+  {
+    auto made = make_shell_deformer(mesh, std::vector<SurfacePoint>(points.begin(), points.begin() + 2), {}, {},
+                                    false, {});
+    ASSERT_FALSE(made.ok());
+    EXPECT_NE(made.error().message.find("at least 3"), std::string::npos);
+  }
+  {
+    auto off = points;
+    off[2].triangle = static_cast<int>(mesh.triangles.size());
+    auto made = make_shell_deformer(mesh, off, names, {}, false, {});
+    ASSERT_FALSE(made.ok());
+    EXPECT_NE(made.error().message.find("'m2' is not on the mesh"), std::string::npos) << made.error().message;
+  }
+  {
+    Mesh fin = mesh;  // a third triangle on one edge
+    int base = static_cast<int>(fin.positions.size());
+    fin.positions.push_back({0.0, 0.0, 20.0});
+    fin.triangles.push_back({fin.triangles[0][0], fin.triangles[0][2], base});  // the cell's diagonal
+    auto made = make_shell_deformer(fin, points, {}, {}, false, {});
+    ASSERT_FALSE(made.ok());
+    EXPECT_NE(made.error().message.find("not manifold"), std::string::npos) << made.error().message;
+  }
+  {
+    ShellOptions bad;
+    bad.stretch = -1.0;
+    EXPECT_FALSE(make_shell_deformer(mesh, points, {}, {}, false, bad).ok());
+  }
+}
+
+}  // namespace
+}  // namespace facewarp
