@@ -7,6 +7,7 @@ add_library(facewarp_app
   scene_binding.cpp
   scene_animation.cpp
   scene_bake.cpp
+  scene_deformer.cpp
   pipeline.cpp
   topology_picture.cpp
   mesh_picture.cpp

@@ -15,9 +15,10 @@
 #include "app/pipeline.h"
 #include "app/scene_animation.h"
 #include "app/scene_bake.h"
+#include "app/scene_deformer.h"
 #include "app/studio_session.h"
 #include "app/topology_picture.h"
-#include "geometry/deformer.h"
+#include "geometry/bids_deformer.h"
 #include "geometry/file_io.h"
 #include "geometry/medial_surface.h"
 #include "geometry/mesh_io.h"
@@ -199,8 +200,9 @@ int bind_command(const std::vector<std::string>& words) {
 }
 
 int bake_command(const std::vector<std::string>& words) {
-  auto arguments = parse_arguments(words, {"out", "format", "frames"});
-  const char* usage = "usage: facewarp bake SCENE --out DIR [--format obj|ply|pc2] [--frames A:B]\n";
+  auto arguments = parse_arguments(words, {"out", "format", "frames", "deformer"});
+  const char* usage =
+      "usage: facewarp bake SCENE --out DIR [--format obj|ply|pc2] [--frames A:B] [--deformer bids|shell|rbf]\n";
   if (!arguments || arguments->positional.size() != 1 || !arguments->options.count("out")) {
     fmt::print(stderr, "{}", usage);
     return usage_error;
@@ -212,6 +214,8 @@ int bake_command(const std::vector<std::string>& words) {
     fmt::print(stderr, "facewarp: unknown format '{}'\n{}", format_name, usage);
     return usage_error;
   }
+  DeformerOption deformer_choice = deformer_option(*arguments);
+  if (!deformer_choice.ok) return usage_error;
   auto loaded = pipeline_or_report(arguments->positional[0], Stage::binding);
   if (!loaded) return failed;
   auto animation = load_scene_animation(loaded->scene, loaded->topology.markers.positions);
@@ -228,21 +232,13 @@ int bake_command(const std::vector<std::string>& words) {
     if (!parsed) return report_error(parsed.error());
     range = *parsed;
   }
-  Deformer deformer(loaded->surface->surface, loaded->binding->binding, loaded->mesh, loaded->surface->offsets);
-  std::optional<RbfDeformer> rbf;
-  std::vector<glm::dvec3> rbf_positions(loaded->mesh.positions.size());
-  if (loaded->scene.deformer == DeformerChoice::rbf) {
-    auto made = make_rbf_deformer(loaded->topology.markers.positions, loaded->mesh.positions);
-    if (!made) return report_error(Error{loaded->scene.path.string() + ": rbf deformer: " + made.error().message});
-    rbf.emplace(std::move(*made));
-  }
+  DeformerSpec chosen = deformer_choice.apply(loaded->scene.deformer);
+  auto deformer = make_scene_deformer(*loaded, chosen);
+  if (!deformer) return report_error(deformer.error());
+  for (const auto& line : describe_deformer(**deformer, *loaded)) fmt::print(stderr, "facewarp: {}\n", line);
   FrameDeform deform = [&](std::span<const glm::dvec3> markers) -> const std::vector<glm::dvec3>& {
-    if (rbf) {
-      rbf->deform(markers, rbf_positions);
-      return rbf_positions;
-    }
-    deformer.deform(markers);
-    return deformer.positions();
+    (*deformer)->deform(markers);
+    return (*deformer)->positions();
   };
   int reported = -1;
   auto progress = [&](int done, int total) {
@@ -252,7 +248,7 @@ int bake_command(const std::vector<std::string>& words) {
     fmt::print(stderr, "facewarp: baking frame {}/{} ({}%)\n", done, total, percent);
   };
   nlohmann::json about = {{"scene", std::filesystem::absolute(loaded->scene.path).string()},
-                          {"deformer", to_string(loaded->scene.deformer)},
+                          {"deformer", to_string(chosen.kind)},
                           {"take", std::filesystem::absolute(loaded->scene.resolve(loaded->scene.animation)).string()}};
   auto baked = bake(loaded->mesh, *animation, deform, arguments->options["out"], formats.at(format_name), range,
                     progress, about.dump());
@@ -279,8 +275,9 @@ double milliseconds(Body&& body) {
 }
 
 int bench_command(const std::vector<std::string>& words) {
-  auto arguments = parse_arguments(words, {"threads", "frames", "subdivide"}, {"json"});
-  const char* usage = "usage: facewarp bench SCENE [--threads N] [--frames N] [--subdivide K] [--json]\n";
+  auto arguments = parse_arguments(words, {"threads", "frames", "subdivide", "deformer"}, {"json"});
+  const char* usage =
+      "usage: facewarp bench SCENE [--threads N] [--frames N] [--subdivide K] [--deformer bids|shell|rbf] [--json]\n";
   if (!arguments || arguments->positional.size() != 1) {
     fmt::print(stderr, "{}", usage);
     return usage_error;
@@ -298,6 +295,8 @@ int bench_command(const std::vector<std::string>& words) {
     fmt::print(stderr, "facewarp: bad --threads, --frames or --subdivide (0 to 4)\n{}", usage);
     return usage_error;
   }
+  DeformerOption only = deformer_option(*arguments);
+  if (!only.ok) return usage_error;
   auto loaded = pipeline_or_report(arguments->positional[0], Stage::surface);
   if (!loaded) return failed;
   Mesh mesh = loaded->mesh;
@@ -329,36 +328,45 @@ int bench_command(const std::vector<std::string>& words) {
       poses.push_back(markers);
     }
   }
-  Deformer deformer(loaded->surface->surface, bound->binding, mesh, loaded->surface->offsets, threads);
-  std::vector<double> deform_times;
-  for (int f = 0; f < frames; ++f)
-    deform_times.push_back(milliseconds([&] { deformer.deform(poses[f % poses.size()]); }));
-  // The RBF deformer in the same run, for the ratio.
-  double rbf_ms = 0.0;
-  if (auto rbf = make_rbf_deformer(loaded->topology.markers.positions, mesh.positions, {.threads = threads}); rbf) {
-    std::vector<glm::dvec3> out(mesh.positions.size());
-    std::vector<double> times;
-    for (int f = 0; f < frames; ++f) times.push_back(milliseconds([&] { rbf->deform(poses[f % poses.size()], out); }));
-    rbf_ms = median(times);
-  }
+  // Every deformer (or the one --deformer names) in the same run: set-up and per-frame times, and the
+  // ratio of each frame time to BIDS's.
   nlohmann::json result = {{"scene", arguments->positional[0]},
-                           {"rbf_deform_ms_median", rbf_ms},
-                           {"rbf_over_bids", rbf_ms / median(deform_times)},
                            {"vertices", mesh.positions.size()},
                            {"markers", loaded->topology.markers.size()},
                            {"micro_patches", loaded->surface->surface.micro_patches().size()},
-                           {"threads", deformer.threads()},
                            {"bind_ms", median(bind_times)},
-                           {"deform_ms_median", median(deform_times)},
                            {"frames", frames}};
+  std::vector<std::string> lines;
+  double bids_ms = 0.0;
+  for (DeformerKind kind : {DeformerKind::bids, DeformerKind::shell, DeformerKind::rbf}) {
+    if (only.kind && *only.kind != kind) continue;
+    std::unique_ptr<MeshDeformer> deformer;
+    double setup_ms = milliseconds([&] {
+      auto made = make_deformer(only.apply(DeformerSpec{kind, scene.deformer.stretch, scene.deformer.weights_per_vertex}),
+                                {scene, mesh, loaded->topology, *loaded->surface, bound->binding, subdivide > 0 ? &loaded->mesh : nullptr},
+                                threads);
+      if (made) deformer = std::move(*made);
+      else fmt::print(stderr, "facewarp: {}: {}\n", to_string(kind), made.error().message);
+    });
+    if (!deformer) continue;
+    std::vector<double> times;
+    for (int f = 0; f < frames; ++f)
+      times.push_back(milliseconds([&] { deformer->deform(poses[f % poses.size()]); }));
+    double ms = median(times);
+    if (kind == DeformerKind::bids) bids_ms = ms;
+    std::string name = to_string(kind);
+    result[name] = {{"setup_ms", setup_ms}, {"deform_ms_median", ms}, {"threads", deformer->threads()}};
+    if (bids_ms > 0.0) result[name]["over_bids"] = ms / bids_ms;
+    lines.push_back(fmt::format("{}: set-up {:.1f} ms, deform {:.3f} ms per frame{}", name, setup_ms, ms,
+                                bids_ms > 0.0 && kind != DeformerKind::bids ? fmt::format(" ({:.2f}x BIDS)", ms / bids_ms)
+                                                                            : std::string()));
+  }
   if (arguments->options.count("json")) {
     fmt::print("{}\n", result.dump(2));
   } else {
-    fmt::print(
-        "{} vertices, {} markers, {} threads: bind {:.1f} ms, deform {:.3f} ms per frame (median of {}); "
-        "RBF {:.3f} ms per frame ({:.2f}x)\n",
-        mesh.positions.size(), loaded->topology.markers.size(), deformer.threads(), median(bind_times),
-        median(deform_times), frames, rbf_ms, rbf_ms / median(deform_times));
+    fmt::print("{} vertices, {} markers: bind {:.1f} ms; median of {} frames\n", mesh.positions.size(),
+               loaded->topology.markers.size(), median(bind_times), frames);
+    for (const auto& line : lines) fmt::print("  {}\n", line);
   }
   return ok;
 }

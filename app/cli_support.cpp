@@ -6,6 +6,8 @@
 
 #include <fmt/format.h>
 
+#include "app/scene_deformer.h"
+
 namespace facewarp::cli {
 
 std::optional<Arguments> parse_arguments(const std::vector<std::string>& words, const std::vector<std::string>& known,
@@ -61,6 +63,17 @@ std::optional<std::pair<int, int>> image_size_option(const Arguments& arguments,
     return std::nullopt;
   }
   return std::pair{width, height};
+}
+
+DeformerOption deformer_option(const Arguments& arguments) {
+  DeformerOption option;
+  if (!arguments.has("deformer")) return option;
+  option.kind = parse_deformer_kind(arguments.options.at("deformer"));
+  if (!option.kind) {
+    fmt::print(stderr, "facewarp: unknown deformer '{}' (expected bids, shell or rbf)\n", arguments.options.at("deformer"));
+    option.ok = false;
+  }
+  return option;
 }
 
 std::vector<std::string> split_list(const std::string& text) {

@@ -32,6 +32,18 @@ int report_error(const Error& error);
 // and returns nullopt on a bad value.
 std::optional<std::pair<int, int>> image_size_option(const Arguments& arguments, std::pair<int, int> fallback);
 
+// The --deformer option (bids, shell or rbf), which overrides the scene's choice of deformer (its
+// parameters kept). `ok` is false, after printing what is wrong, on an unknown name.
+struct DeformerOption {
+  bool ok = true;
+  std::optional<DeformerKind> kind;
+  DeformerSpec apply(DeformerSpec spec) const {
+    if (kind) spec.kind = *kind;
+    return spec;
+  }
+};
+DeformerOption deformer_option(const Arguments& arguments);
+
 // "a,b,,c" → {"a", "b", "c"}.
 std::vector<std::string> split_list(const std::string& text);
 

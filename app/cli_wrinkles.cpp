@@ -12,6 +12,7 @@
 #include "app/cli_support.h"
 #include "app/image_files.h"
 #include "app/scene_animation.h"
+#include "app/scene_deformer.h"
 #include "app/scene_wrinkles.h"
 #include "geometry/file_io.h"
 #include "geometry/photometric_stereo.h"
@@ -38,8 +39,8 @@ std::optional<int> parse_size(const Arguments& arguments, int fallback) {
 }
 
 int strain_command(const std::vector<std::string>& words) {
-  const char* usage = "usage: facewarp strain SCENE --frame N --out DIR [--size 1024]\n";
-  auto arguments = parse_arguments(words, {"frame", "out", "size"});
+  const char* usage = "usage: facewarp strain SCENE --frame N --out DIR [--size 1024] [--deformer bids|shell|rbf]\n";
+  auto arguments = parse_arguments(words, {"frame", "out", "size", "deformer"});
   if (!arguments) return usage_error;
   if (arguments->positional.size() != 1 || !arguments->has("frame") || !arguments->has("out")) {
     fmt::print(stderr, "{}", usage);
@@ -47,6 +48,8 @@ int strain_command(const std::vector<std::string>& words) {
   }
   auto size = parse_size(*arguments, 1024);
   if (!size) return usage_error;
+  DeformerOption deformer_choice = deformer_option(*arguments);
+  if (!deformer_choice.ok) return usage_error;
   auto pipeline = pipeline_or_report(arguments->positional[0], Stage::binding);
   if (!pipeline) return failed;
   auto animation = load_scene_animation(pipeline->scene, pipeline->topology.markers.positions);
@@ -61,8 +64,9 @@ int strain_command(const std::vector<std::string>& words) {
         Error{fmt::format("{}: frame '{}' is not in the take's frames 1..{}", pipeline->scene.path.string(),
                           arguments->options["frame"], animation->frame_count())});
   WrinkleSpace space = make_wrinkle_space(*pipeline, *size);
-  Deformer deformer(pipeline->surface->surface, pipeline->binding->binding, pipeline->mesh, pipeline->surface->offsets);
-  PoseBake pose = bake_pose(space, pipeline->surface->surface, deformer, animation->take.frames[frame - 1]);
+  auto deformer = make_scene_deformer(*pipeline, deformer_choice.apply(pipeline->scene.deformer));
+  if (!deformer) return report_error(deformer.error());
+  PoseBake pose = bake_pose(space, **deformer, animation->take.frames[frame - 1]);
   std::filesystem::path out = arguments->options["out"];
   if (auto saved = save_strain_maps(out, space, pose); !saved) return report_error(saved.error());
   double largest = 0.0;
@@ -204,7 +208,7 @@ int poses_command(const std::vector<std::string>& words) {
   return ok;
 }
 
-Expected<PoseBake> bake_set_pose(const WrinkleSpace& space, const ScenePipeline& pipeline, Deformer& deformer,
+Expected<PoseBake> bake_set_pose(const WrinkleSpace& space, MeshDeformer& deformer,
                                  const std::filesystem::path& folder, const WrinklePose& pose,
                                  std::vector<glm::vec3>& target) {
   auto image = load_float_image(folder / pose.normal_map);
@@ -215,7 +219,7 @@ Expected<PoseBake> bake_set_pose(const WrinkleSpace& space, const ScenePipeline&
   target.resize(static_cast<size_t>(image->width) * image->height);
   for (size_t i = 0; i < target.size(); ++i)
     target[i] = {image->values[3 * i], image->values[3 * i + 1], image->values[3 * i + 2]};
-  return bake_pose(space, pipeline.surface->surface, deformer, pose.markers);
+  return bake_pose(space, deformer, pose.markers);
 }
 
 int fit_command(const std::vector<std::string>& words) {
@@ -273,13 +277,15 @@ int fit_command(const std::vector<std::string>& words) {
   if (training.empty()) return report_error(Error{fmt::format("{}: no poses left to fit", poses_path.string())});
 
   WrinkleSpace space = make_wrinkle_space(*pipeline, set->size);
-  Deformer deformer(pipeline->surface->surface, pipeline->binding->binding, pipeline->mesh, pipeline->surface->offsets);
+  auto made = make_scene_deformer(*pipeline);
+  if (!made) return report_error(made.error());
+  MeshDeformer& deformer = **made;
   const std::filesystem::path folder = poses_path.parent_path();
   WrinkleTrainingSet data(set->size, set->size, static_cast<int>(training.size()));
   data.mask = space.scored;
   std::vector<glm::vec3> target;
   for (size_t p = 0; p < training.size(); ++p) {
-    auto pose = bake_set_pose(space, *pipeline, deformer, folder, *training[p], target);
+    auto pose = bake_set_pose(space, deformer, folder, *training[p], target);
     if (!pose) return report_error(pose.error());
     for (size_t texel = 0; texel < data.texels(); ++texel)
       data.set(texel, static_cast<int>(p),
@@ -321,7 +327,7 @@ int fit_command(const std::vector<std::string>& words) {
       "wrinkles (°) |\n|---|---|---|---|---|---|\n";
   nlohmann::json scores = nlohmann::json::array();
   for (const auto* held : validation) {
-    auto pose = bake_set_pose(space, *pipeline, deformer, folder, *held, target);
+    auto pose = bake_set_pose(space, deformer, folder, *held, target);
     if (!pose) return report_error(pose.error());
     PoseScore score = score_pose(held->name, space, *pose, model, target);
     table += fmt::format("| {} | {:.3f} | {:.3f} | {:.1f} % | {:.2f} | {:.2f} |\n", score.name, score.warp_degrees,

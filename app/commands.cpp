@@ -344,9 +344,20 @@ const std::vector<Definition>& definitions() {
            a.fail("the stroke would remove every vertex of the region (set_region {\"vertices\": []} binds all)");
          set_region_vertices(scene, std::vector<int>(set.begin(), set.end()), a);
        }},
-      {{"set_deformer", R"({"deformer": "bids" or "rbf"})", "chooses the deformer"},
+      {{"set_deformer", R"({"deformer": "bids" or "shell" or "rbf", "stretch": number?, "weights_per_vertex": int?})",
+        "chooses the deformer (the shell's parameters: omitted keep their value)"},
        [](Scene& scene, const Arguments& a) {
-         scene.deformer = parse_choice(a, "deformer", {DeformerChoice::bids, DeformerChoice::rbf});
+         scene.deformer.kind = parse_choice(a, "deformer", {DeformerKind::bids, DeformerKind::shell, DeformerKind::rbf});
+         if (a.has("stretch")) {
+           double stretch = a.number("stretch");
+           if (stretch < 0.0 || stretch > 1e6) a.fail(fmt::format("stretch {} is outside [0, 1e6]", stretch));
+           scene.deformer.stretch = stretch;
+         }
+         if (a.has("weights_per_vertex")) {
+           int weights = a.integer("weights_per_vertex");
+           if (weights < 0 || weights > 4096) a.fail("weights_per_vertex is 0 (all) to 4096");
+           scene.deformer.weights_per_vertex = weights;
+         }
        }},
       {{"set_animation",
         R"({"trc" or "c3d" or "csv": path, "names": [[take marker, scene marker], ...]?, "stabilise": {"markers": [take marker, ...]?, "reference_frame": int?} or false?, "retarget": {"neutral_frame": int?} or false?})",

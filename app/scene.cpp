@@ -16,9 +16,6 @@ namespace facewarp {
 
 using nlohmann::json;
 
-const char* to_string(DeformerChoice choice) {
-  return choice == DeformerChoice::bids ? "bids" : "rbf";
-}
 
 const char* to_string(ProjectionChoice choice) {
   switch (choice) {
@@ -146,8 +143,37 @@ const std::map<std::string, ProjectionChoice> projection_choices = {{"auto", Pro
                                                                     {"planar", ProjectionChoice::planar}};
 const std::map<std::string, TopologyMode> topology_modes = {{"conforming", TopologyMode::conforming},
                                                             {"constrained", TopologyMode::constrained}};
-const std::map<std::string, DeformerChoice> deformer_choices = {{"bids", DeformerChoice::bids},
-                                                                {"rbf", DeformerChoice::rbf}};
+const std::map<std::string, DeformerKind> deformer_kinds = {
+    {"bids", DeformerKind::bids}, {"shell", DeformerKind::shell}, {"rbf", DeformerKind::rbf}};
+
+// "deformer": "NAME", or {"type": "NAME", "stretch": α̂, "weights_per_vertex": k} for the shell's parameters.
+DeformerSpec read_deformer(const Reader& reader, const json& deformer) {
+  DeformerSpec spec;
+  if (deformer.is_string()) {
+    spec.kind = reader.choice(deformer, "/deformer", deformer_kinds);
+    return spec;
+  }
+  reader.expect(deformer, "/deformer", json::value_t::object);
+  spec.kind = reader.choice(reader.member(deformer, "/deformer", "type", json::value_t::string, true),
+                            "/deformer/type", deformer_kinds);
+  if (const json& stretch = reader.member(deformer, "/deformer", "stretch", json::value_t::number_float, false);
+      !stretch.is_null()) {
+    spec.stretch = stretch.get<double>();
+    if (!std::isfinite(spec.stretch) || spec.stretch < 0.0 || spec.stretch > 1e6)
+      reader.fail("/deformer/stretch", fmt::format("deformer stretch {} is outside [0, 1e6]", spec.stretch));
+  }
+  if (const json& weights =
+          reader.member(deformer, "/deformer", "weights_per_vertex", json::value_t::number_integer, false);
+      !weights.is_null()) {
+    if (weights.get<long long>() < 0 || weights.get<long long>() > 4096)
+      reader.fail("/deformer/weights_per_vertex", "weights_per_vertex is 0 (all) to 4096");
+    spec.weights_per_vertex = weights.get<int>();
+  }
+  for (const auto& [key, value] : deformer.items())
+    if (key != "type" && key != "stretch" && key != "weights_per_vertex")
+      reader.fail("/deformer/" + key, fmt::format("deformer: unknown key '{}'", key));
+  return spec;
+}
 const std::set<std::string> unit_names = {"mm", "cm", "m", "in"};
 
 const std::map<std::string, RbfOptions::Kernel> kernel_choices = {{"cubic", RbfOptions::Kernel::cubic},
@@ -497,8 +523,8 @@ Scene parse_or_throw(std::string_view text, const std::filesystem::path& path) {
 
   if (const json& animation = reader.member(document, "", "animation", type::object, false); !animation.is_null())
     parse_animation(reader, animation, marker_at, scene);
-  if (const json& deformer = reader.member(document, "", "deformer", type::string, false); !deformer.is_null())
-    scene.deformer = reader.choice(deformer, "/deformer", deformer_choices);
+  if (auto deformer = document.find("deformer"); deformer != document.end())
+    scene.deformer = read_deformer(reader, *deformer);
   if (const json& camera = reader.member(document, "", "camera", type::object, false); !camera.is_null())
     scene.camera = read_camera(reader, camera);
   if (const json& textures = reader.member(document, "", "textures", type::object, false); !textures.is_null()) {
@@ -599,7 +625,12 @@ std::string scene_json(const Scene& scene) {
   document["mirror"] = {{"enabled", scene.mirror}, {"pairs", pairs}};
   document["projection"] = {{"type", to_string(scene.projection)}};
   document["topology"] = {{"mode", to_string(scene.topology_mode)}};
-  document["deformer"] = to_string(scene.deformer);
+  if (scene.deformer == DeformerSpec{scene.deformer.kind})
+    document["deformer"] = to_string(scene.deformer.kind);
+  else
+    document["deformer"] = {{"type", to_string(scene.deformer.kind)},
+                            {"stretch", scene.deformer.stretch},
+                            {"weights_per_vertex", scene.deformer.weights_per_vertex}};
   if (scene.camera) {
     const OrbitCamera& c = *scene.camera;
     document["camera"] = {{"target", {c.target.x, c.target.y, c.target.z}},

@@ -15,6 +15,7 @@
 #include "geometry/camera.h"
 #include "geometry/control_topology.h"
 #include "geometry/expected.h"
+#include "geometry/mesh_deformer.h"
 #include "geometry/rbf_deformer.h"
 
 namespace facewarp {
@@ -64,8 +65,13 @@ struct AnimationSpec {
   bool operator==(const AnimationSpec&) const = default;
 };
 
-enum class DeformerChoice { bids, rbf };
-const char* to_string(DeformerChoice choice);
+// Which deformer plays the scene, with the shell's parameters (geometry/shell_deformer.h: ShellOptions).
+struct DeformerSpec {
+  DeformerKind kind = DeformerKind::bids;
+  double stretch = 0.1;         // shell only
+  int weights_per_vertex = 16;  // shell only
+  bool operator==(const DeformerSpec&) const = default;
+};
 
 struct Scene {
   static constexpr int format_version = 1;
@@ -87,7 +93,7 @@ struct Scene {
   std::string animation;
   std::string animation_format = "trc";
   AnimationSpec animation_options;
-  DeformerChoice deformer = DeformerChoice::bids;
+  DeformerSpec deformer;
   std::optional<OrbitCamera> camera;            // the renderer's and the studio's view; none: framed front view
   std::string diffuse_texture, normal_texture;  // image files for the renderer; empty = none
   std::string wrinkle_model;                    // the folder (or wrinkle_model.json) of `wrinkles fit`; empty = none

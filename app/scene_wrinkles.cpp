@@ -9,6 +9,7 @@
 
 #include "app/image_files.h"
 #include "app/mesh_picture.h"
+#include "app/scene_deformer.h"
 #include "geometry/file_io.h"
 #include "geometry/mesh_io.h"
 
@@ -67,26 +68,18 @@ WrinkleSpace make_wrinkle_space(const ScenePipeline& pipeline, int size) {
   return space;
 }
 
-PoseBake bake_pose(const WrinkleSpace& space, const ControlSurface& rest, Deformer& deformer,
-                   std::span<const glm::dvec3> markers, const StrainOptions& options) {
+PoseBake bake_pose(const WrinkleSpace& space, MeshDeformer& deformer, std::span<const glm::dvec3> markers,
+                   const StrainOptions& options) {
   deformer.deform(markers);
   PoseBake bake;
-  const Binding& binding = deformer.binding();
-  vertex_strains(rest, deformer.surface(), binding, space.directions, options, bake.vertex_strain);
-  // Per vertex: the texture axes pushed onto S' (or the rest axes where a vertex has no patch).
+  // Per vertex: the strain and the texture axes pushed onto the deformed skin.
+  std::vector<std::array<glm::dvec3, 2>> axes;
+  deformer.texture_frames(space.derivatives, options, bake.vertex_strain, axes);
   const size_t vertices = space.mesh.positions.size();
   std::vector<glm::dvec3> tangents(vertices), bitangents(vertices);
-  const auto& patches = deformer.surface().micro_patches();
   for (size_t i = 0; i < vertices; ++i) {
-    const VertexBinding& b = binding.vertices[i];
-    if (b.patch >= 0 && glm::length(space.directions[i].s) > 0.0) {
-      auto axes = texture_axes(patches[b.patch], b.u, b.v, space.directions[i]);
-      tangents[i] = axes[0];
-      bitangents[i] = axes[1];
-    } else {
-      tangents[i] = space.derivatives[i][0];
-      bitangents[i] = space.derivatives[i][1];
-    }
+    tangents[i] = axes[i][0];
+    bitangents[i] = axes[i][1];
   }
   const size_t texels = space.coverage.texels.size();
   bake.strain.assign(3 * texels, 0.0f);
@@ -226,7 +219,8 @@ Expected<WrinklePoseSet> make_expression_poses(const ScenePipeline& pipeline, co
   if (files.empty()) return Error{fmt::format("{}: no expression meshes (*.obj, *.obj.gz)", expressions.string())};
   std::sort(files.begin(), files.end());
   WrinkleSpace space = make_wrinkle_space(pipeline, size);
-  Deformer deformer(pipeline.surface->surface, pipeline.binding->binding, pipeline.mesh, pipeline.surface->offsets);
+  auto deformer = make_scene_deformer(pipeline);
+  if (!deformer) return deformer.error();
   WrinklePoseSet set;
   set.scene = pipeline.scene.path.string();
   set.size = size;
@@ -245,7 +239,7 @@ Expected<WrinklePoseSet> make_expression_poses(const ScenePipeline& pipeline, co
     pose.name = files[f].filename().string();
     pose.name = pose.name.substr(0, pose.name.find('.'));
     for (const auto& p : pipeline.topology.markers.points) pose.markers.push_back(evaluate(*expression, p));
-    PoseBake bake = bake_pose(space, pipeline.surface->surface, deformer, pose.markers);
+    PoseBake bake = bake_pose(space, **deformer, pose.markers);
     auto target = tangent_space_normals(space, bake, *expression);
     FloatImage image{size, size, 3, std::vector<float>(3 * target.size())};
     for (size_t i = 0; i < target.size(); ++i)

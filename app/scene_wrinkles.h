@@ -12,7 +12,7 @@
 #include <nlohmann/json_fwd.hpp>
 
 #include "app/pipeline.h"
-#include "geometry/deformer.h"
+#include "geometry/mesh_deformer.h"
 #include "geometry/strain.h"
 #include "geometry/texture_space.h"
 #include "geometry/wrinkle_model.h"
@@ -46,9 +46,9 @@ struct PoseBake {
   std::vector<float> strain;  // 3 per texel: ε_ss, ε_tt, γ_st
   std::vector<glm::vec3> tangent, bitangent, normal;
 };
-// Deforms with `deformer` (bound with the pipeline's binding) to `markers` and bakes the result.
-PoseBake bake_pose(const WrinkleSpace& space, const ControlSurface& rest, Deformer& deformer,
-                   std::span<const glm::dvec3> markers, const StrainOptions& options = {});
+// Deforms with `deformer` (made for the pipeline's mesh) to `markers` and bakes the result.
+PoseBake bake_pose(const WrinkleSpace& space, MeshDeformer& deformer, std::span<const glm::dvec3> markers,
+                   const StrainOptions& options = {});
 
 // Strain maps as float images (ε_ss, ε_tt, γ_st; 0 outside `scored`) and the compression-modulus
 // picture (Fig. 8): |λ_min| of the clamped tensor on a colour ramp up to `range`, black outside.

@@ -11,6 +11,7 @@
 
 #include "app/default_scene.h"
 #include "app/markers.h"
+#include "app/scene_deformer.h"
 #include "geometry/file_io.h"
 #include "geometry/mesh_io.h"
 #include "geometry/openings.h"
@@ -243,17 +244,27 @@ std::vector<glm::dvec3> StudioSession::frame_markers() const {
   return marker_positions_;
 }
 
-Expected<Mesh> StudioSession::deformed_mesh() {
+Expected<MeshDeformer*> StudioSession::deform_frame() {
   update(true);
   if (stage_error_) return *stage_error_;
-  if (!deformer_ || deformer_revision_ != binding_revision()) {
-    deformer_ = std::make_unique<Deformer>(pipeline().surface->surface, pipeline().binding->binding, pipeline().mesh,
-                                           pipeline().surface->offsets);
+  const DeformerSpec& spec = scene().deformer;
+  if (!deformer_ || deformer_revision_ != binding_revision() || !(deformer_spec_ == spec)) {
+    deformer_.reset();
+    auto made = make_scene_deformer(pipeline(), spec);
+    if (!made) return made.error();
+    deformer_ = std::move(*made);
     deformer_revision_ = binding_revision();
+    deformer_spec_ = spec;
   }
   deformer_->deform(frame_markers());
+  return deformer_.get();
+}
+
+Expected<Mesh> StudioSession::deformed_mesh() {
+  auto deformer = deform_frame();
+  if (!deformer) return deformer.error();
   Mesh mesh = pipeline().mesh;
-  mesh.positions = deformer_->positions();
+  mesh.positions = (*deformer)->positions();
   return mesh;
 }
 

@@ -18,7 +18,7 @@
 #include "app/commands.h"
 #include "app/pipeline.h"
 #include "app/scene_animation.h"
-#include "geometry/deformer.h"
+#include "geometry/mesh_deformer.h"
 #include "geometry/mesh_setup.h"
 #include "geometry/symmetry.h"
 
@@ -112,6 +112,9 @@ class StudioSession {
   std::vector<glm::dvec3> frame_markers() const;
   // The mesh deformed at the current frame on the CPU (needs the binding).
   Expected<Mesh> deformed_mesh();
+  // The scene's deformer (remade when the binding or the scene's choice of deformer changes), deformed
+  // to the current frame's markers.
+  Expected<MeshDeformer*> deform_frame();
 
   Expected<bool> save(const std::filesystem::path& path = {});  // empty: the scene's own path
   // The scene differs from the file it was opened from or last saved to (a new scene always does).
@@ -180,8 +183,9 @@ class StudioSession {
   std::optional<SceneAnimation> animation_;
   std::optional<Scene> animation_key_;
   int frame_ = 0;
-  std::unique_ptr<Deformer> deformer_;
+  std::unique_ptr<MeshDeformer> deformer_;
   unsigned long deformer_revision_ = ~0ul;
+  DeformerSpec deformer_spec_;
 };
 
 }  // namespace facewarp

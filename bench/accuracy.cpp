@@ -1,18 +1,23 @@
 // Accuracy of the deformers on real data: a face with ground-truth expression meshes of the same
 // topology (the ICT FaceKit), driven by marker positions taken from each expression. Per expression,
-// vertex errors against the expression mesh over the bound region, for BIDS, the flat control
-// polyhedron and RBF; the lips on their own; error pictures. Writes a Markdown report.
+// vertex errors and vertex-normal angles against the expression mesh over the bound region, for BIDS,
+// the flat control polyhedron, RBF and the thin shell (at several stretch/bend ratios); the lips on their
+// own; error pictures. Writes a Markdown report.
 //
 //   facewarp_accuracy SCENE EXPRESSION_DIR OUT_DIR
 #include <algorithm>
+#include <cctype>
+#include <cmath>
 #include <cstdio>
 #include <map>
+#include <memory>
 
 #include <fmt/format.h>
 
 #include "app/mesh_picture.h"
 #include "app/pipeline.h"
-#include "geometry/deformer.h"
+#include "app/scene_deformer.h"
+#include "geometry/bids_deformer.h"
 #include "geometry/file_io.h"
 #include "geometry/mesh_io.h"
 #include "geometry/rbf_deformer.h"
@@ -114,81 +119,121 @@ int main(int argc, char** argv) {
   fmt::print(stderr, "{} cases, {} scored vertices ({} upper lip, {} lower lip)\n", cases.size(), scored.size(),
              upper_lip.size(), lower_lip.size());
 
-  // The three deformers, each with its own binding where it has one.
-  Deformer bids(pipeline->surface->surface, binding, neutral, pipeline->surface->offsets);
+  // The deformers, each with its own binding where it has one: BIDS, the flat control polyhedron, RBF, and
+  // the thin shell with several stretch/bend ratios (the scene's own parameters otherwise).
+  struct Entry {
+    std::string name;
+    std::unique_ptr<MeshDeformer> deformer;
+  };
+  std::vector<Entry> deformers;
+  deformers.push_back({"BIDS", std::make_unique<BidsDeformer>(pipeline->surface->surface, binding, neutral,
+                                                              pipeline->surface->offsets)});
   ControlSurface flat_surface(pipeline->surface->surface.mesh(), SurfaceKind::flat);
   flat_surface.update(markers.positions);
   Binding flat_binding = bind(neutral, flat_surface, scene_bind_input(pipeline->scene, neutral, pipeline->topology));
-  Deformer flat(flat_surface, flat_binding, neutral);
-  auto rbf = make_rbf_deformer(markers.positions, neutral.positions);
-  if (!rbf) {
-    fmt::print(stderr, "error: {}\n", rbf.error().message);
-    return 1;
+  deformers.push_back({"flat", std::make_unique<BidsDeformer>(flat_surface, flat_binding, neutral)});
+  for (auto [name, spec] : {std::pair{"RBF", DeformerSpec{DeformerKind::rbf}},
+                            std::pair{"shell", DeformerSpec{DeformerKind::shell, 0.1, 16}},
+                            std::pair{"shell a=0.01", DeformerSpec{DeformerKind::shell, 0.01, 16}},
+                            std::pair{"shell a=1", DeformerSpec{DeformerKind::shell, 1.0, 16}},
+                            std::pair{"shell a=10", DeformerSpec{DeformerKind::shell, 10.0, 16}}}) {
+    auto made = make_scene_deformer(*pipeline, spec);
+    if (!made) {
+      fmt::print(stderr, "error: {}\n", made.error().message);
+      return 1;
+    }
+    deformers.push_back({name, std::move(*made)});
   }
-  std::vector<glm::dvec3> rbf_positions(neutral.positions.size());
 
-  std::string table =
-      "| expression | BIDS mean | BIDS p95 | BIDS max | flat mean | flat p95 | flat max | RBF mean | RBF p95 | RBF max "
-      "|\n"
-      "|---|---|---|---|---|---|---|---|---|---|\n";
-  std::string lips =
-      "| expression | lip | BIDS mean | BIDS max | flat mean | flat max | RBF mean | RBF max |\n"
-      "|---|---|---|---|---|---|---|---|\n";
-  int bids_best = 0;
+  std::string table = "| expression |", rule = "|---|", lips = "| expression | lip |", lips_rule = "|---|---|";
+  std::string normals_table = "| expression |";
+  for (const auto& d : deformers) {
+    table += fmt::format(" {0} mean | {0} max |", d.name);
+    rule += "---|---|";
+    lips += fmt::format(" {0} mean | {0} max |", d.name);
+    lips_rule += "---|---|";
+    normals_table += fmt::format(" {} |", d.name);
+  }
+  table += "\n" + rule + "\n";
+  lips += "\n" + lips_rule + "\n";
+  normals_table += "\n" + rule.substr(0, 5 + 4 * deformers.size()) + "\n";
+  std::vector<int> best(deformers.size(), 0);
+  std::vector<double> mean_sum(deformers.size(), 0.0), normal_sum(deformers.size(), 0.0);
   for (const auto& c : cases) {
     std::vector<glm::dvec3> driven;
     for (const auto& p : markers.points) driven.push_back(evaluate(c.target, p));
-    bids.deform(driven);
-    flat.deform(driven);
-    rbf->deform(driven, rbf_positions);
+    const std::vector<glm::dvec3> target_normals = vertex_normals(c.target);
     auto errors = [&](const std::vector<glm::dvec3>& positions, const std::vector<int>& vertices) {
       std::vector<double> e;
       for (int v : vertices) e.push_back(to_mm * glm::length(positions[v] - c.target.positions[v]));
       return e;
     };
-    Statistics b = statistics(errors(bids.positions(), scored)), f = statistics(errors(flat.positions(), scored)),
-               r = statistics(errors(rbf_positions, scored));
-    bids_best += b.mean <= std::min(f.mean, r.mean);
-    table += fmt::format("| {} | {:.3f} | {:.3f} | {:.2f} | {:.3f} | {:.3f} | {:.2f} | {:.3f} | {:.3f} | {:.2f} |\n",
-                         c.name, b.mean, b.p95, b.max, f.mean, f.p95, f.max, r.mean, r.p95, r.max);
-    if (c.name.rfind("jawOpen", 0) == 0 || c.name.rfind("mouth", 0) == 0) {
-      for (const auto& [lip, vertices] : {std::pair{"upper", &upper_lip}, std::pair{"lower", &lower_lip}}) {
-        Statistics lb = statistics(errors(bids.positions(), *vertices)),
-                   lf = statistics(errors(flat.positions(), *vertices)),
-                   lr = statistics(errors(rbf_positions, *vertices));
-        lips += fmt::format("| {} | {} | {:.3f} | {:.2f} | {:.3f} | {:.2f} | {:.3f} | {:.2f} |\n", c.name, lip, lb.mean,
-                            lb.max, lf.mean, lf.max, lr.mean, lr.max);
-      }
-    }
-    // Error pictures for the mouth cases, which show the differences best.
-    if (c.name == "jawOpen" || c.name == "jawOpen+mouthSmile_L" || c.name == "mouthSmile_L") {
-      const double range = 3.0;  // mm at the top of the colour ramp
-      for (const auto& [label, positions] :
-           {std::pair{"bids", &bids.positions()}, std::pair{"flat", &flat.positions()},
-            std::pair{"rbf", static_cast<const std::vector<glm::dvec3>*>(&rbf_positions)}}) {
-        Mesh shown = c.target;
+    std::string row = "| " + c.name + " |", normal_row = "| " + c.name + " |", summary;
+    std::vector<double> means;
+    for (size_t k = 0; k < deformers.size(); ++k) {
+      MeshDeformer& deformer = *deformers[k].deformer;
+      deformer.deform(driven);
+      Statistics e = statistics(errors(deformer.positions(), scored));
+      double angle = 0.0;
+      for (int v : scored)
+        angle += std::acos(std::clamp(glm::dot(deformer.normals()[v], target_normals[v]), -1.0, 1.0));
+      angle = angle / static_cast<double>(scored.size()) * 180.0 / M_PI;
+      means.push_back(e.mean);
+      mean_sum[k] += e.mean;
+      normal_sum[k] += angle;
+      row += fmt::format(" {:.3f} | {:.2f} |", e.mean, e.max);
+      normal_row += fmt::format(" {:.3f} |", angle);
+      summary += fmt::format("{} {:.3f} mm, ", deformers[k].name, e.mean);
+      // Error pictures for the mouth cases, which show the differences best.
+      if (c.name == "jawOpen" || c.name == "jawOpen+mouthSmile_L" || c.name == "mouthSmile_L") {
+        const double range = 3.0;  // mm at the top of the colour ramp
         std::vector<std::array<int, 3>> colours(neutral.positions.size(), {-1, -1, -1});
         for (int v : scored)
-          colours[v] = ramp_colour(to_mm * glm::length((*positions)[v] - c.target.positions[v]) / range);
+          colours[v] = ramp_colour(to_mm * glm::length(deformer.positions()[v] - c.target.positions[v]) / range);
         MeshView view{pipeline->topology.projection.right,
                       pipeline->topology.projection.up,
                       pipeline->topology.projection.forward,
                       700,
-                      fmt::format("{} - {}: vertex error", c.name, label),
+                      fmt::format("{} - {}: vertex error", c.name, deformers[k].name),
                       {{"0 mm", ramp_colour(0)}, {"1.5 mm", ramp_colour(0.5)}, {"3 mm or more", ramp_colour(1)}}};
-        auto saved = save_mesh_picture(out / fmt::format("error_{}_{}.png", c.name, label), shown, colours, view);
+        std::string label = deformers[k].name;
+        std::replace(label.begin(), label.end(), ' ', '_');
+        std::replace(label.begin(), label.end(), '=', '_');
+        std::transform(label.begin(), label.end(), label.begin(), [](unsigned char ch) { return std::tolower(ch); });
+        auto saved = save_mesh_picture(out / fmt::format("error_{}_{}.png", c.name, label), c.target, colours, view);
         if (!saved) fmt::print(stderr, "{}\n", saved.error().message);
       }
     }
-    fmt::print(stderr, "{}: BIDS {:.3f} mm, flat {:.3f} mm, RBF {:.3f} mm (mean)\n", c.name, b.mean, f.mean, r.mean);
+    // The lips, per deformer (deformed again: each deformer keeps only its last frame).
+    if (c.name.rfind("jawOpen", 0) == 0 || c.name.rfind("mouth", 0) == 0) {
+      for (const auto& [lip, vertices] : {std::pair{"upper", &upper_lip}, std::pair{"lower", &lower_lip}}) {
+        std::string lip_row = fmt::format("| {} | {} |", c.name, lip);
+        for (auto& d : deformers) {
+          d.deformer->deform(driven);
+          Statistics l = statistics(errors(d.deformer->positions(), *vertices));
+          lip_row += fmt::format(" {:.3f} | {:.2f} |", l.mean, l.max);
+        }
+        lips += lip_row + "\n";
+      }
+    }
+    size_t winner = static_cast<size_t>(std::min_element(means.begin(), means.end()) - means.begin());
+    ++best[winner];
+    table += row + "\n";
+    normals_table += normal_row + "\n";
+    fmt::print(stderr, "{}: {}\n", c.name, summary);
   }
+  std::string totals = "| deformer | mean of the means (mm) | mean normal error (°) | best in |\n|---|---|---|---|\n";
+  for (size_t k = 0; k < deformers.size(); ++k)
+    totals += fmt::format("| {} | {:.3f} | {:.3f} | {} of {} |\n", deformers[k].name,
+                          mean_sum[k] / static_cast<double>(cases.size()),
+                          normal_sum[k] / static_cast<double>(cases.size()), best[k], cases.size());
   std::string report = fmt::format(
       "Scene `{}`: {} markers, {} macro-triangles; {} scored vertices (those inside the mask that follow S fully), {} "
-      "upper-lip and {} "
-      "lower-lip vertices. Errors in mm against the expression meshes. BIDS has the lowest mean error in {} of {} "
-      "cases.\n\n{}\n### Lips\n\n{}",
+      "upper-lip and {} lower-lip vertices. Errors in mm against the expression meshes; normal errors are the mean "
+      "angle between each deformer's vertex normals and the expression mesh's.\n\n{}\n### Positions\n\n{}\n"
+      "### Vertex normals (mean angle, degrees)\n\n{}\n### Lips\n\n{}",
       argv[1], markers.size(), pipeline->surface->surface.mesh().triangles.size(), scored.size(), upper_lip.size(),
-      lower_lip.size(), bids_best, cases.size(), table, lips);
+      lower_lip.size(), totals, table, normals_table, lips);
   auto saved = write_file_atomically(out / "accuracy.md", report);
   if (!saved) {
     fmt::print(stderr, "{}\n", saved.error().message);

@@ -17,7 +17,7 @@
 #include "app/scene_animation.h"
 #include "bench/bench_support.h"
 #include "geometry/bvh.h"
-#include "geometry/deformer.h"
+#include "geometry/bids_deformer.h"
 #include "geometry/file_io.h"
 #include "geometry/procedural_head.h"
 #include "gpu/gl_context.h"
@@ -88,7 +88,7 @@ int main(int argc, char** argv) {
     for (size_t m = 0; m < input.marker_points.size(); ++m)
       input.marker_points[m] = bvh.closest_point(pipeline->topology.markers.positions[m]).point;
     Binding binding = bind(mesh, pipeline->surface->surface, input);
-    Deformer cpu(pipeline->surface->surface, binding, mesh, pipeline->surface->offsets);
+    BidsDeformer cpu(pipeline->surface->surface, binding, mesh, pipeline->surface->offsets);
     auto gpu = GpuDeformer::create(mesh, pipeline->surface->surface, binding, pipeline->surface->offsets);
     if (!gpu) return fail(gpu.error().message);
     auto renderer = Renderer::create(**gpu);

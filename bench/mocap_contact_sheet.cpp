@@ -14,7 +14,7 @@
 #include "app/mesh_picture.h"
 #include "app/pipeline.h"
 #include "app/scene_animation.h"
-#include "geometry/deformer.h"
+#include "geometry/bids_deformer.h"
 
 using namespace facewarp;
 
@@ -37,7 +37,7 @@ int main(int argc, char** argv) {
   for (const auto& line : describe_clean_up(*animation)) fmt::print("{}\n", line);
 
   const Mesh& rest = pipeline->mesh;
-  Deformer deformer(pipeline->surface->surface, pipeline->binding->binding, rest, pipeline->surface->offsets);
+  BidsDeformer deformer(pipeline->surface->surface, pipeline->binding->binding, rest, pipeline->surface->offsets);
   // The largest vertex displacement over the chosen frames sets the colour scale.
   std::vector<int> frames;
   for (int a = 3; a < argc; ++a) {

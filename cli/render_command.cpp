@@ -13,8 +13,10 @@
 #include "app/cli_support.h"
 #include "app/scene_animation.h"
 #include "app/scene_bake.h"
+#include "app/scene_deformer.h"
 #include "app/scene_wrinkles.h"
 #include "geometry/file_io.h"
+#include "geometry/texture_space.h"
 
 namespace facewarp {
 namespace {
@@ -35,17 +37,21 @@ Expected<RgbaImage> load_image(const std::filesystem::path& path) {
 
 const char* render_usage =
     "usage: facewarp render SCENE --out DIR [--frames A:B] [--size WxH] [--overlay LIST] [--shading MODE]\n"
-    "                       [--wrinkles on|off|MODEL] [--texture-space] [--video FILE.mp4]\n";
+    "                       [--wrinkles on|off|MODEL] [--texture-space] [--video FILE.mp4]\n"
+    "                       [--deformer bids|shell|rbf]\n";
 
 int render_command(const std::vector<std::string>& words) {
   auto arguments =
-      parse_arguments(words, {"out", "frames", "size", "overlay", "shading", "wrinkles", "video"}, {"texture-space"});
+      parse_arguments(words, {"out", "frames", "size", "overlay", "shading", "wrinkles", "video", "deformer"},
+                      {"texture-space"});
   if (!arguments || arguments->positional.size() != 1 || !arguments->has("out")) {
     fmt::print(stderr, "{}", render_usage);
     return usage_error;
   }
   auto size = image_size_option(*arguments, {1280, 720});
   if (!size) return usage_error;
+  DeformerOption deformer_choice = deformer_option(*arguments);
+  if (!deformer_choice.ok) return usage_error;
   auto context = GlContext::headless();
   if (!context) return report_error(context.error());
   fmt::print(stderr, "facewarp: OpenGL: {}\n", (*context)->description());
@@ -127,10 +133,30 @@ int render_command(const std::vector<std::string>& words) {
   std::error_code error;
   std::filesystem::create_directories(out, error);
   if (error) return report_error(Error{out.string() + ": cannot create the folder: " + error.message()});
+  // BIDS runs in the vertex shader; the other deformers on the CPU, their positions, normals, strain and
+  // texture axes uploaded per frame.
+  const DeformerSpec chosen = deformer_choice.apply(pipeline->scene.deformer);
+  std::unique_ptr<MeshDeformer> cpu;
+  std::vector<std::array<glm::dvec3, 2>> derivatives;
+  if (chosen.kind != DeformerKind::bids) {
+    auto made = make_scene_deformer(*pipeline, chosen);
+    if (!made) return report_error(made.error());
+    cpu = std::move(*made);
+    derivatives = vertex_texture_derivatives(wrinkle_mesh(*pipeline));
+  }
+  std::vector<TextureStrain> strains;
+  std::vector<std::array<glm::dvec3, 2>> axes;
   int first_number = animation ? animation->take.first_frame : 0;
   auto start = std::chrono::steady_clock::now();
   for (int frame = first; frame <= last; ++frame) {
-    gpu->deformer->deform(animation ? animation->take.frames[frame] : pipeline->topology.markers.positions);
+    const auto& markers = animation ? animation->take.frames[frame] : pipeline->topology.markers.positions;
+    gpu->deformer->deform(markers);  // BIDS's S' also places the overlays
+    if (cpu) {
+      cpu->deform(markers);
+      cpu->texture_frames(derivatives, gpu->deformer->strain_options(), strains, axes);
+      GpuDeformer::PredeformedFrames frames{strains, axes};
+      gpu->deformer->upload_predeformed(cpu->positions(), cpu->normals(), &frames);
+    }
     (*target)->bind();
     gpu->renderer->draw(settings);
     // Named by the take's frame numbers, as `bake` names its meshes.

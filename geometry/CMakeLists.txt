@@ -10,7 +10,7 @@ add_library(facewarp_geometry
   control_surface.cpp
   binding.cpp
   medial_surface.cpp
-  deformer.cpp
+  bids_deformer.cpp
   rigid_transform.cpp
   trc.cpp
   c3d.cpp
@@ -20,6 +20,7 @@ add_library(facewarp_geometry
   retarget.cpp
   rbf_deformer.cpp
   shell_deformer.cpp
+  mesh_deformer.cpp
   parallel.cpp
   procedural_head.cpp
   strain.cpp
@@ -30,7 +31,11 @@ add_library(facewarp_geometry
   openings.cpp
 )
 target_include_directories(facewarp_geometry PUBLIC ${PROJECT_SOURCE_DIR})
+# CHOLMOD (Debian's SuiteSparse 5 has no CMake package): the thin shell's sparse Cholesky factorisation.
+find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse REQUIRED)
+find_library(CHOLMOD_LIBRARY cholmod REQUIRED)
+target_include_directories(facewarp_geometry PRIVATE ${CHOLMOD_INCLUDE_DIR})
 target_link_libraries(facewarp_geometry
   PUBLIC glm::glm fmt::fmt Threads::Threads
-  PRIVATE OpenMeshCore CGAL::CGAL Eigen3::Eigen ZLIB::ZLIB)
+  PRIVATE OpenMeshCore CGAL::CGAL Eigen3::Eigen ZLIB::ZLIB ${CHOLMOD_LIBRARY})
 facewarp_warnings(facewarp_geometry)

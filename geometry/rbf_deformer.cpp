@@ -16,6 +16,7 @@
 #include <glm/geometric.hpp>
 #include <glm/mat3x3.hpp>
 
+#include "geometry/mesh_deformer.h"
 #include "geometry/parallel.h"
 #include "geometry/rbf_system.h"
 
@@ -145,8 +146,11 @@ struct RbfDeformer::Impl {
   void sum_kernels(std::size_t block_begin, std::size_t block_end, std::span<glm::dvec3> out) const;
   void sum_influence(std::size_t block_begin, std::size_t block_end, std::span<glm::dvec3> out) const;
   template <Kernel kernel>
-  void transform_normals(std::size_t block_begin, std::size_t block_end, std::span<const glm::dvec3> normals,
-                         std::span<glm::dvec3> out) const;
+  void jacobians(std::size_t block_begin, std::size_t block_end, std::span<glm::dmat3> out) const;
+  void for_blocks(const std::function<void(std::size_t, std::size_t)>& linear,
+                  const std::function<void(std::size_t, std::size_t)>& cubic) {
+    parallel.run(block_count, options.kernel == Kernel::linear ? linear : cubic);
+  }
   glm::dvec3 affine_displacement(const glm::dvec3& p) const { return affine * (p - centre) + offset; }
 
   RbfOptions options;
@@ -175,6 +179,8 @@ struct RbfDeformer::Impl {
   Eigen::Matrix<double, 4, 3> affine_fit;
   glm::dmat3 affine{0.0};  // the affine part: displacement = affine · (p − centre) + offset
   glm::dvec3 offset{0.0};
+
+  std::vector<glm::dmat3> jacobian_buffer;  // for deform_normals
 
   ParallelFor parallel;
 };
@@ -308,8 +314,7 @@ void RbfDeformer::Impl::sum_influence(std::size_t block_begin, std::size_t block
 }
 
 template <Kernel kernel>
-void RbfDeformer::Impl::transform_normals(std::size_t block_begin, std::size_t block_end,
-                                          std::span<const glm::dvec3> normals, std::span<glm::dvec3> out) const {
+void RbfDeformer::Impl::jacobians(std::size_t block_begin, std::size_t block_end, std::span<glm::dmat3> out) const {
   const auto m = static_cast<Eigen::Index>(marker_count);
   for (std::size_t b = block_begin; b < block_end; ++b) {
     const double* block = &unit_vertices[b * 3 * block_size];
@@ -332,14 +337,7 @@ void RbfDeformer::Impl::transform_normals(std::size_t block_begin, std::size_t b
       glm::dmat3 map = glm::dmat3(1.0) + affine;
       for (int k = 0; k < 3; ++k)
         for (int l = 0; l < 3; ++l) map[l][k] += jacobian[3 * k + l](static_cast<Eigen::Index>(v)) / scale;
-      // cofactor(J) = det(J) · J⁻ᵀ, without dividing by a determinant that may vanish; its sign restores
-      // the orientation where the map folds.
-      const glm::dvec3 n = normals[first + v];
-      glm::dvec3 mapped =
-          n.x * glm::cross(map[1], map[2]) + n.y * glm::cross(map[2], map[0]) + n.z * glm::cross(map[0], map[1]);
-      if (glm::dot(map[0], glm::cross(map[1], map[2])) < 0.0) mapped = -mapped;
-      double length = glm::length(mapped);
-      out[first + v] = length > 0.0 ? mapped / length : mapped;
+      out[first + v] = map;
     }
   }
 }
@@ -401,21 +399,23 @@ void RbfDeformer::deform(std::span<const glm::dvec3> markers, std::span<glm::dve
   d.parallel.run(d.block_count, std::cref(influence));
 }
 
+void RbfDeformer::deform_gradients(std::span<glm::dmat3> out) {
+  Impl& d = *impl_;
+  if (out.size() != d.vertex_count)
+    throw std::logic_error(fmt::format("RbfDeformer::deform_gradients: {} outputs given, {} expected", out.size(),
+                                       d.vertex_count));
+  d.for_blocks([&](std::size_t b, std::size_t e) { d.jacobians<Kernel::linear>(b, e, out); },
+               [&](std::size_t b, std::size_t e) { d.jacobians<Kernel::cubic>(b, e, out); });
+}
+
 void RbfDeformer::deform_normals(std::span<const glm::dvec3> rest_normals, std::span<glm::dvec3> normals_out) {
   Impl& d = *impl_;
   if (rest_normals.size() != d.vertex_count || normals_out.size() != d.vertex_count)
     throw std::logic_error(fmt::format("RbfDeformer::deform_normals: {} rest normals and {} outputs given, {} expected",
                                        rest_normals.size(), normals_out.size(), d.vertex_count));
-  const auto linear = [&](std::size_t b, std::size_t e) {
-    d.transform_normals<Kernel::linear>(b, e, rest_normals, normals_out);
-  };
-  const auto cubic = [&](std::size_t b, std::size_t e) {
-    d.transform_normals<Kernel::cubic>(b, e, rest_normals, normals_out);
-  };
-  if (d.options.kernel == Kernel::linear)
-    d.parallel.run(d.block_count, std::cref(linear));
-  else
-    d.parallel.run(d.block_count, std::cref(cubic));
+  d.jacobian_buffer.resize(d.vertex_count);
+  deform_gradients(d.jacobian_buffer);
+  for (std::size_t v = 0; v < d.vertex_count; ++v) normals_out[v] = deformed_normal(d.jacobian_buffer[v], rest_normals[v]);
 }
 
 Expected<RbfDeformer> make_rbf_deformer(std::span<const glm::dvec3> rest_markers,

@@ -7,6 +7,7 @@
 #include <memory>
 #include <span>
 
+#include <glm/mat3x3.hpp>
 #include <glm/vec3.hpp>
 
 #include "geometry/expected.h"
@@ -45,6 +46,8 @@ class RbfDeformer {
   // normal times the inverse transpose of the map's Jacobian at its rest vertex, renormalised. With the
   // linear kernel, a vertex exactly on a marker takes the one-sided limit without that marker's cone.
   void deform_normals(std::span<const glm::dvec3> rest_normals, std::span<glm::dvec3> normals_out);
+  // The map's Jacobian at every rest vertex for the last deform() (identity before the first).
+  void deform_gradients(std::span<glm::dmat3> out);
 
   int marker_count() const;
   int vertex_count() const;

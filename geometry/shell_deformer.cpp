@@ -14,8 +14,8 @@
 #include <unordered_map>
 
 #include <fmt/format.h>
+#include <Eigen/CholmodSupport>
 #include <Eigen/Dense>
-#include <Eigen/SparseCholesky>
 #include <glm/geometric.hpp>
 
 #include "geometry/mesh_setup.h"
@@ -26,14 +26,6 @@ namespace {
 int find_root(std::vector<int>& parent, int i) {
   while (parent[i] != i) i = parent[i] = parent[parent[i]];
   return i;
-}
-
-// cof(F) n = det(F) F⁻ᵀ n without the division, its sign keeping the orientation where F folds.
-glm::dvec3 transform_normal(const glm::dmat3& f, const glm::dvec3& n) {
-  glm::dvec3 mapped = n.x * glm::cross(f[1], f[2]) + n.y * glm::cross(f[2], f[0]) + n.z * glm::cross(f[0], f[1]);
-  if (glm::dot(f[0], glm::cross(f[1], f[2])) < 0.0) mapped = -mapped;
-  double length = glm::length(mapped);
-  return length > 0.0 ? mapped / length : n;
 }
 
 }  // namespace
@@ -55,7 +47,8 @@ Expected<ShellDeformer> make_shell_deformer(const Mesh& rest, std::span<const Su
     if (!(options.stretch >= 0.0) || !std::isfinite(options.stretch))
       throw DataError(fmt::format("shell deformer: stretch must be finite and >= 0, not {}", options.stretch));
     if (options.weights_per_vertex < 0)
-      throw DataError(fmt::format("shell deformer: weights per vertex must be >= 0, not {}", options.weights_per_vertex));
+      throw DataError(
+          fmt::format("shell deformer: weights per vertex must be >= 0, not {}", options.weights_per_vertex));
     auto in_region = [&](int v) { return region.empty() || region[v]; };
 
     // Welded vertices along UV seams, and the region's triangles on them.
@@ -187,7 +180,7 @@ Expected<ShellDeformer> make_shell_deformer(const Mesh& rest, std::span<const Su
     }
     const double rho = energy.diagonal().mean();
     Eigen::SparseMatrix<double> augmented = energy + rho * Eigen::SparseMatrix<double>(c.transpose() * c);
-    Eigen::SimplicialLLT<Eigen::SparseMatrix<double>> cholesky(augmented);
+    Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>> cholesky(augmented);
     if (cholesky.info() != Eigen::Success)
       throw DataError("shell deformer: the shell's system is singular (is every region piece reached by a marker?)");
     Eigen::MatrixXd z = cholesky.solve(Eigen::MatrixXd(c.transpose()));
@@ -249,8 +242,7 @@ Expected<ShellDeformer> make_shell_deformer(const Mesh& rest, std::span<const Su
           double weight = w(static_cast<Eigen::Index>(v), r);
           glm::dvec3 gradient(0.0);
           for (auto [ti, a] : incident[v])
-            for (int k = 0; k < 3; ++k)
-              gradient += (a / area) * w(local[triangles[ti][k]], r) * basis[ti][k];
+            for (int k = 0; k < 3; ++k) gradient += (a / area) * w(local[triangles[ti][k]], r) * basis[ti][k];
           row.markers.push_back(active[r]);
           row.weights.push_back(weight);
           row.gradients.push_back(gradient);
@@ -298,16 +290,15 @@ Expected<ShellDeformer> make_shell_deformer(const Mesh& rest, std::span<const Su
     deformer.normals_ = deformer.rest_normals_;
     deformer.gradients_.assign(n, glm::dmat3(1.0));
     deformer.displacements_.assign(marker_count, glm::dvec3(0.0));
-    report.precompute_ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    report.precompute_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     return deformer;
   });
 }
 
 void ShellDeformer::deform(std::span<const glm::dvec3> markers) {
   if (markers.size() != rest_markers_.size())
-    throw std::logic_error(fmt::format("ShellDeformer::deform: {} markers given, {} expected", markers.size(),
-                                       rest_markers_.size()));
+    throw std::logic_error(
+        fmt::format("ShellDeformer::deform: {} markers given, {} expected", markers.size(), rest_markers_.size()));
   rigid_ = best_rigid_transform(rest_markers_, markers);
   const glm::dmat3 inverse_rotation = glm::transpose(rigid_.rotation);
   for (size_t m = 0; m < markers.size(); ++m)
@@ -334,10 +325,19 @@ void ShellDeformer::deform(std::span<const glm::dvec3> markers) {
         f[2] += g.z * displacement;
       }
       positions_[i] = rigid_.apply(rest_positions_[i] + d);
-      normals_[i] = rotation * transform_normal(f, rest_normals_[i]);
+      normals_[i] = rotation * deformed_normal(f, rest_normals_[i]);
       gradients_[i] = rotation * f;
     }
   });
+}
+
+void ShellDeformer::texture_frames(std::span<const std::array<glm::dvec3, 2>> derivatives, const StrainOptions& options,
+                                   std::vector<TextureStrain>& strains, std::vector<std::array<glm::dvec3, 2>>& axes) {
+  strains.resize(derivatives.size());
+  axes.resize(derivatives.size());
+  for (size_t i = 0; i < derivatives.size() && i < gradients_.size(); ++i)
+    gradient_texture_frame(gradients_[i], rigid_.rotation, rest_normals_[i], derivatives[i], options, strains[i],
+                           axes[i]);
 }
 
 }  // namespace facewarp

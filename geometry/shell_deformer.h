@@ -21,6 +21,7 @@
 
 #include "geometry/expected.h"
 #include "geometry/mesh.h"
+#include "geometry/mesh_deformer.h"
 #include "geometry/parallel.h"
 #include "geometry/rigid_transform.h"
 
@@ -39,9 +40,9 @@ struct ShellOptions {
 
 // What a shell covers, for the user.
 struct ShellReport {
-  int solved_vertices = 0;  // moved by the field
-  int rigid_vertices = 0;   // outside the region or on a markerless piece: rigid motion
-  std::vector<int> markerless_pieces;  // vertex counts of region pieces without a marker (moving rigidly)
+  int solved_vertices = 0;              // moved by the field
+  int rigid_vertices = 0;               // outside the region or on a markerless piece: rigid motion
+  std::vector<int> markerless_pieces;   // vertex counts of region pieces without a marker (moving rigidly)
   std::vector<int> markers_off_region;  // marker indices not on a region triangle (used for the rigid fit only)
   double precompute_ms = 0.0;
   double mean_weights_per_vertex = 0.0;
@@ -55,13 +56,17 @@ struct ShellWeights {
   std::vector<glm::dvec3> gradients;
 };
 
-class ShellDeformer {
+class ShellDeformer final : public MeshDeformer {
  public:
+  DeformerKind kind() const override { return DeformerKind::shell; }
   // One position per marker, scene units, finite.
-  void deform(std::span<const glm::dvec3> markers);
+  void deform(std::span<const glm::dvec3> markers) override;
 
-  const std::vector<glm::dvec3>& positions() const { return positions_; }
-  const std::vector<glm::dvec3>& normals() const { return normals_; }
+  const std::vector<glm::dvec3>& positions() const override { return positions_; }
+  const std::vector<glm::dvec3>& normals() const override { return normals_; }
+  // From the deformation gradients (gradient_texture_frame, the rigid rotation taken out for the strain).
+  void texture_frames(std::span<const std::array<glm::dvec3, 2>> derivatives, const StrainOptions& options,
+                      std::vector<TextureStrain>& strains, std::vector<std::array<glm::dvec3, 2>>& axes) override;
   // Per vertex, the deformation gradient of the last deform() in world space (R F; R for rigid vertices).
   const std::vector<glm::dmat3>& gradients() const { return gradients_; }
   const RigidTransform& rigid_motion() const { return rigid_; }
@@ -71,7 +76,7 @@ class ShellDeformer {
   const ShellWeights& weights() const { return weights_; }
   const std::vector<glm::dvec3>& rest_markers() const { return rest_markers_; }
   const ShellReport& report() const { return report_; }
-  int threads() const { return parallel_->threads(); }
+  int threads() const override { return parallel_->threads(); }
 
  private:
   friend Expected<ShellDeformer> make_shell_deformer(const Mesh&, std::span<const SurfacePoint>,
@@ -79,6 +84,11 @@ class ShellDeformer {
                                                      const ShellOptions&);
   ShellDeformer() = default;
 
+ public:
+  ShellDeformer(ShellDeformer&&) noexcept = default;
+  ShellDeformer& operator=(ShellDeformer&&) noexcept = default;
+
+ private:
   std::vector<glm::dvec3> rest_positions_, rest_normals_, rest_markers_;
   ShellWeights weights_;
   ShellReport report_;
@@ -88,13 +98,12 @@ class ShellDeformer {
   std::unique_ptr<ParallelFor> parallel_;
 };
 
-// `markers`: each marker's place on `rest`; `names` (one per marker, or empty) for messages. `region`: per vertex, or empty for all. A region piece that
-// no marker reaches is an error when `region_named` (the scene chose the region), otherwise it moves
-// rigidly and is reported. Errors, naming what is wrong: fewer than 3 markers, a marker outside the mesh,
-// two markers constraining the same point, a non-manifold region edge, a system that cannot be solved.
+// `markers`: each marker's place on `rest`; `names` (one per marker, or empty) for messages. `region`: per vertex, or
+// empty for all. A region piece that no marker reaches is an error when `region_named` (the scene chose the region),
+// otherwise it moves rigidly and is reported. Errors, naming what is wrong: fewer than 3 markers, a marker outside the
+// mesh, two markers constraining the same point, a non-manifold region edge, a system that cannot be solved.
 Expected<ShellDeformer> make_shell_deformer(const Mesh& rest, std::span<const SurfacePoint> markers,
                                             std::span<const std::string> names, const std::vector<bool>& region,
-                                            bool region_named,
-                                            const ShellOptions& options = {});
+                                            bool region_named, const ShellOptions& options = {});
 
 }  // namespace facewarp

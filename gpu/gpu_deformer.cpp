@@ -215,6 +215,8 @@ Expected<std::unique_ptr<GpuDeformer>> GpuDeformer::create(const Mesh& rest, con
   glVertexAttrib3f(11, 0.0f, 0.0f, 0.0f);
   glVertexAttrib3f(12, 0.0f, 0.0f, 1.0f);
   glVertexAttrib4f(13, 0.0f, 0.0f, 0.0f, 0.0f);
+  glVertexAttrib3f(14, 0.0f, 0.0f, 0.0f);
+  glVertexAttrib3f(15, 1.0f, 0.0f, 0.0f);
 
   std::vector<uint32_t>& indices = d->triangle_indices_;
   indices.reserve(render.triangles.size() * 3);
@@ -276,12 +278,20 @@ void GpuDeformer::upload_patches() {
   last_upload_bytes_ = patch_staging_.size() * sizeof(float) + 12 * sizeof(float);
 }
 
-void GpuDeformer::upload_predeformed(std::span<const glm::dvec3> positions, std::span<const glm::dvec3> normals) {
-  predeformed_staging_.resize(static_cast<size_t>(render_vertex_count_) * 6);
+void GpuDeformer::upload_predeformed(std::span<const glm::dvec3> positions, std::span<const glm::dvec3> normals,
+                                     const PredeformedFrames* frames) {
+  constexpr int floats = 12;  // position, normal, strain, texture s axis
+  predeformed_staging_.assign(static_cast<size_t>(render_vertex_count_) * floats, 0.0f);
   for (int i = 0; i < render_vertex_count_; ++i) {
     int v = render_to_mesh_[i];
-    put(&predeformed_staging_[6 * i], positions[v] - centre_);
-    put(&predeformed_staging_[6 * i + 3], normals[v]);
+    float* out = &predeformed_staging_[static_cast<size_t>(floats) * i];
+    put(out, positions[v] - centre_);
+    put(out + 3, normals[v]);
+    if (frames) {
+      const TextureStrain& e = frames->strains[v];
+      put(out + 6, {e.ss, e.tt, e.st});
+      put(out + 9, frames->axes[v][0]);
+    }
   }
   glBindVertexArray(vertex_array_);
   if (!predeformed_buffer_) {
@@ -289,16 +299,19 @@ void GpuDeformer::upload_predeformed(std::span<const glm::dvec3> positions, std:
     glBindBuffer(GL_ARRAY_BUFFER, predeformed_buffer_);
     glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(predeformed_staging_.size() * sizeof(float)), nullptr,
                  GL_STREAM_DRAW);
-    glEnableVertexAttribArray(11);
-    glVertexAttribPointer(11, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), nullptr);
-    glEnableVertexAttribArray(12);
-    glVertexAttribPointer(12, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), reinterpret_cast<const void*>(12));
+    const GLuint locations[] = {11, 12, 14, 15};  // position, normal, strain, texture s axis
+    for (GLuint k = 0; k < 4; ++k) {
+      glEnableVertexAttribArray(locations[k]);
+      glVertexAttribPointer(locations[k], 3, GL_FLOAT, GL_FALSE, floats * sizeof(float),
+                            reinterpret_cast<const void*>(static_cast<uintptr_t>(12 * k)));
+    }
   }
   glBindBuffer(GL_ARRAY_BUFFER, predeformed_buffer_);
   glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(predeformed_staging_.size() * sizeof(float)),
                   predeformed_staging_.data());
   glBindVertexArray(0);
   predeformed_ = true;
+  predeformed_frames_ = frames != nullptr;
   last_upload_bytes_ = predeformed_staging_.size() * sizeof(float);
 }
 
@@ -360,6 +373,7 @@ void GpuDeformer::bind_for_drawing(const ShaderProgram& program) const {
   program.set("rigid_rotation", glm::mat3(rigid_.rotation));
   program.set("rigid_translation", glm::vec3(translation));
   program.set("predeformed", predeformed_ ? 1 : 0);
+  program.set("predeformed_frames", predeformed_ && predeformed_frames_ ? 1 : 0);
   program.set("linear_strain", strain_options_.measure == StrainMeasure::linear ? 1 : 0);
   program.set("compression_only", strain_options_.compression_only ? 1 : 0);
 }

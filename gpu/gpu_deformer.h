@@ -38,10 +38,16 @@ class GpuDeformer {
   // Rebuilds S' from the markers (one per marker, scene units) on the CPU and uploads its micro-patches
   // and the rigid motion; the vertices move when they are next drawn or read back.
   void deform(std::span<const glm::dvec3> markers);
-  // The CPU path, for comparison: positions and normals per mesh vertex, uploaded whole (the shader
-  // then only passes them through; strain and texture axes still come from S' of the last deform()).
-  // deform() switches back.
-  void upload_predeformed(std::span<const glm::dvec3> positions, std::span<const glm::dvec3> normals);
+  // The CPU path, for comparison and for the deformers without a shader of their own: positions and
+  // normals per mesh vertex, uploaded whole (the shader then only passes them through). Strain and the
+  // texture's s axis come from `frames` (MeshDeformer::texture_frames, per mesh vertex) when given,
+  // otherwise from S' of the last deform(). deform() switches back.
+  struct PredeformedFrames {
+    std::span<const TextureStrain> strains;
+    std::span<const std::array<glm::dvec3, 2>> axes;
+  };
+  void upload_predeformed(std::span<const glm::dvec3> positions, std::span<const glm::dvec3> normals,
+                          const PredeformedFrames* frames = nullptr);
   // Per-vertex colours (RGB in 0..1, one per mesh vertex) for the colour shading mode; empty clears.
   void set_vertex_colours(std::span<const std::array<float, 3>> colours);
 
@@ -52,6 +58,7 @@ class GpuDeformer {
   void set_texture_directions(std::span<const TextureDirections> directions);
   bool has_texture_directions() const { return directions_buffer_ != 0; }
   void set_strain_options(const StrainOptions& options) { strain_options_ = options; }
+  const StrainOptions& strain_options() const { return strain_options_; }
 
   // Deformed positions and normals per mesh vertex, through the vertex shader and transform feedback;
   // with `strains`, also the vertex shader's strain (0 without texture directions).
@@ -86,7 +93,7 @@ class GpuDeformer {
   RigidTransform rigid_;
   glm::dvec3 centre_{0.0};
   int mesh_vertex_count_ = 0, render_vertex_count_ = 0, triangle_count_ = 0;
-  bool predeformed_ = false;
+  bool predeformed_ = false, predeformed_frames_ = false;
   StrainOptions strain_options_;
   size_t last_upload_bytes_ = 0;
   std::vector<float> patch_staging_, predeformed_staging_;

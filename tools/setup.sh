@@ -11,6 +11,7 @@ packages=(
   libopenmesh-dev                                # mesh reading (OBJ, PLY, OFF, STL)
   libcgal-dev libgmp-dev libmpfr-dev             # Delaunay triangulations
   libeigen3-dev libglm-dev                       # linear algebra, small vectors
+  libsuitesparse-dev                             # sparse Cholesky (CHOLMOD) for the thin-shell deformer
   nlohmann-json3-dev libfmt-dev zlib1g-dev       # scene files, formatting, .gz meshes
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev  # pictures
   libgtest-dev libbenchmark-dev                  # tests and benchmarks

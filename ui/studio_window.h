@@ -145,6 +145,10 @@ class Studio {
   // The viewport's CPU time per frame (deformation, uploads, commands; with a software renderer, the
   // drawing too), smoothed, and its GPU time, read frames later.
   double cpu_ms_ = 0.0;
+  // For deformers that run on the CPU: the mesh's texture derivatives and the frame's strain and axes.
+  std::vector<std::array<glm::dvec3, 2>> texture_derivatives_;
+  std::vector<TextureStrain> frame_strains_;
+  std::vector<std::array<glm::dvec3, 2>> frame_axes_;
   GpuTimer gpu_timer_;
   bool show_history_ = false, recovery_offered_ = false, quit_ = false;
   std::string popup_, path_buffer_;

@@ -12,8 +12,10 @@
 #include <nlohmann/json.hpp>
 
 #include "app/scene_binding.h"
+#include "app/scene_deformer.h"
 #include "app/scene_wrinkles.h"
 #include "geometry/medial_surface.h"
+#include "geometry/texture_space.h"
 #include "ui/studio_window.h"
 
 namespace facewarp {
@@ -59,6 +61,7 @@ void Studio::refresh_gpu_scene() {
     }
     gpu_ = std::move(*scene);
     gpu_->renderer->set_wrinkle_textures(wrinkle_textures());
+    texture_derivatives_.clear();  // of the mesh just uploaded, made at the next CPU-deformed frame
   } else {
     // Not bound yet: the rest mesh, every vertex rigid.
     const Mesh& mesh = session_->pipeline().mesh;
@@ -485,11 +488,20 @@ void Studio::draw_viewport() {
   if (bound) {
     std::vector<glm::dvec3> markers =
         show_take_ ? session_->frame_markers() : session_->pipeline().topology.markers.positions;
-    if (use_gpu_ || !show_take_) {
+    const bool bids = session_->scene().deformer.kind == DeformerKind::bids;
+    if ((use_gpu_ && bids) || !show_take_) {
       gpu_->deformer->deform(markers);
-    } else if (auto mesh = session_->deformed_mesh(); mesh) {
+    } else if (auto deformer = session_->deform_frame(); deformer) {
       gpu_->deformer->deform(markers);  // for the overlays
-      gpu_->deformer->upload_predeformed(mesh->positions, vertex_normals(*mesh));
+      if (texture_derivatives_.size() != (*deformer)->positions().size())
+        texture_derivatives_ = vertex_texture_derivatives(wrinkle_mesh(session_->pipeline()));
+      (*deformer)->texture_frames(texture_derivatives_, gpu_->deformer->strain_options(), frame_strains_,
+                                  frame_axes_);
+      GpuDeformer::PredeformedFrames frames{frame_strains_, frame_axes_};
+      gpu_->deformer->upload_predeformed((*deformer)->positions(), (*deformer)->normals(), &frames);
+    } else {
+      message(deformer.error().message, true);
+      show_take_ = false;
     }
   }
   settings_.shading = shading_ == 0   ? Shading::skin

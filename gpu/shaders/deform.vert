@@ -1,7 +1,8 @@
 #version 430 core
 // The BIDS vertex stage (Sect. 2.5): q' = s'(u, v) + T' a + B' b + h N', the normal and the UV tangent
 // turned by the same frame; vertices outside the coverage blend towards, and rigid vertices follow,
-// the markers' best rigid motion. With `predeformed`, positions and normals come from the CPU instead.
+// the markers' best rigid motion. With `predeformed`, positions and normals (and with
+// `predeformed_frames` strain and texture axes) come from the CPU instead.
 // The skin strain at the vertex's foot (Sect. 3.2) and the texture axes pushed onto S' go to the
 // fragment stage for the wrinkle model (docs/WRINKLES.md).
 #include "bids.glsl"
@@ -20,11 +21,14 @@ layout(location = 10) in vec3 a_colour;
 layout(location = 11) in vec3 a_cpu_position;
 layout(location = 12) in vec3 a_cpu_normal;
 layout(location = 13) in vec4 a_texture_directions;  // q_s, q_t in patch parameters; 0: no strain
+layout(location = 14) in vec3 a_cpu_strain;     // with predeformed_frames: the CPU deformer's strain
+layout(location = 15) in vec3 a_cpu_texture_s;  // and its texture s axis on the deformed skin
 
 uniform mat3 rigid_rotation;
 uniform vec3 rigid_translation;  // of positions relative to the centre
 uniform mat4 model_view_projection;
 uniform bool predeformed;
+uniform bool predeformed_frames;
 uniform bool linear_strain;
 uniform bool compression_only;
 uniform bool texture_space;  // rasterise at the texture coordinates (maps baked in UV space)
@@ -75,6 +79,11 @@ void main() {
     v_strain = a_weight * texture_strain(r, d, a_texture_directions, linear_strain, compression_only);
     v_texture_s = a_texture_directions.x * s.du + a_texture_directions.y * s.dv;
     v_texture_t = a_texture_directions.z * s.du + a_texture_directions.w * s.dv;
+  }
+  if (predeformed && predeformed_frames) {
+    v_strain = a_cpu_strain;
+    v_texture_s = a_cpu_texture_s;
+    v_texture_t = cross(n, a_cpu_texture_s) * a_rest_tangent.w;
   }
   v_position = p;
   v_normal = n;

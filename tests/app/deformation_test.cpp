@@ -6,7 +6,7 @@
 #include <glm/gtc/quaternion.hpp>
 
 #include "app/pipeline.h"
-#include "geometry/deformer.h"
+#include "geometry/bids_deformer.h"
 #include "test_support.h"
 
 namespace facewarp {
@@ -14,7 +14,7 @@ namespace {
 
 struct Fixture {
   ScenePipeline pipeline;
-  std::unique_ptr<Deformer> deformer;
+  std::unique_ptr<BidsDeformer> deformer;
   double diagonal = 0.0;
 };
 
@@ -24,7 +24,7 @@ const Fixture& default_fixture() {
     auto pipeline = run_pipeline(test::source_dir() / "scenes/default.json", Stage::binding);
     if (!pipeline) throw std::runtime_error(pipeline.error().message);
     f.pipeline = std::move(*pipeline);
-    f.deformer = std::make_unique<Deformer>(f.pipeline.surface->surface, f.pipeline.binding->binding, f.pipeline.mesh,
+    f.deformer = std::make_unique<BidsDeformer>(f.pipeline.surface->surface, f.pipeline.binding->binding, f.pipeline.mesh,
                                             f.pipeline.surface->offsets);
     f.diagonal = f.pipeline.mesh.bounding_diagonal();
     return f;
@@ -38,14 +38,14 @@ double max_distance(const std::vector<glm::dvec3>& a, const std::vector<glm::dve
   return worst;
 }
 
-TEST(Deformer, BindingCoversTheDefaultFace) {
+TEST(BidsDeformer, BindingCoversTheDefaultFace) {
   const auto& binding = default_fixture().pipeline.binding->binding;
   EXPECT_EQ(binding.vertices.size(), default_fixture().pipeline.mesh.positions.size());
   EXPECT_GT(binding.counts[static_cast<int>(BindStatus::bound)], 2500);  // the shell beyond the mask is outside
   EXPECT_EQ(binding.counts[static_cast<int>(BindStatus::rigid)], 0);     // every vertex reaches a marker
 }
 
-TEST(Deformer, RestPoseIsReproduced) {
+TEST(BidsDeformer, RestPoseIsReproduced) {
   const Fixture& f = default_fixture();
   f.deformer->deform(f.pipeline.topology.markers.positions);
   EXPECT_LT(max_distance(f.deformer->positions(), f.pipeline.mesh.positions), 1e-6 * f.diagonal);
@@ -54,7 +54,7 @@ TEST(Deformer, RestPoseIsReproduced) {
   EXPECT_LT(max_distance(f.deformer->normals(), rest_normals), 1e-9);
 }
 
-TEST(Deformer, RigidMotionsAreRigid) {
+TEST(BidsDeformer, RigidMotionsAreRigid) {
   const Fixture& f = default_fixture();
   std::mt19937 random(11);
   std::uniform_real_distribution<double> angle(-1.0, 1.0);
@@ -73,7 +73,7 @@ TEST(Deformer, RigidMotionsAreRigid) {
 }
 
 // Sect. 2.5: a marker's influence ends at the macro-patches incident to it and those next to them.
-TEST(Deformer, MovingOneMarkerIsLocal) {
+TEST(BidsDeformer, MovingOneMarkerIsLocal) {
   const Fixture& f = default_fixture();
   const auto& mesh = f.pipeline.surface->surface.mesh();
   int marker = f.pipeline.scene.marker_index("cheek_L");
@@ -121,7 +121,7 @@ TEST(Deformer, MovingOneMarkerIsLocal) {
 
 // No tears: under a strong smile and jaw opening, no mesh edge stretches or shrinks wildly, whether its
 // ends are bound to one micro-patch or to two.
-TEST(Deformer, DeformedMeshStaysContinuous) {
+TEST(BidsDeformer, DeformedMeshStaysContinuous) {
   const Fixture& f = default_fixture();
   auto markers = f.pipeline.topology.markers.positions;
   for (size_t m = 0; m < markers.size(); ++m) {

@@ -10,7 +10,7 @@
 
 #include "app/pipeline.h"
 #include "app/scene_animation.h"
-#include "geometry/deformer.h"
+#include "geometry/bids_deformer.h"
 #include "geometry/gap_fill.h"
 #include "test_support.h"
 
@@ -87,7 +87,7 @@ TEST_F(JawMoCap, NeutralFrameReproducesTheModel) {
     worst = std::max(worst, glm::distance(animation().take.frames[0][m], rest[m]));
   EXPECT_LT(worst, 1e-9);
 
-  Deformer deformer(pipeline().surface->surface, pipeline().binding->binding, pipeline().mesh,
+  BidsDeformer deformer(pipeline().surface->surface, pipeline().binding->binding, pipeline().mesh,
                     pipeline().surface->offsets);
   deformer.deform(animation().take.frames[0]);
   const auto& mesh = pipeline().mesh.positions;

@@ -5,7 +5,7 @@
 #include "app/pipeline.h"
 #include "app/topology_checks.h"
 #include "app/topology_picture.h"
-#include "geometry/deformer.h"
+#include "geometry/bids_deformer.h"
 #include "geometry/rbf_deformer.h"
 #include "test_support.h"
 
@@ -49,7 +49,7 @@ TEST(RealData, IctDeformationAgainstGroundTruth) {
   auto pipeline = run_pipeline(test::source_dir() / "scenes/ict_neutral.json", Stage::binding);
   ASSERT_TRUE(pipeline.ok()) << pipeline.error().message;
   const Mesh& neutral = pipeline->mesh;
-  Deformer deformer(pipeline->surface->surface, pipeline->binding->binding, neutral, pipeline->surface->offsets);
+  BidsDeformer deformer(pipeline->surface->surface, pipeline->binding->binding, neutral, pipeline->surface->offsets);
   deformer.deform(pipeline->topology.markers.positions);
   double diagonal = neutral.bounding_diagonal(), worst = 0.0;
   for (size_t v = 0; v < neutral.positions.size(); ++v)

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/image_files.h"
+#include "app/scene_deformer.h"
 #include "app/scene_wrinkles.h"
 #include "geometry/file_io.h"
 #include "test_support.h"
@@ -20,23 +21,28 @@ namespace {
 using test::quoted;
 using test::run;
 
-TEST(Wrinkles, StrainIsZeroAtRestAndUnderRigidMotion) {
+TEST(Wrinkles, StrainIsZeroAtRestAndUnderRigidMotionForEveryDeformer) {
   auto pipeline = run_pipeline(test::source_dir() / "scenes/default.json", Stage::binding);
   ASSERT_TRUE(pipeline.ok()) << pipeline.error().message;
   WrinkleSpace space = make_wrinkle_space(*pipeline, 64);
-  Deformer deformer(pipeline->surface->surface, pipeline->binding->binding, pipeline->mesh, pipeline->surface->offsets);
-  const auto& rest = pipeline->topology.markers.positions;
-  glm::dmat4 motion = glm::translate(glm::dmat4(1.0), {1.0, -2.0, 3.0}) *
-                      glm::rotate(glm::dmat4(1.0), 0.7, glm::normalize(glm::dvec3(0.2, 1.0, 0.3)));
-  std::vector<glm::dvec3> moved;
-  const std::vector<glm::dvec3>* cases[2] = {&rest, &moved};
-  for (const auto& p : rest) moved.push_back(glm::dvec3(motion * glm::dvec4(p, 1.0)));
-  for (const auto* markers : cases) {
-    PoseBake pose = bake_pose(space, pipeline->surface->surface, deformer, *markers);
-    double largest = 0.0;
-    for (const auto& s : pose.vertex_strain)
-      largest = std::max({largest, std::abs(s.ss), std::abs(s.tt), std::abs(s.st)});
-    EXPECT_LT(largest, 1e-9);
+  for (DeformerKind kind : {DeformerKind::bids, DeformerKind::shell, DeformerKind::rbf}) {
+    SCOPED_TRACE(to_string(kind));
+    auto made = make_scene_deformer(*pipeline, DeformerSpec{kind});
+    ASSERT_TRUE(made.ok()) << made.error().message;
+    MeshDeformer& deformer = **made;
+    const auto& rest = pipeline->topology.markers.positions;
+    glm::dmat4 motion = glm::translate(glm::dmat4(1.0), {1.0, -2.0, 3.0}) *
+                        glm::rotate(glm::dmat4(1.0), 0.7, glm::normalize(glm::dvec3(0.2, 1.0, 0.3)));
+    std::vector<glm::dvec3> moved;
+    const std::vector<glm::dvec3>* cases[2] = {&rest, &moved};
+    for (const auto& p : rest) moved.push_back(glm::dvec3(motion * glm::dvec4(p, 1.0)));
+    for (const auto* markers : cases) {
+      PoseBake pose = bake_pose(space, deformer, *markers);
+      double largest = 0.0;
+      for (const auto& s : pose.vertex_strain)
+        largest = std::max({largest, std::abs(s.ss), std::abs(s.tt), std::abs(s.st)});
+      EXPECT_LT(largest, 1e-9);
+    }
   }
 }
 

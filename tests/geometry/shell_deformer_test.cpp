@@ -251,8 +251,8 @@ TEST(ShellDeformer, BadLayoutsAreRefusedWithTheReason) {
         << made.error().message;
   }
   {
-    auto made = make_shell_deformer(mesh, std::vector<SurfacePoint>(points.begin(), points.begin() + 2), {}, {},
-                                    false, {});
+    auto made =
+        make_shell_deformer(mesh, std::vector<SurfacePoint>(points.begin(), points.begin() + 2), {}, {}, false, {});
     ASSERT_FALSE(made.ok());
     EXPECT_NE(made.error().message.find("at least 3"), std::string::npos);
   }

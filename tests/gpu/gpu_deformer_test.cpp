@@ -10,7 +10,7 @@
 
 #include "app/pipeline.h"
 #include "app/scene_animation.h"
-#include "geometry/deformer.h"
+#include "geometry/bids_deformer.h"
 #include "geometry/mesh_io.h"
 #include "gpu/gpu_deformer.h"
 #include "gpu_test_support.h"
@@ -24,7 +24,7 @@ struct Agreement {
   double normal_degrees = 0.0;
 };
 
-Agreement compare(const Deformer& cpu, GpuDeformer& gpu, double diagonal) {
+Agreement compare(const BidsDeformer& cpu, GpuDeformer& gpu, double diagonal) {
   std::vector<glm::dvec3> positions, normals;
   gpu.read_back(positions, normals);
   Agreement worst;
@@ -41,7 +41,7 @@ Agreement compare(const Deformer& cpu, GpuDeformer& gpu, double diagonal) {
 }
 
 // The worst agreement over every frame of a take, recorded as test properties.
-Agreement worst_over(const std::vector<std::vector<glm::dvec3>>& frames, Deformer& cpu, GpuDeformer& gpu,
+Agreement worst_over(const std::vector<std::vector<glm::dvec3>>& frames, BidsDeformer& cpu, GpuDeformer& gpu,
                      double diagonal) {
   Agreement worst;
   for (const auto& frame : frames) {
@@ -67,7 +67,7 @@ TEST(GpuDeformer, AgreesWithTheCpuOnEveryFrameOfTheDefaultTake) {
   ScenePipeline pipeline = load(test::source_dir() / "scenes/default.json");
   auto animation = load_scene_animation(pipeline.scene);
   ASSERT_TRUE(animation.ok()) << animation.error().message;
-  Deformer cpu(pipeline.surface->surface, pipeline.binding->binding, pipeline.mesh, pipeline.surface->offsets, 2);
+  BidsDeformer cpu(pipeline.surface->surface, pipeline.binding->binding, pipeline.mesh, pipeline.surface->offsets, 2);
   auto gpu = GpuDeformer::create(pipeline.mesh, pipeline.surface->surface, pipeline.binding->binding,
                                  pipeline.surface->offsets);
   ASSERT_TRUE(gpu.ok()) << gpu.error().message;
@@ -82,7 +82,7 @@ TEST(GpuDeformer, AgreesWithTheCpuOnTheIctHead) {
   FACEWARP_REQUIRE_DATA("ict/expressions/jawOpen.obj.gz");
   test::gl_context();
   ScenePipeline pipeline = load(test::source_dir() / "scenes/ict_neutral.json");
-  Deformer cpu(pipeline.surface->surface, pipeline.binding->binding, pipeline.mesh, pipeline.surface->offsets, 2);
+  BidsDeformer cpu(pipeline.surface->surface, pipeline.binding->binding, pipeline.mesh, pipeline.surface->offsets, 2);
   auto gpu = GpuDeformer::create(pipeline.mesh, pipeline.surface->surface, pipeline.binding->binding,
                                  pipeline.surface->offsets);
   ASSERT_TRUE(gpu.ok()) << gpu.error().message;

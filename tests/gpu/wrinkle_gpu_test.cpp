@@ -13,7 +13,7 @@
 #include "app/pipeline.h"
 #include "app/scene_animation.h"
 #include "app/scene_wrinkles.h"
-#include "geometry/deformer.h"
+#include "geometry/bids_deformer.h"
 #include "geometry/mesh_io.h"
 #include "gpu/gpu_deformer.h"
 #include "gpu/renderer.h"
@@ -38,7 +38,7 @@ StrainAgreement compare_strains(const ScenePipeline& pipeline, const WrinkleSpac
                                 const std::vector<std::vector<glm::dvec3>>& frames, const StrainOptions& options) {
   const ControlSurface& rest = pipeline.surface->surface;
   const Binding& binding = pipeline.binding->binding;
-  Deformer cpu(rest, binding, space.mesh, pipeline.surface->offsets, 2);
+  BidsDeformer cpu(rest, binding, space.mesh, pipeline.surface->offsets, 2);
   auto gpu = GpuDeformer::create(space.mesh, rest, binding, pipeline.surface->offsets);
   if (!gpu) throw std::runtime_error(gpu.error().message);
   (*gpu)->set_texture_directions(space.directions);
@@ -146,8 +146,8 @@ struct TextureSpaceRender {
   // The texels the comparison covers: inside a triangle that follows S fully.
   bool compared(size_t texel) const { return space.scored[texel] && space.coverage.inside[texel]; }
   PoseBake cpu_pose() const {
-    Deformer cpu(pipeline.surface->surface, pipeline.binding->binding, space.mesh, pipeline.surface->offsets, 2);
-    return bake_pose(space, pipeline.surface->surface, cpu, markers);
+    BidsDeformer cpu(pipeline.surface->surface, pipeline.binding->binding, space.mesh, pipeline.surface->offsets, 2);
+    return bake_pose(space, cpu, markers);
   }
 };
 

@@ -10,28 +10,35 @@
 
 #include "geometry/binding.h"
 #include "geometry/control_surface.h"
+#include "geometry/mesh_deformer.h"
 #include "geometry/parallel.h"
 #include "geometry/rigid_transform.h"
 
 namespace facewarp {
 
-class Deformer {
+class BidsDeformer final : public MeshDeformer {
  public:
   // `surface` is copied and updated per frame; `rest` gives the rigid vertices' positions and normals.
-  Deformer(const ControlSurface& surface, Binding binding, const Mesh& rest, EdgeOffsets offsets = {}, int threads = 0);
+  BidsDeformer(const ControlSurface& surface, Binding binding, const Mesh& rest, EdgeOffsets offsets = {}, int threads = 0);
 
+  DeformerKind kind() const override { return DeformerKind::bids; }
   // One position per marker, scene units.
-  void deform(std::span<const glm::dvec3> markers);
+  void deform(std::span<const glm::dvec3> markers) override;
 
-  const std::vector<glm::dvec3>& positions() const { return positions_; }
-  const std::vector<glm::dvec3>& normals() const { return normals_; }
+  const std::vector<glm::dvec3>& positions() const override { return positions_; }
+  const std::vector<glm::dvec3>& normals() const override { return normals_; }
+  // Strain of S' against S at each vertex's foot (vertex_strains) and the texture axes pushed onto S'
+  // (texture_axes); vertices without a patch keep their rest derivatives and no strain.
+  void texture_frames(std::span<const std::array<glm::dvec3, 2>> derivatives, const StrainOptions& options,
+                      std::vector<TextureStrain>& strains, std::vector<std::array<glm::dvec3, 2>>& axes) override;
   const ControlSurface& surface() const { return surface_; }
   const Binding& binding() const { return binding_; }
-  int threads() const { return parallel_.threads(); }
+  int threads() const override { return parallel_.threads(); }
 
  private:
-  ControlSurface surface_;
+  ControlSurface rest_surface_, surface_;
   Binding binding_;
+  std::vector<TextureDirections> directions_;  // for texture_frames, made at its first call
   EdgeOffsets offsets_;
   std::vector<glm::dvec3> rest_positions_, rest_normals_, positions_, normals_;
   RigidTransform rigid_;  // this frame's best rigid motion of the markers

@@ -1,0 +1,45 @@
+// The deformer a scene names (its "deformer" key, or a command's --deformer), made from the scene's
+// stages: BIDS from the control surface and the binding, the thin shell from the markers' places on the
+// mesh and the region, RBF from the markers and the vertices. Every command and the studio make theirs
+// here, so that they all play the same one.
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "app/pipeline.h"
+#include "geometry/mesh_deformer.h"
+
+namespace facewarp {
+
+std::optional<DeformerKind> parse_deformer_kind(std::string_view name);  // "bids", "shell", "rbf"
+
+// The parts of a scene a deformer is made from. `mesh` may be another mesh than the pipeline's (a
+// subdivided one for benchmarks, with `markers_on` the mesh the topology's markers were placed on): the
+// markers are then placed on it by closest point; `binding` is its own.
+struct DeformerSource {
+  const Scene& scene;
+  const Mesh& mesh;
+  const SceneTopology& topology;
+  const SceneSurface& surface;
+  const Binding& binding;
+  const Mesh* markers_on = nullptr;  // null: `mesh`
+};
+
+Expected<std::unique_ptr<MeshDeformer>> make_deformer(const DeformerSpec& spec, const DeformerSource& source,
+                                                      int threads = 0);
+// With the pipeline's own mesh and binding (run to the binding stage).
+Expected<std::unique_ptr<MeshDeformer>> make_scene_deformer(const ScenePipeline& pipeline, const DeformerSpec& spec,
+                                                            int threads = 0);
+inline Expected<std::unique_ptr<MeshDeformer>> make_scene_deformer(const ScenePipeline& pipeline, int threads = 0) {
+  return make_scene_deformer(pipeline, pipeline.scene.deformer, threads);
+}
+
+// What the deformer covers, one line each, for reports: which vertices follow it and which move rigidly
+// (by mesh piece), and its set-up time.
+std::vector<std::string> describe_deformer(const MeshDeformer& deformer, const ScenePipeline& pipeline);
+
+}  // namespace facewarp

@@ -1,0 +1,57 @@
+#include "geometry/mesh_deformer.h"
+
+#include <glm/geometric.hpp>
+#include <glm/mat2x2.hpp>
+#include <glm/mat3x3.hpp>
+
+namespace facewarp {
+
+const char* to_string(DeformerKind kind) {
+  switch (kind) {
+    case DeformerKind::bids:
+      return "bids";
+    case DeformerKind::shell:
+      return "shell";
+    case DeformerKind::rbf:
+      return "rbf";
+  }
+  return "bids";
+}
+
+glm::dvec3 deformed_normal(const glm::dmat3& f, const glm::dvec3& n) {
+  glm::dvec3 mapped = n.x * glm::cross(f[1], f[2]) + n.y * glm::cross(f[2], f[0]) + n.z * glm::cross(f[0], f[1]);
+  if (glm::dot(f[0], glm::cross(f[1], f[2])) < 0.0) mapped = -mapped;
+  double length = glm::length(mapped);
+  return length > 0.0 ? mapped / length : n;
+}
+
+void gradient_texture_frame(const glm::dmat3& gradient, const glm::dmat3& rotation, const glm::dvec3& rest_normal,
+                            const std::array<glm::dvec3, 2>& derivatives, const StrainOptions& options,
+                            TextureStrain& strain, std::array<glm::dvec3, 2>& axes) {
+  strain = {};
+  glm::dvec3 s = derivatives[0] - glm::dot(derivatives[0], rest_normal) * rest_normal;
+  double length = glm::length(s);
+  if (length == 0.0 || glm::length(rest_normal) == 0.0) {
+    axes = {gradient * derivatives[0], gradient * derivatives[1]};
+    return;
+  }
+  s /= length;
+  glm::dvec3 t = glm::cross(rest_normal, s);
+  if (glm::dot(t, derivatives[1]) < 0.0) t = -t;
+  axes = {gradient * s, gradient * t};
+  const glm::dmat3 local = glm::transpose(rotation) * gradient;
+  const glm::dvec3 fs = local * s, ft = local * t;
+  glm::dmat2 e;
+  if (options.measure == StrainMeasure::green) {
+    e = glm::dmat2(0.5 * (glm::dot(fs, fs) - 1.0), 0.5 * glm::dot(fs, ft), 0.5 * glm::dot(fs, ft),
+                   0.5 * (glm::dot(ft, ft) - 1.0));
+  } else {
+    const glm::dvec3 gs = fs - s, gt = ft - t;
+    double shear = 0.5 * (glm::dot(s, gt) + glm::dot(t, gs));
+    e = glm::dmat2(glm::dot(s, gs), shear, shear, glm::dot(t, gt));
+  }
+  if (options.compression_only) e = clamp_to_compression(e);
+  strain = {e[0][0], e[1][1], e[1][0] + e[0][1]};
+}
+
+}  // namespace facewarp
