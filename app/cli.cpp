@@ -342,24 +342,28 @@ int bench_command(const std::vector<std::string>& words) {
     if (only.kind && *only.kind != kind) continue;
     std::unique_ptr<MeshDeformer> deformer;
     double setup_ms = milliseconds([&] {
-      auto made = make_deformer(only.apply(DeformerSpec{kind, scene.deformer.stretch, scene.deformer.weights_per_vertex}),
-                                {scene, mesh, loaded->topology, *loaded->surface, bound->binding, subdivide > 0 ? &loaded->mesh : nullptr},
-                                threads);
-      if (made) deformer = std::move(*made);
-      else fmt::print(stderr, "facewarp: {}: {}\n", to_string(kind), made.error().message);
+      DeformerSpec spec = scene.deformer;  // the scene's shell parameters, each kind in turn
+      spec.kind = kind;
+      auto made = make_deformer(
+          spec,
+          {scene, mesh, loaded->topology, *loaded->surface, bound->binding, subdivide > 0 ? &loaded->mesh : nullptr},
+          threads);
+      if (made)
+        deformer = std::move(*made);
+      else
+        fmt::print(stderr, "facewarp: {}: {}\n", to_string(kind), made.error().message);
     });
     if (!deformer) continue;
     std::vector<double> times;
-    for (int f = 0; f < frames; ++f)
-      times.push_back(milliseconds([&] { deformer->deform(poses[f % poses.size()]); }));
+    for (int f = 0; f < frames; ++f) times.push_back(milliseconds([&] { deformer->deform(poses[f % poses.size()]); }));
     double ms = median(times);
     if (kind == DeformerKind::bids) bids_ms = ms;
     std::string name = to_string(kind);
     result[name] = {{"setup_ms", setup_ms}, {"deform_ms_median", ms}, {"threads", deformer->threads()}};
     if (bids_ms > 0.0) result[name]["over_bids"] = ms / bids_ms;
-    lines.push_back(fmt::format("{}: set-up {:.1f} ms, deform {:.3f} ms per frame{}", name, setup_ms, ms,
-                                bids_ms > 0.0 && kind != DeformerKind::bids ? fmt::format(" ({:.2f}x BIDS)", ms / bids_ms)
-                                                                            : std::string()));
+    lines.push_back(fmt::format(
+        "{}: set-up {:.1f} ms, deform {:.3f} ms per frame{}", name, setup_ms, ms,
+        bids_ms > 0.0 && kind != DeformerKind::bids ? fmt::format(" ({:.2f}x BIDS)", ms / bids_ms) : std::string()));
   }
   if (arguments->options.count("json")) {
     fmt::print("{}\n", result.dump(2));

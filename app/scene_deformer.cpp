@@ -75,14 +75,14 @@ Expected<std::unique_ptr<MeshDeformer>> make_deformer(const DeformerSpec& spec, 
         TriangleBvh bvh(source.mesh);
         for (auto& p : points) p = bvh.closest_point(evaluate(*source.markers_on, p)).point;
       }
-      std::vector<bool> region = region_mask(scene, source.mesh.positions.size());
       ShellOptions options;
       options.stretch = spec.stretch;
       options.weights_per_vertex = spec.weights_per_vertex;
       options.threads = threads;
-      auto made =
-          make_shell_deformer(source.mesh, points, source.topology.markers.names,
-                              scene.region.empty() ? std::vector<bool>{} : region, !scene.region.empty(), options);
+      auto made = make_shell_deformer(
+          source.mesh, points, source.topology.markers.names,
+          scene.region.empty() ? std::vector<bool>{} : region_mask(scene, source.mesh.positions.size()),
+          !scene.region.empty(), options);
       if (!made) return Error{where + ": " + made.error().message};
       return std::unique_ptr<MeshDeformer>(std::make_unique<ShellDeformer>(std::move(*made)));
     }

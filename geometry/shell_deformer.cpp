@@ -249,15 +249,14 @@ Expected<ShellDeformer> make_shell_deformer(const Mesh& rest, std::span<const Su
           sum += weight;
           gradient_sum += gradient;
         }
-        // The truncated weights renormalised, and their gradients those of the renormalised weights
-        // (∇(w/S) = (∇w − (w/S) ∇S) / S), so that a uniform displacement stays a translation.
-        for (size_t j = 0; j < row.weights.size(); ++j) {
-          row.weights[j] /= sum;
-          row.gradients[j] = (row.gradients[j] - row.weights[j] * gradient_sum) / sum;
-        }
-        if (keeps_all[v]) {  // exact in the markers: the full row, without renormalising (its sum is 1)
-          for (size_t j = 0; j < row.weights.size(); ++j) row.weights[j] *= sum;
-        }
+        // A truncated row renormalised, its gradients those of the renormalised weights
+        // (∇(w/S) = (∇w − (w/S) ∇S) / S), so that a uniform displacement stays a translation. Full rows
+        // (among them the markers' own triangles, which keep the markers exact) sum to one as solved.
+        if (keep < constraints)
+          for (size_t j = 0; j < row.weights.size(); ++j) {
+            row.weights[j] /= sum;
+            row.gradients[j] = (row.gradients[j] - row.weights[j] * gradient_sum) / sum;
+          }
       }
     });
 
