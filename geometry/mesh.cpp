@@ -26,7 +26,9 @@ double Mesh::bounding_diagonal() const {
   return glm::length(hi - lo);
 }
 
-std::vector<glm::dvec3> vertex_normals(const Mesh& mesh) {
+std::vector<glm::dvec3> vertex_normals(const Mesh& mesh) { return vertex_normals(mesh, weld_uv_seams(mesh)); }
+
+std::vector<glm::dvec3> vertex_normals(const Mesh& mesh, const WeldMap& weld) {
   std::vector<glm::dvec3> normals(mesh.positions.size(), glm::dvec3(0.0));
   for (const auto& tri : mesh.triangles) {
     const auto& p = mesh.positions;
@@ -34,7 +36,6 @@ std::vector<glm::dvec3> vertex_normals(const Mesh& mesh) {
     for (int v : tri) normals[v] += n;
   }
   // The file vertices of one surface point (split by a UV seam) get one normal: no crease along seams.
-  WeldMap weld = weld_uv_seams(mesh);
   if (weld.duplicates() > 0) {
     std::vector<glm::dvec3> welded(weld.welded_count(), glm::dvec3(0.0));
     for (size_t v = 0; v < normals.size(); ++v) welded[weld.welded_of[v]] += normals[v];

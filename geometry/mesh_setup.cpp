@@ -108,29 +108,36 @@ WeldMap weld_coincident_vertices(const Mesh& mesh, double tolerance_fraction) {
   const bool exact = !(tolerance > 0.0) || !std::isfinite(tolerance);
   WeldMap weld;
   weld.welded_of.resize(mesh.positions.size());
-  // Welded vertices by the cell of their first position; a cell is as wide as the tolerance, so a match lies
-  // in one of the 27 cells around a position.
-  std::unordered_map<Cell, std::vector<int>, CellHash> cells;
-  auto cell_of = [&](const glm::dvec3& p) -> Cell {
-    if (exact) return {exact_key(p.x), exact_key(p.y), exact_key(p.z)};
-    return {static_cast<std::int64_t>(std::floor(p.x / tolerance)),
-            static_cast<std::int64_t>(std::floor(p.y / tolerance)),
-            static_cast<std::int64_t>(std::floor(p.z / tolerance))};
-  };
+  // Welded vertices by the cell of their first position, chained through `next`. A cell is 16 tolerances
+  // wide, so a match lies in the position's own cell or, when the position is within the tolerance of a
+  // cell face, across that face: on average about 1.2 cells are probed.
+  const double width = 16.0 * tolerance;
+  std::unordered_map<Cell, int, CellHash> head;
+  head.reserve(mesh.positions.size());
+  std::vector<int> next;
+  next.reserve(mesh.positions.size());
   for (size_t v = 0; v < mesh.positions.size(); ++v) {
     const glm::dvec3& p = mesh.positions[v];
-    const Cell cell = cell_of(p);
     int found = -1;
+    Cell cell;
     if (exact) {
-      auto it = cells.find(cell);
-      if (it != cells.end()) found = it->second.front();
+      cell = {exact_key(p.x), exact_key(p.y), exact_key(p.z)};
+      if (auto it = head.find(cell); it != head.end()) found = it->second;
     } else {
-      for (std::int64_t dx = -1; dx <= 1 && found < 0; ++dx)
-        for (std::int64_t dy = -1; dy <= 1 && found < 0; ++dy)
-          for (std::int64_t dz = -1; dz <= 1 && found < 0; ++dz) {
-            auto it = cells.find({cell[0] + dx, cell[1] + dy, cell[2] + dz});
-            if (it == cells.end()) continue;
-            for (int w : it->second)
+      std::array<int, 3> low, high;  // neighbour offsets to probe per axis
+      for (int k = 0; k < 3; ++k) {
+        const double scaled = p[k] / width, floor = std::floor(scaled);
+        cell[k] = static_cast<std::int64_t>(floor);
+        const double within = (scaled - floor) * width;
+        low[k] = within < tolerance ? -1 : 0;
+        high[k] = within > width - tolerance ? 1 : 0;
+      }
+      for (int dx = low[0]; dx <= high[0] && found < 0; ++dx)
+        for (int dy = low[1]; dy <= high[1] && found < 0; ++dy)
+          for (int dz = low[2]; dz <= high[2] && found < 0; ++dz) {
+            auto it = head.find({cell[0] + dx, cell[1] + dy, cell[2] + dz});
+            if (it == head.end()) continue;
+            for (int w = it->second; w >= 0; w = next[w])
               if (glm::length(mesh.positions[weld.first_of[w]] - p) < tolerance) {
                 found = w;
                 break;
@@ -140,7 +147,9 @@ WeldMap weld_coincident_vertices(const Mesh& mesh, double tolerance_fraction) {
     if (found < 0) {
       found = weld.welded_count();
       weld.first_of.push_back(static_cast<int>(v));
-      cells[cell].push_back(found);
+      auto [it, inserted] = head.try_emplace(cell, found);
+      next.push_back(inserted ? -1 : it->second);
+      it->second = found;
     }
     weld.welded_of[v] = found;
   }
@@ -188,26 +197,38 @@ WeldMap weld_uv_seams(const Mesh& mesh, double tolerance_fraction) {
   std::iota(parent.begin(), parent.end(), 0);
   if (!mesh.has_uvs()) return weld_from_sets(parent);
   const WeldMap coincident = weld_coincident_vertices(mesh, tolerance_fraction);
-  // Boundary edges of the file's topology: (uses, triangle, corner of the first use).
+  // Boundary edges of the file's topology (edges of one triangle): every edge use bucketed by its lower
+  // vertex, a use whose upper vertex is alone in its bucket is a boundary edge.
   struct EdgeUse {
-    int count = 0, triangle = -1, corner = -1;
+    int upper = -1, triangle = -1, corner = -1;
   };
-  std::unordered_map<std::uint64_t, EdgeUse> file_edges;
-  for (size_t t = 0; t < mesh.triangles.size(); ++t)
-    for (int i = 0; i < 3; ++i) {
-      EdgeUse& use = file_edges[edge_key(mesh.triangles[t][i], mesh.triangles[t][(i + 1) % 3])];
-      if (use.count++ == 0) {
-        use.triangle = static_cast<int>(t);
-        use.corner = i;
+  const size_t n = mesh.positions.size();
+  std::vector<int> start(n + 1, 0);
+  for (const auto& tri : mesh.triangles)
+    for (int i = 0; i < 3; ++i) ++start[std::min(tri[i], tri[(i + 1) % 3]) + 1];
+  std::partial_sum(start.begin(), start.end(), start.begin());
+  std::vector<EdgeUse> edge_uses(static_cast<size_t>(start[n]));
+  {
+    std::vector<int> next(start.begin(), start.end() - 1);
+    for (size_t t = 0; t < mesh.triangles.size(); ++t)
+      for (int i = 0; i < 3; ++i)
+      {
+        auto [a, b] = std::minmax(mesh.triangles[t][i], mesh.triangles[t][(i + 1) % 3]);
+        edge_uses[next[a]++] = {b, static_cast<int>(t), i};
       }
-    }
-  std::unordered_map<std::uint64_t, std::vector<const EdgeUse*>> boundary_by_place;
-  for (const auto& [key, use] : file_edges) {
-    if (use.count != 1) continue;
-    const auto& tri = mesh.triangles[use.triangle];
-    int a = coincident.welded_of[tri[use.corner]], b = coincident.welded_of[tri[(use.corner + 1) % 3]];
-    if (a != b) boundary_by_place[edge_key(a, b)].push_back(&use);
   }
+  std::unordered_map<std::uint64_t, std::vector<const EdgeUse*>> boundary_by_place;
+  for (size_t a = 0; a < n; ++a)
+    for (int u = start[a]; u < start[a + 1]; ++u) {
+      const int b = edge_uses[u].upper;
+      int count = 0;
+      for (int w = start[a]; w < start[a + 1]; ++w) count += edge_uses[w].upper == b;
+      if (count != 1) continue;
+      const EdgeUse& use = edge_uses[u];
+      const auto& tri = mesh.triangles[use.triangle];
+      int p = coincident.welded_of[tri[use.corner]], q = coincident.welded_of[tri[(use.corner + 1) % 3]];
+      if (p != q) boundary_by_place[edge_key(p, q)].push_back(&use);
+    }
   for (const auto& [place, uses] : boundary_by_place) {
     if (uses.size() != 2) continue;  // a border, or a non-manifold place: nothing to weld
     const EdgeUse& e = *uses[0];

@@ -49,6 +49,9 @@ WeldMap weld_coincident_vertices(const Mesh& mesh, double tolerance_fraction = 1
 // mesh without UVs has no seams and is left as it is. Welded indices follow the file order of first occurrence.
 WeldMap weld_uv_seams(const Mesh& mesh, double tolerance_fraction = 1e-7);
 
+// vertex_normals (geometry/mesh.h) with the welding already made.
+std::vector<glm::dvec3> vertex_normals(const Mesh& mesh, const WeldMap& weld);
+
 // The mesh on welded vertices: positions of first_of, triangles renumbered (those degenerate after welding
 // dropped), corner UVs kept per corner of the kept triangles, polygons without triangles left renumbered away.
 Mesh welded_mesh(const Mesh& mesh, const WeldMap& weld);

@@ -8,15 +8,21 @@
 
 #include <algorithm>
 #include <chrono>
+#include <optional>
 #include <cmath>
+#include <cstring>
 #include <numeric>
 #include <stdexcept>
+#include <thread>
 #include <unordered_map>
+
+#include <dlfcn.h>
 
 #include <fmt/format.h>
 #include <Eigen/CholmodSupport>
 #include <Eigen/Dense>
 #include <glm/geometric.hpp>
+#include <glm/matrix.hpp>
 
 #include "geometry/mesh_setup.h"
 
@@ -27,6 +33,80 @@ int find_root(std::vector<int>& parent, int i) {
   while (parent[i] != i) i = parent[i] = parent[parent[i]];
   return i;
 }
+
+// An orthonormal tangent frame (e1, e2) with e1 × e2 = n for a unit n (Duff et al., "Building an
+// orthonormal basis, revisited", 2017); any frame for n = 0.
+std::array<glm::dvec3, 2> tangent_frame(const glm::dvec3& n) {
+  if (glm::dot(n, n) == 0.0) return {glm::dvec3(1, 0, 0), glm::dvec3(0, 1, 0)};
+  const double sign = std::copysign(1.0, n.z);
+  const double a = -1.0 / (sign + n.z), b = n.x * n.y * a;
+  return {glm::dvec3(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x), glm::dvec3(b, sign + n.y * n.y * a, -n.y)};
+}
+
+// While the solve runs its own blocks on every core, a threaded BLAS (OpenBLAS, when it provides the
+// system's BLAS) runs single-threaded: its threads on top of ours would oversubscribe the cores.
+class SerialBlas {
+ public:
+  SerialBlas() {
+    set_ = reinterpret_cast<void (*)(int)>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"));
+    auto get = reinterpret_cast<int (*)()>(dlsym(RTLD_DEFAULT, "openblas_get_num_threads"));
+    if (set_ && get) {
+      threads_ = get();
+      set_(1);
+    } else {
+      set_ = nullptr;
+    }
+  }
+  ~SerialBlas() {
+    if (set_) set_(threads_);
+  }
+  SerialBlas(const SerialBlas&) = delete;
+  SerialBlas& operator=(const SerialBlas&) = delete;
+
+ private:
+  void (*set_)(int) = nullptr;
+  int threads_ = 1;
+};
+
+// CHOLMOD's supernodal factor, its solve for many right-hand sides split over threads (each block with its
+// own CHOLMOD workspace; the factor is only read).
+class SharedFactor : public Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>> {
+ public:
+  Eigen::MatrixXd solve_columns(const Eigen::MatrixXd& rhs, int threads) const {
+    Eigen::MatrixXd x(rhs.rows(), rhs.cols());
+    const int columns = static_cast<int>(rhs.cols());
+    const int blocks = std::clamp(threads, 1, std::max(1, columns));
+    auto solve_block = [&](int block) {
+      const int first = columns * block / blocks, last = columns * (block + 1) / blocks;
+      if (first == last) return;
+      cholmod_common common;
+      cholmod_start(&common);
+      cholmod_dense b{};
+      b.nrow = b.d = static_cast<size_t>(rhs.rows());
+      b.ncol = static_cast<size_t>(last - first);
+      b.nzmax = b.nrow * b.ncol;
+      b.x = const_cast<double*>(rhs.data()) + static_cast<size_t>(first) * b.d;
+      b.xtype = CHOLMOD_REAL;
+      b.dtype = CHOLMOD_DOUBLE;
+      cholmod_dense* solved = cholmod_solve(CHOLMOD_A, m_cholmodFactor, &b, &common);
+      if (solved) {
+        std::memcpy(x.data() + static_cast<size_t>(first) * b.d, solved->x, b.nzmax * sizeof(double));
+        cholmod_free_dense(&solved, &common);
+      } else {
+        x.middleCols(first, last - first).setConstant(std::nan(""));
+      }
+      cholmod_finish(&common);
+    };
+    std::optional<SerialBlas> serial;
+    if (blocks > 1) serial.emplace();
+    std::vector<std::thread> helpers;
+    for (int block = 1; block < blocks; ++block) helpers.emplace_back(solve_block, block);
+    solve_block(0);
+    for (auto& helper : helpers) helper.join();
+    if (!x.allFinite()) throw DataError("shell deformer: the shell's system could not be solved");
+    return x;
+  }
+};
 
 }  // namespace
 
@@ -54,6 +134,7 @@ Expected<ShellDeformer> make_shell_deformer(const Mesh& rest, std::span<const Su
     // Welded vertices along UV seams, and the region's triangles on them.
     const WeldMap weld = weld_uv_seams(rest);
     const int welded = weld.welded_count();
+    std::vector<glm::dvec3> rest_normals = vertex_normals(rest, weld);
     const double diagonal = rest.bounding_diagonal();
     std::vector<int> region_triangle(rest.triangles.size(), -1);  // file triangle → index into `triangles`
     std::vector<std::array<int, 3>> triangles;
@@ -106,7 +187,7 @@ Expected<ShellDeformer> make_shell_deformer(const Mesh& rest, std::span<const Su
       piece_has_marker[find_root(parent, triangles[region_triangle[p.triangle]][0])] = 1;
     }
     // Local unknowns: welded vertices on a piece with a marker.
-    std::vector<int> local(welded, -1);
+    std::vector<int> local(welded, -1), welded_of_local;
     std::vector<int> piece_size(welded, 0);
     for (int v = 0; v < welded; ++v)
       if (used[v]) ++piece_size[find_root(parent, v)];
@@ -116,6 +197,7 @@ Expected<ShellDeformer> make_shell_deformer(const Mesh& rest, std::span<const Su
       int root = find_root(parent, v);
       if (piece_has_marker[root]) {
         local[v] = unknowns++;
+        welded_of_local.push_back(v);
       } else if (root == v) {
         if (region_named)
           throw DataError(fmt::format(
@@ -180,34 +262,69 @@ Expected<ShellDeformer> make_shell_deformer(const Mesh& rest, std::span<const Su
     }
     const double rho = energy.diagonal().mean();
     Eigen::SparseMatrix<double> augmented = energy + rho * Eigen::SparseMatrix<double>(c.transpose() * c);
-    Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>> cholesky(augmented);
+    SharedFactor cholesky;
+    cholesky.cholmod().nmethods = 1;  // AMD only: trying METIS as well costs more than it saves here
+    cholesky.cholmod().method[0].ordering = CHOLMOD_AMD;
+    cholesky.compute(augmented);
     if (cholesky.info() != Eigen::Success)
       throw DataError("shell deformer: the shell's system is singular (is every region piece reached by a marker?)");
-    Eigen::MatrixXd z = cholesky.solve(Eigen::MatrixXd(c.transpose()));
+    deformer.parallel_ = std::make_unique<ParallelFor>(options.threads);
+    const Eigen::MatrixXd z = cholesky.solve_columns(Eigen::MatrixXd(c.transpose()), deformer.parallel_->threads());
     Eigen::MatrixXd s = c * z;
     Eigen::LLT<Eigen::MatrixXd> schur(s);
     if (schur.info() != Eigen::Success || schur.rcond() < 1e-12)
       throw DataError(
           "shell deformer: the markers' constraints are dependent (several markers in one triangle, or on one "
           "vertex)");
-    // W: unknowns × constraints.
-    const Eigen::MatrixXd w = schur.solve(z.transpose()).transpose();
+    // Wᵀ: constraints × unknowns, a vertex's weights contiguous.
+    const Eigen::MatrixXd s_inverse = schur.solve(Eigen::MatrixXd::Identity(constraints, constraints));
+    Eigen::MatrixXd wt(constraints, unknowns);
+    deformer.parallel_->run(unknowns, [&](size_t begin, size_t end) {
+      const auto first = static_cast<Eigen::Index>(begin), count = static_cast<Eigen::Index>(end - begin);
+      wt.middleCols(first, count).noalias() = s_inverse * z.middleRows(first, count).transpose();
+    });
 
-    // Per local vertex: area-weighted average of the weights' gradients over its triangles.
-    std::vector<std::vector<std::pair<int, double>>> incident(unknowns);  // (triangle, area)
-    std::vector<std::array<glm::dvec3, 3>> basis(triangles.size());       // ∇ of each corner's hat function
-    for (size_t ti = 0; ti < triangles.size(); ++ti) {
-      const auto& t = triangles[ti];
-      if (local[t[0]] < 0) continue;
-      glm::dvec3 p[3] = {rest.positions[weld.first_of[t[0]]], rest.positions[weld.first_of[t[1]]],
-                         rest.positions[weld.first_of[t[2]]]};
-      glm::dvec3 normal = glm::cross(p[1] - p[0], p[2] - p[0]);
-      double twice_area = glm::length(normal);
-      normal /= twice_area;
-      for (int k = 0; k < 3; ++k) {
-        basis[ti][k] = glm::cross(normal, p[(k + 2) % 3] - p[(k + 1) % 3]) / twice_area;
-        incident[local[t[k]]].emplace_back(static_cast<int>(ti), 0.5 * twice_area);
-      }
+    // Per local vertex, its weights' gradient as a combination of the weights at its 1-ring (the
+    // area-weighted average over its triangles of their linear interpolation), taken along the vertex's
+    // rest tangent frame: slope_r(v) = Σ_u c_u wt(r, u).
+    std::vector<std::vector<std::pair<int, glm::dvec2>>> slope_of(unknowns);
+    {
+      std::vector<std::vector<std::pair<int, double>>> incident(unknowns);  // (triangle, area)
+      for (size_t ti = 0; ti < triangles.size(); ++ti)
+        if (local[triangles[ti][0]] >= 0) {
+          const auto& t = triangles[ti];
+          const glm::dvec3 &a = rest.positions[weld.first_of[t[0]]], &b = rest.positions[weld.first_of[t[1]]],
+                           &d = rest.positions[weld.first_of[t[2]]];
+          for (int k = 0; k < 3; ++k)
+            incident[local[t[k]]].emplace_back(static_cast<int>(ti), 0.5 * glm::length(glm::cross(b - a, d - a)));
+        }
+      deformer.parallel_->run(unknowns, [&](size_t begin, size_t end) {
+        for (size_t v = begin; v < end; ++v) {
+          double area = 0.0;
+          for (auto [ti, a] : incident[v]) area += a;
+          const auto frame = tangent_frame(rest_normals[weld.first_of[welded_of_local[v]]]);
+          auto& terms = slope_of[v];
+          for (auto [ti, a] : incident[v]) {
+            const auto& t = triangles[ti];
+            glm::dvec3 p[3] = {rest.positions[weld.first_of[t[0]]], rest.positions[weld.first_of[t[1]]],
+                               rest.positions[weld.first_of[t[2]]]};
+            glm::dvec3 normal = glm::cross(p[1] - p[0], p[2] - p[0]);
+            const double twice_area = glm::length(normal);
+            normal /= twice_area;
+            for (int k = 0; k < 3; ++k) {
+              // ∇ of corner k's hat function, averaged by area.
+              const glm::dvec3 hat = (a / area) * glm::cross(normal, p[(k + 2) % 3] - p[(k + 1) % 3]) / twice_area;
+              const glm::dvec2 along(glm::dot(hat, frame[0]), glm::dot(hat, frame[1]));
+              const int u = local[t[k]];
+              auto found = std::find_if(terms.begin(), terms.end(), [&](const auto& term) { return term.first == u; });
+              if (found == terms.end())
+                terms.emplace_back(u, along);
+              else
+                found->second += along;
+            }
+          }
+        }
+      });
     }
     std::vector<char> keeps_all(unknowns, 0);
     for (int r = 0; r < constraints; ++r)
@@ -216,47 +333,45 @@ Expected<ShellDeformer> make_shell_deformer(const Mesh& rest, std::span<const Su
     struct Row {
       std::vector<int> markers;
       std::vector<double> weights;
-      std::vector<glm::dvec3> gradients;
+      std::vector<glm::vec2> slopes;
     };
     std::vector<Row> rows(unknowns);
-    deformer.parallel_ = std::make_unique<ParallelFor>(options.threads);
     deformer.parallel_->run(unknowns, [&](size_t begin, size_t end) {
       std::vector<int> order;
+      std::vector<glm::dvec2> slopes;
       for (size_t v = begin; v < end; ++v) {
+        const double* weight_of = wt.col(static_cast<Eigen::Index>(v)).data();
         order.resize(constraints);
         std::iota(order.begin(), order.end(), 0);
         int keep = constraints;
         if (!keeps_all[v] && options.weights_per_vertex > 0 && options.weights_per_vertex < constraints) {
           keep = options.weights_per_vertex;
-          std::partial_sort(order.begin(), order.begin() + keep, order.end(), [&](int a, int b) {
-            return std::abs(w(static_cast<Eigen::Index>(v), a)) > std::abs(w(static_cast<Eigen::Index>(v), b));
-          });
+          std::partial_sort(order.begin(), order.begin() + keep, order.end(),
+                            [&](int a, int b) { return std::abs(weight_of[a]) > std::abs(weight_of[b]); });
           order.resize(keep);
         }
         Row& row = rows[v];
+        slopes.clear();
         double sum = 0.0;
-        glm::dvec3 gradient_sum(0.0);
-        double area = 0.0;
-        for (auto [ti, a] : incident[v]) area += a;
+        glm::dvec2 slope_sum(0.0);
         for (int r : order) {
-          double weight = w(static_cast<Eigen::Index>(v), r);
-          glm::dvec3 gradient(0.0);
-          for (auto [ti, a] : incident[v])
-            for (int k = 0; k < 3; ++k) gradient += (a / area) * w(local[triangles[ti][k]], r) * basis[ti][k];
+          glm::dvec2 slope(0.0);
+          for (const auto& [u, coefficient] : slope_of[v]) slope += coefficient * wt(r, u);
           row.markers.push_back(active[r]);
-          row.weights.push_back(weight);
-          row.gradients.push_back(gradient);
-          sum += weight;
-          gradient_sum += gradient;
+          row.weights.push_back(weight_of[r]);
+          slopes.push_back(slope);
+          sum += weight_of[r];
+          slope_sum += slope;
         }
-        // A truncated row renormalised, its gradients those of the renormalised weights
+        // A truncated row renormalised, its slopes those of the renormalised weights
         // (∇(w/S) = (∇w − (w/S) ∇S) / S), so that a uniform displacement stays a translation. Full rows
         // (among them the markers' own triangles, which keep the markers exact) sum to one as solved.
         if (keep < constraints)
           for (size_t j = 0; j < row.weights.size(); ++j) {
             row.weights[j] /= sum;
-            row.gradients[j] = (row.gradients[j] - row.weights[j] * gradient_sum) / sum;
+            slopes[j] = (slopes[j] - row.weights[j] * slope_sum) / sum;
           }
+        for (const glm::dvec2& slope : slopes) row.slopes.emplace_back(slope);
       }
     });
 
@@ -269,74 +384,130 @@ Expected<ShellDeformer> make_shell_deformer(const Mesh& rest, std::span<const Su
       weights.offsets[f + 1] = weights.offsets[f] + (l >= 0 ? static_cast<int>(rows[l].markers.size()) : 0);
     }
     weights.markers.reserve(weights.offsets[n]);
+    deformer.full_row_.assign(n, 0);
     for (size_t f = 0; f < n; ++f) {
       if (weights.offsets[f + 1] == weights.offsets[f]) {
         ++report.rigid_vertices;
         continue;
       }
       const Row& row = rows[local[weld.welded_of[f]]];
+      deformer.full_row_[f] = static_cast<int>(row.markers.size()) == constraints;
       weights.markers.insert(weights.markers.end(), row.markers.begin(), row.markers.end());
       weights.weights.insert(weights.weights.end(), row.weights.begin(), row.weights.end());
-      weights.gradients.insert(weights.gradients.end(), row.gradients.begin(), row.gradients.end());
+      weights.slopes.insert(weights.slopes.end(), row.slopes.begin(), row.slopes.end());
       ++report.solved_vertices;
     }
     report.mean_weights_per_vertex =
         report.solved_vertices > 0 ? static_cast<double>(weights.offsets[n]) / report.solved_vertices : 0.0;
 
+    deformer.packed_.reserve(weights.weights.size());
+    for (size_t j = 0; j < weights.weights.size(); ++j)
+      deformer.packed_.push_back({static_cast<float>(weights.weights[j]), weights.slopes[j].x, weights.slopes[j].y, 0.0f});
+    deformer.lane_displacements_.assign(marker_count, {});
+    weights.tangents.reserve(n);
+    for (const glm::dvec3& normal : rest_normals) weights.tangents.push_back(tangent_frame(normal));
     deformer.rest_positions_ = rest.positions;
-    deformer.rest_normals_ = vertex_normals(rest);
+    deformer.rest_normals_ = std::move(rest_normals);
     deformer.positions_ = rest.positions;
     deformer.normals_ = deformer.rest_normals_;
-    deformer.gradients_.assign(n, glm::dmat3(1.0));
-    deformer.displacements_.assign(marker_count, glm::dvec3(0.0));
+    deformer.frame_.displacements.assign(marker_count, glm::dvec3(0.0));
     report.precompute_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     return deformer;
   });
 }
 
-void ShellDeformer::deform(std::span<const glm::dvec3> markers) {
-  if (markers.size() != rest_markers_.size())
-    throw std::logic_error(
-        fmt::format("ShellDeformer::deform: {} markers given, {} expected", markers.size(), rest_markers_.size()));
-  rigid_ = best_rigid_transform(rest_markers_, markers);
-  const glm::dmat3 inverse_rotation = glm::transpose(rigid_.rotation);
+void shell_frame(std::span<const glm::dvec3> rest_markers, std::span<const glm::dvec3> markers, ShellFrame& frame) {
+  if (markers.size() != rest_markers.size())
+    throw std::logic_error(fmt::format("shell deformer: {} markers given, {} expected", markers.size(), rest_markers.size()));
+  frame.rigid = best_rigid_transform(rest_markers, markers);
+  frame.displacements.resize(markers.size());
+  const glm::dmat3 inverse_rotation = glm::transpose(frame.rigid.rotation);
   for (size_t m = 0; m < markers.size(); ++m)
-    displacements_[m] = inverse_rotation * (markers[m] - rigid_.translation) - rest_markers_[m];
+    frame.displacements[m] = inverse_rotation * (markers[m] - frame.rigid.translation) - rest_markers[m];
+}
+
+namespace {
+
+typedef float Float4 __attribute__((vector_size(16)));
+
+template <typename T>
+Float4 load_lanes(const T& lanes) {
+  static_assert(sizeof(T) == sizeof(Float4));
+  Float4 value;
+  std::memcpy(&value, &lanes, sizeof value);
+  return value;
+}
+
+glm::dvec3 first_three(Float4 lanes) { return {lanes[0], lanes[1], lanes[2]}; }
+
+}  // namespace
+
+void ShellDeformer::deform(std::span<const glm::dvec3> markers) {
+  shell_frame(rest_markers_, markers, frame_);
+  for (size_t m = 0; m < markers.size(); ++m) {
+    const glm::dvec3& d = frame_.displacements[m];
+    lane_displacements_[m] = {static_cast<float>(d.x), static_cast<float>(d.y), static_cast<float>(d.z), 0.0f};
+  }
   // The loop body captures only `this`, so that std::function keeps it without allocating.
-  parallel_->run(positions_.size(), [this](size_t begin, size_t end) {
-    const glm::dmat3& rotation = rigid_.rotation;
-    for (size_t i = begin; i < end; ++i) {
-      const int first = weights_.offsets[i], last = weights_.offsets[i + 1];
-      if (first == last) {
-        positions_[i] = rigid_.apply(rest_positions_[i]);
-        normals_[i] = rotation * rest_normals_[i];
-        gradients_[i] = rotation;
-        continue;
-      }
-      glm::dvec3 d(0.0);
-      glm::dmat3 f(1.0);
-      for (int j = first; j < last; ++j) {
-        const glm::dvec3& displacement = displacements_[weights_.markers[j]];
-        const glm::dvec3& g = weights_.gradients[j];
-        d += weights_.weights[j] * displacement;
-        f[0] += g.x * displacement;  // F = I + Σ D gᵀ, column-major
-        f[1] += g.y * displacement;
-        f[2] += g.z * displacement;
-      }
-      positions_[i] = rigid_.apply(rest_positions_[i] + d);
-      normals_[i] = rotation * deformed_normal(f, rest_normals_[i]);
-      gradients_[i] = rotation * f;
+  parallel_->run(positions_.size(), [this](size_t begin, size_t end) { deform_range(begin, end); });
+}
+
+// Built for the instruction sets with fused multiply-add as well, chosen when the program starts.
+__attribute__((target_clones("arch=x86-64-v3", "default"))) void ShellDeformer::deform_range(size_t begin,
+                                                                                            size_t end) {
+  const RigidTransform& rigid = frame_.rigid;
+  for (size_t i = begin; i < end; ++i) {
+    const int first = weights_.offsets[i], last = weights_.offsets[i + 1];
+    if (first == last) {
+      positions_[i] = rigid.apply(rest_positions_[i]);
+      normals_[i] = rigid.rotation * rest_normals_[i];
+      continue;
     }
-  });
+    Float4 d = {}, along_e1 = {}, along_e2 = {};
+    for (int j = first; j < last; ++j) {
+      const Float4 entry = load_lanes(packed_[j]);
+      const Float4 displacement = load_lanes(lane_displacements_[weights_.markers[j]]);
+      d += entry[0] * displacement;
+      along_e1 += entry[1] * displacement;
+      along_e2 += entry[2] * displacement;
+    }
+    glm::dvec3 offset = first_three(d);
+    if (full_row_[i]) {
+      offset = glm::dvec3(0.0);
+      for (int j = first; j < last; ++j) offset += weights_.weights[j] * frame_.displacements[weights_.markers[j]];
+    }
+    positions_[i] = rigid.apply(rest_positions_[i] + offset);
+    // cof(F) n = F e1 × F e2 for n = e1 × e2: the normal needs only F's tangent images.
+    const auto& [e1, e2] = weights_.tangents[i];
+    glm::dvec3 normal = glm::cross(e1 + first_three(along_e1), e2 + first_three(along_e2));
+    const double length = glm::length(normal);
+    normals_[i] = rigid.rotation * (length > 0.0 ? normal / length : rest_normals_[i]);
+  }
+}
+
+std::array<glm::dvec3, 2> ShellDeformer::tangent_images(size_t i) const {
+  auto [e1, e2] = weights_.tangents[i];
+  for (int j = weights_.offsets[i]; j < weights_.offsets[i + 1]; ++j) {
+    const glm::dvec3& displacement = frame_.displacements[weights_.markers[j]];
+    e1 += static_cast<double>(weights_.slopes[j].x) * displacement;
+    e2 += static_cast<double>(weights_.slopes[j].y) * displacement;
+  }
+  return {e1, e2};
 }
 
 void ShellDeformer::texture_frames(std::span<const std::array<glm::dvec3, 2>> derivatives, const StrainOptions& options,
                                    std::vector<TextureStrain>& strains, std::vector<std::array<glm::dvec3, 2>>& axes) {
   strains.resize(derivatives.size());
   axes.resize(derivatives.size());
-  for (size_t i = 0; i < derivatives.size() && i < gradients_.size(); ++i)
-    gradient_texture_frame(gradients_[i], rigid_.rotation, rest_normals_[i], derivatives[i], options, strains[i],
+  const glm::dmat3& rotation = frame_.rigid.rotation;
+  for (size_t i = 0; i < derivatives.size() && i < positions_.size(); ++i) {
+    // F on the tangent plane (the identity along the normal, which no tangent vector sees).
+    const auto& [e1, e2] = weights_.tangents[i];
+    const auto [f1, f2] = tangent_images(i);
+    const glm::dmat3 local = glm::dmat3(1.0) + glm::outerProduct(f1 - e1, e1) + glm::outerProduct(f2 - e2, e2);
+    gradient_texture_frame(rotation * local, rotation, rest_normals_[i], derivatives[i], options, strains[i],
                            axes[i]);
+  }
 }
 
 }  // namespace facewarp

@@ -7,16 +7,18 @@
 //
 // The markers' best rigid motion is factored out first (displacements are taken in the head's frame) and
 // applied last, so rigid head motion is exact. Normals and strain come from the field's deformation
-// gradient F = I + Σ_k D_k ∇w_kᵀ. Vertices outside the region, and region pieces that no marker reaches
+// gradient F = I + Σ_k D_k ∇w_kᵀ, of which only its action on the tangent plane is kept. Vertices outside the region, and region pieces that no marker reaches
 // (when the region is the whole mesh), follow the rigid motion.
 #pragma once
 
+#include <array>
 #include <memory>
 #include <span>
 #include <string>
 #include <vector>
 
 #include <glm/mat3x3.hpp>
+#include <glm/vec2.hpp>
 #include <glm/vec3.hpp>
 
 #include "geometry/expected.h"
@@ -48,13 +50,26 @@ struct ShellReport {
   double mean_weights_per_vertex = 0.0;
 };
 
-// One vertex's weights: markers, weights summing to one, and the gradients of the weights (rest frame).
+// The precomputed field, per mesh vertex (CSR): the markers it follows, their weights (summing to one) and
+// the weights' slopes along the vertex's rest tangent frame (e1, e2; e1 × e2 the rest normal). The slopes
+// are all a normal or a strain needs of a weight's gradient: the deformation gradient acts on tangent
+// vectors as F e1 = e1 + Σ slope.x D, F e2 = e2 + Σ slope.y D.
 struct ShellWeights {
-  std::vector<int> offsets;  // per solved vertex + 1, into the arrays below (CSR); empty rows for rigid vertices
+  std::vector<int> offsets;  // per mesh vertex + 1, into the arrays below; empty rows for rigid vertices
   std::vector<int> markers;
   std::vector<double> weights;
-  std::vector<glm::dvec3> gradients;
+  std::vector<glm::vec2> slopes;
+  std::vector<std::array<glm::dvec3, 2>> tangents;  // per mesh vertex: e1, e2
 };
+
+// A frame's part that does not depend on the vertices: the markers' best rigid motion and their
+// displacements in the head's frame (Rᵀ(m − t) − m_rest).
+struct ShellFrame {
+  RigidTransform rigid;
+  std::vector<glm::dvec3> displacements;
+};
+// Fills `frame` (no allocation once sized) from the rest markers and this frame's markers.
+void shell_frame(std::span<const glm::dvec3> rest_markers, std::span<const glm::dvec3> markers, ShellFrame& frame);
 
 class ShellDeformer final : public MeshDeformer {
  public:
@@ -67,11 +82,8 @@ class ShellDeformer final : public MeshDeformer {
   // From the deformation gradients (gradient_texture_frame, the rigid rotation taken out for the strain).
   void texture_frames(std::span<const std::array<glm::dvec3, 2>> derivatives, const StrainOptions& options,
                       std::vector<TextureStrain>& strains, std::vector<std::array<glm::dvec3, 2>>& axes) override;
-  // Per vertex, the deformation gradient of the last deform() in world space (R F; R for rigid vertices).
-  const std::vector<glm::dmat3>& gradients() const { return gradients_; }
-  const RigidTransform& rigid_motion() const { return rigid_; }
-  // Marker displacements of the last deform() in the head's frame (Rᵀ(m − t) − m_rest).
-  const std::vector<glm::dvec3>& local_displacements() const { return displacements_; }
+  const RigidTransform& rigid_motion() const { return frame_.rigid; }
+  const ShellFrame& frame() const { return frame_; }
 
   const ShellWeights& weights() const { return weights_; }
   const std::vector<glm::dvec3>& rest_markers() const { return rest_markers_; }
@@ -89,12 +101,24 @@ class ShellDeformer final : public MeshDeformer {
   ShellDeformer& operator=(ShellDeformer&&) noexcept = default;
 
  private:
+  void deform_range(size_t begin, size_t end);
+  // The tangent images F e1, F e2 of vertex i in the head's frame, for the last deform().
+  std::array<glm::dvec3, 2> tangent_images(size_t i) const;
+
+  // The per-frame sum in single precision, four lanes at a time: per entry (weight, slope.x, slope.y, 0),
+  // per marker its displacement; rows that keep all weights (the markers' own triangles) add their
+  // positions in double precision, so that the markers stay exact.
+  struct alignas(16) Lanes {
+    float value[4];
+  };
+  std::vector<Lanes> packed_, lane_displacements_;
+  std::vector<char> full_row_;
+
   std::vector<glm::dvec3> rest_positions_, rest_normals_, rest_markers_;
   ShellWeights weights_;
   ShellReport report_;
-  std::vector<glm::dvec3> displacements_, positions_, normals_;
-  std::vector<glm::dmat3> gradients_;
-  RigidTransform rigid_;
+  ShellFrame frame_;
+  std::vector<glm::dvec3> positions_, normals_;
   std::unique_ptr<ParallelFor> parallel_;
 };
 

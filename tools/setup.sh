@@ -12,6 +12,7 @@ packages=(
   libcgal-dev libgmp-dev libmpfr-dev             # Delaunay triangulations
   libeigen3-dev libglm-dev                       # linear algebra, small vectors
   libsuitesparse-dev                             # sparse Cholesky (CHOLMOD) for the thin-shell deformer
+  libopenblas0-pthread                           # an optimised BLAS under CHOLMOD (replaces the reference one)
   nlohmann-json3-dev libfmt-dev zlib1g-dev       # scene files, formatting, .gz meshes
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev  # pictures
   libgtest-dev libbenchmark-dev                  # tests and benchmarks

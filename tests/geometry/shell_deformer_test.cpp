@@ -142,9 +142,11 @@ TEST(ShellDeformer, TheSameSceneInMillimetresDeformsTheSameUpToScale) {
   ShellDeformer cm = make(mesh, points), mm = make(millimetres, points);
   cm.deform(targets);
   mm.deform(scaled_targets);
+  // The per-frame sum runs in single precision (as on the GPU): equal to float rounding of displacements of
+  // a few cm (a scale error would be of the size of the displacements).
   for (size_t i = 0; i < mesh.positions.size(); ++i) {
-    EXPECT_LT(glm::distance(mm.positions()[i], 10.0 * cm.positions()[i]), 1e-8) << i;
-    EXPECT_LT(glm::distance(mm.normals()[i], cm.normals()[i]), 1e-9) << i;
+    EXPECT_LT(glm::distance(mm.positions()[i], 10.0 * cm.positions()[i]), 1e-5) << i;
+    EXPECT_LT(glm::distance(mm.normals()[i], cm.normals()[i]), 1e-6) << i;
   }
 }
 
