@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <chrono>
 #include <fstream>
 #include <sstream>
 
@@ -244,20 +245,59 @@ std::vector<glm::dvec3> StudioSession::frame_markers() const {
   return marker_positions_;
 }
 
-Expected<MeshDeformer*> StudioSession::deform_frame() {
+Expected<MeshDeformer*> StudioSession::ready_deformer() {
   update(true);
   if (stage_error_) return *stage_error_;
+  std::erase_if(abandoned_, [](const std::future<DeformerResult>& build) {
+    return build.wait_for(std::chrono::seconds(0)) == std::future_status::ready;
+  });
   const DeformerSpec& spec = scene().deformer;
-  if (!deformer_ || deformer_revision_ != binding_revision() || !(deformer_spec_ == spec)) {
-    deformer_.reset();
-    auto made = make_scene_deformer(pipeline(), spec);
-    if (!made) return made.error();
+  if (deformer_ && deformer_revision_ == binding_revision() && deformer_spec_ == spec) return deformer_.get();
+  const bool same = building_revision_ == binding_revision() && building_spec_ == spec;
+  if (same && building_error_) return *building_error_;
+  if (same && building_.valid()) {
+    if (building_.wait_for(std::chrono::seconds(0)) != std::future_status::ready) return nullptr;
+    DeformerResult made = building_.get();
+    if (!made) {
+      building_error_ = made.error();
+      return made.error();
+    }
     deformer_ = std::move(*made);
-    deformer_revision_ = binding_revision();
+    deformer_revision_ = building_revision_;
     deformer_spec_ = spec;
+    ++deformer_generation_;
+    return deformer_.get();
   }
-  deformer_->deform(frame_markers());
-  return deformer_.get();
+  if (building_.valid()) abandoned_.push_back(std::move(building_));
+  // The inputs copied: the session's stages change under later edits while this runs.
+  struct Inputs {
+    Scene scene;
+    Mesh mesh;
+    SceneTopology topology;
+    SceneSurface surface;
+    Binding binding;
+  };
+  const ScenePipeline& p = pipeline();
+  if (!p.surface || !p.binding) return Error{"the scene's binding is not built"};
+  auto inputs = std::make_shared<const Inputs>(Inputs{p.scene, p.mesh, p.topology, *p.surface, p.binding->binding});
+  building_ = std::async(std::launch::async, [inputs, spec]() -> DeformerResult {
+    return make_deformer(spec, {inputs->scene, inputs->mesh, inputs->topology, inputs->surface, inputs->binding});
+  });
+  building_revision_ = binding_revision();
+  building_spec_ = spec;
+  building_error_.reset();
+  return nullptr;
+}
+
+Expected<MeshDeformer*> StudioSession::deform_frame() {
+  auto deformer = ready_deformer();
+  if (deformer && !*deformer) {
+    building_.wait();
+    deformer = ready_deformer();
+  }
+  if (!deformer) return deformer.error();
+  (*deformer)->deform(frame_markers());
+  return *deformer;
 }
 
 Expected<Mesh> StudioSession::deformed_mesh() {

@@ -10,6 +10,7 @@
 #include <atomic>
 #include <filesystem>
 #include <functional>
+#include <future>
 #include <memory>
 #include <optional>
 #include <string>
@@ -113,8 +114,14 @@ class StudioSession {
   // The mesh deformed at the current frame on the CPU (needs the binding).
   Expected<Mesh> deformed_mesh();
   // The scene's deformer (remade when the binding or the scene's choice of deformer changes), deformed
-  // to the current frame's markers.
+  // to the current frame's markers; waits for the deformer to be made.
   Expected<MeshDeformer*> deform_frame();
+  // The same deformer for a caller that must not wait (the viewport): a new one is made in the
+  // background, from a copy of its inputs, and this returns null until it is ready (or the error that
+  // making it gave). Not deformed.
+  Expected<MeshDeformer*> ready_deformer();
+  // Counts the deformers made, so that what is uploaded from one can tell when it is replaced.
+  unsigned long deformer_generation() const { return deformer_generation_; }
 
   Expected<bool> save(const std::filesystem::path& path = {});  // empty: the scene's own path
   // The scene differs from the file it was opened from or last saved to (a new scene always does).
@@ -183,9 +190,16 @@ class StudioSession {
   std::optional<SceneAnimation> animation_;
   std::optional<Scene> animation_key_;
   int frame_ = 0;
+  using DeformerResult = Expected<std::unique_ptr<MeshDeformer>>;
   std::unique_ptr<MeshDeformer> deformer_;
-  unsigned long deformer_revision_ = ~0ul;
+  unsigned long deformer_revision_ = ~0ul, deformer_generation_ = 0;
   DeformerSpec deformer_spec_;
+  // The build in the background and what it is for; builds for an older scene finish in `abandoned_`.
+  std::future<DeformerResult> building_;
+  unsigned long building_revision_ = ~0ul;
+  DeformerSpec building_spec_;
+  std::optional<Error> building_error_;  // the last build's failure, for its revision and spec
+  std::vector<std::future<DeformerResult>> abandoned_;
 };
 
 }  // namespace facewarp

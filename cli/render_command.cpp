@@ -16,6 +16,7 @@
 #include "app/scene_deformer.h"
 #include "app/scene_wrinkles.h"
 #include "geometry/file_io.h"
+#include "geometry/shell_deformer.h"
 #include "geometry/texture_space.h"
 
 namespace facewarp {
@@ -41,9 +42,8 @@ const char* render_usage =
     "                       [--deformer bids|shell|rbf]\n";
 
 int render_command(const std::vector<std::string>& words) {
-  auto arguments =
-      parse_arguments(words, {"out", "frames", "size", "overlay", "shading", "wrinkles", "video", "deformer"},
-                      {"texture-space"});
+  auto arguments = parse_arguments(
+      words, {"out", "frames", "size", "overlay", "shading", "wrinkles", "video", "deformer"}, {"texture-space"});
   if (!arguments || arguments->positional.size() != 1 || !arguments->has("out")) {
     fmt::print(stderr, "{}", render_usage);
     return usage_error;
@@ -133,8 +133,8 @@ int render_command(const std::vector<std::string>& words) {
   std::error_code error;
   std::filesystem::create_directories(out, error);
   if (error) return report_error(Error{out.string() + ": cannot create the folder: " + error.message()});
-  // BIDS runs in the vertex shader; the other deformers on the CPU, their positions, normals, strain and
-  // texture axes uploaded per frame.
+  // BIDS runs in the vertex shader, and so does the shell from its weights (only the markers' displacements
+  // uploaded per frame); RBF on the CPU, its positions, normals, strain and texture axes uploaded per frame.
   const DeformerSpec chosen = deformer_choice.apply(pipeline->scene.deformer);
   std::unique_ptr<MeshDeformer> cpu;
   std::vector<std::array<glm::dvec3, 2>> derivatives;
@@ -143,6 +143,10 @@ int render_command(const std::vector<std::string>& words) {
     if (!made) return report_error(made.error());
     cpu = std::move(*made);
     derivatives = vertex_texture_derivatives(wrinkle_mesh(*pipeline));
+    if (chosen.kind == DeformerKind::shell) {
+      gpu->deformer->attach_shell(static_cast<const ShellDeformer&>(*cpu), derivatives);
+      cpu.reset();
+    }
   }
   std::vector<TextureStrain> strains;
   std::vector<std::array<glm::dvec3, 2>> axes;
@@ -151,7 +155,9 @@ int render_command(const std::vector<std::string>& words) {
   for (int frame = first; frame <= last; ++frame) {
     const auto& markers = animation ? animation->take.frames[frame] : pipeline->topology.markers.positions;
     gpu->deformer->deform(markers);  // BIDS's S' also places the overlays
-    if (cpu) {
+    if (gpu->deformer->has_shell()) {
+      gpu->deformer->deform_shell(markers);
+    } else if (cpu) {
       cpu->deform(markers);
       cpu->texture_frames(derivatives, gpu->deformer->strain_options(), strains, axes);
       GpuDeformer::PredeformedFrames frames{strains, axes};

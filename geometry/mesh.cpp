@@ -26,7 +26,9 @@ double Mesh::bounding_diagonal() const {
   return glm::length(hi - lo);
 }
 
-std::vector<glm::dvec3> vertex_normals(const Mesh& mesh) { return vertex_normals(mesh, weld_uv_seams(mesh)); }
+std::vector<glm::dvec3> vertex_normals(const Mesh& mesh) {
+  return vertex_normals(mesh, weld_uv_seams(mesh));
+}
 
 std::vector<glm::dvec3> vertex_normals(const Mesh& mesh, const WeldMap& weld) {
   std::vector<glm::dvec3> normals(mesh.positions.size(), glm::dvec3(0.0));

@@ -211,8 +211,7 @@ WeldMap weld_uv_seams(const Mesh& mesh, double tolerance_fraction) {
   {
     std::vector<int> next(start.begin(), start.end() - 1);
     for (size_t t = 0; t < mesh.triangles.size(); ++t)
-      for (int i = 0; i < 3; ++i)
-      {
+      for (int i = 0; i < 3; ++i) {
         auto [a, b] = std::minmax(mesh.triangles[t][i], mesh.triangles[t][(i + 1) % 3]);
         edge_uses[next[a]++] = {b, static_cast<int>(t), i};
       }

@@ -8,10 +8,10 @@
 
 #include <algorithm>
 #include <chrono>
-#include <optional>
 #include <cmath>
 #include <cstring>
 #include <numeric>
+#include <optional>
 #include <stdexcept>
 #include <thread>
 #include <unordered_map>
@@ -402,7 +402,8 @@ Expected<ShellDeformer> make_shell_deformer(const Mesh& rest, std::span<const Su
 
     deformer.packed_.reserve(weights.weights.size());
     for (size_t j = 0; j < weights.weights.size(); ++j)
-      deformer.packed_.push_back({static_cast<float>(weights.weights[j]), weights.slopes[j].x, weights.slopes[j].y, 0.0f});
+      deformer.packed_.push_back(
+          {static_cast<float>(weights.weights[j]), weights.slopes[j].x, weights.slopes[j].y, 0.0f});
     deformer.lane_displacements_.assign(marker_count, {});
     weights.tangents.reserve(n);
     for (const glm::dvec3& normal : rest_normals) weights.tangents.push_back(tangent_frame(normal));
@@ -418,7 +419,8 @@ Expected<ShellDeformer> make_shell_deformer(const Mesh& rest, std::span<const Su
 
 void shell_frame(std::span<const glm::dvec3> rest_markers, std::span<const glm::dvec3> markers, ShellFrame& frame) {
   if (markers.size() != rest_markers.size())
-    throw std::logic_error(fmt::format("shell deformer: {} markers given, {} expected", markers.size(), rest_markers.size()));
+    throw std::logic_error(
+        fmt::format("shell deformer: {} markers given, {} expected", markers.size(), rest_markers.size()));
   frame.rigid = best_rigid_transform(rest_markers, markers);
   frame.displacements.resize(markers.size());
   const glm::dmat3 inverse_rotation = glm::transpose(frame.rigid.rotation);
@@ -438,7 +440,9 @@ Float4 load_lanes(const T& lanes) {
   return value;
 }
 
-glm::dvec3 first_three(Float4 lanes) { return {lanes[0], lanes[1], lanes[2]}; }
+glm::dvec3 first_three(Float4 lanes) {
+  return {lanes[0], lanes[1], lanes[2]};
+}
 
 }  // namespace
 
@@ -453,8 +457,7 @@ void ShellDeformer::deform(std::span<const glm::dvec3> markers) {
 }
 
 // Built for the instruction sets with fused multiply-add as well, chosen when the program starts.
-__attribute__((target_clones("arch=x86-64-v3", "default"))) void ShellDeformer::deform_range(size_t begin,
-                                                                                            size_t end) {
+__attribute__((target_clones("arch=x86-64-v3", "default"))) void ShellDeformer::deform_range(size_t begin, size_t end) {
   const RigidTransform& rigid = frame_.rigid;
   for (size_t i = begin; i < end; ++i) {
     const int first = weights_.offsets[i], last = weights_.offsets[i + 1];
@@ -505,8 +508,7 @@ void ShellDeformer::texture_frames(std::span<const std::array<glm::dvec3, 2>> de
     const auto& [e1, e2] = weights_.tangents[i];
     const auto [f1, f2] = tangent_images(i);
     const glm::dmat3 local = glm::dmat3(1.0) + glm::outerProduct(f1 - e1, e1) + glm::outerProduct(f2 - e2, e2);
-    gradient_texture_frame(rotation * local, rotation, rest_normals_[i], derivatives[i], options, strains[i],
-                           axes[i]);
+    gradient_texture_frame(rotation * local, rotation, rest_normals_[i], derivatives[i], options, strains[i], axes[i]);
   }
 }
 

@@ -7,8 +7,8 @@
 //
 // The markers' best rigid motion is factored out first (displacements are taken in the head's frame) and
 // applied last, so rigid head motion is exact. Normals and strain come from the field's deformation
-// gradient F = I + Σ_k D_k ∇w_kᵀ, of which only its action on the tangent plane is kept. Vertices outside the region, and region pieces that no marker reaches
-// (when the region is the whole mesh), follow the rigid motion.
+// gradient F = I + Σ_k D_k ∇w_kᵀ, of which only its action on the tangent plane is kept. Vertices outside the region,
+// and region pieces that no marker reaches (when the region is the whole mesh), follow the rigid motion.
 #pragma once
 
 #include <array>

@@ -2,9 +2,11 @@
 
 #include <epoxy/gl.h>
 
+#include <bit>
 #include <cmath>
 #include <cstddef>
 #include <map>
+#include <stdexcept>
 
 #include <glm/geometric.hpp>
 
@@ -159,7 +161,8 @@ Expected<std::unique_ptr<GpuDeformer>> GpuDeformer::create(const Mesh& rest, con
   RenderVertices render = split_at_uv_seams(rest);
   d->render_to_mesh_ = render.mesh_vertex;
   d->render_vertex_count_ = static_cast<int>(render.mesh_vertex.size());
-  std::vector<glm::dvec3> normals = vertex_normals(rest);
+  d->vertex_normals_ = vertex_normals(rest);
+  const std::vector<glm::dvec3>& normals = d->vertex_normals_;
   std::vector<glm::dvec4> tangents = uv_tangents(rest, render, normals);
 
   std::vector<StaticVertex> vertices(render.mesh_vertex.size());
@@ -255,9 +258,10 @@ Expected<std::unique_ptr<GpuDeformer>> GpuDeformer::create(const Mesh& rest, con
 }
 
 GpuDeformer::~GpuDeformer() {
-  GLuint buffers[] = {static_buffer_, colour_buffer_,     predeformed_buffer_, triangle_buffer_,
-                      patch_buffer_,  rest_patch_buffer_, directions_buffer_,  feedback_buffer_};
-  glDeleteBuffers(8, buffers);
+  GLuint buffers[] = {static_buffer_,       colour_buffer_,      predeformed_buffer_,       triangle_buffer_,
+                      patch_buffer_,        rest_patch_buffer_,  directions_buffer_,        feedback_buffer_,
+                      shell_vertex_buffer_, shell_entry_buffer_, shell_displacement_buffer_};
+  glDeleteBuffers(11, buffers);
   glDeleteVertexArrays(1, &vertex_array_);
   glDeleteFramebuffers(1, &feedback_framebuffer_);
 }
@@ -265,8 +269,65 @@ GpuDeformer::~GpuDeformer() {
 void GpuDeformer::deform(std::span<const glm::dvec3> markers) {
   surface_.update(markers, offsets_);
   rigid_ = best_rigid_transform(binding_.rest_markers, markers);
-  predeformed_ = false;
+  predeformed_ = shell_ = false;
   upload_patches();
+}
+
+void GpuDeformer::attach_shell(const ShellDeformer& shell, std::span<const std::array<glm::dvec3, 2>> derivatives) {
+  const ShellWeights& weights = shell.weights();
+  const std::vector<glm::dvec3>& normals = vertex_normals_;
+  std::vector<float> vertices(static_cast<size_t>(render_vertex_count_) * 12, 0.0f);
+  auto bits = [](int value) { return std::bit_cast<float>(static_cast<int32_t>(value)); };
+  for (int i = 0; i < render_vertex_count_; ++i) {
+    const int v = render_to_mesh_[i];
+    float* out = &vertices[12 * static_cast<size_t>(i)];
+    put(out, weights.tangents[v][0]);
+    out[3] = bits(weights.offsets[v]);
+    put(out + 4, weights.tangents[v][1]);
+    out[7] = bits(weights.offsets[v + 1] - weights.offsets[v]);
+    if (static_cast<size_t>(v) < derivatives.size()) {
+      const glm::dvec3& n = normals[v];
+      glm::dvec3 axis = derivatives[v][0] - glm::dot(derivatives[v][0], n) * n;
+      const double length = glm::length(axis);
+      if (length > 0.0 && glm::length(n) > 0.0) {
+        put(out + 8, axis / length);
+        out[11] = glm::dot(glm::cross(n, axis), derivatives[v][1]) < 0.0 ? -1.0f : 1.0f;
+      }
+    }
+  }
+  std::vector<float> entries(weights.weights.size() * 4);
+  for (size_t j = 0; j < weights.weights.size(); ++j) {
+    entries[4 * j] = static_cast<float>(weights.weights[j]);
+    entries[4 * j + 1] = weights.slopes[j].x;
+    entries[4 * j + 2] = weights.slopes[j].y;
+    entries[4 * j + 3] = bits(weights.markers[j]);
+  }
+  if (entries.empty()) entries.assign(4, 0.0f);
+  auto upload = [](GLuint& buffer, const std::vector<float>& data, GLenum usage) {
+    if (!buffer) glGenBuffers(1, &buffer);
+    glBindBuffer(GL_SHADER_STORAGE_BUFFER, buffer);
+    glBufferData(GL_SHADER_STORAGE_BUFFER, static_cast<GLsizeiptr>(data.size() * sizeof(float)), data.data(), usage);
+  };
+  upload(shell_vertex_buffer_, vertices, GL_STATIC_DRAW);
+  upload(shell_entry_buffer_, entries, GL_STATIC_DRAW);
+  shell_rest_markers_ = shell.rest_markers();
+  shell_staging_.assign(std::max<size_t>(3 * shell_rest_markers_.size(), 4), 0.0f);
+  upload(shell_displacement_buffer_, shell_staging_, GL_STREAM_DRAW);
+  glBindBuffer(GL_SHADER_STORAGE_BUFFER, 0);
+}
+
+void GpuDeformer::deform_shell(std::span<const glm::dvec3> markers) {
+  if (!has_shell()) throw std::logic_error("GpuDeformer::deform_shell: no shell attached");
+  shell_frame(shell_rest_markers_, markers, shell_frame_);
+  for (size_t m = 0; m < markers.size(); ++m) put(&shell_staging_[3 * m], shell_frame_.displacements[m]);
+  glBindBuffer(GL_SHADER_STORAGE_BUFFER, shell_displacement_buffer_);
+  const size_t bytes = 3 * markers.size() * sizeof(float);
+  glBufferSubData(GL_SHADER_STORAGE_BUFFER, 0, static_cast<GLsizeiptr>(bytes), shell_staging_.data());
+  glBindBuffer(GL_SHADER_STORAGE_BUFFER, 0);
+  rigid_ = shell_frame_.rigid;
+  shell_ = true;
+  predeformed_ = false;
+  last_upload_bytes_ = bytes + 12 * sizeof(float);  // and the rigid motion's two uniforms
 }
 
 void GpuDeformer::upload_patches() {
@@ -311,6 +372,7 @@ void GpuDeformer::upload_predeformed(std::span<const glm::dvec3> positions, std:
                   predeformed_staging_.data());
   glBindVertexArray(0);
   predeformed_ = true;
+  shell_ = false;
   predeformed_frames_ = frames != nullptr;
   last_upload_bytes_ = predeformed_staging_.size() * sizeof(float);
 }
@@ -364,6 +426,11 @@ void GpuDeformer::set_texture_directions(std::span<const TextureDirections> dire
 void GpuDeformer::bind_patches() const {
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, patch_buffer_);
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, rest_patch_buffer_);
+  if (has_shell()) {
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, shell_vertex_buffer_);
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, shell_entry_buffer_);
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 4, shell_displacement_buffer_);
+  }
 }
 
 void GpuDeformer::bind_for_drawing(const ShaderProgram& program) const {
@@ -373,6 +440,7 @@ void GpuDeformer::bind_for_drawing(const ShaderProgram& program) const {
   program.set("rigid_rotation", glm::mat3(rigid_.rotation));
   program.set("rigid_translation", glm::vec3(translation));
   program.set("predeformed", predeformed_ ? 1 : 0);
+  program.set("shell", shell_ ? 1 : 0);
   program.set("predeformed_frames", predeformed_ && predeformed_frames_ ? 1 : 0);
   program.set("linear_strain", strain_options_.measure == StrainMeasure::linear ? 1 : 0);
   program.set("compression_only", strain_options_.compression_only ? 1 : 0);

@@ -21,6 +21,7 @@
 #include "geometry/expected.h"
 #include "geometry/mesh.h"
 #include "geometry/rigid_transform.h"
+#include "geometry/shell_deformer.h"
 #include "geometry/strain.h"
 #include "gpu/shader.h"
 
@@ -48,6 +49,16 @@ class GpuDeformer {
   };
   void upload_predeformed(std::span<const glm::dvec3> positions, std::span<const glm::dvec3> normals,
                           const PredeformedFrames* frames = nullptr);
+  // The thin-shell deformer in the vertex shader: its weights become static buffers (per render vertex
+  // its row and rest tangent frame, per entry the weight, its slopes and its marker), with the rest texture
+  // s axis from `derivatives` (per mesh vertex, as MeshDeformer::texture_frames takes them; empty: no
+  // strain). `shell` must be made on the mesh given to create(). Then deform_shell() uploads only the
+  // markers' displacements in the head's frame (12 bytes per marker) and the rigid motion (48 bytes).
+  void attach_shell(const ShellDeformer& shell, std::span<const std::array<glm::dvec3, 2>> derivatives);
+  bool has_shell() const { return shell_vertex_buffer_ != 0; }
+  // Needs attach_shell(). The vertices follow the shell until deform() or upload_predeformed(); S' (for
+  // the overlays) stays that of the last deform().
+  void deform_shell(std::span<const glm::dvec3> markers);
   // Per-vertex colours (RGB in 0..1, one per mesh vertex) for the colour shading mode; empty clears.
   void set_vertex_colours(std::span<const std::array<float, 3>> colours);
 
@@ -65,7 +76,7 @@ class GpuDeformer {
   void read_back(std::vector<glm::dvec3>& positions, std::vector<glm::dvec3>& normals,
                  std::vector<TextureStrain>* strains = nullptr);
 
-  // Bytes sent to the GPU by the last deform() or upload_predeformed().
+  // Bytes sent to the GPU by the last deform(), deform_shell() or upload_predeformed().
   size_t last_upload_bytes() const { return last_upload_bytes_; }
 
   // For the renderer.
@@ -93,15 +104,19 @@ class GpuDeformer {
   RigidTransform rigid_;
   glm::dvec3 centre_{0.0};
   int mesh_vertex_count_ = 0, render_vertex_count_ = 0, triangle_count_ = 0;
-  bool predeformed_ = false, predeformed_frames_ = false;
+  bool predeformed_ = false, predeformed_frames_ = false, shell_ = false;
+  std::vector<glm::dvec3> shell_rest_markers_;
+  ShellFrame shell_frame_;
+  std::vector<float> shell_staging_;
   StrainOptions strain_options_;
   size_t last_upload_bytes_ = 0;
   std::vector<float> patch_staging_, predeformed_staging_;
   ShaderProgram feedback_program_;
   unsigned vertex_array_ = 0, static_buffer_ = 0, colour_buffer_ = 0, predeformed_buffer_ = 0, triangle_buffer_ = 0,
            patch_buffer_ = 0, rest_patch_buffer_ = 0, directions_buffer_ = 0, feedback_buffer_ = 0,
-           feedback_framebuffer_ = 0;
-  std::vector<int> render_to_mesh_;  // mesh vertex of each render vertex
+           feedback_framebuffer_ = 0, shell_vertex_buffer_ = 0, shell_entry_buffer_ = 0, shell_displacement_buffer_ = 0;
+  std::vector<int> render_to_mesh_;         // mesh vertex of each render vertex
+  std::vector<glm::dvec3> vertex_normals_;  // rest, per mesh vertex
   std::vector<uint32_t> triangle_indices_;
 };
 

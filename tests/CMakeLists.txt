@@ -62,6 +62,7 @@ gtest_discover_tests(app_tests DISCOVERY_TIMEOUT 60)
 
 add_executable(gpu_tests
   gpu/gpu_deformer_test.cpp
+  gpu/gpu_shell_test.cpp
   gpu/render_test.cpp
   gpu/render_cli_test.cpp
   gpu/wrinkle_gpu_test.cpp

@@ -148,14 +148,15 @@ void Studio::take_section() {
   if (!session_->animation()->filled.empty())
     ImGui::TextColored(ImVec4(1.0f, 0.8f, 0.3f, 1.0f), "%zu gaps filled", session_->animation()->filled.size());
   ImGui::Checkbox("show take", &show_take_);
-  // The scene's deformer (an undoable scene edit): BIDS runs in the vertex shader, the shell and RBF on
-  // the CPU with their results uploaded per frame.
+  // The scene's deformer (an undoable scene edit): BIDS and the shell run in the vertex shader (or on the
+  // CPU without the GPU deformer), RBF on the CPU with its results uploaded per frame.
   int kind = static_cast<int>(scene.deformer.kind);
   const char* kinds[] = {"bids", "shell", "rbf"};
   ImGui::SetNextItemWidth(120);
   if (ImGui::Combo("deformer", &kind, kinds, 3) && kind != static_cast<int>(scene.deformer.kind))
     run({"set_deformer", json({{"deformer", kinds[kind]}}).dump()});
-  if (scene.deformer.kind == DeformerKind::bids) ImGui::Checkbox("GPU deformer", &use_gpu_);
+  if (scene.deformer.kind != DeformerKind::rbf) ImGui::Checkbox("GPU deformer", &use_gpu_);
+  if (!deformer_status_.empty()) ImGui::TextColored(ImVec4(1.0f, 0.8f, 0.3f, 1.0f), "%s", deformer_status_.c_str());
   if (context_.software())
     ImGui::Text("viewport %.2f ms (software renderer)", cpu_ms_);
   else

@@ -147,6 +147,8 @@ class Studio {
   double cpu_ms_ = 0.0;
   // For deformers that run on the CPU: the mesh's texture derivatives and the frame's strain and axes.
   std::vector<std::array<glm::dvec3, 2>> texture_derivatives_;
+  unsigned long shell_generation_ = ~0ul;  // the session's deformer the GPU shell was attached from
+  std::string deformer_status_;            // while the scene's deformer is being made
   std::vector<TextureStrain> frame_strains_;
   std::vector<std::array<glm::dvec3, 2>> frame_axes_;
   GpuTimer gpu_timer_;

@@ -15,6 +15,7 @@
 #include "app/scene_deformer.h"
 #include "app/scene_wrinkles.h"
 #include "geometry/medial_surface.h"
+#include "geometry/shell_deformer.h"
 #include "geometry/texture_space.h"
 #include "ui/studio_window.h"
 
@@ -488,20 +489,36 @@ void Studio::draw_viewport() {
   if (bound) {
     std::vector<glm::dvec3> markers =
         show_take_ ? session_->frame_markers() : session_->pipeline().topology.markers.positions;
-    const bool bids = session_->scene().deformer.kind == DeformerKind::bids;
-    if ((use_gpu_ && bids) || !show_take_) {
-      gpu_->deformer->deform(markers);
-    } else if (auto deformer = session_->deform_frame(); deformer) {
-      gpu_->deformer->deform(markers);  // for the overlays
-      if (texture_derivatives_.size() != (*deformer)->positions().size())
-        texture_derivatives_ = vertex_texture_derivatives(wrinkle_mesh(session_->pipeline()));
-      (*deformer)->texture_frames(texture_derivatives_, gpu_->deformer->strain_options(), frame_strains_,
-                                  frame_axes_);
-      GpuDeformer::PredeformedFrames frames{frame_strains_, frame_axes_};
-      gpu_->deformer->upload_predeformed((*deformer)->positions(), (*deformer)->normals(), &frames);
-    } else {
-      message(deformer.error().message, true);
-      show_take_ = false;
+    // BIDS in the vertex shader (its S' also places the overlays); the shell too, from its weights; RBF
+    // (or either without the GPU deformer) on the CPU, uploaded per frame. A deformer still being made
+    // after an edit leaves BIDS on screen meanwhile.
+    const DeformerKind kind = session_->scene().deformer.kind;
+    gpu_->deformer->deform(markers);
+    deformer_status_.clear();
+    if (show_take_ && !(use_gpu_ && kind == DeformerKind::bids)) {
+      auto deformer = session_->ready_deformer();
+      if (!deformer) {
+        message(deformer.error().message, true);
+        show_take_ = false;
+      } else if (!*deformer) {
+        deformer_status_ = fmt::format("making the {} deformer (BIDS meanwhile)", to_string(kind));
+      } else {
+        if (texture_derivatives_.size() != (*deformer)->positions().size())
+          texture_derivatives_ = vertex_texture_derivatives(wrinkle_mesh(session_->pipeline()));
+        if (use_gpu_ && kind == DeformerKind::shell) {
+          if (!gpu_->deformer->has_shell() || shell_generation_ != session_->deformer_generation()) {
+            gpu_->deformer->attach_shell(static_cast<const ShellDeformer&>(**deformer), texture_derivatives_);
+            shell_generation_ = session_->deformer_generation();
+          }
+          gpu_->deformer->deform_shell(markers);
+        } else {
+          (*deformer)->deform(markers);
+          (*deformer)->texture_frames(texture_derivatives_, gpu_->deformer->strain_options(), frame_strains_,
+                                      frame_axes_);
+          GpuDeformer::PredeformedFrames frames{frame_strains_, frame_axes_};
+          gpu_->deformer->upload_predeformed((*deformer)->positions(), (*deformer)->normals(), &frames);
+        }
+      }
     }
   }
   settings_.shading = shading_ == 0   ? Shading::skin

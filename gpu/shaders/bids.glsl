@@ -74,6 +74,17 @@ PatchSample displacement_patch(int patch_index, float u, float v) {
   return evaluate_patch(b, vec3(0.0), u, v);
 }
 
+// A strain tensor's stretching part clamped to 0, as geometry/strain.cpp's clamp_to_compression.
+mat2 clamp_to_compression(mat2 f) {
+  float p = f[0][0], b = 0.5 * (f[1][0] + f[0][1]), c = f[1][1];
+  float mean = 0.5 * (p + c), radius = length(vec2(0.5 * (p - c), b));
+  float large = min(mean + radius, 0.0), small = min(mean - radius, 0.0);
+  // atan(0, 0) is undefined in GLSL; with radius 0 every direction is an eigenvector.
+  float angle = radius > 0.0 ? 0.5 * atan(2.0 * b, p - c) : 0.0;
+  vec2 first = vec2(cos(angle), sin(angle)), second = vec2(-first.y, first.x);
+  return large * outerProduct(first, first) + small * outerProduct(second, second);
+}
+
 // Skin strain at a point of a micro-patch, as geometry/strain.cpp's texture_strain: the covariant
 // strain in the barycentric basis (Green–Lagrange, or the linear measure), in the orthonormal texture
 // frame Q = [q_s q_t], its stretching part clamped to 0 when `compression_only`. Returns
@@ -89,14 +100,6 @@ vec3 texture_strain(PatchSample rest, PatchSample displacement, vec4 directions,
     }
   mat2 q = mat2(directions.xy, directions.zw);
   mat2 f = transpose(q) * e * q;
-  if (compression_only) {
-    float p = f[0][0], b = 0.5 * (f[1][0] + f[0][1]), c = f[1][1];
-    float mean = 0.5 * (p + c), radius = length(vec2(0.5 * (p - c), b));
-    float large = min(mean + radius, 0.0), small = min(mean - radius, 0.0);
-    // atan(0, 0) is undefined in GLSL; with radius 0 every direction is an eigenvector.
-    float angle = radius > 0.0 ? 0.5 * atan(2.0 * b, p - c) : 0.0;
-    vec2 first = vec2(cos(angle), sin(angle)), second = vec2(-first.y, first.x);
-    f = large * outerProduct(first, first) + small * outerProduct(second, second);
-  }
+  if (compression_only) f = clamp_to_compression(f);
   return vec3(f[0][0], f[1][1], f[1][0] + f[0][1]);
 }

@@ -1,11 +1,13 @@
 #version 430 core
 // The BIDS vertex stage (Sect. 2.5): q' = s'(u, v) + T' a + B' b + h N', the normal and the UV tangent
 // turned by the same frame; vertices outside the coverage blend towards, and rigid vertices follow,
-// the markers' best rigid motion. With `predeformed`, positions and normals (and with
-// `predeformed_frames` strain and texture axes) come from the CPU instead.
+// the markers' best rigid motion. With `shell`, the thin-shell deformer's weighted sums place the
+// vertices instead (shell.glsl); with `predeformed`, positions and normals (and with
+// `predeformed_frames` strain and texture axes) come from the CPU.
 // The skin strain at the vertex's foot (Sect. 3.2) and the texture axes pushed onto S' go to the
 // fragment stage for the wrinkle model (docs/WRINKLES.md).
 #include "bids.glsl"
+#include "shell.glsl"
 
 layout(location = 0) in int a_patch;  // -1: rigid
 layout(location = 1) in vec2 a_uv;
@@ -28,6 +30,7 @@ uniform mat3 rigid_rotation;
 uniform vec3 rigid_translation;  // of positions relative to the centre
 uniform mat4 model_view_projection;
 uniform bool predeformed;
+uniform bool shell;
 uniform bool predeformed_frames;
 uniform bool linear_strain;
 uniform bool compression_only;
@@ -54,7 +57,19 @@ void main() {
   v_texture_t = cross(rigid_normal, rigid_tangent) * a_rest_tangent.w;
   PatchSample s;
   if (a_patch >= 0) s = patch_sample(a_patch, false, a_uv.x, a_uv.y);
-  if (predeformed) {
+  ShellSample k;
+  k.solved = false;
+  if (shell) k = shell_sample(gl_VertexID);
+  if (shell && !k.solved) {
+    p = rigid_position;
+    n = rigid_normal;
+    t = rigid_tangent;
+  } else if (shell) {
+    p = rigid_rotation * (a_rest_position + k.displacement) + rigid_translation;
+    vec3 normal = cross(k.e1 + k.along_e1, k.e2 + k.along_e2);  // cof(F) n for n = e1 × e2
+    n = length(normal) > 0.0 ? rigid_rotation * normalize(normal) : rigid_normal;
+    t = rigid_rotation * shell_push(k, a_rest_tangent.xyz);
+  } else if (predeformed) {
     p = a_cpu_position;
     n = a_cpu_normal;
     t = rigid_tangent;
@@ -73,8 +88,16 @@ void main() {
       t = rigid_tangent + a_weight * (t - rigid_tangent);
     }
   }
-  // Strain and texture axes from S' of the last deform(), also under CPU positions (the same markers).
-  if (a_patch >= 0 && a_texture_directions != vec4(0.0)) {
+  // Strain and texture axes: the shell's own, or from S' of the last deform(), also under CPU positions
+  // (the same markers).
+  vec4 texture_s = shell ? shell_vertices[gl_VertexID].texture_s : vec4(0.0);
+  if (shell && k.solved && texture_s != vec4(0.0)) {
+    vec3 rest_s = texture_s.xyz, rest_t = cross(a_rest_normal, rest_s) * texture_s.w;
+    vec3 fs = shell_push(k, rest_s), ft = shell_push(k, rest_t);
+    v_strain = shell_strain(rest_s, rest_t, fs, ft, linear_strain, compression_only);
+    v_texture_s = rigid_rotation * fs;
+    v_texture_t = rigid_rotation * ft;
+  } else if (!shell && a_patch >= 0 && a_texture_directions != vec4(0.0)) {
     PatchSample r = patch_sample(a_patch, true, a_uv.x, a_uv.y), d = displacement_patch(a_patch, a_uv.x, a_uv.y);
     v_strain = a_weight * texture_strain(r, d, a_texture_directions, linear_strain, compression_only);
     v_texture_s = a_texture_directions.x * s.du + a_texture_directions.y * s.dv;

@@ -1,9 +1,11 @@
 // Every path plays the deformer the scene names (or --deformer names): bake, strain, the studio session
 // (what its viewport draws on the CPU path) and the wrinkle poses all make theirs through
 // make_scene_deformer, and their output is that deformer's; the scene key's forms round-trip.
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <thread>
 
 #include <gtest/gtest.h>
 #include <glm/geometric.hpp>
@@ -115,6 +117,53 @@ TEST(DeformerChoice, TheStudioSessionPlaysTheScenesDeformer) {
   ASSERT_TRUE(back.ok());
   EXPECT_EQ((*back)->kind(), DeformerKind::bids);
   EXPECT_FALSE(s.run({"set_deformer", R"({"deformer": "shell", "stretch": -1})"}).ok());
+}
+
+// The viewport never waits for a deformer: after an edit a new one is made in the background from a copy
+// of the inputs, and until it is ready the session says so (null) instead of handing out the old one.
+TEST(DeformerChoice, TheStudioMakesANewDeformerInTheBackground) {
+  auto session = StudioSession::open(scene_with_deformer(test::temporary_dir(), "shell", "background"));
+  ASSERT_TRUE(session.ok()) << session.error().message;
+  StudioSession& s = **session;
+  auto wait_ready = [&]() -> MeshDeformer* {
+    for (int i = 0; i < 6000; ++i) {
+      auto ready = s.ready_deformer();
+      EXPECT_TRUE(ready.ok()) << ready.error().message;
+      if (!ready.ok() || *ready) return ready.ok() ? *ready : nullptr;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    return nullptr;
+  };
+  auto first = s.ready_deformer();
+  ASSERT_TRUE(first.ok()) << first.error().message;
+  EXPECT_EQ(*first, nullptr);  // just started
+  MeshDeformer* made = wait_ready();
+  ASSERT_NE(made, nullptr);
+  EXPECT_EQ(made->kind(), DeformerKind::shell);
+  const unsigned long generation = s.deformer_generation();
+  EXPECT_EQ(*s.ready_deformer(), made);  // kept while nothing changes
+
+  // An edit of the markers: the old deformer is not handed out while the new one is made.
+  const auto& marker = s.scene().markers.front();
+  const glm::dvec3 moved = s.marker_positions().front() + glm::dvec3(0.0, 0.05, 0.0);
+  ASSERT_TRUE(
+      s.run({"move_marker", nlohmann::json({{"name", marker.name}, {"position", {moved.x, moved.y, moved.z}}}).dump()})
+          .ok());
+  auto during = s.ready_deformer();
+  ASSERT_TRUE(during.ok()) << during.error().message;
+  EXPECT_EQ(*during, nullptr);
+  // Another edit before it is done: that build is abandoned, the newest one wins.
+  ASSERT_TRUE(s.run({"undo", "{}"}).ok());
+  MeshDeformer* rebuilt = wait_ready();
+  ASSERT_NE(rebuilt, nullptr);
+  EXPECT_GT(s.deformer_generation(), generation);
+  rebuilt->deform(s.frame_markers());
+  EXPECT_EQ(rebuilt->positions().size(), s.pipeline().mesh.positions.size());
+  // deform_frame waits for the build instead.
+  ASSERT_TRUE(s.run({"set_deformer", R"({"deformer": "rbf"})"}).ok());
+  auto rbf = s.deform_frame();
+  ASSERT_TRUE(rbf.ok()) << rbf.error().message;
+  EXPECT_EQ((*rbf)->kind(), DeformerKind::rbf);
 }
 
 TEST(DeformerChoice, SceneKeyFormsRoundTripAndBadValuesAreRefused) {
