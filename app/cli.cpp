@@ -364,6 +364,37 @@ int bench_command(const std::vector<std::string>& words) {
     lines.push_back(fmt::format(
         "{}: set-up {:.1f} ms, deform {:.3f} ms per frame{}", name, setup_ms, ms,
         bids_ms > 0.0 && kind != DeformerKind::bids ? fmt::format(" ({:.2f}x BIDS)", ms / bids_ms) : std::string()));
+    // The shell's truncated weights against all of them, on the same frames.
+    if (kind == DeformerKind::shell && scene.deformer.weights_per_vertex > 0) {
+      DeformerSpec full = scene.deformer;
+      full.kind = DeformerKind::shell;
+      full.weights_per_vertex = 0;
+      auto all = make_deformer(
+          full,
+          {scene, mesh, loaded->topology, *loaded->surface, bound->binding, subdivide > 0 ? &loaded->mesh : nullptr},
+          threads);
+      if (!all) return report_error(all.error());
+      double sum = 0.0, worst = 0.0, moved = 0.0;
+      size_t count = 0;
+      for (size_t f = 0; f < std::min<size_t>(poses.size(), 60); ++f) {
+        deformer->deform(poses[f]);
+        (*all)->deform(poses[f]);
+        for (size_t v = 0; v < mesh.positions.size(); ++v) {
+          const double error = glm::distance(deformer->positions()[v], (*all)->positions()[v]);
+          sum += error;
+          worst = std::max(worst, error);
+          moved += glm::distance((*all)->positions()[v], mesh.positions[v]);
+          ++count;
+        }
+      }
+      result[name]["truncation_error_mean"] = sum / static_cast<double>(count);
+      result[name]["truncation_error_max"] = worst;
+      result[name]["mean_displacement"] = moved / static_cast<double>(count);
+      lines.push_back(fmt::format(
+          "shell: {} weights per vertex against all: mean {:.3g}, largest {:.3g} scene units (mean displacement {:.3g})",
+          scene.deformer.weights_per_vertex, sum / static_cast<double>(count), worst,
+          moved / static_cast<double>(count)));
+    }
   }
   if (arguments->options.count("json")) {
     fmt::print("{}\n", result.dump(2));

@@ -21,6 +21,7 @@
 #include "geometry/file_io.h"
 #include "geometry/mesh_io.h"
 #include "geometry/rbf_deformer.h"
+#include "geometry/shell_deformer.h"
 
 using namespace facewarp;
 
@@ -44,6 +45,69 @@ Statistics statistics(std::vector<double> errors) {
 struct Case {
   std::string name;
   Mesh target;
+};
+
+// An experiment beside the linear shell: the same weights blending each marker's local rigid motion
+// instead of its displacement, x' = Σ_k w_k (R_k (x − m_k) + m'_k) in the head's frame, R_k the best
+// rotation of marker k's ring in the control mesh (which keeps the lips apart). With every R_k = I it is
+// the linear shell. Normals from the deformed mesh (area-weighted), positions as the measure.
+class RotatingShell final : public MeshDeformer {
+ public:
+  RotatingShell(std::unique_ptr<MeshDeformer> shell, const Mesh& rest, const ControlMesh& control)
+      : shell_(std::move(shell)), mesh_(rest) {
+    const auto& s = static_cast<const ShellDeformer&>(*shell_);
+    rings_.resize(s.rest_markers().size());
+    for (const auto& [a, b] : control.edges)
+      if (a < control.marker_count && b < control.marker_count) {
+        rings_[a].push_back(b);
+        rings_[b].push_back(a);
+      }
+  }
+  DeformerKind kind() const override { return DeformerKind::shell; }
+  void deform(std::span<const glm::dvec3> markers) override {
+    shell_->deform(markers);  // the rigid fit and the displacements
+    const auto& s = static_cast<const ShellDeformer&>(*shell_);
+    const ShellFrame& frame = s.frame();
+    const auto& rest = s.rest_markers();
+    std::vector<glm::dmat3> rotation(rest.size(), glm::dmat3(1.0));
+    for (size_t k = 0; k < rest.size(); ++k) {
+      if (rings_[k].size() < 2) continue;
+      std::vector<glm::dvec3> from{rest[k]}, to{rest[k] + frame.displacements[k]};
+      for (int j : rings_[k]) {
+        from.push_back(rest[j]);
+        to.push_back(rest[j] + frame.displacements[j]);
+      }
+      rotation[k] = best_rigid_transform(from, to).rotation;
+    }
+    const ShellWeights& w = s.weights();
+    positions_.resize(mesh_.positions.size());
+    for (size_t v = 0; v < mesh_.positions.size(); ++v) {
+      if (w.offsets[v] == w.offsets[v + 1]) {
+        positions_[v] = s.positions()[v];
+        continue;
+      }
+      glm::dvec3 x(0.0);
+      for (int j = w.offsets[v]; j < w.offsets[v + 1]; ++j) {
+        const int k = w.markers[j];
+        x += w.weights[j] * (rotation[k] * (mesh_.positions[v] - rest[k]) + rest[k] + frame.displacements[k]);
+      }
+      positions_[v] = frame.rigid.apply(x);
+    }
+    Mesh deformed = mesh_;
+    deformed.positions = positions_;
+    normals_ = vertex_normals(deformed);
+  }
+  const std::vector<glm::dvec3>& positions() const override { return positions_; }
+  const std::vector<glm::dvec3>& normals() const override { return normals_; }
+  void texture_frames(std::span<const std::array<glm::dvec3, 2>>, const StrainOptions&, std::vector<TextureStrain>&,
+                      std::vector<std::array<glm::dvec3, 2>>&) override {}
+  int threads() const override { return 1; }
+
+ private:
+  std::unique_ptr<MeshDeformer> shell_;
+  const Mesh& mesh_;
+  std::vector<std::vector<int>> rings_;
+  std::vector<glm::dvec3> positions_, normals_;
 };
 
 }  // namespace
@@ -143,6 +207,12 @@ int main(int argc, char** argv) {
       return 1;
     }
     deformers.push_back({name, std::move(*made)});
+  }
+  {
+    auto made = make_scene_deformer(*pipeline, DeformerSpec{DeformerKind::shell, 0.1, 16});
+    if (!made) return 1;
+    deformers.push_back({"shell, local rotations", std::make_unique<RotatingShell>(std::move(*made), neutral,
+                                                                                   pipeline->surface->surface.mesh())});
   }
 
   std::string table = "| expression |", rule = "|---|", lips = "| expression | lip |", lips_rule = "|---|---|";
