@@ -390,10 +390,11 @@ int bench_command(const std::vector<std::string>& words) {
       result[name]["truncation_error_mean"] = sum / static_cast<double>(count);
       result[name]["truncation_error_max"] = worst;
       result[name]["mean_displacement"] = moved / static_cast<double>(count);
-      lines.push_back(fmt::format(
-          "shell: {} weights per vertex against all: mean {:.3g}, largest {:.3g} scene units (mean displacement {:.3g})",
-          scene.deformer.weights_per_vertex, sum / static_cast<double>(count), worst,
-          moved / static_cast<double>(count)));
+      lines.push_back(
+          fmt::format("shell: {} weights per vertex against all: mean {:.3g}, largest {:.3g} scene units (mean "
+                      "displacement {:.3g})",
+                      scene.deformer.weights_per_vertex, sum / static_cast<double>(count), worst,
+                      moved / static_cast<double>(count)));
     }
   }
   if (arguments->options.count("json")) {

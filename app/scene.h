@@ -67,7 +67,7 @@ struct AnimationSpec {
 
 // Which deformer plays the scene, with the shell's parameters (geometry/shell_deformer.h: ShellOptions).
 struct DeformerSpec {
-  DeformerKind kind = DeformerKind::bids;
+  DeformerKind kind = DeformerKind::shell;  // the most accurate (docs/ACCURACY.md)
   double stretch = 0.1;         // shell only
   int weights_per_vertex = 16;  // shell only
   bool operator==(const DeformerSpec&) const = default;

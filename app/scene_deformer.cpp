@@ -81,8 +81,7 @@ Expected<std::unique_ptr<MeshDeformer>> make_deformer(const DeformerSpec& spec, 
       options.threads = threads;
       auto made = make_shell_deformer(
           source.mesh, points, source.topology.markers.names,
-          scene.region.empty() ? std::vector<bool>{} : region_mask(scene, source.mesh.positions.size()),
-          !scene.region.empty(), options);
+          scene.region.empty() ? std::vector<bool>{} : region_mask(scene, source.mesh.positions.size()), options);
       if (!made) return Error{where + ": " + made.error().message};
       return std::unique_ptr<MeshDeformer>(std::make_unique<ShellDeformer>(std::move(*made)));
     }
@@ -117,7 +116,7 @@ std::vector<std::string> describe_deformer(const MeshDeformer& deformer, const S
     const auto& offsets = shell->weights().offsets;
     for (size_t i = 0; i < follows.size(); ++i) follows[i] = offsets[i + 1] > offsets[i];
     lines.push_back(
-        fmt::format("shell: {} vertices follow the shell, {} weights per vertex on average, set up in "
+        fmt::format("shell: {} vertices follow the shell, {:.1f} weights per vertex on average, set up in "
                     "{:.0f} ms",
                     report.solved_vertices, report.mean_weights_per_vertex, report.precompute_ms));
     if (!report.markers_off_region.empty()) {
@@ -126,6 +125,11 @@ std::vector<std::string> describe_deformer(const MeshDeformer& deformer, const S
       lines.push_back(fmt::format("shell: markers off the region (used for the head's rigid motion only): {}",
                                   fmt::join(names, ", ")));
     }
+    for (const auto& piece : report.markerless_pieces)
+      lines.push_back(
+          fmt::format("warning: shell: a piece of the region ({} vertices, around vertex {}) has no marker and moves "
+                      "rigidly; add a marker on it or leave it out of the region",
+                      piece.vertices, piece.around));
   } else if (deformer.kind() == DeformerKind::bids && pipeline.binding) {
     for (size_t i = 0; i < follows.size(); ++i)
       follows[i] = pipeline.binding->binding.vertices[i].status != BindStatus::rigid;

@@ -120,6 +120,10 @@ class StudioSession {
   // background, from a copy of its inputs, and this returns null until it is ready (or the error that
   // making it gave). Not deformed.
   Expected<MeshDeformer*> ready_deformer();
+  // Waits for a deformer being made in the background (a script's screenshot shows the finished state).
+  void wait_for_deformer() {
+    if (building_.valid()) building_.wait();
+  }
   // Counts the deformers made, so that what is uploaded from one can tell when it is replaced.
   unsigned long deformer_generation() const { return deformer_generation_; }
 

@@ -112,7 +112,7 @@ class SharedFactor : public Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<doub
 
 Expected<ShellDeformer> make_shell_deformer(const Mesh& rest, std::span<const SurfacePoint> markers,
                                             std::span<const std::string> names, const std::vector<bool>& region,
-                                            bool region_named, const ShellOptions& options) {
+                                            const ShellOptions& options) {
   return catch_data_errors([&] {
     const auto start = std::chrono::steady_clock::now();
     const size_t n = rest.positions.size();
@@ -199,12 +199,7 @@ Expected<ShellDeformer> make_shell_deformer(const Mesh& rest, std::span<const Su
         local[v] = unknowns++;
         welded_of_local.push_back(v);
       } else if (root == v) {
-        if (region_named)
-          throw DataError(fmt::format(
-              "shell deformer: a piece of the region ({} vertices, around vertex {}) has no marker; add one or "
-              "leave the piece out of the region",
-              piece_size[root], weld.first_of[v]));
-        report.markerless_pieces.push_back(piece_size[root]);
+        report.markerless_pieces.push_back({piece_size[root], weld.first_of[v]});
       }
     }
     if (active.size() < 1) throw DataError("shell deformer: no marker lies on the region");

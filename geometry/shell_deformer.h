@@ -44,7 +44,11 @@ struct ShellOptions {
 struct ShellReport {
   int solved_vertices = 0;              // moved by the field
   int rigid_vertices = 0;               // outside the region or on a markerless piece: rigid motion
-  std::vector<int> markerless_pieces;   // vertex counts of region pieces without a marker (moving rigidly)
+  struct Piece {
+    int vertices = 0, around = 0;  // its vertex count, and one of its vertices
+    bool operator==(const Piece&) const = default;
+  };
+  std::vector<Piece> markerless_pieces;  // region pieces without a marker: they move rigidly
   std::vector<int> markers_off_region;  // marker indices not on a region triangle (used for the rigid fit only)
   double precompute_ms = 0.0;
   double mean_weights_per_vertex = 0.0;
@@ -92,7 +96,7 @@ class ShellDeformer final : public MeshDeformer {
 
  private:
   friend Expected<ShellDeformer> make_shell_deformer(const Mesh&, std::span<const SurfacePoint>,
-                                                     std::span<const std::string>, const std::vector<bool>&, bool,
+                                                     std::span<const std::string>, const std::vector<bool>&,
                                                      const ShellOptions&);
   ShellDeformer() = default;
 
@@ -123,11 +127,11 @@ class ShellDeformer final : public MeshDeformer {
 };
 
 // `markers`: each marker's place on `rest`; `names` (one per marker, or empty) for messages. `region`: per vertex, or
-// empty for all. A region piece that no marker reaches is an error when `region_named` (the scene chose the region),
-// otherwise it moves rigidly and is reported. Errors, naming what is wrong: fewer than 3 markers, a marker outside the
-// mesh, two markers constraining the same point, a non-manifold region edge, a system that cannot be solved.
+// empty for all. A region piece that no marker reaches (an eye caught by a region brush, say) moves rigidly and is
+// reported. Errors, naming what is wrong: fewer than 3 markers, a marker outside the mesh, two markers constraining
+// the same point, a non-manifold region edge, a system that cannot be solved.
 Expected<ShellDeformer> make_shell_deformer(const Mesh& rest, std::span<const SurfacePoint> markers,
                                             std::span<const std::string> names, const std::vector<bool>& region,
-                                            bool region_named, const ShellOptions& options = {});
+                                            const ShellOptions& options = {});
 
 }  // namespace facewarp

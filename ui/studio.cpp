@@ -335,6 +335,8 @@ int run_studio(const StudioOptions& options) {
         auto result = studio.action(command);
         if (result && command.name == "screenshot") {
           one_frame(1.0 / 60);
+          studio.session().wait_for_deformer();
+          one_frame(1.0 / 60);
           one_frame(1.0 / 60);
           write_screenshots(studio.take_pending_screenshots());
         } else if (result && (command.name == "show_panel" || command.name == "set_view" || command.name == "play")) {
@@ -349,6 +351,8 @@ int run_studio(const StudioOptions& options) {
         fmt::print("ran {} commands from {}\n", *ran, options.script.string());
       }
     }
+    one_frame(1.0 / 60);
+    studio.session().wait_for_deformer();
     one_frame(1.0 / 60);
     one_frame(1.0 / 60);
     if (!options.screenshot.empty()) write_screenshots({options.screenshot});

@@ -72,7 +72,7 @@ std::vector<glm::dvec3> rest_positions(const Mesh& mesh, const std::vector<Surfa
 }
 
 ShellDeformer make(const Mesh& mesh, const std::vector<SurfacePoint>& points, ShellOptions options = {}) {
-  auto made = make_shell_deformer(mesh, points, {}, {}, false, options);
+  auto made = make_shell_deformer(mesh, points, {}, {}, options);
   EXPECT_TRUE(made.ok()) << (made.ok() ? "" : made.error().message);
   return std::move(*made);
 }
@@ -219,12 +219,14 @@ TEST(ShellDeformer, AHoleSeparatesItsSides) {
   EXPECT_GT(rim_above, -0.25) << "the upper rim follows the lower lip's marker";
 }
 
-TEST(ShellDeformer, PiecesWithoutMarkersMoveRigidlyOrAreRefused) {
+TEST(ShellDeformer, PiecesWithoutMarkersMoveRigidlyAndAreReported) {
   Mesh mesh = curved_sheet(true, true);
   auto points = scatter_markers(mesh);
-  auto made = make_shell_deformer(mesh, points, {}, {}, false, {});
+  auto made = make_shell_deformer(mesh, points, {}, {}, {});
   ASSERT_TRUE(made.ok()) << made.error().message;
-  EXPECT_EQ(made->report().markerless_pieces, std::vector<int>{3});
+  ASSERT_EQ(made->report().markerless_pieces.size(), 1u);
+  EXPECT_EQ(made->report().markerless_pieces[0].vertices, 3);
+  EXPECT_EQ(made->report().markerless_pieces[0].around, static_cast<int>(mesh.positions.size()) - 3);
   EXPECT_EQ(made->report().rigid_vertices, 3);
   glm::dmat3 rotation = glm::mat3_cast(glm::angleAxis(0.4, glm::dvec3(0.0, 1.0, 0.0)));
   std::vector<glm::dvec3> moved;
@@ -232,10 +234,11 @@ TEST(ShellDeformer, PiecesWithoutMarkersMoveRigidlyOrAreRefused) {
   made->deform(moved);
   EXPECT_LT(glm::distance(made->positions().back(), rotation * mesh.positions.back()), 1e-9);
 
+  // The same with the region named: the piece caught by the region still moves rigidly.
   std::vector<bool> region(mesh.positions.size(), true);
-  auto refused = make_shell_deformer(mesh, points, {}, region, true, {});
-  ASSERT_FALSE(refused.ok());
-  EXPECT_NE(refused.error().message.find("has no marker"), std::string::npos) << refused.error().message;
+  auto named = make_shell_deformer(mesh, points, {}, region, {});
+  ASSERT_TRUE(named.ok()) << named.error().message;
+  EXPECT_EQ(named->report().markerless_pieces.size(), 1u);
 }
 
 TEST(ShellDeformer, BadLayoutsAreRefusedWithTheReason) {
@@ -247,21 +250,21 @@ TEST(ShellDeformer, BadLayoutsAreRefusedWithTheReason) {
     auto twice = points;
     twice.push_back(points[4]);
     names.push_back("again");
-    auto made = make_shell_deformer(mesh, twice, names, {}, false, {});
+    auto made = make_shell_deformer(mesh, twice, names, {}, {});
     ASSERT_FALSE(made.ok());
     EXPECT_NE(made.error().message.find("'m4' and 'again' are on the same point"), std::string::npos)
         << made.error().message;
   }
   {
     auto made =
-        make_shell_deformer(mesh, std::vector<SurfacePoint>(points.begin(), points.begin() + 2), {}, {}, false, {});
+        make_shell_deformer(mesh, std::vector<SurfacePoint>(points.begin(), points.begin() + 2), {}, {}, {});
     ASSERT_FALSE(made.ok());
     EXPECT_NE(made.error().message.find("at least 3"), std::string::npos);
   }
   {
     auto off = points;
     off[2].triangle = static_cast<int>(mesh.triangles.size());
-    auto made = make_shell_deformer(mesh, off, names, {}, false, {});
+    auto made = make_shell_deformer(mesh, off, names, {}, {});
     ASSERT_FALSE(made.ok());
     EXPECT_NE(made.error().message.find("'m2' is not on the mesh"), std::string::npos) << made.error().message;
   }
@@ -270,14 +273,14 @@ TEST(ShellDeformer, BadLayoutsAreRefusedWithTheReason) {
     int base = static_cast<int>(fin.positions.size());
     fin.positions.push_back({0.0, 0.0, 20.0});
     fin.triangles.push_back({fin.triangles[0][0], fin.triangles[0][2], base});  // the cell's diagonal
-    auto made = make_shell_deformer(fin, points, {}, {}, false, {});
+    auto made = make_shell_deformer(fin, points, {}, {}, {});
     ASSERT_FALSE(made.ok());
     EXPECT_NE(made.error().message.find("not manifold"), std::string::npos) << made.error().message;
   }
   {
     ShellOptions bad;
     bad.stretch = -1.0;
-    EXPECT_FALSE(make_shell_deformer(mesh, points, {}, {}, false, bad).ok());
+    EXPECT_FALSE(make_shell_deformer(mesh, points, {}, {}, bad).ok());
   }
 }
 
