@@ -88,6 +88,7 @@ int info(const Arguments& arguments) {
                            {"first_frame", take->first_frame},
                            {"rate", take->rate},
                            {"units", take->units},
+                           {"warnings", take->warnings},
                            {"per_marker", markers}};
   if (arguments.has("json")) {
     fmt::print("{}\n", report.dump(2));
@@ -96,6 +97,7 @@ int info(const Arguments& arguments) {
   fmt::print("{}: {} markers, {} frames from frame {} at {} Hz ({:.2f} s), units {}\n", arguments.positional[0],
              take->names.size(), take->frames.size(), take->first_frame, take->rate,
              take->rate > 0 ? static_cast<double>(take->frames.size()) / take->rate : 0.0, take->units);
+  for (const auto& warning : take->warnings) fmt::print("  warning: {}\n", warning);
   for (const auto& marker : markers)
     fmt::print("  {:<24} {:>6} missing samples in {} gap(s), longest {}\n", marker["name"].get<std::string>(),
                marker["missing_samples"].get<int>(), marker["gaps"].get<int>(), marker["longest_gap"].get<int>());

@@ -401,7 +401,7 @@ const std::vector<Definition>& definitions() {
          if (a.has("retarget")) {
            if (a.raw("retarget").is_boolean()) {
              if (a.flag("retarget"))
-               options.retarget.emplace();
+               options.retarget = AnimationSpec::Retarget{};
              else
                options.retarget.reset();
            } else {

@@ -266,11 +266,12 @@ void parse_animation(const Reader& reader, const json& animation, const std::map
   if (auto found = animation.find("retarget"); found != animation.end()) {
     const std::string pointer = "/animation/retarget";
     if (found->is_boolean()) {
-      if (found->get<bool>()) spec.retarget.emplace();
+      if (found->get<bool>()) spec.retarget = AnimationSpec::Retarget{};
     } else {
       reader.expect(*found, pointer, type::object);
       only_keys(*found, pointer, {"neutral_frame", "kernel", "regularization"});
-      AnimationSpec::Retarget& retarget = spec.retarget.emplace();
+      spec.retarget = AnimationSpec::Retarget{};
+      AnimationSpec::Retarget& retarget = *spec.retarget;
       retarget.neutral_frame = frame_number(*found, pointer, "neutral_frame");
       if (const json& kernel = reader.member(*found, pointer, "kernel", type::string, false); !kernel.is_null())
         retarget.kernel = reader.choice(kernel, pointer + "/kernel", kernel_choices);

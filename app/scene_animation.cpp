@@ -273,6 +273,7 @@ std::vector<std::string> describe_gaps(const SceneAnimation& animation, const Sc
 
 std::vector<std::string> describe_clean_up(const SceneAnimation& animation) {
   std::vector<std::string> lines;
+  for (const auto& warning : animation.performer.warnings) lines.push_back("warning: the take: " + warning);
   const std::string& units = animation.take.units;
   if (const auto& motion = animation.head_motion) {
     std::vector<std::string> names;

@@ -38,13 +38,20 @@ Expected<BakeRange> parse_frame_range(const std::string& text, const SceneAnimat
 
 namespace {
 
+// The input's faces (polygons kept, geometry/mesh.h: face_corners).
 std::string ply_text(const Mesh& mesh, const std::vector<glm::dvec3>& positions) {
+  const auto faces = face_corners(mesh);
   std::string text = fmt::format(
       "ply\nformat ascii 1.0\ncomment facewarp bake\nelement vertex {}\nproperty float x\nproperty float y\n"
       "property float z\nelement face {}\nproperty list uchar int vertex_indices\nend_header\n",
-      positions.size(), mesh.triangles.size());
+      positions.size(), faces.size());
   for (const auto& p : positions) text += fmt::format("{:.7g} {:.7g} {:.7g}\n", p.x, p.y, p.z);
-  for (const auto& t : mesh.triangles) text += fmt::format("3 {} {} {}\n", t[0], t[1], t[2]);
+  for (const auto& face : faces) {
+    text += fmt::format("{}", face.size());
+    for (int c : face)
+      text += fmt::format(" {}", mesh.triangles[static_cast<size_t>(c) / 3][static_cast<size_t>(c) % 3]);
+    text += "\n";
+  }
   return text;
 }
 
@@ -89,6 +96,9 @@ Expected<int> bake(const Mesh& mesh, const SceneAnimation& animation, const Fram
   manifest["frames"] = {animation.take.first_frame + range.first, animation.take.first_frame + last};
   manifest["count"] = total;
   manifest["vertices"] = mesh.positions.size();
+  // What reading the take left out (frames declared but absent, a row cut short): the bake is complete for
+  // the take as read, and says so.
+  manifest["take_warnings"] = animation.performer.warnings;
   for (const auto& entry : std::filesystem::directory_iterator(folder, error))
     if (entry.is_regular_file() && written_by_a_bake(entry.path().filename().string()))
       std::filesystem::remove(entry.path(), error);

@@ -1,8 +1,11 @@
 // Fuzz target: the mesh reader on arbitrary bytes, through a file since the reader takes paths. The
 // first byte picks the format ('o' OBJ, 'p' PLY, 'f' OFF, 's' STL, any other by its value mod 4), the
-// rest is the file. A mesh it accepts must index only its own vertices.
+// rest is the file. A mesh it accepts must hold what the rest of facewarp relies on: finite coordinates
+// within ±1e9, triangles of three distinct vertices of its own, a polygon for every triangle, UVs (when
+// any) finite and three per triangle, and its faces written back whole.
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <filesystem>
@@ -26,9 +29,25 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     out.write(reinterpret_cast<const char*>(data + 1), static_cast<std::streamsize>(size - 1));
   }
   auto mesh = facewarp::load_mesh(path);
-  if (mesh)
-    for (const auto& triangle : mesh->triangles)
-      for (int v : triangle)
-        if (v < 0 || static_cast<size_t>(v) >= mesh->positions.size()) std::abort();
+  if (!mesh) return 0;
+  for (const auto& p : mesh->positions)
+    for (int k = 0; k < 3; ++k)
+      if (!std::isfinite(p[k]) || std::abs(p[k]) > 1e9) std::abort();
+  if (mesh->triangles.empty() || mesh->triangle_polygon.size() != mesh->triangles.size()) std::abort();
+  for (size_t t = 0; t < mesh->triangles.size(); ++t) {
+    const auto& triangle = mesh->triangles[t];
+    for (int v : triangle)
+      if (v < 0 || static_cast<size_t>(v) >= mesh->positions.size()) std::abort();
+    if (triangle[0] == triangle[1] || triangle[1] == triangle[2] || triangle[0] == triangle[2]) std::abort();
+    if (mesh->triangle_polygon[t] < 0 || mesh->triangle_polygon[t] >= mesh->polygon_count) std::abort();
+  }
+  if (mesh->has_uvs()) {
+    if (mesh->corner_uvs.size() != 3 * mesh->triangles.size()) std::abort();
+    for (const auto& uv : mesh->corner_uvs)
+      if (!std::isfinite(uv.x) || !std::isfinite(uv.y)) std::abort();
+  }
+  size_t corners = 0;
+  for (const auto& face : facewarp::face_corners(*mesh)) corners += face.size() - 2;
+  if (corners != mesh->triangles.size()) std::abort();  // every triangle in exactly one written face
   return 0;
 }

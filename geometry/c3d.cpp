@@ -269,10 +269,19 @@ MarkerTake read_c3d_or_throw(std::istream& file, const std::filesystem::path& pa
   size_t points = parameters.word("POINT:USED", 0, word) ? word : header_word(2);
   double scale = parameters.number("POINT:SCALE", number) ? number : decoder.f32(&header[12]);
   double rate = parameters.number("POINT:RATE", number) ? number : decoder.f32(&header[20]);
-  size_t data_block = parameters.word("POINT:DATA_START", 0, word) ? word : header_word(9);
+  // The data start: POINT:DATA_START, or the header's word 9 where the parameter is absent or 0 (as
+  // mainstream readers do; some writers leave the parameter 0).
+  std::vector<std::string> warnings;
+  size_t data_block = header_word(9);
+  if (parameters.word("POINT:DATA_START", 0, word)) {
+    if (word != 0)
+      data_block = word;
+    else if (data_block != 0)
+      warnings.push_back(fmt::format("POINT:DATA_START is 0; the header's data start (block {}) is used", data_block));
+  }
   if (!(rate > 0.0) || !std::isfinite(rate)) fail(path, fmt::format("the point rate {} is not positive", rate));
   if (!std::isfinite(scale) || scale == 0.0) fail(path, fmt::format("POINT:SCALE {} is not usable", scale));
-  if (data_block == 0) fail(path, "the data start block is 0");
+  if (data_block == 0) fail(path, "the data start block is 0 (POINT:DATA_START and the header's word 9)");
   if (points == 0) fail(path, "the file holds no 3D points (POINT:USED is 0)");
   bool float_data = scale < 0.0;
 
@@ -328,10 +337,16 @@ MarkerTake read_c3d_or_throw(std::istream& file, const std::filesystem::path& pa
   const uint64_t data_offset = uint64_t(data_block - 1) * block_size;
   if (data_offset + frame_bytes > file_size)
     fail(path, fmt::format("truncated file: frame {} (1 of {}) is cut short", first_frame, frame_count));
+  // Frames the file declares but does not hold whole are left out, with a warning (as mainstream readers
+  // return the frames present).
   const uint64_t whole_frames = (file_size - data_offset) / frame_bytes;
-  if (uint64_t(frame_count) > whole_frames)
-    fail(path, fmt::format("truncated file: frame {} ({} of {}) is cut short", first_frame + int64_t(whole_frames),
-                           whole_frames + 1, frame_count));
+  if (uint64_t(frame_count) > whole_frames) {
+    warnings.push_back(
+        fmt::format("the file declares {} frames but holds {} whole: frames {} to {} are missing (is it cut short?)",
+                    frame_count, whole_frames, first_frame + int64_t(whole_frames), first_frame + frame_count - 1));
+    frame_count = static_cast<int64_t>(whole_frames);
+  }
+  take.warnings = std::move(warnings);
   std::vector<uint8_t> buffer(frame_bytes);
   take.frames.reserve(static_cast<size_t>(frame_count));
   file.seekg(static_cast<std::streamoff>((data_block - 1) * block_size));

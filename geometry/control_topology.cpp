@@ -13,28 +13,6 @@
 
 namespace facewarp {
 
-const char* to_string(BoundaryKind kind) {
-  switch (kind) {
-    case BoundaryKind::mask:
-      return "mask";
-    case BoundaryKind::mouth:
-      return "mouth";
-    case BoundaryKind::eye:
-      return "eye";
-    case BoundaryKind::midline:
-      return "midline";
-  }
-  return "?";
-}
-
-bool is_opening(BoundaryKind kind) {
-  return kind == BoundaryKind::mouth || kind == BoundaryKind::eye;
-}
-
-const char* to_string(TopologyMode mode) {
-  return mode == TopologyMode::conforming ? "conforming" : "constrained";
-}
-
 namespace {
 
 using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;

@@ -17,11 +17,25 @@
 namespace facewarp {
 
 enum class BoundaryKind { mask, mouth, eye, midline };
-const char* to_string(BoundaryKind kind);
-bool is_opening(BoundaryKind kind);  // mouth and eye loops
+inline const char* to_string(BoundaryKind kind) {
+  switch (kind) {
+    case BoundaryKind::mask:
+      return "mask";
+    case BoundaryKind::mouth:
+      return "mouth";
+    case BoundaryKind::eye:
+      return "eye";
+    case BoundaryKind::midline:
+      return "midline";
+  }
+  return "?";
+}
+inline bool is_opening(BoundaryKind kind) { return kind == BoundaryKind::mouth || kind == BoundaryKind::eye; }
 
 enum class TopologyMode { conforming, constrained };
-const char* to_string(TopologyMode mode);
+inline const char* to_string(TopologyMode mode) {
+  return mode == TopologyMode::conforming ? "conforming" : "constrained";
+}
 
 struct TopologyBoundary {
   std::string name;

@@ -50,6 +50,29 @@ std::vector<glm::dvec3> vertex_normals(const Mesh& mesh, const WeldMap& weld) {
   return normals;
 }
 
+std::vector<std::vector<int>> face_corners(const Mesh& mesh) {
+  std::vector<std::vector<int>> faces;
+  const int count = static_cast<int>(mesh.triangles.size());
+  const bool polygons = mesh.triangle_polygon.size() == mesh.triangles.size();
+  auto same_corner = [&](int a, int b) {
+    return mesh.triangles[a / 3][a % 3] == mesh.triangles[b / 3][b % 3] &&
+           (!mesh.has_uvs() || mesh.corner_uvs[a] == mesh.corner_uvs[b]);
+  };
+  for (int t = 0; t < count;) {
+    // The run of triangles from one polygon, taken whole when it is the fan (c0, ck, ck+1).
+    int end = t + 1;
+    if (polygons)
+      while (end < count && mesh.triangle_polygon[end] == mesh.triangle_polygon[t] && same_corner(3 * end, 3 * t) &&
+             same_corner(3 * end + 1, 3 * (end - 1) + 2))
+        ++end;
+    std::vector<int> face{3 * t, 3 * t + 1, 3 * t + 2};
+    for (int k = t + 1; k < end; ++k) face.push_back(3 * k + 2);
+    faces.push_back(std::move(face));
+    t = end;
+  }
+  return faces;
+}
+
 Mesh subdivide_midpoint(const Mesh& mesh) {
   Mesh result;
   result.positions = mesh.positions;

@@ -27,6 +27,11 @@ struct Mesh {
   double bounding_diagonal() const;
 };
 
+// The file's faces again, for writing: per face its corners, as indices 3 t + i into the triangles'
+// corners (vertex triangles[c / 3][c % 3], UV corner_uvs[c]). A polygon that was fanned from its first
+// corner comes back whole; triangles that do not form one polygon's fan stay triangles.
+std::vector<std::vector<int>> face_corners(const Mesh& mesh);
+
 // Each triangle split into four at its edge midpoints (shared midpoints, corner UVs interpolated):
 // the original vertices keep their indices, new ones follow. Used to benchmark large meshes.
 Mesh subdivide_midpoint(const Mesh& mesh);

@@ -6,18 +6,6 @@
 
 namespace facewarp {
 
-const char* to_string(DeformerKind kind) {
-  switch (kind) {
-    case DeformerKind::bids:
-      return "bids";
-    case DeformerKind::shell:
-      return "shell";
-    case DeformerKind::rbf:
-      return "rbf";
-  }
-  return "bids";
-}
-
 glm::dvec3 deformed_normal(const glm::dmat3& f, const glm::dvec3& n) {
   glm::dvec3 mapped = n.x * glm::cross(f[1], f[2]) + n.y * glm::cross(f[2], f[0]) + n.z * glm::cross(f[0], f[1]);
   if (glm::dot(f[0], glm::cross(f[1], f[2])) < 0.0) mapped = -mapped;

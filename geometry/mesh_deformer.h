@@ -17,7 +17,17 @@
 namespace facewarp {
 
 enum class DeformerKind { bids, shell, rbf };
-const char* to_string(DeformerKind kind);  // "bids", "shell", "rbf"
+inline const char* to_string(DeformerKind kind) {  // "bids", "shell", "rbf"
+  switch (kind) {
+    case DeformerKind::bids:
+      return "bids";
+    case DeformerKind::shell:
+      return "shell";
+    case DeformerKind::rbf:
+      return "rbf";
+  }
+  return "bids";
+}
 
 class MeshDeformer {
  public:

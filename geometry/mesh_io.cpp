@@ -65,10 +65,35 @@ std::vector<std::string_view> split_lines(std::string_view text) {
   return lines;
 }
 
-// Each scan returns the number of vertices the file declares.
-size_t scan_obj(const std::filesystem::path& path, std::string_view text) {
+// What a scan found: the vertices and faces the file declares (0 vertices: numbered as read, STL),
+// and whether every face has texture coordinates.
+struct Scan {
+  size_t vertices = 0, faces = 0;
+  bool uvs = false;
+  // The faces' corners in file order (CSR), where the format numbers its vertices (not STL): what the
+  // mesh's triangles are made of, whatever OpenMesh does to keep its own structure manifold.
+  std::vector<int> face_start{0}, corners;
+  void add_face(const std::vector<long>& face) {
+    for (long v : face) corners.push_back(static_cast<int>(v));
+    face_start.push_back(static_cast<int>(corners.size()));
+  }
+};
+
+// Fails when a face names one vertex twice (OpenMesh would drop it without a word).
+void check_distinct(const std::filesystem::path& path, size_t line, const std::vector<long>& corners,
+                    const std::string& face, long shown_offset) {
+  for (size_t a = 0; a < corners.size(); ++a)
+    for (size_t b = a + 1; b < corners.size(); ++b)
+      if (corners[a] == corners[b])
+        fail(path, line, fmt::format("{} repeats vertex {} (a degenerate face)", face, corners[a] + shown_offset));
+}
+
+Scan scan_obj(const std::filesystem::path& path, std::string_view text) {
   auto lines = split_lines(text);
   size_t vertices = 0, texcoords = 0, faces = 0;
+  size_t line_with_uvs = 0, line_without_uvs = 0;
+  Scan scan;
+  std::vector<long> corners;
   for (size_t i = 0; i < lines.size(); ++i) {
     auto words = split_words(lines[i]);
     if (words.empty() || words[0][0] == '#') continue;
@@ -88,6 +113,8 @@ size_t scan_obj(const std::filesystem::path& path, std::string_view text) {
       ++texcoords;
     } else if (words[0] == "f") {
       if (words.size() < 4) fail(path, line, "face needs at least three corners");
+      corners.clear();
+      bool every_corner_uv = true;
       for (size_t k = 1; k < words.size(); ++k) {
         std::string_view corner = words[k];
         size_t slash = corner.find('/');
@@ -98,6 +125,9 @@ size_t scan_obj(const std::filesystem::path& path, std::string_view text) {
         if (index == 0 || resolved < 0 || resolved >= static_cast<long>(vertices))
           fail(path, line,
                fmt::format("face refers to vertex {} but only {} vertices are defined so far", index, vertices));
+        corners.push_back(resolved);
+        every_corner_uv = every_corner_uv && slash != std::string_view::npos &&
+                          !corner.substr(slash + 1, corner.find('/', slash + 1) - slash - 1).empty();
         if (slash != std::string_view::npos) {
           std::string_view rest = corner.substr(slash + 1);
           std::string_view uv = rest.substr(0, rest.find('/'));
@@ -108,12 +138,28 @@ size_t scan_obj(const std::filesystem::path& path, std::string_view text) {
             fail(path, line, fmt::format("face corner '{}' refers to a missing texture coordinate", corner));
         }
       }
+      check_distinct(path, line, corners, "face", 1);
+      scan.add_face(corners);
+      size_t& first = every_corner_uv ? line_with_uvs : line_without_uvs;
+      if (first == 0) first = line;
+      if (line_with_uvs && line_without_uvs)
+        fail(path, std::max(line_with_uvs, line_without_uvs),
+             line_without_uvs > line_with_uvs
+                 ? fmt::format("face has no texture coordinates while the face on line {} has; give every face "
+                               "texture coordinates or none",
+                               line_with_uvs)
+                 : fmt::format("face has texture coordinates while the face on line {} has none; give every face "
+                               "texture coordinates or none",
+                               line_without_uvs));
       ++faces;
     }
   }
   if (vertices == 0) fail(path, 0, "no vertices (is this an OBJ file?)");
   if (faces == 0) fail(path, 0, "no faces");
-  return vertices;
+  scan.vertices = vertices;
+  scan.faces = faces;
+  scan.uvs = line_with_uvs > 0;
+  return scan;
 }
 
 // OpenMesh reads OFF from a stream as text whatever its header says, takes the counts from the tokens
@@ -121,7 +167,7 @@ size_t scan_obj(const std::filesystem::path& path, std::string_view text) {
 // and handed to OpenMesh rewritten as exactly what was checked: "OFF", the counts on their own line,
 // three coordinates per vertex line and "n i1 .. in" per face (counts on the header line, per-vertex
 // extras and face colours are allowed in the file and dropped).
-std::string canonical_off(const std::filesystem::path& path, std::string_view text, size_t& vertex_count) {
+std::string canonical_off(const std::filesystem::path& path, std::string_view text, Scan& scan) {
   auto lines = split_lines(text);
   size_t i = 0;
   auto next_content = [&]() -> std::vector<std::string_view> {
@@ -167,14 +213,19 @@ std::string canonical_off(const std::filesystem::path& path, std::string_view te
     if (words.empty() || !parse_int(words[0], n)) fail(path, i, fmt::format("face {} of {} missing", f, faces));
     if (n < 3 || static_cast<long>(words.size()) < n + 1)
       fail(path, i, fmt::format("face {} needs at least three vertex indices", f));
+    std::vector<long> corners;
     for (long k = 1; k <= n; ++k) {
       long index;
       if (!parse_int(words[k], index) || index < 0 || index >= vertices)
         fail(path, i, fmt::format("face {} refers to vertex '{}' (file has {} vertices)", f, words[k], vertices));
+      corners.push_back(index);
     }
+    check_distinct(path, i, corners, fmt::format("face {}", f), 0);
+    scan.add_face(corners);
     for (long k = 0; k <= n; ++k) out.append(words[k]).push_back(k < n ? ' ' : '\n');
   }
-  vertex_count = static_cast<size_t>(vertices);
+  scan.vertices = static_cast<size_t>(vertices);
+  scan.faces = static_cast<size_t>(faces);
   return out;
 }
 
@@ -187,7 +238,28 @@ size_t ply_type_size(std::string_view type) {
   return found == sizes.end() ? 0 : found->second;
 }
 
-size_t scan_ply(const std::filesystem::path& path, std::string_view text) {
+// One binary PLY scalar of `type` at `at` (bounds checked by the caller).
+double ply_scalar(std::string_view type, const char* at, bool big_endian) {
+  const size_t size = ply_type_size(type);
+  unsigned char bytes[8];
+  std::memcpy(bytes, at, size);
+  if (big_endian) std::reverse(bytes, bytes + size);
+  auto as = [&]<typename T>(T) {
+    T value;
+    std::memcpy(&value, bytes, sizeof value);
+    return static_cast<double>(value);
+  };
+  if (type == "char" || type == "int8") return as(int8_t{});
+  if (type == "uchar" || type == "uint8") return as(uint8_t{});
+  if (type == "short" || type == "int16") return as(int16_t{});
+  if (type == "ushort" || type == "uint16") return as(uint16_t{});
+  if (type == "int" || type == "int32") return as(int32_t{});
+  if (type == "uint" || type == "uint32") return as(uint32_t{});
+  if (type == "float" || type == "float32") return as(float{});
+  return as(double{});
+}
+
+Scan scan_ply(const std::filesystem::path& path, std::string_view text) {
   auto lines = split_lines(text);
   if (lines.empty() || lines[0] != "ply") fail(path, 1, "missing 'ply' magic line");
   struct Element {
@@ -241,6 +313,22 @@ size_t scan_ply(const std::filesystem::path& path, std::string_view text) {
                      [&](const auto& p) { return p.back() == axis; }))
       fail(path, 0, fmt::format("vertex element has no '{}' property", axis));
   }
+  Scan scan;
+  scan.vertices = static_cast<size_t>(vertex->count);
+  auto has_property = [](const Element& element, std::initializer_list<std::string_view> names) {
+    return std::all_of(names.begin(), names.end(), [&](std::string_view name) {
+      return std::any_of(element.properties.begin(), element.properties.end(),
+                         [&](const auto& p) { return p.back() == name; });
+    });
+  };
+  auto face = std::find_if(elements.begin(), elements.end(), [](const Element& e) { return e.name == "face"; });
+  if (face != elements.end()) scan.faces = static_cast<size_t>(face->count);
+  scan.uvs = has_property(*vertex, {"u", "v"}) || has_property(*vertex, {"s", "t"}) ||
+             has_property(*vertex, {"texture_u", "texture_v"}) ||
+             (face != elements.end() && has_property(*face, {"texcoord"}));
+  auto is_index_list = [](const std::vector<std::string_view>& property) {
+    return property[1] == "list" && (property.back() == "vertex_indices" || property.back() == "vertex_index");
+  };
   if (format == "ascii") {
     size_t line = end_line;
     for (const auto& element : elements) {
@@ -256,12 +344,17 @@ size_t scan_ply(const std::filesystem::path& path, std::string_view text) {
           if (property[1] == "list") {
             long n;
             if (!parse_int(words[w++], n) || n < 0 || w + n > words.size()) fail(path, line, "malformed list");
+            std::vector<long> corners;
             for (long j = 0; j < n; ++j, ++w) {
               long index;
-              if (element.name == "face" && (!parse_int(words[w], index) || index < 0 || index >= vertex->count))
+              if (element.name == "face" && is_index_list(property) &&
+                  (!parse_int(words[w], index) || index < 0 || index >= vertex->count))
                 fail(path, line,
                      fmt::format("face refers to vertex '{}' (file has {} vertices)", words[w], vertex->count));
+              if (element.name == "face" && is_index_list(property)) corners.push_back(index);
             }
+            check_distinct(path, line, corners, "face", 0);
+            if (element.name == "face" && is_index_list(property)) scan.add_face(corners);
           } else {
             double value;
             if (!parse_finite(words[w++], value)) fail(path, line, "value is not a finite number");
@@ -269,25 +362,51 @@ size_t scan_ply(const std::filesystem::path& path, std::string_view text) {
         }
       }
     }
-    return static_cast<size_t>(vertex->count);
+    return scan;
   }
-  // Binary: check that the body is long enough for every fixed-size element before the lists.
-  size_t needed = header_bytes;
+  // Binary: every element walked as the header declares it, so that a short body and a face pointing
+  // past the vertices or repeating one are named.
+  const bool big_endian = format == "binary_big_endian";
+  size_t at = header_bytes;
+  auto need = [&](size_t bytes, const Element& element, long k) {
+    if (at + bytes > text.size())
+      fail(path, 0,
+           fmt::format("binary body is truncated in element '{}' ({} of {}; {} bytes)", element.name, k, element.count,
+                       text.size()));
+  };
+  std::vector<long> corners;
   for (const auto& element : elements) {
-    size_t record = 0;
-    for (const auto& property : element.properties) {
-      if (property[1] == "list") {
-        record = 0;
-        break;
+    for (long k = 0; k < element.count; ++k) {
+      for (const auto& property : element.properties) {
+        if (property[1] != "list") {
+          const size_t size = ply_type_size(property[1]);
+          need(size, element, k);
+          at += size;
+          continue;
+        }
+        const size_t count_size = ply_type_size(property[2]), item_size = ply_type_size(property[3]);
+        need(count_size, element, k);
+        const double n = ply_scalar(property[2], text.data() + at, big_endian);
+        at += count_size;
+        if (!(n >= 0.0) || n > 1e9)
+          fail(path, 0, fmt::format("element '{}' {} has a list of {} items", element.name, k, n));
+        need(static_cast<size_t>(n) * item_size, element, k);
+        if (&element == &*face && is_index_list(property)) {
+          corners.clear();
+          for (size_t j = 0; j < static_cast<size_t>(n); ++j) {
+            const double index = ply_scalar(property[3], text.data() + at + j * item_size, big_endian);
+            if (!(index >= 0.0) || index >= static_cast<double>(vertex->count))
+              fail(path, 0, fmt::format("face {} refers to vertex {} (file has {} vertices)", k, index, vertex->count));
+            corners.push_back(static_cast<long>(index));
+          }
+          check_distinct(path, 0, corners, fmt::format("face {}", k), 0);
+          scan.add_face(corners);
+        }
+        at += static_cast<size_t>(n) * item_size;
       }
-      record += ply_type_size(property[1]);
     }
-    if (record == 0) break;
-    needed += record * static_cast<size_t>(element.count);
   }
-  if (text.size() < needed)
-    fail(path, 0, fmt::format("binary body is truncated ({} bytes, at least {} needed)", text.size(), needed));
-  return static_cast<size_t>(vertex->count);
+  return scan;
 }
 
 // ASCII STL starts with "solid" and has facets; a binary one has an 80-byte header (which may start
@@ -296,8 +415,9 @@ bool is_ascii_stl(std::string_view text) {
   return text.substr(0, 5) == "solid" && text.find("facet", 0) != std::string_view::npos;
 }
 
-size_t scan_stl(const std::filesystem::path& path, std::string_view text) {
+Scan scan_stl(const std::filesystem::path& path, std::string_view text) {
   bool ascii = is_ascii_stl(text);
+  Scan scan;
   if (!ascii) {
     if (text.size() < 84) fail(path, 0, "too short for a binary STL file");
     uint32_t triangles;
@@ -305,6 +425,7 @@ size_t scan_stl(const std::filesystem::path& path, std::string_view text) {
     if (text.size() < 84 + 50 * static_cast<size_t>(triangles))
       fail(path, 0, fmt::format("binary STL declares {} triangles but is only {} bytes", triangles, text.size()));
     if (triangles == 0) fail(path, 0, "no triangles");
+    scan.faces = triangles;
   } else {
     // Every "vertex x y z" line has three finite numbers (OpenMesh would keep a NaN as a vertex).
     size_t line = 1;
@@ -314,6 +435,7 @@ size_t scan_stl(const std::filesystem::path& path, std::string_view text) {
       std::string_view row = text.substr(start, end - start);
       start = end + 1;
       size_t first = row.find_first_not_of(" \t\r");
+      if (first != std::string_view::npos && row.substr(first, 6) == "facet ") ++scan.faces;
       if (first == std::string_view::npos || row.substr(first, 7) != "vertex ") continue;
       std::istringstream words{std::string(row.substr(first + 7))};
       std::string word;
@@ -324,7 +446,7 @@ size_t scan_stl(const std::filesystem::path& path, std::string_view text) {
       }
     }
   }
-  return 0;  // STL vertices are numbered by first appearance
+  return scan;  // no vertex count: STL vertices are numbered by first appearance
 }
 
 std::string lowercase_extension(const std::filesystem::path& path) {
@@ -362,15 +484,15 @@ Mesh load_mesh_or_throw(const std::filesystem::path& path) {
     *content = gunzip(path, *content);
     extension = lowercase_extension(path.stem());
   }
-  size_t declared_vertices;
+  Scan scan;
   if (extension == ".obj")
-    declared_vertices = scan_obj(path, *content);
+    scan = scan_obj(path, *content);
   else if (extension == ".off")
-    *content = canonical_off(path, *content, declared_vertices);
+    *content = canonical_off(path, *content, scan);
   else if (extension == ".ply")
-    declared_vertices = scan_ply(path, *content);
+    scan = scan_ply(path, *content);
   else if (extension == ".stl")
-    declared_vertices = scan_stl(path, *content);
+    scan = scan_stl(path, *content);
   else
     fail(path, 0, "unknown mesh format '" + extension + "' (expected .obj, .ply, .off or .stl)");
 
@@ -388,7 +510,15 @@ Mesh load_mesh_or_throw(const std::filesystem::path& path) {
   bool read = OpenMesh::IO::read_mesh(source, stream, extension.substr(1), options);
   std::cerr.rdbuf(previous);
   if (!read) fail(path, 0, "OpenMesh could not read the file");
+  size_t declared_vertices = scan.vertices;
   if (declared_vertices == 0) declared_vertices = source.n_vertices();
+  // Every face the file has must have been read: OpenMesh drops degenerate ones (an STL facet with two
+  // corners at one point; the other formats' were refused above).
+  if (scan.faces > 0 && source.n_faces() != scan.faces)
+    fail(path, 0,
+         fmt::format("{} of the file's {} faces could be read; the others are degenerate (two corners at one "
+                     "point) or repeat a face",
+                     source.n_faces(), scan.faces));
   if (source.n_vertices() < declared_vertices)
     fail(path, 0, fmt::format("read {} vertices, file declares {}", source.n_vertices(), declared_vertices));
 
@@ -406,10 +536,12 @@ Mesh load_mesh_or_throw(const std::filesystem::path& path) {
                          mesh.positions[v][k]));
   }
   // OpenMesh duplicates the vertices of faces that would make the mesh non-manifold and appends the
-  // copies; map each copy back to the file vertex at the same position.
+  // copies. Where the scan has the faces' corners (every format but STL), they are the triangles' vertices;
+  // for STL, whose vertices are their positions, each copy maps back to the vertex at its position.
+  const bool scanned_corners = scan.face_start.size() == source.n_faces() + 1;
   std::vector<int> original(source.n_vertices());
   for (size_t v = 0; v < declared_vertices; ++v) original[v] = static_cast<int>(v);
-  if (source.n_vertices() > declared_vertices) {
+  if (!scanned_corners && source.n_vertices() > declared_vertices) {
     std::map<std::array<float, 3>, int> by_position;
     for (size_t v = declared_vertices; v-- > 0;) {
       auto p = source.point(OpenMeshPoly::VertexHandle(static_cast<int>(v)));
@@ -423,14 +555,17 @@ Mesh load_mesh_or_throw(const std::filesystem::path& path) {
     }
   }
 
-  bool halfedge_uvs = options.face_has_texcoord();
-  bool vertex_uvs = !halfedge_uvs && options.vertex_has_texcoord();
+  bool halfedge_uvs = scan.uvs && options.face_has_texcoord();
+  bool vertex_uvs = scan.uvs && !halfedge_uvs && options.vertex_has_texcoord();
   for (auto face : source.faces()) {
     std::vector<int> corners;
     std::vector<glm::dvec2> uvs;
     for (auto halfedge : source.fh_range(face)) {
       int v = source.to_vertex_handle(halfedge).idx();
-      corners.push_back(original[v]);
+      const size_t k = corners.size(), f = static_cast<size_t>(face.idx());
+      if (scanned_corners && scan.face_start[f] + static_cast<int>(k) >= scan.face_start[f + 1])
+        fail(path, 0, fmt::format("internal: face {} has more corners than the file gives it", f));
+      corners.push_back(scanned_corners ? scan.corners[scan.face_start[f] + k] : original[v]);
       OpenMesh::Vec2f uv(0.0f, 0.0f);
       if (halfedge_uvs)
         uv = source.texcoord2D(halfedge);
@@ -471,13 +606,13 @@ std::string obj_text(const Mesh& mesh) {
     if (inserted) text += fmt::format("vt {:.9g} {:.9g}\n", mesh.corner_uvs[c].x, mesh.corner_uvs[c].y);
     corner_uv[c] = it->second;
   }
-  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
-    const auto& tri = mesh.triangles[t];
-    if (mesh.has_uvs())
-      text += fmt::format("f {}/{} {}/{} {}/{}\n", tri[0] + 1, corner_uv[3 * t], tri[1] + 1, corner_uv[3 * t + 1],
-                          tri[2] + 1, corner_uv[3 * t + 2]);
-    else
-      text += fmt::format("f {} {} {}\n", tri[0] + 1, tri[1] + 1, tri[2] + 1);
+  for (const auto& face : face_corners(mesh)) {
+    text += "f";
+    for (int c : face) {
+      const int vertex = mesh.triangles[static_cast<size_t>(c) / 3][static_cast<size_t>(c) % 3] + 1;
+      text += mesh.has_uvs() ? fmt::format(" {}/{}", vertex, corner_uv[c]) : fmt::format(" {}", vertex);
+    }
+    text += "\n";
   }
   return text;
 }

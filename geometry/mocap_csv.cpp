@@ -165,10 +165,12 @@ MarkerTake parse_or_throw(std::string_view text, const std::filesystem::path& pa
 
   const size_t markers = take.names.size();
   const double missing = std::numeric_limits<double>::quiet_NaN();
+  size_t last_fields = 0;
   for (; i < lines.size(); ++i) {
     if (skippable(i)) continue;
     size_t line = i + 1;
     auto fields = split_fields(lines[i], path, line);
+    last_fields = fields.size();
     int frame;
     if (!parse_int(fields[0], frame)) fail(path, line, fmt::format("frame number '{}' is not an integer", fields[0]));
     if (take.frames.empty()) take.first_frame = frame;
@@ -199,6 +201,15 @@ MarkerTake parse_or_throw(std::string_view text, const std::filesystem::path& pa
       }
       if (complete && is_measured(p)) samples[m] = p;
     }
+  }
+  // A last row without its line break and short of the columns is cut short (a copy interrupted): left
+  // out, with a warning, as TRC and C3D takes read as far as their data is whole.
+  const bool cut_in_a_row = !text.empty() && text.back() != '\n' && text.back() != '\r';
+  if (cut_in_a_row && !take.frames.empty() && last_fields < columns.size()) {
+    take.warnings.push_back(
+        fmt::format("the last row (frame {}) has {} of the {} fields and no line break: cut short, it is left out",
+                    take.first_frame + static_cast<int>(take.frames.size()) - 1, last_fields, columns.size()));
+    take.frames.pop_back();
   }
   if (take.frames.empty()) fail(path, 0, "no data rows after the column line");
   return take;

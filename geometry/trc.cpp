@@ -160,25 +160,29 @@ MarkerTake parse_trc_or_throw(std::string_view text, const std::filesystem::path
              fmt::format("value '{}' in column {} lies beyond the {} markers named on line 4", fields[column],
                          column + 1, markers));
   }
+  // A file cut short (a copy interrupted, a disk full) must not pass as a complete take: with fewer rows
+  // than NumFrames declares, a last row without its line break is cut short and left out, and the
+  // shortfall is warned. NumFrames is otherwise not trusted over the rows (some exporters write it wrong).
+  std::optional<long long> declared;
+  if (auto text_value = value_of("NumFrames"); text_value && !text_value->empty()) {
+    long long frames = 0;
+    auto [end, error] = std::from_chars(text_value->data(), text_value->data() + text_value->size(), frames);
+    if (error == std::errc() && end == text_value->data() + text_value->size()) declared = frames;
+  }
+  const bool cut_in_a_row = !text.empty() && text.back() != '\n' && text.back() != '\r';
+  if (cut_in_a_row && declared && *declared > static_cast<long long>(take.frames.size()) && !take.frames.empty()) {
+    take.warnings.push_back(fmt::format("the last row (frame {}) ends without a line break: cut short, it is left out",
+                                        take.first_frame + static_cast<int>(take.frames.size()) - 1));
+    take.frames.pop_back();
+  }
   if (take.frames.empty()) {
-    auto declared_frames = value_of("NumFrames");
-    if (declared_frames && !declared_frames->empty())
-      fail(path, 0, fmt::format("no data rows (the header says {} frames)", *declared_frames));
+    if (declared) fail(path, 0, fmt::format("no data rows (the header says {} frames)", *declared));
     fail(path, 0, "no data rows");
   }
-  // A file cut short (a copy interrupted, a disk full) must not pass as a shorter take: its last row
-  // ends without a line break. A complete last row is trusted over NumFrames, which some exporters
-  // write wrong.
-  bool cut_in_a_row = !text.empty() && text.back() != '\n' && text.back() != '\r';
-  if (auto declared = value_of("NumFrames"); cut_in_a_row && declared && !declared->empty()) {
-    long long frames = 0;
-    auto [end, error] = std::from_chars(declared->data(), declared->data() + declared->size(), frames);
-    if (error == std::errc() && end == declared->data() + declared->size() &&
-        frames > static_cast<long long>(take.frames.size()))
-      fail(path, 0,
-           fmt::format("the header declares {} frames (NumFrames) but the file holds {}: is it cut short?", frames,
-                       take.frames.size()));
-  }
+  if (declared && *declared > static_cast<long long>(take.frames.size()))
+    take.warnings.push_back(fmt::format(
+        "the header declares {} frames (NumFrames) but the file holds {} whole rows: reading those (is it cut short?)",
+        *declared, take.frames.size()));
   return take;
 }
 

@@ -25,6 +25,9 @@ struct MarkerTake {
   // frames[f][m]: position of marker m at frame first_frame + f, in `units`; a missing (occluded)
   // sample has NaN components.
   std::vector<std::vector<glm::dvec3>> frames;
+  // What reading left out, for the user (frames the file declares but does not hold, a last row or frame
+  // cut short): a take is read as far as its data is whole.
+  std::vector<std::string> warnings;
 
   int marker_index(std::string_view name) const;  // -1 when absent
 };
@@ -43,7 +46,9 @@ std::string take_rows(const MarkerTake& take, char separator);
 // missing samples. Errors name the file and line (and frame, marker and axis for a bad value): not a
 // TRC file, a header cut short, DataRate or Units absent or invalid, NumMarkers disagreeing with the
 // names, no or duplicate names, a value that is not a number, values beyond the named markers,
-// non-consecutive frame numbers, no data rows. The header's NumFrames is not trusted: the rows are.
+// non-consecutive frame numbers, no data rows. The rows are trusted over the header's NumFrames; fewer
+// rows than it declares are read with a warning, and a last row without its line break is then left out
+// as cut short (warned too).
 Expected<MarkerTake> load_trc(const std::filesystem::path& path);
 // The same for a file's content already in memory; `path` only names it in errors.
 Expected<MarkerTake> parse_trc(std::string_view text, const std::filesystem::path& path);

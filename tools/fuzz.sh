@@ -4,7 +4,7 @@
 # test data (FACEWARP_DATA_DIR, default ../shared/data), the project's own takes and the seeds in
 # fuzz/seeds. Fails on any crash, sanitizer report, leak or time-out; the input that caused it is left
 # in build-fuzz/ (crash-*, leak-*, timeout-*) to replay with build-fuzz/fuzz_NAME FILE.
-#   tools/fuzz.sh [c3d] [trc] [csv] [mesh]     (default: all four)
+#   tools/fuzz.sh [c3d] [trc] [csv] [mesh] [scene] [script]     (default: all six)
 # The mesh target fuzzes OBJ/PLY/OFF/STL reading, which goes through OpenMesh after facewarp's own
 # validating scan (OpenMesh's PLY header parser loops forever on some malformed headers, which the scan
 # rejects; OFF goes to OpenMesh rewritten as exactly what the scan checked).
@@ -13,7 +13,7 @@ cd "$(dirname "$0")/.."
 seconds="${FUZZ_SECONDS:-25}"
 data="${FACEWARP_DATA_DIR:-../shared/data}"
 targets=("$@")
-((${#targets[@]})) || targets=(c3d trc csv mesh)
+((${#targets[@]})) || targets=(c3d trc csv mesh scene script)
 
 mkdir -p build-fuzz
 CC=clang CXX=clang++ cmake -S fuzz -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo > build-fuzz/configure.log 2>&1 ||
@@ -29,7 +29,7 @@ seed_dir() {
   for source in "$@"; do
     [[ -e "$source" ]] || continue
     find "$source" -type f -size -1024k \( -iname '*.c3d' -o -iname '*.trc' -o -iname '*.csv' -o -iname '*.obj' \
-      -o -iname '*.ply' -o -iname '*.off' \) -print0 | while IFS= read -r -d '' file; do
+      -o -iname '*.ply' -o -iname '*.off' -o -iname '*.json' -o -iname '*.txt' \) -print0 | while IFS= read -r -d '' file; do
       cp "$file" "$dir/$(echo "$file" | md5sum | cut -c1-12)-$(basename "$file")"
     done
   done
@@ -43,7 +43,9 @@ for target in "${targets[@]}"; do
     trc) seeds=$(seed_dir trc "$data/c3d/btkdata/Input/TRCSamples" "$data/mocap/animface" scenes); max_len=100000 ;;
     csv) seeds=$(seed_dir csv fuzz/seeds/csv); max_len=20000 ;;
     mesh) seeds=$(seed_dir mesh fuzz/seeds/mesh); max_len=20000 ;;
-    *) echo "tools/fuzz.sh: unknown target '$target' (c3d, trc, csv, mesh)" >&2; exit 2 ;;
+    scene) seeds=$(seed_dir scene fuzz/seeds/scene); max_len=20000 ;;
+    script) seeds=$(seed_dir script fuzz/seeds/script); max_len=4000 ;;
+    *) echo "tools/fuzz.sh: unknown target '$target' (c3d, trc, csv, mesh, scene, script)" >&2; exit 2 ;;
   esac
   corpus="build-fuzz/corpus/$target"
   mkdir -p "$corpus"

@@ -143,6 +143,8 @@ void Studio::take_section() {
   const SceneAnimation& animation = *session_->animation();
   std::string warning = take_units_warning(animation, session_->marker_positions(), scene.units);
   if (!warning.empty()) ImGui::TextColored(ImVec4(1.0f, 0.8f, 0.3f, 1.0f), "%s", ascii_text(warning).c_str());
+  for (const auto& left_out : animation.performer.warnings)
+    ImGui::TextColored(ImVec4(1.0f, 0.8f, 0.3f, 1.0f), "%s", ascii_text(left_out).c_str());
   const auto& take = session_->animation()->take;
   ImGui::Text("%zu frames at %.0f Hz, %zu markers", take.frames.size(), take.rate, take.names.size());
   if (!session_->animation()->filled.empty())

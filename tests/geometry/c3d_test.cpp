@@ -153,6 +153,17 @@ TEST(C3d, MissingDescriptionLengthByteStillReads) {
   EXPECT_EQ(take.rate, 100.0);
 }
 
+// Equal frames, a missing sample (NaN) equal to a missing one.
+bool same_frames(const std::vector<std::vector<glm::dvec3>>& a, const std::vector<std::vector<glm::dvec3>>& b) {
+  if (a.size() != b.size()) return false;
+  for (size_t f = 0; f < a.size(); ++f) {
+    if (a[f].size() != b[f].size()) return false;
+    for (size_t m = 0; m < a[f].size(); ++m)
+      if (!(a[f][m] == b[f][m]) && !(missing(a[f][m]) && missing(b[f][m]))) return false;
+  }
+  return true;
+}
+
 std::string read_bytes(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   return std::string(std::istreambuf_iterator<char>(in), {});
@@ -164,20 +175,52 @@ std::filesystem::path write(const std::string& name, const std::string& content)
   return path;
 }
 
-TEST(C3d, TruncatedFileNamesTheFrame) {
+// A file that declares more frames than it holds is read as far as its frames are whole, as mainstream
+// readers return the frames present, with a warning naming the count and the missing frames.
+TEST(C3d, TruncatedFileReadsTheWholeFramesWithAWarning) {
   FACEWARP_REQUIRE_DATA(sample01 / "Eb015pi.c3d");
   std::string bytes = read_bytes(test::data_dir() / sample01 / "Eb015pi.c3d");
+  const MarkerTake whole = load(sample01 / "Eb015pi.c3d");
+  EXPECT_TRUE(whole.warnings.empty());
   // Data starts at block 11; a frame is 26 points x 4 words + 64 analog words, 2 bytes each. Cutting
   // 10 bytes into the 101st frame also checks that the analog samples were skipped.
   const size_t data_start = 10 * 512, frame_bytes = (26 * 4 + 64) * 2;
-  auto path = write("cut.c3d", bytes.substr(0, data_start + 100 * frame_bytes + 10));
-  std::string message = error_of(path);
-  EXPECT_NE(message.find("cut.c3d"), std::string::npos) << message;
-  EXPECT_NE(message.find("truncated file: frame 101 "), std::string::npos) << message;
+  for (size_t extra : {size_t{10}, size_t{0}}) {
+    auto cut = load_c3d(write("cut.c3d", bytes.substr(0, data_start + 100 * frame_bytes + extra)));
+    ASSERT_TRUE(cut.ok()) << cut.error().message;
+    ASSERT_EQ(cut->frames.size(), 100u);
+    EXPECT_TRUE(same_frames({cut->frames[99]}, {whole.frames[99]}));
+    ASSERT_EQ(cut->warnings.size(), 1u);
+    EXPECT_EQ(cut->warnings[0],
+              "the file declares 450 frames but holds 100 whole: frames 101 to 450 are missing (is it cut short?)");
+  }
+  // Not even one whole frame: an error naming the first.
+  std::string message = error_of(write("cut.c3d", bytes.substr(0, data_start + 10)));
+  EXPECT_NE(message.find("truncated file: frame 1 (1 of 450) is cut short"), std::string::npos) << message;
+}
 
-  // Exactly 100 whole frames: still the 101st that is missing.
-  message = error_of(write("cut.c3d", bytes.substr(0, data_start + 100 * frame_bytes)));
-  EXPECT_NE(message.find("frame 101 "), std::string::npos) << message;
+// POINT:DATA_START 0 with the header's data start right: the header's is used (mainstream readers do),
+// with a warning; both 0 is an error naming both fields.
+TEST(C3d, DataStartZeroFallsBackOnTheHeader) {
+  FACEWARP_REQUIRE_DATA(sample01 / "Eb015pi.c3d");
+  std::string bytes = read_bytes(test::data_dir() / sample01 / "Eb015pi.c3d");
+  const MarkerTake whole = load(sample01 / "Eb015pi.c3d");
+  // The DATA_START record: name, offset word, type byte, dimension count (0), then the word itself.
+  const size_t name = bytes.find("DATA_START", 512);
+  ASSERT_NE(name, std::string::npos);
+  const size_t value = name + 10 + 2 + 1 + 1;
+  ASSERT_EQ(bytes[name + 10 + 2 + 1], 0) << "a scalar";
+  ASSERT_EQ(static_cast<unsigned char>(bytes[value]) | static_cast<unsigned char>(bytes[value + 1]) << 8, 11);
+  bytes[value] = bytes[value + 1] = 0;
+  auto zero = load_c3d(write("zero_start.c3d", bytes));
+  ASSERT_TRUE(zero.ok()) << zero.error().message;
+  EXPECT_TRUE(same_frames(zero->frames, whole.frames));
+  ASSERT_EQ(zero->warnings.size(), 1u);
+  EXPECT_EQ(zero->warnings[0], "POINT:DATA_START is 0; the header's data start (block 11) is used");
+  bytes[16] = bytes[17] = 0;  // the header's word 9
+  std::string message = error_of(write("zero_both.c3d", bytes));
+  EXPECT_NE(message.find("the data start block is 0 (POINT:DATA_START and the header's word 9)"), std::string::npos)
+      << message;
 }
 
 TEST(C3d, NotAC3dFileAndUnknownProcessor) {

@@ -2,6 +2,7 @@
 // first corner, UVs survive, and malformed files are reported with file and line.
 #include "geometry/mesh_io.h"
 
+#include <algorithm>
 #include <fstream>
 
 #include <cmath>
@@ -146,6 +147,11 @@ TEST(MeshIo, NonManifoldFileKeepsItsVertices) {
   ASSERT_TRUE(mesh.ok()) << mesh.error().message;
   EXPECT_EQ(mesh->positions.size(), 5u);
   EXPECT_EQ(mesh->triangles, (std::vector<std::array<int, 3>>{{0, 1, 2}, {0, 1, 3}, {0, 1, 4}}));
+  // A face given twice, over two file vertices at one position: the copies OpenMesh makes keep the
+  // file's own vertices (not whichever vertex is at the same place).
+  auto twice = load_mesh(write("twice.obj", "v 0 0 0\nv 1 0 0\nv 0 0 0\nv 0 1 0\nf 1 2 4\nf 3 2 4\nf 3 2 4\n"));
+  ASSERT_TRUE(twice.ok()) << twice.error().message;
+  EXPECT_EQ(twice->triangles, (std::vector<std::array<int, 3>>{{0, 1, 3}, {2, 1, 3}, {2, 1, 3}}));
 }
 
 TEST(MeshIo, MalformedFilesNameFileAndLine) {
@@ -194,6 +200,86 @@ TEST(MeshIo, MalformedFilesNameFileAndLine) {
             std::string::npos);
   EXPECT_NE(error_of(write("a.fbx", "x")).find("unknown mesh format '.fbx'"), std::string::npos);
   EXPECT_NE(error_of(test::temporary_dir() / "missing.obj").find("cannot open"), std::string::npos);
+}
+
+// A face that repeats a vertex or points past the vertices is refused with where it is, whatever the
+// format (OpenMesh would drop it without a word); binary PLY lists are read as the header declares them.
+TEST(MeshIo, DegenerateAndDanglingFacesAreRefusedWithWhereTheyAre) {
+  auto obj = write("degenerate.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 2 2 3\n");
+  EXPECT_EQ(error_of(obj), obj.string() + ":5: face repeats vertex 2 (a degenerate face)");
+  auto off = write("degenerate.off", "OFF\n3 2 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n3 0 1 1\n");
+  EXPECT_NE(error_of(off).find("face 1 repeats vertex 1"), std::string::npos) << error_of(off);
+  auto ascii_ply = write("degenerate.ply",
+                         "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                         "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+                         "0 0 0\n1 0 0\n0 1 0\n3 0 2 2\n");
+  EXPECT_NE(error_of(ascii_ply).find(":13: face repeats vertex 2"), std::string::npos) << error_of(ascii_ply);
+  auto binary_ply = [](const std::vector<int>& face, bool big_endian) {
+    std::string ply = std::string("ply\nformat ") + (big_endian ? "binary_big_endian" : "binary_little_endian") +
+                      " 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+                      "element face 1\nproperty list uchar int vertex_indices\nend_header\n";
+    auto put = [&](const void* data, size_t size) {
+      std::string bytes(static_cast<const char*>(data), size);
+      if (big_endian) std::reverse(bytes.begin(), bytes.end());
+      ply += bytes;
+    };
+    const float coordinates[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+    for (float c : coordinates) put(&c, 4);
+    const unsigned char count = static_cast<unsigned char>(face.size());
+    ply.push_back(static_cast<char>(count));
+    for (int index : face) put(&index, 4);
+    return ply;
+  };
+  EXPECT_NE(error_of(write("dangling.ply", binary_ply({0, 1, 7}, false))).find("face 0 refers to vertex 7 (file has 3"),
+            std::string::npos)
+      << error_of(write("dangling.ply", binary_ply({0, 1, 7}, false)));
+  EXPECT_NE(error_of(write("dangling_be.ply", binary_ply({0, -1, 2}, true))).find("face 0 refers to vertex -1"),
+            std::string::npos);
+  EXPECT_NE(error_of(write("repeat.ply", binary_ply({0, 1, 1}, false))).find("face 0 repeats vertex 1"),
+            std::string::npos);
+  auto good = load_mesh(write("good_be.ply", binary_ply({0, 1, 2}, true)));
+  ASSERT_TRUE(good.ok()) << good.error().message;
+  EXPECT_EQ(good->positions[1], glm::dvec3(1, 0, 0));
+  EXPECT_FALSE(good->has_uvs());
+}
+
+// UVs only where the file has them on every face: none from STL or OFF, and a file that gives some faces
+// texture coordinates and not others is refused rather than given made-up ones.
+TEST(MeshIo, TextureCoordinatesOnlyWhereTheFileHasThem) {
+  auto stl = load_mesh(write("uvless.stl",
+                             "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\n"
+                             "endloop\nendfacet\nendsolid t\n"));
+  ASSERT_TRUE(stl.ok()) << stl.error().message;
+  EXPECT_FALSE(stl->has_uvs());
+  EXPECT_EQ(obj_text(*stl).find("vt "), std::string::npos);
+  auto normals_only = load_mesh(write("normals.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 3//1\n"));
+  ASSERT_TRUE(normals_only.ok()) << normals_only.error().message;
+  EXPECT_FALSE(normals_only->has_uvs());
+  auto mixed = write("mixed.obj",
+                     "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvn 0 0 1\n"
+                     "f 1/1 2/2 3/3\nf 1//1 3//1 4//1\n");
+  EXPECT_EQ(error_of(mixed), mixed.string() +
+                                 ":10: face has no texture coordinates while the face on line 9 has; give every face "
+                                 "texture coordinates or none");
+}
+
+// Written back, the file's polygons stay polygons (a quad is one `f` line of four corners), with their UVs.
+TEST(MeshIo, ObjOutputKeepsThePolygons) {
+  auto mesh = load_mesh(write("polygons.obj", quad_and_pentagon_obj));
+  ASSERT_TRUE(mesh.ok()) << mesh.error().message;
+  const std::string text = obj_text(*mesh);
+  EXPECT_NE(text.find("\nf 1/1 2/2 3/3 4/4\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("\nf 2/2 6/5 7/5 8/5 3/3\n"), std::string::npos) << text;
+  auto again = load_mesh(write("polygons_again.obj", text));
+  ASSERT_TRUE(again.ok()) << again.error().message;
+  EXPECT_EQ(again->triangles, mesh->triangles);
+  EXPECT_EQ(again->triangle_polygon, mesh->triangle_polygon);
+  EXPECT_EQ(again->corner_uvs, mesh->corner_uvs);
+  // Triangles that are not one polygon's fan (a subdivided mesh) are written as triangles.
+  Mesh split = subdivide_midpoint(*mesh);
+  auto reread = load_mesh(write("split.obj", obj_text(split)));
+  ASSERT_TRUE(reread.ok()) << reread.error().message;
+  EXPECT_EQ(reread->triangles, split.triangles);
 }
 
 TEST(MeshIo, IctNeutralHeadKeepsItsVertices) {

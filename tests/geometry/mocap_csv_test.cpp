@@ -55,6 +55,27 @@ TEST(MocapCsv, DocumentedExampleReads) {
   EXPECT_TRUE(std::isnan(take->frames[1][1].x));
 }
 
+// A last row cut short (no line break, fewer fields than the columns) is left out with a warning, as TRC
+// and C3D takes are read as far as their data is whole; a short row with its line break is a frame with
+// missing samples.
+TEST(MocapCsv, ACutShortLastRowIsLeftOutWithAWarning) {
+  const std::string head = "rate,60\nunits,cm\nframe,time,A.x,A.y,A.z,B.x,B.y,B.z\n1,0,1,2,3,4,5,6\n";
+  auto cut = parse_csv_take(head + "2,0.016667,1,2", "cut.csv");
+  ASSERT_TRUE(cut.ok()) << cut.error().message;
+  EXPECT_EQ(cut->frames.size(), 1u);
+  EXPECT_EQ(cut->warnings, (std::vector<std::string>{
+                               "the last row (frame 2) has 4 of the 8 fields and no line break: cut short, it is left "
+                               "out"}));
+  auto short_row = parse_csv_take(head + "2,0.016667,1,2,3\n", "short.csv");
+  ASSERT_TRUE(short_row.ok()) << short_row.error().message;
+  EXPECT_EQ(short_row->frames.size(), 2u);
+  EXPECT_TRUE(short_row->warnings.empty());
+  auto whole = parse_csv_take(head + "2,0.016667,1,2,3,4,5,6", "whole.csv");  // complete, no line break
+  ASSERT_TRUE(whole.ok()) << whole.error().message;
+  EXPECT_EQ(whole->frames.size(), 2u);
+  EXPECT_TRUE(whole->warnings.empty());
+}
+
 TEST(MocapCsv, ToleratesQuotesSpacesCrlfAndNoTimeColumn) {
   auto take = parse_csv_take(
       "\xEF\xBB\xBFunits, mm\r\n\r\nRATE , 100\r\n"

@@ -256,8 +256,7 @@ TEST(ShellDeformer, BadLayoutsAreRefusedWithTheReason) {
         << made.error().message;
   }
   {
-    auto made =
-        make_shell_deformer(mesh, std::vector<SurfacePoint>(points.begin(), points.begin() + 2), {}, {}, {});
+    auto made = make_shell_deformer(mesh, std::vector<SurfacePoint>(points.begin(), points.begin() + 2), {}, {}, {});
     ASSERT_FALSE(made.ok());
     EXPECT_NE(made.error().message.find("at least 3"), std::string::npos);
   }

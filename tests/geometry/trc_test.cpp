@@ -274,6 +274,33 @@ TEST(Trc, ToleratesWhatRealExportersWrite) {
   EXPECT_TRUE(missing(spaces->frames[2][1]));
 }
 
+// A file cut short is read as far as its rows are whole, and says so: with fewer rows than NumFrames, a
+// last row without its line break is left out, and the shortfall is warned (as C3D and CSV takes).
+TEST(Trc, CutShortFilesReadTheirWholeRowsWithAWarning) {
+  const std::string row = "1\t0\t1\t2\t3\t4\t5\t6\n";
+  auto cut = parse_trc(header("DataRate\tNumFrames\tUnits", "60\t3\tmm") + row + "2\t0.1\t1\t2\t3\t4", "cut.trc");
+  ASSERT_TRUE(cut.ok()) << cut.error().message;
+  EXPECT_EQ(cut->frames.size(), 1u);
+  EXPECT_EQ(cut->warnings,
+            (std::vector<std::string>{
+                "the last row (frame 2) ends without a line break: cut short, it is left out",
+                "the header declares 3 frames (NumFrames) but the file holds 1 whole rows: reading those (is it cut "
+                "short?)"}));
+  // Whole rows, fewer than declared: read, and warned.
+  auto fewer = parse_trc(header("DataRate\tNumFrames\tUnits", "60\t3\tmm") + row, "fewer.trc");
+  ASSERT_TRUE(fewer.ok()) << fewer.error().message;
+  EXPECT_EQ(fewer->frames.size(), 1u);
+  EXPECT_EQ(fewer->warnings.size(), 1u);
+  // As declared: nothing to say.
+  auto whole = parse_trc(header("DataRate\tNumFrames\tUnits", "60\t1\tmm") + row, "whole.trc");
+  ASSERT_TRUE(whole.ok()) << whole.error().message;
+  EXPECT_TRUE(whole->warnings.empty());
+  // Nothing whole at all: an error.
+  auto none = parse_trc(header("DataRate\tNumFrames\tUnits", "60\t3\tmm") + "1\t0\t1\t2", "none.trc");
+  ASSERT_FALSE(none.ok());
+  EXPECT_EQ(none.error().message, "none.trc: no data rows (the header says 3 frames)");
+}
+
 TEST(Trc, BadFilesAreReportedWithFileAndLine) {
   struct Case {
     std::string content;
@@ -287,9 +314,6 @@ TEST(Trc, BadFilesAreReportedWithFileAndLine) {
       {header("CameraRate\tNumMarkers\tUnits", "100\t2\tmm") + row, ":2: no DataRate keyword"},
       {header("DataRate\tUnits", "fast\tmm") + row, ":3: DataRate 'fast' is not a positive number"},
       {header("DataRate\tUnits", "0\tmm") + row, ":3: DataRate '0' is not a positive number"},
-      // Cut short: the header's NumFrames says more frames than there are rows.
-      {header("DataRate\tNumFrames\tUnits", "60\t3\tmm") + row + "2\t0.1\t1\t2\t3\t4",
-       ": the header declares 3 frames (NumFrames) but the file holds 2: is it cut short?"},
       {header("DataRate\tUnits", "\tmm") + row, ":3: DataRate '' is not a positive number"},
       {header("DataRate\tNumMarkers", "100\t2") + row, ":2: no Units keyword"},
       {header("DataRate\tUnits", "100\tft") + row, ":3: unknown Units 'ft' (expected mm, cm, m or in)"},
