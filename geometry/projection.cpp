@@ -203,6 +203,12 @@ Projection fit_ellipsoid(const ProjectionFitInput& input) {
   result.centre = frame.centre + size * (c.x * frame.right + c.y * frame.up + c.z * frame.forward);
   if (glm::dot(frame.centre - result.centre, frame.forward) <= 0.0)
     throw DataError("the fitted ellipsoid's centre is in front of the face; use another projection");
+  const double largest = std::max({result.radii.x, result.radii.y, result.radii.z});
+  if (!(largest <= 100.0 * size))
+    throw DataError(fmt::format(
+        "the fitted ellipsoid is {:.3g} times the markers' extent: they curve too little for an ellipsoid; use a "
+        "planar or cylindrical projection",
+        largest / size));
   double sum = 0.0;
   for (const auto& p : input.positions) {
     glm::dvec3 d = p - result.centre;
@@ -228,10 +234,41 @@ Projection fit_plane(const ProjectionFitInput& input) {
   return result;
 }
 
+// The markers must spread over the face in both directions, seen along their mean normal: laid along one
+// line (all on the midline, say) every projection squashes them or turns on a guessed axis, and the
+// triangulation is slivers.
+void check_spread(const ProjectionFitInput& input) {
+  glm::dvec3 normal(0.0);
+  for (const auto& n : input.normals) normal += n;
+  if (glm::length(normal) == 0.0) return;  // fit_frame names this case
+  normal = glm::normalize(normal);
+  const glm::dvec3 mean = centroid(input.positions);
+  glm::dvec3 a = glm::cross(normal, std::abs(normal.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0));
+  a = glm::normalize(a);
+  const glm::dvec3 b = glm::cross(normal, a);
+  double xx = 0.0, xy = 0.0, yy = 0.0;
+  for (const auto& p : input.positions) {
+    const double x = glm::dot(p - mean, a), y = glm::dot(p - mean, b);
+    xx += x * x;
+    xy += x * y;
+    yy += y * y;
+  }
+  const double half_trace = 0.5 * (xx + yy), root = std::sqrt(0.25 * (xx - yy) * (xx - yy) + xy * xy);
+  const double along = std::sqrt(std::max(half_trace + root, 0.0)),
+               across = std::sqrt(std::max(half_trace - root, 0.0));
+  if (!(across >= 0.05 * along))
+    throw DataError(fmt::format(
+        "the markers lie along one line across the face (seen from the front, their spread across it is {:.2g} of "
+        "their spread along it): a projection needs markers over the face's width and height, not only on the "
+        "midline",
+        along > 0.0 ? across / along : 0.0));
+}
+
 void check_input(const ProjectionFitInput& input) {
   if (input.positions.size() < 3) throw DataError("a projection needs at least 3 markers");
   if (input.normals.size() != input.positions.size()) throw std::logic_error("one normal per marker expected");
   if (extent(input.positions) <= 0.0) throw DataError("all markers are at the same position");
+  check_spread(input);
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 // the projection that distorts the layout least.
 #include "geometry/projection.h"
 
+#include <algorithm>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -128,6 +129,36 @@ TEST(Projection, DegenerateInputIsRejected) {
   EXPECT_NE(fit.error().message.find("same position"), std::string::npos);
   auto flat = sample([](double s, double t) { return std::pair{glm::dvec3(5 * s, 6 * t, 0), glm::dvec3(0, 0, 1)}; });
   EXPECT_FALSE(fit_projection(ProjectionType::cylindrical, flat).ok());
+}
+
+// Markers all on the midline (a profile curve: forehead, nose, lips, chin) span no width across the face:
+// every projection would squash them onto a line and the triangulation would be slivers. Each fit is
+// refused with the reason, and so is the automatic choice; an ellipsoid far larger than the face is too.
+TEST(Projection, MarkersOnALineAcrossTheFaceAreRefused) {
+  ProjectionFitInput midline;
+  for (int k = 0; k < 12; ++k) {
+    double t = k / 11.0 * 2.0 - 1.0;                                                               // up the face
+    midline.positions.push_back({0.0, 10.0 * t, 3.0 * std::cos(1.2 * t) + (k == 6 ? 1.5 : 0.0)});  // the nose
+    midline.normals.push_back(glm::normalize(glm::dvec3(0.0, 0.3 * std::sin(1.2 * t), 1.0)));
+  }
+  for (auto type : {ProjectionType::planar, ProjectionType::cylindrical, ProjectionType::ellipsoidal}) {
+    auto fit = fit_projection(type, midline);
+    ASSERT_FALSE(fit.ok()) << to_string(type) << " fitted " << fit->describe();
+  }
+  auto chosen = fit_auto_projection(midline);
+  ASSERT_FALSE(chosen.ok());
+  EXPECT_NE(chosen.error().message.find("the markers lie along one line across the face"), std::string::npos)
+      << chosen.error().message;
+
+  // A gently curved patch: an ellipsoid that explains it would be far larger than the face.
+  auto shallow = sample([](double s, double t) {
+    return std::pair{glm::dvec3(5 * s, 6 * t, 1e-4 * (s * s + t * t)), glm::dvec3(0, 0, 1)};
+  });
+  auto ellipsoid = fit_projection(ProjectionType::ellipsoidal, shallow);
+  if (ellipsoid.ok()) {
+    EXPECT_LE(std::max({ellipsoid->radii.x, ellipsoid->radii.y, ellipsoid->radii.z}), 100.0 * 16.0)
+        << ellipsoid->describe();
+  }
 }
 
 }  // namespace
