@@ -91,8 +91,14 @@ MedialSurface approximate_medial_surface(const ControlSurface& surface, int subd
     }
     for (const auto& cell : cells) {
       if (delaunay.is_infinite(cell)) continue;
-      auto c = CGAL::circumcenter(cell->vertex(0)->point(), cell->vertex(1)->point(), cell->vertex(2)->point(),
-                                  cell->vertex(3)->point());
+      const auto &p0 = cell->vertex(0)->point(), &p1 = cell->vertex(1)->point(), &p2 = cell->vertex(2)->point(),
+                 &p3 = cell->vertex(3)->point();
+      // A flat cell (four samples in one plane, as on a planar patch, up to rounding) has no circumcentre
+      // that a double can hold.
+      const auto e1 = p1 - p0, e2 = p2 - p0, e3 = p3 - p0;
+      const double scale = std::max({e1.squared_length(), e2.squared_length(), e3.squared_length()});
+      if (!(std::abs(CGAL::determinant(e1, e2, e3)) > 1e-9 * scale * std::sqrt(scale))) continue;
+      auto c = CGAL::circumcenter(p0, p1, p2, p3);
       glm::dvec3 centre(c.x(), c.y(), c.z());
       double distance = glm::length(centre - p);
       // Poles lie along the normal; Voronoi vertices off to the side, near S, come from the sampling
