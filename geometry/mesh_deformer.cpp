@@ -13,19 +13,26 @@ glm::dvec3 deformed_normal(const glm::dmat3& f, const glm::dvec3& n) {
   return length > 0.0 ? mapped / length : n;
 }
 
+bool rest_texture_frame(const glm::dvec3& rest_normal, const std::array<glm::dvec3, 2>& derivatives, glm::dvec3& s,
+                        glm::dvec3& t) {
+  glm::dvec3 axis = derivatives[0] - glm::dot(derivatives[0], rest_normal) * rest_normal;
+  const double length = glm::length(axis);
+  if (length == 0.0 || glm::length(rest_normal) == 0.0) return false;
+  s = axis / length;
+  t = glm::cross(rest_normal, s);
+  if (glm::dot(t, derivatives[1]) < 0.0) t = -t;
+  return true;
+}
+
 void gradient_texture_frame(const glm::dmat3& gradient, const glm::dmat3& rotation, const glm::dvec3& rest_normal,
                             const std::array<glm::dvec3, 2>& derivatives, const StrainOptions& options,
                             TextureStrain& strain, std::array<glm::dvec3, 2>& axes) {
   strain = {};
-  glm::dvec3 s = derivatives[0] - glm::dot(derivatives[0], rest_normal) * rest_normal;
-  double length = glm::length(s);
-  if (length == 0.0 || glm::length(rest_normal) == 0.0) {
+  glm::dvec3 s, t;
+  if (!rest_texture_frame(rest_normal, derivatives, s, t)) {
     axes = {gradient * derivatives[0], gradient * derivatives[1]};
     return;
   }
-  s /= length;
-  glm::dvec3 t = glm::cross(rest_normal, s);
-  if (glm::dot(t, derivatives[1]) < 0.0) t = -t;
   axes = {gradient * s, gradient * t};
   const glm::dmat3 local = glm::transpose(rotation) * gradient;
   const glm::dvec3 fs = local * s, ft = local * t;

@@ -49,6 +49,12 @@ class MeshDeformer {
 // that may vanish, its sign keeping the orientation where the map folds; unit (n where the map is singular).
 glm::dvec3 deformed_normal(const glm::dmat3& f, const glm::dvec3& n);
 
+// The rest texture frame at a vertex: ∂x/∂s made a unit tangent `s` (orthogonal to `rest_normal`) and the
+// unit tangent `t` orthogonal to it on the side of ∂x/∂t. False (s, t untouched) where ∂x/∂s has no
+// tangent part or there is no normal.
+bool rest_texture_frame(const glm::dvec3& rest_normal, const std::array<glm::dvec3, 2>& derivatives, glm::dvec3& s,
+                        glm::dvec3& t);
+
 // The texture frame and strain of a deformation gradient: the rest frame is ∂x/∂s made a unit tangent
 // (orthogonal to `rest_normal`) and the unit tangent orthogonal to it on the side of ∂x/∂t; its axes are
 // pushed by `gradient` (world space), and the strain is measured on `rotation`ᵀ × `gradient` (the

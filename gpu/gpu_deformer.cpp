@@ -285,14 +285,10 @@ void GpuDeformer::attach_shell(const ShellDeformer& shell, std::span<const std::
     out[3] = bits(weights.offsets[v]);
     put(out + 4, weights.tangents[v][1]);
     out[7] = bits(weights.offsets[v + 1] - weights.offsets[v]);
-    if (static_cast<size_t>(v) < derivatives.size()) {
-      const glm::dvec3& n = normals[v];
-      glm::dvec3 axis = derivatives[v][0] - glm::dot(derivatives[v][0], n) * n;
-      const double length = glm::length(axis);
-      if (length > 0.0 && glm::length(n) > 0.0) {
-        put(out + 8, axis / length);
-        out[11] = glm::dot(glm::cross(n, axis), derivatives[v][1]) < 0.0 ? -1.0f : 1.0f;
-      }
+    glm::dvec3 s, t;
+    if (static_cast<size_t>(v) < derivatives.size() && rest_texture_frame(normals[v], derivatives[v], s, t)) {
+      put(out + 8, s);
+      out[11] = glm::dot(glm::cross(normals[v], s), t) < 0.0 ? -1.0f : 1.0f;  // the shader rebuilds t from it
     }
   }
   std::vector<float> entries(weights.weights.size() * 4);

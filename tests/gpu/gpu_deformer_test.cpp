@@ -30,12 +30,7 @@ Agreement compare(const BidsDeformer& cpu, GpuDeformer& gpu, double diagonal) {
   Agreement worst;
   for (size_t v = 0; v < positions.size(); ++v) {
     worst.position = std::max(worst.position, glm::length(positions[v] - cpu.positions()[v]) / diagonal);
-    double length = glm::length(normals[v]) * glm::length(cpu.normals()[v]);
-    if (length == 0.0) continue;
-    double cosine = std::clamp(glm::dot(normals[v], cpu.normals()[v]) / length, -1.0, 1.0);
-    // acos loses precision near 1; the cross product's length does not.
-    double angle = std::atan2(glm::length(glm::cross(normals[v], cpu.normals()[v])) / length, cosine);
-    worst.normal_degrees = std::max(worst.normal_degrees, glm::degrees(angle));
+    worst.normal_degrees = std::max(worst.normal_degrees, test::angle_degrees(normals[v], cpu.normals()[v]));
   }
   return worst;
 }
@@ -56,15 +51,9 @@ Agreement worst_over(const std::vector<std::vector<glm::dvec3>>& frames, BidsDef
   return worst;
 }
 
-ScenePipeline load(const std::filesystem::path& scene) {
-  auto pipeline = run_pipeline(scene, Stage::binding);
-  if (!pipeline) throw std::runtime_error(pipeline.error().message);
-  return std::move(*pipeline);
-}
-
 TEST(GpuDeformer, AgreesWithTheCpuOnEveryFrameOfTheDefaultTake) {
   test::gl_context();
-  ScenePipeline pipeline = load(test::source_dir() / "scenes/default.json");
+  ScenePipeline pipeline = test::load_bound(test::source_dir() / "scenes/default.json");
   auto animation = load_scene_animation(pipeline.scene);
   ASSERT_TRUE(animation.ok()) << animation.error().message;
   BidsDeformer cpu(pipeline.surface->surface, pipeline.binding->binding, pipeline.mesh, pipeline.surface->offsets, 2);
@@ -81,7 +70,7 @@ TEST(GpuDeformer, AgreesWithTheCpuOnEveryFrameOfTheDefaultTake) {
 TEST(GpuDeformer, AgreesWithTheCpuOnTheIctHead) {
   FACEWARP_REQUIRE_DATA("ict/expressions/jawOpen.obj.gz");
   test::gl_context();
-  ScenePipeline pipeline = load(test::source_dir() / "scenes/ict_neutral.json");
+  ScenePipeline pipeline = test::load_bound(test::source_dir() / "scenes/ict_neutral.json");
   BidsDeformer cpu(pipeline.surface->surface, pipeline.binding->binding, pipeline.mesh, pipeline.surface->offsets, 2);
   auto gpu = GpuDeformer::create(pipeline.mesh, pipeline.surface->surface, pipeline.binding->binding,
                                  pipeline.surface->offsets);
@@ -104,7 +93,7 @@ TEST(GpuDeformer, AgreesWithTheCpuOnTheIctHead) {
 
 TEST(GpuDeformer, UploadPerFrameDoesNotDependOnTheVertexCount) {
   test::gl_context();
-  ScenePipeline pipeline = load(test::source_dir() / "scenes/default.json");
+  ScenePipeline pipeline = test::load_bound(test::source_dir() / "scenes/default.json");
   Mesh dense = subdivide_midpoint(pipeline.mesh);
   size_t bytes[2];
   for (int k = 0; k < 2; ++k) {

@@ -23,12 +23,6 @@
 namespace facewarp {
 namespace {
 
-ScenePipeline load(const std::filesystem::path& scene) {
-  auto pipeline = run_pipeline(scene, Stage::binding);
-  if (!pipeline) throw std::runtime_error(pipeline.error().message);
-  return std::move(*pipeline);
-}
-
 std::unique_ptr<MeshDeformer> make_shell(const ScenePipeline& pipeline) {
   auto made = make_scene_deformer(pipeline, DeformerSpec{DeformerKind::shell}, 2);
   if (!made) throw std::runtime_error(made.error().message);
@@ -64,13 +58,7 @@ Agreement compare(const ScenePipeline& pipeline, const std::vector<std::vector<g
     (*gpu)->read_back(positions, normals, &strains);
     for (size_t v = 0; v < positions.size(); ++v) {
       worst.position = std::max(worst.position, glm::distance(positions[v], cpu->positions()[v]) / diagonal);
-      const glm::dvec3& a = normals[v];
-      const glm::dvec3& b = cpu->normals()[v];
-      const double length = glm::length(a) * glm::length(b);
-      if (length > 0.0)
-        worst.normal_degrees =
-            std::max(worst.normal_degrees,
-                     glm::degrees(std::atan2(glm::length(glm::cross(a, b)) / length, glm::dot(a, b) / length)));
+      worst.normal_degrees = std::max(worst.normal_degrees, test::angle_degrees(normals[v], cpu->normals()[v]));
       const TextureStrain &g = strains[v], &c = expected[v];
       worst.strain = std::max({worst.strain, std::abs(g.ss - c.ss), std::abs(g.tt - c.tt), std::abs(g.st - c.st)});
       worst.largest_strain = std::max({worst.largest_strain, std::abs(c.ss), std::abs(c.tt), std::abs(c.st)});
@@ -85,7 +73,7 @@ Agreement compare(const ScenePipeline& pipeline, const std::vector<std::vector<g
 
 TEST(GpuShell, AgreesWithTheCpuShellOnEveryFrameOfTheDefaultTake) {
   test::gl_context();
-  ScenePipeline pipeline = load(test::source_dir() / "scenes/default.json");
+  ScenePipeline pipeline = test::load_bound(test::source_dir() / "scenes/default.json");
   auto animation = load_scene_animation(pipeline.scene);
   ASSERT_TRUE(animation.ok()) << animation.error().message;
   Agreement worst = compare(pipeline, animation->take.frames);
@@ -98,7 +86,7 @@ TEST(GpuShell, AgreesWithTheCpuShellOnEveryFrameOfTheDefaultTake) {
 TEST(GpuShell, AgreesWithTheCpuShellOnTheIctHead) {
   FACEWARP_REQUIRE_DATA("ict/expressions/jawOpen.obj.gz");
   test::gl_context();
-  ScenePipeline pipeline = load(test::source_dir() / "scenes/ict_neutral.json");
+  ScenePipeline pipeline = test::load_bound(test::source_dir() / "scenes/ict_neutral.json");
   std::vector<std::vector<glm::dvec3>> frames{pipeline.topology.markers.positions};
   for (const char* name : {"jawOpen", "mouthSmile_L", "browInnerUp_L", "eyeBlink_L", "mouthFunnel", "cheekPuff_L"}) {
     auto shape = load_mesh(test::data_dir() / "ict/expressions" / (std::string(name) + ".obj.gz"));
@@ -116,7 +104,7 @@ TEST(GpuShell, AgreesWithTheCpuShellOnTheIctHead) {
 
 TEST(GpuShell, UploadsOnlyTheMarkersPerFrame) {
   test::gl_context();
-  ScenePipeline pipeline = load(test::source_dir() / "scenes/default.json");
+  ScenePipeline pipeline = test::load_bound(test::source_dir() / "scenes/default.json");
   Mesh dense = subdivide_midpoint(pipeline.mesh);
   size_t bytes[2];
   for (int k = 0; k < 2; ++k) {

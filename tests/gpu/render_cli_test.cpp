@@ -100,8 +100,8 @@ TEST(RenderCommand, TextureSpaceCompressionIsTheStrainCommandsMap) {
   EXPECT_GT(face, 10000);
   EXPECT_GE(agreeing, 0.95 * face);
 
-  test::Run both = run("render " + scene_path() + " --out " + (out / "both").string() +
-                       " --texture-space --overlay markers");
+  test::Run both =
+      run("render " + scene_path() + " --out " + (out / "both").string() + " --texture-space --overlay markers");
   EXPECT_EQ(both.exit_code, 2);
   EXPECT_NE(both.output.find("does not go with --texture-space"), std::string::npos) << both.output;
 }

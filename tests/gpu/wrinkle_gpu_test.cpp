@@ -23,12 +23,6 @@
 namespace facewarp {
 namespace {
 
-ScenePipeline load(const std::filesystem::path& scene) {
-  auto pipeline = run_pipeline(scene, Stage::binding);
-  if (!pipeline) throw std::runtime_error(pipeline.error().message);
-  return std::move(*pipeline);
-}
-
 struct StrainAgreement {
   double largest = 0.0;     // largest |component| on the CPU over the take
   double difference = 0.0;  // largest |GPU − CPU| of a component
@@ -63,7 +57,7 @@ StrainAgreement compare_strains(const ScenePipeline& pipeline, const WrinkleSpac
 
 TEST(GpuStrain, AgreesWithTheCpuOnEveryFrameOfTheDefaultTake) {
   test::gl_context();
-  ScenePipeline pipeline = load(test::source_dir() / "scenes/default.json");
+  ScenePipeline pipeline = test::load_bound(test::source_dir() / "scenes/default.json");
   auto animation = load_scene_animation(pipeline.scene);
   ASSERT_TRUE(animation.ok()) << animation.error().message;
   WrinkleSpace space = make_wrinkle_space(pipeline, 16);
@@ -83,7 +77,7 @@ TEST(GpuStrain, AgreesWithTheCpuOnEveryFrameOfTheDefaultTake) {
 TEST(GpuStrain, AgreesWithTheCpuOnIctExpressions) {
   FACEWARP_REQUIRE_DATA("ict/expressions/jawOpen.obj.gz");
   test::gl_context();
-  ScenePipeline pipeline = load(test::source_dir() / "scenes/ict_neutral.json");
+  ScenePipeline pipeline = test::load_bound(test::source_dir() / "scenes/ict_neutral.json");
   WrinkleSpace space = make_wrinkle_space(pipeline, 16);
   std::vector<std::vector<glm::dvec3>> frames;
   for (const char* name : {"jawOpen", "mouthSmile_L", "browDown_L", "eyeSquint_L", "mouthPucker", "noseSneer_L"}) {
@@ -114,7 +108,7 @@ WrinkleModel random_model(int size, const WrinkleDegrees& degrees, unsigned seed
 
 // The default scene's frame 50 (a smile) on the GPU and the CPU, in UV space at the model's size.
 struct TextureSpaceRender {
-  ScenePipeline pipeline = load(test::source_dir() / "scenes/default.json");
+  ScenePipeline pipeline = test::load_bound(test::source_dir() / "scenes/default.json");
   static constexpr int size = 128;
   WrinkleSpace space = make_wrinkle_space(pipeline, size);
   std::vector<glm::dvec3> markers;
@@ -151,9 +145,7 @@ struct TextureSpaceRender {
   }
 };
 
-double angle_degrees(const glm::dvec3& a, const glm::dvec3& b) {
-  return glm::degrees(std::atan2(glm::length(glm::cross(a, b)), glm::dot(a, b)));
-}
+using test::angle_degrees;
 
 TEST(GpuWrinkles, TextureSpaceNormalsEqualTheCpuModelPerTexel) {
   test::gl_context();
@@ -226,7 +218,7 @@ TEST(GpuWrinkles, CompressionModeDrawsTheCpuColours) {
 
 TEST(GpuWrinkles, SwitchOnAndOffInTheSkinRender) {
   test::gl_context();
-  ScenePipeline pipeline = load(test::source_dir() / "scenes/default.json");
+  ScenePipeline pipeline = test::load_bound(test::source_dir() / "scenes/default.json");
   WrinkleSpace space = make_wrinkle_space(pipeline, 16);
   auto gpu =
       GpuDeformer::create(space.mesh, pipeline.surface->surface, pipeline.binding->binding, pipeline.surface->offsets);
