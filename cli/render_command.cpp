@@ -148,8 +148,6 @@ int render_command(const std::vector<std::string>& words) {
       cpu.reset();
     }
   }
-  std::vector<TextureStrain> strains;
-  std::vector<std::array<glm::dvec3, 2>> axes;
   int first_number = animation ? animation->take.first_frame : 0;
   auto start = std::chrono::steady_clock::now();
   for (int frame = first; frame <= last; ++frame) {
@@ -158,10 +156,7 @@ int render_command(const std::vector<std::string>& words) {
     if (gpu->deformer->has_shell()) {
       gpu->deformer->deform_shell(markers);
     } else if (cpu) {
-      cpu->deform(markers);
-      cpu->texture_frames(derivatives, gpu->deformer->strain_options(), strains, axes);
-      GpuDeformer::PredeformedFrames frames{strains, axes};
-      gpu->deformer->upload_predeformed(cpu->positions(), cpu->normals(), &frames);
+      gpu->deformer->upload_deformed(*cpu, markers, derivatives);
     }
     (*target)->bind();
     gpu->renderer->draw(settings);

@@ -373,6 +373,14 @@ void GpuDeformer::upload_predeformed(std::span<const glm::dvec3> positions, std:
   last_upload_bytes_ = predeformed_staging_.size() * sizeof(float);
 }
 
+void GpuDeformer::upload_deformed(MeshDeformer& deformer, std::span<const glm::dvec3> markers,
+                                  std::span<const std::array<glm::dvec3, 2>> derivatives) {
+  deformer.deform(markers);
+  deformer.texture_frames(derivatives, strain_options_, frame_strains_, frame_axes_);
+  PredeformedFrames frames{frame_strains_, frame_axes_};
+  upload_predeformed(deformer.positions(), deformer.normals(), &frames);
+}
+
 void GpuDeformer::set_vertex_colours(std::span<const std::array<float, 3>> colours) {
   glBindVertexArray(vertex_array_);
   if (colours.empty()) {

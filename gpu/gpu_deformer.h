@@ -20,6 +20,7 @@
 #include "geometry/control_surface.h"
 #include "geometry/expected.h"
 #include "geometry/mesh.h"
+#include "geometry/mesh_deformer.h"
 #include "geometry/rigid_transform.h"
 #include "geometry/shell_deformer.h"
 #include "geometry/strain.h"
@@ -59,6 +60,10 @@ class GpuDeformer {
   // Needs attach_shell(). The vertices follow the shell until deform() or upload_predeformed(); S' (for
   // the overlays) stays that of the last deform().
   void deform_shell(std::span<const glm::dvec3> markers);
+  // A CPU deformer's frame (made on the mesh given to create()): deformed to `markers`, its positions and
+  // normals uploaded with its strain and texture axes (texture_frames with `derivatives`).
+  void upload_deformed(MeshDeformer& deformer, std::span<const glm::dvec3> markers,
+                       std::span<const std::array<glm::dvec3, 2>> derivatives);
   // Per-vertex colours (RGB in 0..1, one per mesh vertex) for the colour shading mode; empty clears.
   void set_vertex_colours(std::span<const std::array<float, 3>> colours);
 
@@ -108,6 +113,8 @@ class GpuDeformer {
   std::vector<glm::dvec3> shell_rest_markers_;
   ShellFrame shell_frame_;
   std::vector<float> shell_staging_;
+  std::vector<TextureStrain> frame_strains_;  // upload_deformed's, kept between frames
+  std::vector<std::array<glm::dvec3, 2>> frame_axes_;
   StrainOptions strain_options_;
   size_t last_upload_bytes_ = 0;
   std::vector<float> patch_staging_, predeformed_staging_;

@@ -149,8 +149,6 @@ class Studio {
   std::vector<std::array<glm::dvec3, 2>> texture_derivatives_;
   unsigned long shell_generation_ = ~0ul;  // the session's deformer the GPU shell was attached from
   std::string deformer_status_;            // while the scene's deformer is being made
-  std::vector<TextureStrain> frame_strains_;
-  std::vector<std::array<glm::dvec3, 2>> frame_axes_;
   GpuTimer gpu_timer_;
   bool show_history_ = false, recovery_offered_ = false, quit_ = false;
   std::string popup_, path_buffer_;

@@ -512,11 +512,7 @@ void Studio::draw_viewport() {
           }
           gpu_->deformer->deform_shell(markers);
         } else {
-          (*deformer)->deform(markers);
-          (*deformer)->texture_frames(texture_derivatives_, gpu_->deformer->strain_options(), frame_strains_,
-                                      frame_axes_);
-          GpuDeformer::PredeformedFrames frames{frame_strains_, frame_axes_};
-          gpu_->deformer->upload_predeformed((*deformer)->positions(), (*deformer)->normals(), &frames);
+          gpu_->deformer->upload_deformed(**deformer, markers, texture_derivatives_);
         }
       }
     }
