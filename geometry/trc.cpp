@@ -8,9 +8,11 @@
 #include <limits>
 #include <map>
 #include <optional>
+#include <set>
 #include <stdexcept>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "geometry/file_io.h"
 #include "geometry/mocap_text.h"
@@ -213,6 +215,37 @@ int MarkerTake::marker_index(std::string_view name) const {
   for (size_t m = 0; m < names.size(); ++m)
     if (names[m] == name) return static_cast<int>(m);
   return -1;
+}
+
+void strip_subject_prefixes(MarkerTake& take) {
+  std::vector<std::string> stripped = take.names;
+  for (auto& name : stripped) {
+    size_t colon = name.find(':');
+    if (colon != std::string::npos && colon + 1 < name.size()) name = name.substr(colon + 1);
+  }
+  std::map<std::string, int> uses;
+  for (const auto& name : stripped) ++uses[name];
+  std::vector<std::string> kept;
+  bool changed = false;
+  for (size_t m = 0; m < stripped.size(); ++m) {
+    if (stripped[m] == take.names[m]) continue;
+    if (uses[stripped[m]] > 1) {
+      kept.push_back(take.names[m]);
+      stripped[m] = take.names[m];
+    } else {
+      changed = true;
+    }
+  }
+  if (!kept.empty())
+    take.warnings.push_back(
+        fmt::format("{} label(s) keep their subject prefix, as their names without it would be "
+                    "equal: {}",
+                    kept.size(), fmt::join(kept, ", ")));
+  // A kept label can still meet a shortened one (`A:B:C` becomes `B:C`): then no name is shortened.
+  if (std::set<std::string>(stripped.begin(), stripped.end()).size() != stripped.size()) return;
+  if (!changed) return;
+  take.labels = std::move(take.names);
+  take.names = std::move(stripped);
 }
 
 Expected<MarkerTake> parse_trc(std::string_view text, const std::filesystem::path& path) {

@@ -28,9 +28,22 @@ struct MarkerTake {
   // What reading left out, for the user (frames the file declares but does not hold, a last row or frame
   // cut short): a take is read as far as its data is whole.
   std::vector<std::string> warnings;
+  // The labels as the file wrote them, where a reader shortened the names (a C3D or Motive label
+  // `Subject:LBRO` is the marker `LBRO`): empty, or one per marker, labels[m] belonging to names[m].
+  // Code that reorders or removes markers keeps it in step, or clears it.
+  std::vector<std::string> labels;
 
   int marker_index(std::string_view name) const;  // -1 when absent
+  // The file's label of marker m, for reports: labels[m] where present, else names[m].
+  const std::string& label(size_t m) const { return labels.size() == names.size() ? labels[m] : names[m]; }
 };
+
+// Turns labels that carry a subject (or model) prefix, `Subject:LBRO`, into marker names without it,
+// `LBRO`, keeping the full labels in take.labels. The prefix is everything up to the first ':'. Names
+// that would then be equal keep their prefixes, with one warning naming them; a label with nothing after
+// its ':' is kept whole. take.names holds the labels on entry; take.labels is left empty when no name
+// changes.
+void strip_subject_prefixes(MarkerTake& take);
 
 // Whether a take's sample was measured (missing ones are NaN).
 inline bool is_measured(const glm::dvec3& p) {
