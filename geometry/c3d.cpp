@@ -11,12 +11,17 @@
 #include <fstream>
 #include <limits>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include "geometry/file_io.h"
 
 namespace facewarp {
 namespace {
@@ -167,14 +172,6 @@ class Parameters {
     return result;
   }
 
- private:
-  void need(const std::vector<uint8_t>& section, size_t end, size_t record, const std::string& what) const {
-    if (end > section.size())
-      fail(path_,
-           fmt::format("bad parameter section: {} of the record at byte {} runs past the section's end ({} bytes)",
-                       what, record, section.size()));
-  }
-
   static std::string upper(std::string text) {
     for (char& c : text) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
     return text;
@@ -185,6 +182,14 @@ class Parameters {
     size_t start = 0;
     while (start < text.size() && blank(text[start])) ++start;
     return text.substr(start);
+  }
+
+ private:
+  void need(const std::vector<uint8_t>& section, size_t end, size_t record, const std::string& what) const {
+    if (end > section.size())
+      fail(path_,
+           fmt::format("bad parameter section: {} of the record at byte {} runs past the section's end ({} bytes)",
+                       what, record, section.size()));
   }
 
   const std::filesystem::path& path_;
@@ -328,7 +333,49 @@ MarkerTake read_c3d_or_throw(std::istream& file, const std::filesystem::path& pa
     if (more.empty()) break;
     labels.insert(labels.end(), more.begin(), more.end());
   }
-  take.names = unique_names(std::move(labels), points);
+  labels.resize(points);
+  take.names = unique_names(labels, points);
+
+  // Points that are not markers: the model outputs that Vicon Nexus (Plug-in Gait) and other writers
+  // list in POINT:ANGLES, FORCES, MOMENTS, POWERS, SCALARS and REACTIONS, and in any further list that
+  // POINT:TYPE_GROUPS names. They hold angles, forces and the like, not positions.
+  std::set<std::string> not_markers;
+  std::set<std::string> lists = {"ANGLES", "FORCES", "MOMENTS", "POWERS", "SCALARS", "REACTIONS"};
+  for (const auto& entry : parameters.strings("POINT:TYPE_GROUPS")) {
+    std::string list = Parameters::upper(entry);
+    if (!list.empty() && !list.starts_with("LABELS") && !list.starts_with("DESCRIPTIONS") && list != "UNITS")
+      lists.insert(list);
+  }
+  std::vector<std::string> found_lists;
+  for (const auto& list : lists) {
+    bool any = false;
+    for (int n = 1;; ++n) {
+      auto more = parameters.strings(n == 1 ? "POINT:" + list : fmt::format("POINT:{}{}", list, n));
+      if (more.empty()) break;
+      for (auto& name : more)
+        if (!name.empty()) any = not_markers.insert(name).second || any;
+    }
+    if (any) found_lists.push_back(list);
+  }
+  std::vector<size_t> kept;
+  std::vector<std::string> left_out;
+  for (size_t m = 0; m < points; ++m) {
+    if (!labels[m].empty() && not_markers.count(labels[m]))
+      left_out.push_back(labels[m]);
+    else
+      kept.push_back(m);
+  }
+  if (kept.empty())
+    fail(path, fmt::format("the file holds no markers: all {} points are listed in POINT:{} (angles, forces and "
+                           "other model outputs)",
+                           points, fmt::join(found_lists, ", ")));
+  if (!left_out.empty()) {
+    std::vector<std::string> names;
+    for (size_t m : kept) names.push_back(take.names[m]);
+    take.names = std::move(names);
+    warnings.push_back(fmt::format("{} point(s) that are not markers (listed in POINT:{}) are left out: {}",
+                                   left_out.size(), fmt::join(found_lists, ", "), fmt::join(left_out, ", ")));
+  }
 
   size_t value_size = float_data ? 4 : 2;
   size_t frame_bytes = (points * 4 + analog_values) * value_size;
@@ -347,6 +394,7 @@ MarkerTake read_c3d_or_throw(std::istream& file, const std::filesystem::path& pa
     frame_count = static_cast<int64_t>(whole_frames);
   }
   take.warnings = std::move(warnings);
+  strip_subject_prefixes(take);
   std::vector<uint8_t> buffer(frame_bytes);
   take.frames.reserve(static_cast<size_t>(frame_count));
   file.seekg(static_cast<std::streamoff>((data_block - 1) * block_size));
@@ -356,23 +404,24 @@ MarkerTake read_c3d_or_throw(std::istream& file, const std::filesystem::path& pa
     file.read(reinterpret_cast<char*>(buffer.data()), static_cast<std::streamsize>(frame_bytes));
     if (!file)
       fail(path, fmt::format("truncated file: frame {} ({} of {}) is cut short", first_frame + f, f + 1, frame_count));
-    std::vector<glm::dvec3> frame(points);
-    for (size_t m = 0; m < points; ++m) {
+    std::vector<glm::dvec3> frame(kept.size());
+    for (size_t k = 0; k < kept.size(); ++k) {
+      const size_t m = kept[k];
       const uint8_t* p = &buffer[m * 4 * value_size];
       if (float_data) {
         if (decoder.f32(p + 12) < 0.0)
-          frame[m] = glm::dvec3(nan);
+          frame[k] = glm::dvec3(nan);
         else
-          frame[m] = glm::dvec3(decoder.f32(p), decoder.f32(p + 4), decoder.f32(p + 8));
+          frame[k] = glm::dvec3(decoder.f32(p), decoder.f32(p + 4), decoder.f32(p + 8));
       } else {
         // The residual word holds the camera mask in its high byte and the residual in its low byte;
         // the whole word negative marks a missing sample. Testing the low byte alone would miss the
         // 0x8000 that some writers use (BTK's integer rewrite of ADemo1 flags samples so, which its
         // float rewrite flags with -32768.0) and would drop valid samples with residuals of 128-255.
         if (decoder.i16(p + 6) < 0)
-          frame[m] = glm::dvec3(nan);
+          frame[k] = glm::dvec3(nan);
         else
-          frame[m] = glm::dvec3(decoder.i16(p), decoder.i16(p + 2), decoder.i16(p + 4)) * integer_scale;
+          frame[k] = glm::dvec3(decoder.i16(p), decoder.i16(p + 2), decoder.i16(p + 4)) * integer_scale;
       }
     }
     take.frames.push_back(std::move(frame));
@@ -391,6 +440,202 @@ Expected<MarkerTake> load_c3d(const std::filesystem::path& path) {
 Expected<MarkerTake> parse_c3d(std::string_view bytes, const std::filesystem::path& path) {
   std::istringstream stream{std::string(bytes)};
   return catch_data_errors([&] { return read_c3d_or_throw(stream, path); });
+}
+
+namespace {
+
+// The writer's side: Intel byte order, float point data.
+void put_u16(std::string& out, uint16_t value) {
+  out += static_cast<char>(value & 0xFF);
+  out += static_cast<char>(value >> 8);
+}
+void put_f32(std::string& out, float value) {
+  uint32_t bits = std::bit_cast<uint32_t>(value);
+  for (int i = 0; i < 4; ++i) out += static_cast<char>((bits >> (8 * i)) & 0xFF);
+}
+
+// Group and parameter records, each followed by the offset that leads to the next.
+class ParameterWriter {
+ public:
+  void group(int id, const std::string& name) {
+    std::string record;
+    record += static_cast<char>(name.size());
+    record += static_cast<char>(-id);
+    record += name;
+    put_u16(record, 3);  // the offset word, a zero description length, then the next record
+    record += '\0';
+    section_ += record;
+  }
+  void words(int group, const std::string& name, const std::vector<uint16_t>& values, bool scalar) {
+    std::string data;
+    for (uint16_t value : values) put_u16(data, value);
+    parameter(group, name, 2, scalar ? std::vector<size_t>{} : std::vector<size_t>{values.size()}, data);
+  }
+  void real(int group, const std::string& name, float value) {
+    std::string data;
+    put_f32(data, value);
+    parameter(group, name, 4, {}, data);
+  }
+  // Strings padded with spaces to the longest (at least 1): a [length, count] array, or [length] for a
+  // single string where `array` is false.
+  void strings(int group, const std::string& name, const std::vector<std::string>& values, bool array) {
+    size_t length = 1;
+    for (const auto& value : values) length = std::max(length, value.size());
+    std::string data;
+    for (const auto& value : values) data += value + std::string(length - value.size(), ' ');
+    parameter(group, name, -1, array ? std::vector<size_t>{length, values.size()} : std::vector<size_t>{length}, data);
+  }
+  const std::string& section() const { return section_; }
+
+ private:
+  void parameter(int group, const std::string& name, int type, const std::vector<size_t>& dims,
+                 const std::string& data) {
+    std::string body;
+    body += static_cast<char>(type);
+    body += static_cast<char>(dims.size());
+    for (size_t dim : dims) body += static_cast<char>(dim);
+    body += data;
+    body += '\0';  // no description
+    section_ += static_cast<char>(name.size());
+    section_ += static_cast<char>(group);
+    section_ += name;
+    put_u16(section_, static_cast<uint16_t>(body.size() + 2));
+    section_ += body;
+  }
+  std::string section_;
+};
+
+// Why the take cannot be written as C3D, or nothing.
+std::optional<std::string> c3d_unwritable_reason(const MarkerTake& take) {
+  const std::string_view forbidden("\t\r\n\0", 4);
+  if (auto reason = unwritable_reason(take, forbidden)) return reason;
+  if (!take.labels.empty()) {
+    if (take.labels.size() != take.names.size())
+      return fmt::format("the take has {} labels for {} markers", take.labels.size(), take.names.size());
+    std::set<std::string> seen;
+    for (size_t m = 0; m < take.labels.size(); ++m) {
+      const std::string& label = take.labels[m];
+      if (label.empty() || label.find_first_of(forbidden) != std::string::npos || label.front() == ' ' ||
+          label.back() == ' ')
+        return fmt::format("marker '{}' has an empty or badly formed label '{}'", take.names[m], label);
+      if (!seen.insert(label).second) return fmt::format("label '{}' is used twice", label);
+    }
+  }
+  for (size_t m = 0; m < take.names.size(); ++m)
+    if (take.label(m).size() > 255) return fmt::format("label '{}' is longer than 255 characters", take.label(m));
+  if (take.names.size() > 65535) return fmt::format("{} markers; C3D holds at most 65535", take.names.size());
+  if (take.first_frame < 0) return fmt::format("first frame {} is negative", take.first_frame);
+  if (static_cast<int64_t>(take.first_frame) + static_cast<int64_t>(take.frames.size()) - 1 > 0x7FFFFFFF)
+    return "frame numbers beyond 2147483647";
+  if (!(take.rate <= std::numeric_limits<float>::max())) return fmt::format("rate {} is beyond a float", take.rate);
+  const double largest = std::numeric_limits<float>::max();
+  for (size_t f = 0; f < take.frames.size(); ++f)
+    for (size_t m = 0; m < take.names.size(); ++m) {
+      const glm::dvec3& p = take.frames[f][m];
+      if (is_measured(p) && (std::abs(p.x) > largest || std::abs(p.y) > largest || std::abs(p.z) > largest))
+        return fmt::format("frame {}, marker '{}': a value is beyond a float",
+                           static_cast<int64_t>(take.first_frame) + static_cast<int64_t>(f), take.names[m]);
+    }
+  return std::nullopt;
+}
+
+std::string c3d_bytes_unchecked(const MarkerTake& take) {
+  const size_t points = take.names.size();
+  const size_t frames = take.frames.size();
+  const int64_t first = take.first_frame, last = first + static_cast<int64_t>(frames) - 1;
+  constexpr int point_group = 1, analog_group = 2, trial_group = 3;
+
+  ParameterWriter parameters;
+  parameters.group(point_group, "POINT");
+  parameters.words(point_group, "USED", {static_cast<uint16_t>(points)}, true);
+  if (frames <= 65535)
+    parameters.words(point_group, "FRAMES", {static_cast<uint16_t>(frames)}, true);
+  else
+    parameters.real(point_group, "FRAMES", static_cast<float>(frames));
+  parameters.real(point_group, "SCALE", -1.0f);  // negative: float data
+  parameters.real(point_group, "RATE", static_cast<float>(take.rate));
+  const size_t data_start_at = parameters.section().size() + 1 + 1 + 10 + 2 + 2;  // the DATA_START word
+  parameters.words(point_group, "DATA_START", {0}, true);                         // filled in below
+  parameters.strings(point_group, "UNITS", {take.units}, false);
+  std::vector<std::string> labels;
+  for (size_t m = 0; m < points; ++m) labels.push_back(take.label(m));
+  for (size_t at = 0, n = 1; at < points; at += 255, ++n) {
+    std::vector<std::string> part(labels.begin() + static_cast<std::ptrdiff_t>(at),
+                                  labels.begin() + static_cast<std::ptrdiff_t>(std::min(points, at + 255)));
+    parameters.strings(point_group, n == 1 ? "LABELS" : fmt::format("LABELS{}", n), part, true);
+  }
+  parameters.group(analog_group, "ANALOG");
+  parameters.words(analog_group, "USED", {0}, true);
+  parameters.real(analog_group, "RATE", static_cast<float>(take.rate));
+  parameters.group(trial_group, "TRIAL");
+  auto field = [](int64_t frame) {
+    return std::vector<uint16_t>{static_cast<uint16_t>(frame & 0xFFFF), static_cast<uint16_t>(frame >> 16)};
+  };
+  parameters.words(trial_group, "ACTUAL_START_FIELD", field(first), false);
+  parameters.words(trial_group, "ACTUAL_END_FIELD", field(last), false);
+
+  std::string section = "\x01\x50";
+  section += '\0';                   // the block count, below
+  section += static_cast<char>(84);  // Intel
+  section += parameters.section();
+  section += std::string(2, '\0');  // a record with no name ends the section
+  const size_t parameter_blocks = (section.size() + block_size - 1) / block_size;
+  if (parameter_blocks > 255) throw std::invalid_argument("c3d_bytes: the labels need more than 255 parameter blocks");
+  section.resize(parameter_blocks * block_size, '\0');
+  section[2] = static_cast<char>(parameter_blocks);
+  const size_t data_block = 2 + parameter_blocks;
+  if (data_block > 65535) throw std::invalid_argument("c3d_bytes: the parameter section is too long");
+  section[4 + data_start_at] = static_cast<char>(data_block & 0xFF);
+  section[4 + data_start_at + 1] = static_cast<char>(data_block >> 8);
+
+  std::string header;
+  header += static_cast<char>(2);  // the parameter section's block
+  header += static_cast<char>(c3d_key);
+  put_u16(header, static_cast<uint16_t>(points));
+  put_u16(header, 0);  // analog measurements per frame
+  // 16-bit frame numbers where they fit; TRIAL:ACTUAL_START_FIELD and ACTUAL_END_FIELD hold them all.
+  const int64_t header_first = std::clamp<int64_t>(first, 1, 65535);
+  put_u16(header, static_cast<uint16_t>(header_first));
+  put_u16(header,
+          static_cast<uint16_t>(std::clamp<int64_t>(header_first + static_cast<int64_t>(frames) - 1, 1, 65535)));
+  put_u16(header, 10);  // the largest interpolation gap
+  put_f32(header, -1.0f);
+  put_u16(header, static_cast<uint16_t>(data_block));
+  put_u16(header, 0);  // analog samples per frame
+  put_f32(header, static_cast<float>(take.rate));
+  header.resize(block_size, '\0');
+
+  std::string bytes = header + section;
+  bytes.reserve(bytes.size() + frames * points * 16 + block_size);
+  for (const auto& frame : take.frames)
+    for (const auto& p : frame) {
+      const bool measured = is_measured(p);
+      put_f32(bytes, measured ? static_cast<float>(p.x) : 0.0f);
+      put_f32(bytes, measured ? static_cast<float>(p.y) : 0.0f);
+      put_f32(bytes, measured ? static_cast<float>(p.z) : 0.0f);
+      put_f32(bytes, measured ? 0.0f : -1.0f);  // the residual: negative for a missing sample
+    }
+  bytes.resize((bytes.size() + block_size - 1) / block_size * block_size, '\0');
+  return bytes;
+}
+
+}  // namespace
+
+std::string c3d_bytes(const MarkerTake& take) {
+  if (auto reason = c3d_unwritable_reason(take)) throw std::invalid_argument("c3d_bytes: " + *reason);
+  return c3d_bytes_unchecked(take);
+}
+
+Expected<bool> save_c3d(const std::filesystem::path& path, const MarkerTake& take) {
+  if (auto reason = c3d_unwritable_reason(take))
+    return Error{fmt::format("{}: cannot write: {}", path.string(), *reason)};
+  std::string bytes;
+  try {
+    bytes = c3d_bytes_unchecked(take);
+  } catch (const std::invalid_argument& error) {
+    return Error{fmt::format("{}: cannot write: {}", path.string(), error.what())};
+  }
+  return write_file_atomically(path, bytes);
 }
 
 }  // namespace facewarp

@@ -1,15 +1,20 @@
 // C3D takes: the c3d.org sample01 capture in all six encodings (Intel, MIPS, DEC x integer, float) reads
 // to the same labels, frames and positions; missing samples follow the residual word; broken and
-// truncated files are reported as errors naming the file (and the frame, for a cut-short file).
+// truncated files are reported as errors naming the file (and the frame, for a cut-short file). Vicon
+// files: subject prefixes come off the names, model outputs (angles, forces, ...) are left out. The
+// writer: what it writes reads back to the same take.
 #include "geometry/c3d.h"
 
 #include <cmath>
 #include <fstream>
 #include <iterator>
+#include <limits>
+#include <stdexcept>
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include "geometry/trc.h"
 #include "test_support.h"
 
 namespace facewarp {
@@ -251,6 +256,208 @@ TEST(C3d, UnsupportedUnitsAreNamed) {
   bytes[text + 1] = 't';
   std::string message = error_of(write("feet.c3d", bytes));
   EXPECT_NE(message.find("POINT:UNITS 'ft"), std::string::npos) << message;
+}
+
+// c3d.org sample04 (Vicon, subject "Matt"): prefixed labels, Plug-in Gait angles, forces, moments and
+// powers listed in POINT:ANGLES, FORCES, MOMENTS, POWERS (named by POINT:TYPE_GROUPS).
+TEST(C3d, ViconSubjectPrefixesAndModelOutputs) {
+  FACEWARP_REQUIRE_DATA(samples / "c3d.org/sample04/sub_labels.c3d");
+  const MarkerTake take = load(samples / "c3d.org/sample04/sub_labels.c3d");
+  ASSERT_FALSE(take.names.empty());
+  EXPECT_EQ(take.names.front(), "C7");
+  EXPECT_EQ(take.label(0), "Matt:C7");
+  ASSERT_EQ(take.labels.size(), take.names.size());
+  for (size_t m = 0; m < take.names.size(); ++m) {
+    EXPECT_EQ(take.names[m].find(':'), std::string::npos) << take.labels[m];
+    EXPECT_EQ(take.names[m].find("Angles"), std::string::npos) << take.labels[m];
+    EXPECT_EQ(take.names[m].find("Force"), std::string::npos) << take.labels[m];
+  }
+  EXPECT_GE(take.marker_index("RKNE"), 0);
+  EXPECT_GE(take.marker_index("N"), 0);  // a label without prefix stays as it is
+  EXPECT_EQ(take.label(static_cast<size_t>(take.marker_index("N"))), "N");
+  ASSERT_EQ(take.warnings.size(), 1u);
+  EXPECT_EQ(take.warnings[0].find("28 point(s) that are not markers (listed in POINT:ANGLES, FORCES, MOMENTS, "
+                                  "POWERS) are left out: Matt:LHipAngles, Matt:LKneeAngles"),
+            0u)
+      << take.warnings[0];
+  for (const auto& frame : take.frames) ASSERT_EQ(frame.size(), take.names.size());
+}
+
+// Equal frames to float precision, missing samples where the other's are.
+size_t differing_samples(const MarkerTake& a, const MarkerTake& b) {
+  size_t differing = 0;
+  for (size_t f = 0; f < a.frames.size(); ++f)
+    for (size_t m = 0; m < a.names.size(); ++m) {
+      const glm::dvec3 &p = a.frames[f][m], &q = b.frames[f][m];
+      if (missing(p) || missing(q)) {
+        differing += missing(p) != missing(q);
+        continue;
+      }
+      for (int axis = 0; axis < 3; ++axis)
+        differing += static_cast<float>(p[axis]) != static_cast<float>(q[axis]) || q[axis] != double(float(q[axis]));
+    }
+  return differing;
+}
+
+TEST(C3d, WrittenTakesReadBack) {
+  FACEWARP_REQUIRE_DATA(sample01 / "Eb015pr.c3d");
+  // A real float file: written again, it reads back the same, sample for sample.
+  const MarkerTake sample = load(sample01 / "Eb015pr.c3d");
+  auto path = test::temporary_dir() / "Eb015.c3d";
+  ASSERT_TRUE(save_c3d(path, sample).ok());
+  auto again = load_c3d(path);
+  ASSERT_TRUE(again.ok()) << again.error().message;
+  EXPECT_EQ(again->names, sample.names);
+  EXPECT_EQ(again->rate, 50.0);
+  EXPECT_EQ(again->units, "mm");
+  EXPECT_EQ(again->first_frame, 1);
+  EXPECT_TRUE(again->warnings.empty());
+  EXPECT_TRUE(same_frames(again->frames, sample.frames));
+  EXPECT_EQ(std::filesystem::file_size(path) % 512, 0u);
+
+  // The AnimFace capture (cm, 60 Hz): 41 markers, more than 255 with copies (LABELS2), first frame 0.
+  FACEWARP_REQUIRE_DATA("mocap/animface/JawMoCap.trc");
+  auto trc = load_trc(test::data_dir() / "mocap/animface/JawMoCap.trc");
+  ASSERT_TRUE(trc.ok());
+  MarkerTake wide = *trc;
+  wide.frames.resize(40);
+  wide.first_frame = 0;
+  const size_t base = wide.names.size();
+  for (int copy = 1; wide.names.size() < 300; ++copy)
+    for (size_t m = 0; m < base && wide.names.size() < 300; ++m) {
+      wide.names.push_back(fmt::format("{}_{}", trc->names[m], copy));
+      for (auto& frame : wide.frames) frame.push_back(frame[m] + glm::dvec3(copy));
+    }
+  wide.frames[7][299] = glm::dvec3(std::numeric_limits<double>::quiet_NaN());
+  auto read = parse_c3d(c3d_bytes(wide), "wide.c3d");
+  ASSERT_TRUE(read.ok()) << read.error().message;
+  EXPECT_EQ(read->names, wide.names);
+  EXPECT_EQ(read->units, "cm");
+  EXPECT_EQ(read->rate, 60.0);
+  EXPECT_EQ(read->first_frame, 0);
+  ASSERT_EQ(read->frames.size(), 40u);
+  EXPECT_TRUE(missing(read->frames[7][299]));
+  EXPECT_EQ(differing_samples(wide, *read), 0u);
+
+  // Frame numbers beyond the header's 16 bits.
+  wide.first_frame = 70000;
+  read = parse_c3d(c3d_bytes(wide), "late.c3d");
+  ASSERT_TRUE(read.ok()) << read.error().message;
+  EXPECT_EQ(read->first_frame, 70000);
+  EXPECT_EQ(read->frames.size(), 40u);
+}
+
+TEST(C3d, SaveRefusesTakesItCannotWrite) {
+  MarkerTake take;
+  take.names = {"a", "b"};
+  take.rate = 100;
+  take.units = "mm";
+  take.frames = {{glm::dvec3(1), glm::dvec3(2)}};
+  auto path = test::temporary_dir() / "refused.c3d";
+  auto refused = [&](const MarkerTake& bad) {
+    auto saved = save_c3d(path, bad);
+    EXPECT_FALSE(saved.ok());
+    EXPECT_THROW(c3d_bytes(bad), std::invalid_argument);
+    EXPECT_FALSE(std::filesystem::exists(path));
+    return saved.ok() ? std::string() : saved.error().message;
+  };
+  MarkerTake bad = take;
+  bad.names[1] = "a";
+  EXPECT_NE(refused(bad).find("refused.c3d: cannot write: marker name 'a' is used twice"), std::string::npos);
+  bad = take;
+  bad.first_frame = -3;
+  EXPECT_NE(refused(bad).find("first frame -3 is negative"), std::string::npos);
+  bad = take;
+  bad.frames[0][1].x = 1e39;
+  EXPECT_NE(refused(bad).find("frame 1, marker 'b': a value is beyond a float"), std::string::npos);
+  bad = take;
+  bad.labels = {"S:a"};
+  EXPECT_NE(refused(bad).find("the take has 1 labels for 2 markers"), std::string::npos);
+  bad.names[0] = std::string(256, 'x');
+  bad.labels.clear();
+  EXPECT_NE(refused(bad).find("longer than 255 characters"), std::string::npos);
+  ASSERT_TRUE(save_c3d(path, take).ok());
+}
+
+// Records appended to a C3D file's parameter section (before the record with no name that ends it):
+// a POINT:ANGLES list, as Vicon Nexus writes one.
+std::string with_angles_list(std::string bytes, const std::vector<std::string>& angles) {
+  const size_t section = 512, end_field = bytes.find("ACTUAL_END_FIELD", section);
+  EXPECT_NE(end_field, std::string::npos);
+  // name, offset word, type, one dimension (2), two words, no description.
+  const size_t end = end_field + 16 + 2 + 1 + 1 + 1 + 4 + 1;
+  size_t length = 0;
+  for (const auto& name : angles) length = std::max(length, name.size());
+  std::string record = "\x06\x01";
+  record += "ANGLES";
+  std::string body = "\xFF\x02";
+  body += static_cast<char>(length);
+  body += static_cast<char>(angles.size());
+  for (const auto& name : angles) body += name + std::string(length - name.size(), ' ');
+  body += '\0';
+  record += static_cast<char>((body.size() + 2) & 0xFF);
+  record += static_cast<char>((body.size() + 2) >> 8);
+  record += body;
+  const size_t data_start = 512 * (static_cast<unsigned char>(bytes[512 + 2]) + 1);
+  EXPECT_LT(end + record.size() + 2, data_start) << "room left in the parameter section";
+  EXPECT_EQ(bytes.substr(end, record.size() + 2), std::string(record.size() + 2, '\0'));
+  bytes.replace(end, record.size(), record);
+  return bytes;
+}
+
+// A Vicon-style file made from sample01: every label with the subject prefix, four angle points.
+TEST(C3d, ViconStyleFileMadeFromSample01) {
+  FACEWARP_REQUIRE_DATA(sample01 / "Eb015pr.c3d");
+  const MarkerTake sample = load(sample01 / "Eb015pr.c3d");
+  MarkerTake vicon = sample;
+  std::vector<std::string> angles = {"Subject:LHipAngles", "Subject:LKneeAngles", "Subject:RHipAngles",
+                                     "Subject:RKneeAngles"};
+  for (auto& name : vicon.names) name = "Subject:" + name;
+  for (const auto& name : angles) vicon.names.push_back(name);
+  for (auto& frame : vicon.frames)
+    for (size_t k = 0; k < angles.size(); ++k) frame.push_back(glm::dvec3(10.0 * static_cast<double>(k), -5.0, 90.0));
+  const std::string bytes = with_angles_list(c3d_bytes(vicon), angles);
+  auto take = parse_c3d(bytes, "vicon.c3d");
+  ASSERT_TRUE(take.ok()) << take.error().message;
+  EXPECT_EQ(take->names, sample.names);
+  ASSERT_EQ(take->labels.size(), sample.names.size());
+  EXPECT_EQ(take->labels.front(), "Subject:RFT1");
+  EXPECT_EQ(take->rate, 50.0);
+  EXPECT_EQ(take->units, "mm");
+  EXPECT_EQ(take->first_frame, 1);
+  EXPECT_TRUE(same_frames(take->frames, sample.frames));
+  EXPECT_EQ(take->warnings, (std::vector<std::string>{"4 point(s) that are not markers (listed in POINT:ANGLES) are "
+                                                      "left out: Subject:LHipAngles, Subject:LKneeAngles, "
+                                                      "Subject:RHipAngles, Subject:RKneeAngles"}));
+
+  // Written again, the labels keep their prefix.
+  auto again = parse_c3d(c3d_bytes(*take), "again.c3d");
+  ASSERT_TRUE(again.ok()) << again.error().message;
+  EXPECT_EQ(again->labels, take->labels);
+  EXPECT_EQ(again->names, take->names);
+
+  // Two subjects with equal marker names keep their prefixes.
+  MarkerTake two = sample;
+  two.names[0] = "A:LBRO";
+  two.names[1] = "B:LBRO";
+  two.names[2] = "A:RBRO";
+  auto both = parse_c3d(c3d_bytes(two), "two.c3d");
+  ASSERT_TRUE(both.ok()) << both.error().message;
+  EXPECT_EQ(both->names[0], "A:LBRO");
+  EXPECT_EQ(both->names[1], "B:LBRO");
+  EXPECT_EQ(both->names[2], "RBRO");
+  EXPECT_EQ(both->warnings, (std::vector<std::string>{"2 label(s) keep their subject prefix, as their names without "
+                                                      "it would be equal: A:LBRO, B:LBRO"}));
+  // Only model outputs: no markers.
+  MarkerTake only_angles = vicon;
+  only_angles.names.erase(only_angles.names.begin(), only_angles.names.end() - 4);
+  for (auto& frame : only_angles.frames) frame.erase(frame.begin(), frame.end() - 4);
+  auto none = parse_c3d(with_angles_list(c3d_bytes(only_angles), angles), "angles.c3d");
+  ASSERT_FALSE(none.ok());
+  EXPECT_NE(none.error().message.find("angles.c3d: the file holds no markers: all 4 points are listed in "
+                                      "POINT:ANGLES"),
+            std::string::npos)
+      << none.error().message;
 }
 
 }  // namespace
