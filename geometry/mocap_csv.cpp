@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "geometry/file_io.h"
 #include "geometry/mocap_text.h"
@@ -78,8 +79,214 @@ std::string lower(std::string_view text) {
   return result;
 }
 
+// Motive (OptiTrack) exports: a metadata row of key,value pairs, header rows that say what each column
+// is (Type, Name, ID, Parent, the Position/Rotation row), the column row "Frame,Time (Seconds),X,Y,Z,...",
+// then one data row per frame, an occluded sample as empty cells.
+bool is_motive(const std::vector<std::string_view>& lines, size_t& first) {
+  for (first = 0; first < lines.size(); ++first)
+    if (!trim(lines[first]).empty()) break;
+  if (first == lines.size()) return false;
+  std::string line = lower(trim(lines[first]));
+  return line.starts_with("format version,") || line.starts_with("\"format version\",");
+}
+
+bool blank_row(const std::vector<std::string>& fields) {
+  for (const auto& field : fields)
+    if (!field.empty()) return false;
+  return true;
+}
+
+std::string cell(const std::vector<std::string>& row, size_t column) {
+  return column < row.size() ? row[column] : std::string();
+}
+
+MarkerTake parse_motive_or_throw(const std::vector<std::string_view>& lines, std::string_view text,
+                                 const std::filesystem::path& path, size_t metadata_index) {
+  MarkerTake take;
+  const size_t metadata_line = metadata_index + 1;
+  auto metadata_fields = split_fields(lines[metadata_index], path, metadata_line);
+  std::map<std::string, std::string> metadata;
+  for (size_t k = 0; k + 1 < metadata_fields.size(); k += 2)
+    if (!metadata_fields[k].empty()) metadata.emplace(lower(metadata_fields[k]), metadata_fields[k + 1]);
+  auto value_of = [&](const char* key) -> const std::string* {
+    auto found = metadata.find(key);
+    return found == metadata.end() || found->second.empty() ? nullptr : &found->second;
+  };
+  const std::string* rate = value_of("export frame rate");
+  const char* rate_key = "Export Frame Rate";
+  if (!rate) {
+    rate = value_of("capture frame rate");
+    rate_key = "Capture Frame Rate";
+  }
+  if (!rate) fail(path, metadata_line, "the Motive metadata row has no Export Frame Rate or Capture Frame Rate");
+  if (!parse_number(*rate, take.rate) || !std::isfinite(take.rate) || take.rate <= 0.0)
+    fail(path, metadata_line, fmt::format("{} '{}' is not a positive number", rate_key, *rate));
+  const std::string* units = value_of("length units");
+  if (!units)
+    fail(path, metadata_line, "the Motive metadata row has no Length Units (Millimeters, Centimeters or Meters)");
+  const std::string unit_name = lower(*units);
+  if (unit_name == "millimeters" || unit_name == "millimetres")
+    take.units = "mm";
+  else if (unit_name == "centimeters" || unit_name == "centimetres")
+    take.units = "cm";
+  else if (unit_name == "meters" || unit_name == "metres")
+    take.units = "m";
+  else
+    fail(path, metadata_line,
+         fmt::format("Length Units '{}' is not supported (Millimeters, Centimeters or Meters)", *units));
+
+  // The header rows, each named in its first or (after an empty cell) second field.
+  std::map<std::string, std::pair<std::vector<std::string>, size_t>> rows;  // row name -> fields, line
+  std::vector<std::string> columns;
+  size_t columns_line = 0;
+  size_t i = metadata_index + 1;
+  for (; i < lines.size(); ++i) {
+    auto fields = split_fields(lines[i], path, i + 1);
+    if (blank_row(fields)) continue;
+    std::string label = lower(!fields[0].empty() ? fields[0] : cell(fields, 1));
+    if (label == "frame") {
+      columns = std::move(fields);
+      columns_line = i + 1;
+      ++i;
+      break;
+    }
+    if (fields[0].empty() && cell(fields, 1).empty()) label = "kind";
+    if (label != "type" && label != "name" && label != "id" && label != "parent" && label != "kind")
+      fail(path, i + 1,
+           fmt::format("expected a Motive header row (Type, Name, ID, Parent, the row of Position and Rotation, or "
+                       "Frame,Time (Seconds),X,Y,Z,...), found '{}'",
+                       !fields[0].empty() ? fields[0] : cell(fields, 1)));
+    auto [found, inserted] = rows.try_emplace(label, std::move(fields), i + 1);
+    if (!inserted)
+      fail(path, i + 1,
+           fmt::format("a second {} row (the first is line {})", label == "kind" ? "Position/Rotation" : label,
+                       found->second.second));
+  }
+  if (columns.empty())
+    fail(path, lines.size(), "file ends before the Motive column row 'Frame,Time (Seconds),X,Y,Z,...'");
+  for (const auto& [needed, what] :
+       {std::pair<const char*, const char*>{"type", "Type"}, {"name", "Name"}, {"kind", "Position/Rotation"}})
+    if (!rows.count(needed))
+      fail(path, columns_line, fmt::format("the Motive header has no {} row before the column row", what));
+  const auto& types = rows["type"].first;
+  const auto& names = rows["name"].first;
+  const auto& kinds = rows["kind"].first;
+  const size_t name_line = rows["name"].second;
+  if (columns.size() < 3) fail(path, columns_line, "the column row has no data columns after Frame and Time");
+
+  // Blocks of consecutive columns of one asset and one kind: a marker's Position X, Y, Z, a rigid body's
+  // Rotation X, Y, Z, W, a Mean Marker Error column, ...
+  std::vector<size_t> marker_columns;  // the X column of each marker read
+  std::map<std::string, size_t> column_of_name;
+  std::vector<std::string> unlabelled;
+  std::vector<std::pair<std::string, std::vector<std::string>>> left_out;  // "Type 'Name'", its kinds
+  for (size_t c = 2; c < columns.size();) {
+    const std::string type = cell(types, c), name = cell(names, c), kind = cell(kinds, c);
+    size_t end = c + 1;
+    while (end < columns.size() && cell(types, end) == type && (cell(names, end) == name || cell(names, end).empty()) &&
+           (cell(kinds, end) == kind || cell(kinds, end).empty()))
+      ++end;
+    if (type.empty()) {  // a column of no asset (Motive's TimeCode)
+      c = end;
+      continue;
+    }
+    const std::string ltype = lower(type), lkind = lower(kind);
+    if (ltype == "marker" && lkind == "position") {
+      std::string axes;
+      for (size_t k = c; k < end; ++k) axes += (k > c ? "," : "") + columns[k];
+      if (end - c != 3 || lower(columns[c]) != "x" || lower(columns[c + 1]) != "y" || lower(columns[c + 2]) != "z")
+        fail(path, columns_line,
+             fmt::format("columns {} to {} (marker '{}', Position) are '{}'; a marker's position is X,Y,Z", c + 1, end,
+                         name, axes));
+      if (name.empty()) fail(path, name_line, fmt::format("column {} is a marker with no name", c + 1));
+      if (lower(name).starts_with("unlabeled") || lower(name).starts_with("unlabelled")) {
+        unlabelled.push_back(name);
+      } else {
+        auto [found, inserted] = column_of_name.try_emplace(name, c);
+        if (!inserted)
+          fail(path, name_line,
+               fmt::format("marker '{}' appears twice (columns {} and {})", name, found->second + 1, c + 1));
+        marker_columns.push_back(c);
+        take.names.push_back(name);
+      }
+    } else {
+      std::string asset = fmt::format("{} '{}'", type, name);
+      if (left_out.empty() || left_out.back().first != asset) left_out.push_back({asset, {}});
+      left_out.back().second.push_back(kind.empty() ? "unnamed columns" : kind);
+    }
+    c = end;
+  }
+  if (take.names.empty())
+    fail(path, columns_line,
+         fmt::format("no labelled marker positions (Type Marker, Position X,Y,Z) in the Motive header{}",
+                     unlabelled.empty() ? "" : fmt::format(" ({} unlabelled marker(s) only)", unlabelled.size())));
+  if (!left_out.empty()) {
+    std::vector<std::string> parts;
+    for (const auto& [asset, what] : left_out) parts.push_back(fmt::format("{} ({})", asset, fmt::join(what, ", ")));
+    take.warnings.push_back(fmt::format("{} Motive column group(s) that are not marker positions are left out: {}",
+                                        left_out.size(), fmt::join(parts, "; ")));
+  }
+  if (!unlabelled.empty())
+    take.warnings.push_back(
+        fmt::format("{} unlabelled marker(s) are left out: {}", unlabelled.size(), fmt::join(unlabelled, ", ")));
+
+  const double missing = std::numeric_limits<double>::quiet_NaN();
+  size_t last_fields = 0;
+  for (; i < lines.size(); ++i) {
+    const size_t line = i + 1;
+    auto fields = split_fields(lines[i], path, line);
+    if (blank_row(fields)) continue;
+    last_fields = fields.size();
+    int frame;
+    if (!parse_int(fields[0], frame)) fail(path, line, fmt::format("frame number '{}' is not an integer", fields[0]));
+    if (take.frames.empty()) take.first_frame = frame;
+    long long previous = static_cast<long long>(take.first_frame) + static_cast<long long>(take.frames.size()) - 1;
+    if (!take.frames.empty() && frame != previous + 1)
+      fail(path, line, fmt::format("frame {} follows frame {}; frames must be consecutive", frame, previous));
+    for (size_t k = columns.size(); k < fields.size(); ++k)
+      if (!fields[k].empty())
+        fail(path, line,
+             fmt::format("{} fields, but the column row (line {}) names {}", fields.size(), columns_line,
+                         columns.size()));
+    auto& samples = take.frames.emplace_back(take.names.size(), glm::dvec3(missing));
+    for (size_t m = 0; m < take.names.size(); ++m) {
+      glm::dvec3 p;
+      bool complete = true;
+      for (int axis = 0; axis < 3; ++axis) {
+        size_t column = marker_columns[m] + static_cast<size_t>(axis);
+        if (column >= fields.size() || fields[column].empty()) {
+          complete = false;
+          continue;
+        }
+        if (!parse_number(fields[column], p[axis]))
+          fail(path, line,
+               fmt::format("frame {}, marker '{}' {}: '{}' is not a number", frame, take.names[m], "XYZ"[axis],
+                           fields[column]));
+      }
+      if (complete && is_measured(p)) samples[m] = p;
+    }
+  }
+  const bool cut_in_a_row = !text.empty() && text.back() != '\n' && text.back() != '\r';
+  if (cut_in_a_row && !take.frames.empty() && last_fields < columns.size()) {
+    take.warnings.push_back(
+        fmt::format("the last row (frame {}) has {} of the {} fields and no line break: cut short, it is left out",
+                    static_cast<long long>(take.first_frame) + static_cast<long long>(take.frames.size()) - 1,
+                    last_fields, columns.size()));
+    take.frames.pop_back();
+  }
+  if (take.frames.empty()) fail(path, 0, "no data rows after the Motive column row");
+  int declared = 0;
+  if (const std::string* total = value_of("total exported frames");
+      total && parse_int(*total, declared) && declared != static_cast<int>(take.frames.size()))
+    take.warnings.push_back(
+        fmt::format("the metadata row declares {} exported frames; the file holds {}", declared, take.frames.size()));
+  strip_subject_prefixes(take);
+  return take;
+}
+
 MarkerTake parse_or_throw(std::string_view text, const std::filesystem::path& path) {
   auto lines = split_lines(text);
+  if (size_t first; is_motive(lines, first)) return parse_motive_or_throw(lines, text, path, first);
   MarkerTake take;
   std::optional<size_t> rate_line, units_line;
   size_t i = 0;
@@ -208,7 +415,8 @@ MarkerTake parse_or_throw(std::string_view text, const std::filesystem::path& pa
   if (cut_in_a_row && !take.frames.empty() && last_fields < columns.size()) {
     take.warnings.push_back(
         fmt::format("the last row (frame {}) has {} of the {} fields and no line break: cut short, it is left out",
-                    take.first_frame + static_cast<int>(take.frames.size()) - 1, last_fields, columns.size()));
+                    static_cast<long long>(take.first_frame) + static_cast<long long>(take.frames.size()) - 1,
+                    last_fields, columns.size()));
     take.frames.pop_back();
   }
   if (take.frames.empty()) fail(path, 0, "no data rows after the column line");

@@ -1,5 +1,8 @@
 // CSV takes: the documented layout reads, save then load is bit-exact (missing samples, awkward names),
 // the AnimFace capture survives TRC → CSV → take unchanged, and bad input is reported with file and line.
+// Motive exports: the AnimFace capture written in Motive's layout, with a rigid body, its expected
+// markers, an unlabelled marker and occluded cells, reads back to the capture's markers; broken Motive
+// headers are reported with the line.
 #include "geometry/mocap_csv.h"
 
 #include <bit>
@@ -9,6 +12,7 @@
 
 #include <gtest/gtest.h>
 
+#include "motive_export.h"
 #include "test_support.h"
 
 namespace facewarp {
@@ -199,6 +203,134 @@ TEST(MocapCsv, BadFilesAreReportedWithFileAndLine) {
   auto missing = load_csv_take("/nonexistent/take.csv");
   ASSERT_FALSE(missing.ok());
   EXPECT_NE(missing.error().message.find("/nonexistent/take.csv"), std::string::npos);
+}
+
+// The AnimFace capture (41 facial markers, cm, 60 Hz) as Motive would export it, with occlusions.
+MarkerTake animface_excerpt() {
+  auto trc = load_trc(test::data_dir() / "mocap/animface/JawMoCap.trc");
+  EXPECT_TRUE(trc.ok()) << (trc.ok() ? "" : trc.error().message);
+  if (!trc.ok()) return {};
+  MarkerTake take = *trc;
+  take.frames.resize(150);
+  take.first_frame = 0;                                                                 // Motive counts frames from 0
+  for (size_t f = 20; f < 35; ++f) take.frames[f][3] = glm::dvec3(nan);                 // an occluded marker
+  for (size_t m = 0; m < take.names.size(); ++m) take.frames[90][m] = glm::dvec3(nan);  // a frame with none
+  return take;
+}
+
+TEST(MocapCsv, MotiveExportReadsItsLabelledMarkers) {
+  FACEWARP_REQUIRE_DATA("mocap/animface/JawMoCap.trc");
+  const MarkerTake source = animface_excerpt();
+  ASSERT_EQ(source.names.size(), 41u);
+  const std::string text = test::motive_csv(source);
+  auto take = load_csv_take(write("motive.csv", text));
+  ASSERT_TRUE(take.ok()) << take.error().message;
+  EXPECT_EQ(take->names, source.names);
+  ASSERT_EQ(take->labels.size(), source.names.size());
+  for (size_t m = 0; m < source.names.size(); ++m) EXPECT_EQ(take->labels[m], "Subject:" + source.names[m]);
+  EXPECT_EQ(take->label(3), "Subject:" + source.names[3]);
+  EXPECT_EQ(take->rate, 60.0);
+  EXPECT_EQ(take->units, "cm");
+  EXPECT_EQ(take->first_frame, 0);
+  EXPECT_TRUE(same_bits(*take, source));  // values in shortest round-trip form: exact, gaps kept
+  EXPECT_TRUE(std::isnan(take->frames[25][3].x));
+  EXPECT_EQ(take->warnings,
+            (std::vector<std::string>{
+                "4 Motive column group(s) that are not marker positions are left out: Rigid Body 'Head' (Rotation, "
+                "Position, Mean Marker Error); Rigid Body Marker 'Head:Marker1' (Position, Marker Quality); Rigid "
+                "Body Marker 'Head:Marker2' (Position, Marker Quality); Rigid Body Marker 'Head:Marker3' (Position, "
+                "Marker Quality)",
+                "1 unlabelled marker(s) are left out: Unlabeled 1000"}));
+
+  // Motive's own six decimals, millimetres, CRLF, the capture rate only and no subject prefix.
+  MarkerTake mm = source;
+  convert_units(mm, "mm");
+  std::string plain = test::motive_csv(mm, {.prefix = "", .extras = false});
+  plain = test::replace_all(plain, "Export Frame Rate,60.000000,", "");
+  plain = test::replace_all(plain, "\n", "\r\n");
+  auto read = parse_csv_take(plain, "plain.csv");
+  ASSERT_TRUE(read.ok()) << read.error().message;
+  EXPECT_EQ(read->names, source.names);
+  EXPECT_TRUE(read->labels.empty());
+  EXPECT_EQ(read->units, "mm");
+  EXPECT_EQ(read->rate, 60.0);
+  EXPECT_TRUE(read->warnings.empty());
+  EXPECT_TRUE(same_bits(*read, mm));
+}
+
+// Two subjects with the same marker names keep their prefixes, with a warning.
+TEST(MocapCsv, MotiveSubjectsWhoseMarkersShareNamesKeepTheirPrefixes) {
+  const std::string text =
+      "Format Version,1.23,Take Name,t,Capture Frame Rate,120.000000,Export Frame Rate,120.000000,Rotation "
+      "Type,Quaternion,Length Units,Meters,Coordinate Space,Global\n"
+      "\n"
+      ",Type,Marker,Marker,Marker,Marker,Marker,Marker,Marker,Marker,Marker\n"
+      ",Name,A:LBRO,A:LBRO,A:LBRO,B:LBRO,B:LBRO,B:LBRO,A:Chin,A:Chin,A:Chin\n"
+      ",ID,1,1,1,2,2,2,3,3,3\n"
+      ",Parent,,,,,,,,,\n"
+      ",,Position,Position,Position,Position,Position,Position,Position,Position,Position\n"
+      "Frame,Time (Seconds),X,Y,Z,X,Y,Z,X,Y,Z\n"
+      "7,0.000000,1,2,3,4,5,6,7,8,9\n"
+      "8,0.008333,1,2,3,,,,7,8,9\n";
+  auto take = parse_csv_take(text, "two.csv");
+  ASSERT_TRUE(take.ok()) << take.error().message;
+  EXPECT_EQ(take->names, (std::vector<std::string>{"A:LBRO", "B:LBRO", "Chin"}));
+  EXPECT_EQ(take->labels, (std::vector<std::string>{"A:LBRO", "B:LBRO", "A:Chin"}));
+  EXPECT_EQ(take->units, "m");
+  EXPECT_EQ(take->first_frame, 7);
+  EXPECT_TRUE(std::isnan(take->frames[1][1].y));
+  EXPECT_EQ(take->warnings, (std::vector<std::string>{"2 label(s) keep their subject prefix, as their names "
+                                                      "without it would be equal: A:LBRO, B:LBRO"}));
+}
+
+TEST(MocapCsv, BrokenMotiveFilesNameTheLine) {
+  FACEWARP_REQUIRE_DATA("mocap/animface/JawMoCap.trc");
+  MarkerTake source = animface_excerpt();
+  source.frames.resize(5);
+  const std::string good = test::motive_csv(source);
+  ASSERT_TRUE(parse_csv_take(good, "m.csv").ok());
+  // Frame 3's row with its first marker's x (column 23, after the rigid body's columns) not a number.
+  const size_t row = good.find("\n3,0.050000,") + 1;
+  const std::string frame3 = good.substr(row, good.find('\n', row) - row);
+  size_t x = 0;
+  for (int comma = 0; comma < 22; ++comma) x = frame3.find(',', x) + 1;
+  const std::string bad_frame3 = frame3.substr(0, x) + "a" + frame3.substr(frame3.find(',', x));
+  struct Case {
+    std::string from, to, expected;
+  };
+  const std::vector<Case> cases = {
+      {",Name,", ",Nmae,",
+       "m.csv:4: expected a Motive header row (Type, Name, ID, Parent, the row of Position and Rotation, or "
+       "Frame,Time (Seconds),X,Y,Z,...), found 'Nmae'"},
+      {",ID,", ",Type,", "m.csv:5: a second type row (the first is line 3)"},
+      {",Name,", ",,", "m.csv:6: a second Position/Rotation row (the first is line 4)"},
+      {"Length Units,Centimeters,", "", "m.csv:1: the Motive metadata row has no Length Units"},
+      {"Length Units,Centimeters", "Length Units,Furlongs", "m.csv:1: Length Units 'Furlongs' is not supported"},
+      {"Capture Frame Rate,60.000000,Export Frame Rate,60.000000", "Export Frame Rate,fast",
+       "m.csv:1: Export Frame Rate 'fast' is not a positive number"},
+      {"Frame,Time (Seconds),X,Y,Z,W,X,Y,Z,,X,Y,Z,,X,Y,Z,,X,Y,Z,,X,Y,Z",
+       "Frame,Time (Seconds),X,Y,Z,W,X,Y,Z,,X,Y,Z,,X,Y,Z,,X,Y,Z,,X,Z,Y",
+       "m.csv:7: columns 23 to 25 (marker 'Subject:" + source.names[0] + "', Position) are 'X,Z,Y'"},
+      {frame3, bad_frame3, "m.csv:11: frame 3, marker 'Subject:" + source.names[0] + "' X: 'a' is not a number"},
+      {"\n3,0.050000,", "\n4,0.050000,", "m.csv:11: frame 4 follows frame 2; frames must be consecutive"},
+  };
+  for (const auto& c : cases) {
+    ASSERT_NE(good.find(c.from), std::string::npos) << c.from;
+    auto take = parse_csv_take(test::replace_all(good, c.from, c.to, 1), "m.csv");
+    ASSERT_FALSE(take.ok()) << c.from;
+    EXPECT_NE(take.error().message.find(c.expected), std::string::npos)
+        << "got: " << take.error().message << "\nexpected: " << c.expected;
+  }
+  // A header cut before its column row, and one with no Type row.
+  const std::string head = good.substr(0, good.find("\nFrame,") + 1);
+  auto cut = parse_csv_take(head, "m.csv");
+  ASSERT_FALSE(cut.ok());
+  EXPECT_NE(cut.error().message.find("m.csv:6: file ends before the Motive column row"), std::string::npos)
+      << cut.error().message;
+  auto no_type = parse_csv_take(test::replace_all(good, ",Type,", ",Parent,", 1), "m.csv");
+  ASSERT_FALSE(no_type.ok());
+  EXPECT_NE(no_type.error().message.find("m.csv:7: the Motive header has no Type row"), std::string::npos)
+      << no_type.error().message;
 }
 
 }  // namespace
