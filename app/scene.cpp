@@ -16,7 +16,6 @@ namespace facewarp {
 
 using nlohmann::json;
 
-
 const char* to_string(ProjectionChoice choice) {
   switch (choice) {
     case ProjectionChoice::automatic:
@@ -45,9 +44,9 @@ int Scene::marker_index(std::string_view name) const {
 
 namespace {
 
-const std::set<std::string> known_keys = {"format",   "version",    "units",    "mesh",         "markers", "boundaries",
-                                          "mirror",   "projection", "topology", "edge_offsets", "region",  "animation",
-                                          "deformer", "camera",     "textures", "wrinkles"};
+const std::set<std::string> known_keys = {"format",     "version",  "units",      "axes",     "mesh",         "markers",
+                                          "boundaries", "mirror",   "projection", "topology", "edge_offsets", "region",
+                                          "animation",  "deformer", "camera",     "textures", "wrinkles"};
 
 // Reads typed values out of the parsed document, naming file, line and JSON path on failure.
 class Reader {
@@ -106,6 +105,34 @@ class Reader {
   JsonLocations locations_;
 };
 
+// {"up": "z", "forward": "-y"}: signed axes; forward defaults to the usual one for the up axis.
+Axes read_axes(const Reader& reader, const json& axes, const std::string& pointer) {
+  reader.expect(axes, pointer, json::value_t::object);
+  for (const auto& [key, value] : axes.items())
+    if (key != "up" && key != "forward")
+      reader.fail(pointer + "/" + key, fmt::format("unknown key '{}' (expected \"up\", \"forward\")", key));
+  auto axis = [&](const char* key) -> std::optional<glm::ivec3> {
+    const json& value = reader.member(axes, pointer, key, json::value_t::string, false);
+    if (value.is_null()) return std::nullopt;
+    auto parsed = parse_axis(value.get<std::string>());
+    if (!parsed)
+      reader.fail(pointer + "/" + key,
+                  fmt::format("'{}' is not an axis (x, y, z, with an optional sign: -z)", value.get<std::string>()));
+    return parsed;
+  };
+  Axes result;
+  auto up = axis("up");
+  if (!up) reader.fail(pointer, "axes need \"up\"");
+  result.up = *up;
+  result.forward = axis("forward").value_or(default_forward(*up));
+  if (glm::abs(result.up) == glm::abs(result.forward)) reader.fail(pointer + "/forward", "forward is parallel to up");
+  return result;
+}
+
+json axes_json(const Axes& axes) {
+  return {{"up", to_string(axes.up)}, {"forward", to_string(axes.forward)}};
+}
+
 OrbitCamera read_camera(const Reader& reader, const json& camera) {
   OrbitCamera result;
   auto number = [&](const char* key, double& out, double lo, double hi) {
@@ -154,8 +181,8 @@ DeformerSpec read_deformer(const Reader& reader, const json& deformer) {
     return spec;
   }
   reader.expect(deformer, "/deformer", json::value_t::object);
-  spec.kind = reader.choice(reader.member(deformer, "/deformer", "type", json::value_t::string, true),
-                            "/deformer/type", deformer_kinds);
+  spec.kind = reader.choice(reader.member(deformer, "/deformer", "type", json::value_t::string, true), "/deformer/type",
+                            deformer_kinds);
   if (const json& stretch = reader.member(deformer, "/deformer", "stretch", json::value_t::number_float, false);
       !stretch.is_null()) {
     spec.stretch = stretch.get<double>();
@@ -209,7 +236,9 @@ void parse_animation(const Reader& reader, const json& animation, const std::map
                     fmt::format("{}: unknown key '{}' (expected {})", pointer.substr(1), key, expected));
       }
   };
-  only_keys(animation, "/animation", {"trc", "c3d", "csv", "names", "gaps", "stabilise", "retarget"});
+  only_keys(animation, "/animation", {"trc", "c3d", "csv", "names", "gaps", "stabilise", "retarget", "axes"});
+  if (auto found = animation.find("axes"); found != animation.end())
+    spec.axes = read_axes(reader, *found, "/animation/axes");
   if (takes != 1) reader.fail("/animation", "animation names one take: {\"trc\": …}, {\"c3d\": …} or {\"csv\": …}");
 
   const json& names = reader.member(animation, "/animation", "names", type::object, false);
@@ -302,6 +331,7 @@ json animation_json(const Scene& scene) {
     if (spec.stabilise->reference_frame) stabilise["reference_frame"] = *spec.stabilise->reference_frame;
     animation["stabilise"] = stabilise;
   }
+  if (spec.axes) animation["axes"] = axes_json(*spec.axes);
   if (spec.retarget) {
     json retarget = {{"kernel", spec.retarget->kernel == RbfOptions::Kernel::cubic ? "cubic" : "linear"},
                      {"regularization", spec.retarget->regularization}};
@@ -333,14 +363,27 @@ json parse_json(std::string_view text, const std::filesystem::path& path) {
     auto colon = what.rfind(": ");
     throw DataError(fmt::format("{}:{}:{}: invalid JSON: {}", path.string(), line, column,
                                 colon == std::string::npos ? what : what.substr(colon + 2)));
+  } catch (const json::out_of_range& e) {
+    // A number too large for a double ("number overflow parsing '1e400'"): name its line.
+    std::string what = e.what();
+    size_t open = what.find('\''), close = what.rfind('\'');
+    int line = 0;
+    if (open != std::string::npos && close > open) {
+      size_t at = text.find(what.substr(open + 1, close - open - 1));
+      if (at != std::string_view::npos) line = 1 + int(std::count(text.begin(), text.begin() + at, '\n'));
+    }
+    auto bracket = what.find("] ");
+    std::string reason = bracket == std::string::npos ? what : what.substr(bracket + 2);
+    if (line > 0) throw DataError(fmt::format("{}:{}: invalid JSON: {}", path.string(), line, reason));
+    throw DataError(fmt::format("{}: invalid JSON: {}", path.string(), reason));
   }
 }
 
 // One key per line, one marker or boundary per line: diffable and easy to edit by hand.
 std::string compact_rows(const json& document) {
   static const std::vector<std::string> order = {
-      "format",     "version",      "units",  "mesh",     "projection", "topology", "mirror",   "markers",
-      "boundaries", "edge_offsets", "region", "deformer", "animation",  "camera",   "textures", "wrinkles"};
+      "format",     "version",      "units",  "axes",     "mesh",      "projection", "topology", "mirror",  "markers",
+      "boundaries", "edge_offsets", "region", "deformer", "animation", "camera",     "textures", "wrinkles"};
   std::vector<std::string> keys;
   for (const auto& key : order)
     if (document.contains(key)) keys.push_back(key);
@@ -382,6 +425,7 @@ Scene parse_or_throw(std::string_view text, const std::filesystem::path& path) {
     scene.units = units.get<std::string>();
     if (!unit_names.count(scene.units)) reader.fail("/units", "units must be one of mm, cm, m, in");
   }
+  if (auto found = document.find("axes"); found != document.end()) scene.axes = read_axes(reader, *found, "/axes");
   scene.mesh = reader.member(document, "", "mesh", type::string, true).get<std::string>();
   if (scene.mesh.empty()) reader.fail("/mesh", "the mesh path is empty");
 
@@ -606,6 +650,7 @@ std::string scene_json(const Scene& scene) {
   document["format"] = "facewarp-scene";
   document["version"] = Scene::format_version;
   document["units"] = scene.units;
+  if (scene.axes != Axes{}) document["axes"] = axes_json(scene.axes);
   document["mesh"] = scene.mesh;
   json markers = json::array();
   for (const auto& marker : scene.markers) {

@@ -12,6 +12,7 @@
 
 #include <glm/vec3.hpp>
 
+#include "geometry/axes.h"
 #include "geometry/camera.h"
 #include "geometry/control_topology.h"
 #include "geometry/expected.h"
@@ -62,14 +63,17 @@ struct AnimationSpec {
     bool operator==(const Retarget&) const = default;
   };
   std::optional<Retarget> retarget;
+  // The take's coordinate convention ("axes": {"up": "z", "forward": "-y"}); none: the scene's. A take in
+  // another convention is rotated into the scene's as it is read.
+  std::optional<Axes> axes;
   bool operator==(const AnimationSpec&) const = default;
 };
 
 // Which deformer plays the scene, with the shell's parameters (geometry/shell_deformer.h: ShellOptions).
 struct DeformerSpec {
   DeformerKind kind = DeformerKind::shell;  // the most accurate (docs/ACCURACY.md)
-  double stretch = 0.1;         // shell only
-  int weights_per_vertex = 16;  // shell only
+  double stretch = 0.1;                     // shell only
+  int weights_per_vertex = 16;              // shell only
   bool operator==(const DeformerSpec&) const = default;
 };
 
@@ -78,6 +82,7 @@ struct Scene {
 
   std::filesystem::path path;  // the scene file; empty for a scene not yet saved
   std::string units = "cm";
+  Axes axes;         // the mesh's coordinate convention ("axes": {"up": "y", "forward": "z"}, the default)
   std::string mesh;  // as written in the file
   std::vector<MarkerSpec> markers;
   std::vector<BoundarySpec> boundaries;

@@ -149,7 +149,7 @@ Expected<WrinklePoseSet> load_pose_set(const std::filesystem::path& path) {
   nlohmann::json json;
   try {
     json = nlohmann::json::parse(*text);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {
     return Error{fmt::format("{}: {}", path.string(), e.what())};
   }
   WrinklePoseSet set;

@@ -3,6 +3,7 @@ add_library(facewarp_geometry
   symmetry.cpp
   template_fit.cpp
   file_io.cpp
+  axes.cpp
   mesh_io.cpp
   bvh.cpp
   projection.cpp

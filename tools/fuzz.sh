@@ -43,7 +43,7 @@ for target in "${targets[@]}"; do
     trc) seeds=$(seed_dir trc "$data/c3d/btkdata/Input/TRCSamples" "$data/mocap/animface" scenes); max_len=100000 ;;
     csv) seeds=$(seed_dir csv fuzz/seeds/csv); max_len=20000 ;;
     mesh) seeds=$(seed_dir mesh fuzz/seeds/mesh); max_len=20000 ;;
-    scene) seeds=$(seed_dir scene scenes); max_len=20000 ;;
+    scene) seeds=$(seed_dir scene scenes fuzz/seeds/scene); max_len=20000 ;;
     script) seeds=$(seed_dir script fuzz/seeds/script); max_len=4000 ;;
     *) echo "tools/fuzz.sh: unknown target '$target' (c3d, trc, csv, mesh, scene, script)" >&2; exit 2 ;;
   esac

@@ -102,6 +102,8 @@ TEST(Scene, ErrorsNameFileLineAndKey) {
             "scene.json:3:16: invalid JSON: syntax error while parsing object key - unexpected ','; expected string "
             "literal");
   EXPECT_NE(error_of("[1, 2]").find("expected an object"), std::string::npos);
+  EXPECT_EQ(error_of("{\n  \"format\": \"facewarp-scene\",\n  \"version\": 1e400\n}"),
+            "scene.json:3: invalid JSON: number overflow parsing '1e400'");
 }
 
 TEST(Scene, CameraTexturesAndWrinklesRoundTrip) {
