@@ -20,7 +20,12 @@ packages=(
   libglfw3-dev libimgui-dev                      # the studio's window and panels
   xvfb xdotool xauth ffmpeg                      # studio tests in a real X window; render --video
   clang libclang-rt-14-dev                       # fuzz targets (libFuzzer)
+  blender python3-numpy                          # bake tests: Blender imports the baked files (its glTF importer needs numpy)
 )
+# Node.js and npm for the glTF validator below, from Debian unless the machine has its own.
+if ! command -v npm >/dev/null 2>&1; then
+  packages+=(nodejs npm)
+fi
 
 missing=()
 for package in "${packages[@]}"; do
@@ -37,6 +42,12 @@ if ((${#missing[@]})); then
   export DEBIAN_FRONTEND=noninteractive
   apt-get update -qq
   apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+# The Khronos glTF validator, which the glTF export's tests run (build/node/node_modules).
+if [[ ! -d build/node/node_modules/gltf-validator ]]; then
+  mkdir -p build/node
+  npm install --prefix build/node --no-audit --no-fund gltf-validator@2.0.0-dev.3.10
 fi
 
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE="${FACEWARP_BUILD_TYPE:-RelWithDebInfo}" \
