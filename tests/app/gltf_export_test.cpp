@@ -1,0 +1,333 @@
+// The baked glTF as others read it: the Khronos glTF validator (tests/gltf/validate.js) finds no error and
+// no warning in it, and tinygltf reads it back into a rest mesh, morph targets and a weights animation
+// from which every frame is the deformer's within the error the bake states.
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <map>
+#include <memory>
+#include <tuple>
+
+#include <fmt/format.h>
+#include <tiny_gltf.h>
+#include <glm/geometric.hpp>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "app/pipeline.h"
+#include "app/scene_animation.h"
+#include "app/scene_bake.h"
+#include "app/scene_deformer.h"
+#include "geometry/file_io.h"
+#include "test_support.h"
+
+namespace facewarp {
+namespace {
+
+using nlohmann::json;
+using Frames = std::vector<std::vector<glm::dvec3>>;
+
+// Why the validator cannot run here, or empty when it can.
+std::string validator_missing() {
+  if (test::run_command("command -v node >/dev/null").exit_code != 0) return "node is not on PATH";
+  if (!std::filesystem::exists(std::filesystem::path(FACEWARP_NODE_MODULES) / "gltf-validator"))
+    return std::string("the gltf-validator package is not in ") + FACEWARP_NODE_MODULES;
+  return "";
+}
+
+// Skips the running test when the validator is not installed; fails instead when
+// FACEWARP_DATA_REQUIRED=1 (as in CI, where tools/setup.sh installs it).
+#define FACEWARP_REQUIRE_VALIDATOR()                                                                  \
+  do {                                                                                                \
+    if (auto missing = validator_missing(); !missing.empty()) {                                       \
+      const char* required = std::getenv("FACEWARP_DATA_REQUIRED");                                   \
+      if (required && std::string(required) == "1") FAIL() << "glTF validator required: " << missing; \
+      GTEST_SKIP() << missing << " (tools/setup.sh installs the glTF validator)";                     \
+    }                                                                                                 \
+  } while (false)
+
+// The default scene, its take and the scene's deformer, loaded once for every test here.
+class GltfExport : public ::testing::Test {
+ protected:
+  struct Take {
+    ScenePipeline pipeline;
+    SceneAnimation animation;
+    std::unique_ptr<MeshDeformer> deformer;
+  };
+  static inline std::unique_ptr<Take> take_;
+
+  static void SetUpTestSuite() {
+    auto pipeline = run_pipeline(test::source_dir() / "scenes/default.json", Stage::binding);
+    if (!pipeline.ok()) return;
+    auto animation = load_scene_animation(pipeline->scene);
+    if (!animation.ok()) return;
+    auto take = std::make_unique<Take>();
+    take->pipeline = std::move(*pipeline);
+    take->animation = std::move(*animation);
+    auto deformer = make_scene_deformer(take->pipeline);
+    if (!deformer.ok()) return;
+    take->deformer = std::move(*deformer);
+    take_ = std::move(take);
+  }
+  static void TearDownTestSuite() { take_.reset(); }
+  void SetUp() override { ASSERT_TRUE(take_) << "the default scene, its take or its deformer did not load"; }
+
+  const Mesh& mesh() const { return take_->pipeline.mesh; }
+  const Scene& scene() const { return take_->pipeline.scene; }
+  const SceneAnimation& animation() const { return take_->animation; }
+  FrameDeform deformer() const {
+    return [](std::span<const glm::dvec3> markers) -> const std::vector<glm::dvec3>& {
+      take_->deformer->deform(markers);
+      return take_->deformer->positions();
+    };
+  }
+  BakeRange range(const std::string& frames) const {
+    auto parsed = parse_frame_range(frames, animation());
+    EXPECT_TRUE(parsed.ok());
+    return parsed.ok() ? *parsed : BakeRange{};
+  }
+  // What `deform` makes of the range's frames, in the written convention.
+  Frames expected(const FrameDeform& deform, BakeRange range, const ExportFrame& frame) const {
+    Frames out;
+    int last = range.last < 0 ? animation().frame_count() - 1 : range.last;
+    for (int f = range.first; f <= last; ++f) {
+      out.push_back(deform(animation().take.frames[static_cast<size_t>(f)]));
+      for (auto& p : out.back()) p = frame.apply(p);
+    }
+    return out;
+  }
+};
+
+// The validator's messages, one per line; empty when there are none.
+std::string messages(const json& report) {
+  std::string text;
+  for (const auto& message : report["issues"]["messages"])
+    text += fmt::format("  {} {} at {}: {}\n", message.value("severity", -1), message.value("code", ""),
+                        message.value("pointer", ""), message.value("message", ""));
+  return text;
+}
+
+// Runs the validator on one file; expects no error and no warning.
+void expect_valid(const std::filesystem::path& file) {
+  auto script = test::source_dir() / "tests/gltf/validate.js";
+  auto run = test::run_command("node " + test::quoted(script) + " " + test::quoted(FACEWARP_NODE_MODULES) + " " +
+                               test::quoted(file));
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  json reports = json::parse(run.output, nullptr, false);
+  ASSERT_TRUE(reports.is_array() && reports.size() == 1) << run.output;
+  const json& report = reports[0];
+  EXPECT_EQ(report["issues"]["numErrors"].get<int>(), 0) << messages(report);
+  EXPECT_EQ(report["issues"]["numWarnings"].get<int>(), 0) << messages(report);
+}
+
+// An accessor's floats (tightly packed or strided), `components` per element.
+std::vector<float> floats(const tinygltf::Model& model, int index, int components) {
+  const auto& accessor = model.accessors.at(static_cast<size_t>(index));
+  EXPECT_EQ(accessor.componentType, TINYGLTF_COMPONENT_TYPE_FLOAT);
+  const auto& view = model.bufferViews.at(static_cast<size_t>(accessor.bufferView));
+  const auto& buffer = model.buffers.at(static_cast<size_t>(view.buffer)).data;
+  size_t stride = view.byteStride ? view.byteStride : sizeof(float) * static_cast<size_t>(components);
+  std::vector<float> out(accessor.count * static_cast<size_t>(components));
+  for (size_t i = 0; i < accessor.count; ++i)
+    std::memcpy(&out[i * static_cast<size_t>(components)],
+                buffer.data() + view.byteOffset + accessor.byteOffset + i * stride,
+                sizeof(float) * static_cast<size_t>(components));
+  return out;
+}
+
+struct ReadBack {
+  size_t targets = 0;
+  double worst = 0.0;    // the largest distance of a reconstructed vertex from the deformer's, written units
+  int vertices = 0;      // in the file
+  size_t unmatched = 0;  // file vertices at no mesh vertex's rest position
+  size_t uncovered = 0;  // mesh vertices no file vertex stands for
+  bool has_uvs = false;
+};
+
+// Reads the file with tinygltf and rebuilds every frame from the rest positions, the targets and the
+// animation's weights (one key per frame, at frame / rate seconds).
+ReadBack read_back(const std::filesystem::path& file, const Mesh& written_rest, const Frames& expected, double rate) {
+  ReadBack result;
+  tinygltf::Model model;
+  tinygltf::TinyGLTF loader;
+  std::string error, warning;
+  bool loaded = loader.LoadBinaryFromFile(&model, &error, &warning, file.string());
+  EXPECT_TRUE(loaded) << error << warning;
+  if (!loaded) return result;
+  EXPECT_EQ(model.meshes.size(), 1u);
+  EXPECT_EQ(model.meshes[0].primitives.size(), 1u);
+  const auto& primitive = model.meshes[0].primitives[0];
+  const auto rest = floats(model, primitive.attributes.at("POSITION"), 3);
+  result.vertices = static_cast<int>(rest.size() / 3);
+  result.has_uvs = primitive.attributes.count("TEXCOORD_0") > 0;
+  result.targets = primitive.targets.size();
+  std::vector<std::vector<float>> targets;
+  for (const auto& target : primitive.targets) targets.push_back(floats(model, target.at("POSITION"), 3));
+
+  const size_t frames = expected.size();
+  std::vector<float> weights;  // frames × targets
+  if (result.targets > 0) {
+    EXPECT_EQ(model.animations.size(), 1u);
+    if (model.animations.size() != 1) return result;
+    const auto& animation = model.animations[0];
+    EXPECT_EQ(animation.channels.size(), 1u);
+    EXPECT_EQ(animation.channels[0].target_path, "weights");
+    const auto& sampler = animation.samplers.at(static_cast<size_t>(animation.channels[0].sampler));
+    const auto times = floats(model, sampler.input, 1);
+    EXPECT_EQ(times.size(), frames);
+    for (size_t f = 0; f < times.size(); ++f) EXPECT_EQ(times[f], static_cast<float>(static_cast<double>(f) / rate));
+    weights = floats(model, sampler.output, 1);
+    EXPECT_EQ(weights.size(), frames * result.targets);
+    if (weights.size() != frames * result.targets) return result;
+  } else {
+    EXPECT_TRUE(model.animations.empty());
+  }
+
+  // The mesh vertices by their rest position as written (floats).
+  std::map<std::tuple<float, float, float>, std::vector<size_t>> at_rest;
+  for (size_t v = 0; v < written_rest.positions.size(); ++v) {
+    const auto& p = written_rest.positions[v];
+    at_rest[{static_cast<float>(p.x), static_cast<float>(p.y), static_cast<float>(p.z)}].push_back(v);
+  }
+  std::vector<bool> covered(written_rest.positions.size(), false);
+  for (size_t i = 0; i < rest.size() / 3; ++i) {
+    auto found = at_rest.find({rest[3 * i], rest[3 * i + 1], rest[3 * i + 2]});
+    if (found == at_rest.end()) {
+      ++result.unmatched;
+      continue;
+    }
+    // Among coincident mesh vertices, the one this file vertex follows best.
+    double best = INFINITY;
+    size_t best_vertex = 0;
+    for (size_t v : found->second) {
+      double error_of_vertex = 0.0;
+      for (size_t f = 0; f < frames; ++f) {
+        glm::dvec3 p(rest[3 * i], rest[3 * i + 1], rest[3 * i + 2]);
+        for (size_t k = 0; k < result.targets; ++k) {
+          double w = weights[f * result.targets + k];
+          p += w * glm::dvec3(targets[k][3 * i], targets[k][3 * i + 1], targets[k][3 * i + 2]);
+        }
+        error_of_vertex = std::max(error_of_vertex, glm::distance(p, expected[f][v]));
+      }
+      if (error_of_vertex < best) {
+        best = error_of_vertex;
+        best_vertex = v;
+      }
+    }
+    covered[best_vertex] = true;
+    result.worst = std::max(result.worst, best);
+  }
+  result.uncovered = static_cast<size_t>(std::count(covered.begin(), covered.end(), false));
+  return result;
+}
+
+// Bakes `mesh` to DIR/take.glb, validates it and reads it back against what `deform` makes of the frames.
+struct Checked {
+  GltfReport report;
+  ReadBack read;
+  double float_tolerance = 0.0;
+};
+Checked bake_and_check(const Mesh& mesh, const SceneAnimation& animation, const FrameDeform& deform,
+                       const BakeOptions& options, const Frames& expected, const std::filesystem::path& dir) {
+  Checked checked;
+  auto baked = bake(mesh, animation, deform, dir, options);
+  EXPECT_TRUE(baked.ok()) << baked.error().message;
+  if (!baked.ok()) return checked;
+  checked.report = *baked->gltf;
+  expect_valid(dir / "take.glb");
+  Mesh written = mesh;
+  for (auto& p : written.positions) p = options.frame.apply(p);
+  checked.float_tolerance = 1e-5 * written.bounding_diagonal();
+  checked.read = read_back(dir / "take.glb", written, expected, animation.take.rate);
+  EXPECT_EQ(checked.read.unmatched, 0u) << "file vertices at no mesh vertex's rest position";
+  EXPECT_EQ(checked.read.uncovered, 0u) << "mesh vertices the file leaves out";
+  EXPECT_EQ(checked.read.targets, static_cast<size_t>(checked.report.targets));
+  EXPECT_EQ(checked.read.vertices, checked.report.vertices);
+  EXPECT_EQ(checked.read.has_uvs, mesh.has_uvs());
+  // What the file plays is the deformer's take within the error the bake states, which is what it leaves.
+  EXPECT_LE(checked.read.worst, checked.report.max_error + checked.float_tolerance);
+  EXPECT_GE(checked.read.worst, checked.report.max_error - checked.float_tolerance);
+  if (checked.report.targets < options.gltf.max_targets) {
+    EXPECT_LE(checked.report.max_error, options.gltf.tolerance);
+  }
+  std::printf("%d frames, %d targets (cap %d): max_error %.3g %s (tolerance %.3g), read back %.3g, rms %.3g\n",
+              checked.report.frames, checked.report.targets, options.gltf.max_targets, checked.report.max_error,
+              options.frame.units.c_str(), options.gltf.tolerance, checked.read.worst, checked.report.rms_error);
+  return checked;
+}
+
+TEST_F(GltfExport, DefaultTakeInMetresIsValidAndPlaysTheDeformer) {
+  FACEWARP_REQUIRE_VALIDATOR();
+  BakeOptions options;
+  options.format = BakeFormat::glb;
+  options.range = range("20:79");
+  auto frame = export_frame(scene(), "y", "m");
+  ASSERT_TRUE(frame.ok());
+  options.frame = *frame;
+  options.gltf.tolerance = 1e-4;
+  auto checked = bake_and_check(mesh(), animation(), deformer(), options, expected(deformer(), options.range, *frame),
+                                test::temporary_dir());
+  EXPECT_GT(checked.report.targets, 0);
+  EXPECT_GE(checked.read.vertices, static_cast<int>(mesh().positions.size()));
+}
+
+TEST_F(GltfExport, MeshWithoutUvsIsValid) {
+  FACEWARP_REQUIRE_VALIDATOR();
+  ASSERT_TRUE(mesh().has_uvs());
+  Mesh plain = mesh();
+  plain.corner_uvs.clear();
+  BakeOptions options;
+  options.format = BakeFormat::glb;
+  options.range = range("40:55");
+  options.frame.axes = scene().axes;
+  options.frame.units = scene().units;
+  auto checked = bake_and_check(plain, animation(), deformer(), options,
+                                expected(deformer(), options.range, options.frame), test::temporary_dir());
+  EXPECT_EQ(checked.read.vertices, static_cast<int>(plain.positions.size())) << "no seams: one file vertex each";
+}
+
+TEST_F(GltfExport, SingleFrameTakeIsValid) {
+  FACEWARP_REQUIRE_VALIDATOR();
+  BakeOptions options;
+  options.format = BakeFormat::glb;
+  options.range = range("60:60");
+  options.frame.axes = scene().axes;
+  options.frame.units = scene().units;
+  auto checked = bake_and_check(mesh(), animation(), deformer(), options,
+                                expected(deformer(), options.range, options.frame), test::temporary_dir());
+  EXPECT_EQ(checked.report.frames, 1);
+  EXPECT_LE(checked.report.targets, 1);
+}
+
+TEST_F(GltfExport, StillTakeHasNoTargets) {
+  FACEWARP_REQUIRE_VALIDATOR();
+  const std::vector<glm::dvec3> rest = mesh().positions;
+  FrameDeform still = [&rest](std::span<const glm::dvec3>) -> const std::vector<glm::dvec3>& { return rest; };
+  BakeOptions options;
+  options.format = BakeFormat::glb;
+  options.range = range("1:30");
+  options.frame.axes = scene().axes;
+  options.frame.units = scene().units;
+  auto checked = bake_and_check(mesh(), animation(), still, options, expected(still, options.range, options.frame),
+                                test::temporary_dir());
+  EXPECT_EQ(checked.report.targets, 0);
+  EXPECT_EQ(checked.report.max_error, 0.0);
+}
+
+TEST_F(GltfExport, TargetCapIsKeptAndItsErrorStated) {
+  FACEWARP_REQUIRE_VALIDATOR();
+  BakeOptions options;
+  options.format = BakeFormat::glb;
+  options.frame.axes = scene().axes;
+  options.frame.units = scene().units;
+  options.gltf.tolerance = 1e-6;
+  options.gltf.max_targets = 3;
+  auto checked = bake_and_check(mesh(), animation(), deformer(), options,
+                                expected(deformer(), options.range, options.frame), test::temporary_dir());
+  EXPECT_EQ(checked.report.targets, 3);
+  EXPECT_GT(checked.report.max_error, options.gltf.tolerance) << "three targets cannot hold the whole take";
+}
+
+}  // namespace
+}  // namespace facewarp
