@@ -30,6 +30,7 @@ find_package(nlohmann_json REQUIRED)
 find_package(Threads REQUIRED)
 find_package(fmt REQUIRED)
 find_package(ZLIB REQUIRED)
+find_package(TinyGLTF CONFIG REQUIRED)  # binary glTF export (app/gltf_export.cpp only)
 
 # Debian ships the split OpenCV modules without a CMake package unless libopencv-dev is
 # installed whole; the three modules used here are found directly.

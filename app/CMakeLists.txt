@@ -7,6 +7,8 @@ add_library(facewarp_app
   scene_binding.cpp
   scene_animation.cpp
   scene_bake.cpp
+  mesh_caches.cpp
+  gltf_export.cpp
   scene_deformer.cpp
   pipeline.cpp
   topology_picture.cpp
@@ -24,5 +26,5 @@ add_library(facewarp_app
 )
 target_link_libraries(facewarp_app
   PUBLIC facewarp_geometry
-  PRIVATE nlohmann_json::nlohmann_json opencv::core opencv::imgproc opencv::imgcodecs)
+  PRIVATE TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json opencv::core opencv::imgproc opencv::imgcodecs)
 facewarp_warnings(facewarp_app)

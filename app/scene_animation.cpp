@@ -9,6 +9,7 @@
 #include <set>
 
 #include <fmt/format.h>
+#include <glm/trigonometric.hpp>
 #include <nlohmann/json.hpp>
 
 #include "app/markers.h"
@@ -121,6 +122,53 @@ std::string take_units_warning(const SceneAnimation& animation, std::span<const 
       ratio, scene_units);
 }
 
+std::string take_axes_warning(const SceneAnimation& animation, std::span<const glm::dvec3> scene_markers,
+                              const Scene& scene) {
+  if (animation.performer.frames.empty() || scene_markers.size() != animation.source.size()) return "";
+  std::vector<glm::dvec3> from, to;
+  const auto& first = animation.performer.frames.front();
+  for (size_t s = 0; s < animation.source.size(); ++s)
+    if (int m = animation.source[s]; m >= 0 && is_measured(first[static_cast<size_t>(m)])) {
+      from.push_back(first[static_cast<size_t>(m)]);
+      to.push_back(scene_markers[s]);
+    }
+  if (from.size() < 4) return "";
+  const glm::dmat3 turn = best_rigid_transform(from, to).rotation;
+  auto degrees = [](const glm::dmat3& r) {
+    return glm::degrees(std::acos(std::clamp((r[0][0] + r[1][1] + r[2][2] - 1.0) / 2.0, -1.0, 1.0)));
+  };
+  const double angle = degrees(turn);
+  if (angle < 45.0) return "";
+  // The convention that explains the turn best, among the usual ones.
+  const Axes current = animation_axes(scene);
+  std::optional<Axes> best;
+  double best_angle = angle;
+  for (const char* up : {"y", "z", "-y", "-z", "x", "-x"})
+    for (const char* forward : {"z", "-z", "y", "-y", "x", "-x"}) {
+      Axes candidate{*parse_axis(up), *parse_axis(forward)};
+      if (glm::abs(candidate.up) == glm::abs(candidate.forward)) continue;
+      // A take in `candidate` would be rotated by this instead of by the current conversion.
+      const glm::dmat3 change =
+          axes_rotation(candidate, scene.axes) * glm::transpose(axes_rotation(current, scene.axes));
+      const double residual = degrees(turn * glm::transpose(change));
+      if (residual < best_angle - 1e-9) {
+        best_angle = residual;
+        best = candidate;
+      }
+    }
+  std::string advice =
+      best && best_angle < 30.0
+          ? fmt::format(
+                " It looks {}-up, {}-forward: set \"animation\": {{\"axes\": {{\"up\": \"{}\", \"forward\": "
+                "\"{}\"}}}}.",
+                to_string(best->up), to_string(best->forward), to_string(best->up), to_string(best->forward))
+          : "";
+  return fmt::format(
+      "the take's markers are turned {:.0f}° from the scene's markers at the first frame: is the take in another "
+      "axis convention than the mesh ({}-up)?{}",
+      angle, to_string(scene.axes.up), advice);
+}
+
 Expected<SceneAnimation> load_scene_animation(const Scene& scene) {
   if (scene.animation_options.retarget) {
     auto rest = placed_rest_markers(scene);
@@ -150,6 +198,12 @@ Expected<SceneAnimation> load_scene_animation(const Scene& scene, std::span<cons
   auto scale = unit_scale(performer.units, scene.units);
   if (!scale) return Error{path.string() + ": " + scale.error().message};
   convert_units(performer, scene.units);
+  if (spec.axes && *spec.axes != scene.axes) {
+    const glm::dmat3 rotation = axes_rotation(*spec.axes, scene.axes);
+    for (auto& frame : performer.frames)
+      for (auto& p : frame)
+        if (is_measured(p)) p = rotation * p;
+  }
 
   // Which take marker drives which scene marker: the name map first, then equal names.
   std::map<std::string, std::string> scene_name_of;
@@ -261,6 +315,12 @@ Expected<SceneAnimation> load_scene_animation(const Scene& scene, std::span<cons
       animation.take.frames.push_back(std::move(positions));
     }
   }
+  if (rest_markers.size() == scene.markers.size()) {
+    if (auto warning = take_units_warning(animation, rest_markers, scene.units); !warning.empty())
+      animation.warnings.push_back(warning);
+    if (auto warning = take_axes_warning(animation, rest_markers, scene); !warning.empty())
+      animation.warnings.push_back(warning);
+  }
   return animation;
 }
 
@@ -274,6 +334,7 @@ std::vector<std::string> describe_gaps(const SceneAnimation& animation, const Sc
 std::vector<std::string> describe_clean_up(const SceneAnimation& animation) {
   std::vector<std::string> lines;
   for (const auto& warning : animation.performer.warnings) lines.push_back("warning: the take: " + warning);
+  for (const auto& warning : animation.warnings) lines.push_back("warning: " + warning);
   const std::string& units = animation.take.units;
   if (const auto& motion = animation.head_motion) {
     std::vector<std::string> names;
@@ -348,7 +409,10 @@ std::string animation_report_json(const SceneAnimation& animation, const Scene& 
                           {"neutral_max_distance", result->neutral_max_distance},
                           {"affine_mean_distance", result->affine_mean_distance},
                           {"affine_max_distance", result->affine_max_distance}};
-  return report.dump(1) + "\n";
+  // "format" and "version" first, then the figures.
+  nlohmann::ordered_json document = {{"format", "facewarp-take-report"}, {"version", 1}};
+  for (const auto& [key, value] : report.items()) document[key] = value;
+  return document.dump(1) + "\n";
 }
 
 }  // namespace facewarp

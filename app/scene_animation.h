@@ -27,6 +27,8 @@ struct SceneAnimation {
   std::vector<std::string> unused;  // take markers that drive no scene marker
   std::optional<HeadMotion> head_motion;   // with "stabilise": per-frame head transforms, in scene units
   std::optional<RetargetResult> retarget;  // with "retarget": the map and its figures (frames moved into take)
+  // Given the scene's rest markers: the take's size or orientation looks wrong for the mesh (units, axes).
+  std::vector<std::string> warnings;
   int frame_count() const { return static_cast<int>(take.frames.size()); }
 };
 
@@ -50,6 +52,14 @@ std::vector<std::array<std::string, 2>> match_take_names(const std::vector<std::
 // size by more than 2× (the mesh's units are probably wrong); empty otherwise.
 std::string take_units_warning(const SceneAnimation& animation, std::span<const glm::dvec3> scene_markers,
                                const std::string& scene_units);
+// A warning when the take's markers at its first frame are turned by more than 45° from the scene's (the
+// take is probably in another axis convention: it names the one that would fit); empty otherwise.
+std::string take_axes_warning(const SceneAnimation& animation, std::span<const glm::dvec3> scene_markers,
+                              const Scene& scene);
+// The take's axis convention: the scene's "animation" "axes", else the mesh's.
+inline Axes animation_axes(const Scene& scene) {
+  return scene.animation_options.axes.value_or(scene.axes);
+}
 // The same with the scene's markers as placed on the mesh (MarkerSet::positions, scene order).
 Expected<SceneAnimation> load_scene_animation(const Scene& scene, std::span<const glm::dvec3> rest_markers);
 

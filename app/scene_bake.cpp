@@ -6,8 +6,10 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "app/mesh_caches.h"
 #include "geometry/file_io.h"
 #include "geometry/mesh_io.h"
+#include "geometry/trc.h"
 
 namespace facewarp {
 
@@ -36,24 +38,50 @@ Expected<BakeRange> parse_frame_range(const std::string& text, const SceneAnimat
   return BakeRange{*a - first_number, *b - first_number};
 }
 
-namespace {
-
-// The input's faces (polygons kept, geometry/mesh.h: face_corners).
-std::string ply_text(const Mesh& mesh, const std::vector<glm::dvec3>& positions) {
-  const auto faces = face_corners(mesh);
-  std::string text = fmt::format(
-      "ply\nformat ascii 1.0\ncomment facewarp bake\nelement vertex {}\nproperty float x\nproperty float y\n"
-      "property float z\nelement face {}\nproperty list uchar int vertex_indices\nend_header\n",
-      positions.size(), faces.size());
-  for (const auto& p : positions) text += fmt::format("{:.7g} {:.7g} {:.7g}\n", p.x, p.y, p.z);
-  for (const auto& face : faces) {
-    text += fmt::format("{}", face.size());
-    for (int c : face)
-      text += fmt::format(" {}", mesh.triangles[static_cast<size_t>(c) / 3][static_cast<size_t>(c) % 3]);
-    text += "\n";
-  }
-  return text;
+std::optional<BakeFormat> parse_bake_format(const std::string& name) {
+  for (BakeFormat format :
+       {BakeFormat::obj, BakeFormat::ply, BakeFormat::pc2, BakeFormat::mdd, BakeFormat::usda, BakeFormat::glb})
+    if (name == to_string(format)) return format;
+  return std::nullopt;
 }
+
+const char* to_string(BakeFormat format) {
+  switch (format) {
+    case BakeFormat::obj:
+      return "obj";
+    case BakeFormat::ply:
+      return "ply";
+    case BakeFormat::pc2:
+      return "pc2";
+    case BakeFormat::mdd:
+      return "mdd";
+    case BakeFormat::usda:
+      return "usda";
+    case BakeFormat::glb:
+      return "glb";
+  }
+  return "obj";
+}
+
+Expected<ExportFrame> export_frame(const Scene& scene, const std::string& up, const std::string& units) {
+  ExportFrame frame;
+  frame.axes = scene.axes;
+  frame.units = scene.units;
+  if (!up.empty()) {
+    if (up != "y" && up != "z") return Error{fmt::format("--up takes y or z (got '{}')", up)};
+    frame.axes = up == "y" ? Axes{{0, 1, 0}, {0, 0, 1}} : Axes{{0, 0, 1}, {0, -1, 0}};
+    frame.rotation = axes_rotation(scene.axes, frame.axes);
+  }
+  if (!units.empty()) {
+    auto scale = unit_scale(scene.units, units);
+    if (!scale) return Error{fmt::format("--units takes mm, cm, m or in (got '{}')", units)};
+    frame.units = units;
+    frame.scale = *scale;
+  }
+  return frame;
+}
+
+namespace {
 
 template <class T>
 void append(std::string& bytes, T value) {
@@ -62,11 +90,40 @@ void append(std::string& bytes, T value) {
   bytes.append(raw, sizeof(T));
 }
 
-// Files an earlier bake wrote: frame_NNNN.obj|ply, take.pc2, the manifest, the take report, and the
-// temporary files of writes a kill interrupted (NAME.tmp-PID).
+// The input's faces (polygons kept, geometry/mesh.h: face_corners), in text or binary little-endian.
+std::string ply_bytes(const Mesh& mesh, const std::vector<std::vector<int>>& faces,
+                      const std::vector<glm::dvec3>& positions, bool binary) {
+  std::string bytes = fmt::format(
+      "ply\nformat {} 1.0\ncomment facewarp bake\nelement vertex {}\nproperty float x\nproperty float y\n"
+      "property float z\nelement face {}\nproperty list uchar int vertex_indices\nend_header\n",
+      binary ? "binary_little_endian" : "ascii", positions.size(), faces.size());
+  auto vertex = [&](int c) { return mesh.triangles[static_cast<size_t>(c) / 3][static_cast<size_t>(c) % 3]; };
+  if (binary) {
+    bytes.reserve(bytes.size() + positions.size() * 12 + faces.size() * 17);
+    for (const auto& p : positions)
+      for (int k = 0; k < 3; ++k) append<float>(bytes, static_cast<float>(p[k]));
+    for (const auto& face : faces) {
+      append<uint8_t>(bytes, static_cast<uint8_t>(face.size()));
+      for (int c : face) append<int32_t>(bytes, vertex(c));
+    }
+    return bytes;
+  }
+  for (const auto& p : positions) bytes += fmt::format("{:.7g} {:.7g} {:.7g}\n", p.x, p.y, p.z);
+  for (const auto& face : faces) {
+    bytes += fmt::format("{}", face.size());
+    for (int c : face) bytes += fmt::format(" {}", vertex(c));
+    bytes += "\n";
+  }
+  return bytes;
+}
+
+// Files an earlier bake wrote: frame_NNNN.obj|ply, take.pc2|mdd|usda|glb, the manifest, the take report, and
+// the temporary files of writes a kill interrupted (NAME.tmp-PID).
 bool written_by_a_bake(const std::string& name) {
   if (name.find(".tmp-") != std::string::npos) return true;
-  if (name == "take.pc2" || name == bake_manifest_name || name == "take_report.json") return true;
+  if (name == "take.pc2" || name == "take.mdd" || name == "take.usda" || name == "take.glb" ||
+      name == bake_manifest_name || name == "take_report.json")
+    return true;
   if (!name.starts_with("frame_")) return false;
   size_t dot = name.find('.');
   if (dot == std::string::npos || dot == 6) return false;
@@ -76,13 +133,23 @@ bool written_by_a_bake(const std::string& name) {
   return extension == ".obj" || extension == ".ply";
 }
 
+double meters_per_unit(const std::string& units) {
+  auto scale = unit_scale(units, "m");
+  return scale ? *scale : 0.01;
+}
+
 }  // namespace
 
-Expected<int> bake(const Mesh& mesh, const SceneAnimation& animation, const FrameDeform& deform,
-                   const std::filesystem::path& folder, BakeFormat format, BakeRange range,
-                   const std::function<void(int, int)>& progress, const std::string& about) {
+Expected<BakeResult> bake(const Mesh& mesh, const SceneAnimation& animation, const FrameDeform& deform,
+                          const std::filesystem::path& folder, const BakeOptions& options,
+                          const std::function<void(int, int)>& progress, const std::string& about) {
+  const BakeRange range = options.range;
+  const BakeFormat format = options.format;
+  const ExportFrame& frame = options.frame;
   int last = range.last < 0 ? animation.frame_count() - 1 : range.last;
   int total = last - range.first + 1;
+  if (total < 1 || range.first < 0 || last >= animation.frame_count())
+    return Error{fmt::format("{}: no frames to bake in {}:{}", folder.string(), range.first, last)};
   std::error_code error;
   std::filesystem::create_directories(folder, error);
   if (error) return Error{fmt::format("{}: cannot create the folder: {}", folder.string(), error.message())};
@@ -92,10 +159,13 @@ Expected<int> bake(const Mesh& mesh, const SceneAnimation& animation, const Fram
   manifest["format"] = "facewarp-bake";
   manifest["version"] = 1;
   manifest["complete"] = false;
-  manifest["mesh_format"] = format == BakeFormat::obj ? "obj" : format == BakeFormat::ply ? "ply" : "pc2";
+  manifest["mesh_format"] = format == BakeFormat::ply && options.binary ? "ply-binary" : to_string(format);
   manifest["frames"] = {animation.take.first_frame + range.first, animation.take.first_frame + last};
   manifest["count"] = total;
   manifest["vertices"] = mesh.positions.size();
+  manifest["rate"] = animation.take.rate;
+  manifest["axes"] = {{"up", to_string(frame.axes.up)}, {"forward", to_string(frame.axes.forward)}};
+  manifest["units"] = frame.units;
   // What reading the take left out (frames declared but absent, a row cut short): the bake is complete for
   // the take as read, and says so.
   manifest["take_warnings"] = animation.performer.warnings;
@@ -104,48 +174,79 @@ Expected<int> bake(const Mesh& mesh, const SceneAnimation& animation, const Fram
       std::filesystem::remove(entry.path(), error);
   if (auto saved = write_file_atomically(folder / bake_manifest_name, manifest.dump(2) + "\n"); !saved)
     return saved.error();
-  std::string cache;
-  if (format == BakeFormat::pc2) {
-    // PC2: "POINTCACHE2\0", version, points, start frame, sample rate (frames between samples), samples.
-    cache.append("POINTCACHE2", 11);
-    cache.push_back('\0');
-    append<int32_t>(cache, 1);
-    append<int32_t>(cache, static_cast<int32_t>(mesh.positions.size()));
-    append<float>(cache, static_cast<float>(animation.take.first_frame + range.first));
-    append<float>(cache, 1.0f);
-    append<int32_t>(cache, total);
-    cache.reserve(cache.size() + static_cast<size_t>(total) * mesh.positions.size() * 12);
-  }
-  Mesh frame_mesh = mesh;
-  for (int f = range.first; f <= last; ++f) {
-    const auto& positions = deform(animation.take.frames[f]);
-    int number = animation.take.first_frame + f;
-    if (format == BakeFormat::pc2) {
-      for (const auto& p : positions) {
-        append<float>(cache, static_cast<float>(p.x));
-        append<float>(cache, static_cast<float>(p.y));
-        append<float>(cache, static_cast<float>(p.z));
-      }
-    } else {
-      std::filesystem::path file =
-          folder / fmt::format("frame_{:04d}.{}", number, format == BakeFormat::obj ? "obj" : "ply");
+
+  // The rest mesh and every frame in the written convention.
+  Mesh written = mesh;
+  for (auto& p : written.positions) p = frame.apply(p);
+  std::vector<glm::dvec3> positions;
+  auto frame_positions = [&](int f) -> const std::vector<glm::dvec3>& {
+    const auto& deformed = deform(animation.take.frames[static_cast<size_t>(f)]);
+    positions.resize(deformed.size());
+    for (size_t v = 0; v < deformed.size(); ++v) positions[v] = frame.apply(deformed[v]);
+    return positions;
+  };
+
+  BakeResult result;
+  result.frames = total;
+  if (format == BakeFormat::glb) {
+    int done = 0;
+    auto gltf = write_glb(
+        folder / "take.glb", written, total, animation.take.rate,
+        [&](int f) {
+          auto p = frame_positions(range.first + f);
+          if (progress) progress(++done, 2 * total);
+          return p;
+        },
+        options.gltf);
+    if (!gltf) return gltf.error();
+    result.gltf = *gltf;
+    manifest["gltf"] = {{"targets", gltf->targets},
+                        {"tolerance", options.gltf.tolerance},
+                        {"max_error", gltf->max_error},
+                        {"rms_error", gltf->rms_error},
+                        {"worst_frame", animation.take.first_frame + range.first + gltf->worst_frame},
+                        {"file_vertices", gltf->vertices}};
+  } else if (format == BakeFormat::pc2 || format == BakeFormat::mdd || format == BakeFormat::usda) {
+    const CacheFormat cache_format = format == BakeFormat::pc2   ? CacheFormat::pc2
+                                     : format == BakeFormat::mdd ? CacheFormat::mdd
+                                                                 : CacheFormat::usda;
+    CacheInfo info{.frames = total,
+                   .first_frame = animation.take.first_frame + range.first,
+                   .rate = animation.take.rate,
+                   .up_axis = static_cast<char>(std::toupper(to_string(frame.axes.up).back())),
+                   .meters_per_unit = meters_per_unit(frame.units)};
+    if (cache_format == CacheFormat::usda && frame.axes.up != glm::ivec3(0, 1, 0) &&
+        frame.axes.up != glm::ivec3(0, 0, 1))
+      return Error{fmt::format("{}: USD's upAxis is Y or Z; bake with --up y or --up z (the scene is {}-up)",
+                               folder.string(), to_string(frame.axes.up))};
+    auto cache = open_point_cache(cache_format, folder / cache_file_name(cache_format), written, info);
+    if (!cache) return cache.error();
+    for (int f = range.first; f <= last; ++f) {
+      if (auto added = (*cache)->add(frame_positions(f)); !added) return added.error();
+      if (progress) progress(f - range.first + 1, total);
+    }
+    if (auto finished = (*cache)->finish(); !finished) return finished.error();
+  } else {
+    const auto faces = face_corners(mesh);
+    for (int f = range.first; f <= last; ++f) {
+      const auto& p = frame_positions(f);
+      int number = animation.take.first_frame + f;
+      std::filesystem::path file = folder / fmt::format("frame_{:04d}.{}", number, to_string(format));
       Expected<bool> saved = true;
       if (format == BakeFormat::obj) {
-        frame_mesh.positions = positions;
-        saved = write_file_atomically(file, obj_text(frame_mesh));
+        written.positions = p;
+        saved = write_file_atomically(file, obj_text(written));
       } else {
-        saved = write_file_atomically(file, ply_text(mesh, positions));
+        saved = write_file_atomically(file, ply_bytes(mesh, faces, p, options.binary));
       }
       if (!saved) return saved.error();
+      if (progress) progress(f - range.first + 1, total);
     }
-    if (progress) progress(f - range.first + 1, total);
   }
-  if (format == BakeFormat::pc2)
-    if (auto saved = write_file_atomically(folder / "take.pc2", cache); !saved) return saved.error();
   manifest["complete"] = true;
   if (auto saved = write_file_atomically(folder / bake_manifest_name, manifest.dump(2) + "\n"); !saved)
     return saved.error();
-  return total;
+  return result;
 }
 
 }  // namespace facewarp

@@ -21,36 +21,66 @@ Expected<std::string> read_file(const std::filesystem::path& path) {
 }
 
 Expected<bool> write_file_atomically(const std::filesystem::path& path, std::string_view content) {
+  AtomicFileWriter writer;
+  if (auto opened = writer.open(path); !opened) return opened;
+  if (auto written = writer.write(content); !written) return written;
+  return writer.commit();
+}
+
+AtomicFileWriter::~AtomicFileWriter() { abandon(); }
+
+void AtomicFileWriter::abandon() {
+  if (fd_ < 0) return;
+  ::close(fd_);
+  fd_ = -1;
+  std::error_code ignored;
+  std::filesystem::remove(temporary_, ignored);
+}
+
+Expected<bool> AtomicFileWriter::open(const std::filesystem::path& path) {
+  abandon();
   if (path.has_parent_path()) {
     std::error_code error;
     std::filesystem::create_directories(path.parent_path(), error);
     if (error) return Error{path.string() + ": cannot create its folder: " + error.message()};
   }
-  std::filesystem::path temporary = path;
-  temporary += ".tmp-" + std::to_string(::getpid());
-  int fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  if (fd < 0) return Error{path.string() + ": cannot write: " + std::strerror(errno)};
+  path_ = path;
+  temporary_ = path;
+  temporary_ += ".tmp-" + std::to_string(::getpid());
+  fd_ = ::open(temporary_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  if (fd_ < 0) return Error{path.string() + ": cannot write: " + std::strerror(errno)};
+  return true;
+}
+
+Expected<bool> AtomicFileWriter::write(std::string_view bytes) {
+  if (fd_ < 0) return Error{path_.string() + ": write after the file was closed"};
   size_t written = 0;
-  while (written < content.size()) {
-    ssize_t n = ::write(fd, content.data() + written, content.size() - written);
+  while (written < bytes.size()) {
+    ssize_t n = ::write(fd_, bytes.data() + written, bytes.size() - written);
     if (n < 0) {
       if (errno == EINTR) continue;
       std::string reason = std::strerror(errno);
-      ::close(fd);
-      std::filesystem::remove(temporary);
-      return Error{path.string() + ": write failed: " + reason};
+      abandon();
+      return Error{path_.string() + ": write failed: " + reason};
     }
     written += static_cast<size_t>(n);
   }
+  return true;
+}
+
+Expected<bool> AtomicFileWriter::commit() {
+  if (fd_ < 0) return Error{path_.string() + ": write after the file was closed"};
+  int fd = fd_;
+  fd_ = -1;
   if (::fsync(fd) != 0 || ::close(fd) != 0) {
     std::string reason = std::strerror(errno);
-    std::filesystem::remove(temporary);
-    return Error{path.string() + ": write failed: " + reason};
+    std::filesystem::remove(temporary_);
+    return Error{path_.string() + ": write failed: " + reason};
   }
-  if (std::rename(temporary.c_str(), path.c_str()) != 0) {
+  if (std::rename(temporary_.c_str(), path_.c_str()) != 0) {
     std::string reason = std::strerror(errno);
-    std::filesystem::remove(temporary);
-    return Error{path.string() + ": cannot replace: " + reason};
+    std::filesystem::remove(temporary_);
+    return Error{path_.string() + ": cannot replace: " + reason};
   }
   return true;
 }

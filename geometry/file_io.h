@@ -14,4 +14,24 @@ namespace facewarp {
 Expected<std::string> read_file(const std::filesystem::path& path);
 Expected<bool> write_file_atomically(const std::filesystem::path& path, std::string_view content);
 
+// The same for content written piece by piece (a point cache as it is baked): open() creates PATH.tmp-PID,
+// write() appends, commit() flushes and renames it onto PATH. A writer destroyed before commit() removes
+// its temporary file, so the target is either the old file or the whole new one.
+class AtomicFileWriter {
+ public:
+  AtomicFileWriter() = default;
+  AtomicFileWriter(const AtomicFileWriter&) = delete;
+  AtomicFileWriter& operator=(const AtomicFileWriter&) = delete;
+  ~AtomicFileWriter();
+
+  Expected<bool> open(const std::filesystem::path& path);
+  Expected<bool> write(std::string_view bytes);
+  Expected<bool> commit();
+
+ private:
+  void abandon();
+  std::filesystem::path path_, temporary_;
+  int fd_ = -1;
+};
+
 }  // namespace facewarp

@@ -1,4 +1,5 @@
 // Baking the default scene's take, and the take's problems: names that do not match, missing samples.
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -128,6 +129,175 @@ TEST(Bake, ObjFramesAndPointCache) {
   EXPECT_FALSE(parse_frame_range("0:500", *animation).ok());
   EXPECT_FALSE(parse_frame_range("x:3", *animation).ok());
   EXPECT_FALSE(parse_frame_range("9:3", *animation).ok());
+}
+
+// Reads `count` values of T at `offset`, big-endian when `big`.
+template <class T>
+std::vector<T> read_values(const std::string& bytes, size_t offset, size_t count, bool big) {
+  std::vector<T> values(count);
+  for (size_t i = 0; i < count; ++i) {
+    char raw[sizeof(T)];
+    std::memcpy(raw, bytes.data() + offset + i * sizeof(T), sizeof(T));
+    if (big) std::reverse(raw, raw + sizeof(T));
+    std::memcpy(&values[i], raw, sizeof(T));
+  }
+  return values;
+}
+
+struct BakeFixture {
+  Scene scene;
+  SceneAnimation animation;
+  Mesh mesh;
+  std::vector<glm::dvec3> out;
+  FrameDeform deform;
+  // The positions the deformer gives for take frame index f.
+  std::vector<glm::dvec3> expected(int f) { return deform(animation.take.frames[static_cast<size_t>(f)]); }
+};
+
+// The default scene with a stand-in deformer: every vertex moves by the first marker's displacement and
+// the mesh bends a little with the frame (so that frames differ in shape, not only in place).
+BakeFixture default_bake() {
+  BakeFixture fixture;
+  fixture.scene = *load_scene(test::source_dir() / "scenes/default.json");
+  fixture.animation = *load_scene_animation(fixture.scene);
+  fixture.mesh = *load_mesh(fixture.scene.resolve(fixture.scene.mesh));
+  fixture.deform = [&fixture](std::span<const glm::dvec3> markers) -> const std::vector<glm::dvec3>& {
+    const glm::dvec3 shift = markers[0] - fixture.animation.take.frames[0][0];
+    fixture.out = fixture.mesh.positions;
+    for (auto& p : fixture.out) p += shift + glm::dvec3(0.0, 0.1 * shift.x * p.x, 0.0);
+    return fixture.out;
+  };
+  return fixture;
+}
+
+// PC2 and MDD: headers as the formats define them, the frames written as they came, the rate where the
+// format has room for it.
+TEST(Bake, Pc2AndMddCachesHoldEveryFrame) {
+  auto dir = test::temporary_dir();
+  BakeFixture f = default_bake();
+  const size_t n = f.mesh.positions.size();
+  BakeOptions options;
+  options.range = *parse_frame_range("3:12", f.animation);
+  options.frame = *export_frame(f.scene, "", "");
+  options.format = BakeFormat::pc2;
+  ASSERT_TRUE(bake(f.mesh, f.animation, f.deform, dir, options).ok());
+  auto pc2 = read_file(dir / "take.pc2");
+  ASSERT_TRUE(pc2.ok());
+  ASSERT_EQ(pc2->size(), 32u + 10u * n * 12u);
+  EXPECT_EQ(read_values<int32_t>(*pc2, 12, 2, false), (std::vector<int32_t>{1, static_cast<int32_t>(n)}));
+  EXPECT_EQ(read_values<float>(*pc2, 20, 2, false), (std::vector<float>{3.0f, 1.0f}));  // start frame, step
+  EXPECT_EQ(read_values<int32_t>(*pc2, 28, 1, false)[0], 10);
+  options.format = BakeFormat::mdd;
+  ASSERT_TRUE(bake(f.mesh, f.animation, f.deform, dir, options).ok());
+  EXPECT_FALSE(std::filesystem::exists(dir / "take.pc2")) << "a re-bake removes the earlier cache";
+  auto mdd = read_file(dir / "take.mdd");
+  ASSERT_TRUE(mdd.ok());
+  ASSERT_EQ(mdd->size(), 8u + 10u * 4u + 10u * n * 12u);
+  EXPECT_EQ(read_values<int32_t>(*mdd, 0, 2, true), (std::vector<int32_t>{10, static_cast<int32_t>(n)}));
+  auto times = read_values<float>(*mdd, 8, 10, true);
+  EXPECT_FLOAT_EQ(times[1], static_cast<float>(1.0 / f.animation.take.rate));
+  for (int frame : {0, 4, 9}) {
+    auto expected = f.expected(2 + frame);  // frame 3 is index 2
+    auto from_pc2 = read_values<float>(*pc2, 32 + static_cast<size_t>(frame) * n * 12, 3 * n, false);
+    auto from_mdd = read_values<float>(*mdd, 48 + static_cast<size_t>(frame) * n * 12, 3 * n, true);
+    for (size_t v = 0; v < n; v += 97)
+      for (int k = 0; k < 3; ++k) {
+        EXPECT_FLOAT_EQ(from_pc2[3 * v + k], static_cast<float>(expected[v][k]));
+        EXPECT_FLOAT_EQ(from_mdd[3 * v + k], static_cast<float>(expected[v][k]));
+      }
+  }
+  auto manifest = nlohmann::json::parse(*read_file(dir / "bake.json"));
+  EXPECT_EQ(manifest["mesh_format"], "mdd");
+  EXPECT_EQ(manifest["rate"], f.animation.take.rate);
+  EXPECT_EQ(manifest["axes"], nlohmann::json({{"up", "y"}, {"forward", "z"}}));
+  EXPECT_EQ(manifest["units"], "cm");
+}
+
+// Binary PLY frames read back through facewarp's own reader; polygons stay polygons.
+TEST(Bake, BinaryPlyFramesKeepPolygons) {
+  auto dir = test::temporary_dir();
+  BakeFixture f = default_bake();
+  BakeOptions options;
+  options.format = BakeFormat::ply;
+  options.binary = true;
+  options.range = *parse_frame_range("7:7", f.animation);
+  options.frame = *export_frame(f.scene, "", "");
+  ASSERT_TRUE(bake(f.mesh, f.animation, f.deform, dir, options).ok());
+  auto bytes = read_file(dir / "frame_0007.ply");
+  ASSERT_TRUE(bytes.ok());
+  EXPECT_NE(bytes->find("format binary_little_endian 1.0"), std::string::npos);
+  auto frame = load_mesh(dir / "frame_0007.ply");
+  ASSERT_TRUE(frame.ok()) << frame.error().message;
+  EXPECT_EQ(frame->polygon_count, f.mesh.polygon_count);
+  EXPECT_EQ(frame->triangles, f.mesh.triangles);
+  auto expected = f.expected(6);
+  for (size_t v = 0; v < expected.size(); ++v)
+    ASSERT_NEAR(glm::length(frame->positions[v] - expected[v]), 0.0, 1e-5 * f.mesh.bounding_diagonal()) << v;
+}
+
+// --up z --units m: a Y-up centimetre scene written Z-up in metres is rotated (y → z, z → -y) and scaled.
+TEST(Bake, ExportAxesAndUnits) {
+  auto dir = test::temporary_dir();
+  BakeFixture f = default_bake();
+  auto frame = export_frame(f.scene, "z", "m");
+  ASSERT_TRUE(frame.ok());
+  const glm::dvec3 p(1.0, 2.0, 3.0);
+  EXPECT_NEAR(glm::length(frame->apply(p) - glm::dvec3(0.01, -0.03, 0.02)), 0.0, 1e-15);
+  EXPECT_FALSE(export_frame(f.scene, "w", "").ok());
+  EXPECT_FALSE(export_frame(f.scene, "", "furlong").ok());
+  BakeOptions options;
+  options.format = BakeFormat::obj;
+  options.range = *parse_frame_range("2:2", f.animation);
+  options.frame = *frame;
+  ASSERT_TRUE(bake(f.mesh, f.animation, f.deform, dir, options).ok());
+  auto written = load_mesh(dir / "frame_0002.obj");
+  ASSERT_TRUE(written.ok());
+  auto expected = f.expected(1);
+  for (size_t v = 0; v < expected.size(); v += 31)
+    EXPECT_NEAR(glm::length(written->positions[v] - frame->apply(expected[v])), 0.0, 1e-7) << v;
+  auto manifest = nlohmann::json::parse(*read_file(dir / "bake.json"));
+  EXPECT_EQ(manifest["axes"], nlohmann::json({{"up", "z"}, {"forward", "-y"}}));
+  EXPECT_EQ(manifest["units"], "m");
+}
+
+// A Z-up take of a Y-up head: rotated into the head's axes when the scene says so; otherwise a warning
+// names the convention that fits.
+TEST(Animation, TakeAxesConvertedOrWarned) {
+  auto dir = test::temporary_dir();
+  Scene scene = default_scene_in(dir);
+  auto take = load_trc(test::source_dir() / "scenes/default_take.trc");
+  ASSERT_TRUE(take.ok());
+  const Axes z_up{{0, 0, 1}, {0, -1, 0}};
+  const glm::dmat3 to_z = axes_rotation(scene.axes, z_up);
+  MarkerTake turned = *take;
+  for (auto& frame : turned.frames)
+    for (auto& p : frame) p = to_z * p;
+  ASSERT_TRUE(save_trc(dir / "z_up.trc", turned).ok());
+  scene.animation = "z_up.trc";
+  auto original = load_scene_animation(default_scene_in(dir));
+  ASSERT_TRUE(original.ok());
+  const auto& rest_markers = original->take.frames[0];  // stands for the markers placed on the mesh
+  auto warned = load_scene_animation(scene, rest_markers);
+  ASSERT_TRUE(warned.ok()) << warned.error().message;
+  ASSERT_EQ(warned->warnings.size(), 1u);
+  EXPECT_NE(warned->warnings[0].find("turned 90°"), std::string::npos) << warned->warnings[0];
+  EXPECT_NE(warned->warnings[0].find(R"("axes": {"up": "z", "forward": "-y"})"), std::string::npos)
+      << warned->warnings[0];
+  scene.animation_options.axes = z_up;
+  auto converted = load_scene_animation(scene, rest_markers);
+  ASSERT_TRUE(converted.ok());
+  EXPECT_TRUE(converted->warnings.empty());
+  for (size_t m = 0; m < rest_markers.size(); ++m)
+    EXPECT_NEAR(glm::length(converted->take.frames[40][m] - original->take.frames[40][m]), 0.0, 1e-9);
+  // The scene key round-trips; a bad axis names its place.
+  auto reparsed = parse_scene(scene_json(scene), scene.path);
+  ASSERT_TRUE(reparsed.ok()) << reparsed.error().message;
+  EXPECT_EQ(reparsed->animation_options.axes, z_up);
+  std::string text = scene_json(scene);
+  text.replace(text.find(R"("up": "z")"), 9, R"("up": "q")");
+  auto refused = parse_scene(text, scene.path);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.error().message.find("'q' is not an axis"), std::string::npos) << refused.error().message;
 }
 
 }  // namespace
