@@ -60,6 +60,21 @@ facewarp_warnings(app_tests)
 add_dependencies(app_tests facewarp)
 gtest_discover_tests(app_tests DISCOVERY_TIMEOUT 60)
 
+# Other applications read what a bake writes: Blender, the Khronos glTF validator (installed by
+# tools/setup.sh under the build folder's node/), tinygltf, and a USD text reader of the tests' own.
+add_executable(consumer_tests
+  app/blender_import_test.cpp
+  app/gltf_export_test.cpp
+  app/usda_reader.cpp
+  app/usda_test.cpp
+)
+target_link_libraries(consumer_tests PRIVATE facewarp_app TinyGLTF::TinyGLTF fmt::fmt nlohmann_json::nlohmann_json GTest::gtest_main)
+target_compile_definitions(consumer_tests PRIVATE ${FACEWARP_TEST_DEFINITIONS}
+  FACEWARP_NODE_MODULES="${PROJECT_BINARY_DIR}/node/node_modules")
+target_include_directories(consumer_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+facewarp_warnings(consumer_tests)
+gtest_discover_tests(consumer_tests DISCOVERY_TIMEOUT 60)
+
 add_executable(gpu_tests
   gpu/gpu_deformer_test.cpp
   gpu/gpu_shell_test.cpp
