@@ -1,6 +1,7 @@
 // C3D reader written from the C3D.org specification. The header and parameter section are read whole
 // (both are small); point data is read one frame at a time, so memory stays bounded for long takes.
 // Numbers are decoded by the file's processor type: Intel, DEC (VAX F_floating) or MIPS (big-endian).
+// The writer produces the simplest file that mainstream readers take: Intel, float data, no analog.
 #include "geometry/c3d.h"
 
 #include <algorithm>
@@ -339,31 +340,37 @@ MarkerTake read_c3d_or_throw(std::istream& file, const std::filesystem::path& pa
   // Points that are not markers: the model outputs that Vicon Nexus (Plug-in Gait) and other writers
   // list in POINT:ANGLES, FORCES, MOMENTS, POWERS, SCALARS and REACTIONS, and in any further list that
   // POINT:TYPE_GROUPS names. They hold angles, forces and the like, not positions.
-  std::set<std::string> not_markers;
+  std::map<std::string, std::string> list_of;  // point label -> the list naming it
   std::set<std::string> lists = {"ANGLES", "FORCES", "MOMENTS", "POWERS", "SCALARS", "REACTIONS"};
   for (const auto& entry : parameters.strings("POINT:TYPE_GROUPS")) {
     std::string list = Parameters::upper(entry);
     if (!list.empty() && !list.starts_with("LABELS") && !list.starts_with("DESCRIPTIONS") && list != "UNITS")
       lists.insert(list);
   }
-  std::vector<std::string> found_lists;
-  for (const auto& list : lists) {
-    bool any = false;
+  for (const auto& list : lists)
     for (int n = 1;; ++n) {
       auto more = parameters.strings(n == 1 ? "POINT:" + list : fmt::format("POINT:{}{}", list, n));
       if (more.empty()) break;
       for (auto& name : more)
-        if (!name.empty()) any = not_markers.insert(name).second || any;
+        if (!name.empty()) list_of.emplace(name, list);
     }
-    if (any) found_lists.push_back(list);
-  }
+  // A list may name a point with or without its label's subject prefix.
+  auto listing = [&](const std::string& label) -> const std::string* {
+    if (label.empty()) return nullptr;
+    auto found = list_of.find(label);
+    if (found == list_of.end() && label.find(':') != std::string::npos)
+      found = list_of.find(label.substr(label.find(':') + 1));
+    return found == list_of.end() ? nullptr : &found->second;
+  };
   std::vector<size_t> kept;
-  std::vector<std::string> left_out;
+  std::vector<std::string> left_out, found_lists;
   for (size_t m = 0; m < points; ++m) {
-    if (!labels[m].empty() && not_markers.count(labels[m]))
+    if (const std::string* list = listing(labels[m])) {
       left_out.push_back(labels[m]);
-    else
+      if (std::find(found_lists.begin(), found_lists.end(), *list) == found_lists.end()) found_lists.push_back(*list);
+    } else {
       kept.push_back(m);
+    }
   }
   if (kept.empty())
     fail(path, fmt::format("the file holds no markers: all {} points are listed in POINT:{} (angles, forces and "
