@@ -1,8 +1,10 @@
 // The scene's animation with its clean-up: the animation keys parse, round-trip and report bad input
 // with file and line; a name map and a CSV take drive the scene exactly as the original TRC does; on the
 // default scene, a take made of the model's own markers under a known head motion comes back, stabilised
-// and retargeted, exactly as the expression without the head motion.
+// and retargeted, exactly as the expression without the head motion; the default take exported as Motive
+// would export it drives the default scene as the original does.
 #include <cmath>
+#include <fstream>
 
 #include <gtest/gtest.h>
 #include <glm/geometric.hpp>
@@ -11,6 +13,7 @@
 #include "app/pipeline.h"
 #include "app/scene_animation.h"
 #include "geometry/mocap_csv.h"
+#include "motive_export.h"
 #include "scene_test_support.h"
 #include "test_support.h"
 
@@ -127,6 +130,33 @@ TEST(AnimationScene, NameMapAndCsvTakeDriveTheSceneAsTheOriginalDoes) {
   EXPECT_NE(typo.error().message.find("renamed.csv: the scene's name map names take marker 'P_typo'"),
             std::string::npos)
       << typo.error().message;
+}
+
+// The default take as a Motive export (subject prefixes, a rigid body, its expected markers, an unlabelled
+// marker): the scene's .csv animation reads it and plays the same frames as the TRC.
+TEST(AnimationScene, MotiveExportOfTheDefaultTakeDrivesTheDefaultScene) {
+  auto dir = test::temporary_dir();
+  Scene scene = default_scene_in(dir);
+  auto take = load_trc(test::source_dir() / "scenes/default_take.trc");
+  ASSERT_TRUE(take.ok()) << take.error().message;
+  scene.animation = (test::source_dir() / "scenes/default_take.trc").string();
+  scene.animation_format = "trc";
+  auto original = load_scene_animation(scene);
+  ASSERT_TRUE(original.ok()) << original.error().message;
+
+  std::ofstream(dir / "motive.csv", std::ios::binary) << test::motive_csv(*take, {.prefix = "Performer:"});
+  scene.animation = "motive.csv";
+  scene.animation_format = take_format(scene.animation);
+  ASSERT_EQ(scene.animation_format, "csv");
+  auto played = load_scene_animation(scene);
+  ASSERT_TRUE(played.ok()) << played.error().message;
+  EXPECT_TRUE(played->unused.empty());
+  EXPECT_EQ(played->performer.names, take->names);
+  EXPECT_EQ(played->performer.label(0), "Performer:" + take->names[0]);
+  EXPECT_EQ(played->performer.warnings.size(), 2u);
+  ASSERT_EQ(played->frame_count(), original->frame_count());
+  EXPECT_EQ(played->take.first_frame, original->take.first_frame);
+  for (int f = 0; f < played->frame_count(); ++f) EXPECT_EQ(played->take.frames[f], original->take.frames[f]) << f;
 }
 
 // A rotation about a tilted axis and a drift: the performer nods and moves.
