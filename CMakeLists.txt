@@ -30,6 +30,17 @@ find_package(nlohmann_json REQUIRED)
 find_package(Threads REQUIRED)
 find_package(fmt REQUIRED)
 find_package(ZLIB REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)  # command-line parsing (header-only), app/cli_support.cpp only
+
+# The version `facewarp --version` prints: the project's, and the commit when built from a git checkout.
+set(FACEWARP_GIT_COMMIT "")
+find_package(Git QUIET)
+if(GIT_FOUND AND EXISTS "${PROJECT_SOURCE_DIR}/.git")
+  execute_process(COMMAND "${GIT_EXECUTABLE}" rev-parse --short HEAD WORKING_DIRECTORY "${PROJECT_SOURCE_DIR}"
+                  OUTPUT_VARIABLE FACEWARP_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+endif()
+configure_file(app/version.h.in "${PROJECT_BINARY_DIR}/generated/app/version.h" @ONLY)
+
 find_package(TinyGLTF CONFIG REQUIRED)  # binary glTF export (app/gltf_export.cpp only)
 
 # Debian ships the split OpenCV modules without a CMake package unless libopencv-dev is

@@ -195,7 +195,7 @@ class Parser {
   explicit Parser(std::vector<Token> tokens) : tokens_(std::move(tokens)) {}
 
   void layer(Layer& out) {
-    if (is("(")) out.metadata = metadata_block();
+    if (is("(")) out.metadata = metadata_block("doc");
     while (!at_end()) out.prims.push_back(prim());
   }
 
@@ -230,14 +230,15 @@ class Parser {
     return name;
   }
 
-  // '(' { ["doc" string] | [listop] KEY = VALUE } ')', entries separated by line breaks or ';'.
-  std::map<std::string, Value> metadata_block() {
+  // '(' { string | [listop] KEY = VALUE } ')', entries separated by line breaks or ';'. A bare string is
+  // the layer's documentation, a prim's or property's comment: it is kept under `string_key`.
+  std::map<std::string, Value> metadata_block(const char* string_key = "comment") {
     expect("(", "to open metadata");
     std::map<std::string, Value> out;
     while (!is(")")) {
       if (at_end()) fail("metadata without its closing ')'");
-      if (peek().kind == Token::Kind::string) {  // a bare string is the documentation
-        out["doc"] = value();
+      if (peek().kind == Token::Kind::string) {
+        out[string_key] = value();
       } else {
         std::string key = identifier("a metadata key");
         if ((key == "prepend" || key == "append" || key == "delete" || key == "add" || key == "reorder") &&
@@ -297,6 +298,15 @@ class Parser {
   void property(Prim& prim) {
     Attribute attribute;
     attribute.line = peek().line;
+    if (is_word("reorder") && peek(1).kind == Token::Kind::identifier &&
+        (peek(1).text == "nameChildren" || peek(1).text == "properties")) {
+      at_ += 2;
+      expect("=", "after reorder " + tokens_[at_ - 1].text);
+      value();
+      return;
+    }
+    // A list edit of a relationship's targets or an attribute's connections.
+    if (is_word("add") || is_word("prepend") || is_word("append") || is_word("delete") || is_word("reorder")) ++at_;
     if (is_word("custom")) {
       attribute.custom = true;
       ++at_;

@@ -192,7 +192,10 @@ def Xform "World" (
 {
     custom uniform token[] names = ["a", "b"]
     double3 xformOp:translate = (1, -2.5e-3, .5)
-    rel material:binding = </World/Look>
+    prepend rel material:binding = </World/Look> (
+        "bound by hand"
+    )
+    reorder nameChildren = ["Look", "Child"]
     float weight.timeSamples = {
         1: 0.5,
         2.5: -inf,
@@ -217,6 +220,7 @@ def Xform "World" (
   EXPECT_TRUE(names->custom && names->uniform && names->array);
   EXPECT_DOUBLE_EQ(world->attribute("xformOp:translate")->value->items.at(1).number, -2.5e-3);
   EXPECT_EQ(world->attribute("material:binding")->value->kind, Value::Kind::path);
+  EXPECT_EQ(world->attribute("material:binding")->metadata.at("comment").text, "bound by hand");
   const auto* weight = world->attribute("weight");
   ASSERT_EQ(weight->time_samples.size(), 2u);
   EXPECT_EQ(weight->time_samples[1].first, 2.5);
