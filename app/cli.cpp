@@ -18,6 +18,7 @@
 #include "app/scene_deformer.h"
 #include "app/studio_session.h"
 #include "app/topology_picture.h"
+#include "app/version.h"
 #include "geometry/bids_deformer.h"
 #include "geometry/file_io.h"
 #include "geometry/medial_surface.h"
@@ -30,14 +31,18 @@ namespace {
 using namespace cli;
 
 int topology_command(const std::vector<std::string>& words) {
-  auto arguments = parse_arguments(words, {"out", "picture", "report"});
-  if (!arguments || arguments->positional.size() != 1) {
-    fmt::print(stderr,
-               "usage: facewarp topology SCENE [--out control.obj] [--picture FILE.png|.svg] "
-               "[--report FILE.json]\n");
-    return usage_error;
-  }
-  auto loaded = pipeline_or_report(arguments->positional[0], Stage::topology);
+  std::string scene;
+  std::optional<std::string> out, picture, report_path;
+  CommandLine command_line("topology",
+                           "Place the scene's markers, fit the projection, build the control topology and report it.");
+  command_line.positional("SCENE", scene, "the scene file (.json)");
+  command_line.option("--out", out, "write the control polyhedron (markers in scene order, then inserted points)")
+      .value_name("FILE.obj");
+  command_line.option("--picture", picture, "draw the 2-D domain").value_name("FILE.png|.svg");
+  command_line.option("--report", report_path, "write the figures as JSON (facewarp-topology-report)")
+      .value_name("FILE.json");
+  if (auto exit = command_line.parse(words)) return *exit;
+  auto loaded = pipeline_or_report(scene, Stage::topology);
   if (!loaded) return failed;
   const SceneTopology& result = loaded->topology;
   const ControlTopology& topology = result.topology;
@@ -50,18 +55,17 @@ int topology_command(const std::vector<std::string>& words) {
       to_string(loaded->scene.topology_mode), loaded->scene.mirror ? " (mirrored)" : "", topology.marker_count,
       topology.steiner.size(), topology.triangles.size(), topology.boundary_loop_count(),
       topology.euler_characteristic());
-  if (arguments->options.count("out")) {
-    if (auto saved = write_file_atomically(arguments->options["out"], control_obj_text(result)); !saved)
-      return report_error(saved.error());
-    fmt::print("wrote {}\n", arguments->options["out"]);
+  if (out) {
+    if (auto saved = write_file_atomically(*out, control_obj_text(result)); !saved) return report_error(saved.error());
+    fmt::print("wrote {}\n", *out);
   }
-  if (arguments->options.count("picture")) {
-    if (auto saved = save_domain_picture(arguments->options["picture"], domain_picture(result, loaded->scene)); !saved)
+  if (picture) {
+    if (auto saved = save_domain_picture(*picture, domain_picture(result, loaded->scene)); !saved)
       return report_error(saved.error());
-    fmt::print("wrote {}\n", arguments->options["picture"]);
+    fmt::print("wrote {}\n", *picture);
   }
-  if (arguments->options.count("report")) {
-    nlohmann::json report = {{"scene", arguments->positional[0]},
+  if (report_path) {
+    nlohmann::json report = {{"scene", scene},
                              {"projection",
                               {{"type", to_string(result.projection.type)},
                                {"description", result.projection_report},
@@ -78,9 +82,9 @@ int topology_command(const std::vector<std::string>& words) {
     nlohmann::json steiner = nlohmann::json::array();
     for (const auto& s : topology.steiner) steiner.push_back({{"parent", {s.a, s.b}}, {"t", s.t}});
     report["inserted"] = steiner;
-    if (auto saved = write_file_atomically(arguments->options["report"], report.dump(2) + "\n"); !saved)
+    if (auto saved = write_file_atomically(*report_path, report_text("topology-report", report)); !saved)
       return report_error(saved.error());
-    fmt::print("wrote {}\n", arguments->options["report"]);
+    fmt::print("wrote {}\n", *report_path);
   }
   return ok;
 }
@@ -92,24 +96,20 @@ std::string vertex_label(const SceneTopology& topology, int v) {
 }
 
 int surface_command(const std::vector<std::string>& words) {
-  auto arguments = parse_arguments(words, {"obj", "subdivisions", "report"});
-  if (!arguments || arguments->positional.size() != 1) {
-    fmt::print(stderr, "usage: facewarp surface SCENE [--obj surface.obj] [--subdivisions N] [--report FILE.json]\n");
-    return usage_error;
-  }
+  std::string scene;
+  std::optional<std::string> obj, report_path;
   int subdivisions = 6;
-  if (arguments->options.count("subdivisions")) {
-    try {
-      subdivisions = std::stoi(arguments->options["subdivisions"]);
-    } catch (const std::exception&) {
-      subdivisions = 0;
-    }
-    if (subdivisions < 1 || subdivisions > 64) {
-      fmt::print(stderr, "facewarp: --subdivisions takes a whole number from 1 to 64\n");
-      return usage_error;
-    }
-  }
-  auto loaded = pipeline_or_report(arguments->positional[0], Stage::surface);
+  CommandLine command_line(
+      "surface",
+      "Build the control surface (cubic Bezier micro-patches over the control topology) and report its "
+      "G1 defect.");
+  command_line.positional("SCENE", scene, "the scene file (.json)");
+  command_line.option("--obj", obj, "write the surface tessellated, with normals").value_name("FILE.obj");
+  command_line.option("--subdivisions", subdivisions, "subdivisions per micro-patch edge for --obj").range(1, 64);
+  command_line.option("--report", report_path, "write the figures as JSON (facewarp-surface-report)")
+      .value_name("FILE.json");
+  if (auto exit = command_line.parse(words)) return *exit;
+  auto loaded = pipeline_or_report(scene, Stage::surface);
   if (!loaded) return failed;
   const SceneTopology* topology = &loaded->topology;
   const SceneSurface* built = &*loaded->surface;
@@ -123,42 +123,49 @@ int surface_command(const std::vector<std::string>& words) {
                         vertex_label(*topology, mesh.edges[defect.worst_edge][1]));
   fmt::print("G1 defect: {:.4f}° max across macro-edges (edge {}), {:.2e}° max across split edges\n",
              defect.max_macro_edge_degrees, worst, defect.max_split_edge_degrees);
-  if (arguments->options.count("obj")) {
-    if (auto saved =
-            write_file_atomically(arguments->options["obj"], tessellation_obj_text(built->surface, subdivisions));
-        !saved)
+  if (obj) {
+    if (auto saved = write_file_atomically(*obj, tessellation_obj_text(built->surface, subdivisions)); !saved)
       return report_error(saved.error());
-    fmt::print("wrote {}\n", arguments->options["obj"]);
+    fmt::print("wrote {}\n", *obj);
   }
-  if (arguments->options.count("report")) {
+  if (report_path) {
     nlohmann::json edges = nlohmann::json::array();
     for (size_t e = 0; e < mesh.edges.size(); ++e)
       edges.push_back({{"from", vertex_label(*topology, mesh.edges[e][0])},
                        {"to", vertex_label(*topology, mesh.edges[e][1])},
                        {"border", mesh.edge_triangles[e][1] < 0},
                        {"g1_defect_degrees", defect.per_edge_degrees[e]}});
-    nlohmann::json report = {{"scene", arguments->positional[0]},
+    nlohmann::json report = {{"scene", scene},
                              {"macro_triangles", mesh.triangles.size()},
                              {"micro_patches", built->surface.micro_patches().size()},
                              {"g1_defect_macro_edges_degrees", defect.max_macro_edge_degrees},
                              {"g1_defect_split_edges_degrees", defect.max_split_edge_degrees},
                              {"edges", edges}};
-    if (auto saved = write_file_atomically(arguments->options["report"], report.dump(2) + "\n"); !saved)
+    if (auto saved = write_file_atomically(*report_path, report_text("surface-report", report)); !saved)
       return report_error(saved.error());
-    fmt::print("wrote {}\n", arguments->options["report"]);
+    fmt::print("wrote {}\n", *report_path);
   }
   return ok;
 }
 
 int bind_command(const std::vector<std::string>& words) {
-  auto arguments = parse_arguments(words, {"report", "colored", "picture", "medial"});
-  if (!arguments || arguments->positional.size() != 1) {
-    fmt::print(stderr,
-               "usage: facewarp bind SCENE [--report report.json] [--colored FILE.ply] [--picture FILE.png] "
-               "[--medial FILE.ply]\n");
-    return usage_error;
-  }
-  auto loaded = pipeline_or_report(arguments->positional[0], Stage::binding);
+  std::string scene;
+  std::optional<std::string> report_path, colored, picture, medial_path;
+  CommandLine command_line("bind", "Bind every vertex of the scene's region to the control surface and report how.");
+  command_line.positional("SCENE", scene, "the scene file (.json)");
+  command_line
+      .option("--report", report_path,
+              "write the counts, singular and outside vertices, folds as JSON "
+              "(facewarp-bind-report)")
+      .value_name("FILE.json");
+  command_line.option("--colored", colored, "write the mesh with the status and |h| as vertex colours")
+      .value_name("FILE.ply");
+  command_line.option("--picture", picture, "draw a front view of the coloured mesh").value_name("FILE.png");
+  command_line
+      .option("--medial", medial_path, "write the medial-surface approximation (Voronoi poles of a sampling of S)")
+      .value_name("FILE.ply");
+  if (auto exit = command_line.parse(words)) return *exit;
+  auto loaded = pipeline_or_report(scene, Stage::binding);
   if (!loaded) return failed;
   const SceneTopology* topology = &loaded->topology;
   const SceneBinding* bound = &*loaded->binding;
@@ -171,52 +178,49 @@ int bind_command(const std::vector<std::string>& words) {
   std::vector<int> beyond = vertices_beyond_medial_surface(bound->binding, medial);
   fmt::print("{} bound vertices lie beyond the medial surface of S (|h| larger than the medial radius at their foot)\n",
              beyond.size());
-  if (arguments->options.count("medial")) {
-    if (auto saved = write_file_atomically(arguments->options["medial"], medial_surface_ply(medial)); !saved)
+  if (medial_path) {
+    if (auto saved = write_file_atomically(*medial_path, medial_surface_ply(medial)); !saved)
       return report_error(saved.error());
-    fmt::print("wrote {}\n", arguments->options["medial"]);
+    fmt::print("wrote {}\n", *medial_path);
   }
-  if (arguments->options.count("report")) {
-    if (auto saved =
-            write_file_atomically(arguments->options["report"], binding_report_json(*bound, loaded->mesh, beyond));
-        !saved)
+  if (report_path) {
+    if (auto saved = write_file_atomically(*report_path, binding_report_json(*bound, loaded->mesh, beyond)); !saved)
       return report_error(saved.error());
-    fmt::print("wrote {}\n", arguments->options["report"]);
+    fmt::print("wrote {}\n", *report_path);
   }
-  if (arguments->options.count("colored")) {
-    if (auto saved =
-            write_file_atomically(arguments->options["colored"], binding_colored_ply(bound->binding, loaded->mesh));
-        !saved)
+  if (colored) {
+    if (auto saved = write_file_atomically(*colored, binding_colored_ply(bound->binding, loaded->mesh)); !saved)
       return report_error(saved.error());
-    fmt::print("wrote {}\n", arguments->options["colored"]);
+    fmt::print("wrote {}\n", *colored);
   }
-  if (arguments->options.count("picture")) {
-    if (auto saved = save_binding_picture(arguments->options["picture"], bound->binding, loaded->mesh, *topology);
-        !saved)
+  if (picture) {
+    if (auto saved = save_binding_picture(*picture, bound->binding, loaded->mesh, *topology); !saved)
       return report_error(saved.error());
-    fmt::print("wrote {}\n", arguments->options["picture"]);
+    fmt::print("wrote {}\n", *picture);
   }
   return ok;
 }
 
 int bake_command(const std::vector<std::string>& words) {
-  auto arguments = parse_arguments(words, {"out", "format", "frames", "deformer"});
-  const char* usage =
-      "usage: facewarp bake SCENE --out DIR [--format obj|ply|pc2] [--frames A:B] [--deformer bids|shell|rbf]\n";
-  if (!arguments || arguments->positional.size() != 1 || !arguments->options.count("out")) {
-    fmt::print(stderr, "{}", usage);
-    return usage_error;
-  }
-  std::string format_name = arguments->options.count("format") ? arguments->options["format"] : "obj";
   static const std::map<std::string, BakeFormat> formats = {
       {"obj", BakeFormat::obj}, {"ply", BakeFormat::ply}, {"pc2", BakeFormat::pc2}};
-  if (!formats.count(format_name)) {
-    fmt::print(stderr, "facewarp: unknown format '{}'\n{}", format_name, usage);
-    return usage_error;
-  }
-  DeformerOption deformer_choice = deformer_option(*arguments);
-  if (!deformer_choice.ok) return usage_error;
-  auto loaded = pipeline_or_report(arguments->positional[0], Stage::binding);
+  std::vector<std::string> format_names;
+  for (const auto& [name, format] : formats) format_names.push_back(name);
+  std::string scene, out, format_name = "obj";
+  std::optional<std::string> frames;
+  DeformerOption deformer_choice;
+  CommandLine command_line(
+      "bake",
+      "Play the scene's take through the deformer: DIR/frame_NNNN.obj (or .ply) per frame, with the input "
+      "mesh's vertex count and order, faces and UVs, or one PC2 point cache DIR/take.pc2; DIR/bake.json "
+      "and DIR/take_report.json describe them.");
+  command_line.positional("SCENE", scene, "the scene file (.json)");
+  command_line.option("--out", out, "the output folder (created)").required().value_name("DIR");
+  command_line.option("--format", format_name, "what to write").choices(format_names);
+  command_line.option("--frames", frames, "the take's frames, inclusive (A:, :B)").value_name("A:B");
+  deformer_option(command_line, deformer_choice);
+  if (auto exit = command_line.parse(words)) return *exit;
+  auto loaded = pipeline_or_report(scene, Stage::binding);
   if (!loaded) return failed;
   auto animation = load_scene_animation(loaded->scene, loaded->topology.markers.positions);
   if (!animation) return report_error(animation.error());
@@ -227,8 +231,8 @@ int bake_command(const std::vector<std::string>& words) {
     fmt::print(stderr, "facewarp: warning: take markers not in the scene, ignored: {}\n",
                fmt::join(animation->unused, ", "));
   BakeRange range;
-  if (arguments->options.count("frames")) {
-    auto parsed = parse_frame_range(arguments->options["frames"], *animation);
+  if (frames) {
+    auto parsed = parse_frame_range(*frames, *animation);
     if (!parsed) return report_error(parsed.error());
     range = *parsed;
   }
@@ -240,25 +244,19 @@ int bake_command(const std::vector<std::string>& words) {
     (*deformer)->deform(markers);
     return (*deformer)->positions();
   };
-  int reported = -1;
-  auto progress = [&](int done, int total) {
-    int percent = 100 * done / total;
-    if (percent / 10 == reported / 10 && done != total) return;
-    reported = percent;
-    fmt::print(stderr, "facewarp: baking frame {}/{} ({}%)\n", done, total, percent);
-  };
+  Progress progress("baking frame");
   nlohmann::json about = {{"scene", std::filesystem::absolute(loaded->scene.path).string()},
                           {"deformer", to_string(chosen.kind)},
                           {"take", std::filesystem::absolute(loaded->scene.resolve(loaded->scene.animation)).string()}};
-  auto baked = bake(loaded->mesh, *animation, deform, arguments->options["out"], formats.at(format_name), range,
-                    progress, about.dump());
+  auto baked = bake(
+      loaded->mesh, *animation, deform, out, formats.at(format_name), range,
+      [&](int done, int total) { progress(done, total); }, about.dump());
   if (!baked) return report_error(baked.error());
   // What the take's clean-up did (gaps, head motion and its per-frame transforms, retargeting).
-  auto report = std::filesystem::path(arguments->options["out"]) / "take_report.json";
+  auto report = std::filesystem::path(out) / "take_report.json";
   if (auto saved = write_file_atomically(report, animation_report_json(*animation, loaded->scene)); !saved)
     return report_error(saved.error());
-  fmt::print("baked {} frames of {} vertices into {}\n", *baked, loaded->mesh.positions.size(),
-             arguments->options["out"]);
+  fmt::print("baked {} frames of {} vertices into {}\n", *baked, loaded->mesh.positions.size(), out);
   return ok;
 }
 
@@ -275,29 +273,24 @@ double milliseconds(Body&& body) {
 }
 
 int bench_command(const std::vector<std::string>& words) {
-  auto arguments = parse_arguments(words, {"threads", "frames", "subdivide", "deformer"}, {"json"});
-  const char* usage =
-      "usage: facewarp bench SCENE [--threads N] [--frames N] [--subdivide K] [--deformer bids|shell|rbf] [--json]\n";
-  if (!arguments || arguments->positional.size() != 1) {
-    fmt::print(stderr, "{}", usage);
-    return usage_error;
-  }
+  std::string scene_path;
   int threads = 0, frames = 200, subdivide = 0;
-  try {
-    if (arguments->options.count("threads")) threads = std::stoi(arguments->options["threads"]);
-    if (arguments->options.count("frames")) frames = std::stoi(arguments->options["frames"]);
-    if (arguments->options.count("subdivide")) subdivide = std::stoi(arguments->options["subdivide"]);
-  } catch (const std::exception&) {
-    fmt::print(stderr, "facewarp: --threads, --frames and --subdivide take whole numbers\n{}", usage);
-    return usage_error;
-  }
-  if (threads < 0 || frames < 1 || subdivide < 0 || subdivide > 4) {
-    fmt::print(stderr, "facewarp: bad --threads, --frames or --subdivide (0 to 4)\n{}", usage);
-    return usage_error;
-  }
-  DeformerOption only = deformer_option(*arguments);
-  if (!only.ok) return usage_error;
-  auto loaded = pipeline_or_report(arguments->positional[0], Stage::surface);
+  bool json = false;
+  DeformerOption only;
+  CommandLine command_line(
+      "bench",
+      "Time binding (median of 3) and per-frame deformation (median over N frames of the scene's take) "
+      "of every deformer, or the one --deformer names.");
+  command_line.positional("SCENE", scene_path, "the scene file (.json)");
+  command_line.option("--threads", threads, "worker threads (0: all)").range(0, 4096);
+  command_line.option("--frames", frames, "frames timed per deformer").range(1, 1000000);
+  command_line.option("--subdivide", subdivide, "split every mesh triangle in four K times first")
+      .range(0, 4)
+      .value_name("K");
+  deformer_option(command_line, only);
+  command_line.flag("--json", json, "print the figures as JSON (facewarp-bench)");
+  if (auto exit = command_line.parse(words)) return *exit;
+  auto loaded = pipeline_or_report(scene_path, Stage::surface);
   if (!loaded) return failed;
   Mesh mesh = loaded->mesh;
   for (int k = 0; k < subdivide; ++k) mesh = subdivide_midpoint(mesh);
@@ -330,7 +323,7 @@ int bench_command(const std::vector<std::string>& words) {
   }
   // Every deformer (or the one --deformer names) in the same run: set-up and per-frame times, and the
   // ratio of each frame time to BIDS's.
-  nlohmann::json result = {{"scene", arguments->positional[0]},
+  nlohmann::json result = {{"scene", scene_path},
                            {"vertices", mesh.positions.size()},
                            {"markers", loaded->topology.markers.size()},
                            {"micro_patches", loaded->surface->surface.micro_patches().size()},
@@ -355,7 +348,11 @@ int bench_command(const std::vector<std::string>& words) {
     });
     if (!deformer) continue;
     std::vector<double> times;
-    for (int f = 0; f < frames; ++f) times.push_back(milliseconds([&] { deformer->deform(poses[f % poses.size()]); }));
+    Progress progress(fmt::format("timing {} frame", to_string(kind)));
+    for (int f = 0; f < frames; ++f) {
+      times.push_back(milliseconds([&] { deformer->deform(poses[f % poses.size()]); }));
+      progress(f + 1, frames);
+    }
     double ms = median(times);
     if (kind == DeformerKind::bids) bids_ms = ms;
     std::string name = to_string(kind);
@@ -397,8 +394,8 @@ int bench_command(const std::vector<std::string>& words) {
                       moved / static_cast<double>(count)));
     }
   }
-  if (arguments->options.count("json")) {
-    fmt::print("{}\n", result.dump(2));
+  if (json) {
+    fmt::print("{}", report_text("bench", result));
   } else {
     fmt::print("{} vertices, {} markers: bind {:.1f} ms; median of {} frames\n", mesh.positions.size(),
                loaded->topology.markers.size(), median(bind_times), frames);
@@ -408,24 +405,29 @@ int bench_command(const std::vector<std::string>& words) {
 }
 
 int make_default_command(const std::vector<std::string>& words) {
-  if (words.size() != 1) {
-    fmt::print(stderr, "usage: facewarp make-default DIR\n");
-    return usage_error;
-  }
-  if (auto written = write_default_scenes(words[0]); !written) return report_error(written.error());
-  fmt::print("wrote {}/default.json, default_mirrored.json and default_head.obj\n", words[0]);
+  std::string folder;
+  CommandLine command_line("make-default",
+                           "Write the embedded default scene (procedural head, marker template, boundaries) into DIR.");
+  command_line.positional("DIR", folder, "the folder to write into (created)");
+  if (auto exit = command_line.parse(words)) return *exit;
+  if (auto written = write_default_scenes(folder); !written) return report_error(written.error());
+  fmt::print("wrote {}/default.json, default_mirrored.json and default_head.obj\n", folder);
   return ok;
 }
 
 // Every mouth and eye loop of the scene without an opening in the mesh is cut open (the scene's mesh
 // replaced by the cut one, saved beside it), and the scene saved (in place, or to --out).
 int cut_openings_command(const std::vector<std::string>& words) {
-  auto arguments = parse_arguments(words, {"out"}, {});
-  if (!arguments || arguments->positional.size() != 1) {
-    fmt::print(stderr, "usage: facewarp cut-openings SCENE [--out SCENE.json]\n");
-    return usage_error;
-  }
-  auto session = StudioSession::open(arguments->positional[0]);
+  std::string scene;
+  std::optional<std::string> out_path;
+  CommandLine command_line(
+      "cut-openings",
+      "Cut open every mouth and eye loop that has no opening in the mesh; the cut mesh is written as "
+      "MESH_open.obj beside it and the scene, using it, saved in place or to --out.");
+  command_line.positional("SCENE", scene, "the scene file (.json)");
+  command_line.option("--out", out_path, "save the scene here instead of in place").value_name("SCENE.json");
+  if (auto exit = command_line.parse(words)) return *exit;
+  auto session = StudioSession::open(scene);
   if (!session) return report_error(session.error());
   StudioSession& s = **session;
   s.update();
@@ -443,8 +445,8 @@ int cut_openings_command(const std::vector<std::string>& words) {
     fmt::print("{}\n", *ran);
     ++cut;
   }
-  std::string out = arguments->has("out") ? arguments->options["out"] : s.scene().path.string();
-  if (cut == 0 && !arguments->has("out")) {
+  std::string out = out_path ? *out_path : s.scene().path.string();
+  if (cut == 0 && !out_path) {
     fmt::print("nothing to cut: every mouth and eye loop has its opening\n");
     return ok;
   }
@@ -477,12 +479,12 @@ std::vector<CliCommand> app_commands() {
        "      --medial writes the medial-surface approximation (Voronoi poles of a dense sampling of S).\n",
        bind_command},
       {"bake",
-       "  bake SCENE --out DIR [--format obj|ply|pc2] [--frames A:B]\n"
+       "  bake SCENE --out DIR [--format obj|ply|pc2] [--frames A:B] [--deformer bids|shell|rbf]\n"
        "      Play the scene's take through the deformer: DIR/frame_NNNN.obj (or .ply) per frame, with the\n"
        "      input mesh's vertex count and order, faces and UVs, or one PC2 point cache DIR/take.pc2.\n",
        bake_command},
       {"bench",
-       "  bench SCENE [--threads N] [--frames N] [--subdivide K] [--json]\n"
+       "  bench SCENE [--threads N] [--frames N] [--subdivide K] [--deformer bids|shell|rbf] [--json]\n"
        "      Time binding (median of 3) and per-frame deformation (median over N frames of the scene's take)\n"
        "      with N threads (0: all); --subdivide splits every mesh triangle in four K times first.\n",
        bench_command},
@@ -503,8 +505,14 @@ namespace {
 std::string usage_text(const std::vector<CliCommand>& commands) {
   std::string text = "usage: facewarp <command> [options]\n\ncommands:\n";
   for (const auto& command : commands) text += command.usage;
-  text += "  help\n      Show this text.\n";
+  text += "  help, --help\n      Show this text; 'facewarp COMMAND --help' shows a command's options.\n";
+  text += "  version, --version\n      Show the version of facewarp.\n";
   return text;
+}
+
+std::string version_text() {
+  std::string commit = FACEWARP_GIT_COMMIT;
+  return fmt::format("facewarp {}{}\n", FACEWARP_VERSION, commit.empty() ? "" : " (" + commit + ")");
 }
 
 }  // namespace
@@ -513,6 +521,10 @@ int run_cli(const std::vector<std::string>& arguments, const std::vector<CliComm
   if (arguments.empty() || arguments[0] == "help" || arguments[0] == "--help" || arguments[0] == "-h") {
     fmt::print(arguments.empty() ? stderr : stdout, "{}", usage_text(commands));
     return arguments.empty() ? usage_error : ok;
+  }
+  if (arguments[0] == "version" || arguments[0] == "--version") {
+    fmt::print("{}", version_text());
+    return ok;
   }
   // A two-word name ("wrinkles compare") takes precedence over its first word.
   size_t words = 1;
@@ -526,6 +538,20 @@ int run_cli(const std::vector<std::string>& arguments, const std::vector<CliComm
     command =
         std::find_if(commands.begin(), commands.end(), [&](const CliCommand& c) { return c.name == arguments[0]; });
   std::vector<std::string> rest(arguments.begin() + static_cast<std::ptrdiff_t>(words), arguments.end());
+  // A group of two-word commands ("mocap info", "mocap convert"): without a known second word, its
+  // commands' help (asked for, or after an unknown word).
+  std::string group;
+  for (const auto& c : commands)
+    if (c.name.starts_with(arguments[0] + " ")) group += c.usage;
+  if (command == commands.end() && !group.empty()) {
+    const bool asked = arguments.size() > 1 && (arguments[1] == "--help" || arguments[1] == "-h");
+    if (!asked)
+      fmt::print(stderr, "facewarp: {}\n\n",
+                 arguments.size() > 1 ? fmt::format("unknown command '{} {}'", arguments[0], arguments[1])
+                                      : fmt::format("'{}' needs a command", arguments[0]));
+    fmt::print(asked ? stdout : stderr, "usage:\n{}", group);
+    return asked ? ok : usage_error;
+  }
   if (command == commands.end()) {
     fmt::print(stderr, "facewarp: unknown command '{}'\n\n{}", arguments[0], usage_text(commands));
     return usage_error;

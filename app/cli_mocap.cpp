@@ -37,22 +37,17 @@ Expected<MarkerTake> load_take(const std::filesystem::path& path) {
   return Error{path.string() + ": unknown take format (expected .trc, .c3d or .csv)"};
 }
 
-const char* usage =
-    "usage: facewarp mocap info FILE [--json] | facewarp mocap convert IN OUT.trc|OUT.csv | "
-    "facewarp mocap prepare SCENE [--report FILE.json]\n";
-
-int convert(const Arguments& arguments) {
-  if (arguments.positional.size() != 2) {
-    fmt::print(stderr, "{}", usage);
-    return usage_error;
-  }
-  const std::filesystem::path out = arguments.positional[1];
+int convert_command(const std::vector<std::string>& words) {
+  std::string in, out_path;
+  CommandLine command_line("mocap convert", "Write a TRC, C3D or CSV take as TRC or CSV.");
+  command_line.positional("IN", in, "the take (.trc, .c3d or .csv)");
+  command_line.positional("OUT", out_path, "the file to write (.trc or .csv)");
+  if (auto exit = command_line.parse(words)) return *exit;
+  const std::filesystem::path out = out_path;
   std::string extension = lower_extension(out);
-  if (extension != ".trc" && extension != ".csv") {
-    fmt::print(stderr, "facewarp: {}: the output must be .trc or .csv\n{}", out.string(), usage);
-    return usage_error;
-  }
-  auto take = load_take(arguments.positional[0]);
+  if (extension != ".trc" && extension != ".csv")
+    return command_line.usage_error(fmt::format("{}: the output must be .trc or .csv", out.string()));
+  auto take = load_take(in);
   if (!take) return report_error(take.error());
   auto saved = extension == ".trc" ? save_trc(out, *take) : save_csv_take(out, *take);
   if (!saved) return report_error(saved.error());
@@ -60,8 +55,15 @@ int convert(const Arguments& arguments) {
   return ok;
 }
 
-int info(const Arguments& arguments) {
-  auto take = load_take(arguments.positional[0]);
+int info_command(const std::vector<std::string>& words) {
+  std::string file;
+  bool json = false;
+  CommandLine command_line("mocap info",
+                           "Markers, frames, rate, units and the gaps of each marker of a TRC, C3D or CSV take.");
+  command_line.positional("FILE", file, "the take (.trc, .c3d or .csv)");
+  command_line.flag("--json", json, "print it as JSON (facewarp-mocap-info)");
+  if (auto exit = command_line.parse(words)) return *exit;
+  auto take = load_take(file);
   if (!take) return report_error(take.error());
   // Gaps: runs of missing samples per marker, before any filling.
   std::vector<Gap> gaps = find_gaps(*take);
@@ -82,7 +84,7 @@ int info(const Arguments& arguments) {
                        {"longest_gap", longest},
                        {"gap_runs", runs}});
   }
-  nlohmann::json report = {{"file", arguments.positional[0]},
+  nlohmann::json report = {{"file", file},
                            {"markers", take->names.size()},
                            {"frames", take->frames.size()},
                            {"first_frame", take->first_frame},
@@ -90,12 +92,12 @@ int info(const Arguments& arguments) {
                            {"units", take->units},
                            {"warnings", take->warnings},
                            {"per_marker", markers}};
-  if (arguments.has("json")) {
-    fmt::print("{}\n", report.dump(2));
+  if (json) {
+    fmt::print("{}", report_text("mocap-info", report));
     return ok;
   }
-  fmt::print("{}: {} markers, {} frames from frame {} at {} Hz ({:.2f} s), units {}\n", arguments.positional[0],
-             take->names.size(), take->frames.size(), take->first_frame, take->rate,
+  fmt::print("{}: {} markers, {} frames from frame {} at {} Hz ({:.2f} s), units {}\n", file, take->names.size(),
+             take->frames.size(), take->first_frame, take->rate,
              take->rate > 0 ? static_cast<double>(take->frames.size()) / take->rate : 0.0, take->units);
   for (const auto& warning : take->warnings) fmt::print("  warning: {}\n", warning);
   for (const auto& marker : markers)
@@ -104,8 +106,19 @@ int info(const Arguments& arguments) {
   return ok;
 }
 
-int prepare(const Arguments& arguments) {
-  auto scene = load_scene(arguments.positional[0]);
+int prepare_command(const std::vector<std::string>& words) {
+  std::string scene_path;
+  std::optional<std::string> report;
+  CommandLine command_line(
+      "mocap prepare", "The scene's animation stage: gaps filled (and how), head motion removed, markers retargeted.");
+  command_line.positional("SCENE", scene_path, "the scene file (.json)");
+  command_line
+      .option("--report", report,
+              "write it all as JSON, with the head transform of every frame "
+              "(facewarp-take-report)")
+      .value_name("FILE.json");
+  if (auto exit = command_line.parse(words)) return *exit;
+  auto scene = load_scene(scene_path);
   if (!scene) return report_error(scene.error());
   auto animation = load_scene_animation(*scene);
   if (!animation) return report_error(animation.error());
@@ -115,41 +128,30 @@ int prepare(const Arguments& arguments) {
   for (const auto& line : describe_clean_up(*animation)) fmt::print("{}\n", line);
   if (!animation->unused.empty())
     fmt::print("take markers that drive no scene marker: {}\n", fmt::join(animation->unused, ", "));
-  if (arguments.has("report")) {
-    auto saved = write_file_atomically(arguments.options.at("report"), animation_report_json(*animation, *scene));
+  if (report) {
+    auto saved = write_file_atomically(*report, animation_report_json(*animation, *scene));
     if (!saved) return report_error(saved.error());
-    fmt::print("wrote {}\n", arguments.options.at("report"));
+    fmt::print("wrote {}\n", *report);
   }
   return ok;
-}
-
-int mocap_command(const std::vector<std::string>& words) {
-  if (words.empty()) {
-    fmt::print(stderr, "{}", usage);
-    return usage_error;
-  }
-  std::vector<std::string> rest(words.begin() + 1, words.end());
-  auto arguments = parse_arguments(rest, {"report"}, {"json"});
-  if (!arguments) return usage_error;
-  if (words[0] == "convert") return convert(*arguments);
-  if (words[0] == "info" && arguments->positional.size() == 1 && !arguments->has("report")) return info(*arguments);
-  if (words[0] == "prepare" && arguments->positional.size() == 1 && !arguments->has("json")) return prepare(*arguments);
-  fmt::print(stderr, "{}", usage);
-  return usage_error;
 }
 
 }  // namespace
 
 std::vector<CliCommand> mocap_commands() {
-  return {{"mocap",
+  return {{"mocap info",
            "  mocap info FILE [--json]\n"
-           "      Markers, frames, rate, units and the gaps of each marker of a TRC, C3D or CSV take.\n"
+           "      Markers, frames, rate, units and the gaps of each marker of a TRC, C3D or CSV take.\n",
+           info_command},
+          {"mocap convert",
            "  mocap convert IN OUT.trc|OUT.csv\n"
-           "      Write a TRC, C3D or CSV take as TRC or CSV.\n"
+           "      Write a TRC, C3D or CSV take as TRC or CSV.\n",
+           convert_command},
+          {"mocap prepare",
            "  mocap prepare SCENE [--report FILE.json]\n"
            "      The scene's animation stage: gaps filled (and how), head motion removed, markers retargeted;\n"
            "      --report writes it all as JSON, with the head transform of every frame.\n",
-           mocap_command}};
+           prepare_command}};
 }
 
 }  // namespace facewarp

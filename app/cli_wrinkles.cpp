@@ -2,6 +2,7 @@
 #include "app/cli_wrinkles.h"
 
 #include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <set>
 #include <sstream>
@@ -27,52 +28,56 @@ using namespace cli;
 constexpr double default_regularisation = 3.0;
 constexpr int default_window = 0;
 
-std::optional<int> parse_size(const Arguments& arguments, int fallback) {
-  if (!arguments.has("size")) return fallback;
-  try {
-    int size = std::stoi(arguments.options.at("size"));
-    if (size >= 8 && size <= 16384) return size;
-  } catch (const std::exception&) {
+// "L,M,N": the wrinkle polynomial's degrees in ss, tt and st, each from 1, within max_wrinkle_terms.
+std::optional<WrinkleDegrees> parse_degrees(const std::string& text) {
+  auto parts = split_list(text);
+  if (parts.size() != 3) return std::nullopt;
+  WrinkleDegrees degrees;
+  int* fields[3] = {&degrees.ss, &degrees.tt, &degrees.st};
+  for (int k = 0; k < 3; ++k) {
+    const std::string& part = parts[static_cast<size_t>(k)];
+    auto [end, error] = std::from_chars(part.data(), part.data() + part.size(), *fields[k]);
+    if (error != std::errc() || end != part.data() + part.size()) return std::nullopt;
   }
-  fmt::print(stderr, "facewarp: --size needs a texture size from 8 to 16384\n");
-  return std::nullopt;
+  if (std::min({degrees.ss, degrees.tt, degrees.st}) < 1 || degrees.terms() > max_wrinkle_terms) return std::nullopt;
+  return degrees;
+}
+
+// --size N: a square texture's side.
+void texture_size_option(CommandLine& command_line, int& size) {
+  command_line.option("--size", size, "the texture's side in texels").range(8, 16384);
 }
 
 int strain_command(const std::vector<std::string>& words) {
-  const char* usage = "usage: facewarp strain SCENE --frame N --out DIR [--size 1024] [--deformer bids|shell|rbf]\n";
-  auto arguments = parse_arguments(words, {"frame", "out", "size", "deformer"});
-  if (!arguments) return usage_error;
-  if (arguments->positional.size() != 1 || !arguments->has("frame") || !arguments->has("out")) {
-    fmt::print(stderr, "{}", usage);
-    return usage_error;
-  }
-  auto size = parse_size(*arguments, 1024);
-  if (!size) return usage_error;
-  DeformerOption deformer_choice = deformer_option(*arguments);
-  if (!deformer_choice.ok) return usage_error;
-  auto pipeline = pipeline_or_report(arguments->positional[0], Stage::binding);
+  std::string scene, out_path;
+  int frame = 0, size = 1024;
+  DeformerOption deformer_choice;
+  CommandLine command_line("strain",
+                           "Strain maps of frame N (1 = the take's first) in the mesh's UV space: strain_ss.exr, "
+                           "strain_tt.exr, strain_st.exr (float) and compression.png (|largest compression|, 0..0.2).");
+  command_line.positional("SCENE", scene, "the scene file (.json)");
+  command_line.option("--frame", frame, "the take's frame, 1 = its first").required().value_name("N");
+  command_line.option("--out", out_path, "the output folder (created)").required().value_name("DIR");
+  texture_size_option(command_line, size);
+  deformer_option(command_line, deformer_choice);
+  if (auto exit = command_line.parse(words)) return *exit;
+  auto pipeline = pipeline_or_report(scene, Stage::binding);
   if (!pipeline) return failed;
   auto animation = load_scene_animation(pipeline->scene, pipeline->topology.markers.positions);
   if (!animation) return report_error(animation.error());
-  int frame = 0;
-  try {
-    frame = std::stoi(arguments->options["frame"]);
-  } catch (const std::exception&) {
-  }
   if (frame < 1 || frame > animation->frame_count())
-    return report_error(
-        Error{fmt::format("{}: frame '{}' is not in the take's frames 1..{}", pipeline->scene.path.string(),
-                          arguments->options["frame"], animation->frame_count())});
-  WrinkleSpace space = make_wrinkle_space(*pipeline, *size);
+    return report_error(Error{fmt::format("{}: frame '{}' is not in the take's frames 1..{}",
+                                          pipeline->scene.path.string(), frame, animation->frame_count())});
+  WrinkleSpace space = make_wrinkle_space(*pipeline, size);
   auto deformer = make_scene_deformer(*pipeline, deformer_choice.apply(pipeline->scene.deformer));
   if (!deformer) return report_error(deformer.error());
   PoseBake pose = bake_pose(space, **deformer, animation->take.frames[frame - 1]);
-  std::filesystem::path out = arguments->options["out"];
+  std::filesystem::path out = out_path;
   if (auto saved = save_strain_maps(out, space, pose); !saved) return report_error(saved.error());
   double largest = 0.0;
   for (const auto& s : pose.vertex_strain)
     largest = std::max(largest, -(0.5 * (s.ss + s.tt) - std::hypot(0.5 * (s.ss - s.tt), 0.5 * s.st)));
-  fmt::print("frame {}: strain maps {}² in {} ({} UVs), largest compression {:.3f}\n", frame, *size, out.string(),
+  fmt::print("frame {}: strain maps {}² in {} ({} UVs), largest compression {:.3f}\n", frame, size, out.string(),
              space.projected_uvs ? "projection" : "mesh", largest);
   return ok;
 }
@@ -112,23 +117,28 @@ Expected<std::vector<glm::dvec3>> read_triples(const std::filesystem::path& path
 }
 
 int normals_command(const std::vector<std::string>& words) {
-  const char* usage =
-      "usage: facewarp normals --images IMAGE... --lights FILE [--intensities FILE] [--mask FILE] --out DIR\n";
-  // --images takes every word up to the next option.
-  std::vector<std::string> images, rest;
-  for (size_t i = 0; i < words.size(); ++i) {
-    if (words[i] == "--images") {
-      while (i + 1 < words.size() && !words[i + 1].starts_with("--")) images.push_back(words[++i]);
-      continue;
-    }
-    rest.push_back(words[i]);
-  }
-  auto arguments = parse_arguments(rest, {"lights", "intensities", "mask", "out", "shadow", "saturation"});
-  if (!arguments) return usage_error;
-  if (!arguments->positional.empty() || images.empty() || !arguments->has("lights") || !arguments->has("out")) {
-    fmt::print(stderr, "{}", usage);
-    return usage_error;
-  }
+  std::vector<std::string> images;
+  std::string lights_path, out_path;
+  std::optional<std::string> intensities_path, mask_path;
+  PhotometricOptions options;
+  CommandLine command_line("normals",
+                           "Lambertian photometric stereo: normal.png (RGB = (n+1)/2; x right, y up, z to the camera), "
+                           "albedo.png and their float versions (.exr) in DIR.");
+  command_line.option("--images", images, "the photographs, one per light (every word up to the next option)")
+      .required()
+      .value_name("IMAGE...");
+  command_line.option("--lights", lights_path, "one 'x y z' line per image: the light's direction")
+      .required()
+      .value_name("FILE");
+  command_line.option("--intensities", intensities_path, "one 'r g b' line per image: the light's intensity")
+      .value_name("FILE");
+  command_line.option("--mask", mask_path, "the pixels to solve (white)").value_name("FILE");
+  command_line.option("--out", out_path, "the output folder (created)").required().value_name("DIR");
+  command_line.option("--shadow", options.shadow_fraction,
+                      "a sample below this share of the pixel's brightest is a shadow, left out");
+  command_line.option("--saturation", options.saturation,
+                      "a sample with a channel at this share of full scale is saturated, left out");
+  if (auto exit = command_line.parse(words)) return *exit;
   PhotometricInput input;
   for (const auto& path : images) {
     auto image = load_rgb_image(path);
@@ -138,27 +148,19 @@ int normals_command(const std::vector<std::string>& words) {
                                             input.images[0].width, input.images[0].height)});
     input.images.push_back(std::move(*image));
   }
-  auto lights = read_triples(arguments->options["lights"], images.size());
+  auto lights = read_triples(lights_path, images.size());
   if (!lights) return report_error(lights.error());
   input.light_directions = *lights;
-  if (arguments->has("intensities")) {
-    auto intensities = read_triples(arguments->options["intensities"], images.size());
+  if (intensities_path) {
+    auto intensities = read_triples(*intensities_path, images.size());
     if (!intensities) return report_error(intensities.error());
     input.light_intensities = *intensities;
   }
   const int width = input.images[0].width, height = input.images[0].height;
-  if (arguments->has("mask")) {
-    auto mask = load_mask(arguments->options["mask"], width, height);
+  if (mask_path) {
+    auto mask = load_mask(*mask_path, width, height);
     if (!mask) return report_error(mask.error());
     input.mask = *mask;
-  }
-  PhotometricOptions options;
-  try {
-    if (arguments->has("shadow")) options.shadow_fraction = std::stod(arguments->options["shadow"]);
-    if (arguments->has("saturation")) options.saturation = std::stod(arguments->options["saturation"]);
-  } catch (const std::exception&) {
-    fmt::print(stderr, "facewarp: --shadow and --saturation take numbers\n");
-    return usage_error;
   }
   auto result = photometric_stereo(input, options);
   if (!result) return report_error(result.error());
@@ -180,7 +182,7 @@ int normals_command(const std::vector<std::string>& words) {
           std::lround(255.0 * std::clamp(result->albedo[i][k] / std::max(brightest, 1e-12f), 0.0f, 1.0f)));
     }
   }
-  std::filesystem::path out = arguments->options["out"];
+  std::filesystem::path out = out_path;
   for (auto saved :
        {save_png(out / "normal.png", width, height, 3, normal_bytes), save_float_image(out / "normal.exr", normal),
         save_png(out / "albedo.png", width, height, 3, albedo_bytes), save_float_image(out / "albedo.exr", albedo)})
@@ -191,26 +193,29 @@ int normals_command(const std::vector<std::string>& words) {
 }
 
 int poses_command(const std::vector<std::string>& words) {
-  const char* usage = "usage: facewarp wrinkles poses SCENE --expressions DIR --out DIR [--size 512]\n";
-  auto arguments = parse_arguments(words, {"expressions", "out", "size"});
-  if (!arguments) return usage_error;
-  if (arguments->positional.size() != 1 || !arguments->has("expressions") || !arguments->has("out")) {
-    fmt::print(stderr, "{}", usage);
-    return usage_error;
-  }
-  auto size = parse_size(*arguments, 512);
-  if (!size) return usage_error;
-  auto pipeline = pipeline_or_report(arguments->positional[0], Stage::binding);
+  std::string scene, expressions, out;
+  int size = 512;
+  CommandLine command_line(
+      "wrinkles poses",
+      "Training poses from expression meshes: markers and tangent-space normal maps relative to the BIDS "
+      "warp (poses.json, one EXR per pose).");
+  command_line.positional("SCENE", scene, "the scene file (.json)");
+  command_line.option("--expressions", expressions, "the expression meshes (.obj or .obj.gz)")
+      .required()
+      .value_name("DIR");
+  command_line.option("--out", out, "the output folder (created)").required().value_name("DIR");
+  texture_size_option(command_line, size);
+  if (auto exit = command_line.parse(words)) return *exit;
+  auto pipeline = pipeline_or_report(scene, Stage::binding);
   if (!pipeline) return failed;
-  auto set = make_expression_poses(*pipeline, arguments->options["expressions"], arguments->options["out"], *size);
+  auto set = make_expression_poses(*pipeline, expressions, out, size);
   if (!set) return report_error(set.error());
-  fmt::print("{} poses, normal maps {}² in {}\n", set->poses.size(), *size, arguments->options["out"]);
+  fmt::print("{} poses, normal maps {}² in {}\n", set->poses.size(), size, out);
   return ok;
 }
 
-Expected<PoseBake> bake_set_pose(const WrinkleSpace& space, MeshDeformer& deformer,
-                                 const std::filesystem::path& folder, const WrinklePose& pose,
-                                 std::vector<glm::vec3>& target) {
+Expected<PoseBake> bake_set_pose(const WrinkleSpace& space, MeshDeformer& deformer, const std::filesystem::path& folder,
+                                 const WrinklePose& pose, std::vector<glm::vec3>& target) {
   auto image = load_float_image(folder / pose.normal_map);
   if (!image) return image.error();
   if (image->width != space.coverage.width || image->height != space.coverage.height || image->channels != 3)
@@ -223,51 +228,44 @@ Expected<PoseBake> bake_set_pose(const WrinkleSpace& space, MeshDeformer& deform
 }
 
 int fit_command(const std::vector<std::string>& words) {
-  const char* usage =
-      "usage: facewarp wrinkles fit SCENE --poses FILE --out DIR [--hold-out NAME,...] [--degrees L,M,N]\n"
-      "       [--max-degree 3] [--regularisation 3] [--window 0] [--threads N]\n";
-  auto arguments = parse_arguments(
-      words, {"poses", "out", "hold-out", "degrees", "max-degree", "regularisation", "window", "threads"});
-  if (!arguments) return usage_error;
-  if (arguments->positional.size() != 1 || !arguments->has("poses") || !arguments->has("out")) {
-    fmt::print(stderr, "{}", usage);
-    return usage_error;
-  }
+  std::string scene, poses_file, out_path, hold_out;
   WrinkleFitOptions options;
   options.regularisation = default_regularisation;
   options.window = default_window;
   int max_degree = 3;
   std::optional<WrinkleDegrees> fixed;
-  try {
-    if (arguments->has("regularisation")) options.regularisation = std::stod(arguments->options["regularisation"]);
-    if (arguments->has("window")) options.window = std::stoi(arguments->options["window"]);
-    if (arguments->has("threads")) options.threads = std::stoi(arguments->options["threads"]);
-    if (arguments->has("max-degree")) max_degree = std::stoi(arguments->options["max-degree"]);
-    if (arguments->has("degrees")) {
-      auto parts = split_list(arguments->options["degrees"]);
-      if (parts.size() != 3) throw std::invalid_argument("degrees");
-      fixed = WrinkleDegrees{std::stoi(parts[0]), std::stoi(parts[1]), std::stoi(parts[2])};
-      if (std::min({fixed->ss, fixed->tt, fixed->st}) < 1 || fixed->terms() > max_wrinkle_terms)
-        throw std::invalid_argument("degrees");
-    }
-  } catch (const std::exception&) {
-    fmt::print(stderr, "facewarp: bad number in the options\n{}", usage);
-    return usage_error;
-  }
-  if (max_degree < 1 || max_degree > 6 || options.window < 0 || options.regularisation < 0.0) {
-    fmt::print(stderr, "facewarp: --max-degree must be 1..6, --window and --regularisation not negative\n");
-    return usage_error;
-  }
-  const std::filesystem::path poses_path = arguments->options["poses"], out = arguments->options["out"];
+  CommandLine command_line(
+      "wrinkles fit", "Fit the wrinkle model to training poses: coefficient textures, degree table, held-out errors.");
+  command_line.positional("SCENE", scene, "the scene file (.json)");
+  command_line.option("--poses", poses_file, "the training poses ('wrinkles poses')")
+      .required()
+      .value_name("poses.json");
+  command_line.option("--out", out_path, "the output folder (created)").required().value_name("DIR");
+  command_line.option("--hold-out", hold_out, "poses left out of the fit and scored").value_name("NAME,...");
+  command_line
+      .option(
+          "--degrees", [&](const std::string& text) { fixed = parse_degrees(text); },
+          "the polynomial's degrees in ss, tt, st (default: chosen per texel up to --max-degree)", "L,M,N")
+      .check([](const std::string& text) {
+        return parse_degrees(text)
+                   ? std::string()
+                   : fmt::format("'{}' is not three degrees from 1 with at most {} terms", text, max_wrinkle_terms);
+      });
+  command_line.option("--max-degree", max_degree, "the largest degree tried").range(1, 6);
+  command_line.option("--regularisation", options.regularisation, "ridge weight").range(0.0, 1e300);
+  command_line.option("--window", options.window, "pool the texels this many texels away").range(0, 1 << 20);
+  command_line.option("--threads", options.threads, "worker threads (0: all)").range(0, 4096);
+  if (auto exit = command_line.parse(words)) return *exit;
+  const std::filesystem::path poses_path = poses_file, out = out_path;
   auto set = load_pose_set(poses_path);
   if (!set) return report_error(set.error());
-  auto pipeline = pipeline_or_report(arguments->positional[0], Stage::binding);
+  auto pipeline = pipeline_or_report(scene, Stage::binding);
   if (!pipeline) return failed;
   if (set->marker_names != pipeline->topology.markers.names)
     return report_error(Error{
         fmt::format("{}: its markers are not the scene's ({})", poses_path.string(), pipeline->scene.path.string())});
   std::set<std::string> held_out;
-  for (const auto& name : split_list(arguments->options["hold-out"])) {
+  for (const auto& name : split_list(hold_out)) {
     if (std::none_of(set->poses.begin(), set->poses.end(), [&](const WrinklePose& p) { return p.name == name; }))
       return report_error(Error{fmt::format("{}: no pose named '{}'", poses_path.string(), name)});
     held_out.insert(name);
@@ -284,6 +282,7 @@ int fit_command(const std::vector<std::string>& words) {
   WrinkleTrainingSet data(set->size, set->size, static_cast<int>(training.size()));
   data.mask = space.scored;
   std::vector<glm::vec3> target;
+  Progress progress("training pose");
   for (size_t p = 0; p < training.size(); ++p) {
     auto pose = bake_set_pose(space, deformer, folder, *training[p], target);
     if (!pose) return report_error(pose.error());
@@ -291,7 +290,7 @@ int fit_command(const std::vector<std::string>& words) {
       data.set(texel, static_cast<int>(p),
                {pose->strain[3 * texel], pose->strain[3 * texel + 1], pose->strain[3 * texel + 2]},
                {target[texel].x, target[texel].y});
-    fmt::print(stderr, "facewarp: training pose {}/{} {}\n", p + 1, training.size(), training[p]->name);
+    progress(static_cast<int>(p + 1), static_cast<int>(training.size()));
   }
   DegreeSelection selection;
   if (fixed) {
@@ -355,15 +354,6 @@ int fit_command(const std::vector<std::string>& words) {
   return ok;
 }
 
-int wrinkles_command(const std::vector<std::string>& words) {
-  if (!words.empty() && words[0] == "poses") return poses_command({words.begin() + 1, words.end()});
-  if (!words.empty() && words[0] == "fit") return fit_command({words.begin() + 1, words.end()});
-  fmt::print(stderr,
-             "usage: facewarp wrinkles poses SCENE ... | facewarp wrinkles fit SCENE ... | "
-             "facewarp wrinkles compare SCENE ...\n");
-  return usage_error;
-}
-
 }  // namespace
 
 std::vector<CliCommand> wrinkle_commands() {
@@ -377,14 +367,16 @@ std::vector<CliCommand> wrinkle_commands() {
            "      Lambertian photometric stereo: normal.png (RGB = (n+1)/2; x right, y up, z to the camera),\n"
            "      albedo.png and their float versions (.exr). One 'x y z' (or 'r g b') line per image.\n",
            normals_command},
-          {"wrinkles",
+          {"wrinkles poses",
            "  wrinkles poses SCENE --expressions DIR --out DIR [--size 512]\n"
            "      Training poses from expression meshes: markers and tangent-space normal maps relative\n"
-           "      to the BIDS warp (poses.json, one EXR per pose).\n"
+           "      to the BIDS warp (poses.json, one EXR per pose).\n",
+           poses_command},
+          {"wrinkles fit",
            "  wrinkles fit SCENE --poses FILE --out DIR [--hold-out NAME,...] [--degrees L,M,N]\n"
-           "      [--max-degree 3] [--regularisation 3] [--window 0]\n"
+           "      [--max-degree 3] [--regularisation 3] [--window 0] [--threads N]\n"
            "      Fits the wrinkle model: coefficient textures, degree table, held-out errors.\n",
-           wrinkles_command}};
+           fit_command}};
 }
 
 }  // namespace facewarp

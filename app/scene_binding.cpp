@@ -113,7 +113,10 @@ std::string binding_report_json(const SceneBinding& scene_binding, const Mesh& m
                            {"outside_vertices", outside},
                            {"folded_triangles", binding.folded_triangles},
                            {"beyond_medial_surface", beyond_medial_surface}};
-  return report.dump(2) + "\n";
+  // "format" and "version" first, then the figures.
+  nlohmann::ordered_json document = {{"format", "facewarp-bind-report"}, {"version", 1}};
+  for (const auto& [key, value] : report.items()) document[key] = value;
+  return document.dump(2) + "\n";
 }
 
 namespace {

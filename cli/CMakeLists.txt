@@ -11,5 +11,6 @@ facewarp_warnings(facewarp_cli)
 
 add_executable(facewarp main.cpp)
 target_link_libraries(facewarp PRIVATE facewarp_cli facewarp_ui)
+target_compile_definitions(facewarp PRIVATE FACEWARP_DEFAULT_SCENE="${PROJECT_SOURCE_DIR}/scenes/default.json")
 facewarp_warnings(facewarp)
 set_target_properties(facewarp PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -1,9 +1,15 @@
 #include "cli/render_command.h"
 
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
+#include <cstring>
 
 #include <fmt/format.h>
 #include <glm/geometric.hpp>
@@ -18,6 +24,8 @@
 #include "geometry/file_io.h"
 #include "geometry/shell_deformer.h"
 #include "geometry/texture_space.h"
+
+extern char** environ;
 
 namespace facewarp {
 namespace {
@@ -36,27 +44,69 @@ Expected<RgbaImage> load_image(const std::filesystem::path& path) {
   return result;
 }
 
-const char* render_usage =
-    "usage: facewarp render SCENE --out DIR [--frames A:B] [--size WxH] [--overlay LIST] [--shading MODE]\n"
-    "                       [--wrinkles on|off|MODEL] [--texture-space] [--video FILE.mp4]\n"
-    "                       [--deformer bids|shell|rbf]\n";
+// Runs `program` (looked up on the PATH) with `arguments`, without a shell: no input, its output on
+// stderr. Its exit status, or an error when it cannot be started (ENOENT: not on the PATH).
+Expected<int> run_program(const std::string& program, const std::vector<std::string>& arguments) {
+  std::vector<std::string> words = {program};
+  words.insert(words.end(), arguments.begin(), arguments.end());
+  std::vector<char*> argv;
+  for (auto& word : words) argv.push_back(word.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
+  posix_spawn_file_actions_adddup2(&actions, STDERR_FILENO, STDOUT_FILENO);
+  pid_t pid = 0;
+  std::fflush(stdout);
+  std::fflush(stderr);
+  const int error = posix_spawnp(&pid, program.c_str(), &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (error == ENOENT) return Error{program + " is not on the PATH"};
+  if (error != 0) return Error{fmt::format("cannot start {}: {}", program, std::strerror(error))};
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0)
+    if (errno != EINTR) return Error{fmt::format("waiting for {}: {}", program, std::strerror(errno))};
+  if (WIFSIGNALED(status)) return Error{fmt::format("{} was killed by signal {}", program, WTERMSIG(status))};
+  return WEXITSTATUS(status);
+}
 
 int render_command(const std::vector<std::string>& words) {
-  auto arguments = parse_arguments(
-      words, {"out", "frames", "size", "overlay", "shading", "wrinkles", "video", "deformer"}, {"texture-space"});
-  if (!arguments || arguments->positional.size() != 1 || !arguments->has("out")) {
-    fmt::print(stderr, "{}", render_usage);
-    return usage_error;
-  }
-  auto size = image_size_option(*arguments, {1280, 720});
-  if (!size) return usage_error;
-  DeformerOption deformer_choice = deformer_option(*arguments);
-  if (!deformer_choice.ok) return usage_error;
+  std::string scene, out_path;
+  std::optional<std::string> frames, overlay, shading, wrinkles, video;
+  std::pair<int, int> size{1280, 720};
+  bool texture_space = false;
+  DeformerOption deformer_choice;
+  CommandLine command_line(
+      "render",
+      "Render the scene's take (or its rest pose) with the GPU deformer, headless (EGL), to DIR/frame_NNNN.png (the "
+      "take's frame numbers, as bake) from the scene's camera, 4x MSAA.");
+  command_line.positional("SCENE", scene, "the scene file (.json)");
+  command_line.option("--out", out_path, "the output folder (created)").required().value_name("DIR");
+  command_line.option("--frames", frames, "the take's frames, inclusive (A:, :B)").value_name("A:B");
+  image_size_option(command_line, size);
+  command_line
+      .option("--overlay", overlay,
+              "comma-separated: markers, polyhedron (control polyhedron), patches (micro-patch borders), binding "
+              "(status and |h| colours), singular (singular vertices), wireframe")
+      .value_name("LIST");
+  command_line
+      .option("--shading", shading, "how to shade; compression: the skin's compression (Fig. 8's colours, red at 0.2)")
+      .choices({"skin", "flat", "normals", "compression", "texcoords"});
+  command_line
+      .option("--wrinkles", wrinkles,
+              "the scene's wrinkle model (\"wrinkles\") is evaluated unless off; MODEL: a 'wrinkles fit' folder")
+      .value_name("on|off|MODEL");
+  command_line.flag(
+      "--texture-space", texture_space,
+      "render in the mesh's UV space instead (row 0 = t near 1), e.g. per-frame compression or normal maps");
+  command_line.option("--video", video, "also encode the frames at the take's rate with ffmpeg").value_name("FILE.mp4");
+  deformer_option(command_line, deformer_choice);
+  if (auto exit = command_line.parse(words)) return *exit;
   auto context = GlContext::headless();
   if (!context) return report_error(context.error());
   fmt::print(stderr, "facewarp: OpenGL: {}\n", (*context)->description());
 
-  auto pipeline = pipeline_or_report(arguments->positional[0], Stage::binding);
+  auto pipeline = pipeline_or_report(scene, Stage::binding);
   if (!pipeline) return failed;
   std::optional<SceneAnimation> animation;
   if (!pipeline->scene.animation.empty()) {
@@ -66,16 +116,10 @@ int render_command(const std::vector<std::string>& words) {
   }
   // Frames as `bake` takes them: the take's frame numbers, inclusive.
   int first = 0, last = animation ? animation->frame_count() - 1 : 0;
-  if (arguments->has("frames")) {
-    if (!animation) {
-      fmt::print(stderr, "facewarp: --frames needs a scene with an animation\n");
-      return usage_error;
-    }
-    auto range = parse_frame_range(arguments->options["frames"], *animation);
-    if (!range) {
-      fmt::print(stderr, "facewarp: {}\n", range.error().message);
-      return usage_error;
-    }
+  if (frames) {
+    if (!animation) return command_line.usage_error("--frames needs a scene with an animation");
+    auto range = parse_frame_range(*frames, *animation);
+    if (!range) return command_line.usage_error(range.error().message);
     first = range->first;
     last = range->last < 0 ? animation->frame_count() - 1 : range->last;
   }
@@ -83,11 +127,11 @@ int render_command(const std::vector<std::string>& words) {
   auto gpu = make_gpu_scene(*pipeline);
   if (!gpu) return report_error(gpu.error());
   RenderSettings settings;
-  settings.width = size->first;
-  settings.height = size->second;
-  settings.camera = scene_camera(*pipeline, static_cast<double>(size->first) / size->second);
-  if (arguments->has("shading")) {
-    const std::string& mode = arguments->options["shading"];
+  settings.width = size.first;
+  settings.height = size.second;
+  settings.camera = scene_camera(*pipeline, static_cast<double>(size.first) / size.second);
+  if (shading) {
+    const std::string& mode = *shading;
     if (mode == "skin")
       settings.shading = Shading::skin;
     else if (mode == "flat")
@@ -96,15 +140,11 @@ int render_command(const std::vector<std::string>& words) {
       settings.shading = Shading::normals;
     else if (mode == "compression")
       settings.shading = Shading::compression;
-    else if (mode == "texcoords")
+    else
       settings.shading = Shading::texcoords;
-    else {
-      fmt::print(stderr, "facewarp: --shading takes skin, flat, normals, compression or texcoords (got '{}')\n", mode);
-      return usage_error;
-    }
   }
-  if (arguments->has("wrinkles")) {
-    const std::string& choice = arguments->options["wrinkles"];
+  if (wrinkles) {
+    const std::string& choice = *wrinkles;
     if (choice == "off") {
       settings.wrinkles = false;
     } else if (choice != "on") {
@@ -113,23 +153,20 @@ int render_command(const std::vector<std::string>& words) {
       return report_error(Error{"--wrinkles on: the scene names no wrinkle model (its \"wrinkles\" key)"});
     }
   }
-  if (arguments->has("texture-space")) {
+  if (texture_space) {
     // Texel for pixel in the mesh's UV space (the projection's where it has none), the region's
     // triangles owning it.
-    if (arguments->has("overlay")) {
-      fmt::print(stderr, "facewarp: --overlay draws over the view; it does not go with --texture-space\n");
-      return usage_error;
-    }
+    if (overlay) return command_line.usage_error("--overlay draws over the view; it does not go with --texture-space");
     settings.texture_space = true;
     gpu->renderer->set_texture_space_triangles(region_triangles(*pipeline));
   }
-  if (arguments->has("overlay"))
-    if (auto applied = apply_overlay_list(arguments->options["overlay"], *pipeline, *gpu, settings); !applied)
+  if (overlay)
+    if (auto applied = apply_overlay_list(*overlay, *pipeline, *gpu, settings); !applied)
       return report_error(applied.error());
   auto target = OffscreenTarget::create(settings.width, settings.height);
   if (!target) return report_error(target.error());
 
-  std::filesystem::path out = arguments->options["out"];
+  std::filesystem::path out = out_path;
   std::error_code error;
   std::filesystem::create_directories(out, error);
   if (error) return report_error(Error{out.string() + ": cannot create the folder: " + error.message()});
@@ -150,6 +187,7 @@ int render_command(const std::vector<std::string>& words) {
   }
   int first_number = animation ? animation->take.first_frame : 0;
   auto start = std::chrono::steady_clock::now();
+  Progress progress("rendering frame");
   for (int frame = first; frame <= last; ++frame) {
     const auto& markers = animation ? animation->take.frames[frame] : pipeline->topology.markers.positions;
     gpu->deformer->deform(markers);  // BIDS's S' also places the overlays
@@ -163,25 +201,22 @@ int render_command(const std::vector<std::string>& words) {
     // Named by the take's frame numbers, as `bake` names its meshes.
     auto path = out / fmt::format("frame_{:04d}.png", first_number + frame);
     if (auto saved = save_png(path, (*target)->read()); !saved) return report_error(saved.error());
-    fmt::print(stderr, "\rfacewarp: rendered frame {} of {}:{}", first_number + frame, first_number + first,
-               first_number + last);
+    progress(frame - first + 1, last - first + 1);
   }
   double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  fmt::print(stderr, "\n");
   fmt::print("rendered {} frame(s) at {}x{} to {} in {:.2f} s ({:.1f} ms per frame incl. PNG)\n", last - first + 1,
              settings.width, settings.height, out.string(), seconds, 1000.0 * seconds / (last - first + 1));
 
-  if (arguments->has("video")) {
+  if (video) {
     double rate = animation && animation->take.rate > 0 ? animation->take.rate : 30.0;
-    if (std::system("command -v ffmpeg > /dev/null 2>&1") != 0)
-      return report_error(Error{"--video needs ffmpeg on the PATH (the PNG frames are written)"});
-    std::string command = fmt::format(
-        "ffmpeg -y -loglevel error -framerate {} -start_number {} -i '{}' -c:v libx264 -pix_fmt yuv420p "
-        "-vf 'pad=ceil(iw/2)*2:ceil(ih/2)*2' '{}'",
-        rate, first_number + first, (out / "frame_%04d.png").string(), arguments->options["video"]);
-    if (std::system(command.c_str()) != 0)
-      return report_error(Error{"ffmpeg failed to write " + arguments->options["video"]});
-    fmt::print("wrote {}\n", arguments->options["video"]);
+    auto encoded = run_program(
+        "ffmpeg", {"-nostdin", "-y", "-loglevel", "error", "-framerate", fmt::format("{}", rate), "-start_number",
+                   std::to_string(first_number + first), "-i", (out / "frame_%04d.png").string(), "-c:v", "libx264",
+                   "-pix_fmt", "yuv420p", "-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2", *video});
+    if (!encoded) return report_error(Error{"--video: " + encoded.error().message + " (the PNG frames are written)"});
+    if (*encoded != 0)
+      return report_error(Error{fmt::format("ffmpeg failed (exit status {}) to write {}", *encoded, *video)});
+    fmt::print("wrote {}\n", *video);
   }
   return ok;
 }

@@ -220,24 +220,29 @@ Expected<std::filesystem::path> expression_file(const std::filesystem::path& fol
   return Error{fmt::format("{}: no expression mesh '{}' (.obj or .obj.gz)", folder.string(), name)};
 }
 
-const char* compare_usage =
-    "usage: facewarp wrinkles compare SCENE --model DIR --expressions DIR --out DIR [--poses NAME,...]\n"
-    "                                 [--size WxH]\n";
-
 int compare_command(const std::vector<std::string>& words) {
-  auto arguments = parse_arguments(words, {"model", "expressions", "out", "poses", "size"});
-  if (!arguments || arguments->positional.size() != 1 || !arguments->has("model") || !arguments->has("expressions") ||
-      !arguments->has("out")) {
-    fmt::print(stderr, "{}", compare_usage);
-    return usage_error;
-  }
-  auto size = image_size_option(*arguments, {512, 512});
-  if (!size) return usage_error;
-  const std::filesystem::path model_path = arguments->options["model"];
+  std::string scene, model_file, expressions, out_path;
+  std::optional<std::string> poses;
+  std::pair<int, int> size{512, 512};
+  CommandLine command_line("wrinkles compare",
+                           "Render ground-truth expression meshes, the GPU warp of their markers and the warp with "
+                           "the wrinkle model; mean angle between the rendered normals, render_<name>.png side by "
+                           "side, render_evaluation.md/.json.");
+  command_line.positional("SCENE", scene, "the scene file (.json)");
+  command_line.option("--model", model_file, "the wrinkle model ('wrinkles fit' folder)").required().value_name("DIR");
+  command_line.option("--expressions", expressions, "the ground-truth expression meshes (.obj or .obj.gz)")
+      .required()
+      .value_name("DIR");
+  command_line.option("--out", out_path, "the output folder (created)").required().value_name("DIR");
+  command_line.option("--poses", poses, "the expressions to compare (default: the model's held-out poses)")
+      .value_name("NAME,...");
+  image_size_option(command_line, size);
+  if (auto exit = command_line.parse(words)) return *exit;
+  const std::filesystem::path model_path = model_file;
   // The expressions: those named, or the ones the model was not fitted to.
   std::vector<std::string> names;
-  if (arguments->has("poses")) {
-    names = split_list(arguments->options["poses"]);
+  if (poses) {
+    names = split_list(*poses);
   } else {
     auto text = read_file(wrinkle_model_file(model_path));
     if (!text) return report_error(text.error());
@@ -250,7 +255,7 @@ int compare_command(const std::vector<std::string>& words) {
   }
   std::vector<std::filesystem::path> files;
   for (const auto& name : names) {
-    auto file = expression_file(arguments->options["expressions"], name);
+    auto file = expression_file(expressions, name);
     if (!file) return report_error(file.error());
     files.push_back(*file);
   }
@@ -258,7 +263,7 @@ int compare_command(const std::vector<std::string>& words) {
   auto context = GlContext::headless();
   if (!context) return report_error(context.error());
   fmt::print(stderr, "facewarp: OpenGL: {}\n", (*context)->description());
-  auto pipeline = pipeline_or_report(arguments->positional[0], Stage::binding);
+  auto pipeline = pipeline_or_report(scene, Stage::binding);
   if (!pipeline) return failed;
   auto model = load_wrinkle_model(model_path, &*pipeline);
   if (!model) return report_error(model.error());
@@ -266,17 +271,18 @@ int compare_command(const std::vector<std::string>& words) {
   if (!gpu) return report_error(gpu.error());
   gpu->renderer->set_wrinkle_model(&*model);
   const WrinkleSpace space = make_wrinkle_space(*pipeline, model->width);
-  Comparer comparer(*pipeline, *gpu, space, size->first, size->second);
+  Comparer comparer(*pipeline, *gpu, space, size.first, size.second);
   if (auto made = comparer.make_targets(); !made) return report_error(made.error());
 
-  std::filesystem::path out = arguments->options["out"];
+  std::filesystem::path out = out_path;
   std::error_code error;
   std::filesystem::create_directories(out, error);
   if (error) return report_error(Error{out.string() + ": cannot create the folder: " + error.message()});
 
   std::vector<RenderedScore> scores;
+  Progress progress("rendering expression");
   for (size_t i = 0; i < names.size(); ++i) {
-    fmt::print(stderr, "\rfacewarp: rendering expression {} of {} ({})      ", i + 1, names.size(), names[i]);
+    progress(static_cast<int>(i), static_cast<int>(names.size()));
     auto expression = load_mesh(files[i]);
     if (!expression) return report_error(expression.error());
     if (expression->positions.size() != pipeline->mesh.positions.size())
@@ -292,7 +298,7 @@ int compare_command(const std::vector<std::string>& words) {
         !saved)
       return report_error(saved.error());
   }
-  fmt::print(stderr, "\n");
+  progress(static_cast<int>(names.size()), static_cast<int>(names.size()));
 
   std::string table =
       "| expression | pixels | warp only (°) | warp + wrinkles (°) | detail pixels | detail: warp only (°) | "

@@ -1,8 +1,10 @@
 // The command-line tool end to end: exit codes, messages, and files written (or not written).
 #include <cstdio>
 #include <fstream>
+#include <regex>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "geometry/file_io.h"
 #include "test_support.h"
@@ -93,6 +95,125 @@ TEST(Cli, UsageErrors) {
   EXPECT_EQ(result.exit_code, 2);
   EXPECT_NE(result.output.find("unknown option '--colour'"), std::string::npos);
   EXPECT_EQ(run("help").exit_code, 0);
+  // Types are checked, and errors name the option.
+  auto threads = run("bench x.json --threads abc");
+  EXPECT_EQ(threads.exit_code, 2);
+  EXPECT_NE(threads.output.find("facewarp bench: --threads: 'abc' is not a whole number"), std::string::npos)
+      << threads.output;
+  auto out = run("bake x.json");
+  EXPECT_EQ(out.exit_code, 2);
+  EXPECT_NE(out.output.find("--out is required"), std::string::npos) << out.output;
+  auto scene = run("bake --out somewhere");
+  EXPECT_EQ(scene.exit_code, 2);
+  EXPECT_NE(scene.output.find("SCENE is required"), std::string::npos) << scene.output;
+  auto range = run("surface x.json --subdivisions 65");
+  EXPECT_EQ(range.exit_code, 2);
+  EXPECT_NE(range.output.find("--subdivisions"), std::string::npos) << range.output;
+  auto stray = run("topology x.json y.json");
+  EXPECT_EQ(stray.exit_code, 2);
+  EXPECT_NE(stray.output.find("unexpected argument 'y.json'"), std::string::npos) << stray.output;
+  EXPECT_EQ(run("mocap").exit_code, 2);
+  EXPECT_EQ(run("wrinkles frobnicate").exit_code, 2);
+}
+
+TEST(Cli, EveryCommandHasHelp) {
+  for (const char* command : {"topology", "surface", "bind", "bake", "bench", "cut-openings", "make-default",
+                              "mocap info", "mocap convert", "mocap prepare", "strain", "normals", "wrinkles poses",
+                              "wrinkles fit", "wrinkles compare", "render", "studio"}) {
+    auto help = run(std::string(command) + " --help");
+    EXPECT_EQ(help.exit_code, 0) << command << ": " << help.output;
+    EXPECT_NE(help.output.find(std::string("Usage: facewarp ") + command), std::string::npos) << help.output;
+    EXPECT_NE(help.output.find("--help"), std::string::npos) << help.output;
+  }
+  auto bake = run("bake -h");
+  EXPECT_NE(bake.output.find("--out DIR REQUIRED"), std::string::npos) << bake.output;
+  EXPECT_NE(bake.output.find("obj,pc2,ply"), std::string::npos) << bake.output;
+  // Groups of commands list theirs.
+  auto mocap = run("mocap --help");
+  EXPECT_EQ(mocap.exit_code, 0);
+  EXPECT_NE(mocap.output.find("mocap convert IN"), std::string::npos) << mocap.output;
+  auto all = run("--help");
+  EXPECT_EQ(all.exit_code, 0);
+  EXPECT_NE(all.output.find("wrinkles compare SCENE"), std::string::npos) << all.output;
+}
+
+TEST(Cli, Version) {
+  for (const char* word : {"--version", "version"}) {
+    auto version = run(word);
+    EXPECT_EQ(version.exit_code, 0);
+    EXPECT_TRUE(std::regex_search(version.output, std::regex("^facewarp [0-9]+\\.[0-9]+\\.[0-9]+"))) << version.output;
+  }
+}
+
+TEST(Cli, OptionsTakeEqualsSigns) {
+  auto dir = test::temporary_dir();
+  auto scene = quoted(test::source_dir() / "scenes/default.json");
+  auto surface = run("surface " + scene + " --obj=" + quoted(dir / "surface.obj") + " --subdivisions=2");
+  ASSERT_EQ(surface.exit_code, 0) << surface.output;
+  EXPECT_TRUE(std::filesystem::exists(dir / "surface.obj"));
+}
+
+// The first two keys of a JSON report.
+void expect_format_and_version(const std::string& text, const std::string& format) {
+  auto json = nlohmann::ordered_json::parse(text, nullptr, false);
+  ASSERT_FALSE(json.is_discarded()) << format << ": " << text;
+  ASSERT_GE(json.size(), 2u) << format;
+  auto first = json.begin();
+  EXPECT_EQ(first.key(), "format") << format;
+  EXPECT_EQ(first.value(), format);
+  ++first;
+  EXPECT_EQ(first.key(), "version") << format;
+  EXPECT_EQ(first.value(), 1) << format;
+}
+
+TEST(Cli, EveryReportHasItsFormatAndVersion) {
+  auto dir = test::temporary_dir();
+  auto scene = quoted(test::source_dir() / "scenes/default.json");
+  ASSERT_EQ(run("topology " + scene + " --report " + quoted(dir / "topology.json")).exit_code, 0);
+  expect_format_and_version(*read_file(dir / "topology.json"), "facewarp-topology-report");
+  ASSERT_EQ(run("surface " + scene + " --report " + quoted(dir / "surface.json")).exit_code, 0);
+  expect_format_and_version(*read_file(dir / "surface.json"), "facewarp-surface-report");
+  ASSERT_EQ(run("bind " + scene + " --report " + quoted(dir / "bind.json")).exit_code, 0);
+  expect_format_and_version(*read_file(dir / "bind.json"), "facewarp-bind-report");
+  ASSERT_EQ(run("mocap prepare " + scene + " --report " + quoted(dir / "take.json")).exit_code, 0);
+  expect_format_and_version(*read_file(dir / "take.json"), "facewarp-take-report");
+  ASSERT_EQ(run("bake " + scene + " --out " + quoted(dir / "bake") + " --frames 1:2").exit_code, 0);
+  expect_format_and_version(*read_file(dir / "bake/take_report.json"), "facewarp-take-report");
+  auto manifest = nlohmann::json::parse(*read_file(dir / "bake/bake.json"));
+  EXPECT_EQ(manifest["format"], "facewarp-bake");
+  EXPECT_EQ(manifest["version"], 1);
+  // Reports printed on stdout (stderr, which run() merges with it, carries the progress lines before).
+  auto json_of = [](const std::string& output) { return output.substr(std::min(output.find("{\n"), output.size())); };
+  auto info = run("mocap info " + quoted(test::source_dir() / "scenes/default_take.trc") + " --json");
+  ASSERT_EQ(info.exit_code, 0) << info.output;
+  expect_format_and_version(json_of(info.output), "facewarp-mocap-info");
+  auto bench = run("bench " + scene + " --frames 3 --deformer bids --json");
+  ASSERT_EQ(bench.exit_code, 0) << bench.output;
+  expect_format_and_version(json_of(bench.output), "facewarp-bench");
+}
+
+// A log (not a terminal) gets whole progress lines with a growing percentage, the last at 100%.
+TEST(Cli, ProgressLinesInALog) {
+  auto dir = test::temporary_dir();
+  const std::string command = std::string(FACEWARP_BINARY) + " bake " +
+                              quoted(test::source_dir() / "scenes/default.json") + " --out " + quoted(dir / "bake") +
+                              " --format pc2 > /dev/null 2> " + quoted(dir / "log.txt");
+  ASSERT_EQ(std::system(command.c_str()), 0);
+  auto log = read_file(dir / "log.txt");
+  ASSERT_TRUE(log.ok());
+  EXPECT_EQ(log->find('\r'), std::string::npos);
+  std::regex line("facewarp: baking frame ([0-9]+)/([0-9]+) \\(([0-9]+)%\\)");
+  std::vector<int> percents;
+  for (std::sregex_iterator match(log->begin(), log->end(), line), end; match != end; ++match) {
+    const int done = std::stoi((*match)[1]), total = std::stoi((*match)[2]), percent = std::stoi((*match)[3]);
+    EXPECT_EQ(percent, 100 * done / total);
+    if (!percents.empty()) {
+      EXPECT_GT(percent, percents.back()) << *log;
+    }
+    percents.push_back(percent);
+  }
+  ASSERT_FALSE(percents.empty()) << *log;
+  EXPECT_EQ(percents.back(), 100);
 }
 
 }  // namespace

@@ -50,11 +50,29 @@ TEST(RenderCommand, EncodesAVideoWithFfmpeg) {
   EXPECT_GT(std::filesystem::file_size(out / "take.mp4"), 1000u);
 }
 
+// ffmpeg runs without a shell: a folder whose name a shell would read otherwise is taken as it is.
+TEST(RenderCommand, EncodesAVideoIntoAnAwkwardFolder) {
+  if (std::system("command -v ffmpeg > /dev/null 2>&1") != 0) GTEST_SKIP() << "ffmpeg is not on the PATH";
+  auto out = test::temporary_dir() / "it's a $HOME folder";
+  std::filesystem::create_directories(out);
+  // Quoted for the test's own shell: ' as '\''.
+  auto shell_word = [](const std::filesystem::path& path) {
+    std::string word = "'";
+    for (char c : path.string()) word += c == '\'' ? std::string("'\\''") : std::string(1, c);
+    return word + "'";
+  };
+  test::Run r = run("render " + scene_path() + " --out " + shell_word(out) +
+                    " --frames 1:4 --size 64x48 --video=" + shell_word(out / "take.mp4"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  ASSERT_TRUE(std::filesystem::exists(out / "take.mp4")) << r.output;
+  EXPECT_GT(std::filesystem::file_size(out / "take.mp4"), 0u);
+}
+
 TEST(RenderCommand, BadOptionsAndFilesAreRejected) {
   auto out = test::temporary_dir();
   test::Run size = run("render " + scene_path() + " --out " + out.string() + " --size 12x9000000");
   EXPECT_EQ(size.exit_code, 2);
-  EXPECT_NE(size.output.find("--size takes WIDTHxHEIGHT"), std::string::npos) << size.output;
+  EXPECT_NE(size.output.find("--size: takes WIDTHxHEIGHT"), std::string::npos) << size.output;
   test::Run frames = run("render " + scene_path() + " --out " + out.string() + " --frames 100:400");
   EXPECT_EQ(frames.exit_code, 2);
   EXPECT_NE(frames.output.find("outside the take's frames 1:144"), std::string::npos) << frames.output;
