@@ -287,6 +287,23 @@ TEST_F(GltfExport, MeshWithoutUvsIsValid) {
   EXPECT_EQ(checked.read.vertices, static_cast<int>(plain.positions.size())) << "no seams: one file vertex each";
 }
 
+TEST_F(GltfExport, UvSeamsSplitVerticesAndTheyStillFollowTheDeformer) {
+  FACEWARP_REQUIRE_VALIDATOR();
+  // Every seventh triangle's corners moved in the texture: their vertices lie on seams.
+  Mesh seamed = mesh();
+  ASSERT_TRUE(seamed.has_uvs());
+  for (size_t t = 0; t < seamed.triangles.size(); t += 7)
+    for (size_t c = 0; c < 3; ++c) seamed.corner_uvs[3 * t + c].x += 0.5;
+  BakeOptions options;
+  options.format = BakeFormat::glb;
+  options.range = range("40:47");
+  options.frame.axes = scene().axes;
+  options.frame.units = scene().units;
+  auto checked = bake_and_check(seamed, animation(), deformer(), options,
+                                expected(deformer(), options.range, options.frame), test::temporary_dir());
+  EXPECT_GT(checked.read.vertices, static_cast<int>(seamed.positions.size()));
+}
+
 TEST_F(GltfExport, SingleFrameTakeIsValid) {
   FACEWARP_REQUIRE_VALIDATOR();
   BakeOptions options;
