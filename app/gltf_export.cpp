@@ -4,13 +4,17 @@
 #include <cmath>
 #include <cstring>
 #include <map>
+#include <random>
 #include <sstream>
 
 #include <fmt/format.h>
 #include <tiny_gltf.h>
+#include <Eigen/Dense>
 #include <glm/geometric.hpp>
+#include <glm/gtc/quaternion.hpp>
 
 #include "geometry/file_io.h"
+#include "geometry/rigid_transform.h"
 
 namespace facewarp {
 namespace {
@@ -53,24 +57,11 @@ int add_floats(tinygltf::Model& model, const std::vector<float>& values, int com
   return static_cast<int>(model.accessors.size()) - 1;
 }
 
-double dot(const std::vector<double>& a, const std::vector<double>& b) {
-  double sum = 0.0;
-  for (size_t i = 0; i < a.size(); ++i) sum += a[i] * b[i];
-  return sum;
-}
-
-std::vector<double> displacement(const Mesh& mesh, const std::vector<glm::dvec3>& positions) {
-  std::vector<double> d(3 * mesh.positions.size());
-  for (size_t v = 0; v < mesh.positions.size(); ++v)
-    for (int k = 0; k < 3; ++k) d[3 * v + static_cast<size_t>(k)] = positions[v][k] - mesh.positions[v][k];
-  return d;
-}
-
 // The largest vertex distance of a 3-per-vertex vector, and its sum of squares.
-std::pair<double, double> vertex_norms(const std::vector<double>& r) {
+std::pair<double, double> vertex_norms(const Eigen::VectorXd& r) {
   double worst = 0.0, sum = 0.0;
-  for (size_t i = 0; i + 2 < r.size(); i += 3) {
-    double squared = r[i] * r[i] + r[i + 1] * r[i + 1] + r[i + 2] * r[i + 2];
+  for (Eigen::Index i = 0; i + 2 < r.size(); i += 3) {
+    double squared = r.segment<3>(i).squaredNorm();
     worst = std::max(worst, squared);
     sum += squared;
   }
@@ -85,61 +76,101 @@ Expected<GltfReport> write_glb(const std::filesystem::path& path, const Mesh& me
   if (!(rate > 0.0)) return Error{fmt::format("{}: the frame rate {} is not positive", path.string(), rate)};
   if (mesh.triangles.empty()) return Error{path.string() + ": the mesh has no triangles"};
   const size_t n = mesh.positions.size();
-  auto frame_displacement = [&](int f) -> Expected<std::vector<double>> {
+  const Eigen::Index size = static_cast<Eigen::Index>(3 * n);
+  Eigen::VectorXd rest(size);
+  for (size_t v = 0; v < n; ++v)
+    for (int k = 0; k < 3; ++k) rest(static_cast<Eigen::Index>(3 * v) + k) = mesh.positions[v][k];
+
+  // The head's rigid motion per frame (Kabsch over every vertex), played by the node; the rest is the
+  // frame's displacement in the head's frame, which the morph targets hold.
+  std::vector<RigidTransform> rigid(static_cast<size_t>(frames));
+  auto displacement = [&](int f, bool first_pass) -> Expected<Eigen::VectorXd> {
     auto p = positions(f);
     if (p.size() != n)
       return Error{fmt::format("{}: frame {} has {} positions, the mesh {} vertices", path.string(), f, p.size(), n)};
-    return displacement(mesh, p);
+    RigidTransform& motion = rigid[static_cast<size_t>(f)];
+    if (first_pass) motion = best_rigid_transform(mesh.positions, p);
+    const glm::dmat3 back = glm::transpose(motion.rotation);
+    Eigen::VectorXd d(size);
+    for (size_t v = 0; v < n; ++v) {
+      glm::dvec3 local = back * (p[v] - motion.translation);
+      for (int k = 0; k < 3; ++k) d(static_cast<Eigen::Index>(3 * v) + k) = local[k];
+    }
+    return Eigen::VectorXd(d - rest);
   };
 
-  // The basis: orthonormal directions added while a frame's remainder exceeds the tolerance.
-  std::vector<std::vector<double>> basis;
+  // The basis (randomised SVD, Halko, Martinsson and Tropp 2011): pass 1 sketches the displacements'
+  // range with random combinations of the frames, pass 2 projects every frame onto it and the SVD of
+  // those projections orders the directions by how much of the take they hold.
+  const int cap = std::max(0, std::min(options.max_targets, frames));
+  const Eigen::Index sketch = std::min<Eigen::Index>(frames, cap + 10);
+  std::mt19937 random(20260417);
+  std::normal_distribution<double> gaussian;
+  Eigen::MatrixXd range = Eigen::MatrixXd::Zero(size, sketch);
   for (int f = 0; f < frames; ++f) {
-    auto d = frame_displacement(f);
+    auto d = displacement(f, true);
     if (!d) return d.error();
-    std::vector<double>& r = *d;
-    for (int pass = 0; pass < 2; ++pass)  // twice: Gram-Schmidt keeps its orthogonality in floating point
-      for (const auto& b : basis) {
-        double c = dot(b, r);
-        for (size_t i = 0; i < r.size(); ++i) r[i] -= c * b[i];
-      }
-    if (vertex_norms(r).first <= options.tolerance || static_cast<int>(basis.size()) >= options.max_targets) continue;
-    double length = std::sqrt(dot(r, r));
-    for (double& x : r) x /= length;
-    basis.push_back(std::move(r));
+    Eigen::RowVectorXd omega(sketch);
+    for (Eigen::Index k = 0; k < sketch; ++k) omega(k) = gaussian(random);
+    range.noalias() += *d * omega;
   }
-  const size_t targets = basis.size();
+  Eigen::MatrixXd q =
+      Eigen::HouseholderQR<Eigen::MatrixXd>(range).householderQ() * Eigen::MatrixXd::Identity(size, sketch);
+  range.resize(0, 0);
+  Eigen::MatrixXd projected(frames, sketch);
+  for (int f = 0; f < frames; ++f) {
+    auto d = displacement(f, false);
+    if (!d) return d.error();
+    projected.row(f).noalias() = (q.transpose() * *d).transpose();
+  }
+  Eigen::BDCSVD<Eigen::MatrixXd> svd(projected, Eigen::ComputeThinU | Eigen::ComputeThinV);
+  Eigen::MatrixXd basis = q * svd.matrixV();  // orthonormal columns, the most important first
+  q.resize(0, 0);
+  Eigen::MatrixXd coefficients = svd.matrixU() * svd.singularValues().asDiagonal();  // frames × sketch
 
-  // Every frame projected onto the finished basis: its weights and the error that is written.
+  // Pass 3: the error of every prefix of the basis on every frame; the fewest targets within the tolerance.
+  std::vector<double> worst(static_cast<size_t>(cap) + 1, 0.0), squared(static_cast<size_t>(cap) + 1, 0.0);
+  std::vector<int> worst_frame(static_cast<size_t>(cap) + 1, 0);
+  for (int f = 0; f < frames; ++f) {
+    auto d = displacement(f, false);
+    if (!d) return d.error();
+    Eigen::VectorXd r = *d;
+    for (int k = 0; k <= cap; ++k) {
+      if (k > 0) r.noalias() -= coefficients(f, k - 1) * basis.col(k - 1);
+      auto [largest, sum] = vertex_norms(r);
+      squared[static_cast<size_t>(k)] += sum;
+      if (largest > worst[static_cast<size_t>(k)]) {
+        worst[static_cast<size_t>(k)] = largest;
+        worst_frame[static_cast<size_t>(k)] = f;
+      }
+    }
+  }
+  int chosen = cap;
+  for (int k = 0; k <= cap; ++k)
+    if (worst[static_cast<size_t>(k)] <= options.tolerance) {
+      chosen = k;
+      break;
+    }
+  const size_t targets = static_cast<size_t>(chosen);
   GltfReport report;
   report.frames = frames;
-  report.targets = static_cast<int>(targets);
-  std::vector<double> coefficients(static_cast<size_t>(frames) * targets);
-  double squared_sum = 0.0;
-  for (int f = 0; f < frames; ++f) {
-    auto d = frame_displacement(f);
-    if (!d) return d.error();
-    std::vector<double> r = *d;
-    for (size_t k = 0; k < targets; ++k) {
-      double c = dot(basis[k], *d);
-      coefficients[static_cast<size_t>(f) * targets + k] = c;
-      for (size_t i = 0; i < r.size(); ++i) r[i] -= c * basis[k][i];
-    }
-    auto [worst, sum] = vertex_norms(r);
-    squared_sum += sum;
-    if (worst > report.max_error) {
-      report.max_error = worst;
-      report.worst_frame = f;
-    }
-  }
-  report.rms_error = std::sqrt(squared_sum / (static_cast<double>(frames) * static_cast<double>(n)));
+  report.targets = chosen;
+  report.max_error = worst[targets];
+  report.worst_frame = worst_frame[targets];
+  report.rms_error = std::sqrt(squared[targets] / (static_cast<double>(frames) * static_cast<double>(n)));
   std::vector<double> scale(targets, 1.0);
   for (size_t k = 0; k < targets; ++k) {
-    double largest = 0.0;
-    for (int f = 0; f < frames; ++f)
-      largest = std::max(largest, std::abs(coefficients[static_cast<size_t>(f) * targets + k]));
+    double largest = coefficients.col(static_cast<Eigen::Index>(k)).cwiseAbs().maxCoeff();
     if (largest > 0.0) scale[k] = largest;
   }
+  double turned = 0.0, moved = 0.0;
+  for (const auto& motion : rigid) {
+    moved = std::max(moved, glm::length(motion.translation));
+    turned = std::max(turned, glm::length(glm::dvec3(motion.rotation[1][2] - motion.rotation[2][1],
+                                                     motion.rotation[2][0] - motion.rotation[0][2],
+                                                     motion.rotation[0][1] - motion.rotation[1][0])));
+  }
+  report.head_motion = turned > 1e-9 || moved > 1e-9 * mesh.bounding_diagonal();
 
   // glTF vertices: one per (mesh vertex, UV) pair that a triangle corner uses.
   std::vector<int> source;  // mesh vertex of each glTF vertex
@@ -211,8 +242,9 @@ Expected<GltfReport> write_glb(const std::filesystem::path& path, const Mesh& me
     per_vertex(
         [&](size_t i, std::vector<float>& out) {
           for (int c = 0; c < 3; ++c)
-            out.push_back(
-                static_cast<float>(basis[k][3 * static_cast<size_t>(source[i]) + static_cast<size_t>(c)] * scale[k]));
+            out.push_back(static_cast<float>(
+                basis(static_cast<Eigen::Index>(3 * static_cast<size_t>(source[i])) + c, static_cast<Eigen::Index>(k)) *
+                scale[k]));
         },
         3);
     primitive.targets.push_back({{"POSITION", add_floats(model, values, 3, TINYGLTF_TYPE_VEC3, true, array_buffer)}});
@@ -237,25 +269,51 @@ Expected<GltfReport> write_glb(const std::filesystem::path& path, const Mesh& me
   model.scenes.push_back(scene);
   model.defaultScene = 0;
 
-  if (targets > 0) {
-    std::vector<float> times(static_cast<size_t>(frames)), weights(coefficients.size());
-    for (int f = 0; f < frames; ++f) times[static_cast<size_t>(f)] = static_cast<float>(f / rate);
-    for (size_t i = 0; i < coefficients.size(); ++i)
-      weights[i] = static_cast<float>(coefficients[i] / scale[i % targets]);
+  // One animation: the weights, and the head's rigid motion on the node when the take has any.
+  std::vector<float> times(static_cast<size_t>(frames));
+  for (int f = 0; f < frames; ++f) times[static_cast<size_t>(f)] = static_cast<float>(f / rate);
+  tinygltf::Animation animation;
+  animation.name = "take";
+  int time_accessor = -1;
+  auto add_channel = [&](const std::vector<float>& keys, int type, const char* what) {
+    if (time_accessor < 0) time_accessor = add_floats(model, times, 1, TINYGLTF_TYPE_SCALAR, true, 0);
     tinygltf::AnimationSampler sampler;
-    sampler.input = add_floats(model, times, 1, TINYGLTF_TYPE_SCALAR, true, 0);
-    sampler.output = add_floats(model, weights, 1, TINYGLTF_TYPE_SCALAR, false, 0);
+    sampler.input = time_accessor;
+    sampler.output = add_floats(model, keys,
+                                type == TINYGLTF_TYPE_SCALAR ? 1
+                                : type == TINYGLTF_TYPE_VEC3 ? 3
+                                                             : 4,
+                                type, false, 0);
     sampler.interpolation = "LINEAR";
-    tinygltf::Animation animation;
-    animation.name = "take";
     animation.samplers.push_back(sampler);
     tinygltf::AnimationChannel channel;
-    channel.sampler = 0;
+    channel.sampler = static_cast<int>(animation.samplers.size()) - 1;
     channel.target_node = 0;
-    channel.target_path = "weights";
+    channel.target_path = what;
     animation.channels.push_back(channel);
-    model.animations.push_back(animation);
+  };
+  if (targets > 0) {
+    std::vector<float> weights;
+    weights.reserve(static_cast<size_t>(frames) * targets);
+    for (int f = 0; f < frames; ++f)
+      for (size_t k = 0; k < targets; ++k)
+        weights.push_back(static_cast<float>(coefficients(f, static_cast<Eigen::Index>(k)) / scale[k]));
+    add_channel(weights, TINYGLTF_TYPE_SCALAR, "weights");
   }
+  if (report.head_motion) {
+    std::vector<float> translations, rotations;
+    glm::dquat previous(1.0, 0.0, 0.0, 0.0);
+    for (const auto& motion : rigid) {
+      for (int k = 0; k < 3; ++k) translations.push_back(static_cast<float>(motion.translation[k]));
+      glm::dquat turn = glm::normalize(glm::quat_cast(motion.rotation));
+      if (glm::dot(turn, previous) < 0.0) turn = -turn;  // the short way between keys
+      previous = turn;
+      for (double c : {turn.x, turn.y, turn.z, turn.w}) rotations.push_back(static_cast<float>(c));
+    }
+    add_channel(translations, TINYGLTF_TYPE_VEC3, "translation");
+    add_channel(rotations, TINYGLTF_TYPE_VEC4, "rotation");
+  }
+  if (!animation.channels.empty()) model.animations.push_back(animation);
 
   std::ostringstream stream;
   tinygltf::TinyGLTF gltf;

@@ -2,12 +2,15 @@
 // them, triangles) and the take as morph targets driven by a weights animation at the take's rate, which
 // web viewers, Blender, Unreal and three.js play.
 //
-// One target per frame would make the file as large as the take; instead the targets are a compact basis
-// of the take's displacements from the rest pose, built in one pass over the frames: a frame whose
-// displacement the basis cannot reproduce within `tolerance` (at its worst vertex) adds its remainder as a
-// new, orthonormal direction. A second pass projects every frame onto the finished basis and measures the
-// error that is actually written, which the report states. Each target is scaled so that its weights lie
-// in [-1, 1]. Vertices that a UV seam splits are split in the file (glTF attributes are per vertex).
+// The head's rigid motion (the best rigid fit of each frame to the rest pose, over every vertex) is the
+// node's translation and rotation animation; what remains, the displacement in the head's frame, is held
+// by morph targets. One target per frame would make the file as large as the take; instead the targets are
+// a compact basis of those displacements: a randomised SVD (three passes over the frames: a sketch of
+// their range, their projections onto it, and the error of every prefix of the basis) orders the
+// directions by how much of the take they hold, and the fewest that reproduce every frame within
+// `tolerance` at its worst vertex are written (at most `max_targets`; the report states the error that
+// is actually written). Each target is scaled so that its weights lie in [-1, 1]. Vertices that a UV
+// seam splits are split in the file (glTF attributes are per vertex).
 #pragma once
 
 #include <filesystem>
@@ -32,9 +35,11 @@ struct GltfReport {
   double max_error = 0.0;                     // worst vertex, worst frame, mesh units
   double rms_error = 0.0;                     // over all vertices and frames
   int worst_frame = 0;                        // index of the frame with the largest error
+  bool head_motion = false;                   // the node carries a translation and rotation animation
 };
 
-// positions(f), f in [0, frames): the frame's positions, the mesh's vertex count (called twice per frame).
+// positions(f), f in [0, frames): the frame's positions, the mesh's vertex count (called three times per
+// frame, in order each time).
 using FramePositions = std::function<std::vector<glm::dvec3>(int frame)>;
 
 // Writes PATH atomically. `mesh` is the rest pose; `rate` the frames per second of the weights animation.

@@ -194,7 +194,7 @@ Expected<BakeResult> bake(const Mesh& mesh, const SceneAnimation& animation, con
         folder / "take.glb", written, total, animation.take.rate,
         [&](int f) {
           auto p = frame_positions(range.first + f);
-          if (progress) progress(++done, 2 * total);
+          if (progress) progress(++done, 3 * total);
           return p;
         },
         options.gltf);
@@ -205,7 +205,8 @@ Expected<BakeResult> bake(const Mesh& mesh, const SceneAnimation& animation, con
                         {"max_error", gltf->max_error},
                         {"rms_error", gltf->rms_error},
                         {"worst_frame", animation.take.first_frame + range.first + gltf->worst_frame},
-                        {"file_vertices", gltf->vertices}};
+                        {"file_vertices", gltf->vertices},
+                        {"head_motion_on_node", gltf->head_motion}};
   } else if (format == BakeFormat::pc2 || format == BakeFormat::mdd || format == BakeFormat::usda) {
     const CacheFormat cache_format = format == BakeFormat::pc2   ? CacheFormat::pc2
                                      : format == BakeFormat::mdd ? CacheFormat::mdd

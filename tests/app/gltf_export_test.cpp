@@ -11,6 +11,8 @@
 #include <fmt/format.h>
 #include <tiny_gltf.h>
 #include <glm/geometric.hpp>
+#include <glm/gtc/quaternion.hpp>
+#include <glm/gtx/rotate_vector.hpp>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -143,6 +145,7 @@ struct ReadBack {
   size_t unmatched = 0;  // file vertices at no mesh vertex's rest position
   size_t uncovered = 0;  // mesh vertices no file vertex stands for
   bool has_uvs = false;
+  bool head_motion = false;  // the node has a translation and rotation animation
 };
 
 // Reads the file with tinygltf and rebuilds every frame from the rest positions, the targets and the
@@ -166,23 +169,52 @@ ReadBack read_back(const std::filesystem::path& file, const Mesh& written_rest, 
   for (const auto& target : primitive.targets) targets.push_back(floats(model, target.at("POSITION"), 3));
 
   const size_t frames = expected.size();
-  std::vector<float> weights;  // frames × targets
-  if (result.targets > 0) {
+  std::vector<float> weights;                  // frames × targets
+  std::vector<float> translations, rotations;  // the node's: frames × 3, frames × 4 (x, y, z, w)
+  if (model.animations.empty()) {
+    EXPECT_EQ(result.targets, 0u) << "targets without an animation";
+  } else {
     EXPECT_EQ(model.animations.size(), 1u);
-    if (model.animations.size() != 1) return result;
     const auto& animation = model.animations[0];
-    EXPECT_EQ(animation.channels.size(), 1u);
-    EXPECT_EQ(animation.channels[0].target_path, "weights");
-    const auto& sampler = animation.samplers.at(static_cast<size_t>(animation.channels[0].sampler));
-    const auto times = floats(model, sampler.input, 1);
-    EXPECT_EQ(times.size(), frames);
-    for (size_t f = 0; f < times.size(); ++f) EXPECT_EQ(times[f], static_cast<float>(static_cast<double>(f) / rate));
-    weights = floats(model, sampler.output, 1);
+    for (const auto& channel : animation.channels) {
+      EXPECT_EQ(channel.target_node, 0);
+      const auto& sampler = animation.samplers.at(static_cast<size_t>(channel.sampler));
+      EXPECT_EQ(sampler.interpolation, "LINEAR");
+      const auto times = floats(model, sampler.input, 1);
+      EXPECT_EQ(times.size(), frames);
+      for (size_t f = 0; f < times.size(); ++f) EXPECT_EQ(times[f], static_cast<float>(static_cast<double>(f) / rate));
+      if (channel.target_path == "weights")
+        weights = floats(model, sampler.output, 1);
+      else if (channel.target_path == "translation")
+        translations = floats(model, sampler.output, 3);
+      else if (channel.target_path == "rotation")
+        rotations = floats(model, sampler.output, 4);
+      else
+        ADD_FAILURE() << "unexpected channel " << channel.target_path;
+    }
     EXPECT_EQ(weights.size(), frames * result.targets);
     if (weights.size() != frames * result.targets) return result;
-  } else {
-    EXPECT_TRUE(model.animations.empty());
+    EXPECT_EQ(translations.empty(), rotations.empty());
+    if (!translations.empty() && (translations.size() != 3 * frames || rotations.size() != 4 * frames)) {
+      ADD_FAILURE() << "the node's motion needs one key per frame";
+      return result;
+    }
   }
+  result.head_motion = !translations.empty();
+  // Frame f of file vertex i: the node's rigid motion of the rest position plus the weighted targets.
+  auto reconstruct = [&](size_t i, size_t f) {
+    glm::dvec3 p(rest[3 * i], rest[3 * i + 1], rest[3 * i + 2]);
+    for (size_t k = 0; k < result.targets; ++k) {
+      double w = weights[f * result.targets + k];
+      p += w * glm::dvec3(targets[k][3 * i], targets[k][3 * i + 1], targets[k][3 * i + 2]);
+    }
+    if (!translations.empty()) {
+      const float* q = &rotations[4 * f];
+      glm::dquat turn(q[3], q[0], q[1], q[2]);
+      p = glm::normalize(turn) * p + glm::dvec3(translations[3 * f], translations[3 * f + 1], translations[3 * f + 2]);
+    }
+    return p;
+  };
 
   // The mesh vertices by their rest position as written (floats).
   std::map<std::tuple<float, float, float>, std::vector<size_t>> at_rest;
@@ -202,14 +234,8 @@ ReadBack read_back(const std::filesystem::path& file, const Mesh& written_rest, 
     size_t best_vertex = 0;
     for (size_t v : found->second) {
       double error_of_vertex = 0.0;
-      for (size_t f = 0; f < frames; ++f) {
-        glm::dvec3 p(rest[3 * i], rest[3 * i + 1], rest[3 * i + 2]);
-        for (size_t k = 0; k < result.targets; ++k) {
-          double w = weights[f * result.targets + k];
-          p += w * glm::dvec3(targets[k][3 * i], targets[k][3 * i + 1], targets[k][3 * i + 2]);
-        }
-        error_of_vertex = std::max(error_of_vertex, glm::distance(p, expected[f][v]));
-      }
+      for (size_t f = 0; f < frames; ++f)
+        error_of_vertex = std::max(error_of_vertex, glm::distance(reconstruct(i, f), expected[f][v]));
       if (error_of_vertex < best) {
         best = error_of_vertex;
         best_vertex = v;
@@ -330,6 +356,35 @@ TEST_F(GltfExport, StillTakeHasNoTargets) {
                                 test::temporary_dir());
   EXPECT_EQ(checked.report.targets, 0);
   EXPECT_EQ(checked.report.max_error, 0.0);
+}
+
+// A head that only turns and moves: no morph target at all, the node's animation carries it exactly.
+TEST_F(GltfExport, RigidHeadMotionIsTheNodesAnimation) {
+  FACEWARP_REQUIRE_VALIDATOR();
+  const std::vector<glm::dvec3> rest = mesh().positions;
+  const auto& frames = animation().take.frames;
+  std::vector<glm::dvec3> out;
+  FrameDeform turning = [&](std::span<const glm::dvec3> markers) -> const std::vector<glm::dvec3>& {
+    // The frame's index from its first marker, for a turn that grows through the take.
+    size_t f = 0;
+    while (f + 1 < frames.size() && frames[f][0] != markers[0]) ++f;
+    const double angle = 0.01 * static_cast<double>(f);
+    out = rest;
+    for (auto& p : out)
+      p = glm::rotate(p, angle, glm::normalize(glm::dvec3(0.2, 1.0, 0.1))) + glm::dvec3(0.0, 0.0, 0.05 * static_cast<double>(f));
+    return out;
+  };
+  BakeOptions options;
+  options.format = BakeFormat::glb;
+  options.range = range("1:40");
+  options.frame.axes = scene().axes;
+  options.frame.units = scene().units;
+  auto checked = bake_and_check(mesh(), animation(), turning, options, expected(turning, options.range, options.frame),
+                                test::temporary_dir());
+  EXPECT_EQ(checked.report.targets, 0);
+  EXPECT_TRUE(checked.report.head_motion);
+  EXPECT_TRUE(checked.read.head_motion);
+  EXPECT_LT(checked.report.max_error, 1e-9);
 }
 
 TEST_F(GltfExport, TargetCapIsKeptAndItsErrorStated) {

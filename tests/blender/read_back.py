@@ -130,8 +130,8 @@ def read_gltf(job):
     if len(obs) != 1:
         raise RuntimeError(f"{job['file']}: {len(obs)} mesh objects imported")
     ob = obs[0]
-    matrix = ob.matrix_world.copy()
-    rest = from_blender_axes(vertex_positions(ob.data), matrix)
+    # The rest pose is the mesh itself: the node's own motion (the head's) is animated, not part of it.
+    rest = from_blender_axes(vertex_positions(ob.data), mathutils.Matrix.Identity(4))
     keys = ob.data.shape_keys
     result = {"rest": rest, "shape_keys": 0, "key_frames": [], "frames": [], "slider_min": [], "slider_max": []}
     if keys is not None:
@@ -139,14 +139,16 @@ def read_gltf(job):
         result["shape_keys"] = len(blocks)
         result["slider_min"] = [block.slider_min for block in blocks]
         result["slider_max"] = [block.slider_max for block in blocks]
-        action = keys.animation_data.action if keys.animation_data else None
-        if action is not None and action.fcurves:
+    # The keys of the shape keys' action, or of the object's (the head's motion on the node).
+    for owner in (keys, ob):
+        action = owner.animation_data.action if owner is not None and owner.animation_data else None
+        if action is not None and action.fcurves and not result["key_frames"]:
             result["key_frames"] = [point.co.x for point in action.fcurves[0].keyframe_points]
     scene = bpy.context.scene
     for frame in result["key_frames"]:
         whole = math.floor(frame + 1e-6)
         scene.frame_set(whole, subframe=max(0.0, frame - whole))
-        result["frames"].append(from_blender_axes(evaluated_positions(ob), matrix))
+        result["frames"].append(from_blender_axes(evaluated_positions(ob), ob.matrix_world.copy()))
     clear_scene()
     return result
 
