@@ -31,6 +31,7 @@ find_package(Threads REQUIRED)
 find_package(fmt REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)  # command-line parsing (header-only), app/cli_support.cpp only
+find_package(TinyGLTF CONFIG REQUIRED)  # binary glTF export (app/gltf_export.cpp only)
 
 # The version `facewarp --version` prints: the project's, and the commit when built from a git checkout.
 set(FACEWARP_GIT_COMMIT "")
@@ -40,8 +41,6 @@ if(GIT_FOUND AND EXISTS "${PROJECT_SOURCE_DIR}/.git")
                   OUTPUT_VARIABLE FACEWARP_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
 endif()
 configure_file(app/version.h.in "${PROJECT_BINARY_DIR}/generated/app/version.h" @ONLY)
-
-find_package(TinyGLTF CONFIG REQUIRED)  # binary glTF export (app/gltf_export.cpp only)
 
 # Debian ships the split OpenCV modules without a CMake package unless libopencv-dev is
 # installed whole; the three modules used here are found directly.

@@ -202,26 +202,57 @@ int bind_command(const std::vector<std::string>& words) {
 }
 
 int bake_command(const std::vector<std::string>& words) {
-  static const std::map<std::string, BakeFormat> formats = {
-      {"obj", BakeFormat::obj}, {"ply", BakeFormat::ply}, {"pc2", BakeFormat::pc2}};
   std::vector<std::string> format_names;
-  for (const auto& [name, format] : formats) format_names.push_back(name);
-  std::string scene, out, format_name = "obj";
+  for (BakeFormat format :
+       {BakeFormat::obj, BakeFormat::ply, BakeFormat::pc2, BakeFormat::mdd, BakeFormat::usda, BakeFormat::glb})
+    format_names.push_back(to_string(format));
+  std::string scene, out, format_name = "obj", up, units;
   std::optional<std::string> frames;
+  std::optional<double> tolerance;
+  int max_targets = GltfOptions{}.max_targets;
+  bool binary = false;
   DeformerOption deformer_choice;
   CommandLine command_line(
       "bake",
-      "Play the scene's take through the deformer: DIR/frame_NNNN.obj (or .ply) per frame, with the input "
-      "mesh's vertex count and order, faces and UVs, or one PC2 point cache DIR/take.pc2; DIR/bake.json "
-      "and DIR/take_report.json describe them.");
+      "Play the scene's take through the deformer into files other applications read: DIR/frame_NNNN.obj or "
+      ".ply per frame (the input mesh's vertex count and order, polygons and UVs), one point cache "
+      "DIR/take.pc2, take.mdd or take.usda, or DIR/take.glb (glTF 2.0, the take as morph targets); "
+      "DIR/bake.json and DIR/take_report.json describe them (docs/INTERCHANGE.md).");
   command_line.positional("SCENE", scene, "the scene file (.json)");
   command_line.option("--out", out, "the output folder (created)").required().value_name("DIR");
   command_line.option("--format", format_name, "what to write").choices(format_names);
   command_line.option("--frames", frames, "the take's frames, inclusive (A:, :B)").value_name("A:B");
+  command_line.flag("--binary", binary, "PLY frames in binary (little-endian) instead of text");
+  command_line
+      .option("--up", up,
+              "write for a Y-up (forward +z) or Z-up (forward -y) application; default: the "
+              "scene's axes")
+      .choices({"y", "z"});
+  command_line.option("--units", units, "write in these units; default: the scene's").choices({"mm", "cm", "m", "in"});
+  command_line.option("--tolerance", tolerance,
+                      "glb: the largest position error of the morph-target basis, in the written units "
+                      "(default 0.05 mm)");
+  command_line.option("--max-targets", max_targets, "glb: at most this many morph targets").range(1, 1024);
   deformer_option(command_line, deformer_choice);
   if (auto exit = command_line.parse(words)) return *exit;
+  BakeOptions options;
+  options.format = *parse_bake_format(format_name);
+  options.binary = binary;
+  if (binary && options.format != BakeFormat::ply) {
+    fmt::print(stderr, "facewarp bake: --binary is for --format ply\n");
+    return usage_error;
+  }
+  if (tolerance && !(*tolerance > 0.0)) {
+    fmt::print(stderr, "facewarp bake: --tolerance must be positive\n");
+    return usage_error;
+  }
   auto loaded = pipeline_or_report(scene, Stage::binding);
   if (!loaded) return failed;
+  auto frame = export_frame(loaded->scene, up, units);
+  if (!frame) return report_error(frame.error());
+  options.frame = *frame;
+  options.gltf.max_targets = max_targets;
+  options.gltf.tolerance = tolerance ? *tolerance : *unit_scale("mm", frame->units) * 0.05;
   auto animation = load_scene_animation(loaded->scene, loaded->topology.markers.positions);
   if (!animation) return report_error(animation.error());
   for (const auto& line : describe_gaps(*animation, loaded->scene))
@@ -230,11 +261,10 @@ int bake_command(const std::vector<std::string>& words) {
   if (!animation->unused.empty())
     fmt::print(stderr, "facewarp: warning: take markers not in the scene, ignored: {}\n",
                fmt::join(animation->unused, ", "));
-  BakeRange range;
   if (frames) {
     auto parsed = parse_frame_range(*frames, *animation);
     if (!parsed) return report_error(parsed.error());
-    range = *parsed;
+    options.range = *parsed;
   }
   DeformerSpec chosen = deformer_choice.apply(loaded->scene.deformer);
   auto deformer = make_scene_deformer(*loaded, chosen);
@@ -244,19 +274,26 @@ int bake_command(const std::vector<std::string>& words) {
     (*deformer)->deform(markers);
     return (*deformer)->positions();
   };
-  Progress progress("baking frame");
+  Progress progress(options.format == BakeFormat::glb ? "baking (three passes over the frames), step" : "baking frame");
   nlohmann::json about = {{"scene", std::filesystem::absolute(loaded->scene.path).string()},
                           {"deformer", to_string(chosen.kind)},
                           {"take", std::filesystem::absolute(loaded->scene.resolve(loaded->scene.animation)).string()}};
   auto baked = bake(
-      loaded->mesh, *animation, deform, out, formats.at(format_name), range,
-      [&](int done, int total) { progress(done, total); }, about.dump());
+      loaded->mesh, *animation, deform, out, options, [&](int done, int total) { progress(done, total); },
+      about.dump());
   if (!baked) return report_error(baked.error());
   // What the take's clean-up did (gaps, head motion and its per-frame transforms, retargeting).
   auto report = std::filesystem::path(out) / "take_report.json";
   if (auto saved = write_file_atomically(report, animation_report_json(*animation, loaded->scene)); !saved)
     return report_error(saved.error());
-  fmt::print("baked {} frames of {} vertices into {}\n", *baked, loaded->mesh.positions.size(), out);
+  if (const auto& gltf = baked->gltf)
+    fmt::print("glTF: {} morph targets for {} frames; position error max {:.3g} {} (frame {}), RMS {:.3g} {}{}\n",
+               gltf->targets, gltf->frames, gltf->max_error, frame->units,
+               animation->take.first_frame + options.range.first + gltf->worst_frame, gltf->rms_error, frame->units,
+               gltf->max_error > options.gltf.tolerance
+                   ? fmt::format(" (above the tolerance {:.3g}: --max-targets caps the basis)", options.gltf.tolerance)
+                   : "");
+  fmt::print("baked {} frames of {} vertices into {}\n", baked->frames, loaded->mesh.positions.size(), out);
   return ok;
 }
 

@@ -39,17 +39,19 @@ Expected<MarkerTake> load_take(const std::filesystem::path& path) {
 
 int convert_command(const std::vector<std::string>& words) {
   std::string in, out_path;
-  CommandLine command_line("mocap convert", "Write a TRC, C3D or CSV take as TRC or CSV.");
+  CommandLine command_line("mocap convert", "Write a TRC, C3D or CSV take as TRC, C3D or CSV.");
   command_line.positional("IN", in, "the take (.trc, .c3d or .csv)");
-  command_line.positional("OUT", out_path, "the file to write (.trc or .csv)");
+  command_line.positional("OUT", out_path, "the file to write (.trc, .c3d or .csv)");
   if (auto exit = command_line.parse(words)) return *exit;
   const std::filesystem::path out = out_path;
   std::string extension = lower_extension(out);
-  if (extension != ".trc" && extension != ".csv")
-    return command_line.usage_error(fmt::format("{}: the output must be .trc or .csv", out.string()));
+  if (extension != ".trc" && extension != ".csv" && extension != ".c3d")
+    return command_line.usage_error(fmt::format("{}: the output must be .trc, .c3d or .csv", out.string()));
   auto take = load_take(in);
   if (!take) return report_error(take.error());
-  auto saved = extension == ".trc" ? save_trc(out, *take) : save_csv_take(out, *take);
+  auto saved = extension == ".trc"   ? save_trc(out, *take)
+               : extension == ".c3d" ? save_c3d(out, *take)
+                                     : save_csv_take(out, *take);
   if (!saved) return report_error(saved.error());
   fmt::print("wrote {} ({} markers, {} frames)\n", out.string(), take->names.size(), take->frames.size());
   return ok;
@@ -144,8 +146,8 @@ std::vector<CliCommand> mocap_commands() {
            "      Markers, frames, rate, units and the gaps of each marker of a TRC, C3D or CSV take.\n",
            info_command},
           {"mocap convert",
-           "  mocap convert IN OUT.trc|OUT.csv\n"
-           "      Write a TRC, C3D or CSV take as TRC or CSV.\n",
+           "  mocap convert IN OUT.trc|OUT.c3d|OUT.csv\n"
+           "      Write a TRC, C3D or CSV take as TRC, C3D or CSV.\n",
            convert_command},
           {"mocap prepare",
            "  mocap prepare SCENE [--report FILE.json]\n"

@@ -153,32 +153,6 @@ int CommandLine::usage_error(const std::string& message) const {
   return cli::usage_error;
 }
 
-std::optional<Arguments> parse_arguments(const std::vector<std::string>& words, const std::vector<std::string>& known,
-                                         const std::vector<std::string>& flags) {
-  Arguments result;
-  for (size_t i = 0; i < words.size(); ++i) {
-    if (words[i].starts_with("--")) {
-      std::string name = words[i].substr(2);
-      if (std::find(flags.begin(), flags.end(), name) != flags.end()) {
-        result.options[name] = "yes";
-        continue;
-      }
-      if (std::find(known.begin(), known.end(), name) == known.end()) {
-        fmt::print(stderr, "facewarp: unknown option '{}'\n", words[i]);
-        return std::nullopt;
-      }
-      if (i + 1 >= words.size()) {
-        fmt::print(stderr, "facewarp: option '{}' needs a value\n", words[i]);
-        return std::nullopt;
-      }
-      result.options[name] = words[++i];
-    } else {
-      result.positional.push_back(words[i]);
-    }
-  }
-  return result;
-}
-
 int report_error(const Error& error) {
   fmt::print(stderr, "facewarp: error: {}\n", error.message);
   return failed;

@@ -134,16 +134,6 @@ class Progress {
   std::chrono::steady_clock::time_point shown_at_{};
 };
 
-// Options of the form --name value after the positional arguments, as ui/studio.cpp's own
-// `studio` command reads them (the executable's `studio` uses CommandLine).
-struct Arguments {
-  std::vector<std::string> positional;
-  std::map<std::string, std::string> options;
-  bool has(const std::string& name) const { return options.count(name) != 0; }
-};
-std::optional<Arguments> parse_arguments(const std::vector<std::string>& words, const std::vector<std::string>& known,
-                                         const std::vector<std::string>& flags = {});
-
 // Runs the pipeline, printing its warnings; reports the error and returns nullopt on failure.
 std::optional<ScenePipeline> pipeline_or_report(const std::string& scene, Stage last, const BindOptions& options = {});
 

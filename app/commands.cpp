@@ -347,7 +347,8 @@ const std::vector<Definition>& definitions() {
       {{"set_deformer", R"({"deformer": "bids" or "shell" or "rbf", "stretch": number?, "weights_per_vertex": int?})",
         "chooses the deformer (the shell's parameters: omitted keep their value)"},
        [](Scene& scene, const Arguments& a) {
-         scene.deformer.kind = parse_choice(a, "deformer", {DeformerKind::bids, DeformerKind::shell, DeformerKind::rbf});
+         scene.deformer.kind =
+             parse_choice(a, "deformer", {DeformerKind::bids, DeformerKind::shell, DeformerKind::rbf});
          if (a.has("stretch")) {
            double stretch = a.number("stretch");
            if (stretch < 0.0 || stretch > 1e6) a.fail(fmt::format("stretch {} is outside [0, 1e6]", stretch));

@@ -64,25 +64,12 @@ using FrameDeform = std::function<const std::vector<glm::dvec3>&(std::span<const
 inline constexpr const char* bake_manifest_name = "bake.json";
 
 // Writes DIR/frame_NNNN.obj|ply (NNNN = the take's frame number), or DIR/take.pc2|mdd|usda|glb, and
-// DIR/bake.json; calls progress(done, total) (a glb passes over the frames twice: total is twice the
-// frames). What an earlier bake left in DIR (its frames, caches, manifest and temporary files) is removed
+// DIR/bake.json; calls progress(done, total) (a glb passes over the frames three times: total is three
+// times the frames). What an earlier bake left in DIR (its frames, caches, manifest and temporary files) is removed
 // first, so that a folder never mixes two bakes; other files are left. Caches are written as the frames
 // come. `about`: a JSON object of what the manifest should say about the bake's origin.
 Expected<BakeResult> bake(const Mesh& mesh, const SceneAnimation& animation, const FrameDeform& deform,
                           const std::filesystem::path& folder, const BakeOptions& options,
                           const std::function<void(int, int)>& progress = {}, const std::string& about = "{}");
-
-// The form before export options: frames only.
-inline Expected<int> bake(const Mesh& mesh, const SceneAnimation& animation, const FrameDeform& deform,
-                          const std::filesystem::path& folder, BakeFormat format, BakeRange range,
-                          const std::function<void(int, int)>& progress = {}, const std::string& about = "{}") {
-  BakeOptions options;
-  options.format = format;
-  options.range = range;
-  options.frame.units = animation.take.units;
-  auto baked = bake(mesh, animation, deform, folder, options, progress, about);
-  if (!baked) return baked.error();
-  return baked->frames;
-}
 
 }  // namespace facewarp

@@ -220,26 +220,32 @@ namespace {
 
 int studio_command(const std::vector<std::string>& words) {
   using namespace cli;
-  auto arguments = parse_arguments(words, {"script", "screenshot", "size", "probe"}, {"exit", "headless"});
-  if (!arguments || arguments->positional.size() > 1) {
-    fmt::print(stderr,
-               "usage: facewarp studio [SCENE|MESH] [--script FILE] [--screenshot out.png] [--exit] [--headless] "
-               "[--size WxH]\n");
-    return usage_error;
-  }
+  std::string scene = FACEWARP_DEFAULT_SCENE;
+  std::optional<std::string> script, screenshot, probe;
+  std::pair<int, int> size{1600, 900};
   StudioOptions options;
-  options.scene = arguments->positional.empty() ? std::filesystem::path(FACEWARP_DEFAULT_SCENE)
-                                                : std::filesystem::path(arguments->positional[0]);
-  if (arguments->has("script")) options.script = arguments->options["script"];
-  if (arguments->has("screenshot")) options.screenshot = arguments->options["screenshot"];
-  if (arguments->has("probe")) options.probe = arguments->options["probe"];
-  options.exit_after = arguments->has("exit");
-  options.headless = arguments->has("headless");
-  if (arguments->has("size") &&
-      std::sscanf(arguments->options["size"].c_str(), "%dx%d", &options.width, &options.height) != 2) {
-    fmt::print(stderr, "facewarp: --size takes WIDTHxHEIGHT\n");
-    return usage_error;
-  }
+  CommandLine command_line("studio",
+                           "The interactive studio: a scene's set-up, markers, boundaries, topology, control surface, "
+                           "binding and animation panels over undoable commands; a mesh file starts a new scene of it "
+                           "(MESH.json beside it).");
+  command_line.positional("SCENE|MESH", scene, "the scene (.json) or mesh to open (default: the default scene)", false);
+  command_line.option("--script", script, "studio commands to run after opening (docs/studio.md)").value_name("FILE");
+  command_line.option("--screenshot", screenshot, "write a screenshot after the script").value_name("FILE.png");
+  command_line.flag("--exit", options.exit_after, "leave after the script and the screenshot");
+  command_line.flag("--headless", options.headless, "no window (EGL); implies --exit");
+  image_size_option(command_line, size);
+  command_line
+      .option("--probe", probe,
+              "rewrite this JSON file each frame with the screen positions of markers "
+              "and buttons (tests)")
+      .value_name("FILE.json");
+  if (auto exit = command_line.parse(words)) return *exit;
+  options.scene = scene;
+  if (script) options.script = *script;
+  if (screenshot) options.screenshot = *screenshot;
+  if (probe) options.probe = *probe;
+  options.width = size.first;
+  options.height = size.second;
   return run_studio(options);
 }
 

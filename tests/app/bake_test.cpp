@@ -85,9 +85,15 @@ TEST(Bake, ObjFramesAndPointCache) {
   };
   auto range = parse_frame_range("5:7", *animation);
   ASSERT_TRUE(range.ok());
-  auto baked = bake(*mesh, *animation, shift, dir / "obj", BakeFormat::obj, *range);
+  auto options = [](BakeFormat format, BakeRange frames) {
+    BakeOptions result;
+    result.format = format;
+    result.range = frames;
+    return result;
+  };
+  auto baked = bake(*mesh, *animation, shift, dir / "obj", options(BakeFormat::obj, *range));
   ASSERT_TRUE(baked.ok());
-  EXPECT_EQ(*baked, 3);
+  EXPECT_EQ(baked->frames, 3);
   auto frame = load_mesh(dir / "obj/frame_0006.obj");
   ASSERT_TRUE(frame.ok()) << frame.error().message;
   EXPECT_EQ(frame->positions.size(), mesh->positions.size());
@@ -95,7 +101,7 @@ TEST(Bake, ObjFramesAndPointCache) {
   EXPECT_EQ(frame->corner_uvs.size(), mesh->corner_uvs.size());
   EXPECT_FALSE(std::filesystem::exists(dir / "obj/frame_0008.obj"));
 
-  ASSERT_TRUE(bake(*mesh, *animation, shift, dir / "pc2", BakeFormat::pc2, {}).ok());
+  ASSERT_TRUE(bake(*mesh, *animation, shift, dir / "pc2", options(BakeFormat::pc2, {})).ok());
   auto cache = read_file(dir / "pc2/take.pc2");
   ASSERT_TRUE(cache.ok());
   EXPECT_EQ(cache->substr(0, 11), "POINTCACHE2");
@@ -112,7 +118,9 @@ TEST(Bake, ObjFramesAndPointCache) {
   ASSERT_TRUE(write_file_atomically(dir / "obj/frame_0100.obj.tmp-12345", "half").ok());
   auto later = parse_frame_range("10:11", *animation);
   ASSERT_TRUE(later.ok());
-  ASSERT_TRUE(bake(*mesh, *animation, shift, dir / "obj", BakeFormat::obj, *later, {}, R"({"deformer": "bids"})").ok());
+  ASSERT_TRUE(
+      bake(*mesh, *animation, shift, dir / "obj", options(BakeFormat::obj, *later), {}, R"({"deformer": "bids"})")
+          .ok());
   std::set<std::string> files;
   for (const auto& entry : std::filesystem::directory_iterator(dir / "obj"))
     files.insert(entry.path().filename().string());
@@ -274,7 +282,7 @@ TEST(Animation, TakeAxesConvertedOrWarned) {
     for (auto& p : frame) p = to_z * p;
   ASSERT_TRUE(save_trc(dir / "z_up.trc", turned).ok());
   scene.animation = "z_up.trc";
-  auto original = load_scene_animation(default_scene_in(dir));
+  auto original = load_scene_animation(*load_scene(test::source_dir() / "scenes/default.json"));
   ASSERT_TRUE(original.ok());
   const auto& rest_markers = original->take.frames[0];  // stands for the markers placed on the mesh
   auto warned = load_scene_animation(scene, rest_markers);
@@ -294,7 +302,8 @@ TEST(Animation, TakeAxesConvertedOrWarned) {
   ASSERT_TRUE(reparsed.ok()) << reparsed.error().message;
   EXPECT_EQ(reparsed->animation_options.axes, z_up);
   std::string text = scene_json(scene);
-  text.replace(text.find(R"("up": "z")"), 9, R"("up": "q")");
+  ASSERT_NE(text.find(R"("up":"z")"), std::string::npos) << text;
+  text.replace(text.find(R"("up":"z")"), 8, R"("up":"q")");
   auto refused = parse_scene(text, scene.path);
   ASSERT_FALSE(refused.ok());
   EXPECT_NE(refused.error().message.find("'q' is not an axis"), std::string::npos) << refused.error().message;

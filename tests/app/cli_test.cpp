@@ -64,6 +64,24 @@ TEST(Cli, SurfaceBindBakeAndBench) {
   EXPECT_FALSE(std::filesystem::exists(dir / "bake/frame_0013.obj"));
   EXPECT_EQ(run("bake " + scene + " --out " + quoted(dir / "bake") + " --frames 1:999").exit_code, 1);
   EXPECT_EQ(run("bake " + scene + " --out " + quoted(dir / "bake") + " --format fbx").exit_code, 2);
+  // Every cache format, and the export options: a glTF Y-up in metres states its basis' error.
+  for (const char* format : {"pc2", "mdd", "usda"}) {
+    auto cached = run("bake " + scene + " --out " + quoted(dir / format) + " --frames 10:12 --format " + format);
+    ASSERT_EQ(cached.exit_code, 0) << cached.output;
+    EXPECT_TRUE(std::filesystem::exists(dir / format / (std::string("take.") + format))) << format;
+  }
+  auto gltf = run("bake " + scene + " --out " + quoted(dir / "glb") + " --frames 1:30 --format glb --up y --units m");
+  ASSERT_EQ(gltf.exit_code, 0) << gltf.output;
+  EXPECT_NE(gltf.output.find("glTF: "), std::string::npos) << gltf.output;
+  auto manifest = nlohmann::json::parse(*read_file(dir / "glb/bake.json"));
+  EXPECT_EQ(manifest["units"], "m");
+  EXPECT_LE(manifest["gltf"]["max_error"].get<double>(), 0.05e-3);
+  auto binary = run("bake " + scene + " --out " + quoted(dir / "ply") + " --frames 3:3 --format ply --binary");
+  ASSERT_EQ(binary.exit_code, 0) << binary.output;
+  EXPECT_NE(read_file(dir / "ply/frame_0003.ply")->find("binary_little_endian"), std::string::npos);
+  EXPECT_EQ(run("bake " + scene + " --out " + quoted(dir / "x") + " --binary").exit_code, 2);
+  EXPECT_EQ(run("bake " + scene + " --out " + quoted(dir / "x") + " --up x").exit_code, 2);
+  EXPECT_EQ(run("bake " + scene + " --out " + quoted(dir / "x") + " --format glb --tolerance -1").exit_code, 2);
 
   auto bench = run("bench " + scene + " --frames 5 --json");
   ASSERT_EQ(bench.exit_code, 0) << bench.output;
@@ -127,7 +145,7 @@ TEST(Cli, EveryCommandHasHelp) {
   }
   auto bake = run("bake -h");
   EXPECT_NE(bake.output.find("--out DIR REQUIRED"), std::string::npos) << bake.output;
-  EXPECT_NE(bake.output.find("obj,pc2,ply"), std::string::npos) << bake.output;
+  EXPECT_NE(bake.output.find("obj,ply,pc2,mdd,usda,glb"), std::string::npos) << bake.output;
   // Groups of commands list theirs.
   auto mocap = run("mocap --help");
   EXPECT_EQ(mocap.exit_code, 0);

@@ -36,7 +36,16 @@ TEST(MocapCli, CsvInAndOutWithGapsPerMarker) {
   EXPECT_EQ(marker["gap_runs"][0]["frames"], 4);
   auto back = run("mocap convert " + quoted(dir / "holes.csv") + " " + quoted(dir / "back.trc"));
   EXPECT_EQ(back.exit_code, 0) << back.output;
-  EXPECT_EQ(run("mocap convert " + trc + " " + quoted(dir / "take.c3d")).exit_code, 2);
+  // A C3D written by convert reads back with the same markers, frames and gaps.
+  auto c3d = run("mocap convert " + quoted(dir / "holes.csv") + " " + quoted(dir / "holes.c3d"));
+  ASSERT_EQ(c3d.exit_code, 0) << c3d.output;
+  auto c3d_info = run("mocap info " + quoted(dir / "holes.c3d") + " --json");
+  ASSERT_EQ(c3d_info.exit_code, 0) << c3d_info.output;
+  auto c3d_report = nlohmann::json::parse(c3d_info.output);
+  EXPECT_EQ(c3d_report["frames"], 144);
+  EXPECT_EQ(c3d_report["first_frame"], take->first_frame);
+  EXPECT_EQ(c3d_report["per_marker"][2]["gap_runs"], marker["gap_runs"]);
+  EXPECT_EQ(run("mocap convert " + trc + " " + quoted(dir / "take.fbx")).exit_code, 2);
 
   ASSERT_TRUE(write_file_atomically(dir / "bad.csv", "rate,60\nunits,cm\nframe,a.x,a.y\n").ok());
   auto bad = run("mocap info " + quoted(dir / "bad.csv"));
