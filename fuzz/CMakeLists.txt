@@ -18,6 +18,7 @@ set(SANITIZERS -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno
 
 add_library(fuzz_readers STATIC
   ${FACEWARP_ROOT}/geometry/file_io.cpp
+  ${FACEWARP_ROOT}/geometry/axes.cpp
   ${FACEWARP_ROOT}/geometry/trc.cpp
   ${FACEWARP_ROOT}/geometry/c3d.cpp
   ${FACEWARP_ROOT}/geometry/mocap_csv.cpp
