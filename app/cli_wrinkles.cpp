@@ -348,7 +348,9 @@ int fit_command(const std::vector<std::string>& words) {
   }
   if (!validation.empty()) {
     if (auto saved = write_file_atomically(out / "evaluation.md", table); !saved) return report_error(saved.error());
-    if (auto saved = write_file_atomically(out / "evaluation.json", scores.dump(2) + "\n"); !saved)
+    const nlohmann::ordered_json evaluation = {
+        {"format", "facewarp-wrinkle-evaluation"}, {"version", 1}, {"poses", scores}};
+    if (auto saved = write_file_atomically(out / "evaluation.json", evaluation.dump(2) + "\n"); !saved)
       return report_error(saved.error());
   }
   return ok;

@@ -323,7 +323,8 @@ int compare_command(const std::vector<std::string>& words) {
                        wrinkles_sum / static_cast<double>(scores.size()));
   if (auto saved = write_file_atomically(out / "render_evaluation.md", table); !saved)
     return report_error(saved.error());
-  if (auto saved = write_file_atomically(out / "render_evaluation.json", json.dump(2) + "\n"); !saved)
+  const nlohmann::ordered_json evaluation = {{"format", "facewarp-render-evaluation"}, {"version", 1}, {"poses", json}};
+  if (auto saved = write_file_atomically(out / "render_evaluation.json", evaluation.dump(2) + "\n"); !saved)
     return report_error(saved.error());
   fmt::print("{}", table);
   fmt::print("wrote {} side-by-side renders and render_evaluation.md/.json to {}\n", scores.size(), out.string());

@@ -148,7 +148,10 @@ TEST(WrinklesRealData, IctPosesFitAndHeldOutScores) {
     EXPECT_TRUE(std::filesystem::exists(dir / "model" / name)) << name;
   auto text = read_file(dir / "model/evaluation.json");
   ASSERT_TRUE(text.ok());
-  auto scores = nlohmann::json::parse(*text);
+  auto evaluation = nlohmann::json::parse(*text);
+  EXPECT_EQ(evaluation["format"], "facewarp-wrinkle-evaluation");
+  EXPECT_EQ(evaluation["version"], 1);
+  const auto& scores = evaluation["poses"];
   ASSERT_EQ(scores.size(), 2u);
   for (const auto& score : scores) {
     double warp = score["warp_degrees"], wrinkles = score["wrinkles_degrees"];

@@ -140,7 +140,10 @@ TEST(WrinkleCommands, CompareOnHeldOutIctExpressions) {
     EXPECT_TRUE(std::filesystem::exists(dir / "compare" / name)) << name;
   auto text = read_file(dir / "compare/render_evaluation.json");
   ASSERT_TRUE(text.ok());
-  auto scores = nlohmann::json::parse(*text);
+  auto evaluation = nlohmann::json::parse(*text);
+  EXPECT_EQ(evaluation["format"], "facewarp-render-evaluation");
+  EXPECT_EQ(evaluation["version"], 1);
+  const auto& scores = evaluation["poses"];
   ASSERT_EQ(scores.size(), 2u);
   for (const auto& score : scores) {
     EXPECT_GT(score["pixels"].get<int>(), 5000) << score.dump();
