@@ -341,6 +341,20 @@ TEST(Animation, C3dTake) {
   const auto& original = take->frames[200][3];
   ASSERT_FALSE(std::isnan(original.x));
   EXPECT_NEAR(animation->take.frames[200][0].x, 0.1 * original.x, 1e-9);
+
+  // The same take as Vicon writes it (labels "Subject:NAME"), written by facewarp: the scene's markers
+  // are driven by the prefixed labels, the same frames to float precision.
+  MarkerTake vicon = *take;
+  vicon.labels.clear();
+  for (const auto& name : vicon.names) vicon.labels.push_back("Performer:" + name);
+  ASSERT_TRUE(save_c3d(dir / "vicon.c3d", vicon).ok());
+  scene.animation = (dir / "vicon.c3d").string();
+  auto played = load_scene_animation(*parse_scene(scene_json(scene), scene.path));
+  ASSERT_TRUE(played.ok()) << played.error().message;
+  EXPECT_EQ(played->performer.label(0), "Performer:" + take->names[0]);
+  ASSERT_EQ(played->frame_count(), animation->frame_count());
+  for (size_t m = 0; m < 3; ++m)
+    EXPECT_NEAR(glm::length(played->take.frames[200][m] - animation->take.frames[200][m]), 0.0, 1e-4);
 }
 
 }  // namespace
