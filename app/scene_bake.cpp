@@ -154,10 +154,9 @@ Expected<BakeResult> bake(const Mesh& mesh, const SceneAnimation& animation, con
   std::filesystem::create_directories(folder, error);
   if (error) return Error{fmt::format("{}: cannot create the folder: {}", folder.string(), error.message())};
   // The manifest first, incomplete: a bake that dies says so.
-  nlohmann::json manifest = nlohmann::json::parse(about, nullptr, false);
-  if (!manifest.is_object()) manifest = nlohmann::json::object();
-  manifest["format"] = "facewarp-bake";
-  manifest["version"] = 1;
+  // "format" and "version" first, then what the bake holds, then `about`.
+  nlohmann::ordered_json manifest = {{"format", "facewarp-bake"}, {"version", 1}};
+  const nlohmann::ordered_json origin = nlohmann::ordered_json::parse(about, nullptr, false);
   manifest["complete"] = false;
   manifest["mesh_format"] = format == BakeFormat::ply && options.binary ? "ply-binary" : to_string(format);
   manifest["frames"] = {animation.take.first_frame + range.first, animation.take.first_frame + last};
@@ -169,6 +168,9 @@ Expected<BakeResult> bake(const Mesh& mesh, const SceneAnimation& animation, con
   // What reading the take left out (frames declared but absent, a row cut short): the bake is complete for
   // the take as read, and says so.
   manifest["take_warnings"] = animation.performer.warnings;
+  if (origin.is_object())
+    for (const auto& [key, value] : origin.items())
+      if (!manifest.contains(key)) manifest[key] = value;
   for (const auto& entry : std::filesystem::directory_iterator(folder, error))
     if (entry.is_regular_file() && written_by_a_bake(entry.path().filename().string()))
       std::filesystem::remove(entry.path(), error);
