@@ -208,7 +208,9 @@ int poses_command(const std::vector<std::string>& words) {
   if (auto exit = command_line.parse(words)) return *exit;
   auto pipeline = pipeline_or_report(scene, Stage::binding);
   if (!pipeline) return failed;
-  auto set = make_expression_poses(*pipeline, expressions, out, size);
+  Progress progress("expression pose");
+  auto set =
+      make_expression_poses(*pipeline, expressions, out, size, [&](int done, int total) { progress(done, total); });
   if (!set) return report_error(set.error());
   fmt::print("{} poses, normal maps {}² in {}\n", set->poses.size(), size, out);
   return ok;

@@ -210,7 +210,8 @@ std::vector<unsigned char> normal_picture(const std::vector<glm::vec3>& normals)
 }  // namespace
 
 Expected<WrinklePoseSet> make_expression_poses(const ScenePipeline& pipeline, const std::filesystem::path& expressions,
-                                               const std::filesystem::path& out, int size) {
+                                               const std::filesystem::path& out, int size,
+                                               const std::function<void(int, int)>& progress) {
   std::vector<std::filesystem::path> files;
   std::error_code error;
   for (const auto& entry : std::filesystem::directory_iterator(expressions, error))
@@ -248,7 +249,7 @@ Expected<WrinklePoseSet> make_expression_poses(const ScenePipeline& pipeline, co
     if (auto saved = save_float_image(out / pose.normal_map, image); !saved) return saved.error();
     if (auto saved = save_png(out / (pose.name + ".png"), size, size, 3, normal_picture(target)); !saved)
       return saved.error();
-    fmt::print(stderr, "facewarp: pose {}/{} {}\n", f + 1, files.size(), pose.name);
+    if (progress) progress(static_cast<int>(f) + 1, static_cast<int>(files.size()));
     set.poses.push_back(std::move(pose));
   }
   if (auto saved = save_pose_set(out / "poses.json", set); !saved) return saved.error();

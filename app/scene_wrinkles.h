@@ -5,6 +5,7 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <span>
 #include <string>
 #include <vector>
@@ -77,9 +78,11 @@ Expected<bool> save_pose_set(const std::filesystem::path& path, const WrinklePos
 
 // One pose per expression mesh (`*.obj`, `*.obj.gz`) in `expressions`: its markers are the scene
 // markers' surface points evaluated on it; written into `out` as poses.json, one <name>.exr (and a
-// <name>.png preview) per pose, and mask.png (the scored texels). Progress on stderr.
+// <name>.png preview) per pose, and mask.png (the scored texels). Calls progress(done, total) after
+// each pose.
 Expected<WrinklePoseSet> make_expression_poses(const ScenePipeline& pipeline, const std::filesystem::path& expressions,
-                                               const std::filesystem::path& out, int size);
+                                               const std::filesystem::path& out, int size,
+                                               const std::function<void(int, int)>& progress = {});
 
 // Mean angle errors (degrees) of one pose against its normal map: the warp alone, i.e. (0, 0, 1) in
 // the tangent frame, and the warp with the wrinkle model's normals; over all scored texels, and over
