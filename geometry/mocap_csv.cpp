@@ -27,6 +27,50 @@ using mocap_text::trim;
   throw DataError(fmt::format("{}:{}: {}", path.string(), line, what));
 }
 
+// The frame number of a data row, which must follow the take's last frame (the first row sets the
+// take's first frame).
+int next_frame_number(MarkerTake& take, const std::string& field, const std::filesystem::path& path, size_t line) {
+  int frame;
+  if (!parse_int(field, frame)) fail(path, line, fmt::format("frame number '{}' is not an integer", field));
+  if (take.frames.empty()) take.first_frame = frame;
+  long long previous = static_cast<long long>(take.first_frame) + static_cast<long long>(take.frames.size()) - 1;
+  if (!take.frames.empty() && frame != previous + 1)
+    fail(path, line, fmt::format("frame {} follows frame {}; frames must be consecutive", frame, previous));
+  return frame;
+}
+
+// Marker m's sample from the three fields at `column`: missing (NaN) when any is empty or absent.
+// `axes` names the components in errors ("xyz" or "XYZ", as the file's header writes them).
+glm::dvec3 read_sample(const std::vector<std::string>& fields, size_t column, const MarkerTake& take, size_t m,
+                       int frame, const char* axes, const std::filesystem::path& path, size_t line) {
+  glm::dvec3 p;
+  bool complete = true;
+  for (int axis = 0; axis < 3; ++axis) {
+    size_t at = column + static_cast<size_t>(axis);
+    if (at >= fields.size() || fields[at].empty()) {
+      complete = false;
+      continue;
+    }
+    if (!parse_number(fields[at], p[axis]))
+      fail(path, line,
+           fmt::format("frame {}, marker '{}' {}: '{}' is not a number", frame, take.names[m], axes[axis], fields[at]));
+  }
+  return complete && is_measured(p) ? p : glm::dvec3(std::numeric_limits<double>::quiet_NaN());
+}
+
+// A last row without its line break and short of the columns is cut short (a copy interrupted): left
+// out, with a warning, as TRC and C3D takes read as far as their data is whole.
+void drop_cut_last_row(MarkerTake& take, std::string_view text, size_t last_fields, size_t columns) {
+  const bool cut_in_a_row = !text.empty() && text.back() != '\n' && text.back() != '\r';
+  if (cut_in_a_row && !take.frames.empty() && last_fields < columns) {
+    take.warnings.push_back(
+        fmt::format("the last row (frame {}) has {} of the {} fields and no line break: cut short, it is left out",
+                    static_cast<long long>(take.first_frame) + static_cast<long long>(take.frames.size()) - 1,
+                    last_fields, columns));
+    take.frames.pop_back();
+  }
+}
+
 // The fields of one line. Outside quotes, spaces around a field are dropped; a quoted field keeps
 // everything between its quotes, with "" for a quote.
 std::vector<std::string> split_fields(std::string_view line, const std::filesystem::path& path, size_t number) {
@@ -230,50 +274,23 @@ MarkerTake parse_motive_or_throw(const std::vector<std::string_view>& lines, std
     take.warnings.push_back(
         fmt::format("{} unlabelled marker(s) are left out: {}", unlabelled.size(), fmt::join(unlabelled, ", ")));
 
-  const double missing = std::numeric_limits<double>::quiet_NaN();
   size_t last_fields = 0;
   for (; i < lines.size(); ++i) {
     const size_t line = i + 1;
     auto fields = split_fields(lines[i], path, line);
     if (blank_row(fields)) continue;
     last_fields = fields.size();
-    int frame;
-    if (!parse_int(fields[0], frame)) fail(path, line, fmt::format("frame number '{}' is not an integer", fields[0]));
-    if (take.frames.empty()) take.first_frame = frame;
-    long long previous = static_cast<long long>(take.first_frame) + static_cast<long long>(take.frames.size()) - 1;
-    if (!take.frames.empty() && frame != previous + 1)
-      fail(path, line, fmt::format("frame {} follows frame {}; frames must be consecutive", frame, previous));
+    const int frame = next_frame_number(take, fields[0], path, line);
     for (size_t k = columns.size(); k < fields.size(); ++k)
       if (!fields[k].empty())
         fail(path, line,
              fmt::format("{} fields, but the column row (line {}) names {}", fields.size(), columns_line,
                          columns.size()));
-    auto& samples = take.frames.emplace_back(take.names.size(), glm::dvec3(missing));
-    for (size_t m = 0; m < take.names.size(); ++m) {
-      glm::dvec3 p;
-      bool complete = true;
-      for (int axis = 0; axis < 3; ++axis) {
-        size_t column = marker_columns[m] + static_cast<size_t>(axis);
-        if (column >= fields.size() || fields[column].empty()) {
-          complete = false;
-          continue;
-        }
-        if (!parse_number(fields[column], p[axis]))
-          fail(path, line,
-               fmt::format("frame {}, marker '{}' {}: '{}' is not a number", frame, take.names[m], "XYZ"[axis],
-                           fields[column]));
-      }
-      if (complete && is_measured(p)) samples[m] = p;
-    }
+    auto& samples = take.frames.emplace_back(take.names.size());
+    for (size_t m = 0; m < take.names.size(); ++m)
+      samples[m] = read_sample(fields, marker_columns[m], take, m, frame, "XYZ", path, line);
   }
-  const bool cut_in_a_row = !text.empty() && text.back() != '\n' && text.back() != '\r';
-  if (cut_in_a_row && !take.frames.empty() && last_fields < columns.size()) {
-    take.warnings.push_back(
-        fmt::format("the last row (frame {}) has {} of the {} fields and no line break: cut short, it is left out",
-                    static_cast<long long>(take.first_frame) + static_cast<long long>(take.frames.size()) - 1,
-                    last_fields, columns.size()));
-    take.frames.pop_back();
-  }
+  drop_cut_last_row(take, text, last_fields, columns.size());
   if (take.frames.empty()) fail(path, 0, "no data rows after the Motive column row");
   int declared = 0;
   if (const std::string* total = value_of("total exported frames");
@@ -371,19 +388,13 @@ MarkerTake parse_or_throw(std::string_view text, const std::filesystem::path& pa
   }
 
   const size_t markers = take.names.size();
-  const double missing = std::numeric_limits<double>::quiet_NaN();
   size_t last_fields = 0;
   for (; i < lines.size(); ++i) {
     if (skippable(i)) continue;
     size_t line = i + 1;
     auto fields = split_fields(lines[i], path, line);
     last_fields = fields.size();
-    int frame;
-    if (!parse_int(fields[0], frame)) fail(path, line, fmt::format("frame number '{}' is not an integer", fields[0]));
-    if (take.frames.empty()) take.first_frame = frame;
-    long long previous = static_cast<long long>(take.first_frame) + static_cast<long long>(take.frames.size()) - 1;
-    if (!take.frames.empty() && frame != previous + 1)
-      fail(path, line, fmt::format("frame {} follows frame {}; frames must be consecutive", frame, previous));
+    const int frame = next_frame_number(take, fields[0], path, line);
     if (fields.size() > columns.size())
       fail(path, line,
            fmt::format("{} fields, but the column line (line {}) names {}", fields.size(), columns_line,
@@ -391,34 +402,11 @@ MarkerTake parse_or_throw(std::string_view text, const std::filesystem::path& pa
     double time;
     if (first_value == 2 && fields.size() > 1 && !fields[1].empty() && !parse_number(fields[1], time))
       fail(path, line, fmt::format("frame {}: time '{}' is not a number", frame, fields[1]));
-    auto& samples = take.frames.emplace_back(markers, glm::dvec3(missing));
-    for (size_t m = 0; m < markers; ++m) {
-      glm::dvec3 p;
-      bool complete = true;
-      for (int axis = 0; axis < 3; ++axis) {
-        size_t column = first_value + 3 * m + static_cast<size_t>(axis);
-        if (column >= fields.size() || fields[column].empty()) {
-          complete = false;
-          continue;
-        }
-        if (!parse_number(fields[column], p[axis]))
-          fail(path, line,
-               fmt::format("frame {}, marker '{}' {}: '{}' is not a number", frame, take.names[m], "xyz"[axis],
-                           fields[column]));
-      }
-      if (complete && is_measured(p)) samples[m] = p;
-    }
+    auto& samples = take.frames.emplace_back(markers);
+    for (size_t m = 0; m < markers; ++m)
+      samples[m] = read_sample(fields, first_value + 3 * m, take, m, frame, "xyz", path, line);
   }
-  // A last row without its line break and short of the columns is cut short (a copy interrupted): left
-  // out, with a warning, as TRC and C3D takes read as far as their data is whole.
-  const bool cut_in_a_row = !text.empty() && text.back() != '\n' && text.back() != '\r';
-  if (cut_in_a_row && !take.frames.empty() && last_fields < columns.size()) {
-    take.warnings.push_back(
-        fmt::format("the last row (frame {}) has {} of the {} fields and no line break: cut short, it is left out",
-                    static_cast<long long>(take.first_frame) + static_cast<long long>(take.frames.size()) - 1,
-                    last_fields, columns.size()));
-    take.frames.pop_back();
-  }
+  drop_cut_last_row(take, text, last_fields, columns.size());
   if (take.frames.empty()) fail(path, 0, "no data rows after the column line");
   return take;
 }
