@@ -26,6 +26,14 @@ void append_big(std::string& bytes, T value) {
   for (size_t i = sizeof(T); i-- > 0;) bytes.push_back(raw[i]);
 }
 
+// Float x y z per vertex, in either byte order.
+template <void (*append)(std::string&, float)>
+void append_positions(std::string& bytes, std::span<const glm::dvec3> positions) {
+  bytes.reserve(bytes.size() + positions.size() * 12);
+  for (const auto& p : positions)
+    for (int k = 0; k < 3; ++k) append(bytes, static_cast<float>(p[k]));
+}
+
 // What every format shares: the file, the frame count check.
 class CacheBase : public PointCacheWriter {
  public:
@@ -89,12 +97,7 @@ class Pc2Writer : public CacheBase {
 
  protected:
   void encode(std::span<const glm::dvec3> positions, std::string& bytes) override {
-    bytes.reserve(positions.size() * 12);
-    for (const auto& p : positions) {
-      append_little<float>(bytes, static_cast<float>(p.x));
-      append_little<float>(bytes, static_cast<float>(p.y));
-      append_little<float>(bytes, static_cast<float>(p.z));
-    }
+    append_positions<append_little<float>>(bytes, positions);
   }
 };
 
@@ -111,12 +114,7 @@ class MddWriter : public CacheBase {
 
  protected:
   void encode(std::span<const glm::dvec3> positions, std::string& bytes) override {
-    bytes.reserve(positions.size() * 12);
-    for (const auto& p : positions) {
-      append_big<float>(bytes, static_cast<float>(p.x));
-      append_big<float>(bytes, static_cast<float>(p.y));
-      append_big<float>(bytes, static_cast<float>(p.z));
-    }
+    append_positions<append_big<float>>(bytes, positions);
   }
 };
 
