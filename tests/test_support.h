@@ -4,12 +4,16 @@
 
 #include <sys/wait.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <glm/geometric.hpp>
+#include <glm/vec3.hpp>
 
 namespace facewarp::test {
 
@@ -64,6 +68,14 @@ inline std::filesystem::path link_ict_expressions(const std::filesystem::path& d
 
 inline std::string quoted(const std::filesystem::path& path) {
   return "'" + path.string() + "'";
+}
+
+// The largest distance between positions of the same index; infinite when the counts differ.
+inline double largest_difference(const std::vector<glm::dvec3>& a, const std::vector<glm::dvec3>& b) {
+  if (a.size() != b.size()) return INFINITY;
+  double worst = 0.0;
+  for (size_t i = 0; i < a.size(); ++i) worst = std::max(worst, glm::distance(a[i], b[i]));
+  return worst;
 }
 
 }  // namespace facewarp::test

@@ -36,6 +36,8 @@
 namespace facewarp {
 namespace {
 
+using test::largest_difference;
+
 using nlohmann::json;
 using Frames = std::vector<std::vector<glm::dvec3>>;
 
@@ -94,14 +96,6 @@ std::vector<glm::dvec3> points(const json& flat) {
   for (size_t i = 0; i < out.size(); ++i)
     out[i] = {flat[3 * i].get<double>(), flat[3 * i + 1].get<double>(), flat[3 * i + 2].get<double>()};
   return out;
-}
-
-// The largest distance between positions of the same index; infinite when the counts differ.
-double largest_difference(const std::vector<glm::dvec3>& a, const std::vector<glm::dvec3>& b) {
-  if (a.size() != b.size()) return INFINITY;
-  double worst = 0.0;
-  for (size_t i = 0; i < a.size(); ++i) worst = std::max(worst, glm::distance(a[i], b[i]));
-  return worst;
 }
 
 double bounding_diagonal(const std::vector<glm::dvec3>& positions) {

@@ -20,6 +20,8 @@
 namespace facewarp {
 namespace {
 
+using test::largest_difference;
+
 using usda::Value;
 
 std::vector<glm::dvec3> points_of(const Value& value) {
@@ -42,13 +44,6 @@ std::vector<int> integers_of(const Value& value) {
     out.push_back(static_cast<int>(item.number));
   }
   return out;
-}
-
-double largest_difference(const std::vector<glm::dvec3>& a, const std::vector<glm::dvec3>& b) {
-  if (a.size() != b.size()) return INFINITY;
-  double worst = 0.0;
-  for (size_t i = 0; i < a.size(); ++i) worst = std::max(worst, glm::distance(a[i], b[i]));
-  return worst;
 }
 
 // Bakes frames 40:45 of the default take through the scene's deformer in `up` and `units` (empty: the
