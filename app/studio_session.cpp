@@ -234,6 +234,13 @@ Expected<bool> StudioSession::load_animation() {
   return true;
 }
 
+std::string StudioSession::animation_warnings() const {
+  std::string text;
+  if (animation_)
+    for (const auto& warning : animation_->warnings) text += "; warning: " + warning;
+  return text;
+}
+
 void StudioSession::set_frame(int frame) {
   frame_ = animation_ ? std::clamp(frame, 0, animation_->frame_count() - 1) : 0;
 }
@@ -531,13 +538,11 @@ Expected<std::string> StudioSession::attach_take(const CommandArguments& a) {
   if (a.has("retarget")) arguments["retarget"] = a.flag("retarget");
   if (auto ran = stack_.run({"set_animation", arguments.dump()}); !ran) return ran.error();
   if (auto loaded = load_animation(); !loaded) return loaded.error();
-  std::string warning = take_units_warning(*animation_, marker_positions_, stack_.scene().units);
   return fmt::format(
       "take {}: {} of its {} markers drive scene markers ({} by a name table entry), {} scene markers "
       "{}{}",
       path.filename().string(), matched.size(), take->names.size(), renamed, scene.markers.size() - matched.size(),
-      scene.animation_options.retarget ? "completed by retargeting" : "not driven",
-      warning.empty() ? "" : "; warning: " + warning);
+      scene.animation_options.retarget ? "completed by retargeting" : "not driven", animation_warnings());
 }
 
 Expected<std::string> StudioSession::region_from_mask() {
@@ -596,9 +601,8 @@ Expected<std::string> StudioSession::run(const Command& command, const Host& hos
     }
     if (name == "load_animation") {
       if (auto loaded = load_animation(); !loaded) return loaded.error();
-      std::string warning = take_units_warning(*animation_, marker_positions_, stack_.scene().units);
       return fmt::format("take: {} frames at {} Hz{}", animation_->frame_count(), animation_->take.rate,
-                         warning.empty() ? "" : "; warning: " + warning);
+                         animation_warnings());
     }
     if (name == "set_frame") {
       if (auto loaded = load_animation(); !loaded) return loaded.error();

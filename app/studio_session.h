@@ -156,6 +156,8 @@ class StudioSession {
   Expected<int> run_script(const std::filesystem::path& script, const Host& host = {});
 
  private:
+  // "; warning: …" for each of the loaded take's warnings (units, axes), for command messages.
+  std::string animation_warnings() const;
   StudioSession(Scene scene) : stack_(std::move(scene)) {}
   Expected<bool> load_scene_mesh();
   Expected<std::string> place_template(const CommandArguments& a);

@@ -141,8 +141,8 @@ void Studio::take_section() {
     return;
   }
   const SceneAnimation& animation = *session_->animation();
-  std::string warning = take_units_warning(animation, session_->marker_positions(), scene.units);
-  if (!warning.empty()) ImGui::TextColored(ImVec4(1.0f, 0.8f, 0.3f, 1.0f), "%s", ascii_text(warning).c_str());
+  for (const auto& warning : animation.warnings)
+    ImGui::TextColored(ImVec4(1.0f, 0.8f, 0.3f, 1.0f), "%s", ascii_text(warning).c_str());
   for (const auto& left_out : animation.performer.warnings)
     ImGui::TextColored(ImVec4(1.0f, 0.8f, 0.3f, 1.0f), "%s", ascii_text(left_out).c_str());
   const auto& take = session_->animation()->take;
