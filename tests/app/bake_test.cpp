@@ -268,6 +268,19 @@ TEST(Bake, ExportAxesAndUnits) {
   EXPECT_EQ(manifest["units"], "m");
 }
 
+// The shipped Z-up scene plays the default take's frames exactly.
+TEST(Animation, ShippedZUpSceneMatchesTheDefault) {
+  auto zup = load_scene(test::source_dir() / "scenes/default_zup.json");
+  ASSERT_TRUE(zup.ok()) << zup.error().message;
+  EXPECT_EQ(zup->animation_options.axes, (Axes{{0, 0, 1}, {0, -1, 0}}));
+  auto played = load_scene_animation(*zup);
+  auto original = load_scene_animation(*load_scene(test::source_dir() / "scenes/default.json"));
+  ASSERT_TRUE(played.ok() && original.ok());
+  ASSERT_EQ(played->frame_count(), original->frame_count());
+  for (size_t f = 0; f < original->take.frames.size(); f += 13)
+    EXPECT_LT(test::largest_difference(played->take.frames[f], original->take.frames[f]), 1e-12) << f;
+}
+
 // A Z-up take of a Y-up head: rotated into the head's axes when the scene says so; otherwise a warning
 // names the convention that fits.
 TEST(Animation, TakeAxesConvertedOrWarned) {
