@@ -23,10 +23,11 @@ namespace {
 
 using namespace cli;
 
-// Chosen on the ICT expressions (docs/ACCURACY.md): per-texel fits from a few tens of poses need a
-// strong ridge to predict poses they were not fitted to; pooling neighbours made no difference there.
-constexpr double default_regularisation = 3.0;
-constexpr int default_window = 0;
+// What `wrinkles fit` cross-validates when --regularisation or --window is not given.
+const std::vector<double> regularisation_grid = {0.3, 1.0, 3.0, 10.0, 30.0, 100.0};
+const std::vector<int> window_grid = {0, 1, 2, 4};
+// Texels of the training data the cross-validation and Eq. 9 score (every k-th masked texel).
+constexpr size_t scored_texels = 4000;
 
 // "L,M,N": the wrinkle polynomial's degrees in ss, tt and st, each from 1, within max_wrinkle_terms.
 std::optional<WrinkleDegrees> parse_degrees(const std::string& text) {
@@ -232,8 +233,8 @@ Expected<PoseBake> bake_set_pose(const WrinkleSpace& space, MeshDeformer& deform
 int fit_command(const std::vector<std::string>& words) {
   std::string scene, poses_file, out_path, hold_out;
   WrinkleFitOptions options;
-  options.regularisation = default_regularisation;
-  options.window = default_window;
+  std::optional<double> regularisation;
+  std::optional<int> window;
   int max_degree = 3;
   std::optional<WrinkleDegrees> fixed;
   CommandLine command_line(
@@ -254,10 +255,31 @@ int fit_command(const std::vector<std::string>& words) {
                    : fmt::format("'{}' is not three degrees from 1 with at most {} terms", text, max_wrinkle_terms);
       });
   command_line.option("--max-degree", max_degree, "the largest degree tried").range(1, 6);
-  command_line.option("--regularisation", options.regularisation, "ridge weight").range(0.0, 1e300);
-  command_line.option("--window", options.window, "pool the texels this many texels away").range(0, 1 << 20);
+  command_line
+      .option("--regularisation", regularisation,
+              "ridge weight, relative to the normal equations' mean diagonal (default: cross-validated)")
+      .range(0.0, 1e300);
+  command_line.option("--window", window, "pool the texels this many texels away (default: cross-validated)")
+      .range(0, 1 << 20);
+  command_line
+      .option("--fade", options.fade,
+              "fade the model to nothing this many strain-box widths beyond the training strains (0: unguarded, "
+              "the report's model)")
+      .range(0.0, 1e6);
+  command_line
+      .option("--min-strain-range", options.min_strain_range,
+              "texels whose training strains vary less than this get no model")
+      .range(0.0, 10.0);
+  bool uncalibrated = false;
+  command_line.flag("--no-calibration", uncalibrated,
+                    "keep each texel's fit as it is (default: scaled by how well it predicted left-out poses)");
+  command_line
+      .option("--calibration-window", options.calibration_window,
+              "pool the calibration over the texels this many texels away")
+      .range(0, 1 << 20);
   command_line.option("--threads", options.threads, "worker threads (0: all)").range(0, 4096);
   if (auto exit = command_line.parse(words)) return *exit;
+  options.calibrate = !uncalibrated;
   const std::filesystem::path poses_path = poses_file, out = out_path;
   auto set = load_pose_set(poses_path);
   if (!set) return report_error(set.error());
@@ -294,33 +316,68 @@ int fit_command(const std::vector<std::string>& words) {
                {target[texel].x, target[texel].y});
     progress(static_cast<int>(p + 1), static_cast<int>(training.size()));
   }
+  std::vector<std::string> training_names;
+  for (const auto* pose : training) training_names.push_back(pose->name);
+  const size_t masked = static_cast<size_t>(std::count(data.mask.begin(), data.mask.end(), 1));
+  const size_t stride = std::max<size_t>(1, masked / scored_texels);
+  const bool cross_validated = !regularisation || !window;
+  RegularisationSelection regularisation_table;
+  // The ridge weight and the window by leave-one-pose-out (over what was not given), at the degrees
+  // given or, before Eq. 9 chooses them, at {1, 1, 1}; again if Eq. 9 chooses others.
+  auto cross_validate = [&] {
+    if (!cross_validated) return;
+    std::vector<double> weights = regularisation ? std::vector<double>{*regularisation} : regularisation_grid;
+    std::vector<int> windows = window ? std::vector<int>{*window} : window_grid;
+    regularisation_table = select_regularisation(data, weights, windows, options, stride, training_names);
+    options.regularisation = regularisation_table.regularisation;
+    options.window = regularisation_table.window;
+  };
+  if (regularisation) options.regularisation = *regularisation;
+  if (window) options.window = *window;
+  options.degrees = fixed ? *fixed : WrinkleDegrees{};
+  cross_validate();
   DegreeSelection selection;
-  if (fixed) {
-    options.degrees = *fixed;
-  } else {
-    size_t masked = static_cast<size_t>(std::count(data.mask.begin(), data.mask.end(), 1));
-    selection = select_wrinkle_degrees(data, max_degree, options, std::max<size_t>(1, masked / 4000));
-    options.degrees = selection.chosen;
+  if (!fixed) {
+    selection = select_wrinkle_degrees(data, max_degree, options, stride);
+    if (!(selection.chosen == options.degrees)) {
+      options.degrees = selection.chosen;
+      cross_validate();
+    }
     if (auto saved = save_degree_table(out / "degrees.csv", out / "degrees.png", selection); !saved)
       return report_error(saved.error());
+  }
+  if (cross_validated) {
+    if (auto saved = save_regularisation_table(out / "regularisation.csv", regularisation_table); !saved)
+      return report_error(saved.error());
+    fmt::print("cross-validated (leave one pose out, {} texels): regularisation {:g}, window {}\n",
+               (masked + stride - 1) / stride, options.regularisation, options.window);
   }
   auto start = std::chrono::steady_clock::now();
   WrinkleModel model = fit_wrinkle_model(data, options);
   double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  std::vector<std::string> training_names;
-  for (const auto* pose : training) training_names.push_back(pose->name);
-  nlohmann::json fit = {{"poses", poses_path.string()},
-                        {"uvs", set->projected_uvs ? "projection" : "mesh"},
-                        {"training_poses", training_names},
-                        {"held_out", std::vector<std::string>(held_out.begin(), held_out.end())},
-                        {"regularisation", options.regularisation},
-                        {"window", options.window},
-                        {"training_ratio", error_variance_ratio(model, data, {})},
-                        {"seconds", seconds}};
+  const size_t modelled = model.modelled_texels();
+  nlohmann::json fit = {
+      {"poses", poses_path.string()},
+      {"uvs", set->projected_uvs ? "projection" : "mesh"},
+      {"training_poses", training_names},
+      {"held_out", std::vector<std::string>(held_out.begin(), held_out.end())},
+      {"regularisation", options.regularisation},
+      {"window", options.window},
+      {"chosen_by", cross_validated ? "leave-one-pose-out cross-validation" : "given"},
+      {"fade", options.fade},
+      {"min_strain_range", options.min_strain_range},
+      {"calibration_window", options.fade > 0.0 && options.calibrate ? options.calibration_window : -1},
+      {"texels", masked},
+      {"modelled_texels", modelled},
+      {"training_ratio", error_variance_ratio(model, data, {})},
+      {"seconds", seconds}};
   if (auto saved = save_wrinkle_model(out, model, fit); !saved) return report_error(saved.error());
   fmt::print("degrees {{{}, {}, {}}}, {} training poses, fit in {:.2f} s, training error/variance {:.3f}\n",
              options.degrees.ss, options.degrees.tt, options.degrees.st, training.size(), seconds,
              fit["training_ratio"].get<double>());
+  if (options.fade > 0.0)
+    fmt::print("{} of {} texels modelled; {} strain too little in training (under {:g}) and get no model\n", modelled,
+               masked, masked - std::min(masked, modelled), options.min_strain_range);
 
   // Held-out poses: angle errors, and pictures.
   std::string table =
@@ -378,7 +435,8 @@ std::vector<CliCommand> wrinkle_commands() {
            poses_command},
           {"wrinkles fit",
            "  wrinkles fit SCENE --poses FILE --out DIR [--hold-out NAME,...] [--degrees L,M,N]\n"
-           "      [--max-degree 3] [--regularisation 3] [--window 0] [--threads N]\n"
+           "      [--max-degree 3] [--regularisation W] [--window N] [--fade 1] [--min-strain-range 0.01]\n"
+           "      [--threads N]\n"
            "      Fits the wrinkle model: coefficient textures, degree table, held-out errors.\n",
            fit_command}};
 }

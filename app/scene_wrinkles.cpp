@@ -353,6 +353,18 @@ Expected<bool> save_wrinkle_model(const std::filesystem::path& dir, const Wrinkl
       return saved;
     files.push_back({{"float", base + ".exr"}, {"rgba8", base + ".png"}});
   }
+  nlohmann::json guard = nullptr;
+  if (!textures.ranges.empty()) {
+    const char* sides[2] = {"strain_low.exr", "strain_high.exr"};
+    for (int side = 0; side < 2; ++side)
+      if (auto saved = save_float_image(dir / sides[side], {textures.width, textures.height, 4, textures.ranges[side]});
+          !saved)
+        return saved;
+    guard = {{"low", sides[0]},
+             {"high", sides[1]},
+             {"fade", model.fade},
+             {"layout", "per texel the lowest / highest training strain (ss, tt, st, 0); all 0: no model"}};
+  }
   const int terms = model.degrees.terms();
   nlohmann::json order = nlohmann::json::array();
   for (int k = 0; k < 2; ++k) {
@@ -372,6 +384,7 @@ Expected<bool> save_wrinkle_model(const std::filesystem::path& dir, const Wrinkl
                          {"rows", "row 0 is t = 1 (the top of the picture): flip when uploading bottom-up"},
                          {"scales", textures.scales},
                          {"textures", files},
+                         {"guard", guard},
                          {"fit", fit}};
   return write_file_atomically(dir / "wrinkle_model.json", json.dump(2) + "\n");
 }
@@ -434,7 +447,37 @@ Expected<WrinkleModel> load_wrinkle_model(const std::filesystem::path& path, con
             image->values[4 * texel + static_cast<size_t>(c)];
     }
   }
+  // The guard (models written before it have none: unguarded).
+  if (json.contains("guard") && !json["guard"].is_null()) {
+    const auto& guard = json["guard"];
+    if (!guard.is_object() || !guard.contains("low") || !guard["low"].is_string() || !guard.contains("high") ||
+        !guard["high"].is_string() || !guard.contains("fade") || !guard["fade"].is_number())
+      return Error{name + ": 'guard' needs 'low', 'high' (file names) and 'fade' (a number)"};
+    model.fade = guard["fade"].get<float>();
+    if (!(model.fade > 0.0f) || !std::isfinite(model.fade))
+      return Error{fmt::format("{}: guard fade {} is not a positive number", name, model.fade)};
+    model.ranges.assign(texels * 6, 0.0f);
+    for (int side = 0; side < 2; ++side) {
+      const std::string box = guard[side ? "high" : "low"].get<std::string>();
+      auto image = load_float_image(file.parent_path() / box);
+      if (!image) return image.error();
+      if (image->width != model.width || image->height != model.height || image->channels != 4)
+        return Error{fmt::format("{}: {}x{} with {} channels, expected {}x{} RGBA", box, image->width, image->height,
+                                 image->channels, model.width, model.height)};
+      for (size_t texel = 0; texel < texels; ++texel)
+        for (int c = 0; c < 3; ++c) model.ranges[texel * 6 + 3 * side + c] = image->values[4 * texel + c];
+    }
+  }
   return model;
+}
+
+Expected<bool> save_regularisation_table(const std::filesystem::path& csv, const RegularisationSelection& selection) {
+  std::string text = "regularisation,window,loss,mean_ratio,worst_ratio,worst_pose,chosen\n";
+  for (const auto& score : selection.table)
+    text += fmt::format("{:g},{},{:.6g},{:.6g},{:.6g},{},{}\n", score.regularisation, score.window, score.loss,
+                        score.mean_ratio, score.worst_ratio, score.worst_pose,
+                        score.regularisation == selection.regularisation && score.window == selection.window ? 1 : 0);
+  return write_file_atomically(csv, text);
 }
 
 Expected<bool> save_degree_table(const std::filesystem::path& csv, const std::filesystem::path& png,

@@ -104,8 +104,9 @@ Expected<bool> save_comparison_picture(const std::filesystem::path& path, const 
                                        const std::vector<glm::vec3>& target);
 
 // The model as textures in `dir`: coefficients_<i>.exr (RGBA float) and coefficients_<i>.png (RGBA8,
-// see CoefficientTextures) and wrinkle_model.json, which records the layout, the degrees, the scales
-// and `fit` (how it was fitted) for the renderer.
+// see CoefficientTextures), the guard's strain boxes (strain_low.exr, strain_high.exr, RGBA float) and
+// wrinkle_model.json, which records the layout, the degrees, the scales, the guard and `fit` (how it
+// was fitted) for the renderer.
 Expected<bool> save_wrinkle_model(const std::filesystem::path& dir, const WrinkleModel& model,
                                   const nlohmann::json& fit);
 // The model's wrinkle_model.json: `path` itself, or inside it when it is a folder.
@@ -118,5 +119,9 @@ Expected<WrinkleModel> load_wrinkle_model(const std::filesystem::path& path, con
 // of every {L, M, N}, ordered by terms, the chosen one marked.
 Expected<bool> save_degree_table(const std::filesystem::path& csv, const std::filesystem::path& png,
                                  const DegreeSelection& selection);
+
+// The cross-validation table as CSV: regularisation, window, loss, mean and worst ratio (left-out error
+// against no change), the worst pose, chosen.
+Expected<bool> save_regularisation_table(const std::filesystem::path& csv, const RegularisationSelection& selection);
 
 }  // namespace facewarp

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <mutex>
 #include <numeric>
 
 #include <Eigen/Cholesky>
@@ -38,19 +40,68 @@ void WrinkleTrainingSet::set(size_t texel, int pose, const TextureStrain& s, con
   normal[2 * i + 1] = static_cast<float>(n.y);
 }
 
-glm::dvec3 WrinkleModel::normal(size_t texel, const TextureStrain& strain) const {
+namespace {
+
+// The guarded tilt of one texel's polynomials (WrinkleModel::tilt); `box` null: unguarded.
+glm::dvec2 guarded_tilt(const WrinkleDegrees& degrees, const float* coefficients, const float* box, double fade,
+                        const TextureStrain& strain) {
+  TextureStrain s = strain;
+  double factor = 1.0;
+  if (box) {
+    double* values[3] = {&s.ss, &s.tt, &s.st};
+    double width = 0.0, outside = 0.0;
+    for (int c = 0; c < 3; ++c) {
+      const double low = box[c], high = box[3 + c];
+      width = std::max(width, high - low);
+      outside = std::max({outside, low - *values[c], *values[c] - high});
+      *values[c] = std::clamp(*values[c], low, high);
+    }
+    if (!(width > 0.0)) return glm::dvec2(0.0);
+    factor = std::clamp(1.0 - outside / (fade * width), 0.0, 1.0);
+    if (factor == 0.0) return glm::dvec2(0.0);
+  }
   const int terms = degrees.terms();
   double features[max_wrinkle_terms];
-  wrinkle_features(degrees, strain, features);
+  wrinkle_features(degrees, s, features);
   glm::dvec2 xy(0.0);
-  const float* c = &coefficients[texel * 2 * static_cast<size_t>(terms)];
   for (int j = 0; j < terms; ++j) {
-    xy.x += c[j] * features[j];
-    xy.y += c[terms + j] * features[j];
+    xy.x += coefficients[j] * features[j];
+    xy.y += coefficients[terms + j] * features[j];
   }
+  return factor * xy;
+}
+
+glm::dvec2 into_unit_disc(glm::dvec2 xy) {
   double length = std::hypot(xy.x, xy.y);
-  if (length > 1.0) xy /= length;
+  return length > 1.0 ? xy / length : xy;
+}
+
+}  // namespace
+
+glm::dvec2 WrinkleModel::tilt(size_t texel, const TextureStrain& strain) const {
+  const size_t terms = static_cast<size_t>(degrees.terms());
+  return guarded_tilt(degrees, &coefficients[texel * 2 * terms], ranges.empty() ? nullptr : &ranges[texel * 6], fade,
+                      strain);
+}
+
+glm::dvec3 WrinkleModel::normal(size_t texel, const TextureStrain& strain) const {
+  glm::dvec2 xy = into_unit_disc(tilt(texel, strain));
   return {xy.x, xy.y, std::sqrt(std::max(0.0, 1.0 - xy.x * xy.x - xy.y * xy.y))};
+}
+
+size_t WrinkleModel::modelled_texels() const {
+  const size_t texels = static_cast<size_t>(width) * static_cast<size_t>(height), count = 2 * degrees.terms();
+  size_t modelled = 0;
+  for (size_t texel = 0; texel < texels; ++texel) {
+    if (!ranges.empty()) {
+      const float* box = &ranges[texel * 6];
+      modelled += box[3] > box[0] || box[4] > box[1] || box[5] > box[2];
+    } else {
+      const float* c = &coefficients[texel * count];
+      modelled += std::any_of(c, c + count, [](float x) { return x != 0.0f; });
+    }
+  }
+  return modelled;
 }
 
 namespace {
@@ -65,14 +116,75 @@ glm::dvec2 normal_at(const WrinkleTrainingSet& data, size_t texel, int pose) {
   return {n[0], n[1]};
 }
 
+using Matrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, max_wrinkle_terms, max_wrinkle_terms>;
+using Rhs = Eigen::Matrix<double, Eigen::Dynamic, 2, 0, max_wrinkle_terms, 2>;
+using Vector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, max_wrinkle_terms, 1>;
+
+// One texel's normal equations, pose by pose, with the samples of the masked texels within `window`
+// texels (a square) pooled in, so that leaving a pose out is a subtraction: pose q's share is
+// matrices[q], rhs[q] (poses in the order given); their sums are `matrix`, `rhs_sum`.
+struct PooledEquations {
+  std::vector<Matrix> matrices;
+  std::vector<Rhs> rhs;
+  Matrix matrix;
+  Rhs rhs_sum;
+};
+
+void pool_equations(const WrinkleTrainingSet& data, size_t texel, const std::vector<int>& poses,
+                    const WrinkleDegrees& degrees, int window, PooledEquations& equations) {
+  const int terms = degrees.terms();
+  const size_t count = poses.size();
+  equations.matrices.resize(count);
+  equations.rhs.resize(count);
+  for (size_t q = 0; q < count; ++q) {
+    equations.matrices[q] = Matrix::Zero(terms, terms);
+    equations.rhs[q] = Rhs::Zero(terms, 2);
+  }
+  Vector x(terms);
+  const int tx = static_cast<int>(texel % static_cast<size_t>(data.width));
+  const int ty = static_cast<int>(texel / static_cast<size_t>(data.width));
+  for (int y = std::max(0, ty - window); y <= std::min(data.height - 1, ty + window); ++y)
+    for (int xx = std::max(0, tx - window); xx <= std::min(data.width - 1, tx + window); ++xx) {
+      size_t neighbour = static_cast<size_t>(y) * static_cast<size_t>(data.width) + static_cast<size_t>(xx);
+      if (!data.mask[neighbour]) continue;
+      for (size_t q = 0; q < count; ++q) {
+        wrinkle_features(degrees, strain_at(data, neighbour, poses[q]), x.data());
+        equations.matrices[q].noalias() += x * x.transpose();
+        glm::dvec2 n = normal_at(data, neighbour, poses[q]);
+        equations.rhs[q].col(0) += n.x * x;
+        equations.rhs[q].col(1) += n.y * x;
+      }
+    }
+  equations.matrix = Matrix::Zero(terms, terms);
+  equations.rhs_sum = Rhs::Zero(terms, 2);
+  for (size_t q = 0; q < count; ++q) {
+    equations.matrix += equations.matrices[q];
+    equations.rhs_sum += equations.rhs[q];
+  }
+}
+
+// (A + λ·d̄·I) c = b, d̄ the mean diagonal of A; c as 2·terms coefficients (k·terms + j). False (and
+// zeros) where A is zero: no pooled texel ever strained.
+bool solve_equations(const Matrix& a, const Rhs& b, double regularisation, float* out) {
+  const int terms = static_cast<int>(a.rows());
+  const double mean_diagonal = a.trace() / terms;
+  if (!(mean_diagonal > 1e-300)) {
+    std::fill(out, out + 2 * terms, 0.0f);
+    return false;
+  }
+  Matrix regularised = a;
+  regularised.diagonal().array() += regularisation * mean_diagonal;
+  Rhs c = regularised.ldlt().solve(b);
+  for (int k = 0; k < 2; ++k)
+    for (int j = 0; j < terms; ++j) out[k * terms + j] = static_cast<float>(c(j, k));
+  return true;
+}
+
 // Eq. 8 at one texel over `poses`, with the samples of the masked texels within `window` texels
 // (a square) pooled in: (XᵀX + λ I) c_k = Xᵀ n_k for both components; writes 2·terms coefficients
 // (zero where no pooled texel ever strains). Fixed-capacity matrices: no allocation per texel.
 void fit_texel(const WrinkleTrainingSet& data, size_t texel, const std::vector<int>& poses,
                const WrinkleDegrees& degrees, double regularisation, int window, float* out) {
-  using Matrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, max_wrinkle_terms, max_wrinkle_terms>;
-  using Rhs = Eigen::Matrix<double, Eigen::Dynamic, 2, 0, max_wrinkle_terms, 2>;
-  using Vector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, max_wrinkle_terms, 1>;
   const int terms = degrees.terms();
   Matrix normal_matrix = Matrix::Zero(terms, terms);
   Rhs rhs = Rhs::Zero(terms, 2);
@@ -92,21 +204,30 @@ void fit_texel(const WrinkleTrainingSet& data, size_t texel, const std::vector<i
       }
     }
   normal_matrix = normal_matrix.selfadjointView<Eigen::Lower>();
-  double mean_diagonal = normal_matrix.trace() / terms;
-  if (!(mean_diagonal > 1e-300)) {
-    std::fill(out, out + 2 * terms, 0.0f);
-    return;
-  }
-  normal_matrix.diagonal().array() += regularisation * mean_diagonal;
-  Rhs c = normal_matrix.ldlt().solve(rhs);
-  for (int k = 0; k < 2; ++k)
-    for (int j = 0; j < terms; ++j) out[k * terms + j] = static_cast<float>(c(j, k));
+  solve_equations(normal_matrix, rhs, regularisation, out);
 }
 
 std::vector<int> all_poses(const WrinkleTrainingSet& data) {
   std::vector<int> poses(static_cast<size_t>(data.poses));
   std::iota(poses.begin(), poses.end(), 0);
   return poses;
+}
+
+// The texel's box of strains over `poses` and the neutral (strain 0, where the warp is exact and the
+// model must add nothing), leaving out pose `skip` (or none: -1): lowest at box[c], highest at
+// box[3 + c]. Returns the widest side.
+double strain_box(const WrinkleTrainingSet& data, size_t texel, const std::vector<int>& poses, int skip, float* box) {
+  std::fill(box, box + 6, 0.0f);
+  for (int pose : poses) {
+    if (pose == skip) continue;
+    TextureStrain s = strain_at(data, texel, pose);
+    const double values[3] = {s.ss, s.tt, s.st};
+    for (int c = 0; c < 3; ++c) {
+      box[c] = std::min(box[c], static_cast<float>(values[c]));
+      box[3 + c] = std::max(box[3 + c], static_cast<float>(values[c]));
+    }
+  }
+  return std::max({box[3] - box[0], box[4] - box[1], box[5] - box[2]});
 }
 
 }  // namespace
@@ -116,17 +237,154 @@ WrinkleModel fit_wrinkle_model(const WrinkleTrainingSet& data, const WrinkleFitO
   model.width = data.width;
   model.height = data.height;
   model.degrees = options.degrees;
+  const bool guarded = options.fade > 0.0;
+  model.fade = guarded ? static_cast<float>(options.fade) : 1.0f;
   const size_t terms = static_cast<size_t>(options.degrees.terms());
   model.coefficients.assign(data.texels() * 2 * terms, 0.0f);
+  if (guarded) model.ranges.assign(data.texels() * 6, 0.0f);
   const std::vector<int> poses = options.poses.empty() ? all_poses(data) : options.poses;
+  // Per texel, for the calibration: Σ n·p and Σ |p|² over its left-out predictions p.
+  const bool calibrate = guarded && options.calibrate;
+  std::vector<double> agreement(calibrate ? data.texels() : 0, 0.0), energy(agreement.size(), 0.0);
   ParallelFor parallel(options.threads);
   parallel.run(data.texels(), [&](size_t begin, size_t end) {
-    for (size_t texel = begin; texel < end; ++texel)
-      if (data.mask[texel])
-        fit_texel(data, texel, poses, options.degrees, options.regularisation, options.window,
-                  &model.coefficients[texel * 2 * terms]);
+    PooledEquations equations;
+    std::vector<float> left_out(2 * terms);
+    for (size_t texel = begin; texel < end; ++texel) {
+      if (!data.mask[texel]) continue;
+      float* coefficients = &model.coefficients[texel * 2 * terms];
+      if (!guarded) {
+        fit_texel(data, texel, poses, options.degrees, options.regularisation, options.window, coefficients);
+        continue;
+      }
+      float* box = &model.ranges[texel * 6];
+      if (strain_box(data, texel, poses, -1, box) < options.min_strain_range) {
+        std::fill(box, box + 6, 0.0f);  // no model
+        continue;
+      }
+      pool_equations(data, texel, poses, options.degrees, options.window, equations);
+      solve_equations(equations.matrix, equations.rhs_sum, options.regularisation, coefficients);
+      if (!calibrate) continue;
+      for (size_t q = 0; q < poses.size(); ++q) {
+        float rest_box[6];
+        if (strain_box(data, texel, poses, poses[q], rest_box) < options.min_strain_range) continue;
+        if (!solve_equations(equations.matrix - equations.matrices[q], equations.rhs_sum - equations.rhs[q],
+                             options.regularisation, left_out.data()))
+          continue;
+        glm::dvec2 p = into_unit_disc(
+            guarded_tilt(options.degrees, left_out.data(), rest_box, options.fade, strain_at(data, texel, poses[q])));
+        glm::dvec2 n = normal_at(data, texel, poses[q]);
+        agreement[texel] += glm::dot(n, p);
+        energy[texel] += glm::dot(p, p);
+      }
+    }
   });
+  if (calibrate) {
+    // Each texel's tilt scaled by how far its left-out predictions agreed with the poses, pooled over
+    // the calibration window: 1 where they held, 0 where they did no better than no change.
+    const int r = options.calibration_window;
+    std::vector<float> scale(data.texels(), 0.0f);
+    parallel.run(data.texels(), [&](size_t begin, size_t end) {
+      for (size_t texel = begin; texel < end; ++texel) {
+        if (!data.mask[texel]) continue;
+        const int tx = static_cast<int>(texel % static_cast<size_t>(data.width));
+        const int ty = static_cast<int>(texel / static_cast<size_t>(data.width));
+        double a = 0.0, e = 0.0;
+        for (int y = std::max(0, ty - r); y <= std::min(data.height - 1, ty + r); ++y)
+          for (int x = std::max(0, tx - r); x <= std::min(data.width - 1, tx + r); ++x) {
+            size_t neighbour = static_cast<size_t>(y) * static_cast<size_t>(data.width) + static_cast<size_t>(x);
+            a += agreement[neighbour];
+            e += energy[neighbour];
+          }
+        scale[texel] = e > 0.0 ? static_cast<float>(std::clamp(a / e, 0.0, 1.0)) : 0.0f;
+      }
+    });
+    for (size_t texel = 0; texel < data.texels(); ++texel)
+      for (size_t i = 0; i < 2 * terms; ++i) model.coefficients[texel * 2 * terms + i] *= scale[texel];
+  }
   return model;
+}
+
+RegularisationSelection select_regularisation(const WrinkleTrainingSet& data, const std::vector<double>& weights,
+                                              const std::vector<int>& windows, const WrinkleFitOptions& options,
+                                              size_t texel_stride, const std::vector<std::string>& pose_names) {
+  const std::vector<int> poses = options.poses.empty() ? all_poses(data) : options.poses;
+  const size_t pose_count = poses.size(), combinations = weights.size() * windows.size();
+  const WrinkleDegrees& degrees = options.degrees;
+  const int terms = degrees.terms();
+  const bool guarded = options.fade > 0.0;
+  std::vector<size_t> sample;
+  for (size_t texel = 0, masked = 0; texel < data.texels(); ++texel)
+    if (data.mask[texel] && masked++ % std::max<size_t>(texel_stride, 1) == 0) sample.push_back(texel);
+  // Per combination and pose the squared error of the left-out prediction; per pose that of no change.
+  std::vector<double> error(combinations * pose_count, 0.0), baseline(pose_count, 0.0);
+  std::mutex merge;
+  ParallelFor parallel(options.threads);
+  parallel.run(sample.size(), [&](size_t begin, size_t end) {
+    std::vector<double> local_error(error.size(), 0.0), local_baseline(pose_count, 0.0);
+    PooledEquations equations;
+    std::vector<float> coefficients(2 * static_cast<size_t>(terms));
+    for (size_t i = begin; i < end; ++i) {
+      const size_t texel = sample[i];
+      for (size_t q = 0; q < pose_count; ++q) {
+        glm::dvec2 n = normal_at(data, texel, poses[q]);
+        local_baseline[q] += n.x * n.x + n.y * n.y;
+      }
+      for (size_t w = 0; w < windows.size(); ++w) {
+        pool_equations(data, texel, poses, degrees, windows[w], equations);
+        for (size_t q = 0; q < pose_count; ++q) {
+          const glm::dvec2 n = normal_at(data, texel, poses[q]);
+          float box[6];
+          const bool modelled = !guarded || strain_box(data, texel, poses, poses[q], box) >= options.min_strain_range;
+          const Matrix rest = equations.matrix - equations.matrices[q];
+          const Rhs rest_rhs = equations.rhs_sum - equations.rhs[q];
+          for (size_t l = 0; l < weights.size(); ++l) {
+            glm::dvec2 predicted(0.0);
+            if (modelled && solve_equations(rest, rest_rhs, weights[l], coefficients.data()))
+              predicted = into_unit_disc(guarded_tilt(degrees, coefficients.data(), guarded ? box : nullptr,
+                                                      options.fade, strain_at(data, texel, poses[q])));
+            const glm::dvec2 miss = n - predicted;
+            local_error[(l * windows.size() + w) * pose_count + q] += miss.x * miss.x + miss.y * miss.y;
+          }
+        }
+      }
+    }
+    std::lock_guard lock(merge);
+    for (size_t k = 0; k < error.size(); ++k) error[k] += local_error[k];
+    for (size_t q = 0; q < pose_count; ++q) baseline[q] += local_baseline[q];
+  });
+  RegularisationSelection selection;
+  double best = std::numeric_limits<double>::infinity();
+  for (size_t l = 0; l < weights.size(); ++l)
+    for (size_t w = 0; w < windows.size(); ++w) {
+      RegularisationScore score;
+      score.regularisation = weights[l];
+      score.window = windows[w];
+      size_t counted = 0;
+      for (size_t q = 0; q < pose_count; ++q) {
+        if (!(baseline[q] > 0.0)) continue;
+        const double ratio = error[(l * windows.size() + w) * pose_count + q] / baseline[q];
+        score.mean_ratio += ratio;
+        score.loss += ratio + std::max(0.0, ratio - 1.0);
+        ++counted;
+        if (ratio > score.worst_ratio) {
+          score.worst_ratio = ratio;
+          const size_t index = static_cast<size_t>(poses[q]);
+          score.worst_pose = index < pose_names.size() ? pose_names[index] : std::to_string(index);
+        }
+      }
+      if (counted > 0) {
+        score.mean_ratio /= static_cast<double>(counted);
+        score.loss /= static_cast<double>(counted);
+      }
+      if (score.loss < best) {
+        best = score.loss;
+        selection.regularisation = score.regularisation;
+        selection.window = score.window;
+      }
+      selection.table.push_back(score);
+    }
+  return selection;
 }
 
 namespace {
@@ -228,6 +486,12 @@ CoefficientTextures coefficient_textures(const WrinkleModel& model) {
       double unit = scale > 0.0f ? (static_cast<double>(c) / scale + 1.0) / 2.0 : 0.5;
       textures.rgba8[i / 4][4 * texel + i % 4] = static_cast<unsigned char>(std::lround(255.0 * unit));
     }
+  if (!model.ranges.empty()) {
+    textures.ranges.assign(2, std::vector<float>(4 * texels, 0.0f));
+    for (size_t texel = 0; texel < texels; ++texel)
+      for (int side = 0; side < 2; ++side)
+        for (int c = 0; c < 3; ++c) textures.ranges[side][4 * texel + c] = model.ranges[texel * 6 + 3 * side + c];
+  }
   return textures;
 }
 

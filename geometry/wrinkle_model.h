@@ -3,6 +3,11 @@
 //   n^k = Σ_{l=1..L} α_l ε_ss^l + Σ_{m=1..M} β_m ε_tt^m + Σ_{n=1..N} λ_n γ_st^n,
 // the third component renormalised; fitted over training poses by the regularised normal equations
 // of Eq. 8, with the degrees {L, M, N} chosen by the error/variance ratio of Eq. 9.
+//
+// Guarded so that poses it never saw degrade to "no change": each texel keeps the box of strains it
+// was fitted over, clamps a strain into it and fades its tilt to zero outside it; texels whose
+// training strain barely varied get no model. The ridge weight and the pooling window are chosen by
+// leave-one-pose-out cross-validation of the guarded model.
 #pragma once
 
 #include <string>
@@ -49,6 +54,14 @@ struct WrinkleFitOptions {
   // side 2·window + 1): 0 is the report's per-texel fit; more trades detail for robustness where the
   // poses are few or noisy.
   int window = 0;
+  // Texels whose training strain box is narrower than this in every component get no model.
+  double min_strain_range = 0.01;
+  // The guard's fade (WrinkleModel::fade); 0 fits the report's unguarded model.
+  double fade = 1.0;
+  // Guarded fits only: each texel's tilt scaled by s = Σ n·p / Σ |p|² (clamped to [0, 1]) over its
+  // left-out predictions p of each training pose's n, the sums pooled over this many texels around it.
+  bool calibrate = true;
+  int calibration_window = 4;
   std::vector<int> poses;  // the poses to fit; empty = all
   int threads = 0;         // 0: one per hardware thread
 };
@@ -58,10 +71,21 @@ struct WrinkleModel {
   WrinkleDegrees degrees;
   // coefficients[(texel·2 + k)·terms + j]: component k (0 = x, 1 = y), term j in wrinkle_features order.
   std::vector<float> coefficients;
+  // The guard, per texel: the lowest training strain of each component at ranges[texel·6 + c], the
+  // highest at ranges[texel·6 + 3 + c] (c = ss, tt, st). A strain is clamped into this box before the
+  // polynomials are evaluated, and their tilt is scaled by max(0, 1 − d / (fade · W)), d the largest
+  // distance of a component outside the box, W the box's widest side: at once inside the box, zero
+  // `fade` box widths beyond it. W = 0 (no model) gives no tilt. Empty: unguarded (the report's model).
+  std::vector<float> ranges;
+  float fade = 1.0f;
 
-  // The tangent-space normal at a texel for a strain: (x, y) of the polynomials, scaled into the unit
-  // disc if they leave it, z ≥ 0 renormalised.
+  // The polynomials' (x, y) at a texel for a strain, guarded, before they are scaled into the unit disc.
+  glm::dvec2 tilt(size_t texel, const TextureStrain& strain) const;
+  // The tangent-space normal at a texel for a strain: the tilt scaled into the unit disc if it leaves
+  // it, z ≥ 0 renormalised.
   glm::dvec3 normal(size_t texel, const TextureStrain& strain) const;
+  // Texels with a model: a non-empty box (all of them, unguarded, with a non-zero coefficient).
+  size_t modelled_texels() const;
 };
 
 WrinkleModel fit_wrinkle_model(const WrinkleTrainingSet& data, const WrinkleFitOptions& options);
@@ -84,6 +108,28 @@ struct DegreeSelection {
 DegreeSelection select_wrinkle_degrees(const WrinkleTrainingSet& data, int max_degree, const WrinkleFitOptions& options,
                                        size_t texel_stride = 1);
 
+// Leave-one-pose-out cross-validation of the guarded model over ridge weights × pooling windows, on
+// every `texel_stride`-th masked texel: each pose is predicted by a fit (and a strain box) from the
+// others, and scored by its squared error against its normal map's (x, y) relative to the error of
+// no change, (0, 0): below 1 the model helps on poses it did not see. The choice minimises the mean
+// ratio with what a pose loses counted twice (a pose made worse weighs more than one made better).
+struct RegularisationScore {
+  double regularisation = 0.0;
+  int window = 0;
+  double loss = 0.0;         // the mean over poses of ratio + max(0, ratio − 1): what is minimised
+  double mean_ratio = 0.0;   // the mean over poses of each pose's ratio
+  double worst_ratio = 0.0;  // the largest pose's ratio
+  std::string worst_pose;    // its index as text when the set has no names
+};
+struct RegularisationSelection {
+  std::vector<RegularisationScore> table;  // every weight × window
+  double regularisation = 0.0;             // the lowest loss
+  int window = 0;
+};
+RegularisationSelection select_regularisation(const WrinkleTrainingSet& data, const std::vector<double>& weights,
+                                              const std::vector<int>& windows, const WrinkleFitOptions& options,
+                                              size_t texel_stride = 1, const std::vector<std::string>& pose_names = {});
+
 // Coefficient textures for a fragment shader: coefficient i = k·terms + j (k the component, j the
 // term) is channel i mod 4 (R, G, B, A) of texture i / 4; ceil(2·terms / 4) RGBA textures, unused
 // channels 0. `scales[i]` is the largest |coefficient i| over the texels: the RGBA8 encoding stores
@@ -93,6 +139,9 @@ struct CoefficientTextures {
   std::vector<std::vector<float>> rgba;           // per texture, row-major RGBA floats
   std::vector<std::vector<unsigned char>> rgba8;  // per texture, row-major RGBA bytes
   std::vector<float> scales;                      // per coefficient, 4 per texture
+  // The guard's boxes, when the model has them: two RGBA float textures, the lowest (ε_ss, ε_tt, γ_st, 0)
+  // and the highest (ε_ss, ε_tt, γ_st, 0) training strain per texel.
+  std::vector<std::vector<float>> ranges;
 };
 CoefficientTextures coefficient_textures(const WrinkleModel& model);
 
