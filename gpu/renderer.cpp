@@ -177,7 +177,13 @@ void Renderer::upload_overlay_positions() {
 
 WrinkleTextures::WrinkleTextures(const WrinkleModel& model) {
   CoefficientTextures textures = coefficient_textures(model);
-  const int width = textures.width, height = textures.height, layers = static_cast<int>(textures.rgba.size());
+  // The coefficient layers, then the guard's two box layers (lowest, highest strain) when it has one.
+  std::vector<std::vector<float>>& all = textures.rgba;
+  coefficient_layers_ = static_cast<int>(all.size());
+  for (auto& box : textures.ranges) all.push_back(std::move(box));
+  guarded_ = !textures.ranges.empty();
+  fade_ = model.fade;
+  const int width = textures.width, height = textures.height, layers = static_cast<int>(all.size());
   glGenTextures(1, &texture_);
   glBindTexture(GL_TEXTURE_2D_ARRAY, texture_);
   int levels = 1;
@@ -187,11 +193,11 @@ WrinkleTextures::WrinkleTextures(const WrinkleModel& model) {
   std::vector<float> flipped(4 * static_cast<size_t>(width) * height);
   size_t row = 4 * static_cast<size_t>(width);
   for (int layer = 0; layer < layers; ++layer) {
-    copy_flipped(textures.rgba[layer].data(), flipped.data(), row, height);
+    copy_flipped(all[layer].data(), flipped.data(), row, height);
     glTexSubImage3D(GL_TEXTURE_2D_ARRAY, 0, 0, 0, layer, width, height, 1, GL_RGBA, GL_FLOAT, flipped.data());
   }
   // The model is linear in its coefficients, so averaging them (mipmaps, bilinear) averages the
-  // normals' polynomials: filtering is sound.
+  // normals' polynomials: filtering is sound. The boxes average into the boxes of the neighbourhood.
   glGenerateMipmap(GL_TEXTURE_2D_ARRAY);
   glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
   glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
@@ -262,6 +268,9 @@ void Renderer::draw(const RenderSettings& settings) {
   const bool wrinkles = settings.wrinkles && wrinkles_ && deformer_.has_texture_directions();
   skin_program_.set("wrinkles", wrinkles ? 1 : 0);
   skin_program_.set("wrinkle_degrees", wrinkles_ ? wrinkles_->degrees() : glm::ivec3(0));
+  skin_program_.set("wrinkle_guard", wrinkles_ && wrinkles_->guarded() ? 1 : 0);
+  skin_program_.set("wrinkle_box_layer", wrinkles_ ? wrinkles_->coefficient_layers() : 0);
+  skin_program_.set("wrinkle_fade", wrinkles_ ? wrinkles_->fade() : 1.0f);
   skin_program_.set("compression_range", settings.compression_range);
   skin_program_.set("texture_space", settings.texture_space ? 1 : 0);
   glActiveTexture(GL_TEXTURE0);

@@ -71,7 +71,8 @@ struct RenderSettings {
 };
 
 // A wrinkle model's coefficients on the GPU (docs/WRINKLES.md): one RGBA32F array texture, a layer
-// per coefficient texture, mipmapped. Needs a current context.
+// per coefficient texture and, for a guarded model, two more for its strain boxes; mipmapped. Needs a
+// current context.
 class WrinkleTextures {
  public:
   explicit WrinkleTextures(const WrinkleModel& model);
@@ -80,11 +81,17 @@ class WrinkleTextures {
   WrinkleTextures& operator=(const WrinkleTextures&) = delete;
 
   unsigned texture() const { return texture_; }
-  const glm::ivec3& degrees() const { return degrees_; }  // L, M, N
+  const glm::ivec3& degrees() const { return degrees_; }          // L, M, N
+  int coefficient_layers() const { return coefficient_layers_; }  // the boxes' layers follow them
+  bool guarded() const { return guarded_; }
+  float fade() const { return fade_; }
 
  private:
   unsigned texture_ = 0;
   glm::ivec3 degrees_{0};
+  int coefficient_layers_ = 0;
+  bool guarded_ = false;
+  float fade_ = 1.0f;
 };
 
 class Renderer {

@@ -25,6 +25,12 @@ uniform vec3 skin_albedo;
 uniform bool wrinkles;
 uniform ivec3 wrinkle_degrees;  // L, M, N
 uniform sampler2DArray wrinkle_coefficients;
+// The guard (geometry/wrinkle_model.h): layers wrinkle_box_layer and wrinkle_box_layer + 1 hold each
+// texel's lowest and highest training strain (ε_ss, ε_tt, γ_st); the strain is clamped into that box
+// and the tilt faded to 0 at wrinkle_fade box widths beyond it; an empty box has no model.
+uniform bool wrinkle_guard;
+uniform int wrinkle_box_layer;
+uniform float wrinkle_fade;
 uniform float compression_range;  // compression shown red (Fig. 8's scale)
 uniform bool texture_space;       // texel for pixel: the coefficients of the finest level
 
@@ -42,8 +48,8 @@ vec3 to_srgb(vec3 linear) { return pow(clamp(linear, 0.0, 1.0), vec3(1.0 / 2.2))
 
 const int max_wrinkle_layers = 12;  // 2 · 24 terms / 4
 
-// The normal n tilted by the wrinkle model: (x, y) of the polynomials in the strain, scaled into the
-// unit disc if they leave it, z renormalised, in the orthonormal frame of the texture axes on S'
+// The normal n tilted by the wrinkle model: (x, y) of the polynomials in the (guarded) strain, scaled
+// into the unit disc if they leave it, z renormalised, in the orthonormal frame of the texture axes on S'
 // around n (as geometry/wrinkle_model.cpp's WrinkleModel::normal and the training poses' frame).
 vec3 wrinkled(vec3 n) {
   vec3 t = v_texture_s - dot(v_texture_s, n) * n;
@@ -59,16 +65,33 @@ vec3 wrinkled(vec3 n) {
   for (int i = 0; i < layer_count; ++i)
     layers[i] = texture_space ? textureLod(wrinkle_coefficients, vec3(v_texcoord, float(i)), 0.0)
                               : texture(wrinkle_coefficients, vec3(v_texcoord, float(i)));
+  vec3 strain = v_strain;
+  float factor = 1.0;
+  if (wrinkle_guard) {
+    float box_level = float(wrinkle_box_layer);
+    vec3 low = (texture_space ? textureLod(wrinkle_coefficients, vec3(v_texcoord, box_level), 0.0)
+                              : texture(wrinkle_coefficients, vec3(v_texcoord, box_level))).xyz;
+    vec3 high = (texture_space ? textureLod(wrinkle_coefficients, vec3(v_texcoord, box_level + 1.0), 0.0)
+                               : texture(wrinkle_coefficients, vec3(v_texcoord, box_level + 1.0))).xyz;
+    vec3 sides = high - low;
+    float width = max(sides.x, max(sides.y, sides.z));
+    if (!(width > 0.0)) return n;
+    vec3 outside = max(low - strain, strain - high);
+    factor = clamp(1.0 - max(0.0, max(outside.x, max(outside.y, outside.z))) / (wrinkle_fade * width), 0.0, 1.0);
+    if (factor == 0.0) return n;
+    strain = clamp(strain, low, high);
+  }
   vec2 xy = vec2(0.0);
   int j = 0;
   for (int c = 0; c < 3; ++c) {
     float power = 1.0;
     for (int d = 0; d < wrinkle_degrees[c]; ++d, ++j) {
-      power *= v_strain[c];
+      power *= strain[c];
       int x = j, y = terms + j;
       xy += power * vec2(layers[x / 4][x % 4], layers[y / 4][y % 4]);
     }
   }
+  xy *= factor;
   float length_xy = length(xy);
   if (length_xy > 1.0) xy /= length_xy;
   return normalize(xy.x * t + xy.y * b + sqrt(max(0.0, 1.0 - dot(xy, xy))) * n);

@@ -62,8 +62,8 @@ TEST(GpuStrain, AgreesWithTheCpuOnEveryFrameOfTheDefaultTake) {
   ASSERT_TRUE(animation.ok()) << animation.error().message;
   WrinkleSpace space = make_wrinkle_space(pipeline, 16);
   StrainAgreement green = compare_strains(pipeline, space, animation->take.frames, {});
-  RecordProperty("largest_strain", fmt::format("{:.3g}", green.largest));
-  RecordProperty("max_strain_difference", fmt::format("{:.3g}", green.difference));
+  ::testing::Test::RecordProperty("largest_strain", fmt::format("{:.3g}", green.largest));
+  ::testing::Test::RecordProperty("max_strain_difference", fmt::format("{:.3g}", green.difference));
   EXPECT_GT(green.largest, 0.05);  // the smile compresses the cheeks
   EXPECT_LE(green.difference, 5e-6);
   // The linear measure and the unclamped tensor (stretch too), on a few frames.
@@ -88,8 +88,8 @@ TEST(GpuStrain, AgreesWithTheCpuOnIctExpressions) {
     frames.push_back(std::move(markers));
   }
   StrainAgreement green = compare_strains(pipeline, space, frames, {});
-  RecordProperty("largest_strain", fmt::format("{:.3g}", green.largest));
-  RecordProperty("max_strain_difference", fmt::format("{:.3g}", green.difference));
+  ::testing::Test::RecordProperty("largest_strain", fmt::format("{:.3g}", green.largest));
+  ::testing::Test::RecordProperty("max_strain_difference", fmt::format("{:.3g}", green.difference));
   EXPECT_GT(green.largest, 0.05);
   EXPECT_LE(green.difference, 5e-6);
 }
@@ -147,12 +147,31 @@ struct TextureSpaceRender {
 
 using test::angle_degrees;
 
-TEST(GpuWrinkles, TextureSpaceNormalsEqualTheCpuModelPerTexel) {
-  test::gl_context();
-  TextureSpaceRender render(true);
-  PoseBake pose = render.cpu_pose();
-  // 5 terms: 10 coefficients in 3 textures, the last half used.
-  WrinkleModel model = random_model(render.size, {2, 1, 2}, 7);
+// Random strain boxes for the guard, against the pose's strains: about a third of the texels inside
+// their box, a third fading beyond it, a sixth beyond the fade and a sixth with no model.
+void add_random_guard(WrinkleModel& model, const PoseBake& pose, unsigned seed) {
+  std::mt19937 random(seed);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const size_t texels = static_cast<size_t>(model.width) * model.height;
+  model.fade = 0.5f;
+  model.ranges.assign(texels * 6, 0.0f);
+  for (size_t texel = 0; texel < texels; ++texel) {
+    double kind = unit(random);
+    if (kind < 1.0 / 6.0) continue;  // no model
+    const double strain[3] = {pose.strain[3 * texel], pose.strain[3 * texel + 1], pose.strain[3 * texel + 2]};
+    // The box spans the strain scaled by `reach`: > 1 contains it, < 1 leaves it outside.
+    double reach = kind < 0.5 ? 1.2 + unit(random) : (kind < 5.0 / 6.0 ? 0.75 + 0.2 * unit(random) : 0.2);
+    for (int c = 0; c < 3; ++c) {
+      double edge = reach * strain[c], margin = 0.01 + 0.02 * unit(random);
+      model.ranges[texel * 6 + c] = static_cast<float>(std::min(0.0, edge) - (strain[c] < 0.0 ? 0.0 : margin));
+      model.ranges[texel * 6 + 3 + c] = static_cast<float>(std::max(0.0, edge) + (strain[c] > 0.0 ? 0.0 : margin));
+    }
+  }
+}
+
+// The GPU's wrinkle normals rasterised texel for pixel against WrinkleModel::normal in the CPU's frame.
+void expect_gpu_normals_equal_the_cpu(TextureSpaceRender& render, const PoseBake& pose, const WrinkleModel& model,
+                                      double minimum_mean_tilt) {
   render.renderer->set_wrinkle_model(&model);
   render.settings.shading = Shading::normals;
   double worst = 0.0, sum = 0.0, mean_tilt = 0.0, worst_without = 0.0;
@@ -183,15 +202,57 @@ TEST(GpuWrinkles, TextureSpaceNormalsEqualTheCpuModelPerTexel) {
   }
   ASSERT_GT(count, 2000u);
   mean_tilt /= static_cast<double>(count);
-  RecordProperty("texels", static_cast<int>(count));
-  RecordProperty("max_angle_degrees", fmt::format("{:.3g}", worst));
-  RecordProperty("mean_angle_degrees", fmt::format("{:.3g}", sum / static_cast<double>(count)));
-  RecordProperty("mean_wrinkle_tilt_degrees", fmt::format("{:.3g}", mean_tilt));
-  EXPECT_GT(mean_tilt, 3.0);  // the model tilts the normals a lot: the agreement is not trivial
+  ::testing::Test::RecordProperty("texels", static_cast<int>(count));
+  ::testing::Test::RecordProperty("max_angle_degrees", fmt::format("{:.3g}", worst));
+  ::testing::Test::RecordProperty("mean_angle_degrees", fmt::format("{:.3g}", sum / static_cast<double>(count)));
+  ::testing::Test::RecordProperty("mean_wrinkle_tilt_degrees", fmt::format("{:.3g}", mean_tilt));
+  EXPECT_GT(mean_tilt, minimum_mean_tilt);  // the model tilts the normals a lot: the agreement is not trivial
   EXPECT_LE(worst, 0.01);
   EXPECT_LE(sum / static_cast<double>(count), 0.001);
   // Off: the interpolated normal of the warp.
   EXPECT_LE(worst_without, 0.01);
+}
+
+TEST(GpuWrinkles, TextureSpaceNormalsEqualTheCpuModelPerTexel) {
+  test::gl_context();
+  TextureSpaceRender render(true);
+  PoseBake pose = render.cpu_pose();
+  // 5 terms: 10 coefficients in 3 textures, the last half used.
+  expect_gpu_normals_equal_the_cpu(render, pose, random_model(render.size, {2, 1, 2}, 7), 3.0);
+}
+
+TEST(GpuWrinkles, GuardedNormalsEqualTheCpuModelPerTexel) {
+  test::gl_context();
+  TextureSpaceRender render(true);
+  PoseBake pose = render.cpu_pose();
+  WrinkleModel model = random_model(render.size, {2, 1, 2}, 11);
+  add_random_guard(model, pose, 5);
+  // Every part of the guard is exercised: tilts at full strength, fading and faded out, no model.
+  size_t full = 0, fading = 0, faded = 0, none = 0;
+  WrinkleModel unguarded = model;
+  unguarded.ranges.clear();
+  for (size_t texel = 0; texel < render.space.scored.size(); ++texel) {
+    if (!render.compared(texel)) continue;
+    const float* box = &model.ranges[texel * 6];
+    TextureStrain s{pose.strain[3 * texel], pose.strain[3 * texel + 1], pose.strain[3 * texel + 2]};
+    double strength = glm::length(model.tilt(texel, s));
+    bool inside =
+        s.ss >= box[0] && s.ss <= box[3] && s.tt >= box[1] && s.tt <= box[4] && s.st >= box[2] && s.st <= box[5];
+    if (box[3] == box[0] && box[4] == box[1] && box[5] == box[2])
+      ++none;
+    else if (inside)
+      full += std::abs(strength - glm::length(unguarded.tilt(texel, s))) < 1e-9;
+    else if (strength > 0.0)
+      ++fading;
+    else
+      ++faded;
+  }
+  ::testing::Test::RecordProperty("full", static_cast<int>(full));
+  ::testing::Test::RecordProperty("fading", static_cast<int>(fading));
+  ::testing::Test::RecordProperty("faded", static_cast<int>(faded));
+  ::testing::Test::RecordProperty("no_model", static_cast<int>(none));
+  for (size_t n : {full, fading, faded, none}) EXPECT_GT(n, 200u);
+  expect_gpu_normals_equal_the_cpu(render, pose, model, 1.0);
 }
 
 TEST(GpuWrinkles, CompressionModeDrawsTheCpuColours) {
