@@ -1,5 +1,8 @@
 // The wrinkle model: normal maps made from known per-texel polynomials of strain are fitted back, the
-// degree selection finds the degrees they were made with, and the coefficient textures decode.
+// degree selection finds the degrees they were made with, and the coefficient textures decode. The
+// guard: inside its training box a texel is its fit, at rest and beyond the fade it adds nothing,
+// texels that never strained and texels whose fit predicts nothing are silenced, and the
+// cross-validation asks for more ridge where the data is noise.
 #include <random>
 
 #include <gtest/gtest.h>
@@ -130,6 +133,134 @@ TEST(WrinkleModel, CoefficientTexturesDecode) {
       double decoded = textures.scales[i] * (2.0 * textures.rgba8[i / 4][4 * texel + i % 4] / 255.0 - 1.0);
       EXPECT_NEAR(decoded, c, textures.scales[i] / 255.0 + 1e-7);
     }
+}
+
+WrinkleFitOptions exact_fit(const WrinkleDegrees& degrees) {
+  WrinkleFitOptions options;
+  options.degrees = degrees;
+  options.regularisation = 0.0;
+  return options;
+}
+
+TEST(WrinkleModel, UnguardedFitHasNoBoxes) {
+  Synthetic s = make_synthetic({1, 1, 1}, 8, 12, 21);
+  WrinkleFitOptions options = exact_fit({1, 1, 1});
+  options.fade = 0.0;
+  WrinkleModel model = fit_wrinkle_model(s.data, options);
+  EXPECT_TRUE(model.ranges.empty());
+  // Far beyond the training strains the polynomial extrapolates, as the report's model does.
+  TextureStrain far{-5.0, -5.0, -5.0};
+  const double* c = &s.coefficients[0];
+  EXPECT_NEAR(model.tilt(0, far).x, -5.0 * (c[0] + c[1] + c[2]), 1e-3);
+}
+
+TEST(WrinkleModel, GuardIsTheFitInsideItsBoxNothingAtRestAndFadesBeyond) {
+  Synthetic s = make_synthetic({1, 1, 1}, 8, 12, 23);
+  WrinkleFitOptions options = exact_fit({1, 1, 1});
+  options.fade = 0.5;
+  WrinkleModel model = fit_wrinkle_model(s.data, options);
+  ASSERT_EQ(model.ranges.size(), s.data.texels() * 6);
+  EXPECT_EQ(model.modelled_texels(), s.data.texels());
+  for (size_t texel = 0; texel < s.data.texels(); ++texel) {
+    const float* box = &model.ranges[texel * 6];
+    for (int c = 0; c < 3; ++c) {
+      EXPECT_LT(box[c], -0.2f);  // the strains reach well into [−0.5, 0]
+      EXPECT_EQ(box[3 + c], 0.0f);  // the neutral is in every box
+    }
+    const double* truth = &s.coefficients[texel * 6];
+    auto polynomial = [&](const TextureStrain& e, int k) {
+      return truth[3 * k] * e.ss + truth[3 * k + 1] * e.tt + truth[3 * k + 2] * e.st;
+    };
+    // Inside: the fit (exact here, so the left-out calibration keeps it whole).
+    TextureStrain inside{0.5 * box[0], 0.25 * box[1], 0.75 * box[2]};
+    EXPECT_NEAR(model.tilt(texel, inside).x, polynomial(inside, 0), 1e-4);
+    EXPECT_NEAR(model.tilt(texel, inside).y, polynomial(inside, 1), 1e-4);
+    // At rest: nothing.
+    EXPECT_EQ(model.normal(texel, {}), glm::dvec3(0, 0, 1));
+    // Beyond the box in ε_ss by a quarter of the widest side: clamped, at half strength (fade 0.5).
+    const double width = std::max({-box[0], -box[1], -box[2]});
+    TextureStrain corner{box[0], box[1], box[2]}, beyond = corner;
+    beyond.ss -= 0.25 * width;
+    EXPECT_NEAR(model.tilt(texel, beyond).x, 0.5 * polynomial(corner, 0), 1e-4);
+    // At half a width beyond, and further: nothing.
+    beyond.ss = box[0] - 0.5 * width;
+    EXPECT_EQ(model.tilt(texel, beyond), glm::dvec2(0.0));
+    beyond.ss = -50.0;
+    EXPECT_EQ(model.normal(texel, beyond), glm::dvec3(0, 0, 1));
+  }
+}
+
+TEST(WrinkleModel, TexelsThatNeverStrainedGetNoModel) {
+  Synthetic s = make_synthetic({1, 1, 1}, 8, 12, 25);
+  // The first row barely strains (under 0.01) but its normals move: noise, not a model.
+  std::mt19937 random(3);
+  std::uniform_real_distribution<double> small(-0.004, 0.0), tilt(-0.3, 0.3);
+  for (size_t texel = 0; texel < 8; ++texel)
+    for (int pose = 0; pose < s.data.poses; ++pose)
+      s.data.set(texel, pose, {small(random), small(random), small(random)}, {tilt(random), tilt(random)});
+  WrinkleModel model = fit_wrinkle_model(s.data, exact_fit({1, 1, 1}));
+  EXPECT_EQ(model.modelled_texels(), s.data.texels() - 8);
+  for (size_t texel = 0; texel < 8; ++texel) {
+    EXPECT_EQ(model.tilt(texel, {-0.003, -0.002, -0.001}), glm::dvec2(0.0));
+    EXPECT_EQ(model.tilt(texel, {-0.3, -0.3, 0.2}), glm::dvec2(0.0));
+  }
+}
+
+// Half the texels' normals are a polynomial of their strain, the other half noise that strain does not
+// explain; both at the same size.
+Synthetic half_noise(int poses, unsigned seed) {
+  Synthetic s = make_synthetic({1, 1, 1}, 16, poses, seed);
+  std::mt19937 random(seed + 1);
+  std::uniform_real_distribution<double> tilt(-0.15, 0.15);
+  for (size_t texel = 0; texel < s.data.texels() / 2; ++texel)
+    for (int pose = 0; pose < poses; ++pose) {
+      const float* e = &s.data.strain[3 * (texel * static_cast<size_t>(poses) + static_cast<size_t>(pose))];
+      s.data.set(texel, pose, {e[0], e[1], e[2]}, {tilt(random), tilt(random)});
+    }
+  return s;
+}
+
+TEST(WrinkleModel, CalibrationSilencesTexelsWhoseFitPredictsNothing) {
+  Synthetic s = half_noise(12, 27);
+  WrinkleFitOptions options = exact_fit({1, 1, 1});
+  options.calibration_window = 0;
+  WrinkleModel calibrated = fit_wrinkle_model(s.data, options);
+  options.calibrate = false;
+  WrinkleModel plain = fit_wrinkle_model(s.data, options);
+  const TextureStrain probe{-0.2, -0.1, -0.15};
+  double noise_plain = 0.0, noise_calibrated = 0.0, signal_plain = 0.0, signal_calibrated = 0.0;
+  const size_t half = s.data.texels() / 2;
+  for (size_t texel = 0; texel < s.data.texels(); ++texel) {
+    double a = glm::length(plain.tilt(texel, probe)), b = glm::length(calibrated.tilt(texel, probe));
+    EXPECT_LE(b, a + 1e-9);  // calibration only shrinks
+    (texel < half ? noise_plain : signal_plain) += a;
+    (texel < half ? noise_calibrated : signal_calibrated) += b;
+  }
+  EXPECT_LT(noise_calibrated, 0.5 * noise_plain);
+  EXPECT_GT(signal_calibrated, 0.99 * signal_plain);
+}
+
+TEST(WrinkleModel, CrossValidationAsksForMoreRidgeWhereTheDataIsNoise) {
+  const std::vector<double> weights = {0.0, 0.1, 1.0, 10.0, 100.0};
+  const std::vector<int> windows = {0, 1};
+  WrinkleFitOptions options = exact_fit({1, 1, 1});
+  options.calibrate = false;
+  Synthetic clean = make_synthetic({1, 1, 1}, 16, 12, 29);
+  RegularisationSelection exact = select_regularisation(clean.data, weights, windows, options);
+  ASSERT_EQ(exact.table.size(), weights.size() * windows.size());
+  // Per-texel polynomials: the exact, per-texel fit predicts left-out poses, but for a pose that strains
+  // beyond all the others, which the guard fades.
+  EXPECT_EQ(exact.regularisation, 0.0);
+  EXPECT_EQ(exact.window, 0);
+  EXPECT_LT(exact.table.front().mean_ratio, 0.03);
+  // Pure noise: the best is the strongest ridge (close to no change); weak ridge is worse than nothing.
+  Synthetic noise = half_noise(12, 31);
+  for (size_t texel = noise.data.texels() / 2; texel < noise.data.texels(); ++texel)
+    noise.data.mask[texel] = 0;
+  RegularisationSelection noisy = select_regularisation(noise.data, weights, windows, options);
+  EXPECT_EQ(noisy.regularisation, 100.0);
+  EXPECT_GT(noisy.table.front().mean_ratio, 1.0);
+  EXPECT_GT(noisy.table.front().worst_ratio, noisy.table.front().mean_ratio);
 }
 
 }  // namespace
