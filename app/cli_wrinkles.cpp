@@ -70,9 +70,9 @@ int strain_command(const std::vector<std::string>& words) {
     return report_error(Error{fmt::format("{}: frame '{}' is not in the take's frames 1..{}",
                                           pipeline->scene.path.string(), frame, animation->frame_count())});
   WrinkleSpace space = make_wrinkle_space(*pipeline, size);
-  auto deformer = make_scene_deformer(*pipeline, deformer_choice.apply(pipeline->scene.deformer));
-  if (!deformer) return report_error(deformer.error());
-  PoseBake pose = bake_pose(space, **deformer, animation->take.frames[frame - 1]);
+  auto warp = make_wrinkle_warp(*pipeline, deformer_choice.apply(pipeline->scene.deformer));
+  if (!warp) return report_error(warp.error());
+  PoseBake pose = bake_pose(space, *warp, animation->take.frames[frame - 1]);
   std::filesystem::path out = out_path;
   if (auto saved = save_strain_maps(out, space, pose); !saved) return report_error(saved.error());
   double largest = 0.0;
@@ -217,7 +217,7 @@ int poses_command(const std::vector<std::string>& words) {
   return ok;
 }
 
-Expected<PoseBake> bake_set_pose(const WrinkleSpace& space, MeshDeformer& deformer, const std::filesystem::path& folder,
+Expected<PoseBake> bake_set_pose(const WrinkleSpace& space, WrinkleWarp& warp, const std::filesystem::path& folder,
                                  const WrinklePose& pose, std::vector<glm::vec3>& target) {
   auto image = load_float_image(folder / pose.normal_map);
   if (!image) return image.error();
@@ -227,7 +227,7 @@ Expected<PoseBake> bake_set_pose(const WrinkleSpace& space, MeshDeformer& deform
   target.resize(static_cast<size_t>(image->width) * image->height);
   for (size_t i = 0; i < target.size(); ++i)
     target[i] = {image->values[3 * i], image->values[3 * i + 1], image->values[3 * i + 2]};
-  return bake_pose(space, deformer, pose.markers);
+  return bake_pose(space, warp, pose.markers);
 }
 
 int fit_command(const std::vector<std::string>& words) {
@@ -299,16 +299,16 @@ int fit_command(const std::vector<std::string>& words) {
   if (training.empty()) return report_error(Error{fmt::format("{}: no poses left to fit", poses_path.string())});
 
   WrinkleSpace space = make_wrinkle_space(*pipeline, set->size);
-  auto made = make_scene_deformer(*pipeline);
+  auto made = make_wrinkle_warp(*pipeline);
   if (!made) return report_error(made.error());
-  MeshDeformer& deformer = **made;
+  WrinkleWarp& warp = *made;
   const std::filesystem::path folder = poses_path.parent_path();
   WrinkleTrainingSet data(set->size, set->size, static_cast<int>(training.size()));
   data.mask = space.scored;
   std::vector<glm::vec3> target;
   Progress progress("training pose");
   for (size_t p = 0; p < training.size(); ++p) {
-    auto pose = bake_set_pose(space, deformer, folder, *training[p], target);
+    auto pose = bake_set_pose(space, warp, folder, *training[p], target);
     if (!pose) return report_error(pose.error());
     for (size_t texel = 0; texel < data.texels(); ++texel)
       data.set(texel, static_cast<int>(p),
@@ -385,7 +385,7 @@ int fit_command(const std::vector<std::string>& words) {
       "wrinkles (°) |\n|---|---|---|---|---|---|\n";
   nlohmann::json scores = nlohmann::json::array();
   for (const auto* held : validation) {
-    auto pose = bake_set_pose(space, deformer, folder, *held, target);
+    auto pose = bake_set_pose(space, warp, folder, *held, target);
     if (!pose) return report_error(pose.error());
     PoseScore score = score_pose(held->name, space, *pose, model, target);
     table += fmt::format("| {} | {:.3f} | {:.3f} | {:.1f} % | {:.2f} | {:.2f} |\n", score.name, score.warp_degrees,

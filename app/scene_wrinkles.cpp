@@ -68,13 +68,42 @@ WrinkleSpace make_wrinkle_space(const ScenePipeline& pipeline, int size) {
   return space;
 }
 
-PoseBake bake_pose(const WrinkleSpace& space, MeshDeformer& deformer, std::span<const glm::dvec3> markers,
+DeformerSpec strain_field_spec(const DeformerSpec& spec) {
+  return spec.kind == DeformerKind::shell ? spec : DeformerSpec{DeformerKind::shell};
+}
+
+Expected<WrinkleWarp> make_wrinkle_warp(const DeformerSpec& spec, const DeformerSource& source, int threads) {
+  WrinkleWarp warp;
+  auto deformer = make_deformer(spec, source, threads);
+  if (!deformer) return deformer.error();
+  warp.deformer = std::move(*deformer);
+  if (spec.kind != DeformerKind::shell) {
+    auto field = make_deformer(strain_field_spec(spec), source, threads);
+    if (!field) return Error{"the strain field (a thin shell): " + field.error().message};
+    warp.strain_field.reset(static_cast<ShellDeformer*>(field->release()));
+  }
+  return warp;
+}
+
+Expected<WrinkleWarp> make_wrinkle_warp(const ScenePipeline& pipeline, const DeformerSpec& spec, int threads) {
+  if (!pipeline.surface || !pipeline.binding) return Error{"the scene's binding is not built"};
+  return make_wrinkle_warp(
+      spec, {pipeline.scene, pipeline.mesh, pipeline.topology, *pipeline.surface, pipeline.binding->binding}, threads);
+}
+
+PoseBake bake_pose(const WrinkleSpace& space, WrinkleWarp& warp, std::span<const glm::dvec3> markers,
                    const StrainOptions& options) {
+  MeshDeformer& deformer = *warp.deformer;
   deformer.deform(markers);
   PoseBake bake;
   // Per vertex: the strain and the texture axes pushed onto the deformed skin.
   std::vector<std::array<glm::dvec3, 2>> axes;
   deformer.texture_frames(space.derivatives, options, bake.vertex_strain, axes);
+  if (warp.strain_field) {
+    std::vector<std::array<glm::dvec3, 2>> field_axes;
+    warp.strain_field->deform(markers);
+    warp.strain_field->texture_frames(space.derivatives, options, bake.vertex_strain, field_axes);
+  }
   const size_t vertices = space.mesh.positions.size();
   std::vector<glm::dvec3> tangents(vertices), bitangents(vertices);
   for (size_t i = 0; i < vertices; ++i) {
@@ -220,8 +249,8 @@ Expected<WrinklePoseSet> make_expression_poses(const ScenePipeline& pipeline, co
   if (files.empty()) return Error{fmt::format("{}: no expression meshes (*.obj, *.obj.gz)", expressions.string())};
   std::sort(files.begin(), files.end());
   WrinkleSpace space = make_wrinkle_space(pipeline, size);
-  auto deformer = make_scene_deformer(pipeline);
-  if (!deformer) return deformer.error();
+  auto warp = make_wrinkle_warp(pipeline);
+  if (!warp) return warp.error();
   WrinklePoseSet set;
   set.scene = pipeline.scene.path.string();
   set.size = size;
@@ -240,7 +269,7 @@ Expected<WrinklePoseSet> make_expression_poses(const ScenePipeline& pipeline, co
     pose.name = files[f].filename().string();
     pose.name = pose.name.substr(0, pose.name.find('.'));
     for (const auto& p : pipeline.topology.markers.points) pose.markers.push_back(evaluate(*expression, p));
-    PoseBake bake = bake_pose(space, **deformer, pose.markers);
+    PoseBake bake = bake_pose(space, *warp, pose.markers);
     auto target = tangent_space_normals(space, bake, *expression);
     FloatImage image{size, size, 3, std::vector<float>(3 * target.size())};
     for (size_t i = 0; i < target.size(); ++i)

@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -13,7 +14,9 @@
 #include <nlohmann/json_fwd.hpp>
 
 #include "app/pipeline.h"
+#include "app/scene_deformer.h"
 #include "geometry/mesh_deformer.h"
+#include "geometry/shell_deformer.h"
 #include "geometry/strain.h"
 #include "geometry/texture_space.h"
 #include "geometry/wrinkle_model.h"
@@ -40,6 +43,30 @@ std::vector<bool> region_triangles(const ScenePipeline& pipeline);
 // (`projected` says which). The renderer draws this mesh so that its texture coordinates are the maps'.
 Mesh wrinkle_mesh(const ScenePipeline& pipeline, bool* projected = nullptr);
 
+// The deformer the wrinkle tier plays and the skin strain it reads. The strain is the thin shell's field
+// of the markers whatever the deformer, continuous over the skin (the deformer itself when it is the
+// shell; otherwise a shell with its default parameters, made for the strain alone); positions, normals
+// and the texture axes are the deformer's. The GPU attaches the same shell (GpuDeformer::attach_shell).
+struct WrinkleWarp {
+  std::unique_ptr<MeshDeformer> deformer;
+  // Null when `deformer` is the shell (or, for a warp made by hand, when the deformer's own strain is
+  // wanted).
+  std::unique_ptr<ShellDeformer> strain_field;
+  // The shell whose field is the strain; null when there is none.
+  const ShellDeformer* shell() const {
+    if (strain_field) return strain_field.get();
+    return deformer && deformer->kind() == DeformerKind::shell ? static_cast<const ShellDeformer*>(deformer.get())
+                                                               : nullptr;
+  }
+};
+Expected<WrinkleWarp> make_wrinkle_warp(const DeformerSpec& spec, const DeformerSource& source, int threads = 0);
+Expected<WrinkleWarp> make_wrinkle_warp(const ScenePipeline& pipeline, const DeformerSpec& spec, int threads = 0);
+inline Expected<WrinkleWarp> make_wrinkle_warp(const ScenePipeline& pipeline, int threads = 0) {
+  return make_wrinkle_warp(pipeline, pipeline.scene.deformer, threads);
+}
+// The shell made for the strain of a scene played with `spec`: `spec` itself when it is the shell.
+DeformerSpec strain_field_spec(const DeformerSpec& spec);
+
 // A pose in texture space: per-vertex strain and, per texel, the strain and the warped mesh's
 // orthonormal tangent frame (T, B along the texture axes pushed onto S', N the deformed normal).
 struct PoseBake {
@@ -47,8 +74,8 @@ struct PoseBake {
   std::vector<float> strain;  // 3 per texel: ε_ss, ε_tt, γ_st
   std::vector<glm::vec3> tangent, bitangent, normal;
 };
-// Deforms with `deformer` (made for the pipeline's mesh) to `markers` and bakes the result.
-PoseBake bake_pose(const WrinkleSpace& space, MeshDeformer& deformer, std::span<const glm::dvec3> markers,
+// Deforms with the warp (made for the pipeline's mesh) to `markers` and bakes the result.
+PoseBake bake_pose(const WrinkleSpace& space, WrinkleWarp& warp, std::span<const glm::dvec3> markers,
                    const StrainOptions& options = {});
 
 // Strain maps as float images (ε_ss, ε_tt, γ_st; 0 outside `scored`) and the compression-modulus

@@ -259,7 +259,8 @@ Expected<MeshDeformer*> StudioSession::ready_deformer() {
     return build.wait_for(std::chrono::seconds(0)) == std::future_status::ready;
   });
   const DeformerSpec& spec = scene().deformer;
-  if (deformer_ && deformer_revision_ == binding_revision() && deformer_spec_ == spec) return deformer_.get();
+  if (deformer_.deformer && deformer_revision_ == binding_revision() && deformer_spec_ == spec)
+    return deformer_.deformer.get();
   const bool same = building_revision_ == binding_revision() && building_spec_ == spec;
   if (same && building_error_) return *building_error_;
   if (same && building_.valid()) {
@@ -273,7 +274,7 @@ Expected<MeshDeformer*> StudioSession::ready_deformer() {
     deformer_revision_ = building_revision_;
     deformer_spec_ = spec;
     ++deformer_generation_;
-    return deformer_.get();
+    return deformer_.deformer.get();
   }
   if (building_.valid()) abandoned_.push_back(std::move(building_));
   // The inputs copied: the session's stages change under later edits while this runs.
@@ -288,7 +289,7 @@ Expected<MeshDeformer*> StudioSession::ready_deformer() {
   if (!p.surface || !p.binding) return Error{"the scene's binding is not built"};
   auto inputs = std::make_shared<const Inputs>(Inputs{p.scene, p.mesh, p.topology, *p.surface, p.binding->binding});
   building_ = std::async(std::launch::async, [inputs, spec]() -> DeformerResult {
-    return make_deformer(spec, {inputs->scene, inputs->mesh, inputs->topology, inputs->surface, inputs->binding});
+    return make_wrinkle_warp(spec, {inputs->scene, inputs->mesh, inputs->topology, inputs->surface, inputs->binding});
   });
   building_revision_ = binding_revision();
   building_spec_ = spec;

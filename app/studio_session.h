@@ -19,6 +19,7 @@
 #include "app/commands.h"
 #include "app/pipeline.h"
 #include "app/scene_animation.h"
+#include "app/scene_wrinkles.h"
 #include "geometry/mesh_deformer.h"
 #include "geometry/mesh_setup.h"
 #include "geometry/symmetry.h"
@@ -126,6 +127,9 @@ class StudioSession {
   }
   // Counts the deformers made, so that what is uploaded from one can tell when it is replaced.
   unsigned long deformer_generation() const { return deformer_generation_; }
+  // The thin shell whose field is the skin strain for the deformer ready_deformer() last gave (the
+  // deformer itself when it is the shell; WrinkleWarp); null before one is ready.
+  const ShellDeformer* strain_field() const { return deformer_.shell(); }
 
   Expected<bool> save(const std::filesystem::path& path = {});  // empty: the scene's own path
   // The scene differs from the file it was opened from or last saved to (a new scene always does).
@@ -196,8 +200,8 @@ class StudioSession {
   std::optional<SceneAnimation> animation_;
   std::optional<Scene> animation_key_;
   int frame_ = 0;
-  using DeformerResult = Expected<std::unique_ptr<MeshDeformer>>;
-  std::unique_ptr<MeshDeformer> deformer_;
+  using DeformerResult = Expected<WrinkleWarp>;
+  WrinkleWarp deformer_;
   unsigned long deformer_revision_ = ~0ul, deformer_generation_ = 0;
   DeformerSpec deformer_spec_;
   // The build in the background and what it is for; builds for an older scene finish in `abandoned_`.

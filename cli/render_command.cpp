@@ -172,30 +172,14 @@ int render_command(const std::vector<std::string>& words) {
   if (error) return report_error(Error{out.string() + ": cannot create the folder: " + error.message()});
   // BIDS runs in the vertex shader, and so does the shell from its weights (only the markers' displacements
   // uploaded per frame); RBF on the CPU, its positions, normals, strain and texture axes uploaded per frame.
-  const DeformerSpec chosen = deformer_choice.apply(pipeline->scene.deformer);
-  std::unique_ptr<MeshDeformer> cpu;
-  std::vector<std::array<glm::dvec3, 2>> derivatives;
-  if (chosen.kind != DeformerKind::bids) {
-    auto made = make_scene_deformer(*pipeline, chosen);
-    if (!made) return report_error(made.error());
-    cpu = std::move(*made);
-    derivatives = vertex_texture_derivatives(wrinkle_mesh(*pipeline));
-    if (chosen.kind == DeformerKind::shell) {
-      gpu->deformer->attach_shell(static_cast<const ShellDeformer&>(*cpu), derivatives);
-      cpu.reset();
-    }
-  }
+  if (auto played = play_deformer(*gpu, *pipeline, deformer_choice.apply(pipeline->scene.deformer)); !played)
+    return report_error(played.error());
   int first_number = animation ? animation->take.first_frame : 0;
   auto start = std::chrono::steady_clock::now();
   Progress progress("rendering frame");
   for (int frame = first; frame <= last; ++frame) {
     const auto& markers = animation ? animation->take.frames[frame] : pipeline->topology.markers.positions;
-    gpu->deformer->deform(markers);  // BIDS's S' also places the overlays
-    if (gpu->deformer->has_shell()) {
-      gpu->deformer->deform_shell(markers);
-    } else if (cpu) {
-      gpu->deformer->upload_deformed(*cpu, markers, derivatives);
-    }
+    gpu->deform(markers);
     (*target)->bind();
     gpu->renderer->draw(settings);
     // Named by the take's frame numbers, as `bake` names its meshes.
@@ -236,6 +220,24 @@ OrbitCamera scene_camera(const ScenePipeline& pipeline, double aspect) {
   }
   camera.frame((lo + hi) / 2.0, glm::length(hi - lo) / 2.0, aspect);
   return camera;
+}
+
+void GpuScene::deform(std::span<const glm::dvec3> markers) {
+  deformer->deform(markers);
+  if (kind == DeformerKind::shell)
+    deformer->deform_shell(markers);
+  else if (kind == DeformerKind::rbf)
+    deformer->upload_deformed(*warp.deformer, markers, derivatives);
+}
+
+Expected<bool> play_deformer(GpuScene& scene, const ScenePipeline& pipeline, const DeformerSpec& spec) {
+  auto warp = make_wrinkle_warp(pipeline, spec);
+  if (!warp) return warp.error();
+  scene.warp = std::move(*warp);
+  scene.kind = spec.kind;
+  if (scene.derivatives.empty()) scene.derivatives = vertex_texture_derivatives(wrinkle_mesh(pipeline));
+  scene.deformer->attach_shell(*scene.warp.shell(), scene.derivatives);
+  return true;
 }
 
 Expected<GpuScene> make_gpu_scene(const ScenePipeline& pipeline, bool load_wrinkle_model) {

@@ -10,6 +10,7 @@
 
 #include "app/cli.h"
 #include "app/pipeline.h"
+#include "app/scene_wrinkles.h"
 #include "gpu/gl_context.h"
 #include "gpu/gpu_deformer.h"
 #include "gpu/renderer.h"
@@ -25,8 +26,18 @@ OrbitCamera scene_camera(const ScenePipeline& pipeline, double aspect);
 struct GpuScene {
   std::unique_ptr<GpuDeformer> deformer;
   std::unique_ptr<Renderer> renderer;
+  // The deformer played (play_deformer): BIDS in the vertex shader, the shell from its weights, RBF on
+  // the CPU (`warp`); the shell's weights attached in every case for the skin strain.
+  DeformerKind kind = DeformerKind::bids;
+  WrinkleWarp warp;
+  std::vector<std::array<glm::dvec3, 2>> derivatives;  // per mesh vertex, for the strain's texture frame
+  // One frame's markers through the deformer played; BIDS's S' always (it places the overlays).
+  void deform(std::span<const glm::dvec3> markers);
 };
+// Plays BIDS, its strain that of S' (no strain field), until play_deformer().
 Expected<GpuScene> make_gpu_scene(const ScenePipeline& pipeline, bool load_wrinkle_model = true);
+// Makes the deformer `spec` names (and the strain field: make_wrinkle_warp) and plays it.
+Expected<bool> play_deformer(GpuScene& scene, const ScenePipeline& pipeline, const DeformerSpec& spec);
 // Loads a wrinkle model (app/scene_wrinkles.h's load_wrinkle_model) for `pipeline`'s scene into its
 // GPU scene's renderer.
 Expected<bool> set_gpu_wrinkle_model(GpuScene& scene, const ScenePipeline& pipeline,

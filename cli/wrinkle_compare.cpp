@@ -74,7 +74,7 @@ class Comparer {
     r.truth = draw(Shading::skin, false);
     r.truth_normals = draw_exact(Shading::normals, false);
     r.truth_uv = draw_exact(Shading::texcoords, false);
-    gpu_.deformer->deform(markers);
+    gpu_.deform(markers);
     r.warp = draw(Shading::skin, false);
     r.wrinkles = draw(Shading::skin, true);
     r.compression = draw(Shading::compression, false);
@@ -269,6 +269,9 @@ int compare_command(const std::vector<std::string>& words) {
   if (!model) return report_error(model.error());
   auto gpu = make_gpu_scene(*pipeline, false);
   if (!gpu) return report_error(gpu.error());
+  // The scene's deformer, as the poses the model was fitted to were made with.
+  if (auto played = play_deformer(*gpu, *pipeline, pipeline->scene.deformer); !played)
+    return report_error(played.error());
   gpu->renderer->set_wrinkle_model(&*model);
   const WrinkleSpace space = make_wrinkle_space(*pipeline, model->width);
   Comparer comparer(*pipeline, *gpu, space, size.first, size.second);

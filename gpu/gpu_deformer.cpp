@@ -271,6 +271,17 @@ void GpuDeformer::deform(std::span<const glm::dvec3> markers) {
   rigid_ = best_rigid_transform(binding_.rest_markers, markers);
   predeformed_ = shell_ = false;
   upload_patches();
+  if (has_shell()) last_upload_bytes_ += upload_shell_displacements(markers);
+}
+
+size_t GpuDeformer::upload_shell_displacements(std::span<const glm::dvec3> markers) {
+  shell_frame(shell_rest_markers_, markers, shell_frame_);
+  for (size_t m = 0; m < markers.size(); ++m) put(&shell_staging_[3 * m], shell_frame_.displacements[m]);
+  glBindBuffer(GL_SHADER_STORAGE_BUFFER, shell_displacement_buffer_);
+  const size_t bytes = 3 * markers.size() * sizeof(float);
+  glBufferSubData(GL_SHADER_STORAGE_BUFFER, 0, static_cast<GLsizeiptr>(bytes), shell_staging_.data());
+  glBindBuffer(GL_SHADER_STORAGE_BUFFER, 0);
+  return bytes;
 }
 
 void GpuDeformer::attach_shell(const ShellDeformer& shell, std::span<const std::array<glm::dvec3, 2>> derivatives) {
@@ -314,12 +325,7 @@ void GpuDeformer::attach_shell(const ShellDeformer& shell, std::span<const std::
 
 void GpuDeformer::deform_shell(std::span<const glm::dvec3> markers) {
   if (!has_shell()) throw std::logic_error("GpuDeformer::deform_shell: no shell attached");
-  shell_frame(shell_rest_markers_, markers, shell_frame_);
-  for (size_t m = 0; m < markers.size(); ++m) put(&shell_staging_[3 * m], shell_frame_.displacements[m]);
-  glBindBuffer(GL_SHADER_STORAGE_BUFFER, shell_displacement_buffer_);
-  const size_t bytes = 3 * markers.size() * sizeof(float);
-  glBufferSubData(GL_SHADER_STORAGE_BUFFER, 0, static_cast<GLsizeiptr>(bytes), shell_staging_.data());
-  glBindBuffer(GL_SHADER_STORAGE_BUFFER, 0);
+  const size_t bytes = upload_shell_displacements(markers);
   rigid_ = shell_frame_.rigid;
   shell_ = true;
   predeformed_ = false;
@@ -379,6 +385,7 @@ void GpuDeformer::upload_deformed(MeshDeformer& deformer, std::span<const glm::d
   deformer.texture_frames(derivatives, strain_options_, frame_strains_, frame_axes_);
   PredeformedFrames frames{frame_strains_, frame_axes_};
   upload_predeformed(deformer.positions(), deformer.normals(), &frames);
+  if (has_shell()) last_upload_bytes_ += upload_shell_displacements(markers);
 }
 
 void GpuDeformer::set_vertex_colours(std::span<const std::array<float, 3>> colours) {
@@ -445,6 +452,7 @@ void GpuDeformer::bind_for_drawing(const ShaderProgram& program) const {
   program.set("rigid_translation", glm::vec3(translation));
   program.set("predeformed", predeformed_ ? 1 : 0);
   program.set("shell", shell_ ? 1 : 0);
+  program.set("field_strain", has_shell() && !shell_ ? 1 : 0);
   program.set("predeformed_frames", predeformed_ && predeformed_frames_ ? 1 : 0);
   program.set("linear_strain", strain_options_.measure == StrainMeasure::linear ? 1 : 0);
   program.set("compression_only", strain_options_.compression_only ? 1 : 0);

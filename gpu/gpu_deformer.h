@@ -55,6 +55,9 @@ class GpuDeformer {
   // s axis from `derivatives` (per mesh vertex, as MeshDeformer::texture_frames takes them; empty: no
   // strain). `shell` must be made on the mesh given to create(). Then deform_shell() uploads only the
   // markers' displacements in the head's frame (12 bytes per marker) and the rigid motion (48 bytes).
+  // Once attached, the shell's field is also the skin strain under the other paths (deform() and
+  // upload_deformed() upload its displacements too): strain continuous over the skin whatever places
+  // the vertices, 0 where the shell does not reach; the texture axes stay those of the path.
   void attach_shell(const ShellDeformer& shell, std::span<const std::array<glm::dvec3, 2>> derivatives);
   bool has_shell() const { return shell_vertex_buffer_ != 0; }
   // Needs attach_shell(). The vertices follow the shell until deform() or upload_predeformed(); S' (for
@@ -102,6 +105,7 @@ class GpuDeformer {
  private:
   GpuDeformer() = default;
   void upload_patches();
+  size_t upload_shell_displacements(std::span<const glm::dvec3> markers);  // bytes sent
 
   ControlSurface surface_{ControlMesh{}};
   Binding binding_;

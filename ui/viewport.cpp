@@ -490,12 +490,13 @@ void Studio::draw_viewport() {
     std::vector<glm::dvec3> markers =
         show_take_ ? session_->frame_markers() : session_->pipeline().topology.markers.positions;
     // BIDS in the vertex shader (its S' also places the overlays); the shell too, from its weights; RBF
-    // (or either without the GPU deformer) on the CPU, uploaded per frame. A deformer still being made
-    // after an edit leaves BIDS on screen meanwhile.
+    // (or either without the GPU deformer) on the CPU, uploaded per frame. The shell's weights (the
+    // deformer's, or the strain field's) give the skin strain whatever places the vertices. A deformer
+    // still being made after an edit leaves BIDS on screen meanwhile.
     const DeformerKind kind = session_->scene().deformer.kind;
-    gpu_->deformer->deform(markers);
     deformer_status_.clear();
-    if (show_take_ && !(use_gpu_ && kind == DeformerKind::bids)) {
+    MeshDeformer* ready = nullptr;
+    if (show_take_) {
       auto deformer = session_->ready_deformer();
       if (!deformer) {
         message(deformer.error().message, true);
@@ -503,18 +504,22 @@ void Studio::draw_viewport() {
       } else if (!*deformer) {
         deformer_status_ = fmt::format("making the {} deformer (BIDS meanwhile)", to_string(kind));
       } else {
-        if (texture_derivatives_.size() != (*deformer)->positions().size())
+        ready = *deformer;
+        if (texture_derivatives_.size() != ready->positions().size())
           texture_derivatives_ = vertex_texture_derivatives(wrinkle_mesh(session_->pipeline()));
-        if (use_gpu_ && kind == DeformerKind::shell) {
-          if (!gpu_->deformer->has_shell() || shell_generation_ != session_->deformer_generation()) {
-            gpu_->deformer->attach_shell(static_cast<const ShellDeformer&>(**deformer), texture_derivatives_);
-            shell_generation_ = session_->deformer_generation();
-          }
-          gpu_->deformer->deform_shell(markers);
-        } else {
-          gpu_->deformer->upload_deformed(**deformer, markers, texture_derivatives_);
+        if ((!gpu_->deformer->has_shell() || shell_generation_ != session_->deformer_generation()) &&
+            session_->strain_field()) {
+          gpu_->deformer->attach_shell(*session_->strain_field(), texture_derivatives_);
+          shell_generation_ = session_->deformer_generation();
         }
       }
+    }
+    gpu_->deformer->deform(markers);
+    if (ready && !(use_gpu_ && kind == DeformerKind::bids)) {
+      if (use_gpu_ && kind == DeformerKind::shell)
+        gpu_->deformer->deform_shell(markers);
+      else
+        gpu_->deformer->upload_deformed(*ready, markers, texture_derivatives_);
     }
   }
   settings_.shading = shading_ == 0   ? Shading::skin

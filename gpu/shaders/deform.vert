@@ -4,8 +4,9 @@
 // the markers' best rigid motion. With `shell`, the thin-shell deformer's weighted sums place the
 // vertices instead (shell.glsl); with `predeformed`, positions and normals (and with
 // `predeformed_frames` strain and texture axes) come from the CPU.
-// The skin strain at the vertex's foot (Sect. 3.2) and the texture axes pushed onto S' go to the
-// fragment stage for the wrinkle model (docs/WRINKLES.md).
+// The skin strain (Sect. 3.2) and the texture axes on the deformed skin go to the fragment stage for
+// the wrinkle model (docs/WRINKLES.md): the strain at the vertex's foot on S', or, with the shell's
+// weights attached, the shell's (`field_strain` when another path places the vertices).
 #include "bids.glsl"
 #include "shell.glsl"
 
@@ -31,6 +32,7 @@ uniform vec3 rigid_translation;  // of positions relative to the centre
 uniform mat4 model_view_projection;
 uniform bool predeformed;
 uniform bool shell;
+uniform bool field_strain;  // the shell's weights attached while another path places the vertices: its strain
 uniform bool predeformed_frames;
 uniform bool linear_strain;
 uniform bool compression_only;
@@ -59,7 +61,7 @@ void main() {
   if (a_patch >= 0) s = patch_sample(a_patch, false, a_uv.x, a_uv.y);
   ShellSample k;
   k.solved = false;
-  if (shell) k = shell_sample(gl_VertexID);
+  if (shell || field_strain) k = shell_sample(gl_VertexID);
   if (shell && !k.solved) {
     p = rigid_position;
     n = rigid_normal;
@@ -107,6 +109,17 @@ void main() {
     v_strain = a_cpu_strain;
     v_texture_s = a_cpu_texture_s;
     v_texture_t = cross(n, a_cpu_texture_s) * a_rest_tangent.w;
+  }
+  // The shell's field as the strain of the other paths (their texture axes kept): continuous over the
+  // skin, 0 where the shell does not reach.
+  if (field_strain) {
+    vec4 field_s = shell_vertices[gl_VertexID].texture_s;
+    v_strain = vec3(0.0);
+    if (k.solved && field_s != vec4(0.0)) {
+      vec3 rest_s = field_s.xyz, rest_t = cross(a_rest_normal, rest_s) * field_s.w;
+      v_strain = shell_strain(rest_s, rest_t, shell_push(k, rest_s), shell_push(k, rest_t), linear_strain,
+                              compression_only);
+    }
   }
   v_position = p;
   v_normal = n;

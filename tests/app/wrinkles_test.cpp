@@ -4,12 +4,14 @@
 #include <cstdio>
 #include <fstream>
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <glm/gtc/matrix_transform.hpp>
 
 #include <nlohmann/json.hpp>
 
 #include "app/image_files.h"
+#include "app/scene_animation.h"
 #include "app/scene_deformer.h"
 #include "app/scene_wrinkles.h"
 #include "geometry/file_io.h"
@@ -27,9 +29,9 @@ TEST(Wrinkles, StrainIsZeroAtRestAndUnderRigidMotionForEveryDeformer) {
   WrinkleSpace space = make_wrinkle_space(*pipeline, 64);
   for (DeformerKind kind : {DeformerKind::bids, DeformerKind::shell, DeformerKind::rbf}) {
     SCOPED_TRACE(to_string(kind));
-    auto made = make_scene_deformer(*pipeline, DeformerSpec{kind});
+    auto made = make_wrinkle_warp(*pipeline, DeformerSpec{kind});
     ASSERT_TRUE(made.ok()) << made.error().message;
-    MeshDeformer& deformer = **made;
+    WrinkleWarp& warp = *made;
     const auto& rest = pipeline->topology.markers.positions;
     glm::dmat4 motion = glm::translate(glm::dmat4(1.0), {1.0, -2.0, 3.0}) *
                         glm::rotate(glm::dmat4(1.0), 0.7, glm::normalize(glm::dvec3(0.2, 1.0, 0.3)));
@@ -37,13 +39,83 @@ TEST(Wrinkles, StrainIsZeroAtRestAndUnderRigidMotionForEveryDeformer) {
     const std::vector<glm::dvec3>* cases[2] = {&rest, &moved};
     for (const auto& p : rest) moved.push_back(glm::dvec3(motion * glm::dvec4(p, 1.0)));
     for (const auto* markers : cases) {
-      PoseBake pose = bake_pose(space, deformer, *markers);
+      PoseBake pose = bake_pose(space, warp, *markers);
       double largest = 0.0;
       for (const auto& s : pose.vertex_strain)
         largest = std::max({largest, std::abs(s.ss), std::abs(s.tt), std::abs(s.st)});
       EXPECT_LT(largest, 1e-9);
     }
   }
+}
+
+// The mean difference of strain between the two ends of the mesh's edges, over edges within one
+// micro-patch and over edges whose ends lie on two (whose strains a patch-wise field steps between).
+struct EdgeSteps {
+  double within = 0.0, across = 0.0;
+};
+EdgeSteps edge_steps(const Mesh& mesh, const Binding& binding, const std::vector<TextureStrain>& strain) {
+  EdgeSteps steps;
+  size_t within = 0, across = 0;
+  for (const auto& t : mesh.triangles)
+    for (int k = 0; k < 3; ++k) {
+      const int a = t[k], b = t[(k + 1) % 3];
+      const VertexBinding &p = binding.vertices[a], &q = binding.vertices[b];
+      if (a > b || p.patch < 0 || q.patch < 0 || p.weight < 1.0 || q.weight < 1.0) continue;
+      const TextureStrain &x = strain[a], &y = strain[b];
+      double step = std::max({std::abs(x.ss - y.ss), std::abs(x.tt - y.tt), std::abs(x.st - y.st)});
+      (p.patch == q.patch ? steps.within : steps.across) += step;
+      ++(p.patch == q.patch ? within : across);
+    }
+  steps.within /= static_cast<double>(std::max<size_t>(within, 1));
+  steps.across /= static_cast<double>(std::max<size_t>(across, 1));
+  return steps;
+}
+
+TEST(Wrinkles, StrainIsTheShellFieldWhateverTheDeformerAndSmoothAcrossPatchBorders) {
+  auto pipeline = run_pipeline(test::source_dir() / "scenes/default.json", Stage::binding);
+  ASSERT_TRUE(pipeline.ok()) << pipeline.error().message;
+  auto animation = load_scene_animation(pipeline->scene);
+  ASSERT_TRUE(animation.ok()) << animation.error().message;
+  const auto& smile = animation->take.frames[50];
+  WrinkleSpace space = make_wrinkle_space(*pipeline, 64);
+  auto shell = make_wrinkle_warp(*pipeline, DeformerSpec{DeformerKind::shell});
+  ASSERT_TRUE(shell.ok()) << shell.error().message;
+  EXPECT_EQ(shell->strain_field, nullptr);  // the shell's own
+  const std::vector<TextureStrain> field = bake_pose(space, *shell, smile).vertex_strain;
+  double largest = 0.0;
+  for (const auto& e : field) largest = std::max({largest, std::abs(e.ss), std::abs(e.tt), std::abs(e.st)});
+  EXPECT_GT(largest, 0.05);
+  for (DeformerKind kind : {DeformerKind::bids, DeformerKind::rbf}) {
+    SCOPED_TRACE(to_string(kind));
+    auto warp = make_wrinkle_warp(*pipeline, DeformerSpec{kind});
+    ASSERT_TRUE(warp.ok()) << warp.error().message;
+    ASSERT_NE(warp->strain_field, nullptr);
+    const std::vector<TextureStrain> strain = bake_pose(space, *warp, smile).vertex_strain;
+    ASSERT_EQ(strain.size(), field.size());
+    double difference = 0.0;
+    for (size_t v = 0; v < field.size(); ++v)
+      difference = std::max({difference, std::abs(strain[v].ss - field[v].ss), std::abs(strain[v].tt - field[v].tt),
+                             std::abs(strain[v].st - field[v].st)});
+    EXPECT_LE(difference, 1e-12);
+  }
+  // BIDS's own strain steps at the micro-patches' borders; the field's does not.
+  auto bids = make_wrinkle_warp(*pipeline, DeformerSpec{DeformerKind::bids});
+  ASSERT_TRUE(bids.ok()) << bids.error().message;
+  std::vector<TextureStrain> patchwise;
+  std::vector<std::array<glm::dvec3, 2>> axes;
+  bids->deformer->deform(smile);
+  bids->deformer->texture_frames(space.derivatives, {}, patchwise, axes);
+  const Binding& binding = pipeline->binding->binding;
+  EdgeSteps patch_steps = edge_steps(space.mesh, binding, patchwise),
+            field_steps = edge_steps(space.mesh, binding, field);
+  ::testing::Test::RecordProperty("bids_steps",
+                                  fmt::format("{:.3g} within, {:.3g} across", patch_steps.within, patch_steps.across));
+  ::testing::Test::RecordProperty("field_steps",
+                                  fmt::format("{:.3g} within, {:.3g} across", field_steps.within, field_steps.across));
+  std::printf("BIDS steps %.3g within, %.3g across; field %.3g within, %.3g across\n", patch_steps.within,
+              patch_steps.across, field_steps.within, field_steps.across);
+  EXPECT_GT(patch_steps.across, 2.0 * patch_steps.within);
+  EXPECT_LT(field_steps.across, 1.5 * field_steps.within);
 }
 
 TEST(Wrinkles, StrainCommandWritesCompressionMaps) {

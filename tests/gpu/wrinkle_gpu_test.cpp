@@ -74,6 +74,47 @@ TEST(GpuStrain, AgreesWithTheCpuOnEveryFrameOfTheDefaultTake) {
   EXPECT_LE(linear.difference, 5e-6);
 }
 
+// The shell's field as the strain while BIDS (in the vertex shader) or RBF (uploaded from the CPU) places
+// the vertices: the vertex shader's strain equals bake_pose's with the same warp.
+TEST(GpuStrain, ShellFieldUnderOtherDeformersAgreesWithTheCpu) {
+  test::gl_context();
+  ScenePipeline pipeline = test::load_bound(test::source_dir() / "scenes/default.json");
+  auto animation = load_scene_animation(pipeline.scene);
+  ASSERT_TRUE(animation.ok()) << animation.error().message;
+  WrinkleSpace space = make_wrinkle_space(pipeline, 16);
+  for (DeformerKind kind : {DeformerKind::bids, DeformerKind::rbf}) {
+    SCOPED_TRACE(to_string(kind));
+    auto warp = make_wrinkle_warp(pipeline, DeformerSpec{kind});
+    ASSERT_TRUE(warp.ok()) << warp.error().message;
+    auto gpu = GpuDeformer::create(space.mesh, pipeline.surface->surface, pipeline.binding->binding,
+                                   pipeline.surface->offsets);
+    ASSERT_TRUE(gpu.ok()) << gpu.error().message;
+    (*gpu)->set_texture_directions(space.directions);
+    (*gpu)->attach_shell(*warp->shell(), space.derivatives);
+    double largest = 0.0, difference = 0.0;
+    std::vector<TextureStrain> actual;
+    std::vector<glm::dvec3> positions, normals;
+    for (int frame : {25, 50, 100}) {
+      const auto& markers = animation->take.frames[frame];
+      if (kind == DeformerKind::bids)
+        (*gpu)->deform(markers);
+      else
+        (*gpu)->upload_deformed(*warp->deformer, markers, space.derivatives);
+      (*gpu)->read_back(positions, normals, &actual);
+      const std::vector<TextureStrain> expected = bake_pose(space, *warp, markers).vertex_strain;
+      for (size_t v = 0; v < expected.size(); ++v) {
+        const TextureStrain &e = expected[v], &a = actual[v];
+        largest = std::max({largest, std::abs(e.ss), std::abs(e.tt), std::abs(e.st)});
+        difference = std::max({difference, std::abs(a.ss - e.ss), std::abs(a.tt - e.tt), std::abs(a.st - e.st)});
+      }
+    }
+    ::testing::Test::RecordProperty(std::string("max_strain_difference_") + to_string(kind),
+                                    fmt::format("{:.3g}", difference));
+    EXPECT_GT(largest, 0.05);
+    EXPECT_LE(difference, 5e-6);
+  }
+}
+
 TEST(GpuStrain, AgreesWithTheCpuOnIctExpressions) {
   FACEWARP_REQUIRE_DATA("ict/expressions/jawOpen.obj.gz");
   test::gl_context();
@@ -140,7 +181,9 @@ struct TextureSpaceRender {
   // The texels the comparison covers: inside a triangle that follows S fully.
   bool compared(size_t texel) const { return space.scored[texel] && space.coverage.inside[texel]; }
   PoseBake cpu_pose() const {
-    BidsDeformer cpu(pipeline.surface->surface, pipeline.binding->binding, space.mesh, pipeline.surface->offsets, 2);
+    // BIDS on both sides, its strain that of S'.
+    WrinkleWarp cpu{std::make_unique<BidsDeformer>(pipeline.surface->surface, pipeline.binding->binding, space.mesh,
+                                                   pipeline.surface->offsets, 2)};
     return bake_pose(space, cpu, markers);
   }
 };
