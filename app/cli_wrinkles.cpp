@@ -277,6 +277,10 @@ int fit_command(const std::vector<std::string>& words) {
       .option("--calibration-window", options.calibration_window,
               "pool the calibration over the texels this many texels away")
       .range(0, 1 << 20);
+  command_line
+      .option("--calibration-tolerance", options.calibration_tolerance,
+              "how much worse (a share of its squared tilt) the calibration lets a left-out pose get")
+      .range(0.0, 1e6);
   command_line.option("--threads", options.threads, "worker threads (0: all)").range(0, 4096);
   if (auto exit = command_line.parse(words)) return *exit;
   options.calibrate = !uncalibrated;
@@ -436,7 +440,7 @@ std::vector<CliCommand> wrinkle_commands() {
           {"wrinkles fit",
            "  wrinkles fit SCENE --poses FILE --out DIR [--hold-out NAME,...] [--degrees L,M,N]\n"
            "      [--max-degree 3] [--regularisation W] [--window N] [--fade 1] [--min-strain-range 0.01]\n"
-           "      [--threads N]\n"
+           "      [--no-calibration] [--calibration-window 4] [--calibration-tolerance 0.1] [--threads N]\n"
            "      Fits the wrinkle model: coefficient textures, degree table, held-out errors.\n",
            fit_command}};
 }

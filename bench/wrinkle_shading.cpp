@@ -1,8 +1,10 @@
 // Per-frame cost of the wrinkle tier on the GPU, same run, same scene and take, interleaved frame by
 // frame: the deformer and skin shader without strain (the baseline), with the vertex stage's strain
 // and texture axes, and with the wrinkle model evaluated in the fragment shader at degrees {1,1,1}
-// (2 coefficient textures) and {3,3,3} (5), coefficient maps of 2048² by default. The face fills the
-// frame, so the fragment shader runs for most pixels.
+// (2 coefficient textures) and {3,3,3} (5), coefficient maps of 2048² by default; then the strain from
+// the thin shell's field (its weights attached, as the wrinkle tier plays BIDS) with the guarded
+// {1,1,1} model (2 more layers for its strain boxes). The face fills the frame, so the fragment shader
+// runs for most pixels.
 //   facewarp_wrinkle_bench [SCENE] [--size WxH] [--frames N] [--model-size 2048] [--json FILE]
 #include <algorithm>
 #include <chrono>
@@ -45,6 +47,14 @@ WrinkleModel random_model(int size, const WrinkleDegrees& degrees) {
   return model;
 }
 
+// Random boxes around the neutral: most strains of a take fall inside some, beyond others.
+void add_random_guard(WrinkleModel& model) {
+  std::mt19937 random(2);
+  std::uniform_real_distribution<float> reach(0.02f, 0.3f);
+  model.ranges.resize(static_cast<size_t>(model.width) * model.height * 6);
+  for (size_t i = 0; i < model.ranges.size(); ++i) model.ranges[i] = (i % 6 < 3 ? -1.0f : 1.0f) * reach(random);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -83,6 +93,12 @@ int main(int argc, char** argv) {
   auto strained = GpuDeformer::create(mesh, surface, binding, pipeline->surface->offsets);
   if (!plain || !strained) return fail(!plain ? plain.error().message : strained.error().message);
   (*strained)->set_texture_directions(vertex_texture_directions(mesh, surface, binding));
+  auto field = GpuDeformer::create(mesh, surface, binding, pipeline->surface->offsets);
+  if (!field) return fail(field.error().message);
+  (*field)->set_texture_directions(vertex_texture_directions(mesh, surface, binding));
+  auto warp = make_wrinkle_warp(*pipeline, DeformerSpec{DeformerKind::bids});
+  if (!warp) return fail(warp.error().message);
+  (*field)->attach_shell(*warp->shell(), vertex_texture_derivatives(mesh));
 
   struct Configuration {
     std::string name;
@@ -91,9 +107,11 @@ int main(int argc, char** argv) {
     std::vector<double> ms;
   };
   std::vector<Configuration> configurations;
-  for (const char* name :
-       {"baseline (no strain)", "strain in the vertex stage", "wrinkles {1,1,1}", "wrinkles {3,3,3}"}) {
-    GpuDeformer* deformer = configurations.empty() ? plain->get() : strained->get();
+  for (const char* name : {"baseline (no strain)", "strain in the vertex stage", "wrinkles {1,1,1}", "wrinkles {3,3,3}",
+                           "shell strain, guarded {1,1,1}"}) {
+    GpuDeformer* deformer = configurations.empty()       ? plain->get()
+                            : configurations.size() == 4 ? field->get()
+                                                         : strained->get();
     auto renderer = Renderer::create(*deformer);
     if (!renderer) return fail(renderer.error().message);
     configurations.push_back({name, deformer, std::move(*renderer), {}});
@@ -108,6 +126,11 @@ int main(int argc, char** argv) {
   {
     WrinkleModel high = random_model(model_size, {3, 3, 3});
     configurations[3].renderer->set_wrinkle_model(&high);
+  }
+  {
+    WrinkleModel guarded = random_model(model_size, {1, 1, 1});
+    add_random_guard(guarded);
+    configurations[4].renderer->set_wrinkle_model(&guarded);
   }
   auto target = OffscreenTarget::create(width, height);
   if (!target) return fail(target.error().message);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <mutex>
 #include <numeric>
@@ -243,9 +244,15 @@ WrinkleModel fit_wrinkle_model(const WrinkleTrainingSet& data, const WrinkleFitO
   model.coefficients.assign(data.texels() * 2 * terms, 0.0f);
   if (guarded) model.ranges.assign(data.texels() * 6, 0.0f);
   const std::vector<int> poses = options.poses.empty() ? all_poses(data) : options.poses;
-  // Per texel, for the calibration: Σ n·p and Σ |p|² over its left-out predictions p.
+  // For the calibration, per masked texel and pose: n·p, |p|² and |n|² of the pose's normal n and its
+  // left-out prediction p.
   const bool calibrate = guarded && options.calibrate;
-  std::vector<double> agreement(calibrate ? data.texels() : 0, 0.0), energy(agreement.size(), 0.0);
+  const size_t pose_count = poses.size();
+  std::vector<int64_t> slot(calibrate ? data.texels() : 0, -1);
+  size_t slots = 0;
+  for (size_t texel = 0; texel < slot.size(); ++texel)
+    if (data.mask[texel]) slot[texel] = static_cast<int64_t>(slots++);
+  std::vector<float> left_out_sums(slots * pose_count * 3, 0.0f);
   ParallelFor parallel(options.threads);
   parallel.run(data.texels(), [&](size_t begin, size_t end) {
     PooledEquations equations;
@@ -265,38 +272,53 @@ WrinkleModel fit_wrinkle_model(const WrinkleTrainingSet& data, const WrinkleFitO
       pool_equations(data, texel, poses, options.degrees, options.window, equations);
       solve_equations(equations.matrix, equations.rhs_sum, options.regularisation, coefficients);
       if (!calibrate) continue;
-      for (size_t q = 0; q < poses.size(); ++q) {
+      float* sums = &left_out_sums[static_cast<size_t>(slot[texel]) * pose_count * 3];
+      for (size_t q = 0; q < pose_count; ++q) {
+        const glm::dvec2 n = normal_at(data, texel, poses[q]);
+        sums[3 * q + 2] = static_cast<float>(glm::dot(n, n));
         float rest_box[6];
         if (strain_box(data, texel, poses, poses[q], rest_box) < options.min_strain_range) continue;
         if (!solve_equations(equations.matrix - equations.matrices[q], equations.rhs_sum - equations.rhs[q],
                              options.regularisation, left_out.data()))
           continue;
-        glm::dvec2 p = into_unit_disc(
+        const glm::dvec2 p = into_unit_disc(
             guarded_tilt(options.degrees, left_out.data(), rest_box, options.fade, strain_at(data, texel, poses[q])));
-        glm::dvec2 n = normal_at(data, texel, poses[q]);
-        agreement[texel] += glm::dot(n, p);
-        energy[texel] += glm::dot(p, p);
+        sums[3 * q] = static_cast<float>(glm::dot(n, p));
+        sums[3 * q + 1] = static_cast<float>(glm::dot(p, p));
       }
     }
   });
   if (calibrate) {
-    // Each texel's tilt scaled by how far its left-out predictions agreed with the poses, pooled over
-    // the calibration window: 1 where they held, 0 where they did no better than no change.
+    // Each texel's tilt scaled, from its neighbourhood's left-out predictions (the sums pooled over the
+    // calibration window), by the least-squares scale Σ n·p / Σ |p|², capped so that no pose left out
+    // gets worse there by more than the tolerance: |n − s p|² ≤ (1 + τ)|n|² for each pose.
     const int r = options.calibration_window;
+    const double tolerance = options.calibration_tolerance;
     std::vector<float> scale(data.texels(), 0.0f);
     parallel.run(data.texels(), [&](size_t begin, size_t end) {
+      std::vector<double> pooled(pose_count * 3);
       for (size_t texel = begin; texel < end; ++texel) {
         if (!data.mask[texel]) continue;
         const int tx = static_cast<int>(texel % static_cast<size_t>(data.width));
         const int ty = static_cast<int>(texel / static_cast<size_t>(data.width));
-        double a = 0.0, e = 0.0;
+        std::fill(pooled.begin(), pooled.end(), 0.0);
         for (int y = std::max(0, ty - r); y <= std::min(data.height - 1, ty + r); ++y)
           for (int x = std::max(0, tx - r); x <= std::min(data.width - 1, tx + r); ++x) {
-            size_t neighbour = static_cast<size_t>(y) * static_cast<size_t>(data.width) + static_cast<size_t>(x);
-            a += agreement[neighbour];
-            e += energy[neighbour];
+            const int64_t neighbour =
+                slot[static_cast<size_t>(y) * static_cast<size_t>(data.width) + static_cast<size_t>(x)];
+            if (neighbour < 0) continue;
+            const float* sums = &left_out_sums[static_cast<size_t>(neighbour) * pose_count * 3];
+            for (size_t k = 0; k < pooled.size(); ++k) pooled[k] += sums[k];
           }
-        scale[texel] = e > 0.0 ? static_cast<float>(std::clamp(a / e, 0.0, 1.0)) : 0.0f;
+        double agreement = 0.0, energy = 0.0, cap = 1.0;
+        for (size_t q = 0; q < pose_count; ++q) {
+          const double a = pooled[3 * q], e = pooled[3 * q + 1], b = pooled[3 * q + 2];
+          agreement += a;
+          energy += e;
+          if (e > 0.0) cap = std::min(cap, (a + std::sqrt(std::max(0.0, a * a + tolerance * b * e))) / e);
+        }
+        scale[texel] =
+            energy > 0.0 ? static_cast<float>(std::clamp(std::min(agreement / energy, cap), 0.0, 1.0)) : 0.0f;
       }
     });
     for (size_t texel = 0; texel < data.texels(); ++texel)

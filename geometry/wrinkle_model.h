@@ -59,9 +59,12 @@ struct WrinkleFitOptions {
   // The guard's fade (WrinkleModel::fade); 0 fits the report's unguarded model.
   double fade = 1.0;
   // Guarded fits only: each texel's tilt scaled by s = Σ n·p / Σ |p|² (clamped to [0, 1]) over its
-  // left-out predictions p of each training pose's n, the sums pooled over this many texels around it.
+  // left-out predictions p of each training pose's n, the sums pooled over this many texels around it,
+  // and capped so that no training pose, left out, gets worse there by more than the tolerance (a share
+  // of its squared tilt from the warp: |n − s p|² ≤ (1 + tolerance)·|n|²).
   bool calibrate = true;
   int calibration_window = 4;
+  double calibration_tolerance = 0.1;
   std::vector<int> poses;  // the poses to fit; empty = all
   int threads = 0;         // 0: one per hardware thread
 };

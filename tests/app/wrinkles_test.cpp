@@ -237,5 +237,49 @@ TEST(WrinklesRealData, IctPosesFitAndHeldOutScores) {
   EXPECT_NE(bad.output.find("no pose named 'noSuchPose'"), std::string::npos) << bad.output;
 }
 
+// Fitted without a whole family of expressions and judged on it, the guarded model makes none of them
+// worse than the warp alone by more than 1 %, where the report's unguarded fit does.
+TEST(WrinklesRealData, HeldOutFamiliesGetNoWorse) {
+  FACEWARP_REQUIRE_DATA("ict/expressions/browInnerUp_L.obj.gz");
+  auto dir = test::temporary_dir();
+  std::error_code ignored;
+  std::filesystem::create_directories(dir / "expressions", ignored);
+  for (const auto& entry : std::filesystem::directory_iterator(test::data_dir() / "ict/expressions"))
+    std::filesystem::create_symlink(entry.path(), dir / "expressions" / entry.path().filename());
+  const auto scene = quoted(test::source_dir() / "scenes/ict_neutral.json");
+  auto poses = run("wrinkles poses " + scene + " --expressions " + quoted(dir / "expressions") + " --out " +
+                   quoted(dir / "poses") + " --size 128");
+  ASSERT_EQ(poses.exit_code, 0) << poses.output;
+  // The worst held-out pose's ratio (warp + wrinkles over warp alone), and the fit's record.
+  auto worst_ratio = [&](const std::string& name, const std::string& family, const std::string& options,
+                         nlohmann::json* fit = nullptr) {
+    auto result = run("wrinkles fit " + scene + " --poses " + quoted(dir / "poses/poses.json") + " --out " +
+                      quoted(dir / name) + " --degrees 1,1,1 --hold-out " + family + " " + options);
+    EXPECT_EQ(result.exit_code, 0) << result.output;
+    auto text = read_file(dir / name / "evaluation.json");
+    if (!text) return 1e9;
+    double worst = 0.0;
+    const nlohmann::json evaluation = nlohmann::json::parse(*text);
+    for (const auto& score : evaluation["poses"])
+      worst = std::max(worst, score["wrinkles_degrees"].get<double>() / score["warp_degrees"].get<double>());
+    if (fit) *fit = nlohmann::json::parse(*read_file(dir / name / "wrinkle_model.json"))["fit"];
+    return worst;
+  };
+  const std::string brows = "browDown_L,browInnerUp_L,browOuterUp_L";
+  const std::string mouth =
+      "mouthClose,mouthDimple_L,mouthFrown_L,mouthFunnel,mouthLowerDown_L,mouthPress_L,mouthPucker,mouthRollLower,"
+      "mouthShrugUpper,mouthSmile_L,mouthStretch_L,mouthUpperUp_L";
+  const std::string eyes = "eyeBlink_L,eyeLookDown_L,eyeLookIn_L,eyeLookOut_L,eyeLookUp_L,eyeWide_L,PupilDilate_L";
+  nlohmann::json fit;
+  const double brow_ratio = worst_ratio("brows", brows, "", &fit);
+  EXPECT_LE(brow_ratio, 1.01);
+  EXPECT_EQ(fit["chosen_by"], "leave-one-pose-out cross-validation");
+  EXPECT_LT(fit["modelled_texels"].get<double>(), fit["texels"].get<double>());
+  EXPECT_LE(worst_ratio("mouth", mouth, ""), 1.01);
+  EXPECT_LE(worst_ratio("eyes", eyes, ""), 1.01);
+  // The report's model, per texel and unguarded, extrapolates onto the brows it never saw.
+  EXPECT_GT(worst_ratio("brows_unguarded", brows, "--fade 0 --regularisation 3 --window 0"), 1.05);
+}
+
 }  // namespace
 }  // namespace facewarp

@@ -164,7 +164,7 @@ TEST(WrinkleModel, GuardIsTheFitInsideItsBoxNothingAtRestAndFadesBeyond) {
   for (size_t texel = 0; texel < s.data.texels(); ++texel) {
     const float* box = &model.ranges[texel * 6];
     for (int c = 0; c < 3; ++c) {
-      EXPECT_LT(box[c], -0.2f);  // the strains reach well into [−0.5, 0]
+      EXPECT_LT(box[c], -0.2f);     // the strains reach well into [−0.5, 0]
       EXPECT_EQ(box[3 + c], 0.0f);  // the neutral is in every box
     }
     const double* truth = &s.coefficients[texel * 6];
@@ -240,6 +240,32 @@ TEST(WrinkleModel, CalibrationSilencesTexelsWhoseFitPredictsNothing) {
   EXPECT_GT(signal_calibrated, 0.99 * signal_plain);
 }
 
+TEST(WrinkleModel, CalibrationLetsNoLeftOutPoseGetMuchWorse) {
+  // Every pose follows its texel's polynomial but one, whose normals are the opposite: the fit to the
+  // others predicts it backwards.
+  Synthetic s = make_synthetic({1, 1, 1}, 8, 12, 33);
+  for (size_t texel = 0; texel < s.data.texels(); ++texel) {
+    float* n = &s.data.normal[2 * (texel * static_cast<size_t>(s.data.poses) + 3)];
+    n[0] = -n[0];
+    n[1] = -n[1];
+  }
+  WrinkleFitOptions options = exact_fit({1, 1, 1});
+  options.calibration_window = 1;
+  options.calibration_tolerance = 1e6;  // no cap: the least-squares scale
+  WrinkleModel loose = fit_wrinkle_model(s.data, options);
+  options.calibration_tolerance = 0.01;
+  WrinkleModel strict = fit_wrinkle_model(s.data, options);
+  const TextureStrain probe{-0.2, -0.1, -0.15};
+  double loose_tilt = 0.0, strict_tilt = 0.0;
+  for (size_t texel = 0; texel < s.data.texels(); ++texel) {
+    loose_tilt += glm::length(loose.tilt(texel, probe));
+    strict_tilt += glm::length(strict.tilt(texel, probe));
+  }
+  // The cap: s ≤ √(1 + τ) − 1 ≈ τ / 2 for a pose predicted exactly backwards.
+  EXPECT_GT(loose_tilt, 0.5 * strict_tilt + 1e-9);
+  EXPECT_LT(strict_tilt, 0.02 * loose_tilt);
+}
+
 TEST(WrinkleModel, CrossValidationAsksForMoreRidgeWhereTheDataIsNoise) {
   const std::vector<double> weights = {0.0, 0.1, 1.0, 10.0, 100.0};
   const std::vector<int> windows = {0, 1};
@@ -255,8 +281,7 @@ TEST(WrinkleModel, CrossValidationAsksForMoreRidgeWhereTheDataIsNoise) {
   EXPECT_LT(exact.table.front().mean_ratio, 0.03);
   // Pure noise: the best is the strongest ridge (close to no change); weak ridge is worse than nothing.
   Synthetic noise = half_noise(12, 31);
-  for (size_t texel = noise.data.texels() / 2; texel < noise.data.texels(); ++texel)
-    noise.data.mask[texel] = 0;
+  for (size_t texel = noise.data.texels() / 2; texel < noise.data.texels(); ++texel) noise.data.mask[texel] = 0;
   RegularisationSelection noisy = select_regularisation(noise.data, weights, windows, options);
   EXPECT_EQ(noisy.regularisation, 100.0);
   EXPECT_GT(noisy.table.front().mean_ratio, 1.0);
