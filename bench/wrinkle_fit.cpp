@@ -1,7 +1,8 @@
 // Fit time and memory of the wrinkle model on a large map: a synthetic training set (random
 // compressions, normals from random per-texel polynomials) of SIZE² texels and POSES poses, fitted
-// with each given {L,M,N}, pooling window and thread count; prints a Markdown table with the peak
-// resident memory (getrusage). Figures in docs/PERFORMANCE.md.
+// with each given {L,M,N}, pooling window and thread count, as the report fits it (per texel, unguarded)
+// and guarded and calibrated (the default: strain boxes, left-out fits per pose); prints a Markdown
+// table with the peak resident memory (getrusage). Figures in docs/PERFORMANCE.md.
 //
 //   facewarp_wrinkle_fit [SIZE=2048] [POSES=16]
 #include <sys/resource.h>
@@ -47,28 +48,32 @@ int main(int argc, char** argv) {
   const size_t bytes = (data.strain.size() + data.normal.size()) * sizeof(float) + data.mask.size();
   fmt::print("training set {}² texels × {} poses: {:.0f} MiB (peak RSS {} MiB, {} MiB before)\n\n", size, poses,
              static_cast<double>(bytes) / (1 << 20), peak_rss_mb(), before);
-  fmt::print("| degrees {{L,M,N}} | window | threads | fit (s) | texels/s | coefficients (MiB) | peak RSS (MiB) |\n");
-  fmt::print("|---|---|---|---|---|---|---|\n");
+  fmt::print(
+      "| model | degrees {{L,M,N}} | window | threads | fit (s) | texels/s | coefficients (MiB) | peak RSS (MiB) |\n");
+  fmt::print("|---|---|---|---|---|---|---|---|\n");
   const int hardware = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  // The report's per-texel fit (unguarded), then the guarded and calibrated default.
   struct Case {
     WrinkleDegrees degrees;
     int window, threads;
+    bool guarded;
   };
-  std::vector<Case> cases = {{{1, 1, 1}, 0, 1},
-                             {{1, 1, 1}, 0, hardware},
-                             {{3, 3, 3}, 0, 1},
-                             {{3, 3, 3}, 0, hardware},
-                             {{1, 1, 1}, 1, hardware}};
+  std::vector<Case> cases = {{{1, 1, 1}, 0, 1, false},        {{1, 1, 1}, 0, hardware, false},
+                             {{3, 3, 3}, 0, 1, false},        {{3, 3, 3}, 0, hardware, false},
+                             {{1, 1, 1}, 1, hardware, false}, {{1, 1, 1}, 0, hardware, true},
+                             {{1, 1, 1}, 2, hardware, true}};
   for (const auto& c : cases) {
     WrinkleFitOptions options;
     options.degrees = c.degrees;
     options.window = c.window;
     options.threads = c.threads;
+    options.fade = c.guarded ? 1.0 : 0.0;
     auto start = std::chrono::steady_clock::now();
     WrinkleModel model = fit_wrinkle_model(data, options);
     double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    fmt::print("| {{{},{},{}}} | {} | {} | {:.2f} | {:.2e} | {:.0f} | {} |\n", c.degrees.ss, c.degrees.tt, c.degrees.st,
-               c.window, c.threads, seconds, static_cast<double>(data.texels()) / seconds,
+    fmt::print("| {} | {{{},{},{}}} | {} | {} | {:.2f} | {:.2e} | {:.0f} | {} |\n",
+               c.guarded ? "guarded, calibrated" : "report's", c.degrees.ss, c.degrees.tt, c.degrees.st, c.window,
+               c.threads, seconds, static_cast<double>(data.texels()) / seconds,
                static_cast<double>(model.coefficients.size() * sizeof(float)) / (1 << 20), peak_rss_mb());
   }
   return 0;
