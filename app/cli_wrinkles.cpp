@@ -72,6 +72,7 @@ int strain_command(const std::vector<std::string>& words) {
   WrinkleSpace space = make_wrinkle_space(*pipeline, size);
   auto warp = make_wrinkle_warp(*pipeline, deformer_choice.apply(pipeline->scene.deformer));
   if (!warp) return report_error(warp.error());
+  if (!warp->strain_warning.empty()) fmt::print(stderr, "facewarp: warning: {}\n", warp->strain_warning);
   PoseBake pose = bake_pose(space, *warp, animation->take.frames[frame - 1]);
   std::filesystem::path out = out_path;
   if (auto saved = save_strain_maps(out, space, pose); !saved) return report_error(saved.error());
@@ -213,6 +214,7 @@ int poses_command(const std::vector<std::string>& words) {
   auto set =
       make_expression_poses(*pipeline, expressions, out, size, [&](int done, int total) { progress(done, total); });
   if (!set) return report_error(set.error());
+  for (const auto& warning : set->warnings) fmt::print(stderr, "facewarp: warning: {}\n", warning);
   fmt::print("{} poses, normal maps {}² in {}\n", set->poses.size(), size, out);
   return ok;
 }
@@ -306,6 +308,7 @@ int fit_command(const std::vector<std::string>& words) {
   auto made = make_wrinkle_warp(*pipeline);
   if (!made) return report_error(made.error());
   WrinkleWarp& warp = *made;
+  if (!warp.strain_warning.empty()) fmt::print(stderr, "facewarp: warning: {}\n", warp.strain_warning);
   const std::filesystem::path folder = poses_path.parent_path();
   WrinkleTrainingSet data(set->size, set->size, static_cast<int>(training.size()));
   data.mask = space.scored;

@@ -79,8 +79,13 @@ Expected<WrinkleWarp> make_wrinkle_warp(const DeformerSpec& spec, const Deformer
   warp.deformer = std::move(*deformer);
   if (spec.kind != DeformerKind::shell) {
     auto field = make_deformer(strain_field_spec(spec), source, threads);
-    if (!field) return Error{"the strain field (a thin shell): " + field.error().message};
-    warp.strain_field.reset(static_cast<ShellDeformer*>(field->release()));
+    if (field)
+      warp.strain_field.reset(static_cast<ShellDeformer*>(field->release()));
+    else
+      warp.strain_warning = fmt::format(
+          "no thin shell for the skin strain ({}); the wrinkle tier reads the {} deformer's own, which may step "
+          "between its pieces",
+          field.error().message, to_string(spec.kind));
   }
   return warp;
 }
@@ -252,6 +257,7 @@ Expected<WrinklePoseSet> make_expression_poses(const ScenePipeline& pipeline, co
   auto warp = make_wrinkle_warp(pipeline);
   if (!warp) return warp.error();
   WrinklePoseSet set;
+  if (!warp->strain_warning.empty()) set.warnings.push_back(warp->strain_warning);
   set.scene = pipeline.scene.path.string();
   set.size = size;
   set.projected_uvs = space.projected_uvs;

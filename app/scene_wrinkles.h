@@ -52,6 +52,9 @@ struct WrinkleWarp {
   // Null when `deformer` is the shell (or, for a warp made by hand, when the deformer's own strain is
   // wanted).
   std::unique_ptr<ShellDeformer> strain_field;
+  // Why there is no strain field when the shell could not be made on this mesh (the strain is then the
+  // deformer's own); empty otherwise.
+  std::string strain_warning;
   // The shell whose field is the strain; null when there is none.
   const ShellDeformer* shell() const {
     if (strain_field) return strain_field.get();
@@ -99,6 +102,7 @@ struct WrinklePoseSet {
   bool projected_uvs = false;
   std::vector<std::string> marker_names;
   std::vector<WrinklePose> poses;
+  std::vector<std::string> warnings;  // from making them (not saved)
 };
 Expected<WrinklePoseSet> load_pose_set(const std::filesystem::path& path);
 Expected<bool> save_pose_set(const std::filesystem::path& path, const WrinklePoseSet& set);

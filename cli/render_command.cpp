@@ -236,7 +236,8 @@ Expected<bool> play_deformer(GpuScene& scene, const ScenePipeline& pipeline, con
   scene.warp = std::move(*warp);
   scene.kind = spec.kind;
   if (scene.derivatives.empty()) scene.derivatives = vertex_texture_derivatives(wrinkle_mesh(pipeline));
-  scene.deformer->attach_shell(*scene.warp.shell(), scene.derivatives);
+  if (!scene.warp.strain_warning.empty()) fmt::print(stderr, "facewarp: warning: {}\n", scene.warp.strain_warning);
+  if (const ShellDeformer* shell = scene.warp.shell()) scene.deformer->attach_shell(*shell, scene.derivatives);
   return true;
 }
 
