@@ -1,6 +1,7 @@
 // Every path plays the deformer the scene names (or --deformer names): bake, strain, the studio session
 // (what its viewport draws on the CPU path) and the wrinkle poses all make theirs through
-// make_scene_deformer, and their output is that deformer's; the scene key's forms round-trip.
+// make_scene_deformer (the wrinkle tier through make_wrinkle_warp, whose strain is the shell's field), and
+// their output is that deformer's; the scene key's forms round-trip.
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -86,14 +87,19 @@ TEST(DeformerChoice, BakeFollowsTheSceneAndTheOption) {
   EXPECT_EQ((*deformer)->kind(), DeformerKind::shell);
 }
 
-TEST(DeformerChoice, StrainFollowsTheOption) {
+// The strain command takes --deformer, and whichever deformer places the skin the strain is the thin
+// shell's field (docs/WRINKLES.md): the same maps.
+TEST(DeformerChoice, StrainIsTheShellFieldWhicheverTheOption) {
   auto dir = test::temporary_dir();
   auto scene = quoted(test::source_dir() / "scenes/default.json");
-  for (const char* kind : {"bids", "shell"}) {
+  for (const char* kind : {"bids", "shell", "rbf"}) {
     auto r = run("strain " + scene + " --frame 60 --size 64 --out " + quoted(dir / kind) + " --deformer " + kind);
     ASSERT_EQ(r.exit_code, 0) << r.output;
   }
-  EXPECT_NE(read_text(dir / "bids/strain_ss.exr"), read_text(dir / "shell/strain_ss.exr"));
+  EXPECT_EQ(read_text(dir / "bids/strain_ss.exr"), read_text(dir / "shell/strain_ss.exr"));
+  EXPECT_EQ(read_text(dir / "rbf/strain_tt.exr"), read_text(dir / "shell/strain_tt.exr"));
+  auto bad = run("strain " + scene + " --frame 60 --size 64 --out " + quoted(dir / "bad") + " --deformer nurbs");
+  EXPECT_EQ(bad.exit_code, 2) << bad.output;
 }
 
 TEST(DeformerChoice, TheStudioSessionPlaysTheScenesDeformer) {
