@@ -130,6 +130,8 @@ class StudioSession {
   // The thin shell whose field is the skin strain for the deformer ready_deformer() last gave (the
   // deformer itself when it is the shell; WrinkleWarp); null before one is ready.
   const ShellDeformer* strain_field() const { return deformer_.shell(); }
+  // Why there is none when the deformer is not the shell and no shell could be made (WrinkleWarp).
+  const std::string& strain_warning() const { return deformer_.strain_warning; }
 
   Expected<bool> save(const std::filesystem::path& path = {});  // empty: the scene's own path
   // The scene differs from the file it was opened from or last saved to (a new scene always does).

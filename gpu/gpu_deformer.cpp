@@ -275,6 +275,8 @@ void GpuDeformer::deform(std::span<const glm::dvec3> markers) {
 }
 
 size_t GpuDeformer::upload_shell_displacements(std::span<const glm::dvec3> markers) {
+  // A shell made for another marker set (the studio's, while a new one is being made) is left as it is.
+  if (markers.size() != shell_rest_markers_.size()) return 0;
   shell_frame(shell_rest_markers_, markers, shell_frame_);
   for (size_t m = 0; m < markers.size(); ++m) put(&shell_staging_[3 * m], shell_frame_.displacements[m]);
   glBindBuffer(GL_SHADER_STORAGE_BUFFER, shell_displacement_buffer_);
@@ -323,8 +325,19 @@ void GpuDeformer::attach_shell(const ShellDeformer& shell, std::span<const std::
   glBindBuffer(GL_SHADER_STORAGE_BUFFER, 0);
 }
 
+void GpuDeformer::detach_shell() {
+  glDeleteBuffers(1, &shell_vertex_buffer_);
+  glDeleteBuffers(1, &shell_entry_buffer_);
+  glDeleteBuffers(1, &shell_displacement_buffer_);
+  shell_vertex_buffer_ = shell_entry_buffer_ = shell_displacement_buffer_ = 0;
+  shell_rest_markers_.clear();
+  shell_ = false;
+}
+
 void GpuDeformer::deform_shell(std::span<const glm::dvec3> markers) {
   if (!has_shell()) throw std::logic_error("GpuDeformer::deform_shell: no shell attached");
+  if (markers.size() != shell_rest_markers_.size())
+    throw std::invalid_argument("GpuDeformer::deform_shell: the shell was made for another marker count");
   const size_t bytes = upload_shell_displacements(markers);
   rigid_ = shell_frame_.rigid;
   shell_ = true;

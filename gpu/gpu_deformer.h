@@ -59,6 +59,8 @@ class GpuDeformer {
   // upload_deformed() upload its displacements too): strain continuous over the skin whatever places
   // the vertices, 0 where the shell does not reach; the texture axes stay those of the path.
   void attach_shell(const ShellDeformer& shell, std::span<const std::array<glm::dvec3, 2>> derivatives);
+  // Back to no shell: BIDS's (or the CPU's) strain.
+  void detach_shell();
   bool has_shell() const { return shell_vertex_buffer_ != 0; }
   // Needs attach_shell(). The vertices follow the shell until deform() or upload_predeformed(); S' (for
   // the overlays) stays that of the last deform().

@@ -507,9 +507,14 @@ void Studio::draw_viewport() {
         ready = *deformer;
         if (texture_derivatives_.size() != ready->positions().size())
           texture_derivatives_ = vertex_texture_derivatives(wrinkle_mesh(session_->pipeline()));
-        if ((!gpu_->deformer->has_shell() || shell_generation_ != session_->deformer_generation()) &&
-            session_->strain_field()) {
-          gpu_->deformer->attach_shell(*session_->strain_field(), texture_derivatives_);
+        if (shell_generation_ != session_->deformer_generation() ||
+            gpu_->deformer->has_shell() != (session_->strain_field() != nullptr)) {
+          if (session_->strain_field()) {
+            gpu_->deformer->attach_shell(*session_->strain_field(), texture_derivatives_);
+          } else {
+            gpu_->deformer->detach_shell();
+            if (shell_generation_ != session_->deformer_generation()) message(session_->strain_warning());
+          }
           shell_generation_ = session_->deformer_generation();
         }
       }

@@ -182,8 +182,9 @@ struct TextureSpaceRender {
   bool compared(size_t texel) const { return space.scored[texel] && space.coverage.inside[texel]; }
   PoseBake cpu_pose() const {
     // BIDS on both sides, its strain that of S'.
-    WrinkleWarp cpu{std::make_unique<BidsDeformer>(pipeline.surface->surface, pipeline.binding->binding, space.mesh,
-                                                   pipeline.surface->offsets, 2)};
+    WrinkleWarp cpu;
+    cpu.deformer = std::make_unique<BidsDeformer>(pipeline.surface->surface, pipeline.binding->binding, space.mesh,
+                                                  pipeline.surface->offsets, 2);
     return bake_pose(space, cpu, markers);
   }
 };
