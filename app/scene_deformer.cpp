@@ -111,7 +111,8 @@ std::vector<std::string> describe_deformer(const MeshDeformer& deformer, const S
   const Mesh& mesh = pipeline.mesh;
   // Per vertex: whether it follows the deformer (not the markers' rigid motion).
   std::vector<bool> follows(mesh.positions.size(), true);
-  if (const auto* shell = dynamic_cast<const ShellDeformer*>(&deformer)) {
+  if (deformer.kind() == DeformerKind::shell) {
+    const auto* shell = static_cast<const ShellDeformer*>(&deformer);
     const ShellReport& report = shell->report();
     const auto& offsets = shell->weights().offsets;
     for (size_t i = 0; i < follows.size(); ++i) follows[i] = offsets[i + 1] > offsets[i];

@@ -14,6 +14,8 @@
 #include <fmt/format.h>
 #include <glm/geometric.hpp>
 
+#include "geometry/disjoint_sets.h"
+
 namespace facewarp {
 
 const char* to_string(LengthUnit unit) {
@@ -157,22 +159,6 @@ WeldMap weld_coincident_vertices(const Mesh& mesh, double tolerance_fraction) {
 }
 
 namespace {
-
-int find_root(std::vector<int>& parent, int v) {
-  while (parent[v] != v) v = parent[v] = parent[parent[v]];
-  return v;
-}
-
-void join(std::vector<int>& parent, int a, int b) {
-  a = find_root(parent, a);
-  b = find_root(parent, b);
-  if (a != b) parent[std::max(a, b)] = std::min(a, b);
-}
-
-std::uint64_t edge_key(int a, int b) {
-  return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(std::min(a, b))) << 32) |
-         static_cast<std::uint32_t>(std::max(a, b));
-}
 
 // A welding from a union-find forest over file vertices whose roots are the lowest vertex of each set.
 WeldMap weld_from_sets(std::vector<int>& parent) {

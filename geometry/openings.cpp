@@ -20,6 +20,7 @@
 #include <glm/geometric.hpp>
 
 #include "geometry/control_topology.h"
+#include "geometry/disjoint_sets.h"
 #include "geometry/mesh_setup.h"
 
 namespace facewarp {
@@ -151,11 +152,6 @@ std::optional<int> opening_inside(const Welded& welded, const LoopFrame& frame) 
   return best;
 }
 
-std::uint64_t edge_key(int a, int b) {
-  return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(std::min(a, b))) << 32) |
-         static_cast<std::uint32_t>(std::max(a, b));
-}
-
 int nearest_vertex(const Mesh& mesh, const Vec3& p) {
   int best = -1;
   double best_distance = INFINITY;
@@ -201,7 +197,6 @@ std::vector<int> cheapest_path(const std::vector<std::vector<std::pair<int, doub
 }
 
 }  // namespace
-
 
 std::optional<int> opening_inside(const Mesh& mesh, const std::vector<Vec3>& loop) {
   if (loop.size() < 3) return std::nullopt;

@@ -24,15 +24,11 @@
 #include <glm/geometric.hpp>
 #include <glm/matrix.hpp>
 
+#include "geometry/disjoint_sets.h"
 #include "geometry/mesh_setup.h"
 
 namespace facewarp {
 namespace {
-
-int find_root(std::vector<int>& parent, int i) {
-  while (parent[i] != i) i = parent[i] = parent[parent[i]];
-  return i;
-}
 
 // An orthonormal tangent frame (e1, e2) with e1 × e2 = n for a unit n (Duff et al., "Building an
 // orthonormal basis, revisited", 2017); any frame for n = 0.
@@ -153,7 +149,7 @@ Expected<ShellDeformer> make_shell_deformer(const Mesh& rest, std::span<const Su
       for (const auto& t : triangles)
         for (int k = 0; k < 3; ++k) {
           auto [a, b] = std::minmax(t[k], t[(k + 1) % 3]);
-          if (++uses[(static_cast<uint64_t>(a) << 32) | static_cast<uint32_t>(b)] == 3)
+          if (++uses[edge_key(a, b)] == 3)
             throw DataError(fmt::format(
                 "shell deformer: the region is not manifold: the edge between vertices {} and {} has 3 or more "
                 "triangles",
