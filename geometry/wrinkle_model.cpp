@@ -121,6 +121,19 @@ using Matrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, max_wrin
 using Rhs = Eigen::Matrix<double, Eigen::Dynamic, 2, 0, max_wrinkle_terms, 2>;
 using Vector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, max_wrinkle_terms, 1>;
 
+// Calls visit(neighbour) for every masked texel within `window` texels of `texel` (a square), the
+// texel itself included when masked: the samples a texel's fit pools.
+template <typename Visit>
+void for_each_pooled_texel(const WrinkleTrainingSet& data, size_t texel, int window, Visit&& visit) {
+  const int tx = static_cast<int>(texel % static_cast<size_t>(data.width));
+  const int ty = static_cast<int>(texel / static_cast<size_t>(data.width));
+  for (int y = std::max(0, ty - window); y <= std::min(data.height - 1, ty + window); ++y)
+    for (int x = std::max(0, tx - window); x <= std::min(data.width - 1, tx + window); ++x) {
+      const size_t neighbour = static_cast<size_t>(y) * static_cast<size_t>(data.width) + static_cast<size_t>(x);
+      if (data.mask[neighbour]) visit(neighbour);
+    }
+}
+
 // One texel's normal equations, pose by pose, with the samples of the masked texels within `window`
 // texels (a square) pooled in, so that leaving a pose out is a subtraction: pose q's share is
 // matrices[q], rhs[q] (poses in the order given); their sums are `matrix`, `rhs_sum`.
@@ -142,20 +155,15 @@ void pool_equations(const WrinkleTrainingSet& data, size_t texel, const std::vec
     equations.rhs[q] = Rhs::Zero(terms, 2);
   }
   Vector x(terms);
-  const int tx = static_cast<int>(texel % static_cast<size_t>(data.width));
-  const int ty = static_cast<int>(texel / static_cast<size_t>(data.width));
-  for (int y = std::max(0, ty - window); y <= std::min(data.height - 1, ty + window); ++y)
-    for (int xx = std::max(0, tx - window); xx <= std::min(data.width - 1, tx + window); ++xx) {
-      size_t neighbour = static_cast<size_t>(y) * static_cast<size_t>(data.width) + static_cast<size_t>(xx);
-      if (!data.mask[neighbour]) continue;
-      for (size_t q = 0; q < count; ++q) {
-        wrinkle_features(degrees, strain_at(data, neighbour, poses[q]), x.data());
-        equations.matrices[q].noalias() += x * x.transpose();
-        glm::dvec2 n = normal_at(data, neighbour, poses[q]);
-        equations.rhs[q].col(0) += n.x * x;
-        equations.rhs[q].col(1) += n.y * x;
-      }
+  for_each_pooled_texel(data, texel, window, [&](size_t neighbour) {
+    for (size_t q = 0; q < count; ++q) {
+      wrinkle_features(degrees, strain_at(data, neighbour, poses[q]), x.data());
+      equations.matrices[q].noalias() += x * x.transpose();
+      glm::dvec2 n = normal_at(data, neighbour, poses[q]);
+      equations.rhs[q].col(0) += n.x * x;
+      equations.rhs[q].col(1) += n.y * x;
     }
+  });
   equations.matrix = Matrix::Zero(terms, terms);
   equations.rhs_sum = Rhs::Zero(terms, 2);
   for (size_t q = 0; q < count; ++q) {
@@ -190,20 +198,15 @@ void fit_texel(const WrinkleTrainingSet& data, size_t texel, const std::vector<i
   Matrix normal_matrix = Matrix::Zero(terms, terms);
   Rhs rhs = Rhs::Zero(terms, 2);
   Vector x(terms);
-  const int tx = static_cast<int>(texel % static_cast<size_t>(data.width));
-  const int ty = static_cast<int>(texel / static_cast<size_t>(data.width));
-  for (int y = std::max(0, ty - window); y <= std::min(data.height - 1, ty + window); ++y)
-    for (int xx = std::max(0, tx - window); xx <= std::min(data.width - 1, tx + window); ++xx) {
-      size_t neighbour = static_cast<size_t>(y) * static_cast<size_t>(data.width) + static_cast<size_t>(xx);
-      if (!data.mask[neighbour]) continue;
-      for (int pose : poses) {
-        wrinkle_features(degrees, strain_at(data, neighbour, pose), x.data());
-        normal_matrix.selfadjointView<Eigen::Lower>().rankUpdate(x);
-        glm::dvec2 n = normal_at(data, neighbour, pose);
-        rhs.col(0) += n.x * x;
-        rhs.col(1) += n.y * x;
-      }
+  for_each_pooled_texel(data, texel, window, [&](size_t neighbour) {
+    for (int pose : poses) {
+      wrinkle_features(degrees, strain_at(data, neighbour, pose), x.data());
+      normal_matrix.selfadjointView<Eigen::Lower>().rankUpdate(x);
+      glm::dvec2 n = normal_at(data, neighbour, pose);
+      rhs.col(0) += n.x * x;
+      rhs.col(1) += n.y * x;
     }
+  });
   normal_matrix = normal_matrix.selfadjointView<Eigen::Lower>();
   solve_equations(normal_matrix, rhs, regularisation, out);
 }
@@ -299,17 +302,11 @@ WrinkleModel fit_wrinkle_model(const WrinkleTrainingSet& data, const WrinkleFitO
       std::vector<double> pooled(pose_count * 3);
       for (size_t texel = begin; texel < end; ++texel) {
         if (!data.mask[texel]) continue;
-        const int tx = static_cast<int>(texel % static_cast<size_t>(data.width));
-        const int ty = static_cast<int>(texel / static_cast<size_t>(data.width));
         std::fill(pooled.begin(), pooled.end(), 0.0);
-        for (int y = std::max(0, ty - r); y <= std::min(data.height - 1, ty + r); ++y)
-          for (int x = std::max(0, tx - r); x <= std::min(data.width - 1, tx + r); ++x) {
-            const int64_t neighbour =
-                slot[static_cast<size_t>(y) * static_cast<size_t>(data.width) + static_cast<size_t>(x)];
-            if (neighbour < 0) continue;
-            const float* sums = &left_out_sums[static_cast<size_t>(neighbour) * pose_count * 3];
-            for (size_t k = 0; k < pooled.size(); ++k) pooled[k] += sums[k];
-          }
+        for_each_pooled_texel(data, texel, r, [&](size_t neighbour) {
+          const float* sums = &left_out_sums[static_cast<size_t>(slot[neighbour]) * pose_count * 3];
+          for (size_t k = 0; k < pooled.size(); ++k) pooled[k] += sums[k];
+        });
         double agreement = 0.0, energy = 0.0, cap = 1.0;
         for (size_t q = 0; q < pose_count; ++q) {
           const double a = pooled[3 * q], e = pooled[3 * q + 1], b = pooled[3 * q + 2];
