@@ -242,13 +242,9 @@ TEST(WrinklesRealData, IctPosesFitAndHeldOutScores) {
 TEST(WrinklesRealData, HeldOutFamiliesGetNoWorse) {
   FACEWARP_REQUIRE_DATA("ict/expressions/browInnerUp_L.obj.gz");
   auto dir = test::temporary_dir();
-  std::error_code ignored;
-  std::filesystem::create_directories(dir / "expressions", ignored);
-  for (const auto& entry : std::filesystem::directory_iterator(test::data_dir() / "ict/expressions"))
-    std::filesystem::create_symlink(entry.path(), dir / "expressions" / entry.path().filename());
   const auto scene = quoted(test::source_dir() / "scenes/ict_neutral.json");
-  auto poses = run("wrinkles poses " + scene + " --expressions " + quoted(dir / "expressions") + " --out " +
-                   quoted(dir / "poses") + " --size 128");
+  auto poses = run("wrinkles poses " + scene + " --expressions " + quoted(test::data_dir() / "ict/expressions") +
+                   " --out " + quoted(dir / "poses") + " --size 128");
   ASSERT_EQ(poses.exit_code, 0) << poses.output;
   // The worst held-out pose's ratio (warp + wrinkles over warp alone), and the fit's record.
   auto worst_ratio = [&](const std::string& name, const std::string& family, const std::string& options,

@@ -26,6 +26,14 @@ namespace {
 struct StrainAgreement {
   double largest = 0.0;     // largest |component| on the CPU over the take
   double difference = 0.0;  // largest |GPU − CPU| of a component
+
+  void add(const std::vector<TextureStrain>& expected, const std::vector<TextureStrain>& actual) {
+    for (size_t v = 0; v < expected.size(); ++v) {
+      const TextureStrain &e = expected[v], &a = actual[v];
+      largest = std::max({largest, std::abs(e.ss), std::abs(e.tt), std::abs(e.st)});
+      difference = std::max({difference, std::abs(a.ss - e.ss), std::abs(a.tt - e.tt), std::abs(a.st - e.st)});
+    }
+  }
 };
 
 StrainAgreement compare_strains(const ScenePipeline& pipeline, const WrinkleSpace& space,
@@ -45,12 +53,7 @@ StrainAgreement compare_strains(const ScenePipeline& pipeline, const WrinkleSpac
     (*gpu)->deform(frame);
     vertex_strains(rest, cpu.surface(), binding, space.directions, options, expected);
     (*gpu)->read_back(positions, normals, &actual);
-    for (size_t v = 0; v < expected.size(); ++v) {
-      const TextureStrain &e = expected[v], &a = actual[v];
-      result.largest = std::max({result.largest, std::abs(e.ss), std::abs(e.tt), std::abs(e.st)});
-      result.difference =
-          std::max({result.difference, std::abs(a.ss - e.ss), std::abs(a.tt - e.tt), std::abs(a.st - e.st)});
-    }
+    result.add(expected, actual);
   }
   return result;
 }
@@ -91,7 +94,7 @@ TEST(GpuStrain, ShellFieldUnderOtherDeformersAgreesWithTheCpu) {
     ASSERT_TRUE(gpu.ok()) << gpu.error().message;
     (*gpu)->set_texture_directions(space.directions);
     (*gpu)->attach_shell(*warp->shell(), space.derivatives);
-    double largest = 0.0, difference = 0.0;
+    StrainAgreement agreement;
     std::vector<TextureStrain> actual;
     std::vector<glm::dvec3> positions, normals;
     for (int frame : {25, 50, 100}) {
@@ -101,17 +104,12 @@ TEST(GpuStrain, ShellFieldUnderOtherDeformersAgreesWithTheCpu) {
       else
         (*gpu)->upload_deformed(*warp->deformer, markers, space.derivatives);
       (*gpu)->read_back(positions, normals, &actual);
-      const std::vector<TextureStrain> expected = bake_pose(space, *warp, markers).vertex_strain;
-      for (size_t v = 0; v < expected.size(); ++v) {
-        const TextureStrain &e = expected[v], &a = actual[v];
-        largest = std::max({largest, std::abs(e.ss), std::abs(e.tt), std::abs(e.st)});
-        difference = std::max({difference, std::abs(a.ss - e.ss), std::abs(a.tt - e.tt), std::abs(a.st - e.st)});
-      }
+      agreement.add(bake_pose(space, *warp, markers).vertex_strain, actual);
     }
     ::testing::Test::RecordProperty(std::string("max_strain_difference_") + to_string(kind),
-                                    fmt::format("{:.3g}", difference));
-    EXPECT_GT(largest, 0.05);
-    EXPECT_LE(difference, 5e-6);
+                                    fmt::format("{:.3g}", agreement.difference));
+    EXPECT_GT(agreement.largest, 0.05);
+    EXPECT_LE(agreement.difference, 5e-6);
   }
 }
 
