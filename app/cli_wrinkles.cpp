@@ -199,8 +199,8 @@ int poses_command(const std::vector<std::string>& words) {
   int size = 512;
   CommandLine command_line(
       "wrinkles poses",
-      "Training poses from expression meshes: markers and tangent-space normal maps relative to the BIDS "
-      "warp (poses.json, one EXR per pose).");
+      "Training poses from expression meshes: markers and tangent-space normal maps relative to the warp "
+      "of the scene's deformer (poses.json, one EXR per pose).");
   command_line.positional("SCENE", scene, "the scene file (.json)");
   command_line.option("--expressions", expressions, "the expression meshes (.obj or .obj.gz)")
       .required()
@@ -438,7 +438,7 @@ std::vector<CliCommand> wrinkle_commands() {
           {"wrinkles poses",
            "  wrinkles poses SCENE --expressions DIR --out DIR [--size 512]\n"
            "      Training poses from expression meshes: markers and tangent-space normal maps relative\n"
-           "      to the BIDS warp (poses.json, one EXR per pose).\n",
+           "      to the warp of the scene's deformer (poses.json, one EXR per pose).\n",
            poses_command},
           {"wrinkles fit",
            "  wrinkles fit SCENE --poses FILE --out DIR [--hold-out NAME,...] [--degrees L,M,N]\n"

@@ -1,7 +1,7 @@
 // The wrinkle stage of a scene (Sect. 3): its texture space (the mesh's UVs, or the 2-D projection's
 // where it has none), the strain of a pose baked into strain maps, training poses made from ground-
-// truth expression meshes (each expression's normals in the tangent frame of the BIDS warp of its
-// markers), the pose-set file, and the wrinkle model scored against poses it was not fitted to.
+// truth expression meshes (each expression's normals in the tangent frame of the scene deformer's warp
+// of its markers), the pose-set file, and the wrinkle model scored against poses it was not fitted to.
 #pragma once
 
 #include <filesystem>
