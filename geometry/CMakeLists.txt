@@ -21,6 +21,7 @@ add_library(facewarp_geometry
   retarget.cpp
   rbf_deformer.cpp
   shell_deformer.cpp
+  piece_motions.cpp
   mesh_deformer.cpp
   parallel.cpp
   procedural_head.cpp

@@ -43,6 +43,8 @@ class MeshDeformer {
   virtual void texture_frames(std::span<const std::array<glm::dvec3, 2>> derivatives, const StrainOptions& options,
                               std::vector<TextureStrain>& strains, std::vector<std::array<glm::dvec3, 2>>& axes) = 0;
   virtual int threads() const = 0;
+  // The deformer itself under any layer that moves the mesh's other pieces (app/scene_deformer.h).
+  virtual const MeshDeformer& base() const { return *this; }
 };
 
 // The normal `n` under a map with Jacobian `f`: cof(f) n = det(f) f⁻ᵀ n without dividing by a determinant

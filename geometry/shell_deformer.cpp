@@ -24,6 +24,7 @@
 #include <glm/geometric.hpp>
 #include <glm/matrix.hpp>
 
+#include "geometry/cotangent_laplacian.h"
 #include "geometry/disjoint_sets.h"
 #include "geometry/mesh_setup.h"
 
@@ -219,19 +220,9 @@ Expected<ShellDeformer> make_shell_deformer(const Mesh& rest, std::span<const Su
     Eigen::VectorXd mass = Eigen::VectorXd::Zero(unknowns);
     for (const auto& t : triangles) {
       if (local[t[0]] < 0) continue;
-      glm::dvec3 p[3] = {rest.positions[weld.first_of[t[0]]], rest.positions[weld.first_of[t[1]]],
-                         rest.positions[weld.first_of[t[2]]]};
-      double twice_area = glm::length(glm::cross(p[1] - p[0], p[2] - p[0]));
-      for (int k = 0; k < 3; ++k) {
-        int i = local[t[(k + 1) % 3]], j = local[t[(k + 2) % 3]];
-        glm::dvec3 a = p[(k + 1) % 3] - p[k], b = p[(k + 2) % 3] - p[k];
-        double w = 0.5 * glm::dot(a, b) / twice_area;  // ½ cot of the angle at corner k
-        entries.emplace_back(i, j, -w);
-        entries.emplace_back(j, i, -w);
-        entries.emplace_back(i, i, w);
-        entries.emplace_back(j, j, w);
-        mass[local[t[k]]] += twice_area / 6.0;
-      }
+      add_cotangent_triangle({rest.positions[weld.first_of[t[0]]], rest.positions[weld.first_of[t[1]]],
+                              rest.positions[weld.first_of[t[2]]]},
+                             {local[t[0]], local[t[1]], local[t[2]]}, entries, mass);
     }
     Eigen::SparseMatrix<double> laplacian(unknowns, unknowns);
     laplacian.setFromTriplets(entries.begin(), entries.end());

@@ -30,6 +30,7 @@ add_executable(geometry_tests
   geometry/wrinkle_model_test.cpp
   geometry/mesh_setup_test.cpp
   geometry/openings_test.cpp
+  geometry/piece_motions_test.cpp
 )
 target_link_libraries(geometry_tests PRIVATE facewarp_geometry nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_definitions(geometry_tests PRIVATE ${FACEWARP_TEST_DEFINITIONS})
