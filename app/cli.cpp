@@ -178,13 +178,23 @@ int bind_command(const std::vector<std::string>& words) {
   std::vector<int> beyond = vertices_beyond_medial_surface(bound->binding, medial);
   fmt::print("{} bound vertices lie beyond the medial surface of S (|h| larger than the medial radius at their foot)\n",
              beyond.size());
+  // How the scene's pieces move.
+  auto pieces = make_scene_piece_motions(loaded->scene, loaded->mesh, topology->markers.positions);
+  if (!pieces) return report_error(pieces.error());
+  nlohmann::ordered_json piece_report = nlohmann::ordered_json::array();
+  for (const auto& piece : pieces->report().pieces) {
+    fmt::print("piece '{}' ({} vertices): {}\n", piece.name, piece.vertices, piece.how);
+    piece_report.push_back({{"name", piece.name}, {"vertices", piece.vertices}, {"motion", piece.how}});
+  }
   if (medial_path) {
     if (auto saved = write_file_atomically(*medial_path, medial_surface_ply(medial)); !saved)
       return report_error(saved.error());
     fmt::print("wrote {}\n", *medial_path);
   }
   if (report_path) {
-    if (auto saved = write_file_atomically(*report_path, binding_report_json(*bound, loaded->mesh, beyond)); !saved)
+    auto report = nlohmann::ordered_json::parse(binding_report_json(*bound, loaded->mesh, beyond));
+    report["pieces"] = piece_report;
+    if (auto saved = write_file_atomically(*report_path, report.dump(2) + "\n"); !saved)
       return report_error(saved.error());
     fmt::print("wrote {}\n", *report_path);
   }

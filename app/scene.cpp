@@ -46,7 +46,8 @@ namespace {
 
 const std::set<std::string> known_keys = {"format",     "version",  "units",      "axes",     "mesh",         "markers",
                                           "boundaries", "mirror",   "projection", "topology", "edge_offsets", "region",
-                                          "animation",  "deformer", "camera",     "textures", "wrinkles"};
+                                          "animation",  "deformer", "camera",     "textures", "wrinkles", "motions",
+                                          "pieces"};
 
 // Reads typed values out of the parsed document, naming file, line and JSON path on failure.
 class Reader {
@@ -202,6 +203,130 @@ DeformerSpec read_deformer(const Reader& reader, const json& deformer) {
   return spec;
 }
 const std::set<std::string> unit_names = {"mm", "cm", "m", "in"};
+
+// Vertex ranges: each entry a vertex index or a [first, last] pair.
+std::vector<std::array<int, 2>> read_ranges(const Reader& reader, const json& list, const std::string& pointer,
+                                            const char* what) {
+  std::vector<std::array<int, 2>> ranges;
+  for (size_t i = 0; i < list.size(); ++i) {
+    std::string at = fmt::format("{}/{}", pointer, i);
+    std::array<long, 2> range{};
+    if (list[i].is_number_integer()) {
+      range = {list[i].get<long>(), list[i].get<long>()};
+    } else if (list[i].is_array() && list[i].size() == 2 && list[i][0].is_number_integer() &&
+               list[i][1].is_number_integer()) {
+      range = {list[i][0].get<long>(), list[i][1].get<long>()};
+    } else {
+      reader.fail(at, fmt::format("a {} entry is a vertex index or a [first, last] pair of vertex indices", what));
+    }
+    if (range[0] < 0 || range[1] < range[0] || range[1] > std::numeric_limits<int>::max())
+      reader.fail(at, fmt::format("{} range [{}, {}] is empty or negative", what, range[0], range[1]));
+    ranges.push_back({static_cast<int>(range[0]), static_cast<int>(range[1])});
+  }
+  return ranges;
+}
+
+// "motions": [{"name": N, "markers": [...]}]; "pieces": [{"name": N, "vertices": ranges, "motion": M}] with M
+// "NAME" (rigid; "deformer": follows it, far side the head), ["A", "B"] (a blend), or {"type": "rigid" |
+// "blend" | "deformer", "motions": [...], "transition": t, "falloff": f}.
+void read_pieces(const Reader& reader, const json& document, const std::map<std::string, size_t>& marker_at,
+                 Scene& scene) {
+  using type = json::value_t;
+  std::set<std::string> motion_names;
+  const json& motions = reader.member(document, "", "motions", type::array, false);
+  for (size_t i = 0; i < motions.size(); ++i) {
+    std::string pointer = fmt::format("/motions/{}", i);
+    reader.expect(motions[i], pointer, type::object);
+    MotionSpec motion;
+    motion.name = reader.member(motions[i], pointer, "name", type::string, true).get<std::string>();
+    if (motion.name.empty() || motion.name == "deformer")
+      reader.fail(pointer + "/name", fmt::format("a motion can not be called '{}'", motion.name));
+    if (!motion_names.insert(motion.name).second)
+      reader.fail(pointer + "/name", fmt::format("motion '{}' is given twice", motion.name));
+    const json& markers = reader.member(motions[i], pointer, "markers", type::array, true);
+    for (size_t k = 0; k < markers.size(); ++k) {
+      std::string at = fmt::format("{}/markers/{}", pointer, k);
+      reader.expect(markers[k], at, type::string);
+      std::string name = markers[k].get<std::string>();
+      if (!marker_at.count(name)) reader.fail(at, fmt::format("motion '{}' names unknown marker '{}'", motion.name, name));
+      motion.markers.push_back(name);
+    }
+    if (motion.markers.size() < 3)
+      reader.fail(pointer + "/markers", fmt::format("motion '{}' needs at least 3 markers for a rigid motion", motion.name));
+    for (const auto& [key, value] : motions[i].items())
+      if (key != "name" && key != "markers") reader.fail(pointer + "/" + key, fmt::format("motion: unknown key '{}'", key));
+    scene.motions.push_back(motion);
+  }
+  motion_names.insert("head");
+  const json& pieces = reader.member(document, "", "pieces", type::array, false);
+  std::set<std::string> piece_names;
+  for (size_t i = 0; i < pieces.size(); ++i) {
+    std::string pointer = fmt::format("/pieces/{}", i);
+    reader.expect(pieces[i], pointer, type::object);
+    PieceSpec piece;
+    piece.name = reader.member(pieces[i], pointer, "name", type::string, true).get<std::string>();
+    if (piece.name.empty()) reader.fail(pointer + "/name", "piece name is empty");
+    if (!piece_names.insert(piece.name).second)
+      reader.fail(pointer + "/name", fmt::format("piece '{}' is given twice", piece.name));
+    piece.vertices = read_ranges(reader, reader.member(pieces[i], pointer, "vertices", type::array, true),
+                                 pointer + "/vertices", "piece");
+    if (piece.vertices.empty()) reader.fail(pointer + "/vertices", fmt::format("piece '{}' has no vertices", piece.name));
+    const std::string at = pointer + "/motion";
+    auto found = pieces[i].find("motion");
+    if (found == pieces[i].end()) reader.fail(pointer, fmt::format("piece '{}' needs a \"motion\"", piece.name));
+    const json& motion = *found;
+    auto names = [&](const json& list, const std::string& where) {
+      std::vector<std::string> out;
+      if (list.is_string()) {
+        out.push_back(list.get<std::string>());
+      } else {
+        reader.expect(list, where, type::array);
+        for (size_t k = 0; k < list.size(); ++k) {
+          reader.expect(list[k], fmt::format("{}/{}", where, k), type::string);
+          out.push_back(list[k].get<std::string>());
+        }
+      }
+      for (const auto& name : out)
+        if (!motion_names.count(name))
+          reader.fail(where, fmt::format("piece '{}' names unknown motion '{}' (the scene's \"motions\" and \"head\")",
+                                         piece.name, name));
+      return out;
+    };
+    if (motion.is_string() && motion.get<std::string>() == "deformer") {
+      piece.kind = PieceMotion::Kind::deformer;
+    } else if (motion.is_string() || motion.is_array()) {
+      piece.motions = names(motion, at);
+      piece.kind = piece.motions.size() == 2 ? PieceMotion::Kind::blend : PieceMotion::Kind::rigid;
+    } else {
+      reader.expect(motion, at, type::object);
+      static const std::map<std::string, PieceMotion::Kind> kinds = {{"rigid", PieceMotion::Kind::rigid},
+                                                                     {"blend", PieceMotion::Kind::blend},
+                                                                     {"deformer", PieceMotion::Kind::deformer}};
+      piece.kind = reader.choice(reader.member(motion, at, "type", type::string, true), at + "/type", kinds);
+      if (auto list = motion.find("motions"); list != motion.end()) piece.motions = names(*list, at + "/motions");
+      for (auto [key, value] : {std::pair{"transition", &piece.transition}, std::pair{"falloff", &piece.falloff}})
+        if (const json& number = reader.member(motion, at, key, type::number_float, false); !number.is_null()) {
+          *value = number.get<double>();
+          if (!(*value > 0.0 && *value <= 1.0))
+            reader.fail(at + "/" + key, fmt::format("piece '{}': {} must be in (0, 1], not {}", piece.name, key, *value));
+        }
+      for (const auto& [key, value] : motion.items())
+        if (key != "type" && key != "motions" && key != "transition" && key != "falloff")
+          reader.fail(at + "/" + key, fmt::format("piece motion: unknown key '{}'", key));
+    }
+    const size_t wanted = piece.kind == PieceMotion::Kind::blend ? 2 : piece.kind == PieceMotion::Kind::rigid ? 1 : 0;
+    if (wanted ? piece.motions.size() != wanted : (piece.motions.empty() || piece.motions.size() > 2))
+      reader.fail(at, fmt::format("piece '{}': {} needs {} motion names", piece.name,
+                                  piece.kind == PieceMotion::Kind::deformer ? "following the deformer" : "its motion",
+                                  wanted == 2 ? "two" : wanted == 1 ? "one" : "one or two (its far side's)"));
+    if (piece.motions.size() == 2 && piece.motions[0] == piece.motions[1])
+      reader.fail(at, fmt::format("piece '{}' blends motion '{}' with itself", piece.name, piece.motions[0]));
+    for (const auto& [key, value] : pieces[i].items())
+      if (key != "name" && key != "vertices" && key != "motion")
+        reader.fail(pointer + "/" + key, fmt::format("piece: unknown key '{}'", key));
+    scene.pieces.push_back(piece);
+  }
+}
 
 const std::map<std::string, RbfOptions::Kernel> kernel_choices = {{"cubic", RbfOptions::Kernel::cubic},
                                                                   {"linear", RbfOptions::Kernel::linear}};
@@ -383,7 +508,8 @@ json parse_json(std::string_view text, const std::filesystem::path& path) {
 std::string compact_rows(const json& document) {
   static const std::vector<std::string> order = {
       "format",     "version",      "units",  "axes",     "mesh",      "projection", "topology", "mirror",  "markers",
-      "boundaries", "edge_offsets", "region", "deformer", "animation", "camera",     "textures", "wrinkles"};
+      "boundaries", "edge_offsets", "region", "motions",  "pieces",    "deformer", "animation", "camera",
+      "textures",   "wrinkles"};
   std::vector<std::string> keys;
   for (const auto& key : order)
     if (document.contains(key)) keys.push_back(key);
@@ -549,22 +675,8 @@ Scene parse_or_throw(std::string_view text, const std::filesystem::path& path) {
     scene.edge_offsets.push_back(offset);
   }
 
-  const json& region = reader.member(document, "", "region", type::array, false);
-  for (size_t i = 0; i < region.size(); ++i) {
-    std::string pointer = fmt::format("/region/{}", i);
-    std::array<long, 2> range{};
-    if (region[i].is_number_integer()) {
-      range = {region[i].get<long>(), region[i].get<long>()};
-    } else if (region[i].is_array() && region[i].size() == 2 && region[i][0].is_number_integer() &&
-               region[i][1].is_number_integer()) {
-      range = {region[i][0].get<long>(), region[i][1].get<long>()};
-    } else {
-      reader.fail(pointer, "a region entry is a vertex index or a [first, last] pair of vertex indices");
-    }
-    if (range[0] < 0 || range[1] < range[0] || range[1] > std::numeric_limits<int>::max())
-      reader.fail(pointer, fmt::format("region range [{}, {}] is empty or negative", range[0], range[1]));
-    scene.region.push_back({static_cast<int>(range[0]), static_cast<int>(range[1])});
-  }
+  scene.region = read_ranges(reader, reader.member(document, "", "region", type::array, false), "/region", "region");
+  read_pieces(reader, document, marker_at, scene);
 
   if (const json& animation = reader.member(document, "", "animation", type::object, false); !animation.is_null())
     parse_animation(reader, animation, marker_at, scene);
@@ -693,6 +805,36 @@ std::string scene_json(const Scene& scene) {
     json ranges = json::array();
     for (const auto& range : scene.region) ranges.push_back({range[0], range[1]});
     document["region"] = ranges;
+  }
+  if (!scene.motions.empty()) {
+    json motions = json::array();
+    for (const auto& motion : scene.motions) motions.push_back({{"name", motion.name}, {"markers", motion.markers}});
+    document["motions"] = motions;
+  }
+  if (!scene.pieces.empty()) {
+    json pieces = json::array();
+    for (const auto& piece : scene.pieces) {
+      json ranges = json::array();
+      for (const auto& range : piece.vertices) ranges.push_back({range[0], range[1]});
+      json motion;
+      const PieceSpec plain;
+      const bool defaults = piece.transition == plain.transition && piece.falloff == plain.falloff;
+      if (defaults && piece.kind == PieceMotion::Kind::deformer && piece.motions == std::vector<std::string>{"head"})
+        motion = "deformer";
+      else if (defaults && piece.kind == PieceMotion::Kind::rigid)
+        motion = piece.motions[0];
+      else if (defaults && piece.kind == PieceMotion::Kind::blend)
+        motion = piece.motions;
+      else
+        motion = {{"type", piece.kind == PieceMotion::Kind::rigid   ? "rigid"
+                           : piece.kind == PieceMotion::Kind::blend ? "blend"
+                                                                    : "deformer"},
+                  {"motions", piece.motions},
+                  {"transition", piece.transition},
+                  {"falloff", piece.falloff}};
+      pieces.push_back({{"name", piece.name}, {"vertices", ranges}, {"motion", motion}});
+    }
+    document["pieces"] = pieces;
   }
   if (!scene.edge_offsets.empty()) {
     json offsets = json::array();

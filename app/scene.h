@@ -17,6 +17,7 @@
 #include "geometry/control_topology.h"
 #include "geometry/expected.h"
 #include "geometry/mesh_deformer.h"
+#include "geometry/piece_motions.h"
 #include "geometry/rbf_deformer.h"
 
 namespace facewarp {
@@ -77,6 +78,27 @@ struct DeformerSpec {
   bool operator==(const DeformerSpec&) const = default;
 };
 
+// A rigid motion named after what it moves: the best rigid motion of its markers ("motions"). "head" is
+// built in, every marker's; a motion called "head" replaces it (the stable markers: forehead, temples,
+// nose bridge), and then moves everything outside the region that no piece names.
+struct MotionSpec {
+  std::string name;
+  std::vector<std::string> markers;
+  bool operator==(const MotionSpec&) const = default;
+};
+
+// A piece of the mesh and how it moves (geometry/piece_motions.h): `motions` names one motion (rigid), two
+// (blend: the first near what moves with it), or, for `kind` deformer, the far side's one or two.
+struct PieceSpec {
+  std::string name;
+  std::vector<std::array<int, 2>> vertices;  // ranges [first, last], inclusive
+  PieceMotion::Kind kind = PieceMotion::Kind::rigid;
+  std::vector<std::string> motions = {"head"};
+  double transition = 0.25;
+  double falloff = 0.1;
+  bool operator==(const PieceSpec&) const = default;
+};
+
 struct Scene {
   static constexpr int format_version = 1;
 
@@ -93,6 +115,10 @@ struct Scene {
   std::vector<EdgeOffsetSpec> edge_offsets;
   // Vertex ranges [first, last] (inclusive) to bind; empty = every vertex. Others move rigidly.
   std::vector<std::array<int, 2>> region;
+  // Named rigid motions and the pieces that move by them (outside the region, or overriding it); vertices of
+  // no piece move as before: the deformer's inside the region, rigid with the head outside it.
+  std::vector<MotionSpec> motions;
+  std::vector<PieceSpec> pieces;
   // A take (a TRC, C3D or CSV file, by `animation_format`); empty = none. Its markers drive the scene's
   // markers of the same name, or of the name `animation_names` maps them to.
   std::string animation;

@@ -53,6 +53,44 @@ class RbfMeshDeformer final : public MeshDeformer {
   int threads_ = 1;
 };
 
+// A deformer with the scene's pieces moved by their motions after it.
+class PieceMotionDeformer final : public MeshDeformer {
+ public:
+  PieceMotionDeformer(std::unique_ptr<MeshDeformer> inner, PieceMotions pieces, const Mesh& rest)
+      : inner_(std::move(inner)), pieces_(std::move(pieces)), rest_normals_(vertex_normals(rest)) {}
+
+  DeformerKind kind() const override { return inner_->kind(); }
+  void deform(std::span<const glm::dvec3> markers) override {
+    inner_->deform(markers);
+    positions_ = inner_->positions();
+    normals_ = inner_->normals();
+    pieces_.motion_frame(markers, frame_);
+    pieces_.apply(frame_, positions_, normals_);
+  }
+  const std::vector<glm::dvec3>& positions() const override { return positions_; }
+  const std::vector<glm::dvec3>& normals() const override { return normals_; }
+  // The deformer's, and for the moved vertices their frame turned by their motion, without strain.
+  void texture_frames(std::span<const std::array<glm::dvec3, 2>> derivatives, const StrainOptions& options,
+                      std::vector<TextureStrain>& strains, std::vector<std::array<glm::dvec3, 2>>& axes) override {
+    inner_->texture_frames(derivatives, options, strains, axes);
+    for (const PieceVertex& row : pieces_.rows()) {
+      if (row.vertex >= static_cast<int>(derivatives.size())) continue;
+      glm::dmat3 map = pieces_.vertex_rotation(frame_, row);
+      gradient_texture_frame(map, map, rest_normals_[row.vertex], derivatives[row.vertex], options,
+                             strains[row.vertex], axes[row.vertex]);
+    }
+  }
+  int threads() const override { return inner_->threads(); }
+  const MeshDeformer& base() const override { return inner_->base(); }
+  const PieceMotions& pieces() const { return pieces_; }
+
+ private:
+  std::unique_ptr<MeshDeformer> inner_;
+  PieceMotions pieces_;
+  PieceFrame frame_;
+  std::vector<glm::dvec3> rest_normals_, positions_, normals_;
+};
+
 }  // namespace
 
 std::optional<DeformerKind> parse_deformer_kind(std::string_view name) {
@@ -61,8 +99,83 @@ std::optional<DeformerKind> parse_deformer_kind(std::string_view name) {
   return std::nullopt;
 }
 
+Expected<PieceMotions> make_scene_piece_motions(const Scene& scene, const Mesh& mesh,
+                                                std::span<const glm::dvec3> rest_markers) {
+  if (scene.pieces.empty()) return PieceMotions{};
+  const std::string where = scene.path.empty() ? std::string("scene") : scene.path.string();
+  std::vector<MarkerSetMotion> motions = {{"head", {}}};
+  for (const MotionSpec& spec : scene.motions) {
+    MarkerSetMotion motion{spec.name, {}};
+    for (const auto& name : spec.markers) {
+      int m = scene.marker_index(name);
+      if (m < 0) return Error{fmt::format("{}: motion '{}' names unknown marker '{}'", where, spec.name, name)};
+      motion.markers.push_back(m);
+    }
+    if (spec.name == "head")
+      motions[0] = std::move(motion);
+    else
+      motions.push_back(std::move(motion));
+  }
+  auto motion_index = [&](const std::string& name) {
+    for (size_t m = 0; m < motions.size(); ++m)
+      if (motions[m].name == name) return static_cast<int>(m);
+    return -1;
+  };
+  const int n = static_cast<int>(mesh.positions.size());
+  std::vector<MeshPieceMotion> pieces;
+  for (const PieceSpec& spec : scene.pieces) {
+    MeshPieceMotion piece{spec.name, {}, {}};
+    for (const auto& range : spec.vertices) {
+      if (range[1] >= n)
+        return Error{fmt::format("{}: piece '{}': vertices [{}, {}] reach past the mesh's {} vertices", where,
+                                 spec.name, range[0], range[1], n)};
+      for (int v = range[0]; v <= range[1]; ++v) piece.vertices.push_back(v);
+    }
+    piece.motion.kind = spec.kind;
+    for (size_t k = 0; k < 2; ++k) {
+      int m = motion_index(spec.motions[std::min(k, spec.motions.size() - 1)]);
+      if (m < 0) return Error{fmt::format("{}: piece '{}' names unknown motion '{}'", where, spec.name, spec.motions[k])};
+      (k == 0 ? piece.motion.motion : piece.motion.other) = m;
+    }
+    piece.motion.transition = spec.transition;
+    piece.motion.falloff = spec.falloff;
+    pieces.push_back(std::move(piece));
+  }
+  if (!motions[0].markers.empty()) {  // the scene's own head: also for what is outside the region and no piece
+    const std::vector<bool> region = region_mask(scene, mesh.positions.size());
+    std::vector<char> named(mesh.positions.size(), 0);
+    for (const auto& piece : pieces)
+      for (int v : piece.vertices) named[v] = 1;
+    MeshPieceMotion rest{"the rest of the head", {}, {}};
+    for (int v = 0; v < n; ++v)
+      if (!region[v] && !named[v]) rest.vertices.push_back(v);
+    if (!rest.vertices.empty()) pieces.insert(pieces.begin(), std::move(rest));
+  }
+  auto made = make_piece_motions(mesh, rest_markers, std::move(motions), pieces,
+                                 scene.region.empty() ? std::vector<bool>{} : region_mask(scene, mesh.positions.size()));
+  if (!made) return Error{where + ": " + made.error().message};
+  return made;
+}
+
+const PieceMotions* piece_motions(const MeshDeformer& deformer) {
+  const auto* moved = dynamic_cast<const PieceMotionDeformer*>(&deformer);
+  return moved ? &moved->pieces() : nullptr;
+}
+
 Expected<std::unique_ptr<MeshDeformer>> make_deformer(const DeformerSpec& spec, const DeformerSource& source,
                                                       int threads) {
+  auto deformer = make_region_deformer(spec, source, threads);
+  if (!deformer || source.scene.pieces.empty()) return deformer;
+  std::vector<glm::dvec3> rest_markers;
+  for (const auto& p : source.topology.markers.points) rest_markers.push_back(evaluate(*(source.markers_on ? source.markers_on : &source.mesh), p));
+  auto pieces = make_scene_piece_motions(source.scene, source.mesh, rest_markers);
+  if (!pieces) return pieces.error();
+  return std::unique_ptr<MeshDeformer>(
+      std::make_unique<PieceMotionDeformer>(std::move(*deformer), std::move(*pieces), source.mesh));
+}
+
+Expected<std::unique_ptr<MeshDeformer>> make_region_deformer(const DeformerSpec& spec, const DeformerSource& source,
+                                                             int threads) {
   const Scene& scene = source.scene;
   const std::string where = scene.path.empty() ? std::string("scene") : scene.path.string();
   switch (spec.kind) {
@@ -112,7 +225,7 @@ std::vector<std::string> describe_deformer(const MeshDeformer& deformer, const S
   // Per vertex: whether it follows the deformer (not the markers' rigid motion).
   std::vector<bool> follows(mesh.positions.size(), true);
   if (deformer.kind() == DeformerKind::shell) {
-    const auto* shell = static_cast<const ShellDeformer*>(&deformer);
+    const auto* shell = static_cast<const ShellDeformer*>(&deformer.base());
     const ShellReport& report = shell->report();
     const auto& offsets = shell->weights().offsets;
     for (size_t i = 0; i < follows.size(); ++i) follows[i] = offsets[i + 1] > offsets[i];
@@ -135,20 +248,39 @@ std::vector<std::string> describe_deformer(const MeshDeformer& deformer, const S
     for (size_t i = 0; i < follows.size(); ++i)
       follows[i] = pipeline.binding->binding.vertices[i].status != BindStatus::rigid;
   }
+  const PieceMotions* moved = piece_motions(deformer);
+  if (moved) {
+    for (const auto& piece : moved->report().pieces)
+      lines.push_back(fmt::format("piece '{}' ({} vertices): {}", piece.name, piece.vertices, piece.how));
+    lines.push_back(fmt::format("pieces: motions set up in {:.0f} ms", moved->report().setup_ms));
+  }
   int piece_index = 0;
   for (const MeshPiece& piece : mesh_pieces(mesh, weld_uv_seams(mesh))) {
     ++piece_index;
-    size_t moving = 0;
-    for (int v : piece.vertices) moving += follows[v];
-    std::string how = moving == piece.vertices.size()
-                          ? fmt::format("follows the {} deformer", to_string(deformer.kind()))
-                      : moving == 0 ? std::string("rigid with the head")
-                                    : fmt::format(
-                                          "{} vertices follow the {} deformer, the others are "
-                                          "rigid with the head",
-                                          moving, to_string(deformer.kind()));
+    size_t moving = 0, by_piece = 0;
+    for (int v : piece.vertices) {
+      if (moved && moved->row_of()[v] >= 0)
+        ++by_piece;
+      else
+        moving += follows[v];
+    }
+    const size_t rigid = piece.vertices.size() - moving - by_piece;
+    std::vector<std::string> parts;
+    const std::string deformer_name = to_string(deformer.kind());
+    if (moving == piece.vertices.size())
+      parts.push_back(fmt::format("follows the {} deformer", deformer_name));
+    else if (moving > 0)
+      parts.push_back(fmt::format("{} vertices follow the {} deformer", moving, deformer_name));
+    if (by_piece == piece.vertices.size())
+      parts.push_back("moves as the scene's pieces say");
+    else if (by_piece > 0)
+      parts.push_back(fmt::format("{} vertices move as the scene's pieces say", by_piece));
+    if (rigid == piece.vertices.size())
+      parts.push_back("rigid with the head");
+    else if (rigid > 0)
+      parts.push_back(fmt::format("{} are rigid with the head", rigid));
     lines.push_back(fmt::format("piece {} ({} vertices, from vertex {}): {}", piece_index, piece.vertices.size(),
-                                piece.vertices.front(), how));
+                                piece.vertices.front(), fmt::join(parts, ", ")));
   }
   return lines;
 }

@@ -12,6 +12,7 @@
 
 #include "app/pipeline.h"
 #include "geometry/mesh_deformer.h"
+#include "geometry/piece_motions.h"
 
 namespace facewarp {
 
@@ -29,8 +30,19 @@ struct DeformerSource {
   const Mesh* markers_on = nullptr;  // null: `mesh`
 };
 
+// The deformer, with the scene's pieces moving by their motions (geometry/piece_motions.h) when it names
+// any; its base() is the deformer alone.
 Expected<std::unique_ptr<MeshDeformer>> make_deformer(const DeformerSpec& spec, const DeformerSource& source,
                                                       int threads = 0);
+// The deformer alone over the region (the pieces left as it places them): for the skin strain's field.
+Expected<std::unique_ptr<MeshDeformer>> make_region_deformer(const DeformerSpec& spec, const DeformerSource& source,
+                                                             int threads = 0);
+// The scene's motions and pieces resolved on `mesh` (the markers at rest on it): an empty PieceMotions when
+// the scene names no pieces. Errors name the scene, the piece or the motion.
+Expected<PieceMotions> make_scene_piece_motions(const Scene& scene, const Mesh& mesh,
+                                                std::span<const glm::dvec3> rest_markers);
+// The pieces' motions of a deformer made by make_deformer; null when the scene has none.
+const PieceMotions* piece_motions(const MeshDeformer& deformer);
 // With the pipeline's own mesh and binding (run to the binding stage).
 Expected<std::unique_ptr<MeshDeformer>> make_scene_deformer(const ScenePipeline& pipeline, const DeformerSpec& spec,
                                                             int threads = 0);

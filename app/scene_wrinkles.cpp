@@ -78,7 +78,7 @@ Expected<WrinkleWarp> make_wrinkle_warp(const DeformerSpec& spec, const Deformer
   if (!deformer) return deformer.error();
   warp.deformer = std::move(*deformer);
   if (spec.kind != DeformerKind::shell) {
-    auto field = make_deformer(strain_field_spec(spec), source, threads);
+    auto field = make_region_deformer(strain_field_spec(spec), source, threads);
     if (field)
       warp.strain_field.reset(static_cast<ShellDeformer*>(field->release()));
     else

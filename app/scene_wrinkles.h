@@ -58,7 +58,7 @@ struct WrinkleWarp {
   // The shell whose field is the strain; null when there is none.
   const ShellDeformer* shell() const {
     if (strain_field) return strain_field.get();
-    return deformer && deformer->kind() == DeformerKind::shell ? static_cast<const ShellDeformer*>(deformer.get())
+    return deformer && deformer->kind() == DeformerKind::shell ? static_cast<const ShellDeformer*>(&deformer->base())
                                                                : nullptr;
   }
 };

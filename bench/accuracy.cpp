@@ -55,7 +55,7 @@ class RotatingShell final : public MeshDeformer {
  public:
   RotatingShell(std::unique_ptr<MeshDeformer> shell, const Mesh& rest, const ControlMesh& control)
       : shell_(std::move(shell)), mesh_(rest) {
-    const auto& s = static_cast<const ShellDeformer&>(*shell_);
+    const auto& s = static_cast<const ShellDeformer&>(shell_->base());
     rings_.resize(s.rest_markers().size());
     for (const auto& [a, b] : control.edges)
       if (a < control.marker_count && b < control.marker_count) {
@@ -66,7 +66,7 @@ class RotatingShell final : public MeshDeformer {
   DeformerKind kind() const override { return DeformerKind::shell; }
   void deform(std::span<const glm::dvec3> markers) override {
     shell_->deform(markers);  // the rigid fit and the displacements
-    const auto& s = static_cast<const ShellDeformer&>(*shell_);
+    const auto& s = static_cast<const ShellDeformer&>(shell_->base());
     const ShellFrame& frame = s.frame();
     const auto& rest = s.rest_markers();
     std::vector<glm::dmat3> rotation(rest.size(), glm::dmat3(1.0));

@@ -224,9 +224,11 @@ OrbitCamera scene_camera(const ScenePipeline& pipeline, double aspect) {
 
 void GpuScene::deform(std::span<const glm::dvec3> markers) {
   deformer->deform(markers);
-  if (kind == DeformerKind::shell)
+  // The scene's pieces move on the CPU, with the deformer there (its shader paths place the region alone).
+  const bool pieces = piece_motions(*warp.deformer) != nullptr;
+  if (kind == DeformerKind::shell && !pieces)
     deformer->deform_shell(markers);
-  else if (kind == DeformerKind::rbf)
+  else if (kind == DeformerKind::rbf || pieces)
     deformer->upload_deformed(*warp.deformer, markers, derivatives);
 }
 

@@ -520,8 +520,10 @@ void Studio::draw_viewport() {
       }
     }
     gpu_->deformer->deform(markers);
-    if (ready && !(use_gpu_ && kind == DeformerKind::bids)) {
-      if (use_gpu_ && kind == DeformerKind::shell)
+    // The scene's pieces move on the CPU, with the deformer there (its shader paths place the region alone).
+    const bool in_shader = use_gpu_ && !(ready && piece_motions(*ready));
+    if (ready && !(in_shader && kind == DeformerKind::bids)) {
+      if (in_shader && kind == DeformerKind::shell)
         gpu_->deformer->deform_shell(markers);
       else
         gpu_->deformer->upload_deformed(*ready, markers, texture_derivatives_);

@@ -1,11 +1,16 @@
 // Real third-party faces from ../shared/data: the ICT neutral head (its 68 landmarks plus extra
 // markers and mouth/eye/mask loops) and the MediaPipe canonical face, both through scenes/ files.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "app/pipeline.h"
+#include "app/scene_deformer.h"
 #include "app/topology_checks.h"
 #include "app/topology_picture.h"
 #include "geometry/bids_deformer.h"
+#include "geometry/file_io.h"
+#include "geometry/mesh_io.h"
 #include "geometry/rbf_deformer.h"
 #include "test_support.h"
 
@@ -80,6 +85,87 @@ TEST(RealData, IctDeformationAgainstGroundTruth) {
   rbf_error /= scored;
   EXPECT_LT(bids_error, 0.1);  // cm: under 1 mm on average
   EXPECT_LT(bids_error, 0.7 * rbf_error);
+}
+
+// The ICT head's pieces (scenes/ict_neutral.json): under its own jaw poses the mouth socket, the gums and
+// tongue and the lower teeth move towards the ground truth, the upper teeth and the eyes' pieces stay with
+// the skull, and every piece moves rigidly with the head.
+TEST(RealData, IctPiecesFollowTheJaw) {
+  FACEWARP_REQUIRE_DATA("ict/expressions/jawOpen.obj.gz");
+  auto pipeline = run_pipeline(test::source_dir() / "scenes/ict_neutral.json", Stage::binding);
+  ASSERT_TRUE(pipeline.ok()) << pipeline.error().message;
+  const Mesh& neutral = pipeline->mesh;
+  Scene bare = pipeline->scene;
+  bare.pieces.clear();
+  auto with = make_scene_deformer(*pipeline);
+  auto without = make_deformer(pipeline->scene.deformer,
+                               {bare, neutral, pipeline->topology, *pipeline->surface, pipeline->binding->binding});
+  ASSERT_TRUE(with.ok()) << with.error().message;
+  ASSERT_TRUE(without.ok()) << without.error().message;
+  ASSERT_NE(piece_motions(**with), nullptr);
+  auto range = [&](const std::string& name) {
+    for (const auto& piece : pipeline->scene.pieces)
+      if (piece.name == name) return piece.vertices.front();
+    ADD_FAILURE() << "no piece " << name;
+    return std::array<int, 2>{0, 0};
+  };
+  auto mean_error = [&](MeshDeformer& deformer, const Mesh& target, std::array<int, 2> vertices) {
+    double sum = 0.0;
+    for (int v = vertices[0]; v <= vertices[1]; ++v) sum += glm::distance(deformer.positions()[v], target.positions[v]);
+    return 10.0 * sum / (vertices[1] - vertices[0] + 1);  // mm
+  };
+  for (const char* pose : {"jawOpen", "jawLeft"}) {
+    SCOPED_TRACE(pose);
+    auto target = load_mesh(test::data_dir() / fmt::format("ict/expressions/{}.obj.gz", pose));
+    ASSERT_TRUE(target.ok()) << target.error().message;
+    std::vector<glm::dvec3> markers;
+    for (const auto& p : pipeline->topology.markers.points) markers.push_back(evaluate(*target, p));
+    (*with)->deform(markers);
+    (*without)->deform(markers);
+    for (const char* piece : {"mouth socket", "gums and tongue", "lower teeth"}) {
+      SCOPED_TRACE(piece);
+      double after = mean_error(**with, *target, range(piece)), before = mean_error(**without, *target, range(piece));
+      EXPECT_LT(after, 0.6 * before);
+    }
+    for (const char* piece : {"upper teeth", "eye socket left", "eyelashes"}) {
+      SCOPED_TRACE(piece);
+      EXPECT_LT(mean_error(**with, *target, range(piece)), 0.2);
+    }
+  }
+  // Rigid head motion: every vertex of every piece moves rigidly.
+  const RigidTransform head{glm::dmat3(glm::dvec3(0.8, 0.6, 0.0), glm::dvec3(-0.6, 0.8, 0.0), glm::dvec3(0, 0, 1)),
+                            {3.0, -1.0, 2.0}};
+  std::vector<glm::dvec3> markers;
+  for (const auto& p : pipeline->topology.markers.positions) markers.push_back(head.apply(p));
+  (*with)->deform(markers);
+  double worst = 0.0;
+  for (const auto& piece : pipeline->scene.pieces)
+    for (const auto& r : piece.vertices)
+      for (int v = r[0]; v <= r[1]; ++v)
+        worst = std::max(worst, glm::distance((*with)->positions()[v], head.apply(neutral.positions[v])));
+  EXPECT_LT(worst, 1e-6 * neutral.bounding_diagonal());
+}
+
+// `facewarp bind` says which motion each piece got, on the terminal and in its report.
+TEST(RealData, BindReportsEachPiecesMotion) {
+  FACEWARP_REQUIRE_DATA("ict/generic_neutral_mesh.obj");
+  auto report = test::temporary_dir() / "bind.json";
+  auto run = test::run("bind " + test::quoted(test::source_dir() / "scenes/ict_neutral.json") + " --report " +
+                       test::quoted(report));
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  EXPECT_NE(run.output.find("piece 'lower teeth' (2204 vertices): rigid with jaw"), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("piece 'gums and tongue' (2977 vertices): a blend of jaw and head by distance"),
+            std::string::npos);
+  EXPECT_NE(run.output.find("piece 'mouth socket' (2046 vertices): follows the deformer from 74 border vertices"),
+            std::string::npos);
+  auto text = read_file(report);
+  ASSERT_TRUE(text.ok());
+  auto document = nlohmann::json::parse(*text);
+  ASSERT_TRUE(document.contains("pieces"));
+  bool found = false;
+  for (const auto& piece : document["pieces"])
+    found |= piece["name"] == "upper teeth" && piece["motion"] == "rigid with head" && piece["vertices"] == 2208;
+  EXPECT_TRUE(found) << *text;
 }
 
 }  // namespace

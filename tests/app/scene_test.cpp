@@ -138,6 +138,55 @@ TEST(Scene, CameraTexturesAndWrinklesRoundTrip) {
             "scene.json:12: textures: unknown key 'bump' (expected diffuse, normal) (textures/bump)");
 }
 
+TEST(Scene, PiecesAndMotionsRoundTripAndNameWhatIsWrong) {
+  std::string text = replace(example, R"("topology": {"mode": "conforming"} })",
+                             R"("topology": {"mode": "conforming"},
+  "motions": [{"name": "jaw", "markers": ["chin", "lip2", "lip3"]}],
+  "pieces": [
+    {"name": "lower teeth", "vertices": [[100, 199], 205], "motion": "jaw"},
+    {"name": "upper teeth", "vertices": [[200, 204]], "motion": "head"},
+    {"name": "gums", "vertices": [[300, 399]], "motion": ["jaw", "head"]},
+    {"name": "socket", "vertices": [[400, 499]], "motion": {"type": "deformer", "motions": ["jaw", "head"], "falloff": 0.2}},
+    {"name": "lashes", "vertices": [[500, 509]], "motion": "deformer"}
+  ] })");
+  auto scene = parse_scene(text, "scene.json");
+  ASSERT_TRUE(scene.ok()) << scene.error().message;
+  ASSERT_EQ(scene->motions.size(), 1u);
+  EXPECT_EQ(scene->motions[0].markers, (std::vector<std::string>{"chin", "lip2", "lip3"}));
+  ASSERT_EQ(scene->pieces.size(), 5u);
+  EXPECT_EQ(scene->pieces[0].vertices, (std::vector<std::array<int, 2>>{{100, 199}, {205, 205}}));
+  EXPECT_EQ(scene->pieces[0].kind, PieceMotion::Kind::rigid);
+  EXPECT_EQ(scene->pieces[2].kind, PieceMotion::Kind::blend);
+  EXPECT_EQ(scene->pieces[2].motions, (std::vector<std::string>{"jaw", "head"}));
+  EXPECT_EQ(scene->pieces[3].kind, PieceMotion::Kind::deformer);
+  EXPECT_EQ(scene->pieces[3].falloff, 0.2);
+  EXPECT_EQ(scene->pieces[4].kind, PieceMotion::Kind::deformer);
+  EXPECT_EQ(scene->pieces[4].motions, (std::vector<std::string>{"head"}));
+  auto again = parse_scene(scene_json(*scene), "scene.json");
+  ASSERT_TRUE(again.ok()) << again.error().message;
+  EXPECT_EQ(again->pieces, scene->pieces);
+  EXPECT_EQ(again->motions, scene->motions);
+  EXPECT_TRUE(scene_warnings(text, "scene.json").empty());
+
+  EXPECT_EQ(error_of(replace(text, R"(["chin", "lip2", "lip3"])", R"(["chin", "lip2", "lipX"])")),
+            "scene.json:11: motion 'jaw' names unknown marker 'lipX' (motions/0/markers/2)");
+  EXPECT_EQ(error_of(replace(text, R"("motion": "jaw")", R"("motion": "jaws")")),
+            "scene.json:13: piece 'lower teeth' names unknown motion 'jaws' (the scene's \"motions\" and "
+            "\"head\") (pieces/0/motion)");
+  EXPECT_NE(error_of(replace(text, R"(["chin", "lip2", "lip3"])", R"(["chin", "lip2"])")).find("at least 3 markers"),
+            std::string::npos);
+  EXPECT_NE(error_of(replace(text, R"("name": "upper teeth")", R"("name": "lower teeth")")).find("given twice"),
+            std::string::npos);
+  EXPECT_NE(error_of(replace(text, R"("motion": ["jaw", "head"]})", R"("motion": ["jaw", "jaw"]})")).find("with itself"),
+            std::string::npos);
+  EXPECT_NE(error_of(replace(text, R"("falloff": 0.2)", R"("falloff": 0)")).find("falloff must be in (0, 1]"),
+            std::string::npos);
+  EXPECT_NE(error_of(replace(text, R"([[300, 399]])", R"([[399, 300]])")).find("piece range [399, 300]"),
+            std::string::npos);
+  EXPECT_NE(error_of(replace(text, R"("motion": "deformer"})", R"("moves": "deformer"})")).find("needs a \"motion\""),
+            std::string::npos);
+}
+
 TEST(Scene, MissingFileIsAnError) {
   auto scene = load_scene(test::temporary_dir() / "none.json");
   ASSERT_FALSE(scene.ok());

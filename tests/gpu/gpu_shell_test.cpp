@@ -13,6 +13,7 @@
 #include "app/pipeline.h"
 #include "app/scene_animation.h"
 #include "app/scene_deformer.h"
+#include "cli/render_command.h"
 #include "geometry/mesh_io.h"
 #include "geometry/shell_deformer.h"
 #include "geometry/texture_space.h"
@@ -23,8 +24,12 @@
 namespace facewarp {
 namespace {
 
+// The shell alone (the scene's pieces move on the CPU; the shader path is the region's).
 std::unique_ptr<MeshDeformer> make_shell(const ScenePipeline& pipeline) {
-  auto made = make_scene_deformer(pipeline, DeformerSpec{DeformerKind::shell}, 2);
+  auto made = make_region_deformer(DeformerSpec{DeformerKind::shell},
+                                   {pipeline.scene, pipeline.mesh, pipeline.topology, *pipeline.surface,
+                                    pipeline.binding->binding},
+                                   2);
   if (!made) throw std::runtime_error(made.error().message);
   return std::move(*made);
 }
@@ -100,6 +105,39 @@ TEST(GpuShell, AgreesWithTheCpuShellOnTheIctHead) {
   EXPECT_LE(worst.normal_degrees, 0.01);
   EXPECT_GT(worst.largest_strain, 0.05);
   EXPECT_LE(worst.strain, 1e-4);
+}
+
+// A scene with pieces (the ICT head's teeth, gums, socket, eyes' pieces) plays on the GPU what the CPU
+// deformer gives, whichever deformer it names.
+TEST(GpuShell, ThePiecesMoveOnTheGpuAsOnTheCpu) {
+  FACEWARP_REQUIRE_DATA("ict/expressions/jawOpen.obj.gz");
+  test::gl_context();
+  ScenePipeline pipeline = test::load_bound(test::source_dir() / "scenes/ict_neutral.json");
+  ASSERT_FALSE(pipeline.scene.pieces.empty());
+  auto shape = load_mesh(test::data_dir() / "ict/expressions/jawOpen.obj.gz");
+  ASSERT_TRUE(shape.ok()) << shape.error().message;
+  std::vector<glm::dvec3> markers;
+  for (const auto& p : pipeline.topology.markers.points) markers.push_back(evaluate(*shape, p));
+  auto scene = make_gpu_scene(pipeline, false);
+  ASSERT_TRUE(scene.ok()) << scene.error().message;
+  const double diagonal = pipeline.mesh.bounding_diagonal();
+  for (DeformerKind kind : {DeformerKind::shell, DeformerKind::bids}) {
+    SCOPED_TRACE(to_string(kind));
+    ASSERT_TRUE(play_deformer(*scene, pipeline, DeformerSpec{kind}).ok());
+    auto cpu = make_scene_deformer(pipeline, DeformerSpec{kind}, 2);
+    ASSERT_TRUE(cpu.ok()) << cpu.error().message;
+    (*cpu)->deform(markers);
+    scene->deform(markers);
+    std::vector<glm::dvec3> positions, normals;
+    scene->deformer->read_back(positions, normals);
+    double worst = 0.0, moved = 0.0;
+    for (size_t v = 0; v < positions.size(); ++v) {
+      worst = std::max(worst, glm::distance(positions[v], (*cpu)->positions()[v]) / diagonal);
+      moved = std::max(moved, glm::distance(positions[v], pipeline.mesh.positions[v]) / diagonal);
+    }
+    EXPECT_LE(worst, 1e-5);
+    EXPECT_GT(moved, 0.05);
+  }
 }
 
 TEST(GpuShell, UploadsOnlyTheMarkersPerFrame) {
