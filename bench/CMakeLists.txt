@@ -34,3 +34,8 @@ add_executable(facewarp_wrinkle_bench wrinkle_shading.cpp)
 target_link_libraries(facewarp_wrinkle_bench PRIVATE facewarp_app facewarp_gpu nlohmann_json::nlohmann_json fmt::fmt)
 target_compile_definitions(facewarp_wrinkle_bench PRIVATE FACEWARP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 facewarp_warnings(facewarp_wrinkle_bench)
+
+# How the mesh's pieces follow real expressions, with and without the scene's piece motions (docs/ACCURACY.md).
+add_executable(facewarp_piece_accuracy piece_accuracy.cpp)
+target_link_libraries(facewarp_piece_accuracy PRIVATE facewarp_app)
+facewarp_warnings(facewarp_piece_accuracy)
