@@ -10,6 +10,7 @@ add_library(facewarp_app
   mesh_caches.cpp
   gltf_export.cpp
   scene_deformer.cpp
+  scene_pieces.cpp
   pipeline.cpp
   topology_picture.cpp
   mesh_picture.cpp

@@ -89,6 +89,23 @@ std::vector<int> region_vertex_list(const Scene& scene) {
   return vertices;
 }
 
+// The scene with its "motions" and "pieces" replaced by these JSON values (null keeps the scene's),
+// checked as a scene file checks them; the message names the command.
+void replace_pieces(Scene& scene, const Arguments& a, const nlohmann::json* motions, const nlohmann::json* pieces) {
+  nlohmann::json document = nlohmann::json::parse(scene_json(scene));
+  if (motions) document["motions"] = *motions;
+  if (pieces) document["pieces"] = *pieces;
+  auto parsed = parse_scene(document.dump(), a.command());
+  if (!parsed) a.fail(parsed.error().message);
+  scene.motions = parsed->motions;
+  scene.pieces = parsed->pieces;
+}
+
+nlohmann::json pieces_json(const Scene& scene, const char* key) {
+  nlohmann::json document = nlohmann::json::parse(scene_json(scene));
+  return document.contains(key) ? document[key] : nlohmann::json::array();
+}
+
 void set_region_vertices(Scene& scene, std::vector<int> vertices, const Arguments& a) {
   for (int v : vertices)
     if (v < 0) a.fail(fmt::format("vertex {} is negative", v));
@@ -412,6 +429,61 @@ const std::vector<Definition>& definitions() {
              options.retarget = value;
            }
          }
+       }},
+      {{"set_pieces", R"({"motions": [{"name": string, "markers": [marker, ...]}, ...]?, "pieces": [{"name": string, "vertices": [int or [first, last], ...], "motion": motion}, ...]?})",
+        "replaces the scene's motions and pieces (docs/scene-format.md, Pieces and motions)"},
+       [](Scene& scene, const Arguments& a) {
+         if (!a.has("motions") && !a.has("pieces")) a.fail("give \"motions\" or \"pieces\"");
+         replace_pieces(scene, a, a.has("motions") ? &a.raw("motions") : nullptr,
+                        a.has("pieces") ? &a.raw("pieces") : nullptr);
+       }},
+      {{"set_piece", R"({"name": string, "vertices": [int or [first, last], ...]?, "motion": "NAME" or ["A", "B"] or "deformer" or {"type": ..., "motions": [...], "transition": number?, "falloff": number?}})",
+        "adds a piece, or changes the one of that name (its vertices kept unless given)"},
+       [](Scene& scene, const Arguments& a) {
+         const std::string name = a.text("name");
+         nlohmann::json pieces = pieces_json(scene, "pieces");
+         nlohmann::json* piece = nullptr;
+         for (auto& entry : pieces)
+           if (entry["name"] == name) piece = &entry;
+         if (!piece) {
+           if (!a.has("vertices")) a.fail(fmt::format("a new piece '{}' needs \"vertices\"", name));
+           pieces.push_back({{"name", name}});
+           piece = &pieces.back();
+         }
+         if (a.has("vertices")) (*piece)["vertices"] = a.raw("vertices");
+         if (a.has("motion")) (*piece)["motion"] = a.raw("motion");
+         if (!piece->contains("motion")) a.fail(fmt::format("a new piece '{}' needs a \"motion\"", name));
+         replace_pieces(scene, a, nullptr, &pieces);
+       }},
+      {{"remove_piece", R"({"name": string})", "removes a piece: its vertices move as they would without it"},
+       [](Scene& scene, const Arguments& a) {
+         const std::string name = a.text("name");
+         auto found = std::find_if(scene.pieces.begin(), scene.pieces.end(), [&](const PieceSpec& p) { return p.name == name; });
+         if (found == scene.pieces.end()) a.fail(fmt::format("no piece '{}'", name));
+         scene.pieces.erase(found);
+       }},
+      {{"set_motion", R"({"name": string, "markers": [marker, ...]})",
+        "adds a rigid motion of these markers, or changes the one of that name (\"head\" replaces the built-in)"},
+       [](Scene& scene, const Arguments& a) {
+         const std::string name = a.text("name");
+         nlohmann::json motions = pieces_json(scene, "motions");
+         nlohmann::json entry = {{"name", name}, {"markers", a.raw("markers")}};
+         auto found = std::find_if(motions.begin(), motions.end(), [&](const nlohmann::json& m) { return m["name"] == name; });
+         if (found != motions.end())
+           *found = entry;
+         else
+           motions.push_back(entry);
+         replace_pieces(scene, a, &motions, nullptr);
+       }},
+      {{"remove_motion", R"({"name": string})", "removes a motion that no piece uses (\"head\": back to every marker)"},
+       [](Scene& scene, const Arguments& a) {
+         const std::string name = a.text("name");
+         auto found = std::find_if(scene.motions.begin(), scene.motions.end(), [&](const MotionSpec& m) { return m.name == name; });
+         if (found == scene.motions.end()) a.fail(fmt::format("no motion '{}'", name));
+         for (const PieceSpec& piece : scene.pieces)
+           if (name != "head" && std::find(piece.motions.begin(), piece.motions.end(), name) != piece.motions.end())
+             a.fail(fmt::format("piece '{}' moves by '{}'", piece.name, name));
+         scene.motions.erase(found);
        }},
       {{"set_wrinkle_model", R"({"path": path})",
         "sets the wrinkle model (a `wrinkles fit` folder), relative to the scene file; \"\" removes it"},

@@ -13,6 +13,7 @@
 #include "app/default_scene.h"
 #include "app/markers.h"
 #include "app/scene_deformer.h"
+#include "app/scene_pieces.h"
 #include "geometry/file_io.h"
 #include "geometry/mesh_io.h"
 #include "geometry/openings.h"
@@ -67,6 +68,10 @@ const std::vector<CommandInfo>& session_actions() {
        "sets the take with its name table matched automatically (case and subject prefix ignored); "
        "stabilisation and retargeting on or off (default: as the scene has them)"},
       {"region_from_mask", "", "the region to bind: the mesh inside the mask loop (set_region)"},
+      {"suggest_pieces", "",
+       "motions (jaw, head) and pieces suggested from the geometry and the markers (set_pieces): what meets the "
+       "skin follows the deformer, what is by an eye moves with the head, by the mouth with the jaw, the head or "
+       "both"},
       {"paint", R"({"centre": [x, y, z], "radius": number, "remove": bool?})",
        "adds the mesh vertices within radius of centre to the region (or removes them): one paint_region step"},
   };
@@ -560,6 +565,21 @@ Expected<std::string> StudioSession::region_from_mask() {
                      mask->name);
 }
 
+Expected<std::string> StudioSession::suggest_scene_pieces() {
+  update();
+  if (!has_topology()) return stage_error_ ? *stage_error_ : Error{"suggest_pieces: no control topology"};
+  const PieceSuggestion suggestion = suggest_pieces(pipeline().scene, pipeline().mesh, pipeline().topology);
+  Scene suggested = pipeline().scene;
+  suggested.motions = suggestion.motions;
+  suggested.pieces = suggestion.pieces;
+  json document = json::parse(scene_json(suggested));
+  json arguments = {{"motions", document.value("motions", json::array())},
+                    {"pieces", document.value("pieces", json::array())}};
+  if (auto ran = stack_.run({"set_pieces", arguments.dump()}); !ran) return ran.error();
+  if (suggestion.reasons.empty()) return std::string("pieces: every piece is the skin's; nothing to suggest");
+  return fmt::format("pieces suggested:\n  {}", fmt::join(suggestion.reasons, "\n  "));
+}
+
 Expected<std::string> StudioSession::paint(const CommandArguments& a) {
   double radius = a.number("radius");
   if (radius <= 0.0) a.fail("\"radius\" must be positive");
@@ -624,6 +644,7 @@ Expected<std::string> StudioSession::run(const Command& command, const Host& hos
     if (name == "cut_opening") return cut_opening(a);
     if (name == "attach_take") return attach_take(a);
     if (name == "region_from_mask") return region_from_mask();
+    if (name == "suggest_pieces") return suggest_scene_pieces();
     return paint(a);
   });
 }

@@ -170,6 +170,7 @@ class StudioSession {
   Expected<std::string> cut_opening(const CommandArguments& a);
   Expected<std::string> attach_take(const CommandArguments& a);
   Expected<std::string> region_from_mask();
+  Expected<std::string> suggest_scene_pieces();
   Expected<std::string> paint(const CommandArguments& a);
   // The positions of a boundary's markers on the mesh, in its order (needs marker_positions()).
   std::vector<glm::dvec3> loop_positions(const BoundarySpec& boundary) const;

@@ -15,6 +15,7 @@ add_library(facewarp_ui
   panel_topology.cpp
   panel_surface.cpp
   panel_binding.cpp
+  panel_pieces.cpp
   panel_animation.cpp
 )
 target_include_directories(facewarp_ui PRIVATE ${IMGUI_INCLUDE_DIR})

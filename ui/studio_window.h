@@ -90,6 +90,7 @@ class Studio {
   void topology_tab();
   void surface_tab();
   void binding_tab();
+  void pieces_tab();
   void animation_tab();
 
   // --- actions (ui/studio_actions.cpp) --------------------------------------------------------

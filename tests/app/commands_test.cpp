@@ -6,8 +6,10 @@
 
 #include <fstream>
 #include <map>
+#include <set>
 
 #include <fmt/format.h>
+
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -56,6 +58,12 @@ const std::map<std::string, std::string> examples = {
     {"set_region", R"({"vertices": [5, 3, 4, 10]})"},
     {"paint_region", R"({"add": [1, 2, 3]})"},
     {"set_wrinkle_model", R"({"path": "wrinkles/ict"})"},
+    {"set_motion", R"({"name": "jaw", "markers": ["chin", "chin_bottom", "mask_jaw_L", "mask_jaw_R"]})"},
+    {"remove_motion", R"({"name": "jaw"})"},
+    {"set_pieces", R"({"motions": [{"name": "jaw", "markers": ["chin", "chin_bottom", "mask_jaw_L"]}],
+                       "pieces": [{"name": "teeth", "vertices": [[0, 9]], "motion": "jaw"}]})"},
+    {"set_piece", R"({"name": "lips", "vertices": [[10, 19], 25], "motion": ["jaw", "head"]})"},
+    {"remove_piece", R"({"name": "teeth"})"},
     {"set_camera", R"({"yaw": 25, "pitch": 5, "distance": 40})"},
 };
 
@@ -66,11 +74,16 @@ TEST(Commands, EveryCommandAppliesUndoesAndRedoesExactly) {
   ASSERT_TRUE(setup.run({"pair_markers", R"({"left": "forehead_top", "right": "forehead_mid"})"}).ok());
   ASSERT_TRUE(
       setup.run({"set_edge_offset", R"({"from": "cheek_L", "to": "cheekbone_L", "along": 0.1, "across": 0})"}).ok());
+  // The piece commands need a motion and a piece to change or remove.
+  ASSERT_TRUE(setup.run({"set_motion", R"({"name": "jaw", "markers": ["chin", "chin_bottom", "mask_jaw_R"]})"}).ok());
+  ASSERT_TRUE(setup.run({"set_piece", R"({"name": "teeth", "vertices": [[0, 9]], "motion": "head"})"}).ok());
   for (const auto& info : scene_commands()) {
     SCOPED_TRACE(info.name);
     auto example = examples.find(info.name);
     ASSERT_NE(example, examples.end()) << "no example for " << info.name;
-    Scene start = info.name == "unpair_marker" || info.name == "reset_edge_offsets" ? setup.scene() : original;
+    static const std::set<std::string> on_setup = {"unpair_marker", "reset_edge_offsets", "remove_motion",
+                                                   "set_piece", "remove_piece"};
+    Scene start = on_setup.count(info.name) ? setup.scene() : original;
     CommandStack stack(start);
     auto ran = stack.run({info.name, example->second});
     ASSERT_TRUE(ran.ok()) << ran.error().message;
@@ -87,6 +100,31 @@ TEST(Commands, EveryCommandAppliesUndoesAndRedoesExactly) {
     EXPECT_TRUE(reparsed.ok()) << (reparsed.ok() ? "" : reparsed.error().message);
   }
   EXPECT_EQ(examples.size(), scene_commands().size());
+}
+
+TEST(Commands, PieceCommandsNameWhatIsWrong) {
+  CommandStack stack(default_scene());
+  auto error = [&](const char* name, const char* arguments) {
+    auto ran = stack.run({name, arguments});
+    return ran ? std::string("no error") : ran.error().message;
+  };
+  EXPECT_NE(error("set_motion", R"({"name": "jaw", "markers": ["chin", "chin_bottom", "nose_tipX"]})")
+                .find("motion 'jaw' names unknown marker 'nose_tipX'"),
+            std::string::npos);
+  EXPECT_NE(error("set_piece", R"({"name": "teeth", "vertices": [[0, 9]], "motion": "jaw"})")
+                .find("piece 'teeth' names unknown motion 'jaw'"),
+            std::string::npos);
+  EXPECT_NE(error("set_piece", R"({"name": "teeth", "motion": "head"})").find("a new piece 'teeth' needs \"vertices\""),
+            std::string::npos);
+  EXPECT_NE(error("remove_piece", R"({"name": "teeth"})").find("no piece 'teeth'"), std::string::npos);
+  ASSERT_EQ(error("set_motion", R"({"name": "jaw", "markers": ["chin", "chin_bottom", "mask_jaw_R"]})"), "no error");
+  ASSERT_EQ(error("set_piece", R"({"name": "teeth", "vertices": [[0, 9]], "motion": "jaw"})"), "no error");
+  EXPECT_NE(error("remove_motion", R"({"name": "jaw"})").find("piece 'teeth' moves by 'jaw'"), std::string::npos);
+  // Changing a piece's motion keeps its vertices.
+  ASSERT_EQ(error("set_piece", R"({"name": "teeth", "motion": "deformer"})"), "no error");
+  ASSERT_EQ(stack.scene().pieces.size(), 1u);
+  EXPECT_EQ(stack.scene().pieces[0].kind, PieceMotion::Kind::deformer);
+  EXPECT_EQ(stack.scene().pieces[0].vertices, (std::vector<std::array<int, 2>>{{0, 9}}));
 }
 
 TEST(Commands, EveryCommandIsDocumented) {

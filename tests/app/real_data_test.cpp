@@ -1,11 +1,13 @@
 // Real third-party faces from ../shared/data: the ICT neutral head (its 68 landmarks plus extra
 // markers and mouth/eye/mask loops) and the MediaPipe canonical face, both through scenes/ files.
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 #include "app/pipeline.h"
 #include "app/scene_deformer.h"
+#include "app/scene_pieces.h"
 #include "app/topology_checks.h"
 #include "app/topology_picture.h"
 #include "geometry/bids_deformer.h"
@@ -144,6 +146,41 @@ TEST(RealData, IctPiecesFollowTheJaw) {
       for (int v = r[0]; v <= r[1]; ++v)
         worst = std::max(worst, glm::distance((*with)->positions()[v], head.apply(neutral.positions[v])));
   EXPECT_LT(worst, 1e-6 * neutral.bounding_diagonal());
+}
+
+// Suggested from the geometry alone (the ICT scene without its pieces): the lower teeth with the jaw, the
+// upper teeth and the eyes with the head, the gums and tongue between, the socket and the eye pieces
+// following the skin; the suggestion makes a scene that moves.
+TEST(RealData, IctPiecesSuggestedFromTheGeometry) {
+  FACEWARP_REQUIRE_DATA("ict/generic_neutral_mesh.obj");
+  auto pipeline = run_pipeline(test::source_dir() / "scenes/ict_neutral.json", Stage::binding);
+  ASSERT_TRUE(pipeline.ok()) << pipeline.error().message;
+  Scene bare = pipeline->scene;
+  bare.pieces.clear();
+  bare.motions.clear();
+  PieceSuggestion suggestion = suggest_pieces(bare, pipeline->mesh, pipeline->topology);
+  auto motion_of = [&](int vertex) -> std::string {
+    for (const auto& piece : suggestion.pieces)
+      for (const auto& range : piece.vertices)
+        if (range[0] <= vertex && vertex <= range[1])
+          return piece.kind == PieceMotion::Kind::deformer ? "deformer" : fmt::format("{}", fmt::join(piece.motions, "+"));
+    return "none";
+  };
+  for (int v : {19247, 20300, 21450}) EXPECT_EQ(motion_of(v), "jaw") << v;           // lower teeth
+  for (int v : {17039, 18200, 19246}) EXPECT_EQ(motion_of(v), "head") << v;          // upper teeth
+  for (int v : {21451, 23021}) EXPECT_EQ(motion_of(v), "head") << v;                 // eyeballs
+  for (int v : {14062, 16000, 17038}) EXPECT_EQ(motion_of(v), "jaw+head") << v;      // gums and tongue
+  for (int v : {11248, 13293, 13294, 25351}) EXPECT_EQ(motion_of(v), "deformer") << v;  // socket, eye socket, lashes
+  EXPECT_EQ(motion_of(100), "none");  // the region
+  ASSERT_EQ(suggestion.motions.size(), 2u);
+  EXPECT_EQ(suggestion.motions[0].name, "head");
+  EXPECT_EQ(std::count(suggestion.motions[0].markers.begin(), suggestion.motions[0].markers.end(), "brow_mid_L"), 0);
+  EXPECT_EQ(std::count(suggestion.motions[1].markers.begin(), suggestion.motions[1].markers.end(), "chin"), 1);
+  bare.motions = suggestion.motions;
+  bare.pieces = suggestion.pieces;
+  auto moved = make_scene_piece_motions(bare, pipeline->mesh, pipeline->topology.markers.positions);
+  ASSERT_TRUE(moved.ok()) << moved.error().message;
+  EXPECT_EQ(moved->report().pieces.size(), suggestion.pieces.size());  // every vertex outside the region named
 }
 
 // `facewarp bind` says which motion each piece got, on the terminal and in its report.
