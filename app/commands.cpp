@@ -430,14 +430,16 @@ const std::vector<Definition>& definitions() {
            }
          }
        }},
-      {{"set_pieces", R"({"motions": [{"name": string, "markers": [marker, ...]}, ...]?, "pieces": [{"name": string, "vertices": [int or [first, last], ...], "motion": motion}, ...]?})",
+      {{"set_pieces",
+        R"({"motions": [{"name": string, "markers": [marker, ...]}, ...]?, "pieces": [{"name": string, "vertices": [int or [first, last], ...], "motion": motion}, ...]?})",
         "replaces the scene's motions and pieces (docs/scene-format.md, Pieces and motions)"},
        [](Scene& scene, const Arguments& a) {
          if (!a.has("motions") && !a.has("pieces")) a.fail("give \"motions\" or \"pieces\"");
          replace_pieces(scene, a, a.has("motions") ? &a.raw("motions") : nullptr,
                         a.has("pieces") ? &a.raw("pieces") : nullptr);
        }},
-      {{"set_piece", R"({"name": string, "vertices": [int or [first, last], ...]?, "motion": "NAME" or ["A", "B"] or "deformer" or {"type": ..., "motions": [...], "transition": number?, "falloff": number?}})",
+      {{"set_piece",
+        R"({"name": string, "vertices": [int or [first, last], ...]?, "motion": "NAME" or ["A", "B"] or "deformer" or {"type": ..., "motions": [...], "transition": number?, "falloff": number?}})",
         "adds a piece, or changes the one of that name (its vertices kept unless given)"},
        [](Scene& scene, const Arguments& a) {
          const std::string name = a.text("name");
@@ -458,7 +460,8 @@ const std::vector<Definition>& definitions() {
       {{"remove_piece", R"({"name": string})", "removes a piece: its vertices move as they would without it"},
        [](Scene& scene, const Arguments& a) {
          const std::string name = a.text("name");
-         auto found = std::find_if(scene.pieces.begin(), scene.pieces.end(), [&](const PieceSpec& p) { return p.name == name; });
+         auto found =
+             std::find_if(scene.pieces.begin(), scene.pieces.end(), [&](const PieceSpec& p) { return p.name == name; });
          if (found == scene.pieces.end()) a.fail(fmt::format("no piece '{}'", name));
          scene.pieces.erase(found);
        }},
@@ -468,7 +471,8 @@ const std::vector<Definition>& definitions() {
          const std::string name = a.text("name");
          nlohmann::json motions = pieces_json(scene, "motions");
          nlohmann::json entry = {{"name", name}, {"markers", a.raw("markers")}};
-         auto found = std::find_if(motions.begin(), motions.end(), [&](const nlohmann::json& m) { return m["name"] == name; });
+         auto found =
+             std::find_if(motions.begin(), motions.end(), [&](const nlohmann::json& m) { return m["name"] == name; });
          if (found != motions.end())
            *found = entry;
          else
@@ -478,7 +482,8 @@ const std::vector<Definition>& definitions() {
       {{"remove_motion", R"({"name": string})", "removes a motion that no piece uses (\"head\": back to every marker)"},
        [](Scene& scene, const Arguments& a) {
          const std::string name = a.text("name");
-         auto found = std::find_if(scene.motions.begin(), scene.motions.end(), [&](const MotionSpec& m) { return m.name == name; });
+         auto found = std::find_if(scene.motions.begin(), scene.motions.end(),
+                                   [&](const MotionSpec& m) { return m.name == name; });
          if (found == scene.motions.end()) a.fail(fmt::format("no motion '{}'", name));
          for (const PieceSpec& piece : scene.pieces)
            if (name != "head" && std::find(piece.motions.begin(), piece.motions.end(), name) != piece.motions.end())

@@ -101,6 +101,39 @@ Scene default_scene(const ProceduralHead& head, bool mirrored) {
     scene.boundaries.push_back({boundary.name, kind, boundary.markers});
   }
   scene.mirror = mirrored;
+  if (head.socket[0] >= 0) {
+    // The face is the region; the mouth interior moves by the pieces: the socket from the lips, its far
+    // side between the jaw and the head, the upper teeth with the head, the lower with the jaw. The
+    // head's motion: the mask's markers above the mouth, which no expression moves; the jaw's: the
+    // markers well below the mouth (more than 1.5 cm), off the lips, the cheeks and the chin's sides (the
+    // smile pulls those).
+    scene.region = {{0, head.face_vertices - 1}};
+    double mouth_y = 0.0;
+    for (const auto& marker : head.markers)
+      if (marker.name == "lip_corner_L") mouth_y = marker.position.y;
+    MotionSpec stable{"head", {}}, jaw{"jaw", {}};
+    for (const auto& marker : head.markers) {
+      const std::string& name = marker.name;
+      bool moving_skin = name.starts_with("lip") || name.starts_with("cheek") || name.starts_with("nasolabial") ||
+                         name.starts_with("chin_side");
+      if (name.starts_with("mask_") && marker.position.y > mouth_y + 1.5) stable.markers.push_back(name);
+      if (!moving_skin && marker.position.y < mouth_y - 1.5) jaw.markers.push_back(name);
+    }
+    scene.motions = {stable, jaw};
+    PieceSpec socket, upper, teeth;
+    socket.name = "mouth socket";
+    socket.vertices = {head.socket};
+    socket.kind = PieceMotion::Kind::deformer;
+    socket.motions = {"jaw", "head"};
+    upper.name = "upper teeth";
+    upper.vertices = {head.upper_teeth};
+    upper.motions = {"head"};
+    teeth.name = "lower teeth";
+    teeth.vertices = {head.lower_teeth};
+    teeth.kind = PieceMotion::Kind::rigid;
+    teeth.motions = {"jaw"};
+    scene.pieces = {socket, upper, teeth};
+  }
   scene.animation = "default_take.trc";
   scene.projection = ProjectionChoice::automatic;
   scene.topology_mode = TopologyMode::conforming;

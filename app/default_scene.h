@@ -10,6 +10,8 @@
 
 namespace facewarp {
 
+// A head with a mouth interior (HeadOptions::mouth_interior) gets its pieces: the face as the region, the
+// socket following the lips, the lower teeth rigid with the jaw's markers.
 Scene default_scene(const ProceduralHead& head, bool mirrored = false);
 
 // A synthetic performance of the template's markers, 30 frames per second, in cm: jaw open, smile,

@@ -44,10 +44,10 @@ int Scene::marker_index(std::string_view name) const {
 
 namespace {
 
-const std::set<std::string> known_keys = {"format",     "version",  "units",      "axes",     "mesh",         "markers",
-                                          "boundaries", "mirror",   "projection", "topology", "edge_offsets", "region",
-                                          "animation",  "deformer", "camera",     "textures", "wrinkles", "motions",
-                                          "pieces"};
+const std::set<std::string> known_keys = {"format",       "version",    "units",     "axes",       "mesh",
+                                          "markers",      "boundaries", "mirror",    "projection", "topology",
+                                          "edge_offsets", "region",     "animation", "deformer",   "camera",
+                                          "textures",     "wrinkles",   "motions",   "pieces"};
 
 // Reads typed values out of the parsed document, naming file, line and JSON path on failure.
 class Reader {
@@ -248,13 +248,16 @@ void read_pieces(const Reader& reader, const json& document, const std::map<std:
       std::string at = fmt::format("{}/markers/{}", pointer, k);
       reader.expect(markers[k], at, type::string);
       std::string name = markers[k].get<std::string>();
-      if (!marker_at.count(name)) reader.fail(at, fmt::format("motion '{}' names unknown marker '{}'", motion.name, name));
+      if (!marker_at.count(name))
+        reader.fail(at, fmt::format("motion '{}' names unknown marker '{}'", motion.name, name));
       motion.markers.push_back(name);
     }
     if (motion.markers.size() < 3)
-      reader.fail(pointer + "/markers", fmt::format("motion '{}' needs at least 3 markers for a rigid motion", motion.name));
+      reader.fail(pointer + "/markers",
+                  fmt::format("motion '{}' needs at least 3 markers for a rigid motion", motion.name));
     for (const auto& [key, value] : motions[i].items())
-      if (key != "name" && key != "markers") reader.fail(pointer + "/" + key, fmt::format("motion: unknown key '{}'", key));
+      if (key != "name" && key != "markers")
+        reader.fail(pointer + "/" + key, fmt::format("motion: unknown key '{}'", key));
     scene.motions.push_back(motion);
   }
   motion_names.insert("head");
@@ -270,7 +273,8 @@ void read_pieces(const Reader& reader, const json& document, const std::map<std:
       reader.fail(pointer + "/name", fmt::format("piece '{}' is given twice", piece.name));
     piece.vertices = read_ranges(reader, reader.member(pieces[i], pointer, "vertices", type::array, true),
                                  pointer + "/vertices", "piece");
-    if (piece.vertices.empty()) reader.fail(pointer + "/vertices", fmt::format("piece '{}' has no vertices", piece.name));
+    if (piece.vertices.empty())
+      reader.fail(pointer + "/vertices", fmt::format("piece '{}' has no vertices", piece.name));
     const std::string at = pointer + "/motion";
     auto found = pieces[i].find("motion");
     if (found == pieces[i].end()) reader.fail(pointer, fmt::format("piece '{}' needs a \"motion\"", piece.name));
@@ -308,7 +312,8 @@ void read_pieces(const Reader& reader, const json& document, const std::map<std:
         if (const json& number = reader.member(motion, at, key, type::number_float, false); !number.is_null()) {
           *value = number.get<double>();
           if (!(*value > 0.0 && *value <= 1.0))
-            reader.fail(at + "/" + key, fmt::format("piece '{}': {} must be in (0, 1], not {}", piece.name, key, *value));
+            reader.fail(at + "/" + key,
+                        fmt::format("piece '{}': {} must be in (0, 1], not {}", piece.name, key, *value));
         }
       for (const auto& [key, value] : motion.items())
         if (key != "type" && key != "motions" && key != "transition" && key != "falloff")
@@ -318,7 +323,9 @@ void read_pieces(const Reader& reader, const json& document, const std::map<std:
     if (wanted ? piece.motions.size() != wanted : (piece.motions.empty() || piece.motions.size() > 2))
       reader.fail(at, fmt::format("piece '{}': {} needs {} motion names", piece.name,
                                   piece.kind == PieceMotion::Kind::deformer ? "following the deformer" : "its motion",
-                                  wanted == 2 ? "two" : wanted == 1 ? "one" : "one or two (its far side's)"));
+                                  wanted == 2   ? "two"
+                                  : wanted == 1 ? "one"
+                                                : "one or two (its far side's)"));
     if (piece.motions.size() == 2 && piece.motions[0] == piece.motions[1])
       reader.fail(at, fmt::format("piece '{}' blends motion '{}' with itself", piece.name, piece.motions[0]));
     for (const auto& [key, value] : pieces[i].items())
@@ -506,10 +513,10 @@ json parse_json(std::string_view text, const std::filesystem::path& path) {
 
 // One key per line, one marker or boundary per line: diffable and easy to edit by hand.
 std::string compact_rows(const json& document) {
-  static const std::vector<std::string> order = {
-      "format",     "version",      "units",  "axes",     "mesh",      "projection", "topology", "mirror",  "markers",
-      "boundaries", "edge_offsets", "region", "motions",  "pieces",    "deformer", "animation", "camera",
-      "textures",   "wrinkles"};
+  static const std::vector<std::string> order = {"format",       "version",  "units",    "axes",    "mesh",
+                                                 "projection",   "topology", "mirror",   "markers", "boundaries",
+                                                 "edge_offsets", "region",   "motions",  "pieces",  "deformer",
+                                                 "animation",    "camera",   "textures", "wrinkles"};
   std::vector<std::string> keys;
   for (const auto& key : order)
     if (document.contains(key)) keys.push_back(key);

@@ -76,8 +76,8 @@ class PieceMotionDeformer final : public MeshDeformer {
     for (const PieceVertex& row : pieces_.rows()) {
       if (row.vertex >= static_cast<int>(derivatives.size())) continue;
       glm::dmat3 map = pieces_.vertex_rotation(frame_, row);
-      gradient_texture_frame(map, map, rest_normals_[row.vertex], derivatives[row.vertex], options,
-                             strains[row.vertex], axes[row.vertex]);
+      gradient_texture_frame(map, map, rest_normals_[row.vertex], derivatives[row.vertex], options, strains[row.vertex],
+                             axes[row.vertex]);
     }
   }
   int threads() const override { return inner_->threads(); }
@@ -134,7 +134,8 @@ Expected<PieceMotions> make_scene_piece_motions(const Scene& scene, const Mesh& 
     piece.motion.kind = spec.kind;
     for (size_t k = 0; k < 2; ++k) {
       int m = motion_index(spec.motions[std::min(k, spec.motions.size() - 1)]);
-      if (m < 0) return Error{fmt::format("{}: piece '{}' names unknown motion '{}'", where, spec.name, spec.motions[k])};
+      if (m < 0)
+        return Error{fmt::format("{}: piece '{}' names unknown motion '{}'", where, spec.name, spec.motions[k])};
       (k == 0 ? piece.motion.motion : piece.motion.other) = m;
     }
     piece.motion.transition = spec.transition;
@@ -151,8 +152,9 @@ Expected<PieceMotions> make_scene_piece_motions(const Scene& scene, const Mesh& 
       if (!region[v] && !named[v]) rest.vertices.push_back(v);
     if (!rest.vertices.empty()) pieces.insert(pieces.begin(), std::move(rest));
   }
-  auto made = make_piece_motions(mesh, rest_markers, std::move(motions), pieces,
-                                 scene.region.empty() ? std::vector<bool>{} : region_mask(scene, mesh.positions.size()));
+  auto made =
+      make_piece_motions(mesh, rest_markers, std::move(motions), pieces,
+                         scene.region.empty() ? std::vector<bool>{} : region_mask(scene, mesh.positions.size()));
   if (!made) return Error{where + ": " + made.error().message};
   return made;
 }
@@ -167,7 +169,8 @@ Expected<std::unique_ptr<MeshDeformer>> make_deformer(const DeformerSpec& spec, 
   auto deformer = make_region_deformer(spec, source, threads);
   if (!deformer || source.scene.pieces.empty()) return deformer;
   std::vector<glm::dvec3> rest_markers;
-  for (const auto& p : source.topology.markers.points) rest_markers.push_back(evaluate(*(source.markers_on ? source.markers_on : &source.mesh), p));
+  for (const auto& p : source.topology.markers.points)
+    rest_markers.push_back(evaluate(*(source.markers_on ? source.markers_on : &source.mesh), p));
   auto pieces = make_scene_piece_motions(source.scene, source.mesh, rest_markers);
   if (!pieces) return pieces.error();
   return std::unique_ptr<MeshDeformer>(

@@ -88,12 +88,12 @@ PieceSuggestion suggest_pieces(const Scene& scene, const Mesh& mesh, const Scene
   if (own_head) {
     suggestion.motions.push_back(head);
     suggestion.reasons.push_back(fmt::format(
-        "motion 'head': the {} markers above the eyes and away from the lids and brows, which the jaw does not move", head.markers.size()));
+        "motion 'head': the {} markers above the eyes and away from the lids and brows, which the jaw does not move",
+        head.markers.size()));
   }
   if (with_jaw) {
     suggestion.motions.push_back(jaw);
-    suggestion.reasons.push_back(
-        fmt::format("motion 'jaw': the {} markers below the mouth loop", jaw.markers.size()));
+    suggestion.reasons.push_back(fmt::format("motion 'jaw': the {} markers below the mouth loop", jaw.markers.size()));
   }
 
   // The skin: the region's pieces that carry a marker.
@@ -137,7 +137,8 @@ PieceSuggestion suggest_pieces(const Scene& scene, const Mesh& mesh, const Scene
       ++groups[0].pieces;
       continue;
     }
-    if (std::any_of(piece.vertices.begin(), piece.vertices.end(), [&](int v) { return skin_place[weld.welded_of[v]]; })) {
+    if (std::any_of(piece.vertices.begin(), piece.vertices.end(),
+                    [&](int v) { return skin_place[weld.welded_of[v]]; })) {
       groups[0].vertices.insert(groups[0].vertices.end(), outside.begin(), outside.end());
       ++groups[0].pieces;
       continue;

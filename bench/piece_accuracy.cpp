@@ -60,8 +60,8 @@ int main(int argc, char** argv) {
   std::vector<std::string> names;
   for (int k = 4; k < argc; ++k) names.push_back(argv[k]);
   if (names.empty())
-    names = {"jawOpen",      "jawLeft",        "mouthClose",      "mouthFunnel",  "mouthPucker",   "mouthSmile_L",
-             "mouthStretch_L", "mouthLowerDown_L", "mouthRollLower", "mouthFrown_L", "eyeBlink_L",    "browDown_L"};
+    names = {"jawOpen",        "jawLeft",          "mouthClose",     "mouthFunnel",  "mouthPucker", "mouthSmile_L",
+             "mouthStretch_L", "mouthLowerDown_L", "mouthRollLower", "mouthFrown_L", "eyeBlink_L",  "browDown_L"};
   struct Case {
     std::string name;
     Mesh target;
@@ -83,8 +83,8 @@ int main(int argc, char** argv) {
   Scene bare = scene;
   bare.pieces.clear();
   auto with = make_scene_deformer(*pipeline);
-  auto without = make_deformer(scene.deformer, {bare, neutral, pipeline->topology, *pipeline->surface,
-                                                pipeline->binding->binding});
+  auto without = make_deformer(scene.deformer,
+                               {bare, neutral, pipeline->topology, *pipeline->surface, pipeline->binding->binding});
   if (!with || !without) {
     fmt::print(stderr, "error: {}\n", (!with ? with : without).error().message);
     return 1;

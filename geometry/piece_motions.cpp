@@ -6,9 +6,9 @@
 #include <memory>
 #include <numeric>
 
+#include <fmt/format.h>
 #include <Eigen/Sparse>
 #include <Eigen/SparseCholesky>
-#include <fmt/format.h>
 
 #include "geometry/bvh.h"
 #include "geometry/cotangent_laplacian.h"
@@ -50,8 +50,7 @@ class NearestSet {
 }  // namespace
 
 Expected<PieceMotions> make_piece_motions(const Mesh& rest, std::span<const glm::dvec3> rest_markers,
-                                          std::vector<MarkerSetMotion> motions,
-                                          std::span<const MeshPieceMotion> pieces,
+                                          std::vector<MarkerSetMotion> motions, std::span<const MeshPieceMotion> pieces,
                                           const std::vector<bool>& follows_deformer) {
   return catch_data_errors([&] {
     const auto start = std::chrono::steady_clock::now();
@@ -68,8 +67,8 @@ Expected<PieceMotions> make_piece_motions(const Mesh& rest, std::span<const glm:
                                     motion.markers.size()));
       for (int m : motion.markers)
         if (m < 0 || m >= marker_count)
-          throw DataError(fmt::format("motion '{}': marker {} is not one of the {} markers", motion.name, m,
-                                      marker_count));
+          throw DataError(
+              fmt::format("motion '{}': marker {} is not one of the {} markers", motion.name, m, marker_count));
     }
     if (!follows_deformer.empty() && static_cast<int>(follows_deformer.size()) != n)
       throw DataError(fmt::format("pieces: {} region entries for {} vertices", follows_deformer.size(), n));
@@ -94,9 +93,7 @@ Expected<PieceMotions> make_piece_motions(const Mesh& rest, std::span<const glm:
         owner[v] = static_cast<int>(p);
       }
     }
-    auto deformer_places = [&](int v) {
-      return owner[v] < 0 && (follows_deformer.empty() || follows_deformer[v]);
-    };
+    auto deformer_places = [&](int v) { return owner[v] < 0 && (follows_deformer.empty() || follows_deformer[v]); };
 
     PieceMotions result;
     result.motions_ = motions;
@@ -238,9 +235,9 @@ Expected<PieceMotions> make_piece_motions(const Mesh& rest, std::span<const glm:
           hi = glm::max(hi, rest.positions[v]);
         }
         for (const auto& t : triangles)
-          add_cotangent_triangle({rest.positions[t[0]], rest.positions[t[1]], rest.positions[t[2]]},
-                                 {local[weld.welded_of[t[0]]], local[weld.welded_of[t[1]]], local[weld.welded_of[t[2]]]},
-                                 entries, mass);
+          add_cotangent_triangle(
+              {rest.positions[t[0]], rest.positions[t[1]], rest.positions[t[2]]},
+              {local[weld.welded_of[t[0]]], local[weld.welded_of[t[1]]], local[weld.welded_of[t[2]]]}, entries, mass);
         Eigen::SparseMatrix<double> laplacian(size, size);
         laplacian.setFromTriplets(entries.begin(), entries.end());
         Eigen::SparseMatrix<double> bending = laplacian * mass.cwiseInverse().asDiagonal() * laplacian;
@@ -319,9 +316,14 @@ Expected<PieceMotions> make_piece_motions(const Mesh& rest, std::span<const glm:
         }
         rows.push_back(row);
       }
+      std::vector<int> touched;  // the border vertices this piece's rows read
+      for (const PieceVertex& row : rows)
+        for (int k = 0; k < row.anchor_count; ++k) touched.push_back(result.anchors_[row.first_anchor + k]);
+      std::sort(touched.begin(), touched.end());
+      touched.erase(std::unique(touched.begin(), touched.end()), touched.end());
       result.report_.pieces.push_back(
           {piece.name, static_cast<int>(piece.vertices.size()),
-           fmt::format("follows the deformer from {} border vertices, its far side {}{}", border + coincident,
+           fmt::format("follows the deformer from {} border vertices, its far side {}{}", touched.size(),
                        pm.motion == pm.other ? "rigid with " : "", motion_name)});
     }
     for (size_t p = 0; p < pieces.size(); ++p)

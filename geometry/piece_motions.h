@@ -76,7 +76,7 @@ struct PieceVertex {
 
 // The motions in the head's frame for one frame of markers.
 struct PieceFrame {
-  RigidTransform head;                 // every marker's best rigid motion (world)
+  RigidTransform head;                  // every marker's best rigid motion (world)
   std::vector<RigidTransform> motions;  // per motion, in the head's frame (H⁻¹ M); the head's is identity
 };
 
@@ -119,8 +119,7 @@ class PieceMotions {
 // piece that follows the deformer but has no border with the region, a blend whose motions no piece or
 // marker anchors, a vertex index out of range.
 Expected<PieceMotions> make_piece_motions(const Mesh& rest, std::span<const glm::dvec3> rest_markers,
-                                          std::vector<MarkerSetMotion> motions,
-                                          std::span<const MeshPieceMotion> pieces,
+                                          std::vector<MarkerSetMotion> motions, std::span<const MeshPieceMotion> pieces,
                                           const std::vector<bool>& follows_deformer);
 
 }  // namespace facewarp

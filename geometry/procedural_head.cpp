@@ -848,6 +848,125 @@ void close_mouth(Mesh& mesh, const glm::dvec3& mouth_centre) {
   strip(other);
 }
 
+// The mouth interior behind the lips (HeadOptions::mouth_interior): a socket, rings shrinking into the head
+// from a copy of the lips' border to a cap, facing its inside; a lower dental arch, a band of rectangular
+// section behind the lower lip and one behind the upper, facing out. Texture coordinates inside the mouth's hole in
+// texture space (the rim's are the border's), so that no face texel is covered twice.
+void add_mouth_interior(Mesh& mesh, const glm::dvec3& mouth_centre, std::array<int, 2>& socket,
+                        std::array<int, 2>& upper_teeth, std::array<int, 2>& lower_teeth) {
+  std::vector<std::vector<int>> loops = boundary_loops(mesh);
+  auto centre_of = [&](const std::vector<int>& loop) {
+    glm::dvec3 sum(0.0);
+    for (int v : loop) sum += mesh.positions[v];
+    return sum / static_cast<double>(loop.size());
+  };
+  const std::vector<int> hole = *std::min_element(loops.begin(), loops.end(), [&](const auto& a, const auto& b) {
+    return glm::length(centre_of(a) - mouth_centre) < glm::length(centre_of(b) - mouth_centre);
+  });
+  std::vector<Vec2> uv_of(mesh.positions.size());
+  for (size_t t = 0; t < mesh.triangles.size(); ++t)
+    for (int k = 0; k < 3; ++k) uv_of[mesh.triangles[t][k]] = mesh.corner_uvs[3 * t + k];
+  const Vec3 c = centre_of(hole);
+  Vec2 uv_centre(0.0);
+  double half_width = 0.0;
+  for (int v : hole) {
+    uv_centre += uv_of[v] / static_cast<double>(hole.size());
+    half_width = std::max(half_width, std::abs(mesh.positions[v].x - c.x));
+  }
+  auto add_vertex = [&](const Vec3& p, const Vec2& uv) {
+    mesh.positions.push_back(p);
+    uv_of.push_back(uv);
+    return static_cast<int>(mesh.positions.size()) - 1;
+  };
+  // `inward`: the triangle faces the point on the axis through `axis` (along z) at its height; otherwise away.
+  auto add_triangle = [&](int a, int b, int d, const Vec3& axis, bool inward) {
+    Vec3 centre = (mesh.positions[a] + mesh.positions[b] + mesh.positions[d]) / 3.0;
+    Vec3 normal = glm::cross(mesh.positions[b] - mesh.positions[a], mesh.positions[d] - mesh.positions[a]);
+    Vec3 towards = Vec3(axis.x, axis.y, centre.z) - centre;
+    if ((glm::dot(normal, towards) < 0.0) == inward) std::swap(b, d);
+    mesh.triangles.push_back({a, b, d});
+    for (int v : {a, b, d}) mesh.corner_uvs.push_back(uv_of[v]);
+    mesh.triangle_polygon.push_back(mesh.polygon_count++);
+  };
+
+  // The socket: the rim (its own vertices on the border), six rings, a cap.
+  const int n = static_cast<int>(hole.size());
+  socket[0] = static_cast<int>(mesh.positions.size());
+  std::vector<int> previous;
+  for (int v : hole) previous.push_back(add_vertex(mesh.positions[v], uv_of[v]));
+  const double widths[] = {0.95, 0.9, 0.85, 0.75, 0.6, 0.4}, heights[] = {0.5, 1.0, 1.3, 1.3, 1.0, 0.6};
+  for (int k = 0; k < 6; ++k) {
+    const double t = (k + 1) / 6.0, depth = 3.2 * t;
+    std::vector<int> ring;
+    for (int v : hole) {
+      const Vec3 d = mesh.positions[v] - c;
+      const double u = std::clamp(d.x / half_width, -1.0, 1.0), side = d.y >= 0.0 ? 1.0 : -1.0;
+      Vec3 p(c.x + widths[k] * d.x, c.y + d.y + side * heights[k] * std::sqrt(1.0 - u * u),
+             mesh.positions[v].z - depth);
+      ring.push_back(add_vertex(p, uv_centre + (1.0 - 0.9 * t) * (uv_of[v] - uv_centre)));
+    }
+    for (int i = 0; i < n; ++i) {
+      int j = (i + 1) % n;
+      add_triangle(previous[i], previous[j], ring[j], c, true);
+      add_triangle(previous[i], ring[j], ring[i], c, true);
+    }
+    previous = ring;
+  }
+  const int cap = add_vertex(c + Vec3(0.0, 0.0, -3.6), uv_centre);
+  for (int i = 0; i < n; ++i) add_triangle(previous[i], previous[(i + 1) % n], cap, c, true);
+  socket[1] = cap;
+
+  // A dental arch: stations along a horseshoe behind the lips between heights `top` and `bottom`, four
+  // corners each, its faces turned out from the arch's centre line. Returns its vertex range.
+  auto add_outward = [&](int a, int b, int d, const Vec3& middle) {
+    Vec3 normal = glm::cross(mesh.positions[b] - mesh.positions[a], mesh.positions[d] - mesh.positions[a]);
+    Vec3 centre = (mesh.positions[a] + mesh.positions[b] + mesh.positions[d]) / 3.0;
+    if (glm::dot(normal, centre - middle) < 0.0) std::swap(b, d);
+    mesh.triangles.push_back({a, b, d});
+    for (int v : {a, b, d}) mesh.corner_uvs.push_back(uv_of[v]);
+    mesh.triangle_polygon.push_back(mesh.polygon_count++);
+  };
+  auto middle_of = [&](const std::array<int, 4>& station) {
+    Vec3 sum(0.0);
+    for (int v : station) sum += mesh.positions[v];
+    return sum / 4.0;
+  };
+  auto add_arch = [&](double top, double bottom) {
+    const std::array<int, 2> range{static_cast<int>(mesh.positions.size()), 0};
+    const Vec3 arch_centre(c.x, c.y, c.z - 2.2);
+    const double radius = 1.8, reach = 70.0 * std::numbers::pi / 180.0;
+    const int stations = 17;
+    std::vector<std::array<int, 4>> corners;
+    for (int s = 0; s < stations; ++s) {
+      const double phi = -reach + 2.0 * reach * s / (stations - 1);
+      const Vec2 out(std::sin(phi), std::cos(phi));
+      std::array<int, 4> station{};
+      const double radii[] = {radius, radius - 0.35, radius - 0.35, radius}, ys[] = {top, top, bottom, bottom};
+      for (int k = 0; k < 4; ++k)
+        station[k] = add_vertex(Vec3(arch_centre.x + radii[k] * out.x, ys[k], arch_centre.z + radii[k] * out.y),
+                                uv_centre + 0.002 * Vec2(s / double(stations - 1) - 0.5, k / 3.0 - 0.5));
+      corners.push_back(station);
+    }
+    for (int s = 0; s + 1 < stations; ++s) {
+      const Vec3 middle = 0.5 * (middle_of(corners[s]) + middle_of(corners[s + 1]));
+      for (int k = 0; k < 4; ++k) {
+        int l = (k + 1) % 4;
+        add_outward(corners[s][k], corners[s][l], corners[s + 1][l], middle);
+        add_outward(corners[s][k], corners[s + 1][l], corners[s + 1][k], middle);
+      }
+    }
+    for (int end : {0, stations - 1}) {  // the ends, facing along the arch
+      const auto& station = corners[end];
+      const Vec3 inside = middle_of(corners[end == 0 ? 1 : stations - 2]);
+      add_outward(station[0], station[1], station[2], inside);
+      add_outward(station[0], station[2], station[3], inside);
+    }
+    return std::array<int, 2>{range[0], static_cast<int>(mesh.positions.size()) - 1};
+  };
+  upper_teeth = add_arch(c.y + 0.95, c.y + 0.25);
+  lower_teeth = add_arch(c.y - 0.35, c.y - 1.05);
+}
+
 }  // namespace
 
 ProceduralHead make_procedural_head(const HeadOptions& options) {
@@ -881,7 +1000,12 @@ ProceduralHead make_procedural_head(const HeadOptions& options) {
     head.markers.push_back({marker.name + "_R", head_point({-marker.domain.x, marker.domain.y})});
   }
   head.boundaries = layout.boundaries;
+  if (options.closed_mouth && options.mouth_interior)
+    throw std::invalid_argument("procedural head: a closed mouth has no interior");
   if (options.closed_mouth) close_mouth(head.mesh, head_point({0.0, kMouthCentreV}));
+  head.face_vertices = static_cast<int>(head.mesh.positions.size());
+  if (options.mouth_interior)
+    add_mouth_interior(head.mesh, head_point({0.0, kMouthCentreV}), head.socket, head.upper_teeth, head.lower_teeth);
   return head;
 }
 

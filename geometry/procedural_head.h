@@ -3,6 +3,7 @@
 // facial motion-capture session places markers (mask ring, brows, eyelids, lips, cheeks, nose, midline).
 #pragma once
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -17,6 +18,10 @@ struct HeadOptions {
   // closed-mouth scans are): the open head's vertices first, in order, then the contact line's; the
   // open head's triangles first, then those that close the mouth.
   bool closed_mouth = false;
+  // A simple mouth interior behind the open mouth, appended after the face: a socket whose rim has its own
+  // vertices at the places (and texture coordinates) of the lips' border, so the mouth stays open and the
+  // socket can follow the lips, and two dental arches, closed bands behind the upper and the lower lip.
+  bool mouth_interior = false;
 };
 
 struct TemplateMarker {
@@ -31,7 +36,10 @@ struct TemplateBoundary {
 };
 
 struct ProceduralHead {
-  Mesh mesh;  // with per-corner UVs
+  Mesh mesh;                          // with per-corner UVs
+  int face_vertices = 0;              // the face's vertices come first
+  std::array<int, 2> socket{-1, -1};  // the mouth interior's vertex ranges [first, last]; -1 without one
+  std::array<int, 2> upper_teeth{-1, -1}, lower_teeth{-1, -1};
   std::vector<TemplateMarker> markers;
   std::vector<TemplateBoundary> boundaries;
 };

@@ -44,6 +44,7 @@ add_executable(app_tests
   app/cli_test.cpp
   app/real_data_test.cpp
   app/deformation_test.cpp
+  app/mouth_interior_test.cpp
   app/deformer_choice_test.cpp
   app/bake_test.cpp
   app/commands_test.cpp

@@ -23,8 +23,9 @@ void Studio::pieces_tab() {
       "the mouth socket and lashes from where they meet the skin.");
   if (button("Suggest from the geometry")) run({"suggest_pieces", "{}"});
   if (ImGui::IsItemHovered())
-    ImGui::SetTooltip("replaces the motions and pieces: jaw from the markers below the mouth, head from those "
-                      "above the eyes; each piece by where it is");
+    ImGui::SetTooltip(
+        "replaces the motions and pieces: jaw from the markers below the mouth, head from those "
+        "above the eyes; each piece by where it is");
 
   // Motions.
   ImGui::Separator();
@@ -84,8 +85,8 @@ void Studio::pieces_tab() {
       const json& m = choices[c].motion;
       bool same = piece.kind == facewarp::PieceMotion::Kind::deformer
                       ? m == "deformer" && piece.motions == std::vector<std::string>{"head"}
-                  : piece.kind == facewarp::PieceMotion::Kind::rigid  ? m.is_string() && m == piece.motions[0]
-                                                            : m.is_array() && m == json(piece.motions);
+                  : piece.kind == facewarp::PieceMotion::Kind::rigid ? m.is_string() && m == piece.motions[0]
+                                                                     : m.is_array() && m == json(piece.motions);
       if (same) current = static_cast<int>(c);
     }
     std::string preview = current >= 0 ? choices[current].label

@@ -19,9 +19,10 @@ using json = nlohmann::json;
 // The studio's own actions, for scripts (the session runs scene commands and its own actions).
 const std::vector<PanelEntry>& studio_panels() {
   static const std::vector<PanelEntry> panels = {
-      {"Setup", &Studio::setup_tab},         {"Markers", &Studio::markers_tab}, {"Boundaries", &Studio::boundaries_tab},
-      {"Topology", &Studio::topology_tab},   {"Surface", &Studio::surface_tab}, {"Binding", &Studio::binding_tab},
-      {"Pieces", &Studio::pieces_tab},       {"Animation", &Studio::animation_tab},
+      {"Setup", &Studio::setup_tab},           {"Markers", &Studio::markers_tab},
+      {"Boundaries", &Studio::boundaries_tab}, {"Topology", &Studio::topology_tab},
+      {"Surface", &Studio::surface_tab},       {"Binding", &Studio::binding_tab},
+      {"Pieces", &Studio::pieces_tab},         {"Animation", &Studio::animation_tab},
   };
   return panels;
 }

@@ -81,8 +81,8 @@ TEST(Commands, EveryCommandAppliesUndoesAndRedoesExactly) {
     SCOPED_TRACE(info.name);
     auto example = examples.find(info.name);
     ASSERT_NE(example, examples.end()) << "no example for " << info.name;
-    static const std::set<std::string> on_setup = {"unpair_marker", "reset_edge_offsets", "remove_motion",
-                                                   "set_piece", "remove_piece"};
+    static const std::set<std::string> on_setup = {"unpair_marker", "reset_edge_offsets", "remove_motion", "set_piece",
+                                                   "remove_piece"};
     Scene start = on_setup.count(info.name) ? setup.scene() : original;
     CommandStack stack(start);
     auto ran = stack.run({info.name, example->second});

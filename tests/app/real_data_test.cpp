@@ -163,15 +163,16 @@ TEST(RealData, IctPiecesSuggestedFromTheGeometry) {
     for (const auto& piece : suggestion.pieces)
       for (const auto& range : piece.vertices)
         if (range[0] <= vertex && vertex <= range[1])
-          return piece.kind == PieceMotion::Kind::deformer ? "deformer" : fmt::format("{}", fmt::join(piece.motions, "+"));
+          return piece.kind == PieceMotion::Kind::deformer ? "deformer"
+                                                           : fmt::format("{}", fmt::join(piece.motions, "+"));
     return "none";
   };
-  for (int v : {19247, 20300, 21450}) EXPECT_EQ(motion_of(v), "jaw") << v;           // lower teeth
-  for (int v : {17039, 18200, 19246}) EXPECT_EQ(motion_of(v), "head") << v;          // upper teeth
-  for (int v : {21451, 23021}) EXPECT_EQ(motion_of(v), "head") << v;                 // eyeballs
-  for (int v : {14062, 16000, 17038}) EXPECT_EQ(motion_of(v), "jaw+head") << v;      // gums and tongue
+  for (int v : {19247, 20300, 21450}) EXPECT_EQ(motion_of(v), "jaw") << v;              // lower teeth
+  for (int v : {17039, 18200, 19246}) EXPECT_EQ(motion_of(v), "head") << v;             // upper teeth
+  for (int v : {21451, 23021}) EXPECT_EQ(motion_of(v), "head") << v;                    // eyeballs
+  for (int v : {14062, 16000, 17038}) EXPECT_EQ(motion_of(v), "jaw+head") << v;         // gums and tongue
   for (int v : {11248, 13293, 13294, 25351}) EXPECT_EQ(motion_of(v), "deformer") << v;  // socket, eye socket, lashes
-  EXPECT_EQ(motion_of(100), "none");  // the region
+  EXPECT_EQ(motion_of(100), "none");                                                    // the region
   ASSERT_EQ(suggestion.motions.size(), 2u);
   EXPECT_EQ(suggestion.motions[0].name, "head");
   EXPECT_EQ(std::count(suggestion.motions[0].markers.begin(), suggestion.motions[0].markers.end(), "brow_mid_L"), 0);

@@ -177,8 +177,9 @@ TEST(Scene, PiecesAndMotionsRoundTripAndNameWhatIsWrong) {
             std::string::npos);
   EXPECT_NE(error_of(replace(text, R"("name": "upper teeth")", R"("name": "lower teeth")")).find("given twice"),
             std::string::npos);
-  EXPECT_NE(error_of(replace(text, R"("motion": ["jaw", "head"]})", R"("motion": ["jaw", "jaw"]})")).find("with itself"),
-            std::string::npos);
+  EXPECT_NE(
+      error_of(replace(text, R"("motion": ["jaw", "head"]})", R"("motion": ["jaw", "jaw"]})")).find("with itself"),
+      std::string::npos);
   EXPECT_NE(error_of(replace(text, R"("falloff": 0.2)", R"("falloff": 0)")).find("falloff must be in (0, 1]"),
             std::string::npos);
   EXPECT_NE(error_of(replace(text, R"([[300, 399]])", R"([[399, 300]])")).find("piece range [399, 300]"),

@@ -64,10 +64,15 @@ Head make_head() {
 }
 
 // Markers 0, 1 and 3 (bottom left) are the "jaw".
-bool on_jaw(size_t k) { return k == 0 || k == 1 || k == 3; }
-std::vector<MarkerSetMotion> jaw_and_head() { return {{"head", {}}, {"jaw", {0, 1, 3}}}; }
+bool on_jaw(size_t k) {
+  return k == 0 || k == 1 || k == 3;
+}
+std::vector<MarkerSetMotion> jaw_and_head() {
+  return {{"head", {}}, {"jaw", {0, 1, 3}}};
+}
 
-std::vector<glm::dvec3> moved(const std::vector<glm::dvec3>& rest, const RigidTransform& head, const RigidTransform& jaw) {
+std::vector<glm::dvec3> moved(const std::vector<glm::dvec3>& rest, const RigidTransform& head,
+                              const RigidTransform& jaw) {
   std::vector<glm::dvec3> out;
   for (size_t k = 0; k < rest.size(); ++k) out.push_back(head.apply(on_jaw(k) ? jaw.apply(rest[k]) : rest[k]));
   return out;

@@ -26,10 +26,9 @@ namespace {
 
 // The shell alone (the scene's pieces move on the CPU; the shader path is the region's).
 std::unique_ptr<MeshDeformer> make_shell(const ScenePipeline& pipeline) {
-  auto made = make_region_deformer(DeformerSpec{DeformerKind::shell},
-                                   {pipeline.scene, pipeline.mesh, pipeline.topology, *pipeline.surface,
-                                    pipeline.binding->binding},
-                                   2);
+  auto made = make_region_deformer(
+      DeformerSpec{DeformerKind::shell},
+      {pipeline.scene, pipeline.mesh, pipeline.topology, *pipeline.surface, pipeline.binding->binding}, 2);
   if (!made) throw std::runtime_error(made.error().message);
   return std::move(*made);
 }

@@ -1,0 +1,104 @@
+// The procedural head with a mouth interior (HeadOptions::mouth_interior), played by its own synthetic
+// performance under every deformer: the lower teeth move exactly as the jaw's markers do, the socket's rim
+// stays on the lips at every frame (left rigid it would stay behind), and the socket behind the rim
+// stretches little.
+#include <algorithm>
+
+#include <gtest/gtest.h>
+#include <glm/geometric.hpp>
+
+#include "app/default_scene.h"
+#include "app/pipeline.h"
+#include "app/scene_deformer.h"
+#include "geometry/mesh_io.h"
+#include "geometry/trc.h"
+#include "test_support.h"
+
+namespace facewarp {
+namespace {
+
+TEST(MouthInterior, TheTeethFollowTheJawAndTheSocketTheLipsInTheDefaultPerformance) {
+  HeadOptions options;
+  options.mouth_interior = true;
+  const ProceduralHead head = make_procedural_head(options);
+  ASSERT_GT(head.socket[0], 0);
+  ASSERT_EQ(head.socket[0], head.face_vertices);
+  const auto dir = test::temporary_dir();
+  ASSERT_TRUE(save_obj(dir / "default_head.obj", head.mesh).ok());
+  ASSERT_TRUE(save_trc(dir / "default_take.trc", default_performance(head)).ok());
+  const Scene scene = default_scene(head);
+  ASSERT_EQ(scene.pieces.size(), 3u);
+  ASSERT_TRUE(save_scene(scene, dir / "default.json").ok());
+  auto pipeline = run_pipeline(dir / "default.json", Stage::binding);
+  ASSERT_TRUE(pipeline.ok()) << pipeline.error().message;
+  const Mesh& rest = pipeline->mesh;
+  const MarkerTake take = default_performance(head);
+  const double diagonal = rest.bounding_diagonal();
+
+  // The rim's own vertices and the lips' border vertices at the same places.
+  std::vector<std::pair<int, int>> rim;
+  for (int v = head.socket[0]; v <= head.socket[1]; ++v)
+    for (int u = 0; u < head.face_vertices; ++u)
+      if (glm::distance(rest.positions[v], rest.positions[u]) < 1e-12) rim.emplace_back(v, u);
+  ASSERT_GT(rim.size(), 20u);
+  std::vector<char> on_rim(rest.positions.size(), 0);
+  for (auto [v, u] : rim) on_rim[v] = 1;
+  std::vector<int> jaw;
+  for (const auto& name : scene.motions[1].markers) jaw.push_back(scene.marker_index(name));
+
+  Scene bare = scene;
+  bare.pieces.clear();
+  for (DeformerKind kind : {DeformerKind::shell, DeformerKind::bids, DeformerKind::rbf}) {
+    SCOPED_TRACE(to_string(kind));
+    auto with = make_scene_deformer(*pipeline, DeformerSpec{kind});
+    auto without = make_deformer(DeformerSpec{kind},
+                                 {bare, rest, pipeline->topology, *pipeline->surface, pipeline->binding->binding});
+    ASSERT_TRUE(with.ok()) << with.error().message;
+    ASSERT_TRUE(without.ok()) << without.error().message;
+    double teeth = 0.0, attached = 0.0, gap_without = 0.0, stretch_with = 0.0, lips = 0.0;
+    for (size_t f = 0; f < take.frames.size(); f += 4) {
+      const auto& markers = take.frames[f];
+      (*with)->deform(markers);
+      (*without)->deform(markers);
+      std::vector<glm::dvec3> jaw_rest, jaw_now;
+      for (int m : jaw) {
+        jaw_rest.push_back(pipeline->topology.markers.positions[m]);
+        jaw_now.push_back(markers[m]);
+      }
+      const RigidTransform motion = best_rigid_transform(jaw_rest, jaw_now);
+      for (int v = head.lower_teeth[0]; v <= head.lower_teeth[1]; ++v)
+        teeth = std::max(teeth, glm::distance((*with)->positions()[v], motion.apply(rest.positions[v])));
+      for (auto [v, u] : rim) {
+        attached = std::max(attached, glm::distance((*with)->positions()[v], (*with)->positions()[u]));
+        gap_without = std::max(gap_without, glm::distance((*without)->positions()[v], (*without)->positions()[u]));
+      }
+      for (size_t t = 0; t < rest.triangles.size(); ++t) {
+        const auto& c = rest.triangles[t];
+        if (c[0] < head.socket[0] || c[0] > head.socket[1]) continue;
+        for (int k = 0; k < 3; ++k) {
+          int a = c[k], b = c[(k + 1) % 3];
+          double stretch = glm::distance((*with)->positions()[a], (*with)->positions()[b]) /
+                           glm::distance(rest.positions[a], rest.positions[b]);
+          // The rim's own edges are the lips' border: they stretch as the lips do.
+          (on_rim[a] && on_rim[b] ? lips : stretch_with) =
+              std::max(on_rim[a] && on_rim[b] ? lips : stretch_with, stretch);
+        }
+      }
+    }
+    EXPECT_LT(teeth, 1e-9 * diagonal);
+    EXPECT_LT(attached, 1e-9 * diagonal);
+    if (kind != DeformerKind::rbf) {  // RBF moves every vertex, the rim too
+      EXPECT_GT(gap_without, 0.02 * diagonal);
+    }
+    RecordProperty(std::string(to_string(kind)) + "_socket_stretch", std::to_string(stretch_with));
+    EXPECT_LT(stretch_with, 2.0);
+    // Under the deformers of the region, no more than the lips' border it hangs from (RBF's lips stretch
+    // less: its field is smooth across the mouth's opening, which the others keep open).
+    if (kind != DeformerKind::rbf) {
+      EXPECT_LT(stretch_with, lips);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace facewarp
