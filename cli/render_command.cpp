@@ -224,11 +224,9 @@ OrbitCamera scene_camera(const ScenePipeline& pipeline, double aspect) {
 
 void GpuScene::deform(std::span<const glm::dvec3> markers) {
   deformer->deform(markers);
-  // The scene's pieces move on the CPU, with the deformer there (its shader paths place the region alone).
-  const bool pieces = piece_motions(*warp.deformer) != nullptr;
-  if (kind == DeformerKind::shell && !pieces)
+  if (kind == DeformerKind::shell)
     deformer->deform_shell(markers);
-  else if (kind == DeformerKind::rbf || pieces)
+  else if (kind == DeformerKind::rbf)
     deformer->upload_deformed(*warp.deformer, markers, derivatives);
 }
 
@@ -240,6 +238,10 @@ Expected<bool> play_deformer(GpuScene& scene, const ScenePipeline& pipeline, con
   if (scene.derivatives.empty()) scene.derivatives = vertex_texture_derivatives(wrinkle_mesh(pipeline));
   if (!scene.warp.strain_warning.empty()) fmt::print(stderr, "facewarp: warning: {}\n", scene.warp.strain_warning);
   if (const ShellDeformer* shell = scene.warp.shell()) scene.deformer->attach_shell(*shell, scene.derivatives);
+  if (const PieceMotions* pieces = piece_motions(*scene.warp.deformer))
+    scene.deformer->attach_pieces(*pieces);
+  else
+    scene.deformer->detach_pieces();
   return true;
 }
 

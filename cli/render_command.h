@@ -27,7 +27,8 @@ struct GpuScene {
   std::unique_ptr<GpuDeformer> deformer;
   std::unique_ptr<Renderer> renderer;
   // The deformer played (play_deformer): BIDS in the vertex shader, the shell from its weights, RBF on
-  // the CPU (`warp`); the shell's weights attached in every case for the skin strain.
+  // the CPU (`warp`); the shell's weights attached in every case for the skin strain, and the scene's
+  // pieces moved in the vertex shader (on the CPU with RBF).
   DeformerKind kind = DeformerKind::bids;
   WrinkleWarp warp;
   std::vector<std::array<glm::dvec3, 2>> derivatives;  // per mesh vertex, for the strain's texture frame

@@ -162,6 +162,7 @@ Expected<std::unique_ptr<GpuDeformer>> GpuDeformer::create(const Mesh& rest, con
   d->render_to_mesh_ = render.mesh_vertex;
   d->render_vertex_count_ = static_cast<int>(render.mesh_vertex.size());
   d->vertex_normals_ = vertex_normals(rest);
+  d->rest_positions_ = rest.positions;
   const std::vector<glm::dvec3>& normals = d->vertex_normals_;
   std::vector<glm::dvec4> tangents = uv_tangents(rest, render, normals);
 
@@ -258,10 +259,11 @@ Expected<std::unique_ptr<GpuDeformer>> GpuDeformer::create(const Mesh& rest, con
 }
 
 GpuDeformer::~GpuDeformer() {
-  GLuint buffers[] = {static_buffer_,       colour_buffer_,      predeformed_buffer_,       triangle_buffer_,
-                      patch_buffer_,        rest_patch_buffer_,  directions_buffer_,        feedback_buffer_,
-                      shell_vertex_buffer_, shell_entry_buffer_, shell_displacement_buffer_};
-  glDeleteBuffers(11, buffers);
+  GLuint buffers[] = {static_buffer_,       colour_buffer_,      predeformed_buffer_,        triangle_buffer_,
+                      patch_buffer_,        rest_patch_buffer_,  directions_buffer_,         feedback_buffer_,
+                      shell_vertex_buffer_, shell_entry_buffer_, shell_displacement_buffer_, piece_record_buffer_,
+                      piece_frame_buffer_};
+  glDeleteBuffers(13, buffers);
   glDeleteVertexArrays(1, &vertex_array_);
   glDeleteFramebuffers(1, &feedback_framebuffer_);
 }
@@ -272,6 +274,7 @@ void GpuDeformer::deform(std::span<const glm::dvec3> markers) {
   predeformed_ = shell_ = false;
   upload_patches();
   if (has_shell()) last_upload_bytes_ += upload_shell_displacements(markers);
+  if (has_pieces()) last_upload_bytes_ += upload_piece_frame(markers, false);
 }
 
 size_t GpuDeformer::upload_shell_displacements(std::span<const glm::dvec3> markers) {
@@ -320,6 +323,9 @@ void GpuDeformer::attach_shell(const ShellDeformer& shell, std::span<const std::
   upload(shell_vertex_buffer_, vertices, GL_STATIC_DRAW);
   upload(shell_entry_buffer_, entries, GL_STATIC_DRAW);
   shell_rest_markers_ = shell.rest_markers();
+  shell_offsets_ = weights.offsets;
+  shell_markers_ = weights.markers;
+  shell_weights_ = weights.weights;
   shell_staging_.assign(std::max<size_t>(3 * shell_rest_markers_.size(), 4), 0.0f);
   upload(shell_displacement_buffer_, shell_staging_, GL_STREAM_DRAW);
   glBindBuffer(GL_SHADER_STORAGE_BUFFER, 0);
@@ -331,6 +337,9 @@ void GpuDeformer::detach_shell() {
   glDeleteBuffers(1, &shell_displacement_buffer_);
   shell_vertex_buffer_ = shell_entry_buffer_ = shell_displacement_buffer_ = 0;
   shell_rest_markers_.clear();
+  shell_offsets_.clear();
+  shell_markers_.clear();
+  shell_weights_.clear();
   shell_ = false;
 }
 
@@ -343,6 +352,94 @@ void GpuDeformer::deform_shell(std::span<const glm::dvec3> markers) {
   shell_ = true;
   predeformed_ = false;
   last_upload_bytes_ = bytes + 12 * sizeof(float);  // and the rigid motion's two uniforms
+  if (has_pieces()) last_upload_bytes_ += upload_piece_frame(markers, true);
+}
+
+void GpuDeformer::attach_pieces(const PieceMotions& pieces) {
+  pieces_ = std::make_unique<PieceMotions>(pieces);
+  auto bits = [](int value) { return std::bit_cast<float>(static_cast<int32_t>(value)); };
+  // The anchors' slots.
+  std::vector<int> slot_of(mesh_vertex_count_, -1);
+  piece_slots_.clear();
+  for (int a : pieces.anchors())
+    if (slot_of[a] < 0) {
+      slot_of[a] = static_cast<int>(piece_slots_.size());
+      piece_slots_.push_back(a);
+    }
+  const size_t base = 3 * static_cast<size_t>(render_vertex_count_);
+  std::vector<float> records(4 * (base + std::max<size_t>(pieces.anchors().size(), 1)), 0.0f);
+  for (int i = 0; i < render_vertex_count_; ++i) {
+    float* out = &records[12 * static_cast<size_t>(i)];
+    const int row = pieces.row_of()[render_to_mesh_[i]];
+    out[11] = bits(-1);
+    if (row < 0) continue;
+    const PieceVertex& r = pieces.rows()[row];
+    for (int m = 0; m < 2; ++m) {
+      put(out + 4 * m, r.y[m] - r.s[m] * centre_);  // relative to the centre
+      out[4 * m + 3] = static_cast<float>(r.s[m]);
+    }
+    out[8] = bits(r.motion[0]);
+    out[9] = bits(r.motion[1]);
+    out[10] = bits(static_cast<int>(base) + r.first_anchor);
+    out[11] = bits(r.anchor_count);
+  }
+  for (size_t j = 0; j < pieces.anchors().size(); ++j) {
+    records[4 * (base + j)] = static_cast<float>(pieces.anchor_weights()[j]);
+    records[4 * (base + j) + 1] = bits(slot_of[pieces.anchors()[j]]);
+  }
+  if (!piece_record_buffer_) glGenBuffers(1, &piece_record_buffer_);
+  glBindBuffer(GL_SHADER_STORAGE_BUFFER, piece_record_buffer_);
+  glBufferData(GL_SHADER_STORAGE_BUFFER, static_cast<GLsizeiptr>(records.size() * sizeof(float)), records.data(),
+               GL_STATIC_DRAW);
+  piece_staging_.assign(4 * (4 * pieces.motions().size() + std::max<size_t>(piece_slots_.size(), 1)), 0.0f);
+  if (!piece_frame_buffer_) glGenBuffers(1, &piece_frame_buffer_);
+  glBindBuffer(GL_SHADER_STORAGE_BUFFER, piece_frame_buffer_);
+  glBufferData(GL_SHADER_STORAGE_BUFFER, static_cast<GLsizeiptr>(piece_staging_.size() * sizeof(float)), nullptr,
+               GL_STREAM_DRAW);
+  glBindBuffer(GL_SHADER_STORAGE_BUFFER, 0);
+}
+
+void GpuDeformer::detach_pieces() {
+  glDeleteBuffers(1, &piece_record_buffer_);
+  glDeleteBuffers(1, &piece_frame_buffer_);
+  piece_record_buffer_ = piece_frame_buffer_ = 0;
+  pieces_.reset();
+}
+
+size_t GpuDeformer::upload_piece_frame(std::span<const glm::dvec3> markers, bool by_shell) {
+  if (markers.size() != binding_.rest_markers.size()) return 0;
+  pieces_->motion_frame(markers, piece_frame_);
+  const glm::dmat3 back = glm::transpose(piece_frame_.head.rotation);
+  for (size_t m = 0; m < piece_frame_.motions.size(); ++m) {
+    const RigidTransform& motion = piece_frame_.motions[m];
+    float* out = &piece_staging_[16 * m];
+    for (int c = 0; c < 3; ++c) put(out + 4 * c, motion.rotation[c]);
+    put(out + 12, (motion.rotation - glm::dmat3(1.0)) * centre_ + motion.translation);  // relative to the centre
+  }
+  // Each anchor where the deformer places it, as a displacement in the head's frame.
+  const auto& patches = surface_.micro_patches();
+  float* displacements = &piece_staging_[16 * piece_frame_.motions.size()];
+  for (size_t k = 0; k < piece_slots_.size(); ++k) {
+    const int a = piece_slots_[k];
+    glm::dvec3 p = rigid_.apply(rest_positions_[a]);
+    if (by_shell && a + 1 < static_cast<int>(shell_offsets_.size())) {
+      glm::dvec3 d(0.0);
+      for (int j = shell_offsets_[a]; j < shell_offsets_[a + 1]; ++j)
+        d += shell_weights_[j] * shell_frame_.displacements[shell_markers_[j]];
+      p = shell_frame_.rigid.apply(rest_positions_[a] + d);
+    } else if (!by_shell && binding_.vertices[a].status != BindStatus::rigid) {
+      const VertexBinding& b = binding_.vertices[a];
+      FootFrame f = foot_frame(patches[b.patch], b.u, b.v);
+      glm::dvec3 q = f.position + b.offset.x * f.tangent + b.offset.y * f.bitangent + b.offset.z * f.normal;
+      p += b.weight * (q - p);
+    }
+    put(displacements + 4 * k, back * (p - piece_frame_.head.translation) - rest_positions_[a]);
+  }
+  glBindBuffer(GL_SHADER_STORAGE_BUFFER, piece_frame_buffer_);
+  const size_t bytes = piece_staging_.size() * sizeof(float);
+  glBufferSubData(GL_SHADER_STORAGE_BUFFER, 0, static_cast<GLsizeiptr>(bytes), piece_staging_.data());
+  glBindBuffer(GL_SHADER_STORAGE_BUFFER, 0);
+  return bytes + 12 * sizeof(float);  // and the head's motion as two uniforms
 }
 
 void GpuDeformer::upload_patches() {
@@ -455,6 +552,10 @@ void GpuDeformer::bind_patches() const {
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, shell_entry_buffer_);
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 4, shell_displacement_buffer_);
   }
+  if (has_pieces()) {
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 5, piece_record_buffer_);
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 6, piece_frame_buffer_);
+  }
 }
 
 void GpuDeformer::bind_for_drawing(const ShaderProgram& program) const {
@@ -469,6 +570,13 @@ void GpuDeformer::bind_for_drawing(const ShaderProgram& program) const {
   program.set("predeformed_frames", predeformed_ && predeformed_frames_ ? 1 : 0);
   program.set("linear_strain", strain_options_.measure == StrainMeasure::linear ? 1 : 0);
   program.set("compression_only", strain_options_.compression_only ? 1 : 0);
+  program.set("pieces", has_pieces() && !predeformed_ ? 1 : 0);
+  if (has_pieces()) {
+    const RigidTransform& head = piece_frame_.head;
+    program.set("piece_motion_count", static_cast<int>(piece_frame_.motions.size()));
+    program.set("piece_head_rotation", glm::mat3(head.rotation));
+    program.set("piece_head_translation", glm::vec3(head.rotation * centre_ + head.translation - centre_));
+  }
 }
 
 void GpuDeformer::read_back(std::vector<glm::dvec3>& positions, std::vector<glm::dvec3>& normals,

@@ -21,6 +21,7 @@
 #include "geometry/expected.h"
 #include "geometry/mesh.h"
 #include "geometry/mesh_deformer.h"
+#include "geometry/piece_motions.h"
 #include "geometry/rigid_transform.h"
 #include "geometry/shell_deformer.h"
 #include "geometry/strain.h"
@@ -69,6 +70,14 @@ class GpuDeformer {
   // normals uploaded with its strain and texture axes (texture_frames with `derivatives`).
   void upload_deformed(MeshDeformer& deformer, std::span<const glm::dvec3> markers,
                        std::span<const std::array<glm::dvec3, 2>> derivatives);
+  // The scene's pieces (geometry/piece_motions.h, made on the mesh given to create()) in the vertex shader,
+  // under BIDS (deform()) and the shell (deform_shell()): per render vertex its record and anchors become
+  // a static buffer; per frame the motions and the anchors' displacements (worked out on the CPU from the
+  // deformer's own placement of those few vertices) are uploaded. Under upload_predeformed() the CPU's
+  // positions already include them. The shell's anchors need the shell attached.
+  void attach_pieces(const PieceMotions& pieces);
+  void detach_pieces();
+  bool has_pieces() const { return piece_record_buffer_ != 0; }
   // Per-vertex colours (RGB in 0..1, one per mesh vertex) for the colour shading mode; empty clears.
   void set_vertex_colours(std::span<const std::array<float, 3>> colours);
 
@@ -108,6 +117,8 @@ class GpuDeformer {
   GpuDeformer() = default;
   void upload_patches();
   size_t upload_shell_displacements(std::span<const glm::dvec3> markers);  // bytes sent
+  // The pieces' frame for these markers, the anchors placed by BIDS on S' or by the shell's sums.
+  size_t upload_piece_frame(std::span<const glm::dvec3> markers, bool by_shell);  // bytes sent
 
   ControlSurface surface_{ControlMesh{}};
   Binding binding_;
@@ -117,6 +128,13 @@ class GpuDeformer {
   int mesh_vertex_count_ = 0, render_vertex_count_ = 0, triangle_count_ = 0;
   bool predeformed_ = false, predeformed_frames_ = false, shell_ = false;
   std::vector<glm::dvec3> shell_rest_markers_;
+  std::vector<int> shell_offsets_, shell_markers_;  // the shell's rows, for the pieces' anchors
+  std::vector<double> shell_weights_;
+  std::unique_ptr<PieceMotions> pieces_;
+  PieceFrame piece_frame_;
+  std::vector<int> piece_slots_;  // the anchors' mesh vertices, one per slot
+  std::vector<float> piece_staging_;
+  std::vector<glm::dvec3> rest_positions_;  // per mesh vertex
   ShellFrame shell_frame_;
   std::vector<float> shell_staging_;
   std::vector<TextureStrain> frame_strains_;  // upload_deformed's, kept between frames
@@ -127,7 +145,8 @@ class GpuDeformer {
   ShaderProgram feedback_program_;
   unsigned vertex_array_ = 0, static_buffer_ = 0, colour_buffer_ = 0, predeformed_buffer_ = 0, triangle_buffer_ = 0,
            patch_buffer_ = 0, rest_patch_buffer_ = 0, directions_buffer_ = 0, feedback_buffer_ = 0,
-           feedback_framebuffer_ = 0, shell_vertex_buffer_ = 0, shell_entry_buffer_ = 0, shell_displacement_buffer_ = 0;
+           feedback_framebuffer_ = 0, shell_vertex_buffer_ = 0, shell_entry_buffer_ = 0, shell_displacement_buffer_ = 0,
+           piece_record_buffer_ = 0, piece_frame_buffer_ = 0;
   std::vector<int> render_to_mesh_;         // mesh vertex of each render vertex
   std::vector<glm::dvec3> vertex_normals_;  // rest, per mesh vertex
   std::vector<uint32_t> triangle_indices_;

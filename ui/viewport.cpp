@@ -515,15 +515,17 @@ void Studio::draw_viewport() {
             gpu_->deformer->detach_shell();
             if (shell_generation_ != session_->deformer_generation()) message(session_->strain_warning());
           }
+          if (const PieceMotions* pieces = piece_motions(*ready))
+            gpu_->deformer->attach_pieces(*pieces);
+          else
+            gpu_->deformer->detach_pieces();
           shell_generation_ = session_->deformer_generation();
         }
       }
     }
     gpu_->deformer->deform(markers);
-    // The scene's pieces move on the CPU, with the deformer there (its shader paths place the region alone).
-    const bool in_shader = use_gpu_ && !(ready && piece_motions(*ready));
-    if (ready && !(in_shader && kind == DeformerKind::bids)) {
-      if (in_shader && kind == DeformerKind::shell)
+    if (ready && !(use_gpu_ && kind == DeformerKind::bids)) {
+      if (use_gpu_ && kind == DeformerKind::shell)
         gpu_->deformer->deform_shell(markers);
       else
         gpu_->deformer->upload_deformed(*ready, markers, texture_derivatives_);

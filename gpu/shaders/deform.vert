@@ -6,8 +6,10 @@
 // `predeformed_frames` strain and texture axes) come from the CPU.
 // The skin strain (Sect. 3.2) and the texture axes on the deformed skin go to the fragment stage for
 // the wrinkle model (docs/WRINKLES.md): the strain at the vertex's foot on S', or, with the shell's
-// weights attached, the shell's (`field_strain` when another path places the vertices).
+// weights attached, the shell's (`field_strain` when another path places the vertices). With `pieces`,
+// the scene's pieces then move by their motions (pieces.glsl), without strain.
 #include "bids.glsl"
+#include "pieces.glsl"
 #include "shell.glsl"
 
 layout(location = 0) in int a_patch;  // -1: rigid
@@ -90,6 +92,15 @@ void main() {
       t = rigid_tangent + a_weight * (t - rigid_tangent);
     }
   }
+  PieceSample piece;
+  piece.moved = false;
+  if (pieces && !predeformed) piece = piece_sample(gl_VertexID, a_rest_position);
+  if (piece.moved) {
+    p = piece.position;
+    vec3 turned = piece.map * a_rest_normal;
+    n = length(turned) > 0.0 ? normalize(turned) : rigid_normal;
+    t = piece.map * a_rest_tangent.xyz;
+  }
   // Strain and texture axes: the shell's own, or from S' of the last deform(), also under CPU positions
   // (the same markers).
   vec4 texture_s = shell ? shell_vertices[gl_VertexID].texture_s : vec4(0.0);
@@ -120,6 +131,11 @@ void main() {
       v_strain = shell_strain(rest_s, rest_t, shell_push(k, rest_s), shell_push(k, rest_t), linear_strain,
                               compression_only);
     }
+  }
+  if (piece.moved) {
+    v_strain = vec3(0.0);
+    v_texture_s = t;
+    v_texture_t = cross(n, t) * a_rest_tangent.w;
   }
   v_position = p;
   v_normal = n;

@@ -15,6 +15,7 @@
 #include "app/scene_deformer.h"
 #include "cli/render_command.h"
 #include "geometry/mesh_io.h"
+#include "geometry/piece_motions.h"
 #include "geometry/shell_deformer.h"
 #include "geometry/texture_space.h"
 #include "gpu/gpu_deformer.h"
@@ -107,7 +108,8 @@ TEST(GpuShell, AgreesWithTheCpuShellOnTheIctHead) {
 }
 
 // A scene with pieces (the ICT head's teeth, gums, socket, eyes' pieces) plays on the GPU what the CPU
-// deformer gives, whichever deformer it names.
+// deformer gives, whichever deformer it names: BIDS and the shell with the pieces in the vertex shader,
+// RBF from the CPU.
 TEST(GpuShell, ThePiecesMoveOnTheGpuAsOnTheCpu) {
   FACEWARP_REQUIRE_DATA("ict/expressions/jawOpen.obj.gz");
   test::gl_context();
@@ -120,21 +122,29 @@ TEST(GpuShell, ThePiecesMoveOnTheGpuAsOnTheCpu) {
   auto scene = make_gpu_scene(pipeline, false);
   ASSERT_TRUE(scene.ok()) << scene.error().message;
   const double diagonal = pipeline.mesh.bounding_diagonal();
-  for (DeformerKind kind : {DeformerKind::shell, DeformerKind::bids}) {
+  for (DeformerKind kind : {DeformerKind::shell, DeformerKind::bids, DeformerKind::rbf}) {
     SCOPED_TRACE(to_string(kind));
     ASSERT_TRUE(play_deformer(*scene, pipeline, DeformerSpec{kind}).ok());
+    EXPECT_TRUE(scene->deformer->has_pieces());
     auto cpu = make_scene_deformer(pipeline, DeformerSpec{kind}, 2);
     ASSERT_TRUE(cpu.ok()) << cpu.error().message;
     (*cpu)->deform(markers);
     scene->deform(markers);
     std::vector<glm::dvec3> positions, normals;
     scene->deformer->read_back(positions, normals);
-    double worst = 0.0, moved = 0.0;
-    for (size_t v = 0; v < positions.size(); ++v) {
+    const PieceMotions& pieces = *piece_motions(**cpu);
+    double worst = 0.0, moved = 0.0, normal = 0.0;
+    for (size_t v = 0; v < positions.size(); ++v)
       worst = std::max(worst, glm::distance(positions[v], (*cpu)->positions()[v]) / diagonal);
+    for (const PieceVertex& row : pieces.rows()) {
+      const int v = row.vertex;
       moved = std::max(moved, glm::distance(positions[v], pipeline.mesh.positions[v]) / diagonal);
+      normal = std::max(normal, glm::distance(normals[v], (*cpu)->normals()[v]));
     }
+    RecordProperty(std::string(to_string(kind)) + "_upload_bytes",
+                   std::to_string(scene->deformer->last_upload_bytes()));
     EXPECT_LE(worst, 1e-5);
+    EXPECT_LE(normal, 1e-4);
     EXPECT_GT(moved, 0.05);
   }
 }
