@@ -4,6 +4,7 @@
 #include <algorithm>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <imgui.h>
 #include <imgui_stdlib.h>
 #include <glm/geometric.hpp>
@@ -77,11 +78,26 @@ void Studio::setup_tab() {
     ImGui::PopID();
     ImGui::SameLine();
     PieceMotion motion = piece_moves(p);
-    const char* moves = motion == PieceMotion::follows     ? "follows the markers"
+    std::string moves = motion == PieceMotion::follows     ? "follows the markers"
                         : motion == PieceMotion::no_marker ? "no marker on it: rigid with the head"
                                                            : "rigid (outside the region)";
+    // The scene's pieces (the Pieces panel) that move some of its vertices.
+    std::vector<std::string> named;
+    for (const PieceSpec& spec : scene.pieces)
+      for (const auto& range : spec.vertices)
+        if (std::any_of(piece.vertices.begin(), piece.vertices.end(),
+                        [&](int v) { return v >= range[0] && v <= range[1]; }) &&
+            std::find(named.begin(), named.end(), spec.name) == named.end())
+          named.push_back(spec.name);
+    if (!named.empty()) {
+      const std::string list = fmt::format("{}", fmt::join(named, ", "));
+      const char* plural = named.size() == 1 ? "" : "s";
+      moves = motion == PieceMotion::outside_region
+                  ? fmt::format("moved by the scene's piece{} {}", plural, list)
+                  : fmt::format("{}; the scene's piece{} {} move the rest", moves, plural, list);
+    }
     ImGui::TextWrapped("%zu vertices%s, %.3g x %.3g x %.3g: %s", piece.vertices.size(),
-                       piece.closed() ? ", closed" : "", size.x, size.y, size.z, moves);
+                       piece.closed() ? ", closed" : "", size.x, size.y, size.z, moves.c_str());
   }
   if (check.pieces.size() > 40) ImGui::TextDisabled("... and %zu smaller pieces", check.pieces.size() - 40);
 
