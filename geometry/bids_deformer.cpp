@@ -6,7 +6,8 @@
 
 namespace facewarp {
 
-BidsDeformer::BidsDeformer(const ControlSurface& surface, Binding binding, const Mesh& rest, EdgeOffsets offsets, int threads)
+BidsDeformer::BidsDeformer(const ControlSurface& surface, Binding binding, const Mesh& rest, EdgeOffsets offsets,
+                           int threads)
     : rest_surface_(surface),
       surface_(surface),
       binding_(std::move(binding)),
@@ -25,30 +26,16 @@ void BidsDeformer::deform(std::span<const glm::dvec3> markers) {
     const auto& patches = surface_.micro_patches();
     const RigidTransform& rigid = rigid_;
     for (size_t i = begin; i < end; ++i) {
-      const VertexBinding& b = binding_.vertices[i];
-      if (b.status == BindStatus::rigid) {
-        positions_[i] = rigid.apply(rest_positions_[i]);
-        normals_[i] = rigid.rotation * rest_normals_[i];
-        continue;
-      }
-      FootFrame f = foot_frame(patches[b.patch], b.u, b.v);
-      glm::dvec3 p = f.position + b.offset.x * f.tangent + b.offset.y * f.bitangent + b.offset.z * f.normal;
-      glm::dvec3 n = b.normal.x * f.tangent + b.normal.y * f.bitangent + b.normal.z * f.normal;
-      if (b.weight < 1.0) {
-        glm::dvec3 rigid_position = rigid.apply(rest_positions_[i]);
-        glm::dvec3 rigid_normal = rigid.rotation * rest_normals_[i];
-        p = rigid_position + b.weight * (p - rigid_position);
-        n = glm::normalize(rigid_normal + b.weight * (n - rigid_normal));
-      }
-      positions_[i] = p;
-      normals_[i] = n;
+      PlacedVertex placed =
+          place_bound_vertex(binding_.vertices[i], patches, rigid, rest_positions_[i], rest_normals_[i]);
+      positions_[i] = placed.position;
+      normals_[i] = placed.normal;
     }
   });
 }
 
-void BidsDeformer::texture_frames(std::span<const std::array<glm::dvec3, 2>> derivatives,
-                                  const StrainOptions& options, std::vector<TextureStrain>& strains,
-                                  std::vector<std::array<glm::dvec3, 2>>& axes) {
+void BidsDeformer::texture_frames(std::span<const std::array<glm::dvec3, 2>> derivatives, const StrainOptions& options,
+                                  std::vector<TextureStrain>& strains, std::vector<std::array<glm::dvec3, 2>>& axes) {
   const auto& rest_patches = rest_surface_.micro_patches();
   if (directions_.size() != derivatives.size()) {
     directions_.assign(derivatives.size(), TextureDirections{});

@@ -16,10 +16,31 @@
 
 namespace facewarp {
 
+// Where BIDS places a vertex on S' (its micro-patches `patches`), and its normal: a rigid vertex follows
+// `rigid`, the markers' best rigid motion; one outside the coverage blends towards it by its weight.
+struct PlacedVertex {
+  glm::dvec3 position, normal;
+};
+inline PlacedVertex place_bound_vertex(const VertexBinding& b, const std::vector<CubicTriangle>& patches,
+                                       const RigidTransform& rigid, const glm::dvec3& rest_position,
+                                       const glm::dvec3& rest_normal) {
+  if (b.status == BindStatus::rigid) return {rigid.apply(rest_position), rigid.rotation * rest_normal};
+  FootFrame f = foot_frame(patches[b.patch], b.u, b.v);
+  glm::dvec3 p = f.position + b.offset.x * f.tangent + b.offset.y * f.bitangent + b.offset.z * f.normal;
+  glm::dvec3 n = b.normal.x * f.tangent + b.normal.y * f.bitangent + b.normal.z * f.normal;
+  if (b.weight < 1.0) {
+    glm::dvec3 rigid_position = rigid.apply(rest_position), rigid_normal = rigid.rotation * rest_normal;
+    p = rigid_position + b.weight * (p - rigid_position);
+    n = glm::normalize(rigid_normal + b.weight * (n - rigid_normal));
+  }
+  return {p, n};
+}
+
 class BidsDeformer final : public MeshDeformer {
  public:
   // `surface` is copied and updated per frame; `rest` gives the rigid vertices' positions and normals.
-  BidsDeformer(const ControlSurface& surface, Binding binding, const Mesh& rest, EdgeOffsets offsets = {}, int threads = 0);
+  BidsDeformer(const ControlSurface& surface, Binding binding, const Mesh& rest, EdgeOffsets offsets = {},
+               int threads = 0);
 
   DeformerKind kind() const override { return DeformerKind::bids; }
   // One position per marker, scene units.

@@ -9,6 +9,8 @@
 #include <fmt/format.h>
 #include <Eigen/Sparse>
 #include <Eigen/SparseCholesky>
+#include <glm/common.hpp>
+#include <glm/geometric.hpp>
 
 #include "geometry/bvh.h"
 #include "geometry/cotangent_laplacian.h"
@@ -18,11 +20,6 @@ namespace facewarp {
 namespace {
 
 constexpr int max_anchors = 16;  // border weights kept per vertex (the largest, renormalised)
-
-double smoothstep(double edge0, double edge1, double x) {
-  double t = std::clamp((x - edge0) / (edge1 - edge0), 0.0, 1.0);
-  return t * t * (3.0 - 2.0 * t);
-}
 
 // Distance from a point to the nearest of a set: the surface of some pieces, or a few points.
 class NearestSet {
@@ -128,7 +125,7 @@ Expected<PieceMotions> make_piece_motions(const Mesh& rest, std::span<const glm:
       double da = nearest(pm.motion).distance(x), db = nearest(pm.other).distance(x);
       double sum = da + db;
       if (!(sum > 0.0)) return 0.5;
-      return smoothstep(-pm.transition, pm.transition, (db - da) / sum);
+      return glm::smoothstep(-pm.transition, pm.transition, (db - da) / sum);
     };
     auto far_row = [&](int v, const PieceMotion& pm) {
       double w = blend_share(pm, rest.positions[v]);
@@ -144,6 +141,15 @@ Expected<PieceMotions> make_piece_motions(const Mesh& rest, std::span<const glm:
     };
 
     const WeldMap weld = weld_coincident_vertices(rest);
+    std::vector<int> slot_of(n, -1);
+    auto add_anchor = [&](int vertex, double weight) {
+      if (slot_of[vertex] < 0) {
+        slot_of[vertex] = static_cast<int>(result.slots_.size());
+        result.slots_.push_back(vertex);
+      }
+      result.anchor_slots_.push_back(slot_of[vertex]);
+      result.anchor_weights_.push_back(weight);
+    };
     std::vector<std::vector<PieceVertex>> piece_rows(pieces.size());
     for (size_t p = 0; p < pieces.size(); ++p) {
       const MeshPieceMotion& piece = pieces[p];
@@ -272,10 +278,9 @@ Expected<PieceMotions> make_piece_motions(const Mesh& rest, std::span<const glm:
         row.motion[0] = pm.motion;
         row.motion[1] = pm.other;
         if (anchor_of[w] >= 0) {  // at the same place as a vertex the deformer moves: moves with it
-          row.first_anchor = static_cast<int>(result.anchors_.size());
+          row.first_anchor = static_cast<int>(result.anchor_slots_.size());
           row.anchor_count = 1;
-          result.anchors_.push_back(anchor_of[w]);
-          result.anchor_weights_.push_back(1.0);
+          add_anchor(anchor_of[w], 1.0);
           rows.push_back(row);
           continue;
         }
@@ -306,19 +311,18 @@ Expected<PieceMotions> make_piece_motions(const Mesh& rest, std::span<const glm:
           double h = solution(i, order[k]);
           return size > 0.0 ? h + (target - kept) * std::abs(h) / size : 0.0;
         };
-        row.first_anchor = static_cast<int>(result.anchors_.size());
+        row.first_anchor = static_cast<int>(result.anchor_slots_.size());
         for (int k = 0; k < keep; ++k) {
           double weight = renormalised(k);
           if (weight == 0.0) continue;
-          result.anchors_.push_back(anchor_of[border_welded[order[k]]]);
-          result.anchor_weights_.push_back(weight);
+          add_anchor(anchor_of[border_welded[order[k]]], weight);
           ++row.anchor_count;
         }
         rows.push_back(row);
       }
       std::vector<int> touched;  // the border vertices this piece's rows read
       for (const PieceVertex& row : rows)
-        for (int k = 0; k < row.anchor_count; ++k) touched.push_back(result.anchors_[row.first_anchor + k]);
+        for (int k = 0; k < row.anchor_count; ++k) touched.push_back(result.anchor_slots_[row.first_anchor + k]);
       std::sort(touched.begin(), touched.end());
       touched.erase(std::unique(touched.begin(), touched.end()), touched.end());
       result.report_.pieces.push_back(
@@ -352,38 +356,48 @@ void PieceMotions::motion_frame(std::span<const glm::dvec3> markers, PieceFrame&
   frame.head = fit(motions_[0]);
   const glm::dmat3 back = glm::transpose(frame.head.rotation);
   frame.motions[0] = RigidTransform{};
+  frame.turns.resize(motions_.size());
+  frame.turns[0] = frame.head.rotation;
   for (size_t m = 1; m < motions_.size(); ++m) {
     RigidTransform world = fit(motions_[m]);
     frame.motions[m].rotation = back * world.rotation;
     frame.motions[m].translation = back * (world.translation - frame.head.translation);
+    frame.turns[m] = world.rotation;
   }
 }
 
 glm::dmat3 PieceMotions::vertex_rotation(const PieceFrame& frame, const PieceVertex& row) const {
-  glm::dmat3 map = (1.0 - row.s[0] - row.s[1]) * glm::dmat3(1.0);
-  for (int m = 0; m < 2; ++m) map += row.s[m] * frame.motions[row.motion[m]].rotation;
-  return frame.head.rotation * map;
+  glm::dmat3 map = (1.0 - row.s[0] - row.s[1]) * frame.head.rotation;
+  for (int m = 0; m < 2; ++m) map += row.s[m] * frame.turns[row.motion[m]];
+  return map;
 }
 
-void PieceMotions::apply(const PieceFrame& frame, std::vector<glm::dvec3>& positions,
+void PieceMotions::apply(PieceFrame& frame, std::vector<glm::dvec3>& positions,
                          std::vector<glm::dvec3>& normals) const {
   const glm::dmat3 back = glm::transpose(frame.head.rotation);
+  frame.displacements.resize(slots_.size());
+  for (size_t k = 0; k < slots_.size(); ++k) {
+    const int a = slots_[k];
+    frame.displacements[k] = back * (positions[a] - frame.head.translation) - rest_positions_[a];
+  }
   for (const PieceVertex& row : rows_) {
-    const glm::dvec3& x = rest_positions_[row.vertex];
-    glm::dvec3 q = x;
-    for (int k = 0; k < row.anchor_count; ++k) {
-      int a = anchors_[row.first_anchor + k];
-      glm::dvec3 displacement = back * (positions[a] - frame.head.translation) - rest_positions_[a];
-      q += anchor_weights_[row.first_anchor + k] * displacement;
-    }
+    glm::dvec3 q = rest_positions_[row.vertex];
+    for (int k = row.first_anchor; k < row.first_anchor + row.anchor_count; ++k)
+      q += anchor_weights_[k] * frame.displacements[anchor_slots_[k]];
     for (int m = 0; m < 2; ++m) {
+      if (row.s[m] == 0.0 && row.y[m] == glm::dvec3(0.0)) continue;
       const RigidTransform& motion = frame.motions[row.motion[m]];
       q += (motion.rotation - glm::dmat3(1.0)) * row.y[m] + row.s[m] * motion.translation;
     }
     positions[row.vertex] = frame.head.apply(q);
-    glm::dvec3 n = vertex_rotation(frame, row) * rest_normals_[row.vertex];
+    // The rest normal turned by the rows' shares of the motions' rotations (vertex_rotation, one product each).
+    const glm::dvec3& rest_normal = rest_normals_[row.vertex];
+    const double rest_share = 1.0 - row.s[0] - row.s[1];
+    glm::dvec3 n = rest_share == 0.0 ? glm::dvec3(0.0) : rest_share * (frame.head.rotation * rest_normal);
+    for (int m = 0; m < 2; ++m)
+      if (row.s[m] != 0.0) n += row.s[m] * (frame.turns[row.motion[m]] * rest_normal);
     double length = glm::length(n);
-    normals[row.vertex] = length > 0.0 ? n / length : frame.head.rotation * rest_normals_[row.vertex];
+    normals[row.vertex] = length > 0.0 ? n / length : frame.head.rotation * rest_normal;
   }
 }
 

@@ -71,13 +71,15 @@ struct PieceVertex {
   int motion[2] = {0, 0};
   glm::dvec3 y[2]{glm::dvec3(0.0), glm::dvec3(0.0)};
   double s[2] = {0.0, 0.0};
-  int first_anchor = 0, anchor_count = 0;  // into PieceMotions::anchors / anchor_weights
+  int first_anchor = 0, anchor_count = 0;  // into PieceMotions::anchor_slots / anchor_weights
 };
 
 // The motions in the head's frame for one frame of markers.
 struct PieceFrame {
-  RigidTransform head;                  // every marker's best rigid motion (world)
-  std::vector<RigidTransform> motions;  // per motion, in the head's frame (H⁻¹ M); the head's is identity
+  RigidTransform head;                    // every marker's best rigid motion (world)
+  std::vector<RigidTransform> motions;    // per motion, in the head's frame (H⁻¹ M); the head's is identity
+  std::vector<glm::dmat3> turns;          // per motion, its world rotation (the head's own for the head)
+  std::vector<glm::dvec3> displacements;  // per anchor slot, set by apply(): D in the head's frame
 };
 
 class PieceMotions {
@@ -87,15 +89,18 @@ class PieceMotions {
   const std::vector<MarkerSetMotion>& motions() const { return motions_; }
   const std::vector<PieceVertex>& rows() const { return rows_; }
   const std::vector<int>& row_of() const { return row_of_; }  // per mesh vertex: its row, -1 for the deformer's
-  const std::vector<int>& anchors() const { return anchors_; }
+  // The border vertices the moved vertices hang from, once each; the rows' entries name these slots.
+  const std::vector<int>& slots() const { return slots_; }
+  const std::vector<int>& anchor_slots() const { return anchor_slots_; }
   const std::vector<double>& anchor_weights() const { return anchor_weights_; }
   const PieceMotionReport& report() const { return report_; }
 
   // Fills `frame` (no allocation once sized) from this frame's markers (one per scene marker).
   void motion_frame(std::span<const glm::dvec3> markers, PieceFrame& frame) const;
   // Replaces the moved vertices' positions and normals (the deformer's, for the whole mesh, in and out),
-  // their anchors read from `positions` as the deformer left them.
-  void apply(const PieceFrame& frame, std::vector<glm::dvec3>& positions, std::vector<glm::dvec3>& normals) const;
+  // their anchors read from `positions` as the deformer left them (each slot's displacement once, into
+  // `frame`).
+  void apply(PieceFrame& frame, std::vector<glm::dvec3>& positions, std::vector<glm::dvec3>& normals) const;
   // The rotation a moved vertex's rest frame turns by (world), for its normal and texture axes.
   glm::dmat3 vertex_rotation(const PieceFrame& frame, const PieceVertex& row) const;
 
@@ -106,7 +111,7 @@ class PieceMotions {
   std::vector<MarkerSetMotion> motions_;
   std::vector<glm::dvec3> rest_markers_, rest_positions_, rest_normals_;
   std::vector<PieceVertex> rows_;
-  std::vector<int> row_of_, anchors_;
+  std::vector<int> row_of_, slots_, anchor_slots_;
   std::vector<double> anchor_weights_;
   mutable std::vector<glm::dvec3> rest_set_, moved_set_;  // scratch for the per-motion fits, sized at set-up
   PieceMotionReport report_;

@@ -358,16 +358,8 @@ void GpuDeformer::deform_shell(std::span<const glm::dvec3> markers) {
 void GpuDeformer::attach_pieces(const PieceMotions& pieces) {
   pieces_ = std::make_unique<PieceMotions>(pieces);
   auto bits = [](int value) { return std::bit_cast<float>(static_cast<int32_t>(value)); };
-  // The anchors' slots.
-  std::vector<int> slot_of(mesh_vertex_count_, -1);
-  piece_slots_.clear();
-  for (int a : pieces.anchors())
-    if (slot_of[a] < 0) {
-      slot_of[a] = static_cast<int>(piece_slots_.size());
-      piece_slots_.push_back(a);
-    }
-  const size_t base = 3 * static_cast<size_t>(render_vertex_count_);
-  std::vector<float> records(4 * (base + std::max<size_t>(pieces.anchors().size(), 1)), 0.0f);
+  const size_t base = 3 * static_cast<size_t>(render_vertex_count_), entries = pieces.anchor_slots().size();
+  std::vector<float> records(4 * (base + std::max<size_t>(entries, 1)), 0.0f);
   for (int i = 0; i < render_vertex_count_; ++i) {
     float* out = &records[12 * static_cast<size_t>(i)];
     const int row = pieces.row_of()[render_to_mesh_[i]];
@@ -383,15 +375,15 @@ void GpuDeformer::attach_pieces(const PieceMotions& pieces) {
     out[10] = bits(static_cast<int>(base) + r.first_anchor);
     out[11] = bits(r.anchor_count);
   }
-  for (size_t j = 0; j < pieces.anchors().size(); ++j) {
+  for (size_t j = 0; j < entries; ++j) {
     records[4 * (base + j)] = static_cast<float>(pieces.anchor_weights()[j]);
-    records[4 * (base + j) + 1] = bits(slot_of[pieces.anchors()[j]]);
+    records[4 * (base + j) + 1] = bits(pieces.anchor_slots()[j]);
   }
   if (!piece_record_buffer_) glGenBuffers(1, &piece_record_buffer_);
   glBindBuffer(GL_SHADER_STORAGE_BUFFER, piece_record_buffer_);
   glBufferData(GL_SHADER_STORAGE_BUFFER, static_cast<GLsizeiptr>(records.size() * sizeof(float)), records.data(),
                GL_STATIC_DRAW);
-  piece_staging_.assign(4 * (4 * pieces.motions().size() + std::max<size_t>(piece_slots_.size(), 1)), 0.0f);
+  piece_staging_.assign(4 * (4 * pieces.motions().size() + std::max<size_t>(pieces.slots().size(), 1)), 0.0f);
   if (!piece_frame_buffer_) glGenBuffers(1, &piece_frame_buffer_);
   glBindBuffer(GL_SHADER_STORAGE_BUFFER, piece_frame_buffer_);
   glBufferData(GL_SHADER_STORAGE_BUFFER, static_cast<GLsizeiptr>(piece_staging_.size() * sizeof(float)), nullptr,
@@ -419,19 +411,16 @@ size_t GpuDeformer::upload_piece_frame(std::span<const glm::dvec3> markers, bool
   // Each anchor where the deformer places it, as a displacement in the head's frame.
   const auto& patches = surface_.micro_patches();
   float* displacements = &piece_staging_[16 * piece_frame_.motions.size()];
-  for (size_t k = 0; k < piece_slots_.size(); ++k) {
-    const int a = piece_slots_[k];
-    glm::dvec3 p = rigid_.apply(rest_positions_[a]);
+  for (size_t k = 0; k < pieces_->slots().size(); ++k) {
+    const int a = pieces_->slots()[k];
+    glm::dvec3 p;
     if (by_shell && a + 1 < static_cast<int>(shell_offsets_.size())) {
       glm::dvec3 d(0.0);
       for (int j = shell_offsets_[a]; j < shell_offsets_[a + 1]; ++j)
         d += shell_weights_[j] * shell_frame_.displacements[shell_markers_[j]];
       p = shell_frame_.rigid.apply(rest_positions_[a] + d);
-    } else if (!by_shell && binding_.vertices[a].status != BindStatus::rigid) {
-      const VertexBinding& b = binding_.vertices[a];
-      FootFrame f = foot_frame(patches[b.patch], b.u, b.v);
-      glm::dvec3 q = f.position + b.offset.x * f.tangent + b.offset.y * f.bitangent + b.offset.z * f.normal;
-      p += b.weight * (q - p);
+    } else {
+      p = place_bound_vertex(binding_.vertices[a], patches, rigid_, rest_positions_[a], vertex_normals_[a]).position;
     }
     put(displacements + 4 * k, back * (p - piece_frame_.head.translation) - rest_positions_[a]);
   }

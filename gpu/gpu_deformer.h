@@ -16,6 +16,7 @@
 
 #include <glm/vec3.hpp>
 
+#include "geometry/bids_deformer.h"
 #include "geometry/binding.h"
 #include "geometry/control_surface.h"
 #include "geometry/expected.h"
@@ -132,7 +133,6 @@ class GpuDeformer {
   std::vector<double> shell_weights_;
   std::unique_ptr<PieceMotions> pieces_;
   PieceFrame piece_frame_;
-  std::vector<int> piece_slots_;  // the anchors' mesh vertices, one per slot
   std::vector<float> piece_staging_;
   std::vector<glm::dvec3> rest_positions_;  // per mesh vertex
   ShellFrame shell_frame_;
