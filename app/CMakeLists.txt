@@ -11,6 +11,7 @@ add_library(facewarp_app
   gltf_export.cpp
   scene_deformer.cpp
   scene_pieces.cpp
+  scene_examples.cpp
   pipeline.cpp
   topology_picture.cpp
   mesh_picture.cpp

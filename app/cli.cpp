@@ -216,7 +216,7 @@ int bake_command(const std::vector<std::string>& words) {
   for (BakeFormat format :
        {BakeFormat::obj, BakeFormat::ply, BakeFormat::pc2, BakeFormat::mdd, BakeFormat::usda, BakeFormat::glb})
     format_names.push_back(to_string(format));
-  std::string scene, out, format_name = "obj", up, units;
+  std::string scene, out, format_name = "obj", up, units, weights_file;
   std::optional<std::string> frames;
   std::optional<double> tolerance;
   int max_targets = GltfOptions{}.max_targets;
@@ -243,6 +243,10 @@ int bake_command(const std::vector<std::string>& words) {
                       "glb: the largest position error of the morph-target basis, in the written units "
                       "(default 0.05 mm)");
   command_line.option("--max-targets", max_targets, "glb: at most this many morph targets").range(1, 1024);
+  command_line
+      .option("--weights", weights_file,
+              "the example shapes' weights per frame as CSV (frame, gate, explained, one column per example)")
+      .value_name("FILE.csv");
   deformer_option(command_line, deformer_choice);
   if (auto exit = command_line.parse(words)) return *exit;
   BakeOptions options;
@@ -294,8 +298,23 @@ int bake_command(const std::vector<std::string>& words) {
   if (!baked) return report_error(baked.error());
   // What the take's clean-up did (gaps, head motion and its per-frame transforms, retargeting).
   auto report = std::filesystem::path(out) / "take_report.json";
-  if (auto saved = write_file_atomically(report, animation_report_json(*animation, loaded->scene)); !saved)
-    return report_error(saved.error());
+  std::string report_text = animation_report_json(*animation, loaded->scene);
+  const ExampleShapes* examples = example_shapes(**deformer);
+  if (examples) {
+    const int last = options.range.last < 0 ? animation->frame_count() - 1 : options.range.last;
+    const std::vector<ExampleFrame> weights = example_weights(
+        *examples, std::span(animation->take.frames).subspan(options.range.first, last - options.range.first + 1));
+    const int first_frame = animation->take.first_frame + options.range.first;
+    report_text = with_example_weights(report_text, *examples, weights, first_frame);
+    if (!weights_file.empty())
+      if (auto saved = write_file_atomically(weights_file, example_weights_csv(*examples, weights, first_frame));
+          !saved)
+        return report_error(saved.error());
+  } else if (!weights_file.empty()) {
+    fmt::print(stderr, "facewarp bake: --weights: the scene has no example shapes (or --examples off)\n");
+    return usage_error;
+  }
+  if (auto saved = write_file_atomically(report, report_text); !saved) return report_error(saved.error());
   if (const auto& gltf = baked->gltf)
     fmt::print("glTF: {} morph targets for {} frames; position error max {:.3g} {} (frame {}), RMS {:.3g} {}{}\n",
                gltf->targets, gltf->frames, gltf->max_error, frame->units,
@@ -527,6 +546,7 @@ std::vector<CliCommand> app_commands() {
        bind_command},
       {"bake",
        "  bake SCENE --out DIR [--format obj|ply|pc2] [--frames A:B] [--deformer bids|shell|rbf]\n"
+       "       [--examples on|off] [--weights FILE.csv]\n"
        "      Play the scene's take through the deformer: DIR/frame_NNNN.obj (or .ply) per frame, with the\n"
        "      input mesh's vertex count and order, faces and UVs, or one PC2 point cache DIR/take.pc2.\n",
        bake_command},

@@ -200,6 +200,12 @@ void deformer_option(CommandLine& line, DeformerOption& option) {
         return parse_deformer_kind(text) ? std::string()
                                          : fmt::format("unknown deformer '{}' (expected bids, shell or rbf)", text);
       });
+  line.option(
+          "--examples", [&option](const std::string& text) { option.examples = text == "on"; },
+          "whether the scene's example shapes correct the deformer (default: on when it has any)", "on|off")
+      .check([](const std::string& text) {
+        return text == "on" || text == "off" ? std::string() : fmt::format("takes on or off (got '{}')", text);
+      });
 }
 
 std::vector<std::string> split_list(const std::string& text) {

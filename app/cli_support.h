@@ -96,11 +96,14 @@ int report_error(const Error& error);
 // --size WIDTHxHEIGHT (16..16384 each); `size` keeps its value unless given.
 void image_size_option(CommandLine& line, std::pair<int, int>& size);
 
-// --deformer (bids, shell or rbf), which overrides the scene's choice of deformer (its parameters kept).
+// --deformer (bids, shell or rbf), which overrides the scene's choice of deformer (its parameters kept),
+// and --examples on|off, whether the scene's example shapes correct it (on when the scene has any).
 struct DeformerOption {
   std::optional<DeformerKind> kind;
+  std::optional<bool> examples;
   DeformerSpec apply(DeformerSpec spec) const {
     if (kind) spec.kind = *kind;
+    if (examples) spec.examples = *examples;
     return spec;
   }
 };

@@ -361,8 +361,10 @@ const std::vector<Definition>& definitions() {
            a.fail("the stroke would remove every vertex of the region (set_region {\"vertices\": []} binds all)");
          set_region_vertices(scene, std::vector<int>(set.begin(), set.end()), a);
        }},
-      {{"set_deformer", R"({"deformer": "bids" or "shell" or "rbf", "stretch": number?, "weights_per_vertex": int?})",
-        "chooses the deformer (the shell's parameters: omitted keep their value)"},
+      {{"set_deformer",
+        R"({"deformer": "bids" or "shell" or "rbf", "stretch": number?, "weights_per_vertex": int?, "examples": bool?})",
+        "chooses the deformer (the shell's parameters, and whether the scene's example shapes correct it: omitted "
+        "keep their value)"},
        [](Scene& scene, const Arguments& a) {
          scene.deformer.kind =
              parse_choice(a, "deformer", {DeformerKind::bids, DeformerKind::shell, DeformerKind::rbf});
@@ -375,6 +377,11 @@ const std::vector<Definition>& definitions() {
            int weights = a.integer("weights_per_vertex");
            if (weights < 0 || weights > 4096) a.fail("weights_per_vertex is 0 (all) to 4096");
            scene.deformer.weights_per_vertex = weights;
+         }
+         if (a.has("examples")) {
+           if (a.flag("examples") && scene.examples.meshes.empty())
+             a.fail("the scene has no example shapes (its \"examples\" key)");
+           scene.deformer.examples = a.flag("examples");
          }
        }},
       {{"set_animation",

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include "app/scene_examples.h"
 #include "geometry/file_io.h"
 #include "geometry/mesh_io.h"
 
@@ -18,6 +19,8 @@ Expected<bool> StageCache::load_mesh(const Scene& scene) {
   pipeline_.mesh = std::move(*mesh);
   pipeline_.bvh = std::make_unique<TriangleBvh>(pipeline_.mesh);
   mesh_path_ = path;
+  example_files_.reset();
+  pipeline_.examples.reset();
   ++mesh_revision_;
   return true;
 }
@@ -67,7 +70,20 @@ std::optional<Error> StageCache::update(const Scene& scene, Stage last, const Bi
     pipeline_.surface.emplace(std::move(*built));
     surface_inputs_ = surface;
   }
-  if (last == Stage::surface || binding_inputs_ == binding) return std::nullopt;
+  if (last == Stage::surface) return std::nullopt;
+  std::vector<std::string> example_files;
+  for (const auto& file : scene.examples.meshes) example_files.push_back(scene.resolve(file).string());
+  if (example_files_ != example_files) {
+    pipeline_.examples.reset();
+    example_files_.reset();
+    if (!scene.examples.meshes.empty()) {
+      auto loaded = load_example_meshes(scene, pipeline_.mesh);
+      if (!loaded) return loaded.error();
+      pipeline_.examples = std::make_shared<const ExampleMeshes>(std::move(*loaded));
+    }
+    example_files_ = std::move(example_files);
+  }
+  if (binding_inputs_ == binding) return std::nullopt;
   bool reuse = reuse_binding_ && reuse_surface_;
   auto built = build_scene_binding(scene, pipeline_.mesh, pipeline_.topology, *pipeline_.surface, options,
                                    reuse ? &*reuse_binding_ : nullptr, reuse ? &*reuse_surface_ : nullptr);

@@ -15,6 +15,8 @@
 
 namespace facewarp {
 
+struct ExampleMeshes;
+
 enum class Stage { topology, surface, binding };
 
 struct ScenePipeline {
@@ -24,6 +26,8 @@ struct ScenePipeline {
   SceneTopology topology;
   std::optional<SceneSurface> surface;
   std::optional<SceneBinding> binding;
+  // The scene's example shapes, read with the binding stage (null: none).
+  std::shared_ptr<const ExampleMeshes> examples;
   std::vector<std::string> warnings;  // from the scene file and every stage run
 };
 
@@ -77,6 +81,7 @@ class StageCache {
   std::optional<TopologyInputs> topology_inputs_;
   std::optional<SurfaceInputs> surface_inputs_;
   std::optional<BindingInputs> binding_inputs_;
+  std::optional<std::vector<std::string>> example_files_;  // the "examples" the loaded ones were read for
   // The last binding and the surface it was made on, for an incremental rebind.
   std::optional<Binding> reuse_binding_;
   std::optional<ControlSurface> reuse_surface_;

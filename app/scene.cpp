@@ -47,7 +47,7 @@ namespace {
 const std::set<std::string> known_keys = {"format",       "version",    "units",     "axes",       "mesh",
                                           "markers",      "boundaries", "mirror",    "projection", "topology",
                                           "edge_offsets", "region",     "animation", "deformer",   "camera",
-                                          "textures",     "wrinkles",   "motions",   "pieces"};
+                                          "textures",     "wrinkles",   "motions",   "pieces",     "examples"};
 
 // Reads typed values out of the parsed document, naming file, line and JSON path on failure.
 class Reader {
@@ -335,6 +335,50 @@ void read_pieces(const Reader& reader, const json& document, const std::map<std:
   }
 }
 
+// "examples": "FOLDER" or ["FILE" | "FOLDER", ...], or {"meshes": those, "ridge": λ, "gate": [e0, e1]}.
+ExamplesSpec read_examples(const Reader& reader, const json& examples) {
+  using type = json::value_t;
+  ExamplesSpec spec;
+  auto meshes = [&](const json& list, const std::string& at) {
+    if (list.is_string()) {
+      spec.meshes.push_back(list.get<std::string>());
+    } else {
+      reader.expect(list, at, type::array);
+      for (size_t i = 0; i < list.size(); ++i) {
+        reader.expect(list[i], fmt::format("{}/{}", at, i), type::string);
+        spec.meshes.push_back(list[i].get<std::string>());
+      }
+    }
+    for (size_t i = 0; i < spec.meshes.size(); ++i)
+      if (spec.meshes[i].empty()) reader.fail(fmt::format("{}/{}", at, i), "an example's path is empty");
+    if (spec.meshes.empty()) reader.fail(at, "examples: no meshes given");
+  };
+  if (!examples.is_object()) {
+    meshes(examples, "/examples");
+    return spec;
+  }
+  auto found = examples.find("meshes");
+  if (found == examples.end()) reader.fail("/examples", "examples: \"meshes\" is missing");
+  meshes(*found, "/examples/meshes");
+  if (const json& ridge = reader.member(examples, "/examples", "ridge", type::number_float, false); !ridge.is_null()) {
+    spec.ridge = ridge.get<double>();
+    if (!(*spec.ridge >= 0.0 && *spec.ridge <= 1e6))
+      reader.fail("/examples/ridge", fmt::format("examples: ridge {} is outside [0, 1e6]", *spec.ridge));
+  }
+  if (const json& gate = reader.member(examples, "/examples", "gate", type::array, false); !gate.is_null()) {
+    if (gate.size() != 2 || !gate[0].is_number() || !gate[1].is_number())
+      reader.fail("/examples/gate", "examples: gate is [e0, e1], two numbers");
+    spec.gate = std::array<double, 2>{gate[0].get<double>(), gate[1].get<double>()};
+    if (!((*spec.gate)[0] >= 0.0 && (*spec.gate)[0] <= (*spec.gate)[1] && (*spec.gate)[1] <= 1.0))
+      reader.fail("/examples/gate",
+                  fmt::format("examples: gate [{}, {}] must rise within [0, 1]", (*spec.gate)[0], (*spec.gate)[1]));
+  }
+  for (const auto& [key, value] : examples.items())
+    if (key != "meshes" && key != "ridge" && key != "gate")
+      reader.fail("/examples/" + key, fmt::format("examples: unknown key '{}'", key));
+  return spec;
+}
+
 const std::map<std::string, RbfOptions::Kernel> kernel_choices = {{"cubic", RbfOptions::Kernel::cubic},
                                                                   {"linear", RbfOptions::Kernel::linear}};
 
@@ -513,10 +557,10 @@ json parse_json(std::string_view text, const std::filesystem::path& path) {
 
 // One key per line, one marker or boundary per line: diffable and easy to edit by hand.
 std::string compact_rows(const json& document) {
-  static const std::vector<std::string> order = {"format",       "version",  "units",    "axes",    "mesh",
-                                                 "projection",   "topology", "mirror",   "markers", "boundaries",
-                                                 "edge_offsets", "region",   "motions",  "pieces",  "deformer",
-                                                 "animation",    "camera",   "textures", "wrinkles"};
+  static const std::vector<std::string> order = {"format",       "version",   "units",   "axes",     "mesh",
+                                                 "projection",   "topology",  "mirror",  "markers",  "boundaries",
+                                                 "edge_offsets", "region",    "motions", "pieces",   "deformer",
+                                                 "examples",     "animation", "camera",  "textures", "wrinkles"};
   std::vector<std::string> keys;
   for (const auto& key : order)
     if (document.contains(key)) keys.push_back(key);
@@ -689,6 +733,9 @@ Scene parse_or_throw(std::string_view text, const std::filesystem::path& path) {
     parse_animation(reader, animation, marker_at, scene);
   if (auto deformer = document.find("deformer"); deformer != document.end())
     scene.deformer = read_deformer(reader, *deformer);
+  if (auto examples = document.find("examples"); examples != document.end())
+    scene.examples = read_examples(reader, *examples);
+  scene.deformer.examples = !scene.examples.meshes.empty();
   if (const json& camera = reader.member(document, "", "camera", type::object, false); !camera.is_null())
     scene.camera = read_camera(reader, camera);
   if (const json& textures = reader.member(document, "", "textures", type::object, false); !textures.is_null()) {
@@ -790,7 +837,9 @@ std::string scene_json(const Scene& scene) {
   document["mirror"] = {{"enabled", scene.mirror}, {"pairs", pairs}};
   document["projection"] = {{"type", to_string(scene.projection)}};
   document["topology"] = {{"mode", to_string(scene.topology_mode)}};
-  if (scene.deformer == DeformerSpec{scene.deformer.kind})
+  DeformerSpec plain_deformer{scene.deformer.kind};
+  plain_deformer.examples = scene.deformer.examples;
+  if (scene.deformer == plain_deformer)
     document["deformer"] = to_string(scene.deformer.kind);
   else
     document["deformer"] = {{"type", to_string(scene.deformer.kind)},
@@ -842,6 +891,17 @@ std::string scene_json(const Scene& scene) {
       pieces.push_back({{"name", piece.name}, {"vertices", ranges}, {"motion", motion}});
     }
     document["pieces"] = pieces;
+  }
+  if (!scene.examples.meshes.empty()) {
+    const ExamplesSpec& examples = scene.examples;
+    json meshes = examples.meshes.size() == 1 ? json(examples.meshes[0]) : json(examples.meshes);
+    if (!examples.ridge && !examples.gate) {
+      document["examples"] = meshes;
+    } else {
+      document["examples"] = {{"meshes", meshes}};
+      if (examples.ridge) document["examples"]["ridge"] = *examples.ridge;
+      if (examples.gate) document["examples"]["gate"] = {(*examples.gate)[0], (*examples.gate)[1]};
+    }
   }
   if (!scene.edge_offsets.empty()) {
     json offsets = json::array();

@@ -75,7 +75,19 @@ struct DeformerSpec {
   DeformerKind kind = DeformerKind::shell;  // the most accurate (docs/ACCURACY.md)
   double stretch = 0.1;                     // shell only
   int weights_per_vertex = 16;              // shell only
+  // Whether the scene's example shapes correct the deformer (set when the scene has any; `--examples off`).
+  bool examples = false;
   bool operator==(const DeformerSpec&) const = default;
+};
+
+// Sculpted expressions of the scene's mesh that correct the deformer (geometry/example_shapes.h): files or
+// folders of meshes with the scene mesh's vertices in its order; the ridge λ and the gate are chosen by
+// cross-validation unless given.
+struct ExamplesSpec {
+  std::vector<std::string> meshes;  // as written in the file
+  std::optional<double> ridge;
+  std::optional<std::array<double, 2>> gate;
+  bool operator==(const ExamplesSpec&) const = default;
 };
 
 // A rigid motion named after what it moves: the best rigid motion of its markers ("motions"). "head" is
@@ -125,6 +137,7 @@ struct Scene {
   std::string animation_format = "trc";
   AnimationSpec animation_options;
   DeformerSpec deformer;
+  ExamplesSpec examples;
   std::optional<OrbitCamera> camera;            // the renderer's and the studio's view; none: framed front view
   std::string diffuse_texture, normal_texture;  // image files for the renderer; empty = none
   std::string wrinkle_model;                    // the folder (or wrinkle_model.json) of `wrinkles fit`; empty = none

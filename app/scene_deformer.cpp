@@ -7,9 +7,11 @@
 #include <fmt/ranges.h>
 
 #include "app/scene_binding.h"
+#include "app/scene_examples.h"
 #include "geometry/bids_deformer.h"
 #include "geometry/bvh.h"
 #include "geometry/mesh_setup.h"
+#include "geometry/parallel.h"
 #include "geometry/rbf_deformer.h"
 #include "geometry/shell_deformer.h"
 
@@ -53,10 +55,11 @@ class RbfMeshDeformer final : public MeshDeformer {
   int threads_ = 1;
 };
 
-// A deformer with the scene's pieces moved by their motions after it.
-class PieceMotionDeformer final : public MeshDeformer {
+// A deformer with the scene's pieces moved by their motions after it, and its result corrected by the
+// scene's example shapes after that.
+class LayeredDeformer final : public MeshDeformer {
  public:
-  PieceMotionDeformer(std::unique_ptr<MeshDeformer> inner, PieceMotions pieces, const Mesh& rest)
+  LayeredDeformer(std::unique_ptr<MeshDeformer> inner, PieceMotions pieces, const Mesh& rest)
       : inner_(std::move(inner)), pieces_(std::move(pieces)), rest_normals_(vertex_normals(rest)) {}
 
   DeformerKind kind() const override { return inner_->kind(); }
@@ -64,12 +67,19 @@ class PieceMotionDeformer final : public MeshDeformer {
     inner_->deform(markers);
     positions_ = inner_->positions();
     normals_ = inner_->normals();
-    pieces_.motion_frame(markers, frame_);
-    pieces_.apply(frame_, positions_, normals_);
+    if (!pieces_.empty()) {
+      pieces_.motion_frame(markers, frame_);
+      pieces_.apply(frame_, positions_, normals_);
+    }
+    if (!examples_.empty()) {
+      examples_.coefficients(markers, example_frame_);
+      examples_.apply(example_frame_, positions_, normals_, pool_.get());
+    }
   }
   const std::vector<glm::dvec3>& positions() const override { return positions_; }
   const std::vector<glm::dvec3>& normals() const override { return normals_; }
-  // The deformer's, and for the moved vertices their frame turned by their motion, without strain.
+  // The deformer's, and for the moved vertices their frame turned by their motion, without strain (the
+  // examples' corrections leave them as they are).
   void texture_frames(std::span<const std::array<glm::dvec3, 2>> derivatives, const StrainOptions& options,
                       std::vector<TextureStrain>& strains, std::vector<std::array<glm::dvec3, 2>>& axes) override {
     inner_->texture_frames(derivatives, options, strains, axes);
@@ -83,11 +93,20 @@ class PieceMotionDeformer final : public MeshDeformer {
   int threads() const override { return inner_->threads(); }
   const MeshDeformer& base() const override { return inner_->base(); }
   const PieceMotions& pieces() const { return pieces_; }
+  const ExampleShapes& examples() const { return examples_; }
+  const ExampleFrame& example_frame() const { return example_frame_; }
+  void set_examples(ExampleShapes examples) {
+    examples_ = std::move(examples);
+    pool_ = std::make_unique<ParallelFor>(std::max(1, inner_->threads()));
+  }
 
  private:
   std::unique_ptr<MeshDeformer> inner_;
   PieceMotions pieces_;
   PieceFrame frame_;
+  ExampleShapes examples_;
+  ExampleFrame example_frame_;
+  std::unique_ptr<ParallelFor> pool_;
   std::vector<glm::dvec3> rest_normals_, positions_, normals_;
 };
 
@@ -160,21 +179,40 @@ Expected<PieceMotions> make_scene_piece_motions(const Scene& scene, const Mesh& 
 }
 
 const PieceMotions* piece_motions(const MeshDeformer& deformer) {
-  const auto* moved = dynamic_cast<const PieceMotionDeformer*>(&deformer);
-  return moved ? &moved->pieces() : nullptr;
+  const auto* layered = dynamic_cast<const LayeredDeformer*>(&deformer);
+  return layered && !layered->pieces().empty() ? &layered->pieces() : nullptr;
+}
+
+const ExampleShapes* example_shapes(const MeshDeformer& deformer) {
+  const auto* layered = dynamic_cast<const LayeredDeformer*>(&deformer);
+  return layered && !layered->examples().empty() ? &layered->examples() : nullptr;
+}
+
+const ExampleFrame* example_frame(const MeshDeformer& deformer) {
+  const auto* layered = dynamic_cast<const LayeredDeformer*>(&deformer);
+  return layered && !layered->examples().empty() ? &layered->example_frame() : nullptr;
 }
 
 Expected<std::unique_ptr<MeshDeformer>> make_deformer(const DeformerSpec& spec, const DeformerSource& source,
                                                       int threads) {
   auto deformer = make_region_deformer(spec, source, threads);
-  if (!deformer || source.scene.pieces.empty()) return deformer;
+  if (!deformer) return deformer;
+  const bool own_markers = source.markers_on == nullptr || source.markers_on == &source.mesh;
+  const bool examples = spec.examples && own_markers && source.examples && !source.examples->positions.empty();
+  if (source.scene.pieces.empty() && !examples) return deformer;
   std::vector<glm::dvec3> rest_markers;
   for (const auto& p : source.topology.markers.points)
     rest_markers.push_back(evaluate(*(source.markers_on ? source.markers_on : &source.mesh), p));
   auto pieces = make_scene_piece_motions(source.scene, source.mesh, rest_markers);
   if (!pieces) return pieces.error();
-  return std::unique_ptr<MeshDeformer>(
-      std::make_unique<PieceMotionDeformer>(std::move(*deformer), std::move(*pieces), source.mesh));
+  auto layered = std::make_unique<LayeredDeformer>(std::move(*deformer), std::move(*pieces), source.mesh);
+  if (examples) {
+    auto shapes = make_scene_example_shapes(source.scene, source.mesh, *source.examples, source.topology.markers.points,
+                                            *layered);
+    if (!shapes) return shapes.error();
+    layered->set_examples(std::move(*shapes));
+  }
+  return std::unique_ptr<MeshDeformer>(std::move(layered));
 }
 
 Expected<std::unique_ptr<MeshDeformer>> make_region_deformer(const DeformerSpec& spec, const DeformerSource& source,
@@ -218,8 +256,10 @@ Expected<std::unique_ptr<MeshDeformer>> make_region_deformer(const DeformerSpec&
 Expected<std::unique_ptr<MeshDeformer>> make_scene_deformer(const ScenePipeline& pipeline, const DeformerSpec& spec,
                                                             int threads) {
   if (!pipeline.surface || !pipeline.binding) return Error{"the scene's binding is not built"};
-  return make_deformer(
-      spec, {pipeline.scene, pipeline.mesh, pipeline.topology, *pipeline.surface, pipeline.binding->binding}, threads);
+  return make_deformer(spec,
+                       {pipeline.scene, pipeline.mesh, pipeline.topology, *pipeline.surface, pipeline.binding->binding,
+                        nullptr, pipeline.examples.get()},
+                       threads);
 }
 
 std::vector<std::string> describe_deformer(const MeshDeformer& deformer, const ScenePipeline& pipeline) {
@@ -256,6 +296,22 @@ std::vector<std::string> describe_deformer(const MeshDeformer& deformer, const S
     for (const auto& piece : moved->report().pieces)
       lines.push_back(fmt::format("piece '{}' ({} vertices): {}", piece.name, piece.vertices, piece.how));
     lines.push_back(fmt::format("pieces: motions set up in {:.0f} ms", moved->report().setup_ms));
+  }
+  if (const ExampleShapes* examples = example_shapes(deformer)) {
+    const ExampleShapeReport& r = examples->report();
+    lines.push_back(
+        fmt::format("examples: {} shapes correct {} vertices; ridge {:g}{}, gate [{:g}, {:g}]{}; set up in {:.0f} ms",
+                    examples->names().size(), r.vertices, r.ridge, r.ridge_chosen ? " (leave-one-out)" : "", r.gate[0],
+                    r.gate[1], r.gate_chosen ? " (leave-one-out)" : "", r.setup_ms));
+    for (const auto& name : r.still) {
+      std::string file;
+      if (pipeline.examples)
+        for (size_t j = 0; j < pipeline.examples->names.size(); ++j)
+          if (pipeline.examples->names[j] == name) file = " (" + pipeline.examples->files[j].string() + ")";
+      lines.push_back(fmt::format(
+          "warning: example '{}'{}: its markers do not move from the neutral's, so it tells nothing; left out", name,
+          file));
+    }
   }
   int piece_index = 0;
   for (const MeshPiece& piece : mesh_pieces(mesh, weld_uv_seams(mesh))) {

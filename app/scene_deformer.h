@@ -11,6 +11,8 @@
 #include <vector>
 
 #include "app/pipeline.h"
+#include "app/scene_examples.h"
+#include "geometry/example_shapes.h"
 #include "geometry/mesh_deformer.h"
 #include "geometry/piece_motions.h"
 
@@ -28,10 +30,14 @@ struct DeformerSource {
   const SceneSurface& surface;
   const Binding& binding;
   const Mesh* markers_on = nullptr;  // null: `mesh`
+  // The scene's example shapes, read (null: none); used when the spec says so and the markers are the
+  // mesh's own.
+  const ExampleMeshes* examples = nullptr;
 };
 
 // The deformer, with the scene's pieces moving by their motions (geometry/piece_motions.h) when it names
-// any; its base() is the deformer alone.
+// any, and its result corrected by the example shapes (geometry/example_shapes.h) when the spec asks for
+// them and the source has them; its base() is the deformer alone.
 Expected<std::unique_ptr<MeshDeformer>> make_deformer(const DeformerSpec& spec, const DeformerSource& source,
                                                       int threads = 0);
 // The deformer alone over the region (the pieces left as it places them): for the skin strain's field.
@@ -43,6 +49,9 @@ Expected<PieceMotions> make_scene_piece_motions(const Scene& scene, const Mesh& 
                                                 std::span<const glm::dvec3> rest_markers);
 // The pieces' motions of a deformer made by make_deformer; null when the scene has none.
 const PieceMotions* piece_motions(const MeshDeformer& deformer);
+// Its example shapes and their coefficients for the last deform(); null without examples.
+const ExampleShapes* example_shapes(const MeshDeformer& deformer);
+const ExampleFrame* example_frame(const MeshDeformer& deformer);
 // With the pipeline's own mesh and binding (run to the binding stage).
 Expected<std::unique_ptr<MeshDeformer>> make_scene_deformer(const ScenePipeline& pipeline, const DeformerSpec& spec,
                                                             int threads = 0);

@@ -30,13 +30,6 @@ bool incomplete(const BoundarySpec& boundary) {
   return boundary.markers.size() < (boundary.kind == BoundaryKind::midline ? 2u : 3u);
 }
 
-// A mesh file's name without its extension (and without .gz): "head.obj.gz" → "head".
-std::string mesh_stem(const std::filesystem::path& path) {
-  std::string name = path.filename().string();
-  if (name.ends_with(".gz")) name.resize(name.size() - 3);
-  return std::filesystem::path(name).stem().string();
-}
-
 // A path as the scene writes it: relative to the scene's folder (the working folder for a scene not
 // saved yet).
 std::string relative_to_scene(const Scene& scene, const std::filesystem::path& path) {
@@ -94,22 +87,13 @@ std::vector<std::string> template_landmarks(const Scene& template_scene) {
   return names;
 }
 
-bool StudioSession::is_mesh_file(const std::filesystem::path& path) {
-  std::string name = path.filename().string();
-  std::transform(name.begin(), name.end(), name.begin(), [](unsigned char c) { return std::tolower(c); });
-  if (name.ends_with(".gz")) name.resize(name.size() - 3);
-  for (const char* extension : {".obj", ".ply", ".off", ".stl"})
-    if (name.ends_with(extension)) return true;
-  return false;
-}
-
 Expected<std::unique_ptr<StudioSession>> StudioSession::open(const std::filesystem::path& path) {
   Scene scene;
   std::vector<std::string> warnings;
   bool from_mesh = is_mesh_file(path);
   if (from_mesh) {
     std::filesystem::path absolute = std::filesystem::absolute(path);
-    scene.path = absolute.parent_path() / (mesh_stem(absolute) + ".json");
+    scene.path = absolute.parent_path() / (mesh_file_stem(absolute) + ".json");
     scene.mesh = absolute.filename().string();
   } else {
     auto text = read_file(path);
@@ -289,12 +273,15 @@ Expected<MeshDeformer*> StudioSession::ready_deformer() {
     SceneTopology topology;
     SceneSurface surface;
     Binding binding;
+    std::shared_ptr<const ExampleMeshes> examples;
   };
   const ScenePipeline& p = pipeline();
   if (!p.surface || !p.binding) return Error{"the scene's binding is not built"};
-  auto inputs = std::make_shared<const Inputs>(Inputs{p.scene, p.mesh, p.topology, *p.surface, p.binding->binding});
+  auto inputs =
+      std::make_shared<const Inputs>(Inputs{p.scene, p.mesh, p.topology, *p.surface, p.binding->binding, p.examples});
   building_ = std::async(std::launch::async, [inputs, spec]() -> DeformerResult {
-    return make_wrinkle_warp(spec, {inputs->scene, inputs->mesh, inputs->topology, inputs->surface, inputs->binding});
+    return make_wrinkle_warp(spec, {inputs->scene, inputs->mesh, inputs->topology, inputs->surface, inputs->binding,
+                                    nullptr, inputs->examples.get()});
   });
   building_revision_ = binding_revision();
   building_spec_ = spec;
@@ -339,6 +326,7 @@ Expected<bool> StudioSession::save(const std::filesystem::path& path) {
     relocate(scene.diffuse_texture);
     relocate(scene.normal_texture);
     relocate(scene.wrinkle_model);
+    for (auto& file : scene.examples.meshes) relocate(file);
   }
   if (auto saved = save_scene(scene, target); !saved) return saved.error();
   // This session's autosave is now out of date; one that another session left (offered for
@@ -501,8 +489,8 @@ Expected<std::string> StudioSession::cut_opening(const CommandArguments& a) {
   auto cut = facewarp::cut_opening(pipeline().mesh, loop_positions(*boundary));
   if (!cut) return Error{fmt::format("cut_opening: boundary '{}': {}", name, cut.error().message)};
   std::filesystem::path mesh_path = scene.resolve(scene.mesh);
-  std::filesystem::path out =
-      a.has("path") ? scene.resolve(a.text("path")) : mesh_path.parent_path() / (mesh_stem(mesh_path) + "_open.obj");
+  std::filesystem::path out = a.has("path") ? scene.resolve(a.text("path"))
+                                            : mesh_path.parent_path() / (mesh_file_stem(mesh_path) + "_open.obj");
   if (auto saved = save_obj(out, cut->mesh); !saved) return saved.error();
   json arguments = {{"path", relative_to_scene(scene, out)}};
   if (!scene.region.empty()) {

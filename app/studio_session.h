@@ -61,7 +61,6 @@ class StudioSession {
   // A scene file, or a mesh (OBJ, PLY, OFF, STL, optionally .gz): a new scene of that mesh with no
   // markers, beside it as MESH.json (not written until saved), units guessed (see mesh_check()).
   static Expected<std::unique_ptr<StudioSession>> open(const std::filesystem::path& path);
-  static bool is_mesh_file(const std::filesystem::path& path);
   // True for a session opened from a bare mesh until its units are confirmed (set_units).
   bool units_unconfirmed() const { return units_unconfirmed_; }
   const MeshCheck& mesh_check() const { return mesh_check_; }

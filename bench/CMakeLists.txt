@@ -39,3 +39,8 @@ facewarp_warnings(facewarp_wrinkle_bench)
 add_executable(facewarp_piece_accuracy piece_accuracy.cpp)
 target_link_libraries(facewarp_piece_accuracy PRIVATE facewarp_app)
 facewarp_warnings(facewarp_piece_accuracy)
+
+# How example shapes help on expressions left out and on mixtures (docs/ACCURACY.md).
+add_executable(facewarp_example_accuracy example_accuracy.cpp)
+target_link_libraries(facewarp_example_accuracy PRIVATE facewarp_app)
+facewarp_warnings(facewarp_example_accuracy)

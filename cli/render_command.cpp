@@ -242,6 +242,10 @@ Expected<bool> play_deformer(GpuScene& scene, const ScenePipeline& pipeline, con
     scene.deformer->attach_pieces(*pieces);
   else
     scene.deformer->detach_pieces();
+  if (const ExampleShapes* examples = example_shapes(*scene.warp.deformer))
+    scene.deformer->attach_examples(*examples);
+  else
+    scene.deformer->detach_examples();
   return true;
 }
 

@@ -22,6 +22,7 @@ add_library(facewarp_geometry
   rbf_deformer.cpp
   shell_deformer.cpp
   piece_motions.cpp
+  example_shapes.cpp
   mesh_deformer.cpp
   parallel.cpp
   procedural_head.cpp

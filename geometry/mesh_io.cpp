@@ -591,6 +591,21 @@ Mesh load_mesh_or_throw(const std::filesystem::path& path) {
 
 }  // namespace
 
+bool is_mesh_file(const std::filesystem::path& path) {
+  std::string name = path.filename().string();
+  std::transform(name.begin(), name.end(), name.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (name.ends_with(".gz")) name.resize(name.size() - 3);
+  for (const char* extension : {".obj", ".ply", ".off", ".stl"})
+    if (name.ends_with(extension)) return true;
+  return false;
+}
+
+std::string mesh_file_stem(const std::filesystem::path& path) {
+  std::string name = path.filename().string();
+  if (name.ends_with(".gz") || name.ends_with(".GZ")) name.resize(name.size() - 3);
+  return std::filesystem::path(name).stem().string();
+}
+
 Expected<Mesh> load_mesh(const std::filesystem::path& path) {
   return catch_data_errors([&] { return load_mesh_or_throw(path); });
 }

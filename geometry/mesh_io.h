@@ -4,6 +4,7 @@
 #pragma once
 
 #include <filesystem>
+#include <string>
 
 #include "geometry/expected.h"
 #include "geometry/mesh.h"
@@ -11,6 +12,10 @@
 namespace facewarp {
 
 Expected<Mesh> load_mesh(const std::filesystem::path& path);
+// Whether load_mesh reads files of this name (.obj, .ply, .off, .stl, each also gzipped; any case).
+bool is_mesh_file(const std::filesystem::path& path);
+// The file's name without its mesh extension and .gz: "head.obj.gz" → "head".
+std::string mesh_file_stem(const std::filesystem::path& path);
 
 // Writes v (and vt, when the mesh has UVs) and f lines; atomic.
 Expected<bool> save_obj(const std::filesystem::path& path, const Mesh& mesh);

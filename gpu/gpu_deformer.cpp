@@ -2,6 +2,7 @@
 
 #include <epoxy/gl.h>
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstddef>
@@ -259,11 +260,11 @@ Expected<std::unique_ptr<GpuDeformer>> GpuDeformer::create(const Mesh& rest, con
 }
 
 GpuDeformer::~GpuDeformer() {
-  GLuint buffers[] = {static_buffer_,       colour_buffer_,      predeformed_buffer_,        triangle_buffer_,
-                      patch_buffer_,        rest_patch_buffer_,  directions_buffer_,         feedback_buffer_,
-                      shell_vertex_buffer_, shell_entry_buffer_, shell_displacement_buffer_, piece_record_buffer_,
-                      piece_frame_buffer_};
-  glDeleteBuffers(13, buffers);
+  GLuint buffers[] = {static_buffer_,       colour_buffer_,        predeformed_buffer_,        triangle_buffer_,
+                      patch_buffer_,        rest_patch_buffer_,    directions_buffer_,         feedback_buffer_,
+                      shell_vertex_buffer_, shell_entry_buffer_,   shell_displacement_buffer_, piece_record_buffer_,
+                      piece_frame_buffer_,  example_basis_buffer_, example_weight_buffer_};
+  glDeleteBuffers(15, buffers);
   glDeleteVertexArrays(1, &vertex_array_);
   glDeleteFramebuffers(1, &feedback_framebuffer_);
 }
@@ -275,6 +276,7 @@ void GpuDeformer::deform(std::span<const glm::dvec3> markers) {
   upload_patches();
   if (has_shell()) last_upload_bytes_ += upload_shell_displacements(markers);
   if (has_pieces()) last_upload_bytes_ += upload_piece_frame(markers, false);
+  if (has_examples()) last_upload_bytes_ += upload_example_frame(markers);
 }
 
 size_t GpuDeformer::upload_shell_displacements(std::span<const glm::dvec3> markers) {
@@ -353,6 +355,7 @@ void GpuDeformer::deform_shell(std::span<const glm::dvec3> markers) {
   predeformed_ = false;
   last_upload_bytes_ = bytes + 12 * sizeof(float);  // and the rigid motion's two uniforms
   if (has_pieces()) last_upload_bytes_ += upload_piece_frame(markers, true);
+  if (has_examples()) last_upload_bytes_ += upload_example_frame(markers);
 }
 
 void GpuDeformer::attach_pieces(const PieceMotions& pieces) {
@@ -429,6 +432,55 @@ size_t GpuDeformer::upload_piece_frame(std::span<const glm::dvec3> markers, bool
   glBufferSubData(GL_SHADER_STORAGE_BUFFER, 0, static_cast<GLsizeiptr>(bytes), piece_staging_.data());
   glBindBuffer(GL_SHADER_STORAGE_BUFFER, 0);
   return bytes + 12 * sizeof(float);  // and the head's motion as two uniforms
+}
+
+void GpuDeformer::attach_examples(const ExampleShapes& examples) {
+  examples_ = std::make_unique<ExampleShapes>(examples);
+  const size_t n = examples.names().size(), header = static_cast<size_t>(render_vertex_count_);
+  const size_t rows = 6 * examples.stride();
+  std::vector<float> basis(header + examples.basis().size(), std::bit_cast<float>(int32_t{-1}));
+  std::vector<int> first(static_cast<size_t>(mesh_vertex_count_), -1);
+  for (size_t i = 0; i < examples.vertices().size(); ++i)
+    first[examples.vertices()[i]] = static_cast<int>(header + i * rows);
+  for (int i = 0; i < render_vertex_count_; ++i)
+    basis[i] = std::bit_cast<float>(static_cast<int32_t>(first[render_to_mesh_[i]]));
+  std::copy(examples.basis().begin(), examples.basis().end(), basis.begin() + static_cast<std::ptrdiff_t>(header));
+  if (!example_basis_buffer_) glGenBuffers(1, &example_basis_buffer_);
+  glBindBuffer(GL_SHADER_STORAGE_BUFFER, example_basis_buffer_);
+  glBufferData(GL_SHADER_STORAGE_BUFFER, static_cast<GLsizeiptr>(basis.size() * sizeof(float)), basis.data(),
+               GL_STATIC_DRAW);
+  example_staging_.assign(std::max<size_t>(n, 1), 0.0f);
+  example_stride_ = static_cast<int>(examples.stride());
+  if (!example_weight_buffer_) glGenBuffers(1, &example_weight_buffer_);
+  glBindBuffer(GL_SHADER_STORAGE_BUFFER, example_weight_buffer_);
+  glBufferData(GL_SHADER_STORAGE_BUFFER, static_cast<GLsizeiptr>(example_staging_.size() * sizeof(float)), nullptr,
+               GL_STREAM_DRAW);
+  glBindBuffer(GL_SHADER_STORAGE_BUFFER, 0);
+  example_frame_ = {};
+}
+
+void GpuDeformer::detach_examples() {
+  glDeleteBuffers(1, &example_basis_buffer_);
+  glDeleteBuffers(1, &example_weight_buffer_);
+  example_basis_buffer_ = example_weight_buffer_ = 0;
+  examples_.reset();
+  example_frame_ = {};
+}
+
+size_t GpuDeformer::upload_example_frame(std::span<const glm::dvec3> markers) {
+  if (markers.size() != examples_->rest_markers().size()) {
+    example_frame_ = {};
+    return 0;
+  }
+  examples_->coefficients(markers, example_frame_);
+  for (size_t k = 0; k < example_frame_.weights.size(); ++k)
+    example_staging_[k] = static_cast<float>(example_frame_.gate * example_frame_.weights[k]);
+  if (example_frame_.gate <= 0.0) return 0;  // the shader skips the correction
+  glBindBuffer(GL_SHADER_STORAGE_BUFFER, example_weight_buffer_);
+  const size_t bytes = example_frame_.weights.size() * sizeof(float);
+  glBufferSubData(GL_SHADER_STORAGE_BUFFER, 0, static_cast<GLsizeiptr>(bytes), example_staging_.data());
+  glBindBuffer(GL_SHADER_STORAGE_BUFFER, 0);
+  return bytes + 9 * sizeof(float);  // and the head's rotation as a uniform
 }
 
 void GpuDeformer::upload_patches() {
@@ -545,6 +597,10 @@ void GpuDeformer::bind_patches() const {
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 5, piece_record_buffer_);
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 6, piece_frame_buffer_);
   }
+  if (has_examples()) {
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 7, example_basis_buffer_);
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 8, example_weight_buffer_);
+  }
 }
 
 void GpuDeformer::bind_for_drawing(const ShaderProgram& program) const {
@@ -565,6 +621,13 @@ void GpuDeformer::bind_for_drawing(const ShaderProgram& program) const {
     program.set("piece_motion_count", static_cast<int>(piece_frame_.motions.size()));
     program.set("piece_head_rotation", glm::mat3(head.rotation));
     program.set("piece_head_translation", glm::vec3(head.rotation * centre_ + head.translation - centre_));
+  }
+  const bool correct = has_examples() && !predeformed_ && example_frame_.gate > 0.0;
+  program.set("examples", correct ? 1 : 0);
+  if (correct) {
+    program.set("example_count", static_cast<int>(example_frame_.weights.size()));
+    program.set("example_stride", example_stride_);
+    program.set("example_rotation", glm::mat3(example_frame_.head.rotation));
   }
 }
 

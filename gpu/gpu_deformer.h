@@ -19,6 +19,7 @@
 #include "geometry/bids_deformer.h"
 #include "geometry/binding.h"
 #include "geometry/control_surface.h"
+#include "geometry/example_shapes.h"
 #include "geometry/expected.h"
 #include "geometry/mesh.h"
 #include "geometry/mesh_deformer.h"
@@ -79,6 +80,14 @@ class GpuDeformer {
   void attach_pieces(const PieceMotions& pieces);
   void detach_pieces();
   bool has_pieces() const { return piece_record_buffer_ != 0; }
+  // The scene's example shapes (geometry/example_shapes.h, made on the mesh given to create()) in the
+  // vertex shader after the pieces, under BIDS and the shell: their residual basis becomes a static buffer;
+  // per frame the CPU works out the coefficients from the markers and uploads them (4 bytes per example)
+  // with the head's rotation. Under upload_predeformed() the CPU's positions already include them.
+  void attach_examples(const ExampleShapes& examples);
+  void detach_examples();
+  bool has_examples() const { return example_basis_buffer_ != 0; }
+  const ExampleFrame& example_frame() const { return example_frame_; }
   // Per-vertex colours (RGB in 0..1, one per mesh vertex) for the colour shading mode; empty clears.
   void set_vertex_colours(std::span<const std::array<float, 3>> colours);
 
@@ -120,6 +129,7 @@ class GpuDeformer {
   size_t upload_shell_displacements(std::span<const glm::dvec3> markers);  // bytes sent
   // The pieces' frame for these markers, the anchors placed by BIDS on S' or by the shell's sums.
   size_t upload_piece_frame(std::span<const glm::dvec3> markers, bool by_shell);  // bytes sent
+  size_t upload_example_frame(std::span<const glm::dvec3> markers);               // bytes sent
 
   ControlSurface surface_{ControlMesh{}};
   Binding binding_;
@@ -133,6 +143,10 @@ class GpuDeformer {
   std::vector<double> shell_weights_;
   std::unique_ptr<PieceMotions> pieces_;
   PieceFrame piece_frame_;
+  std::unique_ptr<ExampleShapes> examples_;
+  ExampleFrame example_frame_;
+  std::vector<float> example_staging_;
+  int example_stride_ = 0;
   std::vector<float> piece_staging_;
   std::vector<glm::dvec3> rest_positions_;  // per mesh vertex
   ShellFrame shell_frame_;
@@ -146,7 +160,7 @@ class GpuDeformer {
   unsigned vertex_array_ = 0, static_buffer_ = 0, colour_buffer_ = 0, predeformed_buffer_ = 0, triangle_buffer_ = 0,
            patch_buffer_ = 0, rest_patch_buffer_ = 0, directions_buffer_ = 0, feedback_buffer_ = 0,
            feedback_framebuffer_ = 0, shell_vertex_buffer_ = 0, shell_entry_buffer_ = 0, shell_displacement_buffer_ = 0,
-           piece_record_buffer_ = 0, piece_frame_buffer_ = 0;
+           piece_record_buffer_ = 0, piece_frame_buffer_ = 0, example_basis_buffer_ = 0, example_weight_buffer_ = 0;
   std::vector<int> render_to_mesh_;         // mesh vertex of each render vertex
   std::vector<glm::dvec3> vertex_normals_;  // rest, per mesh vertex
   std::vector<uint32_t> triangle_indices_;

@@ -31,6 +31,7 @@ add_executable(geometry_tests
   geometry/mesh_setup_test.cpp
   geometry/openings_test.cpp
   geometry/piece_motions_test.cpp
+  geometry/example_shapes_test.cpp
 )
 target_link_libraries(geometry_tests PRIVATE facewarp_geometry nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_definitions(geometry_tests PRIVATE ${FACEWARP_TEST_DEFINITIONS})
@@ -53,6 +54,7 @@ add_executable(app_tests
   app/jawmocap_test.cpp
   app/mocap_cli_test.cpp
   app/wrinkles_test.cpp
+  app/example_shapes_test.cpp
   app/photometric_real_data_test.cpp
 )
 target_link_libraries(app_tests PRIVATE facewarp_app fmt::fmt nlohmann_json::nlohmann_json GTest::gtest_main)
@@ -80,6 +82,7 @@ gtest_discover_tests(consumer_tests DISCOVERY_TIMEOUT 60)
 add_executable(gpu_tests
   gpu/gpu_deformer_test.cpp
   gpu/gpu_shell_test.cpp
+  gpu/gpu_examples_test.cpp
   gpu/render_test.cpp
   gpu/render_cli_test.cpp
   gpu/wrinkle_gpu_test.cpp

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/scene_animation.h"
+#include "app/scene_deformer.h"
 #include "ui/studio_window.h"
 
 namespace facewarp {
@@ -158,6 +159,26 @@ void Studio::take_section() {
   if (ImGui::Combo("deformer", &kind, kinds, 3) && kind != static_cast<int>(scene.deformer.kind))
     run({"set_deformer", json({{"deformer", kinds[kind]}}).dump()});
   if (scene.deformer.kind != DeformerKind::rbf) ImGui::Checkbox("GPU deformer", &use_gpu_);
+  // The scene's example shapes on or off (compare the deformer alone), and this frame's weights.
+  if (!scene.examples.meshes.empty()) {
+    bool examples = scene.deformer.examples;
+    if (ImGui::Checkbox("example shapes", &examples))
+      run({"set_deformer", json({{"deformer", kinds[kind]}, {"examples", examples}}).dump()});
+    auto ready = session_->ready_deformer();
+    if (const ExampleFrame* frame = ready && *ready ? example_frame(**ready) : nullptr) {
+      const ExampleFrame& shown =
+          use_gpu_ && gpu_ && gpu_->deformer->has_examples() ? gpu_->deformer->example_frame() : *frame;
+      const auto& names = example_shapes(**ready)->names();
+      std::vector<size_t> order(shown.weights.size());
+      for (size_t k = 0; k < order.size(); ++k) order[k] = k;
+      std::sort(order.begin(), order.end(),
+                [&](size_t a, size_t b) { return std::abs(shown.weights[a]) > std::abs(shown.weights[b]); });
+      std::string top;
+      for (size_t k = 0; k < std::min<size_t>(3, order.size()) && k < names.size(); ++k)
+        top += fmt::format("{}{} {:.2f}", k ? ", " : "", names[order[k]], shown.weights[order[k]]);
+      ImGui::Text("gate %.2f (explained %.0f%%): %s", shown.gate, 100.0 * shown.explained, ascii_text(top).c_str());
+    }
+  }
   if (!deformer_status_.empty()) ImGui::TextColored(ImVec4(1.0f, 0.8f, 0.3f, 1.0f), "%s", deformer_status_.c_str());
   if (context_.software())
     ImGui::Text("viewport %.2f ms (software renderer)", cpu_ms_);

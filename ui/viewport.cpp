@@ -519,6 +519,10 @@ void Studio::draw_viewport() {
             gpu_->deformer->attach_pieces(*pieces);
           else
             gpu_->deformer->detach_pieces();
+          if (const ExampleShapes* examples = example_shapes(*ready))
+            gpu_->deformer->attach_examples(*examples);
+          else
+            gpu_->deformer->detach_examples();
           shell_generation_ = session_->deformer_generation();
         }
       }

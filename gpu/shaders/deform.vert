@@ -7,8 +7,10 @@
 // The skin strain (Sect. 3.2) and the texture axes on the deformed skin go to the fragment stage for
 // the wrinkle model (docs/WRINKLES.md): the strain at the vertex's foot on S', or, with the shell's
 // weights attached, the shell's (`field_strain` when another path places the vertices). With `pieces`,
-// the scene's pieces then move by their motions (pieces.glsl), without strain.
+// the scene's pieces then move by their motions (pieces.glsl), without strain, and with `examples` the
+// example shapes correct positions and normals (examples.glsl).
 #include "bids.glsl"
+#include "examples.glsl"
 #include "pieces.glsl"
 #include "shell.glsl"
 
@@ -101,6 +103,7 @@ void main() {
     n = length(turned) > 0.0 ? normalize(turned) : rigid_normal;
     t = piece.map * a_rest_tangent.xyz;
   }
+  if (examples && !predeformed) example_correct(gl_VertexID, p, n);
   // Strain and texture axes: the shell's own, or from S' of the last deform(), also under CPU positions
   // (the same markers).
   vec4 texture_s = shell ? shell_vertices[gl_VertexID].texture_s : vec4(0.0);

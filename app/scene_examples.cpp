@@ -1,0 +1,169 @@
+#include "app/scene_examples.h"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "geometry/mesh_io.h"
+#include "geometry/mesh_setup.h"
+
+namespace facewarp {
+
+Expected<ExampleMeshes> load_example_meshes(const Scene& scene, const Mesh& mesh,
+                                            const std::function<void(int, int)>& progress) {
+  const std::string where = scene.path.empty() ? std::string("scene") : scene.path.string();
+  std::vector<std::filesystem::path> files;
+  for (const std::string& entry : scene.examples.meshes) {
+    const std::filesystem::path path = scene.resolve(entry);
+    std::error_code error;
+    if (std::filesystem::is_directory(path, error)) {
+      std::vector<std::filesystem::path> inside;
+      for (const auto& item : std::filesystem::directory_iterator(path, error))
+        if (item.is_regular_file() && is_mesh_file(item.path())) inside.push_back(item.path());
+      if (error) return Error{fmt::format("{}: examples: {}: {}", where, path.string(), error.message())};
+      if (inside.empty())
+        return Error{fmt::format("{}: examples: {} holds no mesh files (.obj, .ply, .off, .stl, also .gz)", where,
+                                 path.string())};
+      std::sort(inside.begin(), inside.end());
+      files.insert(files.end(), inside.begin(), inside.end());
+    } else if (std::filesystem::exists(path, error)) {
+      files.push_back(path);
+    } else {
+      return Error{fmt::format("{}: examples: {} does not exist", where, path.string())};
+    }
+  }
+  ExampleMeshes examples;
+  std::set<std::string> names;
+  for (size_t i = 0; i < files.size(); ++i) {
+    const std::filesystem::path& file = files[i];
+    const std::string name = mesh_file_stem(file);
+    if (!names.insert(name).second)
+      return Error{
+          fmt::format("{}: examples: two examples are named '{}' (the second is {})", where, name, file.string())};
+    auto loaded = load_mesh(file);
+    if (!loaded) return Error{fmt::format("{}: example '{}': {}", where, name, loaded.error().message)};
+    if (loaded->positions.size() != mesh.positions.size())
+      return Error{
+          fmt::format("{}: has {} vertices, the scene's mesh {}: an example must be the scene's mesh in "
+                      "another shape, vertex for vertex",
+                      file.string(), loaded->positions.size(), mesh.positions.size())};
+    for (size_t v = 0; v < loaded->positions.size(); ++v) {
+      const glm::dvec3& p = loaded->positions[v];
+      if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+        return Error{fmt::format("{}: vertex {} is not finite", file.string(), v)};
+    }
+    examples.names.push_back(name);
+    examples.files.push_back(file);
+    examples.positions.push_back(std::move(loaded->positions));
+    if (progress) progress(static_cast<int>(i + 1), static_cast<int>(files.size()));
+  }
+  return examples;
+}
+
+Expected<ExampleShapes> make_scene_example_shapes(const Scene& scene, const Mesh& mesh, const ExampleMeshes& examples,
+                                                  std::span<const SurfacePoint> points, MeshDeformer& deformer) {
+  const std::string where = scene.path.empty() ? std::string("scene") : scene.path.string();
+  std::vector<glm::dvec3> rest_markers;
+  for (const SurfacePoint& p : points) rest_markers.push_back(evaluate(mesh, p));
+  std::vector<int> head;
+  for (const MotionSpec& motion : scene.motions)
+    if (motion.name == "head")
+      for (const auto& name : motion.markers)
+        if (int m = scene.marker_index(name); m >= 0) head.push_back(m);
+
+  // Normals as changes from the rest pose's, the deformer's own and the mesh's (welded), so that the two
+  // ways of making a rest normal do not show as a residual.
+  const WeldMap weld = weld_uv_seams(mesh);
+  const std::vector<glm::dvec3> rest_normals = vertex_normals(mesh, weld);
+  deformer.deform(rest_markers);
+  const std::vector<glm::dvec3> deformer_rest_normals = deformer.normals();
+  Mesh shape = mesh;
+  std::vector<ExampleShape> shapes;
+  for (size_t j = 0; j < examples.positions.size(); ++j) {
+    if (examples.positions[j].size() != mesh.positions.size())
+      return Error{fmt::format("{}: has {} vertices, the scene's mesh {}", examples.files[j].string(),
+                               examples.positions[j].size(), mesh.positions.size())};
+    shape.positions = examples.positions[j];
+    ExampleShape example;
+    example.name = examples.names[j];
+    for (const SurfacePoint& p : points) example.markers.push_back(evaluate(shape, p));
+    deformer.deform(example.markers);
+    const std::vector<glm::dvec3> normals = vertex_normals(shape, weld);
+    example.position_residual.resize(mesh.positions.size());
+    example.normal_residual.resize(mesh.positions.size());
+    for (size_t v = 0; v < mesh.positions.size(); ++v) {
+      example.position_residual[v] = shape.positions[v] - deformer.positions()[v];
+      example.normal_residual[v] = (normals[v] - rest_normals[v]) - (deformer.normals()[v] - deformer_rest_normals[v]);
+    }
+    shapes.push_back(std::move(example));
+  }
+  ExampleShapeOptions options;
+  options.ridge = scene.examples.ridge;
+  options.gate = scene.examples.gate;
+  auto made = make_example_shapes(rest_markers, std::move(head), std::move(shapes), options);
+  if (!made) {
+    // Name the file of the example an error names.
+    std::string message = made.error().message;
+    for (size_t j = 0; j < examples.names.size(); ++j)
+      if (message.find("'" + examples.names[j] + "'") != std::string::npos)
+        return Error{fmt::format("{}: {} ({})", where, message, examples.files[j].string())};
+    return Error{where + ": examples: " + message};
+  }
+  return made;
+}
+
+std::vector<ExampleFrame> example_weights(const ExampleShapes& examples,
+                                          std::span<const std::vector<glm::dvec3>> frames) {
+  std::vector<ExampleFrame> weights(frames.size());
+  for (size_t f = 0; f < frames.size(); ++f) examples.coefficients(frames[f], weights[f]);
+  return weights;
+}
+
+std::string example_weights_csv(const ExampleShapes& examples, std::span<const ExampleFrame> weights, int first_frame) {
+  std::string text = "frame,gate,explained";
+  for (const auto& name : examples.names()) text += "," + name;
+  text += "\n";
+  for (size_t f = 0; f < weights.size(); ++f) {
+    text += fmt::format("{},{:.6f},{:.6f}", first_frame + static_cast<int>(f), weights[f].gate, weights[f].explained);
+    for (double w : weights[f].weights) text += fmt::format(",{:.6f}", w);
+    text += "\n";
+  }
+  return text;
+}
+
+std::string with_example_weights(const std::string& report, const ExampleShapes& examples,
+                                 std::span<const ExampleFrame> weights, int first_frame) {
+  using nlohmann::ordered_json;
+  ordered_json document = ordered_json::parse(report);
+  const ExampleShapeReport& r = examples.report();
+  ordered_json left_out = ordered_json::array();
+  for (const auto& e : r.examples)
+    left_out.push_back({{"name", e.name},
+                        {"marker_displacement_rms", e.displacement},
+                        {"explained_by_the_others", e.explained},
+                        {"gate", e.gate},
+                        {"deformer_alone_mean_error", e.alone},
+                        {"left_out_mean_error", e.left_out},
+                        {"deformer_alone_normal_error", e.normal_alone},
+                        {"left_out_normal_error", e.normal_left_out}});
+  ordered_json frames = ordered_json::array();
+  for (size_t f = 0; f < weights.size(); ++f)
+    frames.push_back({{"frame", first_frame + static_cast<int>(f)},
+                      {"gate", weights[f].gate},
+                      {"explained", weights[f].explained},
+                      {"weights", weights[f].weights}});
+  document["examples"] = {{"names", examples.names()},
+                          {"ridge", r.ridge},
+                          {"ridge_chosen_by_leave_one_out", r.ridge_chosen},
+                          {"gate", r.gate},
+                          {"gate_chosen_by_leave_one_out", r.gate_chosen},
+                          {"corrected_vertices", r.vertices},
+                          {"leave_one_out", left_out},
+                          {"frames", frames}};
+  return document.dump(2) + "\n";
+}
+
+}  // namespace facewarp

@@ -1,0 +1,120 @@
+// Example shapes: sculpted expressions of the scene's mesh (FACS sculpts, scans, a blendshape rig's
+// targets) that correct what the deformer gets wrong. Each example carries its markers (the scene's
+// markers evaluated on it) and its residual: the example minus what the deformer makes of those markers.
+// Per frame, in the head's frame (its rigid motion factored out first and applied last):
+//   c = argmin |A c − D|² + λ |c|²    (ridge; A's columns the examples' marker displacements, D the frame's)
+//   e = 1 − |D − A c|² / |D|²         (how much of the markers' displacement the examples explain)
+//   g = smoothstep(e₀, e₁, e)         (the confidence gate)
+//   x' = x + g R Σ_k c_k r_k          (r_k the examples' residuals, positions and normals alike)
+// so an example's own markers bring it back (up to the ridge's shrinkage), mixtures of examples bring the
+// mixture of their corrections, and markers the examples do not explain leave the deformer's result as it
+// was. λ and the gate are chosen by leave-one-example-out cross-validation unless given: each example in
+// turn is rebuilt from its markers with the others, and the choice is the one with the least total
+// relative error (mean position and normal error, each over the deformer alone's) that makes no left-out
+// example worse than the deformer alone by more than `max_loss`, in positions or in normals.
+#pragma once
+
+#include <array>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "geometry/expected.h"
+#include "geometry/rigid_transform.h"
+
+namespace facewarp {
+
+class ParallelFor;
+
+struct ExampleShape {
+  std::string name;
+  std::vector<glm::dvec3> markers;            // the scene's markers on the example, one per scene marker
+  std::vector<glm::dvec3> position_residual;  // per mesh vertex: example − deformer(markers)
+  std::vector<glm::dvec3> normal_residual;    // per mesh vertex: example's normal − deformer's
+};
+
+struct ExampleShapeOptions {
+  std::optional<double> ridge;                // λ as a share of A's mean squared column norm; none: chosen
+  std::optional<std::array<double, 2>> gate;  // e₀, e₁; none: chosen
+  double max_loss = 0.02;                     // the choice's bound on a left-out example's loss (rms error)
+};
+
+// What the set-up chose and how each example fared left out: mean errors over (a sample of) the corrected
+// vertices, positions in scene units, normals as the length of the unit normals' difference.
+struct ExampleShapeReport {
+  double ridge = 0.0;  // relative λ
+  std::array<double, 2> gate = {0.0, 0.0};
+  bool ridge_chosen = false, gate_chosen = false;
+  struct Example {
+    std::string name;
+    double displacement = 0.0;  // rms of its markers' displacement in the head's frame
+    double explained = 0.0;     // left out: e from the others
+    double gate = 0.0;          // left out: g
+    double alone = 0.0;         // the deformer alone
+    double left_out = 0.0;      // rebuilt from the others (gated)
+    double normal_alone = 0.0, normal_left_out = 0.0;
+  };
+  std::vector<Example> examples;
+  std::vector<std::string> still;  // examples left out: their markers do not move from the neutral's
+  int vertices = 0;                // with a residual in some example
+  double setup_ms = 0.0;
+};
+
+// One frame's coefficients.
+struct ExampleFrame {
+  RigidTransform head;          // the head markers' best rigid motion (world)
+  std::vector<double> weights;  // c, one per example
+  double explained = 0.0, gate = 0.0;
+};
+
+class ExampleShapes {
+ public:
+  ExampleShapes() = default;
+  bool empty() const { return names_.empty(); }
+  const std::vector<std::string>& names() const { return names_; }
+  const ExampleShapeReport& report() const { return report_; }
+  const std::vector<int>& head_markers() const { return head_markers_; }
+  const std::vector<glm::dvec3>& rest_markers() const { return rest_markers_; }
+  // The vertices with a residual, and per such vertex its residuals in the head's frame (single
+  // precision): six rows (position x, y, z, normal x, y, z) of stride() floats, one per example, then zeros.
+  const std::vector<int>& vertices() const { return vertices_; }
+  const std::vector<float>& basis() const { return basis_; }
+  size_t stride() const { return stride_; }
+
+  // Fills `frame` (no allocation once sized) from this frame's markers (one per scene marker).
+  void coefficients(std::span<const glm::dvec3> markers, ExampleFrame& frame) const;
+  // Adds g R Σ c_k r_k to the positions and normals (normals renormalised); `pool` may be null.
+  void apply(const ExampleFrame& frame, std::vector<glm::dvec3>& positions, std::vector<glm::dvec3>& normals,
+             ParallelFor* pool) const;
+
+ private:
+  friend Expected<ExampleShapes> make_example_shapes(std::span<const glm::dvec3>, std::vector<int>,
+                                                     std::vector<ExampleShape>, const ExampleShapeOptions&);
+  std::vector<std::string> names_;
+  std::vector<int> head_markers_;
+  std::vector<glm::dvec3> rest_markers_;
+  std::vector<double> displacements_;  // A: 3M × N, column-major
+  std::vector<double> solve_;          // (AᵀA + λI)⁻¹Aᵀ: N × 3M, row-major
+  std::array<double, 2> gate_ = {0.0, 0.0};
+  std::vector<int> vertices_;
+  std::vector<float> basis_;
+  size_t stride_ = 0;
+  mutable std::vector<glm::dvec3> rest_set_, moved_set_;  // scratch for the head's fit
+  mutable std::vector<double> local_;                     // D
+  mutable std::vector<float> scaled_;                     // g c
+  double at_rest_ = 0.0;                                  // |D|² below which the markers are at rest
+  ExampleShapeReport report_;
+};
+
+// `rest_markers`: the scene's markers at rest; `head_markers`: those whose rigid motion is the head's
+// (empty: every marker). Examples whose markers do not move from the neutral's tell nothing and are left
+// out (ExampleShapeReport::still). Errors: no example (or none whose markers move), an example with another
+// marker or vertex count or a non-finite value, two examples of one name.
+Expected<ExampleShapes> make_example_shapes(std::span<const glm::dvec3> rest_markers, std::vector<int> head_markers,
+                                            std::vector<ExampleShape> examples,
+                                            const ExampleShapeOptions& options = {});
+
+}  // namespace facewarp

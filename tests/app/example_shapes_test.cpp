@@ -1,0 +1,282 @@
+// The scene's example shapes ("examples") on the default head with sculpted shapes: read and checked,
+// every deformer corrected by them (an example's own markers give the example back; markers no example
+// explains leave the deformer's result), the weights per frame in the bake's CSV and take report, and the
+// bad inputs named.
+#include <fstream>
+#include <random>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "app/pipeline.h"
+#include "app/scene_deformer.h"
+#include "app/scene_examples.h"
+#include "example_support.h"
+#include "geometry/file_io.h"
+#include "geometry/trc.h"
+#include "scene_test_support.h"
+
+namespace facewarp {
+namespace {
+
+// The default scene in `dir` with `count` sculpted examples in dir/examples, and how they are judged.
+struct ExampleScene {
+  std::filesystem::path path;
+  std::vector<Mesh> shapes;
+};
+
+ExampleScene example_scene(const std::filesystem::path& dir, int count, std::optional<double> ridge = 0.0,
+                           std::optional<std::array<double, 2>> gate = std::array<double, 2>{0.5, 0.9}) {
+  Scene scene = test::default_scene_in(dir);
+  auto rest = run_pipeline(test::source_dir() / "scenes/default.json", Stage::topology);
+  EXPECT_TRUE(rest.ok());
+  ExampleScene out;
+  out.shapes = test::sculpt_examples(rest->mesh, rest->topology.markers.positions, count);
+  test::write_examples(dir, out.shapes);
+  scene.examples.meshes = {"examples"};
+  scene.examples.ridge = ridge;
+  scene.examples.gate = gate;
+  out.path = dir / "scene.json";
+  EXPECT_TRUE(save_scene(scene, out.path).ok());
+  return out;
+}
+
+std::vector<glm::dvec3> markers_on(const ScenePipeline& pipeline, const Mesh& shape) {
+  std::vector<glm::dvec3> markers;
+  for (const auto& p : pipeline.topology.markers.points) markers.push_back(evaluate(shape, p));
+  return markers;
+}
+
+TEST(ExampleShapesScene, EveryDeformerGivesAnExampleBackFromItsMarkers) {
+  auto dir = test::temporary_dir();
+  ExampleScene made = example_scene(dir, 4);
+  auto pipeline = run_pipeline(made.path, Stage::binding);
+  ASSERT_TRUE(pipeline.ok()) << pipeline.error().message;
+  ASSERT_TRUE(pipeline->examples);
+  EXPECT_EQ(pipeline->examples->names, (std::vector<std::string>{"sculpt_0", "sculpt_1", "sculpt_2", "sculpt_3"}));
+  EXPECT_TRUE(pipeline->scene.deformer.examples);
+  const double size = pipeline->mesh.bounding_diagonal();
+  for (DeformerKind kind : {DeformerKind::shell, DeformerKind::bids, DeformerKind::rbf}) {
+    SCOPED_TRACE(to_string(kind));
+    DeformerSpec spec{kind};
+    spec.examples = true;
+    auto deformer = make_scene_deformer(*pipeline, spec, 2);
+    ASSERT_TRUE(deformer.ok()) << deformer.error().message;
+    ASSERT_NE(example_shapes(**deformer), nullptr);
+    spec.examples = false;
+    auto alone = make_scene_deformer(*pipeline, spec, 2);
+    ASSERT_TRUE(alone.ok());
+    EXPECT_EQ(example_shapes(**alone), nullptr);
+    for (const Mesh& shape : made.shapes) {
+      const auto markers = markers_on(*pipeline, shape);
+      (*deformer)->deform(markers);
+      (*alone)->deform(markers);
+      EXPECT_EQ(example_frame(**deformer)->gate, 1.0);
+      // The deformer alone misses the sculpt's ripple; with the examples it is the sculpt (float basis).
+      EXPECT_GT(test::largest_difference((*alone)->positions(), shape.positions), 1e-3 * size);
+      EXPECT_LT(test::largest_difference((*deformer)->positions(), shape.positions), 1e-6 * size);
+    }
+  }
+}
+
+TEST(ExampleShapesScene, MarkersNoExampleExplainsLeaveTheDeformerAlone) {
+  auto dir = test::temporary_dir();
+  ExampleScene made = example_scene(dir, 4, std::nullopt, std::nullopt);  // λ and gate by leave-one-out
+  auto pipeline = run_pipeline(made.path, Stage::binding);
+  ASSERT_TRUE(pipeline.ok()) << pipeline.error().message;
+  auto deformer = make_scene_deformer(*pipeline, 2);
+  ASSERT_TRUE(deformer.ok()) << deformer.error().message;
+  const ExampleShapeReport& report = example_shapes(**deformer)->report();
+  EXPECT_TRUE(report.ridge_chosen && report.gate_chosen);
+  DeformerSpec spec = pipeline->scene.deformer;
+  spec.examples = false;
+  auto alone = make_scene_deformer(*pipeline, spec, 2);
+  ASSERT_TRUE(alone.ok());
+  // Every marker moved at random by up to 2 % of the head: no sculpt looks like that.
+  std::mt19937 random(3);
+  std::uniform_real_distribution<double> uniform(-1.0, 1.0);
+  const double size = pipeline->mesh.bounding_diagonal();
+  std::vector<glm::dvec3> markers = pipeline->topology.markers.positions;
+  for (auto& p : markers) p += 0.02 * size * glm::dvec3(uniform(random), uniform(random), uniform(random));
+  (*deformer)->deform(markers);
+  (*alone)->deform(markers);
+  EXPECT_LT(example_frame(**deformer)->explained, report.gate[0]);
+  EXPECT_EQ(example_frame(**deformer)->gate, 0.0);
+  EXPECT_EQ((*deformer)->positions(), (*alone)->positions());
+  EXPECT_EQ((*deformer)->normals(), (*alone)->normals());
+  // And the describe line says what was chosen.
+  bool described = false;
+  for (const auto& line : describe_deformer(**deformer, *pipeline))
+    described = described || line.starts_with("examples: 4 shapes correct");
+  EXPECT_TRUE(described);
+}
+
+TEST(ExampleShapesScene, TheBakesWeightsRecoverTheMixOfATake) {
+  auto dir = test::temporary_dir();
+  ExampleScene made = example_scene(dir, 3, 1e-6);
+  auto pipeline = run_pipeline(made.path, Stage::binding);
+  ASSERT_TRUE(pipeline.ok()) << pipeline.error().message;
+  // A take of mixtures: frame f mixes the sculpts' markers with weights that change over the take.
+  std::vector<std::vector<glm::dvec3>> shape_markers;
+  for (const Mesh& shape : made.shapes) shape_markers.push_back(markers_on(*pipeline, shape));
+  const auto& rest = pipeline->topology.markers.positions;
+  MarkerTake take;
+  take.names = pipeline->topology.markers.names;
+  take.rate = 30.0;
+  take.units = pipeline->scene.units;
+  std::vector<std::array<double, 3>> mix;
+  for (int f = 0; f < 12; ++f) {
+    std::array<double, 3> w = {0.1 * f / 11.0 * 8.0, 0.5 * std::sin(0.5 * f), f % 3 == 0 ? 1.0 : 0.25};
+    std::vector<glm::dvec3> frame = rest;
+    for (size_t m = 0; m < frame.size(); ++m)
+      for (int k = 0; k < 3; ++k) frame[m] += w[k] * (shape_markers[k][m] - rest[m]);
+    take.frames.push_back(frame);
+    mix.push_back(w);
+  }
+  ASSERT_TRUE(save_trc(dir / "mix.trc", take).ok());
+  Scene scene = pipeline->scene;
+  scene.animation = "mix.trc";
+  scene.animation_format = "trc";
+  scene.animation_options = {};
+  ASSERT_TRUE(save_scene(scene, made.path).ok());
+  auto run = test::run(fmt::format("bake {} --out {} --format pc2 --weights {}", test::quoted(made.path),
+                                   test::quoted(dir / "bake"), test::quoted(dir / "weights.csv")));
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  EXPECT_NE(run.output.find("examples: 3 shapes correct"), std::string::npos) << run.output;
+  std::ifstream csv(dir / "weights.csv");
+  std::string line;
+  std::getline(csv, line);
+  EXPECT_EQ(line, "frame,gate,explained,sculpt_0,sculpt_1,sculpt_2");
+  int rows = 0;
+  while (std::getline(csv, line)) {
+    std::vector<double> values;
+    std::stringstream fields(line);
+    for (std::string field; std::getline(fields, field, ',');) values.push_back(std::stod(field));
+    ASSERT_EQ(values.size(), 6u) << line;
+    EXPECT_EQ(values[0], rows + 1);
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(values[3 + k], mix[rows][k], 0.01) << "frame " << rows + 1;
+    EXPECT_GT(values[2], 0.999);
+    ++rows;
+  }
+  EXPECT_EQ(rows, 12);
+  auto report = nlohmann::json::parse(*read_file(dir / "bake/take_report.json"));
+  ASSERT_TRUE(report.contains("examples"));
+  EXPECT_EQ(report["examples"]["names"].size(), 3u);
+  EXPECT_EQ(report["examples"]["frames"].size(), 12u);
+  EXPECT_NEAR(report["examples"]["frames"][5]["weights"][1].get<double>(), mix[5][1], 0.01);
+
+  // --examples off: no weights to write.
+  run = test::run(fmt::format("bake {} --out {} --format pc2 --examples off --weights {}", test::quoted(made.path),
+                              test::quoted(dir / "bake2"), test::quoted(dir / "w2.csv")));
+  EXPECT_NE(run.exit_code, 0);
+  EXPECT_NE(run.output.find("--weights: the scene has no example shapes (or --examples off)"), std::string::npos)
+      << run.output;
+}
+
+TEST(ExampleShapesScene, BadExamplesNameTheFile) {
+  auto dir = test::temporary_dir();
+  ExampleScene made = example_scene(dir, 2);
+  auto bind = [&]() -> std::string {
+    auto pipeline = run_pipeline(made.path, Stage::binding);
+    if (!pipeline) return pipeline.error().message;
+    auto deformer = make_scene_deformer(*pipeline, 2);
+    return deformer ? "" : deformer.error().message;
+  };
+  EXPECT_EQ(bind(), "");
+  // Another vertex count.
+  Mesh fewer = made.shapes[0];
+  fewer.positions.pop_back();
+  const int gone = static_cast<int>(fewer.positions.size());
+  Mesh kept = fewer;
+  kept.triangles.clear();
+  for (const auto& t : fewer.triangles)
+    if (t[0] != gone && t[1] != gone && t[2] != gone) kept.triangles.push_back(t);
+  kept.triangle_polygon.clear();
+  for (size_t t = 0; t < kept.triangles.size(); ++t) kept.triangle_polygon.push_back(static_cast<int>(t));
+  kept.polygon_count = static_cast<int>(kept.triangles.size());
+  kept.corner_uvs.clear();
+  fewer = kept;
+  ASSERT_TRUE(save_obj(dir / "examples/short.obj", fewer).ok());
+  std::string error = bind();
+  EXPECT_NE(error.find("short.obj: has " + std::to_string(fewer.positions.size()) + " vertices"), std::string::npos)
+      << error;
+  std::filesystem::remove(dir / "examples/short.obj");
+  // A coordinate that is not a number.
+  std::string text = *read_file(dir / "examples/sculpt_1.obj");
+  const size_t first_vertex = text.find("\nv ") + 1;
+  text.replace(first_vertex, text.find('\n', first_vertex) - first_vertex, "v nan 0 0");
+  ASSERT_TRUE(write_file_atomically(dir / "examples/sculpt_9.obj", text).ok());
+  error = bind();
+  EXPECT_NE(error.find("sculpt_9.obj"), std::string::npos) << error;
+  EXPECT_NE(error.find("finite"), std::string::npos) << error;
+  std::filesystem::remove(dir / "examples/sculpt_9.obj");
+  // Two of one name.
+  std::filesystem::copy_file(dir / "examples/sculpt_0.obj", dir / "examples/sculpt_0.ply.obj");
+  std::filesystem::rename(dir / "examples/sculpt_0.ply.obj", dir / "examples/sculpt_0.OBJ");
+  error = bind();
+  EXPECT_NE(error.find("two examples are named 'sculpt_0'"), std::string::npos) << error;
+  std::filesystem::remove(dir / "examples/sculpt_0.OBJ");
+  // The neutral itself tells nothing: left out with a warning that names the file.
+  auto rest = run_pipeline(made.path, Stage::topology);
+  ASSERT_TRUE(rest.ok());
+  ASSERT_TRUE(save_obj(dir / "examples/still.obj", rest->mesh).ok());
+  EXPECT_EQ(bind(), "");
+  {
+    auto pipeline = run_pipeline(made.path, Stage::binding);
+    ASSERT_TRUE(pipeline.ok());
+    auto deformer = make_scene_deformer(*pipeline, 2);
+    ASSERT_TRUE(deformer.ok());
+    EXPECT_EQ(example_shapes(**deformer)->names().size(), 2u);
+    std::string warning;
+    for (const auto& line : describe_deformer(**deformer, *pipeline))
+      if (line.starts_with("warning: example 'still'")) warning = line;
+    EXPECT_NE(warning.find((dir / "examples/still.obj").string()), std::string::npos) << warning;
+    EXPECT_NE(warning.find("tells nothing; left out"), std::string::npos) << warning;
+  }
+  std::filesystem::remove(dir / "examples/still.obj");
+  // A file that is not there, a folder without meshes.
+  Scene scene = *load_scene(made.path);
+  scene.examples.meshes = {"missing.obj"};
+  ASSERT_TRUE(save_scene(scene, made.path).ok());
+  error = bind();
+  EXPECT_NE(error.find("examples: " + (dir / "missing.obj").string() + " does not exist"), std::string::npos) << error;
+  std::filesystem::create_directories(dir / "empty");
+  scene.examples.meshes = {"empty"};
+  ASSERT_TRUE(save_scene(scene, made.path).ok());
+  error = bind();
+  EXPECT_NE(error.find("holds no mesh files"), std::string::npos) << error;
+}
+
+TEST(ExampleShapesScene, TheKeyReadsAndWritesBack) {
+  const std::string base = *read_file(test::source_dir() / "scenes/default.json");
+  auto with = [&](const std::string& examples) {
+    return test::replace(base, "\"deformer\"", "\"examples\": " + examples + ",\n  \"deformer\"");
+  };
+  for (const std::string& form : {std::string(R"("shapes")"), std::string(R"(["a.obj", "b.ply.gz"])"),
+                                  std::string(R"({"meshes": "shapes", "ridge": 0.01, "gate": [0.6, 0.9]})")}) {
+    auto scene = parse_scene(with(form), "scene.json");
+    ASSERT_TRUE(scene.ok()) << scene.error().message;
+    EXPECT_TRUE(scene->deformer.examples);
+    auto again = parse_scene(scene_json(*scene), "scene.json");
+    ASSERT_TRUE(again.ok());
+    EXPECT_EQ(*again, *scene);
+  }
+  auto scene = parse_scene(base, "scene.json");
+  ASSERT_TRUE(scene.ok());
+  EXPECT_FALSE(scene->deformer.examples);
+  EXPECT_EQ(scene_json(*scene).find("examples"), std::string::npos);
+
+  EXPECT_NE(test::error_of(with("[]")).find("examples: no meshes given"), std::string::npos);
+  EXPECT_NE(test::error_of(with(R"({"meshes": "a", "gate": [0.9, 0.5]})")).find("must rise within [0, 1]"),
+            std::string::npos);
+  EXPECT_NE(test::error_of(with(R"({"meshes": "a", "ridge": -1})")).find("ridge -1 is outside"), std::string::npos);
+  EXPECT_NE(test::error_of(with(R"({"meshes": "a", "lambda": 1})")).find("examples: unknown key 'lambda'"),
+            std::string::npos);
+  EXPECT_NE(test::error_of(with(R"({"ridge": 1})")).find("\"meshes\" is missing"), std::string::npos);
+  EXPECT_NE(test::error_of(with("[3]")).find("scene.json"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace facewarp

@@ -1,0 +1,82 @@
+// Example shapes in the vertex shader against the CPU: on the default head with sculpted examples, under
+// the shell, BIDS and RBF (whose CPU positions carry the correction), an example's own markers and a
+// mixture of two give the same positions and normals read back by transform feedback; per frame only
+// the gated coefficients (4 bytes per example) and the head's rotation are added to the upload.
+#include <gtest/gtest.h>
+
+#include "app/pipeline.h"
+#include "app/scene_deformer.h"
+#include "app/scene_test_support.h"
+#include "cli/render_command.h"
+#include "example_support.h"
+#include "gpu/gpu_deformer.h"
+#include "gpu_test_support.h"
+
+namespace facewarp {
+namespace {
+
+TEST(GpuExamples, TheShaderCorrectsAsTheCpuDoes) {
+  test::gl_context();
+  auto dir = test::temporary_dir();
+  Scene scene = test::default_scene_in(dir);
+  ScenePipeline rest = test::load_bound(test::source_dir() / "scenes/default.json");
+  const std::vector<Mesh> shapes = test::sculpt_examples(rest.mesh, rest.topology.markers.positions, 3);
+  test::write_examples(dir, shapes);
+  scene.examples.meshes = {"examples"};
+  ASSERT_TRUE(save_scene(scene, dir / "scene.json").ok());
+  ScenePipeline pipeline = test::load_bound(dir / "scene.json");
+  auto gpu = make_gpu_scene(pipeline, false);
+  ASSERT_TRUE(gpu.ok()) << gpu.error().message;
+  const double diagonal = pipeline.mesh.bounding_diagonal();
+  // Each sculpt's own markers, and half of one with half of another.
+  std::vector<std::vector<glm::dvec3>> frames;
+  for (const Mesh& shape : shapes) {
+    std::vector<glm::dvec3> markers;
+    for (const auto& p : pipeline.topology.markers.points) markers.push_back(evaluate(shape, p));
+    frames.push_back(markers);
+  }
+  std::vector<glm::dvec3> mixed = pipeline.topology.markers.positions;
+  for (size_t m = 0; m < mixed.size(); ++m)
+    mixed[m] += 0.5 * (frames[0][m] - mixed[m]) + 0.5 * (frames[2][m] - mixed[m]);
+  frames.push_back(mixed);
+  for (DeformerKind kind : {DeformerKind::shell, DeformerKind::bids, DeformerKind::rbf}) {
+    SCOPED_TRACE(to_string(kind));
+    DeformerSpec spec{kind};
+    spec.examples = true;
+    ASSERT_TRUE(play_deformer(*gpu, pipeline, spec).ok());
+    EXPECT_TRUE(gpu->deformer->has_examples());
+    auto cpu = make_scene_deformer(pipeline, spec, 2);
+    ASSERT_TRUE(cpu.ok()) << cpu.error().message;
+    spec.examples = false;
+    auto alone = make_scene_deformer(pipeline, spec, 2);
+    ASSERT_TRUE(alone.ok());
+    for (size_t f = 0; f < frames.size(); ++f) {
+      SCOPED_TRACE(f);
+      (*cpu)->deform(frames[f]);
+      (*alone)->deform(frames[f]);
+      gpu->deform(frames[f]);
+      ASSERT_GT(example_frame(**cpu)->gate, 0.99);
+      std::vector<glm::dvec3> positions, normals;
+      gpu->deformer->read_back(positions, normals);
+      double worst = 0.0, normal = 0.0, corrected = 0.0;
+      for (size_t v = 0; v < positions.size(); ++v) {
+        worst = std::max(worst, glm::distance(positions[v], (*cpu)->positions()[v]) / diagonal);
+        normal = std::max(normal, test::angle_degrees(normals[v], (*cpu)->normals()[v]));
+        corrected = std::max(corrected, glm::distance((*cpu)->positions()[v], (*alone)->positions()[v]) / diagonal);
+      }
+      EXPECT_LE(worst, 1e-5);
+      EXPECT_LE(normal, 0.05);
+      EXPECT_GT(corrected, 1e-3);  // the examples moved the head visibly
+    }
+    if (kind == DeformerKind::shell) {
+      // The shell's upload, plus 3 coefficients and the head's rotation.
+      EXPECT_EQ(gpu->deformer->last_upload_bytes(), pipeline.topology.markers.size() * 12 + 48 + 3 * 4 + 36);
+    }
+  }
+  // The examples off: the shader leaves the deformer's positions.
+  gpu->deformer->detach_examples();
+  EXPECT_FALSE(gpu->deformer->has_examples());
+}
+
+}  // namespace
+}  // namespace facewarp
