@@ -373,12 +373,30 @@ int bench_command(const std::vector<std::string>& words) {
     bind_times.push_back(1000.0 * result->seconds);
     bound.emplace(std::move(*result));
   }
-  // Frames: the scene's take when it has one, otherwise the rest pose with a smooth wobble.
+  // The scene's example shapes, unless --examples off (or the mesh is subdivided: they are of the scene's).
+  std::optional<ExampleMeshes> examples;
+  if (only.apply(scene.deformer).examples && subdivide == 0 && !scene.examples.meshes.empty()) {
+    auto read = load_example_meshes(scene, mesh);
+    if (!read) return report_error(read.error());
+    examples = std::move(*read);
+  }
+  // Frames: the scene's take when it has one, otherwise mixtures of two of its examples (the examples'
+  // correction then applies), otherwise the rest pose with a smooth wobble.
   std::vector<std::vector<glm::dvec3>> poses;
   if (!scene.animation.empty()) {
     auto animation = load_scene_animation(scene);
     if (!animation) return report_error(animation.error());
     poses = animation->take.frames;
+  } else if (examples) {
+    const size_t n = examples->positions.size();
+    Mesh shape = mesh;
+    for (size_t f = 0; f < 60; ++f) {
+      const auto &a = examples->positions[f % n], &b = examples->positions[(7 * f + 3) % n];
+      for (size_t v = 0; v < mesh.positions.size(); ++v) shape.positions[v] = 0.5 * (a[v] + b[v]);
+      std::vector<glm::dvec3> markers;
+      for (const auto& p : loaded->topology.markers.points) markers.push_back(evaluate(shape, p));
+      poses.push_back(std::move(markers));
+    }
   } else {
     for (int f = 0; f < 60; ++f) {
       auto markers = loaded->topology.markers.positions;
@@ -397,16 +415,20 @@ int bench_command(const std::vector<std::string>& words) {
                            {"frames", frames}};
   std::vector<std::string> lines;
   double bids_ms = 0.0;
-  for (DeformerKind kind : {DeformerKind::bids, DeformerKind::shell, DeformerKind::rbf}) {
+  for (int layer = 0; layer < (examples ? 2 : 1) * 3; ++layer) {
+    const DeformerKind kind =
+        std::array{DeformerKind::bids, DeformerKind::shell, DeformerKind::rbf}[layer / (examples ? 2 : 1)];
+    const bool with_examples = examples && layer % 2 == 1;
     if (only.kind && *only.kind != kind) continue;
     std::unique_ptr<MeshDeformer> deformer;
     double setup_ms = milliseconds([&] {
       DeformerSpec spec = scene.deformer;  // the scene's shell parameters, each kind in turn
       spec.kind = kind;
-      auto made = make_deformer(
-          spec,
-          {scene, mesh, loaded->topology, *loaded->surface, bound->binding, subdivide > 0 ? &loaded->mesh : nullptr},
-          threads);
+      spec.examples = with_examples;
+      auto made = make_deformer(spec,
+                                {scene, mesh, loaded->topology, *loaded->surface, bound->binding,
+                                 subdivide > 0 ? &loaded->mesh : nullptr, examples ? &*examples : nullptr},
+                                threads);
       if (made)
         deformer = std::move(*made);
       else
@@ -414,21 +436,27 @@ int bench_command(const std::vector<std::string>& words) {
     });
     if (!deformer) continue;
     std::vector<double> times;
-    Progress progress(fmt::format("timing {} frame", to_string(kind)));
+    const std::string name = std::string(to_string(kind)) + (with_examples ? "_examples" : "");
+    Progress progress(fmt::format("timing {} frame", name));
     for (int f = 0; f < frames; ++f) {
       times.push_back(milliseconds([&] { deformer->deform(poses[f % poses.size()]); }));
       progress(f + 1, frames);
     }
     double ms = median(times);
-    if (kind == DeformerKind::bids) bids_ms = ms;
-    std::string name = to_string(kind);
+    if (kind == DeformerKind::bids && !with_examples) bids_ms = ms;
     result[name] = {{"setup_ms", setup_ms}, {"deform_ms_median", ms}, {"threads", deformer->threads()}};
     if (bids_ms > 0.0) result[name]["over_bids"] = ms / bids_ms;
     lines.push_back(fmt::format(
         "{}: set-up {:.1f} ms, deform {:.3f} ms per frame{}", name, setup_ms, ms,
         bids_ms > 0.0 && kind != DeformerKind::bids ? fmt::format(" ({:.2f}x BIDS)", ms / bids_ms) : std::string()));
+    if (with_examples && result.contains(to_string(kind))) {
+      const double alone_ms = result[to_string(kind)]["deform_ms_median"].get<double>();
+      result[name]["added_ms"] = ms - alone_ms;
+      lines.back() += fmt::format(": the examples add {:.3f} ms a frame and {:.0f} ms of set-up", ms - alone_ms,
+                                  setup_ms - result[to_string(kind)]["setup_ms"].get<double>());
+    }
     // The shell's truncated weights against all of them, on the same frames.
-    if (kind == DeformerKind::shell && scene.deformer.weights_per_vertex > 0) {
+    if (kind == DeformerKind::shell && !with_examples && scene.deformer.weights_per_vertex > 0) {
       DeformerSpec full = scene.deformer;
       full.kind = DeformerKind::shell;
       full.weights_per_vertex = 0;

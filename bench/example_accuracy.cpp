@@ -27,7 +27,7 @@ using namespace facewarp;
 namespace {
 
 struct Score {
-  double skin = 0.0, skin_max = 0.0, inside = 0.0, normal = 0.0;  // mm, mm, mm, degrees
+  double skin = 0.0, skin_max = 0.0, inside = 0.0, all = 0.0, normal = 0.0;  // mm, mm, mm, mm, degrees
 };
 
 struct Judge {
@@ -53,6 +53,8 @@ struct Judge {
       s.inside += e;
       if (errors) (*errors)[v] = e;
     }
+    for (size_t v = 0; v < positions.size(); ++v) s.all += to_mm * glm::distance(positions[v], target.positions[v]);
+    s.all /= static_cast<double>(std::max<size_t>(1, positions.size()));
     s.skin /= static_cast<double>(std::max<size_t>(1, skin.size()));
     s.normal /= static_cast<double>(std::max<size_t>(1, skin.size()));
     s.inside /= static_cast<double>(std::max<size_t>(1, inside.size()));
@@ -86,7 +88,7 @@ void picture(const std::filesystem::path& file, const Mesh& neutral, const std::
 }
 
 std::string cell(const Score& s) {
-  return fmt::format("{:.3f} / {:.2f} | {:.3f} | {:.2f}", s.skin, s.skin_max, s.inside, s.normal);
+  return fmt::format("{:.3f} / {:.2f} | {:.3f} | {:.3f} | {:.2f}", s.skin, s.skin_max, s.inside, s.all, s.normal);
 }
 
 }  // namespace
@@ -205,8 +207,8 @@ int main(int argc, char** argv) {
     sum[0] += t.alone.skin;
     sum[1] += t.gated.skin;
     sum[2] += t.open.skin;
-    if (t.alone.skin > 0.0 && t.gated.skin / t.alone.skin > worst_ratio) {
-      worst_ratio = t.gated.skin / t.alone.skin;
+    if (t.alone.all > 0.0 && t.gated.all / t.alone.all > worst_ratio) {
+      worst_ratio = t.gated.all / t.alone.all;
       worst_name = all->names[j];
     }
     if (all->names[j] == "jawOpen" || all->names[j] == "mouthSmile_L") {
@@ -259,10 +261,11 @@ int main(int argc, char** argv) {
   const ExampleShapeReport& r = gated->report();
   std::string report = fmt::format(
       "# Example shapes on {}\n\n{} deformer; {} expressions from {}. Errors in mm (skin: the scene's region "
-      "outside its pieces, {} vertices; inside: its pieces, {} vertices); normal: mean angle on the skin.\n\n"
+      "outside its pieces, {} vertices; inside: its pieces, {} vertices; all: every vertex); normal: mean angle on "
+      "the skin.\n\n"
       "## Each expression left out (rebuilt from its markers with the other {})\n\n{}\n"
       "Mean skin error: alone {:.3f}, gated {:.3f} ({:+.1f} %), gate open {:.3f} ({:+.1f} %); the worst left-out "
-      "expression gated: {} ({:+.1f} %). {:.0f} s for the {} rebuilds.\n\n"
+      "expression gated, over all vertices: {} ({:+.1f} %). {:.0f} s for the {} rebuilds.\n\n"
       "## Mixtures of two expressions (every expression an example)\n\n{}\n"
       "Mean skin error: alone {:.3f}, gated {:.3f} ({:+.1f} %), gate open {:.3f} ({:+.1f} %).\n\n"
       "All {} examples: ridge {:g} and gate [{:g}, {:g}] by leave-one-out; {} vertices corrected; set up in "

@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "app/commands.h"
 #include "app/pipeline.h"
 #include "app/scene_deformer.h"
 #include "app/scene_examples.h"
@@ -247,6 +248,25 @@ TEST(ExampleShapesScene, BadExamplesNameTheFile) {
   ASSERT_TRUE(save_scene(scene, made.path).ok());
   error = bind();
   EXPECT_NE(error.find("holds no mesh files"), std::string::npos) << error;
+}
+
+TEST(ExampleShapesScene, TheStudioSwitchesThemOffAndOn) {
+  auto dir = test::temporary_dir();
+  ExampleScene made = example_scene(dir, 2);
+  Scene scene = *load_scene(made.path);
+  ASSERT_TRUE(scene.deformer.examples);
+  auto off = apply_command(scene, {"set_deformer", R"({"deformer": "shell", "examples": false})"});
+  ASSERT_TRUE(off.ok()) << off.error().message;
+  EXPECT_FALSE(off->deformer.examples);
+  EXPECT_EQ(off->examples, scene.examples);
+  auto on = apply_command(*off, {"set_deformer", R"({"deformer": "bids", "examples": true})"});
+  ASSERT_TRUE(on.ok());
+  EXPECT_TRUE(on->deformer.examples);
+  EXPECT_EQ(on->deformer.kind, DeformerKind::bids);
+  auto none =
+      apply_command(test::default_scene_in(dir), {"set_deformer", R"({"deformer": "shell", "examples": true})"});
+  ASSERT_FALSE(none.ok());
+  EXPECT_EQ(none.error().message, "set_deformer: the scene has no example shapes (its \"examples\" key)");
 }
 
 TEST(ExampleShapesScene, TheKeyReadsAndWritesBack) {

@@ -7,6 +7,7 @@
 
 #include "app/pipeline.h"
 #include "app/scene_deformer.h"
+#include "app/scene_examples.h"
 #include "app/scene_pieces.h"
 #include "app/topology_checks.h"
 #include "app/topology_picture.h"
@@ -99,7 +100,9 @@ TEST(RealData, IctPiecesFollowTheJaw) {
   const Mesh& neutral = pipeline->mesh;
   Scene bare = pipeline->scene;
   bare.pieces.clear();
-  auto with = make_scene_deformer(*pipeline);
+  DeformerSpec pieces_only = pipeline->scene.deformer;  // the expressions are the scene's examples too
+  pieces_only.examples = false;
+  auto with = make_scene_deformer(*pipeline, pieces_only);
   auto without = make_deformer(pipeline->scene.deformer,
                                {bare, neutral, pipeline->topology, *pipeline->surface, pipeline->binding->binding});
   ASSERT_TRUE(with.ok()) << with.error().message;
@@ -204,6 +207,73 @@ TEST(RealData, BindReportsEachPiecesMotion) {
   for (const auto& piece : document["pieces"])
     found |= piece["name"] == "upper teeth" && piece["motion"] == "rigid with head" && piece["vertices"] == 2208;
   EXPECT_TRUE(found) << *text;
+}
+
+// The ICT head's example shapes (its 29 development expressions): an expression left out and rebuilt from
+// its markers with the other 28 is no worse than the deformer alone by more than 2 % over the whole head,
+// and a mixture of two (every expression an example) is far better.
+TEST(RealData, IctExamplesLeftOutAndMixed) {
+  FACEWARP_REQUIRE_DATA("ict/expressions/jawOpen.obj.gz");
+  auto pipeline = run_pipeline(test::source_dir() / "scenes/ict_neutral.json", Stage::binding);
+  ASSERT_TRUE(pipeline.ok()) << pipeline.error().message;
+  ASSERT_TRUE(pipeline->examples);
+  const ExampleMeshes& all = *pipeline->examples;
+  ASSERT_EQ(all.names.size(), 29u);
+  DeformerSpec spec = pipeline->scene.deformer;
+  ASSERT_TRUE(spec.examples);
+  spec.examples = false;
+  auto alone = make_scene_deformer(*pipeline, spec, 2);
+  ASSERT_TRUE(alone.ok()) << alone.error().message;
+  const Mesh& neutral = pipeline->mesh;
+  const auto& points = pipeline->topology.markers.points;
+  auto index = [&](const std::string& name) {
+    return static_cast<size_t>(std::find(all.names.begin(), all.names.end(), name) - all.names.begin());
+  };
+  // Mean vertex error (mm) of the deformer alone and corrected by `shapes`, for `target`.
+  auto errors = [&](const ExampleShapes& shapes, const std::vector<glm::dvec3>& target) {
+    Mesh shape = neutral;
+    shape.positions = target;
+    std::vector<glm::dvec3> markers;
+    for (const auto& p : points) markers.push_back(evaluate(shape, p));
+    (*alone)->deform(markers);
+    std::vector<glm::dvec3> positions = (*alone)->positions(), normals = (*alone)->normals();
+    ExampleFrame frame;
+    shapes.coefficients(markers, frame);
+    shapes.apply(frame, positions, normals, nullptr);
+    double before = 0.0, after = 0.0;
+    for (size_t v = 0; v < target.size(); ++v) {
+      before += glm::distance((*alone)->positions()[v], target[v]);
+      after += glm::distance(positions[v], target[v]);
+    }
+    const double count = static_cast<double>(target.size());
+    return std::pair{10.0 * before / count, 10.0 * after / count};
+  };
+  for (const char* name : {"jawOpen", "mouthSmile_L", "browDown_L", "mouthFunnel"}) {
+    SCOPED_TRACE(name);
+    const size_t j = index(name);
+    ASSERT_LT(j, all.names.size());
+    ExampleMeshes others = all;
+    others.names.erase(others.names.begin() + static_cast<long>(j));
+    others.files.erase(others.files.begin() + static_cast<long>(j));
+    others.positions.erase(others.positions.begin() + static_cast<long>(j));
+    auto shapes = make_scene_example_shapes(pipeline->scene, neutral, others, points, **alone);
+    ASSERT_TRUE(shapes.ok()) << shapes.error().message;
+    const auto [before, after] = errors(*shapes, all.positions[j]);
+    RecordProperty(std::string(name) + "_left_out_mm", fmt::format("{:.4f} -> {:.4f}", before, after));
+    EXPECT_LE(after, 1.02 * before);
+  }
+  auto shapes = make_scene_example_shapes(pipeline->scene, neutral, all, points, **alone);
+  ASSERT_TRUE(shapes.ok()) << shapes.error().message;
+  EXPECT_EQ(shapes->report().still, std::vector<std::string>{"PupilDilate_L"});
+  for (const auto& [a, b] : {std::pair{"jawOpen", "mouthSmile_L"}, std::pair{"browInnerUp_L", "eyeBlink_L"}}) {
+    SCOPED_TRACE(std::string(a) + " + " + b);
+    std::vector<glm::dvec3> target = neutral.positions;
+    for (size_t v = 0; v < target.size(); ++v)
+      target[v] +=
+          (all.positions[index(a)][v] - neutral.positions[v]) + (all.positions[index(b)][v] - neutral.positions[v]);
+    const auto [before, after] = errors(*shapes, target);
+    EXPECT_LT(after, 0.85 * before);
+  }
 }
 
 }  // namespace

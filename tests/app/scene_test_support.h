@@ -36,4 +36,18 @@ inline Scene default_scene_in(const std::filesystem::path& dir) {
   return copy;
 }
 
+// scenes/ict_neutral.json without its example shapes, written as `dir`/ict_neutral.json (its paths made
+// absolute): for judging the deformer or a wrinkle model on the expressions that are its examples.
+inline std::filesystem::path ict_scene_without_examples(const std::filesystem::path& dir) {
+  auto scene = load_scene(source_dir() / "scenes/ict_neutral.json");
+  EXPECT_TRUE(scene.ok());
+  Scene copy = *scene;
+  copy.mesh = std::filesystem::absolute(scene->resolve(scene->mesh)).lexically_normal().string();
+  copy.examples = {};
+  copy.deformer.examples = false;
+  copy.path = dir / "ict_neutral.json";
+  EXPECT_TRUE(save_scene(copy, copy.path).ok());
+  return copy.path;
+}
+
 }  // namespace facewarp::test

@@ -13,6 +13,7 @@
 #include "app/image_files.h"
 #include "app/scene_animation.h"
 #include "app/scene_deformer.h"
+#include "app/scene_test_support.h"
 #include "app/scene_wrinkles.h"
 #include "geometry/file_io.h"
 #include "test_support.h"
@@ -196,7 +197,8 @@ TEST(WrinklesRealData, IctPosesFitAndHeldOutScores) {
   auto dir = test::temporary_dir();
   test::link_ict_expressions(dir, {"browInnerUp_L", "browOuterUp_L", "browDown_L", "eyeSquint_L", "cheekSquint_L",
                                    "cheekRaiser_L", "mouthSmile_L", "mouthDimple_L", "noseSneer_L", "mouthFrown_L"});
-  const auto scene = quoted(test::source_dir() / "scenes/ict_neutral.json");
+  // The expressions judged are the ICT scene's examples: the wrinkle model is fitted to the deformer alone.
+  const auto scene = quoted(test::ict_scene_without_examples(dir));
   auto poses = run("wrinkles poses " + scene + " --expressions " + quoted(dir / "expressions") + " --out " +
                    quoted(dir / "poses") + " --size 128");
   ASSERT_EQ(poses.exit_code, 0) << poses.output;
@@ -242,7 +244,8 @@ TEST(WrinklesRealData, IctPosesFitAndHeldOutScores) {
 TEST(WrinklesRealData, HeldOutFamiliesGetNoWorse) {
   FACEWARP_REQUIRE_DATA("ict/expressions/browInnerUp_L.obj.gz");
   auto dir = test::temporary_dir();
-  const auto scene = quoted(test::source_dir() / "scenes/ict_neutral.json");
+  // The expressions judged are the ICT scene's examples: the wrinkle model is fitted to the deformer alone.
+  const auto scene = quoted(test::ict_scene_without_examples(dir));
   auto poses = run("wrinkles poses " + scene + " --expressions " + quoted(test::data_dir() / "ict/expressions") +
                    " --out " + quoted(dir / "poses") + " --size 128");
   ASSERT_EQ(poses.exit_code, 0) << poses.output;

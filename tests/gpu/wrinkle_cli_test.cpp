@@ -126,7 +126,8 @@ TEST(WrinkleCommands, CompareOnHeldOutIctExpressions) {
   auto dir = test::temporary_dir();
   test::link_ict_expressions(dir, {"browInnerUp_L", "browDown_L", "eyeSquint_L", "cheekSquint_L", "cheekRaiser_L",
                                    "mouthSmile_L", "noseSneer_L", "mouthFrown_L"});
-  const auto scene = quoted(test::source_dir() / "scenes/ict_neutral.json");
+  // The expressions judged are the ICT scene's examples: the wrinkle model is fitted to the deformer alone.
+  const auto scene = quoted(test::ict_scene_without_examples(dir));
   auto poses = run("wrinkles poses " + scene + " --expressions " + quoted(dir / "expressions") + " --out " +
                    quoted(dir / "poses") + " --size 128");
   ASSERT_EQ(poses.exit_code, 0) << poses.output;
