@@ -284,6 +284,30 @@ int bake_command(const std::vector<std::string>& words) {
   auto deformer = make_scene_deformer(*loaded, chosen);
   if (!deformer) return report_error(deformer.error());
   for (const auto& line : describe_deformer(**deformer, *loaded)) fmt::print(stderr, "facewarp: {}\n", line);
+  // The example shapes' weights per frame: in the take report and --weights, and in a glb as the weights of
+  // the examples' own morph targets.
+  const ExampleShapes* examples = example_shapes(**deformer);
+  std::vector<ExampleFrame> example_weights_of_frames;
+  const int first_frame = animation->take.first_frame + options.range.first;
+  if (examples) {
+    const int last = options.range.last < 0 ? animation->frame_count() - 1 : options.range.last;
+    example_weights_of_frames = example_weights(
+        *examples, std::span(animation->take.frames).subspan(options.range.first, last - options.range.first + 1));
+    if (options.format == BakeFormat::glb)
+      for (size_t k = 0; k < examples->names().size(); ++k) {
+        const auto& names = loaded->examples->names;
+        const size_t j = std::find(names.begin(), names.end(), examples->names()[k]) - names.begin();
+        NamedTarget target{examples->names()[k], {}, {}};
+        for (size_t v = 0; v < loaded->mesh.positions.size(); ++v)
+          target.displacement.push_back(
+              frame->scale * (frame->rotation * (loaded->examples->positions[j][v] - loaded->mesh.positions[v])));
+        for (const ExampleFrame& w : example_weights_of_frames) target.weights.push_back(w.gate * w.weights[k]);
+        options.gltf.named_targets.push_back(std::move(target));
+      }
+  } else if (!weights_file.empty()) {
+    fmt::print(stderr, "facewarp bake: --weights: the scene has no example shapes (or --examples off)\n");
+    return usage_error;
+  }
   FrameDeform deform = [&](std::span<const glm::dvec3> markers) -> const std::vector<glm::dvec3>& {
     (*deformer)->deform(markers);
     return (*deformer)->positions();
@@ -299,20 +323,13 @@ int bake_command(const std::vector<std::string>& words) {
   // What the take's clean-up did (gaps, head motion and its per-frame transforms, retargeting).
   auto report = std::filesystem::path(out) / "take_report.json";
   std::string report_text = animation_report_json(*animation, loaded->scene);
-  const ExampleShapes* examples = example_shapes(**deformer);
   if (examples) {
-    const int last = options.range.last < 0 ? animation->frame_count() - 1 : options.range.last;
-    const std::vector<ExampleFrame> weights = example_weights(
-        *examples, std::span(animation->take.frames).subspan(options.range.first, last - options.range.first + 1));
-    const int first_frame = animation->take.first_frame + options.range.first;
-    report_text = with_example_weights(report_text, *examples, weights, first_frame);
+    report_text = with_example_weights(report_text, *examples, example_weights_of_frames, first_frame);
     if (!weights_file.empty())
-      if (auto saved = write_file_atomically(weights_file, example_weights_csv(*examples, weights, first_frame));
+      if (auto saved = write_file_atomically(weights_file,
+                                             example_weights_csv(*examples, example_weights_of_frames, first_frame));
           !saved)
         return report_error(saved.error());
-  } else if (!weights_file.empty()) {
-    fmt::print(stderr, "facewarp bake: --weights: the scene has no example shapes (or --examples off)\n");
-    return usage_error;
   }
   if (auto saved = write_file_atomically(report, report_text); !saved) return report_error(saved.error());
   if (const auto& gltf = baked->gltf)

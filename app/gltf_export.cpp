@@ -81,8 +81,22 @@ Expected<GltfReport> write_glb(const std::filesystem::path& path, const Mesh& me
   for (size_t v = 0; v < n; ++v)
     for (int k = 0; k < 3; ++k) rest(static_cast<Eigen::Index>(3 * v) + k) = mesh.positions[v][k];
 
+  // The named targets, weighted per frame.
+  std::vector<Eigen::VectorXd> named;
+  for (const NamedTarget& target : options.named_targets) {
+    if (target.displacement.size() != n || target.weights.size() != static_cast<size_t>(frames))
+      return Error{
+          fmt::format("{}: morph target '{}' has {} displacements and {} weights for {} vertices and {} frames",
+                      path.string(), target.name, target.displacement.size(), target.weights.size(), n, frames)};
+    Eigen::VectorXd d(size);
+    for (size_t v = 0; v < n; ++v)
+      for (int k = 0; k < 3; ++k) d(static_cast<Eigen::Index>(3 * v) + k) = target.displacement[v][k];
+    named.push_back(std::move(d));
+  }
+
   // The head's rigid motion per frame (Kabsch over every vertex), played by the node; the rest is the
-  // frame's displacement in the head's frame, which the morph targets hold.
+  // frame's displacement in the head's frame, which the morph targets hold: the named ones with their
+  // weights, and the basis what they leave.
   std::vector<RigidTransform> rigid(static_cast<size_t>(frames));
   auto displacement = [&](int f, bool first_pass) -> Expected<Eigen::VectorXd> {
     auto p = positions(f);
@@ -96,7 +110,9 @@ Expected<GltfReport> write_glb(const std::filesystem::path& path, const Mesh& me
       glm::dvec3 local = back * (p[v] - motion.translation);
       for (int k = 0; k < 3; ++k) d(static_cast<Eigen::Index>(3 * v) + k) = local[k];
     }
-    return Eigen::VectorXd(d - rest);
+    d -= rest;
+    for (size_t t = 0; t < named.size(); ++t) d -= options.named_targets[t].weights[static_cast<size_t>(f)] * named[t];
+    return d;
   };
 
   // The basis (randomised SVD, Halko, Martinsson and Tropp 2011): pass 1 sketches the displacements'
@@ -154,7 +170,7 @@ Expected<GltfReport> write_glb(const std::filesystem::path& path, const Mesh& me
   const size_t targets = static_cast<size_t>(chosen);
   GltfReport report;
   report.frames = frames;
-  report.targets = chosen;
+  report.targets = static_cast<int>(named.size()) + chosen;
   report.max_error = worst[targets];
   report.worst_frame = worst_frame[targets];
   report.rms_error = std::sqrt(squared[targets] / (static_cast<double>(frames) * static_cast<double>(n)));
@@ -238,6 +254,17 @@ Expected<GltfReport> write_glb(const std::filesystem::path& path, const Mesh& me
     primitive.indices = static_cast<int>(model.accessors.size()) - 1;
   }
   std::vector<tinygltf::Value> names;
+  for (size_t t = 0; t < named.size(); ++t) {
+    per_vertex(
+        [&](size_t i, std::vector<float>& out) {
+          for (int c = 0; c < 3; ++c)
+            out.push_back(
+                static_cast<float>(named[t](static_cast<Eigen::Index>(3 * static_cast<size_t>(source[i])) + c)));
+        },
+        3);
+    primitive.targets.push_back({{"POSITION", add_floats(model, values, 3, TINYGLTF_TYPE_VEC3, true, array_buffer)}});
+    names.emplace_back(options.named_targets[t].name);
+  }
   for (size_t k = 0; k < targets; ++k) {
     per_vertex(
         [&](size_t i, std::vector<float>& out) {
@@ -253,8 +280,9 @@ Expected<GltfReport> write_glb(const std::filesystem::path& path, const Mesh& me
   tinygltf::Mesh gltf_mesh;
   gltf_mesh.name = path.stem().string();
   gltf_mesh.primitives.push_back(primitive);
-  if (targets > 0) {
-    gltf_mesh.weights.assign(targets, 0.0);
+  const size_t all_targets = named.size() + targets;
+  if (all_targets > 0) {
+    gltf_mesh.weights.assign(all_targets, 0.0);
     tinygltf::Value::Object extras;
     extras["targetNames"] = tinygltf::Value(names);
     gltf_mesh.extras = tinygltf::Value(extras);
@@ -292,12 +320,15 @@ Expected<GltfReport> write_glb(const std::filesystem::path& path, const Mesh& me
     channel.target_path = what;
     animation.channels.push_back(channel);
   };
-  if (targets > 0) {
+  if (all_targets > 0) {
     std::vector<float> weights;
-    weights.reserve(static_cast<size_t>(frames) * targets);
-    for (int f = 0; f < frames; ++f)
+    weights.reserve(static_cast<size_t>(frames) * all_targets);
+    for (int f = 0; f < frames; ++f) {
+      for (const NamedTarget& target : options.named_targets)
+        weights.push_back(static_cast<float>(target.weights[static_cast<size_t>(f)]));
       for (size_t k = 0; k < targets; ++k)
         weights.push_back(static_cast<float>(coefficients(f, static_cast<Eigen::Index>(k)) / scale[k]));
+    }
     add_channel(weights, TINYGLTF_TYPE_SCALAR, "weights");
   }
   if (report.head_motion) {

@@ -16,6 +16,7 @@
 #include <filesystem>
 #include <functional>
 #include <span>
+#include <string>
 #include <vector>
 
 #include <glm/vec3.hpp>
@@ -25,13 +26,23 @@
 
 namespace facewarp {
 
+// A morph target of its own, written before the basis with its name and its weight per frame: the scene's
+// example shapes (app/scene_examples.h), so that their weights drive a rig's targets; the basis then
+// holds what they leave of each frame.
+struct NamedTarget {
+  std::string name;
+  std::vector<glm::dvec3> displacement;  // per mesh vertex, in the head's frame and the written convention
+  std::vector<double> weights;           // per frame
+};
+
 struct GltfOptions {
   double tolerance = 0.005;  // largest position error to aim for, in the mesh's units
-  int max_targets = 64;      // at most this many morph targets (the error may then exceed the tolerance)
+  int max_targets = 64;      // at most this many morph targets in the basis (the error may then exceed the tolerance)
+  std::vector<NamedTarget> named_targets;
 };
 
 struct GltfReport {
-  int frames = 0, targets = 0, vertices = 0;  // vertices: in the file (UV seams split)
+  int frames = 0, targets = 0, vertices = 0;  // targets: named ones and the basis; vertices: in the file
   double max_error = 0.0;                     // worst vertex, worst frame, mesh units
   double rms_error = 0.0;                     // over all vertices and frames
   int worst_frame = 0;                        // index of the frame with the largest error

@@ -13,6 +13,7 @@
 #include "app/scene.h"
 #include "geometry/mesh.h"
 #include "geometry/mesh_io.h"
+#include "geometry/trc.h"
 #include "test_support.h"
 
 namespace facewarp::test {
@@ -47,6 +48,37 @@ inline std::filesystem::path write_examples(const std::filesystem::path& dir, co
     EXPECT_TRUE(saved) << (saved ? "" : saved.error().message);
   }
   return folder;
+}
+
+// A take of mixtures of the shapes' markers (`points` evaluated on each; `rest` the markers at rest), 12
+// frames whose weights change over the take, written as `file` (TRC, the scene's `names` and `units`);
+// returns the weights per frame.
+inline std::vector<std::vector<double>> write_mixture_take(
+    const std::filesystem::path& file, const std::vector<Mesh>& shapes, const std::vector<SurfacePoint>& points,
+    const std::vector<glm::dvec3>& rest, const std::vector<std::string>& names, const std::string& units) {
+  std::vector<std::vector<glm::dvec3>> shape_markers;
+  for (const Mesh& shape : shapes) {
+    shape_markers.emplace_back();
+    for (const auto& p : points) shape_markers.back().push_back(evaluate(shape, p));
+  }
+  MarkerTake take;
+  take.names = names;
+  take.rate = 30.0;
+  take.units = units;
+  std::vector<std::vector<double>> mix;
+  for (int f = 0; f < 12; ++f) {
+    std::vector<double> w(shapes.size());
+    for (size_t k = 0; k < w.size(); ++k)
+      w[k] = k == 0 ? 0.8 * f / 11.0 : k == 1 ? 0.5 * std::sin(0.5 * f) : (f % 3 == 0 ? 1.0 : 0.25);
+    std::vector<glm::dvec3> frame = rest;
+    for (size_t m = 0; m < frame.size(); ++m)
+      for (size_t k = 0; k < w.size(); ++k) frame[m] += w[k] * (shape_markers[k][m] - rest[m]);
+    take.frames.push_back(frame);
+    mix.push_back(w);
+  }
+  auto saved = save_trc(file, take);
+  EXPECT_TRUE(saved) << (saved ? "" : saved.error().message);
+  return mix;
 }
 
 }  // namespace facewarp::test

@@ -120,23 +120,9 @@ TEST(ExampleShapesScene, TheBakesWeightsRecoverTheMixOfATake) {
   auto pipeline = run_pipeline(made.path, Stage::binding);
   ASSERT_TRUE(pipeline.ok()) << pipeline.error().message;
   // A take of mixtures: frame f mixes the sculpts' markers with weights that change over the take.
-  std::vector<std::vector<glm::dvec3>> shape_markers;
-  for (const Mesh& shape : made.shapes) shape_markers.push_back(markers_on(*pipeline, shape));
-  const auto& rest = pipeline->topology.markers.positions;
-  MarkerTake take;
-  take.names = pipeline->topology.markers.names;
-  take.rate = 30.0;
-  take.units = pipeline->scene.units;
-  std::vector<std::array<double, 3>> mix;
-  for (int f = 0; f < 12; ++f) {
-    std::array<double, 3> w = {0.1 * f / 11.0 * 8.0, 0.5 * std::sin(0.5 * f), f % 3 == 0 ? 1.0 : 0.25};
-    std::vector<glm::dvec3> frame = rest;
-    for (size_t m = 0; m < frame.size(); ++m)
-      for (int k = 0; k < 3; ++k) frame[m] += w[k] * (shape_markers[k][m] - rest[m]);
-    take.frames.push_back(frame);
-    mix.push_back(w);
-  }
-  ASSERT_TRUE(save_trc(dir / "mix.trc", take).ok());
+  const auto mix = test::write_mixture_take(dir / "mix.trc", made.shapes, pipeline->topology.markers.points,
+                                            pipeline->topology.markers.positions, pipeline->topology.markers.names,
+                                            pipeline->scene.units);
   Scene scene = pipeline->scene;
   scene.animation = "mix.trc";
   scene.animation_format = "trc";

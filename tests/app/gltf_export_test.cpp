@@ -21,6 +21,8 @@
 #include "app/scene_animation.h"
 #include "app/scene_bake.h"
 #include "app/scene_deformer.h"
+#include "app/scene_test_support.h"
+#include "example_support.h"
 #include "geometry/file_io.h"
 #include "test_support.h"
 
@@ -371,7 +373,8 @@ TEST_F(GltfExport, RigidHeadMotionIsTheNodesAnimation) {
     const double angle = 0.01 * static_cast<double>(f);
     out = rest;
     for (auto& p : out)
-      p = glm::rotate(p, angle, glm::normalize(glm::dvec3(0.2, 1.0, 0.1))) + glm::dvec3(0.0, 0.0, 0.05 * static_cast<double>(f));
+      p = glm::rotate(p, angle, glm::normalize(glm::dvec3(0.2, 1.0, 0.1))) +
+          glm::dvec3(0.0, 0.0, 0.05 * static_cast<double>(f));
     return out;
   };
   BakeOptions options;
@@ -399,6 +402,72 @@ TEST_F(GltfExport, TargetCapIsKeptAndItsErrorStated) {
                                 expected(deformer(), options.range, options.frame), test::temporary_dir());
   EXPECT_EQ(checked.report.targets, 3);
   EXPECT_GT(checked.report.max_error, options.gltf.tolerance) << "three targets cannot hold the whole take";
+}
+
+// A scene with example shapes bakes them as morph targets of their own, named after the examples and
+// driven by their weights (the take report's and --weights' gate × c), the basis holding what they leave.
+TEST(GltfExamples, TheExamplesAreNamedTargetsWithTheirWeights) {
+  FACEWARP_REQUIRE_VALIDATOR();
+  auto dir = test::temporary_dir();
+  Scene scene = test::default_scene_in(dir);
+  auto rest = run_pipeline(test::source_dir() / "scenes/default.json", Stage::binding);
+  ASSERT_TRUE(rest.ok());
+  const std::vector<Mesh> shapes = test::sculpt_examples(rest->mesh, rest->topology.markers.positions, 3);
+  test::write_examples(dir, shapes);
+  test::write_mixture_take(dir / "mix.trc", shapes, rest->topology.markers.points, rest->topology.markers.positions,
+                           rest->topology.markers.names, scene.units);
+  scene.examples.meshes = {"examples"};
+  scene.animation = "mix.trc";
+  scene.animation_format = "trc";
+  scene.animation_options = {};
+  ASSERT_TRUE(save_scene(scene, dir / "scene.json").ok());
+  auto run = test::run(fmt::format("bake {} --out {} --format glb --up z --units mm --weights {}",
+                                   test::quoted(dir / "scene.json"), test::quoted(dir / "bake"),
+                                   test::quoted(dir / "weights.csv")));
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  expect_valid(dir / "bake/take.glb");
+
+  // What the deformer makes of the take, in the written convention, and the weights the CSV states.
+  auto pipeline = run_pipeline(dir / "scene.json", Stage::binding);
+  ASSERT_TRUE(pipeline.ok()) << pipeline.error().message;
+  auto animation = load_scene_animation(pipeline->scene);
+  ASSERT_TRUE(animation.ok());
+  auto deformer = make_scene_deformer(*pipeline);
+  ASSERT_TRUE(deformer.ok());
+  auto frame = export_frame(pipeline->scene, "z", "mm");
+  ASSERT_TRUE(frame.ok());
+  Frames expected;
+  std::vector<std::vector<double>> applied;  // per frame gate × c
+  for (const auto& markers : animation->take.frames) {
+    (*deformer)->deform(markers);
+    expected.push_back((*deformer)->positions());
+    for (auto& p : expected.back()) p = frame->apply(p);
+    const ExampleFrame& w = *example_frame(**deformer);
+    applied.emplace_back();
+    for (double c : w.weights) applied.back().push_back(w.gate * c);
+  }
+  Mesh written = pipeline->mesh;
+  for (auto& p : written.positions) p = frame->apply(p);
+  const ReadBack read = read_back(dir / "bake/take.glb", written, expected, animation->take.rate);
+  const json manifest = json::parse(*read_file(dir / "bake/bake.json"));
+  EXPECT_LE(read.worst, manifest["gltf"]["max_error"].get<double>() + 1e-5 * written.bounding_diagonal());
+  EXPECT_EQ(read.unmatched, 0u);
+
+  tinygltf::Model model;
+  tinygltf::TinyGLTF loader;
+  std::string error, warning;
+  ASSERT_TRUE(loader.LoadBinaryFromFile(&model, &error, &warning, (dir / "bake/take.glb").string())) << error;
+  const auto& names = model.meshes[0].extras.Get("targetNames");
+  ASSERT_GE(names.ArrayLen(), 3u);
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(names.Get(k).Get<std::string>(), "sculpt_" + std::to_string(k));
+  const size_t targets = model.meshes[0].primitives[0].targets.size();
+  std::vector<float> weights;
+  for (const auto& channel : model.animations[0].channels)
+    if (channel.target_path == "weights")
+      weights = floats(model, model.animations[0].samplers[static_cast<size_t>(channel.sampler)].output, 1);
+  ASSERT_EQ(weights.size(), targets * applied.size());
+  for (size_t f = 0; f < applied.size(); ++f)
+    for (size_t k = 0; k < 3; ++k) EXPECT_NEAR(weights[f * targets + k], applied[f][k], 1e-6) << f << " " << k;
 }
 
 }  // namespace
