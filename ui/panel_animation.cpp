@@ -164,11 +164,9 @@ void Studio::take_section() {
     bool examples = scene.deformer.examples;
     if (ImGui::Checkbox("example shapes", &examples))
       run({"set_deformer", json({{"deformer", kinds[kind]}, {"examples", examples}}).dump()});
-    auto ready = session_->ready_deformer();
-    if (const ExampleFrame* frame = ready && *ready ? example_frame(**ready) : nullptr) {
-      const ExampleFrame& shown =
-          use_gpu_ && gpu_ && gpu_->deformer->has_examples() ? gpu_->deformer->example_frame() : *frame;
-      const auto& names = example_shapes(**ready)->names();
+    if (show_take_ && shown_examples_) {
+      const ExampleFrame& shown = *shown_examples_;
+      const auto& names = shown_example_names_;
       std::vector<size_t> order(shown.weights.size());
       for (size_t k = 0; k < order.size(); ++k) order[k] = k;
       std::sort(order.begin(), order.end(),

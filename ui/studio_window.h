@@ -20,6 +20,7 @@
 
 #include "app/studio_session.h"
 #include "cli/render_command.h"
+#include "geometry/example_shapes.h"
 #include "gpu/gpu_timer.h"
 
 namespace facewarp {
@@ -141,6 +142,9 @@ class Studio {
   int status_filter_ = 0;  // Binding list: 0 singular and outside, 1 singular, 2 outside
   std::optional<glm::dvec3> hover_point_;
   bool show_take_ = false, playing_ = false, loop_ = true, use_gpu_ = true;
+  // The example shapes' coefficients of the frame drawn last (none without examples), for the Animation panel.
+  std::optional<ExampleFrame> shown_examples_;
+  std::vector<std::string> shown_example_names_;
   float speed_ = 1.0f;
   double play_clock_ = 0.0, autosave_clock_ = 0.0;
   // The viewport's CPU time per frame (deformation, uploads, commands; with a software renderer, the

@@ -483,6 +483,7 @@ std::vector<std::string> Studio::unplaced_template_names() const {
 }
 
 void Studio::draw_viewport() {
+  refresh_gpu_scene();  // a panel may have bound the scene since the frame began
   if (!gpu_) return;
   auto start = std::chrono::steady_clock::now();
   bool bound = session_->has_binding();
@@ -533,6 +534,13 @@ void Studio::draw_viewport() {
         gpu_->deformer->deform_shell(markers);
       else
         gpu_->deformer->upload_deformed(*ready, markers, texture_derivatives_);
+    }
+    // The example shapes' weights of this frame, for the Animation panel.
+    shown_examples_.reset();
+    if (ready && example_shapes(*ready)) {
+      const bool on_gpu = use_gpu_ && kind != DeformerKind::rbf && gpu_->deformer->has_examples();
+      shown_examples_ = on_gpu ? gpu_->deformer->example_frame() : *example_frame(*ready);
+      shown_example_names_ = example_shapes(*ready)->names();
     }
   }
   settings_.shading = shading_ == 0   ? Shading::skin

@@ -16,9 +16,12 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "app/pipeline.h"
 #include "app/scene.h"
+#include "app/scene_test_support.h"
 #include "app/scene_wrinkles.h"
 #include "app/studio_session.h"
+#include "example_support.h"
 #include "geometry/file_io.h"
 #include "reference_images.h"
 #include "test_support.h"
@@ -194,6 +197,45 @@ TEST(Studio, AHeadlessRunKeepsUnsavedEdits) {
   auto kept = load_scene(dir / "default.autosave.json");
   ASSERT_TRUE(kept.ok()) << kept.error().message;
   EXPECT_GE(kept->marker_index("chin_tip"), 0);
+}
+
+// A scene with example shapes: the Animation panel's switch takes them off and on in the viewport, and
+// the panel shows the frame's gate and weights (a panel that binds the scene mid-frame must not leave the
+// viewport with a stale GPU scene).
+TEST(Studio, ExampleShapesSwitchInTheAnimationPanel) {
+  auto dir = test::temporary_dir();
+  Scene scene = test::default_scene_in(dir);
+  auto rest = run_pipeline(test::source_dir() / "scenes/default.json", Stage::topology);
+  ASSERT_TRUE(rest.ok());
+  const std::vector<Mesh> shapes = test::sculpt_examples(rest->mesh, rest->topology.markers.positions, 3);
+  test::write_examples(dir, shapes);
+  test::write_mixture_take(dir / "mix.trc", shapes, rest->topology.markers.points, rest->topology.markers.positions,
+                           rest->topology.markers.names, scene.units);
+  scene.examples.meshes = {"examples"};
+  scene.animation = "mix.trc";
+  scene.animation_format = "trc";
+  scene.animation_options = {};
+  ASSERT_TRUE(save_scene(scene, dir / "scene.json").ok());
+  auto shot = [&](const char* name) {
+    return "screenshot {\"path\": \"" + (dir / (std::string(name) + ".png")).string() + "\"}\n";
+  };
+  const std::string script =
+      "show_panel {\"name\": \"Animation\"}\nplay {\"playing\": false}\nbind\nset_frame {\"frame\": 6}\n"
+      "set_view {\"markers\": false, \"performer\": false}\n" +
+      shot("warm") + shot("on") + "set_deformer {\"deformer\": \"shell\", \"examples\": false}\n" + shot("off");
+  ASSERT_TRUE(write_file_atomically(dir / "examples.txt", script).ok());
+  test::Run r = run_command(std::string(FACEWARP_BINARY) + " studio " + (dir / "scene.json").string() +
+                            " --headless --size 1280x720 --script " + (dir / "examples.txt").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  cv::Mat on = cv::imread((dir / "on.png").string()), off = cv::imread((dir / "off.png").string());
+  ASSERT_FALSE(on.empty() || off.empty());
+  // The viewport (right of the panels): the sculpts' ripples come and go.
+  const cv::Rect viewport(600, 100, 600, 500);
+  cv::Mat difference, changed;
+  cv::absdiff(on(viewport), off(viewport), difference);
+  cv::cvtColor(difference, difference, cv::COLOR_BGR2GRAY);
+  cv::threshold(difference, changed, 10, 255, cv::THRESH_BINARY);
+  EXPECT_GT(cv::countNonZero(changed), 2000);
 }
 
 // Real input in a real window: Xvfb, the studio, xdotool.
