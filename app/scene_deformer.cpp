@@ -60,7 +60,10 @@ class RbfMeshDeformer final : public MeshDeformer {
 class LayeredDeformer final : public MeshDeformer {
  public:
   LayeredDeformer(std::unique_ptr<MeshDeformer> inner, PieceMotions pieces, const Mesh& rest)
-      : inner_(std::move(inner)), pieces_(std::move(pieces)), rest_normals_(vertex_normals(rest)) {}
+      : inner_(std::move(inner)),
+        pieces_(std::move(pieces)),
+        pool_(std::make_unique<ParallelFor>(std::max(1, inner_->threads()))),
+        rest_normals_(vertex_normals(rest)) {}
 
   DeformerKind kind() const override { return inner_->kind(); }
   void deform(std::span<const glm::dvec3> markers) override {
@@ -69,7 +72,7 @@ class LayeredDeformer final : public MeshDeformer {
     normals_ = inner_->normals();
     if (!pieces_.empty()) {
       pieces_.motion_frame(markers, frame_);
-      pieces_.apply(frame_, positions_, normals_);
+      pieces_.apply(frame_, positions_, normals_, pool_.get());
     }
     if (!examples_.empty()) {
       examples_.coefficients(markers, example_frame_);
@@ -95,18 +98,15 @@ class LayeredDeformer final : public MeshDeformer {
   const PieceMotions& pieces() const { return pieces_; }
   const ExampleShapes& examples() const { return examples_; }
   const ExampleFrame& example_frame() const { return example_frame_; }
-  void set_examples(ExampleShapes examples) {
-    examples_ = std::move(examples);
-    pool_ = std::make_unique<ParallelFor>(std::max(1, inner_->threads()));
-  }
+  void set_examples(ExampleShapes examples) { examples_ = std::move(examples); }
 
  private:
   std::unique_ptr<MeshDeformer> inner_;
   PieceMotions pieces_;
   PieceFrame frame_;
+  std::unique_ptr<ParallelFor> pool_;  // for the pieces and the examples, as many threads as the deformer
   ExampleShapes examples_;
   ExampleFrame example_frame_;
-  std::unique_ptr<ParallelFor> pool_;
   std::vector<glm::dvec3> rest_normals_, positions_, normals_;
 };
 

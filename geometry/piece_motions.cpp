@@ -15,6 +15,7 @@
 #include "geometry/bvh.h"
 #include "geometry/cotangent_laplacian.h"
 #include "geometry/mesh_setup.h"
+#include "geometry/parallel.h"
 
 namespace facewarp {
 namespace {
@@ -372,15 +373,27 @@ glm::dmat3 PieceMotions::vertex_rotation(const PieceFrame& frame, const PieceVer
   return map;
 }
 
-void PieceMotions::apply(PieceFrame& frame, std::vector<glm::dvec3>& positions,
-                         std::vector<glm::dvec3>& normals) const {
+void PieceMotions::apply(PieceFrame& frame, std::vector<glm::dvec3>& positions, std::vector<glm::dvec3>& normals,
+                         ParallelFor* pool) const {
   const glm::dmat3 back = glm::transpose(frame.head.rotation);
   frame.displacements.resize(slots_.size());
   for (size_t k = 0; k < slots_.size(); ++k) {
     const int a = slots_[k];
     frame.displacements[k] = back * (positions[a] - frame.head.translation) - rest_positions_[a];
   }
-  for (const PieceVertex& row : rows_) {
+  // The anchors are the deformer's vertices, never rows: the rows are independent.
+  auto body = [&](size_t begin, size_t end) {
+    for (size_t r = begin; r < end; ++r) place_row(frame, rows_[r], positions, normals);
+  };
+  if (pool)
+    pool->run(rows_.size(), body);
+  else
+    body(0, rows_.size());
+}
+
+void PieceMotions::place_row(const PieceFrame& frame, const PieceVertex& row, std::vector<glm::dvec3>& positions,
+                             std::vector<glm::dvec3>& normals) const {
+  {
     glm::dvec3 q = rest_positions_[row.vertex];
     for (int k = row.first_anchor; k < row.first_anchor + row.anchor_count; ++k)
       q += anchor_weights_[k] * frame.displacements[anchor_slots_[k]];

@@ -30,6 +30,8 @@
 
 namespace facewarp {
 
+class ParallelFor;
+
 // A rigid motion: the best rigid motion of its markers (indices into the scene's markers). The first of
 // a PieceMotions' motions is the head's: of every marker unless it names its own (the stable ones).
 struct MarkerSetMotion {
@@ -100,11 +102,15 @@ class PieceMotions {
   // Replaces the moved vertices' positions and normals (the deformer's, for the whole mesh, in and out),
   // their anchors read from `positions` as the deformer left them (each slot's displacement once, into
   // `frame`).
-  void apply(PieceFrame& frame, std::vector<glm::dvec3>& positions, std::vector<glm::dvec3>& normals) const;
+  // `pool` (may be null) shares the moved vertices among its threads.
+  void apply(PieceFrame& frame, std::vector<glm::dvec3>& positions, std::vector<glm::dvec3>& normals,
+             ParallelFor* pool = nullptr) const;
   // The rotation a moved vertex's rest frame turns by (world), for its normal and texture axes.
   glm::dmat3 vertex_rotation(const PieceFrame& frame, const PieceVertex& row) const;
 
  private:
+  void place_row(const PieceFrame& frame, const PieceVertex& row, std::vector<glm::dvec3>& positions,
+                 std::vector<glm::dvec3>& normals) const;
   friend Expected<PieceMotions> make_piece_motions(const Mesh&, std::span<const glm::dvec3>,
                                                    std::vector<MarkerSetMotion>, std::span<const MeshPieceMotion>,
                                                    const std::vector<bool>&);
