@@ -226,6 +226,22 @@ std::vector<std::array<int, 2>> read_ranges(const Reader& reader, const json& li
   return ranges;
 }
 
+// The "markers" list of `entry` (at `pointer`): names of the scene's markers; `owner` names the entry in
+// errors ("boundary 'mouth'").
+std::vector<std::string> read_marker_names(const Reader& reader, const json& entry, const std::string& pointer,
+                                           const std::map<std::string, size_t>& marker_at, const std::string& owner) {
+  const json& names = reader.member(entry, pointer, "markers", json::value_t::array, true);
+  std::vector<std::string> out;
+  for (size_t k = 0; k < names.size(); ++k) {
+    std::string at = fmt::format("{}/markers/{}", pointer, k);
+    reader.expect(names[k], at, json::value_t::string);
+    std::string name = names[k].get<std::string>();
+    if (!marker_at.count(name)) reader.fail(at, fmt::format("{} names unknown marker '{}'", owner, name));
+    out.push_back(name);
+  }
+  return out;
+}
+
 // "motions": [{"name": N, "markers": [...]}]; "pieces": [{"name": N, "vertices": ranges, "motion": M}] with M
 // "NAME" (rigid; "deformer": follows it, far side the head), ["A", "B"] (a blend), or {"type": "rigid" |
 // "blend" | "deformer", "motions": [...], "transition": t, "falloff": f}.
@@ -243,15 +259,7 @@ void read_pieces(const Reader& reader, const json& document, const std::map<std:
       reader.fail(pointer + "/name", fmt::format("a motion can not be called '{}'", motion.name));
     if (!motion_names.insert(motion.name).second)
       reader.fail(pointer + "/name", fmt::format("motion '{}' is given twice", motion.name));
-    const json& markers = reader.member(motions[i], pointer, "markers", type::array, true);
-    for (size_t k = 0; k < markers.size(); ++k) {
-      std::string at = fmt::format("{}/markers/{}", pointer, k);
-      reader.expect(markers[k], at, type::string);
-      std::string name = markers[k].get<std::string>();
-      if (!marker_at.count(name))
-        reader.fail(at, fmt::format("motion '{}' names unknown marker '{}'", motion.name, name));
-      motion.markers.push_back(name);
-    }
+    motion.markers = read_marker_names(reader, motions[i], pointer, marker_at, "motion '" + motion.name + "'");
     if (motion.markers.size() < 3)
       reader.fail(pointer + "/markers",
                   fmt::format("motion '{}' needs at least 3 markers for a rigid motion", motion.name));
@@ -656,15 +664,7 @@ Scene parse_or_throw(std::string_view text, const std::filesystem::path& path) {
       reader.fail(pointer + "/name", fmt::format("duplicate boundary name '{}'", boundary.name));
     boundary.kind =
         reader.choice(reader.member(entry, pointer, "kind", type::string, true), pointer + "/kind", boundary_kinds);
-    const json& names = reader.member(entry, pointer, "markers", type::array, true);
-    for (size_t k = 0; k < names.size(); ++k) {
-      std::string at = fmt::format("{}/markers/{}", pointer, k);
-      reader.expect(names[k], at, type::string);
-      std::string name = names[k].get<std::string>();
-      if (!marker_at.count(name))
-        reader.fail(at, fmt::format("boundary '{}' names unknown marker '{}'", boundary.name, name));
-      boundary.markers.push_back(name);
-    }
+    boundary.markers = read_marker_names(reader, entry, pointer, marker_at, "boundary '" + boundary.name + "'");
     size_t minimum = boundary.kind == BoundaryKind::midline ? 2 : 3;
     if (boundary.markers.size() < minimum)
       reader.fail(
