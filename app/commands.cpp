@@ -497,6 +497,33 @@ const std::vector<Definition>& definitions() {
              a.fail(fmt::format("piece '{}' moves by '{}'", piece.name, name));
          scene.motions.erase(found);
        }},
+      {{"set_examples", R"({"meshes": [path, ...], "ridge": number?, "gate": [number, number]?})",
+        "sets the example shapes (mesh files or folders, relative to the scene file; [] removes them) and turns "
+        "them on; ridge and gate omitted: chosen by leave-one-out"},
+       [](Scene& scene, const Arguments& a) {
+         if (!a.has("meshes")) a.fail("missing argument \"meshes\"");
+         ExamplesSpec examples;
+         examples.meshes = a.names("meshes");
+         for (const auto& mesh : examples.meshes)
+           if (mesh.empty()) a.fail("an example's path is empty");
+         if (a.has("ridge")) {
+           examples.ridge = a.number("ridge");
+           if (*examples.ridge < 0.0 || *examples.ridge > 1e6)
+             a.fail(fmt::format("ridge {} is outside [0, 1e6]", *examples.ridge));
+         }
+         if (a.has("gate")) {
+           const auto& gate = a.raw("gate");
+           if (!gate.is_array() || gate.size() != 2 || !gate[0].is_number() || !gate[1].is_number())
+             a.fail("\"gate\" is [e0, e1], two numbers");
+           examples.gate = std::array<double, 2>{gate[0].get<double>(), gate[1].get<double>()};
+           if (!((*examples.gate)[0] >= 0.0 && (*examples.gate)[0] <= (*examples.gate)[1] &&
+                 (*examples.gate)[1] <= 1.0))
+             a.fail(fmt::format("gate [{}, {}] must rise within [0, 1]", (*examples.gate)[0], (*examples.gate)[1]));
+         }
+         if (examples.meshes.empty()) examples = {};
+         scene.examples = examples;
+         scene.deformer.examples = !examples.meshes.empty();
+       }},
       {{"set_wrinkle_model", R"({"path": path})",
         "sets the wrinkle model (a `wrinkles fit` folder), relative to the scene file; \"\" removes it"},
        [](Scene& scene, const Arguments& a) {

@@ -248,9 +248,13 @@ Expected<MeshDeformer*> StudioSession::ready_deformer() {
     return build.wait_for(std::chrono::seconds(0)) == std::future_status::ready;
   });
   const DeformerSpec& spec = scene().deformer;
-  if (deformer_.deformer && deformer_revision_ == binding_revision() && deformer_spec_ == spec)
+  // Reloaded when the scene's examples change; held, so that a new one is never at an old one's address.
+  const std::shared_ptr<const ExampleMeshes>& examples = pipeline().examples;
+  if (deformer_.deformer && deformer_revision_ == binding_revision() && deformer_spec_ == spec &&
+      deformer_examples_ == examples)
     return deformer_.deformer.get();
-  const bool same = building_revision_ == binding_revision() && building_spec_ == spec;
+  const bool same =
+      building_revision_ == binding_revision() && building_spec_ == spec && building_examples_ == examples;
   if (same && building_error_) return *building_error_;
   if (same && building_.valid()) {
     if (building_.wait_for(std::chrono::seconds(0)) != std::future_status::ready) return nullptr;
@@ -262,6 +266,7 @@ Expected<MeshDeformer*> StudioSession::ready_deformer() {
     deformer_ = std::move(*made);
     deformer_revision_ = building_revision_;
     deformer_spec_ = spec;
+    deformer_examples_ = building_examples_;
     ++deformer_generation_;
     return deformer_.deformer.get();
   }
@@ -285,6 +290,7 @@ Expected<MeshDeformer*> StudioSession::ready_deformer() {
   });
   building_revision_ = binding_revision();
   building_spec_ = spec;
+  building_examples_ = examples;
   building_error_.reset();
   return nullptr;
 }

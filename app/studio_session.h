@@ -206,10 +206,12 @@ class StudioSession {
   WrinkleWarp deformer_;
   unsigned long deformer_revision_ = ~0ul, deformer_generation_ = 0;
   DeformerSpec deformer_spec_;
+  std::shared_ptr<const ExampleMeshes> deformer_examples_;  // the pipeline's examples it was made with
   // The build in the background and what it is for; builds for an older scene finish in `abandoned_`.
   std::future<DeformerResult> building_;
   unsigned long building_revision_ = ~0ul;
   DeformerSpec building_spec_;
+  std::shared_ptr<const ExampleMeshes> building_examples_;
   std::optional<Error> building_error_;  // the last build's failure, for its revision and spec
   std::vector<std::future<DeformerResult>> abandoned_;
 };

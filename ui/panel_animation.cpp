@@ -159,7 +159,15 @@ void Studio::take_section() {
   if (ImGui::Combo("deformer", &kind, kinds, 3) && kind != static_cast<int>(scene.deformer.kind))
     run({"set_deformer", json({{"deformer", kinds[kind]}}).dump()});
   if (scene.deformer.kind != DeformerKind::rbf) ImGui::Checkbox("GPU deformer", &use_gpu_);
-  // The scene's example shapes on or off (compare the deformer alone), and this frame's weights.
+  // The scene's example shapes: set from a folder or file, on or off (compare the deformer alone), and this
+  // frame's weights.
+  if (examples_path_.empty() && scene.examples.meshes.size() == 1) examples_path_ = scene.examples.meshes[0];
+  ImGui::SetNextItemWidth(220);
+  ImGui::InputTextWithHint("##examples", "example shapes: folder or file", &examples_path_);
+  ImGui::SameLine();
+  if (button("Set examples"))
+    run({"set_examples",
+         json({{"meshes", examples_path_.empty() ? json::array() : json::array({examples_path_})}}).dump()});
   if (!scene.examples.meshes.empty()) {
     bool examples = scene.deformer.examples;
     if (ImGui::Checkbox("example shapes", &examples))

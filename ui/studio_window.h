@@ -158,8 +158,10 @@ class Studio {
   bool show_history_ = false, recovery_offered_ = false, quit_ = false;
   std::string popup_, path_buffer_;
   unsigned long units_prompt_revision_ = 0;
-  std::string wrinkle_path_, wrinkle_info_;  // the Animation tab's model field; the loaded model
-  std::string wrinkle_key_;                  // what wrinkle_textures_ were loaded from
+  std::string wrinkle_path_, wrinkle_info_;
+  std::string
+      examples_path_;  // the Animation tab's example shapes field  // the Animation tab's model field; the loaded model
+  std::string wrinkle_key_;  // what wrinkle_textures_ were loaded from
   std::shared_ptr<const WrinkleTextures> wrinkle_textures_;
   std::string message_;
   bool message_is_error_ = false;

@@ -58,6 +58,7 @@ const std::map<std::string, std::string> examples = {
     {"set_region", R"({"vertices": [5, 3, 4, 10]})"},
     {"paint_region", R"({"add": [1, 2, 3]})"},
     {"set_wrinkle_model", R"({"path": "wrinkles/ict"})"},
+    {"set_examples", R"({"meshes": ["expressions"], "gate": [0.5, 0.9]})"},
     {"set_motion", R"({"name": "jaw", "markers": ["chin", "chin_bottom", "mask_jaw_L", "mask_jaw_R"]})"},
     {"remove_motion", R"({"name": "jaw"})"},
     {"set_pieces", R"({"motions": [{"name": "jaw", "markers": ["chin", "chin_bottom", "mask_jaw_L"]}],

@@ -211,8 +211,7 @@ TEST(Studio, ExampleShapesSwitchInTheAnimationPanel) {
   test::write_examples(dir, shapes);
   test::write_mixture_take(dir / "mix.trc", shapes, rest->topology.markers.points, rest->topology.markers.positions,
                            rest->topology.markers.names, scene.units);
-  scene.examples.meshes = {"examples"};
-  scene.animation = "mix.trc";
+  scene.animation = "mix.trc";  // the examples are set in the studio
   scene.animation_format = "trc";
   scene.animation_options = {};
   ASSERT_TRUE(save_scene(scene, dir / "scene.json").ok());
@@ -222,7 +221,11 @@ TEST(Studio, ExampleShapesSwitchInTheAnimationPanel) {
   const std::string script =
       "show_panel {\"name\": \"Animation\"}\nplay {\"playing\": false}\nbind\nset_frame {\"frame\": 6}\n"
       "set_view {\"markers\": false, \"performer\": false}\n" +
-      shot("warm") + shot("on") + "set_deformer {\"deformer\": \"shell\", \"examples\": false}\n" + shot("off");
+      shot("before") +
+      "set_examples {\"meshes\": [\"examples\"]}\n"
+      "set_view {\"markers\": false, \"performer\": false}\n" +
+      shot("warm") + shot("on") + "set_deformer {\"deformer\": \"shell\", \"examples\": false}\n" + shot("off") +
+      "set_deformer {\"deformer\": \"shell\", \"examples\": true}\nsave\n";
   ASSERT_TRUE(write_file_atomically(dir / "examples.txt", script).ok());
   test::Run r = run_command(std::string(FACEWARP_BINARY) + " studio " + (dir / "scene.json").string() +
                             " --headless --size 1280x720 --script " + (dir / "examples.txt").string());
@@ -236,6 +239,16 @@ TEST(Studio, ExampleShapesSwitchInTheAnimationPanel) {
   cv::cvtColor(difference, difference, cv::COLOR_BGR2GRAY);
   cv::threshold(difference, changed, 10, 255, cv::THRESH_BINARY);
   EXPECT_GT(cv::countNonZero(changed), 2000);
+  // Before the examples were set the viewport was the deformer alone, as with them off.
+  cv::Mat before = cv::imread((dir / "before.png").string());
+  ASSERT_FALSE(before.empty());
+  cv::absdiff(before(viewport), off(viewport), difference);
+  cv::cvtColor(difference, difference, cv::COLOR_BGR2GRAY);
+  cv::threshold(difference, changed, 10, 255, cv::THRESH_BINARY);
+  EXPECT_LT(cv::countNonZero(changed), 50);
+  auto saved = load_scene(dir / "scene.json");
+  ASSERT_TRUE(saved.ok()) << saved.error().message;
+  EXPECT_EQ(saved->examples.meshes, std::vector<std::string>{"examples"});
 }
 
 // Real input in a real window: Xvfb, the studio, xdotool.
