@@ -20,6 +20,7 @@ Expected<bool> StageCache::load_mesh(const Scene& scene) {
   pipeline_.bvh = std::make_unique<TriangleBvh>(pipeline_.mesh);
   mesh_path_ = path;
   example_files_.reset();
+  example_error_.reset();
   pipeline_.examples.reset();
   ++mesh_revision_;
   return true;
@@ -73,16 +74,19 @@ std::optional<Error> StageCache::update(const Scene& scene, Stage last, const Bi
   if (last == Stage::surface) return std::nullopt;
   std::vector<std::string> example_files;
   for (const auto& file : scene.examples.meshes) example_files.push_back(scene.resolve(file).string());
-  if (example_files_ != example_files) {
+  if (example_files_ != example_files) {  // read once per list of files, failed or not
     pipeline_.examples.reset();
-    example_files_.reset();
+    example_error_.reset();
     if (!scene.examples.meshes.empty()) {
       auto loaded = load_example_meshes(scene, pipeline_.mesh);
-      if (!loaded) return loaded.error();
-      pipeline_.examples = std::make_shared<const ExampleMeshes>(std::move(*loaded));
+      if (loaded)
+        pipeline_.examples = std::make_shared<const ExampleMeshes>(std::move(*loaded));
+      else
+        example_error_ = loaded.error();
     }
     example_files_ = std::move(example_files);
   }
+  if (example_error_) return *example_error_;
   if (binding_inputs_ == binding) return std::nullopt;
   bool reuse = reuse_binding_ && reuse_surface_;
   auto built = build_scene_binding(scene, pipeline_.mesh, pipeline_.topology, *pipeline_.surface, options,

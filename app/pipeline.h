@@ -82,6 +82,7 @@ class StageCache {
   std::optional<SurfaceInputs> surface_inputs_;
   std::optional<BindingInputs> binding_inputs_;
   std::optional<std::vector<std::string>> example_files_;  // the "examples" the loaded ones were read for
+  std::optional<Error> example_error_;                     // why they could not be read
   // The last binding and the surface it was made on, for an incremental rebind.
   std::optional<Binding> reuse_binding_;
   std::optional<ControlSurface> reuse_surface_;
