@@ -21,20 +21,6 @@ bool finite(const glm::dvec3& p) {
   return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
 }
 
-// The head's best rigid motion from the rest markers to `markers`, over `head` (every marker when empty).
-RigidTransform head_motion(std::span<const glm::dvec3> rest, std::span<const glm::dvec3> markers,
-                           const std::vector<int>& head, std::vector<glm::dvec3>& rest_set,
-                           std::vector<glm::dvec3>& moved_set) {
-  if (head.empty()) return best_rigid_transform(rest, markers);
-  rest_set.resize(head.size());
-  moved_set.resize(head.size());
-  for (size_t i = 0; i < head.size(); ++i) {
-    rest_set[i] = rest[head[i]];
-    moved_set[i] = markers[head[i]];
-  }
-  return best_rigid_transform(rest_set, moved_set);
-}
-
 double gate_of(double explained, const std::array<double, 2>& gate) {
   if (gate[1] <= gate[0]) return explained >= gate[1] ? 1.0 : 0.0;
   return glm::smoothstep(gate[0], gate[1], explained);
@@ -140,7 +126,7 @@ Expected<ExampleShapes> make_example_shapes(std::span<const glm::dvec3> rest_mar
   std::vector<ExampleShape> kept;
   for (ExampleShape& example : examples) {
     const RigidTransform h =
-        head_motion(rest_markers, example.markers, shapes.head_markers_, shapes.rest_set_, shapes.moved_set_);
+        best_rigid_transform(rest_markers, example.markers, shapes.head_markers_, shapes.rest_set_, shapes.moved_set_);
     const glm::dmat3 back = glm::transpose(h.rotation);
     std::vector<double> column(rows);
     double norm = 0.0;
@@ -279,7 +265,7 @@ void ExampleShapes::coefficients(std::span<const glm::dvec3> markers, ExampleFra
   const size_t n = names_.size(), rows = local_.size();
   frame.weights.assign(n, 0.0);
   frame.explained = frame.gate = 0.0;
-  frame.head = head_motion(rest_markers_, markers, head_markers_, rest_set_, moved_set_);
+  frame.head = best_rigid_transform(rest_markers_, markers, head_markers_, rest_set_, moved_set_);
   if (n == 0 || markers.size() * 3 != rows) return;
   const glm::dmat3 turn = glm::transpose(frame.head.rotation);
   double dd = 0.0;

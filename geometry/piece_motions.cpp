@@ -347,12 +347,7 @@ Expected<PieceMotions> make_piece_motions(const Mesh& rest, std::span<const glm:
 void PieceMotions::motion_frame(std::span<const glm::dvec3> markers, PieceFrame& frame) const {
   frame.motions.resize(motions_.size());
   auto fit = [&](const MarkerSetMotion& motion) {
-    const size_t count = motion.markers.size();
-    for (size_t k = 0; k < count; ++k) {
-      rest_set_[k] = rest_markers_[motion.markers[k]];
-      moved_set_[k] = markers[motion.markers[k]];
-    }
-    return best_rigid_transform(std::span(rest_set_).first(count), std::span(moved_set_).first(count));
+    return best_rigid_transform(rest_markers_, markers, motion.markers, rest_set_, moved_set_);
   };
   frame.head = fit(motions_[0]);
   const glm::dmat3 back = glm::transpose(frame.head.rotation);

@@ -30,4 +30,17 @@ RigidTransform best_rigid_transform(std::span<const glm::dvec3> from, std::span<
   return result;
 }
 
+RigidTransform best_rigid_transform(std::span<const glm::dvec3> from, std::span<const glm::dvec3> to,
+                                    std::span<const int> subset, std::vector<glm::dvec3>& from_scratch,
+                                    std::vector<glm::dvec3>& to_scratch) {
+  if (subset.empty()) return best_rigid_transform(from, to);
+  from_scratch.resize(subset.size());
+  to_scratch.resize(subset.size());
+  for (size_t i = 0; i < subset.size(); ++i) {
+    from_scratch[i] = from[subset[i]];
+    to_scratch[i] = to[subset[i]];
+  }
+  return best_rigid_transform(from_scratch, to_scratch);
+}
+
 }  // namespace facewarp

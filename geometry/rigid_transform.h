@@ -3,6 +3,7 @@
 #pragma once
 
 #include <span>
+#include <vector>
 
 #include <glm/mat3x3.hpp>
 #include <glm/vec3.hpp>
@@ -17,5 +18,10 @@ struct RigidTransform {
 
 // Proper rotation (det = +1) minimising Σ |R from_i + t - to_i|²; identity for fewer than 3 points.
 RigidTransform best_rigid_transform(std::span<const glm::dvec3> from, std::span<const glm::dvec3> to);
+// The same over the points `subset` names (every point when it is empty), gathered into the scratch
+// buffers (resized: no allocation once they are large enough).
+RigidTransform best_rigid_transform(std::span<const glm::dvec3> from, std::span<const glm::dvec3> to,
+                                    std::span<const int> subset, std::vector<glm::dvec3>& from_scratch,
+                                    std::vector<glm::dvec3>& to_scratch);
 
 }  // namespace facewarp
