@@ -22,6 +22,7 @@
 #include "geometry/mesh_io.h"
 #include "geometry/rbf_deformer.h"
 #include "geometry/shell_deformer.h"
+#include "geometry/trc.h"
 
 using namespace facewarp;
 
@@ -125,7 +126,7 @@ int main(int argc, char** argv) {
     return 1;
   }
   const Mesh& neutral = pipeline->mesh;
-  const double to_mm = pipeline->scene.units == "cm" ? 10.0 : pipeline->scene.units == "m" ? 1000.0 : 1.0;
+  const double to_mm = *unit_scale(pipeline->scene.units, "mm");  // the scene's units are checked when it is read
   const auto& markers = pipeline->topology.markers;
 
   // Vertices that are scored: those that follow the control surface fully (bound, and beyond an

@@ -21,6 +21,7 @@
 #include "app/scene_examples.h"
 #include "geometry/file_io.h"
 #include "geometry/mesh_setup.h"
+#include "geometry/trc.h"
 
 using namespace facewarp;
 
@@ -120,10 +121,7 @@ int main(int argc, char** argv) {
               {},
               {},
               weld_uv_seams(neutral),
-              scene.units == "cm"   ? 10.0
-              : scene.units == "m"  ? 1000.0
-              : scene.units == "in" ? 25.4
-                                    : 1.0};
+              *unit_scale(scene.units, "mm")};  // the scene's units are checked when it is read
   const std::vector<bool> region = region_mask(scene, neutral.positions.size());
   std::vector<char> in_piece(neutral.positions.size(), 0);
   for (const PieceSpec& piece : scene.pieces)

@@ -17,6 +17,7 @@
 #include "app/scene_deformer.h"
 #include "geometry/file_io.h"
 #include "geometry/mesh_io.h"
+#include "geometry/trc.h"
 
 using namespace facewarp;
 
@@ -54,7 +55,7 @@ int main(int argc, char** argv) {
     return 1;
   }
   const Mesh& neutral = pipeline->mesh;
-  const double to_mm = scene.units == "cm" ? 10.0 : scene.units == "m" ? 1000.0 : scene.units == "in" ? 25.4 : 1.0;
+  const double to_mm = *unit_scale(scene.units, "mm");  // the scene's units are checked when it is read
   const auto& points = pipeline->topology.markers.points;
 
   std::vector<std::string> names;
