@@ -10,7 +10,9 @@
 
 #include <glm/geometric.hpp>
 
+#include "app/pipeline.h"
 #include "app/scene.h"
+#include "app/scene_test_support.h"
 #include "geometry/mesh.h"
 #include "geometry/mesh_io.h"
 #include "geometry/trc.h"
@@ -79,6 +81,33 @@ inline std::vector<std::vector<double>> write_mixture_take(
   auto saved = save_trc(file, take);
   EXPECT_TRUE(saved) << (saved ? "" : saved.error().message);
   return mix;
+}
+
+// The default scene written as `dir`/scene.json with `count` sculpted shapes in `dir`/examples (named by its
+// "examples" when `named`) and a take of their mixtures, `dir`/mix.trc, as its animation.
+struct ExampleScene {
+  std::filesystem::path path;
+  std::vector<Mesh> shapes;
+  std::vector<std::vector<double>> mix;  // the take's weights per frame
+};
+inline ExampleScene write_example_scene(const std::filesystem::path& dir, int count, bool named = true) {
+  Scene scene = default_scene_in(dir);
+  auto rest = run_pipeline(source_dir() / "scenes/default.json", Stage::topology);
+  EXPECT_TRUE(rest.ok());
+  ExampleScene out;
+  if (!rest) return out;
+  const SceneTopology& topology = rest->topology;
+  out.shapes = sculpt_examples(rest->mesh, topology.markers.positions, count);
+  write_examples(dir, out.shapes);
+  out.mix = write_mixture_take(dir / "mix.trc", out.shapes, topology.markers.points, topology.markers.positions,
+                               topology.markers.names, scene.units);
+  if (named) scene.examples.meshes = {"examples"};
+  scene.animation = "mix.trc";
+  scene.animation_format = "trc";
+  scene.animation_options = {};
+  out.path = dir / "scene.json";
+  EXPECT_TRUE(save_scene(scene, out.path).ok());
+  return out;
 }
 
 }  // namespace facewarp::test

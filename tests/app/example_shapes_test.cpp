@@ -22,26 +22,15 @@
 namespace facewarp {
 namespace {
 
-// The default scene in `dir` with `count` sculpted examples in dir/examples, and how they are judged.
-struct ExampleScene {
-  std::filesystem::path path;
-  std::vector<Mesh> shapes;
-};
-
-ExampleScene example_scene(const std::filesystem::path& dir, int count, std::optional<double> ridge = 0.0,
-                           std::optional<std::array<double, 2>> gate = std::array<double, 2>{0.5, 0.9}) {
-  Scene scene = test::default_scene_in(dir);
-  auto rest = run_pipeline(test::source_dir() / "scenes/default.json", Stage::topology);
-  EXPECT_TRUE(rest.ok());
-  ExampleScene out;
-  out.shapes = test::sculpt_examples(rest->mesh, rest->topology.markers.positions, count);
-  test::write_examples(dir, out.shapes);
-  scene.examples.meshes = {"examples"};
+// test::write_example_scene's scene with the ridge and the gate set (by default: exact at the examples).
+test::ExampleScene example_scene(const std::filesystem::path& dir, int count, std::optional<double> ridge = 0.0,
+                                 std::optional<std::array<double, 2>> gate = std::array<double, 2>{0.5, 0.9}) {
+  test::ExampleScene made = test::write_example_scene(dir, count);
+  Scene scene = *load_scene(made.path);
   scene.examples.ridge = ridge;
   scene.examples.gate = gate;
-  out.path = dir / "scene.json";
-  EXPECT_TRUE(save_scene(scene, out.path).ok());
-  return out;
+  EXPECT_TRUE(save_scene(scene, made.path).ok());
+  return made;
 }
 
 std::vector<glm::dvec3> markers_on(const ScenePipeline& pipeline, const Mesh& shape) {
@@ -52,7 +41,7 @@ std::vector<glm::dvec3> markers_on(const ScenePipeline& pipeline, const Mesh& sh
 
 TEST(ExampleShapesScene, EveryDeformerGivesAnExampleBackFromItsMarkers) {
   auto dir = test::temporary_dir();
-  ExampleScene made = example_scene(dir, 4);
+  test::ExampleScene made = example_scene(dir, 4);
   auto pipeline = run_pipeline(made.path, Stage::binding);
   ASSERT_TRUE(pipeline.ok()) << pipeline.error().message;
   ASSERT_TRUE(pipeline->examples);
@@ -84,7 +73,7 @@ TEST(ExampleShapesScene, EveryDeformerGivesAnExampleBackFromItsMarkers) {
 
 TEST(ExampleShapesScene, MarkersNoExampleExplainsLeaveTheDeformerAlone) {
   auto dir = test::temporary_dir();
-  ExampleScene made = example_scene(dir, 4, std::nullopt, std::nullopt);  // λ and gate by leave-one-out
+  test::ExampleScene made = example_scene(dir, 4, std::nullopt, std::nullopt);  // λ and gate by leave-one-out
   auto pipeline = run_pipeline(made.path, Stage::binding);
   ASSERT_TRUE(pipeline.ok()) << pipeline.error().message;
   auto deformer = make_scene_deformer(*pipeline, 2);
@@ -116,18 +105,9 @@ TEST(ExampleShapesScene, MarkersNoExampleExplainsLeaveTheDeformerAlone) {
 
 TEST(ExampleShapesScene, TheBakesWeightsRecoverTheMixOfATake) {
   auto dir = test::temporary_dir();
-  ExampleScene made = example_scene(dir, 3, 1e-6);
-  auto pipeline = run_pipeline(made.path, Stage::binding);
-  ASSERT_TRUE(pipeline.ok()) << pipeline.error().message;
-  // A take of mixtures: frame f mixes the sculpts' markers with weights that change over the take.
-  const auto mix = test::write_mixture_take(dir / "mix.trc", made.shapes, pipeline->topology.markers.points,
-                                            pipeline->topology.markers.positions, pipeline->topology.markers.names,
-                                            pipeline->scene.units);
-  Scene scene = pipeline->scene;
-  scene.animation = "mix.trc";
-  scene.animation_format = "trc";
-  scene.animation_options = {};
-  ASSERT_TRUE(save_scene(scene, made.path).ok());
+  // Its take mixes the sculpts' markers with weights that change over the take.
+  test::ExampleScene made = example_scene(dir, 3, 1e-6);
+  const auto& mix = made.mix;
   auto run = test::run(fmt::format("bake {} --out {} --format pc2 --weights {}", test::quoted(made.path),
                                    test::quoted(dir / "bake"), test::quoted(dir / "weights.csv")));
   ASSERT_EQ(run.exit_code, 0) << run.output;
@@ -164,7 +144,7 @@ TEST(ExampleShapesScene, TheBakesWeightsRecoverTheMixOfATake) {
 
 TEST(ExampleShapesScene, BadExamplesNameTheFile) {
   auto dir = test::temporary_dir();
-  ExampleScene made = example_scene(dir, 2);
+  test::ExampleScene made = example_scene(dir, 2);
   auto bind = [&]() -> std::string {
     auto pipeline = run_pipeline(made.path, Stage::binding);
     if (!pipeline) return pipeline.error().message;
@@ -238,7 +218,7 @@ TEST(ExampleShapesScene, BadExamplesNameTheFile) {
 
 TEST(ExampleShapesScene, TheStudioSwitchesThemOffAndOn) {
   auto dir = test::temporary_dir();
-  ExampleScene made = example_scene(dir, 2);
+  test::ExampleScene made = example_scene(dir, 2);
   Scene scene = *load_scene(made.path);
   ASSERT_TRUE(scene.deformer.examples);
   auto off = apply_command(scene, {"set_deformer", R"({"deformer": "shell", "examples": false})"});

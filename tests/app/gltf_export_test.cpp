@@ -21,7 +21,6 @@
 #include "app/scene_animation.h"
 #include "app/scene_bake.h"
 #include "app/scene_deformer.h"
-#include "app/scene_test_support.h"
 #include "example_support.h"
 #include "geometry/file_io.h"
 #include "test_support.h"
@@ -409,18 +408,7 @@ TEST_F(GltfExport, TargetCapIsKeptAndItsErrorStated) {
 TEST(GltfExamples, TheExamplesAreNamedTargetsWithTheirWeights) {
   FACEWARP_REQUIRE_VALIDATOR();
   auto dir = test::temporary_dir();
-  Scene scene = test::default_scene_in(dir);
-  auto rest = run_pipeline(test::source_dir() / "scenes/default.json", Stage::binding);
-  ASSERT_TRUE(rest.ok());
-  const std::vector<Mesh> shapes = test::sculpt_examples(rest->mesh, rest->topology.markers.positions, 3);
-  test::write_examples(dir, shapes);
-  test::write_mixture_take(dir / "mix.trc", shapes, rest->topology.markers.points, rest->topology.markers.positions,
-                           rest->topology.markers.names, scene.units);
-  scene.examples.meshes = {"examples"};
-  scene.animation = "mix.trc";
-  scene.animation_format = "trc";
-  scene.animation_options = {};
-  ASSERT_TRUE(save_scene(scene, dir / "scene.json").ok());
+  test::write_example_scene(dir, 3);
   auto run = test::run(fmt::format("bake {} --out {} --format glb --up z --units mm --weights {}",
                                    test::quoted(dir / "scene.json"), test::quoted(dir / "bake"),
                                    test::quoted(dir / "weights.csv")));

@@ -6,7 +6,6 @@
 
 #include "app/pipeline.h"
 #include "app/scene_deformer.h"
-#include "app/scene_test_support.h"
 #include "cli/render_command.h"
 #include "example_support.h"
 #include "gpu/gpu_deformer.h"
@@ -18,12 +17,7 @@ namespace {
 TEST(GpuExamples, TheShaderCorrectsAsTheCpuDoes) {
   test::gl_context();
   auto dir = test::temporary_dir();
-  Scene scene = test::default_scene_in(dir);
-  ScenePipeline rest = test::load_bound(test::source_dir() / "scenes/default.json");
-  const std::vector<Mesh> shapes = test::sculpt_examples(rest.mesh, rest.topology.markers.positions, 3);
-  test::write_examples(dir, shapes);
-  scene.examples.meshes = {"examples"};
-  ASSERT_TRUE(save_scene(scene, dir / "scene.json").ok());
+  const std::vector<Mesh> shapes = test::write_example_scene(dir, 3).shapes;
   ScenePipeline pipeline = test::load_bound(dir / "scene.json");
   auto gpu = make_gpu_scene(pipeline, false);
   ASSERT_TRUE(gpu.ok()) << gpu.error().message;

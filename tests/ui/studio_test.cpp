@@ -16,9 +16,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "app/pipeline.h"
 #include "app/scene.h"
-#include "app/scene_test_support.h"
 #include "app/scene_wrinkles.h"
 #include "app/studio_session.h"
 #include "example_support.h"
@@ -204,17 +202,7 @@ TEST(Studio, AHeadlessRunKeepsUnsavedEdits) {
 // viewport with a stale GPU scene).
 TEST(Studio, ExampleShapesSwitchInTheAnimationPanel) {
   auto dir = test::temporary_dir();
-  Scene scene = test::default_scene_in(dir);
-  auto rest = run_pipeline(test::source_dir() / "scenes/default.json", Stage::topology);
-  ASSERT_TRUE(rest.ok());
-  const std::vector<Mesh> shapes = test::sculpt_examples(rest->mesh, rest->topology.markers.positions, 3);
-  test::write_examples(dir, shapes);
-  test::write_mixture_take(dir / "mix.trc", shapes, rest->topology.markers.points, rest->topology.markers.positions,
-                           rest->topology.markers.names, scene.units);
-  scene.animation = "mix.trc";  // the examples are set in the studio
-  scene.animation_format = "trc";
-  scene.animation_options = {};
-  ASSERT_TRUE(save_scene(scene, dir / "scene.json").ok());
+  test::write_example_scene(dir, 3, false);  // the examples are set in the studio
   auto shot = [&](const char* name) {
     return "screenshot {\"path\": \"" + (dir / (std::string(name) + ".png")).string() + "\"}\n";
   };
