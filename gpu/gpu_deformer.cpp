@@ -450,7 +450,6 @@ void GpuDeformer::attach_examples(const ExampleShapes& examples) {
   glBufferData(GL_SHADER_STORAGE_BUFFER, static_cast<GLsizeiptr>(basis.size() * sizeof(float)), basis.data(),
                GL_STATIC_DRAW);
   example_staging_.assign(std::max<size_t>(n, 1), 0.0f);
-  example_stride_ = static_cast<int>(examples.stride());
   if (!example_weight_buffer_) glGenBuffers(1, &example_weight_buffer_);
   glBindBuffer(GL_SHADER_STORAGE_BUFFER, example_weight_buffer_);
   glBufferData(GL_SHADER_STORAGE_BUFFER, static_cast<GLsizeiptr>(example_staging_.size() * sizeof(float)), nullptr,
@@ -626,7 +625,7 @@ void GpuDeformer::bind_for_drawing(const ShaderProgram& program) const {
   program.set("examples", correct ? 1 : 0);
   if (correct) {
     program.set("example_count", static_cast<int>(example_frame_.weights.size()));
-    program.set("example_stride", example_stride_);
+    program.set("example_stride", static_cast<int>(examples_->stride()));
     program.set("example_rotation", glm::mat3(example_frame_.head.rotation));
   }
 }

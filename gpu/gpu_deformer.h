@@ -146,7 +146,6 @@ class GpuDeformer {
   std::unique_ptr<ExampleShapes> examples_;
   ExampleFrame example_frame_;
   std::vector<float> example_staging_;
-  int example_stride_ = 0;
   std::vector<float> piece_staging_;
   std::vector<glm::dvec3> rest_positions_;  // per mesh vertex
   ShellFrame shell_frame_;
