@@ -1,6 +1,7 @@
 #include "app/scene_deformer.h"
 
 #include <algorithm>
+#include <future>
 #include <thread>
 
 #include <fmt/format.h>
@@ -195,15 +196,18 @@ const ExampleFrame* example_frame(const MeshDeformer& deformer) {
 
 Expected<std::unique_ptr<MeshDeformer>> make_deformer(const DeformerSpec& spec, const DeformerSource& source,
                                                       int threads) {
-  auto deformer = make_region_deformer(spec, source, threads);
-  if (!deformer) return deformer;
   const bool own_markers = source.markers_on == nullptr || source.markers_on == &source.mesh;
   const bool examples = spec.examples && own_markers && source.examples && !source.examples->positions.empty();
-  if (source.scene.pieces.empty() && !examples) return deformer;
+  if (source.scene.pieces.empty() && !examples) return make_region_deformer(spec, source, threads);
+  // The pieces' motions do not depend on the region's deformer: made beside it, on a thread of their own.
   std::vector<glm::dvec3> rest_markers;
   for (const auto& p : source.topology.markers.points)
     rest_markers.push_back(evaluate(*(source.markers_on ? source.markers_on : &source.mesh), p));
-  auto pieces = make_scene_piece_motions(source.scene, source.mesh, rest_markers);
+  auto pieces_made =
+      std::async(std::launch::async, [&] { return make_scene_piece_motions(source.scene, source.mesh, rest_markers); });
+  auto deformer = make_region_deformer(spec, source, threads);
+  auto pieces = pieces_made.get();
+  if (!deformer) return deformer;
   if (!pieces) return pieces.error();
   auto layered = std::make_unique<LayeredDeformer>(std::move(*deformer), std::move(*pieces), source.mesh);
   if (examples) {

@@ -247,7 +247,7 @@ Expected<PieceMotions> make_piece_motions(const Mesh& rest, std::span<const glm:
               {local[weld.welded_of[t[0]]], local[weld.welded_of[t[1]]], local[weld.welded_of[t[2]]]}, entries, mass);
         Eigen::SparseMatrix<double> laplacian(size, size);
         laplacian.setFromTriplets(entries.begin(), entries.end());
-        Eigen::SparseMatrix<double> bending = laplacian * mass.cwiseInverse().asDiagonal() * laplacian;
+        const Eigen::SparseMatrix<double> bending = bending_energy(laplacian, mass);
         const double reach = pm.falloff * glm::distance(lo, hi);
         const double pull = 1.0 / (reach * reach * reach * reach);
         Eigen::SparseMatrix<double> system = bending.topLeftCorner(unknowns, unknowns);

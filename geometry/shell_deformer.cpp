@@ -40,8 +40,9 @@ std::array<glm::dvec3, 2> tangent_frame(const glm::dvec3& n) {
   return {glm::dvec3(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x), glm::dvec3(b, sign + n.y * n.y * a, -n.y)};
 }
 
-// While the solve runs its own blocks on every core, a threaded BLAS (OpenBLAS, when it provides the
-// system's BLAS) runs single-threaded: its threads on top of ours would oversubscribe the cores.
+// A threaded BLAS (OpenBLAS, when it provides the system's BLAS) runs single-threaded while this is in
+// scope: under the solve's own blocks on every core, or beside other set-up work, its threads would
+// oversubscribe the cores.
 class SerialBlas {
  public:
   SerialBlas() {
@@ -65,33 +66,48 @@ class SerialBlas {
   int threads_ = 1;
 };
 
-// CHOLMOD's supernodal factor, its solve for many right-hand sides split over threads (each block with its
-// own CHOLMOD workspace; the factor is only read).
+// CHOLMOD's supernodal factor, its solve for many right-hand sides split over threads (each with its own
+// CHOLMOD workspace, reused from one chunk of columns to the next; the factor is only read).
 class SharedFactor : public Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>> {
  public:
-  Eigen::MatrixXd solve_columns(const Eigen::MatrixXd& rhs, int threads) const {
+  // Q̃⁻¹ Bᵀ for a sparse B (a row per right-hand side), dense.
+  Eigen::MatrixXd solve_columns(const Eigen::SparseMatrix<double>& transposed_rhs, int threads) const {
+    const Eigen::SparseMatrix<double> rhs = transposed_rhs.transpose();
+    const size_t n = static_cast<size_t>(rhs.rows());
     Eigen::MatrixXd x(rhs.rows(), rhs.cols());
     const int columns = static_cast<int>(rhs.cols());
     const int blocks = std::clamp(threads, 1, std::max(1, columns));
+    constexpr int chunk = 16;  // columns per solve: enough for BLAS-3 blocks, a workspace that stays small
+    std::vector<char> failed(static_cast<size_t>(blocks), 0);
     auto solve_block = [&](int block) {
       const int first = columns * block / blocks, last = columns * (block + 1) / blocks;
       if (first == last) return;
       cholmod_common common;
       cholmod_start(&common);
+      std::vector<double> values(n * chunk, 0.0);
       cholmod_dense b{};
-      b.nrow = b.d = static_cast<size_t>(rhs.rows());
-      b.ncol = static_cast<size_t>(last - first);
-      b.nzmax = b.nrow * b.ncol;
-      b.x = const_cast<double*>(rhs.data()) + static_cast<size_t>(first) * b.d;
+      b.nrow = b.d = n;
+      b.x = values.data();
       b.xtype = CHOLMOD_REAL;
       b.dtype = CHOLMOD_DOUBLE;
-      cholmod_dense* solved = cholmod_solve(CHOLMOD_A, m_cholmodFactor, &b, &common);
-      if (solved) {
-        std::memcpy(x.data() + static_cast<size_t>(first) * b.d, solved->x, b.nzmax * sizeof(double));
-        cholmod_free_dense(&solved, &common);
-      } else {
-        x.middleCols(first, last - first).setConstant(std::nan(""));
+      cholmod_dense *solved = nullptr, *y = nullptr, *e = nullptr;
+      for (int begin = first; begin < last; begin += chunk) {
+        const int count = std::min(chunk, last - begin);
+        std::fill(values.begin(), values.end(), 0.0);
+        for (int j = 0; j < count; ++j)
+          for (Eigen::SparseMatrix<double>::InnerIterator it(rhs, begin + j); it; ++it)
+            values[static_cast<size_t>(j) * n + static_cast<size_t>(it.row())] = it.value();
+        b.ncol = static_cast<size_t>(count);
+        b.nzmax = n * b.ncol;
+        if (!cholmod_solve2(CHOLMOD_A, m_cholmodFactor, &b, nullptr, &solved, nullptr, &y, &e, &common)) {
+          failed[static_cast<size_t>(block)] = 1;
+          break;
+        }
+        std::memcpy(x.data() + static_cast<size_t>(begin) * n, solved->x, n * b.ncol * sizeof(double));
       }
+      cholmod_free_dense(&solved, &common);
+      cholmod_free_dense(&y, &common);
+      cholmod_free_dense(&e, &common);
       cholmod_finish(&common);
     };
     std::optional<SerialBlas> serial;
@@ -100,7 +116,8 @@ class SharedFactor : public Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<doub
     for (int block = 1; block < blocks; ++block) helpers.emplace_back(solve_block, block);
     solve_block(0);
     for (auto& helper : helpers) helper.join();
-    if (!x.allFinite()) throw DataError("shell deformer: the shell's system could not be solved");
+    if (std::count(failed.begin(), failed.end(), 1) > 0 || !x.allFinite())
+      throw DataError("shell deformer: the shell's system could not be solved");
     return x;
   }
 };
@@ -226,9 +243,7 @@ Expected<ShellDeformer> make_shell_deformer(const Mesh& rest, std::span<const Su
     }
     Eigen::SparseMatrix<double> laplacian(unknowns, unknowns);
     laplacian.setFromTriplets(entries.begin(), entries.end());
-    Eigen::VectorXd inverse_mass = mass.cwiseInverse();
-    Eigen::SparseMatrix<double> energy = laplacian * inverse_mass.asDiagonal() * laplacian;
-    energy += (options.stretch / (h * h)) * laplacian;
+    const Eigen::SparseMatrix<double> energy = bending_energy(laplacian, mass, options.stretch / (h * h));
 
     // Constraints: one row per active marker, its barycentric weights on its triangle's vertices.
     const int constraints = static_cast<int>(active.size());
@@ -245,13 +260,17 @@ Expected<ShellDeformer> make_shell_deformer(const Mesh& rest, std::span<const Su
     const double rho = energy.diagonal().mean();
     Eigen::SparseMatrix<double> augmented = energy + rho * Eigen::SparseMatrix<double>(c.transpose() * c);
     SharedFactor cholesky;
-    cholesky.cholmod().nmethods = 1;  // AMD only: trying METIS as well costs more than it saves here
+    cholesky.cholmod().nmethods = 1;  // AMD only: METIS (alone or as well) costs more than it saves here
     cholesky.cholmod().method[0].ordering = CHOLMOD_AMD;
-    cholesky.compute(augmented);
+    {
+      // The supernodes are small: BLAS threads gain nothing here and contend with the pieces' set-up.
+      const SerialBlas serial;
+      cholesky.compute(augmented);
+    }
     if (cholesky.info() != Eigen::Success)
       throw DataError("shell deformer: the shell's system is singular (is every region piece reached by a marker?)");
     deformer.parallel_ = std::make_unique<ParallelFor>(options.threads);
-    const Eigen::MatrixXd z = cholesky.solve_columns(Eigen::MatrixXd(c.transpose()), deformer.parallel_->threads());
+    const Eigen::MatrixXd z = cholesky.solve_columns(c, deformer.parallel_->threads());
     Eigen::MatrixXd s = c * z;
     Eigen::LLT<Eigen::MatrixXd> schur(s);
     if (schur.info() != Eigen::Success || schur.rcond() < 1e-12)

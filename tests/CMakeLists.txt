@@ -33,7 +33,7 @@ add_executable(geometry_tests
   geometry/piece_motions_test.cpp
   geometry/example_shapes_test.cpp
 )
-target_link_libraries(geometry_tests PRIVATE facewarp_geometry nlohmann_json::nlohmann_json GTest::gtest_main)
+target_link_libraries(geometry_tests PRIVATE facewarp_geometry nlohmann_json::nlohmann_json Eigen3::Eigen GTest::gtest_main)
 target_compile_definitions(geometry_tests PRIVATE ${FACEWARP_TEST_DEFINITIONS})
 target_include_directories(geometry_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 facewarp_warnings(geometry_tests)

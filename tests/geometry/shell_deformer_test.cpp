@@ -3,6 +3,8 @@
 // truncated weights close to the full field, and clear errors for layouts it cannot solve.
 #include "geometry/shell_deformer.h"
 
+#include "geometry/cotangent_laplacian.h"
+
 #include <cmath>
 #include <random>
 #include <string>
@@ -84,6 +86,27 @@ std::vector<glm::dvec3> smooth_motion(const std::vector<glm::dvec3>& rest) {
     out.push_back(p + glm::dvec3(0.3 * std::sin(0.4 * p.y), 0.5 * std::cos(0.3 * p.x) - 0.2 * p.y * 0.05,
                                  0.2 * std::sin(0.5 * p.x + 0.2 * p.y)));
   return out;
+}
+
+// The energy's assembly (column by column) against Eigen's sparse products, on a sheet with a hole.
+TEST(ShellDeformer, BendingEnergyIsTheLaplaciansProductThroughTheMassPlusStretching) {
+  const Mesh mesh = curved_sheet(true);
+  std::vector<Eigen::Triplet<double>> entries;
+  const int n = static_cast<int>(mesh.positions.size());
+  Eigen::VectorXd mass = Eigen::VectorXd::Zero(n);
+  for (const auto& t : mesh.triangles)
+    add_cotangent_triangle({mesh.positions[t[0]], mesh.positions[t[1]], mesh.positions[t[2]]}, t, entries, mass);
+  for (double& m : mass) m = std::max(m, 1e-3);  // vertices on no triangle
+  Eigen::SparseMatrix<double> laplacian(n, n);
+  laplacian.setFromTriplets(entries.begin(), entries.end());
+  for (double stretch : {0.0, 0.37}) {
+    const Eigen::SparseMatrix<double> expected =
+        Eigen::SparseMatrix<double>(laplacian * mass.cwiseInverse().asDiagonal() * laplacian) + stretch * laplacian;
+    const Eigen::SparseMatrix<double> energy = bending_energy(laplacian, mass, stretch);
+    const Eigen::SparseMatrix<double> difference = energy - expected;
+    EXPECT_LE(difference.coeffs().cwiseAbs().maxCoeff(), 1e-12 * expected.coeffs().cwiseAbs().maxCoeff());
+    EXPECT_LE(energy.nonZeros(), expected.nonZeros());
+  }
 }
 
 TEST(ShellDeformer, RestPoseIsReproducedExactly) {
