@@ -161,24 +161,45 @@ Expected<GltfReport> write_glb(const std::filesystem::path& path, const Mesh& me
       }
     }
   }
+  // Each direction written with weights in [0, 1], as rigs and DCC sliders expect them (Blender 3.4's
+  // importer clamps weights below the first key's): once when its coefficients keep one sign (turned
+  // round when negative), twice (each way) when they change sign. The cap counts written targets.
+  struct Written {
+    size_t direction;
+    double sign;
+  };
+  std::vector<double> scale(static_cast<size_t>(cap), 1.0);
+  std::vector<std::vector<Written>> ways(static_cast<size_t>(cap));
+  for (int k = 0; k < cap; ++k) {
+    const auto column = coefficients.col(k);
+    const double largest = column.cwiseAbs().maxCoeff(), low = column.minCoeff(), high = column.maxCoeff();
+    if (largest > 0.0) scale[static_cast<size_t>(k)] = largest;
+    if (low >= 0.0 || high > 0.0) ways[static_cast<size_t>(k)].push_back({static_cast<size_t>(k), 1.0});
+    if (low < 0.0) ways[static_cast<size_t>(k)].push_back({static_cast<size_t>(k), -1.0});
+  }
   int chosen = cap;
   for (int k = 0; k <= cap; ++k)
     if (worst[static_cast<size_t>(k)] <= options.tolerance) {
       chosen = k;
       break;
     }
-  const size_t targets = static_cast<size_t>(chosen);
+  auto written_count = [&](int directions) {
+    size_t count = 0;
+    for (int k = 0; k < directions; ++k) count += ways[static_cast<size_t>(k)].size();
+    return count;
+  };
+  while (chosen > 0 && written_count(chosen) > static_cast<size_t>(cap)) --chosen;
+  std::vector<Written> written;
+  for (int k = 0; k < chosen; ++k)
+    written.insert(written.end(), ways[static_cast<size_t>(k)].begin(), ways[static_cast<size_t>(k)].end());
+  const size_t targets = written.size();
   GltfReport report;
   report.frames = frames;
-  report.targets = static_cast<int>(named.size()) + chosen;
-  report.max_error = worst[targets];
-  report.worst_frame = worst_frame[targets];
-  report.rms_error = std::sqrt(squared[targets] / (static_cast<double>(frames) * static_cast<double>(n)));
-  std::vector<double> scale(targets, 1.0);
-  for (size_t k = 0; k < targets; ++k) {
-    double largest = coefficients.col(static_cast<Eigen::Index>(k)).cwiseAbs().maxCoeff();
-    if (largest > 0.0) scale[k] = largest;
-  }
+  report.targets = static_cast<int>(named.size() + targets);
+  report.max_error = worst[static_cast<size_t>(chosen)];
+  report.worst_frame = worst_frame[static_cast<size_t>(chosen)];
+  report.rms_error =
+      std::sqrt(squared[static_cast<size_t>(chosen)] / (static_cast<double>(frames) * static_cast<double>(n)));
   double turned = 0.0, moved = 0.0;
   for (const auto& motion : rigid) {
     moved = std::max(moved, glm::length(motion.translation));
@@ -266,12 +287,13 @@ Expected<GltfReport> write_glb(const std::filesystem::path& path, const Mesh& me
     names.emplace_back(options.named_targets[t].name);
   }
   for (size_t k = 0; k < targets; ++k) {
+    const auto direction = static_cast<Eigen::Index>(written[k].direction);
+    const double length = written[k].sign * scale[written[k].direction];
     per_vertex(
         [&](size_t i, std::vector<float>& out) {
           for (int c = 0; c < 3; ++c)
             out.push_back(static_cast<float>(
-                basis(static_cast<Eigen::Index>(3 * static_cast<size_t>(source[i])) + c, static_cast<Eigen::Index>(k)) *
-                scale[k]));
+                basis(static_cast<Eigen::Index>(3 * static_cast<size_t>(source[i])) + c, direction) * length));
         },
         3);
     primitive.targets.push_back({{"POSITION", add_floats(model, values, 3, TINYGLTF_TYPE_VEC3, true, array_buffer)}});
@@ -326,8 +348,9 @@ Expected<GltfReport> write_glb(const std::filesystem::path& path, const Mesh& me
     for (int f = 0; f < frames; ++f) {
       for (const NamedTarget& target : options.named_targets)
         weights.push_back(static_cast<float>(target.weights[static_cast<size_t>(f)]));
-      for (size_t k = 0; k < targets; ++k)
-        weights.push_back(static_cast<float>(coefficients(f, static_cast<Eigen::Index>(k)) / scale[k]));
+      for (const Written& w : written)
+        weights.push_back(static_cast<float>(
+            std::max(0.0, w.sign * coefficients(f, static_cast<Eigen::Index>(w.direction)) / scale[w.direction])));
     }
     add_channel(weights, TINYGLTF_TYPE_SCALAR, "weights");
   }

@@ -8,8 +8,10 @@
 // a compact basis of those displacements: a randomised SVD (three passes over the frames: a sketch of
 // their range, their projections onto it, and the error of every prefix of the basis) orders the
 // directions by how much of the take they hold, and the fewest that reproduce every frame within
-// `tolerance` at its worst vertex are written (at most `max_targets`; the report states the error that
-// is actually written). Each target is scaled so that its weights lie in [-1, 1]. Vertices that a UV
+// `tolerance` at its worst vertex are written (at most `max_targets` targets; the report states the error
+// that is actually written). The basis's weights lie in [0, 1], as rigs and DCC sliders expect them: a
+// direction whose weights keep one sign is one target (turned round when they are negative), one whose
+// weights change sign two (one each way, at most one of them weighted at a frame). Vertices that a UV
 // seam splits are split in the file (glTF attributes are per vertex).
 #pragma once
 
@@ -37,7 +39,7 @@ struct NamedTarget {
 
 struct GltfOptions {
   double tolerance = 0.005;  // largest position error to aim for, in the mesh's units
-  int max_targets = 64;      // at most this many morph targets in the basis (the error may then exceed the tolerance)
+  int max_targets = 64;      // at most this many morph targets for the basis (the error may then exceed the tolerance)
   std::vector<NamedTarget> named_targets;
 };
 

@@ -64,7 +64,9 @@ class LayeredDeformer final : public MeshDeformer {
       : inner_(std::move(inner)),
         pieces_(std::move(pieces)),
         pool_(std::make_unique<ParallelFor>(std::max(1, inner_->threads()))),
-        rest_normals_(vertex_normals(rest)) {}
+        rest_normals_(vertex_normals(rest)),
+        positions_(inner_->positions()),
+        normals_(inner_->normals()) {}
 
   DeformerKind kind() const override { return inner_->kind(); }
   void deform(std::span<const glm::dvec3> markers) override {

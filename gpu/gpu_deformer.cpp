@@ -534,7 +534,9 @@ void GpuDeformer::upload_deformed(MeshDeformer& deformer, std::span<const glm::d
   deformer.deform(markers);
   deformer.texture_frames(derivatives, strain_options_, frame_strains_, frame_axes_);
   PredeformedFrames frames{frame_strains_, frame_axes_};
-  upload_predeformed(deformer.positions(), deformer.normals(), &frames);
+  // Without a texture derivative per vertex there is no strain to upload (the skin shading needs none).
+  const bool strained = derivatives.size() == deformer.positions().size();
+  upload_predeformed(deformer.positions(), deformer.normals(), strained ? &frames : nullptr);
   if (has_shell()) last_upload_bytes_ += upload_shell_displacements(markers);
 }
 

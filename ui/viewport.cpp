@@ -506,7 +506,7 @@ void Studio::draw_viewport() {
         deformer_status_ = fmt::format("making the {} deformer (BIDS meanwhile)", to_string(kind));
       } else {
         ready = *deformer;
-        if (texture_derivatives_.size() != ready->positions().size())
+        if (texture_derivatives_.size() != session_->pipeline().mesh.positions.size())
           texture_derivatives_ = vertex_texture_derivatives(wrinkle_mesh(session_->pipeline()));
         if (shell_generation_ != session_->deformer_generation() ||
             gpu_->deformer->has_shell() != (session_->strain_field() != nullptr)) {
