@@ -72,13 +72,34 @@ void rename_everywhere(Scene& scene, const std::string& from, const std::string&
     if (offset.from == from) offset.from = to;
     if (offset.to == from) offset.to = to;
   }
+  for (auto& motion : scene.motions)
+    for (auto& name : motion.markers)
+      if (name == from) name = to;
+  for (auto& pair : scene.animation_options.names)
+    if (pair[1] == from) pair[1] = to;
 }
 
-void remove_everywhere(Scene& scene, const std::string& name) {
+// The motions keep only the markers the scene has; one left with fewer than a rigid motion needs is an
+// error that names it (change or remove the motion first).
+void keep_motion_markers(Scene& scene, const Arguments& a) {
+  for (auto& motion : scene.motions) {
+    const size_t had = motion.markers.size();
+    std::erase_if(motion.markers, [&](const std::string& name) { return scene.marker_index(name) < 0; });
+    if (motion.markers.size() < had && motion.markers.size() < 3)
+      a.fail(
+          fmt::format("motion '{}' would keep {} of its {} markers and a rigid motion needs 3: change it "
+                      "(set_motion) or remove it (remove_motion) first",
+                      motion.name, motion.markers.size(), had));
+  }
+}
+
+void remove_everywhere(Scene& scene, const std::string& name, const Arguments& a) {
   scene.markers.erase(scene.markers.begin() + scene.marker_index(name));
   for (auto& boundary : scene.boundaries) std::erase(boundary.markers, name);
   std::erase_if(scene.mirror_pairs, [&](const auto& pair) { return pair[0] == name || pair[1] == name; });
   std::erase_if(scene.edge_offsets, [&](const auto& offset) { return offset.from == name || offset.to == name; });
+  std::erase_if(scene.animation_options.names, [&](const auto& pair) { return pair[1] == name; });
+  keep_motion_markers(scene, a);
 }
 
 // The region as a sorted vertex list (empty: every vertex), and back to the scene's ranges.
@@ -156,7 +177,7 @@ const std::vector<Definition>& definitions() {
         "moves a marker to a vertex or to a point (snapped to the surface)"},
        [](Scene& scene, const Arguments& a) { read_place(a, scene.markers[find_marker(scene, a, a.text("name"))]); }},
       {{"rename_marker", R"({"name": string, "to": string})",
-        "renames a marker, in the boundaries, pairs and edge offsets too"},
+        "renames a marker, in the boundaries, pairs, edge offsets, motions and the take's name table too"},
        [](Scene& scene, const Arguments& a) {
          std::string from = a.text("name"), to = a.text("to");
          find_marker(scene, a, from);
@@ -164,11 +185,11 @@ const std::vector<Definition>& definitions() {
          rename_everywhere(scene, from, to);
        }},
       {{"delete_marker", R"({"name": string})",
-        "deletes a marker and removes it from boundaries, pairs and edge offsets"},
+        "deletes a marker and removes it from boundaries, pairs, edge offsets, motions and the take's name table"},
        [](Scene& scene, const Arguments& a) {
          std::string name = a.text("name");
          find_marker(scene, a, name);
-         remove_everywhere(scene, name);
+         remove_everywhere(scene, name, a);
        }},
       {{"pair_markers", R"({"left": string, "right": string})", "makes two markers mirror partners"},
        [](Scene& scene, const Arguments& a) {
@@ -295,8 +316,9 @@ const std::vector<Definition>& definitions() {
        }},
       {{"place_markers",
         R"({"markers": [{"name": string, "position": [x, y, z]}, ...], "boundaries": [{"name", "kind", "markers"}, ...]?, "pairs": [[left, right], ...]?, "region": [int, ...]?})",
-        "replaces every marker (and the boundaries, pairs and edge offsets that named them) at once, e.g. a "
-        "template placed from landmarks, and with \"region\" the vertices to bind"},
+        "replaces every marker (and the boundaries, pairs and edge offsets that named them; the motions keep the "
+        "markers that remain) at once, e.g. a template placed from landmarks, and with \"region\" the vertices to "
+        "bind"},
        [](Scene& scene, const Arguments& a) {
          const auto& given = a.raw("markers");
          if (!given.is_array()) a.fail("\"markers\" must be an array");
@@ -314,6 +336,9 @@ const std::vector<Definition>& definitions() {
            markers.push_back(marker);
          }
          scene.markers = markers;
+         keep_motion_markers(scene, a);
+         std::erase_if(scene.animation_options.names,
+                       [&](const auto& pair) { return scene.marker_index(pair[1]) < 0; });
          scene.edge_offsets.clear();
          scene.mirror_pairs.clear();
          scene.boundaries.clear();

@@ -141,7 +141,9 @@ Scene default_scene(const ProceduralHead& head, bool mirrored) {
 }
 
 Expected<bool> write_default_scenes(const std::filesystem::path& folder) {
-  ProceduralHead head = make_procedural_head();
+  HeadOptions options;
+  options.mouth_interior = true;
+  ProceduralHead head = make_procedural_head(options);
   std::error_code ignored;
   std::filesystem::create_directories(folder, ignored);
   if (auto saved = save_obj(folder / "default_head.obj", head.mesh); !saved) return saved;

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/mesh_picture.h"
+#include "geometry/mesh_setup.h"
 
 namespace facewarp {
 
@@ -38,11 +39,24 @@ std::vector<int> vertices_inside_mask(const Scene& scene, const Mesh& mesh, cons
   std::vector<glm::dvec2> polygon;
   for (const auto& name : mask->markers)
     polygon.push_back(projection.project(topology.markers.positions[scene.marker_index(name)]));
+  // Only the mesh's pieces that the mask's markers lie on: a mouth's socket or teeth behind the lips, a
+  // separate piece, are not the face even where they show through the opening.
+  std::vector<int> piece_of(mesh.positions.size(), -1);
+  const std::vector<MeshPiece> pieces = mesh_pieces(mesh, weld_uv_seams(mesh));
+  for (size_t k = 0; k < pieces.size(); ++k)
+    for (int v : pieces[k].vertices) piece_of[v] = static_cast<int>(k);
+  std::vector<char> on_mask(pieces.size(), 0);
+  for (const auto& name : mask->markers) {
+    const SurfacePoint& point = topology.markers.points[scene.marker_index(name)];
+    if (point.triangle >= 0 && point.triangle < static_cast<int>(mesh.triangles.size()))
+      for (int v : mesh.triangles[point.triangle])
+        if (piece_of[v] >= 0) on_mask[piece_of[v]] = 1;
+  }
   std::vector<glm::dvec3> normals = vertex_normals(mesh);
   std::vector<int> inside;
   for (size_t v = 0; v < mesh.positions.size(); ++v) {
     glm::dvec3 outward = mesh.positions[v] - projection.centre;
-    if (inside_polygon(polygon, projection.project(mesh.positions[v])) &&
+    if (piece_of[v] >= 0 && on_mask[piece_of[v]] && inside_polygon(polygon, projection.project(mesh.positions[v])) &&
         glm::dot(normals[v], projection.forward) > -0.5 &&
         glm::dot(outward, projection.forward) > -0.25 * glm::length(outward))
       inside.push_back(static_cast<int>(v));

@@ -18,9 +18,10 @@ struct SceneBinding {
 
 // Per mesh vertex: in the scene's region (every vertex when the scene names none).
 std::vector<bool> region_mask(const Scene& scene, size_t vertex_count);
-// The mesh vertices inside the scene's mask loop: projected inside its polygon in the domain and on
-// the face's side of the head (the back of the head projects onto the face too); empty without a
-// mask boundary. The default region of a new face.
+// The mesh vertices inside the scene's mask loop: on a mesh piece that a mask marker lies on (not a
+// mouth interior or an eye behind the openings), projected inside its polygon in the domain and on the
+// face's side of the head (the back of the head projects onto the face too); empty without a mask
+// boundary. The default region of a new face.
 std::vector<int> vertices_inside_mask(const Scene& scene, const Mesh& mesh, const SceneTopology& topology);
 // An opening's chord in the domain, between its leftmost and rightmost marker (the mouth or eye
 // corners): it separates the upper from the lower lip or lid.

@@ -269,20 +269,28 @@ TEST(BlenderImport, ReadsEveryBakedFormat) {
   double worst = 0.0;
   size_t unmatched = 0;
   for (size_t i = 0; i < file_rest.size(); ++i) {
-    // Among the mesh vertices at this rest position (coincident ones too), the one it follows best.
+    // Among the mesh vertices at this rest position (coincident ones too), the one it follows best; of
+    // those that follow it equally (a socket's rim on the lips), one not yet covered.
     double best = INFINITY;
     size_t best_vertex = 0;
+    std::vector<std::pair<size_t, double>> candidates;
     for (size_t v = 0; v < rest.size(); ++v) {
       if (glm::distance(rest[v], file_rest[i]) > gltf_float) continue;
       double error = 0.0;
       for (int f = 0; f < count; ++f)
         error = std::max(
             error, glm::distance(file_frames[static_cast<size_t>(f)][i], gltf_expected[static_cast<size_t>(f)][v]));
+      candidates.emplace_back(v, error);
       if (error < best) {
         best = error;
         best_vertex = v;
       }
     }
+    for (const auto& [v, error] : candidates)
+      if (error <= best + gltf_float && !covered[v]) {
+        best_vertex = v;
+        break;
+      }
     if (std::isinf(best)) {
       ++unmatched;
       continue;

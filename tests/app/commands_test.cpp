@@ -26,6 +26,14 @@ Scene default_scene() {
   return *scene;
 }
 
+// The default scene without its motions and pieces (the mouth interior's).
+Scene default_scene_without_pieces() {
+  Scene scene = default_scene();
+  scene.motions.clear();
+  scene.pieces.clear();
+  return scene;
+}
+
 // One example per scene command, on the default scene.
 const std::map<std::string, std::string> examples = {
     {"add_marker", R"({"name": "cheek_extra_L", "position": [4.0, -1.0, 8.0],
@@ -56,7 +64,7 @@ const std::map<std::string, std::string> examples = {
                           "boundaries": [{"name": "m", "kind": "mouth", "markers": ["a", "b", "c"]}],
                           "pairs": [["a", "c"]]})"},
     {"set_region", R"({"vertices": [5, 3, 4, 10]})"},
-    {"paint_region", R"({"add": [1, 2, 3]})"},
+    {"paint_region", R"({"add": [4600, 4601, 4602]})"},
     {"set_wrinkle_model", R"({"path": "wrinkles/ict"})"},
     {"set_examples", R"({"meshes": ["expressions"], "gate": [0.5, 0.9]})"},
     {"set_motion", R"({"name": "jaw", "markers": ["chin", "chin_bottom", "mask_jaw_L", "mask_jaw_R"]})"},
@@ -70,8 +78,10 @@ const std::map<std::string, std::string> examples = {
 
 TEST(Commands, EveryCommandAppliesUndoesAndRedoesExactly) {
   Scene original = default_scene();
-  // unpair_marker needs a pair and reset_edge_offsets an offset: start from a scene that has both.
-  CommandStack setup(original);
+  // unpair_marker needs a pair and reset_edge_offsets an offset: start from a scene that has both. The
+  // piece commands start from it without the mouth interior's pieces, and place_markers (whose markers
+  // none of those motions names) without its pieces too.
+  CommandStack setup(default_scene_without_pieces());
   ASSERT_TRUE(setup.run({"pair_markers", R"({"left": "forehead_top", "right": "forehead_mid"})"}).ok());
   ASSERT_TRUE(
       setup.run({"set_edge_offset", R"({"from": "cheek_L", "to": "cheekbone_L", "along": 0.1, "across": 0})"}).ok());
@@ -84,7 +94,9 @@ TEST(Commands, EveryCommandAppliesUndoesAndRedoesExactly) {
     ASSERT_NE(example, examples.end()) << "no example for " << info.name;
     static const std::set<std::string> on_setup = {"unpair_marker", "reset_edge_offsets", "remove_motion", "set_piece",
                                                    "remove_piece"};
-    Scene start = on_setup.count(info.name) ? setup.scene() : original;
+    Scene start = on_setup.count(info.name)                   ? setup.scene()
+                  : info.name == std::string("place_markers") ? default_scene_without_pieces()
+                                                              : original;
     CommandStack stack(start);
     auto ran = stack.run({info.name, example->second});
     ASSERT_TRUE(ran.ok()) << ran.error().message;
@@ -103,8 +115,38 @@ TEST(Commands, EveryCommandAppliesUndoesAndRedoesExactly) {
   EXPECT_EQ(examples.size(), scene_commands().size());
 }
 
-TEST(Commands, PieceCommandsNameWhatIsWrong) {
+// The motions name markers: renaming a marker renames it there, deleting one removes it, and an edit
+// that leaves a motion without the 3 markers a rigid motion needs is refused with the motion's name.
+TEST(Commands, MarkerEditsKeepTheMotionsValid) {
   CommandStack stack(default_scene());
+  auto motion = [&](const std::string& name) {
+    for (const auto& m : stack.scene().motions)
+      if (m.name == name) return m.markers;
+    return std::vector<std::string>{};
+  };
+  ASSERT_FALSE(motion("jaw").empty());
+  ASSERT_EQ(motion("jaw")[0], "chin");
+  ASSERT_TRUE(stack.run({"rename_marker", R"({"name": "chin", "to": "chin_point"})"}).ok());
+  EXPECT_EQ(motion("jaw")[0], "chin_point");
+  const size_t had = motion("jaw").size();
+  ASSERT_TRUE(stack.run({"delete_marker", R"({"name": "chin_point"})"}).ok());
+  EXPECT_EQ(motion("jaw").size(), had - 1);
+  EXPECT_TRUE(parse_scene(scene_json(stack.scene()), "scene.json").ok());
+
+  ASSERT_TRUE(
+      stack.run({"set_motion", R"({"name": "jaw", "markers": ["chin_bottom", "mask_jaw_L", "mask_jaw_R"]})"}).ok());
+  auto refused = stack.run({"delete_marker", R"({"name": "mask_jaw_L"})"});
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.error().message.find("motion 'jaw' would keep 2 of its 3 markers"), std::string::npos)
+      << refused.error().message;
+  EXPECT_GE(stack.scene().marker_index("mask_jaw_L"), 0);  // nothing changed
+  auto placed = stack.run({"place_markers", R"({"markers": [{"name": "a", "position": [0, 0, 10]}]})"});
+  ASSERT_FALSE(placed.ok());
+  EXPECT_NE(placed.error().message.find("would keep 0 of its"), std::string::npos) << placed.error().message;
+}
+
+TEST(Commands, PieceCommandsNameWhatIsWrong) {
+  CommandStack stack(default_scene_without_pieces());
   auto error = [&](const char* name, const char* arguments) {
     auto ran = stack.run({name, arguments});
     return ran ? std::string("no error") : ran.error().message;

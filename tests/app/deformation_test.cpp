@@ -24,8 +24,8 @@ const Fixture& default_fixture() {
     auto pipeline = run_pipeline(test::source_dir() / "scenes/default.json", Stage::binding);
     if (!pipeline) throw std::runtime_error(pipeline.error().message);
     f.pipeline = std::move(*pipeline);
-    f.deformer = std::make_unique<BidsDeformer>(f.pipeline.surface->surface, f.pipeline.binding->binding, f.pipeline.mesh,
-                                            f.pipeline.surface->offsets);
+    f.deformer = std::make_unique<BidsDeformer>(f.pipeline.surface->surface, f.pipeline.binding->binding,
+                                                f.pipeline.mesh, f.pipeline.surface->offsets);
     f.diagonal = f.pipeline.mesh.bounding_diagonal();
     return f;
   }();
@@ -42,7 +42,12 @@ TEST(BidsDeformer, BindingCoversTheDefaultFace) {
   const auto& binding = default_fixture().pipeline.binding->binding;
   EXPECT_EQ(binding.vertices.size(), default_fixture().pipeline.mesh.positions.size());
   EXPECT_GT(binding.counts[static_cast<int>(BindStatus::bound)], 2500);  // the shell beyond the mask is outside
-  EXPECT_EQ(binding.counts[static_cast<int>(BindStatus::rigid)], 0);     // every vertex reaches a marker
+  // Every vertex of the face (the scene's region) reaches a marker; the mouth interior beyond it is
+  // the pieces' to move.
+  size_t region = 0;
+  for (const auto& range : default_fixture().pipeline.scene.region) region += range[1] - range[0] + 1;
+  ASSERT_GT(region, 0u);
+  EXPECT_EQ(binding.counts[static_cast<int>(BindStatus::rigid)], static_cast<int>(binding.vertices.size() - region));
 }
 
 TEST(BidsDeformer, RestPoseIsReproduced) {

@@ -238,7 +238,8 @@ TEST(ExampleShapesScene, TheStudioSwitchesThemOffAndOn) {
 TEST(ExampleShapesScene, TheKeyReadsAndWritesBack) {
   const std::string base = *read_file(test::source_dir() / "scenes/default.json");
   auto with = [&](const std::string& examples) {
-    return test::replace(base, "\"deformer\"", "\"examples\": " + examples + ",\n  \"deformer\"");
+    // (the top-level key: a piece's motion has a "deformer" type too)
+    return test::replace(base, "\n  \"deformer\"", "\n  \"examples\": " + examples + ",\n  \"deformer\"");
   };
   for (const std::string& form : {std::string(R"("shapes")"), std::string(R"(["a.obj", "b.ply.gz"])"),
                                   std::string(R"({"meshes": "shapes", "ridge": 0.01, "gate": [0.6, 0.9]})")}) {

@@ -195,6 +195,15 @@ ReadBack read_back(const std::filesystem::path& file, const Mesh& written_rest, 
     }
     EXPECT_EQ(weights.size(), frames * result.targets);
     if (weights.size() != frames * result.targets) return result;
+    // The basis's weights (targets named take_shape_NN) lie in [0, 1], as a rig's sliders expect.
+    const auto& names = model.meshes[0].extras.Get("targetNames");
+    for (size_t k = 0; k < result.targets; ++k) {
+      if (!names.Get(static_cast<int>(k)).Get<std::string>().starts_with("take_shape_")) continue;
+      for (size_t f = 0; f < frames; ++f) {
+        const float w = weights[f * result.targets + k];
+        EXPECT_TRUE(w >= 0.0f && w <= 1.0f) << "target " << k << " frame " << f << ": weight " << w;
+      }
+    }
     EXPECT_EQ(translations.empty(), rotations.empty());
     if (!translations.empty() && (translations.size() != 3 * frames || rotations.size() != 4 * frames)) {
       ADD_FAILURE() << "the node's motion needs one key per frame";
@@ -230,18 +239,22 @@ ReadBack read_back(const std::filesystem::path& file, const Mesh& written_rest, 
       ++result.unmatched;
       continue;
     }
-    // Among coincident mesh vertices, the one this file vertex follows best.
-    double best = INFINITY;
-    size_t best_vertex = 0;
+    // Among coincident mesh vertices, the one this file vertex follows best; of those that follow it
+    // equally (a socket's rim on the lips), one not yet covered.
+    std::vector<double> errors;
     for (size_t v : found->second) {
       double error_of_vertex = 0.0;
       for (size_t f = 0; f < frames; ++f)
         error_of_vertex = std::max(error_of_vertex, glm::distance(reconstruct(i, f), expected[f][v]));
-      if (error_of_vertex < best) {
-        best = error_of_vertex;
-        best_vertex = v;
-      }
+      errors.push_back(error_of_vertex);
     }
+    const double best = *std::min_element(errors.begin(), errors.end());
+    size_t best_vertex = found->second[std::min_element(errors.begin(), errors.end()) - errors.begin()];
+    for (size_t k = 0; k < errors.size(); ++k)
+      if (errors[k] <= best + 1e-9 * written_rest.bounding_diagonal() && !covered[found->second[k]]) {
+        best_vertex = found->second[k];
+        break;
+      }
     covered[best_vertex] = true;
     result.worst = std::max(result.worst, best);
   }
@@ -275,7 +288,8 @@ Checked bake_and_check(const Mesh& mesh, const SceneAnimation& animation, const 
   // What the file plays is the deformer's take within the error the bake states, which is what it leaves.
   EXPECT_LE(checked.read.worst, checked.report.max_error + checked.float_tolerance);
   EXPECT_GE(checked.read.worst, checked.report.max_error - checked.float_tolerance);
-  if (checked.report.targets < options.gltf.max_targets) {
+  // (a direction whose weights change sign takes two targets: the cap binds from two below it)
+  if (checked.report.targets + 2 <= options.gltf.max_targets) {
     EXPECT_LE(checked.report.max_error, options.gltf.tolerance);
   }
   std::printf("%d frames, %d targets (cap %d): max_error %.3g %s (tolerance %.3g), read back %.3g, rms %.3g\n",
@@ -356,7 +370,7 @@ TEST_F(GltfExport, StillTakeHasNoTargets) {
   auto checked = bake_and_check(mesh(), animation(), still, options, expected(still, options.range, options.frame),
                                 test::temporary_dir());
   EXPECT_EQ(checked.report.targets, 0);
-  EXPECT_EQ(checked.report.max_error, 0.0);
+  EXPECT_LT(checked.report.max_error, 1e-12 * mesh().bounding_diagonal());  // the frames' rigid fits' rounding
 }
 
 // A head that only turns and moves: no morph target at all, the node's animation carries it exactly.
@@ -399,7 +413,8 @@ TEST_F(GltfExport, TargetCapIsKeptAndItsErrorStated) {
   options.gltf.max_targets = 3;
   auto checked = bake_and_check(mesh(), animation(), deformer(), options,
                                 expected(deformer(), options.range, options.frame), test::temporary_dir());
-  EXPECT_EQ(checked.report.targets, 3);
+  EXPECT_LE(checked.report.targets, 3);
+  EXPECT_GE(checked.report.targets, 2);  // the next direction would need one or two more
   EXPECT_GT(checked.report.max_error, options.gltf.tolerance) << "three targets cannot hold the whole take";
 }
 

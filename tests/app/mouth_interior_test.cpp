@@ -55,6 +55,12 @@ TEST(MouthInterior, TheTeethFollowTheJawAndTheSocketTheLipsInTheDefaultPerforman
                                  {bare, rest, pipeline->topology, *pipeline->surface, pipeline->binding->binding});
     ASSERT_TRUE(with.ok()) << with.error().message;
     ASSERT_TRUE(without.ok()) << without.error().message;
+    // Before its first frame the deformer with the pieces holds the rest pose, as every deformer does
+    // (the studio sizes its per-vertex data from it).
+    ASSERT_EQ((*with)->positions().size(), rest.positions.size());
+    ASSERT_EQ((*with)->normals().size(), rest.positions.size());
+    for (size_t v = 0; v < rest.positions.size(); ++v)
+      ASSERT_LT(glm::distance((*with)->positions()[v], rest.positions[v]), 1e-9 * diagonal) << v;
     double teeth = 0.0, attached = 0.0, gap_without = 0.0, stretch_with = 0.0, lips = 0.0;
     for (size_t f = 0; f < take.frames.size(); f += 4) {
       const auto& markers = take.frames[f];

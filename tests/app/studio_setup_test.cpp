@@ -2,6 +2,7 @@
 // scene with its units guessed; a template lands on the head from landmark clicks; a boundary drawn
 // from nothing never invalidates the scene; the region is painted; a take is attached with its name
 // table matched automatically; the title's unsaved mark follows undo back to the saved state.
+#include <algorithm>
 #include <fstream>
 #include <map>
 
@@ -74,8 +75,8 @@ TEST(StudioSetup, ABareMeshOpensAsANewSceneWithItsUnitsGuessed) {
   EXPECT_TRUE(s.units_unconfirmed());
   EXPECT_TRUE(s.dirty());  // never saved
   EXPECT_TRUE(s.scene().markers.empty());
-  // The procedural head is one piece, without UV seams.
-  ASSERT_EQ(s.mesh_check().pieces.size(), 1u);
+  // The procedural head is four pieces (the face, the mouth's socket, two dental arches), without UV seams.
+  ASSERT_EQ(s.mesh_check().pieces.size(), 4u);
   EXPECT_EQ(s.mesh_check().welded_duplicates, 0);
   s.update();
   EXPECT_FALSE(s.has_topology());
@@ -200,12 +201,16 @@ TEST(StudioSetup, TheRegionIsPaintedAndDefaultsToTheMask) {
     auto in = s.region();
     return static_cast<size_t>(std::count(in.begin(), in.end(), true));
   };
-  EXPECT_EQ(count(), n);
+  size_t face = 0;  // the shipped region: the face, without the mouth's interior
+  for (const auto& range : s.scene().region) face += static_cast<size_t>(range[1] - range[0] + 1);
+  EXPECT_EQ(count(), face);
+  EXPECT_LT(face, n);
   auto masked = s.run({"region_from_mask", "{}"});
   ASSERT_TRUE(masked.ok()) << masked.error().message;
   size_t inside = count();
   EXPECT_GT(inside, n / 4);
-  EXPECT_LT(inside, n);
+  EXPECT_LT(inside, face);
+  for (int v = static_cast<int>(face); v < static_cast<int>(n); ++v) EXPECT_FALSE(s.region()[v]) << v;  // interior
   // The chin's vertices are inside the mask; a vertex at the back of the head is not.
   s.update();
   glm::dvec3 chin = s.marker_positions()[s.scene().marker_index("chin")];
@@ -280,14 +285,25 @@ TEST(StudioSetup, UvSeamsAreWeldedForBinding) {
   auto whole = load_mesh(test::source_dir() / "scenes/default_head.obj");
   ASSERT_TRUE(whole.ok()) << whole.error().message;
   Mesh split = *whole;
+  Scene scene = shipped_scene();
+  const int face = scene.region.at(0)[1] + 1;  // the face's vertices come first, then the mouth's interior
+  // The lips' midline vertices stay whole: the socket's rim lies on them with the same texture
+  // coordinates, and a seam there would join the socket to the face.
+  auto on_rim = [&](const glm::dvec3& p) {
+    for (size_t v = static_cast<size_t>(face); v < whole->positions.size(); ++v)
+      if (glm::distance(whole->positions[v], p) < 1e-9) return true;
+    return false;
+  };
   std::map<int, int> copy_of;
   for (size_t t = 0; t < split.triangles.size(); ++t) {
+    const auto& corners = split.triangles[t];
+    if (std::max({corners[0], corners[1], corners[2]}) >= face) continue;  // the face's seam only
     glm::dvec3 centre(0.0);
     for (int v : split.triangles[t]) centre += split.positions[v] / 3.0;
     if (centre.x >= 0.0) continue;
     for (int k = 0; k < 3; ++k) {
       int& v = split.triangles[t][k];
-      if (std::abs(split.positions[v].x) > 1e-9) continue;
+      if (std::abs(split.positions[v].x) > 1e-9 || on_rim(split.positions[v])) continue;
       auto [found, added] = copy_of.emplace(v, static_cast<int>(split.positions.size()));
       if (added) split.positions.push_back(split.positions[v]);
       v = found->second;
@@ -298,10 +314,12 @@ TEST(StudioSetup, UvSeamsAreWeldedForBinding) {
   ASSERT_TRUE(save_obj(dir / "split.obj", split).ok());
   ASSERT_TRUE(save_obj(dir / "whole.obj", *whole).ok());
   std::filesystem::copy_file(test::source_dir() / "scenes/default_take.trc", dir / "default_take.trc");
-  Scene scene = shipped_scene();
   for (const char* name : {"whole", "split"}) {
-    scene.mesh = std::string(name) + ".obj";
-    ASSERT_TRUE(save_scene(scene, dir / (std::string(name) + ".json")).ok());
+    Scene saved = scene;
+    saved.mesh = std::string(name) + ".obj";
+    if (saved.mesh == "split.obj")  // the seam's copies are face too
+      saved.region.push_back({static_cast<int>(whole->positions.size()), static_cast<int>(split.positions.size()) - 1});
+    ASSERT_TRUE(save_scene(saved, dir / (std::string(name) + ".json")).ok());
   }
   auto deformed = [&](const char* name) {
     auto session = StudioSession::open(dir / (std::string(name) + ".json"));
@@ -310,7 +328,7 @@ TEST(StudioSetup, UvSeamsAreWeldedForBinding) {
     (*session)->set_frame(36);  // the jaw open
     auto mesh = (*session)->deformed_mesh();
     if (!mesh) throw std::runtime_error(mesh.error().message);
-    EXPECT_EQ((*session)->mesh_check().pieces.size(), 1u) << name;
+    EXPECT_EQ((*session)->mesh_check().pieces.size(), 4u) << name;
     return *mesh;
   };
   Mesh ours = deformed("split"), theirs = deformed("whole");
@@ -331,7 +349,10 @@ TEST(StudioSetup, CutOpeningsOpensAClosedMouthFromTheCommandLine) {
   closed_mouth.closed_mouth = true;
   Mesh closed = make_procedural_head(closed_mouth).mesh;
   ASSERT_TRUE(save_obj(dir / "closed.obj", closed).ok());
-  Scene scene = shipped_scene();
+  Scene scene = shipped_scene();  // its markers and boundaries; the closed head has no mouth interior
+  scene.region.clear();
+  scene.motions.clear();
+  scene.pieces.clear();
   scene.mesh = "closed.obj";
   scene.animation.clear();
   ASSERT_TRUE(save_scene(scene, dir / "closed.json").ok());
@@ -367,7 +388,7 @@ TEST(StudioSetup, TheMirrorPlaneIsTheMeshsAndTheTemplateAnyScene) {
   StudioSession& s = **session;
   const SymmetryPlane& plane = s.symmetry_plane();
   EXPECT_GT(plane.normal.x, 0.9999);
-  EXPECT_LT(std::abs(plane.point.x), 1e-3);  // mm
+  EXPECT_LT(std::abs(plane.point.x), 1e-2);  // mm, on a head 250 mm tall
   Scene shipped = shipped_scene();
   json arguments = {{"landmarks", landmark_clicks(shipped, shipped_markers_mm())},
                     {"template", (test::source_dir() / "scenes/default.json").string()}};

@@ -63,8 +63,14 @@ TEST(GpuExamples, TheShaderCorrectsAsTheCpuDoes) {
       EXPECT_GT(corrected, 1e-3);  // the examples moved the head visibly
     }
     if (kind == DeformerKind::shell) {
-      // The shell's upload, plus 3 coefficients and the head's rotation.
-      EXPECT_EQ(gpu->deformer->last_upload_bytes(), pipeline.topology.markers.size() * 12 + 48 + 3 * 4 + 36);
+      // The shell's upload, the pieces' (each motion's 4 × 4 floats, each anchor's displacement as 4 floats,
+      // the head's motion as 12), then 3 coefficients and the head's rotation.
+      const PieceMotions* pieces = piece_motions(**cpu);
+      ASSERT_NE(pieces, nullptr);
+      const size_t piece_bytes =
+          4 * (16 * pieces->motions().size() + 4 * std::max<size_t>(pieces->slots().size(), 1)) + 48;
+      EXPECT_EQ(gpu->deformer->last_upload_bytes(),
+                pipeline.topology.markers.size() * 12 + 48 + piece_bytes + 3 * 4 + 36);
     }
   }
   // The examples off: the shader leaves the deformer's positions.

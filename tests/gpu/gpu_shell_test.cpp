@@ -153,12 +153,17 @@ TEST(GpuShell, UploadsOnlyTheMarkersPerFrame) {
   test::gl_context();
   ScenePipeline pipeline = test::load_bound(test::source_dir() / "scenes/default.json");
   Mesh dense = subdivide_midpoint(pipeline.mesh);
+  // The whole head bound: the scene's region and pieces name the original mesh's vertices only.
+  Scene scene = pipeline.scene;
+  scene.region.clear();
+  scene.motions.clear();
+  scene.pieces.clear();
   size_t bytes[2];
   for (int k = 0; k < 2; ++k) {
     const Mesh& mesh = k == 0 ? pipeline.mesh : dense;
-    Binding binding = bind(mesh, pipeline.surface->surface, scene_bind_input(pipeline.scene, mesh, pipeline.topology));
+    Binding binding = bind(mesh, pipeline.surface->surface, scene_bind_input(scene, mesh, pipeline.topology));
     auto cpu = make_deformer(DeformerSpec{DeformerKind::shell},
-                             {pipeline.scene, mesh, pipeline.topology, *pipeline.surface, binding, &pipeline.mesh}, 2);
+                             {scene, mesh, pipeline.topology, *pipeline.surface, binding, &pipeline.mesh}, 2);
     ASSERT_TRUE(cpu.ok()) << cpu.error().message;
     auto gpu = GpuDeformer::create(mesh, pipeline.surface->surface, binding, pipeline.surface->offsets);
     ASSERT_TRUE(gpu.ok()) << gpu.error().message;

@@ -291,11 +291,18 @@ TEST(NewFace, AClosedMouthIsCutOpenFromTheSetupPanel) {
   ASSERT_TRUE(save_scene(*saved, dir / "closed_take.json").ok());
   auto ours = deformed_frames(dir / "closed_take.json");
   auto theirs = deformed_frames(test::source_dir() / "scenes/default.json");
-  ASSERT_GT(ours[1].triangles.size(), theirs[1].triangles.size());
+  // The shipped head's face triangles come first, then its mouth interior's (which the closed head has not).
+  const int face_vertices = shipped.scene.region.at(0)[1] + 1;
+  size_t face_triangles = 0;
+  while (face_triangles < theirs[1].triangles.size() &&
+         std::max({theirs[1].triangles[face_triangles][0], theirs[1].triangles[face_triangles][1],
+                   theirs[1].triangles[face_triangles][2]}) < face_vertices)
+    ++face_triangles;
+  ASSERT_GT(ours[1].triangles.size(), face_triangles);
   // Faces inside the region (the template's mask; the shipped scene fades to rigid beyond it).
   std::vector<double> corners;
   auto region = region_mask(*saved, ours[1].positions.size());
-  for (size_t t = 0; t < theirs[1].triangles.size(); ++t) {
+  for (size_t t = 0; t < face_triangles; ++t) {
     const auto& face = ours[1].triangles[t];
     if (!region[face[0]] || !region[face[1]] || !region[face[2]]) continue;
     for (int k = 0; k < 3; ++k)

@@ -149,7 +149,7 @@ TEST(Studio, WrinkleModelAndCompressionView) {
       "set_frame {\"frame\": 50}\nplay {\"playing\": false}\n"
       "set_view {\"markers\": false, \"performer\": false, \"wrinkles\": true}\n" +
       shot("on") + "set_view {\"wrinkles\": false}\n" + shot("off") + "set_view {\"shading\": \"compression\"}\n" +
-      shot("compression") + "save\n";
+      shot("compression") + "play {\"playing\": false, \"gpu\": false}\n" + shot("compression_cpu") + "save\n";
   ASSERT_TRUE(write_file_atomically(dir / "wrinkles.txt", script).ok());
   test::Run r = run_command(std::string(FACEWARP_BINARY) + " studio " + scene.string() +
                             " --headless --size 1280x720 --script " + (dir / "wrinkles.txt").string());
@@ -164,6 +164,11 @@ TEST(Studio, WrinkleModelAndCompressionView) {
   EXPECT_GT(cv::countNonZero(changed), 500);  // the wrinkles tilt the cheeks' shading
   cv::inRange(compression, cv::Scalar(0, 0, 180), cv::Scalar(120, 255, 255), warm);
   EXPECT_GT(cv::countNonZero(warm), 200);  // yellow to red in the smile's cheeks
+  // The same frame deformed on the CPU and uploaded (the scene's pieces move the mouth's interior).
+  cv::Mat on_cpu = cv::imread((dir / "compression_cpu.png").string());
+  ASSERT_FALSE(on_cpu.empty());
+  cv::inRange(on_cpu, cv::Scalar(0, 0, 180), cv::Scalar(120, 255, 255), warm);
+  EXPECT_GT(cv::countNonZero(warm), 200);
   auto saved = load_scene(scene);
   ASSERT_TRUE(saved.ok()) << saved.error().message;
   EXPECT_EQ(saved->wrinkle_model, "model");
