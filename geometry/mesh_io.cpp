@@ -283,15 +283,26 @@ Scan scan_ply(const std::filesystem::path& path, std::string_view text) {
       format = words[1];
     } else if (words[0] == "element") {
       long count;
-      if (words.size() < 3 || !parse_int(words[2], count) || count < 0)
-        fail(path, i + 1, "element line needs a name and a count");
+      if (words.size() != 3 || !parse_int(words[2], count) || count < 0)
+        fail(path, i + 1, "element line must be 'element NAME COUNT'");
+      for (const Element& e : elements)
+        if (e.name == words[1]) fail(path, i + 1, fmt::format("element '{}' is declared twice", words[1]));
+      // (OpenMesh's header parser takes time and memory exponential in the header's length on some
+      // malformed headers: real files have a handful of elements and properties.)
+      if (elements.size() == 16) fail(path, i + 1, "more than 16 elements");
       elements.push_back({std::string(words[1]), count, {}});
     } else if (words[0] == "property") {
       if (elements.empty()) fail(path, i + 1, "property before any element");
-      bool is_list = words.size() >= 5 && words[1] == "list";
-      if (words.size() < 3 || (words[1] == "list" && !is_list) || ply_type_size(words[1 + (is_list ? 1 : 0)]) == 0 ||
+      const bool is_list = words.size() >= 2 && words[1] == "list";
+      if (words.size() != (is_list ? 5u : 3u) || ply_type_size(words[1 + (is_list ? 1 : 0)]) == 0 ||
           (is_list && ply_type_size(words[3]) == 0))
-        fail(path, i + 1, "malformed property line");
+        fail(path, i + 1,
+             "malformed property line (expected 'property TYPE NAME' or 'property list COUNT_TYPE TYPE NAME')");
+      for (const auto& property : elements.back().properties)
+        if (property.back() == words.back())
+          fail(path, i + 1, fmt::format("element '{}' has property '{}' twice", elements.back().name, words.back()));
+      if (elements.back().properties.size() == 64)
+        fail(path, i + 1, fmt::format("element '{}' has more than 64 properties", elements.back().name));
       elements.back().properties.push_back(words);
     } else if (words[0] == "end_header") {
       if (words.size() != 1) fail(path, i + 1, "malformed end_header line");

@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include "geometry/file_io.h"
 #include "test_support.h"
 
 namespace facewarp {
@@ -61,6 +62,25 @@ TEST(MeshIo, MalformedPlyHeadersAreRejected) {
   EXPECT_NE(error_of(path).find("version.ply:2: format line must be 'format TYPE 1.0'"), std::string::npos);
   path = write("keyword.ply", "ply\nformat ascii 1.0\nelemnt vertex 1\nend_header\n");
   EXPECT_NE(error_of(path).find("keyword.ply:3: unknown header line 'elemnt'"), std::string::npos);
+  // Headers on which OpenMesh's parser takes time and memory exponential in their length (a fuzzer's
+  // find, fuzz/seeds/mesh/openmesh_header_blowup.ply: 2 KB that took 2 GB): words run together, elements
+  // and properties declared again.
+  const std::string start = "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n";
+  path = write("words.ply", start + "property float z #int vperty float xy float x\nend_header\n");
+  EXPECT_NE(error_of(path).find("words.ply:6: malformed property line"), std::string::npos) << error_of(path);
+  path = write("twice.ply", start + "property float z\nelement face 0\nelement face 0\nend_header\n");
+  EXPECT_NE(error_of(path).find("twice.ply:8: element 'face' is declared twice"), std::string::npos) << error_of(path);
+  path = write("again.ply", start + "property float y\nend_header\n");
+  EXPECT_NE(error_of(path).find("again.ply:6: element 'vertex' has property 'y' twice"), std::string::npos)
+      << error_of(path);
+  std::string many = start + "property float z\n";
+  for (int k = 0; k < 70; ++k) many += "property float extra" + std::to_string(k) + "\n";
+  path = write("many.ply", many + "end_header\n");
+  EXPECT_NE(error_of(path).find("element 'vertex' has more than 64 properties"), std::string::npos) << error_of(path);
+  auto found = read_file(test::source_dir() / "fuzz/seeds/mesh/openmesh_header_blowup.ply");
+  ASSERT_TRUE(found.ok());
+  path = write("found.ply", found->substr(1));  // the fuzz input's first byte picks the format
+  EXPECT_NE(error_of(path).find("found.ply:"), std::string::npos) << error_of(path);
 }
 
 // OpenMesh reads OFF streams as text with the counts after the first line, faces one after another:
