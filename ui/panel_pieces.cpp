@@ -1,7 +1,8 @@
 // The Pieces panel: how the mesh's pieces outside the region move (geometry/piece_motions.h). The scene's
 // motions (rigid motions of marker sets; "head" built in) and its pieces, each with a motion to choose:
 // following the deformer from where it meets the skin, rigid with a motion, or a blend of two; a
-// suggestion from the geometry and the markers to start from. Every change is an undoable scene edit.
+// suggestion from the geometry and the markers to start from; for a piece that follows the deformer its far
+// side's motion and falloff, for a blend its transition. Every change is an undoable scene edit.
 #include <algorithm>
 
 #include <fmt/format.h>
@@ -14,6 +15,15 @@
 namespace facewarp {
 
 using json = nlohmann::json;
+
+namespace {
+
+struct PieceChoice {
+  std::string label;
+  json motion;
+};
+
+}  // namespace
 
 void Studio::pieces_tab() {
   const Scene& scene = session_->scene();
@@ -58,11 +68,7 @@ void Studio::pieces_tab() {
     ImGui::TextDisabled("no pieces: outside the region everything is rigid with the head");
     return;
   }
-  struct Choice {
-    std::string label;
-    json motion;
-  };
-  std::vector<Choice> choices = {{"follows the deformer", "deformer"}};
+  std::vector<PieceChoice> choices = {{"follows the deformer", "deformer"}};
   for (const auto& name : motion_names) choices.push_back({"rigid with " + name, name});
   for (const auto& a : motion_names)
     for (const auto& b : motion_names)
@@ -89,12 +95,12 @@ void Studio::pieces_tab() {
                                                                      : m.is_array() && m == json(piece.motions);
       if (same) current = static_cast<int>(c);
     }
-    std::string preview = current >= 0 ? choices[current].label
-                          : piece.kind == facewarp::PieceMotion::Kind::deformer
-                              ? fmt::format("follows the deformer, far side {}", fmt::join(piece.motions, "/"))
-                              : std::string("(set in the scene file)");
+    std::string shown = current >= 0 ? choices[current].label
+                        : piece.kind == facewarp::PieceMotion::Kind::deformer
+                            ? fmt::format("follows the deformer, far side {}", fmt::join(piece.motions, "/"))
+                            : std::string("(set in the scene file)");
     ImGui::SetNextItemWidth(260);
-    if (ImGui::BeginCombo("motion", preview.c_str())) {
+    if (ImGui::BeginCombo("motion", shown.c_str())) {
       for (size_t c = 0; c < choices.size(); ++c)
         if (ImGui::Selectable(choices[c].label.c_str(), static_cast<int>(c) == current))
           run({"set_piece", json({{"name", piece.name}, {"motion", choices[c].motion}}).dump()});
@@ -102,6 +108,55 @@ void Studio::pieces_tab() {
     }
     ImGui::SameLine();
     if (ImGui::SmallButton("remove")) run({"remove_piece", json({{"name", piece.name}}).dump()});
+    // A piece that follows the deformer: the motion of its far side and how far in from the border the
+    // deformer's motion reaches; a piece whose motion blends two (itself, or its far side): how wide the
+    // change from one to the other is. Sliders preview while dragged and commit one undo step.
+    {
+      const bool follows = piece.kind == facewarp::PieceMotion::Kind::deformer;
+      auto edit = [&](const std::vector<std::string>& motions, double falloff, double transition) {
+        json motion = {{"type", follows                                            ? "deformer"
+                                : piece.kind == facewarp::PieceMotion::Kind::blend ? "blend"
+                                                                                   : "rigid"},
+                       {"motions", motions},
+                       {"transition", transition},
+                       {"falloff", falloff}};
+        return Command{"set_piece", json({{"name", piece.name}, {"motion", motion}}).dump()};
+      };
+      ImGui::Indent();
+      if (follows) {
+        std::string far_side = "rigid with " + piece.motions[0];
+        if (piece.motions.size() == 2) far_side = fmt::format("blend: {} to {}", piece.motions[0], piece.motions[1]);
+        ImGui::SetNextItemWidth(220);
+        if (ImGui::BeginCombo("far side", far_side.c_str())) {
+          for (const PieceChoice& choice : choices) {
+            if (choice.motion == "deformer") continue;
+            const std::vector<std::string> motions = choice.motion.is_array()
+                                                         ? choice.motion.get<std::vector<std::string>>()
+                                                         : std::vector<std::string>{choice.motion.get<std::string>()};
+            if (ImGui::Selectable(choice.label.c_str(), motions == piece.motions))
+              run(edit(motions, piece.falloff, piece.transition));
+          }
+          ImGui::EndCombo();
+        }
+        float falloff = static_cast<float>(piece.falloff);
+        ImGui::SetNextItemWidth(220);
+        if (ImGui::SliderFloat("falloff", &falloff, 0.01f, 1.0f, "%.2f of its size"))
+          preview(edit(piece.motions, falloff, piece.transition));
+        if (ImGui::IsItemDeactivatedAfterEdit()) session_->stack().commit();
+        if (ImGui::IsItemHovered()) ImGui::SetTooltip("how far in from the border the deformer's motion reaches");
+      }
+      if (piece.motions.size() == 2) {
+        float transition = static_cast<float>(piece.transition);
+        ImGui::SetNextItemWidth(220);
+        if (ImGui::SliderFloat("transition", &transition, 0.01f, 1.0f, "%.2f"))
+          preview(edit(piece.motions, piece.falloff, transition));
+        if (ImGui::IsItemDeactivatedAfterEdit()) session_->stack().commit();
+        if (ImGui::IsItemHovered())
+          ImGui::SetTooltip("how wide the change from %s's motion to %s's is (a share of the distances)",
+                            piece.motions[0].c_str(), piece.motions[1].c_str());
+      }
+      ImGui::Unindent();
+    }
     ImGui::PopID();
   }
 }

@@ -57,12 +57,12 @@ TEST(Studio, PanelsMatchTheirReferenceScreenshots) {
       shot("binding") +
       "set_view {\"shading\": \"skin\", \"singular\": false}\nload_animation\n"
       "show_panel {\"name\": \"Animation\"}\nset_frame {\"frame\": 72}\nplay {\"playing\": false}\n" +
-      shot("animation") + "save\n";
+      shot("animation") + "show_panel {\"name\": \"Pieces\"}\n" + shot("pieces") + "save\n";
   ASSERT_TRUE(write_file_atomically(dir / "panels.txt", script).ok());
   test::Run r = run_command(std::string(FACEWARP_BINARY) + " studio " + scene.string() +
                             " --headless --size 1280x720 --script " + (dir / "panels.txt").string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  for (const char* name : {"markers", "boundaries", "topology", "surface", "binding", "animation"}) {
+  for (const char* name : {"markers", "boundaries", "topology", "surface", "binding", "animation", "pieces"}) {
     SCOPED_TRACE(name);
     // Text that changes from run to run (timings) is small: 1 % of the pixels may differ.
     test::expect_png_matches_reference(
