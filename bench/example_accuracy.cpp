@@ -177,6 +177,41 @@ int main(int argc, char** argv) {
     }
     return t;
   };
+  // The pieces that move with the jaw (those whose motion names it): per pose that moves the jaw, each
+  // one's mean error alone and with the examples.
+  struct JawPiece {
+    std::string name;
+    std::vector<int> vertices;
+  };
+  std::vector<JawPiece> jaw_pieces;
+  for (const PieceSpec& piece : scene.pieces)
+    if (std::find(piece.motions.begin(), piece.motions.end(), "jaw") != piece.motions.end()) {
+      JawPiece p{piece.name, {}};
+      for (const auto& range : piece.vertices)
+        for (int v = range[0]; v <= range[1] && v < static_cast<int>(neutral.positions.size()); ++v)
+          p.vertices.push_back(v);
+      jaw_pieces.push_back(std::move(p));
+    }
+  const std::vector<std::string> jaw_poses = {"jawOpen", "jawLeft", "mouthClose"};
+  auto moves_jaw = [&](const std::string& name) {
+    return std::find(jaw_poses.begin(), jaw_poses.end(), name) != jaw_poses.end();
+  };
+  std::string piece_table = "| pose |";
+  for (const JawPiece& p : jaw_pieces) piece_table += fmt::format(" {}: alone | gated |", p.name);
+  piece_table += "\n|---|";
+  for (size_t k = 0; k < jaw_pieces.size(); ++k) piece_table += "---|---|";
+  piece_table += "\n";
+  auto piece_row = [&](const std::string& pose, const Three& t, const Mesh& shape) {
+    std::string row = "| " + pose + " |";
+    for (const JawPiece& p : jaw_pieces) {
+      double e[2] = {0.0, 0.0};
+      for (int k = 0; k < 2; ++k)
+        for (int v : p.vertices) e[k] += judge.to_mm * glm::distance(t.positions[k][v], shape.positions[v]);
+      const double count = static_cast<double>(std::max<size_t>(1, p.vertices.size()));
+      row += fmt::format(" {:.2f} | {:.2f} |", e[0] / count, e[1] / count);
+    }
+    piece_table += row + "\n";
+  };
   Mesh target = neutral;
   const std::string header =
       "| expression | alone: skin mean / max | inside | normal ° | gated: skin mean / max | inside | normal ° | "
@@ -205,6 +240,7 @@ int main(int argc, char** argv) {
     sum[0] += t.alone.skin;
     sum[1] += t.gated.skin;
     sum[2] += t.open.skin;
+    if (moves_jaw(all->names[j])) piece_row(all->names[j] + " (left out)", t, target);
     if (t.alone.all > 0.0 && t.gated.all / t.alone.all > worst_ratio) {
       worst_ratio = t.gated.all / t.alone.all;
       worst_name = all->names[j];
@@ -243,6 +279,7 @@ int main(int argc, char** argv) {
     const auto& pb = all->positions[ib - all->names.begin()];
     for (size_t v = 0; v < target.positions.size(); ++v) target.positions[v] = pa[v] + pb[v] - neutral.positions[v];
     Three t = judge_three(target, *gated, *open);
+    if (moves_jaw(a) || moves_jaw(b)) piece_row(a + " + " + b, t, target);
     mixed_table += fmt::format("| {} + {} | {} | {} | {:.2f} ({:.2f}) | {} |\n", a, b, cell(t.alone), cell(t.gated),
                                t.gate, t.explained, cell(t.open));
     mixed_sum[0] += t.alone.skin;
@@ -267,13 +304,14 @@ int main(int argc, char** argv) {
       "## Mixtures of two expressions (every expression an example)\n\n{}\n"
       "Mean skin error: alone {:.3f}, gated {:.3f} ({:+.1f} %), gate open {:.3f} ({:+.1f} %).\n\n"
       "All {} examples: ridge {:g} and gate [{:g}, {:g}] by leave-one-out; {} vertices corrected; set up in "
-      "{:.0f} ms.\n",
+      "{:.0f} ms.\n\n"
+      "## The pieces that move with the jaw, under the poses that move it (mean mm)\n\n{}",
       argv[1], to_string(spec.kind), all->names.size(), argv[2], judge.skin.size(), judge.inside.size(),
       all->names.size() - 1, left_out_table, sum[0] / n, sum[1] / n, 100.0 * (sum[1] / sum[0] - 1.0), sum[2] / n,
       100.0 * (sum[2] / sum[0] - 1.0), worst_name, 100.0 * (worst_ratio - 1.0), seconds, all->names.size(), mixed_table,
       mixed_sum[0] / std::max(1, mixed), mixed_sum[1] / std::max(1, mixed), 100.0 * (mixed_sum[1] / mixed_sum[0] - 1.0),
       mixed_sum[2] / std::max(1, mixed), 100.0 * (mixed_sum[2] / mixed_sum[0] - 1.0), all->names.size(), r.ridge,
-      r.gate[0], r.gate[1], r.vertices, r.setup_ms);
+      r.gate[0], r.gate[1], r.vertices, r.setup_ms, piece_table);
   if (auto written = write_file_atomically(out / "examples.md", report); !written) {
     fmt::print(stderr, "error: {}\n", written.error().message);
     return 1;

@@ -80,10 +80,13 @@ int main(int argc, char** argv) {
   }
   if (cases.empty()) return 1;
 
-  // With the scene's pieces, and without them.
+  // With the scene's pieces, and without them; neither with the scene's example shapes (which hold these
+  // expressions: facewarp_example_accuracy judges them, each left out).
   Scene bare = scene;
   bare.pieces.clear();
-  auto with = make_scene_deformer(*pipeline);
+  DeformerSpec spec = scene.deformer;
+  spec.examples = false;
+  auto with = make_scene_deformer(*pipeline, spec);
   auto without = make_deformer(scene.deformer,
                                {bare, neutral, pipeline->topology, *pipeline->surface, pipeline->binding->binding});
   if (!with || !without) {
