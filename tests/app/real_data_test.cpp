@@ -1,5 +1,7 @@
 // Real third-party faces from ../shared/data: the ICT neutral head (its 68 landmarks plus extra
 // markers and mouth/eye/mask loops) and the MediaPipe canonical face, both through scenes/ files.
+#include <numeric>
+
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <gtest/gtest.h>
@@ -229,8 +231,10 @@ TEST(RealData, IctExamplesLeftOutAndMixed) {
   auto index = [&](const std::string& name) {
     return static_cast<size_t>(std::find(all.names.begin(), all.names.end(), name) - all.names.begin());
   };
-  // Mean vertex error (mm) of the deformer alone and corrected by `shapes`, for `target`.
-  auto errors = [&](const ExampleShapes& shapes, const std::vector<glm::dvec3>& target) {
+  // Mean vertex error (mm) of the deformer alone and corrected by `shapes`, for `target` (over `only`'s
+  // vertices when given).
+  auto errors = [&](const ExampleShapes& shapes, const std::vector<glm::dvec3>& target,
+                    const std::vector<int>* only = nullptr) {
     Mesh shape = neutral;
     shape.positions = target;
     std::vector<glm::dvec3> markers;
@@ -241,11 +245,13 @@ TEST(RealData, IctExamplesLeftOutAndMixed) {
     shapes.coefficients(markers, frame);
     shapes.apply(frame, positions, normals, nullptr);
     double before = 0.0, after = 0.0;
-    for (size_t v = 0; v < target.size(); ++v) {
+    std::vector<int> every(target.size());
+    std::iota(every.begin(), every.end(), 0);
+    for (int v : only ? *only : every) {
       before += glm::distance((*alone)->positions()[v], target[v]);
       after += glm::distance(positions[v], target[v]);
     }
-    const double count = static_cast<double>(target.size());
+    const double count = static_cast<double>((only ? *only : every).size());
     return std::pair{10.0 * before / count, 10.0 * after / count};
   };
   for (const char* name : {"jawOpen", "mouthSmile_L", "browDown_L", "mouthFunnel"}) {
@@ -273,6 +279,18 @@ TEST(RealData, IctExamplesLeftOutAndMixed) {
           (all.positions[index(a)][v] - neutral.positions[v]) + (all.positions[index(b)][v] - neutral.positions[v]);
     const auto [before, after] = errors(*shapes, target);
     EXPECT_LT(after, 0.85 * before);
+    if (std::string(a) == "jawOpen") {  // the lower teeth follow the jaw's sculpt within 1 mm
+      std::vector<int> teeth;
+      for (const PieceSpec& piece : pipeline->scene.pieces)
+        if (piece.name == "lower teeth")
+          for (const auto& range : piece.vertices)
+            for (int v = range[0]; v <= range[1]; ++v) teeth.push_back(v);
+      ASSERT_FALSE(teeth.empty());
+      const auto [teeth_before, teeth_after] = errors(*shapes, target, &teeth);
+      RecordProperty("lower_teeth_jawOpen_mouthSmile_mm", fmt::format("{:.3f} -> {:.3f}", teeth_before, teeth_after));
+      EXPECT_GT(teeth_before, 5.0);
+      EXPECT_LT(teeth_after, 1.0);
+    }
   }
 }
 
