@@ -1,5 +1,7 @@
 #include "app/pipeline.h"
 
+#include <algorithm>
+
 #include <fmt/format.h>
 
 #include "app/scene_examples.h"
@@ -7,6 +9,32 @@
 #include "geometry/mesh_io.h"
 
 namespace facewarp {
+
+namespace {
+
+// The sizes and modification times of files and of the files in folders (one level), as text: equal
+// while nothing on disk changed.
+std::string file_stamp(const std::vector<std::string>& paths) {
+  std::string stamp;
+  auto add = [&](const std::filesystem::path& path) {
+    std::error_code error;
+    const auto time = std::filesystem::last_write_time(path, error);
+    const auto size = std::filesystem::is_regular_file(path, error) ? std::filesystem::file_size(path, error) : 0;
+    stamp += fmt::format("{}|{}|{};", path.string(), error ? -1 : time.time_since_epoch().count(), size);
+  };
+  for (const auto& path : paths) {
+    add(path);
+    std::error_code error;
+    if (!std::filesystem::is_directory(path, error)) continue;
+    std::vector<std::filesystem::path> inside;
+    for (const auto& entry : std::filesystem::directory_iterator(path, error)) inside.push_back(entry.path());
+    std::sort(inside.begin(), inside.end());
+    for (const auto& file : inside) add(file);
+  }
+  return stamp;
+}
+
+}  // namespace
 
 Expected<bool> StageCache::load_mesh(const Scene& scene) {
   std::filesystem::path path = scene.resolve(scene.mesh);
@@ -74,15 +102,18 @@ std::optional<Error> StageCache::update(const Scene& scene, Stage last, const Bi
   if (last == Stage::surface) return std::nullopt;
   std::vector<std::string> example_files;
   for (const auto& file : scene.examples.meshes) example_files.push_back(scene.resolve(file).string());
-  if (example_files_ != example_files) {  // read once per list of files, failed or not
+  // Read once per list of files; after a failure, again once the files change on disk.
+  if (example_files_ != example_files || (example_error_ && example_stamp_ != file_stamp(example_files))) {
     pipeline_.examples.reset();
     example_error_.reset();
     if (!scene.examples.meshes.empty()) {
       auto loaded = load_example_meshes(scene, pipeline_.mesh);
-      if (loaded)
+      if (loaded) {
         pipeline_.examples = std::make_shared<const ExampleMeshes>(std::move(*loaded));
-      else
+      } else {
         example_error_ = loaded.error();
+        example_stamp_ = file_stamp(example_files);
+      }
     }
     example_files_ = std::move(example_files);
   }

@@ -83,6 +83,7 @@ class StageCache {
   std::optional<BindingInputs> binding_inputs_;
   std::optional<std::vector<std::string>> example_files_;  // the "examples" the loaded ones were read for
   std::optional<Error> example_error_;                     // why they could not be read
+  std::string example_stamp_;  // then: the files' sizes and times (a fix on disk is read again)
   // The last binding and the surface it was made on, for an incremental rebind.
   std::optional<Binding> reuse_binding_;
   std::optional<ControlSurface> reuse_surface_;

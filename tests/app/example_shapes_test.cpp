@@ -216,6 +216,31 @@ TEST(ExampleShapesScene, BadExamplesNameTheFile) {
   EXPECT_NE(error.find("holds no mesh files"), std::string::npos) << error;
 }
 
+// The stages read the examples once per list of files (not at every update); a failed read is read again
+// once the files change on disk, as when the user fixes the broken file.
+TEST(ExampleShapesScene, AFixedFileIsReadAgain) {
+  auto dir = test::temporary_dir();
+  test::ExampleScene made = example_scene(dir, 2);
+  const Scene scene = *load_scene(made.path);
+  Mesh broken = made.shapes[0];
+  broken.positions[0] = glm::dvec3(1e12, 0.0, 0.0);  // beyond ±1e9: refused by the mesh reader
+  ASSERT_TRUE(save_obj(dir / "examples/broken.obj", broken).ok());
+  StageCache stages;
+  ASSERT_TRUE(stages.load_mesh(scene).ok());
+  auto error = stages.update(scene, Stage::binding);
+  ASSERT_TRUE(error.has_value());
+  EXPECT_NE(error->message.find("broken.obj"), std::string::npos) << error->message;
+  error = stages.update(scene, Stage::binding);  // nothing changed: the same error, not read again
+  ASSERT_TRUE(error.has_value());
+  EXPECT_FALSE(stages.pipeline().examples);
+  ASSERT_TRUE(save_obj(dir / "examples/broken.obj", made.shapes[1]).ok());  // fixed
+  // (a file system whose times are coarser than this test could keep the old time: the size differs)
+  error = stages.update(scene, Stage::binding);
+  EXPECT_FALSE(error.has_value()) << error->message;
+  ASSERT_TRUE(stages.pipeline().examples);
+  EXPECT_EQ(stages.pipeline().examples->names.size(), 3u);
+}
+
 TEST(ExampleShapesScene, TheStudioSwitchesThemOffAndOn) {
   auto dir = test::temporary_dir();
   test::ExampleScene made = example_scene(dir, 2);
