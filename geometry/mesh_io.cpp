@@ -73,6 +73,8 @@ struct Scan {
   // The faces' corners in file order (CSR), where the format numbers its vertices (not STL): what the
   // mesh's triangles are made of, whatever OpenMesh does to keep its own structure manifold.
   std::vector<int> face_start{0}, corners;
+  // For OBJ: the file as OpenMesh is given it, exactly what was checked (see scan_obj).
+  std::string checked;
   void add_face(const std::vector<long>& face) {
     for (long v : face) corners.push_back(static_cast<int>(v));
     face_start.push_back(static_cast<int>(corners.size()));
@@ -88,6 +90,11 @@ void check_distinct(const std::filesystem::path& path, size_t line, const std::v
         fail(path, line, fmt::format("{} repeats vertex {} (a degenerate face)", face, corners[a] + shown_offset));
 }
 
+// The file is checked line by line, and OpenMesh is handed exactly what was checked (Scan::checked): its
+// reader tokenises lines its own way (control characters, a bare `mtllib`, a keyword run into junk) and,
+// where it then counts vertices or texture coordinates otherwise, wrote past its arrays on a fuzzed file.
+// Only `v x y z`, `vt u v` and `f` with resolved 1-based indices (`v` or `v/vt`) reach it; normals,
+// groups, materials and anything else are dropped.
 Scan scan_obj(const std::filesystem::path& path, std::string_view text) {
   auto lines = split_lines(text);
   size_t vertices = 0, texcoords = 0, faces = 0;
@@ -100,20 +107,22 @@ Scan scan_obj(const std::filesystem::path& path, std::string_view text) {
     size_t line = i + 1;
     if (words[0] == "v") {
       if (words.size() < 4) fail(path, line, "vertex needs three coordinates");
-      for (int k = 1; k <= 3; ++k) {
-        double value;
-        if (!parse_finite(words[k], value))
+      double value[3];
+      for (int k = 1; k <= 3; ++k)
+        if (!parse_finite(words[k], value[k - 1]))
           fail(path, line, fmt::format("vertex coordinate '{}' is not a finite number within \u00b11e9", words[k]));
-      }
       ++vertices;
+      scan.checked += fmt::format("v {} {} {}\n", value[0], value[1], value[2]);
     } else if (words[0] == "vt") {
-      double value;
-      if (words.size() < 3 || !parse_finite(words[1], value) || !parse_finite(words[2], value))
+      double u, v;
+      if (words.size() < 3 || !parse_finite(words[1], u) || !parse_finite(words[2], v))
         fail(path, line, "texture coordinate needs two finite numbers");
       ++texcoords;
+      scan.checked += fmt::format("vt {} {}\n", u, v);
     } else if (words[0] == "f") {
       if (words.size() < 4) fail(path, line, "face needs at least three corners");
       corners.clear();
+      std::vector<long> uv_corners;
       bool every_corner_uv = true;
       for (size_t k = 1; k < words.size(); ++k) {
         std::string_view corner = words[k];
@@ -136,8 +145,14 @@ Scan scan_obj(const std::filesystem::path& path, std::string_view text) {
                               (t < 0 ? static_cast<long>(texcoords) + t : t - 1) >= static_cast<long>(texcoords) ||
                               (t < 0 && static_cast<long>(texcoords) + t < 0)))
             fail(path, line, fmt::format("face corner '{}' refers to a missing texture coordinate", corner));
+          if (!uv.empty()) uv_corners.push_back(t < 0 ? static_cast<long>(texcoords) + t : t - 1);
         }
       }
+      scan.checked += "f";
+      for (size_t k = 0; k < corners.size(); ++k)
+        scan.checked += every_corner_uv ? fmt::format(" {}/{}", corners[k] + 1, uv_corners[k] + 1)
+                                        : fmt::format(" {}", corners[k] + 1);
+      scan.checked += "\n";
       check_distinct(path, line, corners, "face", 1);
       scan.add_face(corners);
       size_t& first = every_corner_uv ? line_with_uvs : line_without_uvs;
@@ -496,9 +511,10 @@ Mesh load_mesh_or_throw(const std::filesystem::path& path) {
     extension = lowercase_extension(path.stem());
   }
   Scan scan;
-  if (extension == ".obj")
+  if (extension == ".obj") {
     scan = scan_obj(path, *content);
-  else if (extension == ".off")
+    *content = std::move(scan.checked);
+  } else if (extension == ".off")
     *content = canonical_off(path, *content, scan);
   else if (extension == ".ply")
     scan = scan_ply(path, *content);

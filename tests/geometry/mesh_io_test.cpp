@@ -83,6 +83,28 @@ TEST(MeshIo, MalformedPlyHeadersAreRejected) {
   EXPECT_NE(error_of(path).find("found.ply:"), std::string::npos) << error_of(path);
 }
 
+// OpenMesh tokenises OBJ lines its own way (control characters, a bare `mtllib`, keywords run into junk):
+// it is handed exactly the lines the scan checked. A fuzzed file on which it wrote past its texture
+// coordinates (fuzz/seeds/mesh/openmesh_obj_overflow.obj) reads as the three vertices and one face with
+// texture coordinates that the file holds, and normals, groups and materials do not disturb a file.
+TEST(MeshIo, ObjReachesOpenMeshAsChecked) {
+  auto found = read_file(test::source_dir() / "fuzz/seeds/mesh/openmesh_obj_overflow.obj");
+  ASSERT_TRUE(found.ok());
+  auto fuzzed = load_mesh(write("fuzzed.obj", found->substr(1)));  // the fuzz input's first byte picks the format
+  ASSERT_TRUE(fuzzed.ok()) << fuzzed.error().message;
+  EXPECT_EQ(fuzzed->positions.size(), 3u);
+  ASSERT_EQ(fuzzed->triangles.size(), 1u);
+  ASSERT_TRUE(fuzzed->has_uvs());
+  EXPECT_EQ(fuzzed->corner_uvs[2], glm::dvec2(1, 1));
+  auto dressed = load_mesh(write("dressed.obj",
+                                 "mtllib\no head\ng skin\nusemtl M_Face\nv 0 0 0\nv 1 0 0 0.5 0.5 0.5\nv 0 1 0\n"
+                                 "vn 0 0 1\nvt 0 0\nvt 1 0\nvt 0 1\ns 1\nf -3/-3/1 -2/-2/1 -1/-1/1\n"));
+  ASSERT_TRUE(dressed.ok()) << dressed.error().message;
+  EXPECT_EQ(dressed->positions[1], glm::dvec3(1, 0, 0));
+  EXPECT_EQ(dressed->triangles, (std::vector<std::array<int, 3>>{{0, 1, 2}}));
+  EXPECT_EQ(dressed->corner_uvs[1], glm::dvec2(1, 0));
+}
+
 // OpenMesh reads OFF streams as text with the counts after the first line, faces one after another:
 // counts on the header line, vertex extras and face colours must not shift what it reads, and binary
 // OFF (which it would read as text) is refused.
