@@ -79,9 +79,10 @@ void rename_everywhere(Scene& scene, const std::string& from, const std::string&
     if (pair[1] == from) pair[1] = to;
 }
 
-// The motions keep only the markers the scene has; one left with fewer than a rigid motion needs is an
-// error that names it (change or remove the motion first).
-void keep_motion_markers(Scene& scene, const Arguments& a) {
+// The motions and the take's name table keep only the markers the scene has; a motion left with fewer
+// than a rigid motion needs is an error that names it (change or remove the motion first).
+void keep_known_markers(Scene& scene, const Arguments& a) {
+  std::erase_if(scene.animation_options.names, [&](const auto& pair) { return scene.marker_index(pair[1]) < 0; });
   for (auto& motion : scene.motions) {
     const size_t had = motion.markers.size();
     std::erase_if(motion.markers, [&](const std::string& name) { return scene.marker_index(name) < 0; });
@@ -98,8 +99,7 @@ void remove_everywhere(Scene& scene, const std::string& name, const Arguments& a
   for (auto& boundary : scene.boundaries) std::erase(boundary.markers, name);
   std::erase_if(scene.mirror_pairs, [&](const auto& pair) { return pair[0] == name || pair[1] == name; });
   std::erase_if(scene.edge_offsets, [&](const auto& offset) { return offset.from == name || offset.to == name; });
-  std::erase_if(scene.animation_options.names, [&](const auto& pair) { return pair[1] == name; });
-  keep_motion_markers(scene, a);
+  keep_known_markers(scene, a);
 }
 
 // The region as a sorted vertex list (empty: every vertex), and back to the scene's ranges.
@@ -336,9 +336,7 @@ const std::vector<Definition>& definitions() {
            markers.push_back(marker);
          }
          scene.markers = markers;
-         keep_motion_markers(scene, a);
-         std::erase_if(scene.animation_options.names,
-                       [&](const auto& pair) { return scene.marker_index(pair[1]) < 0; });
+         keep_known_markers(scene, a);
          scene.edge_offsets.clear();
          scene.mirror_pairs.clear();
          scene.boundaries.clear();
