@@ -2,7 +2,8 @@
 // first byte picks the format ('o' OBJ, 'p' PLY, 'f' OFF, 's' STL, any other by its value mod 4), the
 // rest is the file. A mesh it accepts must hold what the rest of facewarp relies on: finite coordinates
 // within ±1e9, triangles of three distinct vertices of its own, a polygon for every triangle, UVs (when
-// any) finite and three per triangle, and its faces written back whole.
+// any) finite and three per triangle, its faces written back whole, and its named groups (OBJ o, g,
+// usemtl) valid and read back from what is written.
 #include <unistd.h>
 
 #include <cmath>
@@ -49,5 +50,25 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   size_t corners = 0;
   for (const auto& face : facewarp::face_corners(*mesh)) corners += face.size() - 2;
   if (corners != mesh->triangles.size()) std::abort();  // every triangle in exactly one written face
+  // Named groups: named, not empty, their polygons ascending and the mesh's; read back from the OBJ text
+  // written, the same groups.
+  for (const auto& group : mesh->face_groups) {
+    if (group.name.empty() || group.polygons.empty()) std::abort();
+    for (size_t k = 0; k < group.polygons.size(); ++k)
+      if (group.polygons[k] < 0 || group.polygons[k] >= mesh->polygon_count ||
+          (k > 0 && group.polygons[k] <= group.polygons[k - 1]))
+        std::abort();
+  }
+  if (!mesh->face_groups.empty()) {
+    const std::filesystem::path again = path.string() + ".obj";
+    if (!facewarp::save_obj(again, *mesh)) std::abort();
+    auto reread = facewarp::load_mesh(again);
+    std::filesystem::remove(again);
+    if (!reread || reread->face_groups.size() != mesh->face_groups.size()) std::abort();
+    for (size_t g = 0; g < mesh->face_groups.size(); ++g)
+      if (reread->face_groups[g].name != mesh->face_groups[g].name ||
+          reread->face_groups[g].kind != mesh->face_groups[g].kind)
+        std::abort();
+  }
   return 0;
 }

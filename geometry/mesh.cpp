@@ -26,6 +26,37 @@ double Mesh::bounding_diagonal() const {
   return glm::length(hi - lo);
 }
 
+const char* face_group_keyword(FaceGroup::Kind kind) {
+  return kind == FaceGroup::Kind::object ? "o" : kind == FaceGroup::Kind::group ? "g" : "usemtl";
+}
+
+std::vector<int> group_vertices(const Mesh& mesh, std::string_view name) {
+  std::vector<char> in_polygon(static_cast<size_t>(std::max(mesh.polygon_count, 0)), 0);
+  bool named = false;
+  for (const FaceGroup& group : mesh.face_groups)
+    if (group.name == name) {
+      named = true;
+      for (int p : group.polygons)
+        if (p >= 0 && p < mesh.polygon_count) in_polygon[p] = 1;
+    }
+  if (!named) return {};
+  std::vector<char> in_group(mesh.positions.size(), 0);
+  for (size_t t = 0; t < mesh.triangles.size() && t < mesh.triangle_polygon.size(); ++t)
+    if (in_polygon[mesh.triangle_polygon[t]])
+      for (int v : mesh.triangles[t]) in_group[v] = 1;
+  std::vector<int> vertices;
+  for (size_t v = 0; v < in_group.size(); ++v)
+    if (in_group[v]) vertices.push_back(static_cast<int>(v));
+  return vertices;
+}
+
+std::vector<std::string> group_names(const Mesh& mesh) {
+  std::vector<std::string> names;
+  for (const FaceGroup& group : mesh.face_groups)
+    if (std::find(names.begin(), names.end(), group.name) == names.end()) names.push_back(group.name);
+  return names;
+}
+
 std::vector<glm::dvec3> vertex_normals(const Mesh& mesh) {
   return vertex_normals(mesh, weld_uv_seams(mesh));
 }
@@ -100,6 +131,7 @@ Mesh subdivide_midpoint(const Mesh& mesh) {
     }
   }
   result.polygon_count = mesh.polygon_count;
+  result.face_groups = mesh.face_groups;
   return result;
 }
 

@@ -4,12 +4,25 @@
 #pragma once
 
 #include <array>
+#include <string>
+#include <string_view>
 #include <vector>
 
 #include <glm/vec2.hpp>
 #include <glm/vec3.hpp>
 
 namespace facewarp {
+
+// A named set of the file's polygons: in OBJ the polygons after an `o`, `g` or `usemtl` line up to the
+// next line of that kind. A polygon is in at most one group of each kind (its object, group, material).
+struct FaceGroup {
+  enum class Kind { object, group, material };
+  Kind kind = Kind::group;
+  std::string name;
+  std::vector<int> polygons;  // ascending
+  bool operator==(const FaceGroup&) const = default;
+};
+const char* face_group_keyword(FaceGroup::Kind kind);  // "o", "g", "usemtl"
 
 struct Mesh {
   // positions: one per file vertex, in file order, scene units.
@@ -21,6 +34,8 @@ struct Mesh {
   // corner_uvs: empty, or 3 per triangle (corner i of triangle t at 3 t + i).
   std::vector<glm::dvec2> corner_uvs;
   int polygon_count = 0;
+  // face_groups: the file's named groups, in the order they first appear; empty when it names none.
+  std::vector<FaceGroup> face_groups;
 
   bool has_uvs() const { return !corner_uvs.empty(); }
   glm::dvec3 triangle_normal(int t) const;  // unit; zero for a degenerate triangle
@@ -31,6 +46,12 @@ struct Mesh {
 // corners (vertex triangles[c / 3][c % 3], UV corner_uvs[c]). A polygon that was fanned from its first
 // corner comes back whole; triangles that do not form one polygon's fan stay triangles.
 std::vector<std::vector<int>> face_corners(const Mesh& mesh);
+
+// The vertices of the polygons in the file's groups of this name (of any kind), ascending; empty when the
+// file has no group of that name.
+std::vector<int> group_vertices(const Mesh& mesh, std::string_view name);
+// The distinct group names, in the order they first appear.
+std::vector<std::string> group_names(const Mesh& mesh);
 
 // Each triangle split into four at its edge midpoints (shared midpoints, corner UVs interpolated):
 // the original vertices keep their indices, new ones follow. Used to benchmark large meshes.

@@ -75,9 +75,27 @@ struct Scan {
   std::vector<int> face_start{0}, corners;
   // For OBJ: the file as OpenMesh is given it, exactly what was checked (see scan_obj).
   std::string checked;
+  // For OBJ: its named groups, and the ones the next face goes into (one per kind; -1: none).
+  std::vector<FaceGroup> groups;
+  std::array<int, 3> current_group{-1, -1, -1};
   void add_face(const std::vector<long>& face) {
+    for (int g : current_group)
+      if (g >= 0) groups[g].polygons.push_back(static_cast<int>(face_start.size()) - 1);
     for (long v : face) corners.push_back(static_cast<int>(v));
     face_start.push_back(static_cast<int>(corners.size()));
+  }
+  // `o NAME`, `g NAME` or `usemtl NAME`: the faces that follow are in that group (an empty name: in none
+  // of that kind). A name given again continues its group.
+  void start_group(FaceGroup::Kind kind, std::string name) {
+    int& current = current_group[static_cast<size_t>(kind)];
+    current = -1;
+    if (name.empty()) return;
+    for (size_t g = 0; g < groups.size(); ++g)
+      if (groups[g].kind == kind && groups[g].name == name) current = static_cast<int>(g);
+    if (current < 0) {
+      current = static_cast<int>(groups.size());
+      groups.push_back({kind, std::move(name), {}});
+    }
   }
 };
 
@@ -93,8 +111,8 @@ void check_distinct(const std::filesystem::path& path, size_t line, const std::v
 // The file is checked line by line, and OpenMesh is handed exactly what was checked (Scan::checked): its
 // reader tokenises lines its own way (control characters, a bare `mtllib`, a keyword run into junk) and,
 // where it then counts vertices or texture coordinates otherwise, wrote past its arrays on a fuzzed file.
-// Only `v x y z`, `vt u v` and `f` with resolved 1-based indices (`v` or `v/vt`) reach it; normals,
-// groups, materials and anything else are dropped.
+// Only `v x y z`, `vt u v` and `f` with resolved 1-based indices (`v` or `v/vt`) reach it; the faces'
+// objects, groups and materials are kept by the scan (Mesh::face_groups), normals and anything else dropped.
 Scan scan_obj(const std::filesystem::path& path, std::string_view text) {
   auto lines = split_lines(text);
   size_t vertices = 0, texcoords = 0, faces = 0;
@@ -105,7 +123,15 @@ Scan scan_obj(const std::filesystem::path& path, std::string_view text) {
     auto words = split_words(lines[i]);
     if (words.empty() || words[0][0] == '#') continue;
     size_t line = i + 1;
-    if (words[0] == "v") {
+    if (words[0] == "o" || words[0] == "g" || words[0] == "usemtl") {
+      std::string name;
+      for (size_t k = 1; k < words.size(); ++k) name += (k > 1 ? " " : "") + std::string(words[k]);
+      if (name.size() > 256) fail(path, line, fmt::format("'{}' name is longer than 256 characters", words[0]));
+      scan.start_group(words[0] == "o"   ? FaceGroup::Kind::object
+                       : words[0] == "g" ? FaceGroup::Kind::group
+                                         : FaceGroup::Kind::material,
+                       std::move(name));
+    } else if (words[0] == "v") {
       if (words.size() < 4) fail(path, line, "vertex needs three coordinates");
       double value[3];
       for (int k = 1; k <= 3; ++k)
@@ -613,6 +639,8 @@ Mesh load_mesh_or_throw(const std::filesystem::path& path) {
     ++mesh.polygon_count;
   }
   if (mesh.triangles.empty()) fail(path, 0, "no faces could be read");
+  for (FaceGroup& group : scan.groups)
+    if (!group.polygons.empty()) mesh.face_groups.push_back(std::move(group));
   return mesh;
 }
 
@@ -648,7 +676,25 @@ std::string obj_text(const Mesh& mesh) {
     if (inserted) text += fmt::format("vt {:.9g} {:.9g}\n", mesh.corner_uvs[c].x, mesh.corner_uvs[c].y);
     corner_uv[c] = it->second;
   }
+  // The file's objects, groups and materials again, each line where its kind's group changes.
+  std::vector<std::array<int, 3>> polygon_group(static_cast<size_t>(std::max(mesh.polygon_count, 0)), {-1, -1, -1});
+  for (size_t g = 0; g < mesh.face_groups.size(); ++g)
+    for (int p : mesh.face_groups[g].polygons)
+      if (p >= 0 && p < mesh.polygon_count)
+        polygon_group[p][static_cast<size_t>(mesh.face_groups[g].kind)] = static_cast<int>(g);
+  std::array<int, 3> written_group{-1, -1, -1};
+  const bool grouped = !mesh.face_groups.empty() && mesh.triangle_polygon.size() == mesh.triangles.size();
   for (const auto& face : face_corners(mesh)) {
+    if (grouped)
+      for (size_t kind = 0; kind < 3; ++kind) {
+        const int g = polygon_group[mesh.triangle_polygon[static_cast<size_t>(face[0]) / 3]][kind];
+        if (g == written_group[kind]) continue;
+        written_group[kind] = g;
+        if (g >= 0)
+          text += fmt::format("{} {}\n", face_group_keyword(mesh.face_groups[g].kind), mesh.face_groups[g].name);
+        else if (kind == static_cast<size_t>(FaceGroup::Kind::group))
+          text += "g\n";  // the faces that follow are in no group
+      }
     text += "f";
     for (int c : face) {
       const int vertex = mesh.triangles[static_cast<size_t>(c) / 3][static_cast<size_t>(c) % 3] + 1;

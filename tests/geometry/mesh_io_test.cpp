@@ -324,6 +324,73 @@ TEST(MeshIo, ObjOutputKeepsThePolygons) {
   EXPECT_EQ(reread->triangles, split.triangles);
 }
 
+// OBJ objects, groups and materials: each face in the group of each kind that precedes it, a name given
+// again continuing its group, a bare `g` ending the group; written back where they change, read back equal.
+TEST(MeshIo, ObjObjectsGroupsAndMaterialsAreKept) {
+  const char* text =
+      "mtllib head.mtl\n"
+      "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 2 0 0\nv 2 1 0\nv 3 0 0\n"
+      "o Head\ng skin\nusemtl M_Face\n"
+      "f 1 2 3 4\n"
+      "s 1\ng lips upper\n"
+      "f 2 5 6 3\n"
+      "o Teeth\ng\nusemtl M_Teeth\n"
+      "f 5 7 6\n"
+      "usemtl M_Face\n"
+      "f 1 2 5\n";
+  auto mesh = load_mesh(write("groups.obj", text));
+  ASSERT_TRUE(mesh.ok()) << mesh.error().message;
+  using Kind = FaceGroup::Kind;
+  const std::vector<FaceGroup> expected = {{Kind::object, "Head", {0, 1}},   {Kind::group, "skin", {0}},
+                                           {Kind::material, "M_Face", {0, 1, 3}}, {Kind::group, "lips upper", {1}},
+                                           {Kind::object, "Teeth", {2, 3}},  {Kind::material, "M_Teeth", {2}}};
+  EXPECT_EQ(mesh->face_groups, expected);
+  EXPECT_EQ(group_names(*mesh), (std::vector<std::string>{"Head", "skin", "M_Face", "lips upper", "Teeth", "M_Teeth"}));
+  EXPECT_EQ(group_vertices(*mesh, "Teeth"), (std::vector<int>{0, 1, 4, 5, 6}));
+  EXPECT_EQ(group_vertices(*mesh, "M_Face"), (std::vector<int>{0, 1, 2, 3, 4, 5}));
+  EXPECT_EQ(group_vertices(*mesh, "lips upper"), (std::vector<int>{1, 2, 4, 5}));
+  EXPECT_TRUE(group_vertices(*mesh, "nothing").empty());
+
+  const std::string written = obj_text(*mesh);
+  EXPECT_NE(written.find("o Head\ng skin\nusemtl M_Face\nf 1 2 3 4\ng lips upper\nf 2 5 6 3\n"), std::string::npos)
+      << written;
+  EXPECT_NE(written.find("o Teeth\ng\nusemtl M_Teeth\nf 5 7 6\nusemtl M_Face\nf 1 2 5\n"), std::string::npos) << written;
+  auto again = load_mesh(write("groups_again.obj", written));
+  ASSERT_TRUE(again.ok()) << again.error().message;
+  EXPECT_EQ(again->face_groups, mesh->face_groups);
+  EXPECT_EQ(again->triangles, mesh->triangles);
+
+  // Formats without groups, and an OBJ without any, have none; a group with no faces is not listed.
+  auto plain = load_mesh(write("plain.obj", quad_and_pentagon_obj));
+  ASSERT_TRUE(plain.ok());
+  EXPECT_TRUE(plain->face_groups.empty());
+  auto empty_group = load_mesh(write("empty_group.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\ng unused\ng used\nf 1 2 3\n"));
+  ASSERT_TRUE(empty_group.ok());
+  EXPECT_EQ(group_names(*empty_group), std::vector<std::string>{"used"});
+  EXPECT_NE(error_of(write("long_name.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\ng " + std::string(300, 'x') + "\nf 1 2 3\n"))
+                .find("long_name.obj:4: 'g' name is longer than 256 characters"),
+            std::string::npos);
+}
+
+// ICT's head names its parts by material: the teeth, the gums and tongue, the eyes.
+TEST(MeshIo, IctHeadMaterialsAreGroups) {
+  FACEWARP_REQUIRE_DATA("ict/generic_neutral_mesh.obj");
+  auto mesh = load_mesh(test::data_dir() / "ict/generic_neutral_mesh.obj");
+  ASSERT_TRUE(mesh.ok()) << mesh.error().message;
+  const std::vector<std::string> names = group_names(*mesh);
+  ASSERT_EQ(names.size(), 12u);
+  EXPECT_EQ(names[0], "M_Face");
+  EXPECT_EQ(names[3], "M_Teeth");
+  const std::vector<int> gums = group_vertices(*mesh, "M_GumsTongue");
+  ASSERT_FALSE(gums.empty());
+  EXPECT_EQ(gums.front(), 14062);
+  EXPECT_EQ(gums.back(), 17038);
+  EXPECT_EQ(gums.size(), 17038u - 14062u + 1u);
+  const std::vector<int> teeth = group_vertices(*mesh, "M_Teeth");  // upper and lower
+  EXPECT_EQ(teeth.front(), 17039);
+  EXPECT_EQ(teeth.back(), 21450);
+}
+
 TEST(MeshIo, IctNeutralHeadKeepsItsVertices) {
   FACEWARP_REQUIRE_DATA("ict/generic_neutral_mesh.obj");
   auto mesh = load_mesh(test::data_dir() / "ict/generic_neutral_mesh.obj");
