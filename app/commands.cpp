@@ -461,7 +461,7 @@ const std::vector<Definition>& definitions() {
          }
        }},
       {{"set_pieces",
-        R"({"motions": [{"name": string, "markers": [marker, ...]}, ...]?, "pieces": [{"name": string, "vertices": [int or [first, last], ...], "motion": motion}, ...]?})",
+        R"({"motions": [{"name": string, "markers": [marker, ...]}, ...]?, "pieces": [{"name": string, "vertices": [int or [first, last], ...]?, "groups": [group, ...]?, "motion": motion}, ...]?})",
         "replaces the scene's motions and pieces (docs/scene-format.md, Pieces and motions)"},
        [](Scene& scene, const Arguments& a) {
          if (!a.has("motions") && !a.has("pieces")) a.fail("give \"motions\" or \"pieces\"");
@@ -469,8 +469,9 @@ const std::vector<Definition>& definitions() {
                         a.has("pieces") ? &a.raw("pieces") : nullptr);
        }},
       {{"set_piece",
-        R"({"name": string, "vertices": [int or [first, last], ...]?, "motion": "NAME" or ["A", "B"] or "deformer" or {"type": ..., "motions": [...], "transition": number?, "falloff": number?}})",
-        "adds a piece, or changes the one of that name (its vertices kept unless given)"},
+        R"({"name": string, "vertices": [int or [first, last], ...]?, "groups": [group, ...]?, "motion": "NAME" or ["A", "B"] or "deformer" or {"type": ..., "motions": [...], "transition": number?, "falloff": number?}})",
+        "adds a piece, or changes the one of that name (its vertices and groups kept unless given; groups are the "
+        "mesh file's object, group or material names)"},
        [](Scene& scene, const Arguments& a) {
          const std::string name = a.text("name");
          nlohmann::json pieces = pieces_json(scene, "pieces");
@@ -478,11 +479,13 @@ const std::vector<Definition>& definitions() {
          for (auto& entry : pieces)
            if (entry["name"] == name) piece = &entry;
          if (!piece) {
-           if (!a.has("vertices")) a.fail(fmt::format("a new piece '{}' needs \"vertices\"", name));
+           if (!a.has("vertices") && !a.has("groups"))
+             a.fail(fmt::format("a new piece '{}' needs \"vertices\" or \"groups\"", name));
            pieces.push_back({{"name", name}});
            piece = &pieces.back();
          }
          if (a.has("vertices")) (*piece)["vertices"] = a.raw("vertices");
+         if (a.has("groups")) (*piece)["groups"] = a.raw("groups");
          if (a.has("motion")) (*piece)["motion"] = a.raw("motion");
          if (!piece->contains("motion")) a.fail(fmt::format("a new piece '{}' needs a \"motion\"", name));
          replace_pieces(scene, a, nullptr, &pieces);

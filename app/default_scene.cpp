@@ -122,14 +122,14 @@ Scene default_scene(const ProceduralHead& head, bool mirrored) {
     scene.motions = {stable, jaw};
     PieceSpec socket, upper, teeth;
     socket.name = "mouth socket";
-    socket.vertices = {head.socket};
+    socket.groups = {"mouth_socket"};  // the head's materials (geometry/procedural_head.cpp)
     socket.kind = PieceMotion::Kind::deformer;
     socket.motions = {"jaw", "head"};
     upper.name = "upper teeth";
-    upper.vertices = {head.upper_teeth};
+    upper.groups = {"upper_teeth"};
     upper.motions = {"head"};
     teeth.name = "lower teeth";
-    teeth.vertices = {head.lower_teeth};
+    teeth.groups = {"lower_teeth"};
     teeth.kind = PieceMotion::Kind::rigid;
     teeth.motions = {"jaw"};
     scene.pieces = {socket, upper, teeth};

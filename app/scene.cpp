@@ -242,7 +242,8 @@ std::vector<std::string> read_marker_names(const Reader& reader, const json& ent
   return out;
 }
 
-// "motions": [{"name": N, "markers": [...]}]; "pieces": [{"name": N, "vertices": ranges, "motion": M}] with M
+// "motions": [{"name": N, "markers": [...]}]; "pieces": [{"name": N, "vertices": ranges, "groups": [...],
+// "motion": M}] (vertices, the mesh file's named groups or both) with M
 // "NAME" (rigid; "deformer": follows it, far side the head), ["A", "B"] (a blend), or {"type": "rigid" |
 // "blend" | "deformer", "motions": [...], "transition": t, "falloff": f}.
 void read_pieces(const Reader& reader, const json& document, const std::map<std::string, size_t>& marker_at,
@@ -279,10 +280,22 @@ void read_pieces(const Reader& reader, const json& document, const std::map<std:
     if (piece.name.empty()) reader.fail(pointer + "/name", "piece name is empty");
     if (!piece_names.insert(piece.name).second)
       reader.fail(pointer + "/name", fmt::format("piece '{}' is given twice", piece.name));
-    piece.vertices = read_ranges(reader, reader.member(pieces[i], pointer, "vertices", type::array, true),
+    piece.vertices = read_ranges(reader, reader.member(pieces[i], pointer, "vertices", type::array, false),
                                  pointer + "/vertices", "piece");
-    if (piece.vertices.empty())
-      reader.fail(pointer + "/vertices", fmt::format("piece '{}' has no vertices", piece.name));
+    const json& groups = reader.member(pieces[i], pointer, "groups", type::array, false);
+    for (size_t k = 0; k < groups.size(); ++k) {
+      const std::string where = fmt::format("{}/groups/{}", pointer, k);
+      reader.expect(groups[k], where, type::string);
+      const std::string group = groups[k].get<std::string>();
+      if (group.empty()) reader.fail(where, fmt::format("piece '{}': a group name is empty", piece.name));
+      if (std::find(piece.groups.begin(), piece.groups.end(), group) != piece.groups.end())
+        reader.fail(where, fmt::format("piece '{}' names group '{}' twice", piece.name, group));
+      piece.groups.push_back(group);
+    }
+    if (piece.vertices.empty() && piece.groups.empty())
+      reader.fail(pointer, fmt::format("piece '{}' has no vertices: give \"vertices\" (index ranges) or \"groups\" "
+                                       "(the mesh file's object, group or material names)",
+                                       piece.name));
     const std::string at = pointer + "/motion";
     auto found = pieces[i].find("motion");
     if (found == pieces[i].end()) reader.fail(pointer, fmt::format("piece '{}' needs a \"motion\"", piece.name));
@@ -337,7 +350,7 @@ void read_pieces(const Reader& reader, const json& document, const std::map<std:
     if (piece.motions.size() == 2 && piece.motions[0] == piece.motions[1])
       reader.fail(at, fmt::format("piece '{}' blends motion '{}' with itself", piece.name, piece.motions[0]));
     for (const auto& [key, value] : pieces[i].items())
-      if (key != "name" && key != "vertices" && key != "motion")
+      if (key != "name" && key != "vertices" && key != "groups" && key != "motion")
         reader.fail(pointer + "/" + key, fmt::format("piece: unknown key '{}'", key));
     scene.pieces.push_back(piece);
   }
@@ -888,7 +901,11 @@ std::string scene_json(const Scene& scene) {
                   {"motions", piece.motions},
                   {"transition", piece.transition},
                   {"falloff", piece.falloff}};
-      pieces.push_back({{"name", piece.name}, {"vertices", ranges}, {"motion", motion}});
+      json entry = {{"name", piece.name}};
+      if (!ranges.empty()) entry["vertices"] = ranges;
+      if (!piece.groups.empty()) entry["groups"] = piece.groups;
+      entry["motion"] = motion;
+      pieces.push_back(entry);
     }
     document["pieces"] = pieces;
   }

@@ -104,6 +104,7 @@ struct MotionSpec {
 struct PieceSpec {
   std::string name;
   std::vector<std::array<int, 2>> vertices;  // ranges [first, last], inclusive
+  std::vector<std::string> groups;           // the mesh file's named groups (OBJ o, g, usemtl) it also takes
   PieceMotion::Kind kind = PieceMotion::Kind::rigid;
   std::vector<std::string> motions = {"head"};
   double transition = 0.25;

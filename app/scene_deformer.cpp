@@ -9,6 +9,7 @@
 
 #include "app/scene_binding.h"
 #include "app/scene_examples.h"
+#include "app/scene_pieces.h"
 #include "geometry/bids_deformer.h"
 #include "geometry/bvh.h"
 #include "geometry/mesh_setup.h"
@@ -147,12 +148,9 @@ Expected<PieceMotions> make_scene_piece_motions(const Scene& scene, const Mesh& 
   std::vector<MeshPieceMotion> pieces;
   for (const PieceSpec& spec : scene.pieces) {
     MeshPieceMotion piece{spec.name, {}, {}};
-    for (const auto& range : spec.vertices) {
-      if (range[1] >= n)
-        return Error{fmt::format("{}: piece '{}': vertices [{}, {}] reach past the mesh's {} vertices", where,
-                                 spec.name, range[0], range[1], n)};
-      for (int v = range[0]; v <= range[1]; ++v) piece.vertices.push_back(v);
-    }
+    auto vertices = piece_vertices(spec, mesh);
+    if (!vertices) return Error{where + ": " + vertices.error().message};
+    piece.vertices = std::move(*vertices);
     piece.motion.kind = spec.kind;
     for (size_t k = 0; k < 2; ++k) {
       int m = motion_index(spec.motions[std::min(k, spec.motions.size() - 1)]);

@@ -1,10 +1,12 @@
 #include "app/scene_pieces.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <map>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <glm/geometric.hpp>
 
 #include "app/scene_binding.h"
@@ -27,6 +29,33 @@ std::vector<std::array<int, 2>> as_ranges(std::vector<int> vertices) {
 }
 
 }  // namespace
+
+Expected<std::vector<int>> piece_vertices(const PieceSpec& piece, const Mesh& mesh) {
+  const int n = static_cast<int>(mesh.positions.size());
+  std::vector<int> vertices;
+  for (const auto& range : piece.vertices) {
+    if (range[1] >= n)
+      return Error{fmt::format("piece '{}': vertices [{}, {}] reach past the mesh's {} vertices", piece.name, range[0],
+                               range[1], n)};
+    for (int v = range[0]; v <= range[1]; ++v) vertices.push_back(v);
+  }
+  for (const auto& group : piece.groups) {
+    std::vector<int> in_group = group_vertices(mesh, group);
+    if (in_group.empty()) {
+      const std::vector<std::string> names = group_names(mesh);
+      return Error{names.empty()
+                       ? fmt::format("piece '{}' names group '{}', but the mesh file names no groups (OBJ o, g or "
+                                     "usemtl lines)",
+                                     piece.name, group)
+                       : fmt::format("piece '{}' names group '{}', which the mesh file does not have (it has: {})",
+                                     piece.name, group, fmt::join(names, ", "))};
+    }
+    vertices.insert(vertices.end(), in_group.begin(), in_group.end());
+  }
+  std::sort(vertices.begin(), vertices.end());
+  vertices.erase(std::unique(vertices.begin(), vertices.end()), vertices.end());
+  return vertices;
+}
 
 PieceSuggestion suggest_pieces(const Scene& scene, const Mesh& mesh, const SceneTopology& topology) {
   PieceSuggestion suggestion;
@@ -115,17 +144,52 @@ PieceSuggestion suggest_pieces(const Scene& scene, const Mesh& mesh, const Scene
   for (int v = 0; v < n; ++v)
     if (region[v] && piece_of[v] >= 0 && skin_piece[piece_of[v]]) skin_place[weld.welded_of[v]] = 1;
 
+  // The mesh file's named groups (objects, groups, materials): a piece of the mesh mostly in one is
+  // suggested under its name, so that the suggestion reads as the modeller named the parts.
+  const std::vector<std::string> file_groups = group_names(mesh);
+  std::vector<std::vector<int>> file_group_vertices;
+  if (file_groups.size() <= 256)
+    for (const auto& name : file_groups) file_group_vertices.push_back(group_vertices(mesh, name));
+  auto file_group_of = [&](const std::vector<int>& vertices) {
+    int best = -1;
+    size_t best_count = vertices.size() / 2;  // more than half of them
+    for (size_t g = 0; g < file_group_vertices.size(); ++g) {
+      size_t count = 0;
+      for (int v : vertices) count += std::binary_search(file_group_vertices[g].begin(), file_group_vertices[g].end(), v);
+      if (count > best_count) {
+        best = static_cast<int>(g);
+        best_count = count;
+      }
+    }
+    return best;
+  };
+
   struct Group {
     std::string name;
     PieceMotion::Kind kind;
     std::vector<std::string> motions;
+    int file_group = -1;
     std::vector<int> vertices;
     int pieces = 0;
   };
-  std::vector<Group> groups = {{"joined to the skin", PieceMotion::Kind::deformer, {"head"}, {}, 0},
-                               {"with the head", PieceMotion::Kind::rigid, {"head"}, {}, 0},
-                               {"with the jaw", PieceMotion::Kind::rigid, {"jaw"}, {}, 0},
-                               {"between the jaw and the head", PieceMotion::Kind::blend, {"jaw", "head"}, {}, 0}};
+  const std::array<Group, 4> kinds = {Group{"joined to the skin", PieceMotion::Kind::deformer, {"head"}, -1, {}, 0},
+                                      Group{"with the head", PieceMotion::Kind::rigid, {"head"}, -1, {}, 0},
+                                      Group{"with the jaw", PieceMotion::Kind::rigid, {"jaw"}, -1, {}, 0},
+                                      Group{"between the jaw and the head", PieceMotion::Kind::blend, {"jaw", "head"}, -1, {}, 0}};
+  std::vector<Group> groups;
+  auto add = [&](size_t kind, const std::vector<int>& vertices) {
+    const int file_group = file_group_of(vertices);
+    auto found = std::find_if(groups.begin(), groups.end(), [&](const Group& group) {
+      return group.kind == kinds[kind].kind && group.motions == kinds[kind].motions && group.file_group == file_group;
+    });
+    if (found == groups.end()) {
+      groups.push_back(kinds[kind]);
+      groups.back().file_group = file_group;
+      found = groups.end() - 1;
+    }
+    found->vertices.insert(found->vertices.end(), vertices.begin(), vertices.end());
+    ++found->pieces;
+  };
   for (size_t p = 0; p < pieces.size(); ++p) {
     const MeshPiece& piece = pieces[p];
     std::vector<int> outside;
@@ -133,14 +197,12 @@ PieceSuggestion suggest_pieces(const Scene& scene, const Mesh& mesh, const Scene
       if (!skin_piece[p] || !region[v]) outside.push_back(v);
     if (outside.empty()) continue;
     if (skin_piece[p]) {  // the skin beyond the region: joined to it along the region's border
-      groups[0].vertices.insert(groups[0].vertices.end(), outside.begin(), outside.end());
-      ++groups[0].pieces;
+      add(0, outside);
       continue;
     }
     if (std::any_of(piece.vertices.begin(), piece.vertices.end(),
                     [&](int v) { return skin_place[weld.welded_of[v]]; })) {
-      groups[0].vertices.insert(groups[0].vertices.end(), outside.begin(), outside.end());
-      ++groups[0].pieces;
+      add(0, outside);
       continue;
     }
     // Where it is: the nearest opening to its centre.
@@ -161,14 +223,33 @@ PieceSuggestion suggest_pieces(const Scene& scene, const Mesh& mesh, const Scene
       else
         group = 0.5 * (lo + hi) < mouth_height ? 2 : 1;
     }
-    groups[group].vertices.insert(groups[group].vertices.end(), piece.vertices.begin(), piece.vertices.end());
-    ++groups[group].pieces;
+    add(static_cast<size_t>(group), piece.vertices);
+  }
+  // In the order of the motions (the skin, the head, the jaw, the blend), each motion's unnamed part first.
+  std::stable_sort(groups.begin(), groups.end(), [&](const Group& a, const Group& b) {
+    auto rank = [&](const Group& g) {
+      for (size_t k = 0; k < kinds.size(); ++k)
+        if (g.kind == kinds[k].kind && g.motions == kinds[k].motions) return static_cast<int>(k);
+      return 4;
+    };
+    return std::pair(rank(a), a.file_group) < std::pair(rank(b), b.file_group);
+  });
+  for (Group& group : groups) {
+    if (group.file_group < 0) continue;
+    const std::string& file_group = file_groups[group.file_group];
+    const bool shared = std::count_if(groups.begin(), groups.end(),
+                                      [&](const Group& g) { return g.file_group == group.file_group; }) > 1;
+    group.name = shared ? fmt::format("{} ({})", file_group, group.name) : file_group;
   }
   for (const Group& group : groups) {
-    if (group.vertices.empty()) continue;
     PieceSpec spec;
     spec.name = group.name;
-    spec.vertices = as_ranges(group.vertices);
+    std::vector<int> vertices = group.vertices;
+    std::sort(vertices.begin(), vertices.end());
+    if (group.file_group >= 0 && vertices == file_group_vertices[group.file_group])
+      spec.groups = {file_groups[group.file_group]};  // the whole group: by its name
+    else
+      spec.vertices = as_ranges(group.vertices);
     spec.kind = group.kind;
     spec.motions = group.motions;
     suggestion.pieces.push_back(spec);

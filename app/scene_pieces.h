@@ -1,4 +1,4 @@
-// Pieces and motions suggested from a scene's geometry and markers, for a new head: the markers below the
+// The vertices of a scene's piece, and pieces and motions suggested from a scene's geometry and markers, for a new head: the markers below the
 // mouth loop make the jaw's motion, those above the eye loops and away from them (not the lids or brows)
 // the head's; each piece of the
 // mesh that carries no marker gets a motion from where it is: joined to the skin (sharing its border, or
@@ -12,6 +12,7 @@
 
 #include "app/scene.h"
 #include "app/scene_topology.h"
+#include "geometry/expected.h"
 #include "geometry/mesh.h"
 
 namespace facewarp {
@@ -21,6 +22,11 @@ struct PieceSuggestion {
   std::vector<PieceSpec> pieces;
   std::vector<std::string> reasons;  // one line per motion and piece, for the user
 };
+
+// The piece's vertices: its ranges and the vertices of the mesh file's groups it names, ascending and
+// distinct. An error names the piece and what is wrong: a range past the mesh, a group the file does not
+// have (listing those it has).
+Expected<std::vector<int>> piece_vertices(const PieceSpec& piece, const Mesh& mesh);
 
 PieceSuggestion suggest_pieces(const Scene& scene, const Mesh& mesh, const SceneTopology& topology);
 

@@ -19,6 +19,7 @@
 #include "app/scene_binding.h"
 #include "app/scene_deformer.h"
 #include "app/scene_examples.h"
+#include "app/scene_pieces.h"
 #include "geometry/file_io.h"
 #include "geometry/mesh_setup.h"
 #include "geometry/trc.h"
@@ -125,8 +126,8 @@ int main(int argc, char** argv) {
   const std::vector<bool> region = region_mask(scene, neutral.positions.size());
   std::vector<char> in_piece(neutral.positions.size(), 0);
   for (const PieceSpec& piece : scene.pieces)
-    for (const auto& range : piece.vertices)
-      for (int v = range[0]; v <= range[1] && v < static_cast<int>(neutral.positions.size()); ++v) in_piece[v] = 1;
+    if (auto vertices = piece_vertices(piece, neutral))
+      for (int v : *vertices) in_piece[v] = 1;
   for (size_t v = 0; v < neutral.positions.size(); ++v) {
     if (in_piece[v])
       judge.inside.push_back(static_cast<int>(v));
@@ -187,9 +188,7 @@ int main(int argc, char** argv) {
   for (const PieceSpec& piece : scene.pieces)
     if (std::find(piece.motions.begin(), piece.motions.end(), "jaw") != piece.motions.end()) {
       JawPiece p{piece.name, {}};
-      for (const auto& range : piece.vertices)
-        for (int v = range[0]; v <= range[1] && v < static_cast<int>(neutral.positions.size()); ++v)
-          p.vertices.push_back(v);
+      if (auto vertices = piece_vertices(piece, neutral)) p.vertices = std::move(*vertices);
       jaw_pieces.push_back(std::move(p));
     }
   const std::vector<std::string> jaw_poses = {"jawOpen", "jawLeft", "mouthClose"};

@@ -15,6 +15,7 @@
 #include "app/pipeline.h"
 #include "app/scene_binding.h"
 #include "app/scene_deformer.h"
+#include "app/scene_pieces.h"
 #include "geometry/file_io.h"
 #include "geometry/mesh_io.h"
 #include "geometry/trc.h"
@@ -96,13 +97,13 @@ int main(int argc, char** argv) {
   std::vector<std::pair<std::string, std::vector<int>>> groups;
   std::vector<char> interior(neutral.positions.size(), 0);
   for (const PieceSpec& piece : scene.pieces) {
-    std::vector<int> vertices;
-    for (const auto& range : piece.vertices)
-      for (int v = range[0]; v <= range[1] && v < static_cast<int>(neutral.positions.size()); ++v) {
-        vertices.push_back(v);
-        interior[v] = 1;
-      }
-    groups.push_back({piece.name, std::move(vertices)});
+    auto vertices = piece_vertices(piece, neutral);
+    if (!vertices) {
+      fmt::print(stderr, "error: {}\n", vertices.error().message);
+      return 1;
+    }
+    for (int v : *vertices) interior[v] = 1;
+    groups.push_back({piece.name, std::move(*vertices)});
   }
 
   std::string table = "| expression |", rule = "|---|";

@@ -889,7 +889,17 @@ void add_mouth_interior(Mesh& mesh, const glm::dvec3& mouth_centre, std::array<i
     mesh.triangle_polygon.push_back(mesh.polygon_count++);
   };
 
+  // Each part a material of its own (Mesh::face_groups), as a modeller would name them; materials, not
+  // objects, so that importers keep the head one mesh in its vertex order.
+  auto name_part = [&](const char* name, int first_polygon) {
+    FaceGroup group{FaceGroup::Kind::material, name, {}};
+    for (int p = first_polygon; p < mesh.polygon_count; ++p) group.polygons.push_back(p);
+    mesh.face_groups.push_back(std::move(group));
+  };
+  name_part("face", 0);
+
   // The socket: the rim (its own vertices on the border), six rings, a cap.
+  const int socket_polygons = mesh.polygon_count;
   const int n = static_cast<int>(hole.size());
   socket[0] = static_cast<int>(mesh.positions.size());
   std::vector<int> previous;
@@ -915,6 +925,7 @@ void add_mouth_interior(Mesh& mesh, const glm::dvec3& mouth_centre, std::array<i
   const int cap = add_vertex(c + Vec3(0.0, 0.0, -3.6), uv_centre);
   for (int i = 0; i < n; ++i) add_triangle(previous[i], previous[(i + 1) % n], cap, c, true);
   socket[1] = cap;
+  name_part("mouth_socket", socket_polygons);
 
   // A dental arch: stations along a horseshoe behind the lips between heights `top` and `bottom`, four
   // corners each, its faces turned out from the arch's centre line. Returns its vertex range.
@@ -963,8 +974,12 @@ void add_mouth_interior(Mesh& mesh, const glm::dvec3& mouth_centre, std::array<i
     }
     return std::array<int, 2>{range[0], static_cast<int>(mesh.positions.size()) - 1};
   };
+  const int upper_polygons = mesh.polygon_count;
   upper_teeth = add_arch(c.y + 0.95, c.y + 0.25);
+  name_part("upper_teeth", upper_polygons);
+  const int lower_polygons = mesh.polygon_count;
   lower_teeth = add_arch(c.y - 0.35, c.y - 1.05);
+  name_part("lower_teeth", lower_polygons);
 }
 
 }  // namespace

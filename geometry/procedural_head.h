@@ -21,6 +21,7 @@ struct HeadOptions {
   // A simple mouth interior behind the open mouth, appended after the face: a socket whose rim has its own
   // vertices at the places (and texture coordinates) of the lips' border, so the mouth stays open and the
   // socket can follow the lips, and two dental arches, closed bands behind the upper and the lower lip.
+  // The mesh then names its parts as materials (face_groups): face, mouth_socket, upper_teeth, lower_teeth.
   bool mouth_interior = false;
 };
 

@@ -10,6 +10,7 @@
 #include <imgui.h>
 #include <nlohmann/json.hpp>
 
+#include "app/scene_pieces.h"
 #include "ui/studio_window.h"
 
 namespace facewarp {
@@ -27,7 +28,6 @@ struct PieceChoice {
 
 void Studio::pieces_tab() {
   const Scene& scene = session_->scene();
-  const size_t vertex_count = session_->pipeline().mesh.positions.size();
   ImGui::TextWrapped(
       "The deformer moves the region; these say how the rest moves: teeth with the jaw, eyes with the head, "
       "the mouth socket and lashes from where they meet the skin.");
@@ -62,6 +62,38 @@ void Studio::pieces_tab() {
     ImGui::PopID();
   }
 
+  // The mesh file's named groups (objects, groups, materials): each can become a piece by its name.
+  const auto& groups = session_->mesh_check().groups;
+  if (!groups.empty()) {
+    ImGui::Separator();
+    ImGui::Text("the mesh file's groups:");
+    for (const auto& group : groups) {
+      ImGui::PushID(("group " + group.name).c_str());
+      const bool taken = std::any_of(scene.pieces.begin(), scene.pieces.end(), [&](const PieceSpec& piece) {
+        return std::find(piece.groups.begin(), piece.groups.end(), group.name) != piece.groups.end();
+      });
+      if (ImGui::SmallButton("frame")) {
+        glm::dvec3 lo(INFINITY), hi(-INFINITY);
+        for (int v : group.vertices) {
+          lo = glm::min(lo, session_->pipeline().mesh.positions[v]);
+          hi = glm::max(hi, session_->pipeline().mesh.positions[v]);
+        }
+        frame_point(0.5 * (lo + hi), 0.6 * glm::distance(lo, hi) + 1e-9);
+      }
+      ImGui::SameLine();
+      ImGui::BeginDisabled(taken);
+      if (ImGui::SmallButton("make a piece"))
+        run({"set_piece", json({{"name", group.name}, {"groups", {group.name}}, {"motion", "head"}}).dump()});
+      ImGui::EndDisabled();
+      if (ImGui::IsItemHovered(ImGuiHoveredFlags_AllowWhenDisabled))
+        ImGui::SetTooltip(taken ? "a piece takes this group" : "a piece of this group's vertices, rigid with the head "
+                                                               "(choose its motion below)");
+      ImGui::SameLine();
+      ImGui::Text("%s (%zu vertices)", group.name.c_str(), group.vertices.size());
+      ImGui::PopID();
+    }
+  }
+
   // Pieces, each with its motion.
   ImGui::Separator();
   if (scene.pieces.empty()) {
@@ -75,11 +107,11 @@ void Studio::pieces_tab() {
       if (a != b) choices.push_back({fmt::format("blend: {} to {}", a, b), json::array({a, b})});
   for (const PieceSpec& piece : scene.pieces) {
     ImGui::PushID(("piece " + piece.name).c_str());
-    size_t count = 0;
+    const auto vertices = piece_vertices(piece, session_->pipeline().mesh);
+    const size_t count = vertices ? vertices->size() : 0;
     glm::dvec3 lo(INFINITY), hi(-INFINITY);
-    for (const auto& range : piece.vertices)
-      for (int v = range[0]; v <= range[1] && v < static_cast<int>(vertex_count); ++v) {
-        ++count;
+    if (vertices)
+      for (int v : *vertices) {
         lo = glm::min(lo, session_->pipeline().mesh.positions[v]);
         hi = glm::max(hi, session_->pipeline().mesh.positions[v]);
       }

@@ -2,6 +2,7 @@
 // (and how each will move), the openings inside the mouth and eye loops (with a fix for closed ones),
 // a marker template placed from a few landmark clicks, guided placement of the rest, the region.
 #include <algorithm>
+#include <cstdint>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -10,6 +11,7 @@
 #include <glm/geometric.hpp>
 #include <nlohmann/json.hpp>
 
+#include "app/scene_pieces.h"
 #include "ui/studio_window.h"
 
 namespace facewarp {
@@ -70,6 +72,11 @@ void Studio::setup_tab() {
     shading_ = pieces_shown ? 5 : 0;
     apply_shading_colours();
   }
+  // Per vertex, which of the scene's pieces (the first 64) take it.
+  std::vector<uint64_t> spec_bits(session_->pipeline().mesh.positions.size(), 0);
+  for (size_t s = 0; s < scene.pieces.size() && s < 64; ++s)
+    if (auto vertices = piece_vertices(scene.pieces[s], session_->pipeline().mesh))
+      for (int v : *vertices) spec_bits[v] |= uint64_t{1} << s;
   for (size_t p = 0; p < check.pieces.size() && p < 40; ++p) {
     const MeshPiece& piece = check.pieces[p];
     glm::dvec3 size = piece.hi - piece.lo;
@@ -81,14 +88,16 @@ void Studio::setup_tab() {
     std::string moves = motion == PieceMotion::follows     ? "follows the markers"
                         : motion == PieceMotion::no_marker ? "no marker on it: rigid with the head"
                                                            : "rigid (outside the region)";
-    // The scene's pieces (the Pieces panel) that move some of its vertices.
-    std::vector<std::string> named;
-    for (const PieceSpec& spec : scene.pieces)
-      for (const auto& range : spec.vertices)
-        if (std::any_of(piece.vertices.begin(), piece.vertices.end(),
-                        [&](int v) { return v >= range[0] && v <= range[1]; }) &&
-            std::find(named.begin(), named.end(), spec.name) == named.end())
-          named.push_back(spec.name);
+    // The scene's pieces (the Pieces panel) that move some of its vertices, and the file's groups it is in.
+    std::vector<std::string> named, groups;
+    uint64_t specs = 0;
+    for (int v : piece.vertices) specs |= spec_bits[v];
+    for (size_t s = 0; s < scene.pieces.size() && s < 64; ++s)
+      if (specs >> s & 1) named.push_back(scene.pieces[s].name);
+    for (const auto& group : check.groups)
+      if (std::any_of(piece.vertices.begin(), piece.vertices.end(),
+                      [&](int v) { return std::binary_search(group.vertices.begin(), group.vertices.end(), v); }))
+        groups.push_back(group.name);
     if (!named.empty()) {
       const std::string list = fmt::format("{}", fmt::join(named, ", "));
       const char* plural = named.size() == 1 ? "" : "s";
@@ -96,8 +105,9 @@ void Studio::setup_tab() {
                   ? fmt::format("moved by the scene's piece{} {}", plural, list)
                   : fmt::format("{}; the scene's piece{} {} move the rest", moves, plural, list);
     }
-    ImGui::TextWrapped("%zu vertices%s, %.3g x %.3g x %.3g: %s", piece.vertices.size(),
-                       piece.closed() ? ", closed" : "", size.x, size.y, size.z, moves.c_str());
+    const std::string in_groups = groups.empty() ? "" : fmt::format(" (in {})", fmt::join(groups, ", "));
+    ImGui::TextWrapped("%zu vertices%s%s, %.3g x %.3g x %.3g: %s", piece.vertices.size(),
+                       piece.closed() ? ", closed" : "", in_groups.c_str(), size.x, size.y, size.z, moves.c_str());
   }
   if (check.pieces.size() > 40) ImGui::TextDisabled("... and %zu smaller pieces", check.pieces.size() - 40);
 

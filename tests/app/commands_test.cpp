@@ -157,7 +157,8 @@ TEST(Commands, PieceCommandsNameWhatIsWrong) {
   EXPECT_NE(error("set_piece", R"({"name": "teeth", "vertices": [[0, 9]], "motion": "jaw"})")
                 .find("piece 'teeth' names unknown motion 'jaw'"),
             std::string::npos);
-  EXPECT_NE(error("set_piece", R"({"name": "teeth", "motion": "head"})").find("a new piece 'teeth' needs \"vertices\""),
+  EXPECT_NE(error("set_piece", R"({"name": "teeth", "motion": "head"})")
+                .find("a new piece 'teeth' needs \"vertices\" or \"groups\""),
             std::string::npos);
   EXPECT_NE(error("remove_piece", R"({"name": "teeth"})").find("no piece 'teeth'"), std::string::npos);
   ASSERT_EQ(error("set_motion", R"({"name": "jaw", "markers": ["chin", "chin_bottom", "mask_jaw_R"]})"), "no error");
@@ -168,6 +169,15 @@ TEST(Commands, PieceCommandsNameWhatIsWrong) {
   ASSERT_EQ(stack.scene().pieces.size(), 1u);
   EXPECT_EQ(stack.scene().pieces[0].kind, PieceMotion::Kind::deformer);
   EXPECT_EQ(stack.scene().pieces[0].vertices, (std::vector<std::array<int, 2>>{{0, 9}}));
+  // A piece of the mesh file's groups (the Pieces panel's "make a piece"), its groups kept as its motion changes.
+  ASSERT_EQ(error("set_piece", R"({"name": "lower_teeth", "groups": ["lower_teeth"], "motion": "head"})"), "no error");
+  ASSERT_EQ(error("set_piece", R"({"name": "lower_teeth", "motion": "jaw"})"), "no error");
+  ASSERT_EQ(stack.scene().pieces.size(), 2u);
+  EXPECT_EQ(stack.scene().pieces[1].groups, std::vector<std::string>{"lower_teeth"});
+  EXPECT_EQ(stack.scene().pieces[1].motions, std::vector<std::string>{"jaw"});
+  EXPECT_NE(error("set_piece", R"({"name": "gums", "groups": ["gums", "gums"], "motion": "jaw"})")
+                .find("piece 'gums' names group 'gums' twice"),
+            std::string::npos);
 }
 
 TEST(Commands, EveryCommandIsDocumented) {

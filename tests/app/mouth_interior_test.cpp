@@ -106,5 +106,43 @@ TEST(MouthInterior, TheTeethFollowTheJawAndTheSocketTheLipsInTheDefaultPerforman
   }
 }
 
+// The head's parts are named materials of its OBJ; the default scene's pieces name them, and a piece naming
+// a group the file does not have is an error at binding that lists the groups it has.
+TEST(MouthInterior, ThePiecesAreTheHeadsNamedMaterials) {
+  HeadOptions options;
+  options.mouth_interior = true;
+  const ProceduralHead head = make_procedural_head(options);
+  const auto dir = test::temporary_dir();
+  ASSERT_TRUE(save_obj(dir / "default_head.obj", head.mesh).ok());
+  auto mesh = load_mesh(dir / "default_head.obj");
+  ASSERT_TRUE(mesh.ok()) << mesh.error().message;
+  EXPECT_EQ(group_names(*mesh), (std::vector<std::string>{"face", "mouth_socket", "upper_teeth", "lower_teeth"}));
+  auto range_of = [](const std::array<int, 2>& range) {
+    std::vector<int> vertices;
+    for (int v = range[0]; v <= range[1]; ++v) vertices.push_back(v);
+    return vertices;
+  };
+  EXPECT_EQ(group_vertices(*mesh, "mouth_socket"), range_of(head.socket));
+  EXPECT_EQ(group_vertices(*mesh, "upper_teeth"), range_of(head.upper_teeth));
+  EXPECT_EQ(group_vertices(*mesh, "lower_teeth"), range_of(head.lower_teeth));
+  EXPECT_EQ(group_vertices(*mesh, "face"), range_of({0, head.face_vertices - 1}));
+
+  Scene scene = default_scene(head);
+  ASSERT_TRUE(save_trc(dir / "default_take.trc", default_performance(head)).ok());
+  ASSERT_EQ(scene.pieces.size(), 3u);
+  EXPECT_EQ(scene.pieces[2].groups, std::vector<std::string>{"lower_teeth"});
+  EXPECT_TRUE(scene.pieces[2].vertices.empty());
+  scene.pieces[2].groups = {"lower_tooth"};
+  ASSERT_TRUE(save_scene(scene, dir / "misnamed.json").ok());
+  auto pipeline = run_pipeline(dir / "misnamed.json", Stage::binding);
+  ASSERT_TRUE(pipeline.ok()) << pipeline.error().message;
+  auto deformer = make_scene_deformer(*pipeline);
+  ASSERT_FALSE(deformer.ok());
+  EXPECT_NE(deformer.error().message.find("piece 'lower teeth' names group 'lower_tooth', which the mesh file does "
+                                          "not have (it has: face, mouth_socket, upper_teeth, lower_teeth)"),
+            std::string::npos)
+      << deformer.error().message;
+}
+
 }  // namespace
 }  // namespace facewarp

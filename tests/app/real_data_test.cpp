@@ -112,14 +112,18 @@ TEST(RealData, IctPiecesFollowTheJaw) {
   ASSERT_NE(piece_motions(**with), nullptr);
   auto range = [&](const std::string& name) {
     for (const auto& piece : pipeline->scene.pieces)
-      if (piece.name == name) return piece.vertices.front();
+      if (piece.name == name) {
+        auto vertices = piece_vertices(piece, neutral);
+        EXPECT_TRUE(vertices.ok()) << vertices.error().message;
+        return vertices.ok() ? *vertices : std::vector<int>{};
+      }
     ADD_FAILURE() << "no piece " << name;
-    return std::array<int, 2>{0, 0};
+    return std::vector<int>{};
   };
-  auto mean_error = [&](MeshDeformer& deformer, const Mesh& target, std::array<int, 2> vertices) {
+  auto mean_error = [&](MeshDeformer& deformer, const Mesh& target, const std::vector<int>& vertices) {
     double sum = 0.0;
-    for (int v = vertices[0]; v <= vertices[1]; ++v) sum += glm::distance(deformer.positions()[v], target.positions[v]);
-    return 10.0 * sum / (vertices[1] - vertices[0] + 1);  // mm
+    for (int v : vertices) sum += glm::distance(deformer.positions()[v], target.positions[v]);
+    return 10.0 * sum / std::max<double>(1.0, static_cast<double>(vertices.size()));  // mm
   };
   for (const char* pose : {"jawOpen", "jawLeft"}) {
     SCOPED_TRACE(pose);
@@ -146,10 +150,11 @@ TEST(RealData, IctPiecesFollowTheJaw) {
   for (const auto& p : pipeline->topology.markers.positions) markers.push_back(head.apply(p));
   (*with)->deform(markers);
   double worst = 0.0;
-  for (const auto& piece : pipeline->scene.pieces)
-    for (const auto& r : piece.vertices)
-      for (int v = r[0]; v <= r[1]; ++v)
-        worst = std::max(worst, glm::distance((*with)->positions()[v], head.apply(neutral.positions[v])));
+  for (const auto& piece : pipeline->scene.pieces) {
+    const std::vector<int> vertices = *piece_vertices(piece, neutral);
+    for (int v : vertices)
+      worst = std::max(worst, glm::distance((*with)->positions()[v], head.apply(neutral.positions[v])));
+  }
   EXPECT_LT(worst, 1e-6 * neutral.bounding_diagonal());
 }
 
@@ -164,14 +169,26 @@ TEST(RealData, IctPiecesSuggestedFromTheGeometry) {
   bare.pieces.clear();
   bare.motions.clear();
   PieceSuggestion suggestion = suggest_pieces(bare, pipeline->mesh, pipeline->topology);
-  auto motion_of = [&](int vertex) -> std::string {
-    for (const auto& piece : suggestion.pieces)
-      for (const auto& range : piece.vertices)
-        if (range[0] <= vertex && vertex <= range[1])
-          return piece.kind == PieceMotion::Kind::deformer ? "deformer"
-                                                           : fmt::format("{}", fmt::join(piece.motions, "+"));
-    return "none";
+  auto piece_of = [&](int vertex) -> const PieceSpec* {
+    for (const auto& piece : suggestion.pieces) {
+      const std::vector<int> vertices = *piece_vertices(piece, pipeline->mesh);
+      if (std::binary_search(vertices.begin(), vertices.end(), vertex)) return &piece;
+    }
+    return nullptr;
   };
+  auto motion_of = [&](int vertex) -> std::string {
+    const PieceSpec* piece = piece_of(vertex);
+    if (!piece) return "none";
+    return piece->kind == PieceMotion::Kind::deformer ? "deformer" : fmt::format("{}", fmt::join(piece->motions, "+"));
+  };
+  // Named as the file names its parts (ICT: by material), the whole material by its name where a piece
+  // is all of it; the teeth, one material, split by how they move.
+  auto name_of = [&](int vertex) { return piece_of(vertex) ? piece_of(vertex)->name : std::string("none"); };
+  EXPECT_EQ(name_of(20300), "M_Teeth (with the jaw)");
+  EXPECT_EQ(name_of(18200), "M_Teeth (with the head)");
+  EXPECT_EQ(name_of(16000), "M_GumsTongue");
+  EXPECT_EQ(piece_of(16000)->groups, std::vector<std::string>{"M_GumsTongue"});
+  EXPECT_EQ(name_of(25351), "M_EyeLashes");
   for (int v : {19247, 20300, 21450}) EXPECT_EQ(motion_of(v), "jaw") << v;              // lower teeth
   for (int v : {17039, 18200, 19246}) EXPECT_EQ(motion_of(v), "head") << v;             // upper teeth
   for (int v : {21451, 23021}) EXPECT_EQ(motion_of(v), "head") << v;                    // eyeballs
@@ -282,9 +299,7 @@ TEST(RealData, IctExamplesLeftOutAndMixed) {
     if (std::string(a) == "jawOpen") {  // the lower teeth follow the jaw's sculpt within 1 mm
       std::vector<int> teeth;
       for (const PieceSpec& piece : pipeline->scene.pieces)
-        if (piece.name == "lower teeth")
-          for (const auto& range : piece.vertices)
-            for (int v = range[0]; v <= range[1]; ++v) teeth.push_back(v);
+        if (piece.name == "lower teeth") teeth = *piece_vertices(piece, pipeline->mesh);
       ASSERT_FALSE(teeth.empty());
       const auto [teeth_before, teeth_after] = errors(*shapes, target, &teeth);
       RecordProperty("lower_teeth_jawOpen_mouthSmile_mm", fmt::format("{:.3f} -> {:.3f}", teeth_before, teeth_after));

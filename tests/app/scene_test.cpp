@@ -188,6 +188,33 @@ TEST(Scene, PiecesAndMotionsRoundTripAndNameWhatIsWrong) {
             std::string::npos);
 }
 
+// A piece can name the mesh file's groups (OBJ objects, groups, materials) instead of, or beside, ranges.
+TEST(Scene, PiecesNameTheMeshFilesGroups) {
+  std::string text = replace(example, R"("topology": {"mode": "conforming"} })",
+                             R"("topology": {"mode": "conforming"},
+  "pieces": [
+    {"name": "teeth", "groups": ["M_Teeth"], "motion": "head"},
+    {"name": "tongue", "vertices": [7], "groups": ["Tongue", "Gums"], "motion": "head"}
+  ] })");
+  auto scene = parse_scene(text, "scene.json");
+  ASSERT_TRUE(scene.ok()) << scene.error().message;
+  ASSERT_EQ(scene->pieces.size(), 2u);
+  EXPECT_TRUE(scene->pieces[0].vertices.empty());
+  EXPECT_EQ(scene->pieces[0].groups, std::vector<std::string>{"M_Teeth"});
+  EXPECT_EQ(scene->pieces[1].groups, (std::vector<std::string>{"Tongue", "Gums"}));
+  auto again = parse_scene(scene_json(*scene), "scene.json");
+  ASSERT_TRUE(again.ok()) << again.error().message;
+  EXPECT_EQ(again->pieces, scene->pieces);
+  EXPECT_EQ(scene_json(*scene).find("\"vertices\": []"), std::string::npos);  // no empty ranges written
+
+  EXPECT_EQ(error_of(replace(text, R"("groups": ["M_Teeth"], )", "")),
+            "scene.json:12: piece 'teeth' has no vertices: give \"vertices\" (index ranges) or \"groups\" (the "
+            "mesh file's object, group or material names) (pieces/0)");
+  EXPECT_EQ(error_of(replace(text, R"(["Tongue", "Gums"])", R"(["Tongue", "Tongue"])")),
+            "scene.json:13: piece 'tongue' names group 'Tongue' twice (pieces/1/groups/1)");
+  EXPECT_NE(error_of(replace(text, R"(["M_Teeth"])", R"([3])")).find("(pieces/0/groups/0)"), std::string::npos);
+}
+
 TEST(Scene, MissingFileIsAnError) {
   auto scene = load_scene(test::temporary_dir() / "none.json");
   ASSERT_FALSE(scene.ok());
