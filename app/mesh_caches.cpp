@@ -1,6 +1,8 @@
 #include "app/mesh_caches.h"
 
+#include <algorithm>
 #include <bit>
+#include <cctype>
 #include <cstdint>
 #include <cstring>
 
@@ -162,8 +164,53 @@ class UsdaWriter : public CacheBase {
         }
       text += "] (\n            interpolation = \"faceVarying\"\n        )\n";
     }
-    text += "        uniform token subdivisionScheme = \"none\"\n        point3f[] points.timeSamples = {\n";
+    text += "        uniform token subdivisionScheme = \"none\"\n";
+    text += material_subsets(mesh, faces);
+    text += "        point3f[] points.timeSamples = {\n";
     return text;
+  }
+
+  // The input's materials (OBJ usemtl) as GeomSubsets of the mesh's faces in the materialBind family,
+  // each named after its material (made a valid, unique prim name), so that shading is assigned per part.
+  static std::string material_subsets(const Mesh& mesh, const std::vector<std::vector<int>>& faces) {
+    if (mesh.triangle_polygon.size() != mesh.triangles.size()) return "";
+    std::string text;
+    std::vector<std::string> names;
+    for (const FaceGroup& group : mesh.face_groups) {
+      if (group.kind != FaceGroup::Kind::material) continue;
+      std::vector<char> in_group(static_cast<size_t>(std::max(mesh.polygon_count, 0)), 0);
+      for (int p : group.polygons)
+        if (p >= 0 && p < mesh.polygon_count) in_group[p] = 1;
+      std::string name;
+      for (char c : group.name) name += std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
+      if (name.empty() || std::isdigit(static_cast<unsigned char>(name[0]))) name = "_" + name;
+      for (int k = 2; std::find(names.begin(), names.end(), name) != names.end() || name == "mesh"; ++k)
+        name = fmt::format("{}_{}", name, k);
+      names.push_back(name);
+      if (text.empty()) text += "        uniform token subsetFamily:materialBind:familyType = \"nonOverlapping\"\n";
+      text += fmt::format(
+          "\n        def GeomSubset \"{}\" (\n            doc = \"{}\"\n        )\n        {{\n"
+          "            uniform token elementType = \"face\"\n            uniform token familyName = \"materialBind\"\n"
+          "            int[] indices = [",
+          name, usd_escaped(group.name));
+      bool first = true;
+      for (size_t f = 0; f < faces.size(); ++f)
+        if (in_group[mesh.triangle_polygon[static_cast<size_t>(faces[f][0]) / 3]]) {
+          text += fmt::format("{}{}", first ? "" : ", ", f);
+          first = false;
+        }
+      text += "]\n        }\n\n";
+    }
+    return text;
+  }
+
+  static std::string usd_escaped(const std::string& text) {
+    std::string out;
+    for (char c : text) {
+      if (c == '"' || c == '\\') out += '\\';
+      if (static_cast<unsigned char>(c) >= 0x20) out += c;
+    }
+    return out;
   }
 
  protected:

@@ -133,6 +133,29 @@ void check_baked_layer(const std::string& up, const std::string& units, const st
                                                 uvs[i]));
   EXPECT_LT(uv_error, 1e-6);
 
+  // The head's materials (face, mouth socket, teeth) as GeomSubsets of its faces, in the materialBind family.
+  ASSERT_EQ(group_names(mesh), (std::vector<std::string>{"face", "mouth_socket", "upper_teeth", "lower_teeth"}));
+  const auto* family = usd_mesh->attribute("subsetFamily:materialBind:familyType");
+  ASSERT_TRUE(family && family->value);
+  EXPECT_EQ(family->value->text, "nonOverlapping");
+  size_t in_subsets = 0;
+  for (const FaceGroup& group : mesh.face_groups) {
+    SCOPED_TRACE(group.name);
+    const usda::Prim* subset = usd_mesh->child(group.name);
+    ASSERT_NE(subset, nullptr);
+    EXPECT_EQ(subset->type, "GeomSubset");
+    EXPECT_EQ(subset->attribute("elementType")->value->text, "face");
+    EXPECT_EQ(subset->attribute("familyName")->value->text, "materialBind");
+    std::vector<int> expected;
+    for (size_t f = 0; f < faces.size(); ++f)
+      if (std::binary_search(group.polygons.begin(), group.polygons.end(),
+                             mesh.triangle_polygon[static_cast<size_t>(faces[f][0]) / 3]))
+        expected.push_back(static_cast<int>(f));
+    EXPECT_EQ(integers_of(*subset->attribute("indices")->value), expected);
+    in_subsets += expected.size();
+  }
+  EXPECT_EQ(in_subsets, faces.size());  // every face in one
+
   // Points: the rest pose as the default value, each baked frame as a time sample keyed by its number.
   std::vector<glm::dvec3> rest(mesh.positions.size());
   for (size_t v = 0; v < rest.size(); ++v) rest[v] = frame->apply(mesh.positions[v]);
