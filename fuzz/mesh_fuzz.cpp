@@ -6,6 +6,7 @@
 // usemtl) valid and read back from what is written.
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
@@ -65,9 +66,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     auto reread = facewarp::load_mesh(again);
     std::filesystem::remove(again);
     if (!reread || reread->face_groups.size() != mesh->face_groups.size()) std::abort();
-    for (size_t g = 0; g < mesh->face_groups.size(); ++g)
-      if (reread->face_groups[g].name != mesh->face_groups[g].name ||
-          reread->face_groups[g].kind != mesh->face_groups[g].kind)
+    for (const auto& group : mesh->face_groups)  // the same groups, perhaps in another order
+      if (std::find(reread->face_groups.begin(), reread->face_groups.end(), group) == reread->face_groups.end())
         std::abort();
   }
   return 0;

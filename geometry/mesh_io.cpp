@@ -690,10 +690,11 @@ std::string obj_text(const Mesh& mesh) {
         const int g = polygon_group[mesh.triangle_polygon[static_cast<size_t>(face[0]) / 3]][kind];
         if (g == written_group[kind]) continue;
         written_group[kind] = g;
+        const char* keyword = face_group_keyword(static_cast<FaceGroup::Kind>(kind));
         if (g >= 0)
-          text += fmt::format("{} {}\n", face_group_keyword(mesh.face_groups[g].kind), mesh.face_groups[g].name);
-        else if (kind == static_cast<size_t>(FaceGroup::Kind::group))
-          text += "g\n";  // the faces that follow are in no group
+          text += fmt::format("{} {}\n", keyword, mesh.face_groups[g].name);
+        else
+          text += fmt::format("{}\n", keyword);  // the faces that follow are in no group of this kind
       }
     text += "f";
     for (int c : face) {

@@ -360,6 +360,20 @@ TEST(MeshIo, ObjObjectsGroupsAndMaterialsAreKept) {
   EXPECT_EQ(again->face_groups, mesh->face_groups);
   EXPECT_EQ(again->triangles, mesh->triangles);
 
+  // Groups first named in another order than they are written, and faces after a bare keyword (in no
+  // group of that kind), read back the same.
+  auto reordered = load_mesh(write("reordered.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\ng skin\nusemtl M_Face\n"
+                                                    "o Head\nf 1 2 3\nusemtl\no\nf 2 4 3\n"));
+  ASSERT_TRUE(reordered.ok()) << reordered.error().message;
+  EXPECT_EQ(obj_text(*reordered).substr(obj_text(*reordered).find("o Head")),
+            "o Head\ng skin\nusemtl M_Face\nf 1 2 3\no\nusemtl\nf 2 4 3\n");
+  auto reread = load_mesh(write("reordered_again.obj", obj_text(*reordered)));
+  ASSERT_TRUE(reread.ok());
+  for (const FaceGroup& group : reordered->face_groups)
+    EXPECT_NE(std::find(reread->face_groups.begin(), reread->face_groups.end(), group), reread->face_groups.end())
+        << group.name;
+  EXPECT_EQ(reread->face_groups.size(), 3u);
+
   // Formats without groups, and an OBJ without any, have none; a group with no faces is not listed.
   auto plain = load_mesh(write("plain.obj", quad_and_pentagon_obj));
   ASSERT_TRUE(plain.ok());
