@@ -155,7 +155,8 @@ PieceSuggestion suggest_pieces(const Scene& scene, const Mesh& mesh, const Scene
     size_t best_count = vertices.size() / 2;  // more than half of them
     for (size_t g = 0; g < file_group_vertices.size(); ++g) {
       size_t count = 0;
-      for (int v : vertices) count += std::binary_search(file_group_vertices[g].begin(), file_group_vertices[g].end(), v);
+      for (int v : vertices)
+        count += std::binary_search(file_group_vertices[g].begin(), file_group_vertices[g].end(), v);
       if (count > best_count) {
         best = static_cast<int>(g);
         best_count = count;
@@ -172,10 +173,11 @@ PieceSuggestion suggest_pieces(const Scene& scene, const Mesh& mesh, const Scene
     std::vector<int> vertices;
     int pieces = 0;
   };
-  const std::array<Group, 4> kinds = {Group{"joined to the skin", PieceMotion::Kind::deformer, {"head"}, -1, {}, 0},
-                                      Group{"with the head", PieceMotion::Kind::rigid, {"head"}, -1, {}, 0},
-                                      Group{"with the jaw", PieceMotion::Kind::rigid, {"jaw"}, -1, {}, 0},
-                                      Group{"between the jaw and the head", PieceMotion::Kind::blend, {"jaw", "head"}, -1, {}, 0}};
+  const std::array<Group, 4> kinds = {
+      Group{"joined to the skin", PieceMotion::Kind::deformer, {"head"}, -1, {}, 0},
+      Group{"with the head", PieceMotion::Kind::rigid, {"head"}, -1, {}, 0},
+      Group{"with the jaw", PieceMotion::Kind::rigid, {"jaw"}, -1, {}, 0},
+      Group{"between the jaw and the head", PieceMotion::Kind::blend, {"jaw", "head"}, -1, {}, 0}};
   std::vector<Group> groups;
   auto add = [&](size_t kind, const std::vector<int>& vertices) {
     const int file_group = file_group_of(vertices);
@@ -241,6 +243,11 @@ PieceSuggestion suggest_pieces(const Scene& scene, const Mesh& mesh, const Scene
                                       [&](const Group& g) { return g.file_group == group.file_group; }) > 1;
     group.name = shared ? fmt::format("{} ({})", file_group, group.name) : file_group;
   }
+  for (size_t g = 0; g < groups.size(); ++g)  // a file's group may be called as another piece is
+    for (int k = 2; std::any_of(groups.begin(), groups.begin() + static_cast<long>(g),
+                                [&](const Group& other) { return other.name == groups[g].name; });
+         ++k)
+      groups[g].name = fmt::format("{} {}", groups[g].name, k);
   for (const Group& group : groups) {
     PieceSpec spec;
     spec.name = group.name;

@@ -1,10 +1,9 @@
-// The vertices of a scene's piece, and pieces and motions suggested from a scene's geometry and markers, for a new head: the markers below the
-// mouth loop make the jaw's motion, those above the eye loops and away from them (not the lids or brows)
-// the head's; each piece of the
-// mesh that carries no marker gets a motion from where it is: joined to the skin (sharing its border, or
-// touching it at the same places) → follows the deformer; nearest an eye loop → the head; by the mouth,
-// below its centre → the jaw, above → the head, spanning both → a blend of the two. Pieces with the same
-// motion are gathered into one. The user edits the result (studio Pieces panel, set_piece).
+// The vertices of a scene's piece, and pieces and motions suggested from a scene's geometry and markers, for a new
+// head: the markers below the mouth loop make the jaw's motion, those above the eye loops and away from them (not the
+// lids or brows) the head's; each piece of the mesh that carries no marker gets a motion from where it is: joined to
+// the skin (sharing its border, or touching it at the same places) → follows the deformer; nearest an eye loop → the
+// head; by the mouth, below its centre → the jaw, above → the head, spanning both → a blend of the two. Pieces with the
+// same motion are gathered into one. The user edits the result (studio Pieces panel, set_piece).
 #pragma once
 
 #include <string>

@@ -83,11 +83,13 @@ void Studio::pieces_tab() {
       ImGui::SameLine();
       ImGui::BeginDisabled(taken);
       if (ImGui::SmallButton("make a piece"))
-        run({"set_piece", json({{"name", group.name}, {"groups", {group.name}}, {"motion", "head"}}).dump()});
+        run({"set_piece",
+             json({{"name", group.name}, {"groups", json::array({group.name})}, {"motion", "head"}}).dump()});
       ImGui::EndDisabled();
       if (ImGui::IsItemHovered(ImGuiHoveredFlags_AllowWhenDisabled))
-        ImGui::SetTooltip(taken ? "a piece takes this group" : "a piece of this group's vertices, rigid with the head "
-                                                               "(choose its motion below)");
+        ImGui::SetTooltip(taken ? "a piece takes this group"
+                                : "a piece of this group's vertices, rigid with the head "
+                                  "(choose its motion below)");
       ImGui::SameLine();
       ImGui::Text("%s (%zu vertices)", group.name.c_str(), group.vertices.size());
       ImGui::PopID();

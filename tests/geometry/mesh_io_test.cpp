@@ -341,9 +341,9 @@ TEST(MeshIo, ObjObjectsGroupsAndMaterialsAreKept) {
   auto mesh = load_mesh(write("groups.obj", text));
   ASSERT_TRUE(mesh.ok()) << mesh.error().message;
   using Kind = FaceGroup::Kind;
-  const std::vector<FaceGroup> expected = {{Kind::object, "Head", {0, 1}},   {Kind::group, "skin", {0}},
+  const std::vector<FaceGroup> expected = {{Kind::object, "Head", {0, 1}},        {Kind::group, "skin", {0}},
                                            {Kind::material, "M_Face", {0, 1, 3}}, {Kind::group, "lips upper", {1}},
-                                           {Kind::object, "Teeth", {2, 3}},  {Kind::material, "M_Teeth", {2}}};
+                                           {Kind::object, "Teeth", {2, 3}},       {Kind::material, "M_Teeth", {2}}};
   EXPECT_EQ(mesh->face_groups, expected);
   EXPECT_EQ(group_names(*mesh), (std::vector<std::string>{"Head", "skin", "M_Face", "lips upper", "Teeth", "M_Teeth"}));
   EXPECT_EQ(group_vertices(*mesh, "Teeth"), (std::vector<int>{0, 1, 4, 5, 6}));
@@ -354,7 +354,8 @@ TEST(MeshIo, ObjObjectsGroupsAndMaterialsAreKept) {
   const std::string written = obj_text(*mesh);
   EXPECT_NE(written.find("o Head\ng skin\nusemtl M_Face\nf 1 2 3 4\ng lips upper\nf 2 5 6 3\n"), std::string::npos)
       << written;
-  EXPECT_NE(written.find("o Teeth\ng\nusemtl M_Teeth\nf 5 7 6\nusemtl M_Face\nf 1 2 5\n"), std::string::npos) << written;
+  EXPECT_NE(written.find("o Teeth\ng\nusemtl M_Teeth\nf 5 7 6\nusemtl M_Face\nf 1 2 5\n"), std::string::npos)
+      << written;
   auto again = load_mesh(write("groups_again.obj", written));
   ASSERT_TRUE(again.ok()) << again.error().message;
   EXPECT_EQ(again->face_groups, mesh->face_groups);
@@ -362,8 +363,9 @@ TEST(MeshIo, ObjObjectsGroupsAndMaterialsAreKept) {
 
   // Groups first named in another order than they are written, and faces after a bare keyword (in no
   // group of that kind), read back the same.
-  auto reordered = load_mesh(write("reordered.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\ng skin\nusemtl M_Face\n"
-                                                    "o Head\nf 1 2 3\nusemtl\no\nf 2 4 3\n"));
+  auto reordered = load_mesh(write("reordered.obj",
+                                   "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\ng skin\nusemtl M_Face\n"
+                                   "o Head\nf 1 2 3\nusemtl\no\nf 2 4 3\n"));
   ASSERT_TRUE(reordered.ok()) << reordered.error().message;
   EXPECT_EQ(obj_text(*reordered).substr(obj_text(*reordered).find("o Head")),
             "o Head\ng skin\nusemtl M_Face\nf 1 2 3\no\nusemtl\nf 2 4 3\n");
