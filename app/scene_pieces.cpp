@@ -144,26 +144,20 @@ PieceSuggestion suggest_pieces(const Scene& scene, const Mesh& mesh, const Scene
   for (int v = 0; v < n; ++v)
     if (region[v] && piece_of[v] >= 0 && skin_piece[piece_of[v]]) skin_place[weld.welded_of[v]] = 1;
 
-  // The mesh file's named groups (objects, groups, materials): a piece of the mesh mostly in one is
-  // suggested under its name, so that the suggestion reads as the modeller named the parts.
+  // The mesh file's named groups (objects, groups, materials): each vertex is suggested under the name of
+  // the smallest group it is in (a tooth's material before its head's object), so that the suggestion
+  // reads as the modeller named the parts, a piece of the mesh spanning two groups split between them.
   const std::vector<std::string> file_groups = group_names(mesh);
   std::vector<std::vector<int>> file_group_vertices;
-  if (file_groups.size() <= 256)
+  std::vector<int> file_group_of(mesh.positions.size(), -1);
+  if (file_groups.size() <= 256) {
     for (const auto& name : file_groups) file_group_vertices.push_back(group_vertices(mesh, name));
-  auto file_group_of = [&](const std::vector<int>& vertices) {
-    int best = -1;
-    size_t best_count = vertices.size() / 2;  // more than half of them
-    for (size_t g = 0; g < file_group_vertices.size(); ++g) {
-      size_t count = 0;
-      for (int v : vertices)
-        count += std::binary_search(file_group_vertices[g].begin(), file_group_vertices[g].end(), v);
-      if (count > best_count) {
-        best = static_cast<int>(g);
-        best_count = count;
+    for (size_t g = 0; g < file_groups.size(); ++g)
+      for (int v : file_group_vertices[g]) {
+        int& of = file_group_of[v];
+        if (of < 0 || file_group_vertices[g].size() < file_group_vertices[of].size()) of = static_cast<int>(g);
       }
-    }
-    return best;
-  };
+  }
 
   struct Group {
     std::string name;
@@ -180,17 +174,20 @@ PieceSuggestion suggest_pieces(const Scene& scene, const Mesh& mesh, const Scene
       Group{"between the jaw and the head", PieceMotion::Kind::blend, {"jaw", "head"}, -1, {}, 0}};
   std::vector<Group> groups;
   auto add = [&](size_t kind, const std::vector<int>& vertices) {
-    const int file_group = file_group_of(vertices);
-    auto found = std::find_if(groups.begin(), groups.end(), [&](const Group& group) {
-      return group.kind == kinds[kind].kind && group.motions == kinds[kind].motions && group.file_group == file_group;
-    });
-    if (found == groups.end()) {
-      groups.push_back(kinds[kind]);
-      groups.back().file_group = file_group;
-      found = groups.end() - 1;
+    std::map<int, std::vector<int>> by_file_group;
+    for (int v : vertices) by_file_group[file_group_of[v]].push_back(v);
+    for (const auto& [file_group, part] : by_file_group) {
+      auto found = std::find_if(groups.begin(), groups.end(), [&](const Group& group) {
+        return group.kind == kinds[kind].kind && group.motions == kinds[kind].motions && group.file_group == file_group;
+      });
+      if (found == groups.end()) {
+        groups.push_back(kinds[kind]);
+        groups.back().file_group = file_group;
+        found = groups.end() - 1;
+      }
+      found->vertices.insert(found->vertices.end(), part.begin(), part.end());
+      ++found->pieces;
     }
-    found->vertices.insert(found->vertices.end(), vertices.begin(), vertices.end());
-    ++found->pieces;
   };
   for (size_t p = 0; p < pieces.size(); ++p) {
     const MeshPiece& piece = pieces[p];

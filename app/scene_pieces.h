@@ -3,7 +3,8 @@
 // lids or brows) the head's; each piece of the mesh that carries no marker gets a motion from where it is: joined to
 // the skin (sharing its border, or touching it at the same places) → follows the deformer; nearest an eye loop → the
 // head; by the mouth, below its centre → the jaw, above → the head, spanning both → a blend of the two. Pieces with the
-// same motion are gathered into one. The user edits the result (studio Pieces panel, set_piece).
+// same motion are gathered into one, split by the mesh file's groups (each named after its group). The user edits the
+// result (studio Pieces panel, set_piece).
 #pragma once
 
 #include <string>

@@ -182,13 +182,16 @@ TEST(RealData, IctPiecesSuggestedFromTheGeometry) {
     return piece->kind == PieceMotion::Kind::deformer ? "deformer" : fmt::format("{}", fmt::join(piece->motions, "+"));
   };
   // Named as the file names its parts (ICT: by material), the whole material by its name where a piece
-  // is all of it; the teeth, one material, split by how they move.
+  // is all of it; the teeth, one material, split by how they move; a piece of the mesh that spans two
+  // materials split between them.
   auto name_of = [&](int vertex) { return piece_of(vertex) ? piece_of(vertex)->name : std::string("none"); };
   EXPECT_EQ(name_of(20300), "M_Teeth (with the jaw)");
   EXPECT_EQ(name_of(18200), "M_Teeth (with the head)");
   EXPECT_EQ(name_of(16000), "M_GumsTongue");
   EXPECT_EQ(piece_of(16000)->groups, std::vector<std::string>{"M_GumsTongue"});
   EXPECT_EQ(name_of(25351), "M_EyeLashes");
+  EXPECT_EQ(piece_of(25351)->groups, std::vector<std::string>{"M_EyeLashes"});          // also the lashes that share
+  EXPECT_EQ(piece_of(24600)->groups, std::vector<std::string>{"M_LacrimalFluid"});      // the lacrimal's component
   for (int v : {19247, 20300, 21450}) EXPECT_EQ(motion_of(v), "jaw") << v;              // lower teeth
   for (int v : {17039, 18200, 19246}) EXPECT_EQ(motion_of(v), "head") << v;             // upper teeth
   for (int v : {21451, 23021}) EXPECT_EQ(motion_of(v), "head") << v;                    // eyeballs
