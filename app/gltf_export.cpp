@@ -81,9 +81,13 @@ Expected<GltfReport> write_glb(const std::filesystem::path& path, const Mesh& me
   for (size_t v = 0; v < n; ++v)
     for (int k = 0; k < 3; ++k) rest(static_cast<Eigen::Index>(3 * v) + k) = mesh.positions[v][k];
 
-  // The named targets, weighted per frame.
+  // The named targets, weighted per frame in [0, 1] as rigs (and Blender's shape keys) take them; what a
+  // weight outside it would add is left to the basis.
   std::vector<Eigen::VectorXd> named;
+  std::vector<std::vector<double>> named_weights;
   for (const NamedTarget& target : options.named_targets) {
+    named_weights.emplace_back();
+    for (double w : target.weights) named_weights.back().push_back(std::clamp(w, 0.0, 1.0));
     if (target.displacement.size() != n || target.weights.size() != static_cast<size_t>(frames))
       return Error{
           fmt::format("{}: morph target '{}' has {} displacements and {} weights for {} vertices and {} frames",
@@ -111,7 +115,7 @@ Expected<GltfReport> write_glb(const std::filesystem::path& path, const Mesh& me
       for (int k = 0; k < 3; ++k) d(static_cast<Eigen::Index>(3 * v) + k) = local[k];
     }
     d -= rest;
-    for (size_t t = 0; t < named.size(); ++t) d -= options.named_targets[t].weights[static_cast<size_t>(f)] * named[t];
+    for (size_t t = 0; t < named.size(); ++t) d -= named_weights[t][static_cast<size_t>(f)] * named[t];
     return d;
   };
 
@@ -346,8 +350,8 @@ Expected<GltfReport> write_glb(const std::filesystem::path& path, const Mesh& me
     std::vector<float> weights;
     weights.reserve(static_cast<size_t>(frames) * all_targets);
     for (int f = 0; f < frames; ++f) {
-      for (const NamedTarget& target : options.named_targets)
-        weights.push_back(static_cast<float>(target.weights[static_cast<size_t>(f)]));
+      for (const auto& named_weight : named_weights)
+        weights.push_back(static_cast<float>(named_weight[static_cast<size_t>(f)]));
       for (const Written& w : written)
         weights.push_back(static_cast<float>(
             std::max(0.0, w.sign * coefficients(f, static_cast<Eigen::Index>(w.direction)) / scale[w.direction])));

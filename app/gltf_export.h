@@ -30,7 +30,8 @@ namespace facewarp {
 
 // A morph target of its own, written before the basis with its name and its weight per frame: the scene's
 // example shapes (app/scene_examples.h), so that their weights drive a rig's targets; the basis then
-// holds what they leave of each frame.
+// holds what they leave of each frame. Weights are written clamped to [0, 1] (a rig's and Blender's
+// range); what a weight beyond it would add is the basis's too.
 struct NamedTarget {
   std::string name;
   std::vector<glm::dvec3> displacement;  // per mesh vertex, in the head's frame and the written convention

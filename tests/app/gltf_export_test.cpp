@@ -358,6 +358,37 @@ TEST_F(GltfExport, SingleFrameTakeIsValid) {
   EXPECT_LE(checked.report.targets, 1);
 }
 
+// A named target's weights are written clamped to [0, 1] (Blender's shape keys clamp them on import):
+// what a weight below 0 or above 1 would add, the basis holds, and the file still plays the take.
+TEST_F(GltfExport, NamedTargetWeightsAreWrittenWithinZeroToOne) {
+  FACEWARP_REQUIRE_VALIDATOR();
+  BakeOptions options;
+  options.format = BakeFormat::glb;
+  options.range = range("40:49");
+  options.frame.axes = scene().axes;
+  options.frame.units = scene().units;
+  NamedTarget target{"bulge", {}, {}};
+  for (const auto& p : mesh().positions) target.displacement.push_back(0.05 * glm::dvec3(p.x, 0.0, 0.0));
+  for (int f = 0; f < 10; ++f) target.weights.push_back(-0.5 + 2.0 * f / 9.0);  // -0.5 … 1.5
+  options.gltf.named_targets = {target};
+  const auto dir = test::temporary_dir();
+  auto checked = bake_and_check(mesh(), animation(), deformer(), options,
+                                expected(deformer(), options.range, options.frame), dir);
+  EXPECT_LE(checked.report.max_error, options.gltf.tolerance);
+  tinygltf::Model model;
+  tinygltf::TinyGLTF loader;
+  std::string error, warning;
+  ASSERT_TRUE(loader.LoadBinaryFromFile(&model, &error, &warning, (dir / "take.glb").string())) << error;
+  const size_t targets = model.meshes[0].primitives[0].targets.size();
+  std::vector<float> weights;
+  for (const auto& channel : model.animations[0].channels)
+    if (channel.target_path == "weights")
+      weights = floats(model, model.animations[0].samplers[static_cast<size_t>(channel.sampler)].output, 1);
+  ASSERT_EQ(weights.size(), targets * 10);
+  for (size_t f = 0; f < 10; ++f)
+    EXPECT_NEAR(weights[f * targets], std::clamp(target.weights[f], 0.0, 1.0), 1e-6) << f;
+}
+
 TEST_F(GltfExport, StillTakeHasNoTargets) {
   FACEWARP_REQUIRE_VALIDATOR();
   const std::vector<glm::dvec3> rest = mesh().positions;
@@ -470,7 +501,8 @@ TEST(GltfExamples, TheExamplesAreNamedTargetsWithTheirWeights) {
       weights = floats(model, model.animations[0].samplers[static_cast<size_t>(channel.sampler)].output, 1);
   ASSERT_EQ(weights.size(), targets * applied.size());
   for (size_t f = 0; f < applied.size(); ++f)
-    for (size_t k = 0; k < 3; ++k) EXPECT_NEAR(weights[f * targets + k], applied[f][k], 1e-6) << f << " " << k;
+    for (size_t k = 0; k < 3; ++k)
+      EXPECT_NEAR(weights[f * targets + k], std::clamp(applied[f][k], 0.0, 1.0), 1e-6) << f << " " << k;
 }
 
 }  // namespace
