@@ -165,7 +165,7 @@ int bind_command(const std::vector<std::string>& words) {
       .option("--medial", medial_path, "write the medial-surface approximation (Voronoi poles of a sampling of S)")
       .value_name("FILE.ply");
   if (auto exit = command_line.parse(words)) return *exit;
-  auto loaded = pipeline_or_report(scene, Stage::binding);
+  auto loaded = pipeline_or_report(scene, Stage::binding, {}, false);  // the example shapes are not needed
   if (!loaded) return failed;
   const SceneTopology* topology = &loaded->topology;
   const SceneBinding* bound = &*loaded->binding;

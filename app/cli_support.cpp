@@ -158,9 +158,10 @@ int report_error(const Error& error) {
   return failed;
 }
 
-std::optional<ScenePipeline> pipeline_or_report(const std::string& scene, Stage last, const BindOptions& options) {
+std::optional<ScenePipeline> pipeline_or_report(const std::string& scene, Stage last, const BindOptions& options,
+                                                bool examples) {
   if (last == Stage::binding) fmt::print(stderr, "facewarp: binding the mesh to the control surface...\n");
-  auto pipeline = run_pipeline(scene, last, options);
+  auto pipeline = run_pipeline(scene, last, options, examples);
   if (!pipeline) {
     report_error(pipeline.error());
     return std::nullopt;

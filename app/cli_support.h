@@ -138,6 +138,7 @@ class Progress {
 };
 
 // Runs the pipeline, printing its warnings; reports the error and returns nullopt on failure.
-std::optional<ScenePipeline> pipeline_or_report(const std::string& scene, Stage last, const BindOptions& options = {});
+std::optional<ScenePipeline> pipeline_or_report(const std::string& scene, Stage last, const BindOptions& options = {},
+                                                bool examples = true);
 
 }  // namespace facewarp::cli

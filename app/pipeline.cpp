@@ -133,11 +133,12 @@ std::optional<Error> StageCache::update(const Scene& scene, Stage last, const Bi
 }
 
 Expected<ScenePipeline> run_pipeline(const std::filesystem::path& scene_path, Stage last,
-                                     const BindOptions& bind_options) {
+                                     const BindOptions& bind_options, bool examples) {
   auto text = read_file(scene_path);
   if (!text) return text.error();
   auto scene = parse_scene(*text, scene_path);
   if (!scene) return scene.error();
+  if (!examples) scene->examples = {};
   StageCache stages;
   if (auto failed = stages.update(*scene, last, bind_options)) return *failed;
   ScenePipeline pipeline = std::move(stages.pipeline());

@@ -90,8 +90,9 @@ class StageCache {
   unsigned long mesh_revision_ = 0, binding_revision_ = 0;
 };
 
-// Reads the scene (and its mesh) and runs the stages up to and including `last`.
+// Reads the scene (and its mesh) and runs the stages up to and including `last`. Without `examples`, the
+// scene's example shapes are left unread (and out of the pipeline's scene): for what only binds.
 Expected<ScenePipeline> run_pipeline(const std::filesystem::path& scene_path, Stage last,
-                                     const BindOptions& bind_options = {});
+                                     const BindOptions& bind_options = {}, bool examples = true);
 
 }  // namespace facewarp

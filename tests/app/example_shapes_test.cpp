@@ -209,6 +209,13 @@ TEST(ExampleShapesScene, BadExamplesNameTheFile) {
   ASSERT_TRUE(save_scene(scene, made.path).ok());
   error = bind();
   EXPECT_NE(error.find("examples: " + (dir / "missing.obj").string() + " does not exist"), std::string::npos) << error;
+  // `facewarp bind` does not read them: it binds and reports the pieces whatever the examples are; the
+  // commands that deform name the missing file.
+  auto bound = test::run("bind " + test::quoted(made.path));
+  EXPECT_EQ(bound.exit_code, 0) << bound.output;
+  auto baked = test::run("bake " + test::quoted(made.path) + " --out " + test::quoted(dir / "bake") + " --frames 1:2");
+  EXPECT_NE(baked.exit_code, 0);
+  EXPECT_NE(baked.output.find("missing.obj does not exist"), std::string::npos) << baked.output;
   std::filesystem::create_directories(dir / "empty");
   scene.examples.meshes = {"empty"};
   ASSERT_TRUE(save_scene(scene, made.path).ok());
