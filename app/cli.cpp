@@ -8,6 +8,7 @@
 #include <optional>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 
 #include "app/cli_support.h"
@@ -186,6 +187,16 @@ int bind_command(const std::vector<std::string>& words) {
     fmt::print("piece '{}' ({} vertices): {}\n", piece.name, piece.vertices, piece.how);
     piece_report.push_back({{"name", piece.name}, {"vertices", piece.vertices}, {"motion", piece.how}});
   }
+  // The mesh file's named groups, which a piece's "groups" can name.
+  nlohmann::ordered_json group_report = nlohmann::ordered_json::array();
+  std::vector<std::string> group_lines;
+  for (const std::string& name : group_names(loaded->mesh)) {
+    const size_t count = group_vertices(loaded->mesh, name).size();
+    group_lines.push_back(fmt::format("{} ({} vertices)", name, count));
+    group_report.push_back({{"name", name}, {"vertices", count}});
+  }
+  if (!group_lines.empty())
+    fmt::print("the mesh file's groups (a piece's \"groups\"): {}\n", fmt::join(group_lines, ", "));
   if (medial_path) {
     if (auto saved = write_file_atomically(*medial_path, medial_surface_ply(medial)); !saved)
       return report_error(saved.error());
@@ -194,6 +205,7 @@ int bind_command(const std::vector<std::string>& words) {
   if (report_path) {
     auto report = nlohmann::ordered_json::parse(binding_report_json(*bound, loaded->mesh, beyond));
     report["pieces"] = piece_report;
+    report["groups"] = group_report;
     if (auto saved = write_file_atomically(*report_path, report.dump(2) + "\n"); !saved)
       return report_error(saved.error());
     fmt::print("wrote {}\n", *report_path);

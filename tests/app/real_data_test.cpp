@@ -229,6 +229,13 @@ TEST(RealData, BindReportsEachPiecesMotion) {
   for (const auto& piece : document["pieces"])
     found |= piece["name"] == "upper teeth" && piece["motion"] == "rigid with head" && piece["vertices"] == 2208;
   EXPECT_TRUE(found) << *text;
+  // The file's groups, for a piece's "groups".
+  EXPECT_NE(run.output.find("the mesh file's groups (a piece's \"groups\"): M_Face (9409 vertices), M_BackHead (5015 "
+                            "vertices), M_GumsTongue (2977 vertices), M_Teeth (4412 vertices)"),
+            std::string::npos)
+      << run.output;
+  ASSERT_EQ(document["groups"].size(), 12u);
+  EXPECT_EQ(document["groups"][2], nlohmann::json({{"name", "M_GumsTongue"}, {"vertices", 2977}}));
 }
 
 // The ICT head's example shapes (its 29 development expressions): an expression left out and rebuilt from
