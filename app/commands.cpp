@@ -561,11 +561,12 @@ const std::vector<Definition>& definitions() {
        [](Scene& scene, const Arguments& a) {
          OrbitCamera camera = scene.camera.value_or(OrbitCamera{});
          if (a.has("target")) camera.target = a.point("target");
-         if (a.has("yaw")) camera.yaw = a.number("yaw");
+         // Orbiting turns the yaw past a full turn; the scene keeps it within one ([-180, 180]).
+         if (a.has("yaw")) camera.yaw = std::remainder(a.number("yaw"), 360.0);
          if (a.has("pitch")) camera.pitch = std::clamp(a.number("pitch"), -89.9, 89.9);
          if (a.has("distance")) camera.distance = a.number("distance");
          if (a.has("fov")) camera.fov_y = std::clamp(a.number("fov"), 1.0, 170.0);
-         if (camera.distance <= 0.0) a.fail("\"distance\" must be positive");
+         if (!(camera.distance > 0.0 && camera.distance <= 1e12)) a.fail("\"distance\" must be positive, at most 1e12");
          scene.camera = camera;
        }},
   };

@@ -249,6 +249,16 @@ TEST(Commands, BadArgumentsNameTheCommandAndTheProblem) {
             "add_marker: \"position\" must lie within ±1e9 of the origin");
   EXPECT_EQ(error("set_camera", "{\"target\": " + std::string(5000, '[') + std::string(5000, ']') + "}"),
             "set_camera: the arguments nest more than 64 levels deep");
+  // A view stored after orbiting past a full turn (or any yaw) keeps its yaw within one, so that the
+  // scene saved with it reads back (the reader takes [-360, 360]); a distance it would refuse is refused.
+  auto turned = apply_command(scene, {"set_camera", R"({"yaw": 400, "distance": 40})"});
+  ASSERT_TRUE(turned.ok()) << turned.error().message;
+  EXPECT_DOUBLE_EQ(turned->camera->yaw, 40.0);
+  turned = apply_command(scene, {"set_camera", R"({"yaw": 18888888888888888888888888888888888888888880})"});
+  ASSERT_TRUE(turned.ok()) << turned.error().message;
+  EXPECT_LE(std::abs(turned->camera->yaw), 180.0);
+  EXPECT_TRUE(parse_scene(scene_json(*turned), "scene.json").ok());
+  EXPECT_EQ(error("set_camera", R"({"distance": 1e13})"), "set_camera: \"distance\" must be positive, at most 1e12");
   // A misspelt argument is an error, naming what the command takes.
   EXPECT_EQ(error("move_marker", R"({"name": "chin", "postion": [0, 0, 0]})"),
             "move_marker: unknown argument \"postion\" (it takes name, vertex, position)");
