@@ -146,7 +146,8 @@ struct ReadBack {
   size_t unmatched = 0;  // file vertices at no mesh vertex's rest position
   size_t uncovered = 0;  // mesh vertices no file vertex stands for
   bool has_uvs = false;
-  bool head_motion = false;  // the node has a translation and rotation animation
+  bool head_motion = false;    // the node has a translation and rotation animation
+  std::vector<float> weights;  // the animation's morph target weights, frames × targets
 };
 
 // Reads the file with tinygltf and rebuilds every frame from the rest positions, the targets and the
@@ -195,6 +196,7 @@ ReadBack read_back(const std::filesystem::path& file, const Mesh& written_rest, 
     }
     EXPECT_EQ(weights.size(), frames * result.targets);
     if (weights.size() != frames * result.targets) return result;
+    result.weights = weights;
     // The basis's weights (targets named take_shape_NN) lie in [0, 1], as a rig's sliders expect.
     const auto& names = model.meshes[0].extras.Get("targetNames");
     for (size_t k = 0; k < result.targets; ++k) {
@@ -372,21 +374,13 @@ TEST_F(GltfExport, NamedTargetWeightsAreWrittenWithinZeroToOne) {
   for (int f = 0; f < 10; ++f) target.weights.push_back(-0.5 + 2.0 * f / 9.0);  // -0.5 … 1.5
   options.gltf.named_targets = {target};
   const auto dir = test::temporary_dir();
-  auto checked = bake_and_check(mesh(), animation(), deformer(), options,
-                                expected(deformer(), options.range, options.frame), dir);
+  auto checked =
+      bake_and_check(mesh(), animation(), deformer(), options, expected(deformer(), options.range, options.frame), dir);
   EXPECT_LE(checked.report.max_error, options.gltf.tolerance);
-  tinygltf::Model model;
-  tinygltf::TinyGLTF loader;
-  std::string error, warning;
-  ASSERT_TRUE(loader.LoadBinaryFromFile(&model, &error, &warning, (dir / "take.glb").string())) << error;
-  const size_t targets = model.meshes[0].primitives[0].targets.size();
-  std::vector<float> weights;
-  for (const auto& channel : model.animations[0].channels)
-    if (channel.target_path == "weights")
-      weights = floats(model, model.animations[0].samplers[static_cast<size_t>(channel.sampler)].output, 1);
+  const size_t targets = checked.read.targets;
+  const std::vector<float>& weights = checked.read.weights;
   ASSERT_EQ(weights.size(), targets * 10);
-  for (size_t f = 0; f < 10; ++f)
-    EXPECT_NEAR(weights[f * targets], std::clamp(target.weights[f], 0.0, 1.0), 1e-6) << f;
+  for (size_t f = 0; f < 10; ++f) EXPECT_NEAR(weights[f * targets], std::clamp(target.weights[f], 0.0, 1.0), 1e-6) << f;
 }
 
 TEST_F(GltfExport, StillTakeHasNoTargets) {
@@ -494,11 +488,8 @@ TEST(GltfExamples, TheExamplesAreNamedTargetsWithTheirWeights) {
   const auto& names = model.meshes[0].extras.Get("targetNames");
   ASSERT_GE(names.ArrayLen(), 3u);
   for (int k = 0; k < 3; ++k) EXPECT_EQ(names.Get(k).Get<std::string>(), "sculpt_" + std::to_string(k));
-  const size_t targets = model.meshes[0].primitives[0].targets.size();
-  std::vector<float> weights;
-  for (const auto& channel : model.animations[0].channels)
-    if (channel.target_path == "weights")
-      weights = floats(model, model.animations[0].samplers[static_cast<size_t>(channel.sampler)].output, 1);
+  const size_t targets = read.targets;
+  const std::vector<float>& weights = read.weights;
   ASSERT_EQ(weights.size(), targets * applied.size());
   for (size_t f = 0; f < applied.size(); ++f)
     for (size_t k = 0; k < 3; ++k)
