@@ -190,10 +190,9 @@ int bind_command(const std::vector<std::string>& words) {
   // The mesh file's named groups, which a piece's "groups" can name.
   nlohmann::ordered_json group_report = nlohmann::ordered_json::array();
   std::vector<std::string> group_lines;
-  for (const std::string& name : group_names(loaded->mesh)) {
-    const size_t count = group_vertices(loaded->mesh, name).size();
-    group_lines.push_back(fmt::format("{} ({} vertices)", name, count));
-    group_report.push_back({{"name", name}, {"vertices", count}});
+  for (const VertexGroup& group : vertex_groups(loaded->mesh)) {
+    group_lines.push_back(fmt::format("{} ({} vertices)", group.name, group.vertices.size()));
+    group_report.push_back({{"name", group.name}, {"vertices", group.vertices.size()}});
   }
   if (!group_lines.empty())
     fmt::print("the mesh file's groups (a piece's \"groups\"): {}\n", fmt::join(group_lines, ", "));

@@ -176,11 +176,11 @@ class UsdaWriter : public CacheBase {
     if (mesh.triangle_polygon.size() != mesh.triangles.size()) return "";
     std::string text;
     std::vector<std::string> names;
-    for (const FaceGroup& group : mesh.face_groups) {
+    const std::vector<std::array<int, 3>> of_polygon = polygon_groups(mesh);
+    const auto material = static_cast<size_t>(FaceGroup::Kind::material);
+    for (size_t g = 0; g < mesh.face_groups.size(); ++g) {
+      const FaceGroup& group = mesh.face_groups[g];
       if (group.kind != FaceGroup::Kind::material) continue;
-      std::vector<char> in_group(static_cast<size_t>(std::max(mesh.polygon_count, 0)), 0);
-      for (int p : group.polygons)
-        if (p >= 0 && p < mesh.polygon_count) in_group[p] = 1;
       std::string name;
       for (char c : group.name) name += std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
       if (name.empty() || std::isdigit(static_cast<unsigned char>(name[0]))) name = "_" + name;
@@ -195,7 +195,7 @@ class UsdaWriter : public CacheBase {
           name, usd_escaped(group.name));
       bool first = true;
       for (size_t f = 0; f < faces.size(); ++f)
-        if (in_group[mesh.triangle_polygon[static_cast<size_t>(faces[f][0]) / 3]]) {
+        if (of_polygon[mesh.triangle_polygon[static_cast<size_t>(faces[f][0]) / 3]][material] == static_cast<int>(g)) {
           text += fmt::format("{}{}", first ? "" : ", ", f);
           first = false;
         }

@@ -146,9 +146,10 @@ Expected<PieceMotions> make_scene_piece_motions(const Scene& scene, const Mesh& 
   };
   const int n = static_cast<int>(mesh.positions.size());
   std::vector<MeshPieceMotion> pieces;
+  const std::vector<VertexGroup> groups = vertex_groups(mesh);
   for (const PieceSpec& spec : scene.pieces) {
     MeshPieceMotion piece{spec.name, {}, {}};
-    auto vertices = piece_vertices(spec, mesh);
+    auto vertices = piece_vertices(spec, mesh.positions.size(), groups);
     if (!vertices) return Error{where + ": " + vertices.error().message};
     piece.vertices = std::move(*vertices);
     piece.motion.kind = spec.kind;

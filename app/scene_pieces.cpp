@@ -30,8 +30,9 @@ std::vector<std::array<int, 2>> as_ranges(std::vector<int> vertices) {
 
 }  // namespace
 
-Expected<std::vector<int>> piece_vertices(const PieceSpec& piece, const Mesh& mesh) {
-  const int n = static_cast<int>(mesh.positions.size());
+Expected<std::vector<int>> piece_vertices(const PieceSpec& piece, size_t vertex_count,
+                                          std::span<const VertexGroup> groups) {
+  const int n = static_cast<int>(vertex_count);
   std::vector<int> vertices;
   for (const auto& range : piece.vertices) {
     if (range[1] >= n)
@@ -40,9 +41,10 @@ Expected<std::vector<int>> piece_vertices(const PieceSpec& piece, const Mesh& me
     for (int v = range[0]; v <= range[1]; ++v) vertices.push_back(v);
   }
   for (const auto& group : piece.groups) {
-    std::vector<int> in_group = group_vertices(mesh, group);
-    if (in_group.empty()) {
-      const std::vector<std::string> names = group_names(mesh);
+    auto in_group = std::find_if(groups.begin(), groups.end(), [&](const VertexGroup& g) { return g.name == group; });
+    if (in_group == groups.end()) {
+      std::vector<std::string> names;
+      for (const VertexGroup& g : groups) names.push_back(g.name);
       return Error{names.empty()
                        ? fmt::format("piece '{}' names group '{}', but the mesh file names no groups (OBJ o, g or "
                                      "usemtl lines)",
@@ -50,11 +52,15 @@ Expected<std::vector<int>> piece_vertices(const PieceSpec& piece, const Mesh& me
                        : fmt::format("piece '{}' names group '{}', which the mesh file does not have (it has: {})",
                                      piece.name, group, fmt::join(names, ", "))};
     }
-    vertices.insert(vertices.end(), in_group.begin(), in_group.end());
+    vertices.insert(vertices.end(), in_group->vertices.begin(), in_group->vertices.end());
   }
   std::sort(vertices.begin(), vertices.end());
   vertices.erase(std::unique(vertices.begin(), vertices.end()), vertices.end());
   return vertices;
+}
+
+Expected<std::vector<int>> piece_vertices(const PieceSpec& piece, const Mesh& mesh) {
+  return piece_vertices(piece, mesh.positions.size(), vertex_groups(mesh));
 }
 
 PieceSuggestion suggest_pieces(const Scene& scene, const Mesh& mesh, const SceneTopology& topology) {
@@ -147,17 +153,14 @@ PieceSuggestion suggest_pieces(const Scene& scene, const Mesh& mesh, const Scene
   // The mesh file's named groups (objects, groups, materials): each vertex is suggested under the name of
   // the smallest group it is in (a tooth's material before its head's object), so that the suggestion
   // reads as the modeller named the parts, a piece of the mesh spanning two groups split between them.
-  const std::vector<std::string> file_groups = group_names(mesh);
-  std::vector<std::vector<int>> file_group_vertices;
+  const std::vector<VertexGroup> file_groups = vertex_groups(mesh);
   std::vector<int> file_group_of(mesh.positions.size(), -1);
-  if (file_groups.size() <= 256) {
-    for (const auto& name : file_groups) file_group_vertices.push_back(group_vertices(mesh, name));
+  if (file_groups.size() <= 256)
     for (size_t g = 0; g < file_groups.size(); ++g)
-      for (int v : file_group_vertices[g]) {
+      for (int v : file_groups[g].vertices) {
         int& of = file_group_of[v];
-        if (of < 0 || file_group_vertices[g].size() < file_group_vertices[of].size()) of = static_cast<int>(g);
+        if (of < 0 || file_groups[g].vertices.size() < file_groups[of].vertices.size()) of = static_cast<int>(g);
       }
-  }
 
   struct Group {
     std::string name;
@@ -235,7 +238,7 @@ PieceSuggestion suggest_pieces(const Scene& scene, const Mesh& mesh, const Scene
   });
   for (Group& group : groups) {
     if (group.file_group < 0) continue;
-    const std::string& file_group = file_groups[group.file_group];
+    const std::string& file_group = file_groups[group.file_group].name;
     const bool shared = std::count_if(groups.begin(), groups.end(),
                                       [&](const Group& g) { return g.file_group == group.file_group; }) > 1;
     group.name = shared ? fmt::format("{} ({})", file_group, group.name) : file_group;
@@ -250,8 +253,8 @@ PieceSuggestion suggest_pieces(const Scene& scene, const Mesh& mesh, const Scene
     spec.name = group.name;
     std::vector<int> vertices = group.vertices;
     std::sort(vertices.begin(), vertices.end());
-    if (group.file_group >= 0 && vertices == file_group_vertices[group.file_group])
-      spec.groups = {file_groups[group.file_group]};  // the whole group: by its name
+    if (group.file_group >= 0 && vertices == file_groups[group.file_group].vertices)
+      spec.groups = {file_groups[group.file_group].name};  // the whole group: by its name
     else
       spec.vertices = as_ranges(group.vertices);
     spec.kind = group.kind;

@@ -7,6 +7,7 @@
 // result (studio Pieces panel, set_piece).
 #pragma once
 
+#include <span>
 #include <string>
 #include <vector>
 
@@ -26,6 +27,9 @@ struct PieceSuggestion {
 // The piece's vertices: its ranges and the vertices of the mesh file's groups it names, ascending and
 // distinct. An error names the piece and what is wrong: a range past the mesh, a group the file does not
 // have (listing those it has).
+// `groups` are the mesh's (vertex_groups), for callers that keep them.
+Expected<std::vector<int>> piece_vertices(const PieceSpec& piece, size_t vertex_count,
+                                          std::span<const VertexGroup> groups);
 Expected<std::vector<int>> piece_vertices(const PieceSpec& piece, const Mesh& mesh);
 
 PieceSuggestion suggest_pieces(const Scene& scene, const Mesh& mesh, const SceneTopology& topology);

@@ -125,11 +125,18 @@ Expected<bool> StudioSession::load_scene_mesh() {
   checked_mesh_revision_ = stages_.mesh_revision();
   const Mesh& mesh = stages_.pipeline().mesh;
   WeldMap weld = weld_uv_seams(mesh);
-  mesh_check_ = {guess_units(mesh), weld.duplicates(), mesh_pieces(mesh, weld), {}, {}};
+  mesh_check_ = {guess_units(mesh), weld.duplicates(), mesh_pieces(mesh, weld), {}, vertex_groups(mesh), {}};
   mesh_check_.piece_of.assign(mesh.positions.size(), -1);
   for (size_t p = 0; p < mesh_check_.pieces.size(); ++p)
     for (int v : mesh_check_.pieces[p].vertices) mesh_check_.piece_of[v] = static_cast<int>(p);
-  for (const std::string& name : group_names(mesh)) mesh_check_.groups.push_back({name, group_vertices(mesh, name)});
+  mesh_check_.groups_of_piece.resize(mesh_check_.pieces.size());
+  for (size_t g = 0; g < mesh_check_.groups.size(); ++g)
+    for (int v : mesh_check_.groups[g].vertices) {
+      const int p = mesh_check_.piece_of[v];
+      if (p >= 0 &&
+          (mesh_check_.groups_of_piece[p].empty() || mesh_check_.groups_of_piece[p].back() != static_cast<int>(g)))
+        mesh_check_.groups_of_piece[p].push_back(static_cast<int>(g));
+    }
   symmetry_.reset();
   placed_key_.reset();
   animation_.reset();

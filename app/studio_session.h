@@ -32,12 +32,10 @@ struct MeshCheck {
   int welded_duplicates = 0;
   std::vector<MeshPiece> pieces;  // largest first
   std::vector<int> piece_of;      // per file vertex: its piece, -1 for a vertex of no triangle
-  // The mesh file's named groups (OBJ objects, groups, materials) and their vertices, in file order.
-  struct Group {
-    std::string name;
-    std::vector<int> vertices;
-  };
-  std::vector<Group> groups;
+  // The mesh file's named groups (OBJ objects, groups, materials) and their vertices, in file order, and
+  // per piece the groups (indices) that hold some of its vertices.
+  std::vector<VertexGroup> groups;
+  std::vector<std::vector<int>> groups_of_piece;
 };
 
 // The session's actions (not undoable themselves; those that edit the scene do it through scene

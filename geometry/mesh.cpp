@@ -30,30 +30,46 @@ const char* face_group_keyword(FaceGroup::Kind kind) {
   return kind == FaceGroup::Kind::object ? "o" : kind == FaceGroup::Kind::group ? "g" : "usemtl";
 }
 
+std::vector<std::array<int, 3>> polygon_groups(const Mesh& mesh) {
+  std::vector<std::array<int, 3>> groups(static_cast<size_t>(std::max(mesh.polygon_count, 0)), {-1, -1, -1});
+  for (size_t g = 0; g < mesh.face_groups.size(); ++g)
+    for (int p : mesh.face_groups[g].polygons)
+      if (p >= 0 && p < mesh.polygon_count)
+        groups[p][static_cast<size_t>(mesh.face_groups[g].kind)] = static_cast<int>(g);
+  return groups;
+}
+
+std::vector<VertexGroup> vertex_groups(const Mesh& mesh) {
+  std::vector<VertexGroup> named;
+  std::map<std::string_view, int> index_of_name;
+  std::vector<int> name_of(mesh.face_groups.size());
+  for (size_t g = 0; g < mesh.face_groups.size(); ++g) {
+    auto [found, added] = index_of_name.try_emplace(mesh.face_groups[g].name, static_cast<int>(named.size()));
+    if (added) named.push_back({mesh.face_groups[g].name, {}});
+    name_of[g] = found->second;
+  }
+  if (mesh.triangle_polygon.size() != mesh.triangles.size()) return named;
+  const std::vector<std::array<int, 3>> of_polygon = polygon_groups(mesh);
+  for (size_t t = 0; t < mesh.triangles.size(); ++t)
+    for (int g : of_polygon[mesh.triangle_polygon[t]])
+      if (g >= 0)
+        for (int v : mesh.triangles[t]) named[name_of[g]].vertices.push_back(v);
+  for (VertexGroup& group : named) {
+    std::sort(group.vertices.begin(), group.vertices.end());
+    group.vertices.erase(std::unique(group.vertices.begin(), group.vertices.end()), group.vertices.end());
+  }
+  return named;
+}
+
 std::vector<int> group_vertices(const Mesh& mesh, std::string_view name) {
-  std::vector<char> in_polygon(static_cast<size_t>(std::max(mesh.polygon_count, 0)), 0);
-  bool named = false;
-  for (const FaceGroup& group : mesh.face_groups)
-    if (group.name == name) {
-      named = true;
-      for (int p : group.polygons)
-        if (p >= 0 && p < mesh.polygon_count) in_polygon[p] = 1;
-    }
-  if (!named) return {};
-  std::vector<char> in_group(mesh.positions.size(), 0);
-  for (size_t t = 0; t < mesh.triangles.size() && t < mesh.triangle_polygon.size(); ++t)
-    if (in_polygon[mesh.triangle_polygon[t]])
-      for (int v : mesh.triangles[t]) in_group[v] = 1;
-  std::vector<int> vertices;
-  for (size_t v = 0; v < in_group.size(); ++v)
-    if (in_group[v]) vertices.push_back(static_cast<int>(v));
-  return vertices;
+  for (VertexGroup& group : vertex_groups(mesh))
+    if (group.name == name) return std::move(group.vertices);
+  return {};
 }
 
 std::vector<std::string> group_names(const Mesh& mesh) {
   std::vector<std::string> names;
-  for (const FaceGroup& group : mesh.face_groups)
-    if (std::find(names.begin(), names.end(), group.name) == names.end()) names.push_back(group.name);
+  for (const VertexGroup& group : vertex_groups(mesh)) names.push_back(group.name);
   return names;
 }
 

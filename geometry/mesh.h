@@ -47,10 +47,18 @@ struct Mesh {
 // corner comes back whole; triangles that do not form one polygon's fan stay triangles.
 std::vector<std::vector<int>> face_corners(const Mesh& mesh);
 
-// The vertices of the polygons in the file's groups of this name (of any kind), ascending; empty when the
-// file has no group of that name.
+// Per polygon, its group of each kind: an index into face_groups, at [FaceGroup::Kind]; -1 for none.
+std::vector<std::array<int, 3>> polygon_groups(const Mesh& mesh);
+
+// The file's groups by name: the vertices of the polygons in its groups of that name (of any kind),
+// ascending, one entry per distinct name in the order they first appear.
+struct VertexGroup {
+  std::string name;
+  std::vector<int> vertices;
+};
+std::vector<VertexGroup> vertex_groups(const Mesh& mesh);
+// One name's vertices (empty when the file has no group of that name), and the names alone.
 std::vector<int> group_vertices(const Mesh& mesh, std::string_view name);
-// The distinct group names, in the order they first appear.
 std::vector<std::string> group_names(const Mesh& mesh);
 
 // Each triangle split into four at its edge midpoints (shared midpoints, corner UVs interpolated):

@@ -677,11 +677,7 @@ std::string obj_text(const Mesh& mesh) {
     corner_uv[c] = it->second;
   }
   // The file's objects, groups and materials again, each line where its kind's group changes.
-  std::vector<std::array<int, 3>> polygon_group(static_cast<size_t>(std::max(mesh.polygon_count, 0)), {-1, -1, -1});
-  for (size_t g = 0; g < mesh.face_groups.size(); ++g)
-    for (int p : mesh.face_groups[g].polygons)
-      if (p >= 0 && p < mesh.polygon_count)
-        polygon_group[p][static_cast<size_t>(mesh.face_groups[g].kind)] = static_cast<int>(g);
+  const std::vector<std::array<int, 3>> polygon_group = polygon_groups(mesh);
   std::array<int, 3> written_group{-1, -1, -1};
   const bool grouped = !mesh.face_groups.empty() && mesh.triangle_polygon.size() == mesh.triangles.size();
   for (const auto& face : face_corners(mesh)) {

@@ -109,7 +109,7 @@ void Studio::pieces_tab() {
       if (a != b) choices.push_back({fmt::format("blend: {} to {}", a, b), json::array({a, b})});
   for (const PieceSpec& piece : scene.pieces) {
     ImGui::PushID(("piece " + piece.name).c_str());
-    const auto vertices = piece_vertices(piece, session_->pipeline().mesh);
+    const auto vertices = piece_vertices(piece, session_->pipeline().mesh.positions.size(), groups);
     const size_t count = vertices ? vertices->size() : 0;
     glm::dvec3 lo(INFINITY), hi(-INFINITY);
     if (vertices)

@@ -73,9 +73,10 @@ void Studio::setup_tab() {
     apply_shading_colours();
   }
   // Per vertex, which of the scene's pieces (the first 64) take it.
-  std::vector<uint64_t> spec_bits(session_->pipeline().mesh.positions.size(), 0);
+  const size_t vertex_count = session_->pipeline().mesh.positions.size();
+  std::vector<uint64_t> spec_bits(vertex_count, 0);
   for (size_t s = 0; s < scene.pieces.size() && s < 64; ++s)
-    if (auto vertices = piece_vertices(scene.pieces[s], session_->pipeline().mesh))
+    if (auto vertices = piece_vertices(scene.pieces[s], vertex_count, check.groups))
       for (int v : *vertices) spec_bits[v] |= uint64_t{1} << s;
   for (size_t p = 0; p < check.pieces.size() && p < 40; ++p) {
     const MeshPiece& piece = check.pieces[p];
@@ -94,10 +95,7 @@ void Studio::setup_tab() {
     for (int v : piece.vertices) specs |= spec_bits[v];
     for (size_t s = 0; s < scene.pieces.size() && s < 64; ++s)
       if (specs >> s & 1) named.push_back(scene.pieces[s].name);
-    for (const auto& group : check.groups)
-      if (std::any_of(piece.vertices.begin(), piece.vertices.end(),
-                      [&](int v) { return std::binary_search(group.vertices.begin(), group.vertices.end(), v); }))
-        groups.push_back(group.name);
+    for (int g : check.groups_of_piece[p]) groups.push_back(check.groups[g].name);
     if (!named.empty()) {
       const std::string list = fmt::format("{}", fmt::join(named, ", "));
       const char* plural = named.size() == 1 ? "" : "s";
