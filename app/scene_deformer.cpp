@@ -64,23 +64,41 @@ class LayeredDeformer final : public MeshDeformer {
   LayeredDeformer(std::unique_ptr<MeshDeformer> inner, PieceMotions pieces, const Mesh& rest)
       : inner_(std::move(inner)),
         pieces_(std::move(pieces)),
-        pool_(std::make_unique<ParallelFor>(std::max(1, inner_->threads()))),
+        own_pool_(inner_->parallel() ? nullptr : std::make_unique<ParallelFor>(std::max(1, inner_->threads()))),
+        pool_(own_pool_ ? own_pool_.get() : inner_->parallel()),
         rest_normals_(vertex_normals(rest)),
         positions_(inner_->positions()),
-        normals_(inner_->normals()) {}
+        normals_(inner_->normals()) {
+    // The pieces place their vertices themselves: the deformer leaves them out, and only its own
+    // vertices (runs of them) are copied each frame.
+    const std::vector<int>& row_of = pieces_.row_of();
+    std::vector<bool> skipped(positions_.size(), false);
+    for (size_t i = 0; i < positions_.size(); ++i) {
+      skipped[i] = i < row_of.size() && row_of[i] >= 0;
+      if (skipped[i]) continue;
+      if (!own_runs_.empty() && own_runs_.back().second == i)
+        ++own_runs_.back().second;
+      else
+        own_runs_.emplace_back(i, i + 1);
+    }
+    inner_->skip_vertices(skipped);
+  }
 
   DeformerKind kind() const override { return inner_->kind(); }
   void deform(std::span<const glm::dvec3> markers) override {
     inner_->deform(markers);
-    positions_ = inner_->positions();
-    normals_ = inner_->normals();
+    const auto &positions = inner_->positions(), &normals = inner_->normals();
+    for (const auto& [begin, end] : own_runs_) {
+      std::copy(positions.begin() + begin, positions.begin() + end, positions_.begin() + begin);
+      std::copy(normals.begin() + begin, normals.begin() + end, normals_.begin() + begin);
+    }
     if (!pieces_.empty()) {
       pieces_.motion_frame(markers, frame_);
-      pieces_.apply(frame_, positions_, normals_, pool_.get());
+      pieces_.apply(frame_, positions_, normals_, pool_);
     }
     if (!examples_.empty()) {
       examples_.coefficients(markers, example_frame_);
-      examples_.apply(example_frame_, positions_, normals_, pool_.get());
+      examples_.apply(example_frame_, positions_, normals_, pool_);
     }
   }
   const std::vector<glm::dvec3>& positions() const override { return positions_; }
@@ -108,10 +126,13 @@ class LayeredDeformer final : public MeshDeformer {
   std::unique_ptr<MeshDeformer> inner_;
   PieceMotions pieces_;
   PieceFrame frame_;
-  std::unique_ptr<ParallelFor> pool_;  // for the pieces and the examples, as many threads as the deformer
+  // For the pieces and the examples: the deformer's threads, or as many of their own.
+  std::unique_ptr<ParallelFor> own_pool_;
+  ParallelFor* pool_;
   ExampleShapes examples_;
   ExampleFrame example_frame_;
   std::vector<glm::dvec3> rest_normals_, positions_, normals_;
+  std::vector<std::pair<size_t, size_t>> own_runs_;  // [begin, end) of the vertices the deformer places
 };
 
 }  // namespace

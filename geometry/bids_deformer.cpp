@@ -16,16 +16,22 @@ BidsDeformer::BidsDeformer(const ControlSurface& surface, Binding binding, const
       rest_normals_(vertex_normals(rest)),
       positions_(rest.positions),
       normals_(rest_normals_),
+      placed_(placed_vertices(rest.positions.size(), {})),
       parallel_(threads) {}
+
+void BidsDeformer::skip_vertices(const std::vector<bool>& skipped) {
+  placed_ = placed_vertices(positions_.size(), skipped);
+}
 
 void BidsDeformer::deform(std::span<const glm::dvec3> markers) {
   surface_.update(markers, offsets_);
   rigid_ = best_rigid_transform(binding_.rest_markers, markers);
   // The loop body captures only `this`, so that std::function keeps it without allocating.
-  parallel_.run(positions_.size(), [this](size_t begin, size_t end) {
+  parallel_.run(placed_.size(), [this](size_t begin, size_t end) {
     const auto& patches = surface_.micro_patches();
     const RigidTransform& rigid = rigid_;
-    for (size_t i = begin; i < end; ++i) {
+    for (size_t k = begin; k < end; ++k) {
+      const int i = placed_[k];
       PlacedVertex placed =
           place_bound_vertex(binding_.vertices[i], patches, rigid, rest_positions_[i], rest_normals_[i]);
       positions_[i] = placed.position;

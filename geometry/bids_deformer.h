@@ -55,6 +55,8 @@ class BidsDeformer final : public MeshDeformer {
   const ControlSurface& surface() const { return surface_; }
   const Binding& binding() const { return binding_; }
   int threads() const override { return parallel_.threads(); }
+  ParallelFor* parallel() override { return &parallel_; }
+  void skip_vertices(const std::vector<bool>& skipped) override;
 
  private:
   ControlSurface rest_surface_, surface_;
@@ -63,6 +65,7 @@ class BidsDeformer final : public MeshDeformer {
   EdgeOffsets offsets_;
   std::vector<glm::dvec3> rest_positions_, rest_normals_, positions_, normals_;
   RigidTransform rigid_;  // this frame's best rigid motion of the markers
+  std::vector<int> placed_;  // the vertices deform() places, ascending (all but the skipped ones)
   ParallelFor parallel_;
 };
 

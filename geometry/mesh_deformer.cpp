@@ -6,6 +6,14 @@
 
 namespace facewarp {
 
+std::vector<int> placed_vertices(size_t count, const std::vector<bool>& skipped) {
+  std::vector<int> placed;
+  placed.reserve(count);
+  for (size_t i = 0; i < count; ++i)
+    if (i >= skipped.size() || !skipped[i]) placed.push_back(static_cast<int>(i));
+  return placed;
+}
+
 glm::dvec3 deformed_normal(const glm::dmat3& f, const glm::dvec3& n) {
   glm::dvec3 mapped = n.x * glm::cross(f[1], f[2]) + n.y * glm::cross(f[2], f[0]) + n.z * glm::cross(f[0], f[1]);
   if (glm::dot(f[0], glm::cross(f[1], f[2])) < 0.0) mapped = -mapped;

@@ -29,6 +29,8 @@ inline const char* to_string(DeformerKind kind) {  // "bids", "shell", "rbf"
   return "bids";
 }
 
+class ParallelFor;
+
 class MeshDeformer {
  public:
   virtual ~MeshDeformer() = default;
@@ -43,9 +45,19 @@ class MeshDeformer {
   virtual void texture_frames(std::span<const std::array<glm::dvec3, 2>> derivatives, const StrainOptions& options,
                               std::vector<TextureStrain>& strains, std::vector<std::array<glm::dvec3, 2>>& axes) = 0;
   virtual int threads() const = 0;
+  // The deformer's threads, for a layer's passes to share (null: the layer makes its own).
+  virtual ParallelFor* parallel() { return nullptr; }
+  // Vertices (per mesh vertex) that a later layer places on every frame, the mesh's pieces: the deformer
+  // may leave them out, and its positions and normals there are then left as they were. By default it
+  // places them anyway.
+  virtual void skip_vertices(const std::vector<bool>& /*skipped*/) {}
   // The deformer itself under any layer that moves the mesh's other pieces (app/scene_deformer.h).
   virtual const MeshDeformer& base() const { return *this; }
 };
+
+// The vertices of 0 … count − 1 that `skipped` (per vertex, or shorter) does not name, ascending: those
+// a deformer places after skip_vertices.
+std::vector<int> placed_vertices(size_t count, const std::vector<bool>& skipped);
 
 // The normal `n` under a map with Jacobian `f`: cof(f) n = det(f) f⁻ᵀ n without dividing by a determinant
 // that may vanish, its sign keeping the orientation where the map folds; unit (n where the map is singular).

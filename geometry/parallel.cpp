@@ -1,8 +1,27 @@
 #include "geometry/parallel.h"
 
 #include <algorithm>
+#include <chrono>
 
 namespace facewarp {
+
+namespace {
+
+// How long a thread waits for the next loop (or the caller for the last worker) before sleeping.
+constexpr std::chrono::microseconds spin_time(50);
+
+// True when `ready` became true within spin_time, checking it between short pauses.
+template <typename Ready>
+bool spin_until(Ready ready) {
+  const auto until = std::chrono::steady_clock::now() + spin_time;
+  for (int i = 0;; ++i) {
+    if (ready()) return true;
+    if ((i & 63) == 63 && std::chrono::steady_clock::now() > until) return false;
+    __builtin_ia32_pause();
+  }
+}
+
+}  // namespace
 
 ParallelFor::ParallelFor(int threads) {
   if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
@@ -29,14 +48,18 @@ void ParallelFor::take_chunks() {
 void ParallelFor::work() {
   long seen = 0;
   for (;;) {
-    std::unique_lock lock(mutex_);
-    start_.wait(lock, [&] { return stopping_ || generation_ != seen; });
+    auto started = [&] { return stopping_.load() || generation_.load() != seen; };
+    if (!spin_until(started)) {
+      std::unique_lock lock(mutex_);
+      start_.wait(lock, started);
+    }
     if (stopping_) return;
     seen = generation_;
-    lock.unlock();
     take_chunks();
-    lock.lock();
-    if (--pending_ == 0) done_.notify_one();
+    if (pending_.fetch_sub(1) == 1) {
+      std::lock_guard lock(mutex_);  // so that the caller either sees 0 or is waiting when notified
+      done_.notify_one();
+    }
   }
 }
 
@@ -57,8 +80,10 @@ void ParallelFor::run(size_t count, const std::function<void(size_t, size_t)>& b
   }
   start_.notify_all();
   take_chunks();
+  auto finished = [&] { return pending_.load() == 0; };
+  if (spin_until(finished)) return;
   std::unique_lock lock(mutex_);
-  done_.wait(lock, [&] { return pending_ == 0; });
+  done_.wait(lock, finished);
 }
 
 }  // namespace facewarp

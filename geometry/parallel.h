@@ -1,5 +1,7 @@
 // A small persistent thread pool for data-parallel loops over index ranges: the workers are created
-// once, so a per-frame loop neither allocates nor starts threads.
+// once, so a per-frame loop neither allocates nor starts threads. Between loops a worker, and the
+// caller at a loop's end, waits a few tens of microseconds before it sleeps, so that loops run one after
+// another (the passes of one frame, and the frames of a take) do not pay for a sleep and a wake each.
 #pragma once
 
 #include <atomic>
@@ -34,9 +36,9 @@ class ParallelFor {
   const std::function<void(size_t, size_t)>* body_ = nullptr;
   size_t count_ = 0, chunk_ = 1;
   std::atomic<size_t> next_{0};
-  long generation_ = 0;
-  int pending_ = 0;
-  bool stopping_ = false;
+  std::atomic<long> generation_{0};
+  std::atomic<int> pending_{0};
+  std::atomic<bool> stopping_{false};
 };
 
 }  // namespace facewarp

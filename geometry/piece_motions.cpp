@@ -332,7 +332,9 @@ Expected<PieceMotions> make_piece_motions(const Mesh& rest, std::span<const glm:
                        pm.motion == pm.other ? "rigid with " : "", motion_name)});
     }
     for (size_t p = 0; p < pieces.size(); ++p)
-      for (const PieceVertex& row : piece_rows[p]) {
+      for (PieceVertex row : piece_rows[p]) {
+        row.rigid = row.anchor_count == 0 && row.s[0] == 1.0 && row.s[1] == 0.0 &&
+                    row.y[0] == rest.positions[row.vertex];
         result.row_of_[row.vertex] = static_cast<int>(result.rows_.size());
         result.rows_.push_back(row);
       }
@@ -353,12 +355,15 @@ void PieceMotions::motion_frame(std::span<const glm::dvec3> markers, PieceFrame&
   const glm::dmat3 back = glm::transpose(frame.head.rotation);
   frame.motions[0] = RigidTransform{};
   frame.turns.resize(motions_.size());
+  frame.world.resize(motions_.size());
   frame.turns[0] = frame.head.rotation;
+  frame.world[0] = frame.head;
   for (size_t m = 1; m < motions_.size(); ++m) {
-    RigidTransform world = fit(motions_[m]);
+    const RigidTransform world = fit(motions_[m]);
     frame.motions[m].rotation = back * world.rotation;
     frame.motions[m].translation = back * (world.translation - frame.head.translation);
     frame.turns[m] = world.rotation;
+    frame.world[m] = world;
   }
 }
 
@@ -377,18 +382,25 @@ void PieceMotions::apply(PieceFrame& frame, std::vector<glm::dvec3>& positions, 
     frame.displacements[k] = back * (positions[a] - frame.head.translation) - rest_positions_[a];
   }
   // The anchors are the deformer's vertices, never rows: the rows are independent.
-  auto body = [&](size_t begin, size_t end) {
-    for (size_t r = begin; r < end; ++r) place_row(frame, rows_[r], positions, normals);
-  };
+  auto body = [&](size_t begin, size_t end) { place_rows(frame, begin, end, positions, normals); };
   if (pool)
     pool->run(rows_.size(), body);
   else
     body(0, rows_.size());
 }
 
-void PieceMotions::place_row(const PieceFrame& frame, const PieceVertex& row, std::vector<glm::dvec3>& positions,
-                             std::vector<glm::dvec3>& normals) const {
-  {
+// Built for the instruction sets with fused multiply-add as well, chosen when the program starts.
+__attribute__((target_clones("arch=x86-64-v3", "default"))) void PieceMotions::place_rows(
+    const PieceFrame& frame, size_t begin, size_t end, std::vector<glm::dvec3>& positions,
+    std::vector<glm::dvec3>& normals) const {
+  for (size_t r = begin; r < end; ++r) {
+    const PieceVertex& row = rows_[r];
+    const glm::dvec3& rest_normal = rest_normals_[row.vertex];
+    if (row.rigid) {  // the same as below, with one motion and no anchors: its world motion, a unit normal
+      positions[row.vertex] = frame.world[row.motion[0]].apply(rest_positions_[row.vertex]);
+      normals[row.vertex] = frame.turns[row.motion[0]] * rest_normal;
+      continue;
+    }
     glm::dvec3 q = rest_positions_[row.vertex];
     for (int k = row.first_anchor; k < row.first_anchor + row.anchor_count; ++k)
       q += anchor_weights_[k] * frame.displacements[anchor_slots_[k]];
@@ -399,13 +411,12 @@ void PieceMotions::place_row(const PieceFrame& frame, const PieceVertex& row, st
     }
     positions[row.vertex] = frame.head.apply(q);
     // The rest normal turned by the rows' shares of the motions' rotations (vertex_rotation, one product each).
-    const glm::dvec3& rest_normal = rest_normals_[row.vertex];
     const double rest_share = 1.0 - row.s[0] - row.s[1];
     glm::dvec3 n = rest_share == 0.0 ? glm::dvec3(0.0) : rest_share * (frame.head.rotation * rest_normal);
     for (int m = 0; m < 2; ++m)
       if (row.s[m] != 0.0) n += row.s[m] * (frame.turns[row.motion[m]] * rest_normal);
-    double length = glm::length(n);
-    normals[row.vertex] = length > 0.0 ? n / length : frame.head.rotation * rest_normal;
+    const double length = glm::length(n);
+    normals[row.vertex] = length > 0.0 ? n * (1.0 / length) : frame.head.rotation * rest_normal;
   }
 }
 

@@ -74,6 +74,8 @@ struct PieceVertex {
   glm::dvec3 y[2]{glm::dvec3(0.0), glm::dvec3(0.0)};
   double s[2] = {0.0, 0.0};
   int first_anchor = 0, anchor_count = 0;  // into PieceMotions::anchor_slots / anchor_weights
+  // Moves rigidly with motion[0] (s = (1, 0), y[0] the rest position, no anchors), set by make_piece_motions.
+  bool rigid = false;
 };
 
 // The motions in the head's frame for one frame of markers.
@@ -81,6 +83,7 @@ struct PieceFrame {
   RigidTransform head;                    // every marker's best rigid motion (world)
   std::vector<RigidTransform> motions;    // per motion, in the head's frame (H⁻¹ M); the head's is identity
   std::vector<glm::dmat3> turns;          // per motion, its world rotation (the head's own for the head)
+  std::vector<RigidTransform> world;      // per motion, itself in the world (the head's for the head)
   std::vector<glm::dvec3> displacements;  // per anchor slot, set by apply(): D in the head's frame
 };
 
@@ -109,8 +112,8 @@ class PieceMotions {
   glm::dmat3 vertex_rotation(const PieceFrame& frame, const PieceVertex& row) const;
 
  private:
-  void place_row(const PieceFrame& frame, const PieceVertex& row, std::vector<glm::dvec3>& positions,
-                 std::vector<glm::dvec3>& normals) const;
+  void place_rows(const PieceFrame& frame, size_t begin, size_t end, std::vector<glm::dvec3>& positions,
+                  std::vector<glm::dvec3>& normals) const;
   friend Expected<PieceMotions> make_piece_motions(const Mesh&, std::span<const glm::dvec3>,
                                                    std::vector<MarkerSetMotion>, std::span<const MeshPieceMotion>,
                                                    const std::vector<bool>&);

@@ -408,6 +408,7 @@ Expected<ShellDeformer> make_shell_deformer(const Mesh& rest, std::span<const Su
     deformer.lane_displacements_.assign(marker_count, {});
     weights.tangents.reserve(n);
     for (const glm::dvec3& normal : rest_normals) weights.tangents.push_back(tangent_frame(normal));
+    deformer.placed_ = placed_vertices(n, {});
     deformer.rest_positions_ = rest.positions;
     deformer.rest_normals_ = std::move(rest_normals);
     deformer.positions_ = rest.positions;
@@ -454,13 +455,18 @@ void ShellDeformer::deform(std::span<const glm::dvec3> markers) {
     lane_displacements_[m] = {static_cast<float>(d.x), static_cast<float>(d.y), static_cast<float>(d.z), 0.0f};
   }
   // The loop body captures only `this`, so that std::function keeps it without allocating.
-  parallel_->run(positions_.size(), [this](size_t begin, size_t end) { deform_range(begin, end); });
+  parallel_->run(placed_.size(), [this](size_t begin, size_t end) { deform_range(begin, end); });
+}
+
+void ShellDeformer::skip_vertices(const std::vector<bool>& skipped) {
+  placed_ = placed_vertices(positions_.size(), skipped);
 }
 
 // Built for the instruction sets with fused multiply-add as well, chosen when the program starts.
 __attribute__((target_clones("arch=x86-64-v3", "default"))) void ShellDeformer::deform_range(size_t begin, size_t end) {
   const RigidTransform& rigid = frame_.rigid;
-  for (size_t i = begin; i < end; ++i) {
+  for (size_t k = begin; k < end; ++k) {
+    const int i = placed_[k];
     const int first = weights_.offsets[i], last = weights_.offsets[i + 1];
     if (first == last) {
       positions_[i] = rigid.apply(rest_positions_[i]);
@@ -485,7 +491,7 @@ __attribute__((target_clones("arch=x86-64-v3", "default"))) void ShellDeformer::
     const auto& [e1, e2] = weights_.tangents[i];
     glm::dvec3 normal = glm::cross(e1 + first_three(along_e1), e2 + first_three(along_e2));
     const double length = glm::length(normal);
-    normals_[i] = rigid.rotation * (length > 0.0 ? normal / length : rest_normals_[i]);
+    normals_[i] = rigid.rotation * (length > 0.0 ? normal * (1.0 / length) : rest_normals_[i]);
   }
 }
 

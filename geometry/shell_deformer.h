@@ -93,6 +93,8 @@ class ShellDeformer final : public MeshDeformer {
   const std::vector<glm::dvec3>& rest_markers() const { return rest_markers_; }
   const ShellReport& report() const { return report_; }
   int threads() const override { return parallel_->threads(); }
+  ParallelFor* parallel() override { return parallel_.get(); }
+  void skip_vertices(const std::vector<bool>& skipped) override;
 
  private:
   friend Expected<ShellDeformer> make_shell_deformer(const Mesh&, std::span<const SurfacePoint>,
@@ -117,6 +119,7 @@ class ShellDeformer final : public MeshDeformer {
   };
   std::vector<Lanes> packed_, lane_displacements_;
   std::vector<char> full_row_;
+  std::vector<int> placed_;  // the vertices deform() places, ascending (all but the skipped ones)
 
   std::vector<glm::dvec3> rest_positions_, rest_normals_, rest_markers_;
   ShellWeights weights_;

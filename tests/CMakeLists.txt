@@ -32,6 +32,7 @@ add_executable(geometry_tests
   geometry/openings_test.cpp
   geometry/piece_motions_test.cpp
   geometry/example_shapes_test.cpp
+  geometry/parallel_test.cpp
 )
 target_link_libraries(geometry_tests PRIVATE facewarp_geometry nlohmann_json::nlohmann_json Eigen3::Eigen GTest::gtest_main)
 target_compile_definitions(geometry_tests PRIVATE ${FACEWARP_TEST_DEFINITIONS})

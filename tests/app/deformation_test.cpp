@@ -167,5 +167,31 @@ TEST(BidsDeformer, DeformedMeshStaysContinuous) {
   }
 }
 
+// Vertices a later layer places (the mesh's pieces) are left out: the others come out exactly as
+// without skipping, the skipped ones keep what they held.
+TEST(BidsDeformer, SkippedVerticesAreLeftAndTheOthersUnchanged) {
+  const Fixture& f = default_fixture();
+  BidsDeformer some(f.pipeline.surface->surface, f.pipeline.binding->binding, f.pipeline.mesh,
+                    f.pipeline.surface->offsets, 2);
+  std::vector<bool> skipped(f.pipeline.mesh.positions.size(), false);
+  for (size_t i = 0; i < skipped.size(); i += 4) skipped[i] = true;
+  some.skip_vertices(skipped);
+  auto markers = f.pipeline.topology.markers.positions;
+  for (auto& m : markers) m += glm::dvec3(0.1 * m.y, 0.05 * m.x, 0.3);
+  f.deformer->deform(markers);
+  some.deform(markers);
+  int moved = 0;
+  for (size_t i = 0; i < skipped.size(); ++i) {
+    if (skipped[i]) {
+      EXPECT_EQ(some.positions()[i], f.pipeline.mesh.positions[i]) << i;
+      continue;
+    }
+    EXPECT_EQ(some.positions()[i], f.deformer->positions()[i]) << i;
+    EXPECT_EQ(some.normals()[i], f.deformer->normals()[i]) << i;
+    moved += some.positions()[i] != f.pipeline.mesh.positions[i];
+  }
+  EXPECT_GT(moved, 1000);
+}
+
 }  // namespace
 }  // namespace facewarp

@@ -154,6 +154,36 @@ TEST(ShellDeformer, MarkersBetweenVerticesAreMetExactly) {
   }
 }
 
+// A layer that places some vertices itself (the mesh's pieces) has the deformer leave them out: the
+// others come out exactly as before, and the skipped ones keep what they held.
+TEST(ShellDeformer, SkippedVerticesAreLeftAndTheOthersUnchanged) {
+  Mesh mesh = curved_sheet(true, true);
+  auto points = scatter_markers(mesh);
+  auto targets = smooth_motion(rest_positions(mesh, points));
+  ShellDeformer all = make(mesh, points), some = make(mesh, points);
+  std::vector<bool> skipped(mesh.positions.size(), false);
+  for (size_t i = 0; i < skipped.size(); i += 3) skipped[i] = true;
+  skipped.back() = true;  // on the island, which moves rigidly
+  some.skip_vertices(skipped);
+  const std::vector<glm::dvec3> before = some.positions();
+  all.deform(targets);
+  some.deform(targets);
+  int moved = 0;
+  for (size_t i = 0; i < mesh.positions.size(); ++i) {
+    if (skipped[i]) {
+      EXPECT_EQ(some.positions()[i], before[i]) << i;
+      continue;
+    }
+    EXPECT_EQ(some.positions()[i], all.positions()[i]) << i;
+    EXPECT_EQ(some.normals()[i], all.normals()[i]) << i;
+    moved += some.positions()[i] != mesh.positions[i];
+  }
+  EXPECT_GT(moved, 100);
+  some.skip_vertices({});  // none skipped again
+  some.deform(targets);
+  EXPECT_EQ(some.positions(), all.positions());
+}
+
 TEST(ShellDeformer, TheSameSceneInMillimetresDeformsTheSameUpToScale) {
   Mesh mesh = curved_sheet(true);
   auto points = scatter_markers(mesh);
