@@ -338,6 +338,7 @@ Expected<PieceMotions> make_piece_motions(const Mesh& rest, std::span<const glm:
         result.row_of_[row.vertex] = static_cast<int>(result.rows_.size());
         result.rows_.push_back(row);
       }
+    result.lane_weights_.assign(result.anchor_weights_.begin(), result.anchor_weights_.end());
     result.rest_set_.resize(marker_count);
     result.moved_set_.resize(marker_count);
     result.report_.setup_ms =
@@ -377,9 +378,11 @@ void PieceMotions::apply(PieceFrame& frame, std::vector<glm::dvec3>& positions, 
                          ParallelFor* pool) const {
   const glm::dmat3 back = glm::transpose(frame.head.rotation);
   frame.displacements.resize(slots_.size());
+  frame.lane_displacements.resize(slots_.size());
   for (size_t k = 0; k < slots_.size(); ++k) {
     const int a = slots_[k];
     frame.displacements[k] = back * (positions[a] - frame.head.translation) - rest_positions_[a];
+    frame.lane_displacements[k] = to_lanes(frame.displacements[k]);
   }
   // The anchors are the deformer's vertices, never rows: the rows are independent.
   auto body = [&](size_t begin, size_t end) { place_rows(frame, begin, end, positions, normals); };
@@ -401,9 +404,17 @@ __attribute__((target_clones("arch=x86-64-v3", "default"))) void PieceMotions::p
       normals[row.vertex] = frame.turns[row.motion[0]] * rest_normal;
       continue;
     }
+    // A vertex on the border (one anchor: where the piece meets the region) follows it in double precision,
+    // so that the seam stays closed; inside, the anchors' sum is in single precision.
     glm::dvec3 q = rest_positions_[row.vertex];
-    for (int k = row.first_anchor; k < row.first_anchor + row.anchor_count; ++k)
-      q += anchor_weights_[k] * frame.displacements[anchor_slots_[k]];
+    if (row.anchor_count == 1) {
+      q += anchor_weights_[row.first_anchor] * frame.displacements[anchor_slots_[row.first_anchor]];
+    } else {
+      Float4 anchored = {};
+      for (int k = row.first_anchor; k < row.first_anchor + row.anchor_count; ++k)
+        anchored += lane_weights_[k] * load_lanes(frame.lane_displacements[anchor_slots_[k]]);
+      q += first_three(anchored);
+    }
     for (int m = 0; m < 2; ++m) {
       if (row.s[m] == 0.0 && row.y[m] == glm::dvec3(0.0)) continue;
       const RigidTransform& motion = frame.motions[row.motion[m]];

@@ -25,6 +25,7 @@
 #include <glm/vec3.hpp>
 
 #include "geometry/expected.h"
+#include "geometry/float_lanes.h"
 #include "geometry/mesh.h"
 #include "geometry/rigid_transform.h"
 
@@ -85,6 +86,7 @@ struct PieceFrame {
   std::vector<glm::dmat3> turns;          // per motion, its world rotation (the head's own for the head)
   std::vector<RigidTransform> world;      // per motion, itself in the world (the head's for the head)
   std::vector<glm::dvec3> displacements;  // per anchor slot, set by apply(): D in the head's frame
+  std::vector<Lanes> lane_displacements;  // the same in single precision, for the rows' sums
 };
 
 class PieceMotions {
@@ -122,6 +124,7 @@ class PieceMotions {
   std::vector<PieceVertex> rows_;
   std::vector<int> row_of_, slots_, anchor_slots_;
   std::vector<double> anchor_weights_;
+  std::vector<float> lane_weights_;  // anchor_weights_ in single precision, for the per-frame sums
   mutable std::vector<glm::dvec3> rest_set_, moved_set_;  // scratch for the per-motion fits, sized at set-up
   PieceMotionReport report_;
 };

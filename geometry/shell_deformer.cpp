@@ -430,29 +430,10 @@ void shell_frame(std::span<const glm::dvec3> rest_markers, std::span<const glm::
     frame.displacements[m] = inverse_rotation * (markers[m] - frame.rigid.translation) - rest_markers[m];
 }
 
-namespace {
-
-typedef float Float4 __attribute__((vector_size(16)));
-
-template <typename T>
-Float4 load_lanes(const T& lanes) {
-  static_assert(sizeof(T) == sizeof(Float4));
-  Float4 value;
-  std::memcpy(&value, &lanes, sizeof value);
-  return value;
-}
-
-glm::dvec3 first_three(Float4 lanes) {
-  return {lanes[0], lanes[1], lanes[2]};
-}
-
-}  // namespace
-
 void ShellDeformer::deform(std::span<const glm::dvec3> markers) {
   shell_frame(rest_markers_, markers, frame_);
   for (size_t m = 0; m < markers.size(); ++m) {
-    const glm::dvec3& d = frame_.displacements[m];
-    lane_displacements_[m] = {static_cast<float>(d.x), static_cast<float>(d.y), static_cast<float>(d.z), 0.0f};
+    lane_displacements_[m] = to_lanes(frame_.displacements[m]);
   }
   // The loop body captures only `this`, so that std::function keeps it without allocating.
   parallel_->run(placed_.size(), [this](size_t begin, size_t end) { deform_range(begin, end); });
@@ -473,8 +454,24 @@ __attribute__((target_clones("arch=x86-64-v3", "default"))) void ShellDeformer::
       normals_[i] = rigid.rotation * rest_normals_[i];
       continue;
     }
-    Float4 d = {}, along_e1 = {}, along_e2 = {};
-    for (int j = first; j < last; ++j) {
+    // Two entries at a time in eight lanes (one AVX register), their halves added at the end.
+    Float8 d8 = {}, along_e1_8 = {}, along_e2_8 = {};
+    int j = first;
+    for (; j + 1 < last; j += 2) {
+      Float8 entries;  // (w, slope.x, slope.y, 0) of entries j and j + 1
+      std::memcpy(&entries, &packed_[j], sizeof entries);
+      const Float8 displacements = __builtin_shufflevector(load_lanes(lane_displacements_[weights_.markers[j]]),
+                                                           load_lanes(lane_displacements_[weights_.markers[j + 1]]),
+                                                           0, 1, 2, 3, 4, 5, 6, 7);
+      d8 += __builtin_shufflevector(entries, entries, 0, 0, 0, 0, 4, 4, 4, 4) * displacements;
+      along_e1_8 += __builtin_shufflevector(entries, entries, 1, 1, 1, 1, 5, 5, 5, 5) * displacements;
+      along_e2_8 += __builtin_shufflevector(entries, entries, 2, 2, 2, 2, 6, 6, 6, 6) * displacements;
+    }
+    auto halves = [](Float8 lanes) {
+      return __builtin_shufflevector(lanes, lanes, 0, 1, 2, 3) + __builtin_shufflevector(lanes, lanes, 4, 5, 6, 7);
+    };
+    Float4 d = halves(d8), along_e1 = halves(along_e1_8), along_e2 = halves(along_e2_8);
+    if (j < last) {
       const Float4 entry = load_lanes(packed_[j]);
       const Float4 displacement = load_lanes(lane_displacements_[weights_.markers[j]]);
       d += entry[0] * displacement;
@@ -484,7 +481,7 @@ __attribute__((target_clones("arch=x86-64-v3", "default"))) void ShellDeformer::
     glm::dvec3 offset = first_three(d);
     if (full_row_[i]) {
       offset = glm::dvec3(0.0);
-      for (int j = first; j < last; ++j) offset += weights_.weights[j] * frame_.displacements[weights_.markers[j]];
+      for (int e = first; e < last; ++e) offset += weights_.weights[e] * frame_.displacements[weights_.markers[e]];
     }
     positions_[i] = rigid.apply(rest_positions_[i] + offset);
     // cof(F) n = F e1 × F e2 for n = e1 × e2: the normal needs only F's tangent images.

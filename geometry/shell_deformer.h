@@ -22,6 +22,7 @@
 #include <glm/vec3.hpp>
 
 #include "geometry/expected.h"
+#include "geometry/float_lanes.h"
 #include "geometry/mesh.h"
 #include "geometry/mesh_deformer.h"
 #include "geometry/parallel.h"
@@ -114,9 +115,6 @@ class ShellDeformer final : public MeshDeformer {
   // The per-frame sum in single precision, four lanes at a time: per entry (weight, slope.x, slope.y, 0),
   // per marker its displacement; rows that keep all weights (the markers' own triangles) add their
   // positions in double precision, so that the markers stay exact.
-  struct alignas(16) Lanes {
-    float value[4];
-  };
   std::vector<Lanes> packed_, lane_displacements_;
   std::vector<char> full_row_;
   std::vector<int> placed_;  // the vertices deform() places, ascending (all but the skipped ones)
