@@ -324,6 +324,13 @@ MarkerTake read_c3d_or_throw(std::istream& file, const std::filesystem::path& pa
   if (first_frame > std::numeric_limits<int>::max() || first_frame + frame_count - 1 > std::numeric_limits<int>::max())
     fail(path, fmt::format("frame numbers beyond {} are not supported", std::numeric_limits<int>::max()));
 
+  size_t value_size = float_data ? 4 : 2;
+  size_t frame_bytes = (points * 4 + analog_values) * value_size;
+  // Checked before anything is made per point or allocated for the frames, so that a corrupt count
+  // cannot ask for more time or memory than the file could fill.
+  const uint64_t data_offset = uint64_t(data_block - 1) * block_size;
+  if (data_offset + frame_bytes > file_size)
+    fail(path, fmt::format("truncated file: frame {} (1 of {}) is cut short", first_frame, frame_count));
   MarkerTake take;
   take.rate = rate;
   take.units = units_of(path, parameters);
@@ -384,13 +391,6 @@ MarkerTake read_c3d_or_throw(std::istream& file, const std::filesystem::path& pa
                                    left_out.size(), fmt::join(found_lists, ", "), fmt::join(left_out, ", ")));
   }
 
-  size_t value_size = float_data ? 4 : 2;
-  size_t frame_bytes = (points * 4 + analog_values) * value_size;
-  // Checked before anything is allocated for the frames, so that a corrupt count cannot ask for more
-  // memory than the file could fill.
-  const uint64_t data_offset = uint64_t(data_block - 1) * block_size;
-  if (data_offset + frame_bytes > file_size)
-    fail(path, fmt::format("truncated file: frame {} (1 of {}) is cut short", first_frame, frame_count));
   // Frames the file declares but does not hold whole are left out, with a warning (as mainstream readers
   // return the frames present).
   const uint64_t whole_frames = (file_size - data_offset) / frame_bytes;
