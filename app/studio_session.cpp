@@ -125,7 +125,7 @@ Expected<bool> StudioSession::load_scene_mesh() {
   checked_mesh_revision_ = stages_.mesh_revision();
   const Mesh& mesh = stages_.pipeline().mesh;
   WeldMap weld = weld_uv_seams(mesh);
-  mesh_check_ = {guess_units(mesh), weld.duplicates(), mesh_pieces(mesh, weld), {}, vertex_groups(mesh), {}};
+  mesh_check_ = {guess_units(mesh), weld.duplicates(), mesh_pieces(mesh, weld), {}, vertex_groups(mesh), {}, {}};
   mesh_check_.piece_of.assign(mesh.positions.size(), -1);
   for (size_t p = 0; p < mesh_check_.pieces.size(); ++p)
     for (int v : mesh_check_.pieces[p].vertices) mesh_check_.piece_of[v] = static_cast<int>(p);
@@ -137,6 +137,15 @@ Expected<bool> StudioSession::load_scene_mesh() {
           (mesh_check_.groups_of_piece[p].empty() || mesh_check_.groups_of_piece[p].back() != static_cast<int>(g)))
         mesh_check_.groups_of_piece[p].push_back(static_cast<int>(g));
     }
+  for (size_t g = 0; g < mesh_check_.groups.size(); ++g) {
+    auto same = std::find_if(mesh_check_.group_sets.begin(), mesh_check_.group_sets.end(), [&](const auto& set) {
+      return mesh_check_.groups[set.front()].vertices == mesh_check_.groups[g].vertices;
+    });
+    if (same == mesh_check_.group_sets.end())
+      mesh_check_.group_sets.push_back({static_cast<int>(g)});
+    else
+      same->push_back(static_cast<int>(g));
+  }
   symmetry_.reset();
   placed_key_.reset();
   animation_.reset();

@@ -36,6 +36,9 @@ struct MeshCheck {
   // per piece the groups (indices) that hold some of its vertices.
   std::vector<VertexGroup> groups;
   std::vector<std::vector<int>> groups_of_piece;
+  // The groups (indices) by their vertices: names of the same vertices (an object and its one material)
+  // together, each set in file order, the sets in the order of their first names.
+  std::vector<std::vector<int>> group_sets;
 };
 
 // The session's actions (not undoable themselves; those that edit the scene do it through scene

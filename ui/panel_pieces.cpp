@@ -62,15 +62,20 @@ void Studio::pieces_tab() {
     ImGui::PopID();
   }
 
-  // The mesh file's named groups (objects, groups, materials): each can become a piece by its name.
-  const auto& groups = session_->mesh_check().groups;
-  if (!groups.empty()) {
+  // The mesh file's named groups (objects, groups, materials): each can become a piece by its name. Names
+  // of the same vertices (an object and its one material) share a line; its piece takes the first.
+  const MeshCheck& check = session_->mesh_check();
+  if (!check.groups.empty()) {
     ImGui::Separator();
     ImGui::Text("the mesh file's groups:");
-    for (const auto& group : groups) {
+    for (const auto& set : check.group_sets) {
+      const VertexGroup& group = check.groups[set.front()];
+      std::vector<std::string> names;
+      for (int g : set) names.push_back(check.groups[g].name);
       ImGui::PushID(("group " + group.name).c_str());
       const bool taken = std::any_of(scene.pieces.begin(), scene.pieces.end(), [&](const PieceSpec& piece) {
-        return std::find(piece.groups.begin(), piece.groups.end(), group.name) != piece.groups.end();
+        return std::find_first_of(piece.groups.begin(), piece.groups.end(), names.begin(), names.end()) !=
+               piece.groups.end();
       });
       if (ImGui::SmallButton("frame")) {
         glm::dvec3 lo(INFINITY), hi(-INFINITY);
@@ -91,7 +96,7 @@ void Studio::pieces_tab() {
                                 : "a piece of this group's vertices, rigid with the head "
                                   "(choose its motion below)");
       ImGui::SameLine();
-      ImGui::Text("%s (%zu vertices)", group.name.c_str(), group.vertices.size());
+      ImGui::Text("%s (%zu vertices)", fmt::format("{}", fmt::join(names, " = ")).c_str(), group.vertices.size());
       ImGui::PopID();
     }
   }
@@ -109,7 +114,7 @@ void Studio::pieces_tab() {
       if (a != b) choices.push_back({fmt::format("blend: {} to {}", a, b), json::array({a, b})});
   for (const PieceSpec& piece : scene.pieces) {
     ImGui::PushID(("piece " + piece.name).c_str());
-    const auto vertices = piece_vertices(piece, session_->pipeline().mesh.positions.size(), groups);
+    const auto vertices = piece_vertices(piece, session_->pipeline().mesh.positions.size(), check.groups);
     const size_t count = vertices ? vertices->size() : 0;
     glm::dvec3 lo(INFINITY), hi(-INFINITY);
     if (vertices)

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <fstream>
 #include <map>
+#include <set>
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
@@ -275,6 +276,38 @@ TEST(StudioSetup, ATakeIsAttachedWithItsNameTableMatched) {
   ASSERT_TRUE(mismatched.ok()) << mismatched.error().message;
   EXPECT_NE(mismatched->find("warning"), std::string::npos) << *mismatched;
   EXPECT_FALSE(s.run({"attach_take", R"({"path": "take.mov"})"}).ok());
+}
+
+// An object and its one material name the same vertices: the Pieces panel lists them on one line
+// (MeshCheck::group_sets), while an object over two materials stays a line of its own.
+TEST(StudioSetup, NamesOfTheSameVerticesAreListedTogether) {
+  auto dir = test::temporary_dir();
+  auto mesh = load_mesh(test::source_dir() / "scenes/default_head.obj");
+  ASSERT_TRUE(mesh.ok()) << mesh.error().message;
+  auto polygons_of = [&](const std::string& name) {
+    for (const FaceGroup& group : mesh->face_groups)
+      if (group.name == name) return group.polygons;
+    ADD_FAILURE() << "no group " << name;
+    return std::vector<int>{};
+  };
+  std::vector<int> teeth = polygons_of("upper_teeth"), lower = polygons_of("lower_teeth");
+  teeth.insert(teeth.end(), lower.begin(), lower.end());
+  std::sort(teeth.begin(), teeth.end());
+  mesh->face_groups.push_back({FaceGroup::Kind::object, "Skin", polygons_of("face")});
+  mesh->face_groups.push_back({FaceGroup::Kind::object, "Teeth", teeth});
+  ASSERT_TRUE(save_obj(dir / "named.obj", *mesh).ok());
+  auto session = StudioSession::open(dir / "named.obj");
+  ASSERT_TRUE(session.ok()) << session.error().message;
+  const MeshCheck& check = (*session)->mesh_check();
+  std::set<std::set<std::string>> sets;
+  for (const auto& set : check.group_sets) {
+    std::set<std::string> names;
+    for (int g : set) names.insert(check.groups[g].name);
+    sets.insert(names);
+  }
+  const std::set<std::set<std::string>> expected = {
+      {"Skin", "face"}, {"Teeth"}, {"mouth_socket"}, {"upper_teeth"}, {"lower_teeth"}};
+  EXPECT_EQ(sets, expected);
 }
 
 // A head split along its midline into two pieces, as UV seams split scanned heads (the vertices on
