@@ -1,6 +1,6 @@
 # The accuracy evaluation on real data (see docs/ACCURACY.md).
 add_executable(facewarp_accuracy accuracy.cpp)
-target_link_libraries(facewarp_accuracy PRIVATE facewarp_app)
+target_link_libraries(facewarp_accuracy PRIVATE facewarp_app Eigen3::Eigen)
 facewarp_warnings(facewarp_accuracy)
 
 # GPU against CPU deformation per frame (see docs/PERFORMANCE.md).

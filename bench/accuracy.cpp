@@ -1,8 +1,9 @@
 // Accuracy of the deformers on real data: a face with ground-truth expression meshes of the same
 // topology (the ICT FaceKit), driven by marker positions taken from each expression. Per expression,
 // vertex errors and vertex-normal angles against the expression mesh over the bound region, for BIDS,
-// the flat control polyhedron, RBF and the thin shell (at several stretch/bend ratios); the lips on their
-// own; error pictures. Writes a Markdown report.
+// the flat control polyhedron, RBF and the thin shell (at several stretch/bend ratios), and two
+// experiments beyond the linear shell (blended local rotations, a rotation-aware refinement); the lips on
+// their own; error pictures. Writes a Markdown report.
 //
 //   facewarp_accuracy SCENE EXPRESSION_DIR OUT_DIR
 #include <algorithm>
@@ -12,13 +13,18 @@
 #include <map>
 #include <memory>
 
+#include <Eigen/LU>
+#include <Eigen/SVD>
+#include <Eigen/SparseLU>
 #include <fmt/format.h>
 
 #include "app/mesh_picture.h"
 #include "app/pipeline.h"
 #include "app/scene_deformer.h"
 #include "geometry/bids_deformer.h"
+#include "geometry/cotangent_laplacian.h"
 #include "geometry/file_io.h"
+#include "geometry/mesh_setup.h"
 #include "geometry/mesh_io.h"
 #include "geometry/rbf_deformer.h"
 #include "geometry/shell_deformer.h"
@@ -108,6 +114,162 @@ class RotatingShell final : public MeshDeformer {
   std::unique_ptr<MeshDeformer> shell_;
   const Mesh& mesh_;
   std::vector<std::vector<int>> rings_;
+  std::vector<glm::dvec3> positions_, normals_;
+};
+
+// An experiment beside the linear shell: a rotation-aware refinement (as-rigid-as-possible style). The
+// linear shell minimises |L x' − L x|²_M⁻¹ + α Σ w_ij |(x'_i − x'_j) − (x_i − x_j)|² (x' in the head's
+// frame, every marker exact); here each vertex's rest Laplacian and rest edges are turned by its own
+// rotation R_i, |L x' − R L x|²_M⁻¹ + α Σ w_ij |(x'_i − x'_j) − ½(R_i + R_j)(x_i − x_j)|², alternating the
+// rotations (fitted to the one-ring, cotangent-weighted) and the linear solve, from the linear shell. With
+// every R_i = I it is the linear shell with all its weights. Normals from the deformed mesh.
+class RefinedShell final : public MeshDeformer {
+ public:
+  RefinedShell(std::unique_ptr<MeshDeformer> shell, const Mesh& rest, std::span<const SurfacePoint> markers,
+               double stretch, int steps)
+      : shell_(std::move(shell)), mesh_(rest), steps_(steps) {
+    const auto& s = static_cast<const ShellDeformer&>(shell_->base());
+    const auto& offsets = s.weights().offsets;
+    auto solved = [&](int v) { return offsets[v + 1] > offsets[v]; };
+    weld_ = weld_uv_seams(rest).welded_of;
+    local_.assign(rest.positions.size(), -1);
+    std::vector<int> local_of_welded(rest.positions.size(), -1);
+    std::vector<int> triangle_local(rest.triangles.size(), -1);
+    for (size_t t = 0; t < rest.triangles.size(); ++t) {
+      const auto& c = rest.triangles[t];
+      if (!solved(c[0]) || !solved(c[1]) || !solved(c[2])) continue;
+      std::array<int, 3> w{};
+      for (int k = 0; k < 3; ++k) {
+        int& l = local_of_welded[weld_[c[k]]];
+        if (l < 0) {
+          l = static_cast<int>(rest_.size());
+          rest_.push_back(rest.positions[c[k]]);
+        }
+        w[k] = l;
+      }
+      if (w[0] == w[1] || w[1] == w[2] || w[0] == w[2]) continue;
+      if (glm::length(glm::cross(rest_[w[1]] - rest_[w[0]], rest_[w[2]] - rest_[w[0]])) <= 0.0) continue;
+      triangle_local[t] = static_cast<int>(triangles_.size());
+      triangles_.push_back(w);
+    }
+    for (size_t v = 0; v < rest.positions.size(); ++v) local_[v] = local_of_welded[weld_[v]];
+    const int n = static_cast<int>(rest_.size());
+    std::vector<Eigen::Triplet<double>> entries;
+    Eigen::VectorXd mass = Eigen::VectorXd::Zero(n);
+    double edge_sum = 0.0;
+    for (const auto& t : triangles_) {
+      add_cotangent_triangle({rest_[t[0]], rest_[t[1]], rest_[t[2]]}, t, entries, mass);
+      for (int k = 0; k < 3; ++k) edge_sum += glm::distance(rest_[t[k]], rest_[t[(k + 1) % 3]]);
+    }
+    const double h = edge_sum / (3.0 * static_cast<double>(triangles_.size()));
+    alpha_ = stretch / (h * h);
+    laplacian_.resize(n, n);
+    laplacian_.setFromTriplets(entries.begin(), entries.end());
+    inverse_mass_ = mass.cwiseInverse();
+    const Eigen::SparseMatrix<double> energy = bending_energy(laplacian_, mass, alpha_);
+    // The markers on the region, exact: [A Cᵀ; C 0].
+    std::vector<Eigen::Triplet<double>> kkt;
+    for (int k = 0; k < energy.outerSize(); ++k)
+      for (Eigen::SparseMatrix<double>::InnerIterator it(energy, k); it; ++it)
+        kkt.emplace_back(static_cast<int>(it.row()), static_cast<int>(it.col()), it.value());
+    for (size_t m = 0; m < markers.size(); ++m) {
+      const int t = triangle_local[markers[m].triangle];
+      if (t < 0) continue;
+      const int row = n + static_cast<int>(constrained_.size());
+      for (int k = 0; k < 3; ++k) {
+        kkt.emplace_back(row, triangles_[t][k], markers[m].barycentric[k]);
+        kkt.emplace_back(triangles_[t][k], row, markers[m].barycentric[k]);
+      }
+      constrained_.push_back(static_cast<int>(m));
+    }
+    const int size = n + static_cast<int>(constrained_.size());
+    Eigen::SparseMatrix<double> system(size, size);
+    system.setFromTriplets(kkt.begin(), kkt.end());
+    solver_.compute(system);
+    rest_laplacian_.resize(n, 3);
+    for (int i = 0; i < n; ++i) rest_laplacian_.row(i) << rest_[i].x, rest_[i].y, rest_[i].z;
+    rest_laplacian_ = (laplacian_ * rest_laplacian_).eval();
+  }
+  DeformerKind kind() const override { return DeformerKind::shell; }
+  void deform(std::span<const glm::dvec3> markers) override {
+    shell_->deform(markers);
+    positions_ = shell_->positions();
+    const auto& s = static_cast<const ShellDeformer&>(shell_->base());
+    const RigidTransform& rigid = s.frame().rigid;
+    const glm::dmat3 back = glm::transpose(rigid.rotation);
+    const int n = static_cast<int>(rest_.size());
+    std::vector<glm::dvec3> x(n);  // the current positions in the head's frame
+    for (size_t v = 0; v < mesh_.positions.size(); ++v)
+      if (local_[v] >= 0) x[local_[v]] = back * (s.positions()[v] - rigid.translation);
+    Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(n + static_cast<Eigen::Index>(constrained_.size()), 3);
+    for (size_t k = 0; k < constrained_.size(); ++k) {
+      const glm::dvec3 m = back * (markers[constrained_[k]] - rigid.translation);
+      rhs.row(n + static_cast<Eigen::Index>(k)) << m.x, m.y, m.z;
+    }
+    std::vector<glm::dmat3> rotation(n);
+    for (int step = 0; step < steps_; ++step) {
+      // Local: each vertex's rotation from its one-ring (cotangent weights, negative ones left out).
+      std::vector<Eigen::Matrix3d> covariance(n, Eigen::Matrix3d::Zero());
+      for (int j = 0; j < laplacian_.outerSize(); ++j)
+        for (Eigen::SparseMatrix<double>::InnerIterator it(laplacian_, j); it; ++it) {
+          const int i = static_cast<int>(it.row());
+          if (i == j || -it.value() <= 0.0) continue;
+          const glm::dvec3 e = rest_[i] - rest_[j], f = x[i] - x[j];
+          covariance[i] += -it.value() * Eigen::Vector3d(f.x, f.y, f.z) * Eigen::Vector3d(e.x, e.y, e.z).transpose();
+        }
+      for (int i = 0; i < n; ++i) {
+        Eigen::JacobiSVD<Eigen::Matrix3d> svd(covariance[i], Eigen::ComputeFullU | Eigen::ComputeFullV);
+        Eigen::Matrix3d r = svd.matrixU() * svd.matrixV().transpose();
+        if (r.determinant() < 0.0) {
+          Eigen::Matrix3d u = svd.matrixU();
+          u.col(2) *= -1.0;
+          r = u * svd.matrixV().transpose();
+        }
+        for (int a = 0; a < 3; ++a)
+          for (int b = 0; b < 3; ++b) rotation[i][b][a] = r(a, b);  // glm is column-major
+      }
+      // Global: A x' = L M⁻¹ (R δ) + α Σ_j w_ij ½(R_i + R_j)(x_i − x_j), the markers exact.
+      Eigen::MatrixXd turned(n, 3), edges = Eigen::MatrixXd::Zero(n, 3);
+      for (int i = 0; i < n; ++i) {
+        const glm::dvec3 d(rest_laplacian_(i, 0), rest_laplacian_(i, 1), rest_laplacian_(i, 2));
+        const glm::dvec3 r = rotation[i] * d * inverse_mass_[i];
+        turned.row(i) << r.x, r.y, r.z;
+      }
+      for (int j = 0; j < laplacian_.outerSize(); ++j)
+        for (Eigen::SparseMatrix<double>::InnerIterator it(laplacian_, j); it; ++it) {
+          const int i = static_cast<int>(it.row());
+          if (i == j) continue;
+          const glm::dvec3 e = 0.5 * (rotation[i] + rotation[j]) * (rest_[i] - rest_[j]) * -it.value();
+          edges.row(i) += Eigen::RowVector3d(e.x, e.y, e.z);
+        }
+      rhs.topRows(n) = laplacian_ * turned + alpha_ * edges;
+      const Eigen::MatrixXd solution = solver_.solve(rhs);
+      for (int i = 0; i < n; ++i) x[i] = {solution(i, 0), solution(i, 1), solution(i, 2)};
+    }
+    for (size_t v = 0; v < mesh_.positions.size(); ++v)
+      if (local_[v] >= 0) positions_[v] = rigid.apply(x[local_[v]]);
+    Mesh deformed = mesh_;
+    deformed.positions = positions_;
+    normals_ = vertex_normals(deformed);
+  }
+  const std::vector<glm::dvec3>& positions() const override { return positions_; }
+  const std::vector<glm::dvec3>& normals() const override { return normals_; }
+  void texture_frames(std::span<const std::array<glm::dvec3, 2>>, const StrainOptions&, std::vector<TextureStrain>&,
+                      std::vector<std::array<glm::dvec3, 2>>&) override {}
+  int threads() const override { return 1; }
+
+ private:
+  std::unique_ptr<MeshDeformer> shell_;
+  const Mesh& mesh_;
+  int steps_;
+  std::vector<int> weld_, local_, constrained_;
+  std::vector<glm::dvec3> rest_;
+  std::vector<std::array<int, 3>> triangles_;
+  double alpha_ = 0.0;
+  Eigen::SparseMatrix<double> laplacian_;
+  Eigen::VectorXd inverse_mass_;
+  Eigen::MatrixXd rest_laplacian_;
+  Eigen::SparseLU<Eigen::SparseMatrix<double>> solver_;
   std::vector<glm::dvec3> positions_, normals_;
 };
 
@@ -214,6 +376,12 @@ int main(int argc, char** argv) {
     if (!made) return 1;
     deformers.push_back({"shell, local rotations", std::make_unique<RotatingShell>(std::move(*made), neutral,
                                                                                    pipeline->surface->surface.mesh())});
+  }
+  for (int steps : {1, 4}) {
+    auto made = make_scene_deformer(*pipeline, DeformerSpec{DeformerKind::shell, 0.1, 16});
+    if (!made) return 1;
+    deformers.push_back({fmt::format("shell, refined x{}", steps),
+                         std::make_unique<RefinedShell>(std::move(*made), neutral, markers.points, 0.1, steps)});
   }
 
   std::string table = "| expression |", rule = "|---|", lips = "| expression | lip |", lips_rule = "|---|---|";
