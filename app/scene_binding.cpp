@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -72,14 +73,63 @@ BindInput scene_bind_input(const Scene& scene, const Mesh& mesh, const SceneTopo
     if (is_opening(scene.boundaries[k].kind))
       for (int v : topology.topology.boundary_vertices[k]) input.on_opening[v] = true;
   if (!scene.region.empty()) input.region = region_mask(scene, mesh.positions.size());
-  // The openings' chords keep the region growing from crossing between the lips or lids where the
-  // mesh joins them.
-  for (const auto& boundary : scene.boundaries)
-    if (is_opening(boundary.kind)) input.barriers.push_back(opening_chord(scene, topology, boundary));
-  if (!input.barriers.empty()) {
-    input.domain_positions.reserve(mesh.positions.size());
-    for (const auto& p : mesh.positions) input.domain_positions.push_back(topology.projection.project(p));
+  std::vector<std::vector<glm::dvec2>> loops;  // the openings' loops in the domain
+  std::vector<const BoundarySpec*> loop_boundary;
+  const auto& domain = topology.topology.domain_points;
+  input.loop_side.assign(topology.topology.vertex_count(), 0);
+  for (size_t k = 0; k < scene.boundaries.size(); ++k) {
+    if (!is_opening(scene.boundaries[k].kind) || k >= topology.topology.boundary_vertices.size()) continue;
+    const std::vector<int>& loop = topology.topology.boundary_vertices[k];
+    if (loop.size() < 3) continue;
+    // Its two sides, split at its leftmost and rightmost vertices.
+    size_t left = 0, right = 0;
+    for (size_t i = 0; i < loop.size(); ++i) {
+      if (domain[loop[i]].x < domain[loop[left]].x) left = i;
+      if (domain[loop[i]].x > domain[loop[right]].x) right = i;
+    }
+    const int first_side = 2 * static_cast<int>(loops.size()) + 1;
+    for (size_t i = (left + 1) % loop.size(); i != right; i = (i + 1) % loop.size()) input.loop_side[loop[i]] = first_side;
+    for (size_t i = (right + 1) % loop.size(); i != left; i = (i + 1) % loop.size())
+      input.loop_side[loop[i]] = first_side + 1;
+    std::vector<glm::dvec2> polygon;
+    for (int v : loop) polygon.push_back(domain[v]);
+    loops.push_back(std::move(polygon));
+    loop_boundary.push_back(&scene.boundaries[k]);
   }
+  if (loops.empty()) return input;
+  input.domain_positions.reserve(mesh.positions.size());
+  for (const auto& p : mesh.positions) input.domain_positions.push_back(topology.projection.project(p));
+  input.inside_opening.assign(mesh.positions.size(), false);
+  for (size_t v = 0; v < mesh.positions.size(); ++v)
+    for (const auto& polygon : loops)
+      if (inside_polygon(polygon, input.domain_positions[v])) input.inside_opening[v] = true;
+  // The openings' chords keep the region growing from crossing between the lips or lids where the
+  // mesh joins them. Where the region has a hole of its own inside the loop (its border runs there),
+  // the mesh keeps them apart itself, and a chord would only cut a lip whose inner side curls past it.
+  // The region's border edges (one triangle; UV seams welded), by their welded ends.
+  const WeldMap weld = weld_uv_seams(mesh);
+  std::vector<uint64_t> edges;
+  for (const auto& t : mesh.triangles) {
+    if (!input.region.empty() && (!input.region[t[0]] || !input.region[t[1]] || !input.region[t[2]])) continue;
+    for (int i = 0; i < 3; ++i) {
+      auto [a, b] = std::minmax(weld.welded_of[t[i]], weld.welded_of[t[(i + 1) % 3]]);
+      edges.push_back(uint64_t(a) << 32 | uint32_t(b));
+    }
+  }
+  std::sort(edges.begin(), edges.end());
+  std::vector<int> border_edges(loops.size(), 0);
+  for (size_t i = 0; i < edges.size();) {
+    size_t j = i;
+    while (j < edges.size() && edges[j] == edges[i]) ++j;
+    if (j - i == 1) {
+      const glm::dvec2 &a = input.domain_positions[weld.first_of[edges[i] >> 32]],
+                       &b = input.domain_positions[weld.first_of[edges[i] & 0xffffffffu]];
+      for (size_t k = 0; k < loops.size(); ++k) border_edges[k] += inside_polygon(loops[k], a) && inside_polygon(loops[k], b);
+    }
+    i = j;
+  }
+  for (size_t k = 0; k < loops.size(); ++k)
+    if (border_edges[k] < 3) input.barriers.push_back(opening_chord(scene, topology, *loop_boundary[k]));
   return input;
 }
 

@@ -264,8 +264,21 @@ Binding bind(const Mesh& mesh, const ControlSurface& surface, const BindInput& i
       if ((!input.region.empty() && !input.region[vi]) || nearest[vi].empty()) continue;  // rigid
       const glm::dvec3& q = mesh.positions[vi];
       candidates.clear();
+      int side = 0;
+      if (!input.inside_opening.empty() && input.inside_opening[vi] && !input.loop_side.empty())
+        for (int m : nearest[vi])
+          if (input.loop_side[m] != 0) {
+            side = input.loop_side[m];
+            break;
+          }
+      auto other_side = [&](int t) {
+        for (int c : control.triangles[t])
+          if (input.loop_side[c] != 0 && input.loop_side[c] != side) return true;
+        return false;
+      };
       for (int m : nearest[vi])
-        for (int t : marker_triangles[m]) candidates.push_back(t);
+        for (int t : marker_triangles[m])
+          if (side == 0 || !other_side(t)) candidates.push_back(t);
       std::sort(candidates.begin(), candidates.end());
       candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
       if (previous &&

@@ -71,6 +71,14 @@ struct BindInput {
   // lips inside a mouth loop, the lids inside an eye loop) follow S fully; only beyond the mask's
   // border do they fade to the rigid motion.
   std::vector<bool> on_opening;
+  // Per control-polyhedron vertex: the side of its opening's loop it is on (the loop split at its
+  // corners, its leftmost and rightmost vertices in the domain: upper and lower lip, upper and lower
+  // lid), 1, 2 for the first opening, 3, 4 for the next…; 0 for a corner or a vertex on no loop. Per mesh
+  // vertex: whether its domain position lies inside an opening's loop. A vertex inside a loop binds to
+  // the side of the first of its nearest markers that is on a side, never to triangles of the other
+  // side (by a mouth corner, the other lip's triangles can hold the closest foot). Empty: no sides.
+  std::vector<int> loop_side;
+  std::vector<bool> inside_opening;
   // A binding of the same mesh to an earlier surface (a marker drag's previous step). Vertices whose
   // nearest markers are the same and whose candidate macro-triangles are unchanged (same corners in
   // the same order, the same control points) keep their result, so that the result equals a full

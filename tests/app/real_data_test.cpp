@@ -53,7 +53,8 @@ namespace facewarp {
 namespace {
 
 // The ICT head driven by markers taken from its own expression shapes: the rest pose comes back, and
-// under jawOpen BIDS (which keeps the lips apart) is closer to the ground truth than RBF.
+// under jawOpen BIDS (which keeps the lips apart) is closer to the ground truth than RBF, its worst
+// vertex within 1.2 cm.
 TEST(RealData, IctDeformationAgainstGroundTruth) {
   FACEWARP_REQUIRE_DATA("ict/expressions/jawOpen.obj.gz");
   auto pipeline = run_pipeline(test::source_dir() / "scenes/ict_neutral.json", Stage::binding);
@@ -76,12 +77,13 @@ TEST(RealData, IctDeformationAgainstGroundTruth) {
   ASSERT_TRUE(rbf.ok()) << rbf.error().message;
   std::vector<glm::dvec3> rbf_positions(neutral.positions.size());
   rbf->deform(markers, rbf_positions);
-  double bids_error = 0.0, rbf_error = 0.0;
+  double bids_error = 0.0, rbf_error = 0.0, bids_worst = 0.0;
   int scored = 0;
   for (size_t v = 0; v < neutral.positions.size(); ++v) {
     const auto& b = pipeline->binding->binding.vertices[v];
     if (b.status == BindStatus::rigid || b.weight < 1.0) continue;
     bids_error += glm::length(deformer.positions()[v] - target->positions[v]);
+    bids_worst = std::max(bids_worst, glm::length(deformer.positions()[v] - target->positions[v]));
     rbf_error += glm::length(rbf_positions[v] - target->positions[v]);
     ++scored;
   }
@@ -90,6 +92,10 @@ TEST(RealData, IctDeformationAgainstGroundTruth) {
   rbf_error /= scored;
   EXPECT_LT(bids_error, 0.1);  // cm: under 1 mm on average
   EXPECT_LT(bids_error, 0.7 * rbf_error);
+  // The lower lip's top, which curls above the corner-to-corner chord, binds to the lower lip: bound to
+  // the upper lip's patches by a mouth corner, it stayed 3.2 cm above where the jaw takes it.
+  RecordProperty("bids_worst_jawOpen_cm", std::to_string(bids_worst));
+  EXPECT_LT(bids_worst, 1.2);
 }
 
 // The ICT head's pieces (scenes/ict_neutral.json): under its own jaw poses the mouth socket, the gums and
