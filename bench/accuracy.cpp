@@ -54,15 +54,40 @@ struct Case {
   Mesh target;
 };
 
+// What the two experiments below share: the shell they start from, and positions with normals from the
+// deformed mesh (area-weighted); no texture frames.
+class ExperimentalShell : public MeshDeformer {
+ public:
+  ExperimentalShell(std::unique_ptr<MeshDeformer> shell, const Mesh& rest) : shell_(std::move(shell)), mesh_(rest) {}
+  DeformerKind kind() const override { return DeformerKind::shell; }
+  const std::vector<glm::dvec3>& positions() const override { return positions_; }
+  const std::vector<glm::dvec3>& normals() const override { return normals_; }
+  void texture_frames(std::span<const std::array<glm::dvec3, 2>>, const StrainOptions&, std::vector<TextureStrain>&,
+                      std::vector<std::array<glm::dvec3, 2>>&) override {}
+  int threads() const override { return 1; }
+
+ protected:
+  const ShellDeformer& shell() const { return static_cast<const ShellDeformer&>(shell_->base()); }
+  // The normals of the mesh at positions_.
+  void finish() {
+    Mesh deformed = mesh_;
+    deformed.positions = positions_;
+    normals_ = vertex_normals(deformed);
+  }
+  std::unique_ptr<MeshDeformer> shell_;
+  const Mesh& mesh_;
+  std::vector<glm::dvec3> positions_, normals_;
+};
+
 // An experiment beside the linear shell: the same weights blending each marker's local rigid motion
 // instead of its displacement, x' = Σ_k w_k (R_k (x − m_k) + m'_k) in the head's frame, R_k the best
 // rotation of marker k's ring in the control mesh (which keeps the lips apart). With every R_k = I it is
 // the linear shell. Normals from the deformed mesh (area-weighted), positions as the measure.
-class RotatingShell final : public MeshDeformer {
+class RotatingShell final : public ExperimentalShell {
  public:
   RotatingShell(std::unique_ptr<MeshDeformer> shell, const Mesh& rest, const ControlMesh& control)
-      : shell_(std::move(shell)), mesh_(rest) {
-    const auto& s = static_cast<const ShellDeformer&>(shell_->base());
+      : ExperimentalShell(std::move(shell), rest) {
+    const ShellDeformer& s = this->shell();
     rings_.resize(s.rest_markers().size());
     for (const auto& [a, b] : control.edges)
       if (a < control.marker_count && b < control.marker_count) {
@@ -70,10 +95,9 @@ class RotatingShell final : public MeshDeformer {
         rings_[b].push_back(a);
       }
   }
-  DeformerKind kind() const override { return DeformerKind::shell; }
   void deform(std::span<const glm::dvec3> markers) override {
     shell_->deform(markers);  // the rigid fit and the displacements
-    const auto& s = static_cast<const ShellDeformer&>(shell_->base());
+    const ShellDeformer& s = shell();
     const ShellFrame& frame = s.frame();
     const auto& rest = s.rest_markers();
     std::vector<glm::dmat3> rotation(rest.size(), glm::dmat3(1.0));
@@ -100,21 +124,11 @@ class RotatingShell final : public MeshDeformer {
       }
       positions_[v] = frame.rigid.apply(x);
     }
-    Mesh deformed = mesh_;
-    deformed.positions = positions_;
-    normals_ = vertex_normals(deformed);
+    finish();
   }
-  const std::vector<glm::dvec3>& positions() const override { return positions_; }
-  const std::vector<glm::dvec3>& normals() const override { return normals_; }
-  void texture_frames(std::span<const std::array<glm::dvec3, 2>>, const StrainOptions&, std::vector<TextureStrain>&,
-                      std::vector<std::array<glm::dvec3, 2>>&) override {}
-  int threads() const override { return 1; }
 
  private:
-  std::unique_ptr<MeshDeformer> shell_;
-  const Mesh& mesh_;
   std::vector<std::vector<int>> rings_;
-  std::vector<glm::dvec3> positions_, normals_;
 };
 
 // An experiment beside the linear shell: a rotation-aware refinement (as-rigid-as-possible style). The
@@ -123,12 +137,12 @@ class RotatingShell final : public MeshDeformer {
 // rotation R_i, |L x' − R L x|²_M⁻¹ + α Σ w_ij |(x'_i − x'_j) − ½(R_i + R_j)(x_i − x_j)|², alternating the
 // rotations (fitted to the one-ring, cotangent-weighted) and the linear solve, from the linear shell. With
 // every R_i = I it is the linear shell with all its weights. Normals from the deformed mesh.
-class RefinedShell final : public MeshDeformer {
+class RefinedShell final : public ExperimentalShell {
  public:
   RefinedShell(std::unique_ptr<MeshDeformer> shell, const Mesh& rest, std::span<const SurfacePoint> markers,
                double stretch, int steps)
-      : shell_(std::move(shell)), mesh_(rest), steps_(steps) {
-    const auto& s = static_cast<const ShellDeformer&>(shell_->base());
+      : ExperimentalShell(std::move(shell), rest), steps_(steps) {
+    const ShellDeformer& s = this->shell();
     const auto& offsets = s.weights().offsets;
     auto solved = [&](int v) { return offsets[v + 1] > offsets[v]; };
     weld_ = weld_uv_seams(rest).welded_of;
@@ -190,11 +204,10 @@ class RefinedShell final : public MeshDeformer {
     for (int i = 0; i < n; ++i) rest_laplacian_.row(i) << rest_[i].x, rest_[i].y, rest_[i].z;
     rest_laplacian_ = (laplacian_ * rest_laplacian_).eval();
   }
-  DeformerKind kind() const override { return DeformerKind::shell; }
   void deform(std::span<const glm::dvec3> markers) override {
     shell_->deform(markers);
     positions_ = shell_->positions();
-    const auto& s = static_cast<const ShellDeformer&>(shell_->base());
+    const ShellDeformer& s = shell();
     const RigidTransform& rigid = s.frame().rigid;
     const glm::dmat3 back = glm::transpose(rigid.rotation);
     const int n = static_cast<int>(rest_.size());
@@ -248,19 +261,10 @@ class RefinedShell final : public MeshDeformer {
     }
     for (size_t v = 0; v < mesh_.positions.size(); ++v)
       if (local_[v] >= 0) positions_[v] = rigid.apply(x[local_[v]]);
-    Mesh deformed = mesh_;
-    deformed.positions = positions_;
-    normals_ = vertex_normals(deformed);
+    finish();
   }
-  const std::vector<glm::dvec3>& positions() const override { return positions_; }
-  const std::vector<glm::dvec3>& normals() const override { return normals_; }
-  void texture_frames(std::span<const std::array<glm::dvec3, 2>>, const StrainOptions&, std::vector<TextureStrain>&,
-                      std::vector<std::array<glm::dvec3, 2>>&) override {}
-  int threads() const override { return 1; }
 
  private:
-  std::unique_ptr<MeshDeformer> shell_;
-  const Mesh& mesh_;
   int steps_;
   std::vector<int> weld_, local_, constrained_;
   std::vector<glm::dvec3> rest_;
@@ -270,7 +274,6 @@ class RefinedShell final : public MeshDeformer {
   Eigen::VectorXd inverse_mass_;
   Eigen::MatrixXd rest_laplacian_;
   Eigen::SparseLU<Eigen::SparseMatrix<double>> solver_;
-  std::vector<glm::dvec3> positions_, normals_;
 };
 
 }  // namespace
