@@ -1,5 +1,7 @@
 #include "app/scene_examples.h"
 
+#include "app/scene_deformer.h"
+
 #include <algorithm>
 #include <cmath>
 #include <set>
@@ -103,6 +105,30 @@ Expected<ExampleShapes> make_scene_example_shapes(const Scene& scene, const Mesh
   ExampleShapeOptions options;
   options.ridge = scene.examples.ridge;
   options.gate = scene.examples.gate;
+  // Tried as affine pieces (where the examples move a set rigidly, one map per example corrects it): the
+  // vertices each motion moves rigidly, those of them in each of the mesh's connected pieces, then the
+  // connected pieces.
+  std::vector<MeshPiece> connected = mesh_pieces(mesh, weld);
+  if (const PieceMotions* moved = piece_motions(deformer)) {
+    std::vector<int> motion_of(mesh.positions.size(), -1);
+    std::vector<std::vector<int>> rigid(moved->motions().size());
+    for (const PieceVertex& row : moved->rows())
+      if (row.rigid) {
+        rigid[row.motion[0]].push_back(row.vertex);
+        motion_of[row.vertex] = row.motion[0];
+      }
+    for (auto& set : rigid) options.pieces.push_back(std::move(set));
+    for (const MeshPiece& piece : connected)
+      for (int m = 0; m < static_cast<int>(rigid.size()); ++m) {
+        std::vector<int> set;
+        for (int v : piece.vertices)
+          if (motion_of[v] == m) set.push_back(v);
+        if (!set.empty()) options.pieces.push_back(std::move(set));
+      }
+  }
+  for (MeshPiece& piece : connected) options.pieces.push_back(std::move(piece.vertices));
+  options.rest_positions = mesh.positions;
+  options.rest_normals = rest_normals;
   auto made = make_example_shapes(rest_markers, std::move(head), std::move(shapes), options);
   if (!made) {
     // Name the file of the example an error names.

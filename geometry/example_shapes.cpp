@@ -17,6 +17,15 @@
 namespace facewarp {
 namespace {
 
+constexpr size_t kBlock = 8;         // vertices side by side in the stored residuals
+constexpr size_t kAffineChunk = 32;  // affine pieces' vertices per share of the per-frame loop
+
+// Where a block's value for example j, row r (0–5) and lane sits: per block and example three 32-byte
+// words, rows 0|1, 2|3 and 4|5, each lane's two 16-bit values side by side.
+size_t quantised_index(size_t block, size_t j, size_t r, size_t lane, size_t n) {
+  return ((block * n + j) * 3 + r / 2) * 16 + 2 * lane + r % 2;
+}
+
 bool finite(const glm::dvec3& p) {
   return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
 }
@@ -81,6 +90,52 @@ std::vector<LeftOut> leave_one_out(const Eigen::MatrixXd& ata, const Eigen::Matr
     }
   }
   return out;
+}
+
+// Fits, per example, residual = A (x − c) + t and normal residual = B n over the piece (x, n its rest
+// positions and normals, c their centroid, residuals turned into the example's head frame); appends the
+// 21 numbers per example and the piece's rest x − c, n per vertex if every vertex is within `tolerance`
+// in positions and 1e-3 in normals, in every example.
+bool fit_affine_piece(const std::vector<int>& piece, std::span<const glm::dvec3> positions,
+                      std::span<const glm::dvec3> normals, const std::vector<ExampleShape>& examples,
+                      const std::vector<glm::dmat3>& turn, double tolerance, std::vector<double>& maps,
+                      std::vector<double>& rest) {
+  const Eigen::Index count = static_cast<Eigen::Index>(piece.size());
+  glm::dvec3 centre(0.0);
+  for (int v : piece) centre += positions[v];
+  centre /= static_cast<double>(count);
+  Eigen::MatrixXd x(count, 4), m(count, 3);
+  for (Eigen::Index i = 0; i < count; ++i) {
+    const glm::dvec3 p = positions[piece[i]] - centre, q = normals[piece[i]];
+    x.row(i) << p.x, p.y, p.z, 1.0;
+    m.row(i) << q.x, q.y, q.z;
+  }
+  const Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> fit_x(x), fit_m(m);
+  const size_t first = maps.size();
+  Eigen::MatrixXd p(count, 3), q(count, 3);
+  for (size_t j = 0; j < examples.size(); ++j) {
+    for (Eigen::Index i = 0; i < count; ++i) {
+      const glm::dvec3 a = turn[j] * examples[j].position_residual[piece[i]];
+      const glm::dvec3 b = turn[j] * examples[j].normal_residual[piece[i]];
+      p.row(i) << a.x, a.y, a.z;
+      q.row(i) << b.x, b.y, b.z;
+    }
+    const Eigen::MatrixXd at = fit_x.solve(p), b = fit_m.solve(q);  // 4 × 3, 3 × 3
+    if ((x * at - p).rowwise().norm().maxCoeff() > tolerance || (m * b - q).rowwise().norm().maxCoeff() > 1e-3) {
+      maps.resize(first);
+      return false;
+    }
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) maps.push_back(at(c, r));
+    for (int r = 0; r < 3; ++r) maps.push_back(at(3, r));
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) maps.push_back(b(c, r));
+  }
+  for (int v : piece) {
+    const glm::dvec3 a = positions[v] - centre, n = normals[v];
+    rest.insert(rest.end(), {a.x, a.y, a.z, n.x, n.y, n.z});
+  }
+  return true;
 }
 
 }  // namespace
@@ -152,32 +207,77 @@ Expected<ExampleShapes> make_example_shapes(std::span<const glm::dvec3> rest_mar
   for (int j = 0; j < n; ++j)
     for (size_t r = 0; r < rows; ++r) a(r, j) = columns[j][r];
 
-  // The vertices with a residual somewhere, and a sample of them for the cross-validation.
+  // The vertices with a residual somewhere: those of the affine pieces, and the others, corrected per vertex.
   const double tolerance = 1e-7 * size;
+  std::vector<char> affine(vertex_count, 0);
+  if (options.rest_positions.size() == vertex_count && options.rest_normals.size() == vertex_count) {
+    for (const std::vector<int>& candidate : options.pieces) {
+      std::vector<int> piece;  // the candidate's vertices not yet in an affine piece
+      for (int v : candidate) {
+        if (v < 0 || static_cast<size_t>(v) >= vertex_count) return Error{fmt::format("piece vertex {} out of range", v)};
+        if (!affine[v]) piece.push_back(v);
+      }
+      if (piece.size() < 8) continue;  // not worth a map
+      const size_t index = shapes.affine_maps_.size() / (21 * static_cast<size_t>(n));
+      if (!fit_affine_piece(piece, options.rest_positions, options.rest_normals, examples, turn, 1e-5 * size,
+                            shapes.affine_maps_, shapes.affine_rest_))
+        continue;
+      for (int v : piece) {
+        affine[v] = 1;
+        shapes.affine_vertices_.push_back(v);
+        shapes.affine_piece_.push_back(static_cast<int>(index));
+      }
+    }
+  }
   for (size_t v = 0; v < vertex_count; ++v) {
     bool any = false;
     for (const auto& e : examples)
       any = any || glm::length(e.position_residual[v]) > tolerance || glm::length(e.normal_residual[v]) > 1e-7;
-    if (any) shapes.vertices_.push_back(static_cast<int>(v));
+    if (any && !affine[v]) shapes.vertices_.push_back(static_cast<int>(v));
   }
+  const size_t own = shapes.vertices_.size();
+  shapes.block_vertices_ = shapes.vertices_;
+  shapes.block_vertices_.resize((shapes.vertices_.size() + kBlock - 1) / kBlock * kBlock, -1);
+  shapes.vertices_.insert(shapes.vertices_.end(), shapes.affine_vertices_.begin(), shapes.affine_vertices_.end());
+  shapes.combined_.assign(shapes.affine_maps_.size() / std::max<size_t>(n, 1), 0.0);
+
+  // The per-vertex residuals, and a sample of all for the cross-validation.
   const size_t stride = std::max<size_t>(1, shapes.vertices_.size() / 4000);
   Eigen::MatrixXd residuals(6 * ((shapes.vertices_.size() + stride - 1) / stride), n);
-  shapes.stride_ = (n + 7) / 8 * 8;
-  const size_t stride_floats = shapes.stride_;
-  shapes.basis_.assign(shapes.vertices_.size() * 6 * stride_floats, 0.0f);
+  const size_t blocks = shapes.block_vertices_.size() / kBlock;
+  shapes.quantised_.assign(blocks * n * 6 * kBlock, 0);
+  shapes.scales_.assign(blocks * 6 * kBlock, 0.0f);
+  std::vector<double> values(6 * static_cast<size_t>(n));
   for (size_t i = 0; i < shapes.vertices_.size(); ++i) {
     const int v = shapes.vertices_[i];
+    const size_t block = i / kBlock, lane = i % kBlock;
     for (int j = 0; j < n; ++j) {
       const glm::dvec3 p = turn[j] * examples[j].position_residual[v];
       const glm::dvec3 q = turn[j] * examples[j].normal_residual[v];
-      float* b = &shapes.basis_[i * 6 * stride_floats + j];
       for (int c = 0; c < 3; ++c) {
-        b[c * stride_floats] = static_cast<float>(p[c]);
-        b[(3 + c) * stride_floats] = static_cast<float>(q[c]);
+        values[6 * j + c] = p[c];
+        values[6 * j + 3 + c] = q[c];
         if (i % stride == 0) {
           residuals(6 * (i / stride) + c, j) = p[c];
           residuals(6 * (i / stride) + 3 + c, j) = q[c];
         }
+      }
+    }
+    if (i >= own) continue;  // in an affine piece
+    // Rows in pairs: the first row's value is read from its word as (value << 16), the second's as the
+    // whole word, so the second is rounded with the first's bits below it taken into account.
+    for (int r = 0; r < 6; ++r) {
+      double largest = 0.0;
+      for (int j = 0; j < n; ++j) largest = std::max(largest, std::abs(values[6 * j + r]));
+      const float scale = static_cast<float>(largest / 32766.0 / 65536.0);
+      shapes.scales_[(block * 6 + r) * kBlock + lane] = scale;
+      if (scale == 0.0f) continue;
+      const double step = static_cast<double>(scale) * 65536.0;
+      for (int j = 0; j < n; ++j) {
+        const double below =
+            r % 2 == 0 ? 0.0 : static_cast<uint16_t>(shapes.quantised_[quantised_index(block, j, r - 1, lane, n)]) / 65536.0;
+        shapes.quantised_[quantised_index(block, j, r, lane, n)] =
+            static_cast<int16_t>(std::lround(values[6 * j + r] / step - below));
       }
     }
   }
@@ -235,9 +335,10 @@ Expected<ExampleShapes> make_example_shapes(std::span<const glm::dvec3> rest_mar
   shapes.solve_.resize(static_cast<size_t>(n) * rows);
   for (int j = 0; j < n; ++j)
     for (size_t r = 0; r < rows; ++r) shapes.solve_[j * rows + r] = solve(j, r);
-  shapes.displacements_.assign(a.data(), a.data() + a.size());
+  shapes.gram_.assign(ata.data(), ata.data() + ata.size());
+  shapes.lambda_ = std::max(report.ridge, 1e-9) * scale;
   shapes.local_.resize(rows);
-  shapes.scaled_.assign(shapes.stride_, 0.0f);
+  shapes.scaled_.assign(static_cast<size_t>(n), 0.0f);
   shapes.at_rest_ = 1e-12 * scale;
 
   for (int j = 0; j < n; ++j) {
@@ -257,6 +358,8 @@ Expected<ExampleShapes> make_example_shapes(std::span<const glm::dvec3> rest_mar
     shapes.names_.push_back(examples[j].name);
   }
   report.vertices = static_cast<int>(shapes.vertices_.size());
+  report.affine_vertices = static_cast<int>(shapes.affine_vertices_.size());
+  report.affine_pieces = static_cast<int>(shapes.combined_.size() / 21);
   report.setup_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   return shapes;
 }
@@ -281,45 +384,130 @@ void ExampleShapes::coefficients(std::span<const glm::dvec3> markers, ExampleFra
     for (size_t r = 0; r < rows; ++r) c += row[r] * local_[r];
     frame.weights[j] = c;
   }
-  double unexplained = 0.0;
-  for (size_t r = 0; r < rows; ++r) {
-    double fit = 0.0;
-    for (size_t j = 0; j < n; ++j) fit += displacements_[j * rows + r] * frame.weights[j];
-    unexplained += (local_[r] - fit) * (local_[r] - fit);
+  // |D − A c|² = DᵀD − 2 cᵀAᵀD + cᵀAᵀA c, with AᵀD = (AᵀA + λI) c.
+  double fitted = 0.0, lambda_part = 0.0;
+  for (size_t j = 0; j < n; ++j) {
+    double row = 0.0;
+    for (size_t k = 0; k < n; ++k) row += gram_[j * n + k] * frame.weights[k];
+    fitted += frame.weights[j] * row;
+    lambda_part += frame.weights[j] * frame.weights[j];
   }
+  const double unexplained = std::max(0.0, dd - 2.0 * (fitted + lambda_ * lambda_part) + fitted);
   frame.explained = 1.0 - unexplained / dd;
   frame.gate = gate_of(frame.explained, gate_);
+}
+
+std::vector<float> ExampleShapes::basis() const {
+  const size_t n = names_.size(), rows = stride(), own = vertices_.size() - affine_vertices_.size();
+  std::vector<float> out(vertices_.size() * 6 * rows, 0.0f);
+  for (size_t i = 0; i < own; ++i) {
+    const size_t block = i / kBlock, lane = i % kBlock;
+    for (size_t r = 0; r < 6; ++r) {
+      const float step = scales_[(block * 6 + r) * kBlock + lane];
+      for (size_t j = 0; j < n; ++j) {
+        const size_t low = quantised_index(block, j, r - r % 2, lane, n);
+        const int32_t word = r % 2 == 0 ? quantised_[low] * 65536
+                                        : quantised_[low + 1] * 65536 + static_cast<uint16_t>(quantised_[low]);
+        out[(i * 6 + r) * rows + j] = static_cast<float>(word) * step;
+      }
+    }
+  }
+  for (size_t k = 0; k < affine_vertices_.size(); ++k) {
+    const double* x = &affine_rest_[6 * k];
+    float* rows_of = &out[(own + k) * 6 * rows];
+    for (size_t j = 0; j < n; ++j) {
+      const double* m = &affine_maps_[(static_cast<size_t>(affine_piece_[k]) * n + j) * 21];
+      for (int r = 0; r < 3; ++r) {
+        rows_of[r * rows + j] = static_cast<float>(m[3 * r] * x[0] + m[3 * r + 1] * x[1] + m[3 * r + 2] * x[2] + m[9 + r]);
+        rows_of[(3 + r) * rows + j] =
+            static_cast<float>(m[12 + 3 * r] * x[3] + m[13 + 3 * r] * x[4] + m[14 + 3 * r] * x[5]);
+      }
+    }
+  }
+  return out;
 }
 
 namespace {
 
 typedef float Float8 __attribute__((vector_size(32)));
+typedef int32_t Int8 __attribute__((vector_size(32)));
 
-// Per corrected vertex: its six rows (position, normal) dotted with the gated coefficients, turned by the
-// head's rotation and added. Built for the instruction sets with fused multiply-add as well, chosen when
-// the program starts.
-__attribute__((target_clones("arch=x86-64-v3", "default"))) void correct_range(
-    const float* basis, const float* scaled, size_t stride, const int* vertices, size_t begin, size_t end,
-    const glm::dmat3& turn, glm::dvec3* positions, glm::dvec3* normals) {
-  const size_t chunks = stride / 8;
-  for (size_t i = begin; i < end; ++i) {
-    const float* rows = basis + i * 6 * stride;
-    double sums[6];
-    for (int c = 0; c < 6; ++c) {
-      Float8 acc = {};
-      for (size_t q = 0; q < chunks; ++q) {
-        Float8 b, y;
-        std::memcpy(&b, rows + c * stride + 8 * q, sizeof b);
-        std::memcpy(&y, scaled + 8 * q, sizeof y);
-        acc += b * y;
-      }
-      sums[c] = static_cast<double>(acc[0] + acc[1] + acc[2] + acc[3] + acc[4] + acc[5] + acc[6] + acc[7]);
+// Two rows' values, eight lanes each, from one 32-byte word whose lanes hold the first row's value in their
+// low 16 bits and the second's in their high 16 bits: the first is the lane shifted up, the second the
+// lane itself (its low bits were accounted for when it was rounded); both come out 65536 times too large
+// (the scales make up for it).
+[[gnu::always_inline]] inline void add_rows(Float8& first, Float8& second, const int16_t* values, const Float8& c) {
+  Int8 word;
+  std::memcpy(&word, values, sizeof word);
+  first += __builtin_convertvector(word << 16, Float8) * c;
+  second += __builtin_convertvector(word, Float8) * c;
+}
+
+[[gnu::always_inline]] inline void scale_row(Float8& row, const float* scales) {
+  Float8 step;
+  std::memcpy(&step, scales, sizeof step);
+  row *= step;
+}
+
+// 1/√s in eight lanes for positive normal floats, to single precision: the exponent-halving first guess
+// and three Newton steps (the relative error falls from 3.4e-3 to below 1e-7).
+[[gnu::always_inline]] inline void inverse_square_root(const Float8& s, Float8& y) {
+  Int8 bits;
+  std::memcpy(&bits, &s, sizeof bits);
+  bits = 0x5f3759df - (bits >> 1);
+  std::memcpy(&y, &bits, sizeof y);
+  const Float8 half = 0.5f * s;
+  y = y * (1.5f - half * y * y);
+  y = y * (1.5f - half * y * y);
+  y = y * (1.5f - half * y * y);
+}
+
+// Per block of eight corrected vertices: their six rows (position, normal) times the gated coefficients,
+// summed over the examples in eight lanes, scaled, turned by the head's rotation and added. Built for the
+// instruction sets with fused multiply-add as well, chosen when the program starts.
+__attribute__((target_clones("arch=x86-64-v3", "default"))) void correct_blocks(
+    const int16_t* quantised, const float* scales, const float* scaled, size_t n, const int* vertices, size_t begin,
+    size_t end, const glm::dmat3& turn, glm::dvec3* positions, glm::dvec3* normals) {
+  Float8 t[9];  // the head's rotation, column-major
+  for (int c = 0; c < 3; ++c)
+    for (int r = 0; r < 3; ++r) t[3 * c + r] = Float8{} + static_cast<float>(turn[c][r]);
+  for (size_t b = begin; b < end; ++b) {
+    Float8 px = {}, py = {}, pz = {}, nx = {}, ny = {}, nz = {};
+    const int16_t* q = quantised + b * n * 6 * 8;
+    for (size_t j = 0; j < n; ++j, q += 48) {
+      const Float8 c = Float8{} + scaled[j];
+      add_rows(px, py, q, c);
+      add_rows(pz, nx, q + 16, c);
+      add_rows(ny, nz, q + 32, c);
     }
-    const int v = vertices[i];
-    positions[v] += turn * glm::dvec3(sums[0], sums[1], sums[2]);
-    const glm::dvec3 normal = normals[v] + turn * glm::dvec3(sums[3], sums[4], sums[5]);
-    const double length = glm::length(normal);
-    if (length > 1e-12) normals[v] = normal / length;
+    const float* step = scales + b * 6 * 8;
+    scale_row(px, step);
+    scale_row(py, step + 8);
+    scale_row(pz, step + 16);
+    scale_row(nx, step + 24);
+    scale_row(ny, step + 32);
+    scale_row(nz, step + 40);
+    // Turned into the world in the lanes; the normals gathered, corrected and renormalised there too.
+    const Float8 x = t[0] * px + t[3] * py + t[6] * pz, y = t[1] * px + t[4] * py + t[7] * pz,
+                 z = t[2] * px + t[5] * py + t[8] * pz;
+    Float8 gx = t[0] * nx + t[3] * ny + t[6] * nz, gy = t[1] * nx + t[4] * ny + t[7] * nz,
+           gz = t[2] * nx + t[5] * ny + t[8] * nz;
+    const int* lanes = vertices + b * 8;
+    glm::vec3 n0[8];
+    for (int lane = 0; lane < 8; ++lane) n0[lane] = lanes[lane] < 0 ? glm::vec3(0.0f) : glm::vec3(normals[lanes[lane]]);
+    gx += Float8{n0[0].x, n0[1].x, n0[2].x, n0[3].x, n0[4].x, n0[5].x, n0[6].x, n0[7].x};
+    gy += Float8{n0[0].y, n0[1].y, n0[2].y, n0[3].y, n0[4].y, n0[5].y, n0[6].y, n0[7].y};
+    gz += Float8{n0[0].z, n0[1].z, n0[2].z, n0[3].z, n0[4].z, n0[5].z, n0[6].z, n0[7].z};
+    const Float8 squared = gx * gx + gy * gy + gz * gz;
+    Float8 inverse;
+    inverse_square_root(squared, inverse);
+    for (int lane = 0; lane < 8; ++lane) {
+      const int v = lanes[lane];
+      if (v < 0) break;
+      positions[v] += glm::dvec3(x[lane], y[lane], z[lane]);
+      if (squared[lane] > 1e-24f)
+        normals[v] = glm::dvec3(gx[lane] * inverse[lane], gy[lane] * inverse[lane], gz[lane] * inverse[lane]);
+    }
   }
 }
 
@@ -328,16 +516,53 @@ __attribute__((target_clones("arch=x86-64-v3", "default"))) void correct_range(
 void ExampleShapes::apply(const ExampleFrame& frame, std::vector<glm::dvec3>& positions,
                           std::vector<glm::dvec3>& normals, ParallelFor* pool) const {
   if (frame.gate <= 0.0 || vertices_.empty()) return;
-  for (size_t j = 0; j < names_.size(); ++j) scaled_[j] = static_cast<float>(frame.gate * frame.weights[j]);
+  const size_t n = names_.size();
+  for (size_t j = 0; j < n; ++j) scaled_[j] = static_cast<float>(frame.gate * frame.weights[j]);
   const glm::dmat3 turn = frame.head.rotation;
+  // The affine pieces' maps combined, and turned: R A, R t, R B (row-major).
+  for (size_t piece = 0; piece < combined_.size() / 21; ++piece) {
+    double sum[21] = {};
+    for (size_t j = 0; j < n; ++j) {
+      const double* m = &affine_maps_[(piece * n + j) * 21];
+      const double c = frame.gate * frame.weights[j];
+      for (int k = 0; k < 21; ++k) sum[k] += c * m[k];
+    }
+    double* out = &combined_[piece * 21];
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) {
+        out[3 * r + c] = turn[0][r] * sum[c] + turn[1][r] * sum[3 + c] + turn[2][r] * sum[6 + c];
+        out[12 + 3 * r + c] = turn[0][r] * sum[12 + c] + turn[1][r] * sum[15 + c] + turn[2][r] * sum[18 + c];
+      }
+      out[9 + r] = turn[0][r] * sum[9] + turn[1][r] * sum[10] + turn[2][r] * sum[11];
+    }
+  }
+  // One loop over the blocks of per-vertex residuals, then the affine pieces' vertices in chunks of about
+  // a block's cost.
+  const size_t blocks = block_vertices_.size() / kBlock,
+               chunks = (affine_vertices_.size() + kAffineChunk - 1) / kAffineChunk;
   auto body = [&](size_t begin, size_t end) {
-    correct_range(basis_.data(), scaled_.data(), stride_, vertices_.data(), begin, end, turn, positions.data(),
-                  normals.data());
+    if (begin < blocks)
+      correct_blocks(quantised_.data(), scales_.data(), scaled_.data(), n, block_vertices_.data(), begin,
+                     std::min(end, blocks), turn, positions.data(), normals.data());
+    const size_t last = std::min((std::max(end, blocks) - blocks) * kAffineChunk, affine_vertices_.size());
+    for (size_t k = (std::max(begin, blocks) - blocks) * kAffineChunk; k < last; ++k) {
+      const double* m = &combined_[21 * static_cast<size_t>(affine_piece_[k])];
+      const double* x = &affine_rest_[6 * k];
+      const int v = affine_vertices_[k];
+      positions[v] += glm::dvec3(m[0] * x[0] + m[1] * x[1] + m[2] * x[2] + m[9],
+                                 m[3] * x[0] + m[4] * x[1] + m[5] * x[2] + m[10],
+                                 m[6] * x[0] + m[7] * x[1] + m[8] * x[2] + m[11]);
+      const glm::dvec3 normal = normals[v] + glm::dvec3(m[12] * x[3] + m[13] * x[4] + m[14] * x[5],
+                                                        m[15] * x[3] + m[16] * x[4] + m[17] * x[5],
+                                                        m[18] * x[3] + m[19] * x[4] + m[20] * x[5]);
+      const double length = glm::length(normal);
+      if (length > 1e-12) normals[v] = normal * (1.0 / length);
+    }
   };
   if (pool)
-    pool->run(vertices_.size(), body);
+    pool->run(blocks + chunks, body);
   else
-    body(0, vertices_.size());
+    body(0, blocks + chunks);
 }
 
 }  // namespace facewarp

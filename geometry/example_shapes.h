@@ -15,6 +15,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <optional>
 #include <span>
 #include <string>
@@ -40,6 +41,14 @@ struct ExampleShapeOptions {
   std::optional<double> ridge;                // λ as a share of A's mean squared column norm; none: chosen
   std::optional<std::array<double, 2>> gate;  // e₀, e₁; none: chosen
   double max_loss = 0.02;                     // the choice's bound on a left-out example's loss (rms error)
+  // Vertex sets tried as affine pieces (e.g. the mesh's connected pieces), with the rest pose's positions
+  // and normals (one per mesh vertex): a set whose residual is, in every example, an affine map of its
+  // rest positions (and its normal residual a linear map of its rest normals) within 1e-5 of the markers'
+  // extent (1e-3 in normals) is corrected per frame by one combined map instead of per vertex. Pieces that
+  // the deformer and the examples both move rigidly (teeth, eyes) are: there the residual is the
+  // difference of two rigid motions.
+  std::vector<std::vector<int>> pieces;
+  std::span<const glm::dvec3> rest_positions, rest_normals;
 };
 
 // What the set-up chose and how each example fared left out: mean errors over (a sample of) the corrected
@@ -60,6 +69,8 @@ struct ExampleShapeReport {
   std::vector<Example> examples;
   std::vector<std::string> still;  // examples left out: their markers do not move from the neutral's
   int vertices = 0;                // with a residual in some example
+  int affine_vertices = 0;         // of them, in affine pieces
+  int affine_pieces = 0;
   double setup_ms = 0.0;
 };
 
@@ -78,11 +89,14 @@ class ExampleShapes {
   const ExampleShapeReport& report() const { return report_; }
   const std::vector<int>& head_markers() const { return head_markers_; }
   const std::vector<glm::dvec3>& rest_markers() const { return rest_markers_; }
-  // The vertices with a residual, and per such vertex its residuals in the head's frame (single
-  // precision): six rows (position x, y, z, normal x, y, z) of stride() floats, one per example, then zeros.
+  // The vertices with a residual, and per such vertex its residuals in the head's frame as they are
+  // applied: six rows (position x, y, z, normal x, y, z) of stride() floats, one per example, then zeros.
+  // Outside the affine pieces they are kept as 16-bit integers with one scale per vertex and row (each
+  // within 1/65532 of the row's largest magnitude), eight vertices side by side, so that a frame reads
+  // 12 bytes per vertex and example; in an affine piece they are its maps' values at the vertex.
   const std::vector<int>& vertices() const { return vertices_; }
-  const std::vector<float>& basis() const { return basis_; }
-  size_t stride() const { return stride_; }
+  std::vector<float> basis() const;
+  size_t stride() const { return (names_.size() + 7) / 8 * 8; }
 
   // Fills `frame` (no allocation once sized) from this frame's markers (one per scene marker).
   void coefficients(std::span<const glm::dvec3> markers, ExampleFrame& frame) const;
@@ -96,12 +110,20 @@ class ExampleShapes {
   std::vector<std::string> names_;
   std::vector<int> head_markers_;
   std::vector<glm::dvec3> rest_markers_;
-  std::vector<double> displacements_;  // A: 3M × N, column-major
+  std::vector<double> gram_;           // AᵀA: N × N
+  double lambda_ = 0.0;                // λ
   std::vector<double> solve_;          // (AᵀA + λI)⁻¹Aᵀ: N × 3M, row-major
   std::array<double, 2> gate_ = {0.0, 0.0};
-  std::vector<int> vertices_;
-  std::vector<float> basis_;
-  size_t stride_ = 0;
+  std::vector<int> vertices_;        // those corrected per vertex, then those in affine pieces
+  std::vector<int> block_vertices_;  // the former, padded with −1 to whole blocks of eight
+  std::vector<int16_t> quantised_;   // per block, example and row: eight vertices' values
+  std::vector<float> scales_;        // per block and row: eight vertices' scales
+  // Affine pieces: per piece and example A (row-major), t and B, 21 numbers, residual = A (x − c) + t and
+  // normal residual = B n in the head's frame; per vertex its piece, rest x − c and rest n.
+  std::vector<double> affine_maps_;
+  std::vector<int> affine_vertices_, affine_piece_;
+  std::vector<double> affine_rest_;
+  mutable std::vector<double> combined_;  // per piece: R g Σ c_k A_k, R g Σ c_k t_k, R g Σ c_k B_k
   mutable std::vector<glm::dvec3> rest_set_, moved_set_;  // scratch for the head's fit
   mutable std::vector<double> local_;                     // D
   mutable std::vector<float> scaled_;                     // g c

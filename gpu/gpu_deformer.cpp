@@ -438,13 +438,14 @@ void GpuDeformer::attach_examples(const ExampleShapes& examples) {
   examples_ = std::make_unique<ExampleShapes>(examples);
   const size_t n = examples.names().size(), header = static_cast<size_t>(render_vertex_count_);
   const size_t rows = 6 * examples.stride();
-  std::vector<float> basis(header + examples.basis().size(), std::bit_cast<float>(int32_t{-1}));
+  const std::vector<float> residuals = examples.basis();
+  std::vector<float> basis(header + residuals.size(), std::bit_cast<float>(int32_t{-1}));
   std::vector<int> first(static_cast<size_t>(mesh_vertex_count_), -1);
   for (size_t i = 0; i < examples.vertices().size(); ++i)
     first[examples.vertices()[i]] = static_cast<int>(header + i * rows);
   for (int i = 0; i < render_vertex_count_; ++i)
     basis[i] = std::bit_cast<float>(static_cast<int32_t>(first[render_to_mesh_[i]]));
-  std::copy(examples.basis().begin(), examples.basis().end(), basis.begin() + static_cast<std::ptrdiff_t>(header));
+  std::copy(residuals.begin(), residuals.end(), basis.begin() + static_cast<std::ptrdiff_t>(header));
   if (!example_basis_buffer_) glGenBuffers(1, &example_basis_buffer_);
   glBindBuffer(GL_SHADER_STORAGE_BUFFER, example_basis_buffer_);
   glBufferData(GL_SHADER_STORAGE_BUFFER, static_cast<GLsizeiptr>(basis.size() * sizeof(float)), basis.data(),

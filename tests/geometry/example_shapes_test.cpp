@@ -9,6 +9,7 @@
 
 #include "geometry/example_shapes.h"
 #include "geometry/parallel.h"
+#include "geometry/rigid_transform.h"
 
 namespace facewarp {
 namespace {
@@ -47,6 +48,10 @@ Synthetic make_synthetic(int count, unsigned seed = 7) {
   return s;
 }
 
+// The stored residuals' precision (ExampleShapes::basis): each component within 1/65532 of its largest
+// magnitude over the examples (here at most 0.1), three components to a distance.
+constexpr double kStored = 0.1 * 1.7321 / 65532.0 + 1e-7;
+
 std::vector<glm::dvec3> base_positions() {
   std::vector<glm::dvec3> p(kVertices);
   for (int v = 0; v < kVertices; ++v) p[v] = glm::dvec3(v, 0.5 * v, -v) * 0.01;
@@ -74,7 +79,7 @@ TEST(ExampleShapes, AnExamplesOwnMarkersBringItBack) {
     shapes->apply(frame, positions, normals, &pool);
     const auto base = base_positions();
     for (int v = 0; v < kVertices; ++v) {
-      EXPECT_NEAR(glm::distance(positions[v], base[v] + e.position_residual[v]), 0.0, 1e-6) << e.name << " " << v;
+      EXPECT_NEAR(glm::distance(positions[v], base[v] + e.position_residual[v]), 0.0, kStored) << e.name << " " << v;
       EXPECT_NEAR(glm::distance(normals[v], glm::normalize(glm::dvec3(0, 0, 1) + e.normal_residual[v])), 0.0, 1e-6);
     }
   }
@@ -139,7 +144,9 @@ TEST(ExampleShapes, WeightsRecoverMixturesAndTurnWithTheHead) {
       const glm::dmat3 back = glm::transpose(best_rigid_transform(s.rest, s.examples[j].markers).rotation);
       expected += still.weights[j] * (back * s.examples[j].position_residual[v]);
     }
-    EXPECT_NEAR(glm::distance(still.head.rotation * expected, positions[v] - base[v]), 0.0, 1e-6);
+    double weight = 0.0;
+    for (double w : still.weights) weight += std::abs(w);
+    EXPECT_NEAR(glm::distance(still.head.rotation * expected, positions[v] - base[v]), 0.0, weight * kStored);
     EXPECT_NEAR(glm::distance(turn * (positions[v] - base[v]), turned[v] - base[v]), 0.0, 1e-6);
   }
 }
@@ -160,6 +167,130 @@ TEST(ExampleShapes, LeaveOneOutChoosesWhatDoesNotHurtTheLeftOutExample) {
     EXPECT_GT(e.alone, 0.0);
   }
   EXPECT_EQ(r.vertices, kVertices);
+}
+
+TEST(ExampleShapes, StoredResidualsAreWithinTheirPrecisionAndApplyAsStored) {
+  // Examples whose residuals differ in size by four orders of magnitude: each stored value is within
+  // 1/65532 of the largest of its vertex and row, and a frame adds exactly what is stored.
+  Synthetic s = make_synthetic(6, 11);
+  const double sizes[6] = {1e-3, 0.1, 10.0, 1.0, 0.01, 3.0};
+  for (int j = 0; j < 6; ++j)
+    for (int v = 0; v < kVertices; ++v) {
+      s.examples[j].position_residual[v] *= sizes[j];
+      s.examples[j].normal_residual[v] *= sizes[j] * 0.1;
+    }
+  ExampleShapeOptions options;
+  options.ridge = 1e-3;
+  options.gate = std::array<double, 2>{0.0, 0.0};  // always open
+  auto shapes = make_example_shapes(s.rest, {}, s.examples, options);
+  ASSERT_TRUE(shapes) << shapes.error().message;
+  const std::vector<float> stored = shapes->basis();
+  const size_t rows = shapes->stride();
+  ASSERT_EQ(shapes->vertices().size(), static_cast<size_t>(kVertices));
+  for (size_t i = 0; i < shapes->vertices().size(); ++i) {
+    const int v = shapes->vertices()[i];
+    for (int r = 0; r < 6; ++r) {
+      double largest = 0.0;
+      std::vector<double> truth(6);
+      for (int j = 0; j < 6; ++j) {
+        const glm::dmat3 back = glm::transpose(best_rigid_transform(s.rest, s.examples[j].markers).rotation);
+        const glm::dvec3 value = back * (r < 3 ? s.examples[j].position_residual[v] : s.examples[j].normal_residual[v]);
+        truth[j] = value[r % 3];
+        largest = std::max(largest, std::abs(truth[j]));
+      }
+      for (int j = 0; j < 6; ++j)
+        ASSERT_NEAR(stored[(i * 6 + r) * rows + j], truth[j], largest / 65532.0 + 1e-7 * largest) << v << " " << r;
+    }
+  }
+  ExampleFrame frame;
+  shapes->coefficients(s.examples[2].markers, frame);
+  ASSERT_EQ(frame.gate, 1.0);
+  auto positions = base_positions(), threaded = base_positions();
+  auto normals = base_normals(), threaded_normals = base_normals();
+  shapes->apply(frame, positions, normals, nullptr);
+  ParallelFor pool(3);
+  shapes->apply(frame, threaded, threaded_normals, &pool);
+  const auto base = base_positions();
+  for (size_t i = 0; i < shapes->vertices().size(); ++i) {
+    const int v = shapes->vertices()[i];
+    glm::dvec3 sum(0.0), normal(0.0);
+    for (int j = 0; j < 6; ++j)
+      for (int c = 0; c < 3; ++c) {
+        sum[c] += frame.weights[j] * stored[(i * 6 + c) * rows + j];
+        normal[c] += frame.weights[j] * stored[(i * 6 + 3 + c) * rows + j];
+      }
+    EXPECT_NEAR(glm::distance(positions[v] - base[v], frame.head.rotation * sum), 0.0, 1e-5 * glm::length(sum) + 1e-9);
+    EXPECT_NEAR(glm::distance(normals[v], glm::normalize(glm::dvec3(0, 0, 1) + frame.head.rotation * normal)), 0.0, 1e-6);
+    EXPECT_EQ(positions[v], threaded[v]);
+    EXPECT_EQ(normals[v], threaded_normals[v]);
+  }
+}
+
+TEST(ExampleShapes, RigidPiecesAreCorrectedByOneMapEach) {
+  // Vertices 0–59 a rigid piece: in every example its residual is the difference of two rigid motions,
+  // (R − I)(x − c) + t, and its normal residual (R − I) n. Given as a piece, it is corrected by one map per
+  // example, as the per-vertex residuals would correct it; the other vertices (random residuals) are not
+  // an affine piece and stay per vertex.
+  Synthetic s = make_synthetic(5, 3);
+  std::mt19937 random(5);
+  std::uniform_real_distribution<double> uniform(-1.0, 1.0);
+  std::vector<glm::dvec3> rest(kVertices), rest_normals(kVertices);
+  for (int v = 0; v < kVertices; ++v) {
+    rest[v] = glm::dvec3(uniform(random), uniform(random), uniform(random)) * 5.0;
+    rest_normals[v] = glm::normalize(glm::dvec3(uniform(random), uniform(random), uniform(random)));
+  }
+  std::vector<int> rigid, other;
+  for (int v = 0; v < kVertices; ++v) (v < 60 ? rigid : other).push_back(v);
+  for (auto& e : s.examples) {
+    const glm::dmat3 turn =
+        glm::dmat3(glm::rotate(glm::dmat4(1.0), 0.2 * uniform(random), glm::normalize(glm::dvec3(1, uniform(random), 2))));
+    const glm::dvec3 shift(uniform(random), uniform(random), uniform(random));
+    for (int v : rigid) {
+      e.position_residual[v] = (turn - glm::dmat3(1.0)) * rest[v] + shift * 0.1;
+      e.normal_residual[v] = (turn - glm::dmat3(1.0)) * rest_normals[v];
+    }
+  }
+  ExampleShapeOptions options;
+  options.ridge = 1e-3;
+  options.gate = std::array<double, 2>{0.0, 0.0};
+  auto per_vertex = make_example_shapes(s.rest, {}, s.examples, options);
+  options.pieces = {rigid, other};
+  options.rest_positions = rest;
+  options.rest_normals = rest_normals;
+  auto mapped = make_example_shapes(s.rest, {}, s.examples, options);
+  ASSERT_TRUE(per_vertex && mapped);
+  EXPECT_EQ(per_vertex->report().affine_vertices, 0);
+  EXPECT_EQ(mapped->report().affine_vertices, 60);
+  EXPECT_EQ(mapped->report().affine_pieces, 1);
+  EXPECT_EQ(mapped->report().vertices, kVertices);
+
+  std::vector<glm::dvec3> moved = s.examples[1].markers;
+  for (int m = 0; m < kMarkers; ++m) moved[m] += 0.5 * (s.examples[3].markers[m] - s.rest[m]);
+  ExampleFrame frame;
+  mapped->coefficients(moved, frame);
+  auto a = base_positions(), b = base_positions();
+  auto an = base_normals(), bn = base_normals();
+  ParallelFor pool(2);
+  per_vertex->apply(frame, a, an, &pool);
+  mapped->apply(frame, b, bn, &pool);
+  double weight = 0.0;
+  for (double w : frame.weights) weight += std::abs(w);
+  for (int v = 0; v < kVertices; ++v) {
+    EXPECT_NEAR(glm::distance(a[v], b[v]), 0.0, weight * 1.5 * 1.7321 / 65532.0 * 5.0) << v;
+    EXPECT_NEAR(glm::distance(an[v], bn[v]), 0.0, 1e-4) << v;
+  }
+  // What the GPU is given for the piece's vertices is the map's value there.
+  const std::vector<float> stored = mapped->basis();
+  const size_t rows = mapped->stride();
+  for (size_t i = 0; i < mapped->vertices().size(); ++i) {
+    const int v = mapped->vertices()[i];
+    if (v >= 60) continue;
+    for (int j = 0; j < 5; ++j) {
+      const glm::dmat3 back = glm::transpose(best_rigid_transform(s.rest, s.examples[j].markers).rotation);
+      const glm::dvec3 p = back * s.examples[j].position_residual[v];
+      for (int c = 0; c < 3; ++c) EXPECT_NEAR(stored[(i * 6 + c) * rows + j], p[c], 1e-5) << v;
+    }
+  }
 }
 
 TEST(ExampleShapes, BadExamplesAreClearErrors) {
