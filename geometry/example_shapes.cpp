@@ -276,8 +276,9 @@ Expected<ExampleShapes> make_example_shapes(std::span<const glm::dvec3> rest_mar
       for (int j = 0; j < n; ++j) {
         const double below =
             r % 2 == 0 ? 0.0 : static_cast<uint16_t>(shapes.quantised_[quantised_index(block, j, r - 1, lane, n)]) / 65536.0;
+        // (Clamped: a scale below single precision's normal range rounds coarsely.)
         shapes.quantised_[quantised_index(block, j, r, lane, n)] =
-            static_cast<int16_t>(std::lround(values[6 * j + r] / step - below));
+            static_cast<int16_t>(std::clamp(std::lround(values[6 * j + r] / step - below), -32767L, 32767L));
       }
     }
   }

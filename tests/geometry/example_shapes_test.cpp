@@ -179,6 +179,7 @@ TEST(ExampleShapes, StoredResidualsAreWithinTheirPrecisionAndApplyAsStored) {
       s.examples[j].position_residual[v] *= sizes[j];
       s.examples[j].normal_residual[v] *= sizes[j] * 0.1;
     }
+  for (auto& e : s.examples) e.position_residual[7] *= 1e-33;  // a scale in single precision's subnormals
   ExampleShapeOptions options;
   options.ridge = 1e-3;
   options.gate = std::array<double, 2>{0.0, 0.0};  // always open
@@ -198,8 +199,8 @@ TEST(ExampleShapes, StoredResidualsAreWithinTheirPrecisionAndApplyAsStored) {
         truth[j] = value[r % 3];
         largest = std::max(largest, std::abs(truth[j]));
       }
-      for (int j = 0; j < 6; ++j)
-        ASSERT_NEAR(stored[(i * 6 + r) * rows + j], truth[j], largest / 65532.0 + 1e-7 * largest) << v << " " << r;
+      const double within = v == 7 && r < 3 ? 0.05 * largest : largest / 65532.0 + 1e-7 * largest;
+      for (int j = 0; j < 6; ++j) ASSERT_NEAR(stored[(i * 6 + r) * rows + j], truth[j], within) << v << " " << r;
     }
   }
   ExampleFrame frame;
