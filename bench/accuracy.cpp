@@ -20,6 +20,7 @@
 
 #include "app/mesh_picture.h"
 #include "app/pipeline.h"
+#include "app/scene_binding.h"
 #include "app/scene_deformer.h"
 #include "geometry/bids_deformer.h"
 #include "geometry/cotangent_laplacian.h"
@@ -129,6 +130,37 @@ class RotatingShell final : public ExperimentalShell {
 
  private:
   std::vector<std::vector<int>> rings_;
+};
+
+// An experiment beside the linear shell: anisotropic bending and stretching. The weights are solved on
+// the rest mesh stretched by a factor along one of the scene's axes (the energy's cotangent weights and
+// areas measured in that metric, so that bending along the axis costs more, or less, than across it),
+// then blend the same markers' displacements in the head's frame as the linear shell's do. With factor 1
+// it is the linear shell. Normals from the deformed mesh.
+class AnisotropicShell final : public ExperimentalShell {
+ public:
+  AnisotropicShell(std::unique_ptr<MeshDeformer> shell, const Mesh& rest, ShellDeformer stretched)
+      : ExperimentalShell(std::move(shell), rest), stretched_(std::move(stretched)) {}
+  void deform(std::span<const glm::dvec3> markers) override {
+    shell_->deform(markers);  // the rigid fit and the displacements
+    const ShellDeformer& s = shell();
+    const ShellFrame& frame = s.frame();
+    const ShellWeights& w = stretched_.weights();
+    positions_.resize(mesh_.positions.size());
+    for (size_t v = 0; v < mesh_.positions.size(); ++v) {
+      if (w.offsets[v] == w.offsets[v + 1]) {
+        positions_[v] = s.positions()[v];
+        continue;
+      }
+      glm::dvec3 x = mesh_.positions[v];
+      for (int j = w.offsets[v]; j < w.offsets[v + 1]; ++j) x += w.weights[j] * frame.displacements[w.markers[j]];
+      positions_[v] = frame.rigid.apply(x);
+    }
+    finish();
+  }
+
+ private:
+  ShellDeformer stretched_;
 };
 
 // An experiment beside the linear shell: a rotation-aware refinement (as-rigid-as-possible style). The
@@ -379,6 +411,25 @@ int main(int argc, char** argv) {
     if (!made) return 1;
     deformers.push_back({"shell, local rotations", std::make_unique<RotatingShell>(std::move(*made), neutral,
                                                                                    pipeline->surface->surface.mesh())});
+  }
+  for (auto [axis, factor] : {std::pair{1, 0.5}, std::pair{1, 2.0}, std::pair{0, 0.5}, std::pair{0, 2.0}}) {
+    auto made = make_scene_deformer(*pipeline, DeformerSpec{DeformerKind::shell, 0.1, 16});
+    if (!made) return 1;
+    Mesh stretched = neutral;
+    for (auto& p : stretched.positions) p[axis] *= factor;
+    ShellOptions options;
+    options.stretch = 0.1;
+    options.weights_per_vertex = 16;
+    const std::vector<bool> region = pipeline->scene.region.empty()
+                                         ? std::vector<bool>{}
+                                         : region_mask(pipeline->scene, neutral.positions.size());
+    auto weights = make_shell_deformer(stretched, markers.points, markers.names, region, options);
+    if (!weights) {
+      fmt::print(stderr, "error: {}\n", weights.error().message);
+      return 1;
+    }
+    deformers.push_back({fmt::format("shell, {} x{:g}", axis == 0 ? "across" : "vertical", factor),
+                         std::make_unique<AnisotropicShell>(std::move(*made), neutral, std::move(*weights))});
   }
   for (int steps : {1, 4}) {
     auto made = make_scene_deformer(*pipeline, DeformerSpec{DeformerKind::shell, 0.1, 16});
