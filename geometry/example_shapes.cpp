@@ -26,6 +26,15 @@ size_t quantised_index(size_t block, size_t j, size_t r, size_t lane, size_t n) 
   return ((block * n + j) * 3 + r / 2) * 16 + 2 * lane + r % 2;
 }
 
+// An affine piece's map, its 21 numbers (A row-major, t, B row-major), at a vertex's rest x − c and n
+// (`rest`, six numbers): A (x − c) + t and B n.
+void affine_at(const double* m, const double* rest, glm::dvec3& position, glm::dvec3& normal) {
+  for (int r = 0; r < 3; ++r) {
+    position[r] = m[3 * r] * rest[0] + m[3 * r + 1] * rest[1] + m[3 * r + 2] * rest[2] + m[9 + r];
+    normal[r] = m[12 + 3 * r] * rest[3] + m[13 + 3 * r] * rest[4] + m[14 + 3 * r] * rest[5];
+  }
+}
+
 bool finite(const glm::dvec3& p) {
   return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
 }
@@ -417,11 +426,11 @@ std::vector<float> ExampleShapes::basis() const {
     const double* x = &affine_rest_[6 * k];
     float* rows_of = &out[(own + k) * 6 * rows];
     for (size_t j = 0; j < n; ++j) {
-      const double* m = &affine_maps_[(static_cast<size_t>(affine_piece_[k]) * n + j) * 21];
+      glm::dvec3 position, normal;
+      affine_at(&affine_maps_[(static_cast<size_t>(affine_piece_[k]) * n + j) * 21], x, position, normal);
       for (int r = 0; r < 3; ++r) {
-        rows_of[r * rows + j] = static_cast<float>(m[3 * r] * x[0] + m[3 * r + 1] * x[1] + m[3 * r + 2] * x[2] + m[9 + r]);
-        rows_of[(3 + r) * rows + j] =
-            static_cast<float>(m[12 + 3 * r] * x[3] + m[13 + 3 * r] * x[4] + m[14 + 3 * r] * x[5]);
+        rows_of[r * rows + j] = static_cast<float>(position[r]);
+        rows_of[(3 + r) * rows + j] = static_cast<float>(normal[r]);
       }
     }
   }
@@ -547,15 +556,11 @@ void ExampleShapes::apply(const ExampleFrame& frame, std::vector<glm::dvec3>& po
                      std::min(end, blocks), turn, positions.data(), normals.data());
     const size_t last = std::min((std::max(end, blocks) - blocks) * kAffineChunk, affine_vertices_.size());
     for (size_t k = (std::max(begin, blocks) - blocks) * kAffineChunk; k < last; ++k) {
-      const double* m = &combined_[21 * static_cast<size_t>(affine_piece_[k])];
-      const double* x = &affine_rest_[6 * k];
+      glm::dvec3 position, change;
+      affine_at(&combined_[21 * static_cast<size_t>(affine_piece_[k])], &affine_rest_[6 * k], position, change);
       const int v = affine_vertices_[k];
-      positions[v] += glm::dvec3(m[0] * x[0] + m[1] * x[1] + m[2] * x[2] + m[9],
-                                 m[3] * x[0] + m[4] * x[1] + m[5] * x[2] + m[10],
-                                 m[6] * x[0] + m[7] * x[1] + m[8] * x[2] + m[11]);
-      const glm::dvec3 normal = normals[v] + glm::dvec3(m[12] * x[3] + m[13] * x[4] + m[14] * x[5],
-                                                        m[15] * x[3] + m[16] * x[4] + m[17] * x[5],
-                                                        m[18] * x[3] + m[19] * x[4] + m[20] * x[5]);
+      positions[v] += position;
+      const glm::dvec3 normal = normals[v] + change;
       const double length = glm::length(normal);
       if (length > 1e-12) normals[v] = normal * (1.0 / length);
     }
