@@ -69,6 +69,22 @@ class ExperimentalShell : public MeshDeformer {
 
  protected:
   const ShellDeformer& shell() const { return static_cast<const ShellDeformer&>(shell_->base()); }
+  // positions_ from per-vertex weight rows (the shell's, after its deform): a vertex without a row keeps
+  // the shell's position, the others x' = rigid(start(v) + Σ_j w_j term(k_j, v)), k_j the row's markers.
+  template <class Start, class Term>
+  void blend(const ShellWeights& w, Start start, Term term) {
+    const ShellDeformer& s = shell();
+    positions_.resize(mesh_.positions.size());
+    for (size_t v = 0; v < mesh_.positions.size(); ++v) {
+      if (w.offsets[v] == w.offsets[v + 1]) {
+        positions_[v] = s.positions()[v];
+        continue;
+      }
+      glm::dvec3 x = start(v);
+      for (int j = w.offsets[v]; j < w.offsets[v + 1]; ++j) x += w.weights[j] * term(w.markers[j], v);
+      positions_[v] = s.frame().rigid.apply(x);
+    }
+  }
   // The normals of the mesh at positions_.
   void finish() {
     Mesh deformed = mesh_;
@@ -111,20 +127,11 @@ class RotatingShell final : public ExperimentalShell {
       }
       rotation[k] = best_rigid_transform(from, to).rotation;
     }
-    const ShellWeights& w = s.weights();
-    positions_.resize(mesh_.positions.size());
-    for (size_t v = 0; v < mesh_.positions.size(); ++v) {
-      if (w.offsets[v] == w.offsets[v + 1]) {
-        positions_[v] = s.positions()[v];
-        continue;
-      }
-      glm::dvec3 x(0.0);
-      for (int j = w.offsets[v]; j < w.offsets[v + 1]; ++j) {
-        const int k = w.markers[j];
-        x += w.weights[j] * (rotation[k] * (mesh_.positions[v] - rest[k]) + rest[k] + frame.displacements[k]);
-      }
-      positions_[v] = frame.rigid.apply(x);
-    }
+    blend(
+        s.weights(), [](size_t) { return glm::dvec3(0.0); },
+        [&](int k, size_t v) {
+          return rotation[k] * (mesh_.positions[v] - rest[k]) + rest[k] + frame.displacements[k];
+        });
     finish();
   }
 
@@ -143,19 +150,10 @@ class AnisotropicShell final : public ExperimentalShell {
       : ExperimentalShell(std::move(shell), rest), stretched_(std::move(stretched)) {}
   void deform(std::span<const glm::dvec3> markers) override {
     shell_->deform(markers);  // the rigid fit and the displacements
-    const ShellDeformer& s = shell();
-    const ShellFrame& frame = s.frame();
-    const ShellWeights& w = stretched_.weights();
-    positions_.resize(mesh_.positions.size());
-    for (size_t v = 0; v < mesh_.positions.size(); ++v) {
-      if (w.offsets[v] == w.offsets[v + 1]) {
-        positions_[v] = s.positions()[v];
-        continue;
-      }
-      glm::dvec3 x = mesh_.positions[v];
-      for (int j = w.offsets[v]; j < w.offsets[v + 1]; ++j) x += w.weights[j] * frame.displacements[w.markers[j]];
-      positions_[v] = frame.rigid.apply(x);
-    }
+    const ShellFrame& frame = shell().frame();
+    blend(
+        stretched_.weights(), [&](size_t v) { return mesh_.positions[v]; },
+        [&](int k, size_t) { return frame.displacements[k]; });
     finish();
   }
 
