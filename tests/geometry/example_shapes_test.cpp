@@ -52,6 +52,11 @@ Synthetic make_synthetic(int count, unsigned seed = 7) {
 // magnitude over the examples (here at most 0.1), three components to a distance.
 constexpr double kStored = 0.1 * 1.7321 / 65532.0 + 1e-7;
 
+// Example j's residual as the shapes keep it: in the example's head frame.
+glm::dvec3 in_head_frame(const Synthetic& s, int j, const glm::dvec3& residual) {
+  return glm::transpose(best_rigid_transform(s.rest, s.examples[j].markers).rotation) * residual;
+}
+
 std::vector<glm::dvec3> base_positions() {
   std::vector<glm::dvec3> p(kVertices);
   for (int v = 0; v < kVertices; ++v) p[v] = glm::dvec3(v, 0.5 * v, -v) * 0.01;
@@ -141,8 +146,7 @@ TEST(ExampleShapes, WeightsRecoverMixturesAndTurnWithTheHead) {
   for (int v = 0; v < kVertices; ++v) {
     glm::dvec3 expected(0.0);
     for (int j = 0; j < 5; ++j) {  // each residual kept in its example's head frame
-      const glm::dmat3 back = glm::transpose(best_rigid_transform(s.rest, s.examples[j].markers).rotation);
-      expected += still.weights[j] * (back * s.examples[j].position_residual[v]);
+      expected += still.weights[j] * in_head_frame(s, j, s.examples[j].position_residual[v]);
     }
     double weight = 0.0;
     for (double w : still.weights) weight += std::abs(w);
@@ -194,8 +198,8 @@ TEST(ExampleShapes, StoredResidualsAreWithinTheirPrecisionAndApplyAsStored) {
       double largest = 0.0;
       std::vector<double> truth(6);
       for (int j = 0; j < 6; ++j) {
-        const glm::dmat3 back = glm::transpose(best_rigid_transform(s.rest, s.examples[j].markers).rotation);
-        const glm::dvec3 value = back * (r < 3 ? s.examples[j].position_residual[v] : s.examples[j].normal_residual[v]);
+        const glm::dvec3 value =
+            in_head_frame(s, j, r < 3 ? s.examples[j].position_residual[v] : s.examples[j].normal_residual[v]);
         truth[j] = value[r % 3];
         largest = std::max(largest, std::abs(truth[j]));
       }
@@ -287,8 +291,7 @@ TEST(ExampleShapes, RigidPiecesAreCorrectedByOneMapEach) {
     const int v = mapped->vertices()[i];
     if (v >= 60) continue;
     for (int j = 0; j < 5; ++j) {
-      const glm::dmat3 back = glm::transpose(best_rigid_transform(s.rest, s.examples[j].markers).rotation);
-      const glm::dvec3 p = back * s.examples[j].position_residual[v];
+      const glm::dvec3 p = in_head_frame(s, j, s.examples[j].position_residual[v]);
       for (int c = 0; c < 3; ++c) EXPECT_NEAR(stored[(i * 6 + c) * rows + j], p[c], 1e-5) << v;
     }
   }
