@@ -37,17 +37,15 @@ void Studio::frame(int width, int height, double seconds) {
   height_ = height;
   settings_.width = width;
   settings_.height = height;
+  // The take plays on the bound mesh: showing it binds first (a stage that fails says why instead).
+  if (show_take_ && !session_->has_binding() && !session_->stage_error()) start_binding();
   if (binding_thread_.joinable()) {
     // The session is the binding thread's until it is done: show its progress and nothing else.
     if (!binding_done_) {
       binding_progress_frame();
       return;
     }
-    binding_thread_.join();
-    if (session_->stage_error())
-      message(session_->stage_error()->message, true);
-    else
-      message(fmt::format("bound in {:.0f} ms", 1000.0 * session_->last_bind_seconds()));
+    finish_binding();
   }
   ++frames_drawn_;
   buttons_.clear();  // the probe lists what this frame shows
@@ -116,6 +114,15 @@ void Studio::start_binding() {
     session_->update(true);
     binding_done_ = true;
   });
+}
+
+void Studio::finish_binding() {
+  if (!binding_thread_.joinable()) return;
+  binding_thread_.join();
+  if (session_->stage_error())
+    message(session_->stage_error()->message, true);
+  else
+    message(fmt::format("bound in {:.0f} ms", 1000.0 * session_->last_bind_seconds()));
 }
 
 void Studio::binding_progress_frame() {
@@ -341,12 +348,14 @@ int run_studio(const StudioOptions& options) {
         auto result = studio.action(command);
         if (result && command.name == "screenshot") {
           one_frame(1.0 / 60);
+          studio.finish_binding();
           studio.session().wait_for_deformer();
           one_frame(1.0 / 60);
           one_frame(1.0 / 60);
           write_screenshots(studio.take_pending_screenshots());
         } else if (result && (command.name == "show_panel" || command.name == "set_view" || command.name == "play")) {
           one_frame(1.0 / 60);
+          studio.finish_binding();  // showing the take binds: the session is the script's again after it
         }
         return result;
       });
@@ -358,6 +367,7 @@ int run_studio(const StudioOptions& options) {
       }
     }
     one_frame(1.0 / 60);
+    studio.finish_binding();
     studio.session().wait_for_deformer();
     one_frame(1.0 / 60);
     one_frame(1.0 / 60);

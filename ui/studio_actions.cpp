@@ -41,7 +41,7 @@ const std::vector<StudioAction>& studio_actions() {
         "view settings"},
        &Studio::set_view_action},
       {{"frame_vertex", R"({"vertex": int})", "frames a mesh vertex"}, &Studio::frame_vertex_action},
-      {{"play", R"({"playing": bool, "gpu": bool}?)", "shows the take and plays (or pauses) it"}, &Studio::play_action},
+      {{"play", R"({"playing": bool, "gpu": bool}?)", "shows the take and plays (or pauses) it (an unbound scene is bound first)"}, &Studio::play_action},
       {{"screenshot", R"({"path": string})", "writes the window as PNG after the next frame"},
        &Studio::screenshot_action},
       {{"draw_boundary", R"({"name": string}?)",

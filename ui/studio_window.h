@@ -80,6 +80,8 @@ class Studio {
   // Screenshots asked for by the last script, written after the next frame.
   std::vector<std::filesystem::path> take_pending_screenshots() { return std::exchange(pending_screenshots_, {}); }
   StudioSession& session() { return *session_; }
+  // Waits for a bind running on its own thread and says how it went (scripts, before their next command).
+  void finish_binding();
   bool quit_requested() const { return quit_; }
   // Where markers and buttons are on screen, for tests that drive the studio with real input.
   nlohmann::json probe() const;

@@ -204,7 +204,7 @@ TEST(Studio, AHeadlessRunKeepsUnsavedEdits) {
 
 // A scene with example shapes: the Animation panel's switch takes them off and on in the viewport, and
 // the panel shows the frame's gate and weights (a panel that binds the scene mid-frame must not leave the
-// viewport with a stale GPU scene).
+// viewport with a stale GPU scene). Playing the take binds the scene first: there is no bind in the script.
 TEST(Studio, ExampleShapesSwitchInTheAnimationPanel) {
   auto dir = test::temporary_dir();
   test::write_example_scene(dir, 3, false);  // the examples are set in the studio
@@ -212,7 +212,7 @@ TEST(Studio, ExampleShapesSwitchInTheAnimationPanel) {
     return "screenshot {\"path\": \"" + (dir / (std::string(name) + ".png")).string() + "\"}\n";
   };
   const std::string script =
-      "show_panel {\"name\": \"Animation\"}\nplay {\"playing\": false}\nbind\nset_frame {\"frame\": 6}\n"
+      "show_panel {\"name\": \"Animation\"}\nplay {\"playing\": false}\nset_frame {\"frame\": 6}\n"
       "set_view {\"markers\": false, \"performer\": false}\n" +
       shot("before") +
       "set_examples {\"meshes\": [\"examples\"]}\n"
