@@ -523,9 +523,10 @@ const std::vector<Definition>& definitions() {
              a.fail(fmt::format("piece '{}' moves by '{}'", piece.name, name));
          scene.motions.erase(found);
        }},
-      {{"set_examples", R"({"meshes": [path, ...], "ridge": number?, "gate": [number, number]?})",
+      {{"set_examples",
+        R"({"meshes": [path, ...], "ridge": number?, "gate": [number, number]?, "inside_gate": [number, number]?})",
         "sets the example shapes (mesh files or folders, relative to the scene file; [] removes them) and turns "
-        "them on; ridge and gate omitted: chosen by leave-one-out"},
+        "them on; ridge and gates omitted: chosen by leave-one-out (the pieces' inside_gate: gate, if given)"},
        [](Scene& scene, const Arguments& a) {
          if (!a.has("meshes")) a.fail("missing argument \"meshes\"");
          ExamplesSpec examples;
@@ -537,15 +538,12 @@ const std::vector<Definition>& definitions() {
            if (*examples.ridge < 0.0 || *examples.ridge > 1e6)
              a.fail(fmt::format("ridge {} is outside [0, 1e6]", *examples.ridge));
          }
-         if (a.has("gate")) {
-           const auto& gate = a.raw("gate");
-           if (!gate.is_array() || gate.size() != 2 || !gate[0].is_number() || !gate[1].is_number())
-             a.fail("\"gate\" is [e0, e1], two numbers");
-           examples.gate = std::array<double, 2>{gate[0].get<double>(), gate[1].get<double>()};
-           if (!((*examples.gate)[0] >= 0.0 && (*examples.gate)[0] <= (*examples.gate)[1] &&
-                 (*examples.gate)[1] <= 1.0))
-             a.fail(fmt::format("gate [{}, {}] must rise within [0, 1]", (*examples.gate)[0], (*examples.gate)[1]));
-         }
+         for (const char* key : {"gate", "inside_gate"})
+           if (a.has(key)) {
+             auto read = example_gate(a.raw(key));
+             if (!read) a.fail(fmt::format("\"{}\" {}", key, read.error().message));
+             (std::string(key) == "gate" ? examples.gate : examples.inside_gate) = *read;
+           }
          if (examples.meshes.empty()) examples = {};
          scene.examples = examples;
          scene.deformer.examples = !examples.meshes.empty();

@@ -42,6 +42,15 @@ int Scene::marker_index(std::string_view name) const {
   return -1;
 }
 
+Expected<std::array<double, 2>> example_gate(const json& value) {
+  if (!value.is_array() || value.size() != 2 || !value[0].is_number() || !value[1].is_number())
+    return Error{"is [e0, e1], two numbers"};
+  const std::array<double, 2> gate = {value[0].get<double>(), value[1].get<double>()};
+  if (!(gate[0] >= 0.0 && gate[0] <= gate[1] && gate[1] <= 1.0))
+    return Error{fmt::format("[{}, {}] must rise within [0, 1]", gate[0], gate[1])};
+  return gate;
+}
+
 namespace {
 
 const std::set<std::string> known_keys = {"format",       "version",    "units",     "axes",       "mesh",
@@ -356,7 +365,8 @@ void read_pieces(const Reader& reader, const json& document, const std::map<std:
   }
 }
 
-// "examples": "FOLDER" or ["FILE" | "FOLDER", ...], or {"meshes": those, "ridge": λ, "gate": [e0, e1]}.
+// "examples": "FOLDER" or ["FILE" | "FOLDER", ...], or {"meshes": those, "ridge": λ, "gate": [e0, e1],
+// "inside_gate": [e0, e1]}.
 ExamplesSpec read_examples(const Reader& reader, const json& examples) {
   using type = json::value_t;
   ExamplesSpec spec;
@@ -386,16 +396,14 @@ ExamplesSpec read_examples(const Reader& reader, const json& examples) {
     if (!(*spec.ridge >= 0.0 && *spec.ridge <= 1e6))
       reader.fail("/examples/ridge", fmt::format("examples: ridge {} is outside [0, 1e6]", *spec.ridge));
   }
-  if (const json& gate = reader.member(examples, "/examples", "gate", type::array, false); !gate.is_null()) {
-    if (gate.size() != 2 || !gate[0].is_number() || !gate[1].is_number())
-      reader.fail("/examples/gate", "examples: gate is [e0, e1], two numbers");
-    spec.gate = std::array<double, 2>{gate[0].get<double>(), gate[1].get<double>()};
-    if (!((*spec.gate)[0] >= 0.0 && (*spec.gate)[0] <= (*spec.gate)[1] && (*spec.gate)[1] <= 1.0))
-      reader.fail("/examples/gate",
-                  fmt::format("examples: gate [{}, {}] must rise within [0, 1]", (*spec.gate)[0], (*spec.gate)[1]));
-  }
+  for (const char* key : {"gate", "inside_gate"})
+    if (const json& gate = reader.member(examples, "/examples", key, type::array, false); !gate.is_null()) {
+      auto read = example_gate(gate);
+      if (!read) reader.fail(std::string("/examples/") + key, std::string("examples: ") + key + " " + read.error().message);
+      (std::string(key) == "gate" ? spec.gate : spec.inside_gate) = *read;
+    }
   for (const auto& [key, value] : examples.items())
-    if (key != "meshes" && key != "ridge" && key != "gate")
+    if (key != "meshes" && key != "ridge" && key != "gate" && key != "inside_gate")
       reader.fail("/examples/" + key, fmt::format("examples: unknown key '{}'", key));
   return spec;
 }
@@ -912,12 +920,14 @@ std::string scene_json(const Scene& scene) {
   if (!scene.examples.meshes.empty()) {
     const ExamplesSpec& examples = scene.examples;
     json meshes = examples.meshes.size() == 1 ? json(examples.meshes[0]) : json(examples.meshes);
-    if (!examples.ridge && !examples.gate) {
+    if (!examples.ridge && !examples.gate && !examples.inside_gate) {
       document["examples"] = meshes;
     } else {
       document["examples"] = {{"meshes", meshes}};
       if (examples.ridge) document["examples"]["ridge"] = *examples.ridge;
       if (examples.gate) document["examples"]["gate"] = {(*examples.gate)[0], (*examples.gate)[1]};
+      if (examples.inside_gate)
+        document["examples"]["inside_gate"] = {(*examples.inside_gate)[0], (*examples.inside_gate)[1]};
     }
   }
   if (!scene.edge_offsets.empty()) {

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include <glm/vec3.hpp>
+#include <nlohmann/json_fwd.hpp>
 
 #include "geometry/axes.h"
 #include "geometry/camera.h"
@@ -87,6 +88,7 @@ struct ExamplesSpec {
   std::vector<std::string> meshes;  // as written in the file
   std::optional<double> ridge;
   std::optional<std::array<double, 2>> gate;
+  std::optional<std::array<double, 2>> inside_gate;  // the scene's pieces'; none: chosen (or `gate`, if given)
   bool operator==(const ExamplesSpec&) const = default;
 };
 
@@ -148,6 +150,9 @@ struct Scene {
   std::filesystem::path resolve(const std::string& relative) const;
   int marker_index(std::string_view name) const;  // -1 when absent
 };
+
+// An example-shapes gate as the scene and the commands write it: [e0, e1], rising within [0, 1].
+Expected<std::array<double, 2>> example_gate(const nlohmann::json& value);
 
 Expected<Scene> parse_scene(std::string_view text, const std::filesystem::path& path);
 Expected<Scene> load_scene(const std::filesystem::path& path);

@@ -1,6 +1,7 @@
 #include "app/scene_examples.h"
 
 #include "app/scene_deformer.h"
+#include "app/scene_pieces.h"
 
 #include <algorithm>
 #include <cmath>
@@ -105,6 +106,18 @@ Expected<ExampleShapes> make_scene_example_shapes(const Scene& scene, const Mesh
   ExampleShapeOptions options;
   options.ridge = scene.examples.ridge;
   options.gate = scene.examples.gate;
+  options.inside_gate = scene.examples.inside_gate ? scene.examples.inside_gate : scene.examples.gate;
+  // The scene's pieces (the mouth's interior, teeth, eyes: where no marker sits) are gated apart from
+  // the skin.
+  if (!scene.pieces.empty()) {
+    options.inside.assign(mesh.positions.size(), 0);
+    const auto groups = vertex_groups(mesh);
+    for (const PieceSpec& piece : scene.pieces) {
+      auto vertices = piece_vertices(piece, mesh.positions.size(), groups);
+      if (!vertices) return Error{where + ": " + vertices.error().message};
+      for (int v : *vertices) options.inside[v] = 1;
+    }
+  }
   // Tried as affine pieces (where the examples move a set rigidly, one map per example corrects it): the
   // vertices each motion moves rigidly, those of them in each of the mesh's connected pieces, then the
   // connected pieces.
@@ -171,6 +184,7 @@ std::string with_example_weights(const std::string& report, const ExampleShapes&
                         {"marker_displacement_rms", e.displacement},
                         {"explained_by_the_others", e.explained},
                         {"gate", e.gate},
+                        {"inside_gate", e.inside_gate},
                         {"deformer_alone_mean_error", e.alone},
                         {"left_out_mean_error", e.left_out},
                         {"deformer_alone_normal_error", e.normal_alone},
@@ -179,6 +193,7 @@ std::string with_example_weights(const std::string& report, const ExampleShapes&
   for (size_t f = 0; f < weights.size(); ++f)
     frames.push_back({{"frame", first_frame + static_cast<int>(f)},
                       {"gate", weights[f].gate},
+                      {"inside_gate", weights[f].inside_gate},
                       {"explained", weights[f].explained},
                       {"weights", weights[f].weights}});
   document["examples"] = {{"names", examples.names()},
@@ -186,7 +201,9 @@ std::string with_example_weights(const std::string& report, const ExampleShapes&
                           {"ridge_chosen_by_leave_one_out", r.ridge_chosen},
                           {"gate", r.gate},
                           {"gate_chosen_by_leave_one_out", r.gate_chosen},
+                          {"inside_gate", r.inside_gate},
                           {"corrected_vertices", r.vertices},
+                          {"inside_vertices", r.inside_vertices},
                           {"leave_one_out", left_out},
                           {"frames", frames}};
   return document.dump(2) + "\n";

@@ -8,6 +8,7 @@
 //
 //   facewarp_example_accuracy SCENE EXPRESSION_DIR OUT_DIR
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 
@@ -152,7 +153,7 @@ int main(int argc, char** argv) {
   // The three results for one target from example shapes `gated` and `open`.
   struct Three {
     Score alone, gated, open;
-    double explained = 0.0, gate = 0.0;
+    double explained = 0.0, gate = 0.0, inside_gate = 0.0;
     std::vector<glm::dvec3> positions[2];
     std::vector<double> errors[2];
   };
@@ -172,6 +173,7 @@ int main(int argc, char** argv) {
         t.positions[1] = positions;
         t.explained = frame.explained;
         t.gate = frame.gate;
+        t.inside_gate = frame.inside_gate;
       } else {
         t.open = judge.score(positions, normals, target);
       }
@@ -214,14 +216,15 @@ int main(int argc, char** argv) {
   Mesh target = neutral;
   const std::string header =
       "| expression | alone: skin mean / max | inside | normal ° | gated: skin mean / max | inside | normal ° | "
-      "gate (explained) | gate open: skin mean / max | inside | normal ° "
+      "gate, inside (explained) | gate open: skin mean / max | inside | normal ° "
       "|\n|---|---|---|---|---|---|---|---|---|---|---|\n";
 
   // Leave one example out.
   std::string left_out_table = header;
   double sum[3] = {0, 0, 0};
-  double worst_ratio = 0.0;
-  std::string worst_name;
+  // The worst left-out expression gated, against the deformer alone: on the skin, inside, over all vertices.
+  std::array<double, 3> worst_ratio = {0.0, 0.0, 0.0};
+  std::array<std::string, 3> worst_name;
   const auto start = std::chrono::steady_clock::now();
   for (size_t j = 0; j < all->names.size(); ++j) {
     fmt::print(stderr, "\rleaving out {}/{}", j + 1, all->names.size());
@@ -234,21 +237,25 @@ int main(int argc, char** argv) {
     }
     target.positions = all->positions[j];
     Three t = judge_three(target, *gated, *open);
-    left_out_table += fmt::format("| {} | {} | {} | {:.2f} ({:.2f}) | {} |\n", all->names[j], cell(t.alone),
-                                  cell(t.gated), t.gate, t.explained, cell(t.open));
+    left_out_table += fmt::format("| {} | {} | {} | {:.2f}, {:.2f} ({:.2f}) | {} |\n", all->names[j], cell(t.alone),
+                                  cell(t.gated), t.gate, t.inside_gate, t.explained, cell(t.open));
     sum[0] += t.alone.skin;
     sum[1] += t.gated.skin;
     sum[2] += t.open.skin;
     if (moves_jaw(all->names[j])) piece_row(all->names[j] + " (left out)", t, target);
-    if (t.alone.all > 0.0 && t.gated.all / t.alone.all > worst_ratio) {
-      worst_ratio = t.gated.all / t.alone.all;
-      worst_name = all->names[j];
-    }
+    const std::array<double, 3> alone_of = {t.alone.skin, t.alone.inside, t.alone.all},
+                                gated_of = {t.gated.skin, t.gated.inside, t.gated.all};
+    for (int k = 0; k < 3; ++k)
+      if (alone_of[k] > 0.0 && gated_of[k] / alone_of[k] > worst_ratio[k]) {
+        worst_ratio[k] = gated_of[k] / alone_of[k];
+        worst_name[k] = all->names[j];
+      }
     if (all->names[j] == "jawOpen" || all->names[j] == "mouthSmile_L") {
       picture(out / fmt::format("left_out_{}_alone.png", all->names[j]), neutral, t.positions[0], t.errors[0],
               fmt::format("{} left out: the deformer alone", all->names[j]));
       picture(out / fmt::format("left_out_{}_examples.png", all->names[j]), neutral, t.positions[1], t.errors[1],
-              fmt::format("{} left out: with the other examples (gate {:.2f})", all->names[j], t.gate));
+              fmt::format("{} left out: with the other examples (gate {:.2f}, inside {:.2f})", all->names[j], t.gate,
+                          t.inside_gate));
     }
   }
   fmt::print(stderr, "\n");
@@ -279,8 +286,8 @@ int main(int argc, char** argv) {
     for (size_t v = 0; v < target.positions.size(); ++v) target.positions[v] = pa[v] + pb[v] - neutral.positions[v];
     Three t = judge_three(target, *gated, *open);
     if (moves_jaw(a) || moves_jaw(b)) piece_row(a + " + " + b, t, target);
-    mixed_table += fmt::format("| {} + {} | {} | {} | {:.2f} ({:.2f}) | {} |\n", a, b, cell(t.alone), cell(t.gated),
-                               t.gate, t.explained, cell(t.open));
+    mixed_table += fmt::format("| {} + {} | {} | {} | {:.2f}, {:.2f} ({:.2f}) | {} |\n", a, b, cell(t.alone),
+                               cell(t.gated), t.gate, t.inside_gate, t.explained, cell(t.open));
     mixed_sum[0] += t.alone.skin;
     mixed_sum[1] += t.gated.skin;
     mixed_sum[2] += t.open.skin;
@@ -292,6 +299,27 @@ int main(int argc, char** argv) {
               fmt::format("{} + {}: with the examples", a, b));
     }
   }
+  // Each example from its own markers, every expression an example: how far the ridge's shrinkage
+  // leaves it (the mean over the head of the worst example, and the worst vertex of any).
+  double own_mean = 0.0, own_max = 0.0;
+  std::string own_mean_name, own_max_name;
+  for (size_t j = 0; j < all->names.size(); ++j) {
+    const auto& kept = gated->names();  // not those whose markers do not move
+    if (std::find(kept.begin(), kept.end(), all->names[j]) == kept.end()) continue;
+    target.positions = all->positions[j];
+    const Three t = judge_three(target, *gated, *open);
+    double largest = 0.0;
+    for (size_t v = 0; v < target.positions.size(); ++v)
+      largest = std::max(largest, judge.to_mm * glm::distance(t.positions[1][v], target.positions[v]));
+    if (t.gated.all > own_mean) {
+      own_mean = t.gated.all;
+      own_mean_name = all->names[j];
+    }
+    if (largest > own_max) {
+      own_max = largest;
+      own_max_name = all->names[j];
+    }
+  }
   const ExampleShapeReport& r = gated->report();
   std::string report = fmt::format(
       "# Example shapes on {}\n\n{} deformer; {} expressions from {}. Errors in mm (skin: the scene's region "
@@ -299,18 +327,23 @@ int main(int argc, char** argv) {
       "the skin.\n\n"
       "## Each expression left out (rebuilt from its markers with the other {})\n\n{}\n"
       "Mean skin error: alone {:.3f}, gated {:.3f} ({:+.1f} %), gate open {:.3f} ({:+.1f} %); the worst left-out "
-      "expression gated, over all vertices: {} ({:+.1f} %). {:.0f} s for the {} rebuilds.\n\n"
+      "expression gated, on the skin: {} ({:+.1f} %), inside: {} ({:+.1f} %), over all vertices: {} ({:+.1f} %). "
+      "{:.0f} s for the {} rebuilds.\n\n"
       "## Mixtures of two expressions (every expression an example)\n\n{}\n"
       "Mean skin error: alone {:.3f}, gated {:.3f} ({:+.1f} %), gate open {:.3f} ({:+.1f} %).\n\n"
-      "All {} examples: ridge {:g} and gate [{:g}, {:g}] by leave-one-out; {} vertices corrected; set up in "
-      "{:.0f} ms.\n\n"
+      "All {} examples: ridge {:g}, gate [{:g}, {:g}] and inside [{:g}, {:g}] by leave-one-out; {} vertices "
+      "corrected, {} of them inside; set up in {:.0f} ms. Each example from its own markers: {:.3f} mm mean over "
+      "the head at worst ({}), {:.2f} mm at the worst vertex ({}).\n\n"
       "## The pieces that move with the jaw, under the poses that move it (mean mm)\n\n{}",
       argv[1], to_string(spec.kind), all->names.size(), argv[2], judge.skin.size(), judge.inside.size(),
       all->names.size() - 1, left_out_table, sum[0] / n, sum[1] / n, 100.0 * (sum[1] / sum[0] - 1.0), sum[2] / n,
-      100.0 * (sum[2] / sum[0] - 1.0), worst_name, 100.0 * (worst_ratio - 1.0), seconds, all->names.size(), mixed_table,
+      100.0 * (sum[2] / sum[0] - 1.0), worst_name[0], 100.0 * (worst_ratio[0] - 1.0), worst_name[1],
+      100.0 * (worst_ratio[1] - 1.0), worst_name[2], 100.0 * (worst_ratio[2] - 1.0), seconds, all->names.size(),
+      mixed_table,
       mixed_sum[0] / std::max(1, mixed), mixed_sum[1] / std::max(1, mixed), 100.0 * (mixed_sum[1] / mixed_sum[0] - 1.0),
       mixed_sum[2] / std::max(1, mixed), 100.0 * (mixed_sum[2] / mixed_sum[0] - 1.0), all->names.size(), r.ridge,
-      r.gate[0], r.gate[1], r.vertices, r.setup_ms, piece_table);
+      r.gate[0], r.gate[1], r.inside_gate[0], r.inside_gate[1], r.vertices, r.inside_vertices, r.setup_ms, own_mean,
+      own_mean_name, own_max, own_max_name, piece_table);
   if (auto written = write_file_atomically(out / "examples.md", report); !written) {
     fmt::print(stderr, "error: {}\n", written.error().message);
     return 1;

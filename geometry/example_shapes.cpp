@@ -46,23 +46,41 @@ double gate_of(double explained, const std::array<double, 2>& gate) {
 
 // Leave-one-example-out for one λ: per example, the others' coefficients for its markers, how much they
 // explain, and the mean error of the correction g Σ c_k r_k against its own residual, in positions and in
-// normals, tabulated for g = 0, 0.1, …, 1 (at g = 0: the deformer alone) over a sample of the vertices.
+// normals, tabulated for g = 0, 0.1, …, 1 (at g = 0: the deformer alone) over a sample of the vertices,
+// apart for the two groups (outside, inside).
 struct LeftOut {
   static constexpr int steps = 10;
+  using Table = std::array<double, steps + 1>;
   double explained = 0.0;
-  std::array<double, steps + 1> position{}, normal{};
-  static double at(const std::array<double, steps + 1>& table, double g) {
+  std::array<Table, 2> position{}, normal{};  // per group
+  std::array<double, 2> samples{};            // per group
+  static double at(const Table& table, double g) {
     const double x = std::clamp(g, 0.0, 1.0) * steps;
     const int i = std::min(static_cast<int>(x), steps - 1);
     return table[i] + (x - i) * (table[i + 1] - table[i]);
   }
   // Relative to the deformer alone, positions and normals alike: 1 is no change.
-  double position_ratio(double g) const { return position[0] > 0.0 ? at(position, g) / position[0] : 1.0; }
-  double normal_ratio(double g) const { return normal[0] > 0.0 ? at(normal, g) / normal[0] : 1.0; }
+  double position_ratio(int group, double g) const {
+    return position[group][0] > 0.0 ? at(position[group], g) / position[group][0] : 1.0;
+  }
+  double normal_ratio(int group, double g) const {
+    return normal[group][0] > 0.0 ? at(normal[group], g) / normal[group][0] : 1.0;
+  }
+  // Over both groups, each with its gate.
+  double position_at(double g, double inside) const { return both(position, g, inside); }
+  double normal_at(double g, double inside) const { return both(normal, g, inside); }
+
+ private:
+  double both(const std::array<Table, 2>& table, double g, double inside) const {
+    const double all = samples[0] + samples[1];
+    return all > 0.0 ? (samples[0] * at(table[0], g) + samples[1] * at(table[1], inside)) / all : 0.0;
+  }
 };
 
-// `residuals`: per sampled vertex six rows (position xyz, normal xyz), one column per example.
-std::vector<LeftOut> leave_one_out(const Eigen::MatrixXd& ata, const Eigen::MatrixXd& residuals, double lambda) {
+// `residuals`: per sampled vertex six rows (position xyz, normal xyz), one column per example;
+// `inside`: per sampled vertex, its group.
+std::vector<LeftOut> leave_one_out(const Eigen::MatrixXd& ata, const Eigen::MatrixXd& residuals,
+                                   const std::vector<char>& inside, double lambda) {
   const int n = static_cast<int>(ata.rows());
   const Eigen::Index samples = residuals.rows() / 6;
   std::vector<LeftOut> out(n);
@@ -85,17 +103,21 @@ std::vector<LeftOut> leave_one_out(const Eigen::MatrixXd& ata, const Eigen::Matr
     Eigen::VectorXd full = Eigen::VectorXd::Zero(n);
     for (int a = 0; a < m; ++a) full(others[a]) = c(a);
     const Eigen::VectorXd correction = residuals * full;
+    for (Eigen::Index i = 0; i < samples; ++i) out[j].samples[inside[i]] += 1.0;
     for (int step = 0; step <= LeftOut::steps; ++step) {
       const double g = static_cast<double>(step) / LeftOut::steps;
-      double position = 0.0, normal = 0.0;
+      std::array<double, 2> position{}, normal{};
       for (Eigen::Index i = 0; i < samples; ++i) {
         const auto own = residuals.col(j).segment(6 * i, 6);
         const auto made = correction.segment(6 * i, 6);
-        position += (own.head(3) - g * made.head(3)).norm();
-        normal += (own.tail(3) - g * made.tail(3)).norm();
+        position[inside[i]] += (own.head(3) - g * made.head(3)).norm();
+        normal[inside[i]] += (own.tail(3) - g * made.tail(3)).norm();
       }
-      out[j].position[step] = position / static_cast<double>(std::max<Eigen::Index>(samples, 1));
-      out[j].normal[step] = normal / static_cast<double>(std::max<Eigen::Index>(samples, 1));
+      for (int group = 0; group < 2; ++group) {
+        const double count = std::max(out[j].samples[group], 1.0);
+        out[j].position[group][step] = position[group] / count;
+        out[j].normal[group][step] = normal[group] / count;
+      }
     }
   }
   return out;
@@ -218,48 +240,67 @@ Expected<ExampleShapes> make_example_shapes(std::span<const glm::dvec3> rest_mar
 
   // The vertices with a residual somewhere: those of the affine pieces, and the others, corrected per vertex.
   const double tolerance = 1e-7 * size;
+  if (!options.inside.empty() && options.inside.size() != vertex_count)
+    return Error{fmt::format("{} inside flags for {} vertices", options.inside.size(), vertex_count)};
+  auto inside_of = [&](int v) -> char { return options.inside.empty() ? 0 : (options.inside[v] ? 1 : 0); };
   std::vector<char> affine(vertex_count, 0);
   if (options.rest_positions.size() == vertex_count && options.rest_normals.size() == vertex_count) {
-    for (const std::vector<int>& candidate : options.pieces) {
-      std::vector<int> piece;  // the candidate's vertices not yet in an affine piece
-      for (int v : candidate) {
-        if (v < 0 || static_cast<size_t>(v) >= vertex_count) return Error{fmt::format("piece vertex {} out of range", v)};
-        if (!affine[v]) piece.push_back(v);
+    for (const std::vector<int>& candidate : options.pieces)
+      for (const char group : {char{0}, char{1}}) {
+        std::vector<int> piece;  // the candidate's vertices of the group not yet in an affine piece
+        for (int v : candidate) {
+          if (v < 0 || static_cast<size_t>(v) >= vertex_count)
+            return Error{fmt::format("piece vertex {} out of range", v)};
+          if (!affine[v] && inside_of(v) == group) piece.push_back(v);
+        }
+        if (piece.size() < 8) continue;  // not worth a map
+        const size_t index = shapes.affine_maps_.size() / (21 * static_cast<size_t>(n));
+        if (!fit_affine_piece(piece, options.rest_positions, options.rest_normals, examples, turn, 1e-5 * size,
+                              shapes.affine_maps_, shapes.affine_rest_))
+          continue;
+        shapes.affine_piece_inside_.push_back(group);
+        for (int v : piece) {
+          affine[v] = 1;
+          shapes.affine_vertices_.push_back(v);
+          shapes.affine_piece_.push_back(static_cast<int>(index));
+        }
       }
-      if (piece.size() < 8) continue;  // not worth a map
-      const size_t index = shapes.affine_maps_.size() / (21 * static_cast<size_t>(n));
-      if (!fit_affine_piece(piece, options.rest_positions, options.rest_normals, examples, turn, 1e-5 * size,
-                            shapes.affine_maps_, shapes.affine_rest_))
-        continue;
-      for (int v : piece) {
-        affine[v] = 1;
-        shapes.affine_vertices_.push_back(v);
-        shapes.affine_piece_.push_back(static_cast<int>(index));
-      }
-    }
   }
-  for (size_t v = 0; v < vertex_count; ++v) {
-    bool any = false;
-    for (const auto& e : examples)
-      any = any || glm::length(e.position_residual[v]) > tolerance || glm::length(e.normal_residual[v]) > 1e-7;
-    if (any && !affine[v]) shapes.vertices_.push_back(static_cast<int>(v));
+  // Corrected per vertex: those outside, then those inside, each group in whole blocks.
+  for (const char group : {char{0}, char{1}}) {
+    if (group == 1) shapes.first_inside_block_ = shapes.block_vertices_.size() / kBlock;
+    for (size_t v = 0; v < vertex_count; ++v) {
+      if (affine[v] || inside_of(static_cast<int>(v)) != group) continue;
+      bool any = false;
+      for (const auto& e : examples)
+        any = any || glm::length(e.position_residual[v]) > tolerance || glm::length(e.normal_residual[v]) > 1e-7;
+      if (!any) continue;
+      shapes.vertices_.push_back(static_cast<int>(v));
+      shapes.inside_.push_back(group);
+      shapes.block_vertices_.push_back(static_cast<int>(v));
+    }
+    shapes.block_vertices_.resize((shapes.block_vertices_.size() + kBlock - 1) / kBlock * kBlock, -1);
   }
   const size_t own = shapes.vertices_.size();
-  shapes.block_vertices_ = shapes.vertices_;
-  shapes.block_vertices_.resize((shapes.vertices_.size() + kBlock - 1) / kBlock * kBlock, -1);
   shapes.vertices_.insert(shapes.vertices_.end(), shapes.affine_vertices_.begin(), shapes.affine_vertices_.end());
+  for (int piece : shapes.affine_piece_) shapes.inside_.push_back(shapes.affine_piece_inside_[piece]);
   shapes.combined_.assign(shapes.affine_maps_.size() / std::max<size_t>(n, 1), 0.0);
 
   // The per-vertex residuals, and a sample of all for the cross-validation.
   const size_t stride = std::max<size_t>(1, shapes.vertices_.size() / 4000);
   Eigen::MatrixXd residuals(6 * ((shapes.vertices_.size() + stride - 1) / stride), n);
+  std::vector<char> sample_inside;
   const size_t blocks = shapes.block_vertices_.size() / kBlock;
   shapes.quantised_.assign(blocks * n * 6 * kBlock, 0);
   shapes.scales_.assign(blocks * 6 * kBlock, 0.0f);
   std::vector<double> values(6 * static_cast<size_t>(n));
+  size_t slot = 0;  // in block_vertices_
   for (size_t i = 0; i < shapes.vertices_.size(); ++i) {
     const int v = shapes.vertices_[i];
-    const size_t block = i / kBlock, lane = i % kBlock;
+    if (i < own)
+      while (shapes.block_vertices_[slot] != v) ++slot;
+    const size_t block = slot / kBlock, lane = slot % kBlock;
+    if (i % stride == 0) sample_inside.push_back(shapes.inside_[i]);
     for (int j = 0; j < n; ++j) {
       const glm::dvec3 p = turn[j] * examples[j].position_residual[v];
       const glm::dvec3 q = turn[j] * examples[j].normal_residual[v];
@@ -294,49 +335,62 @@ Expected<ExampleShapes> make_example_shapes(std::span<const glm::dvec3> rest_mar
   const Eigen::MatrixXd ata = a.transpose() * a;
   const double scale = std::max(ata.trace() / n, 1e-300);
 
-  // λ and the gate: given, or the best under leave-one-example-out with no example's loss above the bound.
+  // λ and the gates: given, or the best under leave-one-example-out with no example's loss above the bound
+  // in either group.
   ExampleShapeReport& report = shapes.report_;
   std::vector<double> ridges = {1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0};
   if (options.ridge) ridges = {*options.ridge};
-  std::vector<std::array<double, 2>> gates;
-  if (options.gate) {
-    gates = {*options.gate};
-  } else {
-    for (double high_end : {0.5, 0.7, 0.8, 0.9, 0.95, 0.98, 0.99, 0.995})
-      for (double width : {0.05, 0.1, 0.2, 0.3, 0.5}) gates.push_back({high_end - width, high_end});
-    gates.push_back({2.0, 2.0});  // closed: the deformer alone
-  }
+  std::vector<std::array<double, 2>> candidates;
+  for (double high_end : {0.5, 0.7, 0.8, 0.9, 0.95, 0.98, 0.99, 0.995})
+    for (double width : {0.05, 0.1, 0.2, 0.3, 0.5}) candidates.push_back({high_end - width, high_end});
+  candidates.push_back({2.0, 2.0});  // closed: the deformer alone
+  const std::vector<std::array<double, 2>> gates = options.gate ? std::vector{*options.gate} : candidates,
+                                           inside_gates =
+                                               options.inside_gate ? std::vector{*options.inside_gate} : candidates;
   const double bound = 1.0 + options.max_loss;
+  // The best gate of a group for one λ's leave-one-out, and its total (max() where none is within the bound).
+  auto best_gate = [&](const std::vector<LeftOut>& left_out, int group,
+                       const std::vector<std::array<double, 2>>& tried) -> std::pair<std::array<double, 2>, double> {
+    std::pair<std::array<double, 2>, double> best{tried.front(), std::numeric_limits<double>::max()};
+    for (const auto& gate : tried) {
+      double total = 0.0;
+      bool within = true;
+      for (const LeftOut& l : left_out) {
+        const double g = gate_of(l.explained, gate), p = l.position_ratio(group, g), q = l.normal_ratio(group, g);
+        total += p + q;
+        within = within && p <= bound && q <= bound;
+      }
+      if ((within || tried.size() == 1) && total < best.second) best = {gate, total};
+    }
+    return best;
+  };
   double best = std::numeric_limits<double>::max();
   report.ridge = ridges.front();
   report.gate = gates.front();
+  report.inside_gate = inside_gates.front();
   std::vector<LeftOut> best_left_out;
   if (n >= 2) {
     for (double ridge : ridges) {
-      const std::vector<LeftOut> left_out = leave_one_out(ata, residuals, std::max(ridge, 1e-9) * scale);
-      for (const auto& gate : gates) {
-        double total = 0.0;
-        bool within = true;
-        for (const LeftOut& l : left_out) {
-          const double g = gate_of(l.explained, gate), p = l.position_ratio(g), q = l.normal_ratio(g);
-          total += p + q;
-          within = within && p <= bound && q <= bound;
-        }
-        if (!within && gates.size() > 1) continue;
-        if (total < best) {
-          best = total;
-          report.ridge = ridge;
-          report.gate = gate;
-          best_left_out = left_out;
-        }
+      const std::vector<LeftOut> left_out =
+          leave_one_out(ata, residuals, sample_inside, std::max(ridge, 1e-9) * scale);
+      const auto outside = best_gate(left_out, 0, gates), inside = best_gate(left_out, 1, inside_gates);
+      if (outside.second + inside.second < best) {
+        best = outside.second + inside.second;
+        report.ridge = ridge;
+        report.gate = outside.first;
+        report.inside_gate = inside.first;
+        best_left_out = left_out;
       }
     }
-  } else if (!options.gate) {
-    report.gate = {0.9, 0.99};  // one example: nothing to cross-validate with
+  } else {
+    // One example: nothing to cross-validate with.
+    if (!options.gate) report.gate = {0.9, 0.99};
+    if (!options.inside_gate) report.inside_gate = {0.9, 0.99};
   }
   report.ridge_chosen = !options.ridge && n >= 2;
   report.gate_chosen = !options.gate && n >= 2;
   shapes.gate_ = report.gate;
+  shapes.inside_gate_ = report.inside_gate;
 
   // (AᵀA + λI)⁻¹Aᵀ, row-major.
   Eigen::MatrixXd system = ata;
@@ -348,7 +402,7 @@ Expected<ExampleShapes> make_example_shapes(std::span<const glm::dvec3> rest_mar
   shapes.gram_.assign(ata.data(), ata.data() + ata.size());
   shapes.lambda_ = std::max(report.ridge, 1e-9) * scale;
   shapes.local_.resize(rows);
-  shapes.scaled_.assign(static_cast<size_t>(n), 0.0f);
+  shapes.scaled_.assign(2 * static_cast<size_t>(n), 0.0f);
   shapes.at_rest_ = 1e-12 * scale;
 
   for (int j = 0; j < n; ++j) {
@@ -359,15 +413,17 @@ Expected<ExampleShapes> make_example_shapes(std::span<const glm::dvec3> rest_mar
       const LeftOut& l = best_left_out[j];
       e.explained = l.explained;
       e.gate = gate_of(l.explained, report.gate);
-      e.alone = l.position[0];
-      e.left_out = LeftOut::at(l.position, e.gate);
-      e.normal_alone = l.normal[0];
-      e.normal_left_out = LeftOut::at(l.normal, e.gate);
+      e.inside_gate = gate_of(l.explained, report.inside_gate);
+      e.alone = l.position_at(0.0, 0.0);
+      e.left_out = l.position_at(e.gate, e.inside_gate);
+      e.normal_alone = l.normal_at(0.0, 0.0);
+      e.normal_left_out = l.normal_at(e.gate, e.inside_gate);
     }
     report.examples.push_back(e);
     shapes.names_.push_back(examples[j].name);
   }
   report.vertices = static_cast<int>(shapes.vertices_.size());
+  report.inside_vertices = static_cast<int>(std::count(shapes.inside_.begin(), shapes.inside_.end(), 1));
   report.affine_vertices = static_cast<int>(shapes.affine_vertices_.size());
   report.affine_pieces = static_cast<int>(shapes.combined_.size() / 21);
   report.setup_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
@@ -377,7 +433,7 @@ Expected<ExampleShapes> make_example_shapes(std::span<const glm::dvec3> rest_mar
 void ExampleShapes::coefficients(std::span<const glm::dvec3> markers, ExampleFrame& frame) const {
   const size_t n = names_.size(), rows = local_.size();
   frame.weights.assign(n, 0.0);
-  frame.explained = frame.gate = 0.0;
+  frame.explained = frame.gate = frame.inside_gate = 0.0;
   frame.head = best_rigid_transform(rest_markers_, markers, head_markers_, rest_set_, moved_set_);
   if (n == 0 || markers.size() * 3 != rows) return;
   const glm::dmat3 turn = glm::transpose(frame.head.rotation);
@@ -405,13 +461,16 @@ void ExampleShapes::coefficients(std::span<const glm::dvec3> markers, ExampleFra
   const double unexplained = std::max(0.0, dd - 2.0 * (fitted + lambda_ * lambda_part) + fitted);
   frame.explained = 1.0 - unexplained / dd;
   frame.gate = gate_of(frame.explained, gate_);
+  frame.inside_gate = gate_of(frame.explained, inside_gate_);
 }
 
 std::vector<float> ExampleShapes::basis() const {
   const size_t n = names_.size(), rows = stride(), own = vertices_.size() - affine_vertices_.size();
   std::vector<float> out(vertices_.size() * 6 * rows, 0.0f);
-  for (size_t i = 0; i < own; ++i) {
-    const size_t block = i / kBlock, lane = i % kBlock;
+  size_t slot = 0;  // in block_vertices_
+  for (size_t i = 0; i < own; ++i, ++slot) {
+    while (block_vertices_[slot] != vertices_[i]) ++slot;
+    const size_t block = slot / kBlock, lane = slot % kBlock;
     for (size_t r = 0; r < 6; ++r) {
       const float step = scales_[(block * 6 + r) * kBlock + lane];
       for (size_t j = 0; j < n; ++j) {
@@ -525,16 +584,22 @@ __attribute__((target_clones("arch=x86-64-v3", "default"))) void correct_blocks(
 
 void ExampleShapes::apply(const ExampleFrame& frame, std::vector<glm::dvec3>& positions,
                           std::vector<glm::dvec3>& normals, ParallelFor* pool) const {
-  if (frame.gate <= 0.0 || vertices_.empty()) return;
+  const std::array<double, 2> gates = {frame.gate, frame.inside_gate};
+  if ((gates[0] <= 0.0 && gates[1] <= 0.0) || vertices_.empty()) return;
   const size_t n = names_.size();
-  for (size_t j = 0; j < n; ++j) scaled_[j] = static_cast<float>(frame.gate * frame.weights[j]);
+  for (size_t j = 0; j < n; ++j) {
+    scaled_[j] = static_cast<float>(gates[0] * frame.weights[j]);
+    scaled_[n + j] = static_cast<float>(gates[1] * frame.weights[j]);
+  }
   const glm::dmat3 turn = frame.head.rotation;
   // The affine pieces' maps combined, and turned: R A, R t, R B (row-major).
   for (size_t piece = 0; piece < combined_.size() / 21; ++piece) {
+    const double gate = gates[affine_piece_inside_[piece]];
+    if (gate <= 0.0) continue;  // not applied
     double sum[21] = {};
     for (size_t j = 0; j < n; ++j) {
       const double* m = &affine_maps_[(piece * n + j) * 21];
-      const double c = frame.gate * frame.weights[j];
+      const double c = gate * frame.weights[j];
       for (int k = 0; k < 21; ++k) sum[k] += c * m[k];
     }
     double* out = &combined_[piece * 21];
@@ -551,11 +616,17 @@ void ExampleShapes::apply(const ExampleFrame& frame, std::vector<glm::dvec3>& po
   const size_t blocks = block_vertices_.size() / kBlock,
                chunks = (affine_vertices_.size() + kAffineChunk - 1) / kAffineChunk;
   auto body = [&](size_t begin, size_t end) {
-    if (begin < blocks)
-      correct_blocks(quantised_.data(), scales_.data(), scaled_.data(), n, block_vertices_.data(), begin,
-                     std::min(end, blocks), turn, positions.data(), normals.data());
+    // The blocks outside, then those inside, each group's with its own gate (none where it is shut).
+    for (int group = 0; group < 2; ++group) {
+      const size_t first = std::max(begin, group == 0 ? size_t{0} : first_inside_block_),
+                   last = std::min(end, group == 0 ? first_inside_block_ : blocks);
+      if (first < last && gates[group] > 0.0)
+        correct_blocks(quantised_.data(), scales_.data(), scaled_.data() + group * n, n, block_vertices_.data(),
+                       first, last, turn, positions.data(), normals.data());
+    }
     const size_t last = std::min((std::max(end, blocks) - blocks) * kAffineChunk, affine_vertices_.size());
     for (size_t k = (std::max(begin, blocks) - blocks) * kAffineChunk; k < last; ++k) {
+      if (gates[affine_piece_inside_[affine_piece_[k]]] <= 0.0) continue;
       glm::dvec3 position, change;
       affine_at(&combined_[21 * static_cast<size_t>(affine_piece_[k])], &affine_rest_[6 * k], position, change);
       const int v = affine_vertices_[k];

@@ -440,9 +440,10 @@ void GpuDeformer::attach_examples(const ExampleShapes& examples) {
   const size_t rows = 6 * examples.stride();
   const std::vector<float> residuals = examples.basis();
   std::vector<float> basis(header + residuals.size(), std::bit_cast<float>(int32_t{-1}));
+  // Per mesh vertex: its first residual float, shifted up one bit, the low bit set where it is gated as inside.
   std::vector<int> first(static_cast<size_t>(mesh_vertex_count_), -1);
   for (size_t i = 0; i < examples.vertices().size(); ++i)
-    first[examples.vertices()[i]] = static_cast<int>(header + i * rows);
+    first[examples.vertices()[i]] = static_cast<int>((header + i * rows) * 2 + (examples.inside()[i] ? 1 : 0));
   for (int i = 0; i < render_vertex_count_; ++i)
     basis[i] = std::bit_cast<float>(static_cast<int32_t>(first[render_to_mesh_[i]]));
   std::copy(residuals.begin(), residuals.end(), basis.begin() + static_cast<std::ptrdiff_t>(header));
@@ -450,7 +451,7 @@ void GpuDeformer::attach_examples(const ExampleShapes& examples) {
   glBindBuffer(GL_SHADER_STORAGE_BUFFER, example_basis_buffer_);
   glBufferData(GL_SHADER_STORAGE_BUFFER, static_cast<GLsizeiptr>(basis.size() * sizeof(float)), basis.data(),
                GL_STATIC_DRAW);
-  example_staging_.assign(std::max<size_t>(n, 1), 0.0f);
+  example_staging_.assign(std::max<size_t>(2 * n, 1), 0.0f);
   if (!example_weight_buffer_) glGenBuffers(1, &example_weight_buffer_);
   glBindBuffer(GL_SHADER_STORAGE_BUFFER, example_weight_buffer_);
   glBufferData(GL_SHADER_STORAGE_BUFFER, static_cast<GLsizeiptr>(example_staging_.size() * sizeof(float)), nullptr,
@@ -473,11 +474,14 @@ size_t GpuDeformer::upload_example_frame(std::span<const glm::dvec3> markers) {
     return 0;
   }
   examples_->coefficients(markers, example_frame_);
-  for (size_t k = 0; k < example_frame_.weights.size(); ++k)
+  const size_t n = example_frame_.weights.size();
+  for (size_t k = 0; k < n; ++k) {
     example_staging_[k] = static_cast<float>(example_frame_.gate * example_frame_.weights[k]);
-  if (example_frame_.gate <= 0.0) return 0;  // the shader skips the correction
+    example_staging_[n + k] = static_cast<float>(example_frame_.inside_gate * example_frame_.weights[k]);
+  }
+  if (!corrects()) return 0;  // the shader skips the correction
   glBindBuffer(GL_SHADER_STORAGE_BUFFER, example_weight_buffer_);
-  const size_t bytes = example_frame_.weights.size() * sizeof(float);
+  const size_t bytes = 2 * n * sizeof(float);
   glBufferSubData(GL_SHADER_STORAGE_BUFFER, 0, static_cast<GLsizeiptr>(bytes), example_staging_.data());
   glBindBuffer(GL_SHADER_STORAGE_BUFFER, 0);
   return bytes + 9 * sizeof(float);  // and the head's rotation as a uniform
@@ -624,7 +628,7 @@ void GpuDeformer::bind_for_drawing(const ShaderProgram& program) const {
     program.set("piece_head_rotation", glm::mat3(head.rotation));
     program.set("piece_head_translation", glm::vec3(head.rotation * centre_ + head.translation - centre_));
   }
-  const bool correct = has_examples() && !predeformed_ && example_frame_.gate > 0.0;
+  const bool correct = has_examples() && !predeformed_ && corrects();
   program.set("examples", correct ? 1 : 0);
   if (correct) {
     program.set("example_count", static_cast<int>(example_frame_.weights.size()));

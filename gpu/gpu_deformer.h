@@ -130,6 +130,7 @@ class GpuDeformer {
   // The pieces' frame for these markers, the anchors placed by BIDS on S' or by the shell's sums.
   size_t upload_piece_frame(std::span<const glm::dvec3> markers, bool by_shell);  // bytes sent
   size_t upload_example_frame(std::span<const glm::dvec3> markers);               // bytes sent
+  bool corrects() const { return example_frame_.gate > 0.0 || example_frame_.inside_gate > 0.0; }
 
   ControlSurface surface_{ControlMesh{}};
   Binding binding_;

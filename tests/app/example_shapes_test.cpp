@@ -274,7 +274,8 @@ TEST(ExampleShapesScene, TheKeyReadsAndWritesBack) {
     return test::replace(base, "\n  \"deformer\"", "\n  \"examples\": " + examples + ",\n  \"deformer\"");
   };
   for (const std::string& form : {std::string(R"("shapes")"), std::string(R"(["a.obj", "b.ply.gz"])"),
-                                  std::string(R"({"meshes": "shapes", "ridge": 0.01, "gate": [0.6, 0.9]})")}) {
+                                  std::string(R"({"meshes": "shapes", "ridge": 0.01, "gate": [0.6, 0.9]})"),
+                                  std::string(R"({"meshes": "shapes", "inside_gate": [0.9, 0.99]})")}) {
     auto scene = parse_scene(with(form), "scene.json");
     ASSERT_TRUE(scene.ok()) << scene.error().message;
     EXPECT_TRUE(scene->deformer.examples);
@@ -289,6 +290,11 @@ TEST(ExampleShapesScene, TheKeyReadsAndWritesBack) {
 
   EXPECT_NE(test::error_of(with("[]")).find("examples: no meshes given"), std::string::npos);
   EXPECT_NE(test::error_of(with(R"({"meshes": "a", "gate": [0.9, 0.5]})")).find("must rise within [0, 1]"),
+            std::string::npos);
+  EXPECT_NE(test::error_of(with(R"({"meshes": "a", "inside_gate": [0.5, 2]})"))
+                .find("examples: inside_gate [0.5, 2] must rise within [0, 1] (examples/inside_gate)"),
+            std::string::npos);
+  EXPECT_NE(test::error_of(with(R"({"meshes": "a", "inside_gate": [0.5]})")).find("inside_gate is [e0, e1]"),
             std::string::npos);
   EXPECT_NE(test::error_of(with(R"({"meshes": "a", "ridge": -1})")).find("ridge -1 is outside"), std::string::npos);
   EXPECT_NE(test::error_of(with(R"({"meshes": "a", "lambda": 1})")).find("examples: unknown key 'lambda'"),

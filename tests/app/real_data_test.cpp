@@ -287,7 +287,7 @@ TEST(RealData, IctExamplesLeftOutAndMixed) {
     const double count = static_cast<double>((only ? *only : every).size());
     return std::pair{10.0 * before / count, 10.0 * after / count};
   };
-  for (const char* name : {"jawOpen", "mouthSmile_L", "browDown_L", "mouthFunnel"}) {
+  for (const char* name : {"jawOpen", "mouthSmile_L", "browDown_L", "mouthFunnel", "eyeWide_L"}) {
     SCOPED_TRACE(name);
     const size_t j = index(name);
     ASSERT_LT(j, all.names.size());

@@ -173,6 +173,82 @@ TEST(ExampleShapes, LeaveOneOutChoosesWhatDoesNotHurtTheLeftOutExample) {
   EXPECT_EQ(r.vertices, kVertices);
 }
 
+TEST(ExampleShapes, InsideVerticesAreGatedApart) {
+  // Four shapes and their sums two by two: each example is explained by the others. Outside (the first
+  // half of the vertices) the residual is a fixed linear map of the markers' displacement, so the others
+  // rebuild it; inside it is each example's own noise, which they rebuild wrongly. The choice opens the
+  // outside gate and keeps the inside one shut; a frame corrects outside and leaves inside as it was.
+  Synthetic base = make_synthetic(4, 5);
+  std::vector<ExampleShape> examples = base.examples;
+  for (int a = 0; a < 4; ++a)
+    for (int b = a + 1; b < 4; ++b) {
+      ExampleShape sum;
+      sum.name = base.examples[a].name + "+" + base.examples[b].name;
+      for (int m = 0; m < kMarkers; ++m)
+        sum.markers.push_back(base.examples[a].markers[m] + base.examples[b].markers[m] - base.rest[m]);
+      examples.push_back(sum);
+    }
+  std::mt19937 random(3);
+  std::uniform_real_distribution<double> uniform(-1.0, 1.0);
+  std::vector<char> inside(kVertices, 0);
+  for (int v = kVertices / 2; v < kVertices; ++v) inside[v] = 1;
+  for (ExampleShape& e : examples) {
+    e.position_residual.assign(kVertices, glm::dvec3(0.0));
+    e.normal_residual.assign(kVertices, glm::dvec3(0.0));
+    for (int v = 0; v < kVertices; ++v) {
+      if (inside[v]) {
+        e.position_residual[v] = glm::dvec3(uniform(random), uniform(random), uniform(random)) * 0.1;
+      } else {
+        for (int m = 0; m < kMarkers; ++m)
+          e.position_residual[v] += std::cos(0.37 * (v + 3 * m)) * 0.05 * (e.markers[m] - base.rest[m]);
+      }
+    }
+  }
+  ExampleShapeOptions options;
+  options.inside = inside;
+  auto shapes = make_example_shapes(base.rest, {}, examples, options);
+  ASSERT_TRUE(shapes) << shapes.error().message;
+  const ExampleShapeReport& r = shapes->report();
+  EXPECT_EQ(r.inside_vertices, kVertices / 2);
+  for (const auto& e : r.examples) {
+    EXPECT_GT(e.gate, 0.5) << e.name;
+    EXPECT_EQ(e.inside_gate, 0.0) << e.name;
+    EXPECT_LT(e.left_out, e.alone) << e.name;  // outside gains, inside as the deformer left it
+  }
+  // The same choice with one gate for both: the inside's loss keeps the outside from its gain.
+  options.inside.clear();
+  auto together = make_example_shapes(base.rest, {}, examples, options);
+  ASSERT_TRUE(together) << together.error().message;
+  double apart = 0.0, one = 0.0;
+  for (size_t j = 0; j < examples.size(); ++j) {
+    apart += r.examples[j].left_out / r.examples[j].alone;
+    one += together->report().examples[j].left_out / together->report().examples[j].alone;
+  }
+  EXPECT_LT(apart, one);
+  // A mixture of two examples: outside corrected, inside untouched.
+  std::vector<glm::dvec3> markers(kMarkers);
+  for (int m = 0; m < kMarkers; ++m)
+    markers[m] = 0.5 * (examples[0].markers[m] + examples[5].markers[m]);
+  ExampleFrame frame;
+  shapes->coefficients(markers, frame);
+  EXPECT_GT(frame.gate, 0.0);
+  EXPECT_EQ(frame.inside_gate, 0.0);
+  auto positions = base_positions();
+  auto normals = base_normals();
+  ParallelFor pool(2);
+  shapes->apply(frame, positions, normals, &pool);
+  const auto rest = base_positions();
+  double outside_moved = 0.0;
+  for (int v = 0; v < kVertices; ++v)
+    if (inside[v]) {
+      EXPECT_EQ(positions[v], rest[v]) << v;
+      EXPECT_EQ(normals[v], glm::dvec3(0, 0, 1)) << v;
+    } else {
+      outside_moved = std::max(outside_moved, glm::distance(positions[v], rest[v]));
+    }
+  EXPECT_GT(outside_moved, 1e-3);
+}
+
 TEST(ExampleShapes, StoredResidualsAreWithinTheirPrecisionAndApplyAsStored) {
   // Examples whose residuals differ in size by four orders of magnitude: each stored value is within
   // 1/65532 of the largest of its vertex and row, and a frame adds exactly what is stored.
