@@ -182,7 +182,7 @@ void Studio::take_section() {
       std::string top;
       for (size_t k = 0; k < std::min<size_t>(3, order.size()) && k < names.size(); ++k)
         top += fmt::format("{}{} {:.2f}", k ? ", " : "", names[order[k]], shown.weights[order[k]]);
-      ImGui::Text("gate %.2f, inside %.2f (explained %.0f%%): %s", shown.gate, shown.inside_gate,
+      ImGui::TextWrapped("gate %.2f, inside %.2f (explained %.0f%%): %s", shown.gate, shown.inside_gate,
                   100.0 * shown.explained, ascii_text(top).c_str());
     }
   }
