@@ -297,9 +297,6 @@ Expected<ExampleShapes> make_example_shapes(std::span<const glm::dvec3> rest_mar
   size_t slot = 0;  // in block_vertices_
   for (size_t i = 0; i < shapes.vertices_.size(); ++i) {
     const int v = shapes.vertices_[i];
-    if (i < own)
-      while (shapes.block_vertices_[slot] != v) ++slot;
-    const size_t block = slot / kBlock, lane = slot % kBlock;
     if (i % stride == 0) sample_inside.push_back(shapes.inside_[i]);
     for (int j = 0; j < n; ++j) {
       const glm::dvec3 p = turn[j] * examples[j].position_residual[v];
@@ -314,6 +311,8 @@ Expected<ExampleShapes> make_example_shapes(std::span<const glm::dvec3> rest_mar
       }
     }
     if (i >= own) continue;  // in an affine piece
+    while (shapes.block_vertices_[slot] != v) ++slot;
+    const size_t block = slot / kBlock, lane = slot % kBlock;
     // Rows in pairs: the first row's value is read from its word as (value << 16), the second's as the
     // whole word, so the second is rounded with the first's bits below it taken into account.
     for (int r = 0; r < 6; ++r) {
