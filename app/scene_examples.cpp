@@ -173,6 +173,38 @@ std::string example_weights_csv(const ExampleShapes& examples, std::span<const E
   return text;
 }
 
+ExampleTakeSummary summarise_example_weights(std::span<const ExampleFrame> weights) {
+  ExampleTakeSummary summary;
+  summary.frames = static_cast<int>(weights.size());
+  std::vector<double> explained;
+  for (const ExampleFrame& w : weights) {
+    summary.gate_open += w.gate > 0.0;
+    summary.inside_gate_open += w.inside_gate > 0.0;
+    explained.push_back(w.explained);
+  }
+  if (!explained.empty()) {
+    std::sort(explained.begin(), explained.end());
+    summary.explained_median = explained[explained.size() / 2];
+    summary.explained_max = explained.back();
+  }
+  return summary;
+}
+
+std::string describe_example_take(const ExampleShapes& examples, const ExampleTakeSummary& summary) {
+  const ExampleShapeReport& r = examples.report();
+  std::string text = fmt::format(
+      "examples: the gate opened on {} of {} frames{}; they explain a median {:.0f} % of the markers' motion, at "
+      "most {:.0f} % (the gate opens from {:.0f} %)",
+      summary.gate_open, summary.frames,
+      r.inside_vertices > 0 ? fmt::format(" (the pieces' on {})", summary.inside_gate_open) : std::string(),
+      100.0 * summary.explained_median, 100.0 * summary.explained_max, 100.0 * std::min(r.gate[0], 1.0));
+  if (summary.frames > 0 && summary.gate_open == 0)
+    text +=
+        ": they explain too little of this take to correct it; examples closer to the performance (both sides of "
+        "each expression, sculpts or scans of the performer) would";
+  return text;
+}
+
 std::string with_example_weights(const std::string& report, const ExampleShapes& examples,
                                  std::span<const ExampleFrame> weights, int first_frame) {
   using nlohmann::ordered_json;
@@ -196,6 +228,7 @@ std::string with_example_weights(const std::string& report, const ExampleShapes&
                       {"inside_gate", weights[f].inside_gate},
                       {"explained", weights[f].explained},
                       {"weights", weights[f].weights}});
+  const ExampleTakeSummary summary = summarise_example_weights(weights);
   document["examples"] = {{"names", examples.names()},
                           {"ridge", r.ridge},
                           {"ridge_chosen_by_leave_one_out", r.ridge_chosen},
@@ -205,6 +238,11 @@ std::string with_example_weights(const std::string& report, const ExampleShapes&
                           {"corrected_vertices", r.vertices},
                           {"inside_vertices", r.inside_vertices},
                           {"leave_one_out", left_out},
+                          {"take", {{"frames", summary.frames},
+                                    {"gate_open", summary.gate_open},
+                                    {"inside_gate_open", summary.inside_gate_open},
+                                    {"explained_median", summary.explained_median},
+                                    {"explained_max", summary.explained_max}}},
                           {"frames", frames}};
   return document.dump(2) + "\n";
 }

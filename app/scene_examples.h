@@ -42,8 +42,17 @@ std::vector<ExampleFrame> example_weights(const ExampleShapes& examples,
                                           std::span<const std::vector<glm::dvec3>> frames);
 // "frame,gate,explained,NAME,..." and one row per frame (numbered from `first_frame`): the weights c.
 std::string example_weights_csv(const ExampleShapes& examples, std::span<const ExampleFrame> weights, int first_frame);
-// A take report (JSON text) with an "examples" object added: the names, the chosen ridge and gate, each
-// example's leave-one-out figures, and per frame its gate and weights.
+// How the examples met a take: the frames whose gates opened, and how much of the markers' motion the
+// examples explain (median and largest over the frames).
+struct ExampleTakeSummary {
+  int frames = 0, gate_open = 0, inside_gate_open = 0;
+  double explained_median = 0.0, explained_max = 0.0;
+};
+ExampleTakeSummary summarise_example_weights(std::span<const ExampleFrame> weights);
+// One line for the user: the summary, and what to do where the gates never opened.
+std::string describe_example_take(const ExampleShapes& examples, const ExampleTakeSummary& summary);
+// A take report (JSON text) with an "examples" object added: the names, the chosen ridge and gates, each
+// example's leave-one-out figures, the take's summary, and per frame its gates and weights.
 std::string with_example_weights(const std::string& report, const ExampleShapes& examples,
                                  std::span<const ExampleFrame> weights, int first_frame);
 

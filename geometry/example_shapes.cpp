@@ -386,6 +386,9 @@ Expected<ExampleShapes> make_example_shapes(std::span<const glm::dvec3> rest_mar
     if (!options.gate) report.gate = {0.9, 0.99};
     if (!options.inside_gate) report.inside_gate = {0.9, 0.99};
   }
+  // No vertex gated as inside: its gate is the skin's (nothing chose it).
+  if (std::find(shapes.inside_.begin(), shapes.inside_.end(), 1) == shapes.inside_.end())
+    report.inside_gate = report.gate;
   report.ridge_chosen = !options.ridge && n >= 2;
   report.gate_chosen = !options.gate && n >= 2;
   shapes.gate_ = report.gate;

@@ -133,6 +133,28 @@ TEST(ExampleShapesScene, TheBakesWeightsRecoverTheMixOfATake) {
   EXPECT_EQ(report["examples"]["names"].size(), 3u);
   EXPECT_EQ(report["examples"]["frames"].size(), 12u);
   EXPECT_NEAR(report["examples"]["frames"][5]["weights"][1].get<double>(), mix[5][1], 0.01);
+  // The take's summary: every frame a mix of the sculpts, so the gate opened on all of them.
+  EXPECT_NE(run.output.find("examples: the gate opened on 12 of 12 frames"), std::string::npos) << run.output;
+  EXPECT_EQ(run.output.find("explain too little"), std::string::npos) << run.output;
+  EXPECT_EQ(report["examples"]["take"]["gate_open"], 12);
+  EXPECT_GT(report["examples"]["take"]["explained_median"].get<double>(), 0.999);
+  // A take the examples do not explain: the summary says so and what would help.
+  {
+    auto pipeline = run_pipeline(made.path, Stage::binding);
+    ASSERT_TRUE(pipeline.ok()) << pipeline.error().message;
+    auto deformer = make_scene_deformer(*pipeline, 2);
+    ASSERT_TRUE(deformer.ok()) << deformer.error().message;
+    std::vector<ExampleFrame> frames(3);
+    for (size_t f = 0; f < frames.size(); ++f) frames[f].explained = 0.2 + 0.1 * static_cast<double>(f);
+    const ExampleTakeSummary summary = summarise_example_weights(frames);
+    EXPECT_EQ(summary.gate_open, 0);
+    EXPECT_DOUBLE_EQ(summary.explained_median, 0.3);
+    EXPECT_DOUBLE_EQ(summary.explained_max, 0.4);
+    const std::string text = describe_example_take(*example_shapes(**deformer), summary);
+    EXPECT_NE(text.find("the gate opened on 0 of 3 frames"), std::string::npos) << text;
+    EXPECT_NE(text.find("a median 30 % of the markers' motion, at most 40 %"), std::string::npos) << text;
+    EXPECT_NE(text.find("they explain too little of this take to correct it"), std::string::npos) << text;
+  }
 
   // --examples off: no weights to write.
   run = test::run(fmt::format("bake {} --out {} --format pc2 --examples off --weights {}", test::quoted(made.path),
