@@ -106,8 +106,10 @@ BindInput scene_bind_input(const Scene& scene, const Mesh& mesh, const SceneTopo
   // The openings' chords keep the region growing from crossing between the lips or lids where the
   // mesh joins them. Where the region has a hole of its own inside the loop (its border runs there),
   // the mesh keeps them apart itself, and a chord would only cut a lip whose inner side curls past it.
-  // The region's border edges (one triangle; UV seams welded), by their welded ends.
-  const WeldMap weld = weld_uv_seams(mesh);
+  // The region's border edges (one triangle; UV seams welded), by their welded ends; the weld is handed
+  // on to the binding.
+  input.weld = weld_uv_seams(mesh);
+  const WeldMap& weld = *input.weld;
   std::vector<uint64_t> edges;
   for (const auto& t : mesh.triangles) {
     if (!input.region.empty() && (!input.region[t[0]] || !input.region[t[1]] || !input.region[t[2]])) continue;

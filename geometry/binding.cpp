@@ -4,6 +4,7 @@
 #include <map>
 
 #include <algorithm>
+#include <optional>
 #include <cmath>
 #include <limits>
 #include <queue>
@@ -73,7 +74,9 @@ std::vector<std::vector<int>> nearest_markers(const Mesh& mesh, const BindInput&
     }
   // UV seams split one surface point into several file vertices: they are one point for the growth
   // (the mesh's pieces along its seams stay joined), inside the region.
-  WeldMap weld = weld_uv_seams(mesh);
+  std::optional<WeldMap> welded_here;
+  if (!input.weld) welded_here = weld_uv_seams(mesh);
+  const WeldMap& weld = input.weld ? *input.weld : *welded_here;
   std::vector<int> first(weld.welded_count(), -1);
   for (size_t v = 0; v < n; ++v) {
     int& f = first[weld.welded_of[v]];

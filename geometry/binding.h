@@ -10,6 +10,7 @@
 #include <array>
 #include <atomic>
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include <glm/vec2.hpp>
@@ -17,6 +18,7 @@
 
 #include "geometry/control_surface.h"
 #include "geometry/mesh.h"
+#include "geometry/mesh_setup.h"
 
 namespace facewarp {
 
@@ -85,6 +87,8 @@ struct BindInput {
   // bind while only the changed neighbourhood is projected again.
   const Binding* previous = nullptr;
   const ControlSurface* previous_surface = nullptr;
+  // The mesh's UV seams welded (weld_uv_seams), where the caller has them; none: bind welds them.
+  std::optional<WeldMap> weld;
 };
 
 struct Binding {
