@@ -335,9 +335,9 @@ int bake_command(const std::vector<std::string>& words) {
   auto report = std::filesystem::path(out) / "take_report.json";
   std::string report_text = animation_report_json(*animation, loaded->scene);
   if (examples) {
-    fmt::print(stderr, "facewarp: {}\n",
-               describe_example_take(*examples, summarise_example_weights(example_weights_of_frames)));
-    report_text = with_example_weights(report_text, *examples, example_weights_of_frames, first_frame);
+    const ExampleTakeSummary summary = summarise_example_weights(example_weights_of_frames);
+    fmt::print(stderr, "facewarp: {}\n", describe_example_take(*examples, summary));
+    report_text = with_example_weights(report_text, *examples, example_weights_of_frames, summary, first_frame);
     if (!weights_file.empty())
       if (auto saved = write_file_atomically(weights_file,
                                              example_weights_csv(*examples, example_weights_of_frames, first_frame));

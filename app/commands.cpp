@@ -538,11 +538,11 @@ const std::vector<Definition>& definitions() {
            if (*examples.ridge < 0.0 || *examples.ridge > 1e6)
              a.fail(fmt::format("ridge {} is outside [0, 1e6]", *examples.ridge));
          }
-         for (const char* key : {"gate", "inside_gate"})
+         for (auto [key, gate] : {std::pair{"gate", &examples.gate}, std::pair{"inside_gate", &examples.inside_gate}})
            if (a.has(key)) {
              auto read = example_gate(a.raw(key));
              if (!read) a.fail(fmt::format("\"{}\" {}", key, read.error().message));
-             (std::string(key) == "gate" ? examples.gate : examples.inside_gate) = *read;
+             *gate = *read;
            }
          if (examples.meshes.empty()) examples = {};
          scene.examples = examples;

@@ -396,11 +396,12 @@ ExamplesSpec read_examples(const Reader& reader, const json& examples) {
     if (!(*spec.ridge >= 0.0 && *spec.ridge <= 1e6))
       reader.fail("/examples/ridge", fmt::format("examples: ridge {} is outside [0, 1e6]", *spec.ridge));
   }
-  for (const char* key : {"gate", "inside_gate"})
-    if (const json& gate = reader.member(examples, "/examples", key, type::array, false); !gate.is_null()) {
-      auto read = example_gate(gate);
-      if (!read) reader.fail(std::string("/examples/") + key, std::string("examples: ") + key + " " + read.error().message);
-      (std::string(key) == "gate" ? spec.gate : spec.inside_gate) = *read;
+  for (auto [key, gate] : {std::pair{"gate", &spec.gate}, std::pair{"inside_gate", &spec.inside_gate}})
+    if (const json& value = reader.member(examples, "/examples", key, type::array, false); !value.is_null()) {
+      auto read = example_gate(value);
+      if (!read)
+        reader.fail(std::string("/examples/") + key, std::string("examples: ") + key + " " + read.error().message);
+      *gate = *read;
     }
   for (const auto& [key, value] : examples.items())
     if (key != "meshes" && key != "ridge" && key != "gate" && key != "inside_gate")

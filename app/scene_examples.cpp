@@ -1,8 +1,5 @@
 #include "app/scene_examples.h"
 
-#include "app/scene_deformer.h"
-#include "app/scene_pieces.h"
-
 #include <algorithm>
 #include <cmath>
 #include <set>
@@ -10,6 +7,8 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "app/scene_deformer.h"
+#include "app/scene_pieces.h"
 #include "geometry/mesh_io.h"
 #include "geometry/mesh_setup.h"
 
@@ -206,7 +205,8 @@ std::string describe_example_take(const ExampleShapes& examples, const ExampleTa
 }
 
 std::string with_example_weights(const std::string& report, const ExampleShapes& examples,
-                                 std::span<const ExampleFrame> weights, int first_frame) {
+                                 std::span<const ExampleFrame> weights, const ExampleTakeSummary& summary,
+                                 int first_frame) {
   using nlohmann::ordered_json;
   ordered_json document = ordered_json::parse(report);
   const ExampleShapeReport& r = examples.report();
@@ -228,7 +228,6 @@ std::string with_example_weights(const std::string& report, const ExampleShapes&
                       {"inside_gate", weights[f].inside_gate},
                       {"explained", weights[f].explained},
                       {"weights", weights[f].weights}});
-  const ExampleTakeSummary summary = summarise_example_weights(weights);
   document["examples"] = {{"names", examples.names()},
                           {"ridge", r.ridge},
                           {"ridge_chosen_by_leave_one_out", r.ridge_chosen},

@@ -52,8 +52,9 @@ ExampleTakeSummary summarise_example_weights(std::span<const ExampleFrame> weigh
 // One line for the user: the summary, and what to do where the gates never opened.
 std::string describe_example_take(const ExampleShapes& examples, const ExampleTakeSummary& summary);
 // A take report (JSON text) with an "examples" object added: the names, the chosen ridge and gates, each
-// example's leave-one-out figures, the take's summary, and per frame its gates and weights.
+// example's leave-one-out figures, the take's summary (of `weights`), and per frame its gates and weights.
 std::string with_example_weights(const std::string& report, const ExampleShapes& examples,
-                                 std::span<const ExampleFrame> weights, int first_frame);
+                                 std::span<const ExampleFrame> weights, const ExampleTakeSummary& summary,
+                                 int first_frame);
 
 }  // namespace facewarp

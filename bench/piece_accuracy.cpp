@@ -22,6 +22,7 @@
 #include "app/scene_deformer.h"
 #include "app/scene_pieces.h"
 #include "geometry/file_io.h"
+#include "geometry/head_stabilisation.h"
 #include "geometry/mesh_io.h"
 #include "geometry/rigid_transform.h"
 #include "geometry/trc.h"
@@ -46,11 +47,6 @@ struct Case {
   std::string name;
   Mesh target;
 };
-
-double turn_degrees(const glm::dmat3& r) {
-  const double c = std::clamp(0.5 * (r[0][0] + r[1][1] + r[2][2] - 1.0), -1.0, 1.0);
-  return std::acos(c) * 180.0 / std::numbers::pi;
-}
 
 // The rotation by `radians` about the unit `axis` (Rodrigues).
 glm::dmat3 rotation_about(const glm::dvec3& axis, double radians) {
@@ -151,7 +147,7 @@ std::string rigid_piece_turns(const Scene& scene, std::span<const SurfacePoint> 
       const RigidTransform back = inverse(h);
       turns.push_back({h, compose(back, best_rigid_transform(rest_moving, at_moving)),
                        compose(back, best_rigid_transform(rest_piece, at_piece))});
-      if (turn_degrees(turns.back().piece.rotation) > turn_degrees(turns[most].piece.rotation)) most = turns.size() - 1;
+      if (rotation_degrees(turns.back().piece) > rotation_degrees(turns[most].piece)) most = turns.size() - 1;
     }
     const Hinge hinge = hinge_of(turns[most].piece);
     text += fmt::format(
@@ -169,9 +165,9 @@ std::string rigid_piece_turns(const Scene& scene, std::span<const SurfacePoint> 
         at_moving.push_back(back.apply(evaluate(cases[c].target, points[m])));
       const RigidTransform about_hinge = best_hinge_turn(hinge, rest_moving, at_moving);
       text += fmt::format("| {} | {:.1f}° | {:.1f}° | {:.2f} | {:.1f}° | {:.2f} |\n", cases[c].name,
-                          turn_degrees(t.markers.rotation), turn_degrees(t.piece.rotation),
+                          rotation_degrees(t.markers), rotation_degrees(t.piece),
                           to_mm * mean_distance(compose(t.head, t.markers), neutral, cases[c].target, vertices),
-                          turn_degrees(about_hinge.rotation),
+                          rotation_degrees(about_hinge),
                           to_mm * mean_distance(compose(t.head, about_hinge), neutral, cases[c].target, vertices));
     }
   }
