@@ -325,16 +325,15 @@ std::vector<std::string> describe_deformer(const MeshDeformer& deformer, const S
   }
   if (const ExampleShapes* examples = example_shapes(deformer)) {
     const ExampleShapeReport& r = examples->report();
-    lines.push_back(
-        fmt::format("examples: {} shapes correct {} vertices ({} of them by one map per piece, in {} pieces); ridge "
-                    "{:g}{}, gate [{:g}, {:g}]{}{}; set up in {:.0f} ms",
-                    examples->names().size(), r.vertices, r.affine_vertices, r.affine_pieces, r.ridge,
-                    r.ridge_chosen ? " (leave-one-out)" : "", r.gate[0], r.gate[1],
-                    r.gate_chosen ? " (leave-one-out)" : "",
-                    r.inside_vertices > 0 ? fmt::format(", inside the pieces ({} vertices) [{:g}, {:g}]",
-                                                        r.inside_vertices, r.inside_gate[0], r.inside_gate[1])
-                                          : std::string(),
-                    r.setup_ms));
+    lines.push_back(fmt::format(
+        "examples: {} shapes correct {} vertices ({} of them by one map per piece, in {} pieces); ridge "
+        "{:g}{}, gate [{:g}, {:g}]{}{}; set up in {:.0f} ms",
+        examples->names().size(), r.vertices, r.affine_vertices, r.affine_pieces, r.ridge,
+        r.ridge_chosen ? " (leave-one-out)" : "", r.gate[0], r.gate[1], r.gate_chosen ? " (leave-one-out)" : "",
+        r.inside_vertices > 0 ? fmt::format(", inside the pieces ({} vertices) [{:g}, {:g}]", r.inside_vertices,
+                                            r.inside_gate[0], r.inside_gate[1])
+                              : std::string(),
+        r.setup_ms));
     for (const auto& name : r.still) {
       std::string file;
       if (pipeline.examples)

@@ -237,11 +237,12 @@ std::string with_example_weights(const std::string& report, const ExampleShapes&
                           {"corrected_vertices", r.vertices},
                           {"inside_vertices", r.inside_vertices},
                           {"leave_one_out", left_out},
-                          {"take", {{"frames", summary.frames},
-                                    {"gate_open", summary.gate_open},
-                                    {"inside_gate_open", summary.inside_gate_open},
-                                    {"explained_median", summary.explained_median},
-                                    {"explained_max", summary.explained_max}}},
+                          {"take",
+                           {{"frames", summary.frames},
+                            {"gate_open", summary.gate_open},
+                            {"inside_gate_open", summary.inside_gate_open},
+                            {"explained_median", summary.explained_median},
+                            {"explained_max", summary.explained_max}}},
                           {"frames", frames}};
   return document.dump(2) + "\n";
 }

@@ -25,8 +25,8 @@
 #include "geometry/bids_deformer.h"
 #include "geometry/cotangent_laplacian.h"
 #include "geometry/file_io.h"
-#include "geometry/mesh_setup.h"
 #include "geometry/mesh_io.h"
+#include "geometry/mesh_setup.h"
 #include "geometry/rbf_deformer.h"
 #include "geometry/shell_deformer.h"
 #include "geometry/trc.h"
@@ -418,9 +418,8 @@ int main(int argc, char** argv) {
     ShellOptions options;
     options.stretch = 0.1;
     options.weights_per_vertex = 16;
-    const std::vector<bool> region = pipeline->scene.region.empty()
-                                         ? std::vector<bool>{}
-                                         : region_mask(pipeline->scene, neutral.positions.size());
+    const std::vector<bool> region =
+        pipeline->scene.region.empty() ? std::vector<bool>{} : region_mask(pipeline->scene, neutral.positions.size());
     auto weights = make_shell_deformer(stretched, markers.points, markers.names, region, options);
     if (!weights) {
       fmt::print(stderr, "error: {}\n", weights.error().message);

@@ -339,11 +339,11 @@ int main(int argc, char** argv) {
       all->names.size() - 1, left_out_table, sum[0] / n, sum[1] / n, 100.0 * (sum[1] / sum[0] - 1.0), sum[2] / n,
       100.0 * (sum[2] / sum[0] - 1.0), worst_name[0], 100.0 * (worst_ratio[0] - 1.0), worst_name[1],
       100.0 * (worst_ratio[1] - 1.0), worst_name[2], 100.0 * (worst_ratio[2] - 1.0), seconds, all->names.size(),
-      mixed_table,
-      mixed_sum[0] / std::max(1, mixed), mixed_sum[1] / std::max(1, mixed), 100.0 * (mixed_sum[1] / mixed_sum[0] - 1.0),
-      mixed_sum[2] / std::max(1, mixed), 100.0 * (mixed_sum[2] / mixed_sum[0] - 1.0), all->names.size(), r.ridge,
-      r.gate[0], r.gate[1], r.inside_gate[0], r.inside_gate[1], r.vertices, r.inside_vertices, r.setup_ms, own_mean,
-      own_mean_name, own_max, own_max_name, piece_table);
+      mixed_table, mixed_sum[0] / std::max(1, mixed), mixed_sum[1] / std::max(1, mixed),
+      100.0 * (mixed_sum[1] / mixed_sum[0] - 1.0), mixed_sum[2] / std::max(1, mixed),
+      100.0 * (mixed_sum[2] / mixed_sum[0] - 1.0), all->names.size(), r.ridge, r.gate[0], r.gate[1], r.inside_gate[0],
+      r.inside_gate[1], r.vertices, r.inside_vertices, r.setup_ms, own_mean, own_mean_name, own_max, own_max_name,
+      piece_table);
   if (auto written = write_file_atomically(out / "examples.md", report); !written) {
     fmt::print(stderr, "error: {}\n", written.error().message);
     return 1;

@@ -161,8 +161,7 @@ std::string rigid_piece_turns(const Scene& scene, std::span<const SurfacePoint> 
       const Turn& t = turns[c];
       std::vector<glm::dvec3> at_moving;
       const RigidTransform back = inverse(t.head);
-      for (int m : moving)
-        at_moving.push_back(back.apply(evaluate(cases[c].target, points[m])));
+      for (int m : moving) at_moving.push_back(back.apply(evaluate(cases[c].target, points[m])));
       const RigidTransform about_hinge = best_hinge_turn(hinge, rest_moving, at_moving);
       text += fmt::format("| {} | {:.1f}° | {:.1f}° | {:.2f} | {:.1f}° | {:.2f} |\n", cases[c].name,
                           rotation_degrees(t.markers), rotation_degrees(t.piece),

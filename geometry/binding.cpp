@@ -4,9 +4,9 @@
 #include <map>
 
 #include <algorithm>
-#include <optional>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <queue>
 
 #include <glm/geometric.hpp>

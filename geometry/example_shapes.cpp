@@ -324,7 +324,8 @@ Expected<ExampleShapes> make_example_shapes(std::span<const glm::dvec3> rest_mar
       const double step = static_cast<double>(scale) * 65536.0;
       for (int j = 0; j < n; ++j) {
         const double below =
-            r % 2 == 0 ? 0.0 : static_cast<uint16_t>(shapes.quantised_[quantised_index(block, j, r - 1, lane, n)]) / 65536.0;
+            r % 2 == 0 ? 0.0
+                       : static_cast<uint16_t>(shapes.quantised_[quantised_index(block, j, r - 1, lane, n)]) / 65536.0;
         // (Clamped: a scale below single precision's normal range rounds coarsely.)
         shapes.quantised_[quantised_index(block, j, r, lane, n)] =
             static_cast<int16_t>(std::clamp(std::lround(values[6 * j + r] / step - below), -32767L, 32767L));
@@ -370,8 +371,7 @@ Expected<ExampleShapes> make_example_shapes(std::span<const glm::dvec3> rest_mar
   std::vector<LeftOut> best_left_out;
   if (n >= 2) {
     for (double ridge : ridges) {
-      const std::vector<LeftOut> left_out =
-          leave_one_out(ata, residuals, sample_inside, std::max(ridge, 1e-9) * scale);
+      const std::vector<LeftOut> left_out = leave_one_out(ata, residuals, sample_inside, std::max(ridge, 1e-9) * scale);
       const auto outside = best_gate(left_out, 0, gates), inside = best_gate(left_out, 1, inside_gates);
       if (outside.second + inside.second < best) {
         best = outside.second + inside.second;
@@ -477,8 +477,8 @@ std::vector<float> ExampleShapes::basis() const {
       const float step = scales_[(block * 6 + r) * kBlock + lane];
       for (size_t j = 0; j < n; ++j) {
         const size_t low = quantised_index(block, j, r - r % 2, lane, n);
-        const int32_t word = r % 2 == 0 ? quantised_[low] * 65536
-                                        : quantised_[low + 1] * 65536 + static_cast<uint16_t>(quantised_[low]);
+        const int32_t word =
+            r % 2 == 0 ? quantised_[low] * 65536 : quantised_[low + 1] * 65536 + static_cast<uint16_t>(quantised_[low]);
         out[(i * 6 + r) * rows + j] = static_cast<float>(word) * step;
       }
     }
@@ -623,8 +623,8 @@ void ExampleShapes::apply(const ExampleFrame& frame, std::vector<glm::dvec3>& po
       const size_t first = std::max(begin, group == 0 ? size_t{0} : first_inside_block_),
                    last = std::min(end, group == 0 ? first_inside_block_ : blocks);
       if (first < last && gates[group] > 0.0)
-        correct_blocks(quantised_.data(), scales_.data(), scaled_.data() + group * n, n, block_vertices_.data(),
-                       first, last, turn, positions.data(), normals.data());
+        correct_blocks(quantised_.data(), scales_.data(), scaled_.data() + group * n, n, block_vertices_.data(), first,
+                       last, turn, positions.data(), normals.data());
     }
     const size_t last = std::min((std::max(end, blocks) - blocks) * kAffineChunk, affine_vertices_.size());
     for (size_t k = (std::max(begin, blocks) - blocks) * kAffineChunk; k < last; ++k) {

@@ -42,10 +42,10 @@ struct ExampleShape {
 
 struct ExampleShapeOptions {
   std::optional<double> ridge;                // λ as a share of A's mean squared column norm; none: chosen
-  std::optional<std::array<double, 2>> gate;         // e₀, e₁; none: chosen
+  std::optional<std::array<double, 2>> gate;  // e₀, e₁; none: chosen
   std::optional<std::array<double, 2>> inside_gate;  // e₀', e₁' of the inside vertices; none: chosen
-  std::vector<char> inside;  // per mesh vertex, 1: gated as inside (empty: no vertex is)
-  double max_loss = 0.02;    // the choice's bound on a left-out example's loss (rms error)
+  std::vector<char> inside;                          // per mesh vertex, 1: gated as inside (empty: no vertex is)
+  double max_loss = 0.02;                            // the choice's bound on a left-out example's loss (rms error)
   // Vertex sets tried as affine pieces (e.g. the mesh's connected pieces), with the rest pose's positions
   // and normals (one per mesh vertex): a set whose residual is, in every example, an affine map of its
   // rest positions (and its normal residual a linear map of its rest normals) within 1e-5 of the markers'
@@ -128,15 +128,15 @@ class ExampleShapes {
   std::vector<char> inside_;         // per vertex of vertices_
   std::vector<int> block_vertices_;  // the former, each group padded with −1 to whole blocks of eight
   size_t first_inside_block_ = 0;
-  std::vector<int16_t> quantised_;   // per block, example and row: eight vertices' values
-  std::vector<float> scales_;        // per block and row: eight vertices' scales
+  std::vector<int16_t> quantised_;  // per block, example and row: eight vertices' values
+  std::vector<float> scales_;       // per block and row: eight vertices' scales
   // Affine pieces: per piece and example A (row-major), t and B, 21 numbers, residual = A (x − c) + t and
   // normal residual = B n in the head's frame; per vertex its piece, rest x − c and rest n.
   std::vector<double> affine_maps_;
   std::vector<int> affine_vertices_, affine_piece_;
   std::vector<char> affine_piece_inside_;  // per piece
   std::vector<double> affine_rest_;
-  mutable std::vector<double> combined_;  // per piece: R g Σ c_k A_k, R g Σ c_k t_k, R g Σ c_k B_k
+  mutable std::vector<double> combined_;                  // per piece: R g Σ c_k A_k, R g Σ c_k t_k, R g Σ c_k B_k
   mutable std::vector<glm::dvec3> rest_set_, moved_set_;  // scratch for the head's fit
   mutable std::vector<double> local_;                     // D
   mutable std::vector<float> scaled_;                     // g c, then g' c

@@ -83,7 +83,8 @@ class GpuDeformer {
   // The scene's example shapes (geometry/example_shapes.h, made on the mesh given to create()) in the
   // vertex shader after the pieces, under BIDS and the shell: their residual basis becomes a static buffer;
   // per frame the CPU works out the coefficients from the markers and uploads them gated twice, for the
-  // skin and for the pieces (8 bytes per example), with the head's rotation. Under upload_predeformed() the CPU's positions already include them.
+  // skin and for the pieces (8 bytes per example), with the head's rotation. Under upload_predeformed() the CPU's
+  // positions already include them.
   void attach_examples(const ExampleShapes& examples);
   void detach_examples();
   bool has_examples() const { return example_basis_buffer_ != 0; }

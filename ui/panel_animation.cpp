@@ -183,7 +183,7 @@ void Studio::take_section() {
       for (size_t k = 0; k < std::min<size_t>(3, order.size()) && k < names.size(); ++k)
         top += fmt::format("{}{} {:.2f}", k ? ", " : "", names[order[k]], shown.weights[order[k]]);
       ImGui::TextWrapped("gate %.2f, inside %.2f (explained %.0f%%): %s", shown.gate, shown.inside_gate,
-                  100.0 * shown.explained, ascii_text(top).c_str());
+                         100.0 * shown.explained, ascii_text(top).c_str());
     }
   }
   if (!deformer_status_.empty()) ImGui::TextColored(ImVec4(1.0f, 0.8f, 0.3f, 1.0f), "%s", deformer_status_.c_str());

@@ -227,8 +227,7 @@ TEST(ExampleShapes, InsideVerticesAreGatedApart) {
   EXPECT_LT(apart, one);
   // A mixture of two examples: outside corrected, inside untouched.
   std::vector<glm::dvec3> markers(kMarkers);
-  for (int m = 0; m < kMarkers; ++m)
-    markers[m] = 0.5 * (examples[0].markers[m] + examples[5].markers[m]);
+  for (int m = 0; m < kMarkers; ++m) markers[m] = 0.5 * (examples[0].markers[m] + examples[5].markers[m]);
   ExampleFrame frame;
   shapes->coefficients(markers, frame);
   EXPECT_GT(frame.gate, 0.0);
@@ -301,7 +300,8 @@ TEST(ExampleShapes, StoredResidualsAreWithinTheirPrecisionAndApplyAsStored) {
         normal[c] += frame.weights[j] * stored[(i * 6 + 3 + c) * rows + j];
       }
     EXPECT_NEAR(glm::distance(positions[v] - base[v], frame.head.rotation * sum), 0.0, 1e-5 * glm::length(sum) + 1e-9);
-    EXPECT_NEAR(glm::distance(normals[v], glm::normalize(glm::dvec3(0, 0, 1) + frame.head.rotation * normal)), 0.0, 1e-6);
+    EXPECT_NEAR(glm::distance(normals[v], glm::normalize(glm::dvec3(0, 0, 1) + frame.head.rotation * normal)), 0.0,
+                1e-6);
     EXPECT_EQ(positions[v], threaded[v]);
     EXPECT_EQ(normals[v], threaded_normals[v]);
   }
@@ -323,8 +323,8 @@ TEST(ExampleShapes, RigidPiecesAreCorrectedByOneMapEach) {
   std::vector<int> rigid, other;
   for (int v = 0; v < kVertices; ++v) (v < 60 ? rigid : other).push_back(v);
   for (auto& e : s.examples) {
-    const glm::dmat3 turn =
-        glm::dmat3(glm::rotate(glm::dmat4(1.0), 0.2 * uniform(random), glm::normalize(glm::dvec3(1, uniform(random), 2))));
+    const glm::dmat3 turn = glm::dmat3(
+        glm::rotate(glm::dmat4(1.0), 0.2 * uniform(random), glm::normalize(glm::dvec3(1, uniform(random), 2))));
     const glm::dvec3 shift(uniform(random), uniform(random), uniform(random));
     for (int v : rigid) {
       e.position_residual[v] = (turn - glm::dmat3(1.0)) * rest[v] + shift * 0.1;
