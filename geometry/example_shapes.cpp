@@ -17,8 +17,7 @@
 namespace facewarp {
 namespace {
 
-constexpr size_t kBlock = 8;         // vertices side by side in the stored residuals
-constexpr size_t kAffineChunk = 32;  // affine pieces' vertices per share of the per-frame loop
+constexpr size_t kBlock = 8;  // vertices side by side in the stored residuals and the affine pieces' rest
 
 // Where a block's value for example j, row r (0–5) and lane sits: per block and example three 32-byte
 // words, rows 0|1, 2|3 and 4|5, each lane's two 16-bit values side by side.
@@ -244,6 +243,7 @@ Expected<ExampleShapes> make_example_shapes(std::span<const glm::dvec3> rest_mar
     return Error{fmt::format("{} inside flags for {} vertices", options.inside.size(), vertex_count)};
   auto inside_of = [&](int v) -> char { return options.inside.empty() ? 0 : (options.inside[v] ? 1 : 0); };
   std::vector<char> affine(vertex_count, 0);
+  std::vector<double> affine_rest;  // per affine vertex: rest x − c, n
   if (options.rest_positions.size() == vertex_count && options.rest_normals.size() == vertex_count) {
     for (const std::vector<int>& candidate : options.pieces)
       for (const char group : {char{0}, char{1}}) {
@@ -256,7 +256,7 @@ Expected<ExampleShapes> make_example_shapes(std::span<const glm::dvec3> rest_mar
         if (piece.size() < 8) continue;  // not worth a map
         const size_t index = shapes.affine_maps_.size() / (21 * static_cast<size_t>(n));
         if (!fit_affine_piece(piece, options.rest_positions, options.rest_normals, examples, turn, 1e-5 * size,
-                              shapes.affine_maps_, shapes.affine_rest_))
+                              shapes.affine_maps_, affine_rest))
           continue;
         shapes.affine_piece_inside_.push_back(group);
         for (int v : piece) {
@@ -266,6 +266,18 @@ Expected<ExampleShapes> make_example_shapes(std::span<const glm::dvec3> rest_mar
         }
       }
   }
+  // The affine pieces' vertices in blocks, each piece's padded to whole blocks.
+  for (size_t k = 0; k < shapes.affine_vertices_.size(); ++k) {
+    if (k > 0 && shapes.affine_piece_[k] != shapes.affine_piece_[k - 1])
+      shapes.affine_block_vertices_.resize((shapes.affine_block_vertices_.size() + kBlock - 1) / kBlock * kBlock, -1);
+    const size_t slot = shapes.affine_block_vertices_.size(), block = slot / kBlock;
+    shapes.affine_block_vertices_.push_back(shapes.affine_vertices_[k]);
+    shapes.affine_block_piece_.resize(block + 1, shapes.affine_piece_[k]);
+    shapes.affine_block_rest_.resize((block + 1) * 6 * kBlock, 0.0f);
+    for (size_t r = 0; r < 6; ++r)
+      shapes.affine_block_rest_[(block * 6 + r) * kBlock + slot % kBlock] = static_cast<float>(affine_rest[6 * k + r]);
+  }
+  shapes.affine_block_vertices_.resize(shapes.affine_block_piece_.size() * kBlock, -1);
   // Corrected per vertex: those outside, then those inside, each group in whole blocks.
   for (const char group : {char{0}, char{1}}) {
     if (group == 1) shapes.first_inside_block_ = shapes.block_vertices_.size() / kBlock;
@@ -483,8 +495,11 @@ std::vector<float> ExampleShapes::basis() const {
       }
     }
   }
-  for (size_t k = 0; k < affine_vertices_.size(); ++k) {
-    const double* x = &affine_rest_[6 * k];
+  slot = 0;  // in affine_block_vertices_
+  for (size_t k = 0; k < affine_vertices_.size(); ++k, ++slot) {
+    while (affine_block_vertices_[slot] != affine_vertices_[k]) ++slot;
+    double x[6];
+    for (size_t r = 0; r < 6; ++r) x[r] = affine_block_rest_[((slot / kBlock) * 6 + r) * kBlock + slot % kBlock];
     float* rows_of = &out[(own + k) * 6 * rows];
     for (size_t j = 0; j < n; ++j) {
       glm::dvec3 position, normal;
@@ -533,6 +548,29 @@ typedef int32_t Int8 __attribute__((vector_size(32)));
   y = y * (1.5f - half * y * y);
 }
 
+// Eight lanes' corrections in the world (x, y, z for positions, gx, gy, gz for normals) added to the
+// block's vertices (`lanes`, −1 where padded); the normals gathered, corrected and renormalised in the
+// lanes.
+[[gnu::always_inline]] inline void add_to_lanes(const Float8& x, const Float8& y, const Float8& z, Float8 gx,
+                                                Float8 gy, Float8 gz, const int* lanes, glm::dvec3* positions,
+                                                glm::dvec3* normals) {
+  glm::vec3 n0[8];
+  for (int lane = 0; lane < 8; ++lane) n0[lane] = lanes[lane] < 0 ? glm::vec3(0.0f) : glm::vec3(normals[lanes[lane]]);
+  gx += Float8{n0[0].x, n0[1].x, n0[2].x, n0[3].x, n0[4].x, n0[5].x, n0[6].x, n0[7].x};
+  gy += Float8{n0[0].y, n0[1].y, n0[2].y, n0[3].y, n0[4].y, n0[5].y, n0[6].y, n0[7].y};
+  gz += Float8{n0[0].z, n0[1].z, n0[2].z, n0[3].z, n0[4].z, n0[5].z, n0[6].z, n0[7].z};
+  const Float8 squared = gx * gx + gy * gy + gz * gz;
+  Float8 inverse;
+  inverse_square_root(squared, inverse);
+  for (int lane = 0; lane < 8; ++lane) {
+    const int v = lanes[lane];
+    if (v < 0) break;
+    positions[v] += glm::dvec3(x[lane], y[lane], z[lane]);
+    if (squared[lane] > 1e-24f)
+      normals[v] = glm::dvec3(gx[lane] * inverse[lane], gy[lane] * inverse[lane], gz[lane] * inverse[lane]);
+  }
+}
+
 // Per block of eight corrected vertices: their six rows (position, normal) times the gated coefficients,
 // summed over the examples in eight lanes, scaled, turned by the head's rotation and added. Built for the
 // instruction sets with fused multiply-add as well, chosen when the program starts.
@@ -561,24 +599,29 @@ __attribute__((target_clones("arch=x86-64-v3", "default"))) void correct_blocks(
     // Turned into the world in the lanes; the normals gathered, corrected and renormalised there too.
     const Float8 x = t[0] * px + t[3] * py + t[6] * pz, y = t[1] * px + t[4] * py + t[7] * pz,
                  z = t[2] * px + t[5] * py + t[8] * pz;
-    Float8 gx = t[0] * nx + t[3] * ny + t[6] * nz, gy = t[1] * nx + t[4] * ny + t[7] * nz,
-           gz = t[2] * nx + t[5] * ny + t[8] * nz;
-    const int* lanes = vertices + b * 8;
-    glm::vec3 n0[8];
-    for (int lane = 0; lane < 8; ++lane) n0[lane] = lanes[lane] < 0 ? glm::vec3(0.0f) : glm::vec3(normals[lanes[lane]]);
-    gx += Float8{n0[0].x, n0[1].x, n0[2].x, n0[3].x, n0[4].x, n0[5].x, n0[6].x, n0[7].x};
-    gy += Float8{n0[0].y, n0[1].y, n0[2].y, n0[3].y, n0[4].y, n0[5].y, n0[6].y, n0[7].y};
-    gz += Float8{n0[0].z, n0[1].z, n0[2].z, n0[3].z, n0[4].z, n0[5].z, n0[6].z, n0[7].z};
-    const Float8 squared = gx * gx + gy * gy + gz * gz;
-    Float8 inverse;
-    inverse_square_root(squared, inverse);
-    for (int lane = 0; lane < 8; ++lane) {
-      const int v = lanes[lane];
-      if (v < 0) break;
-      positions[v] += glm::dvec3(x[lane], y[lane], z[lane]);
-      if (squared[lane] > 1e-24f)
-        normals[v] = glm::dvec3(gx[lane] * inverse[lane], gy[lane] * inverse[lane], gz[lane] * inverse[lane]);
-    }
+    const Float8 gx = t[0] * nx + t[3] * ny + t[6] * nz, gy = t[1] * nx + t[4] * ny + t[7] * nz,
+                 gz = t[2] * nx + t[5] * ny + t[8] * nz;
+    add_to_lanes(x, y, z, gx, gy, gz, vertices + b * kBlock, positions, normals);
+  }
+}
+
+// Per block of eight vertices of affine pieces: their piece's combined map (turned, gated) at their rest
+// x − c and n, added; blocks of pieces whose gate is shut are skipped.
+__attribute__((target_clones("arch=x86-64-v3", "default"))) void correct_affine_blocks(
+    const float* rest, const int* pieces, const double* combined, const char* piece_inside,
+    const std::array<double, 2>& gates, const int* vertices, size_t begin, size_t end, glm::dvec3* positions,
+    glm::dvec3* normals) {
+  for (size_t b = begin; b < end; ++b) {
+    const int piece = pieces[b];
+    if (gates[piece_inside[piece]] <= 0.0) continue;
+    Float8 m[21];
+    for (int k = 0; k < 21; ++k) m[k] = Float8{} + static_cast<float>(combined[21 * piece + k]);
+    Float8 r[6];
+    std::memcpy(r, rest + b * 6 * kBlock, sizeof r);
+    add_to_lanes(m[0] * r[0] + m[1] * r[1] + m[2] * r[2] + m[9], m[3] * r[0] + m[4] * r[1] + m[5] * r[2] + m[10],
+                 m[6] * r[0] + m[7] * r[1] + m[8] * r[2] + m[11], m[12] * r[3] + m[13] * r[4] + m[14] * r[5],
+                 m[15] * r[3] + m[16] * r[4] + m[17] * r[5], m[18] * r[3] + m[19] * r[4] + m[20] * r[5],
+                 vertices + b * kBlock, positions, normals);
   }
 }
 
@@ -613,10 +656,8 @@ void ExampleShapes::apply(const ExampleFrame& frame, std::vector<glm::dvec3>& po
       out[9 + r] = turn[0][r] * sum[9] + turn[1][r] * sum[10] + turn[2][r] * sum[11];
     }
   }
-  // One loop over the blocks of per-vertex residuals, then the affine pieces' vertices in chunks of about
-  // a block's cost.
-  const size_t blocks = block_vertices_.size() / kBlock,
-               chunks = (affine_vertices_.size() + kAffineChunk - 1) / kAffineChunk;
+  // One loop over the blocks of per-vertex residuals, then the affine pieces' blocks.
+  const size_t blocks = block_vertices_.size() / kBlock, affine_blocks = affine_block_piece_.size();
   auto body = [&](size_t begin, size_t end) {
     // The blocks outside, then those inside, each group's with its own gate (none where it is shut).
     for (int group = 0; group < 2; ++group) {
@@ -626,22 +667,15 @@ void ExampleShapes::apply(const ExampleFrame& frame, std::vector<glm::dvec3>& po
         correct_blocks(quantised_.data(), scales_.data(), scaled_.data() + group * n, n, block_vertices_.data(), first,
                        last, turn, positions.data(), normals.data());
     }
-    const size_t last = std::min((std::max(end, blocks) - blocks) * kAffineChunk, affine_vertices_.size());
-    for (size_t k = (std::max(begin, blocks) - blocks) * kAffineChunk; k < last; ++k) {
-      if (gates[affine_piece_inside_[affine_piece_[k]]] <= 0.0) continue;
-      glm::dvec3 position, change;
-      affine_at(&combined_[21 * static_cast<size_t>(affine_piece_[k])], &affine_rest_[6 * k], position, change);
-      const int v = affine_vertices_[k];
-      positions[v] += position;
-      const glm::dvec3 normal = normals[v] + change;
-      const double length = glm::length(normal);
-      if (length > 1e-12) normals[v] = normal * (1.0 / length);
-    }
+    if (end > blocks)
+      correct_affine_blocks(affine_block_rest_.data(), affine_block_piece_.data(), combined_.data(),
+                            affine_piece_inside_.data(), gates, affine_block_vertices_.data(),
+                            std::max(begin, blocks) - blocks, end - blocks, positions.data(), normals.data());
   };
   if (pool)
-    pool->run(blocks + chunks, body);
+    pool->run(blocks + affine_blocks, body);
   else
-    body(0, blocks + chunks);
+    body(0, blocks + affine_blocks);
 }
 
 }  // namespace facewarp

@@ -131,11 +131,14 @@ class ExampleShapes {
   std::vector<int16_t> quantised_;  // per block, example and row: eight vertices' values
   std::vector<float> scales_;       // per block and row: eight vertices' scales
   // Affine pieces: per piece and example A (row-major), t and B, 21 numbers, residual = A (x − c) + t and
-  // normal residual = B n in the head's frame; per vertex its piece, rest x − c and rest n.
+  // normal residual = B n in the head's frame; per vertex its piece. Their vertices in blocks of eight,
+  // each piece's padded with −1 to whole blocks: per block its piece and its vertices' rest x − c and n
+  // (six rows of eight floats).
   std::vector<double> affine_maps_;
   std::vector<int> affine_vertices_, affine_piece_;
   std::vector<char> affine_piece_inside_;  // per piece
-  std::vector<double> affine_rest_;
+  std::vector<int> affine_block_vertices_, affine_block_piece_;
+  std::vector<float> affine_block_rest_;
   mutable std::vector<double> combined_;                  // per piece: R g Σ c_k A_k, R g Σ c_k t_k, R g Σ c_k B_k
   mutable std::vector<glm::dvec3> rest_set_, moved_set_;  // scratch for the head's fit
   mutable std::vector<double> local_;                     // D

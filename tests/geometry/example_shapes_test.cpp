@@ -1,5 +1,6 @@
 // Example shapes (geometry/example_shapes.h) on synthetic data: markers on a sphere, examples whose
 // marker displacements and residual fields are smooth random fields, so that every property is exact.
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -308,10 +309,10 @@ TEST(ExampleShapes, StoredResidualsAreWithinTheirPrecisionAndApplyAsStored) {
 }
 
 TEST(ExampleShapes, RigidPiecesAreCorrectedByOneMapEach) {
-  // Vertices 0–59 a rigid piece: in every example its residual is the difference of two rigid motions,
-  // (R − I)(x − c) + t, and its normal residual (R − I) n. Given as a piece, it is corrected by one map per
-  // example, as the per-vertex residuals would correct it; the other vertices (random residuals) are not
-  // an affine piece and stay per vertex.
+  // Vertices 0–26 and 27–59 (listed backwards) two rigid pieces: in every example each one's residual is
+  // the difference of two rigid motions, (R − I)(x − c) + t, and its normal residual (R − I) n. Given as
+  // pieces, each is corrected by one map per example, as the per-vertex residuals would correct it; the
+  // other vertices (random residuals) are not an affine piece and stay per vertex.
   Synthetic s = make_synthetic(5, 3);
   std::mt19937 random(5);
   std::uniform_real_distribution<double> uniform(-1.0, 1.0);
@@ -320,29 +321,31 @@ TEST(ExampleShapes, RigidPiecesAreCorrectedByOneMapEach) {
     rest[v] = glm::dvec3(uniform(random), uniform(random), uniform(random)) * 5.0;
     rest_normals[v] = glm::normalize(glm::dvec3(uniform(random), uniform(random), uniform(random)));
   }
-  std::vector<int> rigid, other;
-  for (int v = 0; v < kVertices; ++v) (v < 60 ? rigid : other).push_back(v);
-  for (auto& e : s.examples) {
-    const glm::dmat3 turn = glm::dmat3(
-        glm::rotate(glm::dmat4(1.0), 0.2 * uniform(random), glm::normalize(glm::dvec3(1, uniform(random), 2))));
-    const glm::dvec3 shift(uniform(random), uniform(random), uniform(random));
-    for (int v : rigid) {
-      e.position_residual[v] = (turn - glm::dmat3(1.0)) * rest[v] + shift * 0.1;
-      e.normal_residual[v] = (turn - glm::dmat3(1.0)) * rest_normals[v];
+  std::vector<int> first, second, other;
+  for (int v = 0; v < kVertices; ++v) (v < 27 ? first : v < 60 ? second : other).push_back(v);
+  std::reverse(second.begin(), second.end());
+  for (auto& e : s.examples)
+    for (const std::vector<int>* rigid : {&first, &second}) {
+      const glm::dmat3 turn = glm::dmat3(
+          glm::rotate(glm::dmat4(1.0), 0.2 * uniform(random), glm::normalize(glm::dvec3(1, uniform(random), 2))));
+      const glm::dvec3 shift(uniform(random), uniform(random), uniform(random));
+      for (int v : *rigid) {
+        e.position_residual[v] = (turn - glm::dmat3(1.0)) * rest[v] + shift * 0.1;
+        e.normal_residual[v] = (turn - glm::dmat3(1.0)) * rest_normals[v];
+      }
     }
-  }
   ExampleShapeOptions options;
   options.ridge = 1e-3;
   options.gate = std::array<double, 2>{0.0, 0.0};
   auto per_vertex = make_example_shapes(s.rest, {}, s.examples, options);
-  options.pieces = {rigid, other};
+  options.pieces = {first, second, other};
   options.rest_positions = rest;
   options.rest_normals = rest_normals;
   auto mapped = make_example_shapes(s.rest, {}, s.examples, options);
   ASSERT_TRUE(per_vertex && mapped);
   EXPECT_EQ(per_vertex->report().affine_vertices, 0);
   EXPECT_EQ(mapped->report().affine_vertices, 60);
-  EXPECT_EQ(mapped->report().affine_pieces, 1);
+  EXPECT_EQ(mapped->report().affine_pieces, 2);
   EXPECT_EQ(mapped->report().vertices, kVertices);
 
   std::vector<glm::dvec3> moved = s.examples[1].markers;
