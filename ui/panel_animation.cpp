@@ -185,12 +185,82 @@ void Studio::take_section() {
       ImGui::TextWrapped("gate %.2f, inside %.2f (explained %.0f%%): %s", shown.gate, shown.inside_gate,
                          100.0 * shown.explained, ascii_text(top).c_str());
     }
+    // Why the examples do nothing on this frame, and what to do about it.
+    example_advice_.clear();
+    if (show_take_ && shown_examples_ && shown_example_choice_ && shown_examples_->explained > 0.0 &&
+        shown_examples_->gate <= 0.0 && shown_examples_->inside_gate <= 0.0)
+      example_advice_ = fmt::format(
+          "Not applied on this frame: the examples explain {:.0f} % of the markers' motion, and the gate opens "
+          "from {:.0f} %. Fix a lower gate below to apply them anyway (unseen poses may get worse), or add "
+          "examples nearer this take.",
+          100.0 * shown_examples_->explained,
+          100.0 * std::min(shown_example_choice_->gate[0], shown_example_choice_->inside_gate[0]));
+    if (!example_advice_.empty()) {
+      ImGui::PushStyleColor(ImGuiCol_Text, ImVec4(1.0f, 0.8f, 0.3f, 1.0f));
+      ImGui::TextWrapped("%s", example_advice_.c_str());
+      ImGui::PopStyleColor();
+    }
+    example_settings(scene);
   }
   if (!deformer_status_.empty()) ImGui::TextColored(ImVec4(1.0f, 0.8f, 0.3f, 1.0f), "%s", deformer_status_.c_str());
   if (context_.software())
     ImGui::Text("viewport %.2f ms (software renderer)", cpu_ms_);
   else
     ImGui::Text("viewport: CPU %.2f ms, GPU %.2f ms", cpu_ms_, gpu_timer_.last_ms());
+}
+
+// The example shapes' ridge and gates: each chosen by leave-one-out (the default) or fixed, set on Apply
+// (an undoable scene edit, like any other).
+void Studio::example_settings(const Scene& scene) {
+  const bool open = ImGui::TreeNode("Example settings");
+  record("Example settings");
+  if (!open) return;
+  const ExamplesSpec& spec = scene.examples;
+  const ExampleShapeReport* chosen = shown_example_choice_ ? &*shown_example_choice_ : nullptr;
+  if (example_settings_for_ != spec) {  // the scene's settings changed (or are shown for the first time)
+    example_settings_for_ = spec;
+    fix_ridge_ = spec.ridge.has_value();
+    fix_gate_ = spec.gate.has_value();
+    fix_inside_gate_ = spec.inside_gate.has_value();
+    if (spec.ridge) ridge_edit_ = *spec.ridge;
+    for (int k = 0; k < 2; ++k) {
+      if (spec.gate) gate_edit_[k] = static_cast<float>((*spec.gate)[k]);
+      if (spec.inside_gate) inside_gate_edit_[k] = static_cast<float>((*spec.inside_gate)[k]);
+    }
+  }
+  // Ticking "fixed" starts from what leave-one-out chose.
+  if (ImGui::Checkbox("fixed ridge", &fix_ridge_) && fix_ridge_ && chosen && !spec.ridge) ridge_edit_ = chosen->ridge;
+  record("fixed ridge");
+  if (fix_ridge_) {
+    ImGui::SameLine();
+    ImGui::SetNextItemWidth(100);
+    ImGui::InputDouble("##ridge", &ridge_edit_, 0.0, 0.0, "%g");
+    ridge_edit_ = std::clamp(ridge_edit_, 0.0, 1e6);
+  }
+  auto gate_row = [&](const char* label, bool& fixed, float* edit, const std::optional<std::array<double, 2>>& given,
+                      const std::array<double, 2>* now) {
+    if (ImGui::Checkbox(label, &fixed) && fixed && now && !given)
+      for (int k = 0; k < 2; ++k) edit[k] = static_cast<float>((*now)[k]);
+    record(label);
+    if (!fixed) return;
+    ImGui::SameLine();
+    ImGui::SetNextItemWidth(180);
+    ImGui::DragFloatRange2((std::string("##") + label).c_str(), &edit[0], &edit[1], 0.002f, 0.0f, 1.0f, "%.3f");
+  };
+  gate_row("fixed gate", fix_gate_, gate_edit_, spec.gate, chosen ? &chosen->gate : nullptr);
+  gate_row("fixed inside gate", fix_inside_gate_, inside_gate_edit_, spec.inside_gate,
+           chosen ? &chosen->inside_gate : nullptr);
+  if (chosen)
+    ImGui::TextDisabled("in use: ridge %g, gate [%.3f, %.3f], inside [%.3f, %.3f]", chosen->ridge, chosen->gate[0],
+                        chosen->gate[1], chosen->inside_gate[0], chosen->inside_gate[1]);
+  if (button("Apply settings")) {
+    json arguments = {{"meshes", spec.meshes}};
+    if (fix_ridge_) arguments["ridge"] = ridge_edit_;
+    if (fix_gate_) arguments["gate"] = {gate_edit_[0], gate_edit_[1]};
+    if (fix_inside_gate_) arguments["inside_gate"] = {inside_gate_edit_[0], inside_gate_edit_[1]};
+    run({"set_examples", arguments.dump()});
+  }
+  ImGui::TreePop();
 }
 
 void Studio::timeline_window() {

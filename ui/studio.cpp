@@ -219,6 +219,12 @@ json Studio::probe() const {
           {"landmark", landmarks_to_click_.empty() ? "" : landmarks_to_click_.front()},
           {"drawing", drawing_boundary_},
           {"message", message_},
+          {"example_advice", example_advice_},
+          {"examples_in_use", shown_example_choice_
+                                  ? json{{"ridge", shown_example_choice_->ridge},
+                                         {"gate", shown_example_choice_->gate},
+                                         {"inside_gate", shown_example_choice_->inside_gate}}
+                                  : json()},
           {"size", {width_, height_}},
           {"view_projection", matrix}};
 }
@@ -244,7 +250,7 @@ int studio_command(const std::vector<std::string>& words) {
   command_line
       .option("--probe", probe,
               "rewrite this JSON file each frame with the screen positions of markers "
-              "and buttons (tests)")
+              "and buttons (tests); with --exit or --headless, once after the script")
       .value_name("FILE.json");
   if (auto exit = command_line.parse(words)) return *exit;
   options.scene = scene;
@@ -372,6 +378,8 @@ int run_studio(const StudioOptions& options) {
     one_frame(1.0 / 60);
     one_frame(1.0 / 60);
     if (!options.screenshot.empty()) write_screenshots({options.screenshot});
+    if (!options.probe.empty() && (options.exit_after || options.headless))
+      (void)write_file_atomically(options.probe, studio.probe().dump());
     if (!options.exit_after && !options.headless && status == 0) {
       auto last = std::chrono::steady_clock::now();
       while (!(*context)->should_close() && !studio.quit_requested() && !stop_signal) {

@@ -147,6 +147,14 @@ class Studio {
   // The example shapes' coefficients of the frame drawn last (none without examples), for the Animation panel.
   std::optional<ExampleFrame> shown_examples_;
   std::vector<std::string> shown_example_names_;
+  std::optional<ExampleShapeReport> shown_example_choice_;  // its ridge and gates (no per-example rows)
+  unsigned long example_choice_generation_ = ~0ul;         // the session's deformer it was taken from
+  std::string example_advice_;                              // why this frame's examples are not applied
+  // Example settings being edited (the Animation panel): each fixed, or chosen by leave-one-out.
+  ExamplesSpec example_settings_for_;  // the scene's, when the edits were last taken from it
+  bool fix_ridge_ = false, fix_gate_ = false, fix_inside_gate_ = false;
+  double ridge_edit_ = 0.0;
+  float gate_edit_[2] = {0.85f, 0.95f}, inside_gate_edit_[2] = {0.85f, 0.95f};
   float speed_ = 1.0f;
   double play_clock_ = 0.0, autosave_clock_ = 0.0;
   // The viewport's CPU time per frame (deformation, uploads, commands; with a software renderer, the
@@ -242,6 +250,7 @@ class Studio {
   void take_section();
   void name_table();
   void timeline_window();
+  void example_settings(const Scene& scene);
   void topology_controls();
   void surface_controls();
   void domain_view();

@@ -541,6 +541,11 @@ void Studio::draw_viewport() {
       const bool on_gpu = use_gpu_ && kind != DeformerKind::rbf && gpu_->deformer->has_examples();
       shown_examples_ = on_gpu ? gpu_->deformer->example_frame() : *example_frame(*ready);
       shown_example_names_ = example_shapes(*ready)->names();
+      if (!shown_example_choice_ || example_choice_generation_ != session_->deformer_generation()) {
+        shown_example_choice_ = example_shapes(*ready)->report();
+        shown_example_choice_->examples.clear();
+        example_choice_generation_ = session_->deformer_generation();
+      }
     }
   }
   settings_.shading = shading_ == 0   ? Shading::skin

@@ -244,6 +244,56 @@ TEST(Studio, ExampleShapesSwitchInTheAnimationPanel) {
   EXPECT_EQ(saved->examples.meshes, std::vector<std::string>{"examples"});
 }
 
+// A gate the take never reaches is explained in the Animation panel; in a real window, fixing the gate
+// there (starting from what leave-one-out chose) and applying it writes it into the scene.
+TEST(Studio, ExampleGatesAreAdvisedAndFixedInTheAnimationPanel) {
+  auto dir = test::temporary_dir();
+  test::write_example_scene(dir, 3);
+  const std::string shown = "play {\"playing\": false}\nset_frame {\"frame\": 6}\n";
+  // With a ridge the examples never explain all of a frame, so a gate at 100 % stays shut.
+  ASSERT_TRUE(write_file_atomically(dir / "shut.txt", "show_panel {\"name\": \"Animation\"}\n"
+                                                      "set_examples {\"meshes\": [\"examples\"], \"ridge\": 0.01, "
+                                                      "\"gate\": [1.0, 1.0]}\n" +
+                                                          shown)
+                  .ok());
+  test::Run r = run_command(std::string(FACEWARP_BINARY) + " studio " + (dir / "scene.json").string() +
+                            " --headless --size 1280x720 --script " + (dir / "shut.txt").string() + " --probe " +
+                            (dir / "shut.json").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  auto text = read_file(dir / "shut.json");
+  ASSERT_TRUE(text.ok());
+  const nlohmann::json shut = nlohmann::json::parse(*text);
+  const std::string advice = shut["example_advice"].get<std::string>();
+  EXPECT_NE(advice.find("Not applied on this frame"), std::string::npos) << advice;
+  EXPECT_NE(advice.find("the gate opens from 100 %"), std::string::npos) << advice;
+  EXPECT_EQ(shut["examples_in_use"]["gate"], nlohmann::json({1.0, 1.0}));
+
+  FACEWARP_REQUIRE_WINDOW_TOOLS();
+  std::filesystem::remove(dir / "scene.autosave.json");
+  ASSERT_TRUE(write_file_atomically(dir / "open.txt", "show_panel {\"name\": \"Animation\"}\n" + shown).ok());
+  test::WindowStudio studio({(dir / "scene.json").string(), "--script", (dir / "open.txt").string()},
+                            dir / "probe.json");
+  const nlohmann::json chosen =
+      studio.wait_for([](const nlohmann::json& s) { return !s["examples_in_use"].is_null(); }, 30);
+  ASSERT_FALSE(chosen.is_null()) << "the studio showed no example shapes";
+  EXPECT_TRUE(chosen["example_advice"].get<std::string>().empty()) << "the chosen gate opens on a mixture";
+  studio.click_button("Example settings");
+  studio.click_button("fixed gate");
+  studio.click_button("Apply settings");
+  studio.key("ctrl+s");
+  ASSERT_FALSE(studio.wait_for([](const nlohmann::json& s) { return !s["dirty"].get<bool>(); }).is_null())
+      << "not saved: " << studio.probe()["message"];
+  studio.stop();
+  auto saved = load_scene(dir / "scene.json");
+  ASSERT_TRUE(saved.ok()) << saved.error().message;
+  ASSERT_TRUE(saved->examples.gate.has_value()) << "the gate was not fixed";
+  for (int k = 0; k < 2; ++k)
+    EXPECT_NEAR((*saved->examples.gate)[k], chosen["examples_in_use"]["gate"][k].get<double>(), 1e-6);
+  EXPECT_FALSE(saved->examples.ridge.has_value());
+  EXPECT_FALSE(saved->examples.inside_gate.has_value());
+  EXPECT_EQ(saved->examples.meshes, std::vector<std::string>{"examples"});
+}
+
 // Real input in a real window: Xvfb, the studio, xdotool.
 TEST(Studio, DraggingAMarkerInAWindowAndSavingIt) {
   FACEWARP_REQUIRE_WINDOW_TOOLS();
