@@ -551,8 +551,8 @@ typedef int32_t Int8 __attribute__((vector_size(32)));
 // Eight lanes' corrections in the world (x, y, z for positions, gx, gy, gz for normals) added to the
 // block's vertices (`lanes`, −1 where padded); the normals gathered, corrected and renormalised in the
 // lanes.
-[[gnu::always_inline]] inline void add_to_lanes(const Float8& x, const Float8& y, const Float8& z, Float8 gx,
-                                                Float8 gy, Float8 gz, const int* lanes, glm::dvec3* positions,
+[[gnu::always_inline]] inline void add_to_lanes(const Float8& x, const Float8& y, const Float8& z, Float8 gx, Float8 gy,
+                                                Float8 gz, const int* lanes, glm::dvec3* positions,
                                                 glm::dvec3* normals) {
   glm::vec3 n0[8];
   for (int lane = 0; lane < 8; ++lane) n0[lane] = lanes[lane] < 0 ? glm::vec3(0.0f) : glm::vec3(normals[lanes[lane]]);

@@ -220,11 +220,10 @@ json Studio::probe() const {
           {"drawing", drawing_boundary_},
           {"message", message_},
           {"example_advice", example_advice_},
-          {"examples_in_use", shown_example_choice_
-                                  ? json{{"ridge", shown_example_choice_->ridge},
-                                         {"gate", shown_example_choice_->gate},
-                                         {"inside_gate", shown_example_choice_->inside_gate}}
-                                  : json()},
+          {"examples_in_use", shown_example_choice_ ? json{{"ridge", shown_example_choice_->ridge},
+                                                           {"gate", shown_example_choice_->gate},
+                                                           {"inside_gate", shown_example_choice_->inside_gate}}
+                                                    : json()},
           {"size", {width_, height_}},
           {"view_projection", matrix}};
 }

@@ -251,10 +251,11 @@ TEST(Studio, ExampleGatesAreAdvisedAndFixedInTheAnimationPanel) {
   test::write_example_scene(dir, 3);
   const std::string shown = "play {\"playing\": false}\nset_frame {\"frame\": 6}\n";
   // With a ridge the examples never explain all of a frame, so a gate at 100 % stays shut.
-  ASSERT_TRUE(write_file_atomically(dir / "shut.txt", "show_panel {\"name\": \"Animation\"}\n"
-                                                      "set_examples {\"meshes\": [\"examples\"], \"ridge\": 0.01, "
-                                                      "\"gate\": [1.0, 1.0]}\n" +
-                                                          shown)
+  ASSERT_TRUE(write_file_atomically(dir / "shut.txt",
+                                    "show_panel {\"name\": \"Animation\"}\n"
+                                    "set_examples {\"meshes\": [\"examples\"], \"ridge\": 0.01, "
+                                    "\"gate\": [1.0, 1.0]}\n" +
+                                        shown)
                   .ok());
   test::Run r = run_command(std::string(FACEWARP_BINARY) + " studio " + (dir / "scene.json").string() +
                             " --headless --size 1280x720 --script " + (dir / "shut.txt").string() + " --probe " +
