@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <immintrin.h>
 #include <limits>
 
 #include <fmt/format.h>
@@ -548,87 +549,36 @@ typedef int32_t Int8 __attribute__((vector_size(32)));
   y = y * (1.5f - half * y * y);
 }
 
-// Eight lanes' corrections in the world (x, y, z for positions, gx, gy, gz for normals) added to the
-// block's vertices (`lanes`, −1 where padded); the normals gathered, corrected and renormalised in the
-// lanes.
-[[gnu::always_inline]] inline void add_to_lanes(const Float8& x, const Float8& y, const Float8& z, Float8 gx, Float8 gy,
-                                                Float8 gz, const int* lanes, glm::dvec3* positions,
-                                                glm::dvec3* normals) {
-  glm::vec3 n0[8];
-  for (int lane = 0; lane < 8; ++lane) n0[lane] = lanes[lane] < 0 ? glm::vec3(0.0f) : glm::vec3(normals[lanes[lane]]);
-  gx += Float8{n0[0].x, n0[1].x, n0[2].x, n0[3].x, n0[4].x, n0[5].x, n0[6].x, n0[7].x};
-  gy += Float8{n0[0].y, n0[1].y, n0[2].y, n0[3].y, n0[4].y, n0[5].y, n0[6].y, n0[7].y};
-  gz += Float8{n0[0].z, n0[1].z, n0[2].z, n0[3].z, n0[4].z, n0[5].z, n0[6].z, n0[7].z};
-  const Float8 squared = gx * gx + gy * gy + gz * gz;
-  Float8 inverse;
-  inverse_square_root(squared, inverse);
-  for (int lane = 0; lane < 8; ++lane) {
-    const int v = lanes[lane];
-    if (v < 0) break;
-    positions[v] += glm::dvec3(x[lane], y[lane], z[lane]);
-    if (squared[lane] > 1e-24f)
-      normals[v] = glm::dvec3(gx[lane] * inverse[lane], gy[lane] * inverse[lane], gz[lane] * inverse[lane]);
-  }
-}
+// The per-frame loops, built for plain x86-64 and for AVX2 with FMA; the latter is used where the CPU has them.
+namespace plain {
+#include "geometry/example_shapes_kernels.inc"
+}  // namespace plain
 
-// Per block of eight corrected vertices: their six rows (position, normal) times the gated coefficients,
-// summed over the examples in eight lanes, scaled, turned by the head's rotation and added. Built for the
-// instruction sets with fused multiply-add as well, chosen when the program starts.
-__attribute__((target_clones("arch=x86-64-v3", "default"))) void correct_blocks(
-    const int16_t* quantised, const float* scales, const float* scaled, size_t n, const int* vertices, size_t begin,
-    size_t end, const glm::dmat3& turn, glm::dvec3* positions, glm::dvec3* normals) {
-  Float8 t[9];  // the head's rotation, column-major
-  for (int c = 0; c < 3; ++c)
-    for (int r = 0; r < 3; ++r) t[3 * c + r] = Float8{} + static_cast<float>(turn[c][r]);
-  for (size_t b = begin; b < end; ++b) {
-    Float8 px = {}, py = {}, pz = {}, nx = {}, ny = {}, nz = {};
-    const int16_t* q = quantised + b * n * 6 * 8;
-    for (size_t j = 0; j < n; ++j, q += 48) {
-      const Float8 c = Float8{} + scaled[j];
-      add_rows(px, py, q, c);
-      add_rows(pz, nx, q + 16, c);
-      add_rows(ny, nz, q + 32, c);
-    }
-    const float* step = scales + b * 6 * 8;
-    scale_row(px, step);
-    scale_row(py, step + 8);
-    scale_row(pz, step + 16);
-    scale_row(nx, step + 24);
-    scale_row(ny, step + 32);
-    scale_row(nz, step + 40);
-    // Turned into the world in the lanes; the normals gathered, corrected and renormalised there too.
-    const Float8 x = t[0] * px + t[3] * py + t[6] * pz, y = t[1] * px + t[4] * py + t[7] * pz,
-                 z = t[2] * px + t[5] * py + t[8] * pz;
-    const Float8 gx = t[0] * nx + t[3] * ny + t[6] * nz, gy = t[1] * nx + t[4] * ny + t[7] * nz,
-                 gz = t[2] * nx + t[5] * ny + t[8] * nz;
-    add_to_lanes(x, y, z, gx, gy, gz, vertices + b * kBlock, positions, normals);
-  }
-}
+#pragma GCC push_options
+#pragma GCC target("avx2,fma")
+namespace avx2 {
+#define FACEWARP_AVX2
+#include "geometry/example_shapes_kernels.inc"
+#undef FACEWARP_AVX2
+}  // namespace avx2
+#pragma GCC pop_options
 
-// Per block of eight vertices of affine pieces: their piece's combined map (turned, gated) at their rest
-// x − c and n, added; blocks of pieces whose gate is shut are skipped.
-__attribute__((target_clones("arch=x86-64-v3", "default"))) void correct_affine_blocks(
-    const float* rest, const int* pieces, const double* combined, const char* piece_inside,
-    const std::array<double, 2>& gates, const int* vertices, size_t begin, size_t end, glm::dvec3* positions,
-    glm::dvec3* normals) {
-  for (size_t b = begin; b < end; ++b) {
-    const int piece = pieces[b];
-    if (gates[piece_inside[piece]] <= 0.0) continue;
-    Float8 m[21];
-    for (int k = 0; k < 21; ++k) m[k] = Float8{} + static_cast<float>(combined[21 * piece + k]);
-    Float8 r[6];
-    std::memcpy(r, rest + b * 6 * kBlock, sizeof r);
-    add_to_lanes(m[0] * r[0] + m[1] * r[1] + m[2] * r[2] + m[9], m[3] * r[0] + m[4] * r[1] + m[5] * r[2] + m[10],
-                 m[6] * r[0] + m[7] * r[1] + m[8] * r[2] + m[11], m[12] * r[3] + m[13] * r[4] + m[14] * r[5],
-                 m[15] * r[3] + m[16] * r[4] + m[17] * r[5], m[18] * r[3] + m[19] * r[4] + m[20] * r[5],
-                 vertices + b * kBlock, positions, normals);
-  }
+struct Kernels {
+  decltype(&plain::correct_blocks) blocks;
+  decltype(&plain::correct_affine_blocks) affine_blocks;
+};
+
+const Kernels& kernels(bool plain_only) {
+  static const Kernels plain_kernels{plain::correct_blocks, plain::correct_affine_blocks},
+      avx2_kernels{avx2::correct_blocks, avx2::correct_affine_blocks};
+  static const bool has_avx2 = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  return has_avx2 && !plain_only ? avx2_kernels : plain_kernels;
 }
 
 }  // namespace
 
 void ExampleShapes::apply(const ExampleFrame& frame, std::vector<glm::dvec3>& positions,
-                          std::vector<glm::dvec3>& normals, ParallelFor* pool) const {
+                          std::vector<glm::dvec3>& normals, ParallelFor* pool, bool plain) const {
   const std::array<double, 2> gates = {frame.gate, frame.inside_gate};
   if ((gates[0] <= 0.0 && gates[1] <= 0.0) || vertices_.empty()) return;
   const size_t n = names_.size();
@@ -658,17 +608,18 @@ void ExampleShapes::apply(const ExampleFrame& frame, std::vector<glm::dvec3>& po
   }
   // One loop over the blocks of per-vertex residuals, then the affine pieces' blocks.
   const size_t blocks = block_vertices_.size() / kBlock, affine_blocks = affine_block_piece_.size();
+  const Kernels& loops = kernels(plain);
   auto body = [&](size_t begin, size_t end) {
     // The blocks outside, then those inside, each group's with its own gate (none where it is shut).
     for (int group = 0; group < 2; ++group) {
       const size_t first = std::max(begin, group == 0 ? size_t{0} : first_inside_block_),
                    last = std::min(end, group == 0 ? first_inside_block_ : blocks);
       if (first < last && gates[group] > 0.0)
-        correct_blocks(quantised_.data(), scales_.data(), scaled_.data() + group * n, n, block_vertices_.data(), first,
+        loops.blocks(quantised_.data(), scales_.data(), scaled_.data() + group * n, n, block_vertices_.data(), first,
                        last, turn, positions.data(), normals.data());
     }
     if (end > blocks)
-      correct_affine_blocks(affine_block_rest_.data(), affine_block_piece_.data(), combined_.data(),
+      loops.affine_blocks(affine_block_rest_.data(), affine_block_piece_.data(), combined_.data(),
                             affine_piece_inside_.data(), gates, affine_block_vertices_.data(),
                             std::max(begin, blocks) - blocks, end - blocks, positions.data(), normals.data());
   };

@@ -111,8 +111,9 @@ class ExampleShapes {
   // Fills `frame` (no allocation once sized) from this frame's markers (one per scene marker).
   void coefficients(std::span<const glm::dvec3> markers, ExampleFrame& frame) const;
   // Adds g R Σ c_k r_k (g' inside) to the positions and normals (normals renormalised); `pool` may be null.
+  // `plain`: the loops built for plain x86-64 even where those for AVX2 would run (to compare them).
   void apply(const ExampleFrame& frame, std::vector<glm::dvec3>& positions, std::vector<glm::dvec3>& normals,
-             ParallelFor* pool) const;
+             ParallelFor* pool, bool plain = false) const;
 
  private:
   friend Expected<ExampleShapes> make_example_shapes(std::span<const glm::dvec3>, std::vector<int>,

@@ -306,6 +306,14 @@ TEST(ExampleShapes, StoredResidualsAreWithinTheirPrecisionAndApplyAsStored) {
     EXPECT_EQ(positions[v], threaded[v]);
     EXPECT_EQ(normals[v], threaded_normals[v]);
   }
+  // The loops built for plain x86-64 agree with those that ran (AVX2's, where this CPU has it).
+  auto plain = base_positions();
+  auto plain_normals = base_normals();
+  shapes->apply(frame, plain, plain_normals, &pool, true);
+  for (int v = 0; v < kVertices; ++v) {
+    EXPECT_NEAR(glm::distance(plain[v], threaded[v]), 0.0, 1e-6 * glm::distance(threaded[v], base[v]) + 1e-12) << v;
+    EXPECT_NEAR(glm::distance(plain_normals[v], threaded_normals[v]), 0.0, 1e-6) << v;
+  }
 }
 
 TEST(ExampleShapes, RigidPiecesAreCorrectedByOneMapEach) {
