@@ -9,7 +9,6 @@
 #include <set>
 
 #include <fmt/format.h>
-#include <glm/trigonometric.hpp>
 #include <nlohmann/json.hpp>
 
 #include "app/markers.h"
@@ -134,9 +133,7 @@ std::string take_axes_warning(const SceneAnimation& animation, std::span<const g
     }
   if (from.size() < 4) return "";
   const glm::dmat3 turn = best_rigid_transform(from, to).rotation;
-  auto degrees = [](const glm::dmat3& r) {
-    return glm::degrees(std::acos(std::clamp((r[0][0] + r[1][1] + r[2][2] - 1.0) / 2.0, -1.0, 1.0)));
-  };
+  auto degrees = [](const glm::dmat3& r) { return rotation_degrees(RigidTransform{r, glm::dvec3(0.0)}); };
   const double angle = degrees(turn);
   if (angle < 45.0) return "";
   // The convention that explains the turn best, among the usual ones.
