@@ -254,10 +254,14 @@ void Studio::example_settings(const Scene& scene) {
     ImGui::TextDisabled("in use: ridge %g, gate [%.3f, %.3f], inside [%.3f, %.3f]", chosen->ridge, chosen->gate[0],
                         chosen->gate[1], chosen->inside_gate[0], chosen->inside_gate[1]);
   if (button("Apply settings")) {
+    // The gates as edited in single precision, to the 1e-4 the scene file shows them to.
+    auto gate = [](const float* edit) {
+      return json{std::round(edit[0] * 1e4) / 1e4, std::round(edit[1] * 1e4) / 1e4};
+    };
     json arguments = {{"meshes", spec.meshes}};
     if (fix_ridge_) arguments["ridge"] = ridge_edit_;
-    if (fix_gate_) arguments["gate"] = {gate_edit_[0], gate_edit_[1]};
-    if (fix_inside_gate_) arguments["inside_gate"] = {inside_gate_edit_[0], inside_gate_edit_[1]};
+    if (fix_gate_) arguments["gate"] = gate(gate_edit_);
+    if (fix_inside_gate_) arguments["inside_gate"] = gate(inside_gate_edit_);
     run({"set_examples", arguments.dump()});
   }
   ImGui::TreePop();
