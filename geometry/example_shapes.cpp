@@ -400,8 +400,8 @@ Expected<ExampleShapes> make_example_shapes(std::span<const glm::dvec3> rest_mar
     if (!options.inside_gate) report.inside_gate = {0.9, 0.99};
   }
   // No vertex gated as inside: its gate is the skin's (nothing chose it).
-  if (std::find(shapes.inside_.begin(), shapes.inside_.end(), 1) == shapes.inside_.end())
-    report.inside_gate = report.gate;
+  report.inside_vertices = static_cast<int>(std::count(shapes.inside_.begin(), shapes.inside_.end(), 1));
+  if (report.inside_vertices == 0) report.inside_gate = report.gate;
   report.ridge_chosen = !options.ridge && n >= 2;
   report.gate_chosen = !options.gate && n >= 2;
   shapes.gate_ = report.gate;
@@ -438,7 +438,6 @@ Expected<ExampleShapes> make_example_shapes(std::span<const glm::dvec3> rest_mar
     shapes.names_.push_back(examples[j].name);
   }
   report.vertices = static_cast<int>(shapes.vertices_.size());
-  report.inside_vertices = static_cast<int>(std::count(shapes.inside_.begin(), shapes.inside_.end(), 1));
   report.affine_vertices = static_cast<int>(shapes.affine_vertices_.size());
   report.affine_pieces = static_cast<int>(shapes.combined_.size() / 21);
   report.setup_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();

@@ -186,6 +186,8 @@ void Studio::replace_session(std::unique_ptr<StudioSession> session) {
   gpu_key_.clear();
   reset_tool_modes();
   show_take_ = playing_ = false;
+  shown_example_choice_.reset();
+  example_choice_generation_ = ~0ul;  // the new session counts its deformers afresh
   wrinkle_path_.clear();
   take_path_.clear();
   brush_radius_ = 0.0f;

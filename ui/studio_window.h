@@ -148,7 +148,7 @@ class Studio {
   std::optional<ExampleFrame> shown_examples_;
   std::vector<std::string> shown_example_names_;
   std::optional<ExampleShapeReport> shown_example_choice_;  // its ridge and gates (no per-example rows)
-  unsigned long example_choice_generation_ = ~0ul;          // the session's deformer it was taken from
+  unsigned long example_choice_generation_ = ~0ul;          // the session's deformer they were taken from
   std::string example_advice_;                              // why this frame's examples are not applied
   // Example settings being edited (the Animation panel): each fixed, or chosen by leave-one-out.
   ExamplesSpec example_settings_for_;  // the scene's, when the edits were last taken from it

@@ -540,8 +540,9 @@ void Studio::draw_viewport() {
     if (ready && example_shapes(*ready)) {
       const bool on_gpu = use_gpu_ && kind != DeformerKind::rbf && gpu_->deformer->has_examples();
       shown_examples_ = on_gpu ? gpu_->deformer->example_frame() : *example_frame(*ready);
-      shown_example_names_ = example_shapes(*ready)->names();
-      if (!shown_example_choice_ || example_choice_generation_ != session_->deformer_generation()) {
+      // The names and the ridge and gates in use, once per deformer.
+      if (example_choice_generation_ != session_->deformer_generation()) {
+        shown_example_names_ = example_shapes(*ready)->names();
         shown_example_choice_ = example_shapes(*ready)->report();
         shown_example_choice_->examples.clear();
         example_choice_generation_ = session_->deformer_generation();
