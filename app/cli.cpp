@@ -25,6 +25,7 @@
 #include "geometry/medial_surface.h"
 #include "geometry/mesh_io.h"
 #include "geometry/rbf_deformer.h"
+#include "geometry/shell_deformer.h"
 
 namespace facewarp {
 namespace {
@@ -476,8 +477,15 @@ int bench_command(const std::vector<std::string>& words) {
     if (kind == DeformerKind::bids && !with_examples) bids_ms = ms;
     result[name] = {{"setup_ms", setup_ms}, {"deform_ms_median", ms}, {"threads", deformer->threads()}};
     if (bids_ms > 0.0) result[name]["over_bids"] = ms / bids_ms;
+    // The shell's set-up is its weights' and the pieces' (on a thread beside them); its weights alone too.
+    std::string own;
+    if (kind == DeformerKind::shell) {
+      const double weights_ms = static_cast<const ShellDeformer&>(deformer->base()).report().precompute_ms;
+      result[name]["shell_weights_ms"] = weights_ms;
+      own = fmt::format(" (its weights {:.1f} ms)", weights_ms);
+    }
     lines.push_back(fmt::format(
-        "{}: set-up {:.1f} ms, deform {:.3f} ms per frame{}", name, setup_ms, ms,
+        "{}: set-up {:.1f} ms{}, deform {:.3f} ms per frame{}", name, setup_ms, own, ms,
         bids_ms > 0.0 && kind != DeformerKind::bids ? fmt::format(" ({:.2f}x BIDS)", ms / bids_ms) : std::string()));
     if (with_examples && result.contains(to_string(kind))) {
       const double alone_ms = result[to_string(kind)]["deform_ms_median"].get<double>();

@@ -21,6 +21,7 @@ add_library(facewarp_geometry
   retarget.cpp
   rbf_deformer.cpp
   shell_deformer.cpp
+  sparse_cholesky.cpp
   piece_motions.cpp
   example_shapes.cpp
   mesh_deformer.cpp
@@ -34,7 +35,8 @@ add_library(facewarp_geometry
   openings.cpp
 )
 target_include_directories(facewarp_geometry PUBLIC ${PROJECT_SOURCE_DIR})
-# CHOLMOD (Debian's SuiteSparse 5 has no CMake package): the thin shell's sparse Cholesky factorisation.
+# CHOLMOD (Debian's SuiteSparse 5 has no CMake package): the sparse Cholesky factors of the thin shell and
+# the pieces that follow it.
 find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse REQUIRED)
 find_library(CHOLMOD_LIBRARY cholmod REQUIRED)
 target_include_directories(facewarp_geometry PRIVATE ${CHOLMOD_INCLUDE_DIR})

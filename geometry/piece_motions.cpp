@@ -8,7 +8,6 @@
 
 #include <fmt/format.h>
 #include <Eigen/Sparse>
-#include <Eigen/SparseCholesky>
 #include <glm/common.hpp>
 #include <glm/geometric.hpp>
 
@@ -16,6 +15,7 @@
 #include "geometry/cotangent_laplacian.h"
 #include "geometry/mesh_setup.h"
 #include "geometry/parallel.h"
+#include "geometry/sparse_cholesky.h"
 
 namespace facewarp {
 namespace {
@@ -264,12 +264,11 @@ Expected<PieceMotions> make_piece_motions(const Mesh& rest, std::span<const glm:
             rhs(i, border + 4 * m + 3) = pulled[i] * share;
           }
         }
-        Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(system);
-        if (solver.info() != Eigen::Success)
+        SparseCholesky solver;
+        solver.compute(system);
+        if (solver.info() != Eigen::Success || !solver.solve_in_place(rhs))
           throw DataError(fmt::format("piece '{}': its interpolation could not be solved", piece.name));
-        solution = solver.solve(rhs);
-        if (!solution.allFinite())
-          throw DataError(fmt::format("piece '{}': its interpolation could not be solved", piece.name));
+        solution = std::move(rhs);
       }
       for (int v : piece.vertices) {
         if (owner[v] != static_cast<int>(p)) continue;

@@ -1,25 +1,21 @@
 // Thin-shell deformer: the system is built on the region's triangles with UV seams welded (a seam must not
 // cut the shell), the markers enter as linear constraints C d = D, and the constrained minimiser of
-// dᵀ Q d is d = Z S⁻¹ D with Q̃ = Q + ρ CᵀC (the same minimiser on the constraint set, and definite once
-// each piece holds a marker), Z = Q̃⁻¹ Cᵀ from one sparse Cholesky factorisation and S = C Z. The rows of
-// W = Z S⁻¹ are the per-vertex weights, truncated and renormalised; their gradients come from the
+// dᵀ (L M⁻¹ L + α L) d is found without the bending energy's own matrix (its factor would be three times
+// the Laplacian's): the energy is L M⁻¹ (L + α M), so its pseudo-inverse applied to Cᵀ takes a solve with
+// the Laplacian (grounded on each piece) and one with L + α M, both sparse Cholesky factors of the mesh's
+// 1-ring pattern, and a small dense system for the markers' multipliers and each piece's constant. The rows
+// of the resulting W are the per-vertex weights, truncated and renormalised; their gradients come from the
 // triangles' linear interpolation, averaged at the vertices by area.
 #include "geometry/shell_deformer.h"
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstring>
 #include <numeric>
-#include <optional>
 #include <stdexcept>
-#include <thread>
 #include <unordered_map>
 
-#include <dlfcn.h>
-
 #include <fmt/format.h>
-#include <Eigen/CholmodSupport>
 #include <Eigen/Dense>
 #include <glm/geometric.hpp>
 #include <glm/matrix.hpp>
@@ -27,6 +23,7 @@
 #include "geometry/cotangent_laplacian.h"
 #include "geometry/disjoint_sets.h"
 #include "geometry/mesh_setup.h"
+#include "geometry/sparse_cholesky.h"
 
 namespace facewarp {
 namespace {
@@ -39,88 +36,6 @@ std::array<glm::dvec3, 2> tangent_frame(const glm::dvec3& n) {
   const double a = -1.0 / (sign + n.z), b = n.x * n.y * a;
   return {glm::dvec3(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x), glm::dvec3(b, sign + n.y * n.y * a, -n.y)};
 }
-
-// A threaded BLAS (OpenBLAS, when it provides the system's BLAS) runs single-threaded while this is in
-// scope: under the solve's own blocks on every core, or beside other set-up work, its threads would
-// oversubscribe the cores.
-class SerialBlas {
- public:
-  SerialBlas() {
-    set_ = reinterpret_cast<void (*)(int)>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"));
-    auto get = reinterpret_cast<int (*)()>(dlsym(RTLD_DEFAULT, "openblas_get_num_threads"));
-    if (set_ && get) {
-      threads_ = get();
-      set_(1);
-    } else {
-      set_ = nullptr;
-    }
-  }
-  ~SerialBlas() {
-    if (set_) set_(threads_);
-  }
-  SerialBlas(const SerialBlas&) = delete;
-  SerialBlas& operator=(const SerialBlas&) = delete;
-
- private:
-  void (*set_)(int) = nullptr;
-  int threads_ = 1;
-};
-
-// CHOLMOD's supernodal factor, its solve for many right-hand sides split over threads (each with its own
-// CHOLMOD workspace, reused from one chunk of columns to the next; the factor is only read).
-class SharedFactor : public Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>> {
- public:
-  // Q̃⁻¹ Bᵀ for a sparse B (a row per right-hand side), dense.
-  Eigen::MatrixXd solve_columns(const Eigen::SparseMatrix<double>& transposed_rhs, int threads) const {
-    const Eigen::SparseMatrix<double> rhs = transposed_rhs.transpose();
-    const size_t n = static_cast<size_t>(rhs.rows());
-    Eigen::MatrixXd x(rhs.rows(), rhs.cols());
-    const int columns = static_cast<int>(rhs.cols());
-    const int blocks = std::clamp(threads, 1, std::max(1, columns));
-    constexpr int chunk = 16;  // columns per solve: enough for BLAS-3 blocks, a workspace that stays small
-    std::vector<char> failed(static_cast<size_t>(blocks), 0);
-    auto solve_block = [&](int block) {
-      const int first = columns * block / blocks, last = columns * (block + 1) / blocks;
-      if (first == last) return;
-      cholmod_common common;
-      cholmod_start(&common);
-      std::vector<double> values(n * chunk, 0.0);
-      cholmod_dense b{};
-      b.nrow = b.d = n;
-      b.x = values.data();
-      b.xtype = CHOLMOD_REAL;
-      b.dtype = CHOLMOD_DOUBLE;
-      cholmod_dense *solved = nullptr, *y = nullptr, *e = nullptr;
-      for (int begin = first; begin < last; begin += chunk) {
-        const int count = std::min(chunk, last - begin);
-        std::fill(values.begin(), values.end(), 0.0);
-        for (int j = 0; j < count; ++j)
-          for (Eigen::SparseMatrix<double>::InnerIterator it(rhs, begin + j); it; ++it)
-            values[static_cast<size_t>(j) * n + static_cast<size_t>(it.row())] = it.value();
-        b.ncol = static_cast<size_t>(count);
-        b.nzmax = n * b.ncol;
-        if (!cholmod_solve2(CHOLMOD_A, m_cholmodFactor, &b, nullptr, &solved, nullptr, &y, &e, &common)) {
-          failed[static_cast<size_t>(block)] = 1;
-          break;
-        }
-        std::memcpy(x.data() + static_cast<size_t>(begin) * n, solved->x, n * b.ncol * sizeof(double));
-      }
-      cholmod_free_dense(&solved, &common);
-      cholmod_free_dense(&y, &common);
-      cholmod_free_dense(&e, &common);
-      cholmod_finish(&common);
-    };
-    std::optional<SerialBlas> serial;
-    if (blocks > 1) serial.emplace();
-    std::vector<std::thread> helpers;
-    for (int block = 1; block < blocks; ++block) helpers.emplace_back(solve_block, block);
-    solve_block(0);
-    for (auto& helper : helpers) helper.join();
-    if (std::count(failed.begin(), failed.end(), 1) > 0 || !x.allFinite())
-      throw DataError("shell deformer: the shell's system could not be solved");
-    return x;
-  }
-};
 
 }  // namespace
 
@@ -232,7 +147,7 @@ Expected<ShellDeformer> make_shell_deformer(const Mesh& rest, std::span<const Su
           throw DataError(fmt::format("shell deformer: markers {} and {} are on the same point of the surface",
                                       name(active[a]), name(active[b])));
 
-    // The energy: L (cotangent Laplacian, positive semi-definite), M (lumped mass).
+    // The energy's parts: L (cotangent Laplacian, positive semi-definite), M (lumped mass).
     std::vector<Eigen::Triplet<double>> entries;
     Eigen::VectorXd mass = Eigen::VectorXd::Zero(unknowns);
     for (const auto& t : triangles) {
@@ -243,51 +158,111 @@ Expected<ShellDeformer> make_shell_deformer(const Mesh& rest, std::span<const Su
     }
     Eigen::SparseMatrix<double> laplacian(unknowns, unknowns);
     laplacian.setFromTriplets(entries.begin(), entries.end());
-    const Eigen::SparseMatrix<double> energy = bending_energy(laplacian, mass, options.stretch / (h * h));
+    const double alpha = options.stretch / (h * h);
 
-    // Constraints: one row per active marker, its barycentric weights on its triangle's vertices.
-    const int constraints = static_cast<int>(active.size());
-    Eigen::SparseMatrix<double> c(constraints, unknowns);
-    {
-      std::vector<Eigen::Triplet<double>> rows;
-      for (int r = 0; r < constraints; ++r) {
-        const SurfacePoint& p = markers[active[r]];
-        const auto& t = triangles[region_triangle[p.triangle]];
-        for (int k = 0; k < 3; ++k) rows.emplace_back(r, local[t[k]], p.barycentric[k]);
+    // Each piece's first unknown grounds its Laplacian: L_g is L with that row and column the identity's.
+    std::vector<int> piece_of(unknowns), piece_of_root(welded, -1);
+    std::vector<char> grounded(unknowns, 0);
+    int pieces = 0;
+    for (int l = 0; l < unknowns; ++l) {
+      int& piece = piece_of_root[find_root(parent, welded_of_local[l])];
+      if (piece < 0) {
+        piece = pieces++;
+        grounded[l] = 1;
       }
-      c.setFromTriplets(rows.begin(), rows.end());
+      piece_of[l] = piece;
     }
-    const double rho = energy.diagonal().mean();
-    Eigen::SparseMatrix<double> augmented = energy + rho * Eigen::SparseMatrix<double>(c.transpose() * c);
-    SharedFactor cholesky;
-    cholesky.cholmod().nmethods = 1;  // AMD only: METIS (alone or as well) costs more than it saves here
-    cholesky.cholmod().method[0].ordering = CHOLMOD_AMD;
-    {
-      // The supernodes are small: BLAS threads gain nothing here and contend with the pieces' set-up.
-      const SerialBlas serial;
-      cholesky.compute(augmented);
+    Eigen::SparseMatrix<double> grounded_laplacian = laplacian;
+    for (int j = 0; j < unknowns; ++j)
+      for (Eigen::SparseMatrix<double>::InnerIterator it(grounded_laplacian, j); it; ++it)
+        if (grounded[j] || grounded[it.row()]) it.valueRef() = it.row() == j ? 1.0 : 0.0;
+    // With α > 0, A = L + α M as well (definite); with α = 0 the second solve is L_g's again.
+    Eigen::SparseMatrix<double> stretched;
+    if (alpha > 0.0) {
+      stretched = laplacian;
+      stretched.diagonal() += alpha * mass;
     }
-    if (cholesky.info() != Eigen::Success)
-      throw DataError("shell deformer: the shell's system is singular (is every region piece reached by a marker?)");
     deformer.parallel_ = std::make_unique<ParallelFor>(options.threads);
-    const Eigen::MatrixXd z = cholesky.solve_columns(c, deformer.parallel_->threads());
-    Eigen::MatrixXd s = c * z;
-    Eigen::LLT<Eigen::MatrixXd> schur(s);
-    if (schur.info() != Eigen::Success || schur.rcond() < 1e-12)
+    ParallelFor& parallel = *deformer.parallel_;
+    const int threads = parallel.threads();
+    auto solved = [](bool ok) {
+      if (!ok) throw DataError("shell deformer: the shell's system could not be solved");
+    };
+    SparseCholesky laplacian_factor, stretched_factor;
+    laplacian_factor.compute(grounded_laplacian);
+    if (alpha > 0.0) stretched_factor.compute(stretched);
+    if (laplacian_factor.info() != Eigen::Success || (alpha > 0.0 && stretched_factor.info() != Eigen::Success))
+      throw DataError("shell deformer: the shell's system is singular (is the region's Laplacian degenerate?)");
+
+    // The minimiser of dᵀ K d with K = L M⁻¹ L + α L = L M⁻¹ (L + α M), subject to C d = D: K d = Cᵀ λ,
+    // so d = K⁺ Cᵀ λ plus a constant on each piece, with Σ λ = 0 over each piece's markers (a constant
+    // displacement costs nothing). K⁺ Cᵀ takes one solve with L_g (X: L X = Cᵀ − e_ground on each piece's
+    // markers' columns, which the constraint Σ λ = 0 cancels), then one with A of M X (with α = 0, one with
+    // L_g of M X less its mean over the piece, so that it sums to zero).
+    const int constraints = static_cast<int>(active.size());
+    std::vector<int> marker_piece(constraints);
+    Eigen::MatrixXd g = Eigen::MatrixXd::Zero(unknowns, constraints);
+    for (int r = 0; r < constraints; ++r) {
+      const SurfacePoint& p = markers[active[r]];
+      const auto& t = triangles[region_triangle[p.triangle]];
+      marker_piece[r] = piece_of[local[t[0]]];
+      for (int k = 0; k < 3; ++k)
+        if (!grounded[local[t[k]]]) g(local[t[k]], r) += p.barycentric[k];
+    }
+    solved(laplacian_factor.solve_in_place(g, threads));
+    if (alpha == 0.0) {
+      std::vector<double> piece_mass(pieces, 0.0);
+      for (int l = 0; l < unknowns; ++l) piece_mass[piece_of[l]] += mass[l];
+      parallel.run(constraints, [&](size_t begin, size_t end) {
+        for (size_t r = begin; r < end; ++r) {
+          double* column = g.col(static_cast<Eigen::Index>(r)).data();
+          const int piece = marker_piece[r];
+          double moment = 0.0;
+          for (int l = 0; l < unknowns; ++l)
+            if (piece_of[l] == piece) moment += mass[l] * column[l];
+          const double mean = moment / piece_mass[piece];
+          for (int l = 0; l < unknowns; ++l)
+            if (piece_of[l] == piece) column[l] = grounded[l] ? 0.0 : mass[l] * (column[l] - mean);
+        }
+      });
+      solved(laplacian_factor.solve_in_place(g, threads));
+    } else {
+      g.array().colwise() *= mass.array();
+      solved(stretched_factor.solve_in_place(g, threads));
+    }
+
+    // The constraints with the pieces' constants: [C G, s B; s Bᵀ, 0] [λ; β] = [D; 0], B a marker's piece
+    // and s a scale that keeps the system's two blocks alike.
+    Eigen::MatrixXd s = Eigen::MatrixXd::Zero(constraints + pieces, constraints + pieces);
+    for (int q = 0; q < constraints; ++q) {
+      const SurfacePoint& p = markers[active[q]];
+      const auto& t = triangles[region_triangle[p.triangle]];
+      for (int k = 0; k < 3; ++k) s.row(q).head(constraints) += p.barycentric[k] * g.row(local[t[k]]);
+    }
+    const double scale = s.diagonal().head(constraints).cwiseAbs().mean();
+    for (int q = 0; q < constraints; ++q)
+      s(q, constraints + marker_piece[q]) = s(constraints + marker_piece[q], q) = scale;
+    Eigen::PartialPivLU<Eigen::MatrixXd> saddle(s);
+    if (!(saddle.rcond() >= 1e-12))
       throw DataError(
           "shell deformer: the markers' constraints are dependent (several markers in one triangle, or on one "
           "vertex)");
-    // Wᵀ: constraints × unknowns, a vertex's weights contiguous.
-    const Eigen::MatrixXd s_inverse = schur.solve(Eigen::MatrixXd::Identity(constraints, constraints));
-    Eigen::MatrixXd wt(constraints, unknowns);
-    deformer.parallel_->run(unknowns, [&](size_t begin, size_t end) {
+    const Eigen::MatrixXd inverse = saddle.inverse();
+    // W = G T₁₁ + s 1_piece T₂₁ (a row per unknown, a column per marker), in G's place a block of rows at a
+    // time.
+    const Eigen::MatrixXd multipliers = inverse.topLeftCorner(constraints, constraints);
+    const Eigen::MatrixXd constants = scale * inverse.bottomLeftCorner(pieces, constraints);
+    Eigen::MatrixXd& w = g;
+    parallel.run(unknowns, [&](size_t begin, size_t end) {
       const auto first = static_cast<Eigen::Index>(begin), count = static_cast<Eigen::Index>(end - begin);
-      wt.middleCols(first, count).noalias() = s_inverse * z.middleRows(first, count).transpose();
+      Eigen::MatrixXd block = w.middleRows(first, count) * multipliers;
+      for (Eigen::Index v = 0; v < count; ++v) block.row(v) += constants.row(piece_of[first + v]);
+      w.middleRows(first, count) = block;
     });
 
     // Per local vertex, its weights' gradient as a combination of the weights at its 1-ring (the
     // area-weighted average over its triangles of their linear interpolation), taken along the vertex's
-    // rest tangent frame: slope_r(v) = Σ_u c_u wt(r, u).
+    // rest tangent frame: slope_r(v) = Σ_u c_u w(u, r).
     std::vector<std::vector<std::pair<int, glm::dvec2>>> slope_of(unknowns);
     {
       std::vector<std::vector<std::pair<int, double>>> incident(unknowns);  // (triangle, area)
@@ -331,35 +306,53 @@ Expected<ShellDeformer> make_shell_deformer(const Mesh& rest, std::span<const Su
     for (int r = 0; r < constraints; ++r)
       for (int v : triangles[region_triangle[markers[active[r]].triangle]]) keeps_all[local[v]] = 1;
 
-    struct Row {
-      std::vector<int> markers;
-      std::vector<double> weights;
-      std::vector<glm::vec2> slopes;
+    // Per file vertex (seam copies share their welded vertex's row), straight into the CSR arrays: its
+    // largest weights, their slopes, and the packed copy the per-frame sum reads.
+    ShellWeights& weights = deformer.weights_;
+    auto local_of_file = [&](size_t f) {
+      const int l = local[weld.welded_of[f]];
+      return l >= 0 && in_region(static_cast<int>(f)) ? l : -1;
     };
-    std::vector<Row> rows(unknowns);
-    deformer.parallel_->run(unknowns, [&](size_t begin, size_t end) {
+    const int kept = options.weights_per_vertex > 0 ? std::min(options.weights_per_vertex, constraints) : constraints;
+    weights.offsets.assign(n + 1, 0);
+    deformer.full_row_.assign(n, 0);
+    for (size_t f = 0; f < n; ++f) {
+      const int l = local_of_file(f);
+      const int count = l < 0 ? 0 : keeps_all[l] ? constraints : kept;
+      weights.offsets[f + 1] = weights.offsets[f] + count;
+      deformer.full_row_[f] = l >= 0 && count == constraints;
+      if (l < 0)
+        ++report.rigid_vertices;
+      else
+        ++report.solved_vertices;
+    }
+    const size_t entries_count = static_cast<size_t>(weights.offsets[n]);
+    weights.markers.resize(entries_count);
+    weights.weights.resize(entries_count);
+    weights.slopes.resize(entries_count);
+    deformer.packed_.resize(entries_count);
+    parallel.run(n, [&](size_t begin, size_t end) {
       std::vector<int> order;
+      std::vector<double> weight_of(constraints);
       std::vector<glm::dvec2> slopes;
-      for (size_t v = begin; v < end; ++v) {
-        const double* weight_of = wt.col(static_cast<Eigen::Index>(v)).data();
+      for (size_t f = begin; f < end; ++f) {
+        const int v = local_of_file(f);
+        if (v < 0) continue;
+        const int first = weights.offsets[f], keep = weights.offsets[f + 1] - first;
+        for (int r = 0; r < constraints; ++r) weight_of[r] = w(v, r);
         order.resize(constraints);
         std::iota(order.begin(), order.end(), 0);
-        int keep = constraints;
-        if (!keeps_all[v] && options.weights_per_vertex > 0 && options.weights_per_vertex < constraints) {
-          keep = options.weights_per_vertex;
+        if (keep < constraints) {
           std::partial_sort(order.begin(), order.begin() + keep, order.end(),
                             [&](int a, int b) { return std::abs(weight_of[a]) > std::abs(weight_of[b]); });
           order.resize(keep);
         }
-        Row& row = rows[v];
         slopes.clear();
         double sum = 0.0;
         glm::dvec2 slope_sum(0.0);
         for (int r : order) {
           glm::dvec2 slope(0.0);
-          for (const auto& [u, coefficient] : slope_of[v]) slope += coefficient * wt(r, u);
-          row.markers.push_back(active[r]);
-          row.weights.push_back(weight_of[r]);
+          for (const auto& [u, coefficient] : slope_of[v]) slope += coefficient * w(u, r);
           slopes.push_back(slope);
           sum += weight_of[r];
           slope_sum += slope;
@@ -367,44 +360,24 @@ Expected<ShellDeformer> make_shell_deformer(const Mesh& rest, std::span<const Su
         // A truncated row renormalised, its slopes those of the renormalised weights
         // (∇(w/S) = (∇w − (w/S) ∇S) / S), so that a uniform displacement stays a translation. Full rows
         // (among them the markers' own triangles, which keep the markers exact) sum to one as solved.
-        if (keep < constraints)
-          for (size_t j = 0; j < row.weights.size(); ++j) {
-            row.weights[j] /= sum;
-            slopes[j] = (slopes[j] - row.weights[j] * slope_sum) / sum;
+        for (int j = 0; j < keep; ++j) {
+          double weight = weight_of[order[j]];
+          glm::dvec2 slope = slopes[j];
+          if (keep < constraints) {
+            weight /= sum;
+            slope = (slope - weight * slope_sum) / sum;
           }
-        for (const glm::dvec2& slope : slopes) row.slopes.emplace_back(slope);
+          const size_t e = static_cast<size_t>(first + j);
+          weights.markers[e] = active[order[j]];
+          weights.weights[e] = weight;
+          weights.slopes[e] = glm::vec2(slope);
+          deformer.packed_[e] = {static_cast<float>(weight), weights.slopes[e].x, weights.slopes[e].y, 0.0f};
+        }
       }
     });
-
-    // Per file vertex (seam copies share their welded vertex's row).
-    ShellWeights& weights = deformer.weights_;
-    weights.offsets.assign(n + 1, 0);
-    for (size_t f = 0; f < n; ++f) {
-      int l = local[weld.welded_of[f]];
-      if (l >= 0 && !in_region(static_cast<int>(f))) l = -1;
-      weights.offsets[f + 1] = weights.offsets[f] + (l >= 0 ? static_cast<int>(rows[l].markers.size()) : 0);
-    }
-    weights.markers.reserve(weights.offsets[n]);
-    deformer.full_row_.assign(n, 0);
-    for (size_t f = 0; f < n; ++f) {
-      if (weights.offsets[f + 1] == weights.offsets[f]) {
-        ++report.rigid_vertices;
-        continue;
-      }
-      const Row& row = rows[local[weld.welded_of[f]]];
-      deformer.full_row_[f] = static_cast<int>(row.markers.size()) == constraints;
-      weights.markers.insert(weights.markers.end(), row.markers.begin(), row.markers.end());
-      weights.weights.insert(weights.weights.end(), row.weights.begin(), row.weights.end());
-      weights.slopes.insert(weights.slopes.end(), row.slopes.begin(), row.slopes.end());
-      ++report.solved_vertices;
-    }
     report.mean_weights_per_vertex =
-        report.solved_vertices > 0 ? static_cast<double>(weights.offsets[n]) / report.solved_vertices : 0.0;
+        report.solved_vertices > 0 ? static_cast<double>(entries_count) / report.solved_vertices : 0.0;
 
-    deformer.packed_.reserve(weights.weights.size());
-    for (size_t j = 0; j < weights.weights.size(); ++j)
-      deformer.packed_.push_back(
-          {static_cast<float>(weights.weights[j]), weights.slopes[j].x, weights.slopes[j].y, 0.0f});
     deformer.lane_displacements_.assign(marker_count, {});
     weights.tangents.reserve(n);
     for (const glm::dvec3& normal : rest_normals) weights.tangents.push_back(tangent_frame(normal));

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <Eigen/SparseLU>
 #include <glm/geometric.hpp>
 #include <glm/gtc/quaternion.hpp>
 
@@ -106,6 +107,71 @@ TEST(ShellDeformer, BendingEnergyIsTheLaplaciansProductThroughTheMassPlusStretch
     const Eigen::SparseMatrix<double> difference = energy - expected;
     EXPECT_LE(difference.coeffs().cwiseAbs().maxCoeff(), 1e-12 * expected.coeffs().cwiseAbs().maxCoeff());
     EXPECT_LE(energy.nonZeros(), expected.nonZeros());
+  }
+}
+
+// The weights against the constrained minimiser solved directly (the KKT system of dᵀ (L M⁻¹ L + α L) d
+// with C d = D), on two pieces with markers on each (each has its own constant), with stretching and
+// without, the markers inside triangles.
+TEST(ShellDeformer, TheWeightsAreTheConstrainedMinimiserOfBendingAndStretching) {
+  Mesh mesh = curved_sheet(true);
+  const Mesh second = curved_sheet(false);
+  auto points = scatter_markers(mesh);
+  const int first_vertices = static_cast<int>(mesh.positions.size());
+  const int first_triangles = static_cast<int>(mesh.triangles.size());
+  for (const auto& more : scatter_markers(second, 11))
+    points.push_back({more.triangle + first_triangles, more.barycentric});
+  for (const auto& p : second.positions) mesh.positions.push_back(p + glm::dvec3(20.0, 0.0, 0.0));
+  for (const auto& t : second.triangles) {
+    mesh.triangles.push_back({t[0] + first_vertices, t[1] + first_vertices, t[2] + first_vertices});
+    mesh.triangle_polygon.push_back(static_cast<int>(mesh.triangle_polygon.size()));
+  }
+  mesh.polygon_count = static_cast<int>(mesh.triangles.size());
+  const int n = static_cast<int>(mesh.positions.size()), c = static_cast<int>(points.size());
+  ASSERT_GT(c, 60);
+
+  std::vector<Eigen::Triplet<double>> entries;
+  Eigen::VectorXd mass = Eigen::VectorXd::Zero(n);
+  double edges = 0.0;
+  for (const auto& t : mesh.triangles) {
+    add_cotangent_triangle({mesh.positions[t[0]], mesh.positions[t[1]], mesh.positions[t[2]]}, t, entries, mass);
+    for (int k = 0; k < 3; ++k) edges += glm::distance(mesh.positions[t[k]], mesh.positions[t[(k + 1) % 3]]);
+  }
+  const double h = edges / (3.0 * static_cast<double>(mesh.triangles.size()));
+  Eigen::SparseMatrix<double> laplacian(n, n);
+  laplacian.setFromTriplets(entries.begin(), entries.end());
+  for (double stretch : {0.0, 0.1, 2.0}) {
+    SCOPED_TRACE(stretch);
+    const Eigen::SparseMatrix<double> energy = bending_energy(laplacian, mass, stretch / (h * h));
+    std::vector<Eigen::Triplet<double>> kkt;
+    for (int j = 0; j < n; ++j)
+      for (Eigen::SparseMatrix<double>::InnerIterator it(energy, j); it; ++it)
+        kkt.emplace_back(static_cast<int>(it.row()), j, it.value());
+    for (int r = 0; r < c; ++r)
+      for (int k = 0; k < 3; ++k) {
+        kkt.emplace_back(n + r, mesh.triangles[points[r].triangle][k], points[r].barycentric[k]);
+        kkt.emplace_back(mesh.triangles[points[r].triangle][k], n + r, points[r].barycentric[k]);
+      }
+    Eigen::SparseMatrix<double> system(n + c, n + c);
+    system.setFromTriplets(kkt.begin(), kkt.end());
+    Eigen::SparseLU<Eigen::SparseMatrix<double>> lu(system);
+    ASSERT_EQ(lu.info(), Eigen::Success);
+    Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(n + c, c);
+    rhs.bottomRows(c).setIdentity();
+    const Eigen::MatrixXd expected = lu.solve(rhs).topRows(n);  // a vertex's weight for each marker
+
+    ShellOptions options;
+    options.stretch = stretch;
+    options.weights_per_vertex = 0;
+    const ShellDeformer deformer = make(mesh, points, options);
+    const ShellWeights& weights = deformer.weights();
+    double worst = 0.0;
+    for (int v = 0; v < n; ++v) {
+      Eigen::VectorXd row = Eigen::VectorXd::Zero(c);
+      for (int e = weights.offsets[v]; e < weights.offsets[v + 1]; ++e) row[weights.markers[e]] = weights.weights[e];
+      worst = std::max(worst, (row - expected.row(v).transpose()).cwiseAbs().maxCoeff());
+    }
+    EXPECT_LT(worst, 1e-9) << "largest weight " << expected.cwiseAbs().maxCoeff();
   }
 }
 

@@ -1,0 +1,53 @@
+#include "geometry/sparse_cholesky.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cstring>
+#include <thread>
+#include <vector>
+
+namespace facewarp {
+
+SparseCholesky::SparseCholesky() {
+  cholmod().nmethods = 1;
+  cholmod().method[0].ordering = CHOLMOD_AMD;
+}
+
+bool SparseCholesky::solve_in_place(Eigen::MatrixXd& x, int threads) const {
+  const size_t n = static_cast<size_t>(x.rows()), columns = static_cast<size_t>(x.cols());
+  const size_t blocks = std::clamp<size_t>(static_cast<size_t>(std::max(threads, 1)), 1, std::max<size_t>(1, columns));
+  // Columns per solve call: the simplicial solve takes up to four at a time, and a small chunk keeps each
+  // thread's workspace (three chunks of columns) small.
+  constexpr size_t chunk = 4;
+  std::atomic<bool> failed = false;
+  auto solve_block = [&](size_t block) {
+    const size_t first = columns * block / blocks, last = columns * (block + 1) / blocks;
+    cholmod_common common;
+    cholmod_start(&common);
+    cholmod_dense b{};
+    b.nrow = b.d = n;
+    b.xtype = CHOLMOD_REAL;
+    b.dtype = CHOLMOD_DOUBLE;
+    cholmod_dense *solved = nullptr, *y = nullptr, *e = nullptr;
+    for (size_t begin = first; begin < last && !failed; begin += chunk) {
+      b.x = x.data() + begin * n;
+      b.ncol = std::min(chunk, last - begin);
+      b.nzmax = n * b.ncol;
+      if (!cholmod_solve2(CHOLMOD_A, m_cholmodFactor, &b, nullptr, &solved, nullptr, &y, &e, &common))
+        failed = true;
+      else
+        std::memcpy(b.x, solved->x, n * b.ncol * sizeof(double));
+    }
+    cholmod_free_dense(&solved, &common);
+    cholmod_free_dense(&y, &common);
+    cholmod_free_dense(&e, &common);
+    cholmod_finish(&common);
+  };
+  std::vector<std::thread> helpers;
+  for (size_t block = 1; block < blocks; ++block) helpers.emplace_back(solve_block, block);
+  solve_block(0);
+  for (auto& helper : helpers) helper.join();
+  return !failed && x.allFinite();
+}
+
+}  // namespace facewarp
