@@ -188,9 +188,13 @@ Expected<ShellDeformer> make_shell_deformer(const Mesh& rest, std::span<const Su
     auto solved = [](bool ok) {
       if (!ok) throw DataError("shell deformer: the shell's system could not be solved");
     };
-    SparseCholesky laplacian_factor, stretched_factor;
-    laplacian_factor.compute(grounded_laplacian);
-    if (alpha > 0.0) stretched_factor.compute(stretched);
+    SparseCholesky laplacian_factor, stretched_factor;  // one pattern (L_g keeps L's entries), one analysis
+    laplacian_factor.analyzePattern(grounded_laplacian);
+    if (alpha > 0.0) {
+      stretched_factor.analyze_as(laplacian_factor);
+      if (stretched_factor.info() == Eigen::Success) stretched_factor.factorize(stretched);
+    }
+    if (laplacian_factor.info() == Eigen::Success) laplacian_factor.factorize(grounded_laplacian);
     if (laplacian_factor.info() != Eigen::Success || (alpha > 0.0 && stretched_factor.info() != Eigen::Success))
       throw DataError("shell deformer: the shell's system is singular (is the region's Laplacian degenerate?)");
 

@@ -13,6 +13,14 @@ SparseCholesky::SparseCholesky() {
   cholmod().method[0].ordering = CHOLMOD_AMD;
 }
 
+void SparseCholesky::analyze_as(const SparseCholesky& analysed) {
+  if (m_cholmodFactor) cholmod_free_factor(&m_cholmodFactor, &cholmod());
+  m_cholmodFactor = cholmod_copy_factor(analysed.m_cholmodFactor, &cholmod());
+  m_analysisIsOk = m_cholmodFactor != nullptr;
+  m_factorizationIsOk = false;
+  m_info = m_analysisIsOk ? Eigen::Success : Eigen::NumericalIssue;
+}
+
 bool SparseCholesky::solve_in_place(Eigen::MatrixXd& x, int threads) const {
   const size_t n = static_cast<size_t>(x.rows()), columns = static_cast<size_t>(x.cols());
   const size_t blocks = std::clamp<size_t>(static_cast<size_t>(std::max(threads, 1)), 1, std::max<size_t>(1, columns));
