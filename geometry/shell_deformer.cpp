@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <numeric>
 #include <stdexcept>
 #include <unordered_map>
@@ -201,61 +202,81 @@ Expected<ShellDeformer> make_shell_deformer(const Mesh& rest, std::span<const Su
     // The minimiser of dᵀ K d with K = L M⁻¹ L + α L = L M⁻¹ (L + α M), subject to C d = D: K d = Cᵀ λ,
     // so d = K⁺ Cᵀ λ plus a constant on each piece, with Σ λ = 0 over each piece's markers (a constant
     // displacement costs nothing). K⁺ Cᵀ takes one solve with L_g (X: L X = Cᵀ − e_ground on each piece's
-    // markers' columns, which the constraint Σ λ = 0 cancels), then one with A of M X (with α = 0, one with
-    // L_g of M X less its mean over the piece, so that it sums to zero).
+    // markers' columns, which the constraint Σ λ = 0 cancels), then one of M X less its mean over the piece
+    // (a constant in X only adds a constant to d) with A, or with α = 0 with L_g again. Without the mean,
+    // A's solve would carry a constant of 1/α in every column.
     const int constraints = static_cast<int>(active.size());
     std::vector<int> marker_piece(constraints);
+    std::vector<std::vector<int>> piece_markers(pieces);
     Eigen::MatrixXd g = Eigen::MatrixXd::Zero(unknowns, constraints);
     for (int r = 0; r < constraints; ++r) {
       const SurfacePoint& p = markers[active[r]];
       const auto& t = triangles[region_triangle[p.triangle]];
       marker_piece[r] = piece_of[local[t[0]]];
+      piece_markers[marker_piece[r]].push_back(r);
       for (int k = 0; k < 3; ++k)
         if (!grounded[local[t[k]]]) g(local[t[k]], r) += p.barycentric[k];
     }
     solved(laplacian_factor.solve_in_place(g, threads));
-    if (alpha == 0.0) {
-      std::vector<double> piece_mass(pieces, 0.0);
-      for (int l = 0; l < unknowns; ++l) piece_mass[piece_of[l]] += mass[l];
-      parallel.run(constraints, [&](size_t begin, size_t end) {
-        for (size_t r = begin; r < end; ++r) {
-          double* column = g.col(static_cast<Eigen::Index>(r)).data();
-          const int piece = marker_piece[r];
-          double moment = 0.0;
-          for (int l = 0; l < unknowns; ++l)
-            if (piece_of[l] == piece) moment += mass[l] * column[l];
-          const double mean = moment / piece_mass[piece];
-          for (int l = 0; l < unknowns; ++l)
-            if (piece_of[l] == piece) column[l] = grounded[l] ? 0.0 : mass[l] * (column[l] - mean);
-        }
-      });
-      solved(laplacian_factor.solve_in_place(g, threads));
-    } else {
-      g.array().colwise() *= mass.array();
-      solved(stretched_factor.solve_in_place(g, threads));
-    }
+    std::vector<double> piece_mass(pieces, 0.0);
+    for (int l = 0; l < unknowns; ++l) piece_mass[piece_of[l]] += mass[l];
+    parallel.run(constraints, [&](size_t begin, size_t end) {
+      for (size_t r = begin; r < end; ++r) {
+        double* column = g.col(static_cast<Eigen::Index>(r)).data();
+        const int piece = marker_piece[r];
+        double moment = 0.0;
+        for (int l = 0; l < unknowns; ++l)
+          if (piece_of[l] == piece) moment += mass[l] * column[l];
+        const double mean = moment / piece_mass[piece];
+        for (int l = 0; l < unknowns; ++l)
+          if (piece_of[l] == piece) column[l] = alpha == 0.0 && grounded[l] ? 0.0 : mass[l] * (column[l] - mean);
+      }
+    });
+    solved((alpha == 0.0 ? laplacian_factor : stretched_factor).solve_in_place(g, threads));
 
-    // The constraints with the pieces' constants: [C G, s B; s Bᵀ, 0] [λ; β] = [D; 0], B a marker's piece
-    // and s a scale that keeps the system's two blocks alike.
-    Eigen::MatrixXd s = Eigen::MatrixXd::Zero(constraints + pieces, constraints + pieces);
+    // The multipliers on the constraint Σ λ = 0 per piece: λ = P μ with P an orthonormal basis of it (per
+    // piece, the columns of the Householder reflection that takes its first marker's axis to the piece's
+    // mean direction, but that one), so that Pᵀ (C G) P μ = Pᵀ D is symmetric and definite for independent
+    // markers; each piece's constant is then the mean over its markers of D − C G λ.
+    Eigen::MatrixXd cg(constraints, constraints);
     for (int q = 0; q < constraints; ++q) {
       const SurfacePoint& p = markers[active[q]];
       const auto& t = triangles[region_triangle[p.triangle]];
-      for (int k = 0; k < 3; ++k) s.row(q).head(constraints) += p.barycentric[k] * g.row(local[t[k]]);
+      cg.row(q) = p.barycentric[0] * g.row(local[t[0]]) + p.barycentric[1] * g.row(local[t[1]]) +
+                  p.barycentric[2] * g.row(local[t[2]]);
     }
-    const double scale = s.diagonal().head(constraints).cwiseAbs().mean();
-    for (int q = 0; q < constraints; ++q)
-      s(q, constraints + marker_piece[q]) = s(constraints + marker_piece[q], q) = scale;
-    Eigen::PartialPivLU<Eigen::MatrixXd> saddle(s);
-    if (!(saddle.rcond() >= 1e-12))
+    Eigen::MatrixXd basis = Eigen::MatrixXd::Zero(constraints, constraints - pieces);
+    for (int piece = 0, column = 0; piece < pieces; ++piece) {
+      const std::vector<int>& on = piece_markers[piece];
+      Eigen::VectorXd u = Eigen::VectorXd::Zero(constraints);
+      for (int r : on) u[r] = 1.0 / std::sqrt(static_cast<double>(on.size()));
+      u[on[0]] -= 1.0;
+      const double uu = u.squaredNorm();
+      for (size_t k = 1; k < on.size(); ++k, ++column) {
+        basis.col(column) = (-2.0 * u[on[k]] / uu) * u;
+        basis(on[k], column) += 1.0;
+      }
+    }
+    Eigen::MatrixXd reduced = basis.transpose() * cg * basis;
+    reduced = 0.5 * (reduced + reduced.transpose()).eval();
+    // Independence judged on the system scaled to a unit diagonal.
+    const Eigen::VectorXd reduced_diagonal = reduced.diagonal();
+    const bool positive = (reduced_diagonal.array() > 0.0).all();
+    const Eigen::VectorXd unit = positive ? reduced_diagonal.cwiseSqrt().cwiseInverse().eval() : reduced_diagonal;
+    Eigen::LLT<Eigen::MatrixXd> cholesky(unit.asDiagonal() * reduced * unit.asDiagonal());
+    if (!positive || cholesky.info() != Eigen::Success || (reduced.size() > 0 && !(cholesky.rcond() >= 1e-12)))
       throw DataError(
-          "shell deformer: the markers' constraints are dependent (several markers in one triangle, or on one "
-          "vertex)");
-    const Eigen::MatrixXd inverse = saddle.inverse();
-    // W = G T₁₁ + s 1_piece T₂₁ (a row per unknown, a column per marker), in G's place a block of rows at a
+          "shell deformer: the markers' constraints are dependent (more than three markers in one triangle, or "
+          "two on one vertex)");
+    // λ = T D with T = P (Pᵀ C G P)⁻¹ Pᵀ; a piece's constant: the mean over its markers of (I − C G T) D.
+    const Eigen::MatrixXd multipliers =
+        basis * (unit.asDiagonal() * cholesky.solve(unit.asDiagonal() * basis.transpose()));
+    const Eigen::MatrixXd residual = Eigen::MatrixXd::Identity(constraints, constraints) - cg * multipliers;
+    Eigen::MatrixXd constants = Eigen::MatrixXd::Zero(pieces, constraints);
+    for (int r = 0; r < constraints; ++r)
+      constants.row(marker_piece[r]) += residual.row(r) / static_cast<double>(piece_markers[marker_piece[r]].size());
+    // W = G T + 1_piece constants (a row per unknown, a column per marker), in G's place a block of rows at a
     // time.
-    const Eigen::MatrixXd multipliers = inverse.topLeftCorner(constraints, constraints);
-    const Eigen::MatrixXd constants = scale * inverse.bottomLeftCorner(pieces, constraints);
     Eigen::MatrixXd& w = g;
     parallel.run(unknowns, [&](size_t begin, size_t end) {
       const auto first = static_cast<Eigen::Index>(begin), count = static_cast<Eigen::Index>(end - begin);

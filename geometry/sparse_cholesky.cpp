@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cstring>
+#include <system_error>
 #include <thread>
 #include <vector>
 
@@ -14,8 +15,10 @@ SparseCholesky::SparseCholesky() {
 }
 
 void SparseCholesky::analyze_as(const SparseCholesky& analysed) {
+  if (&analysed == this) return;
   if (m_cholmodFactor) cholmod_free_factor(&m_cholmodFactor, &cholmod());
-  m_cholmodFactor = cholmod_copy_factor(analysed.m_cholmodFactor, &cholmod());
+  m_cholmodFactor = analysed.m_cholmodFactor ? cholmod_copy_factor(analysed.m_cholmodFactor, &cholmod()) : nullptr;
+  this->m_isInitialized = true;
   m_analysisIsOk = m_cholmodFactor != nullptr;
   m_factorizationIsOk = false;
   m_info = m_analysisIsOk ? Eigen::Success : Eigen::NumericalIssue;
@@ -52,7 +55,11 @@ bool SparseCholesky::solve_in_place(Eigen::MatrixXd& x, int threads) const {
     cholmod_finish(&common);
   };
   std::vector<std::thread> helpers;
-  for (size_t block = 1; block < blocks; ++block) helpers.emplace_back(solve_block, block);
+  try {
+    for (size_t block = 1; block < blocks; ++block) helpers.emplace_back(solve_block, block);
+  } catch (const std::system_error&) {  // no thread to be had: those started finish, the result is refused
+    failed = true;
+  }
   solve_block(0);
   for (auto& helper : helpers) helper.join();
   return !failed && x.allFinite();

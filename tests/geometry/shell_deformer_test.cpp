@@ -111,8 +111,8 @@ TEST(ShellDeformer, BendingEnergyIsTheLaplaciansProductThroughTheMassPlusStretch
 }
 
 // The weights against the constrained minimiser solved directly (the KKT system of dᵀ (L M⁻¹ L + α L) d
-// with C d = D), on two pieces with markers on each (each has its own constant), with stretching and
-// without, the markers inside triangles.
+// with C d = D), on two pieces with markers on each (each has its own constant), with stretching (down to
+// almost none) and without, the markers inside triangles and on vertices.
 TEST(ShellDeformer, TheWeightsAreTheConstrainedMinimiserOfBendingAndStretching) {
   Mesh mesh = curved_sheet(true);
   const Mesh second = curved_sheet(false);
@@ -127,6 +127,11 @@ TEST(ShellDeformer, TheWeightsAreTheConstrainedMinimiserOfBendingAndStretching) 
     mesh.triangle_polygon.push_back(static_cast<int>(mesh.triangle_polygon.size()));
   }
   mesh.polygon_count = static_cast<int>(mesh.triangles.size());
+  // Markers on and beside the vertices that ground each piece's Laplacian (the first of each), and one on
+  // a vertex of neither.
+  points.push_back({0, {1.0, 0.0, 0.0}});
+  points.push_back({first_triangles, {0.5, 0.3, 0.2}});
+  points.push_back({first_triangles + 301, {0.0, 1.0, 0.0}});
   const int n = static_cast<int>(mesh.positions.size()), c = static_cast<int>(points.size());
   ASSERT_GT(c, 60);
 
@@ -140,7 +145,7 @@ TEST(ShellDeformer, TheWeightsAreTheConstrainedMinimiserOfBendingAndStretching) 
   const double h = edges / (3.0 * static_cast<double>(mesh.triangles.size()));
   Eigen::SparseMatrix<double> laplacian(n, n);
   laplacian.setFromTriplets(entries.begin(), entries.end());
-  for (double stretch : {0.0, 0.1, 2.0}) {
+  for (double stretch : {0.0, 1e-8, 0.1, 2.0}) {
     SCOPED_TRACE(stretch);
     const Eigen::SparseMatrix<double> energy = bending_energy(laplacian, mass, stretch / (h * h));
     std::vector<Eigen::Triplet<double>> kkt;
@@ -394,6 +399,29 @@ TEST(ShellDeformer, BadLayoutsAreRefusedWithTheReason) {
     auto made = make_shell_deformer(fin, points, {}, {}, {});
     ASSERT_FALSE(made.ok());
     EXPECT_NE(made.error().message.find("not manifold"), std::string::npos) << made.error().message;
+  }
+  {  // four markers in one triangle: their constraints can not all be met
+    auto crowded = points;
+    const int t = points[5].triangle;
+    for (auto b :
+         {glm::dvec3(0.6, 0.2, 0.2), glm::dvec3(0.2, 0.6, 0.2), glm::dvec3(0.2, 0.2, 0.6), glm::dvec3(0.4, 0.3, 0.3)})
+      crowded.push_back({t, b});
+    crowded.erase(crowded.begin() + 5);
+    auto made = make_shell_deformer(mesh, crowded, {}, {}, {});
+    ASSERT_FALSE(made.ok());
+    EXPECT_NE(made.error().message.find("dependent"), std::string::npos) << made.error().message;
+  }
+  {  // two markers close together but apart (a hundredth of an edge): met, both
+    auto close = points;
+    SurfacePoint near = points[5];
+    near.barycentric += glm::dvec3(0.01, -0.005, -0.005);
+    close.push_back(near);
+    for (double stretch : {0.0, 0.1}) {
+      ShellOptions options;
+      options.stretch = stretch;
+      auto made = make_shell_deformer(mesh, close, {}, {}, options);
+      ASSERT_TRUE(made.ok()) << made.error().message;
+    }
   }
   {
     ShellOptions bad;
