@@ -59,6 +59,11 @@ Expected<ShellDeformer> make_shell_deformer(const Mesh& rest, std::span<const Su
     if (options.weights_per_vertex < 0)
       throw DataError(
           fmt::format("shell deformer: weights per vertex must be >= 0, not {}", options.weights_per_vertex));
+    if (!options.ignored.empty() && options.ignored.size() != markers.size())
+      throw DataError(
+          fmt::format("shell deformer: {} ignored flags for {} markers", options.ignored.size(), markers.size()));
+    if (!options.keep.empty() && options.keep.size() != n)
+      throw DataError(fmt::format("shell deformer: {} fade entries for {} vertices", options.keep.size(), n));
     auto in_region = [&](int v) { return region.empty() || region[v]; };
 
     // Welded vertices along UV seams, and the region's triangles on them.
@@ -109,6 +114,11 @@ Expected<ShellDeformer> make_shell_deformer(const Mesh& rest, std::span<const Su
       if (p.triangle < 0 || p.triangle >= static_cast<int>(rest.triangles.size()))
         throw DataError(fmt::format("shell deformer: marker {} is not on the mesh", name(m)));
       deformer.rest_markers_.push_back(evaluate(rest, p));
+      if (!options.ignored.empty() && options.ignored[m]) {
+        report.ignored_markers.push_back(m);
+        continue;
+      }
+      deformer.rigid_markers_.push_back(m);
       if (region_triangle[p.triangle] < 0) {
         report.markers_off_region.push_back(m);
         continue;
@@ -133,6 +143,11 @@ Expected<ShellDeformer> make_shell_deformer(const Mesh& rest, std::span<const Su
       }
     }
     if (active.size() < 1) throw DataError("shell deformer: no marker lies on the region");
+    if (deformer.rigid_markers_.size() < 3)
+      throw DataError(
+          fmt::format("shell deformer: {} markers left once the ignored ones are out, at least 3 are needed",
+                      deformer.rigid_markers_.size()));
+    if (report.ignored_markers.empty()) deformer.rigid_markers_.clear();  // all of them
     // Two markers on one point can not both be met.
     double edge_sum = 0.0;
     int edge_count = 0;
@@ -330,6 +345,14 @@ Expected<ShellDeformer> make_shell_deformer(const Mesh& rest, std::span<const Su
     std::vector<char> keeps_all(unknowns, 0);
     for (int r = 0; r < constraints; ++r)
       for (int v : triangles[region_triangle[markers[active[r]].triangle]]) keeps_all[local[v]] = 1;
+    // The fade beyond the region, per local vertex, and its slopes (as the weights' are taken).
+    std::vector<double> fade(options.keep.empty() ? 0 : unknowns, 1.0);
+    std::vector<glm::dvec2> fade_slope(fade.size(), glm::dvec2(0.0));
+    if (!fade.empty()) {
+      for (int l = 0; l < unknowns; ++l) fade[l] = options.keep[weld.first_of[welded_of_local[l]]];
+      for (int l = 0; l < unknowns; ++l)
+        for (const auto& [u, coefficient] : slope_of[l]) fade_slope[l] += coefficient * fade[u];
+    }
 
     // Per file vertex (seam copies share their welded vertex's row), straight into the CSR arrays: its
     // largest weights, their slopes, and the packed copy the per-frame sum reads.
@@ -350,6 +373,7 @@ Expected<ShellDeformer> make_shell_deformer(const Mesh& rest, std::span<const Su
         ++report.rigid_vertices;
       else
         ++report.solved_vertices;
+      if (l >= 0 && !fade.empty() && fade[l] < 1.0) ++report.faded_vertices;
     }
     const size_t entries_count = static_cast<size_t>(weights.offsets[n]);
     weights.markers.resize(entries_count);
@@ -392,6 +416,10 @@ Expected<ShellDeformer> make_shell_deformer(const Mesh& rest, std::span<const Su
             weight /= sum;
             slope = (slope - weight * slope_sum) / sum;
           }
+          if (!fade.empty()) {  // the faded field s w: ∇(s w) = s ∇w + w ∇s
+            slope = fade[v] * slope + weight * fade_slope[v];
+            weight *= fade[v];
+          }
           const size_t e = static_cast<size_t>(first + j);
           weights.markers[e] = active[order[j]];
           weights.weights[e] = weight;
@@ -417,11 +445,14 @@ Expected<ShellDeformer> make_shell_deformer(const Mesh& rest, std::span<const Su
   });
 }
 
-void shell_frame(std::span<const glm::dvec3> rest_markers, std::span<const glm::dvec3> markers, ShellFrame& frame) {
+void shell_frame(std::span<const glm::dvec3> rest_markers, std::span<const glm::dvec3> markers,
+                 std::span<const int> rigid_markers, ShellFrame& frame) {
   if (markers.size() != rest_markers.size())
     throw std::logic_error(
         fmt::format("shell deformer: {} markers given, {} expected", markers.size(), rest_markers.size()));
-  frame.rigid = best_rigid_transform(rest_markers, markers);
+  frame.rigid = rigid_markers.empty()
+                    ? best_rigid_transform(rest_markers, markers)
+                    : best_rigid_transform(rest_markers, markers, rigid_markers, frame.rest_scratch, frame.scratch);
   frame.displacements.resize(markers.size());
   const glm::dmat3 inverse_rotation = glm::transpose(frame.rigid.rotation);
   for (size_t m = 0; m < markers.size(); ++m)
@@ -429,7 +460,7 @@ void shell_frame(std::span<const glm::dvec3> rest_markers, std::span<const glm::
 }
 
 void ShellDeformer::deform(std::span<const glm::dvec3> markers) {
-  shell_frame(rest_markers_, markers, frame_);
+  shell_frame(rest_markers_, markers, rigid_markers_, frame_);
   for (size_t m = 0; m < markers.size(); ++m) {
     lane_displacements_[m] = to_lanes(frame_.displacements[m]);
   }
@@ -458,9 +489,9 @@ __attribute__((target_clones("arch=x86-64-v3", "default"))) void ShellDeformer::
     for (; j + 1 < last; j += 2) {
       Float8 entries;  // (w, slope.x, slope.y, 0) of entries j and j + 1
       std::memcpy(&entries, &packed_[j], sizeof entries);
-      const Float8 displacements = __builtin_shufflevector(load_lanes(lane_displacements_[weights_.markers[j]]),
-                                                           load_lanes(lane_displacements_[weights_.markers[j + 1]]),
-                                                           0, 1, 2, 3, 4, 5, 6, 7);
+      const Float8 displacements =
+          __builtin_shufflevector(load_lanes(lane_displacements_[weights_.markers[j]]),
+                                  load_lanes(lane_displacements_[weights_.markers[j + 1]]), 0, 1, 2, 3, 4, 5, 6, 7);
       d8 += __builtin_shufflevector(entries, entries, 0, 0, 0, 0, 4, 4, 4, 4) * displacements;
       along_e1_8 += __builtin_shufflevector(entries, entries, 1, 1, 1, 1, 5, 5, 5, 5) * displacements;
       along_e2_8 += __builtin_shufflevector(entries, entries, 2, 2, 2, 2, 6, 6, 6, 6) * displacements;

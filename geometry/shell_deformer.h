@@ -39,18 +39,26 @@ struct ShellOptions {
   // vertices of the markers' own triangles keep all, so that the markers stay exact.
   int weights_per_vertex = 16;
   int threads = 0;  // 0 = hardware concurrency
+  // Per marker: whether it constrains nothing and takes no part in the rigid fit (a scene marker that
+  // the take does not carry: the field through the others completes it); empty: none.
+  std::vector<bool> ignored;
+  // Per mesh vertex, the share of the field it keeps (geometry/region_fade.h: 1 in the region, falling
+  // to 0 across a band beyond it); empty: all of it. The markers' triangles must keep 1.
+  std::vector<double> keep;
 };
 
 // What a shell covers, for the user.
 struct ShellReport {
-  int solved_vertices = 0;              // moved by the field
-  int rigid_vertices = 0;               // outside the region or on a markerless piece: rigid motion
+  int solved_vertices = 0;  // moved by the field
+  int rigid_vertices = 0;   // outside the region or on a markerless piece: rigid motion
   struct Piece {
     int vertices = 0, around = 0;  // its vertex count, and one of its vertices
     bool operator==(const Piece&) const = default;
   };
   std::vector<Piece> markerless_pieces;  // region pieces without a marker: they move rigidly
-  std::vector<int> markers_off_region;  // marker indices not on a region triangle (used for the rigid fit only)
+  std::vector<int> markers_off_region;   // marker indices not on a region triangle (used for the rigid fit only)
+  std::vector<int> ignored_markers;      // marker indices left out (ShellOptions::ignored)
+  int faded_vertices = 0;                // vertices that keep part of the field (0 < ShellOptions::keep < 1)
   double precompute_ms = 0.0;
   double mean_weights_per_vertex = 0.0;
 };
@@ -72,9 +80,12 @@ struct ShellWeights {
 struct ShellFrame {
   RigidTransform rigid;
   std::vector<glm::dvec3> displacements;
+  std::vector<glm::dvec3> rest_scratch, scratch;  // for the rigid fit over a subset
 };
-// Fills `frame` (no allocation once sized) from the rest markers and this frame's markers.
-void shell_frame(std::span<const glm::dvec3> rest_markers, std::span<const glm::dvec3> markers, ShellFrame& frame);
+// Fills `frame` (no allocation once sized) from the rest markers and this frame's markers; the rigid
+// motion is that of the markers `rigid_markers` names (all when it is empty).
+void shell_frame(std::span<const glm::dvec3> rest_markers, std::span<const glm::dvec3> markers,
+                 std::span<const int> rigid_markers, ShellFrame& frame);
 
 class ShellDeformer final : public MeshDeformer {
  public:
@@ -92,6 +103,8 @@ class ShellDeformer final : public MeshDeformer {
 
   const ShellWeights& weights() const { return weights_; }
   const std::vector<glm::dvec3>& rest_markers() const { return rest_markers_; }
+  // The markers whose rigid motion is the head's (all but the ignored ones; empty: all).
+  const std::vector<int>& rigid_markers() const { return rigid_markers_; }
   const ShellReport& report() const { return report_; }
   int threads() const override { return parallel_->threads(); }
   ParallelFor* parallel() override { return parallel_.get(); }
@@ -120,6 +133,7 @@ class ShellDeformer final : public MeshDeformer {
   std::vector<int> placed_;  // the vertices deform() places, ascending (all but the skipped ones)
 
   std::vector<glm::dvec3> rest_positions_, rest_normals_, rest_markers_;
+  std::vector<int> rigid_markers_;
   ShellWeights weights_;
   ShellReport report_;
   ShellFrame frame_;

@@ -282,7 +282,7 @@ void GpuDeformer::deform(std::span<const glm::dvec3> markers) {
 size_t GpuDeformer::upload_shell_displacements(std::span<const glm::dvec3> markers) {
   // A shell made for another marker set (the studio's, while a new one is being made) is left as it is.
   if (markers.size() != shell_rest_markers_.size()) return 0;
-  shell_frame(shell_rest_markers_, markers, shell_frame_);
+  shell_frame(shell_rest_markers_, markers, shell_rigid_markers_, shell_frame_);
   for (size_t m = 0; m < markers.size(); ++m) put(&shell_staging_[3 * m], shell_frame_.displacements[m]);
   glBindBuffer(GL_SHADER_STORAGE_BUFFER, shell_displacement_buffer_);
   const size_t bytes = 3 * markers.size() * sizeof(float);
@@ -325,6 +325,7 @@ void GpuDeformer::attach_shell(const ShellDeformer& shell, std::span<const std::
   upload(shell_vertex_buffer_, vertices, GL_STATIC_DRAW);
   upload(shell_entry_buffer_, entries, GL_STATIC_DRAW);
   shell_rest_markers_ = shell.rest_markers();
+  shell_rigid_markers_ = shell.rigid_markers();
   shell_offsets_ = weights.offsets;
   shell_markers_ = weights.markers;
   shell_weights_ = weights.weights;
@@ -339,6 +340,7 @@ void GpuDeformer::detach_shell() {
   glDeleteBuffers(1, &shell_displacement_buffer_);
   shell_vertex_buffer_ = shell_entry_buffer_ = shell_displacement_buffer_ = 0;
   shell_rest_markers_.clear();
+  shell_rigid_markers_.clear();
   shell_offsets_.clear();
   shell_markers_.clear();
   shell_weights_.clear();

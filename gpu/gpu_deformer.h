@@ -141,6 +141,7 @@ class GpuDeformer {
   int mesh_vertex_count_ = 0, render_vertex_count_ = 0, triangle_count_ = 0;
   bool predeformed_ = false, predeformed_frames_ = false, shell_ = false;
   std::vector<glm::dvec3> shell_rest_markers_;
+  std::vector<int> shell_rigid_markers_;
   std::vector<int> shell_offsets_, shell_markers_;  // the shell's rows, for the pieces' anchors
   std::vector<double> shell_weights_;
   std::unique_ptr<PieceMotions> pieces_;

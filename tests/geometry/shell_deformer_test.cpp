@@ -4,6 +4,7 @@
 #include "geometry/shell_deformer.h"
 
 #include "geometry/cotangent_laplacian.h"
+#include "geometry/region_fade.h"
 
 #include <cmath>
 #include <random>
@@ -66,6 +67,12 @@ std::vector<SurfacePoint> scatter_markers(const Mesh& mesh, unsigned seed = 3) {
     placed.push_back(x);
   }
   return points;
+}
+
+double test_largest_difference(const std::vector<glm::dvec3>& a, const std::vector<glm::dvec3>& b) {
+  double largest = 0.0;
+  for (size_t i = 0; i < a.size(); ++i) largest = std::max(largest, glm::distance(a[i], b[i]));
+  return largest;
 }
 
 std::vector<glm::dvec3> rest_positions(const Mesh& mesh, const std::vector<SurfacePoint>& points) {
@@ -363,6 +370,107 @@ TEST(ShellDeformer, PiecesWithoutMarkersMoveRigidlyAndAreReported) {
   auto named = make_shell_deformer(mesh, points, {}, region, {});
   ASSERT_TRUE(named.ok()) << named.error().message;
   EXPECT_EQ(named->report().markerless_pieces.size(), 1u);
+}
+
+// A region that ends across the sheet, with a band beyond it: markers exact, no step where the region
+// ends (the field at the border's outer vertices is the border's, less a little), rigid beyond the band,
+// and the rest pose and rigid motions exact as without it.
+TEST(ShellDeformer, TheFieldFadesToTheRigidMotionAcrossTheBand) {
+  Mesh mesh = curved_sheet(false);
+  std::vector<SurfacePoint> points;
+  for (const auto& p : scatter_markers(mesh))
+    if (evaluate(mesh, p).y < 0.5) points.push_back(p);
+  ASSERT_GE(points.size(), 12u);
+  std::vector<bool> region(mesh.positions.size());
+  for (size_t v = 0; v < region.size(); ++v) region[v] = mesh.positions[v].y <= 1.0;
+  const RegionFade fade = fade_beyond_region(mesh, region, points, 3.0);
+  ShellOptions options;
+  options.keep = fade.keep;
+  auto faded = make_shell_deformer(mesh, points, {}, fade.covered, options);
+  ASSERT_TRUE(faded.ok()) << faded.error().message;
+  auto stepped = make_shell_deformer(mesh, points, {}, region, {});
+  ASSERT_TRUE(stepped.ok()) << stepped.error().message;
+  EXPECT_EQ(faded->report().faded_vertices, fade.band_vertices);
+
+  const std::vector<glm::dvec3> rest = rest_positions(mesh, points);
+  faded->deform(rest);
+  EXPECT_LT(test_largest_difference(faded->positions(), mesh.positions), 1e-12);
+  const auto targets = smooth_motion(rest);
+  faded->deform(targets);
+  stepped->deform(targets);
+  Mesh deformed = mesh;
+  deformed.positions = faded->positions();
+  for (size_t m = 0; m < points.size(); ++m) EXPECT_LT(glm::distance(evaluate(deformed, points[m]), targets[m]), 1e-9);
+  // The jump of the displacement (from the markers' rigid motion) across each edge leaving the region.
+  auto largest_jump = [&](const ShellDeformer& deformer) {
+    double jump = 0.0;
+    for (const auto& t : mesh.triangles)
+      for (int k = 0; k < 3; ++k) {
+        const int a = t[k], b = t[(k + 1) % 3];
+        if (region[a] == region[b]) continue;
+        const RigidTransform& rigid = deformer.rigid_motion();
+        const glm::dvec3 da = deformer.positions()[a] - rigid.apply(mesh.positions[a]);
+        const glm::dvec3 db = deformer.positions()[b] - rigid.apply(mesh.positions[b]);
+        jump = std::max(jump, glm::distance(da, db));
+      }
+    return jump;
+  };
+  const double step = largest_jump(*stepped), faded_jump = largest_jump(*faded);
+  EXPECT_GT(step, 0.05);
+  EXPECT_LT(faded_jump, 0.25 * step) << "step " << step << ", faded " << faded_jump;
+  for (size_t v = 0; v < mesh.positions.size(); ++v) {
+    if (!fade.covered[v] || fade.keep[v] == 0.0) {
+      EXPECT_LT(glm::distance(faded->positions()[v], faded->rigid_motion().apply(mesh.positions[v])), 1e-9) << v;
+    }
+  }
+  // Rigid motions stay exact.
+  glm::dmat3 rotation = glm::mat3_cast(glm::angleAxis(0.7, glm::normalize(glm::dvec3(0.3, 1.0, -0.4))));
+  std::vector<glm::dvec3> moved;
+  for (const auto& p : rest) moved.push_back(rotation * p + glm::dvec3(1.0, 2.0, 3.0));
+  faded->deform(moved);
+  for (size_t v = 0; v < mesh.positions.size(); ++v)
+    EXPECT_LT(glm::distance(faded->positions()[v], rotation * mesh.positions[v] + glm::dvec3(1.0, 2.0, 3.0)), 1e-9);
+  // The normals come from the faded field's gradient: they agree with the deformed mesh's in the band too.
+  faded->deform(targets);
+  deformed.positions = faded->positions();
+  const auto mesh_normals = vertex_normals(deformed);
+  for (size_t v = 0; v < mesh.positions.size(); ++v) {
+    if (fade.keep[v] > 0.0 && fade.keep[v] < 1.0 && std::abs(mesh.positions[v].x) < 5.5) {
+      EXPECT_LT(std::acos(std::min(1.0, glm::dot(faded->normals()[v], mesh_normals[v]))) * 180.0 / M_PI, 3.0) << v;
+    }
+  }
+}
+
+// Markers marked ignored constrain nothing and take no part in the rigid fit: the field is the one the
+// other markers make alone, whatever the ignored ones do.
+TEST(ShellDeformer, IgnoredMarkersConstrainNothing) {
+  Mesh mesh = curved_sheet(true);
+  const auto points = scatter_markers(mesh);
+  std::vector<SurfacePoint> kept;
+  ShellOptions options;
+  options.ignored.assign(points.size(), false);
+  for (size_t m = 0; m < points.size(); ++m) {
+    options.ignored[m] = m % 3 == 1;
+    if (!options.ignored[m]) kept.push_back(points[m]);
+  }
+  auto with_ignored = make_shell_deformer(mesh, points, {}, {}, options);
+  ASSERT_TRUE(with_ignored.ok()) << with_ignored.error().message;
+  EXPECT_EQ(with_ignored->report().ignored_markers.size(), points.size() / 3);
+  ShellDeformer alone = make(mesh, kept);
+  auto targets = smooth_motion(rest_positions(mesh, points));
+  std::vector<glm::dvec3> kept_targets;
+  for (size_t m = 0; m < points.size(); ++m) {
+    if (options.ignored[m])
+      targets[m] += glm::dvec3(5.0, -3.0, 2.0);  // wherever they are
+    else
+      kept_targets.push_back(targets[m]);
+  }
+  with_ignored->deform(targets);
+  alone.deform(kept_targets);
+  EXPECT_LT(test_largest_difference(with_ignored->positions(), alone.positions()), 1e-9);
+  options.ignored.assign(points.size(), true);
+  options.ignored[0] = options.ignored[1] = false;
+  EXPECT_FALSE(make_shell_deformer(mesh, points, {}, {}, options).ok());
 }
 
 TEST(ShellDeformer, BadLayoutsAreRefusedWithTheReason) {
