@@ -134,6 +134,10 @@ Expected<RetargetResult> retarget(const std::vector<std::vector<glm::dvec3>>& pe
     }
     for (auto& [i, w] : weights[j]) w /= sum;
   }
+  // Each carried marker moves by the map's image of its motion: y(t) = m + F(x(t)) − F(x_neutral), so that
+  // the neutral frame lands on the model's markers even where a smoothing map leaves a residual there.
+  std::vector<glm::dvec3> offset(model_rest.size());
+  for (size_t i = 0; i < model_rest.size(); ++i) offset[i] = model_rest[i] - result.map(neutral[i]);
   result.frames.reserve(performer.size());
   std::vector<glm::dvec3> carried(model_rest.size());
   for (const auto& frame : performer) {
@@ -141,7 +145,7 @@ Expected<RetargetResult> retarget(const std::vector<std::vector<glm::dvec3>>& pe
       if (!is_finite(frame[i]))
         return Error{
             fmt::format("retargeting: performer marker {} is missing at frame index {}", i, &frame - performer.data())};
-      carried[i] = result.map(frame[i]);
+      carried[i] = result.map(frame[i]) + offset[i];
     }
     std::vector<glm::dvec3> positions = carried;
     if (!completed_rest.empty()) {
@@ -167,7 +171,7 @@ Expected<RetargetResult> retarget(const std::vector<std::vector<glm::dvec3>>& pe
   const Eigen::MatrixXd affine_image = from * affine;
   double sum = 0.0, affine_sum = 0.0;
   for (size_t i = 0; i < model_rest.size(); ++i) {
-    double distance = glm::distance(result.frames[static_cast<size_t>(options.neutral_frame_index)][i], model_rest[i]);
+    double distance = glm::length(offset[i]);
     const auto row = static_cast<Eigen::Index>(i);
     double affine_distance = (affine_image.row(row) - to.row(row)).norm();
     sum += distance;

@@ -63,8 +63,9 @@ struct RetargetResult {
   // F(performer position)), then the completed ones (in the order of `completed_rest`).
   std::vector<std::vector<glm::dvec3>> frames;
   RbfMap map;  // performer space → model space
-  // At the neutral frame: distance of each carried marker's retargeted position from its model rest
-  // position (0 up to rounding when λ = 0), and the same for the best (least-squares) affine map from the
+  // The map's residual at the neutral layout, |F(neutral) − model rest| per carried marker (0 up to
+  // rounding when λ = 0; a smoothing map's residual is kept as each marker's constant offset), and the
+  // same for the best (least-squares) affine map from the
   // neutral layout to the model's: how much the performer's face differs in shape from the model's
   // beyond pose, scale and shear, which the radial part takes up. Model units.
   double neutral_mean_distance = 0.0, neutral_max_distance = 0.0;
@@ -73,6 +74,9 @@ struct RetargetResult {
 
 // performer[f][i]: performer marker i at frame f (finite: fill gaps first); model_rest[i] its model
 // counterpart at rest; completed_rest: the rest positions of model markers without a performer marker.
+// A carried marker moves by the map's image of the performer's motion, m + F(x(t)) − F(x_neutral): with
+// λ = 0 that is F(x(t)) itself; with λ > 0 the map is smoother than the layouts' differences (pairs that are
+// only near each other, as matching by place gives) and the neutral frame still lands on the model.
 // A completed marker at rest position q moves to R q + t + Σ_k w_k (y_k − (R m_k + t)), where (R, t) is
 // the frame's best rigid motion of the retargeted markers y from their rest positions m (Kabsch), and
 // w_k ∝ 1/|q − m_k|² over its completion_neighbours nearest m_k (sum 1). So completed markers follow
