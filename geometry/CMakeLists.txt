@@ -2,6 +2,8 @@ add_library(facewarp_geometry
   mesh.cpp
   symmetry.cpp
   template_fit.cpp
+  marker_matching.cpp
+  region_fade.cpp
   file_io.cpp
   axes.cpp
   mesh_io.cpp
