@@ -3,6 +3,8 @@ add_library(facewarp_app
   scene.cpp
   markers.cpp
   scene_topology.cpp
+  take_matching.cpp
+  name_table.cpp
   scene_surface.cpp
   scene_binding.cpp
   scene_animation.cpp

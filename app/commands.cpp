@@ -1,6 +1,7 @@
 #include "app/commands.h"
 
 #include "app/command_arguments.h"
+#include "app/name_table.h"
 
 #include <algorithm>
 #include <cmath>
@@ -76,13 +77,17 @@ void rename_everywhere(Scene& scene, const std::string& from, const std::string&
     for (auto& name : motion.markers)
       if (name == from) name = to;
   for (auto& pair : scene.animation_options.names)
-    if (pair[1] == from) pair[1] = to;
+    if (pair[1] == from) {
+      pair[1] = to;
+      scene.animation_options.names_file.clear();  // the table now differs from its file: it is inline
+    }
 }
 
 // The motions and the take's name table keep only the markers the scene has; a motion left with fewer
 // than a rigid motion needs is an error that names it (change or remove the motion first).
 void keep_known_markers(Scene& scene, const Arguments& a) {
-  std::erase_if(scene.animation_options.names, [&](const auto& pair) { return scene.marker_index(pair[1]) < 0; });
+  if (std::erase_if(scene.animation_options.names, [&](const auto& pair) { return scene.marker_index(pair[1]) < 0; }))
+    scene.animation_options.names_file.clear();
   for (auto& motion : scene.motions) {
     const size_t had = motion.markers.size();
     std::erase_if(motion.markers, [&](const std::string& name) { return scene.marker_index(name) < 0; });
@@ -172,6 +177,31 @@ const std::vector<Definition>& definitions() {
          partner.position = *marker.position - 2.0 * glm::dot(*marker.position - point, normal) * normal;
          scene.markers.push_back(partner);
          scene.mirror_pairs.push_back({marker.name, partner.name});
+       }},
+      {{"add_markers",
+        R"({"markers": [{"name": string, "vertex": int or "position": [x, y, z], "take": string?}, ...]})",
+        "adds several markers at once (one undo step); \"take\" names the take marker that drives one, in the "
+        "take's name table"},
+       [](Scene& scene, const Arguments& a) {
+         const auto& given = a.raw("markers");
+         if (!given.is_array() || given.empty()) a.fail("\"markers\" must be a non-empty array");
+         for (const auto& value : given) {
+           if (!value.is_object()) a.fail("\"markers\" must be an array of objects");
+           auto item = CommandArguments::parse(Command{a.command(), value.dump()});
+           if (!item) a.fail(item.error().message);
+           item->check_keys(R"({"name": s, "vertex": i, "position": p, "take": s})");
+           MarkerSpec marker;
+           marker.name = item->text("name");
+           check_new_marker_name(scene, a, marker.name);
+           read_place(*item, marker);
+           scene.markers.push_back(marker);
+           if (item->has("take") && item->text("take") != marker.name) {
+             std::erase_if(scene.animation_options.names,
+                           [&](const auto& entry) { return entry[0] == item->text("take"); });
+             scene.animation_options.names.push_back({item->text("take"), marker.name});
+             scene.animation_options.names_file.clear();
+           }
+         }
        }},
       {{"move_marker", R"({"name": string, "vertex": int or "position": [x, y, z]})",
         "moves a marker to a vertex or to a point (snapped to the surface)"},
@@ -385,7 +415,7 @@ const std::vector<Definition>& definitions() {
          set_region_vertices(scene, std::vector<int>(set.begin(), set.end()), a);
        }},
       {{"set_deformer",
-        R"({"deformer": "bids" or "shell" or "rbf", "stretch": number?, "weights_per_vertex": int?, "examples": bool?})",
+        R"({"deformer": "bids" or "shell" or "rbf", "stretch": number?, "weights_per_vertex": int?, "fade": number?, "examples": bool?})",
         "chooses the deformer (the shell's parameters, and whether the scene's example shapes correct it: omitted "
         "keep their value)"},
        [](Scene& scene, const Arguments& a) {
@@ -401,6 +431,11 @@ const std::vector<Definition>& definitions() {
            if (weights < 0 || weights > 4096) a.fail("weights_per_vertex is 0 (all) to 4096");
            scene.deformer.weights_per_vertex = weights;
          }
+         if (a.has("fade")) {
+           double fade = a.number("fade");
+           if (fade < 0.0 || fade > 1.0) a.fail(fmt::format("fade {} is outside [0, 1]", fade));
+           scene.deformer.fade = fade;
+         }
          if (a.has("examples")) {
            if (a.flag("examples") && scene.examples.meshes.empty())
              a.fail("the scene has no example shapes (its \"examples\" key)");
@@ -408,7 +443,7 @@ const std::vector<Definition>& definitions() {
          }
        }},
       {{"set_animation",
-        R"({"trc" or "c3d" or "csv": path, "names": [[take marker, scene marker], ...]?, "stabilise": {"markers": [take marker, ...]?, "reference_frame": int?} or false?, "retarget": {"neutral_frame": int?} or false?})",
+        R"({"trc" or "c3d" or "csv": path, "names": [[take marker, scene marker], ...] or path?, "stabilise": {"markers": [take marker, ...]?, "reference_frame": int?} or false?, "retarget": {"neutral_frame": int?, "regularization": number?} or false?})",
         "sets the take, relative to the scene file, with its name table and clean-up (omitted keys keep their value)"},
        [](Scene& scene, const Arguments& a) {
          bool found = false;
@@ -421,10 +456,19 @@ const std::vector<Definition>& definitions() {
            }
          if (!found) a.fail("give one of \"trc\", \"c3d\" or \"csv\"");
          AnimationSpec& options = scene.animation_options;
-         if (a.has("names")) {
+         if (a.has("names") && a.raw("names").is_string()) {
+           // A table file of the marker set's (app/name_table.h), relative to the scene.
+           auto table = load_name_table(scene.resolve(a.text("names")));
+           if (!table) a.fail(table.error().message);
+           for (const auto& [take_name, scene_name] : *table) find_marker(scene, a, scene_name);
+           options.names = *table;
+           options.names_file = a.text("names");
+         } else if (a.has("names")) {
            const auto& names = a.raw("names");
-           if (!names.is_array()) a.fail("\"names\" must be an array of [take marker, scene marker]");
+           if (!names.is_array())
+             a.fail("\"names\" must be an array of [take marker, scene marker] or a name table file");
            options.names.clear();
+           options.names_file.clear();
            for (const auto& pair : names) {
              if (!pair.is_array() || pair.size() != 2 || !pair[0].is_string() || !pair[1].is_string())
                a.fail("\"names\" must be an array of [take marker, scene marker]");
@@ -456,6 +500,10 @@ const std::vector<Definition>& definitions() {
              Arguments retarget = a.nested("retarget");
              AnimationSpec::Retarget value = options.retarget.value_or(AnimationSpec::Retarget{});
              if (retarget.has("neutral_frame")) value.neutral_frame = retarget.integer("neutral_frame");
+             if (retarget.has("regularization")) {
+               value.regularization = retarget.number("regularization");
+               if (value.regularization < 0.0) a.fail("\"regularization\" must be >= 0");
+             }
              options.retarget = value;
            }
          }

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/json_locations.h"
+#include "app/name_table.h"
 #include "geometry/file_io.h"
 
 namespace facewarp {
@@ -183,7 +184,8 @@ const std::map<std::string, TopologyMode> topology_modes = {{"conforming", Topol
 const std::map<std::string, DeformerKind> deformer_kinds = {
     {"bids", DeformerKind::bids}, {"shell", DeformerKind::shell}, {"rbf", DeformerKind::rbf}};
 
-// "deformer": "NAME", or {"type": "NAME", "stretch": α̂, "weights_per_vertex": k} for the shell's parameters.
+// "deformer": "NAME", or {"type": "NAME", "stretch": α̂, "weights_per_vertex": k, "fade": f} for the shell's
+// parameters.
 DeformerSpec read_deformer(const Reader& reader, const json& deformer) {
   DeformerSpec spec;
   if (deformer.is_string()) {
@@ -206,8 +208,14 @@ DeformerSpec read_deformer(const Reader& reader, const json& deformer) {
       reader.fail("/deformer/weights_per_vertex", "weights_per_vertex is 0 (all) to 4096");
     spec.weights_per_vertex = weights.get<int>();
   }
+  if (const json& fade = reader.member(deformer, "/deformer", "fade", json::value_t::number_float, false);
+      !fade.is_null()) {
+    spec.fade = fade.get<double>();
+    if (!std::isfinite(spec.fade) || spec.fade < 0.0 || spec.fade > 1.0)
+      reader.fail("/deformer/fade", fmt::format("deformer fade {} is outside [0, 1]", spec.fade));
+  }
   for (const auto& [key, value] : deformer.items())
-    if (key != "type" && key != "stretch" && key != "weights_per_vertex")
+    if (key != "type" && key != "stretch" && key != "weights_per_vertex" && key != "fade")
       reader.fail("/deformer/" + key, fmt::format("deformer: unknown key '{}'", key));
   return spec;
 }
@@ -447,7 +455,17 @@ void parse_animation(const Reader& reader, const json& animation, const std::map
     spec.axes = read_axes(reader, *found, "/animation/axes");
   if (takes != 1) reader.fail("/animation", "animation names one take: {\"trc\": …}, {\"c3d\": …} or {\"csv\": …}");
 
-  const json& names = reader.member(animation, "/animation", "names", type::object, false);
+  json names = json::object();
+  if (auto given = animation.find("names"); given != animation.end() && given->is_string()) {
+    // A table of its own, for every take of this marker set.
+    spec.names_file = given->get<std::string>();
+    if (spec.names_file.empty()) reader.fail("/animation/names", "the name table's path is empty");
+    auto table = load_name_table(scene.resolve(spec.names_file));
+    if (!table) reader.fail("/animation/names", "name table: " + table.error().message);
+    for (const auto& [take_name, scene_name] : *table) names[take_name] = scene_name;
+  } else {
+    names = reader.member(animation, "/animation", "names", type::object, false);
+  }
   std::map<std::string, std::string> taken_by;
   for (const auto& [take_name, value] : names.items()) {
     std::string pointer = "/animation/names/" + take_name;
@@ -523,7 +541,9 @@ void parse_animation(const Reader& reader, const json& animation, const std::map
 json animation_json(const Scene& scene) {
   const AnimationSpec& spec = scene.animation_options;
   json animation = {{scene.animation_format, scene.animation}};
-  if (!spec.names.empty()) {
+  if (!spec.names_file.empty()) {
+    animation["names"] = spec.names_file;
+  } else if (!spec.names.empty()) {
     json names = json::object();
     for (const auto& [take_name, scene_name] : spec.names) names[take_name] = scene_name;
     animation["names"] = names;
@@ -866,7 +886,8 @@ std::string scene_json(const Scene& scene) {
   else
     document["deformer"] = {{"type", to_string(scene.deformer.kind)},
                             {"stretch", scene.deformer.stretch},
-                            {"weights_per_vertex", scene.deformer.weights_per_vertex}};
+                            {"weights_per_vertex", scene.deformer.weights_per_vertex},
+                            {"fade", scene.deformer.fade}};
   if (scene.camera) {
     const OrbitCamera& c = *scene.camera;
     document["camera"] = {{"target", {c.target.x, c.target.y, c.target.z}},

@@ -50,7 +50,10 @@ struct EdgeOffsetSpec {
 // How the scene's take is cleaned up and retargeted (docs/scene-format.md, docs/MOCAP.md).
 struct AnimationSpec {
   std::vector<std::array<std::string, 2>> names;  // (take marker, scene marker), by take marker
-  int max_spline_gap = 10;                        // gaps up to this many frames: cubic spline, longer: rigid
+  // "names" given as a file (app/name_table.h), as written (relative to the scene): `names` was read from
+  // it and the scene names the file again when saved; empty: the table is inline.
+  std::string names_file;
+  int max_spline_gap = 10;  // gaps up to this many frames: cubic spline, longer: rigid
   int rigid_neighbours = 4;
   struct Stabilise {
     std::vector<std::string> markers;    // take markers; empty = by name (forehead, temple, nose bridge)
@@ -76,6 +79,9 @@ struct DeformerSpec {
   DeformerKind kind = DeformerKind::shell;  // the most accurate (docs/ACCURACY.md)
   double stretch = 0.1;                     // shell only
   int weights_per_vertex = 16;              // shell only
+  // Shell only: the band beyond the region over which the field fades to the head's rigid motion
+  // (geometry/region_fade.h), as a share of the markers' bounding diagonal; 0: none (a step at the border).
+  double fade = 0.0;
   // Whether the scene's example shapes correct the deformer (set when the scene has any; `--examples off`).
   bool examples = false;
   bool operator==(const DeformerSpec&) const = default;

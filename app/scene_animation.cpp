@@ -42,6 +42,57 @@ Expected<std::vector<glm::dvec3>> placed_rest_markers(const Scene& scene) {
 
 }  // namespace
 
+Expected<TakeSources> take_sources(const Scene& scene, const std::vector<std::string>& take_names,
+                                   const std::filesystem::path& path) {
+  // Which take marker drives which scene marker: the name map first, then equal names.
+  auto take_index = [&](const std::string& name) {
+    auto found = std::find(take_names.begin(), take_names.end(), name);
+    return found == take_names.end() ? -1 : static_cast<int>(found - take_names.begin());
+  };
+  std::map<std::string, std::string> scene_name_of;
+  for (const auto& [take_name, scene_name] : scene.animation_options.names) {
+    if (take_index(take_name) < 0)
+      return Error{
+          fmt::format("{}: the scene's name map names take marker '{}', which the take does not have "
+                      "(the take has: {})",
+                      path.string(), take_name, fmt::join(take_names, ", "))};
+    scene_name_of[take_name] = scene_name;
+  }
+  // Map entries claim their scene markers first; then a take marker outside the map drives the scene
+  // marker of its own name, if no entry claimed it.
+  TakeSources result;
+  std::map<std::string, int> performer_of;
+  for (size_t m = 0; m < take_names.size(); ++m)
+    if (auto mapped = scene_name_of.find(take_names[m]); mapped != scene_name_of.end())
+      performer_of[mapped->second] = static_cast<int>(m);
+  for (size_t m = 0; m < take_names.size(); ++m) {
+    const std::string& name = take_names[m];
+    if (scene_name_of.count(name)) continue;
+    if (scene.marker_index(name) >= 0 && !performer_of.count(name))
+      performer_of[name] = static_cast<int>(m);
+    else
+      result.unused.push_back(name);
+  }
+  for (const auto& marker : scene.markers) {
+    auto found = performer_of.find(marker.name);
+    result.source.push_back(found == performer_of.end() ? -1 : found->second);
+  }
+  return result;
+}
+
+std::vector<bool> markers_the_take_completes(const Scene& scene) {
+  if (scene.animation.empty() || !scene.animation_options.retarget) return {};
+  const auto path = scene.resolve(scene.animation);
+  auto take = load_take(path, scene.animation_format);
+  if (!take) return {};
+  auto sources = take_sources(scene, take->names, path);
+  if (!sources) return {};
+  std::vector<bool> completed;
+  for (int m : sources->source) completed.push_back(m < 0);
+  if (std::count(completed.begin(), completed.end(), false) < 4) return {};
+  return completed;
+}
+
 RigidTransform performer_to_model(const SceneAnimation& animation) {
   std::vector<glm::dvec3> from, to;
   const auto& frames = animation.performer.frames;
@@ -202,36 +253,13 @@ Expected<SceneAnimation> load_scene_animation(const Scene& scene, std::span<cons
         if (is_measured(p)) p = rotation * p;
   }
 
-  // Which take marker drives which scene marker: the name map first, then equal names.
-  std::map<std::string, std::string> scene_name_of;
-  for (const auto& [take_name, scene_name] : spec.names) {
-    if (performer.marker_index(take_name) < 0)
-      return Error{
-          fmt::format("{}: the scene's name map names take marker '{}', which the take does not have "
-                      "(the take has: {})",
-                      path.string(), take_name, fmt::join(performer.names, ", "))};
-    scene_name_of[take_name] = scene_name;
-  }
-  // Map entries claim their scene markers first; then a take marker outside the map drives the scene
-  // marker of its own name, if no entry claimed it.
-  std::map<std::string, int> performer_of;
-  for (size_t m = 0; m < performer.names.size(); ++m)
-    if (auto mapped = scene_name_of.find(performer.names[m]); mapped != scene_name_of.end())
-      performer_of[mapped->second] = static_cast<int>(m);
-  for (size_t m = 0; m < performer.names.size(); ++m) {
-    const std::string& name = performer.names[m];
-    if (scene_name_of.count(name)) continue;
-    if (scene.marker_index(name) >= 0 && !performer_of.count(name))
-      performer_of[name] = static_cast<int>(m);
-    else
-      animation.unused.push_back(name);
-  }
+  auto sources = take_sources(scene, performer.names, path);
+  if (!sources) return sources.error();
+  animation.source = std::move(sources->source);
+  animation.unused = std::move(sources->unused);
   std::vector<std::string> missing;
-  for (const auto& marker : scene.markers) {
-    auto found = performer_of.find(marker.name);
-    animation.source.push_back(found == performer_of.end() ? -1 : found->second);
-    if (found == performer_of.end()) missing.push_back(marker.name);
-  }
+  for (size_t s = 0; s < scene.markers.size(); ++s)
+    if (animation.source[s] < 0) missing.push_back(scene.markers[s].name);
   if (!missing.empty() && !spec.retarget)
     return Error{fmt::format("{}: {} scene marker(s) have no trajectory in the take: {} (the take has: {})",
                              path.string(), missing.size(), fmt::join(missing, ", "),
@@ -313,7 +341,10 @@ Expected<SceneAnimation> load_scene_animation(const Scene& scene, std::span<cons
     }
   }
   if (rest_markers.size() == scene.markers.size()) {
-    if (auto warning = take_units_warning(animation, rest_markers, scene.units); !warning.empty())
+    // Retargeting maps the performer's layout onto the scene's, scale included: a size difference is
+    // the performer's, not the units'.
+    if (std::string warning = spec.retarget ? std::string() : take_units_warning(animation, rest_markers, scene.units);
+        !warning.empty())
       animation.warnings.push_back(warning);
     if (auto warning = take_axes_warning(animation, rest_markers, scene); !warning.empty())
       animation.warnings.push_back(warning);
@@ -348,8 +379,8 @@ std::vector<std::string> describe_clean_up(const SceneAnimation& animation) {
     int carried =
         static_cast<int>(std::count_if(animation.source.begin(), animation.source.end(), [](int m) { return m >= 0; }));
     lines.push_back(fmt::format(
-        "retargeted {} take markers onto the model ({} more scene markers follow them): at the neutral frame "
-        "retargeted markers lie mean {:.3g} max {:.3g} {} from the model's (best affine map alone: mean {:.3g} max "
+        "retargeted {} take markers onto the model ({} more scene markers follow them): the map leaves the neutral "
+        "layout mean {:.3g} max {:.3g} {} off the model's, kept as offsets (best affine map alone: mean {:.3g} max "
         "{:.3g} {})",
         carried, animation.source.size() - static_cast<size_t>(carried), result->neutral_mean_distance,
         result->neutral_max_distance, units, result->affine_mean_distance, result->affine_max_distance, units));

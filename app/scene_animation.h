@@ -42,6 +42,18 @@ Expected<SceneAnimation> load_scene_animation(const Scene& scene);
 RigidTransform performer_to_model(const SceneAnimation& animation);
 // A take file as it is (format "trc", "c3d" or "csv").
 Expected<MarkerTake> load_take(const std::filesystem::path& path, const std::string& format);
+// Which take marker drives each scene marker (the scene's name map first, then equal names): per scene
+// marker its take marker or -1, and the take markers that drive none. Fails when the name map names a
+// take marker the take does not have (`path` names the take in the message).
+struct TakeSources {
+  std::vector<int> source;
+  std::vector<std::string> unused;
+};
+Expected<TakeSources> take_sources(const Scene& scene, const std::vector<std::string>& take_names,
+                                   const std::filesystem::path& path);
+// Per scene marker, whether retargeting completes it (the scene's take does not carry it); empty when the
+// scene has no take, does not retarget, or its take cannot be read or carries fewer than 4 markers.
+std::vector<bool> markers_the_take_completes(const Scene& scene);
 // The take format of a file, by its extension ("trc", "c3d", "csv"); empty when unknown.
 std::string take_format(const std::filesystem::path& path);
 // Take markers matched to scene markers by name, ignoring case and a subject prefix ("Subject:LBRO"

@@ -2,11 +2,15 @@
 
 #include <algorithm>
 #include <future>
+#include <limits>
 #include <thread>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
+#include <glm/common.hpp>
+#include <glm/geometric.hpp>
 
+#include "app/scene_animation.h"
 #include "app/scene_binding.h"
 #include "app/scene_examples.h"
 #include "app/scene_pieces.h"
@@ -143,8 +147,37 @@ std::optional<DeformerKind> parse_deformer_kind(std::string_view name) {
   return std::nullopt;
 }
 
+namespace {
+
+// The markers' places on the deformer's mesh (placed anew by closest point on another mesh than theirs).
+std::vector<SurfacePoint> marker_points_on_mesh(const DeformerSource& source) {
+  std::vector<SurfacePoint> points = source.topology.markers.points;
+  if (source.markers_on != nullptr && source.markers_on != &source.mesh) {
+    TriangleBvh bvh(source.mesh);
+    for (auto& p : points) p = bvh.closest_point(evaluate(*source.markers_on, p)).point;
+  }
+  return points;
+}
+
+}  // namespace
+
+RegionFade deformed_region(const DeformerSpec& spec, const Scene& scene, const Mesh& mesh,
+                           std::span<const SurfacePoint> markers) {
+  if (scene.region.empty()) return {};
+  std::vector<bool> region = region_mask(scene, mesh.positions.size());
+  if (spec.kind != DeformerKind::shell || !(spec.fade > 0.0) || markers.empty()) return {std::move(region), {}, 0};
+  glm::dvec3 low(std::numeric_limits<double>::infinity()), high(-std::numeric_limits<double>::infinity());
+  for (const auto& p : markers) {
+    const glm::dvec3 q = evaluate(mesh, p);
+    low = glm::min(low, q);
+    high = glm::max(high, q);
+  }
+  return fade_beyond_region(mesh, region, markers, spec.fade * glm::distance(low, high));
+}
+
 Expected<PieceMotions> make_scene_piece_motions(const Scene& scene, const Mesh& mesh,
-                                                std::span<const glm::dvec3> rest_markers) {
+                                                std::span<const glm::dvec3> rest_markers,
+                                                const std::vector<bool>* deformed) {
   if (scene.pieces.empty()) return PieceMotions{};
   const std::string where = scene.path.empty() ? std::string("scene") : scene.path.string();
   std::vector<MarkerSetMotion> motions = {{"head", {}}};
@@ -184,8 +217,9 @@ Expected<PieceMotions> make_scene_piece_motions(const Scene& scene, const Mesh& 
     piece.motion.falloff = spec.falloff;
     pieces.push_back(std::move(piece));
   }
+  const std::vector<bool> region =
+      deformed && !deformed->empty() ? *deformed : region_mask(scene, mesh.positions.size());
   if (!motions[0].markers.empty()) {  // the scene's own head: also for what is outside the region and no piece
-    const std::vector<bool> region = region_mask(scene, mesh.positions.size());
     std::vector<char> named(mesh.positions.size(), 0);
     for (const auto& piece : pieces)
       for (int v : piece.vertices) named[v] = 1;
@@ -194,9 +228,8 @@ Expected<PieceMotions> make_scene_piece_motions(const Scene& scene, const Mesh& 
       if (!region[v] && !named[v]) rest.vertices.push_back(v);
     if (!rest.vertices.empty()) pieces.insert(pieces.begin(), std::move(rest));
   }
-  auto made =
-      make_piece_motions(mesh, rest_markers, std::move(motions), pieces,
-                         scene.region.empty() ? std::vector<bool>{} : region_mask(scene, mesh.positions.size()));
+  auto made = make_piece_motions(mesh, rest_markers, std::move(motions), pieces,
+                                 scene.region.empty() ? std::vector<bool>{} : region);
   if (!made) return Error{where + ": " + made.error().message};
   return made;
 }
@@ -225,8 +258,10 @@ Expected<std::unique_ptr<MeshDeformer>> make_deformer(const DeformerSpec& spec, 
   std::vector<glm::dvec3> rest_markers;
   for (const auto& p : source.topology.markers.points)
     rest_markers.push_back(evaluate(*(source.markers_on ? source.markers_on : &source.mesh), p));
-  auto pieces_made =
-      std::async(std::launch::async, [&] { return make_scene_piece_motions(source.scene, source.mesh, rest_markers); });
+  const RegionFade region = deformed_region(spec, source.scene, source.mesh, marker_points_on_mesh(source));
+  auto pieces_made = std::async(std::launch::async, [&] {
+    return make_scene_piece_motions(source.scene, source.mesh, rest_markers, &region.covered);
+  });
   auto deformer = make_region_deformer(spec, source, threads);
   auto pieces = pieces_made.get();
   if (!deformer) return deformer;
@@ -250,18 +285,18 @@ Expected<std::unique_ptr<MeshDeformer>> make_region_deformer(const DeformerSpec&
       return std::unique_ptr<MeshDeformer>(std::make_unique<BidsDeformer>(
           source.surface.surface, source.binding, source.mesh, source.surface.offsets, threads));
     case DeformerKind::shell: {
-      std::vector<SurfacePoint> points = source.topology.markers.points;
-      if (source.markers_on != nullptr && source.markers_on != &source.mesh) {
-        TriangleBvh bvh(source.mesh);
-        for (auto& p : points) p = bvh.closest_point(evaluate(*source.markers_on, p)).point;
-      }
+      const std::vector<SurfacePoint> points = marker_points_on_mesh(source);
+      RegionFade region = deformed_region(spec, scene, source.mesh, points);
       ShellOptions options;
       options.stretch = spec.stretch;
       options.weights_per_vertex = spec.weights_per_vertex;
       options.threads = threads;
-      auto made = make_shell_deformer(
-          source.mesh, points, source.topology.markers.names,
-          scene.region.empty() ? std::vector<bool>{} : region_mask(scene, source.mesh.positions.size()), options);
+      options.keep = std::move(region.keep);
+      // Scene markers the take does not carry would constrain the shell with retargeting's guesses: the
+      // field through the carried ones completes them instead.
+      options.ignored = markers_the_take_completes(scene);
+      if (options.ignored.size() != points.size()) options.ignored.clear();
+      auto made = make_shell_deformer(source.mesh, points, source.topology.markers.names, region.covered, options);
       if (!made) return Error{where + ": " + made.error().message};
       return std::unique_ptr<MeshDeformer>(std::make_unique<ShellDeformer>(std::move(*made)));
     }
@@ -308,6 +343,16 @@ std::vector<std::string> describe_deformer(const MeshDeformer& deformer, const S
       lines.push_back(fmt::format("shell: markers off the region (used for the head's rigid motion only): {}",
                                   fmt::join(names, ", ")));
     }
+    if (!report.ignored_markers.empty()) {
+      std::vector<std::string> names;
+      for (int m : report.ignored_markers) names.push_back(pipeline.topology.markers.names[m]);
+      lines.push_back(fmt::format("shell: {} markers the take does not carry follow the shell through the others: {}",
+                                  names.size(), fmt::join(names, ", ")));
+    }
+    if (report.faded_vertices > 0)
+      lines.push_back(
+          fmt::format("shell: the field fades to the head's rigid motion over {} vertices beyond the region",
+                      report.faded_vertices));
     for (const auto& piece : report.markerless_pieces)
       lines.push_back(
           fmt::format("warning: shell: a piece of the region ({} vertices, around vertex {}) has no marker and moves "

@@ -15,6 +15,7 @@
 #include "geometry/example_shapes.h"
 #include "geometry/mesh_deformer.h"
 #include "geometry/piece_motions.h"
+#include "geometry/region_fade.h"
 
 namespace facewarp {
 
@@ -45,8 +46,16 @@ Expected<std::unique_ptr<MeshDeformer>> make_region_deformer(const DeformerSpec&
                                                              int threads = 0);
 // The scene's motions and pieces resolved on `mesh` (the markers at rest on it): an empty PieceMotions when
 // the scene names no pieces. Errors name the scene, the piece or the motion.
+// `deformed`: per vertex, whether the region's deformer places it (deformed_region's `covered`); null or
+// empty: the scene's region.
 Expected<PieceMotions> make_scene_piece_motions(const Scene& scene, const Mesh& mesh,
-                                                std::span<const glm::dvec3> rest_markers);
+                                                std::span<const glm::dvec3> rest_markers,
+                                                const std::vector<bool>* deformed = nullptr);
+// The vertices the region's deformer places: the scene's region, widened for the shell by its fade
+// (DeformerSpec::fade, a share of the markers' bounding diagonal) with the share of the field each vertex
+// keeps (geometry/region_fade.h); `covered` empty for every vertex. `markers`: their places on `mesh`.
+RegionFade deformed_region(const DeformerSpec& spec, const Scene& scene, const Mesh& mesh,
+                           std::span<const SurfacePoint> markers);
 // The pieces' motions of a deformer made by make_deformer; null when the scene has none.
 const PieceMotions* piece_motions(const MeshDeformer& deformer);
 // Its example shapes and their coefficients for the last deform(); null without examples.

@@ -4,6 +4,8 @@
 #include <cctype>
 #include <chrono>
 #include <fstream>
+#include <limits>
+#include <map>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -12,6 +14,7 @@
 
 #include "app/default_scene.h"
 #include "app/markers.h"
+#include "app/name_table.h"
 #include "app/scene_deformer.h"
 #include "app/scene_pieces.h"
 #include "geometry/file_io.h"
@@ -24,6 +27,41 @@ namespace facewarp {
 namespace {
 
 using json = nlohmann::json;
+
+// The triangles of one piece of a mesh (its vertices kept as they are), for putting points on that piece
+// alone: markers clicked on the skin must not land on an eyeball or the teeth behind it.
+struct PieceSurface {
+  std::unique_ptr<Mesh> mesh;
+  std::unique_ptr<TriangleBvh> bvh;
+};
+PieceSurface piece_surface(const Mesh& mesh, const std::vector<int>& piece_of, int piece) {
+  PieceSurface surface{std::make_unique<Mesh>(), nullptr};
+  surface.mesh->positions = mesh.positions;
+  for (const auto& t : mesh.triangles)
+    if (piece_of[t[0]] == piece) surface.mesh->triangles.push_back(t);
+  for (size_t t = 0; t < surface.mesh->triangles.size(); ++t)
+    surface.mesh->triangle_polygon.push_back(static_cast<int>(t));
+  surface.mesh->polygon_count = static_cast<int>(surface.mesh->triangles.size());
+  surface.bvh = std::make_unique<TriangleBvh>(*surface.mesh);
+  return surface;
+}
+
+// The piece most of `points` are nearest to.
+int nearest_piece(const TriangleBvh& bvh, const Mesh& mesh, const std::vector<int>& piece_of,
+                  std::span<const glm::dvec3> points) {
+  std::map<int, int> votes;
+  for (const auto& p : points) {
+    const ClosestPoint closest = bvh.closest_point(p);
+    if (closest.point.triangle >= 0) ++votes[piece_of[mesh.triangles[closest.point.triangle][0]]];
+  }
+  int best = 0, most = -1;
+  for (const auto& [piece, count] : votes)
+    if (count > most) {
+      best = piece;
+      most = count;
+    }
+  return best;
+}
 
 // A boundary that is still being drawn: too few markers for a loop (or a midline) yet.
 bool incomplete(const BoundarySpec& boundary) {
@@ -58,8 +96,20 @@ const std::vector<CommandInfo>& session_actions() {
        "splits the mesh along the middle of a closed mouth or eye loop, writes it (default MESH_open.obj beside "
        "the scene: the original vertices first, in order, new ones appended) and uses it (set_mesh)"},
       {"attach_take", R"({"path": string, "stabilise": bool?, "retarget": bool?})",
-       "sets the take with its name table matched automatically (case and subject prefix ignored); "
-       "stabilisation and retargeting on or off (default: as the scene has them)"},
+       "sets the take with its name table matched automatically: by name (case and subject prefix ignored), then "
+       "by place (the take's neutral layout aligned to the scene's markers, each pair's distance reported, pairs "
+       "too far apart left out and listed); stabilisation and retargeting on or off (default: as the scene has "
+       "them, and retargeting on when a pair is by place; stable markers by their pairs when the take's names "
+       "give none)"},
+      {"add_take_markers", "",
+       "adds the take's unpaired markers as scene markers at their aligned places on the surface (one undo step)"},
+      {"save_name_table", R"({"path": string})",
+       "writes the take's name table to a file of its own (relative to the scene), for every take of this marker "
+       "set, and has the scene name it"},
+      {"markers_from_take", "",
+       "makes the scene's markers the take's own: each paired scene marker moved to where its take marker is on "
+       "this head (the take's neutral layout fitted to the skin), the unpaired take markers added there, the "
+       "loops kept through the moved markers (one undo step)"},
       {"region_from_mask", "", "the region to bind: the mesh inside the mask loop (set_region)"},
       {"suggest_pieces", "",
        "motions (jaw, head) and pieces suggested from the geometry and the markers (set_pieces): what meets the "
@@ -467,7 +517,11 @@ Expected<std::string> StudioSession::place_template(const CommandArguments& a) {
   options.smoothness = a.number_or("smoothness", options.smoothness);
   auto fit = fit_template(from, clicked, placed->positions, options);
   if (!fit) return Error{"place_template: " + fit.error().message};
-  std::vector<glm::dvec3> on_surface = project_onto_surface(*pipeline().bvh, fit->markers);
+  // The template goes on the piece the landmarks were clicked on (the skin), and so does the region.
+  if (auto loaded = load_scene_mesh(); !loaded) return loaded.error();
+  const int skin = nearest_piece(*pipeline().bvh, pipeline().mesh, mesh_check_.piece_of, clicked);
+  const PieceSurface skin_surface = piece_surface(pipeline().mesh, mesh_check_.piece_of, skin);
+  std::vector<glm::dvec3> on_surface = project_onto_surface(*skin_surface.bvh, fit->markers);
   json markers = json::array(), boundaries = json::array(), pairs = json::array();
   for (size_t m = 0; m < on_surface.size(); ++m)
     markers.push_back(
@@ -480,11 +534,18 @@ Expected<std::string> StudioSession::place_template(const CommandArguments& a) {
   if (stack_.scene().region.empty()) {
     auto placed_scene = apply_command(stack_.scene(), {"place_markers", arguments.dump()});
     if (!placed_scene) return placed_scene.error();
-    if (auto topology = build_scene_topology(*placed_scene, pipeline().mesh, *pipeline().bvh))
-      arguments["region"] = vertices_inside_mask(*placed_scene, pipeline().mesh, *topology);
+    if (auto topology = build_scene_topology(*placed_scene, pipeline().mesh, *pipeline().bvh)) {
+      std::vector<int> inside = vertices_inside_mask(*placed_scene, pipeline().mesh, *topology);
+      std::erase_if(inside, [&](int v) { return mesh_check_.piece_of[v] != skin; });
+      arguments["region"] = inside;
+    }
   }
   Command command{"place_markers", arguments.dump()};
-  if (auto ran = stack_.run(command); !ran) return ran.error();
+  auto placed_scene = apply_command(stack_.scene(), command);
+  if (!placed_scene) return placed_scene.error();
+  // The region ends at the template's mask: the shell's field fades beyond it instead of stopping there.
+  if (placed_scene->deformer.fade == 0.0) placed_scene->deformer.fade = template_fade;
+  stack_.replace(command, std::move(*placed_scene));
   template_review_.clear();
   for (size_t m = 0; m < on_surface.size(); ++m)
     template_review_.emplace_back(template_scene.markers[m].name, glm::distance(on_surface[m], fit->markers[m]));
@@ -536,30 +597,189 @@ Expected<std::string> StudioSession::attach_take(const CommandArguments& a) {
   std::filesystem::path path = a.text("path");
   std::string format = take_format(path);
   if (format.empty()) a.fail(fmt::format("'{}' is not a TRC, C3D or CSV take", path.string()));
-  const Scene& scene = stack_.scene();
-  std::filesystem::path absolute = scene.resolve(path.string());
+  std::filesystem::path absolute = stack_.scene().resolve(path.string());
   auto take = load_take(absolute, format);
   if (!take) return take.error();
-  std::vector<std::string> scene_names;
-  for (const auto& marker : scene.markers) scene_names.push_back(marker.name);
-  auto matched = match_take_names(take->names, scene_names);
+  update();
+  if (marker_positions_.empty())
+    return marker_error_ ? *marker_error_ : Error{"attach_take: the scene's markers are not placed on the mesh"};
+  const Scene& scene = stack_.scene();
+  // An inline table was made for the take the scene had, and a new take is matched afresh; a table file is
+  // the marker set's, and holds for every take of it.
+  Scene fresh = scene;
+  if (fresh.resolve(fresh.animation) != absolute && fresh.animation_options.names_file.empty())
+    fresh.animation_options.names.clear();
+  auto matched = match_take(fresh, *take, marker_positions_);
+  if (!matched) return Error{absolute.string() + ": " + matched.error().message};
+  take_match_ = *matched;
   json names = json::array();
-  int renamed = 0;
-  for (const auto& [take_name, scene_name] : matched)
-    if (take_name != scene_name) {
-      names.push_back({take_name, scene_name});
-      ++renamed;
-    }
-  json arguments = {{format, relative_to_scene(scene, absolute)}, {"names", names}};
-  if (a.has("stabilise")) arguments["stabilise"] = a.flag("stabilise");
-  if (a.has("retarget")) arguments["retarget"] = a.flag("retarget");
+  for (const auto& [take_name, scene_name] : matched->name_table()) names.push_back({take_name, scene_name});
+  // The table file stays when every pair is its own.
+  const NameTable table = matched->name_table();
+  const bool file_holds =
+      !scene.animation_options.names_file.empty() && std::all_of(table.begin(), table.end(), [&](const auto& pair) {
+        return std::find(fresh.animation_options.names.begin(), fresh.animation_options.names.end(), pair) !=
+               fresh.animation_options.names.end();
+      });
+  json arguments = {{format, relative_to_scene(scene, absolute)}};
+  arguments["names"] = file_holds ? json(scene.animation_options.names_file) : names;
+  // Markers paired by place are another face's: retargeting carries their motion onto this one.
+  const bool by_place = matched->paired > matched->by_name;
+  const bool retarget = a.has("retarget") ? a.flag("retarget") : (scene.animation_options.retarget || by_place);
+  if (retarget && by_place) {
+    // The pairs are only near each other: a map that interpolated them would carry each pair's offset into
+    // the motion. Smoothed, in the RBF's cubic units (λ scales with the layout's size cubed).
+    arguments["retarget"] = {{"regularization", by_place_smoothing * std::pow(matched->layout_size, 3.0)}};
+  } else {
+    arguments["retarget"] = retarget;
+  }
+  const bool stabilise = a.has("stabilise") ? a.flag("stabilise") : scene.animation_options.stabilise.has_value();
+  if (stabilise && !matched->stable_markers.empty())
+    arguments["stabilise"] = {{"markers", matched->stable_markers}};
+  else
+    arguments["stabilise"] = stabilise;
   if (auto ran = stack_.run({"set_animation", arguments.dump()}); !ran) return ran.error();
   if (auto loaded = load_animation(); !loaded) return loaded.error();
+  const int completed = static_cast<int>(std::count(animation_->source.begin(), animation_->source.end(), -1));
+  return fmt::format("take {}: {}; {} scene markers {}{}", path.filename().string(), matched->summary(scene.units),
+                     completed, retarget ? "completed by retargeting" : "not driven", animation_warnings());
+}
+
+Expected<std::string> StudioSession::markers_from_take() {
+  const Scene& scene = stack_.scene();
+  if (scene.animation.empty()) return Error{"markers_from_take: the scene has no take (attach_take first)"};
+  auto take = load_take(scene.resolve(scene.animation), scene.animation_format);
+  if (!take) return take.error();
+  update();
+  if (marker_positions_.empty())
+    return marker_error_ ? *marker_error_ : Error{"markers_from_take: the scene's markers are not placed on the mesh"};
+  if (auto loaded = load_scene_mesh(); !loaded) return loaded.error();
+  auto matched = match_take(scene, *take, marker_positions_);
+  if (!matched) return Error{"markers_from_take: " + matched.error().message};
+  // Where the take's markers are on this head: the matching's similarity, refined against the skin the
+  // scene's markers are on (closest points, a few rounds), each marker then put on it.
+  const int skin = nearest_piece(*pipeline().bvh, pipeline().mesh, mesh_check_.piece_of, marker_positions_);
+  const PieceSurface skin_surface = piece_surface(pipeline().mesh, mesh_check_.piece_of, skin);
+  const std::vector<glm::dvec3> places = place_take_on_surface(*matched, *skin_surface.bvh);
+  Scene moved = scene;
+  std::vector<std::string> added;
+  int relocated = 0;
+  double moved_sum = 0.0;
+  for (size_t m = 0; m < matched->rows.size(); ++m) {
+    const TakeMatchRow& row = matched->rows[m];
+    if (!row.measured) continue;
+    const glm::dvec3 at = places[m];
+    if (!row.scene.empty()) {
+      MarkerSpec& marker = moved.markers[static_cast<size_t>(moved.marker_index(row.scene))];
+      moved_sum += glm::distance(marker_positions_[static_cast<size_t>(scene.marker_index(row.scene))], at);
+      marker.position = at;
+      marker.vertex = -1;
+      ++relocated;
+      continue;
+    }
+    std::string name = row.take;
+    for (int suffix = 2; moved.marker_index(name) >= 0; ++suffix) name = fmt::format("{}_{}", row.take, suffix);
+    MarkerSpec marker;
+    marker.name = name;
+    marker.position = at;
+    moved.markers.push_back(marker);
+    if (name != row.take) {
+      moved.animation_options.names.push_back({row.take, name});
+      moved.animation_options.names_file.clear();
+    }
+    added.push_back(name);
+  }
+  stack_.replace({"markers_from_take", "{}"}, std::move(moved));
+  take_match_.reset();
+  if (auto loaded = load_animation(); !loaded) return loaded.error();
   return fmt::format(
-      "take {}: {} of its {} markers drive scene markers ({} by a name table entry), {} scene markers "
-      "{}{}",
-      path.filename().string(), matched.size(), take->names.size(), renamed, scene.markers.size() - matched.size(),
-      scene.animation_options.retarget ? "completed by retargeting" : "not driven", animation_warnings());
+      "the take's layout on this head: {} scene markers moved to their take markers' places ({:.3g} {} on average){}",
+      relocated, relocated ? moved_sum / relocated : 0.0, scene.units,
+      added.empty() ? std::string() : fmt::format(", {} added: {}", added.size(), fmt::join(added, ", ")));
+}
+
+Expected<std::vector<StudioSession::TakeTableRow>> StudioSession::take_table() {
+  const Scene& scene = stack_.scene();
+  if (scene.animation.empty()) return Error{"the scene has no take"};
+  if (take_table_ && take_table_revision_ == stack_.revision()) return *take_table_;
+  const std::filesystem::path path = scene.resolve(scene.animation);
+  if (!take_file_ || take_file_path_ != path) {
+    take_file_ = load_take(path, scene.animation_format);
+    take_file_path_ = path;
+  }
+  take_table_revision_ = stack_.revision();
+  take_table_ = [&]() -> Expected<std::vector<TakeTableRow>> {
+    if (!*take_file_) return take_file_->error();
+    const MarkerTake& take = **take_file_;
+    auto sources = take_sources(scene, take.names, path);
+    if (!sources) return sources.error();
+    std::vector<TakeTableRow> rows;
+    for (const auto& name : take.names) rows.push_back({name, "", std::numeric_limits<double>::quiet_NaN()});
+    update();
+    std::optional<TakeMatch> aligned;
+    if (!marker_positions_.empty())
+      if (auto matched = match_take(scene, take, marker_positions_)) aligned = std::move(*matched);
+    for (size_t s = 0; s < sources->source.size(); ++s) {
+      const int t = sources->source[s];
+      if (t < 0) continue;
+      rows[static_cast<size_t>(t)].scene = scene.markers[s].name;
+      if (aligned && is_measured(aligned->aligned[static_cast<size_t>(t)]))
+        rows[static_cast<size_t>(t)].distance =
+            glm::distance(aligned->aligned[static_cast<size_t>(t)], marker_positions_[s]);
+    }
+    return rows;
+  }();
+  return *take_table_;
+}
+
+Expected<std::string> StudioSession::save_take_names(const CommandArguments& a) {
+  const Scene& scene = stack_.scene();
+  if (scene.animation.empty()) return Error{"save_name_table: the scene has no take"};
+  const std::string path = a.text("path");
+  if (auto saved = save_name_table(scene.resolve(path), scene.animation_options.names); !saved) return saved.error();
+  json arguments = {{scene.animation_format, scene.animation}, {"names", path}};
+  if (auto ran = stack_.run({"set_animation", arguments.dump()}); !ran) return ran.error();
+  return fmt::format("name table ({} entries) saved to {}; the scene names it", scene.animation_options.names.size(),
+                     path);
+}
+
+Expected<std::string> StudioSession::add_take_markers() {
+  const Scene& scene = stack_.scene();
+  if (scene.animation.empty()) return Error{"add_take_markers: the scene has no take (attach_take first)"};
+  auto take = load_take(scene.resolve(scene.animation), scene.animation_format);
+  if (!take) return take.error();
+  update();
+  if (marker_positions_.empty())
+    return marker_error_ ? *marker_error_ : Error{"add_take_markers: the scene's markers are not placed on the mesh"};
+  auto matched = match_take(scene, *take, marker_positions_);
+  if (!matched) return Error{"add_take_markers: " + matched.error().message};
+  std::vector<glm::dvec3> places;
+  std::vector<std::string> names;
+  for (size_t m = 0; m < matched->rows.size(); ++m) {
+    const TakeMatchRow& row = matched->rows[m];
+    if (!row.scene.empty() || !row.measured) continue;
+    places.push_back(matched->aligned[m]);
+    names.push_back(row.take);
+  }
+  if (places.empty()) return std::string("add_take_markers: every take marker drives a scene marker already");
+  if (auto loaded = load_scene_mesh(); !loaded) return loaded.error();
+  const int skin = nearest_piece(*pipeline().bvh, pipeline().mesh, mesh_check_.piece_of, marker_positions_);
+  places = project_onto_surface(*piece_surface(pipeline().mesh, mesh_check_.piece_of, skin).bvh, places);
+  json markers = json::array();
+  for (size_t k = 0; k < places.size(); ++k) {
+    // A take marker drives the scene marker of its own name; a name the scene uses already gets a suffix
+    // and a name table entry.
+    std::string name = names[k];
+    for (int suffix = 2; scene.marker_index(name) >= 0; ++suffix) name = fmt::format("{}_{}", names[k], suffix);
+    markers.push_back({{"name", name}, {"position", {places[k].x, places[k].y, places[k].z}}, {"take", names[k]}});
+  }
+  if (auto ran = stack_.run({"add_markers", json({{"markers", markers}}).dump()}); !ran) return ran.error();
+  take_match_.reset();
+  if (auto loaded = load_animation(); !loaded) return loaded.error();
+  std::vector<std::string> added;
+  for (const auto& marker : markers) added.push_back(marker["name"].get<std::string>());
+  return fmt::format("added {} scene markers where the take's unpaired markers are: {}{}", added.size(),
+                     fmt::join(added, ", "), animation_warnings());
 }
 
 Expected<std::string> StudioSession::region_from_mask() {
@@ -654,6 +874,9 @@ Expected<std::string> StudioSession::run(const Command& command, const Host& hos
     if (name == "place_template") return place_template(a);
     if (name == "cut_opening") return cut_opening(a);
     if (name == "attach_take") return attach_take(a);
+    if (name == "add_take_markers") return add_take_markers();
+    if (name == "markers_from_take") return markers_from_take();
+    if (name == "save_name_table") return save_take_names(a);
     if (name == "region_from_mask") return region_from_mask();
     if (name == "suggest_pieces") return suggest_scene_pieces();
     return paint(a);

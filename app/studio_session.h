@@ -20,6 +20,7 @@
 #include "app/pipeline.h"
 #include "app/scene_animation.h"
 #include "app/scene_wrinkles.h"
+#include "app/take_matching.h"
 #include "geometry/mesh_deformer.h"
 #include "geometry/mesh_setup.h"
 #include "geometry/symmetry.h"
@@ -62,6 +63,12 @@ struct OpeningCheck {
 // markers that it has, of: eye corners, nose tip, mouth corners, chin, mid-forehead; the forehead
 // keeps the smooth fit from carrying the jaw's proportions over the brow).
 std::vector<std::string> template_landmarks(const Scene& template_scene);
+// The shell's fade (DeformerSpec::fade) a scene gets when a template is placed on it: its region ends at
+// the template's mask, on the jaw line, and the skin below moves with the jaw (docs/ACCURACY.md).
+constexpr double template_fade = 0.3;
+// The retargeting map's smoothing (λ over the take layout's size cubed) when attach_take pairs markers by
+// place (docs/ACCURACY.md).
+constexpr double by_place_smoothing = 0.05;
 
 class StudioSession {
  public:
@@ -74,6 +81,18 @@ class StudioSession {
   // After place_template: the template's markers by how far the fit left them off the surface
   // (farthest first; projecting them moved them that far), the ones to review first.
   const std::vector<std::pair<std::string, double>>& template_review() const { return template_review_; }
+  // After attach_take: how the take's markers were paired with the scene's (by name and by place); none
+  // once the markers change.
+  const std::optional<TakeMatch>& take_match() const { return take_match_; }
+  // The mapping editor's rows: every marker of the scene's take file (read whether or not the take loads)
+  // with the scene marker it drives (by the table or an equal name; empty: none) and how far apart the two
+  // are once the take's layout is aligned to the scene's (NaN where not measured). Kept until the scene
+  // changes; fails when the take cannot be read.
+  struct TakeTableRow {
+    std::string take, scene;
+    double distance = 0.0;
+  };
+  Expected<std::vector<TakeTableRow>> take_table();
   // Every complete mouth and eye loop of the scene, in order, with whether the mesh is open inside it
   // (recomputed when the mesh, the markers or the boundaries change).
   const std::vector<OpeningCheck>& opening_checks();
@@ -175,6 +194,9 @@ class StudioSession {
   Expected<std::string> place_template(const CommandArguments& a);
   Expected<std::string> cut_opening(const CommandArguments& a);
   Expected<std::string> attach_take(const CommandArguments& a);
+  Expected<std::string> add_take_markers();
+  Expected<std::string> markers_from_take();
+  Expected<std::string> save_take_names(const CommandArguments& a);
   Expected<std::string> region_from_mask();
   Expected<std::string> suggest_scene_pieces();
   Expected<std::string> paint(const CommandArguments& a);
@@ -197,6 +219,12 @@ class StudioSession {
   std::vector<bool> region_;
   std::optional<std::pair<unsigned long, unsigned long>> region_key_;  // stack revision, mesh revision
   std::vector<std::pair<std::string, double>> template_review_;
+  std::optional<TakeMatch> take_match_;
+  // The take file the mapping editor reads, and its rows for a stack revision.
+  std::filesystem::path take_file_path_;
+  std::optional<Expected<MarkerTake>> take_file_;
+  unsigned long take_table_revision_ = ~0ul;
+  std::optional<Expected<std::vector<TakeTableRow>>> take_table_;
   unsigned long openings_revision_ = ~0ul;
   std::optional<Scene> saved_scene_;
   bool wrote_autosave_ = false;

@@ -38,6 +38,8 @@ Scene default_scene_without_pieces() {
 const std::map<std::string, std::string> examples = {
     {"add_marker", R"({"name": "cheek_extra_L", "position": [4.0, -1.0, 8.0],
                        "mirror": {"name": "cheek_extra_R", "point": [0, 0, 0], "normal": [1, 0, 0]}})"},
+    {"add_markers", R"({"markers": [{"name": "Chin_L1", "position": [2.0, -8.5, 8.5], "take": "Actor:Chin_L1"},
+                                    {"name": "nose_side", "vertex": 12}]})"},
     {"move_marker", R"({"name": "chin", "position": [0.0, -9.0, 8.5]})"},
     {"rename_marker", R"({"name": "chin", "to": "chin_point"})"},
     {"delete_marker", R"({"name": "nose_tip"})"},
