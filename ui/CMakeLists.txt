@@ -6,6 +6,7 @@ find_path(IMGUI_INCLUDE_DIR imgui.h PATH_SUFFIXES imgui REQUIRED)
 add_library(facewarp_ui
   studio.cpp
   studio_actions.cpp
+  key_taps.cpp
   viewport.cpp
   menus.cpp
   domain_view.cpp

@@ -1,6 +1,8 @@
 // The Animation panel and the Timeline: the take, playback, the CPU or GPU deformer, wrinkles.
 #include <algorithm>
+#include <cctype>
 #include <cmath>
+#include <map>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -23,47 +25,112 @@ void Studio::animation_tab() {
   name_table();
 }
 
-// The take's markers and the scene markers they drive, editable one by one (the scene's name table;
-// equal names need no entry).
+// The mapping editor: the take's markers beside the scene's, each pair with its distance once the two
+// layouts are aligned, editable before the take loads: pick a take marker (a click, or up and down), then
+// the scene marker it is to drive; Unpair; Suggest by position pairs the take again by place; the table
+// can be saved for every take of the marker set.
 void Studio::name_table() {
-  if (!session_->animation()) return;
   const Scene& scene = session_->scene();
-  const AnimationSpec& options = scene.animation_options;
-  const SceneAnimation& animation = *session_->animation();
-  std::string file_key = scene.animation_format;
+  if (scene.animation.empty()) return;
   ImGui::Separator();
-  ImGui::SetNextItemOpen(true, ImGuiCond_Once);
-  if (ImGui::TreeNode("names", "name table (%zu take markers)", animation.performer.names.size())) {
-    // One row per take marker: the scene marker it drives (by the table, or by equal name), editable.
-    ImGui::TextDisabled("take marker");
-    ImGui::SameLine(220);
-    ImGui::TextDisabled("drives scene marker");
-    std::vector<std::string> scene_names{"(none)"};
-    for (const auto& marker : scene.markers) scene_names.push_back(marker.name);
-    for (size_t m = 0; m < animation.performer.names.size(); ++m) {
-      const std::string& take_name = animation.performer.names[m];
-      std::string driven = "(none)";
-      for (size_t s = 0; s < animation.source.size(); ++s)
-        if (animation.source[s] == static_cast<int>(m)) driven = scene.markers[s].name;
-      ImGui::PushID(static_cast<int>(m));
-      ImGui::TextUnformatted(take_name.c_str());
-      ImGui::SameLine(220);
-      ImGui::SetNextItemWidth(220);
-      if (ImGui::BeginCombo("##drives", driven.c_str())) {
-        for (const auto& name : scene_names)
-          if (ImGui::Selectable(name.c_str(), name == driven)) {
-            json names = json::array();
-            for (const auto& pair : options.names)
-              if (pair[0] != take_name && pair[1] != name) names.push_back({pair[0], pair[1]});
-            if (name != "(none)") names.push_back({take_name, name});
-            run({"set_animation", json({{file_key, scene.animation}, {"names", names}}).dump()});
-          }
-        ImGui::EndCombo();
-      }
-      ImGui::PopID();
-    }
-    ImGui::TreePop();
+  auto rows = session_->take_table();
+  if (!rows) {
+    ImGui::TextWrapped("name table: %s", rows.error().message.c_str());
+    return;
   }
+  const int paired =
+      static_cast<int>(std::count_if(rows->begin(), rows->end(), [](const auto& r) { return !r.scene.empty(); }));
+  ImGui::SetNextItemOpen(true, ImGuiCond_Once);
+  if (!ImGui::TreeNode("names", "name table: %d of %zu take markers drive scene markers", paired, rows->size())) return;
+  const std::string file_key = scene.animation_format;
+  const AnimationSpec& options = scene.animation_options;
+  // The table with take marker `take` driving `target` (none: empty), every other entry kept unless it
+  // claimed `target`.
+  auto pair = [&](const std::string& take, const std::string& target) {
+    json names = json::array();
+    for (const auto& entry : options.names)
+      if (entry[0] != take && entry[1] != target) names.push_back({entry[0], entry[1]});
+    if (!target.empty()) names.push_back({take, target});
+    run({"set_animation", json({{file_key, scene.animation}, {"names", names}}).dump()});
+  };
+  if (button("Suggest by position")) run({"attach_take", json({{"path", scene.animation}}).dump()});
+  ImGui::SameLine();
+  if (button("Add unpaired markers")) run({"add_take_markers", ""});
+  ImGui::SameLine();
+  if (button("Markers from the take")) run({"markers_from_take", ""});
+  if (selected_take_ >= static_cast<int>(rows->size())) selected_take_ = -1;
+  ImGui::BeginDisabled(selected_take_ < 0);
+  if (button("Unpair")) pair((*rows)[static_cast<size_t>(selected_take_)].take, "");
+  ImGui::EndDisabled();
+  ImGui::SameLine();
+  ImGui::SetNextItemWidth(180);
+  ImGui::InputTextWithHint("##table_file", "name table file", &table_path_);
+  record("name table file");
+  ImGui::SameLine();
+  ImGui::BeginDisabled(table_path_.empty());
+  if (button("Save table")) run({"save_name_table", json({{"path", table_path_}}).dump()});
+  ImGui::EndDisabled();
+  if (!options.names_file.empty()) ImGui::TextDisabled("the table is the file %s", options.names_file.c_str());
+
+  const float half = 0.5f * (ImGui::GetContentRegionAvail().x - ImGui::GetStyle().ItemSpacing.x);
+  const std::string& units = scene.units;
+  auto matches = [](const std::string& name, const std::string& filter) {
+    if (filter.empty()) return true;
+    auto lower = [](std::string text) {
+      std::transform(text.begin(), text.end(), text.begin(), [](unsigned char c) { return std::tolower(c); });
+      return text;
+    };
+    return lower(name).find(lower(filter)) != std::string::npos;
+  };
+  ImGui::BeginGroup();
+  ImGui::SetNextItemWidth(half);
+  ImGui::InputTextWithHint("##take_filter", "filter take markers", &take_filter_);
+  ImGui::BeginChild("take markers", ImVec2(half, 260), true);
+  if (ImGui::IsWindowFocused() && !rows->empty()) {  // up and down walk the take's markers
+    if (ImGui::IsKeyPressed(ImGui::GetKeyIndex(ImGuiKey_DownArrow)))
+      selected_take_ = std::min<int>(selected_take_ + 1, static_cast<int>(rows->size()) - 1);
+    if (ImGui::IsKeyPressed(ImGui::GetKeyIndex(ImGuiKey_UpArrow))) selected_take_ = std::max(selected_take_ - 1, 0);
+  }
+  for (size_t t = 0; t < rows->size(); ++t) {
+    const auto& row = (*rows)[t];
+    if (!matches(row.take, take_filter_) && !matches(row.scene, take_filter_)) continue;
+    const std::string label = row.scene.empty() ? fmt::format("{}  (unpaired)", row.take)
+                              : std::isnan(row.distance)
+                                  ? fmt::format("{}  -> {}", row.take, row.scene)
+                                  : fmt::format("{}  -> {}  {:.2g} {}", row.take, row.scene, row.distance, units);
+    ImGui::PushID(static_cast<int>(t));
+    if (ImGui::Selectable(label.c_str(), selected_take_ == static_cast<int>(t))) selected_take_ = static_cast<int>(t);
+    if (selected_take_ == static_cast<int>(t) && ImGui::IsWindowFocused()) ImGui::SetScrollHereY();
+    record("take marker " + row.take);
+    ImGui::PopID();
+  }
+  ImGui::EndChild();
+  ImGui::EndGroup();
+  ImGui::SameLine();
+  ImGui::BeginGroup();
+  ImGui::SetNextItemWidth(half);
+  ImGui::InputTextWithHint("##scene_filter", "filter scene markers", &scene_filter_);
+  ImGui::BeginChild("scene markers", ImVec2(half, 260), true);
+  std::map<std::string, std::string> driver;
+  for (const auto& row : *rows)
+    if (!row.scene.empty()) driver[row.scene] = row.take;
+  for (const auto& marker : scene.markers) {
+    if (!matches(marker.name, scene_filter_)) continue;
+    auto found = driver.find(marker.name);
+    const std::string label =
+        found == driver.end() ? marker.name : fmt::format("{}  <- {}", marker.name, found->second);
+    const bool target = selected_take_ >= 0 && (*rows)[static_cast<size_t>(selected_take_)].scene == marker.name;
+    if (ImGui::Selectable(label.c_str(), target) && selected_take_ >= 0) {
+      pair((*rows)[static_cast<size_t>(selected_take_)].take, marker.name);
+      selected_take_ = std::min<int>(selected_take_ + 1, static_cast<int>(rows->size()) - 1);
+    }
+    record("scene marker " + marker.name);
+  }
+  ImGui::EndChild();
+  ImGui::EndGroup();
+  ImGui::TextDisabled(selected_take_ < 0 ? "pick a take marker, then the scene marker it drives"
+                                         : "now the scene marker it drives (or Unpair)");
+  ImGui::TreePop();
 }
 
 void Studio::wrinkles_section() {

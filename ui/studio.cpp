@@ -13,6 +13,7 @@
 
 #include "app/cli_support.h"
 #include "geometry/file_io.h"
+#include "ui/key_taps.h"
 #include "ui/studio_window.h"
 
 namespace facewarp {
@@ -292,7 +293,10 @@ int run_studio(const StudioOptions& options) {
   ImGuiIO& io = ImGui::GetIO();
   io.IniFilename = nullptr;  // layouts are the studio's, not remembered between runs
   ImGui::StyleColorsDark();
-  if (!options.headless) ImGui_ImplGlfw_InitForOpenGL((*context)->glfw_window(), true);
+  if (!options.headless) {
+    ImGui_ImplGlfw_InitForOpenGL((*context)->glfw_window(), true);
+    keep_key_taps((*context)->glfw_window());
+  }
   ImGui_ImplOpenGL3_Init("#version 430 core");
 
   int status = 0;
@@ -328,6 +332,7 @@ int run_studio(const StudioOptions& options) {
         bind_window_framebuffer();
       }
       studio.frame(width, height, seconds);
+      if (!target) release_held_keys();
     };
     auto write_screenshots = [&](std::vector<std::filesystem::path> paths) {
       for (const auto& path : paths) {

@@ -141,6 +141,9 @@ class Studio {
   std::vector<int> stroke_;    // vertices of the stroke in progress
   bool stroke_removes_ = false;
   std::string take_path_;
+  // The mapping editor: its filters, the take marker picked (row index; -1: none), the table file to save.
+  std::string take_filter_, scene_filter_, table_path_;
+  int selected_take_ = -1;
   int status_filter_ = 0;  // Binding list: 0 singular and outside, 1 singular, 2 outside
   std::optional<glm::dvec3> hover_point_;
   bool show_take_ = false, playing_ = false, loop_ = true, use_gpu_ = true;
