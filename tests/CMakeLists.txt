@@ -11,6 +11,8 @@ add_executable(geometry_tests
   geometry/mesh_io_test.cpp
   geometry/symmetry_test.cpp
   geometry/template_fit_test.cpp
+  geometry/marker_matching_test.cpp
+  geometry/region_fade_test.cpp
   geometry/bvh_test.cpp
   geometry/projection_test.cpp
   geometry/control_topology_test.cpp
@@ -51,6 +53,7 @@ add_executable(app_tests
   app/bake_test.cpp
   app/commands_test.cpp
   app/studio_setup_test.cpp
+  app/unprepared_head_test.cpp
   app/mocap_scene_test.cpp
   app/jawmocap_test.cpp
   app/mocap_cli_test.cpp
