@@ -6,6 +6,7 @@
 #include <fstream>
 #include <limits>
 #include <map>
+#include <set>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -660,22 +661,35 @@ Expected<std::string> StudioSession::markers_from_take() {
   // scene's markers are on (closest points, a few rounds), each marker then put on it.
   const int skin = nearest_piece(*pipeline().bvh, pipeline().mesh, mesh_check_.piece_of, marker_positions_);
   const PieceSurface skin_surface = piece_surface(pipeline().mesh, mesh_check_.piece_of, skin);
-  const std::vector<glm::dvec3> places = place_take_on_surface(*matched, *skin_surface.bvh);
+  const TakePlacement placement = place_take_on_surface(*matched, *skin_surface.bvh);
+  const std::vector<glm::dvec3>& places = placement.places;
   Scene moved = scene;
   std::vector<std::string> added;
   int relocated = 0;
   double moved_sum = 0.0;
+  // The loops (mask, mouth, eyes) keep their shape: a loop marker moves only where its take marker is close
+  // to it; otherwise the take marker becomes a marker of its own beside the loop, which the field
+  // completes.
+  std::set<std::string> in_loops;
+  for (const auto& boundary : scene.boundaries)
+    if (boundary.kind != BoundaryKind::midline) in_loops.insert(boundary.markers.begin(), boundary.markers.end());
+  const double loop_tolerance = 0.3 * matched->max_distance;
+  int kept_loops = 0;
   for (size_t m = 0; m < matched->rows.size(); ++m) {
     const TakeMatchRow& row = matched->rows[m];
     if (!row.measured) continue;
     const glm::dvec3 at = places[m];
     if (!row.scene.empty()) {
-      MarkerSpec& marker = moved.markers[static_cast<size_t>(moved.marker_index(row.scene))];
-      moved_sum += glm::distance(marker_positions_[static_cast<size_t>(scene.marker_index(row.scene))], at);
-      marker.position = at;
-      marker.vertex = -1;
-      ++relocated;
-      continue;
+      const double shift = glm::distance(marker_positions_[static_cast<size_t>(scene.marker_index(row.scene))], at);
+      if (!in_loops.count(row.scene) || shift <= loop_tolerance) {
+        MarkerSpec& marker = moved.markers[static_cast<size_t>(moved.marker_index(row.scene))];
+        moved_sum += shift;
+        marker.position = at;
+        marker.vertex = -1;
+        ++relocated;
+        continue;
+      }
+      ++kept_loops;
     }
     std::string name = row.take;
     for (int suffix = 2; moved.marker_index(name) >= 0; ++suffix) name = fmt::format("{}_{}", row.take, suffix);
@@ -683,19 +697,24 @@ Expected<std::string> StudioSession::markers_from_take() {
     marker.name = name;
     marker.position = at;
     moved.markers.push_back(marker);
-    if (name != row.take) {
-      moved.animation_options.names.push_back({row.take, name});
-      moved.animation_options.names_file.clear();
-    }
+    auto& table = moved.animation_options.names;
+    const size_t entries = table.size();
+    std::erase_if(table, [&](const auto& entry) { return entry[0] == row.take; });
+    if (name != row.take) table.push_back({row.take, name});
+    if (table.size() != entries || name != row.take) moved.animation_options.names_file.clear();
     added.push_back(name);
   }
   stack_.replace({"markers_from_take", "{}"}, std::move(moved));
   take_match_.reset();
   if (auto loaded = load_animation(); !loaded) return loaded.error();
   return fmt::format(
-      "the take's layout on this head: {} scene markers moved to their take markers' places ({:.3g} {} on average){}",
-      relocated, relocated ? moved_sum / relocated : 0.0, scene.units,
-      added.empty() ? std::string() : fmt::format(", {} added: {}", added.size(), fmt::join(added, ", ")));
+      "the take's layout on this head ({}: {:.2g} {} off the skin once turned and scaled): {} scene markers moved to "
+      "their take markers' places ({:.3g} {} on average){}{}",
+      placement.own_face ? "a capture of this face, each marker where it was"
+                         : "another performer's face, carried by the alignment to the scene's markers",
+      placement.residual, scene.units, relocated, relocated ? moved_sum / relocated : 0.0, scene.units,
+      added.empty() ? std::string() : fmt::format(", {} added: {}", added.size(), fmt::join(added, ", ")),
+      kept_loops ? fmt::format(" ({} beside loop markers, which keep their places)", kept_loops) : std::string());
 }
 
 Expected<std::vector<StudioSession::TakeTableRow>> StudioSession::take_table() {

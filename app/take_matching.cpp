@@ -129,7 +129,7 @@ Expected<TakeMatch> match_take(const Scene& scene, const MarkerTake& take, std::
   return match;
 }
 
-std::vector<glm::dvec3> place_take_on_surface(const TakeMatch& match, const TriangleBvh& surface) {
+TakePlacement place_take_on_surface(const TakeMatch& match, const TriangleBvh& surface) {
   std::vector<int> measured;
   std::vector<glm::dvec3> from;
   for (size_t m = 0; m < match.neutral.size(); ++m)
@@ -159,9 +159,23 @@ std::vector<glm::dvec3> place_take_on_surface(const TakeMatch& match, const Tria
     if (!refined) break;
     fit = *refined;
   }
-  std::vector<glm::dvec3> places(match.neutral.size(), glm::dvec3(std::numeric_limits<double>::quiet_NaN()));
-  for (size_t i = 0; i < measured.size(); ++i) places[measured[i]] = surface.closest_point(fit.apply(from[i])).position;
-  return places;
+  TakePlacement placement;
+  placement.places.assign(match.neutral.size(), glm::dvec3(std::numeric_limits<double>::quiet_NaN()));
+  std::vector<glm::dvec3> fitted(match.neutral.size(), placement.places.front());
+  double sum = 0.0;
+  for (size_t i = 0; i < measured.size(); ++i) {
+    const ClosestPoint closest = surface.closest_point(fit.apply(from[i]));
+    fitted[measured[i]] = closest.position;
+    sum += closest.distance * closest.distance;
+  }
+  placement.residual = measured.empty() ? 0.0 : std::sqrt(sum / static_cast<double>(measured.size()));
+  placement.own_face = placement.residual <= own_face_residual * match.max_distance;
+  if (placement.own_face) {
+    placement.places = std::move(fitted);
+  } else {
+    for (int m : measured) placement.places[m] = surface.closest_point(match.aligned[m]).position;
+  }
+  return placement;
 }
 
 }  // namespace facewarp

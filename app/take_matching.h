@@ -54,11 +54,19 @@ struct TakeMatch {
 Expected<TakeMatch> match_take(const Scene& scene, const MarkerTake& take, std::span<const glm::dvec3> scene_markers,
                                const MarkerMatchOptions& options = {});
 
-// Where the take's markers are on the head `surface` holds (the scene's skin): the neutral layout mapped by
-// the matching's similarity, refined by rounds of similarity fits to its closest points on the surface
-// (those farther than 3× the median left out of a round), then each put on the surface. NaN for markers
-// not measured at the neutral frame. For a take of this head's own performer that is where the markers
-// were; for another performer's, where the same layout falls on this face.
-std::vector<glm::dvec3> place_take_on_surface(const TakeMatch& match, const TriangleBvh& surface);
+// Where the take's markers are on the head `surface` holds (the scene's skin). First the neutral layout
+// mapped by the matching's similarity, refined by rounds of similarity fits to its closest points on the
+// surface (those farther than 3× the median left out of a round). Markers that then lie on the skin (RMS
+// within `own_face_residual` of the pairing limit) are a capture of this very face: each is put where it
+// is. Otherwise the performer is someone else, whose face a similarity does not fit, and each marker is
+// put where the matching's non-rigid alignment to the scene's markers (placed on this face from its
+// landmarks) carries it. NaN for markers not measured at the neutral frame.
+constexpr double own_face_residual = 0.1;
+struct TakePlacement {
+  std::vector<glm::dvec3> places;
+  double residual = 0.0;  // RMS distance of the rigidly fitted layout from the surface, scene units
+  bool own_face = false;
+};
+TakePlacement place_take_on_surface(const TakeMatch& match, const TriangleBvh& surface);
 
 }  // namespace facewarp

@@ -102,6 +102,7 @@ gtest_discover_tests(gpu_tests DISCOVERY_TIMEOUT 60)
 add_executable(ui_tests
   ui/studio_test.cpp
   ui/new_face_test.cpp
+  ui/unprepared_head_window_test.cpp
 )
 target_link_libraries(ui_tests PRIVATE facewarp_app opencv::core opencv::imgproc opencv::imgcodecs nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_definitions(ui_tests PRIVATE ${FACEWARP_TEST_DEFINITIONS})

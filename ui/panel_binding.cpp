@@ -18,7 +18,13 @@ using json = nlohmann::json;
 void Studio::binding_tab() {
   if (button("Bind")) start_binding();
   ImGui::SameLine();
-  ImGui::Text("region: %s", session_->scene().region.empty() ? "every vertex" : "painted (Setup)");
+  if (session_->scene().region.empty()) {
+    ImGui::TextUnformatted("region: every vertex");
+  } else {
+    const std::vector<bool>& in_region = session_->region();
+    ImGui::TextWrapped("region: %zu of %zu vertices (Setup: inside the mask, painted or listed)",
+                       static_cast<size_t>(std::count(in_region.begin(), in_region.end(), true)), in_region.size());
+  }
   validation_message();
   if (!session_->has_binding()) {
     ImGui::TextDisabled("not bound yet");

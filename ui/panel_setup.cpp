@@ -64,7 +64,6 @@ void Studio::setup_tab() {
   if (check.welded_duplicates > 0)
     ImGui::TextWrapped("%d vertices duplicated along UV seams: welded for binding (the output keeps every vertex)",
                        check.welded_duplicates);
-  ImGui::Text("%zu piece%s:", check.pieces.size(), check.pieces.size() == 1 ? "" : "s");
   ImGui::Checkbox("show the region to bind", &show_region_);
   const std::vector<bool>& in_region = session_->region();
   bool pieces_shown = shading_ == 5;
@@ -78,7 +77,12 @@ void Studio::setup_tab() {
   for (size_t s = 0; s < scene.pieces.size() && s < 64; ++s)
     if (auto vertices = piece_vertices(scene.pieces[s], vertex_count, check.groups))
       for (int v : *vertices) spec_bits[v] |= uint64_t{1} << s;
-  for (size_t p = 0; p < check.pieces.size() && p < 40; ++p) {
+  // A head of many pieces (eyes, lashes, teeth, tear ducts) lists them folded, so that the steps below stay
+  // in view.
+  ImGui::SetNextItemOpen(check.pieces.size() <= 6, ImGuiCond_Once);
+  const bool list_pieces =
+      ImGui::TreeNode("pieces", "%zu piece%s", check.pieces.size(), check.pieces.size() == 1 ? "" : "s");
+  for (size_t p = 0; list_pieces && p < check.pieces.size() && p < 40; ++p) {
     const MeshPiece& piece = check.pieces[p];
     glm::dvec3 size = piece.hi - piece.lo;
     ImGui::PushID(static_cast<int>(p));
@@ -107,7 +111,10 @@ void Studio::setup_tab() {
     ImGui::TextWrapped("%zu vertices%s%s, %.3g x %.3g x %.3g: %s", piece.vertices.size(),
                        piece.closed() ? ", closed" : "", in_groups.c_str(), size.x, size.y, size.z, moves.c_str());
   }
-  if (check.pieces.size() > 40) ImGui::TextDisabled("... and %zu smaller pieces", check.pieces.size() - 40);
+  if (list_pieces) {
+    if (check.pieces.size() > 40) ImGui::TextDisabled("... and %zu smaller pieces", check.pieces.size() - 40);
+    ImGui::TreePop();
+  }
 
   // Openings inside mouth and eye loops.
   ImGui::Separator();

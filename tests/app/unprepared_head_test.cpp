@@ -228,7 +228,7 @@ std::filesystem::path bare_identity(const std::filesystem::path& dir) {
 // confirm cm, click the 9 landmarks, type the take's path, attach it, make the markers the take's own,
 // bind. Returns the attach message.
 std::string set_up(StudioSession& s, const Mesh& head, const std::string& take, int& actions,
-                   const std::map<std::string, int>& landmarks = ict_landmarks) {
+                   const std::map<std::string, int>& landmarks = ict_landmarks, std::string* layout = nullptr) {
   auto run = [&](const std::string& name, const json& arguments) {
     auto ran = s.run({name, arguments.is_null() ? std::string() : arguments.dump()});
     if (!ran) throw std::runtime_error(name + ": " + ran.error().message);
@@ -241,7 +241,8 @@ std::string set_up(StudioSession& s, const Mesh& head, const std::string& take, 
   run("place_template", {{"landmarks", landmark_clicks(head, landmarks)}});
   actions += 1;  // typing the take's path
   const std::string attached = run("attach_take", {{"path", take}});
-  run("markers_from_take", nullptr);
+  const std::string placed = run("markers_from_take", nullptr);
+  if (layout) *layout = placed;
   run("bind", nullptr);
   return attached;
 }
@@ -285,7 +286,7 @@ struct Trial {
   Mesh head;
   Poses poses;
   std::vector<std::string> names;
-  std::string attached;
+  std::string attached, layout;
   int actions = 0;
   size_t markers = 0;
   std::vector<bool> region;
@@ -303,7 +304,7 @@ Trial set_up_trial(const std::vector<int>& originals, const std::string& prefix)
   auto session = StudioSession::open(trial.bare);
   if (!session) throw std::runtime_error(session.error().message);
   StudioSession& s = **session;
-  trial.attached = set_up(s, trial.head, "other_markers.trc", trial.actions);
+  trial.attached = set_up(s, trial.head, "other_markers.trc", trial.actions, ict_landmarks, &trial.layout);
   trial.markers = s.scene().markers.size();
   trial.region = s.region();
   trial.accuracy = score(trial.head, played(s, trial.poses.positions.size()), trial.poses, trial.region);
@@ -323,7 +324,8 @@ class UnpreparedHead : public ::testing::Test {
 // the set-up from the template beside the hand-made scene with its own 100 markers.
 TEST_F(UnpreparedHead, ATakeOfOtherMarkersComesCloseToTheHandMadeScene) {
   const Trial trial = set_up_trial(scene_vertices("ict_neutral.json"), "P");
-  std::cout << trial.attached << "\n";
+  std::cout << trial.attached << "\n" << trial.layout << "\n";
+  EXPECT_NE(trial.layout.find("a capture of this face"), std::string::npos) << trial.layout;
   EXPECT_LE(trial.actions, 20);
   EXPECT_NE(trial.attached.find("by place"), std::string::npos) << trial.attached;
   // The hand-made scene, driven by its own markers' truth.
@@ -470,8 +472,11 @@ void check_real_take(const std::filesystem::path& bare, const std::map<std::stri
   StudioSession& s = **session;
   int actions = 0;
   const std::string take = (test::data_dir() / "mocap/animface/JawMoCap.trc").string();
-  const std::string attached = set_up(s, load(bare), take, actions, landmarks);
-  std::cout << attached << "\n";
+  std::string layout;
+  const std::string attached = set_up(s, load(bare), take, actions, landmarks, &layout);
+  std::cout << attached << "\n" << layout << "\n";
+  EXPECT_NE(layout.find("another performer's face"), std::string::npos) << layout;
+
   EXPECT_LE(actions, 20);
   ASSERT_TRUE(s.animation().has_value());
   // Every take marker drives a scene marker: paired by place, or added where it is on this head.
