@@ -646,17 +646,24 @@ Expected<std::string> StudioSession::attach_take(const CommandArguments& a) {
                      completed, retarget ? "completed by retargeting" : "not driven", animation_warnings());
 }
 
-Expected<std::string> StudioSession::markers_from_take() {
+Expected<TakeMatch> StudioSession::match_scene_take(const std::string& action) {
   const Scene& scene = stack_.scene();
-  if (scene.animation.empty()) return Error{"markers_from_take: the scene has no take (attach_take first)"};
+  if (scene.animation.empty()) return Error{action + ": the scene has no take (attach_take first)"};
   auto take = load_take(scene.resolve(scene.animation), scene.animation_format);
   if (!take) return take.error();
   update();
   if (marker_positions_.empty())
-    return marker_error_ ? *marker_error_ : Error{"markers_from_take: the scene's markers are not placed on the mesh"};
+    return marker_error_ ? *marker_error_ : Error{action + ": the scene's markers are not placed on the mesh"};
   if (auto loaded = load_scene_mesh(); !loaded) return loaded.error();
   auto matched = match_take(scene, *take, marker_positions_);
-  if (!matched) return Error{"markers_from_take: " + matched.error().message};
+  if (!matched) return Error{action + ": " + matched.error().message};
+  return matched;
+}
+
+Expected<std::string> StudioSession::markers_from_take() {
+  auto matched = match_scene_take("markers_from_take");
+  if (!matched) return matched.error();
+  const Scene& scene = stack_.scene();
   // Where the take's markers are on this head: the matching's similarity, refined against the skin the
   // scene's markers are on (closest points, a few rounds), each marker then put on it.
   const int skin = nearest_piece(*pipeline().bvh, pipeline().mesh, mesh_check_.piece_of, marker_positions_);
@@ -763,27 +770,22 @@ Expected<std::string> StudioSession::save_take_names(const CommandArguments& a) 
 }
 
 Expected<std::string> StudioSession::add_take_markers() {
+  auto matched = match_scene_take("add_take_markers");
+  if (!matched) return matched.error();
   const Scene& scene = stack_.scene();
-  if (scene.animation.empty()) return Error{"add_take_markers: the scene has no take (attach_take first)"};
-  auto take = load_take(scene.resolve(scene.animation), scene.animation_format);
-  if (!take) return take.error();
-  update();
-  if (marker_positions_.empty())
-    return marker_error_ ? *marker_error_ : Error{"add_take_markers: the scene's markers are not placed on the mesh"};
-  auto matched = match_take(scene, *take, marker_positions_);
-  if (!matched) return Error{"add_take_markers: " + matched.error().message};
+  // Where the take's markers are on this head, as markers_from_take puts them.
+  const int skin = nearest_piece(*pipeline().bvh, pipeline().mesh, mesh_check_.piece_of, marker_positions_);
+  const TakePlacement placement =
+      place_take_on_surface(*matched, *piece_surface(pipeline().mesh, mesh_check_.piece_of, skin).bvh);
   std::vector<glm::dvec3> places;
   std::vector<std::string> names;
   for (size_t m = 0; m < matched->rows.size(); ++m) {
     const TakeMatchRow& row = matched->rows[m];
     if (!row.scene.empty() || !row.measured) continue;
-    places.push_back(matched->aligned[m]);
+    places.push_back(placement.places[m]);
     names.push_back(row.take);
   }
   if (places.empty()) return std::string("add_take_markers: every take marker drives a scene marker already");
-  if (auto loaded = load_scene_mesh(); !loaded) return loaded.error();
-  const int skin = nearest_piece(*pipeline().bvh, pipeline().mesh, mesh_check_.piece_of, marker_positions_);
-  places = project_onto_surface(*piece_surface(pipeline().mesh, mesh_check_.piece_of, skin).bvh, places);
   json markers = json::array();
   for (size_t k = 0; k < places.size(); ++k) {
     // A take marker drives the scene marker of its own name; a name the scene uses already gets a suffix

@@ -195,6 +195,8 @@ class StudioSession {
   Expected<std::string> cut_opening(const CommandArguments& a);
   Expected<std::string> attach_take(const CommandArguments& a);
   Expected<std::string> add_take_markers();
+  // The scene's take matched with its markers (for `action`'s messages).
+  Expected<TakeMatch> match_scene_take(const std::string& action);
   Expected<std::string> markers_from_take();
   Expected<std::string> save_take_names(const CommandArguments& a);
   Expected<std::string> region_from_mask();

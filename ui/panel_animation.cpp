@@ -72,7 +72,9 @@ void Studio::name_table() {
   ImGui::EndDisabled();
   if (!options.names_file.empty()) ImGui::TextDisabled("the table is the file %s", options.names_file.c_str());
 
-  const float half = 0.5f * (ImGui::GetContentRegionAvail().x - ImGui::GetStyle().ItemSpacing.x);
+  // The take's rows carry their pair and distance: they get the wider column.
+  const float room = ImGui::GetContentRegionAvail().x - ImGui::GetStyle().ItemSpacing.x;
+  const float wide = 0.6f * room, narrow = room - wide;
   const std::string& units = scene.units;
   auto matches = [](const std::string& name, const std::string& filter) {
     if (filter.empty()) return true;
@@ -83,9 +85,9 @@ void Studio::name_table() {
     return lower(name).find(lower(filter)) != std::string::npos;
   };
   ImGui::BeginGroup();
-  ImGui::SetNextItemWidth(half);
+  ImGui::SetNextItemWidth(wide);
   ImGui::InputTextWithHint("##take_filter", "filter take markers", &take_filter_);
-  ImGui::BeginChild("take markers", ImVec2(half, 260), true);
+  ImGui::BeginChild("take markers", ImVec2(wide, 260), true);
   if (ImGui::IsWindowFocused() && !rows->empty()) {  // up and down walk the take's markers
     if (ImGui::IsKeyPressed(ImGui::GetKeyIndex(ImGuiKey_DownArrow)))
       selected_take_ = std::min<int>(selected_take_ + 1, static_cast<int>(rows->size()) - 1);
@@ -108,9 +110,9 @@ void Studio::name_table() {
   ImGui::EndGroup();
   ImGui::SameLine();
   ImGui::BeginGroup();
-  ImGui::SetNextItemWidth(half);
+  ImGui::SetNextItemWidth(narrow);
   ImGui::InputTextWithHint("##scene_filter", "filter scene markers", &scene_filter_);
-  ImGui::BeginChild("scene markers", ImVec2(half, 260), true);
+  ImGui::BeginChild("scene markers", ImVec2(narrow, 260), true);
   std::map<std::string, std::string> driver;
   for (const auto& row : *rows)
     if (!row.scene.empty()) driver[row.scene] = row.take;

@@ -278,6 +278,95 @@ TEST(StudioSetup, ATakeIsAttachedWithItsNameTableMatched) {
   EXPECT_FALSE(s.run({"attach_take", R"({"path": "take.mov"})"}).ok());
 }
 
+// A take whose markers have names of their own (T01 …) and one marker where the scene has none: paired by
+// place with every scene marker it was made from, the stray one listed and then added where it is; the
+// table saved to a file of its own, named by the scene, and kept for another take of the same markers.
+TEST(StudioSetup, ATakeOfOtherNamesIsPairedByPlaceAndItsStrayMarkerAdded) {
+  auto dir = test::temporary_dir();
+  for (const char* file : {"default.json", "default_head.obj"})
+    std::filesystem::copy_file(test::source_dir() / "scenes" / file, dir / file);
+  auto take = load_trc(test::source_dir() / "scenes/default_take.trc");
+  ASSERT_TRUE(take.ok()) << take.error().message;
+  auto session = StudioSession::open(dir / "default.json");
+  ASSERT_TRUE(session.ok()) << session.error().message;
+  StudioSession& s = **session;
+  s.update();
+  // The scene marker farthest from its neighbours leaves the scene; the take keeps it.
+  const std::vector<glm::dvec3> rest = s.marker_positions();
+  size_t loneliest = 0;
+  double farthest = 0.0;
+  for (size_t a = 0; a < rest.size(); ++a) {
+    double nearest = INFINITY;
+    for (size_t b = 0; b < rest.size(); ++b)
+      if (a != b) nearest = std::min(nearest, glm::distance(rest[a], rest[b]));
+    if (nearest > farthest && s.scene().markers[a].name.rfind("mask_", 0) != 0) {
+      farthest = nearest;
+      loneliest = a;
+    }
+  }
+  const std::string stray = s.scene().markers[loneliest].name;
+  ASSERT_TRUE(s.run({"delete_marker", json({{"name", stray}}).dump()}).ok());
+  std::map<std::string, std::string> truth;  // take name → scene marker
+  for (size_t m = 0; m < take->names.size(); ++m) {
+    const std::string renamed = fmt::format("T{:02}", m + 1);
+    truth[renamed] = take->names[m];
+    take->names[m] = renamed;
+  }
+  ASSERT_TRUE(write_file_atomically(dir / "other.trc", trc_text(*take)).ok());
+  auto attached = s.run({"attach_take", R"({"path": "other.trc"})"});
+  ASSERT_TRUE(attached.ok()) << attached.error().message;
+  EXPECT_NE(attached->find("by place"), std::string::npos) << *attached;
+  ASSERT_TRUE(s.take_match().has_value());
+  std::string stray_take;
+  for (const auto& row : s.take_match()->rows) {
+    if (truth[row.take] == stray) {
+      stray_take = row.take;
+      EXPECT_TRUE(row.scene.empty()) << row.take << " paired with " << row.scene;
+    } else {
+      EXPECT_EQ(row.scene, truth[row.take]) << row.take;
+      EXPECT_LT(row.distance, 1e-6) << row.take;  // the same layout: the alignment is exact
+    }
+  }
+  EXPECT_NE(attached->find(stray_take + " ("), std::string::npos) << *attached;  // listed, with its distance
+  // The mapping editor's rows are there too, distances and all.
+  auto rows = s.take_table();
+  ASSERT_TRUE(rows.ok()) << rows.error().message;
+  EXPECT_EQ(rows->size(), take->names.size());
+  // Added where it is: on the surface, where the deleted marker was.
+  auto added = s.run({"add_take_markers", ""});
+  ASSERT_TRUE(added.ok()) << added.error().message;
+  EXPECT_NE(added->find(stray_take), std::string::npos) << *added;
+  s.update();
+  const int at = s.scene().marker_index(stray_take);
+  ASSERT_GE(at, 0);
+  EXPECT_LT(glm::distance(s.marker_positions()[static_cast<size_t>(at)], rest[loneliest]), 1e-3);
+  ASSERT_TRUE(s.animation().has_value());
+  EXPECT_TRUE(s.animation()->unused.empty());
+  // One undo step takes it back out.
+  ASSERT_TRUE(s.run({"undo", "{}"}).ok());
+  EXPECT_LT(s.scene().marker_index(stray_take), 0);
+  ASSERT_TRUE(s.run({"redo", "{}"}).ok());
+
+  // The table in a file of its own: the scene names it, and reads it back.
+  auto saved = s.run({"save_name_table", R"({"path": "default.names.json"})"});
+  ASSERT_TRUE(saved.ok()) << saved.error().message;
+  EXPECT_EQ(s.scene().animation_options.names_file, "default.names.json");
+  ASSERT_TRUE(s.run({"save", "{}"}).ok());
+  auto reread = load_scene(dir / "default.json");
+  ASSERT_TRUE(reread.ok()) << reread.error().message;
+  EXPECT_EQ(reread->animation_options.names_file, "default.names.json");
+  EXPECT_EQ(reread->animation_options.names, s.scene().animation_options.names);
+  // Another take of the same marker set keeps the file's table.
+  std::filesystem::copy_file(dir / "other.trc", dir / "other_again.trc");
+  ASSERT_TRUE(s.run({"attach_take", R"({"path": "other_again.trc"})"}).ok());
+  EXPECT_EQ(s.scene().animation_options.names_file, "default.names.json");
+  // A broken table file is refused with its line.
+  ASSERT_TRUE(write_file_atomically(dir / "broken.names.json", "{\n  \"T01\": 3\n}\n").ok());
+  auto broken = s.run({"set_animation", R"({"trc": "other.trc", "names": "broken.names.json"})"});
+  ASSERT_FALSE(broken.ok());
+  EXPECT_NE(broken.error().message.find("broken.names.json:2"), std::string::npos) << broken.error().message;
+}
+
 // An object and its one material name the same vertices: the Pieces panel lists them on one line
 // (MeshCheck::group_sets), while an object over two materials stays a line of its own.
 TEST(StudioSetup, NamesOfTheSameVerticesAreListedTogether) {

@@ -292,7 +292,9 @@ struct Trial {
   std::vector<bool> region;
   Accuracy accuracy;
 };
-Trial set_up_trial(const std::vector<int>& originals, const std::string& prefix) {
+// `other_performer`: the take is captured on another face (ICT's generic neutral making the same
+// expressions), retargeted onto identity000.
+Trial set_up_trial(const std::vector<int>& originals, const std::string& prefix, bool other_performer = false) {
   Trial trial;
   trial.dir = test::temporary_dir();
   trial.bare = bare_identity(trial.dir);
@@ -300,7 +302,9 @@ Trial set_up_trial(const std::vector<int>& originals, const std::string& prefix)
   trial.poses = ict_poses(trial.head);
   const std::vector<int> layout = moved_layout(trial.head, originals);
   for (size_t k = 0; k < layout.size(); ++k) trial.names.push_back(fmt::format("{}{:03}", prefix, k + 1));
-  write_take(trial.dir / "other_markers.trc", trial.poses, layout, trial.names);
+  write_take(trial.dir / "other_markers.trc",
+             other_performer ? ict_poses(load(test::data_dir() / "ict/generic_neutral_mesh.obj")) : trial.poses, layout,
+             trial.names);
   auto session = StudioSession::open(trial.bare);
   if (!session) throw std::runtime_error(session.error().message);
   StudioSession& s = **session;
@@ -346,6 +350,25 @@ TEST_F(UnpreparedHead, ATakeOfOtherMarkersComesCloseToTheHandMadeScene) {
   EXPECT_LE(trial.accuracy.scored_mean, 1.4 * hand_made.scored_mean);
   EXPECT_LE(trial.accuracy.area_mean, 1.25 * hand_made.area_mean);
   EXPECT_LE(trial.accuracy.stretched_edges, 1.4 * static_cast<double>(hand_made.stretched_edges));
+}
+
+// The same 100 other places captured on another performer (ICT's generic face, whose shape a similarity
+// fits to under a millimetre: its layout is kept), the motion retargeted onto identity000.
+TEST_F(UnpreparedHead, AnotherPerformersTakeOfOtherMarkersIsRetargetedOntoTheHead) {
+  const Trial trial = set_up_trial(scene_vertices("ict_neutral.json"), "P", true);
+  std::cout << trial.attached << "\n" << trial.layout << "\n";
+  auto hand = load_scene(test::source_dir() / "scenes/ict_neutral.json");
+  ASSERT_TRUE(hand.ok()) << hand.error().message;
+  std::vector<std::string> hand_names;
+  for (const auto& marker : hand->markers) hand_names.push_back(marker.name);
+  write_take(trial.dir / "hand_made.trc", trial.poses, scene_vertices("ict_neutral.json"), hand_names);
+  const Accuracy hand_made = score(
+      trial.head,
+      play_shipped(trial.dir, "ict_neutral.json", trial.bare, "hand_made.trc", {}, false, trial.poses.positions.size()),
+      trial.poses, trial.region);
+  std::cout << line("unprepared head, another performer's take of 100 other places", trial.markers, trial.accuracy)
+            << line("hand-made scene, its own 100 markers on this face", hand->markers.size(), hand_made);
+  EXPECT_LE(trial.accuracy.scored_mean, 1.5 * hand_made.scored_mean);  // 1.39× when this was written
 }
 
 // A take of the AnimFace layout's 41 places, each 3-5 mm off, named M001…: the set-up from the template
