@@ -88,7 +88,8 @@ BindInput scene_bind_input(const Scene& scene, const Mesh& mesh, const SceneTopo
       if (domain[loop[i]].x > domain[loop[right]].x) right = i;
     }
     const int first_side = 2 * static_cast<int>(loops.size()) + 1;
-    for (size_t i = (left + 1) % loop.size(); i != right; i = (i + 1) % loop.size()) input.loop_side[loop[i]] = first_side;
+    for (size_t i = (left + 1) % loop.size(); i != right; i = (i + 1) % loop.size())
+      input.loop_side[loop[i]] = first_side;
     for (size_t i = (right + 1) % loop.size(); i != left; i = (i + 1) % loop.size())
       input.loop_side[loop[i]] = first_side + 1;
     std::vector<glm::dvec2> polygon;
@@ -126,7 +127,8 @@ BindInput scene_bind_input(const Scene& scene, const Mesh& mesh, const SceneTopo
     if (j - i == 1) {
       const glm::dvec2 &a = input.domain_positions[weld.first_of[edges[i] >> 32]],
                        &b = input.domain_positions[weld.first_of[edges[i] & 0xffffffffu]];
-      for (size_t k = 0; k < loops.size(); ++k) border_edges[k] += inside_polygon(loops[k], a) && inside_polygon(loops[k], b);
+      for (size_t k = 0; k < loops.size(); ++k)
+        border_edges[k] += inside_polygon(loops[k], a) && inside_polygon(loops[k], b);
     }
     i = j;
   }
@@ -219,9 +221,18 @@ std::vector<std::array<int, 3>> binding_colours(const Binding& binding) {
   return colours;
 }
 
+std::vector<std::pair<std::string, std::array<int, 3>>> binding_legend(const Binding& binding) {
+  const double max_height = largest_height(binding);
+  return {{"bound, |h| = 0", status_colour({.offset = {0, 0, 0}, .status = BindStatus::bound}, 1.0)},
+          {fmt::format("bound, |h| = {:.3g}", max_height),
+           status_colour({.offset = {0, 0, max_height}, .status = BindStatus::bound}, max_height)},
+          {"outside the coverage", status_colour({.status = BindStatus::outside}, 1.0)},
+          {"singular", status_colour({.status = BindStatus::singular}, 1.0)},
+          {"rigid", status_colour({.status = BindStatus::rigid}, 1.0)}};
+}
+
 Expected<bool> save_binding_picture(const std::filesystem::path& path, const Binding& binding, const Mesh& mesh,
                                     const SceneTopology& topology) {
-  double max_height = largest_height(binding);
   std::vector<std::array<int, 3>> colours = binding_colours(binding);
   MeshView view{topology.projection.right,
                 topology.projection.up,
@@ -229,12 +240,7 @@ Expected<bool> save_binding_picture(const std::filesystem::path& path, const Bin
                 1024,
                 fmt::format("binding: {} bound, {} outside, {} singular, {} rigid", binding.counts[0],
                             binding.counts[1], binding.counts[2], binding.counts[3]),
-                {{"bound, |h| = 0", status_colour({.offset = {0, 0, 0}, .status = BindStatus::bound}, 1.0)},
-                 {fmt::format("bound, |h| = {:.3g}", max_height),
-                  status_colour({.offset = {0, 0, max_height}, .status = BindStatus::bound}, max_height)},
-                 {"outside the coverage", status_colour({.status = BindStatus::outside}, 1.0)},
-                 {"singular", status_colour({.status = BindStatus::singular}, 1.0)},
-                 {"rigid", status_colour({.status = BindStatus::rigid}, 1.0)}}};
+                binding_legend(binding)};
   return save_mesh_picture(path, mesh, colours, view);
 }
 

@@ -46,6 +46,8 @@ std::string medial_surface_ply(const MedialSurface& medial);
 std::string binding_colored_ply(const Binding& binding, const Mesh& mesh);
 // Those colours (RGB 0..255), one per mesh vertex.
 std::vector<std::array<int, 3>> binding_colours(const Binding& binding);
+// What those colours mean: (label, RGB 0..255), for pictures and the studio's legend.
+std::vector<std::pair<std::string, std::array<int, 3>>> binding_legend(const Binding& binding);
 // The same colours, seen from the front of the face (the projection's forward direction).
 Expected<bool> save_binding_picture(const std::filesystem::path& path, const Binding& binding, const Mesh& mesh,
                                     const SceneTopology& topology);

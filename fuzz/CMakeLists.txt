@@ -35,6 +35,7 @@ find_package(nlohmann_json REQUIRED)
 add_library(fuzz_scenes STATIC
   ${FACEWARP_ROOT}/app/scene.cpp
   ${FACEWARP_ROOT}/app/json_locations.cpp
+  ${FACEWARP_ROOT}/app/name_table.cpp
   ${FACEWARP_ROOT}/app/commands.cpp
   ${FACEWARP_ROOT}/app/command_arguments.cpp
 )

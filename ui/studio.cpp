@@ -67,6 +67,7 @@ void Studio::frame(int width, int height, double seconds) {
   if (show_names_) marker_names();
   layout_problems();
   landmark_prompt();
+  shading_legend();
   ImGui::Render();
   draw_viewport();
   ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
@@ -99,7 +100,9 @@ void Studio::landmark_prompt() {
   ImGui::Text("click landmark %zu of %zu:", done + 1, pending_landmarks_.size());
   ImGui::SameLine();
   ImGui::TextColored(ImVec4(0.4f, 0.9f, 1.0f, 1.0f), "%s", landmarks_to_click_.front().c_str());
+  ImGui::PushTextWrapPos(0.0f);
   ImGui::TextDisabled("on the mesh (its right is the screen's left in the front view); Backspace: back, Esc: cancel");
+  ImGui::PopTextWrapPos();
   ImGui::End();
 }
 

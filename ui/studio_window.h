@@ -199,6 +199,7 @@ class Studio {
   void reset_tool_modes();
   void follow_history();
   void landmark_prompt();
+  void shading_legend();
 
   // How a piece of the mesh will move: with the markers (a marker on it, inside the region), or
   // rigidly with the head.
@@ -220,6 +221,7 @@ class Studio {
   std::optional<glm::dvec3> pick_surface(const ImVec2& mouse) const;
   int pick_marker(const ImVec2& mouse) const;
   void frame_point(const glm::dvec3& centre, double radius);
+  void clear_of_the_tools();  // moves the view so that its centre is in the middle of the free part
   void frame_selection();
   void frame_mesh();
   void viewport_input();

@@ -11,6 +11,7 @@
 #include <glm/geometric.hpp>
 #include <nlohmann/json.hpp>
 
+#include "app/mesh_picture.h"
 #include "app/scene_binding.h"
 #include "app/scene_deformer.h"
 #include "app/scene_wrinkles.h"
@@ -26,6 +27,13 @@ using json = nlohmann::json;
 const char* const shading_names[6] = {"skin", "flat", "normals", "binding", "compression", "pieces"};
 
 namespace {
+
+// The pieces shading's colour of mesh piece p.
+std::array<float, 3> piece_colour(size_t p) {
+  static const std::array<float, 3> palette[] = {{0.85f, 0.62f, 0.5f},  {0.35f, 0.65f, 0.95f}, {0.95f, 0.8f, 0.3f},
+                                                 {0.55f, 0.85f, 0.45f}, {0.85f, 0.45f, 0.85f}, {0.4f, 0.85f, 0.85f}};
+  return palette[p % std::size(palette)];
+}
 
 // Key codes as the ImGui GLFW backend reports them (GLFW's: letters and digits are their ASCII codes).
 constexpr int key_keypad_1 = 321, key_keypad_3 = 323;
@@ -126,18 +134,88 @@ void Studio::apply_shading_colours() {
     gpu_->deformer->set_vertex_colours(binding_vertex_colours(session_->pipeline().binding->binding));
   } else if (shading_ == 5) {
     // The mesh's pieces: each its own colour, those that will move rigidly grey.
-    static const std::array<float, 3> palette[] = {{0.85f, 0.62f, 0.5f},  {0.35f, 0.65f, 0.95f}, {0.95f, 0.8f, 0.3f},
-                                                   {0.55f, 0.85f, 0.45f}, {0.85f, 0.45f, 0.85f}, {0.4f, 0.85f, 0.85f}};
     const auto& pieces = session_->mesh_check().pieces;
     std::vector<std::array<float, 3>> colours(session_->pipeline().mesh.positions.size(), {0.45f, 0.45f, 0.45f});
     for (size_t p = 0; p < pieces.size(); ++p) {
       if (piece_moves(p) != PieceMotion::follows) continue;
-      for (int v : pieces[p].vertices) colours[v] = palette[p % std::size(palette)];
+      for (int v : pieces[p].vertices) colours[v] = piece_colour(p);
     }
     gpu_->deformer->set_vertex_colours(colours);
   } else {
     gpu_->deformer->set_vertex_colours({});
   }
+}
+
+// What the viewport's colours mean, in its top right corner, for every shading mode but the skin's.
+void Studio::shading_legend() {
+  const bool bound = session_->has_binding();
+  std::vector<std::pair<std::string, std::array<float, 3>>> entries;  // label, colour (none: text only)
+  std::string title;
+  switch (shading_) {
+    case 0:  // the skin as it is: nothing to explain
+      return;
+    case 1:
+      title = "flat: one normal per triangle, to see the facets";
+      break;
+    case 2:
+      title = "normals: the shading normal's x, y, z as red, green, blue";
+      entries = {{"+x", {1.0f, 0.5f, 0.5f}}, {"+y", {0.5f, 1.0f, 0.5f}}, {"+z", {0.5f, 0.5f, 1.0f}}};
+      break;
+    case 3: {
+      if (!bound) {
+        title = "binding: bind first (Binding tab); the skin is shown meanwhile";
+        break;
+      }
+      title = "binding: how each vertex is bound";
+      for (const auto& [label, rgb] : binding_legend(session_->pipeline().binding->binding))
+        entries.push_back({label,
+                           {static_cast<float>(rgb[0]) / 255.0f, static_cast<float>(rgb[1]) / 255.0f,
+                            static_cast<float>(rgb[2]) / 255.0f}});
+      break;
+    }
+    case 4: {
+      if (!bound) {
+        title = "compression: bind first (Binding tab); the skin is shown meanwhile";
+        break;
+      }
+      title = fmt::format("compression: the skin's squeeze, 0 to {:.2g} (red)", settings_.compression_range);
+      for (double t : {0.0, 1.0 / 3.0, 2.0 / 3.0, 1.0}) {
+        const auto rgb = ramp_colour(t);
+        entries.push_back({fmt::format("{:.2g}", t * settings_.compression_range),
+                           {static_cast<float>(rgb[0]) / 255.0f, static_cast<float>(rgb[1]) / 255.0f,
+                            static_cast<float>(rgb[2]) / 255.0f}});
+      }
+      break;
+    }
+    case 5: {
+      title = "pieces: each piece that follows the markers in a colour of its own";
+      const auto& pieces = session_->mesh_check().pieces;
+      for (size_t p = 0; p < pieces.size() && entries.size() < 6; ++p)
+        if (piece_moves(p) == PieceMotion::follows)
+          entries.push_back({fmt::format("{} vertices", pieces[p].vertices.size()), piece_colour(p)});
+      entries.push_back({"rigid with the head", {0.45f, 0.45f, 0.45f}});
+      break;
+    }
+    default:
+      return;
+  }
+  // The top right corner: the framed head sits in the middle of the free part, clear of it.
+  ImGui::SetNextWindowPos(ImVec2(static_cast<float>(width_) - 12.0f, 32.0f), ImGuiCond_Always, ImVec2(1.0f, 0.0f));
+  ImGui::SetNextWindowSize(ImVec2(250.0f, 0.0f));
+  ImGui::SetNextWindowBgAlpha(0.75f);
+  ImGui::Begin("##legend", nullptr,
+               ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_NoSavedSettings | ImGuiWindowFlags_NoFocusOnAppearing |
+                   ImGuiWindowFlags_NoInputs);
+  ImGui::PushTextWrapPos(0.0f);
+  ImGui::TextUnformatted(title.c_str());
+  ImGui::PopTextWrapPos();
+  for (const auto& [label, rgb] : entries) {
+    ImGui::ColorButton(label.c_str(), ImVec4(rgb[0], rgb[1], rgb[2], 1.0f), ImGuiColorEditFlags_NoTooltip,
+                       ImVec2(12.0f, 12.0f));
+    ImGui::SameLine();
+    ImGui::TextUnformatted(label.c_str());
+  }
+  ImGui::End();
 }
 
 void Studio::compute_medial() {
@@ -220,22 +298,30 @@ int Studio::pick_marker(const ImVec2& mouse) const {
   return best;
 }
 
+// Framing happens in the part of the window that the Tools window leaves free (its right): the view is
+// fitted to that part's aspect and moved so that what is framed sits in its middle, not under the panel.
 void Studio::frame_point(const glm::dvec3& centre, double radius) {
-  settings_.camera.frame(centre, radius, static_cast<double>(width_) / std::max(height_, 1));
+  const double tools = tools_width + 16.0;
+  const double free_aspect = std::max((width_ - tools) / std::max(height_, 1), 0.5);
+  settings_.camera.frame(centre, radius, std::min(static_cast<double>(width_) / std::max(height_, 1), free_aspect));
+  clear_of_the_tools();
 }
 
-// The scene's camera, or a front view framing the mesh in the part of the window that the Tools
-// window leaves free (its right).
+void Studio::clear_of_the_tools() {
+  const double tools = tools_width + 16.0;
+  const double world_per_pixel =
+      2.0 * settings_.camera.distance * std::tan(glm::radians(settings_.camera.fov_y) / 2.0) / std::max(height_, 1);
+  const glm::dvec3 right = glm::transpose(glm::dmat3(settings_.camera.view()))[0];
+  settings_.camera.target -= right * (world_per_pixel * tools / 2.0);
+}
+
+// The scene's camera, or a front view framing the mesh, clear of the Tools window.
 void Studio::frame_mesh() {
   double aspect = static_cast<double>(width_) / std::max(height_, 1);
   const double tools = tools_width + 16.0;
   double free_aspect = (width_ - tools) / std::max(height_, 1);
   settings_.camera = scene_camera(session_->pipeline(), std::min(aspect, std::max(free_aspect, 0.5)));
-  // Move the view so that the mesh's centre is in the middle of the free part.
-  double world_per_pixel =
-      2.0 * settings_.camera.distance * std::tan(glm::radians(settings_.camera.fov_y) / 2.0) / std::max(height_, 1);
-  glm::dvec3 right = glm::transpose(glm::dmat3(settings_.camera.view()))[0];
-  settings_.camera.target -= right * (world_per_pixel * tools / 2.0);
+  clear_of_the_tools();
 }
 
 void Studio::frame_selection() {
