@@ -315,6 +315,20 @@ Trial set_up_trial(const std::vector<int>& originals, const std::string& prefix,
   return trial;
 }
 
+// The hand-made scene of the trial's head (scenes/ict_neutral.json's 100 markers), driven by its own
+// markers' truth and scored like the trial.
+Accuracy hand_made_scene(const Trial& trial) {
+  auto hand = load_scene(test::source_dir() / "scenes/ict_neutral.json");
+  if (!hand) throw std::runtime_error(hand.error().message);
+  std::vector<std::string> names;
+  for (const auto& marker : hand->markers) names.push_back(marker.name);
+  write_take(trial.dir / "hand_made.trc", trial.poses, scene_vertices("ict_neutral.json"), names);
+  return score(trial.head,
+               play_shipped(trial.dir, "ict_neutral.json", trial.bare, "hand_made.trc", {}, false,
+                            trial.poses.positions.size()),
+               trial.poses, trial.region);
+}
+
 class UnpreparedHead : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -332,18 +346,9 @@ TEST_F(UnpreparedHead, ATakeOfOtherMarkersComesCloseToTheHandMadeScene) {
   EXPECT_NE(trial.layout.find("a capture of this face"), std::string::npos) << trial.layout;
   EXPECT_LE(trial.actions, 20);
   EXPECT_NE(trial.attached.find("by place"), std::string::npos) << trial.attached;
-  // The hand-made scene, driven by its own markers' truth.
-  auto hand = load_scene(test::source_dir() / "scenes/ict_neutral.json");
-  ASSERT_TRUE(hand.ok()) << hand.error().message;
-  std::vector<std::string> hand_names;
-  for (const auto& marker : hand->markers) hand_names.push_back(marker.name);
-  write_take(trial.dir / "hand_made.trc", trial.poses, scene_vertices("ict_neutral.json"), hand_names);
-  const Accuracy hand_made = score(
-      trial.head,
-      play_shipped(trial.dir, "ict_neutral.json", trial.bare, "hand_made.trc", {}, false, trial.poses.positions.size()),
-      trial.poses, trial.region);
+  const Accuracy hand_made = hand_made_scene(trial);
   std::cout << line("unprepared head, a take of 100 other places", trial.markers, trial.accuracy)
-            << line("hand-made scene, its own 100 markers", hand->markers.size(), hand_made);
+            << line("hand-made scene, its own 100 markers", 100, hand_made);
   // The scored face within 1.4× of the hand-made scene's (1.23× when this was written). Over the face area
   // with the jaw line and neck, and in edges stretched 2× off the truth's, it is not yet as good (1.19× and
   // 1.32×): bounds that keep it from getting worse.
@@ -357,17 +362,9 @@ TEST_F(UnpreparedHead, ATakeOfOtherMarkersComesCloseToTheHandMadeScene) {
 TEST_F(UnpreparedHead, AnotherPerformersTakeOfOtherMarkersIsRetargetedOntoTheHead) {
   const Trial trial = set_up_trial(scene_vertices("ict_neutral.json"), "P", true);
   std::cout << trial.attached << "\n" << trial.layout << "\n";
-  auto hand = load_scene(test::source_dir() / "scenes/ict_neutral.json");
-  ASSERT_TRUE(hand.ok()) << hand.error().message;
-  std::vector<std::string> hand_names;
-  for (const auto& marker : hand->markers) hand_names.push_back(marker.name);
-  write_take(trial.dir / "hand_made.trc", trial.poses, scene_vertices("ict_neutral.json"), hand_names);
-  const Accuracy hand_made = score(
-      trial.head,
-      play_shipped(trial.dir, "ict_neutral.json", trial.bare, "hand_made.trc", {}, false, trial.poses.positions.size()),
-      trial.poses, trial.region);
+  const Accuracy hand_made = hand_made_scene(trial);
   std::cout << line("unprepared head, another performer's take of 100 other places", trial.markers, trial.accuracy)
-            << line("hand-made scene, its own 100 markers on this face", hand->markers.size(), hand_made);
+            << line("hand-made scene, its own 100 markers on this face", 100, hand_made);
   EXPECT_LE(trial.accuracy.scored_mean, 1.5 * hand_made.scored_mean);  // 1.39× when this was written
 }
 
