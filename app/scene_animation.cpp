@@ -16,6 +16,7 @@
 #include "geometry/c3d.h"
 #include "geometry/mesh_io.h"
 #include "geometry/mocap_csv.h"
+#include "geometry/template_fit.h"
 
 namespace facewarp {
 namespace {
@@ -93,7 +94,7 @@ std::vector<bool> markers_the_take_completes(const Scene& scene) {
   return completed;
 }
 
-RigidTransform performer_to_model(const SceneAnimation& animation) {
+SimilarityTransform performer_to_model(const SceneAnimation& animation) {
   std::vector<glm::dvec3> from, to;
   const auto& frames = animation.performer.frames;
   for (size_t i = 0; i < animation.source.size() && !animation.take.frames.empty() && !frames.empty(); ++i) {
@@ -103,7 +104,14 @@ RigidTransform performer_to_model(const SceneAnimation& animation) {
       to.push_back(animation.take.frames[0][i]);
     }
   }
-  return best_rigid_transform(from, to);
+  auto similarity = best_similarity_transform(from, to);
+  if (similarity) return *similarity;
+  // Fewer than 3 pairs, or all on a line: the rigid part alone.
+  const RigidTransform rigid = best_rigid_transform(from, to);
+  SimilarityTransform fallback;
+  fallback.rotation = rigid.rotation;
+  fallback.translation = rigid.translation;
+  return fallback;
 }
 
 Expected<MarkerTake> load_take(const std::filesystem::path& path, const std::string& format) {

@@ -15,6 +15,7 @@
 #include "geometry/head_stabilisation.h"
 #include "geometry/retarget.h"
 #include "geometry/rigid_transform.h"
+#include "geometry/template_fit.h"
 #include "geometry/trc.h"
 
 namespace facewarp {
@@ -37,9 +38,10 @@ struct SceneAnimation {
 // listed), a used marker is never measured, or stabilisation or retargeting fails (naming frame or
 // marker). Retargeting needs the model's rest markers: this overload loads the mesh and places them.
 Expected<SceneAnimation> load_scene_animation(const Scene& scene);
-// The rigid motion that best maps the performer's markers at the take's first frame onto the scene
-// markers they drive there (for showing the performer beside the model, in its frame).
-RigidTransform performer_to_model(const SceneAnimation& animation);
+// The similarity (rotation, translation and scale) that best maps the performer's markers at the take's
+// first frame onto the scene markers they drive there: for showing the performer's markers on the model,
+// at its scale.
+SimilarityTransform performer_to_model(const SceneAnimation& animation);
 // A take file as it is (format "trc", "c3d" or "csv").
 Expected<MarkerTake> load_take(const std::filesystem::path& path, const std::string& format);
 // Which take marker drives each scene marker (the scene's name map first, then equal names): per scene

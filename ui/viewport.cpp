@@ -774,25 +774,18 @@ void Studio::layout_problems() {
   }
 }
 
-// The performer's markers at the current frame, beside the model: turned into the model's frame by
-// the rigid motion that best maps the performer's first frame onto the markers they drive, then moved
-// 1.25 marker-layout widths to the right. What drives the retargeted markers, in the performer's shape.
+// The performer's markers at the current frame, on the model: mapped by the similarity that best maps the
+// performer's first frame onto the markers they drive, so that they are drawn at the model's scale where
+// they drive it. What drives the retargeted markers, in the performer's shape.
 void Studio::performer_markers() {
   const SceneAnimation& animation = *session_->animation();
   const auto& frames = animation.performer.frames;
   int frame = std::clamp(session_->frame(), 0, static_cast<int>(frames.size()) - 1);
   if (frames.empty() || marker_positions().empty()) return;
-  RigidTransform to_model = performer_to_model(animation);
-  glm::dvec3 right = glm::transpose(glm::dmat3(settings_.camera.view()))[0];
-  double lo = 1e300, hi = -1e300;
-  for (const auto& p : marker_positions()) {
-    lo = std::min(lo, glm::dot(p, right));
-    hi = std::max(hi, glm::dot(p, right));
-  }
-  glm::dvec3 shift = 1.25 * (hi - lo) * right;
+  const SimilarityTransform to_model = performer_to_model(animation);
   std::vector<glm::dvec3> points;
   for (const auto& p : frames[frame])
-    if (is_measured(p)) points.push_back(to_model.apply(p) + shift);
+    if (is_measured(p)) points.push_back(to_model.apply(p));
   gpu_->renderer->draw_points(points, {1.0f, 0.55f, 0.2f, 1.0f}, settings_.marker_size);
 }
 
