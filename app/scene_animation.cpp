@@ -6,6 +6,8 @@
 #include <cctype>
 #include <cmath>
 #include <map>
+#include <mutex>
+#include <optional>
 #include <set>
 
 #include <fmt/format.h>
@@ -81,12 +83,41 @@ Expected<TakeSources> take_sources(const Scene& scene, const std::vector<std::st
   return result;
 }
 
+namespace {
+
+// A take file's marker names, read once per file version: the deformer asks for them at every rebuild (a
+// studio edit), and reading a whole take for them would cost as much as making the shell.
+std::optional<std::vector<std::string>> take_marker_names(const std::filesystem::path& path,
+                                                          const std::string& format) {
+  struct Version {
+    std::filesystem::path path;
+    std::string format;
+    std::filesystem::file_time_type written;
+    std::uintmax_t size = 0;
+    std::optional<std::vector<std::string>> names;
+  };
+  static std::mutex mutex;
+  static std::optional<Version> cached;
+  std::error_code error;
+  const auto written = std::filesystem::last_write_time(path, error);
+  const auto size = error ? 0 : std::filesystem::file_size(path, error);
+  if (error) return std::nullopt;
+  std::lock_guard<std::mutex> lock(mutex);
+  if (cached && cached->path == path && cached->format == format && cached->written == written && cached->size == size)
+    return cached->names;
+  auto take = load_take(path, format);
+  cached = Version{path, format, written, size, take ? std::optional(take->names) : std::nullopt};
+  return cached->names;
+}
+
+}  // namespace
+
 std::vector<bool> markers_the_take_completes(const Scene& scene) {
   if (scene.animation.empty() || !scene.animation_options.retarget) return {};
   const auto path = scene.resolve(scene.animation);
-  auto take = load_take(path, scene.animation_format);
-  if (!take) return {};
-  auto sources = take_sources(scene, take->names, path);
+  const auto names = take_marker_names(path, scene.animation_format);
+  if (!names) return {};
+  auto sources = take_sources(scene, *names, path);
   if (!sources) return {};
   std::vector<bool> completed;
   for (int m : sources->source) completed.push_back(m < 0);

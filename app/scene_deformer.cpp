@@ -149,14 +149,55 @@ std::optional<DeformerKind> parse_deformer_kind(std::string_view name) {
 
 namespace {
 
-// The markers' places on the deformer's mesh (placed anew by closest point on another mesh than theirs).
-std::vector<SurfacePoint> marker_points_on_mesh(const DeformerSource& source) {
+// The markers' places on the deformer's mesh (placed anew by closest point on another mesh than theirs),
+// for the shell, the one deformer that needs them; empty for the others.
+std::vector<SurfacePoint> marker_points_on_mesh(const DeformerSpec& spec, const DeformerSource& source) {
+  if (spec.kind != DeformerKind::shell) return {};
   std::vector<SurfacePoint> points = source.topology.markers.points;
   if (source.markers_on != nullptr && source.markers_on != &source.mesh) {
     TriangleBvh bvh(source.mesh);
     for (auto& p : points) p = bvh.closest_point(evaluate(*source.markers_on, p)).point;
   }
   return points;
+}
+
+// The region's deformer from the markers' places on the mesh and the region it covers (both made once by
+// the caller, which may need the region for the pieces too).
+Expected<std::unique_ptr<MeshDeformer>> make_region_deformer_on(const DeformerSpec& spec, const DeformerSource& source,
+                                                                int threads, std::span<const SurfacePoint> points,
+                                                                const RegionFade& region) {
+  const Scene& scene = source.scene;
+  const std::string where = scene.path.empty() ? std::string("scene") : scene.path.string();
+  switch (spec.kind) {
+    case DeformerKind::bids:
+      return std::unique_ptr<MeshDeformer>(std::make_unique<BidsDeformer>(
+          source.surface.surface, source.binding, source.mesh, source.surface.offsets, threads));
+    case DeformerKind::shell: {
+      ShellOptions options;
+      options.stretch = spec.stretch;
+      options.weights_per_vertex = spec.weights_per_vertex;
+      options.threads = threads;
+      options.keep = region.keep;
+      // Scene markers the take does not carry would constrain the shell with retargeting's guesses: the
+      // field through the carried ones completes them instead.
+      options.ignored = markers_the_take_completes(scene);
+      if (options.ignored.size() != points.size()) options.ignored.clear();
+      auto made = make_shell_deformer(source.mesh, points, source.topology.markers.names, region.covered, options);
+      if (!made) return Error{where + ": " + made.error().message};
+      return std::unique_ptr<MeshDeformer>(std::make_unique<ShellDeformer>(std::move(*made)));
+    }
+    case DeformerKind::rbf: {
+      RbfOptions options;
+      options.threads = threads;
+      auto made = make_rbf_deformer(source.topology.markers.positions, source.mesh.positions, options);
+      if (!made) return Error{where + ": rbf deformer: " + made.error().message};
+      auto deformer = std::make_unique<RbfMeshDeformer>(std::move(*made), source.mesh);
+      deformer->set_threads(threads > 0 ? threads
+                                        : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
+      return std::unique_ptr<MeshDeformer>(std::move(deformer));
+    }
+  }
+  return Error{"unknown deformer"};
 }
 
 }  // namespace
@@ -258,11 +299,12 @@ Expected<std::unique_ptr<MeshDeformer>> make_deformer(const DeformerSpec& spec, 
   std::vector<glm::dvec3> rest_markers;
   for (const auto& p : source.topology.markers.points)
     rest_markers.push_back(evaluate(*(source.markers_on ? source.markers_on : &source.mesh), p));
-  const RegionFade region = deformed_region(spec, source.scene, source.mesh, marker_points_on_mesh(source));
+  const std::vector<SurfacePoint> points = marker_points_on_mesh(spec, source);
+  const RegionFade region = deformed_region(spec, source.scene, source.mesh, points);
   auto pieces_made = std::async(std::launch::async, [&] {
     return make_scene_piece_motions(source.scene, source.mesh, rest_markers, &region.covered);
   });
-  auto deformer = make_region_deformer(spec, source, threads);
+  auto deformer = make_region_deformer_on(spec, source, threads, points, region);
   auto pieces = pieces_made.get();
   if (!deformer) return deformer;
   if (!pieces) return pieces.error();
@@ -278,40 +320,9 @@ Expected<std::unique_ptr<MeshDeformer>> make_deformer(const DeformerSpec& spec, 
 
 Expected<std::unique_ptr<MeshDeformer>> make_region_deformer(const DeformerSpec& spec, const DeformerSource& source,
                                                              int threads) {
-  const Scene& scene = source.scene;
-  const std::string where = scene.path.empty() ? std::string("scene") : scene.path.string();
-  switch (spec.kind) {
-    case DeformerKind::bids:
-      return std::unique_ptr<MeshDeformer>(std::make_unique<BidsDeformer>(
-          source.surface.surface, source.binding, source.mesh, source.surface.offsets, threads));
-    case DeformerKind::shell: {
-      const std::vector<SurfacePoint> points = marker_points_on_mesh(source);
-      RegionFade region = deformed_region(spec, scene, source.mesh, points);
-      ShellOptions options;
-      options.stretch = spec.stretch;
-      options.weights_per_vertex = spec.weights_per_vertex;
-      options.threads = threads;
-      options.keep = std::move(region.keep);
-      // Scene markers the take does not carry would constrain the shell with retargeting's guesses: the
-      // field through the carried ones completes them instead.
-      options.ignored = markers_the_take_completes(scene);
-      if (options.ignored.size() != points.size()) options.ignored.clear();
-      auto made = make_shell_deformer(source.mesh, points, source.topology.markers.names, region.covered, options);
-      if (!made) return Error{where + ": " + made.error().message};
-      return std::unique_ptr<MeshDeformer>(std::make_unique<ShellDeformer>(std::move(*made)));
-    }
-    case DeformerKind::rbf: {
-      RbfOptions options;
-      options.threads = threads;
-      auto made = make_rbf_deformer(source.topology.markers.positions, source.mesh.positions, options);
-      if (!made) return Error{where + ": rbf deformer: " + made.error().message};
-      auto deformer = std::make_unique<RbfMeshDeformer>(std::move(*made), source.mesh);
-      deformer->set_threads(threads > 0 ? threads
-                                        : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
-      return std::unique_ptr<MeshDeformer>(std::move(deformer));
-    }
-  }
-  return Error{"unknown deformer"};
+  const std::vector<SurfacePoint> points = marker_points_on_mesh(spec, source);
+  return make_region_deformer_on(spec, source, threads, points,
+                                 deformed_region(spec, source.scene, source.mesh, points));
 }
 
 Expected<std::unique_ptr<MeshDeformer>> make_scene_deformer(const ScenePipeline& pipeline, const DeformerSpec& spec,

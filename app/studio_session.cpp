@@ -64,6 +64,24 @@ int nearest_piece(const TriangleBvh& bvh, const Mesh& mesh, const std::vector<in
   return best;
 }
 
+// The skin: the piece most of `points` (landmark clicks, the scene's markers) are nearest to, as a surface
+// of its own.
+struct Skin {
+  int piece = 0;
+  PieceSurface surface;
+};
+Skin skin_near(const ScenePipeline& pipeline, const std::vector<int>& piece_of, std::span<const glm::dvec3> points) {
+  const int piece = nearest_piece(*pipeline.bvh, pipeline.mesh, piece_of, points);
+  return {piece, piece_surface(pipeline.mesh, piece_of, piece)};
+}
+
+// `base`, or `base_2`, `base_3` … where the scene has a marker of that name.
+std::string unused_marker_name(const Scene& scene, const std::string& base) {
+  std::string name = base;
+  for (int suffix = 2; scene.marker_index(name) >= 0; ++suffix) name = fmt::format("{}_{}", base, suffix);
+  return name;
+}
+
 // A boundary that is still being drawn: too few markers for a loop (or a midline) yet.
 bool incomplete(const BoundarySpec& boundary) {
   return boundary.markers.size() < (boundary.kind == BoundaryKind::midline ? 2u : 3u);
@@ -520,9 +538,8 @@ Expected<std::string> StudioSession::place_template(const CommandArguments& a) {
   if (!fit) return Error{"place_template: " + fit.error().message};
   // The template goes on the piece the landmarks were clicked on (the skin), and so does the region.
   if (auto loaded = load_scene_mesh(); !loaded) return loaded.error();
-  const int skin = nearest_piece(*pipeline().bvh, pipeline().mesh, mesh_check_.piece_of, clicked);
-  const PieceSurface skin_surface = piece_surface(pipeline().mesh, mesh_check_.piece_of, skin);
-  std::vector<glm::dvec3> on_surface = project_onto_surface(*skin_surface.bvh, fit->markers);
+  const Skin skin = skin_near(pipeline(), mesh_check_.piece_of, clicked);
+  std::vector<glm::dvec3> on_surface = project_onto_surface(*skin.surface.bvh, fit->markers);
   json markers = json::array(), boundaries = json::array(), pairs = json::array();
   for (size_t m = 0; m < on_surface.size(); ++m)
     markers.push_back(
@@ -537,7 +554,7 @@ Expected<std::string> StudioSession::place_template(const CommandArguments& a) {
     if (!placed_scene) return placed_scene.error();
     if (auto topology = build_scene_topology(*placed_scene, pipeline().mesh, *pipeline().bvh)) {
       std::vector<int> inside = vertices_inside_mask(*placed_scene, pipeline().mesh, *topology);
-      std::erase_if(inside, [&](int v) { return mesh_check_.piece_of[v] != skin; });
+      std::erase_if(inside, [&](int v) { return mesh_check_.piece_of[v] != skin.piece; });
       arguments["region"] = inside;
     }
   }
@@ -613,10 +630,10 @@ Expected<std::string> StudioSession::attach_take(const CommandArguments& a) {
   auto matched = match_take(fresh, *take, marker_positions_);
   if (!matched) return Error{absolute.string() + ": " + matched.error().message};
   take_match_ = *matched;
-  json names = json::array();
-  for (const auto& [take_name, scene_name] : matched->name_table()) names.push_back({take_name, scene_name});
-  // The table file stays when every pair is its own.
   const NameTable table = matched->name_table();
+  json names = json::array();
+  for (const auto& [take_name, scene_name] : table) names.push_back({take_name, scene_name});
+  // The table file stays when every pair is its own.
   const bool file_holds =
       !scene.animation_options.names_file.empty() && std::all_of(table.begin(), table.end(), [&](const auto& pair) {
         return std::find(fresh.animation_options.names.begin(), fresh.animation_options.names.end(), pair) !=
@@ -664,11 +681,9 @@ Expected<std::string> StudioSession::markers_from_take() {
   auto matched = match_scene_take("markers_from_take");
   if (!matched) return matched.error();
   const Scene& scene = stack_.scene();
-  // Where the take's markers are on this head: the matching's similarity, refined against the skin the
-  // scene's markers are on (closest points, a few rounds), each marker then put on it.
-  const int skin = nearest_piece(*pipeline().bvh, pipeline().mesh, mesh_check_.piece_of, marker_positions_);
-  const PieceSurface skin_surface = piece_surface(pipeline().mesh, mesh_check_.piece_of, skin);
-  const TakePlacement placement = place_take_on_surface(*matched, *skin_surface.bvh);
+  // Where the take's markers are on this head (place_take_on_surface), on the skin the scene's markers are on.
+  const TakePlacement placement =
+      place_take_on_surface(*matched, *skin_near(pipeline(), mesh_check_.piece_of, marker_positions_).surface.bvh);
   const std::vector<glm::dvec3>& places = placement.places;
   Scene moved = scene;
   std::vector<std::string> added;
@@ -698,8 +713,7 @@ Expected<std::string> StudioSession::markers_from_take() {
       }
       ++kept_loops;
     }
-    std::string name = row.take;
-    for (int suffix = 2; moved.marker_index(name) >= 0; ++suffix) name = fmt::format("{}_{}", row.take, suffix);
+    const std::string name = unused_marker_name(moved, row.take);
     MarkerSpec marker;
     marker.name = name;
     marker.position = at;
@@ -774,9 +788,8 @@ Expected<std::string> StudioSession::add_take_markers() {
   if (!matched) return matched.error();
   const Scene& scene = stack_.scene();
   // Where the take's markers are on this head, as markers_from_take puts them.
-  const int skin = nearest_piece(*pipeline().bvh, pipeline().mesh, mesh_check_.piece_of, marker_positions_);
   const TakePlacement placement =
-      place_take_on_surface(*matched, *piece_surface(pipeline().mesh, mesh_check_.piece_of, skin).bvh);
+      place_take_on_surface(*matched, *skin_near(pipeline(), mesh_check_.piece_of, marker_positions_).surface.bvh);
   std::vector<glm::dvec3> places;
   std::vector<std::string> names;
   for (size_t m = 0; m < matched->rows.size(); ++m) {
@@ -790,8 +803,7 @@ Expected<std::string> StudioSession::add_take_markers() {
   for (size_t k = 0; k < places.size(); ++k) {
     // A take marker drives the scene marker of its own name; a name the scene uses already gets a suffix
     // and a name table entry.
-    std::string name = names[k];
-    for (int suffix = 2; scene.marker_index(name) >= 0; ++suffix) name = fmt::format("{}_{}", names[k], suffix);
+    const std::string name = unused_marker_name(scene, names[k]);
     markers.push_back({{"name", name}, {"position", {places[k].x, places[k].y, places[k].z}}, {"take", names[k]}});
   }
   if (auto ran = stack_.run({"add_markers", json({{"markers", markers}}).dump()}); !ran) return ran.error();

@@ -184,18 +184,7 @@ TEST(NewFace, SetUpFromABareMeshWithTheMouseAndKeys) {
   studio.click_button("Bind");
   state = studio.wait_for([](const json& s) { return s["bound"].get<bool>(); }, 60);
   ASSERT_FALSE(state.is_null()) << "the studio did not bind: " << studio.probe()["message"];
-  auto plays = [](const json& s) { return s["playing"].get<bool>() && s["frame"].get<int>() > 3; };
-  studio.key("space");
-  state = studio.wait_for(plays, 5);
-  if (state.is_null() && !studio.probe()["playing"].get<bool>()) {
-    // On a loaded machine a synthetic key can reach the window while a click's focus change is still
-    // pending; pressed again, it must play.
-    std::fprintf(stderr, "space pressed again: the first press did not start the take\n");
-    studio.key("space");
-    state = studio.wait_for(plays);
-  } else if (state.is_null()) {
-    state = studio.wait_for(plays);
-  }
+  state = studio.play_with_space(5, 20);
   ASSERT_FALSE(state.is_null()) << "the take does not play: " << studio.probe().dump();
   studio.key("ctrl+s");
   state = studio.wait_for([](const json& s) { return !s["dirty"].get<bool>(); });

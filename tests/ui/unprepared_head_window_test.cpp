@@ -76,16 +76,7 @@ TEST(UnpreparedHeadWindow, FromABareHeadToPlayingARealTakeInTwentyActions) {
   studio.click_button("Bind");
   state = studio.wait_for([](const json& s) { return s["bound"].get<bool>(); }, 120);
   ASSERT_FALSE(state.is_null()) << "the studio did not bind: " << studio.probe()["message"];
-  auto plays = [](const json& s) { return s["playing"].get<bool>() && s["frame"].get<int>() > 3; };
-  studio.key("space");
-  state = studio.wait_for(plays, 10);
-  if (state.is_null() && !studio.probe()["playing"].get<bool>()) {
-    std::fprintf(stderr, "space pressed again: the first press did not start the take\n");
-    studio.key("space");
-    state = studio.wait_for(plays, 30);
-  } else if (state.is_null()) {
-    state = studio.wait_for(plays, 30);
-  }
+  state = studio.play_with_space(10, 30);
   ASSERT_FALSE(state.is_null()) << "the take does not play: " << studio.probe()["message"];
   const int actions = studio.clicks() + studio.keys() + (studio.characters() > 0 ? 1 : 0);
   std::fprintf(stderr, "from import to playing: %d clicks, %d keys and one typed path: %d actions\n", studio.clicks(),

@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <functional>
@@ -169,6 +170,20 @@ class WindowStudio {
     }
     ASSERT_FALSE(where.is_null()) << "no '" << name << "' on screen";
     click(where[0].get<double>(), where[1].get<double>());
+  }
+  // Space starts the take: the probe once it plays past frame 3 (null if it does not within `then` seconds
+  // more). On a loaded machine a synthetic key can reach the window while a click's focus change is still
+  // pending; if the first press has not started it after `first` seconds, Space is pressed again.
+  nlohmann::json play_with_space(double first, double then) {
+    auto plays = [](const nlohmann::json& s) { return s["playing"].get<bool>() && s["frame"].get<int>() > 3; };
+    key("space");
+    nlohmann::json state = wait_for(plays, first);
+    if (!state.is_null()) return state;
+    if (!probe()["playing"].get<bool>()) {
+      std::fprintf(stderr, "space pressed again: the first press did not start the take\n");
+      key("space");
+    }
+    return wait_for(plays, then);
   }
   // Press at the path's first point, move through the others in steps, release (with a modifier
   // held, e.g. "shift").
