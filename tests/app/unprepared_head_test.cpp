@@ -22,6 +22,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/mesh_picture.h"
+#include "app/name_table.h"
 #include "app/scene_deformer.h"
 #include "app/studio_session.h"
 #include "geometry/file_io.h"
@@ -323,10 +324,10 @@ Accuracy hand_made_scene(const Trial& trial) {
   std::vector<std::string> names;
   for (const auto& marker : hand->markers) names.push_back(marker.name);
   write_take(trial.dir / "hand_made.trc", trial.poses, scene_vertices("ict_neutral.json"), names);
-  return score(trial.head,
-               play_shipped(trial.dir, "ict_neutral.json", trial.bare, "hand_made.trc", {}, false,
-                            trial.poses.positions.size()),
-               trial.poses, trial.region);
+  return score(
+      trial.head,
+      play_shipped(trial.dir, "ict_neutral.json", trial.bare, "hand_made.trc", {}, false, trial.poses.positions.size()),
+      trial.poses, trial.region);
 }
 
 class UnpreparedHead : public ::testing::Test {
@@ -521,6 +522,26 @@ TEST_F(UnpreparedHead, TheRealJawMoCapTakePlaysOnTheBareMediaPipeFace) {
   const auto dir = test::temporary_dir();
   std::filesystem::copy_file(test::data_dir() / "meshes/mediapipe/canonical_face_model.obj", dir / "face.obj");
   check_real_take(dir / "face.obj", mediapipe_landmarks, "mediapipe_jawmocap");
+}
+
+// scenes/identity000_jawmocap.json is what that set-up saves (markers the take's own, the band, the take's
+// table in scenes/animface.names.json, which every AnimFace take can use): it reads its table from the
+// file and plays the take with every take marker driving a scene marker.
+TEST_F(UnpreparedHead, TheShippedSceneOfABareHeadReadsItsNameTableFile) {
+  auto scene = load_scene(test::source_dir() / "scenes/identity000_jawmocap.json");
+  ASSERT_TRUE(scene.ok()) << scene.error().message;
+  EXPECT_EQ(scene->animation_options.names_file, "animface.names.json");
+  EXPECT_EQ(scene->deformer.fade, 0.3);
+  auto table = load_name_table(test::source_dir() / "scenes/animface.names.json");
+  ASSERT_TRUE(table.ok()) << table.error().message;
+  EXPECT_EQ(scene->animation_options.names, *table);
+  auto session = StudioSession::open(test::source_dir() / "scenes/identity000_jawmocap.json");
+  ASSERT_TRUE(session.ok()) << session.error().message;
+  ASSERT_TRUE((*session)->load_animation().ok());
+  EXPECT_TRUE((*session)->animation()->unused.empty());
+  EXPECT_EQ(std::count_if((*session)->animation()->source.begin(), (*session)->animation()->source.end(),
+                          [](int m) { return m >= 0; }),
+            41);
 }
 
 }  // namespace
