@@ -213,7 +213,16 @@ RegionFade deformed_region(const DeformerSpec& spec, const Scene& scene, const M
     low = glm::min(low, q);
     high = glm::max(high, q);
   }
-  return fade_beyond_region(mesh, region, markers, spec.fade * glm::distance(low, high));
+  // The mouth and eye loops: the band through them is as deep as they are small.
+  std::vector<std::vector<glm::dvec3>> openings;
+  for (const BoundarySpec& boundary : scene.boundaries) {
+    if (boundary.kind != BoundaryKind::mouth && boundary.kind != BoundaryKind::eye) continue;
+    std::vector<glm::dvec3>& loop = openings.emplace_back();
+    for (const auto& name : boundary.markers)
+      if (const int m = scene.marker_index(name); m >= 0 && m < static_cast<int>(markers.size()))
+        loop.push_back(evaluate(mesh, markers[static_cast<size_t>(m)]));
+  }
+  return fade_beyond_region(mesh, region, markers, spec.fade * glm::distance(low, high), openings);
 }
 
 Expected<PieceMotions> make_scene_piece_motions(const Scene& scene, const Mesh& mesh,

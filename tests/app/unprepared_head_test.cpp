@@ -351,11 +351,11 @@ TEST_F(UnpreparedHead, ATakeOfOtherMarkersComesCloseToTheHandMadeScene) {
   std::cout << line("unprepared head, a take of 100 other places", trial.markers, trial.accuracy)
             << line("hand-made scene, its own 100 markers", 100, hand_made);
   // The scored face within 1.4× of the hand-made scene's (1.23× when this was written). Over the face area
-  // with the jaw line and neck, and in edges stretched 2× off the truth's, it is not yet as good (1.19× and
-  // 1.32×): bounds that keep it from getting worse.
+  // with the jaw line and neck, and in edges stretched 2× off the truth's, it is not yet as good (1.17× and
+  // 1.25×): bounds that keep it from getting worse.
   EXPECT_LE(trial.accuracy.scored_mean, 1.4 * hand_made.scored_mean);
-  EXPECT_LE(trial.accuracy.area_mean, 1.25 * hand_made.area_mean);
-  EXPECT_LE(trial.accuracy.stretched_edges, 1.4 * static_cast<double>(hand_made.stretched_edges));
+  EXPECT_LE(trial.accuracy.area_mean, 1.22 * hand_made.area_mean);
+  EXPECT_LE(trial.accuracy.stretched_edges, 1.3 * static_cast<double>(hand_made.stretched_edges));
 }
 
 // The same 100 other places captured on another performer (ICT's generic face, whose shape a similarity

@@ -1,5 +1,6 @@
 // The fade beyond a region: the full field in the region and on the markers' triangles, the smoothstep
-// of the distance along the mesh across the band, nothing beyond it, and UV seams crossed as if welded.
+// of the distance along the mesh across the band, nothing beyond it, UV seams crossed as if welded, and a
+// shallow band through an opening.
 #include "geometry/region_fade.h"
 
 #include <array>
@@ -87,6 +88,30 @@ TEST(RegionFade, AUvSeamIsCrossedAsIfWelded) {
     const double d = std::max(0.0, mesh.positions[v].y - 4.0);
     EXPECT_NEAR(fade.keep[v], d <= 8.0 ? smoothstep_fade(d, 8.0) : 0.0, 1e-12) << v;
   }
+}
+
+// An opening on the region's border (a mouth loop at its inner lips): the band through it is a quarter of
+// the loop's size deep, so that it does not reach on into what lies behind the opening; elsewhere on the
+// border the band keeps its width.
+TEST(RegionFade, TheBandThroughAnOpeningIsAsShallowAsTheOpeningIsSmall) {
+  const int columns = 40, rows = 20;
+  Mesh mesh = strip(columns, rows);
+  auto at = [&](int i, int j) { return static_cast<size_t>(j * (columns + 1) + i); };
+  std::vector<bool> region(mesh.positions.size(), false);
+  for (size_t v = 0; v < mesh.positions.size(); ++v) region[v] = mesh.positions[v].y <= 5.0;
+  const std::vector<std::vector<glm::dvec3>> openings = {
+      {{0.0, 5.0, 0.0}, {16.0, 5.0, 0.0}, {16.0, 4.0, 0.0}, {0.0, 4.0, 0.0}}};
+  const double opening_width = 0.25 * std::sqrt(257.0);
+  const RegionFade fade = fade_beyond_region(mesh, region, {}, 6.0, openings);
+  // Straight up from the loop: the opening's band, and nothing beyond it.
+  EXPECT_NEAR(fade.keep[at(2, 6)], smoothstep_fade(1.0, opening_width), 1e-12);
+  EXPECT_FALSE(fade.covered[at(2, 10)]);
+  EXPECT_EQ(fade.keep[at(2, 10)], 0.0);
+  // Far along the border, the full width.
+  EXPECT_NEAR(fade.keep[at(35, 8)], smoothstep_fade(3.0, 6.0), 1e-12);
+  // Without the opening, the full width everywhere.
+  const RegionFade plain = fade_beyond_region(mesh, region, {}, 6.0);
+  EXPECT_NEAR(plain.keep[at(2, 10)], smoothstep_fade(5.0, 6.0), 1e-12);
 }
 
 }  // namespace
