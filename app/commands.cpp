@@ -2,6 +2,7 @@
 
 #include "app/command_arguments.h"
 #include "app/name_table.h"
+#include "geometry/trc.h"
 
 #include <algorithm>
 #include <cmath>
@@ -329,12 +330,21 @@ const std::vector<Definition>& definitions() {
          std::string from = a.text("from"), to = a.text("to");
          std::erase_if(scene.edge_offsets, [&](const auto& o) { return o.from == from && o.to == to; });
        }},
-      {{"set_units", R"({"units": "mm" or "cm" or "m" or "in"})",
-        "declares the mesh's length unit (the take is converted to it)"},
+      {{"set_units", R"({"units": "mm" or "cm" or "m" or "in" or "F U", "scale": number?})",
+        "declares the mesh's length unit (the take is converted to it); with \"scale\", one mesh unit is that "
+        "many of them (a head modelled at no standard scale: {\"units\": \"cm\", \"scale\": 0.29})"},
        [](Scene& scene, const Arguments& a) {
          std::string units = a.text("units");
-         if (units != "mm" && units != "cm" && units != "m" && units != "in")
-           a.fail(fmt::format("unknown units '{}' (expected one of mm, cm, m, in)", units));
+         if (!millimetres_per_unit(units))
+           a.fail(fmt::format("unknown units '{}' (expected one of mm, cm, m, in, or a multiple of one: \"0.29 cm\")",
+                              units));
+         if (a.has("scale")) {
+           const double scale = a.number("scale");
+           if (units != "mm" && units != "cm" && units != "m" && units != "in")
+             a.fail(fmt::format("\"scale\" multiplies one of mm, cm, m, in, not '{}'", units));
+           if (!std::isfinite(scale) || !(scale > 0.0)) a.fail(fmt::format("scale {} is not a positive number", scale));
+           units = scaled_unit(scale, units);
+         }
          scene.units = units;
        }},
       {{"set_mesh", R"({"path": path, "region": [int, ...]?})",

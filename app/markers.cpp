@@ -7,6 +7,7 @@
 #include <glm/geometric.hpp>
 
 #include "geometry/bvh.h"
+#include "geometry/trc.h"
 
 namespace facewarp {
 
@@ -51,15 +52,16 @@ MarkerSet place_or_throw(const Scene& scene, const Mesh& mesh, const TriangleBvh
       // Positions so far out that distances overflow find no triangle; far beyond the head, they are a
       // mistake, not a marker to snap.
       if (closest.point.triangle < 0 || closest.distance > 10.0 * diagonal)
-        throw DataError(fmt::format(
-            "marker '{}': its position ({:.6g}, {:.6g}, {:.6g}) is too far from the mesh "
-            "(which is {:.3g} {} across) to be placed on it",
-            marker.name, marker.position->x, marker.position->y, marker.position->z, diagonal, scene.units));
+        throw DataError(
+            fmt::format("marker '{}': its position ({:.6g}, {:.6g}, {:.6g}) is too far from the mesh "
+                        "(which is {} across) to be placed on it",
+                        marker.name, marker.position->x, marker.position->y, marker.position->z,
+                        length_text(diagonal, scene.units)));
       point = closest.point;
       snap = closest.distance;
       if (snap > 0.05 * diagonal)
-        set.warnings.push_back(fmt::format("marker '{}' is {:.3g} {} from the surface; it was moved onto it",
-                                           marker.name, snap, scene.units));
+        set.warnings.push_back(fmt::format("marker '{}' is {} from the surface; it was moved onto it", marker.name,
+                                           length_text(snap, scene.units)));
     } else {
       if (marker.vertex >= static_cast<int>(mesh.positions.size()))
         throw DataError(fmt::format("marker '{}': vertex {} is out of range (the mesh has {} vertices)", marker.name,

@@ -12,6 +12,7 @@
 #include "app/json_locations.h"
 #include "app/name_table.h"
 #include "geometry/file_io.h"
+#include "geometry/trc.h"
 
 namespace facewarp {
 
@@ -219,7 +220,6 @@ DeformerSpec read_deformer(const Reader& reader, const json& deformer) {
       reader.fail("/deformer/" + key, fmt::format("deformer: unknown key '{}'", key));
   return spec;
 }
-const std::set<std::string> unit_names = {"mm", "cm", "m", "in"};
 
 // Vertex ranges: each entry a vertex index or a [first, last] pair.
 std::vector<std::array<int, 2>> read_ranges(const Reader& reader, const json& list, const std::string& pointer,
@@ -650,7 +650,10 @@ Scene parse_or_throw(std::string_view text, const std::filesystem::path& path) {
   if (version.get<long>() < 1) reader.fail("/version", "version must be 1 or more");
   if (const json& units = reader.member(document, "", "units", type::string, false); !units.is_null()) {
     scene.units = units.get<std::string>();
-    if (!unit_names.count(scene.units)) reader.fail("/units", "units must be one of mm, cm, m, in");
+    if (!millimetres_per_unit(scene.units))
+      reader.fail("/units", fmt::format("units '{}' must be one of mm, cm, m, in, or a multiple of one (\"0.29 cm\": "
+                                        "one mesh unit is 0.29 cm)",
+                                        scene.units));
   }
   if (auto found = document.find("axes"); found != document.end()) scene.axes = read_axes(reader, *found, "/axes");
   scene.mesh = reader.member(document, "", "mesh", type::string, true).get<std::string>();

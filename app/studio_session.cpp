@@ -23,6 +23,7 @@
 #include "geometry/openings.h"
 #include "geometry/procedural_head.h"
 #include "geometry/template_fit.h"
+#include "geometry/trc.h"
 
 namespace facewarp {
 namespace {
@@ -503,6 +504,24 @@ Command StudioSession::region_stroke(const std::vector<int>& stroke, bool remove
   return {"set_region", json({{"vertices", vertices}}).dump()};
 }
 
+namespace {
+
+// The unit that gives the clicked face the template's size, as a multiple of the scene's own base unit
+// (`scale`: the template-to-mesh similarity's); nullopt where the scene's unit is within 1.5× of it or
+// either unit is unknown.
+std::optional<std::string> units_from_landmarks(const std::string& template_units, const std::string& scene_units,
+                                                double scale) {
+  const auto template_mm = millimetres_per_unit(template_units), scene_mm = millimetres_per_unit(scene_units);
+  if (!template_mm || !scene_mm || !(scale > 0.0) || !std::isfinite(scale)) return std::nullopt;
+  const double implied_mm = *template_mm / scale;
+  if (implied_mm < 1.5 * *scene_mm && implied_mm > *scene_mm / 1.5) return std::nullopt;
+  const std::string base =
+      scene_units.substr(scene_units.find(' ') == std::string::npos ? 0 : scene_units.find(' ') + 1);
+  return scaled_unit(implied_mm / *millimetres_per_unit(base), base);
+}
+
+}  // namespace
+
 Expected<std::string> StudioSession::place_template(const CommandArguments& a) {
   // The template: a scene file with its mesh, or the default scene's layout on the procedural head.
   Scene template_scene;
@@ -563,6 +582,24 @@ Expected<std::string> StudioSession::place_template(const CommandArguments& a) {
   if (!placed_scene) return placed_scene.error();
   // The region ends at the template's mask: the shell's field fades beyond it instead of stopping there.
   if (placed_scene->deformer.fade == 0.0) placed_scene->deformer.fade = template_fade;
+  // The template's face is a person's size: where the mesh's size says nothing of its unit, or the unit
+  // was never confirmed, the landmarks set it.
+  std::string scale_note;
+  if (auto units = units_from_landmarks(template_scene.units, placed_scene->units, fit->similarity.scale)) {
+    if (units_unconfirmed_ || !mesh_check_.units.plausible) {
+      scale_note = fmt::format(
+          "; the landmarks make this face a person's size with one mesh unit {}, so the "
+          "scene's units are now '{}' (set_units changes them)",
+          *units, *units);
+      placed_scene->units = *units;
+      units_unconfirmed_ = false;
+    } else {
+      scale_note = fmt::format(
+          "; the landmarks make this face a person's size with one mesh unit {}, not 1 {} "
+          "(set_units {{\"units\": \"{}\"}} if the mesh is at no standard scale)",
+          *units, placed_scene->units, *units);
+    }
+  }
   stack_.replace(command, std::move(*placed_scene));
   template_review_.clear();
   for (size_t m = 0; m < on_surface.size(); ++m)
@@ -570,10 +607,10 @@ Expected<std::string> StudioSession::place_template(const CommandArguments& a) {
   std::stable_sort(template_review_.begin(), template_review_.end(),
                    [](const auto& x, const auto& y) { return x.second > y.second; });
   return fmt::format(
-      "placed {} markers and {} boundaries of {} (landmarks {:.3g} {} RMS after the similarity, {:.3g} "
-      "after the fit)",
-      on_surface.size(), template_scene.boundaries.size(), template_name, fit->landmark_rms_similarity,
-      stack_.scene().units, fit->landmark_rms);
+      "placed {} markers and {} boundaries of {} (landmarks {} RMS after the similarity, {:.3g} after the "
+      "fit){}",
+      on_surface.size(), template_scene.boundaries.size(), template_name,
+      length_text(fit->landmark_rms_similarity, stack_.scene().units), fit->landmark_rms, scale_note);
 }
 
 Expected<std::string> StudioSession::cut_opening(const CommandArguments& a) {
@@ -729,11 +766,12 @@ Expected<std::string> StudioSession::markers_from_take() {
   take_match_.reset();
   if (auto loaded = load_animation(); !loaded) return loaded.error();
   return fmt::format(
-      "the take's layout on this head ({}: {:.2g} {} off the skin once turned and scaled): {} scene markers moved to "
-      "their take markers' places ({:.3g} {} on average){}{}",
+      "the take's layout on this head ({}: {} off the skin once turned and scaled): {} scene markers moved to "
+      "their take markers' places ({} on average){}{}",
       placement.own_face ? "a capture of this face, each marker where it was"
                          : "another performer's face, carried by the alignment to the scene's markers",
-      placement.residual, scene.units, relocated, relocated ? moved_sum / relocated : 0.0, scene.units,
+      length_text(placement.residual, scene.units), relocated,
+      length_text(relocated ? moved_sum / relocated : 0.0, scene.units),
       added.empty() ? std::string() : fmt::format(", {} added: {}", added.size(), fmt::join(added, ", ")),
       kept_loops ? fmt::format(" ({} beside loop markers, which keep their places)", kept_loops) : std::string());
 }

@@ -27,17 +27,17 @@ std::string TakeMatch::summary(const std::string& units) const {
   std::string text = fmt::format("{} of {} take markers paired ({} by name, {} by place", paired, rows.size(), by_name,
                                  paired - by_name);
   if (paired > by_name)
-    text +=
-        fmt::format("; {:.3g} {} apart on average, {:.3g} {} at worst", mean_distance, units, worst_distance, units);
+    text += fmt::format("; {} apart on average, {} at worst", length_text(mean_distance, units),
+                        length_text(worst_distance, units));
   text += ")";
   std::vector<std::string> unpaired;
   for (const auto& row : rows)
     if (row.scene.empty())
-      unpaired.push_back(
-          row.measured ? fmt::format("{} ({:.3g} {} from the nearest scene marker)", row.take, row.distance, units)
-                       : fmt::format("{} (not measured at the neutral frame)", row.take));
+      unpaired.push_back(row.measured ? fmt::format("{} ({} from the nearest scene marker)", row.take,
+                                                    length_text(row.distance, units))
+                                      : fmt::format("{} (not measured at the neutral frame)", row.take));
   if (!unpaired.empty())
-    text += fmt::format("; unpaired (farther than {:.3g} {} from a free scene marker): {}", max_distance, units,
+    text += fmt::format("; unpaired (farther than {} from a free scene marker): {}", length_text(max_distance, units),
                         fmt::join(unpaired, ", "));
   return text;
 }

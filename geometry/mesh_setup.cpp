@@ -70,6 +70,7 @@ UnitsGuess guess_units(const Mesh& mesh) {
   }
   if (!(guess.height > 0.0) || !std::isfinite(guess.height)) {
     guess.explanation = fmt::format("the mesh has no extent, so its units cannot be told; assuming cm");
+    guess.plausible = false;
     return guess;
   }
   double best = INFINITY;
@@ -81,9 +82,16 @@ UnitsGuess guess_units(const Mesh& mesh) {
     }
   }
   guess.height_cm = guess.height * centimetres_per_unit(guess.unit);
+  guess.plausible = guess.height_cm >= 12.0 && guess.height_cm <= 60.0;
   guess.explanation =
-      fmt::format("the head is {:.4g} units tall: {:.1f} cm if the units are {} (a head is 20-30 cm tall)",
-                  guess.height, guess.height_cm, to_string(guess.unit));
+      guess.plausible
+          ? fmt::format("the head is {:.4g} units tall: {:.1f} cm if the units are {} (a head is 20-30 cm tall)",
+                        guess.height, guess.height_cm, to_string(guess.unit))
+          : fmt::format(
+                "the head is {:.4g} units tall: {:.1f} cm if the units are {}, and no unit makes it a "
+                "head's size (20-30 cm, a bust up to 60): give its height, or place the template and its "
+                "landmarks will set the scale",
+                guess.height, guess.height_cm, to_string(guess.unit));
   return guess;
 }
 

@@ -21,13 +21,16 @@ double centimetres_per_unit(LengthUnit unit);                        // 0.1, 1, 
 
 struct UnitsGuess {
   LengthUnit unit = LengthUnit::cm;
-  double height = 0.0;      // the mesh's largest bounding-box extent, in file units
-  double height_cm = 0.0;   // that extent in cm under `unit`
+  double height = 0.0;     // the mesh's largest bounding-box extent, in file units
+  double height_cm = 0.0;  // that extent in cm under `unit`
+  // Whether `unit` makes it a head's or a bust's size (12-60 cm): otherwise the mesh's size says nothing of
+  // its unit (a head modelled at no standard scale).
+  bool plausible = true;
   std::string explanation;  // one sentence for the user, naming the extent and the reason for the unit
 };
 
 // The unit that makes the largest bounding-box extent closest (in log scale) to 25 cm, the height of a
-// head. A mesh without extent gets cm.
+// head. A mesh without extent gets cm, not plausible.
 UnitsGuess guess_units(const Mesh& mesh);
 
 // UV seams split one surface point into several file vertices at the same position.

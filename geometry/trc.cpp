@@ -5,6 +5,7 @@
 #include <array>
 #include <charconv>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <map>
 #include <optional>
@@ -295,11 +296,41 @@ Expected<bool> save_trc(const std::filesystem::path& path, const MarkerTake& tak
   return write_file_atomically(path, trc_text(take, path.filename().string()));
 }
 
+std::optional<double> millimetres_per_unit(std::string_view unit) {
+  if (auto plain = millimetres_per(unit)) return plain;
+  // "F U": a multiple of a unit.
+  const size_t space = unit.find(' ');
+  if (space == std::string_view::npos) return std::nullopt;
+  const std::string factor_text(unit.substr(0, space));
+  auto base = millimetres_per(unit.substr(space + 1));
+  if (!base) return std::nullopt;
+  char* end = nullptr;
+  const double factor = std::strtod(factor_text.c_str(), &end);
+  if (factor_text.empty() || end != factor_text.c_str() + factor_text.size() || !std::isfinite(factor) ||
+      !(factor > 0.0))
+    return std::nullopt;
+  return factor * *base;
+}
+
+std::string scaled_unit(double factor, std::string_view unit) {
+  if (factor == 1.0) return std::string(unit);
+  return fmt::format("{:.4g} {}", factor, unit);
+}
+
+std::string length_text(double length, std::string_view units) {
+  if (millimetres_per(units)) return fmt::format("{:.3g} {}", length, units);
+  const size_t space = units.find(' ');
+  auto scale = unit_scale(units, space == std::string_view::npos ? units : units.substr(space + 1));
+  if (!scale) return fmt::format("{:.3g} {}", length, units);
+  return fmt::format("{:.3g} units ({:.3g} {})", length, length * *scale, units.substr(space + 1));
+}
+
 Expected<double> unit_scale(std::string_view from, std::string_view to) {
-  auto from_mm = millimetres_per(from);
-  auto to_mm = millimetres_per(to);
-  if (!from_mm) return Error{fmt::format("unknown unit '{}' (expected mm, cm, m or in)", from)};
-  if (!to_mm) return Error{fmt::format("unknown unit '{}' (expected mm, cm, m or in)", to)};
+  auto from_mm = millimetres_per_unit(from);
+  auto to_mm = millimetres_per_unit(to);
+  if (!from_mm)
+    return Error{fmt::format("unknown unit '{}' (expected mm, cm, m or in, or a multiple: \"0.29 cm\")", from)};
+  if (!to_mm) return Error{fmt::format("unknown unit '{}' (expected mm, cm, m or in, or a multiple: \"0.29 cm\")", to)};
   return *from_mm / *to_mm;
 }
 

@@ -76,8 +76,16 @@ std::string trc_text(const MarkerTake& take, std::string_view file_name = {});
 // not positive, there are no markers or no frames, or a frame's size differs from the marker count.
 Expected<bool> save_trc(const std::filesystem::path& path, const MarkerTake& take);
 
-// Factor that turns a length in `from` units into `to` units ("mm", "cm", "m", "in").
+// Factor that turns a length in `from` units into `to` units: "mm", "cm", "m", "in", or a multiple of one,
+// "0.29 cm" (a scene whose mesh unit is 0.29 cm: a head modelled at no standard scale).
 Expected<double> unit_scale(std::string_view from, std::string_view to);
+// Millimetres in a length unit as unit_scale reads it; nullopt for anything else (a multiple must be
+// finite and > 0).
+std::optional<double> millimetres_per_unit(std::string_view unit);
+// The unit "F U" (F to 4 significant digits), or U alone when F is 1.
+std::string scaled_unit(double factor, std::string_view unit);
+// A length in `units` for the user: "1.2 cm", or for a multiple "4.1 units (1.2 cm)".
+std::string length_text(double length, std::string_view units);
 // Rescales every sample and sets take.units; throws std::invalid_argument for unknown units.
 void convert_units(MarkerTake& take, std::string_view to);
 

@@ -241,6 +241,15 @@ void Studio::popups() {
       ImGui::SameLine();
     }
     ImGui::NewLine();
+    // A head modelled at no standard scale: its height, and one mesh unit is that height's share of it.
+    ImGui::TextWrapped("Or its height (a mesh unit becomes that height over the mesh's %.4g units):", guess.height);
+    ImGui::SetNextItemWidth(120);
+    ImGui::InputDouble("cm tall", &units_prompt_height_, 0.0, 0.0, "%.1f");
+    ImGui::SameLine();
+    if (button("Set height") && units_prompt_height_ > 0.0 && guess.height > 0.0) {
+      run({"set_units", json({{"units", "cm"}, {"scale", units_prompt_height_ / guess.height}}).dump()});
+      ImGui::CloseCurrentPopup();
+    }
     ImGui::EndPopup();
   }
   for (const char* name : {"New from mesh", "Open", "Save as", "Export OBJ", "Screenshot"}) {

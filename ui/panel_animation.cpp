@@ -99,7 +99,7 @@ void Studio::name_table() {
     const std::string label = row.scene.empty() ? fmt::format("{}  (unpaired)", row.take)
                               : std::isnan(row.distance)
                                   ? fmt::format("{}  -> {}", row.take, row.scene)
-                                  : fmt::format("{}  -> {}  {:.2g} {}", row.take, row.scene, row.distance, units);
+                                  : fmt::format("{}  -> {}  {}", row.take, row.scene, length_text(row.distance, units));
     ImGui::PushID(static_cast<int>(t));
     if (ImGui::Selectable(label.c_str(), selected_take_ == static_cast<int>(t))) selected_take_ = static_cast<int>(t);
     if (selected_take_ == static_cast<int>(t) && ImGui::IsWindowFocused()) ImGui::SetScrollHereY();

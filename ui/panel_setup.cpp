@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/scene_pieces.h"
+#include "geometry/trc.h"
 #include "ui/studio_window.h"
 
 namespace facewarp {
@@ -172,7 +173,7 @@ void Studio::setup_tab() {
   if (!review.empty() && ImGui::TreeNode("review", "review the placed markers (%zu)", review.size())) {
     ImGui::TextDisabled("farthest from the surface before projection first; click to select and frame");
     for (size_t k = 0; k < review.size() && k < 12; ++k) {
-      std::string label = fmt::format("{}  ({:.2g} {})", review[k].first, review[k].second, scene.units);
+      std::string label = fmt::format("{}  ({})", review[k].first, length_text(review[k].second, scene.units));
       int index = scene.marker_index(review[k].first);
       if (ImGui::Selectable(label.c_str(), index == selected_marker_) && index >= 0) {
         selected_marker_ = index;

@@ -171,6 +171,7 @@ class Studio {
   bool show_history_ = false, recovery_offered_ = false, quit_ = false;
   std::string popup_, path_buffer_;
   unsigned long units_prompt_revision_ = 0;
+  double units_prompt_height_ = 25.0;  // the Units prompt's head height, cm
   std::string wrinkle_path_, wrinkle_info_;
   std::string
       examples_path_;  // the Animation tab's example shapes field  // the Animation tab's model field; the loaded model

@@ -45,6 +45,23 @@ TEST(Scene, DocumentedExampleParses) {
   EXPECT_EQ(scene->topology_mode, TopologyMode::conforming);
 }
 
+// A mesh at no standard scale: its unit a multiple of one, read and written as given; anything else is
+// refused where it stands.
+TEST(Scene, UnitsMayBeAMultipleOfOne) {
+  auto scene = parse_scene(replace(example, R"("units": "cm")", R"("units": "0.29 cm")"), "s.json");
+  ASSERT_TRUE(scene.ok()) << scene.error().message;
+  EXPECT_EQ(scene->units, "0.29 cm");
+  auto again = parse_scene(scene_json(*scene), "s.json");
+  ASSERT_TRUE(again.ok()) << again.error().message;
+  EXPECT_EQ(again->units, "0.29 cm");
+  auto bad = parse_scene(replace(example, R"("units": "cm")", R"("units": "0.29 furlong")"), "s.json");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("s.json:1"), std::string::npos) << bad.error().message;
+  EXPECT_NE(bad.error().message.find("units '0.29 furlong' must be one of mm, cm, m, in, or a multiple of one"),
+            std::string::npos)
+      << bad.error().message;
+}
+
 TEST(Scene, DefaultsForOptionalKeys) {
   auto scene = parse_scene(R"({"format": "facewarp-scene", "version": 1, "mesh": "m.obj"})", "s.json");
   ASSERT_TRUE(scene.ok()) << scene.error().message;

@@ -142,6 +142,54 @@ TEST(StudioSetup, TheTemplateLandsOnANewHeadFromLandmarkClicks) {
   EXPECT_NE(wrong.error().message.find("eye_outer_R"), std::string::npos) << wrong.error().message;
 }
 
+// A head modelled at no standard scale (the procedural head ×34.48: 86 units tall, 8.6 cm if mm, 86 cm if
+// cm): the Units prompt says no unit fits; the template's landmarks make one mesh unit 0.29 cm, in the
+// same undo step, and a take in mm then drives it at the right size.
+TEST(StudioSetup, AHeadAtNoStandardScaleGetsItsUnitFromTheLandmarks) {
+  auto dir = test::temporary_dir();
+  auto mesh = load_mesh(test::source_dir() / "scenes/default_head.obj");
+  ASSERT_TRUE(mesh.ok());
+  const double per_cm = 1.0 / 0.29;
+  for (auto& p : mesh->positions) p *= per_cm;
+  ASSERT_TRUE(save_obj(dir / "bust.obj", *mesh).ok());
+  auto session = StudioSession::open(dir / "bust.obj");
+  ASSERT_TRUE(session.ok()) << session.error().message;
+  StudioSession& s = **session;
+  EXPECT_FALSE(s.mesh_check().units.plausible) << s.mesh_check().units.explanation;
+  ASSERT_TRUE(s.run({"set_units", R"({"units": "cm"})"}).ok());
+  Scene shipped = shipped_scene();
+  std::vector<glm::dvec3> truth = shipped_markers_mm();
+  for (auto& p : truth) p *= per_cm / 10.0;
+  auto placed = s.run({"place_template", json({{"landmarks", landmark_clicks(shipped, truth)}}).dump()});
+  ASSERT_TRUE(placed.ok()) << placed.error().message;
+  EXPECT_EQ(s.scene().units, "0.29 cm") << *placed;
+  EXPECT_NE(placed->find("one mesh unit 0.29 cm"), std::string::npos) << *placed;
+  EXPECT_EQ(s.stack().history().size(), 2u);  // set_units, then the placement with its unit
+  // A take in mm: its markers 2.9 mm apart are one mesh unit apart.
+  auto scale = unit_scale("mm", s.scene().units);
+  ASSERT_TRUE(scale.ok());
+  EXPECT_NEAR(*scale * 2.9, 1.0, 1e-12);
+  // Saved and read back, the unit is the scene's.
+  ASSERT_TRUE(s.run({"save", "{}"}).ok());
+  auto saved = load_scene(dir / "bust.json");
+  ASSERT_TRUE(saved.ok()) << saved.error().message;
+  EXPECT_EQ(saved->units, "0.29 cm");
+  // The scale given by hand instead: set_units with a factor, and the head's size left alone after.
+  ASSERT_TRUE(s.run({"set_units", R"({"units": "cm", "scale": 0.3})"}).ok());
+  EXPECT_EQ(s.scene().units, "0.3 cm");
+  EXPECT_FALSE(s.run({"set_units", R"({"units": "cm", "scale": -1})"}).ok());
+  EXPECT_FALSE(s.run({"set_units", R"({"units": "0.3 cm", "scale": 2})"}).ok());
+  // On a head of a person's size in a confirmed unit, landmarks that disagree are only pointed out.
+  auto normal = StudioSession::open(bare_head_mm(dir));
+  ASSERT_TRUE(normal.ok());
+  ASSERT_TRUE((*normal)->run({"set_units", R"({"units": "cm"})"}).ok());
+  std::vector<glm::dvec3> mm = shipped_markers_mm();
+  auto told = (*normal)->run({"place_template", json({{"landmarks", landmark_clicks(shipped, mm)}}).dump()});
+  ASSERT_TRUE(told.ok()) << told.error().message;
+  EXPECT_EQ((*normal)->scene().units, "cm");
+  EXPECT_NE(told->find("one mesh unit 0.1 cm, not 1 cm"), std::string::npos) << *told;
+}
+
 TEST(StudioSetup, ABoundaryDrawnFromNothingNeverInvalidatesTheScene) {
   auto session = StudioSession::open(test::source_dir() / "scenes/default.json");
   ASSERT_TRUE(session.ok()) << session.error().message;

@@ -124,6 +124,14 @@ TEST(MeshSetup, GuessesTheUnitThatMakesAHeadAbout25CmTall) {
   EXPECT_EQ(empty.unit, LengthUnit::cm);
   EXPECT_EQ(empty.height, 0.0);
   EXPECT_FALSE(empty.explanation.empty());
+  EXPECT_FALSE(empty.plausible);
+
+  // 786 units: 78.6 cm if mm, 7.9 m if cm: no unit makes it a head, and the user is told what to do.
+  EXPECT_TRUE(mm.plausible);
+  UnitsGuess bust = guess_units(box({500.0, 786.0, 400.0}));
+  EXPECT_FALSE(bust.plausible);
+  EXPECT_NE(bust.explanation.find("no unit makes it a head's size"), std::string::npos) << bust.explanation;
+  EXPECT_NE(bust.explanation.find("landmarks will set the scale"), std::string::npos) << bust.explanation;
 }
 
 TEST(MeshSetup, WeldsACubeSplitAtItsUvSeams) {

@@ -343,6 +343,22 @@ TEST(Trc, BadFilesAreReportedWithFileAndLine) {
   EXPECT_NE(error_of(absent).find(absent.string() + ": cannot open"), std::string::npos);
 }
 
+// A scene's mesh may be at no standard scale: its unit a multiple of one ("0.29 cm": one mesh unit is
+// 0.29 cm), which converts like the others and is shown with the length it stands for.
+TEST(Trc, AUnitMayBeAMultipleOfOne) {
+  EXPECT_NEAR(*unit_scale("0.29 cm", "mm"), 2.9, 1e-15);
+  EXPECT_NEAR(*unit_scale("mm", "0.29 cm"), 1.0 / 2.9, 1e-15);
+  EXPECT_NEAR(*unit_scale("2 in", "cm"), 5.08, 1e-15);
+  EXPECT_EQ(millimetres_per_unit("1e-3 m"), 1.0);
+  for (const char* bad :
+       {"0 cm", "-1 cm", "x cm", "0.29cm", "0.29  cm", "0.29 ft", "inf cm", "nan cm", "1e999 cm", " cm", "0.29 "})
+    EXPECT_FALSE(millimetres_per_unit(bad).has_value()) << bad;
+  EXPECT_EQ(scaled_unit(0.2935, "cm"), "0.2935 cm");
+  EXPECT_EQ(scaled_unit(1.0, "cm"), "cm");
+  EXPECT_EQ(length_text(0.478, "cm"), "0.478 cm");
+  EXPECT_EQ(length_text(2.0, "0.29 cm"), "2 units (0.58 cm)");
+}
+
 TEST(Trc, UnitsConvertExactlyWhereTheRatioIsExact) {
   EXPECT_EQ(*unit_scale("mm", "cm"), 0.1);
   EXPECT_EQ(*unit_scale("cm", "mm"), 10.0);
@@ -352,8 +368,10 @@ TEST(Trc, UnitsConvertExactlyWhereTheRatioIsExact) {
   EXPECT_EQ(*unit_scale("in", "in"), 1.0);
   EXPECT_NEAR(*unit_scale("in", "cm"), 2.54, 1e-15);
   EXPECT_NEAR(*unit_scale("cm", "in") * *unit_scale("in", "cm"), 1.0, 1e-15);
-  EXPECT_EQ(unit_scale("ft", "mm").error().message, "unknown unit 'ft' (expected mm, cm, m or in)");
-  EXPECT_EQ(unit_scale("mm", "MM").error().message, "unknown unit 'MM' (expected mm, cm, m or in)");
+  EXPECT_EQ(unit_scale("ft", "mm").error().message,
+            "unknown unit 'ft' (expected mm, cm, m or in, or a multiple: \"0.29 cm\")");
+  EXPECT_EQ(unit_scale("mm", "MM").error().message,
+            "unknown unit 'MM' (expected mm, cm, m or in, or a multiple: \"0.29 cm\")");
 
   MarkerTake take;
   take.names = {"A", "B"};
