@@ -227,9 +227,12 @@ void Studio::popups() {
   }
   if (ImGui::BeginPopupModal("Units", nullptr, ImGuiWindowFlags_AlwaysAutoResize)) {
     // Any edit of the scene (a script's set_units, say) answers the prompt.
-    if (ImGui::IsWindowAppearing()) units_prompt_revision_ = session_->stack().revision();
-    if (session_->stack().revision() != units_prompt_revision_) ImGui::CloseCurrentPopup();
     const UnitsGuess& guess = session_->mesh_check().units;
+    if (ImGui::IsWindowAppearing()) {
+      units_prompt_revision_ = session_->stack().revision();
+      units_prompt_height_ = guess.plausible ? std::round(guess.height_cm * 10.0) / 10.0 : 25.0;
+    }
+    if (session_->stack().revision() != units_prompt_revision_) ImGui::CloseCurrentPopup();
     ImGui::TextWrapped("%s.", ascii_text(guess.explanation).c_str());
     ImGui::Text("The mesh's units (the take is converted to them):");
     for (const char* units : {"mm", "cm", "m", "in"}) {
