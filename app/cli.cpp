@@ -250,7 +250,8 @@ int bake_command(const std::vector<std::string>& words) {
               "write for a Y-up (forward +z) or Z-up (forward -y) application; default: the "
               "scene's axes")
       .choices({"y", "z"});
-  command_line.option("--units", units, "write in these units; default: the scene's").choices({"mm", "cm", "m", "in"});
+  command_line.option("--units", units, "write in these units; default: the scene's, m for glb (glTF is in metres)")
+      .choices({"mm", "cm", "m", "in"});
   command_line.option("--tolerance", tolerance,
                       "glb: the largest position error of the morph-target basis, in the written units "
                       "(default 0.05 mm)");
@@ -274,6 +275,8 @@ int bake_command(const std::vector<std::string>& words) {
   }
   auto loaded = pipeline_or_report(scene, Stage::binding);
   if (!loaded) return failed;
+  // glTF's lengths are metres by its specification: a glb is converted unless told otherwise.
+  if (units.empty() && options.format == BakeFormat::glb) units.assign(1, 'm');
   auto frame = export_frame(loaded->scene, up, units);
   if (!frame) return report_error(frame.error());
   options.frame = *frame;

@@ -1,5 +1,6 @@
 // The command-line tool end to end: exit codes, messages, and files written (or not written).
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <regex>
 
@@ -76,6 +77,23 @@ TEST(Cli, SurfaceBindBakeAndBench) {
   auto manifest = nlohmann::json::parse(*read_file(dir / "glb/bake.json"));
   EXPECT_EQ(manifest["units"], "m");
   EXPECT_LE(manifest["gltf"]["max_error"].get<double>(), 0.05e-3);
+  // glTF is in metres: without --units the scene's cm become metres (the default head about 0.22 m tall).
+  auto in_metres = run("bake " + scene + " --out " + quoted(dir / "glb_m") + " --frames 1:3 --format glb");
+  ASSERT_EQ(in_metres.exit_code, 0) << in_metres.output;
+  EXPECT_EQ(nlohmann::json::parse(*read_file(dir / "glb_m/bake.json"))["units"], "m");
+  EXPECT_EQ(nlohmann::json::parse(*read_file(dir / "bake/bake.json"))["units"], "cm");  // other formats: the scene's
+  {
+    const std::string glb = *read_file(dir / "glb_m/take.glb");
+    uint32_t json_length = 0;
+    ASSERT_GT(glb.size(), 20u);
+    std::memcpy(&json_length, glb.data() + 12, 4);
+    const auto document = nlohmann::json::parse(glb.substr(20, json_length));
+    const auto& position =
+        document["accessors"][document["meshes"][0]["primitives"][0]["attributes"]["POSITION"].get<int>()];
+    const double height = position["max"][1].get<double>() - position["min"][1].get<double>();
+    EXPECT_GT(height, 0.15);
+    EXPECT_LT(height, 0.35);
+  }
   auto binary = run("bake " + scene + " --out " + quoted(dir / "ply") + " --frames 3:3 --format ply --binary");
   ASSERT_EQ(binary.exit_code, 0) << binary.output;
   EXPECT_NE(read_file(dir / "ply/frame_0003.ply")->find("binary_little_endian"), std::string::npos);
