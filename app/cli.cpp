@@ -232,7 +232,7 @@ int bake_command(const std::vector<std::string>& words) {
   std::optional<std::string> frames;
   std::optional<double> tolerance;
   int max_targets = GltfOptions{}.max_targets;
-  bool binary = false;
+  bool binary = false, force = false;
   DeformerOption deformer_choice;
   CommandLine command_line(
       "bake",
@@ -245,6 +245,9 @@ int bake_command(const std::vector<std::string>& words) {
   command_line.option("--format", format_name, "what to write").choices(format_names);
   command_line.option("--frames", frames, "the take's frames, inclusive (A:, :B)").value_name("A:B");
   command_line.flag("--binary", binary, "PLY frames in binary (little-endian) instead of text");
+  command_line.flag("--force", force,
+                    "bake into a folder that holds files no bake wrote (they are left as they are; one the bake "
+                    "would write over is still refused)");
   command_line
       .option("--up", up,
               "write for a Y-up (forward +z) or Z-up (forward -y) application; default: the "
@@ -265,6 +268,7 @@ int bake_command(const std::vector<std::string>& words) {
   BakeOptions options;
   options.format = *parse_bake_format(format_name);
   options.binary = binary;
+  options.force = force;
   if (binary && options.format != BakeFormat::ply) {
     fmt::print(stderr, "facewarp bake: --binary is for --format ply\n");
     return usage_error;
@@ -331,12 +335,8 @@ int bake_command(const std::vector<std::string>& words) {
   nlohmann::json about = {{"scene", std::filesystem::absolute(loaded->scene.path).string()},
                           {"deformer", to_string(chosen.kind)},
                           {"take", std::filesystem::absolute(loaded->scene.resolve(loaded->scene.animation)).string()}};
-  auto baked = bake(
-      loaded->mesh, *animation, deform, out, options, [&](int done, int total) { progress(done, total); },
-      about.dump());
-  if (!baked) return report_error(baked.error());
-  // What the take's clean-up did (gaps, head motion and its per-frame transforms, retargeting).
-  auto report = std::filesystem::path(out) / "take_report.json";
+  // What the take's clean-up did (gaps, head motion and its per-frame transforms, retargeting): written with
+  // the bake, in its manifest.
   std::string report_text = animation_report_json(*animation, loaded->scene);
   if (examples) {
     const ExampleTakeSummary summary = summarise_example_weights(example_weights_of_frames);
@@ -348,7 +348,11 @@ int bake_command(const std::vector<std::string>& words) {
           !saved)
         return report_error(saved.error());
   }
-  if (auto saved = write_file_atomically(report, report_text); !saved) return report_error(saved.error());
+  options.extra_files.emplace_back("take_report.json", report_text);
+  auto baked = bake(
+      loaded->mesh, *animation, deform, out, options, [&](int done, int total) { progress(done, total); },
+      about.dump());
+  if (!baked) return report_error(baked.error());
   if (const auto& gltf = baked->gltf)
     fmt::print("glTF: {} morph targets for {} frames; position error max {:.3g} {} (frame {}), RMS {:.3g} {}{}\n",
                gltf->targets, gltf->frames, gltf->max_error, frame->units,

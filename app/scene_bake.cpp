@@ -1,9 +1,16 @@
 #include "app/scene_bake.h"
 
+#include <algorithm>
 #include <cctype>
+#include <cerrno>
 #include <cstring>
+#include <set>
+
+#include <signal.h>
+#include <unistd.h>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 
 #include "app/mesh_caches.h"
@@ -117,20 +124,92 @@ std::string ply_bytes(const Mesh& mesh, const std::vector<std::vector<int>>& fac
   return bytes;
 }
 
-// Files an earlier bake wrote: frame_NNNN.obj|ply, take.pc2|mdd|usda|glb, the manifest, the take report, and
-// the temporary files of writes a kill interrupted (NAME.tmp-PID).
-bool written_by_a_bake(const std::string& name) {
-  if (name.find(".tmp-") != std::string::npos) return true;
-  if (name == "take.pc2" || name == "take.mdd" || name == "take.usda" || name == "take.glb" ||
-      name == bake_manifest_name || name == "take_report.json")
-    return true;
-  if (!name.starts_with("frame_")) return false;
-  size_t dot = name.find('.');
-  if (dot == std::string::npos || dot == 6) return false;
-  for (size_t i = 6; i < dot; ++i)
-    if (!std::isdigit(static_cast<unsigned char>(name[i]))) return false;
-  std::string extension = name.substr(dot);
-  return extension == ".obj" || extension == ".ply";
+// Whether the process `pid` is alive (or cannot be told).
+bool process_alive(long pid) {
+  return pid > 0 && (::kill(static_cast<pid_t>(pid), 0) == 0 || errno == EPERM);
+}
+
+// The process id at the end of NAME after `marker` (".tmp-", ".facewarp-bake-"); 0 when there is none.
+long pid_after(const std::string& name, const std::string& marker) {
+  const size_t at = name.rfind(marker);
+  if (at == std::string::npos || at + marker.size() == name.size()) return 0;
+  const std::string digits = name.substr(at + marker.size());
+  if (!std::all_of(digits.begin(), digits.end(), [](char c) { return std::isdigit(static_cast<unsigned char>(c)); }))
+    return 0;
+  return std::stol(digits);
+}
+
+// The files the bake described by `manifest` wrote (the manifest itself aside): its "files", or for a
+// manifest from before they were listed, what its format and frames say it wrote.
+std::set<std::string> files_of_bake(const nlohmann::json& manifest) {
+  std::set<std::string> files;
+  if (manifest.contains("files") && manifest["files"].is_array()) {
+    for (const auto& name : manifest["files"])
+      if (name.is_string()) files.insert(name.get<std::string>());
+    return files;
+  }
+  const std::string format = manifest.value("mesh_format", "");
+  if (format == "obj" || format == "ply" || format == "ply-binary") {
+    const auto& frames = manifest["frames"];
+    if (frames.is_array() && frames.size() == 2 && frames[0].is_number_integer() && frames[1].is_number_integer())
+      for (int f = frames[0].get<int>(); f <= frames[1].get<int>() && f - frames[0].get<int>() < 1000000; ++f)
+        files.insert(fmt::format("frame_{:04d}.{}", f, format == "obj" ? "obj" : "ply"));
+  } else if (!format.empty()) {
+    files.insert("take." + format);
+  }
+  files.insert("take_report.json");
+  return files;
+}
+
+// DIR's previous bake (the files its manifest lists) and the files no bake wrote; what dead bakes left
+// (their folders, temporary files of their writes) is removed on the way. Fails where another bake is
+// writing into DIR.
+struct FolderContents {
+  std::set<std::string> previous;  // the previous bake's files that are there, its manifest among them
+  std::vector<std::string> foreign;
+};
+Expected<FolderContents> read_bake_folder(const std::filesystem::path& folder, const std::string& staging_name) {
+  FolderContents contents;
+  std::set<std::string> listed;
+  if (auto text = read_file(folder / bake_manifest_name)) {
+    const auto manifest = nlohmann::json::parse(*text, nullptr, false);
+    if (manifest.is_object() && manifest.value("format", "") == "facewarp-bake") {
+      listed = files_of_bake(manifest);
+      listed.insert(bake_manifest_name);
+    }
+  }
+  std::error_code error;
+  for (const auto& entry : std::filesystem::directory_iterator(folder, error)) {
+    const std::string name = entry.path().filename().string();
+    if (listed.count(name)) {
+      contents.previous.insert(name);
+      continue;
+    }
+    if (name.starts_with(".facewarp-bake-")) {
+      const long pid = pid_after(name, ".facewarp-bake-");
+      if (name != staging_name && process_alive(pid))
+        return Error{fmt::format("{}: another bake (process {}) is writing into this folder", folder.string(), pid)};
+      std::filesystem::remove_all(entry.path(), error);
+      continue;
+    }
+    // A write of a listed file that a kill interrupted.
+    if (const long pid = pid_after(name, ".tmp-");
+        pid > 0 && listed.count(name.substr(0, name.rfind(".tmp-"))) && !process_alive(pid)) {
+      std::filesystem::remove(entry.path(), error);
+      continue;
+    }
+    contents.foreign.push_back(name);
+  }
+  if (error) return Error{fmt::format("{}: cannot read the folder: {}", folder.string(), error.message())};
+  std::sort(contents.foreign.begin(), contents.foreign.end());
+  return contents;
+}
+
+// The first few of `names`, and how many more.
+std::string some_of(const std::vector<std::string>& names) {
+  std::vector<std::string> shown(names.begin(), names.begin() + static_cast<long>(std::min<size_t>(names.size(), 8)));
+  return fmt::format("{}{}", fmt::join(shown, ", "),
+                     names.size() > shown.size() ? fmt::format(" and {} more", names.size() - shown.size()) : "");
 }
 
 double meters_per_unit(const std::string& units) {
@@ -153,7 +232,18 @@ Expected<BakeResult> bake(const Mesh& mesh, const SceneAnimation& animation, con
   std::error_code error;
   std::filesystem::create_directories(folder, error);
   if (error) return Error{fmt::format("{}: cannot create the folder: {}", folder.string(), error.message())};
-  // The manifest first, incomplete: a bake that dies says so.
+  const std::string staging_name = fmt::format(".facewarp-bake-{}", ::getpid());
+  auto contents = read_bake_folder(folder, staging_name);
+  if (!contents) return contents.error();
+  if (!contents->foreign.empty() && !options.force)
+    return Error{fmt::format(
+        "{}: the folder holds files no bake wrote ({}); bake into an empty folder, or pass --force to bake beside "
+        "them (they are left as they are)",
+        folder.string(), some_of(contents->foreign))};
+  const std::filesystem::path staging = folder / staging_name;
+  std::filesystem::create_directories(staging, error);
+  if (error) return Error{fmt::format("{}: cannot create {}: {}", folder.string(), staging_name, error.message())};
+  // The manifest first, incomplete: a bake that dies says so (in its own folder; DIR's stays the old bake's).
   // "format" and "version" first, then what the bake holds, then `about`.
   nlohmann::ordered_json manifest = {{"format", "facewarp-bake"}, {"version", 1}};
   const nlohmann::ordered_json origin = nlohmann::ordered_json::parse(about, nullptr, false);
@@ -171,11 +261,9 @@ Expected<BakeResult> bake(const Mesh& mesh, const SceneAnimation& animation, con
   if (origin.is_object())
     for (const auto& [key, value] : origin.items())
       if (!manifest.contains(key)) manifest[key] = value;
-  for (const auto& entry : std::filesystem::directory_iterator(folder, error))
-    if (entry.is_regular_file() && written_by_a_bake(entry.path().filename().string()))
-      std::filesystem::remove(entry.path(), error);
-  if (auto saved = write_file_atomically(folder / bake_manifest_name, manifest.dump(2) + "\n"); !saved)
+  if (auto saved = write_file_atomically(staging / bake_manifest_name, manifest.dump(2) + "\n"); !saved)
     return saved.error();
+  std::vector<std::string> files;  // what this bake writes, by name
 
   // The rest mesh and every frame in the written convention.
   Mesh written = mesh;
@@ -193,7 +281,7 @@ Expected<BakeResult> bake(const Mesh& mesh, const SceneAnimation& animation, con
   if (format == BakeFormat::glb) {
     int done = 0;
     auto gltf = write_glb(
-        folder / "take.glb", written, total, animation.take.rate,
+        staging / "take.glb", written, total, animation.take.rate,
         [&](int f) {
           auto p = frame_positions(range.first + f);
           if (progress) progress(++done, 3 * total);
@@ -201,6 +289,7 @@ Expected<BakeResult> bake(const Mesh& mesh, const SceneAnimation& animation, con
         },
         options.gltf);
     if (!gltf) return gltf.error();
+    files.push_back("take.glb");
     result.gltf = *gltf;
     manifest["gltf"] = {{"targets", gltf->targets},
                         {"tolerance", options.gltf.tolerance},
@@ -222,7 +311,8 @@ Expected<BakeResult> bake(const Mesh& mesh, const SceneAnimation& animation, con
         frame.axes.up != glm::ivec3(0, 0, 1))
       return Error{fmt::format("{}: USD's upAxis is Y or Z; bake with --up y or --up z (the scene is {}-up)",
                                folder.string(), to_string(frame.axes.up))};
-    auto cache = open_point_cache(cache_format, folder / cache_file_name(cache_format), written, info);
+    auto cache = open_point_cache(cache_format, staging / cache_file_name(cache_format), written, info);
+    files.push_back(cache_file_name(cache_format));
     if (!cache) return cache.error();
     for (int f = range.first; f <= last; ++f) {
       if (auto added = (*cache)->add(frame_positions(f)); !added) return added.error();
@@ -234,7 +324,9 @@ Expected<BakeResult> bake(const Mesh& mesh, const SceneAnimation& animation, con
     for (int f = range.first; f <= last; ++f) {
       const auto& p = frame_positions(f);
       int number = animation.take.first_frame + f;
-      std::filesystem::path file = folder / fmt::format("frame_{:04d}.{}", number, to_string(format));
+      const std::string name = fmt::format("frame_{:04d}.{}", number, to_string(format));
+      const std::filesystem::path file = staging / name;
+      files.push_back(name);
       Expected<bool> saved = true;
       if (format == BakeFormat::obj) {
         written.positions = p;
@@ -246,9 +338,47 @@ Expected<BakeResult> bake(const Mesh& mesh, const SceneAnimation& animation, con
       if (progress) progress(f - range.first + 1, total);
     }
   }
+  for (const auto& [name, text] : options.extra_files) {
+    if (auto saved = write_file_atomically(staging / name, text); !saved) return saved.error();
+    files.push_back(name);
+  }
+  // No file of the user's is written over, --force or not.
+  std::vector<std::string> clashes;
+  for (const auto& name : files)
+    if (std::find(contents->foreign.begin(), contents->foreign.end(), name) != contents->foreign.end())
+      clashes.push_back(name);
+  if (!clashes.empty()) {
+    std::filesystem::remove_all(staging, error);
+    return Error{fmt::format("{}: the bake would write over files no bake wrote ({}); they are left as they are",
+                             folder.string(), some_of(clashes))};
+  }
+  manifest["files"] = files;
   manifest["complete"] = true;
-  if (auto saved = write_file_atomically(folder / bake_manifest_name, manifest.dump(2) + "\n"); !saved)
+  if (auto saved = write_file_atomically(staging / bake_manifest_name, manifest.dump(2) + "\n"); !saved)
     return saved.error();
+
+  // The new bake is complete: the old manifest says it is being replaced, the new files move in, the new
+  // manifest last, then what the old bake had that the new one has not goes.
+  if (contents->previous.count(bake_manifest_name))
+    if (auto old = read_file(folder / bake_manifest_name)) {
+      auto replaced = nlohmann::ordered_json::parse(*old, nullptr, false);
+      if (replaced.is_object()) {
+        replaced["complete"] = false;
+        replaced["replaced_by"] = staging_name;
+        if (auto saved = write_file_atomically(folder / bake_manifest_name, replaced.dump(2) + "\n"); !saved)
+          return saved.error();
+      }
+    }
+  for (const auto& name : files) {
+    std::filesystem::rename(staging / name, folder / name, error);
+    if (error) return Error{fmt::format("{}: cannot move {} into place: {}", folder.string(), name, error.message())};
+  }
+  std::filesystem::rename(staging / bake_manifest_name, folder / bake_manifest_name, error);
+  if (error) return Error{fmt::format("{}: cannot move the manifest into place: {}", folder.string(), error.message())};
+  const std::set<std::string> now(files.begin(), files.end());
+  for (const auto& name : contents->previous)
+    if (name != bake_manifest_name && !now.count(name)) std::filesystem::remove(folder / name, error);
+  std::filesystem::remove_all(staging, error);
   return result;
 }
 

@@ -47,6 +47,11 @@ struct BakeOptions {
   bool binary = false;  // PLY: binary little-endian instead of text
   ExportFrame frame;    // default: as the scene is (its units must then be given in frame.units for USD)
   GltfOptions gltf;     // glb: the morph-target basis' tolerance (in the written units) and size
+  // Bake into a folder that holds files no bake wrote (they are left as they are; one the bake would
+  // write over is still refused).
+  bool force = false;
+  // Files written with the bake and listed in its manifest, by name (the take report).
+  std::vector<std::pair<std::string, std::string>> extra_files;
 };
 
 struct BakeResult {
@@ -57,17 +62,23 @@ struct BakeResult {
 // Deforms the mesh for one frame's marker positions and returns the deformed positions.
 using FrameDeform = std::function<const std::vector<glm::dvec3>&(std::span<const glm::dvec3> markers)>;
 
-// What a bake folder holds, written first as incomplete and again, complete, after the last frame:
-// DIR/bake.json {"format": "facewarp-bake", "version": 1, "complete": bool, "mesh_format", "frames":
-// [first, last] (the take's frame numbers), "count", "vertices", "rate", "axes", "units", the glTF basis'
-// figures for glb, plus `about` (the scene, the deformer).
+// What a bake folder holds: DIR/bake.json {"format": "facewarp-bake", "version": 1, "complete": bool,
+// "mesh_format", "frames": [first, last] (the take's frame numbers), "count", "vertices", "rate", "axes",
+// "units", "files" (every file the bake wrote, the manifest aside), the glTF basis' figures for glb, plus
+// `about` (the scene, the deformer).
 inline constexpr const char* bake_manifest_name = "bake.json";
 
-// Writes DIR/frame_NNNN.obj|ply (NNNN = the take's frame number), or DIR/take.pc2|mdd|usda|glb, and
-// DIR/bake.json; calls progress(done, total) (a glb passes over the frames three times: total is three
-// times the frames). What an earlier bake left in DIR (its frames, caches, manifest and temporary files) is removed
-// first, so that a folder never mixes two bakes; other files are left. Caches are written as the frames
-// come. `about`: a JSON object of what the manifest should say about the bake's origin.
+// Writes DIR/frame_NNNN.obj|ply (NNNN = the take's frame number), or DIR/take.pc2|mdd|usda|glb, the
+// options' extra files and DIR/bake.json; calls progress(done, total) (a glb passes over the frames three
+// times: total is three times the frames).
+//
+// A bake owns only what its manifest lists. It refuses, naming them, a folder that holds other files
+// (unless options.force, and never to write over one). The new bake is written beside the old one, in
+// DIR/.facewarp-bake-PID (its own manifest there, incomplete until the last frame), and only once it is
+// complete are its files moved into DIR (the old manifest first marked incomplete), the old bake's other
+// files removed and the folder removed: a bake killed at any point leaves either the old bake complete or
+// a manifest that says it is not. What a dead bake left (its folder, its writes' temporary files) is
+// removed first. `about`: a JSON object of what the manifest should say about the bake's origin.
 Expected<BakeResult> bake(const Mesh& mesh, const SceneAnimation& animation, const FrameDeform& deform,
                           const std::filesystem::path& folder, const BakeOptions& options,
                           const std::function<void(int, int)>& progress = {}, const std::string& about = "{}");

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <set>
 
+#include <fmt/format.h>
 #include <glm/geometric.hpp>
 
 #include <gtest/gtest.h>
@@ -112,10 +113,9 @@ TEST(Bake, ObjFramesAndPointCache) {
   EXPECT_EQ(samples, 144);
   EXPECT_EQ(cache->size(), 32u + 144u * mesh->positions.size() * 12u);
 
-  // A second bake into the same folder replaces the first: its frames, manifest and a killed write's
-  // temporary file go, other files stay; the manifest says what the folder holds, and that it is complete.
-  ASSERT_TRUE(write_file_atomically(dir / "obj/notes.txt", "keep me").ok());
-  ASSERT_TRUE(write_file_atomically(dir / "obj/frame_0100.obj.tmp-12345", "half").ok());
+  // A second bake into the same folder replaces the first: its frames and manifest go, and a write of one of
+  // its files that a killed process left; the manifest says what the folder holds, and that it is complete.
+  ASSERT_TRUE(write_file_atomically(dir / "obj/frame_0006.obj.tmp-999999999", "half").ok());
   auto later = parse_frame_range("10:11", *animation);
   ASSERT_TRUE(later.ok());
   ASSERT_TRUE(
@@ -124,7 +124,7 @@ TEST(Bake, ObjFramesAndPointCache) {
   std::set<std::string> files;
   for (const auto& entry : std::filesystem::directory_iterator(dir / "obj"))
     files.insert(entry.path().filename().string());
-  EXPECT_EQ(files, (std::set<std::string>{"bake.json", "frame_0010.obj", "frame_0011.obj", "notes.txt"}));
+  EXPECT_EQ(files, (std::set<std::string>{"bake.json", "frame_0010.obj", "frame_0011.obj"}));
   auto manifest = read_file(dir / "obj/bake.json");
   ASSERT_TRUE(manifest.ok());
   auto json = nlohmann::json::parse(*manifest);
@@ -133,6 +133,7 @@ TEST(Bake, ObjFramesAndPointCache) {
   EXPECT_EQ(json["count"], 2);
   EXPECT_EQ(json["deformer"], "bids");
   EXPECT_EQ(json["mesh_format"], "obj");
+  EXPECT_EQ(json["files"], nlohmann::json({"frame_0010.obj", "frame_0011.obj"}));
 
   EXPECT_FALSE(parse_frame_range("0:500", *animation).ok());
   EXPECT_FALSE(parse_frame_range("x:3", *animation).ok());
@@ -222,6 +223,86 @@ TEST(Bake, Pc2AndMddCachesHoldEveryFrame) {
 }
 
 // Binary PLY frames read back through facewarp's own reader; polygons stay polygons.
+// A bake owns only what its manifest lists: a folder of the user's files is refused by name and left as it
+// was; with force the bake goes beside them, and still never writes over one.
+TEST(Bake, FilesNoBakeWroteAreNeverRemovedNorWrittenOver) {
+  auto dir = test::temporary_dir();
+  BakeFixture f = default_bake();
+  BakeOptions options;
+  options.range = *parse_frame_range("1:2", f.animation);
+  options.frame = *export_frame(f.scene, "", "");
+  for (const char* name : {"frame_0500.obj", "frame_12345.obj"})
+    ASSERT_TRUE(write_file_atomically(dir / name, "the user's").ok());
+  auto refused = bake(f.mesh, f.animation, f.deform, dir, options);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.error().message.find("holds files no bake wrote (frame_0500.obj, frame_12345.obj)"),
+            std::string::npos)
+      << refused.error().message;
+  EXPECT_NE(refused.error().message.find("--force"), std::string::npos);
+  options.force = true;
+  ASSERT_TRUE(bake(f.mesh, f.animation, f.deform, dir, options).ok());
+  for (const char* name : {"frame_0500.obj", "frame_12345.obj"}) EXPECT_EQ(*read_file(dir / name), "the user's");
+  EXPECT_TRUE(std::filesystem::exists(dir / "frame_0001.obj"));
+  // A re-bake of other frames removes only its own earlier frames.
+  options.range = *parse_frame_range("5:5", f.animation);
+  ASSERT_TRUE(bake(f.mesh, f.animation, f.deform, dir, options).ok());
+  EXPECT_FALSE(std::filesystem::exists(dir / "frame_0001.obj"));
+  for (const char* name : {"frame_0500.obj", "frame_12345.obj"}) EXPECT_EQ(*read_file(dir / name), "the user's");
+
+  // A PC2 bake where the user keeps a PLY frame, a take.pc2 and a take report of their own.
+  auto other = test::temporary_dir() / "pc2";
+  std::filesystem::create_directories(other);
+  for (const char* name : {"frame_0001.ply", "take.pc2", "take_report.json"})
+    ASSERT_TRUE(write_file_atomically(other / name, "the user's").ok());
+  options.format = BakeFormat::pc2;
+  options.force = false;
+  EXPECT_FALSE(bake(f.mesh, f.animation, f.deform, other, options).ok());
+  options.force = true;
+  options.extra_files = {{"take_report.json", "{}"}};
+  auto clash = bake(f.mesh, f.animation, f.deform, other, options);
+  ASSERT_FALSE(clash.ok());
+  EXPECT_NE(clash.error().message.find("would write over files no bake wrote (take.pc2, take_report.json)"),
+            std::string::npos)
+      << clash.error().message;
+  std::set<std::string> files;
+  for (const auto& entry : std::filesystem::directory_iterator(other)) files.insert(entry.path().filename().string());
+  EXPECT_EQ(files, (std::set<std::string>{"frame_0001.ply", "take.pc2", "take_report.json"}));
+  for (const auto& name : files) EXPECT_EQ(*read_file(other / name), "the user's");
+}
+
+// A re-bake that dies part way leaves the previous bake complete and as it was; the next bake clears what
+// the dead one left.
+TEST(Bake, ABakeThatDiesLeavesThePreviousOneComplete) {
+  auto dir = test::temporary_dir();
+  BakeFixture f = default_bake();
+  BakeOptions options;
+  options.range = *parse_frame_range("1:4", f.animation);
+  options.frame = *export_frame(f.scene, "", "");
+  ASSERT_TRUE(bake(f.mesh, f.animation, f.deform, dir, options).ok());
+  const std::string first_frame = *read_file(dir / "frame_0001.obj");
+  const std::string first_manifest = *read_file(dir / "bake.json");
+  // The same frames again, by a deformer that fails at the third.
+  int calls = 0;
+  FrameDeform failing = [&](std::span<const glm::dvec3> markers) -> const std::vector<glm::dvec3>& {
+    if (++calls == 3) throw std::runtime_error("killed");
+    f.deform(markers);
+    for (auto& p : f.out) p.z += 1.0;
+    return f.out;
+  };
+  EXPECT_THROW((void)bake(f.mesh, f.animation, failing, dir, options), std::runtime_error);
+  EXPECT_EQ(*read_file(dir / "bake.json"), first_manifest);
+  EXPECT_EQ(*read_file(dir / "frame_0001.obj"), first_frame);
+  for (int k = 1; k <= 4; ++k) EXPECT_TRUE(std::filesystem::exists(dir / fmt::format("frame_{:04d}.obj", k)));
+  // The next bake completes, and nothing of the dead one stays.
+  calls = 0;
+  ASSERT_TRUE(bake(f.mesh, f.animation, failing = f.deform, dir, options).ok());
+  std::set<std::string> files;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) files.insert(entry.path().filename().string());
+  EXPECT_EQ(files, (std::set<std::string>{"bake.json", "frame_0001.obj", "frame_0002.obj", "frame_0003.obj",
+                                          "frame_0004.obj"}));
+  EXPECT_EQ(nlohmann::json::parse(*read_file(dir / "bake.json"))["complete"], true);
+}
+
 TEST(Bake, BinaryPlyFramesKeepPolygons) {
   auto dir = test::temporary_dir();
   BakeFixture f = default_bake();
