@@ -2,11 +2,9 @@
 
 #include <algorithm>
 #include <cctype>
-#include <cerrno>
 #include <cstring>
 #include <set>
 
-#include <signal.h>
 #include <unistd.h>
 
 #include <fmt/format.h>
@@ -124,15 +122,10 @@ std::string ply_bytes(const Mesh& mesh, const std::vector<std::vector<int>>& fac
   return bytes;
 }
 
-// Whether the process `pid` is alive (or cannot be told).
-bool process_alive(long pid) {
-  return pid > 0 && (::kill(static_cast<pid_t>(pid), 0) == 0 || errno == EPERM);
-}
-
 // The process id at the end of NAME after `marker` (".tmp-", ".facewarp-bake-"); 0 when there is none.
 long pid_after(const std::string& name, const std::string& marker) {
   const size_t at = name.rfind(marker);
-  if (at == std::string::npos || at + marker.size() == name.size()) return 0;
+  if (at == std::string::npos || at + marker.size() == name.size() || name.size() - at - marker.size() > 9) return 0;
   const std::string digits = name.substr(at + marker.size());
   if (!std::all_of(digits.begin(), digits.end(), [](char c) { return std::isdigit(static_cast<unsigned char>(c)); }))
     return 0;

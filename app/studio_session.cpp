@@ -185,6 +185,7 @@ Expected<std::unique_ptr<StudioSession>> StudioSession::open(const std::filesyst
   } else {
     session->saved_scene_ = scene;
   }
+  session->opened_revision_ = session->stack_.revision();
   return session;
 }
 
@@ -421,6 +422,8 @@ Expected<bool> StudioSession::save(const std::filesystem::path& path) {
     relocate(scene.wrinkle_model);
     for (auto& file : scene.examples.meshes) relocate(file);
   }
+  // What killed saves of this file left (their process gone) goes with this one.
+  remove_stale_temporaries(target);
   if (auto saved = save_scene(scene, target); !saved) return saved.error();
   // This session's autosave is now out of date; one that another session left (offered for
   // recovery, or not seen by a script) is that session's work and stays.
@@ -446,7 +449,8 @@ std::filesystem::path StudioSession::autosave_path() const {
 }
 
 Expected<bool> StudioSession::autosave() {
-  if (!dirty() || autosaved_revision_ == stack_.revision()) return true;
+  if (!has_edits_to_keep() || autosaved_revision_ == stack_.revision()) return true;
+  remove_stale_temporaries(autosave_path());
   if (auto saved = save_scene(stack_.scene(), autosave_path()); !saved) return saved.error();
   wrote_autosave_ = true;
   autosaved_revision_ = stack_.revision();

@@ -164,7 +164,11 @@ class StudioSession {
   // Beside the scene: SCENE.autosave.json, written by autosave() and removed by save() when this
   // session wrote it (another session's autosave is left for its recovery).
   std::filesystem::path autosave_path() const;
+  // Writes the autosave when there are edits to keep (a new scene of a bare mesh with no edit made has
+  // none, and writes nothing beside the mesh).
   Expected<bool> autosave();
+  // Unsaved edits made in this session: what leaving must keep.
+  bool has_edits_to_keep() const { return dirty() && stack_.revision() != opened_revision_; }
 
   // The plane the mesh is mirror-symmetric about (fitted once per mesh).
   const SymmetryPlane& symmetry_plane();
@@ -231,6 +235,7 @@ class StudioSession {
   std::optional<Scene> saved_scene_;
   bool wrote_autosave_ = false;
   unsigned long autosaved_revision_ = ~0ul;  // the stack's revision the autosave file holds
+  unsigned long opened_revision_ = 0;        // the stack's revision when the scene or mesh was opened
   std::optional<Error> stage_error_;
   double last_bind_seconds_ = 0.0;
   bool keep_bound_ = false;

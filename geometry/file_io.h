@@ -14,6 +14,12 @@ namespace facewarp {
 Expected<std::string> read_file(const std::filesystem::path& path);
 Expected<bool> write_file_atomically(const std::filesystem::path& path, std::string_view content);
 
+// Whether the process `pid` runs (or cannot be told: another user's).
+bool process_alive(long pid);
+// Removes PATH.tmp-PID files that a killed write of PATH left (their process no longer runs); returns how
+// many.
+int remove_stale_temporaries(const std::filesystem::path& path);
+
 // The same for content written piece by piece (a point cache as it is baked): open() creates PATH.tmp-PID,
 // write() appends, commit() flushes and renames it onto PATH. A writer destroyed before commit() removes
 // its temporary file, so the target is either the old file or the whole new one.

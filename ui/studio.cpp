@@ -400,11 +400,13 @@ int run_studio(const StudioOptions& options) {
       }
     }
     // Leaving with unsaved edits (the window closed, a signal, the end of a script) keeps them.
-    if (studio.session().dirty()) {
-      if (auto saved = studio.session().autosave(); saved)
+    if (studio.session().has_edits_to_keep()) {
+      if (auto saved = studio.session().autosave(); saved) {
         fmt::print(stderr, "facewarp: unsaved changes kept in {}\n", studio.session().autosave_path().string());
-      else
+      } else {
         fmt::print(stderr, "facewarp: error: unsaved changes could not be kept: {}\n", saved.error().message);
+        status = 1;
+      }
     }
     ImGui_ImplOpenGL3_Shutdown();
     if (!options.headless) ImGui_ImplGlfw_Shutdown();

@@ -75,6 +75,10 @@ TEST(StudioSetup, ABareMeshOpensAsANewSceneWithItsUnitsGuessed) {
   EXPECT_EQ(s.mesh_check().units.unit, LengthUnit::mm);
   EXPECT_TRUE(s.units_unconfirmed());
   EXPECT_TRUE(s.dirty());  // never saved
+  // but no edit made: leaving writes no autosave beside the mesh.
+  EXPECT_FALSE(s.has_edits_to_keep());
+  ASSERT_TRUE(s.autosave().ok());
+  EXPECT_FALSE(std::filesystem::exists(s.autosave_path()));
   EXPECT_TRUE(s.scene().markers.empty());
   // The procedural head is four pieces (the face, the mouth's socket, two dental arches), without UV seams.
   ASSERT_EQ(s.mesh_check().pieces.size(), 4u);
@@ -86,8 +90,16 @@ TEST(StudioSetup, ABareMeshOpensAsANewSceneWithItsUnitsGuessed) {
   ASSERT_TRUE(s.run({"set_units", R"({"units": "mm"})"}).ok());
   EXPECT_FALSE(s.units_unconfirmed());
   EXPECT_FALSE(s.run({"set_units", R"({"units": "furlong"})"}).ok());
-  // Saved, it is an ordinary scene file beside the mesh.
+  // Opened with no edit there was nothing to keep; now there is.
+  EXPECT_TRUE(s.has_edits_to_keep());
+  // Saved, it is an ordinary scene file beside the mesh; what killed saves of it left goes (a live
+  // process's temporary file stays: process 1 runs).
+  ASSERT_TRUE(write_file_atomically(dir / "scan.json.tmp-999999999", "half").ok());
+  ASSERT_TRUE(write_file_atomically(dir / "scan.json.tmp-1", "being written").ok());
   ASSERT_TRUE(s.run({"save", "{}"}).ok());
+  EXPECT_FALSE(std::filesystem::exists(dir / "scan.json.tmp-999999999"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "scan.json.tmp-1"));
+  EXPECT_FALSE(s.has_edits_to_keep());
   EXPECT_FALSE(s.dirty());
   auto saved = load_scene(dir / "scan.json");
   ASSERT_TRUE(saved.ok()) << saved.error().message;

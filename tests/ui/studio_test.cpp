@@ -202,6 +202,31 @@ TEST(Studio, AHeadlessRunKeepsUnsavedEdits) {
   EXPECT_GE(kept->marker_index("chin_tip"), 0);
 }
 
+// Leaving with edits that cannot be kept (the autosave's place taken by a folder) is a failure, said so;
+// a bare mesh opened and left with no edit writes nothing beside it.
+TEST(Studio, ALostAutosaveFailsAndNoEditWritesNothing) {
+  auto dir = test::temporary_dir();
+  auto scene = copy_default_scene(dir);
+  std::filesystem::create_directories(dir / "default.autosave.json");
+  ASSERT_TRUE(
+      write_file_atomically(dir / "edit.txt", "rename_marker {\"name\": \"chin\", \"to\": \"chin_tip\"}\n").ok());
+  test::Run lost = run_command(std::string(FACEWARP_BINARY) + " studio " + scene.string() + " --headless --script " +
+                               (dir / "edit.txt").string());
+  EXPECT_NE(lost.exit_code, 0) << lost.output;
+  EXPECT_NE(lost.output.find("unsaved changes could not be kept"), std::string::npos) << lost.output;
+
+  auto bare = test::temporary_dir() / "bare";
+  std::filesystem::create_directories(bare);
+  std::filesystem::copy_file(test::source_dir() / "scenes/default_head.obj", bare / "head.obj");
+  ASSERT_TRUE(write_file_atomically(bare / "look.txt", "show_panel {\"name\": \"Setup\"}\n").ok());
+  test::Run looked = run_command(std::string(FACEWARP_BINARY) + " studio " + (bare / "head.obj").string() +
+                                 " --headless --script " + (bare / "look.txt").string());
+  ASSERT_EQ(looked.exit_code, 0) << looked.output;
+  std::set<std::string> files;
+  for (const auto& entry : std::filesystem::directory_iterator(bare)) files.insert(entry.path().filename().string());
+  EXPECT_EQ(files, (std::set<std::string>{"head.obj", "look.txt"})) << looked.output;
+}
+
 // A scene with example shapes: the Animation panel's switch takes them off and on in the viewport, and
 // the panel shows the frame's gate and weights (a panel that binds the scene mid-frame must not leave the
 // viewport with a stale GPU scene). Playing the take binds the scene first: there is no bind in the script.
