@@ -663,9 +663,16 @@ Expected<Scene> apply_command(const Scene& scene, const Command& command) {
   return Error{fmt::format("unknown command '{}'", command.name)};
 }
 
+Expected<Scene> CommandStack::checked(const Scene& before, const Command& command) const {
+  auto next = apply_command(before, command);
+  if (!next || !check_) return next;
+  if (auto refused = check_(before, *next)) return Error{fmt::format("{}: {}", command.name, refused->message)};
+  return next;
+}
+
 Expected<bool> CommandStack::run(const Command& command) {
   cancel_preview();
-  auto next = apply_command(scene_, command);
+  auto next = checked(scene_, command);
   if (!next) return next.error();
   steps_.resize(position_);
   steps_.push_back({command, scene_, *next});
@@ -677,7 +684,7 @@ Expected<bool> CommandStack::run(const Command& command) {
 }
 
 Expected<bool> CommandStack::preview(const Command& command) {
-  auto next = apply_command(committed_, command);
+  auto next = checked(committed_, command);
   if (!next) return next.error();
   scene_ = std::move(*next);
   previewing_ = command;

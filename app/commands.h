@@ -3,6 +3,7 @@
 // issue the same commands by name (docs/studio.md lists them), so a script replays what a rigger did.
 #pragma once
 
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -40,6 +41,10 @@ class CommandStack {
   explicit CommandStack(Scene scene) : scene_(std::move(scene)), committed_(scene_) {}
 
   const Scene& scene() const { return scene_; }
+  // What a command's scene must pass besides the command's own checks (the session's: against the mesh);
+  // a command whose scene it refuses fails with its error and changes nothing.
+  using Check = std::function<std::optional<Error>(const Scene& before, const Scene& after)>;
+  void set_check(Check check) { check_ = std::move(check); }
   Expected<bool> run(const Command& command);  // applies and records one step
   Expected<bool> preview(const Command& command);
   void commit();  // records the previewed state (if any) as one step, named by the last preview
@@ -63,7 +68,9 @@ class CommandStack {
   void reset(Scene scene);
 
  private:
+  Expected<Scene> checked(const Scene& before, const Command& command) const;
   Scene scene_, committed_;
+  Check check_;
   std::optional<Command> previewing_;
   std::vector<Step> steps_;
   size_t position_ = 0;

@@ -64,6 +64,7 @@ void StageCache::clear() {
 
 std::optional<Error> StageCache::update(const Scene& scene, Stage last, const BindOptions& options) {
   if (auto loaded = load_mesh(scene); !loaded) return loaded.error();
+  if (auto refused = region_error(scene, pipeline_.mesh.positions.size())) return refused;
   pipeline_.scene = scene;
   TopologyInputs topology{scene.units,        scene.markers,    scene.boundaries,   scene.mirror,
                           scene.mirror_pairs, scene.projection, scene.topology_mode};

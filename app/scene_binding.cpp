@@ -20,6 +20,15 @@ std::vector<bool> region_mask(const Scene& scene, size_t vertex_count) {
   return mask;
 }
 
+std::optional<Error> region_error(const Scene& scene, size_t vertex_count) {
+  for (const auto& [first, last] : scene.region)
+    if (first < 0 || last >= static_cast<int>(vertex_count))
+      return Error{fmt::format("{}: region: vertex {} is out of range (the mesh has {} vertices)",
+                               scene.path.empty() ? std::string("scene") : scene.path.string(),
+                               first < 0 ? first : last, vertex_count)};
+  return std::nullopt;
+}
+
 std::array<glm::dvec2, 2> opening_chord(const Scene& scene, const SceneTopology& topology,
                                         const BoundarySpec& opening) {
   glm::dvec2 left = topology.topology.domain_points[scene.marker_index(opening.markers[0])], right = left;

@@ -3,6 +3,7 @@
 // coloured mesh.
 #pragma once
 
+#include <optional>
 #include <string>
 
 #include "app/scene_surface.h"
@@ -18,6 +19,8 @@ struct SceneBinding {
 
 // Per mesh vertex: in the scene's region (every vertex when the scene names none).
 std::vector<bool> region_mask(const Scene& scene, size_t vertex_count);
+// A region vertex the mesh does not have, named; nullopt when every one is the mesh's.
+std::optional<Error> region_error(const Scene& scene, size_t vertex_count);
 // The mesh vertices inside the scene's mask loop: on a mesh piece that a mask marker lies on (not a
 // mouth interior or an eye behind the openings), projected inside its polygon in the domain and on the
 // face's side of the head (the back of the head projects onto the face too); empty without a mask

@@ -18,6 +18,7 @@
 #include "app/name_table.h"
 #include "app/scene_deformer.h"
 #include "app/scene_pieces.h"
+#include "geometry/bvh.h"
 #include "geometry/file_io.h"
 #include "geometry/mesh_io.h"
 #include "geometry/openings.h"
@@ -440,6 +441,31 @@ Expected<bool> StudioSession::save(const std::filesystem::path& path) {
   saved_scene_ = stack_.scene();
   units_unconfirmed_ = false;
   return true;
+}
+
+std::optional<Error> StudioSession::refused_on_mesh(const Scene& before, const Scene& after) const {
+  if (!stages_.pipeline().bvh) return std::nullopt;  // no mesh yet: opening checks it
+  // Against the scene's mesh, or the one the command names.
+  const Mesh* mesh = &stages_.pipeline().mesh;
+  const TriangleBvh* bvh = stages_.pipeline().bvh.get();
+  std::optional<Mesh> other;
+  std::optional<TriangleBvh> other_bvh;
+  if (after.resolve(after.mesh) != before.resolve(before.mesh)) {
+    auto loaded = load_mesh(after.resolve(after.mesh));
+    if (!loaded) return Error{fmt::format("mesh: {}", loaded.error().message)};
+    other = std::move(*loaded);
+    other_bvh.emplace(*other);
+    mesh = &*other;
+    bvh = &*other_bvh;
+  }
+  // Only what the command brings: a scene that already has the problem stays editable.
+  const size_t n = mesh->positions.size();
+  if (auto refused = region_error(after, n); refused && after.region != before.region && !region_error(before, n))
+    return refused;
+  if (after.markers != before.markers || other)
+    if (auto placed = place_markers(after, *mesh, *bvh); !placed && place_markers(before, *mesh, *bvh))
+      return placed.error();
+  return std::nullopt;
 }
 
 std::filesystem::path StudioSession::autosave_path() const {

@@ -193,7 +193,12 @@ class StudioSession {
  private:
   // "; warning: …" for each of the loaded take's warnings (units, axes), for command messages.
   std::string animation_warnings() const;
-  StudioSession(Scene scene) : stack_(std::move(scene)) {}
+  StudioSession(Scene scene) : stack_(std::move(scene)) {
+    stack_.set_check([this](const Scene& before, const Scene& after) { return refused_on_mesh(before, after); });
+  }
+  // What a scene command's scene would not open with (a marker or region vertex the mesh lacks, a marker
+  // far off it, a mesh that does not load), where the scene before it would: the reader's messages.
+  std::optional<Error> refused_on_mesh(const Scene& before, const Scene& after) const;
   Expected<bool> load_scene_mesh();
   Expected<std::string> place_template(const CommandArguments& a);
   Expected<std::string> cut_opening(const CommandArguments& a);

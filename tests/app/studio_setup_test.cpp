@@ -202,6 +202,46 @@ TEST(StudioSetup, AHeadAtNoStandardScaleGetsItsUnitFromTheLandmarks) {
   EXPECT_NE(told->find("one mesh unit 0.1 cm, not 1 cm"), std::string::npos) << *told;
 }
 
+// A command refuses what the scene reader would refuse with this mesh, with the reader's message, and
+// changes nothing: the scene saved after it always opens.
+TEST(StudioSetup, CommandsRefuseWhatTheSceneWouldNotOpenWith) {
+  auto dir = test::temporary_dir();
+  for (const char* file : {"default.json", "default_head.obj", "default_take.trc"})
+    std::filesystem::copy_file(test::source_dir() / "scenes" / file, dir / file);
+  auto session = StudioSession::open(dir / "default.json");
+  ASSERT_TRUE(session.ok()) << session.error().message;
+  StudioSession& s = **session;
+  const Scene before = s.scene();
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {R"(move_marker {"name": "chin", "vertex": 99999999})", "vertex 99999999 is out of range (the mesh has"},
+      {R"(move_marker {"name": "chin", "position": [1e8, 0, 0]})", "is too far from the mesh"},
+      {R"(set_mesh {"path": "missing.obj"})", "missing.obj: cannot open"},
+      {R"(set_region {"vertices": [99999999]})", "region: vertex 99999999 is out of range"}};
+  for (const auto& [line, message] : cases) {
+    const size_t space = line.find(' ');
+    auto ran = s.run({line.substr(0, space), line.substr(space + 1)});
+    ASSERT_FALSE(ran.ok()) << line;
+    EXPECT_NE(ran.error().message.find(message), std::string::npos) << line << ": " << ran.error().message;
+    EXPECT_EQ(ran.error().message.rfind(line.substr(0, space) + ": ", 0), 0u) << ran.error().message;
+    EXPECT_TRUE(s.scene() == before) << line;
+  }
+  EXPECT_FALSE(s.stack().can_undo());
+  // What is right still runs, and the scene saved opens.
+  ASSERT_TRUE(s.run({"move_marker", R"({"name": "chin", "vertex": 10})"}).ok());
+  ASSERT_TRUE(s.run({"save", "{}"}).ok());
+  EXPECT_TRUE(StudioSession::open(dir / "default.json").ok());
+  // The reader's side: a scene file with a region vertex the mesh lacks is refused by name.
+  Scene broken = s.scene();
+  broken.region = {{0, 99999999}};
+  ASSERT_TRUE(save_scene(broken, dir / "broken.json").ok());
+  auto reopened = StudioSession::open(dir / "broken.json");
+  ASSERT_TRUE(reopened.ok());
+  (*reopened)->update();
+  ASSERT_TRUE((*reopened)->stage_error().has_value());
+  EXPECT_NE((*reopened)->stage_error()->message.find("region: vertex 99999999 is out of range"), std::string::npos)
+      << (*reopened)->stage_error()->message;
+}
+
 TEST(StudioSetup, ABoundaryDrawnFromNothingNeverInvalidatesTheScene) {
   auto session = StudioSession::open(test::source_dir() / "scenes/default.json");
   ASSERT_TRUE(session.ok()) << session.error().message;
