@@ -46,7 +46,12 @@ void check_new_marker_name(const Scene& scene, const Arguments& a, const std::st
 }
 
 void check_boundary_markers(const Scene& scene, const Arguments& a, const std::vector<std::string>& markers) {
-  for (const auto& name : markers) find_marker(scene, a, name);
+  for (size_t k = 0; k < markers.size(); ++k) {
+    find_marker(scene, a, markers[k]);
+    if (std::find(markers.begin(), markers.begin() + static_cast<long>(k), markers[k]) !=
+        markers.begin() + static_cast<long>(k))
+      a.fail(fmt::format("marker '{}' is given more than once", markers[k]));
+  }
 }
 
 // A marker's place: {"vertex": i} or {"position": [x, y, z]}.
@@ -315,6 +320,7 @@ const std::vector<Definition>& definitions() {
         "offsets the edge curve from marker `from` to `to` at the `from` end (units of the edge length)"},
        [](Scene& scene, const Arguments& a) {
          EdgeOffsetSpec offset{a.text("from"), a.text("to"), a.number("along"), a.number("across")};
+         if (auto wrong = edge_offset_error(offset.along, offset.across)) a.fail(*wrong);
          find_marker(scene, a, offset.from);
          find_marker(scene, a, offset.to);
          std::erase_if(scene.edge_offsets, [&](const auto& o) { return o.from == offset.from && o.to == offset.to; });

@@ -254,6 +254,8 @@ std::vector<std::string> read_marker_names(const Reader& reader, const json& ent
     reader.expect(names[k], at, json::value_t::string);
     std::string name = names[k].get<std::string>();
     if (!marker_at.count(name)) reader.fail(at, fmt::format("{} names unknown marker '{}'", owner, name));
+    if (std::find(out.begin(), out.end(), name) != out.end())
+      reader.fail(at, fmt::format("{} names marker '{}' more than once", owner, name));
     out.push_back(name);
   }
   return out;
@@ -716,6 +718,9 @@ Scene parse_or_throw(std::string_view text, const std::filesystem::path& path) {
           pointer + "/markers",
           fmt::format("boundary '{}' has {} markers; a {} needs at least {}", boundary.name, boundary.markers.size(),
                       boundary.kind == BoundaryKind::midline ? "midline" : "loop", minimum));
+    for (const auto& [key, value] : entry.items())
+      if (key != "name" && key != "kind" && key != "markers")
+        reader.fail(pointer + "/" + key, fmt::format("boundary '{}': unknown key '{}'", boundary.name, key));
     scene.boundaries.push_back(boundary);
   }
 
@@ -764,7 +769,7 @@ Scene parse_or_throw(std::string_view text, const std::filesystem::path& path) {
       offset.along = along.get<double>();
     if (const json& across = reader.member(entry, pointer, "across", type::number_float, false); !across.is_null())
       offset.across = across.get<double>();
-    if (!std::isfinite(offset.along) || !std::isfinite(offset.across)) reader.fail(pointer, "offset is not finite");
+    if (auto wrong = edge_offset_error(offset.along, offset.across)) reader.fail(pointer, *wrong);
     for (const auto& [key, value] : entry.items())
       if (key != "from" && key != "to" && key != "along" && key != "across")
         reader.fail(pointer + "/" + key, fmt::format("edge offset: unknown key '{}'", key));
@@ -854,6 +859,14 @@ std::vector<std::string> scene_warnings(std::string_view text, const std::filesy
 
 Expected<bool> save_scene(const Scene& scene, const std::filesystem::path& path) {
   return write_file_atomically(path, scene_json(scene));
+}
+
+std::optional<std::string> edge_offset_error(double along, double across) {
+  if (!std::isfinite(along) || !std::isfinite(across)) return std::string("offset is not finite");
+  if (std::abs(along) > max_edge_offset || std::abs(across) > max_edge_offset)
+    return fmt::format("offset along {:.6g}, across {:.6g} is beyond ±{} of the edge's length (the surface folds)",
+                       along, across, max_edge_offset);
+  return std::nullopt;
 }
 
 std::string scene_json(const Scene& scene) {

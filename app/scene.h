@@ -163,6 +163,10 @@ Expected<std::array<double, 2>> example_gate(const nlohmann::json& value);
 Expected<Scene> parse_scene(std::string_view text, const std::filesystem::path& path);
 Expected<Scene> load_scene(const std::filesystem::path& path);
 std::string scene_json(const Scene& scene);
+// Why an edge offset (along, across: shares of the edge's length) is refused: not finite, or beyond
+// ±max_edge_offset, where the control surface folds; nullopt when it is fine.
+constexpr double max_edge_offset = 0.5;
+std::optional<std::string> edge_offset_error(double along, double across);
 Expected<bool> save_scene(const Scene& scene, const std::filesystem::path& path);  // atomic
 
 // Unknown keys found while parsing, as "file:line: unknown key 'x'" lines.

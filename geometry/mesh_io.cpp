@@ -477,6 +477,18 @@ Scan scan_stl(const std::filesystem::path& path, std::string_view text) {
     if (text.size() < 84 + 50 * static_cast<size_t>(triangles))
       fail(path, 0, fmt::format("binary STL declares {} triangles but is only {} bytes", triangles, text.size()));
     if (triangles == 0) fail(path, 0, "no triangles");
+    // Every corner's raw floats, before OpenMesh welds corners by position (a NaN corner would become
+    // another vertex's copy and the triangle come apart).
+    for (uint32_t t = 0; t < triangles; ++t)
+      for (int corner = 0; corner < 3; ++corner)
+        for (int k = 0; k < 3; ++k) {
+          float value;
+          std::memcpy(&value, text.data() + 84 + 50 * static_cast<size_t>(t) + 12 + 12 * corner + 4 * k, 4);
+          if (!std::isfinite(value) || std::abs(value) > 1e9f)
+            fail(path, 0,
+                 fmt::format("triangle {} corner {} has the coordinate {} (not a finite number within \u00b11e9)", t,
+                             corner, value));
+        }
     scan.faces = triangles;
   } else {
     // Every "vertex x y z" line has three finite numbers (OpenMesh would keep a NaN as a vertex).

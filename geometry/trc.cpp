@@ -186,6 +186,11 @@ MarkerTake parse_trc_or_throw(std::string_view text, const std::filesystem::path
     take.warnings.push_back(fmt::format(
         "the header declares {} frames (NumFrames) but the file holds {} whole rows: reading those (is it cut short?)",
         *declared, take.frames.size()));
+  if (declared && *declared < static_cast<long long>(take.frames.size()))
+    take.warnings.push_back(fmt::format(
+        "the header declares {} frames (NumFrames) but the file holds {} rows: reading them all (is the header "
+        "out of date?)",
+        *declared, take.frames.size()));
   return take;
 }
 

@@ -113,6 +113,18 @@ TEST(Scene, ErrorsNameFileLineAndKey) {
             std::string::npos);
   EXPECT_NE(error_of(replace(example, R"(["brow_L", "brow_R"])", R"(["brow_L", "brow_L"])")).find("more than one"),
             std::string::npos);
+  // A marker twice in a boundary, an unknown key in one, an edge offset where the surface folds.
+  EXPECT_NE(error_of(replace(example, R"(["lip0", "lip1", "lip2", "lip3"])", R"(["lip0", "lip1", "lip2", "lip1"])"))
+                .find("boundary 'mouth' names marker 'lip1' more than once"),
+            std::string::npos);
+  EXPECT_NE(error_of(replace(example, R"("kind": "mouth",)", R"("kind": "mouth", "closed": true,)"))
+                .find("boundary 'mouth': unknown key 'closed'"),
+            std::string::npos);
+  EXPECT_NE(error_of(replace(example, R"("topology": {"mode": "conforming"} })",
+                             R"("topology": {"mode": "conforming"},
+  "edge_offsets": [{"from": "lip0", "to": "lip1", "along": 1e30, "across": 0}] })"))
+                .find("is beyond ±0.5 of the edge's length"),
+            std::string::npos);
   EXPECT_NE(error_of(replace(example, R"("mesh": "head.obj",)", "")).find("missing required key 'mesh'"),
             std::string::npos);
   EXPECT_EQ(error_of("{\n  \"format\": \"facewarp-scene\",\n  \"version\": 1,,\n}"),
@@ -192,6 +204,9 @@ TEST(Scene, PiecesAndMotionsRoundTripAndNameWhatIsWrong) {
             "\"head\") (pieces/0/motion)");
   EXPECT_NE(error_of(replace(text, R"(["chin", "lip2", "lip3"])", R"(["chin", "lip2"])")).find("at least 3 markers"),
             std::string::npos);
+  // One marker three times is not a rigid motion of three markers.
+  EXPECT_EQ(error_of(replace(text, R"(["chin", "lip2", "lip3"])", R"(["chin", "chin", "chin"])")),
+            "scene.json:11: motion 'jaw' names marker 'chin' more than once (motions/0/markers/1)");
   EXPECT_NE(error_of(replace(text, R"("name": "upper teeth")", R"("name": "lower teeth")")).find("given twice"),
             std::string::npos);
   EXPECT_NE(

@@ -3,7 +3,9 @@
 #include "geometry/mesh_io.h"
 
 #include <algorithm>
+#include <cstring>
 #include <fstream>
+#include <limits>
 
 #include <cmath>
 #include <cstdint>
@@ -181,6 +183,14 @@ TEST(MeshIo, OffPlyAndStl) {
   EXPECT_EQ(binary_stl->positions.size(), 4u);
   EXPECT_EQ(binary_stl->triangles.size(), 2u);
   EXPECT_EQ(binary_stl->positions[2], glm::dvec3(0, 1, 0));
+  // A NaN corner is refused before OpenMesh welds corners by position, naming the triangle and corner.
+  std::string with_nan = binary;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  std::memcpy(with_nan.data() + 84 + 50 + 12 + 12 * 2 + 4, &nan, 4);
+  auto refused = load_mesh(write("nan.stl", with_nan));
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.error().message.find("triangle 1 corner 2 has the coordinate nan"), std::string::npos)
+      << refused.error().message;
 }
 
 // Three triangles on one edge: OpenMesh duplicates vertices to stay manifold; they map back.

@@ -291,6 +291,13 @@ TEST(Trc, CutShortFilesReadTheirWholeRowsWithAWarning) {
   ASSERT_TRUE(fewer.ok()) << fewer.error().message;
   EXPECT_EQ(fewer->frames.size(), 1u);
   EXPECT_EQ(fewer->warnings.size(), 1u);
+  // More rows than declared: all read, and warned (the header is out of date).
+  auto more =
+      parse_trc(header("DataRate\tNumFrames\tUnits", "60\t1\tmm") + row + "2\t0.1\t1\t2\t3\t4\t5\t6\n", "more.trc");
+  ASSERT_TRUE(more.ok()) << more.error().message;
+  EXPECT_EQ(more->frames.size(), 2u);
+  EXPECT_EQ(more->warnings, (std::vector<std::string>{"the header declares 1 frames (NumFrames) but the file holds 2 "
+                                                      "rows: reading them all (is the header out of date?)"}));
   // As declared: nothing to say.
   auto whole = parse_trc(header("DataRate\tNumFrames\tUnits", "60\t1\tmm") + row, "whole.trc");
   ASSERT_TRUE(whole.ok()) << whole.error().message;
