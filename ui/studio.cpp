@@ -357,7 +357,9 @@ int run_studio(const StudioOptions& options) {
         fmt::print(stderr, "facewarp: error: {}\n", text.error().message);
         return failed;
       }
-      auto ran = studio.session().run_script(options.script, [&](const Command& command) {
+      auto ran = studio.session().run_script(options.script, [&](const Command& command) -> Expected<std::string> {
+        // A signal stops the script between commands; the edits so far are kept below.
+        if (stop_signal) return Error{"stopped by a signal before this command; the rest of the script was not run"};
         auto result = studio.action(command);
         if (result && command.name == "screenshot") {
           one_frame(1.0 / 60);
@@ -398,6 +400,10 @@ int run_studio(const StudioOptions& options) {
         (*context)->swap_buffers();
         if (!options.probe.empty()) (void)write_file_atomically(options.probe, studio.probe().dump());
       }
+    }
+    if (stop_signal) {
+      fmt::print(stderr, "facewarp: stopped by a signal\n");
+      status = failed;
     }
     // Leaving with unsaved edits (the window closed, a signal, the end of a script) keeps them.
     if (studio.session().has_edits_to_keep()) {

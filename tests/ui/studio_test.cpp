@@ -10,6 +10,7 @@
 #include <random>
 #include <set>
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -197,6 +198,27 @@ TEST(Studio, AHeadlessRunKeepsUnsavedEdits) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("unsaved changes kept in " + (dir / "default.autosave.json").string()), std::string::npos)
       << r.output;
+  auto kept = load_scene(dir / "default.autosave.json");
+  ASSERT_TRUE(kept.ok()) << kept.error().message;
+  EXPECT_GE(kept->marker_index("chin_tip"), 0);
+}
+
+// SIGTERM stops a script between commands: the edits so far are kept, the run says so and fails.
+TEST(Studio, ASignalStopsAScriptBetweenCommandsAndKeepsTheEdits) {
+  auto dir = test::temporary_dir();
+  auto scene = copy_default_scene(dir);
+  std::string script = "rename_marker {\"name\": \"chin\", \"to\": \"chin_tip\"}\n";
+  for (int k = 0; k < 400; ++k)
+    script += "screenshot {\"path\": \"" + (dir / fmt::format("shot_{}.png", k % 4)).string() + "\"}\n";
+  ASSERT_TRUE(write_file_atomically(dir / "long.txt", script).ok());
+  // The signal once the script is under way (its second screenshot written).
+  test::Run r =
+      run_command("bash -c '" + std::string(FACEWARP_BINARY) + " studio " + scene.string() + " --headless --script " +
+                  (dir / "long.txt").string() + " & pid=$!; for i in $(seq 600); do [ -e " +
+                  (dir / "shot_1.png").string() + " ] && break; sleep 0.1; done; kill -TERM $pid; wait $pid'");
+  EXPECT_NE(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("stopped by a signal before this command"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("unsaved changes kept in"), std::string::npos) << r.output;
   auto kept = load_scene(dir / "default.autosave.json");
   ASSERT_TRUE(kept.ok()) << kept.error().message;
   EXPECT_GE(kept->marker_index("chin_tip"), 0);
