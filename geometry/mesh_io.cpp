@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <map>
+#include <numeric>
 #include <sstream>
 
 #include <zlib.h>
@@ -12,6 +13,7 @@
 #include <OpenMesh/Core/Mesh/PolyMesh_ArrayKernelT.hh>
 
 #include <fmt/format.h>
+#include <glm/geometric.hpp>
 
 #include "geometry/file_io.h"
 
@@ -638,14 +640,18 @@ Mesh load_mesh_or_throw(const std::filesystem::path& path) {
         uv = source.texcoord2D(source.to_vertex_handle(halfedge));
       uvs.push_back({uv[0], uv[1]});
     }
-    // A face's halfedge points at its first corner in file order, so the fan starts there.
-    for (size_t k = 1; k + 1 < corners.size(); ++k) {
-      mesh.triangles.push_back({corners[0], corners[k], corners[k + 1]});
+    // A face's halfedge points at its first corner in file order, so the fan starts there. A polygon
+    // that is not convex in its plane is cut into ears instead (a fan would flip triangles over); its
+    // triangles are then written back as triangles.
+    std::vector<glm::dvec3> points;
+    for (int c : corners) points.push_back(mesh.positions[static_cast<size_t>(c)]);
+    for (const auto& [a, b, c] : polygon_triangles(points)) {
+      mesh.triangles.push_back({corners[a], corners[b], corners[c]});
       mesh.triangle_polygon.push_back(mesh.polygon_count);
       if (halfedge_uvs || vertex_uvs) {
-        mesh.corner_uvs.push_back(uvs[0]);
-        mesh.corner_uvs.push_back(uvs[k]);
-        mesh.corner_uvs.push_back(uvs[k + 1]);
+        mesh.corner_uvs.push_back(uvs[a]);
+        mesh.corner_uvs.push_back(uvs[b]);
+        mesh.corner_uvs.push_back(uvs[c]);
       }
     }
     ++mesh.polygon_count;
@@ -657,6 +663,75 @@ Mesh load_mesh_or_throw(const std::filesystem::path& path) {
 }
 
 }  // namespace
+
+std::vector<std::array<int, 3>> polygon_triangles(std::span<const glm::dvec3> points) {
+  const int n = static_cast<int>(points.size());
+  std::vector<std::array<int, 3>> triangles;
+  if (n < 3) return triangles;
+  // The polygon's plane (Newell's normal) and its corners in it.
+  glm::dvec3 normal(0.0);
+  for (int k = 0; k < n; ++k) {
+    const glm::dvec3 &p = points[k], &q = points[(k + 1) % n];
+    normal += glm::dvec3((p.y - q.y) * (p.z + q.z), (p.z - q.z) * (p.x + q.x), (p.x - q.x) * (p.y + q.y));
+  }
+  const double length = glm::length(normal);
+  auto fan = [&] {
+    for (int k = 1; k + 1 < n; ++k) triangles.push_back({0, k, k + 1});
+    return triangles;
+  };
+  // A triangle, a quad (the shapes of a blendshape rig must share their triangles, and a quad folds only
+  // where the rig moves it so), a polygon with no area: as the file has it.
+  if (n <= 4 || !(length > 0.0)) return fan();
+  normal /= length;
+  const glm::dvec3 u = glm::normalize(std::abs(normal.x) < 0.9 ? glm::cross(normal, glm::dvec3(1, 0, 0))
+                                                               : glm::cross(normal, glm::dvec3(0, 1, 0)));
+  const glm::dvec3 v = glm::cross(normal, u);
+  std::vector<glm::dvec2> flat(static_cast<size_t>(n));
+  for (int k = 0; k < n; ++k) flat[static_cast<size_t>(k)] = {glm::dot(points[k], u), glm::dot(points[k], v)};
+  auto turn = [&](int a, int b, int c) {
+    const glm::dvec2 ab = flat[static_cast<size_t>(b)] - flat[static_cast<size_t>(a)],
+                     ac = flat[static_cast<size_t>(c)] - flat[static_cast<size_t>(a)];
+    return ab.x * ac.y - ab.y * ac.x;
+  };
+  // Two edges that are not neighbours crossing: no triangles follow such a polygon.
+  auto crosses = [&](int a, int b, int c, int d) {
+    const double t1 = turn(a, b, c), t2 = turn(a, b, d), t3 = turn(c, d, a), t4 = turn(c, d, b);
+    return ((t1 > 0.0 && t2 < 0.0) || (t1 < 0.0 && t2 > 0.0)) && ((t3 > 0.0 && t4 < 0.0) || (t3 < 0.0 && t4 > 0.0));
+  };
+  for (int i = 0; i < n; ++i)
+    for (int j = i + 2; j < n; ++j)
+      if ((j + 1) % n != i && crosses(i, (i + 1) % n, j, (j + 1) % n)) return fan();
+  bool convex = true;
+  for (int k = 0; k < n && convex; ++k) convex = turn(k, (k + 1) % n, (k + 2) % n) >= 0.0;
+  if (convex) return fan();
+  // Ear clipping: a corner whose triangle turns the polygon's way and holds no other corner.
+  std::vector<int> left(static_cast<size_t>(n));
+  std::iota(left.begin(), left.end(), 0);
+  auto inside = [&](int p, int a, int b, int c) {
+    return turn(a, b, p) > 0.0 && turn(b, c, p) > 0.0 && turn(c, a, p) > 0.0;
+  };
+  while (left.size() > 3) {
+    const size_t m = left.size();
+    bool clipped = false;
+    for (size_t k = 0; k < m && !clipped; ++k) {
+      const int a = left[(k + m - 1) % m], b = left[k], c = left[(k + 1) % m];
+      if (!(turn(a, b, c) > 0.0)) continue;
+      bool empty = true;
+      for (int p : left)
+        if (p != a && p != b && p != c && inside(p, a, b, c)) empty = false;
+      if (!empty) continue;
+      triangles.push_back({a, b, c});
+      left.erase(left.begin() + static_cast<long>(k));
+      clipped = true;
+    }
+    if (!clipped) {  // only rounding leaves no ear: the rest as a fan
+      for (size_t k = 1; k + 1 < left.size(); ++k) triangles.push_back({left[0], left[k], left[k + 1]});
+      return triangles;
+    }
+  }
+  triangles.push_back({left[0], left[1], left[2]});
+  return triangles;
+}
 
 bool is_mesh_file(const std::filesystem::path& path) {
   std::string name = path.filename().string();

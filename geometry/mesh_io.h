@@ -3,8 +3,12 @@
 // (STL, which has no shared vertices, numbers them by first appearance).
 #pragma once
 
+#include <array>
 #include <filesystem>
+#include <optional>
+#include <span>
 #include <string>
+#include <vector>
 
 #include "geometry/expected.h"
 #include "geometry/mesh.h"
@@ -12,6 +16,12 @@
 namespace facewarp {
 
 Expected<Mesh> load_mesh(const std::filesystem::path& path);
+
+// A polygon's triangles, by corner index: the fan from corner 0 (as files mean their polygons) for a
+// triangle, a quad, a convex polygon or one whose edges cross in its plane; for a polygon of five or
+// more corners that is not convex, its ears cut off, every triangle turning the polygon's way (a fan
+// would fold some over).
+std::vector<std::array<int, 3>> polygon_triangles(std::span<const glm::dvec3> points);
 // Whether load_mesh reads files of this name (.obj, .ply, .off, .stl, each also gzipped; any case).
 bool is_mesh_file(const std::filesystem::path& path);
 // The file's name without its mesh extension and .gz: "head.obj.gz" → "head".

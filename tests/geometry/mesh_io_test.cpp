@@ -10,7 +10,9 @@
 #include <cmath>
 #include <cstdint>
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
+#include <glm/geometric.hpp>
 
 #include "geometry/file_io.h"
 #include "test_support.h"
@@ -191,6 +193,47 @@ TEST(MeshIo, OffPlyAndStl) {
   ASSERT_FALSE(refused.ok());
   EXPECT_NE(refused.error().message.find("triangle 1 corner 2 has the coordinate nan"), std::string::npos)
       << refused.error().message;
+}
+
+// A star 12-gon (not convex): cut into ears, every triangle turning the polygon's way and the area whole
+// (a fan from its first corner flipped 4 of its 10 triangles); a convex quad stays the fan written back
+// as one quad.
+TEST(MeshIo, ANonConvexPolygonIsCutIntoEarsWithoutFlips) {
+  std::string obj;
+  const int n = 12;
+  double area = 0.0;
+  std::vector<glm::dvec2> star;
+  for (int k = 0; k < n; ++k) {
+    const double r = k % 2 ? 0.4 : 1.0, angle = 2.0 * M_PI * k / n;
+    star.push_back({r * std::cos(angle), r * std::sin(angle)});
+    obj += fmt::format("v {} {} 0\n", star.back().x, star.back().y);
+  }
+  for (int k = 0; k < n; ++k) area += 0.5 * (star[k].x * star[(k + 1) % n].y - star[(k + 1) % n].x * star[k].y);
+  obj += "f";
+  for (int k = 1; k <= n; ++k) obj += fmt::format(" {}", k);
+  obj += "\n";
+  auto mesh = load_mesh(write("star.obj", obj));
+  ASSERT_TRUE(mesh.ok()) << mesh.error().message;
+  ASSERT_EQ(mesh->triangles.size(), 10u);
+  double sum = 0.0;
+  for (const auto& t : mesh->triangles) {
+    const glm::dvec3 &a = mesh->positions[t[0]], &b = mesh->positions[t[1]], &c = mesh->positions[t[2]];
+    const double signed_area = 0.5 * glm::cross(b - a, c - a).z;
+    EXPECT_GT(signed_area, 0.0);
+    sum += signed_area;
+  }
+  EXPECT_NEAR(sum, area, 1e-6);  // the file's coordinates read as floats
+  EXPECT_EQ(mesh->polygon_count, 1);
+  // A convex quad: the fan, one polygon when written back.
+  auto quad = load_mesh(write("quad.obj", "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n"));
+  ASSERT_TRUE(quad.ok());
+  EXPECT_EQ(quad->triangles, (std::vector<std::array<int, 3>>{{0, 1, 2}, {0, 2, 3}}));
+  EXPECT_EQ(face_corners(*quad).size(), 1u);
+  // A polygon whose edges cross, and a non-convex quad: the fan, as the file has it.
+  EXPECT_EQ(polygon_triangles(std::vector<glm::dvec3>{{0, 0, 0}, {2, 2, 0}, {2, 0, 0}, {0, 1, 0}, {-1, 0.5, 0}}),
+            (std::vector<std::array<int, 3>>{{0, 1, 2}, {0, 2, 3}, {0, 3, 4}}));
+  EXPECT_EQ(polygon_triangles(std::vector<glm::dvec3>{{0, 0, 0}, {2, 0, 0}, {0.5, 0.5, 0}, {0, 2, 0}}),
+            (std::vector<std::array<int, 3>>{{0, 1, 2}, {0, 2, 3}}));
 }
 
 // Three triangles on one edge: OpenMesh duplicates vertices to stay manifold; they map back.
