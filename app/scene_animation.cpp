@@ -16,6 +16,7 @@
 #include "app/markers.h"
 #include "geometry/bvh.h"
 #include "geometry/c3d.h"
+#include "geometry/file_io.h"
 #include "geometry/mesh_io.h"
 #include "geometry/mocap_csv.h"
 #include "geometry/template_fit.h"
@@ -152,7 +153,7 @@ Expected<MarkerTake> load_take(const std::filesystem::path& path, const std::str
 }
 
 std::string take_format(const std::filesystem::path& path) {
-  std::string extension = path.extension().string();
+  std::string extension = without_gz(path).extension().string();
   std::transform(extension.begin(), extension.end(), extension.begin(),
                  [](unsigned char c) { return std::tolower(c); });
   if (extension == ".trc" || extension == ".c3d" || extension == ".csv") return extension.substr(1);

@@ -439,9 +439,9 @@ MarkerTake read_c3d_or_throw(std::istream& file, const std::filesystem::path& pa
 }  // namespace
 
 Expected<MarkerTake> load_c3d(const std::filesystem::path& path) {
-  std::ifstream file(path, std::ios::binary);
-  if (!file) return Error{path.string() + ": cannot open the file"};
-  return catch_data_errors([&] { return read_c3d_or_throw(file, path); });
+  auto content = read_input_file(path);
+  if (!content) return content.error();
+  return parse_c3d(*content, path);
 }
 
 Expected<MarkerTake> parse_c3d(std::string_view bytes, const std::filesystem::path& path) {

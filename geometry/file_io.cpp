@@ -3,9 +3,14 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <sstream>
+#include <vector>
+
+#include <fmt/format.h>
+#include <zlib.h>
 
 #include <fcntl.h>
 #include <signal.h>
@@ -14,12 +19,64 @@
 namespace facewarp {
 
 Expected<std::string> read_file(const std::filesystem::path& path) {
+  std::error_code error;
+  const auto status = std::filesystem::status(path, error);
+  if (!error && std::filesystem::exists(status) && !std::filesystem::is_regular_file(status))
+    return Error{path.string() + ": not a regular file (" +
+                 (std::filesystem::is_directory(status)               ? "a folder"
+                  : status.type() == std::filesystem::file_type::fifo ? "a FIFO"
+                                                                      : "a device or socket") +
+                 ")"};
   std::ifstream in(path, std::ios::binary);
   if (!in) return Error{path.string() + ": cannot open: " + std::strerror(errno)};
   std::ostringstream content;
   content << in.rdbuf();
   if (in.bad()) return Error{path.string() + ": read error"};
   return content.str();
+}
+
+double max_input_megabytes() {
+  if (const char* text = std::getenv("FACEWARP_MAX_INPUT_MB")) {
+    char* end = nullptr;
+    const double value = std::strtod(text, &end);
+    if (end != text && *end == '\0' && value > 0.0) return value;
+  }
+  return 4096.0;
+}
+
+std::filesystem::path without_gz(const std::filesystem::path& path) {
+  std::string extension = path.extension().string();
+  std::transform(extension.begin(), extension.end(), extension.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return extension == ".gz" ? path.parent_path() / path.stem() : path;
+}
+
+Expected<std::string> read_input_file(const std::filesystem::path& path) {
+  auto compressed = read_file(path);
+  if (!compressed || without_gz(path) == path) return compressed;
+  z_stream stream{};
+  if (inflateInit2(&stream, 15 + 32) != Z_OK) return Error{path.string() + ": cannot start decompression"};
+  stream.next_in = reinterpret_cast<Bytef*>(compressed->data());
+  stream.avail_in = static_cast<uInt>(compressed->size());
+  const double limit = max_input_megabytes() * 1024.0 * 1024.0;
+  std::string out;
+  std::vector<char> buffer(1 << 16);
+  int status = Z_OK;
+  while (status == Z_OK) {
+    stream.next_out = reinterpret_cast<Bytef*>(buffer.data());
+    stream.avail_out = static_cast<uInt>(buffer.size());
+    status = inflate(&stream, Z_NO_FLUSH);
+    out.append(buffer.data(), buffer.size() - stream.avail_out);
+    if (static_cast<double>(out.size()) > limit) {
+      inflateEnd(&stream);
+      return Error{fmt::format("{}: decompresses to more than {:.0f} MB (FACEWARP_MAX_INPUT_MB raises the limit)",
+                               path.string(), max_input_megabytes())};
+    }
+    if (status == Z_BUF_ERROR && stream.avail_in == 0) break;
+  }
+  inflateEnd(&stream);
+  if (status != Z_STREAM_END) return Error{path.string() + ": not a complete gzip file"};
+  return out;
 }
 
 Expected<bool> write_file_atomically(const std::filesystem::path& path, std::string_view content) {

@@ -11,7 +11,15 @@
 
 namespace facewarp {
 
+// Regular files only: a folder, a FIFO or a device is refused by name (a FIFO would block the reader).
 Expected<std::string> read_file(const std::filesystem::path& path);
+// An input file as a reader takes it: read_file's, decompressed when its name ends in .gz (up to
+// max_input_megabytes() decompressed: a small file can inflate to fill the memory).
+Expected<std::string> read_input_file(const std::filesystem::path& path);
+// 4096 MB, or $FACEWARP_MAX_INPUT_MB.
+double max_input_megabytes();
+// PATH without a final .gz (any case).
+std::filesystem::path without_gz(const std::filesystem::path& path);
 Expected<bool> write_file_atomically(const std::filesystem::path& path, std::string_view content);
 
 // Whether the process `pid` runs (or cannot be told: another user's).

@@ -8,7 +8,6 @@
 #include <numeric>
 #include <sstream>
 
-#include <zlib.h>
 #include <OpenMesh/Core/IO/MeshIO.hh>
 #include <OpenMesh/Core/Mesh/PolyMesh_ArrayKernelT.hh>
 
@@ -522,34 +521,10 @@ std::string lowercase_extension(const std::filesystem::path& path) {
   return extension;
 }
 
-std::string gunzip(const std::filesystem::path& path, const std::string& compressed) {
-  z_stream stream{};
-  if (inflateInit2(&stream, 15 + 32) != Z_OK) fail(path, 0, "cannot start decompression");
-  stream.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(compressed.data()));
-  stream.avail_in = static_cast<uInt>(compressed.size());
-  std::string out;
-  char buffer[1 << 16];
-  int status = Z_OK;
-  while (status == Z_OK) {
-    stream.next_out = reinterpret_cast<Bytef*>(buffer);
-    stream.avail_out = sizeof buffer;
-    status = inflate(&stream, Z_NO_FLUSH);
-    out.append(buffer, sizeof buffer - stream.avail_out);
-    if (status == Z_BUF_ERROR && stream.avail_in == 0) break;
-  }
-  inflateEnd(&stream);
-  if (status != Z_STREAM_END) fail(path, 0, "not a complete gzip file");
-  return out;
-}
-
 Mesh load_mesh_or_throw(const std::filesystem::path& path) {
-  auto content = read_file(path);
+  auto content = read_input_file(path);
   if (!content) throw DataError(content.error().message);
-  std::string extension = lowercase_extension(path);
-  if (extension == ".gz") {
-    *content = gunzip(path, *content);
-    extension = lowercase_extension(path.stem());
-  }
+  const std::string extension = lowercase_extension(without_gz(path));
   Scan scan;
   if (extension == ".obj") {
     scan = scan_obj(path, *content);

@@ -429,7 +429,7 @@ Expected<MarkerTake> parse_csv_take(std::string_view text, const std::filesystem
 }
 
 Expected<MarkerTake> load_csv_take(const std::filesystem::path& path) {
-  auto content = read_file(path);
+  auto content = read_input_file(path);
   if (!content) return content.error();
   return parse_csv_take(*content, path);
 }

@@ -259,7 +259,7 @@ Expected<MarkerTake> parse_trc(std::string_view text, const std::filesystem::pat
 }
 
 Expected<MarkerTake> load_trc(const std::filesystem::path& path) {
-  auto content = read_file(path);
+  auto content = read_input_file(path);
   if (!content) return content.error();
   return parse_trc(*content, path);
 }

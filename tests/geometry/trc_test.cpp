@@ -2,14 +2,18 @@
 // save then load is bit-exact, bad files are reported with file and line. Gap filling is tested in
 // gap_fill_test.cpp.
 #include "geometry/trc.h"
+#include "geometry/file_io.h"
 
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <fstream>
 #include <limits>
 
 #include <fmt/format.h>
+#include <sys/stat.h>
+
 #include <gtest/gtest.h>
 
 #include "test_support.h"
@@ -364,6 +368,40 @@ TEST(Trc, AUnitMayBeAMultipleOfOne) {
   EXPECT_EQ(scaled_unit(1.0, "cm"), "cm");
   EXPECT_EQ(length_text(0.478, "cm"), "0.478 cm");
   EXPECT_EQ(length_text(2.0, "0.29 cm"), "2 units (0.58 cm)");
+}
+
+// A take may be gzipped, as meshes may (the name says so); a FIFO or a folder is refused by name before
+// anything blocks on it; a gzip that inflates past the stated limit is refused with the limit.
+TEST(Trc, GzippedTakesAndOnlyRegularFiles) {
+  const std::string row = "1\t0\t1\t2\t3\t4\t5\t6\n";
+  const auto plain = write("zipped.trc", header("DataRate\tNumFrames\tUnits", "60\t1\tmm") + row);
+  ASSERT_EQ(std::system(("gzip -kf " + plain.string()).c_str()), 0);
+  auto zipped = load_trc(plain.string() + ".gz");
+  ASSERT_TRUE(zipped.ok()) << zipped.error().message;
+  auto unzipped = load_trc(plain);
+  ASSERT_TRUE(unzipped.ok());
+  EXPECT_EQ(zipped->frames, unzipped->frames);
+  EXPECT_EQ(zipped->names, unzipped->names);
+  EXPECT_EQ(without_gz("a/take.trc.GZ"), std::filesystem::path("a/take.trc"));
+
+  const auto fifo = plain.parent_path() / "pipe.trc";
+  std::filesystem::remove(fifo);
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  auto from_fifo = load_trc(fifo);
+  ASSERT_FALSE(from_fifo.ok());
+  EXPECT_EQ(from_fifo.error().message, fifo.string() + ": not a regular file (a FIFO)");
+  auto from_folder = load_trc(plain.parent_path());
+  ASSERT_FALSE(from_folder.ok());
+  EXPECT_NE(from_folder.error().message.find("not a regular file (a folder)"), std::string::npos);
+
+  ::setenv("FACEWARP_MAX_INPUT_MB", "0.00001", 1);
+  auto too_large = load_trc(plain.string() + ".gz");
+  ::unsetenv("FACEWARP_MAX_INPUT_MB");
+  ASSERT_FALSE(too_large.ok());
+  EXPECT_NE(too_large.error().message.find("decompresses to more than 0 MB (FACEWARP_MAX_INPUT_MB raises the limit)"),
+            std::string::npos)
+      << too_large.error().message;
+  EXPECT_EQ(max_input_megabytes(), 4096.0);
 }
 
 TEST(Trc, UnitsConvertExactlyWhereTheRatioIsExact) {
