@@ -328,6 +328,11 @@ Expected<GltfReport> write_glb(const std::filesystem::path& path, const Mesh& me
   for (int f = 0; f < frames; ++f) times[static_cast<size_t>(f)] = static_cast<float>(f / rate);
   tinygltf::Animation animation;
   animation.name = "take";
+  // The take's rate and the frame number of its first key, for importers that lay keys on frames.
+  tinygltf::Value::Object timing;
+  timing["frame_rate"] = tinygltf::Value(rate);
+  timing["first_frame"] = tinygltf::Value(options.first_frame);
+  animation.extras = tinygltf::Value(timing);
   int time_accessor = -1;
   auto add_channel = [&](const std::vector<float>& keys, int type, const char* what) {
     if (time_accessor < 0) time_accessor = add_floats(model, times, 1, TINYGLTF_TYPE_SCALAR, true, 0);

@@ -42,6 +42,7 @@ struct GltfOptions {
   double tolerance = 0.005;  // largest position error to aim for, in the mesh's units
   int max_targets = 64;      // at most this many morph targets for the basis (the error may then exceed the tolerance)
   std::vector<NamedTarget> named_targets;
+  int first_frame = 0;  // the take's frame number of the first frame, in the animation's extras
 };
 
 struct GltfReport {

@@ -272,6 +272,8 @@ Expected<BakeResult> bake(const Mesh& mesh, const SceneAnimation& animation, con
   BakeResult result;
   result.frames = total;
   if (format == BakeFormat::glb) {
+    GltfOptions gltf_options = options.gltf;
+    gltf_options.first_frame = animation.take.first_frame + range.first;
     int done = 0;
     auto gltf = write_glb(
         staging / "take.glb", written, total, animation.take.rate,
@@ -280,7 +282,7 @@ Expected<BakeResult> bake(const Mesh& mesh, const SceneAnimation& animation, con
           if (progress) progress(++done, 3 * total);
           return p;
         },
-        options.gltf);
+        gltf_options);
     if (!gltf) return gltf.error();
     files.push_back("take.glb");
     result.gltf = *gltf;

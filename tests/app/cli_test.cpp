@@ -93,6 +93,9 @@ TEST(Cli, SurfaceBindBakeAndBench) {
     const double height = position["max"][1].get<double>() - position["min"][1].get<double>();
     EXPECT_GT(height, 0.15);
     EXPECT_LT(height, 0.35);
+    // The take's rate and first frame, for importers that lay keys on frames.
+    EXPECT_EQ(document["animations"][0]["extras"]["frame_rate"], 30.0);
+    EXPECT_EQ(document["animations"][0]["extras"]["first_frame"], 1);
   }
   auto binary = run("bake " + scene + " --out " + quoted(dir / "ply") + " --frames 3:3 --format ply --binary");
   ASSERT_EQ(binary.exit_code, 0) << binary.output;
