@@ -122,14 +122,10 @@ std::string ply_bytes(const Mesh& mesh, const std::vector<std::vector<int>>& fac
   return bytes;
 }
 
-// The process id at the end of NAME after `marker` (".tmp-", ".facewarp-bake-"); 0 when there is none.
-long pid_after(const std::string& name, const std::string& marker) {
+// The process id at the end of NAME after the last `marker` (".tmp-", ".facewarp-bake-").
+std::optional<long> pid_after(const std::string& name, const std::string& marker) {
   const size_t at = name.rfind(marker);
-  if (at == std::string::npos || at + marker.size() == name.size() || name.size() - at - marker.size() > 9) return 0;
-  const std::string digits = name.substr(at + marker.size());
-  if (!std::all_of(digits.begin(), digits.end(), [](char c) { return std::isdigit(static_cast<unsigned char>(c)); }))
-    return 0;
-  return std::stol(digits);
+  return at == std::string::npos ? std::nullopt : parse_process_id(std::string_view(name).substr(at + marker.size()));
 }
 
 // The files the bake described by `manifest` wrote (the manifest itself aside): its "files", or for a
@@ -179,14 +175,14 @@ Expected<FolderContents> read_bake_folder(const std::filesystem::path& folder, c
       continue;
     }
     if (name.starts_with(".facewarp-bake-")) {
-      const long pid = pid_after(name, ".facewarp-bake-");
+      const long pid = pid_after(name, ".facewarp-bake-").value_or(0);
       if (name != staging_name && process_alive(pid))
         return Error{fmt::format("{}: another bake (process {}) is writing into this folder", folder.string(), pid)};
       std::filesystem::remove_all(entry.path(), error);
       continue;
     }
     // A write of a listed file that a kill interrupted.
-    if (const long pid = pid_after(name, ".tmp-");
+    if (const long pid = pid_after(name, ".tmp-").value_or(0);
         pid > 0 && listed.count(name.substr(0, name.rfind(".tmp-"))) && !process_alive(pid)) {
       std::filesystem::remove(entry.path(), error);
       continue;

@@ -545,8 +545,7 @@ std::optional<std::string> units_from_landmarks(const std::string& template_unit
   if (!template_mm || !scene_mm || !(scale > 0.0) || !std::isfinite(scale)) return std::nullopt;
   const double implied_mm = *template_mm / scale;
   if (implied_mm < 1.5 * *scene_mm && implied_mm > *scene_mm / 1.5) return std::nullopt;
-  const std::string base =
-      scene_units.substr(scene_units.find(' ') == std::string::npos ? 0 : scene_units.find(' ') + 1);
+  const std::string_view base = base_unit(scene_units);
   return scaled_unit(implied_mm / *millimetres_per_unit(base), base);
 }
 
@@ -744,13 +743,15 @@ Expected<TakeMatch> StudioSession::match_scene_take(const std::string& action) {
   return matched;
 }
 
+TakePlacement StudioSession::take_on_skin(const TakeMatch& matched) {
+  return place_take_on_surface(matched, *skin_near(pipeline(), mesh_check_.piece_of, marker_positions_).surface.bvh);
+}
+
 Expected<std::string> StudioSession::markers_from_take() {
   auto matched = match_scene_take("markers_from_take");
   if (!matched) return matched.error();
   const Scene& scene = stack_.scene();
-  // Where the take's markers are on this head (place_take_on_surface), on the skin the scene's markers are on.
-  const TakePlacement placement =
-      place_take_on_surface(*matched, *skin_near(pipeline(), mesh_check_.piece_of, marker_positions_).surface.bvh);
+  const TakePlacement placement = take_on_skin(*matched);
   const std::vector<glm::dvec3>& places = placement.places;
   Scene moved = scene;
   std::vector<std::string> added;
@@ -855,9 +856,7 @@ Expected<std::string> StudioSession::add_take_markers() {
   auto matched = match_scene_take("add_take_markers");
   if (!matched) return matched.error();
   const Scene& scene = stack_.scene();
-  // Where the take's markers are on this head, as markers_from_take puts them.
-  const TakePlacement placement =
-      place_take_on_surface(*matched, *skin_near(pipeline(), mesh_check_.piece_of, marker_positions_).surface.bvh);
+  const TakePlacement placement = take_on_skin(*matched);
   std::vector<glm::dvec3> places;
   std::vector<std::string> names;
   for (size_t m = 0; m < matched->rows.size(); ++m) {

@@ -206,6 +206,9 @@ class StudioSession {
   Expected<std::string> add_take_markers();
   // The scene's take matched with its markers (for `action`'s messages).
   Expected<TakeMatch> match_scene_take(const std::string& action);
+  // Where the matched take's markers are on this head (place_take_on_surface), on the skin the scene's
+  // markers are on.
+  TakePlacement take_on_skin(const TakeMatch& matched);
   Expected<std::string> markers_from_take();
   Expected<std::string> save_take_names(const CommandArguments& a);
   Expected<std::string> region_from_mask();

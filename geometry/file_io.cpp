@@ -90,6 +90,13 @@ bool process_alive(long pid) {
   return pid > 0 && (::kill(static_cast<pid_t>(pid), 0) == 0 || errno == EPERM);
 }
 
+std::optional<long> parse_process_id(std::string_view digits) {
+  if (digits.empty() || digits.size() > 9 ||
+      !std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; }))
+    return std::nullopt;
+  return std::stol(std::string(digits));
+}
+
 int remove_stale_temporaries(const std::filesystem::path& path) {
   const std::string prefix = path.filename().string() + ".tmp-";
   std::error_code error;
@@ -97,11 +104,9 @@ int remove_stale_temporaries(const std::filesystem::path& path) {
   const std::filesystem::path folder = path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
   for (const auto& entry : std::filesystem::directory_iterator(folder, error)) {
     const std::string name = entry.path().filename().string();
-    if (!name.starts_with(prefix) || name.size() == prefix.size()) continue;
-    const std::string digits = name.substr(prefix.size());
-    if (!std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; }) || digits.size() > 9)
-      continue;
-    if (process_alive(std::stol(digits))) continue;
+    if (!name.starts_with(prefix)) continue;
+    const auto pid = parse_process_id(std::string_view(name).substr(prefix.size()));
+    if (!pid || process_alive(*pid)) continue;
     std::error_code ignored;
     if (std::filesystem::remove(entry.path(), ignored)) ++removed;
   }

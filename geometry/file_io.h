@@ -4,6 +4,7 @@
 #pragma once
 
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -24,6 +25,8 @@ Expected<bool> write_file_atomically(const std::filesystem::path& path, std::str
 
 // Whether the process `pid` runs (or cannot be told: another user's).
 bool process_alive(long pid);
+// The process id that `digits` spell (the PID of a write's NAME.tmp-PID); nullopt for anything else.
+std::optional<long> parse_process_id(std::string_view digits);
 // Removes PATH.tmp-PID files that a killed write of PATH left (their process no longer runs); returns how
 // many.
 int remove_stale_temporaries(const std::filesystem::path& path);

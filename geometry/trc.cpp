@@ -322,12 +322,16 @@ std::string scaled_unit(double factor, std::string_view unit) {
   return fmt::format("{:.4g} {}", factor, unit);
 }
 
+std::string_view base_unit(std::string_view unit) {
+  const size_t space = unit.find(' ');
+  return space == std::string_view::npos ? unit : unit.substr(space + 1);
+}
+
 std::string length_text(double length, std::string_view units) {
   if (millimetres_per(units)) return fmt::format("{:.3g} {}", length, units);
-  const size_t space = units.find(' ');
-  auto scale = unit_scale(units, space == std::string_view::npos ? units : units.substr(space + 1));
+  auto scale = unit_scale(units, base_unit(units));
   if (!scale) return fmt::format("{:.3g} {}", length, units);
-  return fmt::format("{:.3g} units ({:.3g} {})", length, length * *scale, units.substr(space + 1));
+  return fmt::format("{:.3g} units ({:.3g} {})", length, length * *scale, base_unit(units));
 }
 
 Expected<double> unit_scale(std::string_view from, std::string_view to) {

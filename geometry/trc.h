@@ -82,6 +82,8 @@ Expected<double> unit_scale(std::string_view from, std::string_view to);
 // Millimetres in a length unit as unit_scale reads it; nullopt for anything else (a multiple must be
 // finite and > 0).
 std::optional<double> millimetres_per_unit(std::string_view unit);
+// The unit a multiple is of ("cm" for "0.29 cm"; a plain unit is its own).
+std::string_view base_unit(std::string_view unit);
 // The unit "F U" (F to 4 significant digits), or U alone when F is 1.
 std::string scaled_unit(double factor, std::string_view unit);
 // A length in `units` for the user: "1.2 cm", or for a multiple "4.1 units (1.2 cm)".

@@ -35,6 +35,14 @@ inline std::filesystem::path temporary_dir() {
   return dir;
 }
 
+// A copy of the default scene (its scene file, mesh and take) in `dir`, so that saving touches nothing of
+// the project's; returns the scene file.
+inline std::filesystem::path copy_default_scene(const std::filesystem::path& dir) {
+  for (const char* file : {"default.json", "default_head.obj", "default_take.trc"})
+    std::filesystem::copy_file(source_dir() / "scenes" / file, dir / file);
+  return dir / "default.json";
+}
+
 // A shell command's exit code and everything it printed (stdout and stderr).
 struct Run {
   int exit_code = -1;

@@ -349,9 +349,7 @@ TEST(Commands, TheSessionRebuildsOnlyWhatAnEditInvalidates) {
 // removes it.
 TEST(Commands, AutosaveKeepsUnsavedEditsUntilSaved) {
   auto dir = test::temporary_dir();
-  for (const char* file : {"default.json", "default_head.obj", "default_take.trc"})
-    std::filesystem::copy_file(test::source_dir() / "scenes" / file, dir / file);
-  auto session = StudioSession::open(dir / "default.json");
+  auto session = StudioSession::open(test::copy_default_scene(dir));
   ASSERT_TRUE(session.ok()) << session.error().message;
   StudioSession& s = **session;
   EXPECT_EQ(s.autosave_path(), dir / "default.autosave.json");

@@ -31,12 +31,7 @@ namespace {
 
 using test::run_command;
 
-// A copy of the default scene in a fresh folder (so that saving touches nothing of the project's).
-std::filesystem::path copy_default_scene(const std::filesystem::path& dir) {
-  for (const char* file : {"default.json", "default_head.obj", "default_take.trc"})
-    std::filesystem::copy_file(test::source_dir() / "scenes" / file, dir / file);
-  return dir / "default.json";
-}
+using test::copy_default_scene;
 
 TEST(Studio, PanelsMatchTheirReferenceScreenshots) {
   auto dir = test::temporary_dir();
