@@ -1,11 +1,11 @@
-# The facewarp executable, and the commands that join the scene pipeline (app/) with the GPU (gpu/)
-# without any user interface: render and wrinkles compare. The studio (ui/) uses them too.
+# The facewarp executable, and the commands that put a scene on the GPU (scene_gpu/) without any user
+# interface: render and wrinkles compare.
 add_library(facewarp_cli
   render_command.cpp
   wrinkle_compare.cpp
 )
 target_link_libraries(facewarp_cli
-  PUBLIC facewarp_app facewarp_gpu
+  PUBLIC facewarp_scene_gpu
   PRIVATE opencv::core opencv::imgproc opencv::imgcodecs fmt::fmt nlohmann_json::nlohmann_json)
 facewarp_warnings(facewarp_cli)
 

@@ -11,9 +11,9 @@
 #include "app/image_files.h"
 #include "app/mesh_picture.h"
 #include "app/scene_wrinkles.h"
-#include "cli/render_command.h"
 #include "geometry/file_io.h"
 #include "geometry/mesh_io.h"
+#include "scene_gpu/gpu_scene.h"
 
 namespace facewarp {
 namespace {

@@ -128,13 +128,6 @@ GlContext::~GlContext() {
   }
 }
 
-void GlContext::make_current() {
-  if (window_)
-    glfwMakeContextCurrent(window_);
-  else
-    eglMakeCurrent(egl_display_, EGL_NO_SURFACE, EGL_NO_SURFACE, egl_context_);
-}
-
 void GlContext::finish() {
   glFinish();
 }

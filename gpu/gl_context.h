@@ -21,7 +21,6 @@ class GlContext {
   GlContext(const GlContext&) = delete;
   GlContext& operator=(const GlContext&) = delete;
 
-  void make_current();
   void finish();  // waits until the GPU has done all the work given so far (for timing)
   GLFWwindow* glfw_window() const { return window_; }  // null for a headless context
   // The window's events, buffers and size (a headless context has none: no-ops, never closes).

@@ -111,10 +111,7 @@ class GpuDeformer {
 
   // For the renderer.
   const ControlSurface& surface() const { return surface_; }  // S' of the last deform()
-  const RigidTransform& rigid_motion() const { return rigid_; }
-  const glm::dvec3& centre() const { return centre_; }  // GPU positions are relative to it
-  int mesh_vertex_count() const { return mesh_vertex_count_; }
-  int render_vertex_count() const { return render_vertex_count_; }
+  const glm::dvec3& centre() const { return centre_; }        // GPU positions are relative to it
   int triangle_count() const { return triangle_count_; }
   // Binds the vertex array (and the patch buffer) and sets the deformation uniforms of `program`
   // (which must be in use).

@@ -92,7 +92,7 @@ add_executable(gpu_tests
   gpu/wrinkle_gpu_test.cpp
   gpu/wrinkle_cli_test.cpp
 )
-target_link_libraries(gpu_tests PRIVATE facewarp_cli opencv::core opencv::imgcodecs fmt::fmt GTest::gtest_main)
+target_link_libraries(gpu_tests PRIVATE facewarp_scene_gpu opencv::core opencv::imgcodecs fmt::fmt GTest::gtest_main)
 target_compile_definitions(gpu_tests PRIVATE ${FACEWARP_TEST_DEFINITIONS})
 target_include_directories(gpu_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 facewarp_warnings(gpu_tests)
@@ -110,3 +110,16 @@ target_include_directories(ui_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 facewarp_warnings(ui_tests)
 add_dependencies(ui_tests facewarp)
 gtest_discover_tests(ui_tests DISCOVERY_TIMEOUT 60)
+
+# The dependency rule between folders (tests/dependency_rule.cmake), on the tree and on a tree that breaks it.
+add_test(NAME DependencyRule.TheTreeKeepsIt
+         COMMAND ${CMAKE_COMMAND} -DSOURCE=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/dependency_rule.cmake)
+add_test(NAME DependencyRule.AnIncludeThatReachesUpFails
+         COMMAND ${CMAKE_COMMAND} -DSOURCE=${CMAKE_CURRENT_SOURCE_DIR}/dependency_rule
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/dependency_rule.cmake)
+set_tests_properties(DependencyRule.AnIncludeThatReachesUpFails PROPERTIES WILL_FAIL TRUE)
+add_test(NAME DependencyRule.TheFailureNamesEachInclude
+         COMMAND ${CMAKE_COMMAND} -DSOURCE=${CMAKE_CURRENT_SOURCE_DIR}/dependency_rule
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/dependency_rule.cmake)
+set_tests_properties(DependencyRule.TheFailureNamesEachInclude PROPERTIES
+  PASS_REGULAR_EXPRESSION "geometry/reaches_up.h:3: geometry/ includes ui/.*ui/reaches_up.cpp:3: ui/ includes cli/")

@@ -22,7 +22,7 @@ add_library(facewarp_ui
 target_include_directories(facewarp_ui PRIVATE ${IMGUI_INCLUDE_DIR})
 target_compile_definitions(facewarp_ui PRIVATE FACEWARP_DEFAULT_SCENE="${PROJECT_SOURCE_DIR}/scenes/default.json")
 target_link_libraries(facewarp_ui
-  PUBLIC facewarp_cli
+  PUBLIC facewarp_scene_gpu
   PRIVATE ${IMGUI_LIBRARY} ${STB_LIBRARY} glfw ${CMAKE_DL_LIBS} opencv::core opencv::imgproc opencv::imgcodecs fmt::fmt
           nlohmann_json::nlohmann_json)
 facewarp_warnings(facewarp_ui)

@@ -30,7 +30,7 @@ const std::vector<PanelEntry>& studio_panels() {
 const std::vector<StudioAction>& studio_actions() {
   static const std::vector<StudioAction> actions = {
       {{"show_panel",
-        R"({"name": "Setup" or "Markers" or "Boundaries" or "Topology" or "Surface" or "Binding" or "Animation"})",
+        R"({"name": "Setup" or "Markers" or "Boundaries" or "Topology" or "Surface" or "Binding" or "Pieces" or "Animation"})",
         "brings a panel to the front"},
        &Studio::show_panel_action},
       {{"select_marker", R"({"name": string})", "selects a marker"}, &Studio::select_marker_action},

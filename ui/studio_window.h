@@ -19,9 +19,9 @@
 #include <nlohmann/json_fwd.hpp>
 
 #include "app/studio_session.h"
-#include "cli/render_command.h"
 #include "geometry/example_shapes.h"
 #include "gpu/gpu_timer.h"
+#include "scene_gpu/gpu_scene.h"
 
 namespace facewarp {
 
@@ -41,6 +41,7 @@ enum PanelIndex {
   topology_panel,
   surface_panel,
   binding_panel,
+  pieces_panel,
   animation_panel
 };
 

@@ -7,10 +7,10 @@
 #include "app/pipeline.h"
 #include "app/scene.h"
 #include "app/scene_deformer.h"
-#include "cli/render_command.h"
 #include "example_support.h"
 #include "gpu/gpu_deformer.h"
 #include "gpu_test_support.h"
+#include "scene_gpu/gpu_scene.h"
 
 namespace facewarp {
 namespace {

@@ -13,13 +13,13 @@
 #include "app/pipeline.h"
 #include "app/scene_animation.h"
 #include "app/scene_deformer.h"
-#include "cli/render_command.h"
 #include "geometry/mesh_io.h"
 #include "geometry/piece_motions.h"
 #include "geometry/shell_deformer.h"
 #include "geometry/texture_space.h"
 #include "gpu/gpu_deformer.h"
 #include "gpu_test_support.h"
+#include "scene_gpu/gpu_scene.h"
 #include "test_support.h"
 
 namespace facewarp {

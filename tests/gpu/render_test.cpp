@@ -10,10 +10,10 @@
 #include "app/pipeline.h"
 #include "app/scene_animation.h"
 #include "app/scene_binding.h"
-#include "cli/render_command.h"
 #include "gpu/gpu_timer.h"
 #include "gpu_test_support.h"
 #include "reference_images.h"
+#include "scene_gpu/gpu_scene.h"
 #include "test_support.h"
 
 namespace facewarp {
