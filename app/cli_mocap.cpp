@@ -11,31 +11,15 @@
 #include "app/cli.h"
 #include "app/cli_support.h"
 #include "app/scene_animation.h"
-#include "geometry/c3d.h"
 #include "geometry/file_io.h"
 #include "geometry/gap_fill.h"
-#include "geometry/mocap_csv.h"
+#include "geometry/take_formats.h"
 #include "geometry/trc.h"
 
 namespace facewarp {
 namespace {
 
 using namespace cli;
-
-std::string lower_extension(const std::filesystem::path& path) {
-  std::string extension = path.extension().string();
-  std::transform(extension.begin(), extension.end(), extension.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return extension;
-}
-
-Expected<MarkerTake> load_take(const std::filesystem::path& path) {
-  std::string extension = lower_extension(path);
-  if (extension == ".c3d") return load_c3d(path);
-  if (extension == ".trc") return load_trc(path);
-  if (extension == ".csv") return load_csv_take(path);
-  return Error{path.string() + ": unknown take format (expected .trc, .c3d or .csv)"};
-}
 
 int convert_command(const std::vector<std::string>& words) {
   std::string in, out_path;
@@ -44,14 +28,12 @@ int convert_command(const std::vector<std::string>& words) {
   command_line.positional("OUT", out_path, "the file to write (.trc, .c3d or .csv)");
   if (auto exit = command_line.parse(words)) return *exit;
   const std::filesystem::path out = out_path;
-  std::string extension = lower_extension(out);
-  if (extension != ".trc" && extension != ".csv" && extension != ".c3d")
-    return command_line.usage_error(fmt::format("{}: the output must be .trc, .c3d or .csv", out.string()));
-  auto take = load_take(in);
+  const TakeFormat* format = take_format_of(out);
+  if (!format || without_gz(out) != out)
+    return command_line.usage_error(fmt::format("{}: the output must be {}", out.string(), take_format_names(true)));
+  auto take = load_take_file(in);
   if (!take) return report_error(take.error());
-  auto saved = extension == ".trc"   ? save_trc(out, *take)
-               : extension == ".c3d" ? save_c3d(out, *take)
-                                     : save_csv_take(out, *take);
+  auto saved = format->save(out, *take);
   if (!saved) return report_error(saved.error());
   fmt::print("wrote {} ({} markers, {} frames)\n", out.string(), take->names.size(), take->frames.size());
   return ok;
@@ -65,7 +47,7 @@ int info_command(const std::vector<std::string>& words) {
   command_line.positional("FILE", file, "the take (.trc, .c3d or .csv)");
   command_line.flag("--json", json, "print it as JSON (facewarp-mocap-info)");
   if (auto exit = command_line.parse(words)) return *exit;
-  auto take = load_take(file);
+  auto take = load_take_file(file);
   if (!take) return report_error(take.error());
   // Gaps: runs of missing samples per marker, before any filling.
   std::vector<Gap> gaps = find_gaps(*take);

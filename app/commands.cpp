@@ -2,6 +2,7 @@
 
 #include "app/command_arguments.h"
 #include "app/name_table.h"
+#include "geometry/take_formats.h"
 #include "geometry/trc.h"
 
 #include <algorithm>
@@ -463,14 +464,14 @@ const std::vector<Definition>& definitions() {
         "sets the take, relative to the scene file, with its name table and clean-up (omitted keys keep their value)"},
        [](Scene& scene, const Arguments& a) {
          bool found = false;
-         for (const char* format : {"trc", "c3d", "csv"})
-           if (a.has(format)) {
-             if (found) a.fail("give only one of \"trc\", \"c3d\" or \"csv\"");
-             scene.animation = a.text(format);
-             scene.animation_format = format;
+         for (const TakeFormat& format : take_formats())
+           if (a.has(format.name)) {
+             if (found) a.fail("give only one of " + take_format_names());
+             scene.animation = a.text(format.name);
+             scene.animation_format = format.name;
              found = true;
            }
-         if (!found) a.fail("give one of \"trc\", \"c3d\" or \"csv\"");
+         if (!found) a.fail("give one of " + take_format_names());
          AnimationSpec& options = scene.animation_options;
          if (a.has("names") && a.raw("names").is_string()) {
            // A table file of the marker set's (app/name_table.h), relative to the scene.

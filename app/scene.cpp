@@ -12,6 +12,7 @@
 #include "app/json_locations.h"
 #include "app/name_table.h"
 #include "geometry/file_io.h"
+#include "geometry/take_formats.h"
 #include "geometry/trc.h"
 
 namespace facewarp {
@@ -427,11 +428,11 @@ void parse_animation(const Reader& reader, const json& animation, const std::map
                      Scene& scene) {
   using type = json::value_t;
   int takes = 0;
-  for (const char* format : {"trc", "c3d", "csv"})
-    if (const json& file = reader.member(animation, "/animation", format, type::string, false); !file.is_null()) {
+  for (const TakeFormat& format : take_formats())
+    if (const json& file = reader.member(animation, "/animation", format.name, type::string, false); !file.is_null()) {
       scene.animation = file.get<std::string>();
-      scene.animation_format = format;
-      if (scene.animation.empty()) reader.fail(fmt::format("/animation/{}", format), "the take's path is empty");
+      scene.animation_format = format.name;
+      if (scene.animation.empty()) reader.fail(fmt::format("/animation/{}", format.name), "the take's path is empty");
       ++takes;
     }
 
@@ -452,10 +453,13 @@ void parse_animation(const Reader& reader, const json& animation, const std::map
                     fmt::format("{}: unknown key '{}' (expected {})", pointer.substr(1), key, expected));
       }
   };
-  only_keys(animation, "/animation", {"trc", "c3d", "csv", "names", "gaps", "stabilise", "retarget", "axes"});
+  std::set<std::string> animation_keys = {"names", "gaps", "stabilise", "retarget", "axes"};
+  for (const TakeFormat& format : take_formats()) animation_keys.insert(format.name);
+  only_keys(animation, "/animation", animation_keys);
   if (auto found = animation.find("axes"); found != animation.end())
     spec.axes = read_axes(reader, *found, "/animation/axes");
-  if (takes != 1) reader.fail("/animation", "animation names one take: {\"trc\": …}, {\"c3d\": …} or {\"csv\": …}");
+  if (takes != 1)
+    reader.fail("/animation", fmt::format("animation names one take, under one of the keys {}", take_format_names()));
 
   json names = json::object();
   if (auto given = animation.find("names"); given != animation.end() && given->is_string()) {

@@ -15,10 +15,9 @@
 
 #include "app/markers.h"
 #include "geometry/bvh.h"
-#include "geometry/c3d.h"
 #include "geometry/file_io.h"
 #include "geometry/mesh_io.h"
-#include "geometry/mocap_csv.h"
+#include "geometry/take_formats.h"
 #include "geometry/template_fit.h"
 
 namespace facewarp {
@@ -147,17 +146,15 @@ SimilarityTransform performer_to_model(const SceneAnimation& animation) {
 }
 
 Expected<MarkerTake> load_take(const std::filesystem::path& path, const std::string& format) {
-  if (format == "c3d") return load_c3d(path);
-  if (format == "csv") return load_csv_take(path);
-  return load_trc(path);
+  const TakeFormat* row = take_format_named(format);
+  if (!row)
+    return Error{fmt::format("{}: unknown take format '{}' (expected {})", path.string(), format, take_format_names())};
+  return row->load(path);
 }
 
 std::string take_format(const std::filesystem::path& path) {
-  std::string extension = without_gz(path).extension().string();
-  std::transform(extension.begin(), extension.end(), extension.begin(),
-                 [](unsigned char c) { return std::tolower(c); });
-  if (extension == ".trc" || extension == ".c3d" || extension == ".csv") return extension.substr(1);
-  return "";
+  const TakeFormat* row = take_format_of(path);
+  return row ? row->name : "";
 }
 
 namespace {

@@ -22,6 +22,7 @@ add_library(fuzz_readers STATIC
   ${FACEWARP_ROOT}/geometry/trc.cpp
   ${FACEWARP_ROOT}/geometry/c3d.cpp
   ${FACEWARP_ROOT}/geometry/mocap_csv.cpp
+  ${FACEWARP_ROOT}/geometry/take_formats.cpp
   ${FACEWARP_ROOT}/geometry/mesh_io.cpp
   ${FACEWARP_ROOT}/geometry/mesh.cpp
   ${FACEWARP_ROOT}/geometry/mesh_setup.cpp

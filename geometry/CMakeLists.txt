@@ -18,6 +18,7 @@ add_library(facewarp_geometry
   trc.cpp
   c3d.cpp
   mocap_csv.cpp
+  take_formats.cpp
   gap_fill.cpp
   head_stabilisation.cpp
   retarget.cpp

@@ -18,6 +18,7 @@ add_executable(geometry_tests
   geometry/control_topology_test.cpp
   geometry/control_surface_test.cpp
   geometry/procedural_head_test.cpp
+  geometry/take_formats_test.cpp
   geometry/trc_test.cpp
   geometry/c3d_test.cpp
   geometry/mocap_csv_test.cpp
