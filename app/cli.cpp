@@ -225,9 +225,7 @@ int bind_command(const std::vector<std::string>& words) {
 
 int bake_command(const std::vector<std::string>& words) {
   std::vector<std::string> format_names;
-  for (BakeFormat format :
-       {BakeFormat::obj, BakeFormat::ply, BakeFormat::pc2, BakeFormat::mdd, BakeFormat::usda, BakeFormat::glb})
-    format_names.push_back(to_string(format));
+  for (const BakeFormatInfo& format : bake_formats()) format_names.push_back(format.name);
   std::string scene, out, format_name = "obj", up, units, weights_file;
   std::optional<std::string> frames;
   std::optional<double> tolerance;
@@ -269,8 +267,12 @@ int bake_command(const std::vector<std::string>& words) {
   options.format = *parse_bake_format(format_name);
   options.binary = binary;
   options.force = force;
-  if (binary && options.format != BakeFormat::ply) {
-    fmt::print(stderr, "facewarp bake: --binary is for --format ply\n");
+  const BakeFormatInfo& format = bake_format_info(options.format);
+  if (binary && !format.binary) {
+    std::vector<std::string> binary_formats;
+    for (const BakeFormatInfo& row : bake_formats())
+      if (row.binary) binary_formats.push_back(row.name);
+    fmt::print(stderr, "facewarp bake: --binary is for --format {}\n", fmt::join(binary_formats, ", "));
     return usage_error;
   }
   if (tolerance && !(*tolerance > 0.0)) {
@@ -279,8 +281,8 @@ int bake_command(const std::vector<std::string>& words) {
   }
   auto loaded = pipeline_or_report(scene, Stage::binding);
   if (!loaded) return failed;
-  // glTF's lengths are metres by its specification: a glb is converted unless told otherwise.
-  if (units.empty() && options.format == BakeFormat::glb) units.assign(1, 'm');
+  // A format with units of its own (glTF's metres) is converted unless told otherwise.
+  if (units.empty() && format.units) units.assign(format.units);
   auto frame = export_frame(loaded->scene, up, units);
   if (!frame) return report_error(frame.error());
   options.frame = *frame;
@@ -331,7 +333,8 @@ int bake_command(const std::vector<std::string>& words) {
     (*deformer)->deform(markers);
     return (*deformer)->positions();
   };
-  Progress progress(options.format == BakeFormat::glb ? "baking (three passes over the frames), step" : "baking frame");
+  Progress progress(format.passes > 1 ? fmt::format("baking ({} passes over the frames), step", format.passes)
+                                      : std::string("baking frame"));
   nlohmann::json about = {{"scene", std::filesystem::absolute(loaded->scene.path).string()},
                           {"deformer", to_string(chosen.kind)},
                           {"take", std::filesystem::absolute(loaded->scene.resolve(loaded->scene.animation)).string()}};

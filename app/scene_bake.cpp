@@ -1,6 +1,7 @@
 #include "app/scene_bake.h"
 
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <cstring>
 #include <set>
@@ -41,31 +42,6 @@ Expected<BakeRange> parse_frame_range(const std::string& text, const SceneAnimat
     return Error{
         fmt::format("frame range {}:{} is outside the take's frames {}:{}", *a, *b, first_number, last_number)};
   return BakeRange{*a - first_number, *b - first_number};
-}
-
-std::optional<BakeFormat> parse_bake_format(const std::string& name) {
-  for (BakeFormat format :
-       {BakeFormat::obj, BakeFormat::ply, BakeFormat::pc2, BakeFormat::mdd, BakeFormat::usda, BakeFormat::glb})
-    if (name == to_string(format)) return format;
-  return std::nullopt;
-}
-
-const char* to_string(BakeFormat format) {
-  switch (format) {
-    case BakeFormat::obj:
-      return "obj";
-    case BakeFormat::ply:
-      return "ply";
-    case BakeFormat::pc2:
-      return "pc2";
-    case BakeFormat::mdd:
-      return "mdd";
-    case BakeFormat::usda:
-      return "usda";
-    case BakeFormat::glb:
-      return "glb";
-  }
-  return "obj";
 }
 
 Expected<ExportFrame> export_frame(const Scene& scene, const std::string& up, const std::string& units) {
@@ -206,7 +182,144 @@ double meters_per_unit(const std::string& units) {
   return scale ? *scale : 0.01;
 }
 
+// What a format's writer is given (the staging folder, the mesh as read and in the written convention,
+// the take's frames first..last and their positions in that convention) and what it adds to the bake:
+// its files by name, the manifest's entries, the result.
+struct BakeWrite {
+  const std::filesystem::path &folder, &staging;
+  const Mesh& mesh;
+  Mesh& written;
+  const std::function<const std::vector<glm::dvec3>&(int)>& positions;
+  int first, last;   // frame indices into the take
+  int first_number;  // the take's frame number of index 0
+  double rate;
+  const BakeOptions& options;
+  const std::function<void(int, int)>& progress;
+  std::vector<std::string>& files;
+  nlohmann::ordered_json& manifest;
+  BakeResult& result;
+  int total() const { return last - first + 1; }
+  void done(int f) const {
+    if (progress) progress(f - first + 1, total());
+  }
+};
+
+// One mesh file per frame, DIR/frame_NNNN.obj|ply.
+Expected<bool> write_frame_meshes(BakeWrite& w) {
+  const BakeFormat format = w.options.format;
+  const auto faces = face_corners(w.mesh);
+  for (int f = w.first; f <= w.last; ++f) {
+    const auto& p = w.positions(f);
+    const std::string name = fmt::format("frame_{:04d}.{}", w.first_number + f, to_string(format));
+    w.files.push_back(name);
+    Expected<bool> saved = true;
+    if (format == BakeFormat::obj) {
+      w.written.positions = p;
+      saved = write_file_atomically(w.staging / name, obj_text(w.written));
+    } else {
+      saved = write_file_atomically(w.staging / name, ply_bytes(w.mesh, faces, p, w.options.binary));
+    }
+    if (!saved) return saved.error();
+    w.done(f);
+  }
+  return true;
+}
+
+// One point cache, DIR/take.pc2|mdd|usda (app/mesh_caches.h).
+Expected<bool> write_point_cache(BakeWrite& w, CacheFormat cache_format) {
+  const ExportFrame& frame = w.options.frame;
+  CacheInfo info{.frames = w.total(),
+                 .first_frame = w.first_number + w.first,
+                 .rate = w.rate,
+                 .up_axis = static_cast<char>(std::toupper(to_string(frame.axes.up).back())),
+                 .meters_per_unit = meters_per_unit(frame.units)};
+  if (cache_format == CacheFormat::usda && frame.axes.up != glm::ivec3(0, 1, 0) && frame.axes.up != glm::ivec3(0, 0, 1))
+    return Error{fmt::format("{}: USD's upAxis is Y or Z; bake with --up y or --up z (the scene is {}-up)",
+                             w.folder.string(), to_string(frame.axes.up))};
+  auto cache = open_point_cache(cache_format, w.staging / cache_file_name(cache_format), w.written, info);
+  w.files.push_back(cache_file_name(cache_format));
+  if (!cache) return cache.error();
+  for (int f = w.first; f <= w.last; ++f) {
+    if (auto added = (*cache)->add(w.positions(f)); !added) return added.error();
+    w.done(f);
+  }
+  return (*cache)->finish();
+}
+
+// One binary glTF, DIR/take.glb: the take as morph targets (app/gltf_export.h), three passes over the frames.
+Expected<bool> write_gltf(BakeWrite& w) {
+  GltfOptions gltf_options = w.options.gltf;
+  gltf_options.first_frame = w.first_number + w.first;
+  int done = 0;
+  auto gltf = write_glb(
+      w.staging / "take.glb", w.written, w.total(), w.rate,
+      [&](int f) {
+        auto p = w.positions(w.first + f);
+        if (w.progress) w.progress(++done, 3 * w.total());
+        return p;
+      },
+      gltf_options);
+  if (!gltf) return gltf.error();
+  w.files.push_back("take.glb");
+  w.result.gltf = *gltf;
+  w.manifest["gltf"] = {{"targets", gltf->targets},
+                        {"tolerance", w.options.gltf.tolerance},
+                        {"max_error", gltf->max_error},
+                        {"rms_error", gltf->rms_error},
+                        {"worst_frame", w.first_number + w.first + gltf->worst_frame},
+                        {"file_vertices", gltf->vertices},
+                        {"head_motion_on_node", gltf->head_motion}};
+  return true;
+}
+
+struct BakeFormatRow {
+  BakeFormatInfo info;
+  Expected<bool> (*write)(BakeWrite&);
+};
+constexpr std::array<BakeFormatRow, 6> bake_format_rows = {{
+    {{BakeFormat::obj, "obj"}, write_frame_meshes},
+    {{BakeFormat::ply, "ply", nullptr, true}, write_frame_meshes},
+    {{BakeFormat::pc2, "pc2"}, [](BakeWrite& w) { return write_point_cache(w, CacheFormat::pc2); }},
+    {{BakeFormat::mdd, "mdd"}, [](BakeWrite& w) { return write_point_cache(w, CacheFormat::mdd); }},
+    {{BakeFormat::usda, "usda"}, [](BakeWrite& w) { return write_point_cache(w, CacheFormat::usda); }},
+    // glTF's lengths are metres by its specification.
+    {{BakeFormat::glb, "glb", "m", false, 3}, write_gltf},
+}};
+
+const BakeFormatRow& bake_format_row(BakeFormat format) {
+  for (const BakeFormatRow& row : bake_format_rows)
+    if (row.info.format == format) return row;
+  return bake_format_rows[0];
+}
+
+auto bake_writer(BakeFormat format) {
+  return bake_format_row(format).write;
+}
+
 }  // namespace
+
+std::span<const BakeFormatInfo> bake_formats() {
+  static const std::vector<BakeFormatInfo> infos = [] {
+    std::vector<BakeFormatInfo> list;
+    for (const auto& row : bake_format_rows) list.push_back(row.info);
+    return list;
+  }();
+  return infos;
+}
+
+const BakeFormatInfo& bake_format_info(BakeFormat format) {
+  return bake_format_row(format).info;
+}
+
+std::optional<BakeFormat> parse_bake_format(const std::string& name) {
+  for (const auto& row : bake_format_rows)
+    if (name == row.info.name) return row.info.format;
+  return std::nullopt;
+}
+
+const char* to_string(BakeFormat format) {
+  return bake_format_row(format).info.name;
+}
 
 Expected<BakeResult> bake(const Mesh& mesh, const SceneAnimation& animation, const FrameDeform& deform,
                           const std::filesystem::path& folder, const BakeOptions& options,
@@ -267,68 +380,22 @@ Expected<BakeResult> bake(const Mesh& mesh, const SceneAnimation& animation, con
 
   BakeResult result;
   result.frames = total;
-  if (format == BakeFormat::glb) {
-    GltfOptions gltf_options = options.gltf;
-    gltf_options.first_frame = animation.take.first_frame + range.first;
-    int done = 0;
-    auto gltf = write_glb(
-        staging / "take.glb", written, total, animation.take.rate,
-        [&](int f) {
-          auto p = frame_positions(range.first + f);
-          if (progress) progress(++done, 3 * total);
-          return p;
-        },
-        gltf_options);
-    if (!gltf) return gltf.error();
-    files.push_back("take.glb");
-    result.gltf = *gltf;
-    manifest["gltf"] = {{"targets", gltf->targets},
-                        {"tolerance", options.gltf.tolerance},
-                        {"max_error", gltf->max_error},
-                        {"rms_error", gltf->rms_error},
-                        {"worst_frame", animation.take.first_frame + range.first + gltf->worst_frame},
-                        {"file_vertices", gltf->vertices},
-                        {"head_motion_on_node", gltf->head_motion}};
-  } else if (format == BakeFormat::pc2 || format == BakeFormat::mdd || format == BakeFormat::usda) {
-    const CacheFormat cache_format = format == BakeFormat::pc2   ? CacheFormat::pc2
-                                     : format == BakeFormat::mdd ? CacheFormat::mdd
-                                                                 : CacheFormat::usda;
-    CacheInfo info{.frames = total,
-                   .first_frame = animation.take.first_frame + range.first,
-                   .rate = animation.take.rate,
-                   .up_axis = static_cast<char>(std::toupper(to_string(frame.axes.up).back())),
-                   .meters_per_unit = meters_per_unit(frame.units)};
-    if (cache_format == CacheFormat::usda && frame.axes.up != glm::ivec3(0, 1, 0) &&
-        frame.axes.up != glm::ivec3(0, 0, 1))
-      return Error{fmt::format("{}: USD's upAxis is Y or Z; bake with --up y or --up z (the scene is {}-up)",
-                               folder.string(), to_string(frame.axes.up))};
-    auto cache = open_point_cache(cache_format, staging / cache_file_name(cache_format), written, info);
-    files.push_back(cache_file_name(cache_format));
-    if (!cache) return cache.error();
-    for (int f = range.first; f <= last; ++f) {
-      if (auto added = (*cache)->add(frame_positions(f)); !added) return added.error();
-      if (progress) progress(f - range.first + 1, total);
-    }
-    if (auto finished = (*cache)->finish(); !finished) return finished.error();
-  } else {
-    const auto faces = face_corners(mesh);
-    for (int f = range.first; f <= last; ++f) {
-      const auto& p = frame_positions(f);
-      int number = animation.take.first_frame + f;
-      const std::string name = fmt::format("frame_{:04d}.{}", number, to_string(format));
-      const std::filesystem::path file = staging / name;
-      files.push_back(name);
-      Expected<bool> saved = true;
-      if (format == BakeFormat::obj) {
-        written.positions = p;
-        saved = write_file_atomically(file, obj_text(written));
-      } else {
-        saved = write_file_atomically(file, ply_bytes(mesh, faces, p, options.binary));
-      }
-      if (!saved) return saved.error();
-      if (progress) progress(f - range.first + 1, total);
-    }
-  }
+  const std::function<const std::vector<glm::dvec3>&(int)> positions_of = frame_positions;
+  BakeWrite write{folder,
+                  staging,
+                  mesh,
+                  written,
+                  positions_of,
+                  range.first,
+                  last,
+                  animation.take.first_frame,
+                  animation.take.rate,
+                  options,
+                  progress,
+                  files,
+                  manifest,
+                  result};
+  if (auto wrote = bake_writer(format)(write); !wrote) return wrote.error();
   for (const auto& [name, text] : options.extra_files) {
     if (auto saved = write_file_atomically(staging / name, text); !saved) return saved.error();
     files.push_back(name);

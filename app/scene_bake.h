@@ -19,7 +19,18 @@
 namespace facewarp {
 
 enum class BakeFormat { obj, ply, pc2, mdd, usda, glb };
-// "obj", "ply", "pc2", "mdd", "usda", "glb"; nullopt for anything else.
+// The bake formats, one row each (scene_bake.cpp's table, which names each format's writer): what the
+// command line offers and checks, and what the bake writes.
+struct BakeFormatInfo {
+  BakeFormat format;
+  const char* name;             // "obj", "ply", "pc2", "mdd", "usda", "glb"
+  const char* units = nullptr;  // the units written unless told otherwise ("m" for glb); null: the scene's
+  bool binary = false;          // offers --binary
+  int passes = 1;               // passes over the take's frames (progress counts them all)
+};
+std::span<const BakeFormatInfo> bake_formats();
+const BakeFormatInfo& bake_format_info(BakeFormat format);
+// A row's format by its name; nullopt for anything else.
 std::optional<BakeFormat> parse_bake_format(const std::string& name);
 const char* to_string(BakeFormat format);
 

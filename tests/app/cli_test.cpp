@@ -65,6 +65,11 @@ TEST(Cli, SurfaceBindBakeAndBench) {
   EXPECT_FALSE(std::filesystem::exists(dir / "bake/frame_0013.obj"));
   EXPECT_EQ(run("bake " + scene + " --out " + quoted(dir / "bake") + " --frames 1:999").exit_code, 1);
   EXPECT_EQ(run("bake " + scene + " --out " + quoted(dir / "bake") + " --format fbx").exit_code, 2);
+  // --binary is offered by the formats that have it (bake_formats()), refused for the others.
+  auto binary_obj = run("bake " + scene + " --out " + quoted(dir / "binary") + " --format obj --binary");
+  EXPECT_EQ(binary_obj.exit_code, 2);
+  EXPECT_NE(binary_obj.output.find("--binary is for --format ply"), std::string::npos) << binary_obj.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "binary"));
   // Every cache format, and the export options: a glTF Y-up in metres states its basis' error.
   for (const char* format : {"pc2", "mdd", "usda"}) {
     auto cached = run("bake " + scene + " --out " + quoted(dir / format) + " --frames 10:12 --format " + format);
@@ -74,6 +79,7 @@ TEST(Cli, SurfaceBindBakeAndBench) {
   auto gltf = run("bake " + scene + " --out " + quoted(dir / "glb") + " --frames 1:30 --format glb --up y --units m");
   ASSERT_EQ(gltf.exit_code, 0) << gltf.output;
   EXPECT_NE(gltf.output.find("glTF: "), std::string::npos) << gltf.output;
+  EXPECT_NE(gltf.output.find("baking (3 passes over the frames), step 90/90 (100%)"), std::string::npos) << gltf.output;
   auto manifest = nlohmann::json::parse(*read_file(dir / "glb/bake.json"));
   EXPECT_EQ(manifest["units"], "m");
   EXPECT_LE(manifest["gltf"]["max_error"].get<double>(), 0.05e-3);
