@@ -64,40 +64,6 @@ Expected<ExportFrame> export_frame(const Scene& scene, const std::string& up, co
 
 namespace {
 
-template <class T>
-void append(std::string& bytes, T value) {
-  char raw[sizeof(T)];
-  std::memcpy(raw, &value, sizeof(T));
-  bytes.append(raw, sizeof(T));
-}
-
-// The input's faces (polygons kept, geometry/mesh.h: face_corners), in text or binary little-endian.
-std::string ply_bytes(const Mesh& mesh, const std::vector<std::vector<int>>& faces,
-                      const std::vector<glm::dvec3>& positions, bool binary) {
-  std::string bytes = fmt::format(
-      "ply\nformat {} 1.0\ncomment facewarp bake\nelement vertex {}\nproperty float x\nproperty float y\n"
-      "property float z\nelement face {}\nproperty list uchar int vertex_indices\nend_header\n",
-      binary ? "binary_little_endian" : "ascii", positions.size(), faces.size());
-  auto vertex = [&](int c) { return mesh.triangles[static_cast<size_t>(c) / 3][static_cast<size_t>(c) % 3]; };
-  if (binary) {
-    bytes.reserve(bytes.size() + positions.size() * 12 + faces.size() * 17);
-    for (const auto& p : positions)
-      for (int k = 0; k < 3; ++k) append<float>(bytes, static_cast<float>(p[k]));
-    for (const auto& face : faces) {
-      append<uint8_t>(bytes, static_cast<uint8_t>(face.size()));
-      for (int c : face) append<int32_t>(bytes, vertex(c));
-    }
-    return bytes;
-  }
-  for (const auto& p : positions) bytes += fmt::format("{:.7g} {:.7g} {:.7g}\n", p.x, p.y, p.z);
-  for (const auto& face : faces) {
-    bytes += fmt::format("{}", face.size());
-    for (int c : face) bytes += fmt::format(" {}", vertex(c));
-    bytes += "\n";
-  }
-  return bytes;
-}
-
 // The process id at the end of NAME after the last `marker` (".tmp-", ".facewarp-bake-").
 std::optional<long> pid_after(const std::string& name, const std::string& marker) {
   const size_t at = name.rfind(marker);
@@ -207,7 +173,13 @@ struct BakeWrite {
 // One mesh file per frame, DIR/frame_NNNN.obj|ply.
 Expected<bool> write_frame_meshes(BakeWrite& w) {
   const BakeFormat format = w.options.format;
-  const auto faces = face_corners(w.mesh);
+  // The input's polygons, by vertex.
+  std::vector<std::vector<int>> faces;
+  for (const auto& corners : face_corners(w.mesh)) {
+    faces.emplace_back();
+    for (int c : corners)
+      faces.back().push_back(w.mesh.triangles[static_cast<size_t>(c) / 3][static_cast<size_t>(c) % 3]);
+  }
   for (int f = w.first; f <= w.last; ++f) {
     const auto& p = w.positions(f);
     const std::string name = fmt::format("frame_{:04d}.{}", w.first_number + f, to_string(format));
@@ -217,7 +189,11 @@ Expected<bool> write_frame_meshes(BakeWrite& w) {
       w.written.positions = p;
       saved = write_file_atomically(w.staging / name, obj_text(w.written));
     } else {
-      saved = write_file_atomically(w.staging / name, ply_bytes(w.mesh, faces, p, w.options.binary));
+      PlyContent ply;
+      ply.positions = p;
+      ply.faces = faces;
+      ply.comment = "facewarp bake";
+      saved = write_file_atomically(w.staging / name, ply_bytes(ply, w.options.binary));
     }
     if (!saved) return saved.error();
     w.done(f);

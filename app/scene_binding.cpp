@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/mesh_picture.h"
+#include "geometry/mesh_io.h"
 #include "geometry/mesh_setup.h"
 
 namespace facewarp {
@@ -254,22 +255,22 @@ Expected<bool> save_binding_picture(const std::filesystem::path& path, const Bin
 }
 
 std::string binding_colored_ply(const Binding& binding, const Mesh& mesh) {
-  double max_height = largest_height(binding);
-  std::string text = fmt::format(
-      "ply\nformat ascii 1.0\ncomment facewarp binding: colour = status, |h| for bound vertices\n"
-      "element vertex {}\nproperty float x\nproperty float y\nproperty float z\nproperty uchar red\n"
-      "property uchar green\nproperty uchar blue\nproperty float height\nproperty float status\n"
-      "element face {}\nproperty list uchar int vertex_indices\nend_header\n",
-      mesh.positions.size(), mesh.triangles.size());
-  for (size_t v = 0; v < mesh.positions.size(); ++v) {
-    const auto& b = binding.vertices[v];
-    auto [r, g, bl] = status_colour(b, max_height);
-    const auto& p = mesh.positions[v];
-    text += fmt::format("{:.7g} {:.7g} {:.7g} {} {} {} {:.6g} {}\n", p.x, p.y, p.z, r, g, bl, b.offset.z,
-                        static_cast<int>(b.status));
+  const double max_height = largest_height(binding);
+  std::vector<std::array<uint8_t, 3>> colours;
+  std::vector<double> height, status;
+  for (const auto& b : binding.vertices) {
+    const auto [r, g, bl] = status_colour(b, max_height);
+    colours.push_back({static_cast<uint8_t>(r), static_cast<uint8_t>(g), static_cast<uint8_t>(bl)});
+    height.push_back(b.offset.z);
+    status.push_back(static_cast<double>(static_cast<int>(b.status)));
   }
-  for (const auto& t : mesh.triangles) text += fmt::format("3 {} {} {}\n", t[0], t[1], t[2]);
-  return text;
+  std::vector<std::vector<int>> faces;
+  for (const auto& t : mesh.triangles) faces.push_back({t[0], t[1], t[2]});
+  return ply_bytes({.positions = mesh.positions,
+                    .colours = colours,
+                    .values = {{"height", height}, {"status", status}},
+                    .faces = faces,
+                    .comment = "facewarp binding: colour = status, |h| for bound vertices"});
 }
 
 }  // namespace facewarp
@@ -277,24 +278,23 @@ std::string binding_colored_ply(const Binding& binding, const Mesh& mesh) {
 namespace facewarp {
 
 std::string medial_surface_ply(const MedialSurface& medial) {
-  std::string body;
-  size_t count = 0;
-  for (size_t k = 0; k < medial.samples.size(); ++k) {
+  std::vector<glm::dvec3> poles;
+  std::vector<std::array<uint8_t, 3>> colours;
+  std::vector<double> radii;
+  for (size_t k = 0; k < medial.samples.size(); ++k)
     for (bool above : {true, false}) {
-      double radius = above ? medial.radius_above[k] : medial.radius_below[k];
+      const double radius = above ? medial.radius_above[k] : medial.radius_below[k];
       if (!std::isfinite(radius)) continue;
-      const glm::dvec3& p = above ? medial.pole_above[k] : medial.pole_below[k];
-      body += fmt::format("{:.7g} {:.7g} {:.7g} {} {} {} {:.6g}\n", p.x, p.y, p.z, above ? 240 : 40, above ? 140 : 90,
-                          above ? 20 : 230, radius);
-      ++count;
+      poles.push_back(above ? medial.pole_above[k] : medial.pole_below[k]);
+      colours.push_back(above ? std::array<uint8_t, 3>{240, 140, 20} : std::array<uint8_t, 3>{40, 90, 230});
+      radii.push_back(radius);
     }
-  }
-  return fmt::format(
-             "ply\nformat ascii 1.0\ncomment facewarp medial-surface approximation (Voronoi poles)\n"
-             "element vertex {}\nproperty float x\nproperty float y\nproperty float z\nproperty uchar red\n"
-             "property uchar green\nproperty uchar blue\nproperty float radius\nend_header\n",
-             count) +
-         body;
+  PlyContent ply;
+  ply.positions = poles;
+  ply.colours = colours;
+  ply.values = {{"radius", radii}};
+  ply.comment = "facewarp medial-surface approximation (Voronoi poles)";
+  return ply_bytes(ply);
 }
 
 }  // namespace facewarp

@@ -768,4 +768,54 @@ Expected<bool> save_obj(const std::filesystem::path& path, const Mesh& mesh) {
   return write_file_atomically(path, obj_text(mesh));
 }
 
+namespace {
+
+template <class T>
+void append_binary(std::string& bytes, T value) {
+  char raw[sizeof(T)];
+  std::memcpy(raw, &value, sizeof(T));
+  bytes.append(raw, sizeof(T));
+}
+
+}  // namespace
+
+std::string ply_bytes(const PlyContent& content, bool binary) {
+  const size_t n = content.positions.size();
+  std::string bytes = fmt::format("ply\nformat {} 1.0\n", binary ? "binary_little_endian" : "ascii");
+  if (!content.comment.empty()) bytes += "comment " + content.comment + "\n";
+  bytes += fmt::format("element vertex {}\nproperty float x\nproperty float y\nproperty float z\n", n);
+  const bool colours = content.colours.size() == n && n > 0;
+  if (colours) bytes += "property uchar red\nproperty uchar green\nproperty uchar blue\n";
+  for (const auto& [name, values] : content.values) bytes += fmt::format("property float {}\n", name);
+  if (!content.faces.empty())
+    bytes += fmt::format("element face {}\nproperty list uchar int vertex_indices\n", content.faces.size());
+  bytes += "end_header\n";
+  if (binary) {
+    for (size_t v = 0; v < n; ++v) {
+      for (int k = 0; k < 3; ++k) append_binary<float>(bytes, static_cast<float>(content.positions[v][k]));
+      if (colours)
+        for (uint8_t c : content.colours[v]) append_binary<uint8_t>(bytes, c);
+      for (const auto& [name, values] : content.values) append_binary<float>(bytes, static_cast<float>(values[v]));
+    }
+    for (const auto& face : content.faces) {
+      append_binary<uint8_t>(bytes, static_cast<uint8_t>(face.size()));
+      for (int i : face) append_binary<int32_t>(bytes, i);
+    }
+    return bytes;
+  }
+  for (size_t v = 0; v < n; ++v) {
+    const glm::dvec3& p = content.positions[v];
+    bytes += fmt::format("{:.7g} {:.7g} {:.7g}", p.x, p.y, p.z);
+    if (colours) bytes += fmt::format(" {} {} {}", content.colours[v][0], content.colours[v][1], content.colours[v][2]);
+    for (const auto& [name, values] : content.values) bytes += fmt::format(" {:.6g}", values[v]);
+    bytes += "\n";
+  }
+  for (const auto& face : content.faces) {
+    bytes += fmt::format("{}", face.size());
+    for (int i : face) bytes += fmt::format(" {}", i);
+    bytes += "\n";
+  }
+  return bytes;
+}
+
 }  // namespace facewarp

@@ -4,10 +4,12 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <filesystem>
 #include <optional>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "geometry/expected.h"
@@ -30,5 +32,18 @@ std::string mesh_file_stem(const std::filesystem::path& path);
 // Writes v (and vt, when the mesh has UVs) and f lines; atomic.
 Expected<bool> save_obj(const std::filesystem::path& path, const Mesh& mesh);
 std::string obj_text(const Mesh& mesh);
+
+// What a PLY file holds: per vertex its position, then a colour and float properties by name where given;
+// the faces as lists of vertex indices (none: a point cloud, with no face element).
+struct PlyContent {
+  std::span<const glm::dvec3> positions;
+  std::span<const std::array<uint8_t, 3>> colours;                      // empty, or one per vertex
+  std::vector<std::pair<std::string, std::span<const double>>> values;  // each one per vertex
+  std::span<const std::vector<int>> faces;
+  std::string comment;  // one line
+};
+// The PLY file in text (positions to 7 significant digits, values to 6) or binary little-endian (floats,
+// colours as uchar, faces as a uchar count and int indices).
+std::string ply_bytes(const PlyContent& content, bool binary = false);
 
 }  // namespace facewarp

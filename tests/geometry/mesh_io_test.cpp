@@ -145,6 +145,39 @@ TEST(MeshIo, SaveAndLoadRoundTrip) {
   EXPECT_EQ(again->corner_uvs, mesh->corner_uvs);
 }
 
+// The one PLY writer: text and binary hold the same mesh (read back through load_mesh, quads kept as
+// their two triangles), with colours and named values in the header in order; no faces, no face element.
+TEST(MeshIo, PlyWrittenInTextAndBinaryReadsBack) {
+  const std::vector<glm::dvec3> positions = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0.5}, {2, 0.25, -1}};
+  const std::vector<std::vector<int>> faces = {{0, 1, 2, 3}, {1, 4, 2}};
+  const std::vector<std::array<uint8_t, 3>> colours(5, {10, 200, 30});
+  const std::vector<double> height = {0.5, -1, 2, 0, 3.25};
+  PlyContent ply;
+  ply.positions = positions;
+  ply.colours = colours;
+  ply.values = {{"height", height}};
+  ply.faces = faces;
+  ply.comment = "a test";
+  const std::string text = ply_bytes(ply);
+  EXPECT_EQ(text.substr(0, text.find("end_header")),
+            "ply\nformat ascii 1.0\ncomment a test\nelement vertex 5\nproperty float x\nproperty float y\n"
+            "property float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\nproperty float "
+            "height\nelement face 2\nproperty list uchar int vertex_indices\n");
+  EXPECT_NE(text.find("\n2 0.25 -1 10 200 30 3.25\n4 0 1 2 3\n3 1 4 2\n"), std::string::npos) << text;
+  for (bool binary : {false, true}) {
+    const auto path = write(binary ? "written_binary.ply" : "written_text.ply", ply_bytes(ply, binary));
+    auto mesh = load_mesh(path);
+    ASSERT_TRUE(mesh.ok()) << mesh.error().message;
+    ASSERT_EQ(mesh->positions.size(), positions.size());
+    for (size_t v = 0; v < positions.size(); ++v) EXPECT_EQ(mesh->positions[v], positions[v]) << binary;
+    EXPECT_EQ(mesh->polygon_count, 2) << binary;
+    EXPECT_EQ(mesh->triangles.size(), 3u) << binary;
+  }
+  PlyContent points;
+  points.positions = positions;
+  EXPECT_EQ(ply_bytes(points).find("element face"), std::string::npos);
+}
+
 TEST(MeshIo, OffPlyAndStl) {
   auto off = load_mesh(write("a.off", "OFF\n5 2 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n7 7 7\n4 0 1 2 3\n3 1 0 4\n"));
   ASSERT_TRUE(off.ok()) << off.error().message;
