@@ -32,6 +32,8 @@ find_package(fmt REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)  # command-line parsing (header-only), app/cli_support.cpp only
 find_package(TinyGLTF CONFIG REQUIRED)  # binary glTF export (app/gltf_export.cpp only)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBLO REQUIRED IMPORTED_TARGET liblo)  # live OSC streams (app/live_stream.cpp only)
 
 # The version `facewarp --version` prints: the project's, and the commit when built from a git checkout.
 set(FACEWARP_GIT_COMMIT "")

@@ -27,9 +27,11 @@ add_library(facewarp_app
   image_files.cpp
   scene_wrinkles.cpp
   cli_wrinkles.cpp
+  live_stream.cpp
+  cli_live.cpp
 )
 target_link_libraries(facewarp_app
   PUBLIC facewarp_geometry
-  PRIVATE TinyGLTF::TinyGLTF Eigen3::Eigen nlohmann_json::nlohmann_json CLI11::CLI11 opencv::core opencv::imgproc opencv::imgcodecs)
+  PRIVATE TinyGLTF::TinyGLTF PkgConfig::LIBLO Eigen3::Eigen nlohmann_json::nlohmann_json CLI11::CLI11 opencv::core opencv::imgproc opencv::imgcodecs)
 target_include_directories(facewarp_app PRIVATE "${PROJECT_BINARY_DIR}/generated")  # app/version.h
 facewarp_warnings(facewarp_app)

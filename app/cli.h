@@ -18,6 +18,7 @@ struct CliCommand {
 // Commands of the app layer, in the order of the help text.
 std::vector<CliCommand> app_commands();
 std::vector<CliCommand> mocap_commands();
+std::vector<CliCommand> live_commands();  // stream, record (app/cli_live.cpp)
 
 int run_cli(const std::vector<std::string>& arguments, const std::vector<CliCommand>& commands);
 

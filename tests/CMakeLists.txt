@@ -58,11 +58,12 @@ add_executable(app_tests
   app/mocap_scene_test.cpp
   app/jawmocap_test.cpp
   app/mocap_cli_test.cpp
+  app/live_stream_test.cpp
   app/wrinkles_test.cpp
   app/example_shapes_test.cpp
   app/photometric_real_data_test.cpp
 )
-target_link_libraries(app_tests PRIVATE facewarp_app fmt::fmt nlohmann_json::nlohmann_json GTest::gtest_main)
+target_link_libraries(app_tests PRIVATE facewarp_app PkgConfig::LIBLO fmt::fmt nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_definitions(app_tests PRIVATE ${FACEWARP_TEST_DEFINITIONS})
 target_include_directories(app_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 facewarp_warnings(app_tests)

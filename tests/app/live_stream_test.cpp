@@ -1,0 +1,232 @@
+// Live OSC streams on this machine's loopback: a take sent and recorded frame for frame (single
+// precision, order kept), frames dropped or reordered on the way recorded as gaps (exactly those), bad
+// packets counted and ignored, a sender that restarts picked up; and `facewarp stream` into `facewarp
+// record` at 120 Hz, as two processes.
+#include "app/live_stream.h"
+
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <set>
+
+#include <gtest/gtest.h>
+#include <lo/lo.h>
+
+#include "geometry/take_formats.h"
+#include "test_support.h"
+
+namespace facewarp {
+namespace {
+
+MarkerTake default_take() {
+  auto take = load_take_file(test::source_dir() / "scenes/default_take.trc");
+  if (!take) throw std::runtime_error(take.error().message);
+  return std::move(*take);
+}
+
+std::string to_port(int port) {
+  return "osc.udp://127.0.0.1:" + std::to_string(port);
+}
+
+// Sends `order` (frame indices of `take`, in the order given), polling after each send so that the
+// loopback's buffer never fills; returns what the receiver took, recorded.
+MarkerTake send_and_record(const MarkerTake& take, const std::vector<size_t>& order, OscReceiver& receiver,
+                           int32_t session = 7) {
+  auto sender = OscSender::open(to_port(receiver.port()));
+  EXPECT_TRUE(sender.ok());
+  TakeRecorder recorder;
+  for (size_t f : order) {
+    EXPECT_TRUE((*sender)->send(live_frame(take, f, session)).ok());
+    for (const auto& frame : receiver.poll(20)) recorder.add(frame);
+  }
+  for (int idle = 0; idle < 5; ++idle)
+    for (const auto& frame : receiver.poll(20)) recorder.add(frame);
+  return recorder.take();
+}
+
+// Whether frame g of `recorded` is frame f of `original` in single precision, every marker by name.
+bool same_frame(const MarkerTake& recorded, size_t g, const MarkerTake& original, size_t f) {
+  for (size_t m = 0; m < original.names.size(); ++m) {
+    const int r = recorded.marker_index(original.names[m]);
+    if (r < 0) return false;
+    if (recorded.frames[g][static_cast<size_t>(r)] != glm::dvec3(glm::vec3(original.frames[f][m]))) return false;
+  }
+  return true;
+}
+
+bool all_missing(const std::vector<glm::dvec3>& row) {
+  return std::none_of(row.begin(), row.end(), [](const glm::dvec3& p) { return is_measured(p); });
+}
+
+TEST(LiveStream, ATakeIsRecordedFrameForFrame) {
+  const MarkerTake take = default_take();
+  auto receiver = OscReceiver::listen("osc.udp://:0");
+  ASSERT_TRUE(receiver.ok()) << receiver.error().message;
+  ASSERT_GT((*receiver)->port(), 0);
+  std::vector<size_t> order(take.frames.size());
+  for (size_t f = 0; f < order.size(); ++f) order[f] = f;
+  const MarkerTake recorded = send_and_record(take, order, **receiver);
+  EXPECT_EQ(recorded.names, take.names);
+  EXPECT_EQ(recorded.first_frame, take.first_frame);
+  EXPECT_EQ(recorded.rate, take.rate);
+  EXPECT_EQ(recorded.units, take.units);
+  ASSERT_EQ(recorded.frames.size(), take.frames.size());
+  for (size_t f = 0; f < take.frames.size(); ++f) EXPECT_TRUE(same_frame(recorded, f, take, f)) << f;
+  EXPECT_EQ((*receiver)->stats().frames, static_cast<long>(take.frames.size()));
+  EXPECT_EQ((*receiver)->stats().malformed, 0);
+}
+
+TEST(LiveStream, DroppedAndReorderedFramesAreExactlyTheGaps) {
+  const MarkerTake take = default_take();
+  auto receiver = OscReceiver::listen("osc.udp://:0");
+  ASSERT_TRUE(receiver.ok()) << receiver.error().message;
+  // 1 % of the frames never sent (one in a hundred, starting at 17), and every 25th pair swapped: the
+  // later one overtakes, the earlier arrives late and is dropped.
+  std::vector<size_t> order;
+  std::set<size_t> gaps;
+  for (size_t f = 0; f < take.frames.size(); ++f) {
+    if (f % 100 == 17) {
+      gaps.insert(f);
+      continue;
+    }
+    if (f % 25 == 4 && f + 1 < take.frames.size() && (f + 1) % 100 != 17) {
+      order.push_back(f + 1);
+      order.push_back(f);
+      gaps.insert(f);
+      ++f;
+      continue;
+    }
+    order.push_back(f);
+  }
+  ASSERT_GE(gaps.size(), 6u);
+  const MarkerTake recorded = send_and_record(take, order, **receiver);
+  ASSERT_EQ(recorded.frames.size(), take.frames.size());
+  for (size_t f = 0; f < take.frames.size(); ++f) {
+    if (gaps.count(f))
+      EXPECT_TRUE(all_missing(recorded.frames[f])) << f;
+    else
+      EXPECT_TRUE(same_frame(recorded, f, take, f)) << f;
+  }
+  EXPECT_EQ((*receiver)->stats().out_of_order, static_cast<long>(gaps.size()) - 2);  // frames 17 and 117 not sent
+  // A marker occluded in a frame is a gap of that marker only.
+  MarkerTake occluded = take;
+  occluded.frames[3][5] = glm::dvec3(std::numeric_limits<double>::quiet_NaN());
+  auto again = OscReceiver::listen("osc.udp://:0");
+  ASSERT_TRUE(again.ok());
+  const MarkerTake with_gap = send_and_record(occluded, {2, 3, 4}, **again);
+  ASSERT_EQ(with_gap.frames.size(), 3u);
+  EXPECT_FALSE(is_measured(with_gap.frames[1][static_cast<size_t>(with_gap.marker_index(take.names[5]))]));
+  EXPECT_TRUE(is_measured(with_gap.frames[1][static_cast<size_t>(with_gap.marker_index(take.names[6]))]));
+}
+
+TEST(LiveStream, BadPacketsAreCountedAndIgnoredAndARestartIsPickedUp) {
+  const MarkerTake take = default_take();
+  auto receiver = OscReceiver::listen("osc.udp://:0");
+  ASSERT_TRUE(receiver.ok()) << receiver.error().message;
+  const int port = (*receiver)->port();
+  // Not OSC at all, through a plain UDP socket.
+  const int socket = ::socket(AF_INET, SOCK_DGRAM, 0);
+  sockaddr_in to{};
+  to.sin_family = AF_INET;
+  to.sin_port = htons(static_cast<uint16_t>(port));
+  to.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  const char garbage[] = "\x01\x02not an OSC packet";
+  ::sendto(socket, garbage, sizeof garbage, 0, reinterpret_cast<sockaddr*>(&to), sizeof to);
+  ::close(socket);
+  // A marker outside a bundle, an address of another space (twice: listed once), and a frame whose
+  // header announces more markers than it holds.
+  lo_address address = lo_address_new("127.0.0.1", std::to_string(port).c_str());
+  lo_send(address, "/facewarp/marker", "sfff", "chin", 1.0f, 2.0f, 3.0f);
+  lo_send(address, "/tracker/blendshapes", "f", 0.5f);
+  lo_send(address, "/tracker/blendshapes", "f", 0.25f);
+  lo_bundle short_bundle = lo_bundle_new(LO_TT_IMMEDIATE);
+  lo_message header = lo_message_new();
+  lo_message_add_int32(header, 1);
+  lo_message_add_double(header, 0.0);
+  lo_message_add_double(header, 30.0);
+  lo_message_add_string(header, "cm");
+  lo_message_add_int32(header, 3);
+  lo_message_add_int32(header, 2);
+  lo_bundle_add_message(short_bundle, "/facewarp/frame", header);
+  lo_send_bundle(address, short_bundle);
+  lo_bundle_free_recursive(short_bundle);
+  lo_address_free(address);
+  for (int k = 0; k < 5; ++k) EXPECT_TRUE((*receiver)->poll(20).empty());
+  const LiveStats& stats = (*receiver)->stats();
+  EXPECT_GE(stats.malformed, 4);
+  EXPECT_EQ(stats.frames, 0);
+  EXPECT_EQ(stats.unknown_addresses, std::vector<std::string>{"/tracker/blendshapes"});
+  // Then real frames; then the sender restarts (a new session) from the take's start again: both runs
+  // are taken, the second after the first in the recording.
+  auto sender = OscSender::open(to_port(port));
+  ASSERT_TRUE(sender.ok());
+  TakeRecorder recorder;
+  for (int32_t session : {11, 12})
+    for (size_t f = 0; f < 10; ++f) {
+      ASSERT_TRUE((*sender)->send(live_frame(take, f, session)).ok());
+      for (const auto& frame : (*receiver)->poll(20)) recorder.add(frame);
+    }
+  for (const auto& frame : (*receiver)->poll(50)) recorder.add(frame);
+  EXPECT_EQ(stats.frames, 20);
+  EXPECT_EQ(stats.restarts, 1);
+  const MarkerTake recorded = recorder.take();
+  ASSERT_EQ(recorded.frames.size(), 20u);
+  for (size_t f = 0; f < 20; ++f) EXPECT_TRUE(same_frame(recorded, f, take, f % 10)) << f;
+}
+
+TEST(LiveStream, UrlsAreChecked) {
+  EXPECT_FALSE(OscSender::open("udp://127.0.0.1:9000").ok());
+  EXPECT_FALSE(OscSender::open("osc.udp://:9000").ok());
+  auto bad_port = OscReceiver::listen("osc.udp://:99999");
+  ASSERT_FALSE(bad_port.ok());
+  EXPECT_NE(bad_port.error().message.find("the port must be a number up to 65535"), std::string::npos);
+  // A port already taken is refused by name.
+  auto first = OscReceiver::listen("osc.udp://:0");
+  ASSERT_TRUE(first.ok());
+  auto taken = OscReceiver::listen("osc.udp://:" + std::to_string((*first)->port()));
+  ASSERT_FALSE(taken.ok());
+  EXPECT_NE(taken.error().message.find("cannot listen there"), std::string::npos);
+}
+
+// The two commands as a user runs them: record listening (its first line says on which port), the default
+// take streamed into it at 120 Hz, the recording equal to the take frame for frame.
+TEST(LiveStream, StreamIntoRecordAt120Hz) {
+  const auto dir = test::temporary_dir();
+  const auto out = dir / "recorded.trc";
+  const std::string command = std::string(FACEWARP_BINARY) + " record --listen osc.udp://:0 --out " +
+                              test::quoted(out) + " --frames 144 --idle 20 2>&1";
+  FILE* record = ::popen(command.c_str(), "r");
+  ASSERT_NE(record, nullptr);
+  char line[256] = {};
+  ASSERT_NE(std::fgets(line, sizeof line, record), nullptr);
+  int port = 0;
+  ASSERT_EQ(std::sscanf(line, "listening on osc.udp://:%d", &port), 1) << line;
+  const auto sent = test::run("stream " + test::quoted(test::source_dir() / "scenes/default_take.trc") +
+                              " --to osc.udp://127.0.0.1:" + std::to_string(port) + " --rate 120");
+  EXPECT_EQ(sent.exit_code, 0) << sent.output;
+  EXPECT_NE(sent.output.find("sent 144 frames of 82 markers"), std::string::npos) << sent.output;
+  std::string output;
+  while (std::fgets(line, sizeof line, record)) output += line;
+  const int status = ::pclose(record);
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << output;
+  EXPECT_NE(output.find("144 frames of 82 markers from frame 1 at 120 Hz in cm; 0 frames never arrived"),
+            std::string::npos)
+      << output;
+  auto recorded = load_take_file(out);
+  ASSERT_TRUE(recorded.ok()) << recorded.error().message;
+  const MarkerTake take = default_take();
+  ASSERT_EQ(recorded->frames.size(), take.frames.size());
+  for (size_t f = 0; f < take.frames.size(); ++f) EXPECT_TRUE(same_frame(*recorded, f, take, f)) << f;
+  // Nothing to listen with: a clear error and a non-zero exit, no file.
+  const auto refused =
+      test::run("record --listen osc.udp://:" + std::to_string(port) + "x --out " + test::quoted(dir / "never.trc"));
+  EXPECT_NE(refused.exit_code, 0);
+  EXPECT_NE(refused.output.find("the port must be a number"), std::string::npos) << refused.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "never.trc"));
+}
+
+}  // namespace
+}  // namespace facewarp
