@@ -16,7 +16,7 @@ packages=(
   nlohmann-json3-dev libfmt-dev zlib1g-dev       # scene files, formatting, .gz meshes
   libcli11-dev                                   # the command line's options (header-only CLI11)
   libtinygltf-dev                                # binary glTF export
-  liblo-dev                                      # live marker streams (Open Sound Control)
+  liblo-dev python3-liblo                        # live marker streams (Open Sound Control); the Python sender example
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev  # pictures
   libgtest-dev libbenchmark-dev                  # tests and benchmarks
   libepoxy-dev libegl-dev libegl-mesa0 libgl1-mesa-dri  # OpenGL 4.3 through EGL (llvmpipe without a GPU)

@@ -9,6 +9,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
 #include <set>
 
@@ -189,6 +190,37 @@ TEST(LiveStream, UrlsAreChecked) {
   auto taken = OscReceiver::listen("osc.udp://:" + std::to_string((*first)->port()));
   ASSERT_FALSE(taken.ok());
   EXPECT_NE(taken.error().message.find("cannot listen there"), std::string::npos);
+}
+
+// The Python sender of the docs (tools/osc_sender_example.py, pyliblo from Debian's python3-liblo, run by
+// Debian's python3) into the receiver: its three markers on their circles, every frame.
+TEST(LiveStream, ThePythonSenderExampleIsReceived) {
+  auto receiver = OscReceiver::listen("osc.udp://:0");
+  ASSERT_TRUE(receiver.ok()) << receiver.error().message;
+  const std::string command = "/usr/bin/python3 " + test::quoted(test::source_dir() / "tools/osc_sender_example.py") +
+                              " " + std::to_string((*receiver)->port()) + " --frames 40 --rate 200 2>&1";
+  FILE* sender = ::popen(command.c_str(), "r");
+  ASSERT_NE(sender, nullptr);
+  TakeRecorder recorder;
+  for (int k = 0; k < 200 && recorder.frames() < 40; ++k)
+    for (const auto& frame : (*receiver)->poll(20)) recorder.add(frame);
+  std::string output;
+  char line[256];
+  while (std::fgets(line, sizeof line, sender)) output += line;
+  ASSERT_EQ(::pclose(sender), 0) << output << "(tools/setup.sh installs python3-liblo)";
+  const MarkerTake take = recorder.take();
+  ASSERT_EQ(take.frames.size(), 40u);
+  EXPECT_EQ(take.names, (std::vector<std::string>{"chin", "nose_tip", "brow_L"}));
+  EXPECT_EQ(take.rate, 200.0);
+  EXPECT_EQ(take.units, "cm");
+  for (size_t f = 0; f < take.frames.size(); ++f) {
+    const double angle = 0.1 * static_cast<double>(f);
+    auto single = [](double v) { return static_cast<double>(static_cast<float>(v)); };
+    EXPECT_EQ(take.frames[f][0].x, single(std::cos(angle))) << f;
+    EXPECT_EQ(take.frames[f][0].y, single(-8.0 + std::sin(angle))) << f;
+    EXPECT_EQ(take.frames[f][0].z, 10.0) << f;
+    EXPECT_EQ(take.frames[f][2].y, single(4.0 + 0.25 * std::cos(angle))) << f;
+  }
 }
 
 // The two commands as a user runs them: record listening (its first line says on which port), the default
