@@ -193,6 +193,54 @@ std::vector<LiveFrame> OscReceiver::poll(int timeout_ms, size_t limit) {
   return std::move(taken_);
 }
 
+Expected<std::unique_ptr<LiveInput>> LiveInput::listen(const std::string& url) {
+  auto receiver = OscReceiver::listen(url);
+  if (!receiver) return receiver.error();
+  std::unique_ptr<LiveInput> input(new LiveInput());
+  input->url_ = url;
+  input->port_ = (*receiver)->port();
+  input->receiver_ = std::move(*receiver);
+  input->thread_ = std::thread([raw = input.get()] { raw->run(); });
+  return input;
+}
+
+LiveInput::~LiveInput() {
+  stop_ = true;
+  if (thread_.joinable()) thread_.join();
+}
+
+void LiveInput::run() {
+  while (!stop_) {
+    std::vector<LiveFrame> frames = receiver_->poll(20);
+    const Clock::time_point now = Clock::now();
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (LiveFrame& frame : frames) {
+      if (newest_) ++skipped_;
+      newest_ = Arrival{std::move(frame), now};
+      recent_.push_back(now);
+    }
+    while (!recent_.empty() && now - recent_.front() > std::chrono::seconds(1)) recent_.pop_front();
+    stats_ = receiver_->stats();
+  }
+}
+
+std::optional<LiveInput::Arrival> LiveInput::take_newest() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::optional<Arrival> taken = std::move(newest_);
+  newest_.reset();
+  return taken;
+}
+
+LiveInput::Figures LiveInput::figures() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  Figures figures;
+  figures.port = port_;
+  figures.rate = static_cast<double>(recent_.size());
+  figures.skipped = skipped_;
+  figures.stats = stats_;
+  return figures;
+}
+
 void TakeRecorder::add(const LiveFrame& frame) {
   if (!started_ || frame.session != session_) {
     if (!started_) {

@@ -11,9 +11,15 @@
 // picked up. Within a session a frame older than or equal to the newest one taken is dropped.
 #pragma once
 
+#include <atomic>
+#include <chrono>
 #include <cstdint>
+#include <deque>
 #include <memory>
+#include <mutex>
+#include <optional>
 #include <string>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -88,6 +94,47 @@ class OscReceiver {
   bool any_session_ = false;
   int32_t session_ = 0;
   int newest_ = 0;
+};
+
+// A stream received on a thread of its own, so that nothing that draws ever waits on the network: the
+// newest complete frame is kept with when it arrived (a newer one replaces one not yet taken, which
+// counts as skipped), and the receiver's figures.
+class LiveInput {
+ public:
+  using Clock = std::chrono::steady_clock;
+  static Expected<std::unique_ptr<LiveInput>> listen(const std::string& url);
+  ~LiveInput();  // stops and joins the thread
+  LiveInput(const LiveInput&) = delete;
+  LiveInput& operator=(const LiveInput&) = delete;
+
+  struct Arrival {
+    LiveFrame frame;
+    Clock::time_point at;
+  };
+  // The newest frame since the last call; nullopt when none has come since.
+  std::optional<Arrival> take_newest();
+  struct Figures {
+    int port = 0;
+    double rate = 0.0;  // frames received per second, over the last second
+    long skipped = 0;   // replaced by a newer frame before they were taken
+    LiveStats stats;
+  };
+  Figures figures() const;
+  const std::string& url() const { return url_; }
+
+ private:
+  LiveInput() = default;
+  void run();
+  std::string url_;
+  std::unique_ptr<OscReceiver> receiver_;
+  int port_ = 0;
+  std::atomic<bool> stop_{false};
+  mutable std::mutex mutex_;
+  std::optional<Arrival> newest_;
+  long skipped_ = 0;
+  std::deque<Clock::time_point> recent_;  // arrivals within the last second
+  LiveStats stats_;
+  std::thread thread_;  // last: started once the rest is in place
 };
 
 // Frames as they arrive, as a take: the markers in the order they first appear, the frames from the first

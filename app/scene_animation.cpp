@@ -265,20 +265,25 @@ Expected<SceneAnimation> load_scene_animation(const Scene& scene) {
 
 Expected<SceneAnimation> load_scene_animation(const Scene& scene, std::span<const glm::dvec3> rest_markers) {
   if (scene.animation.empty()) return Error{scene.path.string() + ": the scene has no \"animation\""};
-  const AnimationSpec& spec = scene.animation_options;
   auto path = scene.resolve(scene.animation);
   auto loaded = load_take(path, scene.animation_format);
   if (!loaded) return loaded.error();
+  return prepare_animation(scene, std::move(*loaded), path, rest_markers);
+}
+
+Expected<SceneAnimation> prepare_animation(const Scene& scene, MarkerTake take, const std::filesystem::path& path,
+                                           std::span<const glm::dvec3> rest_markers) {
+  const AnimationSpec& spec = scene.animation_options;
   // A sample beyond ±1e9 (in any unit) is a broken value, not a position to bake.
-  for (size_t f = 0; f < loaded->frames.size(); ++f)
-    for (size_t m = 0; m < loaded->frames[f].size(); ++m)
+  for (size_t f = 0; f < take.frames.size(); ++f)
+    for (size_t m = 0; m < take.frames[f].size(); ++m)
       for (int k = 0; k < 3; ++k)
-        if (std::isfinite(loaded->frames[f][m][k]) && std::abs(loaded->frames[f][m][k]) > 1e9)
+        if (std::isfinite(take.frames[f][m][k]) && std::abs(take.frames[f][m][k]) > 1e9)
           return Error{fmt::format("{}: frame {}, marker '{}': the value {:.6g} lies beyond \u00b11e9 {}",
-                                   path.string(), loaded->first_frame + static_cast<long long>(f), loaded->names[m],
-                                   loaded->frames[f][m][k], loaded->units)};
+                                   path.string(), take.first_frame + static_cast<long long>(f), take.names[m],
+                                   take.frames[f][m][k], take.units)};
   SceneAnimation animation;
-  animation.performer = std::move(*loaded);
+  animation.performer = std::move(take);
   MarkerTake& performer = animation.performer;
   auto scale = unit_scale(performer.units, scene.units);
   if (!scale) return Error{path.string() + ": " + scale.error().message};

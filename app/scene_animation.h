@@ -76,6 +76,10 @@ inline Axes animation_axes(const Scene& scene) {
 }
 // The same with the scene's markers as placed on the mesh (MarkerSet::positions, scene order).
 Expected<SceneAnimation> load_scene_animation(const Scene& scene, std::span<const glm::dvec3> rest_markers);
+// The same for a take already read (from `path`, which messages name; a live stream's frames too): units,
+// axes, the name table, gap filling, stabilisation and retargeting as the scene says.
+Expected<SceneAnimation> prepare_animation(const Scene& scene, MarkerTake take, const std::filesystem::path& path,
+                                           std::span<const glm::dvec3> rest_markers);
 
 // One line per filled gap: "marker 'x': frames 10-14 (5) spline" (see describe(FilledGap)).
 std::vector<std::string> describe_gaps(const SceneAnimation& animation, const Scene& scene);

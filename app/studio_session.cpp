@@ -324,10 +324,94 @@ void StudioSession::set_frame(int frame) {
 }
 
 std::vector<glm::dvec3> StudioSession::frame_markers() const {
+  if (live_ && live_markers_.size() == marker_positions_.size() && !live_markers_.empty()) return live_markers_;
   if (animation_ && animation_->take.frames.size() > static_cast<size_t>(frame_) &&
       animation_->take.frames[frame_].size() == marker_positions_.size())
     return animation_->take.frames[frame_];
   return marker_positions_;
+}
+
+Expected<std::string> StudioSession::listen(const std::string& url) {
+  auto input = LiveInput::listen(url);
+  if (!input) return input.error();
+  live_ = std::move(*input);
+  live_neutral_.reset();
+  live_markers_.clear();
+  live_status_ = {};
+  live_status_.url = url;
+  return fmt::format("listening on osc.udp://:{}", live_->figures().port);
+}
+
+void StudioSession::stop_listening() {
+  live_.reset();
+  live_markers_.clear();
+}
+
+Expected<bool> StudioSession::update_live() {
+  if (!live_) return false;
+  auto arrival = live_->take_newest();
+  if (!arrival) return false;
+  update();
+  if (marker_positions_.empty())
+    return marker_error_ ? *marker_error_ : Error{"live: the scene's markers are not placed on the mesh"};
+  const LiveFrame& frame = arrival->frame;
+  if (!live_neutral_) live_neutral_ = frame;
+  // The neutral and this frame as a take of two frames, the neutral first: retargeting's neutral and
+  // stabilisation's reference.
+  MarkerTake take;
+  take.rate = frame.rate;
+  take.units = frame.units;
+  take.first_frame = 0;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (const LiveFrame* source : {static_cast<const LiveFrame*>(&*live_neutral_), &frame}) {
+    take.frames.emplace_back(take.names.size(), glm::dvec3(nan));
+    for (const auto& [name, p] : source->markers) {
+      int m = take.marker_index(name);
+      if (m < 0) {
+        take.names.push_back(name);
+        for (auto& row : take.frames) row.push_back(glm::dvec3(nan));
+        m = static_cast<int>(take.names.size()) - 1;
+      }
+      if (!is_measured(take.frames.back()[static_cast<size_t>(m)])) take.frames.back()[static_cast<size_t>(m)] = p;
+    }
+  }
+  Scene scene = stack_.scene();
+  if (scene.animation_options.retarget) scene.animation_options.retarget->neutral_frame.reset();
+  if (scene.animation_options.stabilise) scene.animation_options.stabilise->reference_frame.reset();
+  live_status_.neutral = live_neutral_->number;
+  live_status_.arrived = arrival->at;
+  auto prepared = prepare_animation(scene, take, live_->url(), marker_positions_);
+  if (!prepared) {
+    live_status_.problem = prepared.error().message;
+    return false;
+  }
+  live_status_.problem.clear();
+  live_status_.shown = frame.number;
+  live_status_.unused = prepared->unused;
+  live_status_.missing.clear();
+  for (size_t s = 0; s < prepared->source.size(); ++s) {
+    const int m = prepared->source[s];
+    if (m >= 0 && !std::any_of(frame.markers.begin(), frame.markers.end(),
+                               [&](const auto& marker) { return marker.first == take.names[static_cast<size_t>(m)]; }))
+      live_status_.missing.push_back(scene.markers[s].name);
+  }
+  live_markers_ = prepared->take.frames.back();
+  return true;
+}
+
+std::optional<StudioSession::LiveStatus> StudioSession::live_status() const {
+  if (!live_) return std::nullopt;
+  LiveStatus status = live_status_;
+  const LiveInput::Figures figures = live_->figures();
+  status.port = figures.port;
+  status.rate = figures.rate;
+  status.skipped = figures.skipped;
+  status.frames = figures.stats.frames;
+  status.malformed = figures.stats.malformed;
+  status.out_of_order = figures.stats.out_of_order;
+  status.restarts = figures.stats.restarts;
+  status.unknown_addresses = figures.stats.unknown_addresses;
+  return status;
 }
 
 Expected<MeshDeformer*> StudioSession::ready_deformer() {

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <filesystem>
 #include <functional>
 #include <future>
@@ -17,6 +18,7 @@
 
 #include "app/command_arguments.h"
 #include "app/commands.h"
+#include "app/live_stream.h"
 #include "app/pipeline.h"
 #include "app/scene_animation.h"
 #include "app/scene_wrinkles.h"
@@ -136,7 +138,36 @@ class StudioSession {
   const std::optional<SceneAnimation>& animation() const { return animation_; }
   int frame() const { return frame_; }
   void set_frame(int frame);
+  // The markers shown: the newest live frame's while listening (once one has come), else the take's at
+  // the current frame, else the rest pose.
   std::vector<glm::dvec3> frame_markers() const;
+
+  // A live stream driving the scene (app/live_stream.h): its frames go through the scene's name table,
+  // units, axes, gap filling, stabilisation and retargeting as a take's would, against a neutral frame
+  // (the first that arrives, or the next one after take_live_neutral()).
+  Expected<std::string> listen(const std::string& url);
+  void stop_listening();
+  bool listening() const { return live_ != nullptr; }
+  // Takes the newest frame that arrived (never waits): true when the shown markers changed. A frame that
+  // cannot drive the scene (a scene marker with no sample in it or the neutral, too few markers to
+  // retarget) keeps the last markers and says why in live_status().
+  Expected<bool> update_live();
+  void take_live_neutral() { live_neutral_.reset(); }
+  struct LiveStatus {
+    std::string url;
+    int port = 0;
+    double rate = 0.0;             // frames received per second
+    long frames = 0, skipped = 0;  // received; replaced by a newer one before shown
+    long malformed = 0, out_of_order = 0, restarts = 0;
+    std::vector<std::string> unknown_addresses;
+    int neutral = -1;                                 // the neutral's frame number
+    int shown = -1;                                   // the frame number shown
+    std::vector<std::string> missing;                 // scene markers the shown frame had no sample of (gap-filled)
+    std::vector<std::string> unused;                  // stream markers the scene does not use
+    std::string problem;                              // why the newest frame could not drive the scene
+    std::chrono::steady_clock::time_point arrived{};  // the shown frame's arrival
+  };
+  std::optional<LiveStatus> live_status() const;
   // The mesh deformed at the current frame on the CPU (needs the binding).
   Expected<Mesh> deformed_mesh();
   // The scene's deformer (remade when the binding or the scene's choice of deformer changes), deformed
@@ -252,6 +283,10 @@ class StudioSession {
   std::optional<SceneAnimation> animation_;
   std::optional<Scene> animation_key_;
   int frame_ = 0;
+  std::shared_ptr<LiveInput> live_;
+  std::optional<LiveFrame> live_neutral_;
+  std::vector<glm::dvec3> live_markers_;
+  LiveStatus live_status_;
   using DeformerResult = Expected<WrinkleWarp>;
   WrinkleWarp deformer_;
   unsigned long deformer_revision_ = ~0ul, deformer_generation_ = 0;

@@ -12,10 +12,12 @@
 #include <cmath>
 #include <cstdio>
 #include <set>
+#include <thread>
 
 #include <gtest/gtest.h>
 #include <lo/lo.h>
 
+#include "app/studio_session.h"
 #include "geometry/take_formats.h"
 #include "test_support.h"
 
@@ -258,6 +260,61 @@ TEST(LiveStream, StreamIntoRecordAt120Hz) {
   EXPECT_NE(refused.exit_code, 0);
   EXPECT_NE(refused.output.find("the port must be a number"), std::string::npos) << refused.output;
   EXPECT_FALSE(std::filesystem::exists(dir / "never.trc"));
+}
+
+// The studio's session listening: each frame streamed drives the scene's markers as the same frame of the
+// take played from its file does (the neutral the first frame sent, as the scene's is its first frame),
+// through the scene's name table, stabilisation and retargeting. `frames`: those of the take to send.
+void expect_live_equals_file(const std::filesystem::path& scene_file, const std::vector<size_t>& frames,
+                             double tolerance) {
+  auto session = StudioSession::open(scene_file);
+  ASSERT_TRUE(session.ok()) << session.error().message;
+  StudioSession& s = **session;
+  ASSERT_TRUE(s.load_animation().ok());
+  const SceneAnimation from_file = *s.animation();
+  auto read = load_take(s.scene().resolve(s.scene().animation), s.scene().animation_format);
+  ASSERT_TRUE(read.ok());
+  const MarkerTake& as_read = *read;
+  auto listening = s.listen("osc.udp://:0");
+  ASSERT_TRUE(listening.ok()) << listening.error().message;
+  auto sender = OscSender::open(to_port(s.live_status()->port));
+  ASSERT_TRUE(sender.ok());
+  for (size_t f : frames) {
+    ASSERT_TRUE((*sender)->send(live_frame(as_read, f, 5)).ok());
+    bool shown = false;
+    for (int k = 0; k < 200 && !shown; ++k) {
+      auto updated = s.update_live();
+      ASSERT_TRUE(updated.ok()) << updated.error().message;
+      shown = *updated;
+      if (!shown) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    ASSERT_TRUE(shown) << "frame " << f << ": " << s.live_status()->problem;
+    const auto markers = s.frame_markers();
+    ASSERT_EQ(markers.size(), from_file.take.frames[f].size());
+    double worst = 0.0;
+    for (size_t m = 0; m < markers.size(); ++m)
+      worst = std::max(worst, glm::distance(markers[m], from_file.take.frames[f][m]));
+    EXPECT_LT(worst, tolerance) << "frame " << f;
+    EXPECT_EQ(s.live_status()->shown, as_read.first_frame + static_cast<int>(f));
+  }
+  const auto status = *s.live_status();
+  EXPECT_EQ(status.neutral, as_read.first_frame + static_cast<int>(frames.front()));
+  EXPECT_EQ(status.frames, static_cast<long>(frames.size()));
+  EXPECT_TRUE(status.problem.empty()) << status.problem;
+  s.stop_listening();
+  EXPECT_FALSE(s.live_status());
+  EXPECT_EQ(s.frame_markers(), from_file.take.frames[static_cast<size_t>(s.frame())]);
+}
+
+TEST(LiveStream, TheStudioSessionPlaysAStreamAsItsTake) {
+  expect_live_equals_file(test::source_dir() / "scenes/default.json", {0, 10, 70, 143}, 1e-5);
+}
+
+// A real capture, stabilised and retargeted (41 performer markers onto the ICT head's 100).
+TEST(LiveStream, AStabilisedRetargetedStreamPlaysAsItsTake) {
+  FACEWARP_REQUIRE_DATA("mocap/animface/JawMoCap.trc");
+  FACEWARP_REQUIRE_DATA("ict/generic_neutral_mesh.obj");
+  expect_live_equals_file(test::source_dir() / "scenes/ict_jawmocap.json", {0, 200, 441, 900}, 1e-4);
 }
 
 }  // namespace
