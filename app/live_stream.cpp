@@ -215,6 +215,7 @@ void LiveInput::run() {
     const Clock::time_point now = Clock::now();
     std::lock_guard<std::mutex> lock(mutex_);
     for (LiveFrame& frame : frames) {
+      if (!first_) first_ = frame;
       if (newest_) ++skipped_;
       newest_ = Arrival{std::move(frame), now};
       recent_.push_back(now);
@@ -229,6 +230,11 @@ std::optional<LiveInput::Arrival> LiveInput::take_newest() {
   std::optional<Arrival> taken = std::move(newest_);
   newest_.reset();
   return taken;
+}
+
+std::optional<LiveFrame> LiveInput::first_frame() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return first_;
 }
 
 LiveInput::Figures LiveInput::figures() const {

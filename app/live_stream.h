@@ -113,6 +113,8 @@ class LiveInput {
   };
   // The newest frame since the last call; nullopt when none has come since.
   std::optional<Arrival> take_newest();
+  // The first frame of the stream (of its first session), taken or not; nullopt before one came.
+  std::optional<LiveFrame> first_frame() const;
   struct Figures {
     int port = 0;
     double rate = 0.0;  // frames received per second, over the last second
@@ -131,6 +133,7 @@ class LiveInput {
   std::atomic<bool> stop_{false};
   mutable std::mutex mutex_;
   std::optional<Arrival> newest_;
+  std::optional<LiveFrame> first_;
   long skipped_ = 0;
   std::deque<Clock::time_point> recent_;  // arrivals within the last second
   LiveStats stats_;

@@ -355,7 +355,8 @@ Expected<bool> StudioSession::update_live() {
   if (marker_positions_.empty())
     return marker_error_ ? *marker_error_ : Error{"live: the scene's markers are not placed on the mesh"};
   const LiveFrame& frame = arrival->frame;
-  if (!live_neutral_) live_neutral_ = frame;
+  // The neutral: the stream's first frame, or after take_live_neutral() the next one taken.
+  if (!live_neutral_) live_neutral_ = live_status_.neutral < 0 ? live_->first_frame().value_or(frame) : frame;
   // The neutral and this frame as a take of two frames, the neutral first: retargeting's neutral and
   // stabilisation's reference.
   MarkerTake take;

@@ -144,7 +144,7 @@ class StudioSession {
 
   // A live stream driving the scene (app/live_stream.h): its frames go through the scene's name table,
   // units, axes, gap filling, stabilisation and retargeting as a take's would, against a neutral frame
-  // (the first that arrives, or the next one after take_live_neutral()).
+  // (the stream's first frame, or the next one taken after take_live_neutral()).
   Expected<std::string> listen(const std::string& url);
   void stop_listening();
   bool listening() const { return live_ != nullptr; }

@@ -105,6 +105,7 @@ add_executable(ui_tests
   ui/studio_test.cpp
   ui/new_face_test.cpp
   ui/unprepared_head_window_test.cpp
+  ui/live_window_test.cpp
 )
 target_link_libraries(ui_tests PRIVATE facewarp_app opencv::core opencv::imgproc opencv::imgcodecs nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_definitions(ui_tests PRIVATE ${FACEWARP_TEST_DEFINITIONS})

@@ -20,9 +20,56 @@ namespace facewarp {
 using json = nlohmann::json;
 
 void Studio::animation_tab() {
+  live_section();
   take_section();
   wrinkles_section();
   name_table();
+}
+
+// Live: listen to an OSC stream (docs/MOCAP.md, "Live streams"), its figures as they come, and the
+// retargeting's neutral taken again from the next frame.
+void Studio::live_section() {
+  const auto status = session_->live_status();
+  if (!status) {
+    ImGui::SetNextItemWidth(200);
+    ImGui::InputText("##live", &live_url_);
+    ImGui::SameLine();
+    if (button("Listen")) {
+      auto result = action({"listen", json({{"url", live_url_}}).dump()});
+      message(result ? *result : result.error().message, !result);
+    }
+    return;
+  }
+  ImGui::Text("live: osc.udp://:%d, %.0f frames/s", status->port, status->rate);
+  ImGui::SameLine();
+  if (button("Stop listening")) (void)action({"stop_listening", ""});
+  ImGui::SameLine();
+  if (button("Take neutral")) (void)action({"take_neutral", ""});
+  if (status->frames == 0) {
+    ImGui::TextDisabled("no frame yet");
+    return;
+  }
+  std::vector<double> latencies(live_latencies_.begin(), live_latencies_.end());
+  std::sort(latencies.begin(), latencies.end());
+  auto at = [&](double share) {
+    return latencies.empty()
+               ? 0.0
+               : 1000.0 * latencies[static_cast<size_t>(share * static_cast<double>(latencies.size() - 1))];
+  };
+  ImGui::TextWrapped(
+      "frame %d (neutral %d): %ld received, %ld not shown (newer came), %ld late or repeated, %ld malformed",
+      status->shown, status->neutral, status->frames, status->skipped, status->out_of_order, status->malformed);
+  ImGui::TextWrapped("latency, arrival to screen: median %.1f ms, 99th percentile %.1f ms (%zu frames)", at(0.5),
+                     at(0.99), latencies.size());
+  if (!status->missing.empty())
+    ImGui::TextColored(ImVec4(1.0f, 0.8f, 0.3f, 1.0f), "%zu markers missing this frame (filled): %s",
+                       status->missing.size(), ascii_text(fmt::format("{}", fmt::join(status->missing, ", "))).c_str());
+  if (!status->unused.empty())
+    ImGui::TextWrapped(
+        "%s",
+        ascii_text(fmt::format("stream markers the scene does not use: {}", fmt::join(status->unused, ", "))).c_str());
+  if (!status->problem.empty())
+    ImGui::TextColored(ImVec4(1.0f, 0.4f, 0.3f, 1.0f), "%s", ascii_text(status->problem).c_str());
 }
 
 // The mapping editor: the take's markers beside the scene's, each pair with its distance once the two

@@ -31,6 +31,34 @@ Studio::Studio(std::unique_ptr<StudioSession> session, GlContext& context, int w
   if (session_->units_unconfirmed()) popup_ = "Units";
 }
 
+void Studio::take_live_frame() {
+  live_arrival_.reset();
+  if (!session_->listening()) return;
+  auto updated = session_->update_live();
+  if (!updated) {
+    message(updated.error().message, true);
+    session_->stop_listening();
+    return;
+  }
+  const auto status = session_->live_status();
+  if (status && status->problem != live_problem_shown_) {
+    live_problem_shown_ = status->problem;
+    if (!status->problem.empty()) message("live: " + status->problem, true);
+  }
+  if (!*updated) return;
+  // A live frame shows the deformed face at once, playback or not.
+  show_take_ = true;
+  playing_ = false;
+  live_arrival_ = status->arrived;
+}
+
+void Studio::presented() {
+  if (!live_arrival_) return;
+  live_latencies_.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - *live_arrival_).count());
+  while (live_latencies_.size() > 600) live_latencies_.pop_front();
+  live_arrival_.reset();
+}
+
 // One frame of the user interface: input already given to ImGui, panels built, viewport and
 // panels drawn into the bound framebuffer (width × height pixels).
 void Studio::frame(int width, int height, double seconds) {
@@ -53,6 +81,7 @@ void Studio::frame(int width, int height, double seconds) {
   follow_history();
   session_->set_drawn_boundary(drawing_boundary_);
   advance_playback(seconds);
+  take_live_frame();
   session_->update();
   if (brush_radius_ <= 0.0f) brush_radius_ = static_cast<float>(0.03 * session_->pipeline().mesh.bounding_diagonal());
   refresh_gpu_scene();
@@ -212,8 +241,16 @@ json Studio::probe() const {
   json matrix = json::array();
   for (int column = 0; column < 4; ++column)
     for (int row = 0; row < 4; ++row) matrix.push_back(view_projection[column][row]);
+  json live;
+  if (const auto status = session_->live_status())
+    live = {{"port", status->port},       {"frames", status->frames},     {"shown", status->shown},
+            {"neutral", status->neutral}, {"skipped", status->skipped},   {"missing", status->missing},
+            {"problem", status->problem}, {"latencies_ms", json::array()}};
+  for (double seconds : live_latencies_)
+    if (live.is_object()) live["latencies_ms"].push_back(1000.0 * seconds);
   return {{"markers", markers},
           {"buttons", buttons},
+          {"live", live},
           {"handles", handles},
           {"dirty", session_->dirty()},
           {"bound", !binding_thread_.joinable() && session_->has_binding()},
@@ -237,7 +274,7 @@ namespace {
 int studio_command(const std::vector<std::string>& words) {
   using namespace cli;
   std::string scene = FACEWARP_DEFAULT_SCENE;
-  std::optional<std::string> script, screenshot, probe;
+  std::optional<std::string> script, screenshot, probe, listen;
   std::pair<int, int> size{1600, 900};
   StudioOptions options;
   CommandLine command_line("studio",
@@ -249,6 +286,8 @@ int studio_command(const std::vector<std::string>& words) {
   command_line.option("--screenshot", screenshot, "write a screenshot after the script").value_name("FILE.png");
   command_line.flag("--exit", options.exit_after, "leave after the script and the screenshot");
   command_line.flag("--headless", options.headless, "no window (EGL); implies --exit");
+  command_line.option("--listen", listen, "drive the scene from a live OSC stream (docs/MOCAP.md, \"Live streams\")")
+      .value_name("osc.udp://:PORT");
   image_size_option(command_line, size);
   command_line
       .option("--probe", probe,
@@ -260,6 +299,7 @@ int studio_command(const std::vector<std::string>& words) {
   if (script) options.script = *script;
   if (screenshot) options.screenshot = *screenshot;
   if (probe) options.probe = *probe;
+  if (listen) options.listen = *listen;
   options.width = size.first;
   options.height = size.second;
   return run_studio(options);
@@ -347,6 +387,15 @@ int run_studio(const StudioOptions& options) {
         }
       }
     };
+    if (!options.listen.empty()) {
+      auto listening = studio.session().listen(options.listen);
+      if (!listening) {
+        fmt::print(stderr, "facewarp: error: {}\n", listening.error().message);
+        return failed;
+      }
+      fmt::print("{}\n", *listening);
+      std::fflush(stdout);
+    }
     // Two frames first, so that the windows have their sizes when the script starts.
     one_frame(1.0 / 60);
     one_frame(1.0 / 60);
@@ -368,6 +417,21 @@ int run_studio(const StudioOptions& options) {
           one_frame(1.0 / 60);
           one_frame(1.0 / 60);
           write_screenshots(studio.take_pending_screenshots());
+        } else if (auto wait = studio.take_live_wait(); result && wait) {
+          // Frames are drawn (the stream taken in each) until the frame shows, as in the window's loop.
+          const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(wait->second);
+          auto shown = [&] {
+            const auto live = studio.session().live_status();
+            return live && live->shown >= wait->first;
+          };
+          while (!shown() && !stop_signal && std::chrono::steady_clock::now() < until) {
+            one_frame(1.0 / 60);
+            if (!target) (*context)->swap_buffers();
+            studio.presented();
+          }
+          if (!shown())
+            return Error{fmt::format("wait_live: live frame {} was not shown within {} s", wait->first, wait->second)};
+          studio.session().wait_for_deformer();
         } else if (result && (command.name == "show_panel" || command.name == "set_view" || command.name == "play")) {
           one_frame(1.0 / 60);
           studio.finish_binding();  // showing the take binds: the session is the script's again after it
@@ -398,6 +462,7 @@ int run_studio(const StudioOptions& options) {
         one_frame(seconds);
         write_screenshots(studio.take_pending_screenshots());
         (*context)->swap_buffers();
+        studio.presented();
         if (!options.probe.empty()) (void)write_file_atomically(options.probe, studio.probe().dump());
       }
     }

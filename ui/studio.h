@@ -20,6 +20,7 @@ struct StudioOptions {
   int width = 1600, height = 900;
   // Tests: a JSON file rewritten each frame with the screen positions of markers and buttons.
   std::filesystem::path probe;
+  std::string listen;  // a live OSC stream to drive the scene (osc.udp://:PORT), empty: none
 };
 
 int run_studio(const StudioOptions& options);

@@ -52,6 +52,15 @@ const std::vector<StudioAction>& studio_actions() {
       {{"place_landmarks", R"({"template": path?}?)",
         "starts template placement: the landmarks to click are prompted one by one (Esc cancels)"},
        &Studio::place_landmarks_action},
+      {{"listen", R"({"url": "osc.udp://:PORT"})",
+        "drives the scene from a live OSC stream; its frames show the deformed face as they come"},
+       &Studio::listen_action},
+      {{"stop_listening", "", "stops listening to the live stream"}, &Studio::stop_listening_action},
+      {{"take_neutral", "", "the next live frame becomes the neutral (retargeting's and stabilisation's)"},
+       &Studio::take_neutral_action},
+      {{"wait_live", R"({"frame": int, "seconds": number?})",
+        "scripts: draws frames until the live frame of that number (or a later one) is shown, failing after `seconds` (default 30)"},
+       &Studio::wait_live_action},
       {{"paint", R"({"enabled": bool, "radius": number?})",
         "the region brush: a left drag adds vertices within the radius, Shift + drag removes them"},
        &Studio::paint_action},
@@ -183,6 +192,30 @@ Expected<std::string> Studio::paint_action(const CommandArguments& a) {
   }
   if (painting_) show_region_ = true;
   return std::string(painting_ ? "painting the region" : "painting stopped");
+}
+
+Expected<std::string> Studio::listen_action(const CommandArguments& a) {
+  return session_->listen(a.text("url"));
+}
+
+Expected<std::string> Studio::stop_listening_action(const CommandArguments&) {
+  session_->stop_listening();
+  live_latencies_.clear();
+  return std::string("stopped listening");
+}
+
+Expected<std::string> Studio::take_neutral_action(const CommandArguments&) {
+  if (!session_->listening()) return Error{"take_neutral: not listening to a live stream (listen first)"};
+  session_->take_live_neutral();
+  return std::string("the next live frame becomes the neutral");
+}
+
+Expected<std::string> Studio::wait_live_action(const CommandArguments& a) {
+  if (!session_->listening()) return Error{"wait_live: not listening to a live stream (listen first)"};
+  const double seconds = a.has("seconds") ? a.number("seconds") : 30.0;
+  if (!(seconds > 0.0)) a.fail("seconds must be positive");
+  live_wait_ = std::pair{static_cast<int>(a.integer("frame")), seconds};
+  return fmt::format("waiting for live frame {}", live_wait_->first);
 }
 
 }  // namespace facewarp

@@ -8,12 +8,15 @@
 #include <imgui.h>
 
 #include <atomic>
+#include <chrono>
+#include <deque>
 #include <filesystem>
 #include <map>
 #include <memory>
 #include <optional>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json_fwd.hpp>
@@ -75,6 +78,11 @@ class Studio {
   // One frame of the user interface: input already given to ImGui, panels built, viewport and
   // panels drawn into the bound framebuffer (width × height pixels).
   void frame(int width, int height, double seconds);
+  // The frame just drawn is on screen (after the buffers were swapped, or read back headless): a live
+  // frame in it has reached the screen.
+  void presented();
+  // A script's wait_live: the live frame number to wait for and for how long at most (taken once).
+  std::optional<std::pair<int, double>> take_live_wait() { return std::exchange(live_wait_, std::nullopt); }
 
   // One of the studio's own actions (studio_actions()), for scripts and the panels.
   Expected<std::string> action(const Command& command);
@@ -96,6 +104,7 @@ class Studio {
   void binding_tab();
   void pieces_tab();
   void animation_tab();
+  void live_section();
 
   // --- actions (ui/studio_actions.cpp) --------------------------------------------------------
   Expected<std::string> show_panel_action(const CommandArguments& a);
@@ -108,6 +117,10 @@ class Studio {
   Expected<std::string> draw_boundary_action(const CommandArguments& a);
   Expected<std::string> place_landmarks_action(const CommandArguments& a);
   Expected<std::string> paint_action(const CommandArguments& a);
+  Expected<std::string> listen_action(const CommandArguments& a);
+  Expected<std::string> stop_listening_action(const CommandArguments& a);
+  Expected<std::string> take_neutral_action(const CommandArguments& a);
+  Expected<std::string> wait_live_action(const CommandArguments& a);
 
  private:
   // --- state shared by the panels -------------------------------------------------------------
@@ -148,6 +161,13 @@ class Studio {
   int status_filter_ = 0;  // Binding list: 0 singular and outside, 1 singular, 2 outside
   std::optional<glm::dvec3> hover_point_;
   bool show_take_ = false, playing_ = false, loop_ = true, use_gpu_ = true;
+  // Live: the address typed, when the frame being drawn arrived (none: no new live frame in it), and the
+  // latency of the last frames shown (arrival to the frame on screen), seconds.
+  std::string live_url_ = "osc.udp://:9000";
+  std::optional<std::chrono::steady_clock::time_point> live_arrival_;
+  std::deque<double> live_latencies_;
+  std::string live_problem_shown_;
+  std::optional<std::pair<int, double>> live_wait_;
   // The example shapes' coefficients of the frame drawn last (none without examples), for the Animation panel.
   std::optional<ExampleFrame> shown_examples_;
   std::vector<std::string> shown_example_names_;
@@ -218,6 +238,7 @@ class Studio {
   void apply_shading_colours();
   void compute_medial();
   void advance_playback(double seconds);
+  void take_live_frame();  // the newest live frame, if one came, shown in this frame
   std::optional<glm::dvec2> to_screen(const glm::dvec3& p) const;
   std::pair<glm::dvec3, glm::dvec3> mouse_ray(const ImVec2& mouse) const;
   std::optional<glm::dvec3> pick_surface(const ImVec2& mouse) const;

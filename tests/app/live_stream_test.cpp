@@ -317,5 +317,37 @@ TEST(LiveStream, AStabilisedRetargetedStreamPlaysAsItsTake) {
   expect_live_equals_file(test::source_dir() / "scenes/ict_jawmocap.json", {0, 200, 441, 900}, 1e-4);
 }
 
+// The neutral is the stream's first frame even when the studio took a later one first, and Take neutral
+// makes the next frame taken the neutral.
+TEST(LiveStream, TheNeutralIsTheFirstFrameOrTheOneTakenAfterTakeNeutral) {
+  auto session = StudioSession::open(test::source_dir() / "scenes/default.json");
+  ASSERT_TRUE(session.ok()) << session.error().message;
+  StudioSession& s = **session;
+  auto read = load_take_file(test::source_dir() / "scenes/default_take.trc");
+  ASSERT_TRUE(read.ok());
+  ASSERT_TRUE(s.listen("osc.udp://:0").ok());
+  auto sender = OscSender::open(to_port(s.live_status()->port));
+  ASSERT_TRUE(sender.ok());
+  auto send_and_show = [&](std::vector<size_t> frames) {
+    for (size_t f : frames) ASSERT_TRUE((*sender)->send(live_frame(*read, f, 9)).ok());
+    // All sent before the session looks: it shows the newest.
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    auto updated = s.update_live();
+    ASSERT_TRUE(updated.ok() && *updated);
+  };
+  send_and_show({3, 4, 5});
+  EXPECT_EQ(s.live_status()->shown, 6);
+  EXPECT_EQ(s.live_status()->neutral, 4);
+  EXPECT_GE(s.live_status()->skipped, 2);
+  s.take_live_neutral();
+  send_and_show({20});
+  EXPECT_EQ(s.live_status()->neutral, 21);
+  EXPECT_EQ(s.live_status()->shown, 21);
+  // Nothing new: nothing changes.
+  auto again = s.update_live();
+  ASSERT_TRUE(again.ok());
+  EXPECT_FALSE(*again);
+}
+
 }  // namespace
 }  // namespace facewarp
