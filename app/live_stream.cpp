@@ -216,6 +216,7 @@ void LiveInput::run() {
     std::lock_guard<std::mutex> lock(mutex_);
     for (LiveFrame& frame : frames) {
       if (!first_) first_ = frame;
+      if (recorder_) recorder_->add(frame);
       if (newest_) ++skipped_;
       newest_ = Arrival{std::move(frame), now};
       recent_.push_back(now);
@@ -230,6 +231,29 @@ std::optional<LiveInput::Arrival> LiveInput::take_newest() {
   std::optional<Arrival> taken = std::move(newest_);
   newest_.reset();
   return taken;
+}
+
+void LiveInput::start_recording() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  recorder_ = std::make_unique<TakeRecorder>();
+}
+
+std::optional<MarkerTake> LiveInput::stop_recording() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!recorder_) return std::nullopt;
+  MarkerTake take = recorder_->take();
+  recorder_.reset();
+  return take;
+}
+
+bool LiveInput::recording() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return recorder_ != nullptr;
+}
+
+size_t LiveInput::recorded_frames() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return recorder_ ? recorder_->frames() : 0;
 }
 
 std::optional<LiveFrame> LiveInput::first_frame() const {

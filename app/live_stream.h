@@ -68,6 +68,8 @@ struct LiveStats {
   std::vector<std::string> unknown_addresses;  // each listed once
 };
 
+class TakeRecorder;
+
 class OscReceiver {
  public:
   static Expected<std::unique_ptr<OscReceiver>> listen(const std::string& url);
@@ -115,6 +117,12 @@ class LiveInput {
   std::optional<Arrival> take_newest();
   // The first frame of the stream (of its first session), taken or not; nullopt before one came.
   std::optional<LiveFrame> first_frame() const;
+  // Every frame that arrives from now on is kept (TakeRecorder), whether or not it is taken; stopping
+  // returns them as a take (nullopt when not recording).
+  void start_recording();
+  std::optional<MarkerTake> stop_recording();
+  bool recording() const;
+  size_t recorded_frames() const;
   struct Figures {
     int port = 0;
     double rate = 0.0;  // frames received per second, over the last second
@@ -134,6 +142,7 @@ class LiveInput {
   mutable std::mutex mutex_;
   std::optional<Arrival> newest_;
   std::optional<LiveFrame> first_;
+  std::unique_ptr<TakeRecorder> recorder_;
   long skipped_ = 0;
   std::deque<Clock::time_point> recent_;  // arrivals within the last second
   LiveStats stats_;

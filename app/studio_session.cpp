@@ -23,6 +23,7 @@
 #include "geometry/mesh_io.h"
 #include "geometry/openings.h"
 #include "geometry/procedural_head.h"
+#include "geometry/take_formats.h"
 #include "geometry/template_fit.h"
 #include "geometry/trc.h"
 
@@ -342,9 +343,15 @@ Expected<std::string> StudioSession::listen(const std::string& url) {
   return fmt::format("listening on osc.udp://:{}", live_->figures().port);
 }
 
-void StudioSession::stop_listening() {
+std::string StudioSession::stop_listening() {
+  std::string said = "stopped listening";
+  if (live_ && live_->recording()) {
+    auto written = stop_live_recording();
+    said += "; " + (written ? *written : written.error().message);
+  }
   live_.reset();
   live_markers_.clear();
+  return said;
 }
 
 Expected<bool> StudioSession::update_live() {
@@ -400,6 +407,26 @@ Expected<bool> StudioSession::update_live() {
   return true;
 }
 
+Expected<std::string> StudioSession::start_live_recording(const std::string& path) {
+  if (!live_) return Error{"record: not listening to a live stream (listen first)"};
+  const std::filesystem::path out = stack_.scene().resolve(path);
+  if (!take_format_of(out) || without_gz(out) != out)
+    return Error{fmt::format("record: {}: the take must be {}", out.string(), take_format_names(true))};
+  live_->start_recording();
+  live_recording_ = out;
+  return fmt::format("recording the stream to {}", out.string());
+}
+
+Expected<std::string> StudioSession::stop_live_recording() {
+  auto take = live_ ? live_->stop_recording() : std::nullopt;
+  if (!take) return Error{"stop_recording: not recording"};
+  const std::filesystem::path out = std::exchange(live_recording_, {});
+  if (take->frames.empty()) return Error{fmt::format("stop_recording: no frame arrived; {} not written", out.string())};
+  if (auto saved = take_format_of(out)->save(out, *take); !saved) return saved.error();
+  return fmt::format("wrote {}: {} frames of {} markers from frame {}", out.string(), take->frames.size(),
+                     take->names.size(), take->first_frame);
+}
+
 std::optional<StudioSession::LiveStatus> StudioSession::live_status() const {
   if (!live_) return std::nullopt;
   LiveStatus status = live_status_;
@@ -412,6 +439,10 @@ std::optional<StudioSession::LiveStatus> StudioSession::live_status() const {
   status.out_of_order = figures.stats.out_of_order;
   status.restarts = figures.stats.restarts;
   status.unknown_addresses = figures.stats.unknown_addresses;
+  if (live_->recording()) {
+    status.recording = live_recording_.string();
+    status.recorded = live_->recorded_frames();
+  }
   return status;
 }
 

@@ -146,13 +146,18 @@ class StudioSession {
   // units, axes, gap filling, stabilisation and retargeting as a take's would, against a neutral frame
   // (the stream's first frame, or the next one taken after take_live_neutral()).
   Expected<std::string> listen(const std::string& url);
-  void stop_listening();
+  // A recording in progress is written first (its message, or why it could not be).
+  std::string stop_listening();
   bool listening() const { return live_ != nullptr; }
   // Takes the newest frame that arrived (never waits): true when the shown markers changed. A frame that
   // cannot drive the scene (a scene marker with no sample in it or the neutral, too few markers to
   // retarget) keeps the last markers and says why in live_status().
   Expected<bool> update_live();
   void take_live_neutral() { live_neutral_.reset(); }
+  // Recording the stream while it plays: every frame that arrives (drawn or not), written as a take to
+  // `path` (any take format, by its extension; relative to the scene) when the recording stops.
+  Expected<std::string> start_live_recording(const std::string& path);
+  Expected<std::string> stop_live_recording();
   struct LiveStatus {
     std::string url;
     int port = 0;
@@ -165,6 +170,8 @@ class StudioSession {
     std::vector<std::string> missing;                 // scene markers the shown frame had no sample of (gap-filled)
     std::vector<std::string> unused;                  // stream markers the scene does not use
     std::string problem;                              // why the newest frame could not drive the scene
+    std::string recording;                            // the take being recorded (empty: none)
+    size_t recorded = 0;                              // its frames so far
     std::chrono::steady_clock::time_point arrived{};  // the shown frame's arrival
   };
   std::optional<LiveStatus> live_status() const;
@@ -285,6 +292,7 @@ class StudioSession {
   int frame_ = 0;
   std::shared_ptr<LiveInput> live_;
   std::optional<LiveFrame> live_neutral_;
+  std::filesystem::path live_recording_;
   std::vector<glm::dvec3> live_markers_;
   LiveStatus live_status_;
   using DeformerResult = Expected<WrinkleWarp>;

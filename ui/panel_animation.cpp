@@ -45,6 +45,22 @@ void Studio::live_section() {
   if (button("Stop listening")) (void)action({"stop_listening", ""});
   ImGui::SameLine();
   if (button("Take neutral")) (void)action({"take_neutral", ""});
+  if (status->recording.empty()) {
+    ImGui::SetNextItemWidth(200);
+    ImGui::InputText("##record", &live_record_path_);
+    ImGui::SameLine();
+    if (button("Record")) {
+      auto result = action({"record_live", json({{"path", live_record_path_}}).dump()});
+      message(result ? *result : result.error().message, !result);
+    }
+  } else {
+    ImGui::Text("recording %s: %zu frames", ascii_text(status->recording).c_str(), status->recorded);
+    ImGui::SameLine();
+    if (button("Stop and save")) {
+      auto result = action({"stop_recording", ""});
+      message(result ? *result : result.error().message, !result);
+    }
+  }
   if (status->frames == 0) {
     ImGui::TextDisabled("no frame yet");
     return;

@@ -36,8 +36,7 @@ void Studio::take_live_frame() {
   if (!session_->listening()) return;
   auto updated = session_->update_live();
   if (!updated) {
-    message(updated.error().message, true);
-    session_->stop_listening();
+    message(updated.error().message + "; " + session_->stop_listening(), true);
     return;
   }
   const auto status = session_->live_status();
@@ -466,6 +465,9 @@ int run_studio(const StudioOptions& options) {
         if (!options.probe.empty()) (void)write_file_atomically(options.probe, studio.probe().dump());
       }
     }
+    // A recording of the live stream still running is written before leaving.
+    if (studio.session().listening() && studio.session().live_status()->recording.size())
+      fmt::print(stderr, "facewarp: {}\n", studio.session().stop_listening());
     if (stop_signal) {
       fmt::print(stderr, "facewarp: stopped by a signal\n");
       status = failed;

@@ -55,11 +55,17 @@ const std::vector<StudioAction>& studio_actions() {
       {{"listen", R"({"url": "osc.udp://:PORT"})",
         "drives the scene from a live OSC stream; its frames show the deformed face as they come"},
        &Studio::listen_action},
-      {{"stop_listening", "", "stops listening to the live stream"}, &Studio::stop_listening_action},
+      {{"stop_listening", "", "stops listening to the live stream (a recording in progress is written first)"},
+       &Studio::stop_listening_action},
+      {{"record_live", R"({"path": string})",
+        "records every frame of the live stream that arrives from now, drawn or not, as a take (.trc, .c3d or .csv)"},
+       &Studio::record_live_action},
+      {{"stop_recording", "", "stops the recording and writes the take"}, &Studio::stop_recording_action},
       {{"take_neutral", "", "the next live frame becomes the neutral (retargeting's and stabilisation's)"},
        &Studio::take_neutral_action},
       {{"wait_live", R"({"frame": int, "seconds": number?})",
-        "scripts: draws frames until the live frame of that number (or a later one) is shown, failing after `seconds` (default 30)"},
+        "scripts: draws frames until the live frame of that number (or a later one) is shown, failing after `seconds` "
+        "(default 30)"},
        &Studio::wait_live_action},
       {{"paint", R"({"enabled": bool, "radius": number?})",
         "the region brush: a left drag adds vertices within the radius, Shift + drag removes them"},
@@ -199,9 +205,16 @@ Expected<std::string> Studio::listen_action(const CommandArguments& a) {
 }
 
 Expected<std::string> Studio::stop_listening_action(const CommandArguments&) {
-  session_->stop_listening();
   live_latencies_.clear();
-  return std::string("stopped listening");
+  return session_->stop_listening();
+}
+
+Expected<std::string> Studio::record_live_action(const CommandArguments& a) {
+  return session_->start_live_recording(a.text("path"));
+}
+
+Expected<std::string> Studio::stop_recording_action(const CommandArguments&) {
+  return session_->stop_live_recording();
 }
 
 Expected<std::string> Studio::take_neutral_action(const CommandArguments&) {

@@ -120,6 +120,9 @@ class Studio {
   Expected<std::string> listen_action(const CommandArguments& a);
   Expected<std::string> stop_listening_action(const CommandArguments& a);
   Expected<std::string> take_neutral_action(const CommandArguments& a);
+  Expected<std::string> record_live_action(const CommandArguments& a);
+  Expected<std::string> stop_recording_action(const CommandArguments& a);
+  std::string live_record_path_ = "live_take.trc";
   Expected<std::string> wait_live_action(const CommandArguments& a);
 
  private:

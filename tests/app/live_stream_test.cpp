@@ -349,5 +349,39 @@ TEST(LiveStream, TheNeutralIsTheFirstFrameOrTheOneTakenAfterTakeNeutral) {
   EXPECT_FALSE(*again);
 }
 
+// Recording in the studio keeps every frame that arrives, drawn or not (none is taken here), and
+// stopping to listen writes a recording still running.
+TEST(LiveStream, TheStudioRecordsEveryFrameThatArrives) {
+  const auto dir = test::temporary_dir();
+  const auto scene_file = test::copy_default_scene(dir);
+  auto session = StudioSession::open(scene_file);
+  ASSERT_TRUE(session.ok()) << session.error().message;
+  StudioSession& s = **session;
+  const MarkerTake take = default_take();
+  EXPECT_FALSE(s.start_live_recording("live.trc").ok());  // not listening
+  ASSERT_TRUE(s.listen("osc.udp://:0").ok());
+  auto refused = s.start_live_recording("live.fbx");
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.error().message.find("the take must be .trc, .c3d or .csv"), std::string::npos);
+  ASSERT_TRUE(s.start_live_recording("live.c3d").ok());
+  auto sender = OscSender::open(to_port(s.live_status()->port));
+  ASSERT_TRUE(sender.ok());
+  for (size_t f = 0; f < 40; ++f) {
+    ASSERT_TRUE((*sender)->send(live_frame(take, f, 3)).ok());
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  for (int k = 0; k < 100 && s.live_status()->recorded < 40; ++k)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  EXPECT_EQ(s.live_status()->recording, (dir / "live.c3d").string());
+  const std::string said = s.stop_listening();
+  EXPECT_NE(said.find("wrote " + (dir / "live.c3d").string() + ": 40 frames of 82 markers from frame 1"),
+            std::string::npos)
+      << said;
+  auto recorded = load_take_file(dir / "live.c3d");
+  ASSERT_TRUE(recorded.ok()) << recorded.error().message;
+  ASSERT_EQ(recorded->frames.size(), 40u);
+  for (size_t f = 0; f < 40; ++f) EXPECT_TRUE(same_frame(*recorded, f, take, f)) << f;
+}
+
 }  // namespace
 }  // namespace facewarp
