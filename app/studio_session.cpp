@@ -396,6 +396,7 @@ Expected<bool> StudioSession::update_live() {
   live_status_.problem.clear();
   live_status_.shown = frame.number;
   live_status_.unused = prepared->unused;
+  live_status_.warnings = prepared->warnings;
   live_status_.missing.clear();
   for (size_t s = 0; s < prepared->source.size(); ++s) {
     const int m = prepared->source[s];

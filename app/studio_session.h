@@ -170,6 +170,7 @@ class StudioSession {
     std::vector<std::string> missing;                 // scene markers the shown frame had no sample of (gap-filled)
     std::vector<std::string> unused;                  // stream markers the scene does not use
     std::string problem;                              // why the newest frame could not drive the scene
+    std::vector<std::string> warnings;                // the stream's markers do not fit the scene's (units, axes)
     std::string recording;                            // the take being recorded (empty: none)
     size_t recorded = 0;                              // its frames so far
     std::chrono::steady_clock::time_point arrived{};  // the shown frame's arrival

@@ -80,6 +80,8 @@ void Studio::live_section() {
   if (!status->missing.empty())
     ImGui::TextColored(ImVec4(1.0f, 0.8f, 0.3f, 1.0f), "%zu markers missing this frame (filled): %s",
                        status->missing.size(), ascii_text(fmt::format("{}", fmt::join(status->missing, ", "))).c_str());
+  for (const auto& warning : status->warnings)
+    ImGui::TextColored(ImVec4(1.0f, 0.8f, 0.3f, 1.0f), "%s", ascii_text(warning).c_str());
   if (!status->unused.empty())
     ImGui::TextWrapped(
         "%s",

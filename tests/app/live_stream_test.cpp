@@ -337,12 +337,21 @@ TEST(LiveStream, TheNeutralIsTheFirstFrameOrTheOneTakenAfterTakeNeutral) {
   };
   send_and_show({3, 4, 5});
   EXPECT_EQ(s.live_status()->shown, 6);
+  EXPECT_TRUE(s.live_status()->warnings.empty());
   EXPECT_EQ(s.live_status()->neutral, 4);
   EXPECT_GE(s.live_status()->skipped, 2);
   s.take_live_neutral();
   send_and_show({20});
   EXPECT_EQ(s.live_status()->neutral, 21);
   EXPECT_EQ(s.live_status()->shown, 21);
+  // A sender whose units are wrong (the cm values sent as metres): the fit is questioned.
+  LiveFrame in_metres = live_frame(*read, 30, 9);
+  in_metres.units = "m";
+  ASSERT_TRUE((*sender)->send(in_metres).ok());
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  ASSERT_TRUE(s.update_live().ok());
+  ASSERT_EQ(s.live_status()->warnings.size(), 1u);
+  EXPECT_NE(s.live_status()->warnings[0].find("units"), std::string::npos) << s.live_status()->warnings[0];
   // Nothing new: nothing changes.
   auto again = s.update_live();
   ASSERT_TRUE(again.ok());
