@@ -457,8 +457,7 @@ int bench_command(const std::vector<std::string>& words) {
   std::vector<std::string> lines;
   double bids_ms = 0.0;
   for (int layer = 0; layer < (examples ? 2 : 1) * 3; ++layer) {
-    const DeformerKind kind =
-        std::array{DeformerKind::bids, DeformerKind::shell, DeformerKind::rbf}[layer / (examples ? 2 : 1)];
+    const DeformerKind kind = deformer_kinds[static_cast<size_t>(layer / (examples ? 2 : 1))];
     const bool with_examples = examples && layer % 2 == 1;
     if (only.kind && *only.kind != kind) continue;
     std::unique_ptr<MeshDeformer> deformer;

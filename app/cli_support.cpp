@@ -196,10 +196,10 @@ void image_size_option(CommandLine& line, std::pair<int, int>& size) {
 void deformer_option(CommandLine& line, DeformerOption& option) {
   line.option(
           "--deformer", [&option](const std::string& text) { option.kind = parse_deformer_kind(text); },
-          "the deformer instead of the scene's (its parameters kept)", "bids|shell|rbf")
+          "the deformer instead of the scene's (its parameters kept)", deformer_names("|"))
       .check([](const std::string& text) {
         return parse_deformer_kind(text) ? std::string()
-                                         : fmt::format("unknown deformer '{}' (expected bids, shell or rbf)", text);
+                                         : fmt::format("unknown deformer '{}' (expected {})", text, deformer_names());
       });
   line.option(
           "--examples", [&option](const std::string& text) { option.examples = text == "on"; },

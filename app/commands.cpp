@@ -1,5 +1,7 @@
 #include "app/commands.h"
 
+#include <span>
+
 #include "app/command_arguments.h"
 #include "app/name_table.h"
 #include "geometry/take_formats.h"
@@ -20,7 +22,7 @@ using json = nlohmann::json;
 using Arguments = CommandArguments;
 
 template <class Enum>
-Enum parse_choice(const Arguments& a, const char* key, std::initializer_list<Enum> values) {
+Enum parse_choice(const Arguments& a, const char* key, std::span<const Enum> values) {
   std::string text = a.text(key);
   std::string names;
   for (Enum value : values) {
@@ -28,6 +30,11 @@ Enum parse_choice(const Arguments& a, const char* key, std::initializer_list<Enu
     names += (names.empty() ? "" : ", ") + std::string(to_string(value));
   }
   a.fail(fmt::format("unknown {} '{}' (expected one of {})", key, text, names));
+}
+
+template <class Enum>
+Enum parse_choice(const Arguments& a, const char* key, std::initializer_list<Enum> values) {
+  return parse_choice(a, key, std::span<const Enum>(values.begin(), values.size()));
 }
 
 int find_marker(const Scene& scene, const Arguments& a, const std::string& name) {
@@ -436,8 +443,7 @@ const std::vector<Definition>& definitions() {
         "chooses the deformer (the shell's parameters, and whether the scene's example shapes correct it: omitted "
         "keep their value)"},
        [](Scene& scene, const Arguments& a) {
-         scene.deformer.kind =
-             parse_choice(a, "deformer", {DeformerKind::bids, DeformerKind::shell, DeformerKind::rbf});
+         scene.deformer.kind = parse_choice(a, "deformer", std::span<const DeformerKind>(deformer_kinds));
          if (a.has("stretch")) {
            double stretch = a.number("stretch");
            if (stretch < 0.0 || stretch > 1e6) a.fail(fmt::format("stretch {} is outside [0, 1e6]", stretch));

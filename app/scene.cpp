@@ -183,20 +183,23 @@ const std::map<std::string, ProjectionChoice> projection_choices = {{"auto", Pro
                                                                     {"planar", ProjectionChoice::planar}};
 const std::map<std::string, TopologyMode> topology_modes = {{"conforming", TopologyMode::conforming},
                                                             {"constrained", TopologyMode::constrained}};
-const std::map<std::string, DeformerKind> deformer_kinds = {
-    {"bids", DeformerKind::bids}, {"shell", DeformerKind::shell}, {"rbf", DeformerKind::rbf}};
+const std::map<std::string, DeformerKind> deformer_choices = [] {
+  std::map<std::string, DeformerKind> choices;
+  for (DeformerKind kind : deformer_kinds) choices[to_string(kind)] = kind;
+  return choices;
+}();
 
 // "deformer": "NAME", or {"type": "NAME", "stretch": α̂, "weights_per_vertex": k, "fade": f} for the shell's
 // parameters.
 DeformerSpec read_deformer(const Reader& reader, const json& deformer) {
   DeformerSpec spec;
   if (deformer.is_string()) {
-    spec.kind = reader.choice(deformer, "/deformer", deformer_kinds);
+    spec.kind = reader.choice(deformer, "/deformer", deformer_choices);
     return spec;
   }
   reader.expect(deformer, "/deformer", json::value_t::object);
   spec.kind = reader.choice(reader.member(deformer, "/deformer", "type", json::value_t::string, true), "/deformer/type",
-                            deformer_kinds);
+                            deformer_choices);
   if (const json& stretch = reader.member(deformer, "/deformer", "stretch", json::value_t::number_float, false);
       !stretch.is_null()) {
     spec.stretch = stretch.get<double>();

@@ -141,8 +141,17 @@ class LayeredDeformer final : public MeshDeformer {
 
 }  // namespace
 
+std::string deformer_names(const char* separator) {
+  std::string names;
+  for (size_t k = 0; k < deformer_kinds.size(); ++k) {
+    if (k > 0) names += separator ? separator : k + 1 == deformer_kinds.size() ? " or " : ", ";
+    names += to_string(deformer_kinds[k]);
+  }
+  return names;
+}
+
 std::optional<DeformerKind> parse_deformer_kind(std::string_view name) {
-  for (DeformerKind kind : {DeformerKind::bids, DeformerKind::shell, DeformerKind::rbf})
+  for (DeformerKind kind : deformer_kinds)
     if (name == to_string(kind)) return kind;
   return std::nullopt;
 }

@@ -19,7 +19,9 @@
 
 namespace facewarp {
 
-std::optional<DeformerKind> parse_deformer_kind(std::string_view name);  // "bids", "shell", "rbf"
+std::optional<DeformerKind> parse_deformer_kind(std::string_view name);  // to_string's names
+// "bids, shell or rbf" (with `separator` "|": "bids|shell|rbf").
+std::string deformer_names(const char* separator = nullptr);
 
 // The parts of a scene a deformer is made from. `mesh` may be another mesh than the pipeline's (a
 // subdivided one for benchmarks, with `markers_on` the mesh the topology's markers were placed on): the

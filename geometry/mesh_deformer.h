@@ -17,6 +17,10 @@
 namespace facewarp {
 
 enum class DeformerKind { bids, shell, rbf };
+// Every kind, in the order the studio, the command line and the benchmark list them: the one list of
+// deformers that the scene file, its commands and the options read.
+inline constexpr std::array<DeformerKind, 3> deformer_kinds = {DeformerKind::bids, DeformerKind::shell,
+                                                               DeformerKind::rbf};
 inline const char* to_string(DeformerKind kind) {  // "bids", "shell", "rbf"
   switch (kind) {
     case DeformerKind::bids:

@@ -1,5 +1,6 @@
 // The Animation panel and the Timeline: the take, playback, the CPU or GPU deformer, wrinkles.
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <cmath>
 #include <map>
@@ -287,11 +288,14 @@ void Studio::take_section() {
   ImGui::Checkbox("show take", &show_take_);
   // The scene's deformer (an undoable scene edit): BIDS and the shell run in the vertex shader (or on the
   // CPU without the GPU deformer), RBF on the CPU with its results uploaded per frame.
-  int kind = static_cast<int>(scene.deformer.kind);
-  const char* kinds[] = {"bids", "shell", "rbf"};
+  const auto chosen = std::find(deformer_kinds.begin(), deformer_kinds.end(), scene.deformer.kind);
+  int kind = static_cast<int>(chosen - deformer_kinds.begin());
+  std::array<const char*, deformer_kinds.size()> kinds{};
+  for (size_t k = 0; k < kinds.size(); ++k) kinds[k] = to_string(deformer_kinds[k]);
   ImGui::SetNextItemWidth(120);
-  if (ImGui::Combo("deformer", &kind, kinds, 3) && kind != static_cast<int>(scene.deformer.kind))
-    run({"set_deformer", json({{"deformer", kinds[kind]}}).dump()});
+  if (ImGui::Combo("deformer", &kind, kinds.data(), static_cast<int>(kinds.size())) &&
+      deformer_kinds[static_cast<size_t>(kind)] != scene.deformer.kind)
+    run({"set_deformer", json({{"deformer", kinds[static_cast<size_t>(kind)]}}).dump()});
   if (scene.deformer.kind != DeformerKind::rbf) ImGui::Checkbox("GPU deformer", &use_gpu_);
   // The scene's example shapes: set from a folder or file, on or off (compare the deformer alone), and this
   // frame's weights.
