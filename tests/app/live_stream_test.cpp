@@ -328,10 +328,13 @@ TEST(LiveStream, TheNeutralIsTheFirstFrameOrTheOneTakenAfterTakeNeutral) {
   ASSERT_TRUE(s.listen("osc.udp://:0").ok());
   auto sender = OscSender::open(to_port(s.live_status()->port));
   ASSERT_TRUE(sender.ok());
+  long sent = 0;
   auto send_and_show = [&](std::vector<size_t> frames) {
     for (size_t f : frames) ASSERT_TRUE((*sender)->send(live_frame(*read, f, 9)).ok());
-    // All sent before the session looks: it shows the newest.
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    sent += static_cast<long>(frames.size());
+    // All received before the session looks: it shows the newest.
+    for (int k = 0; k < 500 && s.live_status()->frames < sent; ++k)
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
     auto updated = s.update_live();
     ASSERT_TRUE(updated.ok() && *updated);
   };
@@ -348,7 +351,8 @@ TEST(LiveStream, TheNeutralIsTheFirstFrameOrTheOneTakenAfterTakeNeutral) {
   LiveFrame in_metres = live_frame(*read, 30, 9);
   in_metres.units = "m";
   ASSERT_TRUE((*sender)->send(in_metres).ok());
-  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  for (int k = 0; k < 500 && s.live_status()->frames < sent + 1; ++k)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
   ASSERT_TRUE(s.update_live().ok());
   ASSERT_EQ(s.live_status()->warnings.size(), 1u);
   EXPECT_NE(s.live_status()->warnings[0].find("units"), std::string::npos) << s.live_status()->warnings[0];

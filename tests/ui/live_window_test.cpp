@@ -15,6 +15,18 @@
 namespace facewarp {
 namespace {
 
+// Whether something listens on the loopback's UDP `port` (it cannot be bound).
+bool port_taken(int port) {
+  const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
+  sockaddr_in address{};
+  address.sin_family = AF_INET;
+  address.sin_addr.s_addr = htonl(INADDR_ANY);
+  address.sin_port = htons(static_cast<uint16_t>(port));
+  const bool taken = ::bind(fd, reinterpret_cast<sockaddr*>(&address), sizeof address) != 0;
+  ::close(fd);
+  return taken;
+}
+
 // A UDP port no one listens on now (the system's choice of a free one).
 int free_udp_port() {
   const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
@@ -57,7 +69,8 @@ TEST(LiveWindow, AStreamedTakeShowsTheFaceItsFileShows) {
   studio_in_a_window(
       {scene, "--listen", fmt::format("osc.udp://:{}", port), "--script", (dir / "live.txt").string(), "--exit"},
       [&] {
-        std::this_thread::sleep_for(std::chrono::seconds(3));  // the window up and listening
+        // The studio listening (however long a loaded machine takes to start it).
+        for (int k = 0; k < 600 && !port_taken(port); ++k) std::this_thread::sleep_for(std::chrono::milliseconds(100));
         streamed = test::run("stream " + test::quoted(test::source_dir() / "scenes/default_take.trc") +
                              fmt::format(" --to osc.udp://127.0.0.1:{} --rate 60", port));
       },
