@@ -87,6 +87,10 @@ void Studio::live_section() {
     ImGui::TextWrapped(
         "%s",
         ascii_text(fmt::format("stream markers the scene does not use: {}", fmt::join(status->unused, ", "))).c_str());
+  if (!status->unknown_addresses.empty())
+    ImGui::TextWrapped("%s", ascii_text(fmt::format("messages to other addresses, ignored: {}",
+                                                    fmt::join(status->unknown_addresses, ", ")))
+                                 .c_str());
   if (!status->problem.empty())
     ImGui::TextColored(ImVec4(1.0f, 0.4f, 0.3f, 1.0f), "%s", ascii_text(status->problem).c_str());
 }
