@@ -110,6 +110,11 @@ int record_command(const std::vector<std::string>& words) {
   Progress progress("recording frame");
   while (!stop_requested) {
     for (const LiveFrame& frame : (*receiver)->poll(50)) {
+      // A take is in mm, cm, m or in: a stream in other units is refused before anything is recorded.
+      if (!any)
+        if (auto scale = unit_scale(frame.units, "mm"); !scale)
+          return report_error(
+              Error{fmt::format("{}: frame {}: the stream's units: {}", listen, frame.number, scale.error().message)});
       if (!any) first = clock::now();
       any = true;
       last = clock::now();

@@ -254,6 +254,25 @@ TEST(LiveStream, StreamIntoRecordAt120Hz) {
   const MarkerTake take = default_take();
   ASSERT_EQ(recorded->frames.size(), take.frames.size());
   for (size_t f = 0; f < take.frames.size(); ++f) EXPECT_TRUE(same_frame(*recorded, f, take, f)) << f;
+  // A stream in units a take cannot hold: refused at its first frame, naming them, no file.
+  const std::string strange = std::string(FACEWARP_BINARY) + " record --listen osc.udp://:0 --out " +
+                              test::quoted(dir / "strange.trc") + " --idle 10 2>&1";
+  FILE* strange_record = ::popen(strange.c_str(), "r");
+  ASSERT_NE(strange_record, nullptr);
+  ASSERT_NE(std::fgets(line, sizeof line, strange_record), nullptr);
+  ASSERT_EQ(std::sscanf(line, "listening on osc.udp://:%d", &port), 1) << line;
+  auto strange_sender = OscSender::open(to_port(port));
+  ASSERT_TRUE(strange_sender.ok());
+  LiveFrame in_feet = live_frame(take, 0, 1);
+  in_feet.units = "ft";
+  ASSERT_TRUE((*strange_sender)->send(in_feet).ok());
+  std::string refused_output;
+  while (std::fgets(line, sizeof line, strange_record)) refused_output += line;
+  const int refused_status = ::pclose(strange_record);
+  EXPECT_TRUE(WIFEXITED(refused_status) && WEXITSTATUS(refused_status) != 0) << refused_output;
+  EXPECT_NE(refused_output.find("frame 1: the stream's units"), std::string::npos) << refused_output;
+  EXPECT_NE(refused_output.find("ft"), std::string::npos) << refused_output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "strange.trc"));
   // Nothing to listen with: a clear error and a non-zero exit, no file.
   const auto refused =
       test::run("record --listen osc.udp://:" + std::to_string(port) + "x --out " + test::quoted(dir / "never.trc"));
