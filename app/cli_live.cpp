@@ -93,9 +93,8 @@ int record_command(const std::vector<std::string>& words) {
   command_line.option("--seconds", seconds, "stop S seconds after the first frame").value_name("S");
   command_line.option("--idle", idle, "stop once no frame has come for S seconds (after the first)").value_name("S");
   if (auto exit = command_line.parse(words)) return *exit;
-  const TakeFormat* format = take_format_of(out);
-  if (!format || out.ends_with(".gz"))
-    return command_line.usage_error(fmt::format("{}: the take must be {}", out, take_format_names(true)));
+  const TakeFormat* format = take_format_to_write(out);
+  if (!format) return command_line.usage_error(fmt::format("{}: the take must be {}", out, take_format_names(true)));
   if ((seconds && !(*seconds > 0.0)) || (idle && !(*idle > 0.0)))
     return command_line.usage_error("--seconds and --idle must be positive");
   auto receiver = OscReceiver::listen(listen);
@@ -110,12 +109,13 @@ int record_command(const std::vector<std::string>& words) {
   Progress progress("recording frame");
   while (!stop_requested) {
     for (const LiveFrame& frame : (*receiver)->poll(50)) {
-      // A take is in mm, cm, m or in: a stream in other units is refused before anything is recorded.
-      if (!any)
+      if (!any) {
+        // A take is in mm, cm, m or in: a stream in other units is refused before anything is recorded.
         if (auto scale = unit_scale(frame.units, "mm"); !scale)
           return report_error(
               Error{fmt::format("{}: frame {}: the stream's units: {}", listen, frame.number, scale.error().message)});
-      if (!any) first = clock::now();
+        first = clock::now();
+      }
       any = true;
       last = clock::now();
       recorder.add(frame);

@@ -28,8 +28,8 @@ int convert_command(const std::vector<std::string>& words) {
   command_line.positional("OUT", out_path, "the file to write (.trc, .c3d or .csv)");
   if (auto exit = command_line.parse(words)) return *exit;
   const std::filesystem::path out = out_path;
-  const TakeFormat* format = take_format_of(out);
-  if (!format || without_gz(out) != out)
+  const TakeFormat* format = take_format_to_write(out);
+  if (!format)
     return command_line.usage_error(fmt::format("{}: the output must be {}", out.string(), take_format_names(true)));
   auto take = load_take_file(in);
   if (!take) return report_error(take.error());

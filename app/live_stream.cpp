@@ -310,7 +310,8 @@ MarkerTake TakeRecorder::take() const {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   for (const auto& samples : frames_) {
     std::vector<glm::dvec3> row(names_.size(), glm::dvec3(nan));
-    for (const auto& [m, p] : samples) row[static_cast<size_t>(m)] = glm::dvec3(p);
+    for (const auto& [m, p] : samples)
+      if (!is_measured(row[static_cast<size_t>(m)])) row[static_cast<size_t>(m)] = glm::dvec3(p);  // first kept
     take.frames.push_back(std::move(row));
   }
   return take;

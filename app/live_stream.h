@@ -152,7 +152,8 @@ class LiveInput {
 // Frames as they arrive, as a take: the markers in the order they first appear, the frames from the first
 // number received to the last (numbers never received, and markers absent from a frame, are gaps); the
 // units and rate of the first frame. A new session continues the take after the frames it has. A frame
-// numbered more than max_jump past the take's end is left out (a broken number, not a gap to fill).
+// numbered more than max_jump past the take's end is left out (a broken number, not a gap to fill); of a
+// frame received twice, and of a marker twice in a frame, the first is kept.
 class TakeRecorder {
  public:
   static constexpr int max_jump = 100000;

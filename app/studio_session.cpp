@@ -364,25 +364,18 @@ Expected<bool> StudioSession::update_live() {
   const LiveFrame& frame = arrival->frame;
   // The neutral: the stream's first frame, or after take_live_neutral() the next one taken.
   if (!live_neutral_) live_neutral_ = live_status_.neutral < 0 ? live_->first_frame().value_or(frame) : frame;
-  // The neutral and this frame as a take of two frames, the neutral first: retargeting's neutral and
-  // stabilisation's reference.
-  MarkerTake take;
+  // The neutral and this frame as a take of two frames (numbered 0 and 1), the neutral first:
+  // retargeting's neutral and stabilisation's reference; in this frame's units and rate.
+  TakeRecorder two_frames;
+  for (const LiveFrame* source : {static_cast<const LiveFrame*>(&*live_neutral_), &frame}) {
+    LiveFrame renumbered = *source;
+    renumbered.number = static_cast<int>(two_frames.frames());
+    renumbered.session = 0;
+    two_frames.add(renumbered);
+  }
+  MarkerTake take = two_frames.take();
   take.rate = frame.rate;
   take.units = frame.units;
-  take.first_frame = 0;
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  for (const LiveFrame* source : {static_cast<const LiveFrame*>(&*live_neutral_), &frame}) {
-    take.frames.emplace_back(take.names.size(), glm::dvec3(nan));
-    for (const auto& [name, p] : source->markers) {
-      int m = take.marker_index(name);
-      if (m < 0) {
-        take.names.push_back(name);
-        for (auto& row : take.frames) row.push_back(glm::dvec3(nan));
-        m = static_cast<int>(take.names.size()) - 1;
-      }
-      if (!is_measured(take.frames.back()[static_cast<size_t>(m)])) take.frames.back()[static_cast<size_t>(m)] = p;
-    }
-  }
   Scene scene = stack_.scene();
   if (scene.animation_options.retarget) scene.animation_options.retarget->neutral_frame.reset();
   if (scene.animation_options.stabilise) scene.animation_options.stabilise->reference_frame.reset();
@@ -411,7 +404,7 @@ Expected<bool> StudioSession::update_live() {
 Expected<std::string> StudioSession::start_live_recording(const std::string& path) {
   if (!live_) return Error{"record: not listening to a live stream (listen first)"};
   const std::filesystem::path out = stack_.scene().resolve(path);
-  if (!take_format_of(out) || without_gz(out) != out)
+  if (!take_format_to_write(out))
     return Error{fmt::format("record: {}: the take must be {}", out.string(), take_format_names(true))};
   live_->start_recording();
   live_recording_ = out;
@@ -423,7 +416,7 @@ Expected<std::string> StudioSession::stop_live_recording() {
   if (!take) return Error{"stop_recording: not recording"};
   const std::filesystem::path out = std::exchange(live_recording_, {});
   if (take->frames.empty()) return Error{fmt::format("stop_recording: no frame arrived; {} not written", out.string())};
-  if (auto saved = take_format_of(out)->save(out, *take); !saved) return saved.error();
+  if (auto saved = take_format_to_write(out)->save(out, *take); !saved) return saved.error();
   return fmt::format("wrote {}: {} frames of {} markers from frame {}", out.string(), take->frames.size(),
                      take->names.size(), take->first_frame);
 }

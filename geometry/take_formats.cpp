@@ -38,6 +38,10 @@ const TakeFormat* take_format_of(const std::filesystem::path& path) {
   return extension.size() > 1 ? take_format_named(std::string_view(extension).substr(1)) : nullptr;
 }
 
+const TakeFormat* take_format_to_write(const std::filesystem::path& path) {
+  return without_gz(path) == path ? take_format_of(path) : nullptr;
+}
+
 std::string take_format_names(bool dots) {
   std::string list;
   for (size_t k = 0; k < formats.size(); ++k) {

@@ -24,6 +24,9 @@ std::span<const TakeFormat> take_formats();
 const TakeFormat* take_format_named(std::string_view name);
 // The row of a file by its extension, any case, a ".gz" after it allowed; null when unknown.
 const TakeFormat* take_format_of(const std::filesystem::path& path);
+// The row to write a file of this name with: as take_format_of, but null for a ".gz" name too (the
+// writers do not compress).
+const TakeFormat* take_format_to_write(const std::filesystem::path& path);
 // "trc, c3d or csv" (with `dots`: ".trc, .c3d or .csv").
 std::string take_format_names(bool dots = false);
 

@@ -35,32 +35,23 @@ void Studio::live_section() {
     ImGui::SetNextItemWidth(200);
     ImGui::InputText("##live", &live_url_);
     ImGui::SameLine();
-    if (button("Listen")) {
-      auto result = action({"listen", json({{"url", live_url_}}).dump()});
-      message(result ? *result : result.error().message, !result);
-    }
+    if (button("Listen")) run({"listen", json({{"url", live_url_}}).dump()});
     return;
   }
   ImGui::Text("live: osc.udp://:%d, %.0f frames/s", status->port, status->rate);
   ImGui::SameLine();
-  if (button("Stop listening")) (void)action({"stop_listening", ""});
+  if (button("Stop listening")) run({"stop_listening", ""});
   ImGui::SameLine();
-  if (button("Take neutral")) (void)action({"take_neutral", ""});
+  if (button("Take neutral")) run({"take_neutral", ""});
   if (status->recording.empty()) {
     ImGui::SetNextItemWidth(200);
     ImGui::InputText("##record", &live_record_path_);
     ImGui::SameLine();
-    if (button("Record")) {
-      auto result = action({"record_live", json({{"path", live_record_path_}}).dump()});
-      message(result ? *result : result.error().message, !result);
-    }
+    if (button("Record")) run({"record_live", json({{"path", live_record_path_}}).dump()});
   } else {
     ImGui::Text("recording %s: %zu frames", ascii_text(status->recording).c_str(), status->recorded);
     ImGui::SameLine();
-    if (button("Stop and save")) {
-      auto result = action({"stop_recording", ""});
-      message(result ? *result : result.error().message, !result);
-    }
+    if (button("Stop and save")) run({"stop_recording", ""});
   }
   if (status->frames == 0) {
     ImGui::TextDisabled("no frame yet");

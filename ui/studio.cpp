@@ -466,7 +466,7 @@ int run_studio(const StudioOptions& options) {
       }
     }
     // A recording of the live stream still running is written before leaving.
-    if (studio.session().listening() && studio.session().live_status()->recording.size())
+    if (studio.session().listening() && !studio.session().live_status()->recording.empty())
       fmt::print(stderr, "facewarp: {}\n", studio.session().stop_listening());
     if (stop_signal) {
       fmt::print(stderr, "facewarp: stopped by a signal\n");

@@ -43,6 +43,8 @@ TEST(TakeFormats, FilesAreKnownByTheirExtension) {
   EXPECT_STREQ(take_format_of("take.c3d.gz")->name, "c3d");
   EXPECT_STREQ(take_format_named("csv")->name, "csv");
   EXPECT_EQ(take_format_of("take.fbx"), nullptr);
+  EXPECT_STREQ(take_format_to_write("a/Take 01.TRC")->name, "trc");
+  EXPECT_EQ(take_format_to_write("take.c3d.gz"), nullptr);  // the writers do not compress
   EXPECT_EQ(take_format_of("trc"), nullptr);
   EXPECT_EQ(take_format_named("TRC"), nullptr);
   EXPECT_EQ(take_format_names(), "trc, c3d or csv");
