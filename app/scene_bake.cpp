@@ -268,10 +268,6 @@ const BakeFormatRow& bake_format_row(BakeFormat format) {
   return bake_format_rows[0];
 }
 
-auto bake_writer(BakeFormat format) {
-  return bake_format_row(format).write;
-}
-
 }  // namespace
 
 std::span<const BakeFormatInfo> bake_formats() {
@@ -347,7 +343,8 @@ Expected<BakeResult> bake(const Mesh& mesh, const SceneAnimation& animation, con
   Mesh written = mesh;
   for (auto& p : written.positions) p = frame.apply(p);
   std::vector<glm::dvec3> positions;
-  auto frame_positions = [&](int f) -> const std::vector<glm::dvec3>& {
+  const std::function<const std::vector<glm::dvec3>&(int)> frame_positions =
+      [&](int f) -> const std::vector<glm::dvec3>& {
     const auto& deformed = deform(animation.take.frames[static_cast<size_t>(f)]);
     positions.resize(deformed.size());
     for (size_t v = 0; v < deformed.size(); ++v) positions[v] = frame.apply(deformed[v]);
@@ -356,12 +353,11 @@ Expected<BakeResult> bake(const Mesh& mesh, const SceneAnimation& animation, con
 
   BakeResult result;
   result.frames = total;
-  const std::function<const std::vector<glm::dvec3>&(int)> positions_of = frame_positions;
   BakeWrite write{folder,
                   staging,
                   mesh,
                   written,
-                  positions_of,
+                  frame_positions,
                   range.first,
                   last,
                   animation.take.first_frame,
@@ -371,7 +367,7 @@ Expected<BakeResult> bake(const Mesh& mesh, const SceneAnimation& animation, con
                   files,
                   manifest,
                   result};
-  if (auto wrote = bake_writer(format)(write); !wrote) return wrote.error();
+  if (auto wrote = bake_format_row(format).write(write); !wrote) return wrote.error();
   for (const auto& [name, text] : options.extra_files) {
     if (auto saved = write_file_atomically(staging / name, text); !saved) return saved.error();
     files.push_back(name);
