@@ -9,6 +9,7 @@ add_library(facewarp_app
   scene_binding.cpp
   scene_animation.cpp
   scene_bake.cpp
+  bake_setup.cpp
   mesh_caches.cpp
   gltf_export.cpp
   scene_deformer.cpp

@@ -11,6 +11,7 @@
 #include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 
+#include "app/bake_setup.h"
 #include "app/cli_support.h"
 #include "app/default_scene.h"
 #include "app/pipeline.h"
@@ -226,11 +227,10 @@ int bind_command(const std::vector<std::string>& words) {
 int bake_command(const std::vector<std::string>& words) {
   std::vector<std::string> format_names;
   for (const BakeFormatInfo& format : bake_formats()) format_names.push_back(format.name);
-  std::string scene, out, format_name = "obj", up, units, weights_file;
-  std::optional<std::string> frames;
+  BakeRequest request;
+  std::string scene, out, format_name = "obj", weights_file, take, names, frames;
   std::optional<double> tolerance;
-  int max_targets = GltfOptions{}.max_targets;
-  bool binary = false, force = false;
+  bool force = false;
   DeformerOption deformer_choice;
   CommandLine command_line(
       "bake",
@@ -242,33 +242,45 @@ int bake_command(const std::vector<std::string>& words) {
   command_line.option("--out", out, "the output folder (created)").required().value_name("DIR");
   command_line.option("--format", format_name, "what to write").choices(format_names);
   command_line.option("--frames", frames, "the take's frames, inclusive (A:, :B)").value_name("A:B");
-  command_line.flag("--binary", binary, "PLY frames in binary (little-endian) instead of text");
+  command_line
+      .option("--take", take,
+              "another take of the scene's marker set instead of the scene's (its name table, clean-up and "
+              "retargeting kept)")
+      .value_name("FILE");
+  command_line.option("--names", names, "the take's name table from this file instead of the scene's")
+      .value_name("FILE.json");
+  command_line.flag("--binary", request.binary, "PLY frames in binary (little-endian) instead of text");
   command_line.flag("--force", force,
                     "bake into a folder that holds files no bake wrote (they are left as they are; one the bake "
                     "would write over is still refused)");
   command_line
-      .option("--up", up,
+      .option("--up", request.up,
               "write for a Y-up (forward +z) or Z-up (forward -y) application; default: the "
               "scene's axes")
       .choices({"y", "z"});
-  command_line.option("--units", units, "write in these units; default: the scene's, m for glb (glTF is in metres)")
+  command_line
+      .option("--units", request.units, "write in these units; default: the scene's, m for glb (glTF is in metres)")
       .choices({"mm", "cm", "m", "in"});
   command_line.option("--tolerance", tolerance,
                       "glb: the largest position error of the morph-target basis, in the written units "
                       "(default 0.05 mm)");
-  command_line.option("--max-targets", max_targets, "glb: at most this many morph targets").range(1, 1024);
+  command_line.option("--max-targets", request.max_targets, "glb: at most this many morph targets").range(1, 1024);
   command_line
       .option("--weights", weights_file,
               "the example shapes' weights per frame as CSV (frame, gate, explained, one column per example)")
       .value_name("FILE.csv");
   deformer_option(command_line, deformer_choice);
   if (auto exit = command_line.parse(words)) return *exit;
-  BakeOptions options;
-  options.format = *parse_bake_format(format_name);
-  options.binary = binary;
-  options.force = force;
-  const BakeFormatInfo& format = bake_format_info(options.format);
-  if (binary && !format.binary) {
+  request.scene = scene;
+  request.take = take;
+  request.names = names;
+  request.frames = frames;
+  request.format = *parse_bake_format(format_name);
+  request.tolerance = tolerance;
+  request.deformer = deformer_choice.kind;
+  request.examples = deformer_choice.examples;
+  const BakeFormatInfo& format = bake_format_info(request.format);
+  if (request.binary && !format.binary) {
     std::vector<std::string> binary_formats;
     for (const BakeFormatInfo& row : bake_formats())
       if (row.binary) binary_formats.push_back(row.name);
@@ -279,91 +291,36 @@ int bake_command(const std::vector<std::string>& words) {
     fmt::print(stderr, "facewarp bake: --tolerance must be positive\n");
     return usage_error;
   }
-  auto loaded = pipeline_or_report(scene, Stage::binding);
-  if (!loaded) return failed;
-  // A format with units of its own (glTF's metres) is converted unless told otherwise.
-  if (units.empty() && format.units) units.assign(format.units);
-  auto frame = export_frame(loaded->scene, up, units);
-  if (!frame) return report_error(frame.error());
-  options.frame = *frame;
-  options.gltf.max_targets = max_targets;
-  options.gltf.tolerance = tolerance ? *tolerance : *unit_scale("mm", frame->units) * 0.05;
-  auto animation = load_scene_animation(loaded->scene, loaded->topology.markers.positions);
-  if (!animation) return report_error(animation.error());
-  for (const auto& line : describe_gaps(*animation, loaded->scene))
-    fmt::print(stderr, "facewarp: filled gap: {}\n", line);
-  for (const auto& line : describe_clean_up(*animation)) fmt::print(stderr, "facewarp: {}\n", line);
-  if (!animation->unused.empty())
-    fmt::print(stderr, "facewarp: warning: take markers not in the scene, ignored: {}\n",
-               fmt::join(animation->unused, ", "));
-  if (frames) {
-    auto parsed = parse_frame_range(*frames, *animation);
-    if (!parsed) return report_error(parsed.error());
-    options.range = *parsed;
-  }
-  DeformerSpec chosen = deformer_choice.apply(loaded->scene.deformer);
-  auto deformer = make_scene_deformer(*loaded, chosen);
-  if (!deformer) return report_error(deformer.error());
-  for (const auto& line : describe_deformer(**deformer, *loaded)) fmt::print(stderr, "facewarp: {}\n", line);
-  // The example shapes' weights per frame: in the take report and --weights, and in a glb as the weights of
-  // the examples' own morph targets.
-  const ExampleShapes* examples = example_shapes(**deformer);
-  std::vector<ExampleFrame> example_weights_of_frames;
-  const int first_frame = animation->take.first_frame + options.range.first;
-  if (examples) {
-    const int last = options.range.last < 0 ? animation->frame_count() - 1 : options.range.last;
-    example_weights_of_frames = example_weights(
-        *examples, std::span(animation->take.frames).subspan(options.range.first, last - options.range.first + 1));
-    if (options.format == BakeFormat::glb)
-      for (size_t k = 0; k < examples->names().size(); ++k) {
-        const auto& names = loaded->examples->names;
-        const size_t j = std::find(names.begin(), names.end(), examples->names()[k]) - names.begin();
-        NamedTarget target{examples->names()[k], {}, {}};
-        for (size_t v = 0; v < loaded->mesh.positions.size(); ++v)
-          target.displacement.push_back(
-              frame->scale * (frame->rotation * (loaded->examples->positions[j][v] - loaded->mesh.positions[v])));
-        for (const ExampleFrame& w : example_weights_of_frames) target.weights.push_back(w.gate * w.weights[k]);
-        options.gltf.named_targets.push_back(std::move(target));
-      }
-  } else if (!weights_file.empty()) {
+  fmt::print(stderr, "facewarp: binding the mesh to the control surface...\n");
+  auto setup = set_up_bake(request);
+  if (!setup) return report_error(setup.error());
+  for (const auto& line : setup->notes) fmt::print(stderr, "facewarp: {}\n", line);
+  if (!setup->examples && !weights_file.empty()) {
     fmt::print(stderr, "facewarp bake: --weights: the scene has no example shapes (or --examples off)\n");
     return usage_error;
   }
-  FrameDeform deform = [&](std::span<const glm::dvec3> markers) -> const std::vector<glm::dvec3>& {
-    (*deformer)->deform(markers);
-    return (*deformer)->positions();
-  };
+  if (setup->examples && !weights_file.empty())
+    if (auto saved = write_file_atomically(
+            weights_file, example_weights_csv(*setup->examples, setup->example_weights, setup->first_frame));
+        !saved)
+      return report_error(saved.error());
+  setup->options.force = force;
   Progress progress(format.passes > 1 ? fmt::format("baking ({} passes over the frames), step", format.passes)
                                       : std::string("baking frame"));
-  nlohmann::json about = {{"scene", std::filesystem::absolute(loaded->scene.path).string()},
-                          {"deformer", to_string(chosen.kind)},
-                          {"take", std::filesystem::absolute(loaded->scene.resolve(loaded->scene.animation)).string()}};
-  // What the take's clean-up did (gaps, head motion and its per-frame transforms, retargeting): written with
-  // the bake, in its manifest.
-  std::string report_text = animation_report_json(*animation, loaded->scene);
-  if (examples) {
-    const ExampleTakeSummary summary = summarise_example_weights(example_weights_of_frames);
-    fmt::print(stderr, "facewarp: {}\n", describe_example_take(*examples, summary));
-    report_text = with_example_weights(report_text, *examples, example_weights_of_frames, summary, first_frame);
-    if (!weights_file.empty())
-      if (auto saved = write_file_atomically(weights_file,
-                                             example_weights_csv(*examples, example_weights_of_frames, first_frame));
-          !saved)
-        return report_error(saved.error());
-  }
-  options.extra_files.emplace_back("take_report.json", report_text);
+  const ExportFrame& frame = setup->options.frame;
   auto baked = bake(
-      loaded->mesh, *animation, deform, out, options, [&](int done, int total) { progress(done, total); },
-      about.dump());
+      setup->pipeline.mesh, setup->animation, [&](int f) -> const std::vector<glm::dvec3>& { return setup->deform(f); },
+      out, setup->options, [&](int done, int total) { progress(done, total); }, setup->about);
   if (!baked) return report_error(baked.error());
   if (const auto& gltf = baked->gltf)
-    fmt::print("glTF: {} morph targets for {} frames; position error max {:.3g} {} (frame {}), RMS {:.3g} {}{}\n",
-               gltf->targets, gltf->frames, gltf->max_error, frame->units,
-               animation->take.first_frame + options.range.first + gltf->worst_frame, gltf->rms_error, frame->units,
-               gltf->max_error > options.gltf.tolerance
-                   ? fmt::format(" (above the tolerance {:.3g}: --max-targets caps the basis)", options.gltf.tolerance)
-                   : "");
-  fmt::print("baked {} frames of {} vertices into {}\n", baked->frames, loaded->mesh.positions.size(), out);
+    fmt::print(
+        "glTF: {} morph targets for {} frames; position error max {:.3g} {} (frame {}), RMS {:.3g} {}{}\n",
+        gltf->targets, gltf->frames, gltf->max_error, frame.units, setup->first_frame + gltf->worst_frame,
+        gltf->rms_error, frame.units,
+        gltf->max_error > setup->options.gltf.tolerance
+            ? fmt::format(" (above the tolerance {:.3g}: --max-targets caps the basis)", setup->options.gltf.tolerance)
+            : "");
+  fmt::print("baked {} frames of {} vertices into {}\n", baked->frames, setup->pipeline.mesh.positions.size(), out);
   return ok;
 }
 
@@ -620,10 +577,11 @@ std::vector<CliCommand> app_commands() {
        "      --medial writes the medial-surface approximation (Voronoi poles of a dense sampling of S).\n",
        bind_command},
       {"bake",
-       "  bake SCENE --out DIR [--format obj|ply|pc2] [--frames A:B] [--deformer bids|shell|rbf]\n"
-       "       [--examples on|off] [--weights FILE.csv]\n"
-       "      Play the scene's take through the deformer: DIR/frame_NNNN.obj (or .ply) per frame, with the\n"
-       "      input mesh's vertex count and order, faces and UVs, or one PC2 point cache DIR/take.pc2.\n",
+       "  bake SCENE --out DIR [--format obj|ply|pc2|mdd|usda|glb] [--frames A:B] [--take FILE]\n"
+       "       [--names FILE.json] [--deformer bids|shell|rbf] [--examples on|off] [--weights FILE.csv]\n"
+       "      Play the scene's take (or --take, another of its marker set) through the deformer:\n"
+       "      DIR/frame_NNNN.obj (or .ply) per frame, with the input mesh's vertex count and order, faces and\n"
+       "      UVs, one point cache DIR/take.pc2, .mdd or .usda, or DIR/take.glb (the take as morph targets).\n",
        bake_command},
       {"bench",
        "  bench SCENE [--threads N] [--frames N] [--subdivide K] [--deformer bids|shell|rbf] [--json]\n"

@@ -181,9 +181,19 @@ Expected<bool> write_frame_meshes(BakeWrite& w) {
       faces.back().push_back(w.mesh.triangles[static_cast<size_t>(c) / 3][static_cast<size_t>(c) % 3]);
   }
   for (int f = w.first; f <= w.last; ++f) {
-    const auto& p = w.positions(f);
     const std::string name = fmt::format("frame_{:04d}.{}", w.first_number + f, to_string(format));
     w.files.push_back(name);
+    if (const auto written = w.options.written_frame ? w.options.written_frame(name) : std::filesystem::path();
+        !written.empty()) {
+      std::error_code error;
+      std::filesystem::rename(written, w.staging / name, error);
+      if (error)
+        return Error{
+            fmt::format("{}: cannot move {} into the bake: {}", w.folder.string(), written.string(), error.message())};
+      w.done(f);
+      continue;
+    }
+    const auto& p = w.positions(f);
     Expected<bool> saved = true;
     if (format == BakeFormat::obj) {
       w.written.positions = p;
@@ -296,6 +306,15 @@ const char* to_string(BakeFormat format) {
 Expected<BakeResult> bake(const Mesh& mesh, const SceneAnimation& animation, const FrameDeform& deform,
                           const std::filesystem::path& folder, const BakeOptions& options,
                           const std::function<void(int, int)>& progress, const std::string& about) {
+  return bake(
+      mesh, animation,
+      [&](int f) -> const std::vector<glm::dvec3>& { return deform(animation.take.frames[static_cast<size_t>(f)]); },
+      folder, options, progress, about);
+}
+
+Expected<BakeResult> bake(const Mesh& mesh, const SceneAnimation& animation, const DeformedFrames& deformed_frame,
+                          const std::filesystem::path& folder, const BakeOptions& options,
+                          const std::function<void(int, int)>& progress, const std::string& about) {
   const BakeRange range = options.range;
   const BakeFormat format = options.format;
   const ExportFrame& frame = options.frame;
@@ -345,7 +364,7 @@ Expected<BakeResult> bake(const Mesh& mesh, const SceneAnimation& animation, con
   std::vector<glm::dvec3> positions;
   const std::function<const std::vector<glm::dvec3>&(int)> frame_positions =
       [&](int f) -> const std::vector<glm::dvec3>& {
-    const auto& deformed = deform(animation.take.frames[static_cast<size_t>(f)]);
+    const auto& deformed = deformed_frame(f);
     positions.resize(deformed.size());
     for (size_t v = 0; v < deformed.size(); ++v) positions[v] = frame.apply(deformed[v]);
     return positions;

@@ -63,6 +63,10 @@ struct BakeOptions {
   bool force = false;
   // Files written with the bake and listed in its manifest, by name (the take report).
   std::vector<std::pair<std::string, std::string>> extra_files;
+  // OBJ and PLY: where a frame's file (by its name, frame_NNNN.obj) was already written by a bake of the
+  // same options (a farm's chunk, app/farm.h); it is moved into the bake instead of written again. Empty
+  // path, or no function: written.
+  std::function<std::filesystem::path(const std::string& name)> written_frame;
 };
 
 struct BakeResult {
@@ -72,6 +76,8 @@ struct BakeResult {
 
 // Deforms the mesh for one frame's marker positions and returns the deformed positions.
 using FrameDeform = std::function<const std::vector<glm::dvec3>&(std::span<const glm::dvec3> markers)>;
+// The deformed mesh of the take's frame index f (in the scene's convention).
+using DeformedFrames = std::function<const std::vector<glm::dvec3>&(int f)>;
 
 // What a bake folder holds: DIR/bake.json {"format": "facewarp-bake", "version": 1, "complete": bool,
 // "mesh_format", "frames": [first, last] (the take's frame numbers), "count", "vertices", "rate", "axes",
@@ -90,6 +96,10 @@ inline constexpr const char* bake_manifest_name = "bake.json";
 // files removed and the folder removed: a bake killed at any point leaves either the old bake complete or
 // a manifest that says it is not. What a dead bake left (its folder, its writes' temporary files) is
 // removed first. `about`: a JSON object of what the manifest should say about the bake's origin.
+Expected<BakeResult> bake(const Mesh& mesh, const SceneAnimation& animation, const DeformedFrames& deformed,
+                          const std::filesystem::path& folder, const BakeOptions& options,
+                          const std::function<void(int, int)>& progress = {}, const std::string& about = "{}");
+// With each frame's markers deformed.
 Expected<BakeResult> bake(const Mesh& mesh, const SceneAnimation& animation, const FrameDeform& deform,
                           const std::filesystem::path& folder, const BakeOptions& options,
                           const std::function<void(int, int)>& progress = {}, const std::string& about = "{}");

@@ -1,0 +1,117 @@
+#include "app/bake_setup.h"
+
+#include <algorithm>
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <nlohmann/json.hpp>
+
+#include "app/name_table.h"
+#include "app/scene_deformer.h"
+#include "app/scene_examples.h"
+#include "geometry/take_formats.h"
+
+namespace facewarp {
+
+const std::vector<glm::dvec3>& BakeSetup::deform(int f) {
+  deformer->deform(animation.take.frames[static_cast<size_t>(f)]);
+  return deformer->positions();
+}
+
+Expected<BakeSetup> set_up_bake(const BakeRequest& request) {
+  auto pipeline = run_pipeline(request.scene, Stage::binding);
+  if (!pipeline) return pipeline.error();
+  BakeSetup setup;
+  setup.pipeline = std::move(*pipeline);
+  for (const auto& warning : setup.pipeline.warnings) setup.notes.push_back("warning: " + warning);
+  Scene& scene = setup.pipeline.scene;
+  if (!request.take.empty()) {
+    const TakeFormat* format = take_format_of(request.take);
+    if (!format) return Error{fmt::format("{}: not a take ({})", request.take.string(), take_format_names(true))};
+    scene.animation = std::filesystem::absolute(request.take).string();
+    scene.animation_format = format->name;
+  }
+  if (!request.names.empty()) {
+    auto table = load_name_table(request.names);
+    if (!table) return table.error();
+    scene.animation_options.names = std::move(*table);
+    scene.animation_options.names_file = std::filesystem::absolute(request.names).string();
+  }
+
+  BakeOptions& options = setup.options;
+  options.format = request.format;
+  options.binary = request.binary;
+  const BakeFormatInfo& format = bake_format_info(request.format);
+  // A format with units of its own (glTF's metres) is converted unless told otherwise.
+  std::string units = request.units;
+  if (units.empty() && format.units) units.assign(format.units);
+  auto frame = export_frame(scene, request.up, units);
+  if (!frame) return frame.error();
+  options.frame = *frame;
+  options.gltf.max_targets = request.max_targets;
+  options.gltf.tolerance = request.tolerance ? *request.tolerance : *unit_scale("mm", frame->units) * 0.05;
+
+  auto animation = load_scene_animation(scene, setup.pipeline.topology.markers.positions);
+  if (!animation) return animation.error();
+  setup.animation = std::move(*animation);
+  const SceneAnimation& take = setup.animation;
+  for (const auto& line : describe_gaps(take, scene)) setup.notes.push_back("filled gap: " + line);
+  for (const auto& line : describe_clean_up(take)) setup.notes.push_back(line);
+  if (!take.unused.empty())
+    setup.notes.push_back(
+        fmt::format("warning: take markers not in the scene, ignored: {}", fmt::join(take.unused, ", ")));
+  if (!request.frames.empty()) {
+    auto range = parse_frame_range(request.frames, take);
+    if (!range) return range.error();
+    options.range = *range;
+  }
+  const int last = options.range.last < 0 ? take.frame_count() - 1 : options.range.last;
+  setup.first_frame = take.take.first_frame + options.range.first;
+  setup.last_frame = take.take.first_frame + last;
+
+  DeformerSpec& spec = setup.deformer_spec;
+  spec = scene.deformer;
+  if (request.deformer) spec.kind = *request.deformer;
+  if (request.examples) spec.examples = *request.examples;
+  auto deformer = make_scene_deformer(setup.pipeline, spec, request.threads);
+  if (!deformer) return deformer.error();
+  setup.deformer = std::move(*deformer);
+  for (const auto& line : describe_deformer(*setup.deformer, setup.pipeline)) setup.notes.push_back(line);
+
+  // The example shapes' weights per frame: in the take report, and in a glb as the weights of the
+  // examples' own morph targets.
+  setup.examples = example_shapes(*setup.deformer);
+  if (const ExampleShapes* examples = setup.examples) {
+    setup.example_weights = example_weights(
+        *examples, std::span(take.take.frames).subspan(options.range.first, last - options.range.first + 1));
+    if (options.format == BakeFormat::glb) {
+      const Mesh& mesh = setup.pipeline.mesh;
+      for (size_t k = 0; k < examples->names().size(); ++k) {
+        const auto& names = setup.pipeline.examples->names;
+        const size_t j = std::find(names.begin(), names.end(), examples->names()[k]) - names.begin();
+        NamedTarget target{examples->names()[k], {}, {}};
+        for (size_t v = 0; v < mesh.positions.size(); ++v)
+          target.displacement.push_back(
+              frame->scale * (frame->rotation * (setup.pipeline.examples->positions[j][v] - mesh.positions[v])));
+        for (const ExampleFrame& w : setup.example_weights) target.weights.push_back(w.gate * w.weights[k]);
+        options.gltf.named_targets.push_back(std::move(target));
+      }
+    }
+  }
+  setup.about = nlohmann::json({{"scene", std::filesystem::absolute(scene.path).string()},
+                                {"deformer", to_string(spec.kind)},
+                                {"take", std::filesystem::absolute(scene.resolve(scene.animation)).string()}})
+                    .dump();
+  // What the take's clean-up did (gaps, head motion and its per-frame transforms, retargeting): written with
+  // the bake, in its manifest.
+  std::string report = animation_report_json(take, scene);
+  if (const ExampleShapes* examples = setup.examples) {
+    const ExampleTakeSummary summary = summarise_example_weights(setup.example_weights);
+    setup.notes.push_back(describe_example_take(*examples, summary));
+    report = with_example_weights(report, *examples, setup.example_weights, summary, setup.first_frame);
+  }
+  options.extra_files.emplace_back("take_report.json", report);
+  return setup;
+}
+
+}  // namespace facewarp
