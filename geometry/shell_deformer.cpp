@@ -291,13 +291,19 @@ Expected<ShellDeformer> make_shell_deformer(const Mesh& rest, std::span<const Su
     for (int r = 0; r < constraints; ++r)
       constants.row(marker_piece[r]) += residual.row(r) / static_cast<double>(piece_markers[marker_piece[r]].size());
     // W = G T + 1_piece constants (a row per unknown, a column per marker), in G's place a block of rows at a
-    // time.
+    // time. The blocks are the same whatever the threads (a product's rounding depends on its shape), so that
+    // the weights are the same to the last bit with any thread count.
     Eigen::MatrixXd& w = g;
-    parallel.run(unknowns, [&](size_t begin, size_t end) {
-      const auto first = static_cast<Eigen::Index>(begin), count = static_cast<Eigen::Index>(end - begin);
-      Eigen::MatrixXd block = w.middleRows(first, count) * multipliers;
-      for (Eigen::Index v = 0; v < count; ++v) block.row(v) += constants.row(piece_of[first + v]);
-      w.middleRows(first, count) = block;
+    constexpr Eigen::Index rows_per_block = 64;
+    const auto row_blocks = static_cast<size_t>((unknowns + rows_per_block - 1) / rows_per_block);
+    parallel.run(row_blocks, [&](size_t begin, size_t end) {
+      for (size_t b = begin; b < end; ++b) {
+        const auto first = static_cast<Eigen::Index>(b) * rows_per_block;
+        const auto count = std::min<Eigen::Index>(rows_per_block, unknowns - first);
+        Eigen::MatrixXd block = w.middleRows(first, count) * multipliers;
+        for (Eigen::Index v = 0; v < count; ++v) block.row(v) += constants.row(piece_of[first + v]);
+        w.middleRows(first, count) = block;
+      }
     });
 
     // Per local vertex, its weights' gradient as a combination of the weights at its 1-ring (the

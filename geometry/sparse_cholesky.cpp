@@ -26,13 +26,16 @@ void SparseCholesky::analyze_as(const SparseCholesky& analysed) {
 
 bool SparseCholesky::solve_in_place(Eigen::MatrixXd& x, int threads) const {
   const size_t n = static_cast<size_t>(x.rows()), columns = static_cast<size_t>(x.cols());
-  const size_t blocks = std::clamp<size_t>(static_cast<size_t>(std::max(threads, 1)), 1, std::max<size_t>(1, columns));
   // Columns per solve call: the simplicial solve takes up to four at a time, and a small chunk keeps each
-  // thread's workspace (three chunks of columns) small.
+  // thread's workspace (three chunks of columns) small. The chunks are the same whatever the threads (each
+  // thread takes whole chunks), so that the solution is the same to the last bit with any thread count.
   constexpr size_t chunk = 4;
+  const size_t chunks = (columns + chunk - 1) / chunk;
+  const size_t blocks = std::clamp<size_t>(static_cast<size_t>(std::max(threads, 1)), 1, std::max<size_t>(1, chunks));
   std::atomic<bool> failed = false;
   auto solve_block = [&](size_t block) {
-    const size_t first = columns * block / blocks, last = columns * (block + 1) / blocks;
+    const size_t first = chunk * (chunks * block / blocks),
+                 last = std::min(columns, chunk * (chunks * (block + 1) / blocks));
     cholmod_common common;
     cholmod_start(&common);
     cholmod_dense b{};

@@ -7,6 +7,7 @@
 #include "geometry/region_fade.h"
 
 #include <cmath>
+#include <cstring>
 #include <random>
 #include <string>
 #include <vector>
@@ -535,6 +536,29 @@ TEST(ShellDeformer, BadLayoutsAreRefusedWithTheReason) {
     ShellOptions bad;
     bad.stretch = -1.0;
     EXPECT_FALSE(make_shell_deformer(mesh, points, {}, {}, bad).ok());
+  }
+}
+
+// A farm's tasks run with other thread counts than a workstation: the same bytes either way.
+TEST(ShellDeformer, AnyThreadCountGivesTheSameBits) {
+  Mesh mesh = curved_sheet(true);
+  auto points = scatter_markers(mesh);
+  const auto moved = smooth_motion(rest_positions(mesh, points));
+  std::vector<glm::dvec3> positions, normals;
+  for (int threads : {1, 2, 3, 5}) {
+    ShellOptions options;
+    options.threads = threads;
+    ShellDeformer deformer = make(mesh, points, options);
+    deformer.deform(moved);
+    if (positions.empty()) {
+      positions = deformer.positions();
+      normals = deformer.normals();
+      continue;
+    }
+    ASSERT_EQ(std::memcmp(positions.data(), deformer.positions().data(), positions.size() * sizeof(glm::dvec3)), 0)
+        << threads << " threads";
+    ASSERT_EQ(std::memcmp(normals.data(), deformer.normals().data(), normals.size() * sizeof(glm::dvec3)), 0)
+        << threads << " threads";
   }
 }
 
