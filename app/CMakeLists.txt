@@ -30,6 +30,11 @@ add_library(facewarp_app
   cli_wrinkles.cpp
   live_stream.cpp
   cli_live.cpp
+  processes.cpp
+  farm_batch.cpp
+  farm.cpp
+  slurm.cpp
+  cli_farm.cpp
 )
 target_link_libraries(facewarp_app
   PUBLIC facewarp_geometry

@@ -39,18 +39,6 @@ Expected<BakeSetup> set_up_bake(const BakeRequest& request) {
   }
 
   BakeOptions& options = setup.options;
-  options.format = request.format;
-  options.binary = request.binary;
-  const BakeFormatInfo& format = bake_format_info(request.format);
-  // A format with units of its own (glTF's metres) is converted unless told otherwise.
-  std::string units = request.units;
-  if (units.empty() && format.units) units.assign(format.units);
-  auto frame = export_frame(scene, request.up, units);
-  if (!frame) return frame.error();
-  options.frame = *frame;
-  options.gltf.max_targets = request.max_targets;
-  options.gltf.tolerance = request.tolerance ? *request.tolerance : *unit_scale("mm", frame->units) * 0.05;
-
   auto animation = load_scene_animation(scene, setup.pipeline.topology.markers.positions);
   if (!animation) return animation.error();
   setup.animation = std::move(*animation);
@@ -81,37 +69,56 @@ Expected<BakeSetup> set_up_bake(const BakeRequest& request) {
   // The example shapes' weights per frame: in the take report, and in a glb as the weights of the
   // examples' own morph targets.
   setup.examples = example_shapes(*setup.deformer);
-  if (const ExampleShapes* examples = setup.examples) {
+  if (setup.examples)
     setup.example_weights = example_weights(
-        *examples, std::span(take.take.frames).subspan(options.range.first, last - options.range.first + 1));
-    if (options.format == BakeFormat::glb) {
-      const Mesh& mesh = setup.pipeline.mesh;
-      for (size_t k = 0; k < examples->names().size(); ++k) {
-        const auto& names = setup.pipeline.examples->names;
-        const size_t j = std::find(names.begin(), names.end(), examples->names()[k]) - names.begin();
-        NamedTarget target{examples->names()[k], {}, {}};
-        for (size_t v = 0; v < mesh.positions.size(); ++v)
-          target.displacement.push_back(
-              frame->scale * (frame->rotation * (setup.pipeline.examples->positions[j][v] - mesh.positions[v])));
-        for (const ExampleFrame& w : setup.example_weights) target.weights.push_back(w.gate * w.weights[k]);
-        options.gltf.named_targets.push_back(std::move(target));
-      }
-    }
-  }
+        *setup.examples, std::span(take.take.frames).subspan(options.range.first, last - options.range.first + 1));
   setup.about = nlohmann::json({{"scene", std::filesystem::absolute(scene.path).string()},
                                 {"deformer", to_string(spec.kind)},
                                 {"take", std::filesystem::absolute(scene.resolve(scene.animation)).string()}})
                     .dump();
   // What the take's clean-up did (gaps, head motion and its per-frame transforms, retargeting): written with
   // the bake, in its manifest.
-  std::string report = animation_report_json(take, scene);
+  setup.take_report = animation_report_json(take, scene);
   if (const ExampleShapes* examples = setup.examples) {
     const ExampleTakeSummary summary = summarise_example_weights(setup.example_weights);
     setup.notes.push_back(describe_example_take(*examples, summary));
-    report = with_example_weights(report, *examples, setup.example_weights, summary, setup.first_frame);
+    setup.take_report =
+        with_example_weights(setup.take_report, *examples, setup.example_weights, summary, setup.first_frame);
   }
-  options.extra_files.emplace_back("take_report.json", report);
+  if (auto chosen = choose_bake_format(setup, request); !chosen) return chosen.error();
   return setup;
+}
+
+Expected<bool> choose_bake_format(BakeSetup& setup, const BakeRequest& request) {
+  BakeOptions& options = setup.options;
+  const Scene& scene = setup.pipeline.scene;
+  options.format = request.format;
+  options.binary = request.binary;
+  const BakeFormatInfo& format = bake_format_info(request.format);
+  // A format with units of its own (glTF's metres) is converted unless told otherwise.
+  std::string units = request.units;
+  if (units.empty() && format.units) units.assign(format.units);
+  auto frame = export_frame(scene, request.up, units);
+  if (!frame) return frame.error();
+  options.frame = *frame;
+  options.gltf = GltfOptions{};
+  options.gltf.max_targets = request.max_targets;
+  options.gltf.tolerance = request.tolerance ? *request.tolerance : *unit_scale("mm", frame->units) * 0.05;
+  if (const ExampleShapes* examples = setup.examples; examples && options.format == BakeFormat::glb) {
+    const Mesh& mesh = setup.pipeline.mesh;
+    for (size_t k = 0; k < examples->names().size(); ++k) {
+      const auto& names = setup.pipeline.examples->names;
+      const size_t j = std::find(names.begin(), names.end(), examples->names()[k]) - names.begin();
+      NamedTarget target{examples->names()[k], {}, {}};
+      for (size_t v = 0; v < mesh.positions.size(); ++v)
+        target.displacement.push_back(
+            frame->scale * (frame->rotation * (setup.pipeline.examples->positions[j][v] - mesh.positions[v])));
+      for (const ExampleFrame& w : setup.example_weights) target.weights.push_back(w.gate * w.weights[k]);
+      options.gltf.named_targets.push_back(std::move(target));
+    }
+  }
+  options.extra_files = {{"take_report.json", setup.take_report}};
+  return true;
 }
 
 }  // namespace facewarp

@@ -38,8 +38,9 @@ struct BakeSetup {
   SceneAnimation animation;
   DeformerSpec deformer_spec;
   std::unique_ptr<MeshDeformer> deformer;
-  BakeOptions options;  // the take report among its extra files
-  std::string about;    // the manifest's origin: the scene, the deformer, the take
+  BakeOptions options;      // the take report among its extra files
+  std::string about;        // the manifest's origin: the scene, the deformer, the take
+  std::string take_report;  // what the take's clean-up did (take_report.json)
   const ExampleShapes* examples = nullptr;
   std::vector<ExampleFrame> example_weights;  // of the frames baked
   int first_frame = 0;                        // the take's frame number of the first frame baked
@@ -52,5 +53,8 @@ struct BakeSetup {
 
 // Fails, naming the file, for a scene, take or name table that cannot be read or does not fit.
 Expected<BakeSetup> set_up_bake(const BakeRequest& request);
+// The options for the request's format (its convention, the glb's basis and examples, the take report),
+// the frames and the rest of the set-up kept: one set-up bakes several formats.
+Expected<bool> choose_bake_format(BakeSetup& setup, const BakeRequest& request);
 
 }  // namespace facewarp

@@ -19,6 +19,7 @@ struct CliCommand {
 std::vector<CliCommand> app_commands();
 std::vector<CliCommand> mocap_commands();
 std::vector<CliCommand> live_commands();  // stream, record (app/cli_live.cpp)
+std::vector<CliCommand> farm_commands();  // farm submit, status, task, collect (app/cli_farm.cpp)
 
 int run_cli(const std::vector<std::string>& arguments, const std::vector<CliCommand>& commands);
 

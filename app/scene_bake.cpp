@@ -183,7 +183,8 @@ Expected<bool> write_frame_meshes(BakeWrite& w) {
   for (int f = w.first; f <= w.last; ++f) {
     const std::string name = fmt::format("frame_{:04d}.{}", w.first_number + f, to_string(format));
     w.files.push_back(name);
-    if (const auto written = w.options.written_frame ? w.options.written_frame(name) : std::filesystem::path();
+    if (const auto written =
+            w.options.written_frame ? w.options.written_frame(w.first_number + f, name) : std::filesystem::path();
         !written.empty()) {
       std::error_code error;
       std::filesystem::rename(written, w.staging / name, error);

@@ -63,10 +63,10 @@ struct BakeOptions {
   bool force = false;
   // Files written with the bake and listed in its manifest, by name (the take report).
   std::vector<std::pair<std::string, std::string>> extra_files;
-  // OBJ and PLY: where a frame's file (by its name, frame_NNNN.obj) was already written by a bake of the
-  // same options (a farm's chunk, app/farm.h); it is moved into the bake instead of written again. Empty
-  // path, or no function: written.
-  std::function<std::filesystem::path(const std::string& name)> written_frame;
+  // OBJ and PLY: where the file of a frame (by the take's frame number and the file's name, frame_NNNN.obj)
+  // was already written by a bake of the same options (a farm's chunk, app/farm.h); it is moved into the
+  // bake instead of written again. Empty path, or no function: written.
+  std::function<std::filesystem::path(int frame, const std::string& name)> written_frame;
 };
 
 struct BakeResult {

@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   std::vector<facewarp::CliCommand> commands = facewarp::app_commands();
   for (auto& command : facewarp::mocap_commands()) commands.push_back(std::move(command));
   for (auto& command : facewarp::live_commands()) commands.push_back(std::move(command));
+  for (auto& command : facewarp::farm_commands()) commands.push_back(std::move(command));
   for (auto& command : facewarp::wrinkle_commands()) commands.push_back(std::move(command));
   for (auto& command : facewarp::render_commands()) commands.push_back(std::move(command));
   for (auto& command : facewarp::wrinkle_compare_commands()) commands.push_back(std::move(command));

@@ -59,6 +59,7 @@ add_executable(app_tests
   app/jawmocap_test.cpp
   app/mocap_cli_test.cpp
   app/live_stream_test.cpp
+  app/farm_test.cpp
   app/wrinkles_test.cpp
   app/example_shapes_test.cpp
   app/photometric_real_data_test.cpp
