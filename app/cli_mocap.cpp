@@ -11,6 +11,7 @@
 #include "app/cli.h"
 #include "app/cli_support.h"
 #include "app/scene_animation.h"
+#include "app/scene_bake.h"
 #include "geometry/file_io.h"
 #include "geometry/gap_fill.h"
 #include "geometry/take_formats.h"
@@ -22,10 +23,12 @@ namespace {
 using namespace cli;
 
 int convert_command(const std::vector<std::string>& words) {
-  std::string in, out_path;
+  std::string in, out_path, frames;
   CommandLine command_line("mocap convert", "Write a TRC, C3D or CSV take as TRC, C3D or CSV.");
   command_line.positional("IN", in, "the take (.trc, .c3d or .csv)");
   command_line.positional("OUT", out_path, "the file to write (.trc, .c3d or .csv)");
+  command_line.option("--frames", frames, "only these frames (the take's frame numbers, inclusive; A:, :B)")
+      .value_name("A:B");
   if (auto exit = command_line.parse(words)) return *exit;
   const std::filesystem::path out = out_path;
   const TakeFormat* format = take_format_to_write(out);
@@ -33,6 +36,12 @@ int convert_command(const std::vector<std::string>& words) {
     return command_line.usage_error(fmt::format("{}: the output must be {}", out.string(), take_format_names(true)));
   auto take = load_take_file(in);
   if (!take) return report_error(take.error());
+  if (!frames.empty()) {
+    auto range = parse_frame_range(frames, take->first_frame, static_cast<int>(take->frames.size()));
+    if (!range) return report_error(Error{fmt::format("{}: {}", in, range.error().message)});
+    take->frames = std::vector(take->frames.begin() + range->first, take->frames.begin() + range->last + 1);
+    take->first_frame += range->first;
+  }
   auto saved = format->save(out, *take);
   if (!saved) return report_error(saved.error());
   fmt::print("wrote {} ({} markers, {} frames)\n", out.string(), take->names.size(), take->frames.size());

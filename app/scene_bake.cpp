@@ -20,10 +20,13 @@
 namespace facewarp {
 
 Expected<BakeRange> parse_frame_range(const std::string& text, const SceneAnimation& animation) {
+  return parse_frame_range(text, animation.take.first_frame, animation.frame_count());
+}
+
+Expected<BakeRange> parse_frame_range(const std::string& text, int first_number, int count) {
   auto colon = text.find(':');
   if (colon == std::string::npos) return Error{fmt::format("frame range '{}' is not of the form A:B", text)};
-  int first_number = animation.take.first_frame;
-  int last_number = first_number + animation.frame_count() - 1;
+  int last_number = first_number + count - 1;
   auto number = [&](const std::string& part, int fallback) -> Expected<int> {
     if (part.empty()) return fallback;
     try {

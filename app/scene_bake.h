@@ -39,6 +39,8 @@ struct BakeRange {
 };
 // Parses "A:B" (inclusive, either side may be empty) against the take's frame numbers.
 Expected<BakeRange> parse_frame_range(const std::string& text, const SceneAnimation& animation);
+// Of `count` frames numbered from `first_number`.
+Expected<BakeRange> parse_frame_range(const std::string& text, int first_number, int count);
 
 // The convention the files are written in: positions p are written as scale · rotation · p.
 struct ExportFrame {

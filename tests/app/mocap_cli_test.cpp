@@ -9,6 +9,7 @@
 
 #include "geometry/file_io.h"
 #include "geometry/mocap_csv.h"
+#include "geometry/take_formats.h"
 #include "test_support.h"
 
 namespace facewarp {
@@ -51,6 +52,24 @@ TEST(MocapCli, CsvInAndOutWithGapsPerMarker) {
   auto bad = run("mocap info " + quoted(dir / "bad.csv"));
   EXPECT_EQ(bad.exit_code, 1);
   EXPECT_NE(bad.output.find("bad.csv:3: 2 marker columns is not a multiple of three"), std::string::npos) << bad.output;
+}
+
+TEST(MocapCli, ConvertKeepsAFrameRange) {
+  auto dir = test::temporary_dir();
+  const auto trc = test::source_dir() / "scenes/default_take.trc";
+  auto cut = run("mocap convert " + quoted(trc) + " " + quoted(dir / "part.csv") + " --frames 20:29");
+  ASSERT_EQ(cut.exit_code, 0) << cut.output;
+  auto whole = load_take_file(trc);
+  auto part = load_csv_take(dir / "part.csv");
+  ASSERT_TRUE(whole.ok() && part.ok());
+  ASSERT_EQ(part->frames.size(), 10u);
+  EXPECT_EQ(part->first_frame, 20);
+  for (size_t m = 0; m < part->names.size(); ++m)
+    EXPECT_LT(glm::distance(part->frames[0][m], whole->frames[static_cast<size_t>(20 - whole->first_frame)][m]), 1e-6);
+  auto outside = run("mocap convert " + quoted(trc) + " " + quoted(dir / "bad.csv") + " --frames 100:999");
+  EXPECT_EQ(outside.exit_code, 1);
+  EXPECT_NE(outside.output.find("frame range 100:999 is outside the take's frames 1:144"), std::string::npos)
+      << outside.output;
 }
 
 TEST(MocapCli, PrepareReportsWhatTheAnimationStageDid) {
