@@ -19,10 +19,23 @@ const std::vector<glm::dvec3>& BakeSetup::deform(int f) {
 }
 
 Expected<BakeSetup> set_up_bake(const BakeRequest& request) {
-  auto pipeline = run_pipeline(request.scene, Stage::binding);
+  // The stages the deformer needs: BIDS binds the mesh to the control surface; the shell and the RBF map
+  // need the markers' places (and the example meshes, read here when they are used).
+  auto scene_file = load_scene(request.scene);
+  if (!scene_file) return scene_file.error();
+  DeformerSpec spec = scene_file->deformer;
+  if (request.deformer) spec.kind = *request.deformer;
+  if (request.examples) spec.examples = *request.examples;
+  const bool binds = spec.kind == DeformerKind::bids;
+  auto pipeline = run_pipeline(request.scene, binds ? Stage::binding : Stage::topology);
   if (!pipeline) return pipeline.error();
   BakeSetup setup;
   setup.pipeline = std::move(*pipeline);
+  if (!binds && spec.examples && !setup.pipeline.scene.examples.meshes.empty()) {
+    auto examples = load_example_meshes(setup.pipeline.scene, setup.pipeline.mesh);
+    if (!examples) return examples.error();
+    setup.pipeline.examples = std::make_shared<const ExampleMeshes>(std::move(*examples));
+  }
   for (const auto& warning : setup.pipeline.warnings) setup.notes.push_back("warning: " + warning);
   Scene& scene = setup.pipeline.scene;
   if (!request.take.empty()) {
@@ -57,10 +70,7 @@ Expected<BakeSetup> set_up_bake(const BakeRequest& request) {
   setup.first_frame = take.take.first_frame + options.range.first;
   setup.last_frame = take.take.first_frame + last;
 
-  DeformerSpec& spec = setup.deformer_spec;
-  spec = scene.deformer;
-  if (request.deformer) spec.kind = *request.deformer;
-  if (request.examples) spec.examples = *request.examples;
+  setup.deformer_spec = spec;
   auto deformer = make_scene_deformer(setup.pipeline, spec, request.threads);
   if (!deformer) return deformer.error();
   setup.deformer = std::move(*deformer);

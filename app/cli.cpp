@@ -423,7 +423,7 @@ int bench_command(const std::vector<std::string>& words) {
       spec.kind = kind;
       spec.examples = with_examples;
       auto made = make_deformer(spec,
-                                {scene, mesh, loaded->topology, *loaded->surface, bound->binding,
+                                {scene, mesh, loaded->topology, &*loaded->surface, &bound->binding,
                                  subdivide > 0 ? &loaded->mesh : nullptr, examples ? &*examples : nullptr},
                                 threads);
       if (made)
@@ -466,7 +466,7 @@ int bench_command(const std::vector<std::string>& words) {
       full.weights_per_vertex = 0;
       auto all = make_deformer(
           full,
-          {scene, mesh, loaded->topology, *loaded->surface, bound->binding, subdivide > 0 ? &loaded->mesh : nullptr},
+          {scene, mesh, loaded->topology, &*loaded->surface, &bound->binding, subdivide > 0 ? &loaded->mesh : nullptr},
           threads);
       if (!all) return report_error(all.error());
       double sum = 0.0, worst = 0.0, moved = 0.0;

@@ -30,6 +30,16 @@ std::vector<int> Batch::chunks_of(int take) const {
 
 namespace {
 
+// A file's size and modification time, as text ("" when it cannot be read).
+std::string file_stamp(const std::filesystem::path& path) {
+  std::error_code error;
+  const auto size = std::filesystem::file_size(path, error);
+  if (error) return "";
+  const auto written = std::filesystem::last_write_time(path, error);
+  if (error) return "";
+  return fmt::format("{} {}", size, written.time_since_epoch().count());
+}
+
 // A file's name without its extensions (".trc.gz" → the stem of both).
 std::string bare_stem(const std::filesystem::path& path) {
   std::filesystem::path name = path.filename();
@@ -163,6 +173,16 @@ Expected<Batch> load_batch(const std::filesystem::path& path) {
     batch.formats.push_back(format);
   }
 
+  // The takes' frames as the last reading found them (.farm/takes.json, by file, its size and time): every
+  // task of a batch plans it, and a batch of hundreds of takes is not read again by each.
+  const std::filesystem::path known_path = batch.farm_folder() / "takes.json";
+  json frames_known = json::object();
+  if (auto known = read_file(known_path)) {
+    frames_known = json::parse(*known, nullptr, false);
+    if (!frames_known.is_object()) frames_known = json::object();
+  }
+  bool frames_learnt = false;
+
   // The jobs: scenes × takes.
   if (!document.contains("jobs") || !document["jobs"].is_array() || document["jobs"].empty())
     return fail("", "a batch needs \"jobs\": [{\"scenes\": [...], \"takes\": [...]}, ...]");
@@ -237,14 +257,20 @@ Expected<Batch> load_batch(const std::filesystem::path& path) {
         if (take.error.empty() && named.format.empty())
           take.error = fmt::format("{}: not a take ({})", named.path.string(), take_format_names(true));
         if (take.error.empty()) {
-          auto read = load_take(named.path, named.format);
-          if (!read) {
+          const std::string stamp = file_stamp(named.path);
+          const std::string key = named.path.string();
+          if (frames_known.contains(key) && frames_known[key].value("stamp", "") == stamp) {
+            take.first = frames_known[key].value("first", 0);
+            take.last = frames_known[key].value("last", -1);
+          } else if (auto read = load_take(named.path, named.format); !read) {
             take.error = read.error().message;
           } else if (read->frames.empty()) {
             take.error = fmt::format("{}: the take has no frames", named.path.string());
           } else {
             take.first = read->first_frame;
             take.last = read->first_frame + static_cast<int>(read->frames.size()) - 1;
+            frames_known[key] = {{"stamp", stamp}, {"first", take.first}, {"last", take.last}};
+            frames_learnt = true;
           }
         }
         const int index = static_cast<int>(batch.takes.size());
@@ -254,6 +280,11 @@ Expected<Batch> load_batch(const std::filesystem::path& path) {
         batch.takes.push_back(std::move(take));
       }
     }
+  }
+  if (frames_learnt) {
+    std::error_code error;
+    std::filesystem::create_directories(known_path.parent_path(), error);
+    (void)write_file_atomically(known_path, frames_known.dump(1) + "\n");  // a cache: without it, read again
   }
   return batch;
 }

@@ -179,8 +179,10 @@ Expected<std::unique_ptr<MeshDeformer>> make_region_deformer_on(const DeformerSp
   const std::string where = scene.path.empty() ? std::string("scene") : scene.path.string();
   switch (spec.kind) {
     case DeformerKind::bids:
+      if (!source.surface || !source.binding)
+        return Error{where + ": BIDS needs the scene's control surface and binding"};
       return std::unique_ptr<MeshDeformer>(std::make_unique<BidsDeformer>(
-          source.surface.surface, source.binding, source.mesh, source.surface.offsets, threads));
+          source.surface->surface, *source.binding, source.mesh, source.surface->offsets, threads));
     case DeformerKind::shell: {
       ShellOptions options;
       options.stretch = spec.stretch;
@@ -345,11 +347,13 @@ Expected<std::unique_ptr<MeshDeformer>> make_region_deformer(const DeformerSpec&
 
 Expected<std::unique_ptr<MeshDeformer>> make_scene_deformer(const ScenePipeline& pipeline, const DeformerSpec& spec,
                                                             int threads) {
-  if (!pipeline.surface || !pipeline.binding) return Error{"the scene's binding is not built"};
-  return make_deformer(spec,
-                       {pipeline.scene, pipeline.mesh, pipeline.topology, *pipeline.surface, pipeline.binding->binding,
-                        nullptr, pipeline.examples.get()},
-                       threads);
+  if (spec.kind == DeformerKind::bids && (!pipeline.surface || !pipeline.binding))
+    return Error{"the scene's binding is not built"};
+  return make_deformer(
+      spec,
+      {pipeline.scene, pipeline.mesh, pipeline.topology, pipeline.surface ? &*pipeline.surface : nullptr,
+       pipeline.binding ? &pipeline.binding->binding : nullptr, nullptr, pipeline.examples.get()},
+      threads);
 }
 
 std::vector<std::string> describe_deformer(const MeshDeformer& deformer, const ScenePipeline& pipeline) {

@@ -30,8 +30,8 @@ struct DeformerSource {
   const Scene& scene;
   const Mesh& mesh;
   const SceneTopology& topology;
-  const SceneSurface& surface;
-  const Binding& binding;
+  const SceneSurface* surface = nullptr;  // BIDS only: its control surface and binding
+  const Binding* binding = nullptr;
   const Mesh* markers_on = nullptr;  // null: `mesh`
   // The scene's example shapes, read (null: none); used when the spec says so and the markers are the
   // mesh's own.
@@ -63,7 +63,8 @@ const PieceMotions* piece_motions(const MeshDeformer& deformer);
 // Its example shapes and their coefficients for the last deform(); null without examples.
 const ExampleShapes* example_shapes(const MeshDeformer& deformer);
 const ExampleFrame* example_frame(const MeshDeformer& deformer);
-// With the pipeline's own mesh and binding (run to the binding stage).
+// With the pipeline's own mesh, and for BIDS its binding (run to the binding stage); the shell and the RBF
+// map need only the topology stage (and the example meshes, when the spec asks for them).
 Expected<std::unique_ptr<MeshDeformer>> make_scene_deformer(const ScenePipeline& pipeline, const DeformerSpec& spec,
                                                             int threads = 0);
 inline Expected<std::unique_ptr<MeshDeformer>> make_scene_deformer(const ScenePipeline& pipeline, int threads = 0) {

@@ -93,8 +93,8 @@ Expected<WrinkleWarp> make_wrinkle_warp(const DeformerSpec& spec, const Deformer
 Expected<WrinkleWarp> make_wrinkle_warp(const ScenePipeline& pipeline, const DeformerSpec& spec, int threads) {
   if (!pipeline.surface || !pipeline.binding) return Error{"the scene's binding is not built"};
   return make_wrinkle_warp(spec,
-                           {pipeline.scene, pipeline.mesh, pipeline.topology, *pipeline.surface,
-                            pipeline.binding->binding, nullptr, pipeline.examples.get()},
+                           {pipeline.scene, pipeline.mesh, pipeline.topology, &*pipeline.surface,
+                            &pipeline.binding->binding, nullptr, pipeline.examples.get()},
                            threads);
 }
 

@@ -484,7 +484,7 @@ Expected<MeshDeformer*> StudioSession::ready_deformer() {
   auto inputs =
       std::make_shared<const Inputs>(Inputs{p.scene, p.mesh, p.topology, *p.surface, p.binding->binding, p.examples});
   building_ = std::async(std::launch::async, [inputs, spec]() -> DeformerResult {
-    return make_wrinkle_warp(spec, {inputs->scene, inputs->mesh, inputs->topology, inputs->surface, inputs->binding,
+    return make_wrinkle_warp(spec, {inputs->scene, inputs->mesh, inputs->topology, &inputs->surface, &inputs->binding,
                                     nullptr, inputs->examples.get()});
   });
   building_revision_ = binding_revision();

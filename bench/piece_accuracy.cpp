@@ -222,7 +222,7 @@ int main(int argc, char** argv) {
   spec.examples = false;
   auto with = make_scene_deformer(*pipeline, spec);
   auto without = make_deformer(scene.deformer,
-                               {bare, neutral, pipeline->topology, *pipeline->surface, pipeline->binding->binding});
+                               {bare, neutral, pipeline->topology, &*pipeline->surface, &pipeline->binding->binding});
   if (!with || !without) {
     fmt::print(stderr, "error: {}\n", (!with ? with : without).error().message);
     return 1;

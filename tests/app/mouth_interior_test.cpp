@@ -52,7 +52,7 @@ TEST(MouthInterior, TheTeethFollowTheJawAndTheSocketTheLipsInTheDefaultPerforman
     SCOPED_TRACE(to_string(kind));
     auto with = make_scene_deformer(*pipeline, DeformerSpec{kind});
     auto without = make_deformer(DeformerSpec{kind},
-                                 {bare, rest, pipeline->topology, *pipeline->surface, pipeline->binding->binding});
+                                 {bare, rest, pipeline->topology, &*pipeline->surface, &pipeline->binding->binding});
     ASSERT_TRUE(with.ok()) << with.error().message;
     ASSERT_TRUE(without.ok()) << without.error().message;
     // Before its first frame the deformer with the pieces holds the rest pose, as every deformer does

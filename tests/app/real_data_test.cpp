@@ -112,7 +112,7 @@ TEST(RealData, IctPiecesFollowTheJaw) {
   pieces_only.examples = false;
   auto with = make_scene_deformer(*pipeline, pieces_only);
   auto without = make_deformer(pipeline->scene.deformer,
-                               {bare, neutral, pipeline->topology, *pipeline->surface, pipeline->binding->binding});
+                               {bare, neutral, pipeline->topology, &*pipeline->surface, &pipeline->binding->binding});
   ASSERT_TRUE(with.ok()) << with.error().message;
   ASSERT_TRUE(without.ok()) << without.error().message;
   ASSERT_NE(piece_motions(**with), nullptr);

@@ -29,7 +29,7 @@ namespace {
 std::unique_ptr<MeshDeformer> make_shell(const ScenePipeline& pipeline) {
   auto made = make_region_deformer(
       DeformerSpec{DeformerKind::shell},
-      {pipeline.scene, pipeline.mesh, pipeline.topology, *pipeline.surface, pipeline.binding->binding}, 2);
+      {pipeline.scene, pipeline.mesh, pipeline.topology, &*pipeline.surface, &pipeline.binding->binding}, 2);
   if (!made) throw std::runtime_error(made.error().message);
   return std::move(*made);
 }
@@ -163,7 +163,7 @@ TEST(GpuShell, UploadsOnlyTheMarkersPerFrame) {
     const Mesh& mesh = k == 0 ? pipeline.mesh : dense;
     Binding binding = bind(mesh, pipeline.surface->surface, scene_bind_input(scene, mesh, pipeline.topology));
     auto cpu = make_deformer(DeformerSpec{DeformerKind::shell},
-                             {scene, mesh, pipeline.topology, *pipeline.surface, binding, &pipeline.mesh}, 2);
+                             {scene, mesh, pipeline.topology, &*pipeline.surface, &binding, &pipeline.mesh}, 2);
     ASSERT_TRUE(cpu.ok()) << cpu.error().message;
     auto gpu = GpuDeformer::create(mesh, pipeline.surface->surface, binding, pipeline.surface->offsets);
     ASSERT_TRUE(gpu.ok()) << gpu.error().message;
