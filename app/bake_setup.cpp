@@ -71,14 +71,16 @@ Expected<BakeSetup> set_up_bake(const BakeRequest& request) {
   setup.last_frame = take.take.first_frame + last;
 
   setup.deformer_spec = spec;
-  auto deformer = make_scene_deformer(setup.pipeline, spec, request.threads);
-  if (!deformer) return deformer.error();
-  setup.deformer = std::move(*deformer);
-  for (const auto& line : describe_deformer(*setup.deformer, setup.pipeline)) setup.notes.push_back(line);
+  if (request.deform || setup.pipeline.examples) {
+    auto deformer = make_scene_deformer(setup.pipeline, spec, request.threads);
+    if (!deformer) return deformer.error();
+    setup.deformer = std::move(*deformer);
+    for (const auto& line : describe_deformer(*setup.deformer, setup.pipeline)) setup.notes.push_back(line);
+  }
 
   // The example shapes' weights per frame: in the take report, and in a glb as the weights of the
   // examples' own morph targets.
-  setup.examples = example_shapes(*setup.deformer);
+  setup.examples = setup.deformer ? example_shapes(*setup.deformer) : nullptr;
   if (setup.examples)
     setup.example_weights = example_weights(
         *setup.examples, std::span(take.take.frames).subspan(options.range.first, last - options.range.first + 1));

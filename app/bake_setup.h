@@ -31,16 +31,19 @@ struct BakeRequest {
   std::optional<bool> examples;          // whether the scene's example shapes correct it
   std::string frames;                    // "A:B" (take frame numbers, inclusive); empty: every frame
   int threads = 0;                       // the deformer's; 0: all
+  // False: the caller has the deformed frames (a farm's assembly); no deformer is made unless the example
+  // shapes need one for their weights.
+  bool deform = true;
 };
 
 struct BakeSetup {
   ScenePipeline pipeline;
   SceneAnimation animation;
   DeformerSpec deformer_spec;
-  std::unique_ptr<MeshDeformer> deformer;
-  BakeOptions options;      // the take report among its extra files
-  std::string about;        // the manifest's origin: the scene, the deformer, the take
-  std::string take_report;  // what the take's clean-up did (take_report.json)
+  std::unique_ptr<MeshDeformer> deformer;  // null when not asked for (BakeRequest::deform)
+  BakeOptions options;                     // the take report among its extra files
+  std::string about;                       // the manifest's origin: the scene, the deformer, the take
+  std::string take_report;                 // what the take's clean-up did (take_report.json)
   const ExampleShapes* examples = nullptr;
   std::vector<ExampleFrame> example_weights;  // of the frames baked
   int first_frame = 0;                        // the take's frame number of the first frame baked

@@ -123,9 +123,10 @@ int submit_command(const std::vector<std::string>& words) {
   reset_attempts(*batch, chunks);
   auto submission = submit_to_slurm(*batch, chunks, takes, executable);
   if (!submission) return report_error(submission.error());
-  fmt::print("submitted {} chunk tasks of {} takes (jobs {}) and their assembly (job {}); scripts {} and {}\n",
-             chunks.size(), takes.size(), fmt::join(submission->bake_jobs, ", "), submission->collect_job,
-             bake_script_path(*batch).string(), collect_script_path(*batch).string());
+  fmt::print("submitted {} chunk tasks of {} takes (jobs {}) and their assembly (jobs {}); scripts {} and {}\n",
+             chunks.size(), takes.size(), fmt::join(submission->bake_jobs, ", "),
+             fmt::join(submission->collect_jobs, ", "), bake_script_path(*batch).string(),
+             collect_script_path(*batch).string());
   return ok;
 }
 
@@ -250,7 +251,7 @@ int collect_command(const std::vector<std::string>& words) {
     auto submission = submit_to_slurm(*batch, retry, {t}, this_executable());
     if (!submission) return report_error(submission.error());
     fmt::print("{}: {} chunks again (jobs {}), then its assembly (job {})\n", farm_take.name, retry.size(),
-               fmt::join(submission->bake_jobs, ", "), submission->collect_job);
+               fmt::join(submission->bake_jobs, ", "), fmt::join(submission->collect_jobs, ", "));
   }
   return incomplete == 0 ? ok : failed;
 }

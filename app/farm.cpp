@@ -352,7 +352,9 @@ Expected<bool> collect_farm_take(const Batch& batch, int take_index, const std::
     (void)write_json(folder / take_manifest_name, manifest);
     return failure;
   };
-  auto setup = set_up_bake(farm_bake_request(batch, take_index, batch.formats[0]));
+  BakeRequest request = farm_bake_request(batch, take_index, batch.formats[0]);
+  request.deform = false;  // the chunks hold the frames
+  auto setup = set_up_bake(request);
   if (!setup) return fail(setup.error());
   // The chunk holding a frame, by the take's frame number.
   auto chunk_of = [&](int frame) { return chunks[static_cast<size_t>((frame - take.first) / batch.frames_per_chunk)]; };

@@ -166,17 +166,20 @@ Expected<SlurmSubmission> submit_to_slurm(const Batch& batch, const std::vector<
       return saved.error();
   SlurmSubmission submission;
   const size_t size = static_cast<size_t>(std::max(1, batch.slurm.max_array));
+  std::map<int, std::vector<std::string>> tasks_of_take;  // "JOB_INDEX" of each submitted chunk, by take
   for (size_t start = 0; start < chunks.size(); start += size) {
     std::vector<int> part(chunks.begin() + static_cast<long>(start),
                           chunks.begin() + static_cast<long>(std::min(chunks.size(), start + size)));
     auto id = submit_array(batch, "bake", part, {});
     if (!id) return id.error();
     submission.bake_jobs.push_back(*id);
+    for (size_t k = 0; k < part.size(); ++k)
+      tasks_of_take[batch.chunks[static_cast<size_t>(part[k])].take].push_back(fmt::format("{}_{}", *id, k));
   }
-  if (!takes.empty()) {
-    auto id = submit_array(batch, "collect", takes, submission.bake_jobs);
+  for (int take : takes) {
+    auto id = submit_array(batch, "collect", {take}, tasks_of_take[take]);
     if (!id) return id.error();
-    submission.collect_job = *id;
+    submission.collect_jobs.push_back(*id);
   }
   return submission;
 }

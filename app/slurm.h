@@ -27,12 +27,13 @@ struct SlurmQueue {
 Expected<SlurmQueue> slurm_queue(const Batch& batch);
 
 struct SlurmSubmission {
-  std::vector<std::string> bake_jobs;  // one array job per max_array chunks
-  std::string collect_job;             // empty when no take is to be assembled
+  std::vector<std::string> bake_jobs;     // one array job per max_array chunks
+  std::vector<std::string> collect_jobs;  // one per take to be assembled
 };
-// Submits `chunks` (sbatch arrays) and then the assembly of `takes`, after every chunk task has ended
-// (afterany); `resubmit`: the assemblies retry what failed (`farm collect --resubmit`). The tasks run
-// `executable`, which must be reachable from the cluster's nodes (as the batch's files must be).
+// Submits `chunks` (sbatch arrays) and then the assembly of each of `takes`, once the tasks of its chunks
+// have ended (afterany on those array tasks), so that a take is ready as soon as its chunks are. The
+// assemblies retry what failed (`farm collect --resubmit`). The tasks run `executable`, which must be
+// reachable from the cluster's nodes (as the batch's files must be).
 Expected<SlurmSubmission> submit_to_slurm(const Batch& batch, const std::vector<int>& chunks,
                                           const std::vector<int>& takes, const std::filesystem::path& executable);
 
