@@ -271,33 +271,24 @@ Expected<bool> run_farm_task(const Batch& batch, int chunk, int threads,
   const std::string frames = fmt::format("{}:{}", c.first, c.last);
   auto setup = set_up_bake(farm_bake_request(batch, c.take, batch.formats[0], frames, threads));
   if (!setup) return fail(setup.error());
-  if (auto wrote = write_frames(staging / frames_file_name, *setup, progress); !wrote) return fail(wrote.error());
-  auto file = FramesFile::open(staging / frames_file_name, setup->pipeline.mesh.positions.size());
-  if (!file) return fail(file.error());
-  std::vector<glm::dvec3> positions;
-  bool caches = false;
+  // The point caches and the glb are written at assembly from the chunks' deformed frames, kept exactly;
+  // the per-frame formats are written here, from the deformer (deforming a frame costs far less than
+  // writing it).
+  const bool caches = std::any_of(batch.formats.begin(), batch.formats.end(),
+                                  [](const FarmFormat& format) { return !format.per_frame(); });
+  if (caches)
+    if (auto wrote = write_frames(staging / frames_file_name, *setup, progress); !wrote) return fail(wrote.error());
   for (const FarmFormat& format : batch.formats) {
-    if (!format.per_frame()) {
-      caches = true;
-      continue;
-    }
+    if (!format.per_frame()) continue;
     if (auto chosen = choose_bake_format(*setup, farm_bake_request(batch, c.take, format, frames, threads)); !chosen)
       return fail(chosen.error());
     setup->options.extra_files.clear();
-    std::optional<Error> read_error;
     auto baked = bake(
         setup->pipeline.mesh, setup->animation,
-        [&](int f) -> const std::vector<glm::dvec3>& {
-          if (auto read = file->read(setup->animation.take.first_frame + f, positions); !read)
-            read_error = read.error();
-          return positions;
-        },
-        staging / format.folder, setup->options, {}, setup->about);
-    if (read_error) return fail(*read_error);
+        [&](int f) -> const std::vector<glm::dvec3>& { return setup->deform(f); }, staging / format.folder,
+        setup->options, caches ? std::function<void(int, int)>() : progress, setup->about);
     if (!baked) return fail(baked.error());
   }
-  *file = FramesFile();
-  if (!caches) std::filesystem::remove(staging / frames_file_name, error);
   ordered_json manifest = {{"format", "facewarp-farm-chunk"},
                            {"version", 1},
                            {"complete", true},

@@ -34,9 +34,9 @@ std::string take_fingerprint(const Batch& batch, int take);
 BakeRequest farm_bake_request(const Batch& batch, int take, const FarmFormat& format, const std::string& frames = "",
                               int threads = 1);
 
-// Bakes chunk `chunk` (a task): its frames deformed once into frames.f64, each per-frame format's files
-// written from them, chunk.json last; written beside the chunk's folder and moved into place whole, so a
-// task killed at any point leaves no chunk that looks complete. A chunk already done (same fingerprint) is
+// Bakes chunk `chunk` (a task): each per-frame format's files and, for the point caches and glb, its
+// deformed frames kept exactly (frames.f64), chunk.json last; written beside the chunk's folder and moved into place
+// whole, so a task killed at any point leaves no chunk that looks complete. A chunk already done (same fingerprint) is
 // left as it is. A failure is written to the chunk's .failed file and returned.
 Expected<bool> run_farm_task(const Batch& batch, int chunk, int threads,
                              const std::function<void(int, int)>& progress = {});
