@@ -6,10 +6,8 @@
 #include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 
-#include "app/name_table.h"
 #include "app/scene_deformer.h"
 #include "app/scene_examples.h"
-#include "geometry/take_formats.h"
 
 namespace facewarp {
 
@@ -38,18 +36,7 @@ Expected<BakeSetup> set_up_bake(const BakeRequest& request) {
   }
   for (const auto& warning : setup.pipeline.warnings) setup.notes.push_back("warning: " + warning);
   Scene& scene = setup.pipeline.scene;
-  if (!request.take.empty()) {
-    const TakeFormat* format = take_format_of(request.take);
-    if (!format) return Error{fmt::format("{}: not a take ({})", request.take.string(), take_format_names(true))};
-    scene.animation = std::filesystem::absolute(request.take).string();
-    scene.animation_format = format->name;
-  }
-  if (!request.names.empty()) {
-    auto table = load_name_table(request.names);
-    if (!table) return table.error();
-    scene.animation_options.names = std::move(*table);
-    scene.animation_options.names_file = std::filesystem::absolute(request.names).string();
-  }
+  if (auto used = use_take(scene, request.take, request.names); !used) return used.error();
 
   BakeOptions& options = setup.options;
   auto animation = load_scene_animation(scene, setup.pipeline.topology.markers.positions);

@@ -90,6 +90,28 @@ std::optional<std::pair<long, int>> wait_for_any() {
   }
 }
 
+std::vector<std::string> video_command(const std::filesystem::path& pattern, double rate, int start_number,
+                                       const std::filesystem::path& video) {
+  return {"ffmpeg",
+          "-nostdin",
+          "-y",
+          "-loglevel",
+          "error",
+          "-framerate",
+          fmt::format("{}", rate),
+          "-start_number",
+          std::to_string(start_number),
+          "-i",
+          pattern.string(),
+          "-c:v",
+          "libx264",
+          "-pix_fmt",
+          "yuv420p",
+          "-vf",
+          "pad=ceil(iw/2)*2:ceil(ih/2)*2",
+          video.string()};
+}
+
 std::filesystem::path this_executable() {
   std::error_code error;
   auto path = std::filesystem::read_symlink("/proc/self/exe", error);

@@ -25,6 +25,12 @@ Expected<long> start_process(const std::vector<std::string>& argv, const std::fi
 // when none is left.
 std::optional<std::pair<long, int>> wait_for_any();
 
+// ffmpeg's command line that encodes numbered PNG frames (`pattern`: DIR/frame_%04d.png, from
+// `start_number`) at `rate` frames a second as H.264 into `video`: what `render --video` and a farm's
+// assembly of a render run.
+std::vector<std::string> video_command(const std::filesystem::path& pattern, double rate, int start_number,
+                                       const std::filesystem::path& video);
+
 // This executable's path (/proc/self/exe).
 std::filesystem::path this_executable();
 

@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/markers.h"
+#include "app/name_table.h"
 #include "geometry/bvh.h"
 #include "geometry/file_io.h"
 #include "geometry/mesh_io.h"
@@ -252,6 +253,22 @@ std::string take_axes_warning(const SceneAnimation& animation, std::span<const g
       "the take's markers are turned {:.0f}° from the scene's markers at the first frame: is the take in another "
       "axis convention than the mesh ({}-up)?{}",
       angle, to_string(scene.axes.up), advice);
+}
+
+Expected<bool> use_take(Scene& scene, const std::filesystem::path& take, const std::filesystem::path& names) {
+  if (!take.empty()) {
+    const TakeFormat* format = take_format_of(take);
+    if (!format) return Error{fmt::format("{}: not a take ({})", take.string(), take_format_names(true))};
+    scene.animation = std::filesystem::absolute(take).string();
+    scene.animation_format = format->name;
+  }
+  if (!names.empty()) {
+    auto table = load_name_table(names);
+    if (!table) return table.error();
+    scene.animation_options.names = std::move(*table);
+    scene.animation_options.names_file = std::filesystem::absolute(names).string();
+  }
+  return true;
 }
 
 Expected<SceneAnimation> load_scene_animation(const Scene& scene) {

@@ -33,6 +33,11 @@ struct SceneAnimation {
   int frame_count() const { return static_cast<int>(take.frames.size()); }
 };
 
+// The scene played with another take of its marker set (`take`, by its extension) and another name table
+// (`names`, a file: app/name_table.h); an empty path keeps the scene's. Fails naming a file that is not a
+// take or a name table that cannot be read.
+Expected<bool> use_take(Scene& scene, const std::filesystem::path& take, const std::filesystem::path& names = {});
+
 // Fails when the scene has no animation, the file cannot be read, a name map entry names no take marker,
 // a scene marker has no trajectory in the take and is not completed by retargeting (all missing names
 // listed), a used marker is never measured, or stabilisation or retargeting fails (naming frame or

@@ -17,6 +17,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "app/cli_support.h"
+#include "app/processes.h"
 #include "app/scene_animation.h"
 #include "app/scene_bake.h"
 #include "app/scene_deformer.h"
@@ -61,7 +62,7 @@ Expected<int> run_program(const std::string& program, const std::vector<std::str
 
 int render_command(const std::vector<std::string>& words) {
   std::string scene, out_path;
-  std::optional<std::string> frames, overlay, shading, wrinkles, video;
+  std::optional<std::string> frames, overlay, shading, wrinkles, video, take, names;
   std::pair<int, int> size{1280, 720};
   bool texture_space = false;
   DeformerOption deformer_choice;
@@ -72,6 +73,13 @@ int render_command(const std::vector<std::string>& words) {
   command_line.positional("SCENE", scene, "the scene file (.json)");
   command_line.option("--out", out_path, "the output folder (created)").required().value_name("DIR");
   command_line.option("--frames", frames, "the take's frames, inclusive (A:, :B)").value_name("A:B");
+  command_line
+      .option("--take", take,
+              "another take of the scene's marker set instead of the scene's (its name table, clean-up and "
+              "retargeting kept)")
+      .value_name("FILE");
+  command_line.option("--names", names, "the take's name table from this file instead of the scene's")
+      .value_name("FILE.json");
   image_size_option(command_line, size);
   command_line
       .option("--overlay", overlay,
@@ -97,6 +105,8 @@ int render_command(const std::vector<std::string>& words) {
 
   auto pipeline = pipeline_or_report(scene, Stage::binding);
   if (!pipeline) return failed;
+  if (auto used = use_take(pipeline->scene, take.value_or(""), names.value_or("")); !used)
+    return report_error(used.error());
   std::optional<SceneAnimation> animation;
   if (!pipeline->scene.animation.empty()) {
     auto loaded = load_scene_animation(pipeline->scene, pipeline->topology.markers.positions);
@@ -182,10 +192,8 @@ int render_command(const std::vector<std::string>& words) {
 
   if (video) {
     double rate = animation && animation->take.rate > 0 ? animation->take.rate : 30.0;
-    auto encoded = run_program(
-        "ffmpeg", {"-nostdin", "-y", "-loglevel", "error", "-framerate", fmt::format("{}", rate), "-start_number",
-                   std::to_string(first_number + first), "-i", (out / "frame_%04d.png").string(), "-c:v", "libx264",
-                   "-pix_fmt", "yuv420p", "-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2", *video});
+    const auto command = video_command(out / "frame_%04d.png", rate, first_number + first, *video);
+    auto encoded = run_program(command[0], std::vector<std::string>(command.begin() + 1, command.end()));
     if (!encoded) return report_error(Error{"--video: " + encoded.error().message + " (the PNG frames are written)"});
     if (*encoded != 0)
       return report_error(Error{fmt::format("ffmpeg failed (exit status {}) to write {}", *encoded, *video)});
