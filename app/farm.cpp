@@ -86,6 +86,12 @@ int starts_of(const Batch& batch, int chunk) {
   }
 }
 
+// The batch's first format, for what does not depend on the format (a default when the batch only renders).
+const FarmFormat& first_format(const Batch& batch) {
+  static const FarmFormat none;
+  return batch.formats.empty() ? none : batch.formats[0];
+}
+
 bool take_complete(const Batch& batch, int take, const std::string& fingerprint) {
   const auto folder = take_folder(batch, take);
   auto manifest = read_json(folder / take_manifest_name);
@@ -94,6 +100,10 @@ bool take_complete(const Batch& batch, int take, const std::string& fingerprint)
   for (const FarmFormat& format : batch.formats) {
     auto bake = read_json(folder / format.folder / bake_manifest_name);
     if (!bake || !bake->value("complete", false)) return false;
+  }
+  if (batch.render) {
+    auto render = read_json(folder / batch.render->folder / "render.json");
+    if (!render || !render->value("complete", false)) return false;
   }
   return true;
 }
@@ -203,6 +213,9 @@ std::string take_fingerprint(const Batch& batch, int take_index) {
   for (const FarmFormat& format : batch.formats)
     options["formats"].push_back({to_string(format.format), format.binary, format.up, format.units,
                                   format.tolerance ? *format.tolerance : -1.0, format.max_targets, format.folder});
+  if (const auto& render = batch.render)
+    options["render"] = {render->size,     render->overlay, render->shading,
+                         render->wrinkles, render->video,   render->folder};
   hash.add(options.dump());
   return fmt::format("{:016x}", hash.value);
 }
@@ -269,8 +282,39 @@ Expected<bool> run_farm_task(const Batch& batch, int chunk, int threads,
   if (error) return fail(Error{fmt::format("{}: cannot create it: {}", staging.string(), error.message())});
 
   const std::string frames = fmt::format("{}:{}", c.first, c.last);
-  auto setup = set_up_bake(farm_bake_request(batch, c.take, batch.formats[0], frames, threads));
-  if (!setup) return fail(setup.error());
+  if (batch.render) {
+    std::vector<std::string> argv = {this_executable().string(),
+                                     "render",
+                                     take.scene.string(),
+                                     "--out",
+                                     (staging / batch.render->folder).string(),
+                                     "--frames",
+                                     frames,
+                                     "--size",
+                                     batch.render->size};
+    if (!take.own_take) argv.insert(argv.end(), {"--take", take.take.string()});
+    if (!take.names.empty()) argv.insert(argv.end(), {"--names", take.names.string()});
+    if (!batch.render->overlay.empty()) argv.insert(argv.end(), {"--overlay", batch.render->overlay});
+    if (!batch.render->shading.empty()) argv.insert(argv.end(), {"--shading", batch.render->shading});
+    if (!batch.render->wrinkles.empty()) argv.insert(argv.end(), {"--wrinkles", batch.render->wrinkles});
+    if (batch.deformer) argv.insert(argv.end(), {"--deformer", to_string(*batch.deformer)});
+    if (batch.examples) argv.insert(argv.end(), {"--examples", *batch.examples ? "on" : "off"});
+    auto rendered = run_process(argv);
+    if (!rendered) return fail(rendered.error());
+    if (rendered->status != 0) {
+      std::string output = rendered->output;
+      while (!output.empty() && output.back() == '\n') output.pop_back();
+      return fail(
+          Error{fmt::format("facewarp render failed (exit status {}): {}", rendered->status,
+                            output.substr(output.rfind('\n') == std::string::npos ? 0 : output.rfind('\n') + 1))});
+    }
+  }
+  std::optional<BakeSetup> setup;
+  if (!batch.formats.empty()) {
+    auto made = set_up_bake(farm_bake_request(batch, c.take, batch.formats[0], frames, threads));
+    if (!made) return fail(made.error());
+    setup.emplace(std::move(*made));
+  }
   // The point caches and the glb are written at assembly from the chunks' deformed frames, kept exactly;
   // the per-frame formats are written here, from the deformer (deforming a frame costs far less than
   // writing it).
@@ -294,7 +338,6 @@ Expected<bool> run_farm_task(const Batch& batch, int chunk, int threads,
                            {"complete", true},
                            {"take", take.name},
                            {"frames", {c.first, c.last}},
-                           {"vertices", setup->pipeline.mesh.positions.size()},
                            {"fingerprint", fingerprint},
                            {"host", host_name()}};
   if (auto saved = write_json(staging / chunk_manifest_name, manifest); !saved) return fail(saved.error());
@@ -343,7 +386,7 @@ Expected<bool> collect_farm_take(const Batch& batch, int take_index, const std::
     (void)write_json(folder / take_manifest_name, manifest);
     return failure;
   };
-  BakeRequest request = farm_bake_request(batch, take_index, batch.formats[0]);
+  BakeRequest request = farm_bake_request(batch, take_index, first_format(batch));
   request.deform = false;  // the chunks hold the frames
   auto setup = set_up_bake(request);
   if (!setup) return fail(setup.error());
@@ -390,10 +433,40 @@ Expected<bool> collect_farm_take(const Batch& batch, int take_index, const std::
     done_before += bake_format_info(format.format).passes * take.frame_count();
   }
   file = FramesFile();
+  if (const auto& render = batch.render) {
+    // The chunks' frames moved into a folder beside the take's render, the video encoded from them, then
+    // the folder put in place of the earlier render.
+    const auto partial = folder / fmt::format(".{}.partial-{}", render->folder, ::getpid());
+    std::filesystem::remove_all(partial, error);
+    std::filesystem::create_directories(partial, error);
+    if (error) return fail(Error{fmt::format("{}: cannot create it: {}", partial.string(), error.message())});
+    for (int frame = take.first; frame <= take.last; ++frame) {
+      const std::string name = fmt::format("frame_{:04d}.png", frame);
+      std::filesystem::rename(chunk_folder(batch, chunk_of(frame)) / render->folder / name, partial / name, error);
+      if (error)
+        return fail(Error{fmt::format("{}: frame {} of the render is missing: {}", take.name, frame, error.message())});
+    }
+    if (render->video) {
+      const double rate = setup->animation.take.rate > 0 ? setup->animation.take.rate : 30.0;
+      auto encoded = run_process(video_command(partial / "frame_%04d.png", rate, take.first, partial / "take.mp4"));
+      if (!encoded) return fail(encoded.error());
+      if (encoded->status != 0)
+        return fail(Error{fmt::format("ffmpeg failed (exit status {}) to write {}: {}", encoded->status,
+                                      (folder / render->folder / "take.mp4").string(), encoded->output)});
+    }
+    ordered_json about = {{"format", "facewarp-farm-render"},  {"version", 1},         {"complete", true},
+                          {"frames", {take.first, take.last}}, {"size", render->size}, {"video", render->video}};
+    if (auto saved = write_json(partial / "render.json", about); !saved) return fail(saved.error());
+    std::filesystem::remove_all(folder / render->folder, error);
+    std::filesystem::rename(partial, folder / render->folder, error);
+    if (error)
+      return fail(Error{fmt::format("{}: cannot move the render into place: {}", folder.string(), error.message())});
+  }
   manifest.erase("chunks_done");
   manifest["complete"] = true;
   ordered_json outputs = ordered_json::object();
   for (const FarmFormat& format : batch.formats) outputs[format.folder] = to_string(format.format);
+  if (batch.render) outputs[batch.render->folder] = "render";
   manifest["outputs"] = outputs;
   if (auto saved = write_json(folder / take_manifest_name, manifest); !saved) return saved.error();
   // The chunks are spent (their frame files moved); the take's outputs stand for them.

@@ -1,5 +1,6 @@
 #include "app/farm_batch.h"
 
+#include <cstdio>
 #include <map>
 #include <set>
 
@@ -72,8 +73,8 @@ Expected<Batch> load_batch(const std::filesystem::path& path) {
     return std::nullopt;
   };
   if (auto bad = check_keys(document, "",
-                            {"format", "version", "output", "formats", "frames_per_chunk", "retries", "deformer",
-                             "examples", "slurm", "jobs"}))
+                            {"format", "version", "output", "formats", "render", "frames_per_chunk", "retries",
+                             "deformer", "examples", "slurm", "jobs"}))
     return *bad;
   if (document.contains("format") && document["format"] != "facewarp-batch")
     return fail("/format", "format must be \"facewarp-batch\"");
@@ -127,12 +128,42 @@ Expected<Batch> load_batch(const std::filesystem::path& path) {
     if (auto bad = integer_at(slurm, "max_array", "/slurm", 1, 10000000, batch.slurm.max_array)) return *bad;
   }
 
-  // The formats.
-  if (!document.contains("formats") || !document["formats"].is_array() || document["formats"].empty())
-    return fail("", "a batch needs \"formats\": a list of bake formats (obj, ply, pc2, mdd, usda, glb)");
+  // The renders.
   std::set<std::string> folders;
-  for (size_t i = 0; i < document["formats"].size(); ++i) {
-    const json& entry = document["formats"][i];
+  if (document.contains("render")) {
+    const json& spec = document["render"];
+    if (!spec.is_object()) return fail("/render", "\"render\" must be an object {\"size\": \"WxH\", …}");
+    if (auto bad = check_keys(spec, "/render", {"size", "overlay", "shading", "wrinkles", "video", "folder"}))
+      return *bad;
+    FarmRender render;
+    if (auto bad = string_at(spec, "size", "/render", render.size)) return *bad;
+    int width = 0, height = 0;
+    char x = 0;
+    if (std::sscanf(render.size.c_str(), "%d%c%d", &width, &x, &height) != 3 || x != 'x' || width < 16 || height < 16 ||
+        width > 16384 || height > 16384)
+      return fail("/render/size", "\"size\" is WIDTHxHEIGHT, 16 to 16384 each");
+    if (auto bad = string_at(spec, "overlay", "/render", render.overlay)) return *bad;
+    if (auto bad = string_at(spec, "shading", "/render", render.shading)) return *bad;
+    if (auto bad = string_at(spec, "wrinkles", "/render", render.wrinkles)) return *bad;
+    if (spec.contains("video")) {
+      if (!spec["video"].is_boolean()) return fail("/render/video", "\"video\" must be true or false");
+      render.video = spec["video"].get<bool>();
+    }
+    if (auto bad = string_at(spec, "folder", "/render", render.folder)) return *bad;
+    if (render.folder.find('/') != std::string::npos || render.folder.starts_with("."))
+      return fail("/render/folder", "\"folder\" is one folder name");
+    folders.insert(render.folder);
+    batch.render = render;
+  }
+
+  // The formats.
+  if (document.contains("formats") && !document["formats"].is_array())
+    return fail("/formats", "\"formats\" must be a list of bake formats (obj, ply, pc2, mdd, usda, glb)");
+  if (!batch.render && (!document.contains("formats") || document["formats"].empty()))
+    return fail("", "a batch needs \"formats\" (a list of bake formats: obj, ply, pc2, mdd, usda, glb) or \"render\"");
+  const json formats = document.value("formats", json::array());
+  for (size_t i = 0; i < formats.size(); ++i) {
+    const json& entry = formats[i];
     const std::string pointer = fmt::format("/formats/{}", i);
     json spec = entry.is_string() ? json{{"format", entry}} : entry;
     if (!spec.is_object()) return fail(pointer, "a format is its name or an object {\"format\": NAME, …}");
@@ -169,7 +200,7 @@ Expected<Batch> load_batch(const std::filesystem::path& path) {
     if (format.folder.find('/') != std::string::npos || format.folder.starts_with("."))
       return fail(pointer + "/folder", "\"folder\" is one folder name");
     if (!folders.insert(format.folder).second)
-      return fail(pointer, fmt::format("two formats write to the folder '{}'; give one a \"folder\"", format.folder));
+      return fail(pointer, fmt::format("two outputs write to the folder '{}'; give one a \"folder\"", format.folder));
     batch.formats.push_back(format);
   }
 

@@ -27,6 +27,15 @@ struct FarmFormat {
   bool per_frame() const { return format == BakeFormat::obj || format == BakeFormat::ply; }
 };
 
+// Renders of every take besides its bakes: `facewarp render` of each chunk's frames, the PNG frames
+// moved into the take's folder `folder` at assembly and, with `video`, encoded as FOLDER/take.mp4.
+struct FarmRender {
+  std::string size = "1280x720";           // WIDTHxHEIGHT
+  std::string overlay, shading, wrinkles;  // as render's --overlay, --shading, --wrinkles; empty: its default
+  bool video = false;
+  std::string folder = "render";
+};
+
 // One take of one scene.
 struct FarmTake {
   std::filesystem::path scene;  // absolute
@@ -55,9 +64,10 @@ struct SlurmOptions {
 };
 
 struct Batch {
-  std::filesystem::path path;    // the batch file, absolute
-  std::filesystem::path output;  // the output root, absolute
-  std::vector<FarmFormat> formats;
+  std::filesystem::path path;       // the batch file, absolute
+  std::filesystem::path output;     // the output root, absolute
+  std::vector<FarmFormat> formats;  // may be empty when the batch renders
+  std::optional<FarmRender> render;
   int frames_per_chunk = 100;
   int retries = 2;  // a failed or killed task is run again up to this many times
   std::optional<DeformerKind> deformer;
@@ -71,6 +81,7 @@ struct Batch {
 };
 
 // {"format": "facewarp-batch", "version": 1, "output": DIR, "formats": ["obj", {"format": "glb", …}, …],
+//  "render": {"size": "WxH", "overlay", "shading", "wrinkles", "video": bool, "folder"},
 //  "frames_per_chunk": N, "retries": N, "deformer": "shell", "examples": true,
 //  "slurm": {"partition", "time", "memory", "cpus", "max_array"},
 //  "jobs": [{"scene" | "scenes", "take" | "takes" (none: the scenes' own), "names"}, …]}; paths relative to

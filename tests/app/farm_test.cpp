@@ -174,7 +174,7 @@ TEST_F(Farm, BatchErrorsNameTheFileAndLine) {
   refused("{\"output\": \"o\",\n \"formats\": [\"fbx\"], \"jobs\": [{\"scene\": \"a.json\"}]}",
           "batch.json:2: unknown format 'fbx'");
   refused("{\"output\": \"o\", \"formats\": [\"pc2\", \"pc2\"], \"jobs\": [{\"scene\": \"a.json\"}]}",
-          "two formats write to the folder 'pc2'");
+          "two outputs write to the folder 'pc2'");
   refused("{\"output\": \"o\", \"formats\": [\"pc2\"]}", "a batch needs \"jobs\"");
   refused("{\"output\": \"o\", \"formats\": [\"pc2\"], \"frames_per_chunk\": 0, \"jobs\": [{\"scene\": \"a.json\"}]}",
           "\"frames_per_chunk\" must be a whole number from 1");
@@ -265,6 +265,33 @@ TEST_F(Farm, AResubmissionRunsOnlyWhatIsMissingOrStale) {
   EXPECT_EQ(task_logs(dir / "out"),
             (std::set<std::string>{"local-task-6.log", "local-task-7.log", "local-task-8.log", "local-task-15.log",
                                    "local-task-16.log", "local-task-17.log"}));
+}
+
+TEST_F(Farm, RendersAreChunkedAndTheirVideoJoinedAsARenderWritesThem) {
+  const auto dir = test::temporary_dir();
+  nlohmann::json batch = {
+      {"output", (dir / "out").string()},
+      {"frames_per_chunk", 50},
+      {"formats", {"pc2"}},
+      {"render", {{"size", "160x120"}, {"overlay", "markers"}, {"video", true}}},
+      {"jobs",
+       {{{"scene", (data() / "default.json").string()},
+         {"takes", {(data() / "default_take.trc").string(), (data() / "reversed.c3d").string()}}}}}};
+  ASSERT_TRUE(write_file_atomically(dir / "batch.json", batch.dump(2)).ok());
+  auto ran = run("farm submit --local 2 " + quoted(dir / "batch.json"));
+  ASSERT_EQ(ran.exit_code, 0) << ran.output;
+  for (const std::string take : {"default_take.trc", "reversed.c3d"}) {
+    const auto plain = dir / "plain" / stem(take);
+    auto rendered = run(fmt::format("render {} --take {} --out {} --size 160x120 --overlay markers --video {}",
+                                    quoted(data() / "default.json"), quoted(data() / take), quoted(plain),
+                                    quoted(plain / "take.mp4")));
+    ASSERT_EQ(rendered.exit_code, 0) << rendered.output;
+    const auto farm = dir / "out/default" / stem(take) / "render";
+    ASSERT_TRUE(std::filesystem::exists(farm / "render.json"));
+    std::filesystem::copy_file(farm / "render.json", plain / "render.json");
+    expect_same_files(plain, farm, true);
+    expect_same_files(data() / "plain/default" / stem(take) / "pc2", dir / "out/default" / stem(take) / "pc2", true);
+  }
 }
 
 // Slurm is there when tools/slurm.sh started it (as .ci/run does); FACEWARP_SLURM_REQUIRED=1 makes its
