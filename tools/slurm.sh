@@ -22,7 +22,7 @@ need_root() {
 
 install() {
   local missing=()
-  for package in slurm-wlm munge; do
+  for package in slurm-wlm munge procps; do
     dpkg-query -W -f='${Status}' "$package" 2>/dev/null | grep -q "install ok installed" || missing+=("$package")
   done
   if [ ${#missing[@]} -gt 0 ]; then
@@ -78,8 +78,11 @@ CONF
   mv "$conf.tmp" "$conf"
 }
 
+# Whether munged answers (a credential can be made).
+munge_answers() { munge -n < /dev/null > /dev/null 2>&1; }
+
 start_munge() {
-  if pgrep -x munged >/dev/null; then return; fi
+  if munge_answers; then return; fi
   mkdir -p /run/munge /var/log/munge /var/lib/munge
   if [ ! -s /etc/munge/munge.key ]; then
     mungekey --create --force 2>/dev/null || dd if=/dev/urandom of=/etc/munge/munge.key bs=1 count=1024 status=none
@@ -87,11 +90,16 @@ start_munge() {
   chown -R munge:munge /etc/munge /run/munge /var/log/munge /var/lib/munge 2>/dev/null || true
   chmod 0700 /etc/munge
   chmod 0400 /etc/munge/munge.key
-  if id munge >/dev/null 2>&1; then
-    su -s /bin/sh munge -c "munged" 2>/dev/null || munged --force
+  # A munged still shutting down holds its socket for a moment.
+  for _ in $(seq 1 25); do pgrep -x munged > /dev/null || break; sleep 0.2; done
+  if id munge > /dev/null 2>&1; then
+    su -s /bin/sh munge -c munged 2> /dev/null || munged --force
   else
     munged --force
   fi
+  for _ in $(seq 1 50); do munge_answers && return; sleep 0.1; done
+  echo "tools/slurm.sh: munged does not answer; see /var/log/munge/munged.log" >&2
+  exit 1
 }
 
 start() {
@@ -121,7 +129,8 @@ stop() {
   for daemon in slurmd slurmctld; do
     if pgrep -x "$daemon" >/dev/null; then
       pkill -x "$daemon" || true
-      for _ in $(seq 1 30); do pgrep -x "$daemon" >/dev/null || break; sleep 0.2; done
+      for _ in $(seq 1 50); do pgrep -x "$daemon" >/dev/null || break; sleep 0.2; done
+      pkill -9 -x "$daemon" 2>/dev/null || true
     fi
   done
   echo "tools/slurm.sh: stopped"
