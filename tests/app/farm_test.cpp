@@ -43,11 +43,11 @@ std::string stem(const std::string& file) {
 class Farm : public ::testing::Test {
  protected:
   // Made once for every test process of one build of facewarp (the tests run in processes of their own,
-  // side by side): the first makes it under a lock, the others wait for it.
+  // side by side): the first makes it under a lock, the others wait for it. One folder per build tree,
+  // made again when its facewarp changes.
   static std::filesystem::path data() {
-    std::error_code error;
-    const auto written = std::filesystem::last_write_time(FACEWARP_BINARY, error).time_since_epoch().count();
-    return std::filesystem::temp_directory_path() / "facewarp-tests" / fmt::format("Farm.data-{:x}", written);
+    return std::filesystem::temp_directory_path() / "facewarp-tests" /
+           fmt::format("Farm.data-{:x}", std::hash<std::string>{}(FACEWARP_BINARY));
   }
 
   static void SetUpTestSuite() {
@@ -60,12 +60,10 @@ class Farm : public ::testing::Test {
       int fd;
       ~Unlock() { ::close(fd); }
     } unlock{lock};
-    if (std::filesystem::exists(dir / "ready")) return;
-    // Data of other builds.
-    for (const auto& entry : std::filesystem::directory_iterator(dir.parent_path()))
-      if (entry.path().filename().string().starts_with("Farm.data-") && entry.path() != dir &&
-          entry.path().extension() != ".lock")
-        std::filesystem::remove_all(entry.path());
+    std::error_code error;
+    const std::string build =
+        fmt::format("{}\n", std::filesystem::last_write_time(FACEWARP_BINARY, error).time_since_epoch().count());
+    if (auto ready = read_file(dir / "ready"); ready && *ready == build) return;
     std::filesystem::remove_all(dir);
     std::filesystem::create_directories(dir);
     ASSERT_EQ(run("make-default " + quoted(dir)).exit_code, 0);
@@ -88,7 +86,7 @@ class Farm : public ::testing::Test {
                                        quoted(dir / take_file), options, quoted(out)));
           ASSERT_EQ(baked.exit_code, 0) << baked.output;
         }
-    ASSERT_TRUE(write_file_atomically(dir / "ready", "").ok());
+    ASSERT_TRUE(write_file_atomically(dir / "ready", build).ok());
   }
 
   // A batch over the data: the three good takes on both scenes, and `extra` jobs.
