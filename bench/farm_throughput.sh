@@ -72,10 +72,10 @@ if sinfo --noheader --format=%T 2>/dev/null | grep -Eq "idle|mixed"; then
   write_batch "$work/slurm"
   start=$(now)
   "$facewarp" farm submit "$work/slurm.json" > /dev/null
-  until "$facewarp" farm status --json "$work/slurm.json" | /usr/bin/python3 -c \
-      'import json, sys; sys.exit(0 if not json.load(sys.stdin)["slurm_jobs"] else 1)'; do
-    sleep 0.5
-  done
+  # Until none of the farm's jobs is queued or running (squeue is cheap; `farm status` would take CPU
+  # from the tasks it watches).
+  sleep 0.5
+  while [ -n "$(squeue --noheader --name=facewarp-bake,facewarp-collect)" ]; do sleep 0.5; done
   slurm_seconds=$(seconds "$start" "$(now)")
   compare "$work/slurm"
 fi

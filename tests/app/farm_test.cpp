@@ -312,10 +312,11 @@ bool slurm_running() {
 
 // Waits until none of the batch's jobs is queued or running (at most `seconds`).
 bool wait_for_batch(const std::filesystem::path& batch, int seconds) {
-  for (int waited = 0; waited < 4 * seconds; ++waited) {
+  // Once a second: `farm status` takes CPU from the tasks it watches.
+  for (int waited = 0; waited < seconds; ++waited) {
     auto ran = run("farm status --json " + quoted(batch));
     if (ran.exit_code == 0 && nlohmann::json::parse(ran.output)["slurm_jobs"].empty()) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(250));
+    std::this_thread::sleep_for(std::chrono::seconds(1));
   }
   return false;
 }
