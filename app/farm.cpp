@@ -4,6 +4,8 @@
 #include <bit>
 #include <cstdio>
 #include <deque>
+#include <map>
+#include <mutex>
 #include <thread>
 
 #include <fcntl.h>
@@ -43,12 +45,35 @@ struct Hash {
     value ^= 0xff;
     value *= 1099511628211ull;
   }
-  void add_file(const std::filesystem::path& path) {
-    if (path.empty()) return add("");
-    auto text = read_file(path);
-    add(text ? *text : "unreadable " + path.string());
-  }
+  void add_file(const std::filesystem::path& path);
 };
+
+// A file's hash, read once per process for its size and time: the takes of a batch share a few scenes
+// and meshes, and a status or a submission fingerprints every take.
+unsigned long long file_hash(const std::filesystem::path& path) {
+  static std::mutex mutex;
+  static std::map<std::string, std::pair<std::string, unsigned long long>> known;  // path → (stamp, hash)
+  std::error_code error;
+  const auto size = std::filesystem::file_size(path, error);
+  const auto written = std::filesystem::last_write_time(path, error);
+  const std::string stamp = error ? "" : fmt::format("{} {}", size, written.time_since_epoch().count());
+  {
+    std::lock_guard lock(mutex);
+    if (auto found = known.find(path.string()); !stamp.empty() && found != known.end() && found->second.first == stamp)
+      return found->second.second;
+  }
+  Hash hash;
+  auto text = read_file(path);
+  hash.add(text ? *text : "unreadable " + path.string());
+  std::lock_guard lock(mutex);
+  if (!stamp.empty()) known[path.string()] = {stamp, hash.value};
+  return hash.value;
+}
+
+void Hash::add_file(const std::filesystem::path& path) {
+  if (path.empty()) return add("");
+  add(fmt::format("{:016x}", file_hash(path)));
+}
 
 std::filesystem::path take_folder(const Batch& batch, int take) {
   return batch.output / batch.takes[static_cast<size_t>(take)].name;
