@@ -29,6 +29,9 @@ std::string describe_take(const Batch& batch, const TakeStatus& status, bool idl
       status.count(ChunkState::failed), status.count(ChunkState::waiting), status.chunks.size(), status.frames_done,
       total, total > 0 ? 100.0 * status.frames_done / total : 0.0);
   if (!status.error.empty()) line += fmt::format("\n  error: {}", status.error);
+  if (!status.complete && idle && status.error.empty() &&
+      status.count(ChunkState::done) == static_cast<int>(status.chunks.size()))
+    line += "\n  its chunks are done but it is not assembled (its job cancelled?); `facewarp farm submit` assembles it";
   // Chunks that ended alike, once: "frames 000001-000050, 000051-000100 (failed, 2 attempts): why".
   std::vector<std::pair<std::string, std::vector<std::string>>> alike;
   for (const ChunkStatus& chunk : status.chunks) {
@@ -142,12 +145,14 @@ int status_command(const std::vector<std::string>& words) {
   auto batch = batch_or_report(path);
   if (!batch) return report_error(batch.error());
   SlurmQueue queue;
+  std::map<int, std::string> endings;
   if (slurm_available()) {
     auto read = slurm_queue(*batch);
     if (!read) return report_error(read.error());
     queue = *read;
+    endings = slurm_endings(*batch);
   }
-  const auto statuses = farm_status(*batch, queue.chunks);
+  const auto statuses = farm_status(*batch, queue.chunks, endings);
   if (!json) {
     print_statuses(*batch, statuses, queue.jobs.empty());
     if (!queue.jobs.empty()) fmt::print("Slurm jobs still queued or running: {}\n", fmt::join(queue.jobs, ", "));

@@ -551,8 +551,9 @@ std::vector<TakeStatus> farm_status(const Batch& batch, const std::set<int>& run
         chunk.state = ChunkState::failed;
         if (chunk.error.empty() || !failed || failed->value("attempt", 0) < chunk.attempts) {
           auto how = ended.find(c);
-          chunk.error = fmt::format("its task ended without a result ({})",
-                                    how != ended.end() ? how->second : "cancelled, killed or out of time");
+          chunk.error = how != ended.end()
+                            ? fmt::format("its task ended without a result: {}", how->second)
+                            : std::string("its task ended without a result (cancelled, killed or out of time)");
         }
       }
       if (chunk.state == ChunkState::done)

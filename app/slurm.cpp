@@ -154,6 +154,47 @@ Expected<SlurmQueue> slurm_queue(const Batch& batch) {
   return queue;
 }
 
+std::map<int, std::string> slurm_endings(const Batch& batch) {
+  std::map<int, std::pair<long long, std::string>> latest;  // chunk → (job, how)
+  std::error_code error;
+  for (const auto& entry : std::filesystem::directory_iterator(jobs_folder(batch), error)) {
+    if (entry.path().extension() != ".json") continue;
+    auto text = read_file(entry.path());
+    if (!text) continue;
+    auto record = nlohmann::json::parse(*text, nullptr, false);
+    if (!record.is_object() || record.value("kind", "") != "bake" || !record["items"].is_array()) continue;
+    const std::string job = record.value("job", "");
+    long long number = 0;
+    try {
+      number = std::stoll(job);
+    } catch (const std::exception&) {
+      continue;
+    }
+    const auto& items = record["items"];
+    for (size_t k = 0; k < items.size(); ++k) {
+      const auto log = farm_log_folder(batch) / fmt::format("bake-{}_{}.log", job, k);
+      auto output = read_file(log);
+      if (!output) continue;
+      const size_t at = output->rfind("*** JOB ");
+      if (at == std::string::npos) continue;
+      std::string line = output->substr(at, output->find('\n', at) - at);
+      std::string how =
+          line.find("TIME LIMIT") != std::string::npos ? "out of time"
+          : line.find("MEMORY") != std::string::npos   ? "out of memory"
+          : line.find("CANCELLED") != std::string::npos
+              ? "cancelled" + (line.find(" AT ") != std::string::npos ? " at " + line.substr(line.find(" AT ") + 4, 19)
+                                                                      : std::string())
+              : line;
+      const int chunk = items[k].get<int>();
+      if (!latest.count(chunk) || latest[chunk].first < number)
+        latest[chunk] = {number, fmt::format("{} (log: {})", how, log.string())};
+    }
+  }
+  std::map<int, std::string> endings;
+  for (const auto& [chunk, ending] : latest) endings[chunk] = ending.second;
+  return endings;
+}
+
 Expected<SlurmSubmission> submit_to_slurm(const Batch& batch, const std::vector<int>& chunks,
                                           const std::vector<int>& takes, const std::filesystem::path& executable) {
   std::error_code error;

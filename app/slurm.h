@@ -26,6 +26,11 @@ struct SlurmQueue {
 };
 Expected<SlurmQueue> slurm_queue(const Batch& batch);
 
+// How Slurm ended the chunk tasks it stopped, by chunk, from their logs ("*** JOB 12 ON node CANCELLED AT
+// …", "… DUE TO TIME LIMIT", "… DUE TO MEMORY"): "cancelled at 2026-12-25T14:49:45 (log: …)". The last
+// submission of a chunk counts.
+std::map<int, std::string> slurm_endings(const Batch& batch);
+
 struct SlurmSubmission {
   std::vector<std::string> bake_jobs;     // one array job per max_array chunks
   std::vector<std::string> collect_jobs;  // one per take to be assembled

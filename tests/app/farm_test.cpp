@@ -15,6 +15,7 @@
 
 #include "app/farm.h"
 #include "app/farm_batch.h"
+#include "app/slurm.h"
 #include "geometry/file_io.h"
 #include "geometry/take_formats.h"
 #include "test_support.h"
@@ -290,6 +291,40 @@ TEST_F(Farm, RendersAreChunkedAndTheirVideoJoinedAsARenderWritesThem) {
     expect_same_files(plain, farm, true);
     expect_same_files(data() / "plain/default" / stem(take) / "pc2", dir / "out/default" / stem(take) / "pc2", true);
   }
+}
+
+TEST_F(Farm, HowSlurmEndedATaskIsReadFromItsLog) {
+  const auto dir = test::temporary_dir();
+  auto batch = load_batch(write_batch(dir, "", 0));
+  ASSERT_TRUE(batch.ok()) << batch.error().message;
+  // Chunk 4's task started once and Slurm cancelled it; chunk 5's ran out of time in an earlier job and
+  // was cancelled in a later one: the later counts.
+  std::filesystem::create_directories(chunk_folder(*batch, 4).parent_path());
+  for (int c : {4, 5}) ASSERT_TRUE(write_file_atomically(chunk_folder(*batch, c).string() + ".attempt", "1\n").ok());
+  const auto jobs = batch->farm_folder() / "jobs", logs = farm_log_folder(*batch);
+  ASSERT_TRUE(write_file_atomically(jobs / "77.json", R"({"job": "77", "kind": "bake", "items": [4, 5]})").ok());
+  ASSERT_TRUE(write_file_atomically(jobs / "9.json", R"({"job": "9", "kind": "bake", "items": [5]})").ok());
+  ASSERT_TRUE(write_file_atomically(logs / "bake-77_0.log",
+                                    "facewarp: deforming frame 3/50 (6%)\nslurmstepd-vm: error: *** JOB 78 ON vm "
+                                    "CANCELLED AT 2026-12-25T14:49:45 ***\n")
+                  .ok());
+  ASSERT_TRUE(write_file_atomically(logs / "bake-77_1.log",
+                                    "slurmstepd: error: *** JOB 79 ON vm CANCELLED AT "
+                                    "2026-12-25T15:00:00 ***\n")
+                  .ok());
+  ASSERT_TRUE(write_file_atomically(logs / "bake-9_0.log",
+                                    "slurmstepd: error: *** JOB 9 ON vm CANCELLED AT "
+                                    "2026-12-25T10:00:00 DUE TO TIME LIMIT ***\n")
+                  .ok());
+  const auto endings = slurm_endings(*batch);
+  ASSERT_EQ(endings.size(), 2u);
+  EXPECT_NE(endings.at(4).find("cancelled at 2026-12-25T14:49:45"), std::string::npos) << endings.at(4);
+  EXPECT_NE(endings.at(5).find("cancelled at 2026-12-25T15:00:00"), std::string::npos) << endings.at(5);
+  const auto statuses = farm_status(*batch, {}, endings);
+  const auto& chunk = statuses[static_cast<size_t>(batch->chunks[4].take)].chunks[1];
+  EXPECT_EQ(chunk.state, ChunkState::failed);
+  EXPECT_NE(chunk.error.find("its task ended without a result: cancelled at 2026-12-25T14:49:45"), std::string::npos)
+      << chunk.error;
 }
 
 // Slurm is there when tools/slurm.sh started it (as .ci/run does); FACEWARP_SLURM_REQUIRED=1 makes its
