@@ -242,13 +242,7 @@ int bake_command(const std::vector<std::string>& words) {
   command_line.option("--out", out, "the output folder (created)").required().value_name("DIR");
   command_line.option("--format", format_name, "what to write").choices(format_names);
   command_line.option("--frames", frames, "the take's frames, inclusive (A:, :B)").value_name("A:B");
-  command_line
-      .option("--take", take,
-              "another take of the scene's marker set instead of the scene's (its name table, clean-up and "
-              "retargeting kept)")
-      .value_name("FILE");
-  command_line.option("--names", names, "the take's name table from this file instead of the scene's")
-      .value_name("FILE.json");
+  take_options(command_line, take, names);
   command_line.flag("--binary", request.binary, "PLY frames in binary (little-endian) instead of text");
   command_line.flag("--force", force,
                     "bake into a folder that holds files no bake wrote (they are left as they are; one the bake "

@@ -59,10 +59,6 @@ int failed_takes(const std::vector<TakeStatus>& statuses) {
       std::count_if(statuses.begin(), statuses.end(), [](const TakeStatus& s) { return !s.complete; }));
 }
 
-Expected<Batch> batch_or_report(const std::string& path) {
-  return load_batch(path);
-}
-
 int submit_command(const std::vector<std::string>& words) {
   std::string path, executable = this_executable().string();
   std::optional<int> local;
@@ -87,7 +83,7 @@ int submit_command(const std::vector<std::string>& words) {
               "the facewarp the tasks run, as the cluster's nodes reach it (default: this one)")
       .value_name("PATH");
   if (auto exit = command_line.parse(words)) return *exit;
-  auto batch = batch_or_report(path);
+  auto batch = load_batch(path);
   if (!batch) return report_error(batch.error());
   if (partition) batch->slurm.partition = *partition;
   if (time) batch->slurm.time = *time;
@@ -142,7 +138,7 @@ int status_command(const std::vector<std::string>& words) {
   command_line.positional("BATCH", path, "the batch file (.json)");
   command_line.flag("--json", json, "print it as JSON (facewarp-farm-status)");
   if (auto exit = command_line.parse(words)) return *exit;
-  auto batch = batch_or_report(path);
+  auto batch = load_batch(path);
   if (!batch) return report_error(batch.error());
   SlurmQueue queue;
   std::map<int, std::string> endings;
@@ -190,7 +186,7 @@ int task_command(const std::vector<std::string>& words) {
   command_line.option("--task", task, "the chunk's number in the batch").required().range(0, 1e9);
   command_line.option("--threads", threads, "the deformer's threads (0: all)").range(0, 1024);
   if (auto exit = command_line.parse(words)) return *exit;
-  auto batch = batch_or_report(path);
+  auto batch = load_batch(path);
   if (!batch) return report_error(batch.error());
   if (task >= static_cast<int>(batch->chunks.size()))
     return report_error(Error{fmt::format("{}: no task {} (the batch has {})", path, task, batch->chunks.size())});
@@ -217,7 +213,7 @@ int collect_command(const std::vector<std::string>& words) {
   command_line.flag("--resubmit", resubmit,
                     "on Slurm: submit again the take's chunks that failed with retries left, and its assembly");
   if (auto exit = command_line.parse(words)) return *exit;
-  auto batch = batch_or_report(path);
+  auto batch = load_batch(path);
   if (!batch) return report_error(batch.error());
   if (take && *take >= static_cast<int>(batch->takes.size()))
     return report_error(Error{fmt::format("{}: no take {} (the batch has {})", path, *take, batch->takes.size())});
@@ -247,8 +243,7 @@ int collect_command(const std::vector<std::string>& words) {
     if (!queue) return report_error(queue.error());
     std::vector<int> retry;
     for (int c : chunks_to_run(*batch, batch->retries + 1, {t}))
-      if (!queue->chunks.count(c) && std::filesystem::exists(chunk_folder(*batch, c).string() + ".attempt"))
-        retry.push_back(c);
+      if (!queue->chunks.count(c) && chunk_starts(*batch, c) > 0) retry.push_back(c);
     if (retry.empty()) {
       fmt::print("{}\n", describe_take(*batch, farm_status(*batch, queue->chunks)[static_cast<size_t>(t)]));
       continue;

@@ -193,6 +193,14 @@ void image_size_option(CommandLine& line, std::pair<int, int>& size) {
       });
 }
 
+void take_options(CommandLine& line, std::string& take, std::string& names) {
+  line.option("--take", take,
+              "another take of the scene's marker set instead of the scene's (its name table, clean-up and "
+              "retargeting kept)")
+      .value_name("FILE");
+  line.option("--names", names, "the take's name table from this file instead of the scene's").value_name("FILE.json");
+}
+
 void deformer_option(CommandLine& line, DeformerOption& option) {
   line.option(
           "--deformer", [&option](const std::string& text) { option.kind = parse_deformer_kind(text); },

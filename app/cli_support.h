@@ -109,6 +109,10 @@ struct DeformerOption {
 };
 void deformer_option(CommandLine& line, DeformerOption& option);
 
+// --take FILE and --names FILE.json: another take of the scene's marker set and another name table
+// (app/scene_animation.h: use_take); empty unless given.
+void take_options(CommandLine& line, std::string& take, std::string& names);
+
 // "a,b,,c" → {"a", "b", "c"}.
 std::vector<std::string> split_list(const std::string& text);
 

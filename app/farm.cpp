@@ -101,16 +101,6 @@ std::filesystem::path side_file(const Batch& batch, int chunk, const char* suffi
   return folder.parent_path() / (folder.filename().string() + suffix);
 }
 
-int starts_of(const Batch& batch, int chunk) {
-  auto text = read_file(side_file(batch, chunk, ".attempt"));
-  if (!text) return 0;
-  try {
-    return std::stoi(*text);
-  } catch (const std::exception&) {
-    return 0;
-  }
-}
-
 // The batch's first format, for what does not depend on the format (a default when the batch only renders).
 const FarmFormat& first_format(const Batch& batch) {
   static const FarmFormat none;
@@ -219,6 +209,16 @@ std::string host_name() {
 
 }  // namespace
 
+int chunk_starts(const Batch& batch, int chunk) {
+  auto text = read_file(side_file(batch, chunk, ".attempt"));
+  if (!text) return 0;
+  try {
+    return std::stoi(*text);
+  } catch (const std::exception&) {
+    return 0;
+  }
+}
+
 std::string take_fingerprint(const Batch& batch, int take_index) {
   const FarmTake& take = batch.takes[static_cast<size_t>(take_index)];
   Hash hash;
@@ -287,8 +287,8 @@ Expected<bool> run_farm_task(const Batch& batch, int chunk, int threads,
   std::filesystem::create_directories(folder.parent_path(), error);
   if (error)
     return Error{fmt::format("{}: cannot create the folder: {}", folder.parent_path().string(), error.message())};
-  if (auto saved =
-          write_file_atomically(side_file(batch, chunk, ".attempt"), fmt::format("{}\n", starts_of(batch, chunk) + 1));
+  if (auto saved = write_file_atomically(side_file(batch, chunk, ".attempt"),
+                                         fmt::format("{}\n", chunk_starts(batch, chunk) + 1));
       !saved)
     return saved.error();
   // What an earlier run of this chunk left.
@@ -299,7 +299,7 @@ Expected<bool> run_farm_task(const Batch& batch, int chunk, int threads,
   auto fail = [&](const Error& failure) -> Error {
     std::error_code ignored;
     std::filesystem::remove_all(staging, ignored);
-    ordered_json record = {{"error", failure.message}, {"attempt", starts_of(batch, chunk)}, {"host", host_name()}};
+    ordered_json record = {{"error", failure.message}, {"attempt", chunk_starts(batch, chunk)}, {"host", host_name()}};
     (void)write_json(side_file(batch, chunk, ".failed"), record);
     return failure;
   };
@@ -539,7 +539,7 @@ std::vector<TakeStatus> farm_status(const Batch& batch, const std::set<int>& run
     for (int c : batch.chunks_of(t)) {
       ChunkStatus chunk;
       chunk.chunk = c;
-      chunk.attempts = starts_of(batch, c);
+      chunk.attempts = chunk_starts(batch, c);
       auto failed = read_json(side_file(batch, c, ".failed"));
       if (failed) chunk.error = failed->value("error", "");
       if (status.complete || chunk_done(chunk_folder(batch, c), fingerprint)) {
@@ -573,7 +573,7 @@ std::vector<int> chunks_to_run(const Batch& batch, int max_starts, const std::se
     const std::string fingerprint = take_fingerprint(batch, t);
     if (take_complete(batch, t, fingerprint)) continue;
     for (int c : batch.chunks_of(t))
-      if (!chunk_done(chunk_folder(batch, c), fingerprint) && (max_starts <= 0 || starts_of(batch, c) < max_starts))
+      if (!chunk_done(chunk_folder(batch, c), fingerprint) && (max_starts <= 0 || chunk_starts(batch, c) < max_starts))
         chunks.push_back(c);
   }
   return chunks;
@@ -685,7 +685,7 @@ Expected<std::vector<TakeStatus>> run_farm_locally(const Batch& batch, int worke
     } else {
       const FarmChunk& c = batch.chunks[static_cast<size_t>(finished.index)];
       const std::string what = fmt::format("{} frames {}", batch.takes[static_cast<size_t>(c.take)].name, c.name());
-      if (starts_of(batch, finished.index) <= batch.retries) {
+      if (chunk_starts(batch, finished.index) <= batch.retries) {
         if (report) report(fmt::format("farm: {} failed, retrying", what));
         queue.push_back(finished.index);
       } else {

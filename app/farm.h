@@ -74,6 +74,8 @@ std::vector<TakeStatus> farm_status(const Batch& batch, const std::set<int>& run
 std::vector<int> chunks_to_run(const Batch& batch, int max_starts = 0, const std::set<int>& takes = {});
 // The takes with no error that are not complete; `takes` empty: every take.
 std::vector<int> takes_to_collect(const Batch& batch, const std::set<int>& takes = {});
+// How many times a chunk's task has started (since the batch was last submitted).
+int chunk_starts(const Batch& batch, int chunk);
 // Forgets the chunks' starts and failures: a resubmitted batch retries them afresh.
 void reset_attempts(const Batch& batch, const std::vector<int>& chunks);
 

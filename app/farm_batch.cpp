@@ -16,7 +16,7 @@
 
 namespace facewarp {
 
-using nlohmann::json;
+using json = nlohmann::ordered_json;
 
 std::string FarmChunk::name() const {
   return fmt::format("{:06d}-{:06d}", first, last);
@@ -51,20 +51,10 @@ std::string bare_stem(const std::filesystem::path& path) {
 }  // namespace
 
 Expected<Batch> load_batch(const std::filesystem::path& path) {
-  auto text = read_file(path);
-  if (!text) return text.error();
-  json document;
-  try {
-    document = json::parse(*text);
-  } catch (const json::parse_error& e) {
-    return Error{fmt::format("{}: not JSON: {}", path.string(), e.what())};
-  }
-  const JsonLocations locations(*text);
-  auto fail = [&](const std::string& pointer, const std::string& what) {
-    const int line = locations.line(pointer);
-    return Error{line > 0 ? fmt::format("{}:{}: {}", path.string(), line, what)
-                          : fmt::format("{}: {}", path.string(), what)};
-  };
+  auto file = read_located_json(path);
+  if (!file) return file.error();
+  const json& document = file->document;
+  auto fail = [&](const std::string& pointer, const std::string& what) { return file->error(pointer, what); };
   if (!document.is_object()) return fail("", "a batch is a JSON object");
   auto check_keys = [&](const json& object, const std::string& pointer,
                         const std::set<std::string>& known) -> std::optional<Error> {

@@ -4,6 +4,10 @@
 #include <set>
 #include <vector>
 
+#include <fmt/format.h>
+
+#include "geometry/file_io.h"
+
 namespace facewarp {
 namespace {
 
@@ -163,6 +167,26 @@ int JsonLocations::line(const std::string& pointer) const {
     if (p.empty()) return 0;
     p = p.substr(0, p.rfind('/'));
   }
+}
+
+Error LocatedJson::error(const std::string& pointer, const std::string& what) const {
+  const int line = locations.line(pointer);
+  return Error{line > 0 ? fmt::format("{}:{}: {}", path.string(), line, what)
+                        : fmt::format("{}: {}", path.string(), what)};
+}
+
+Expected<LocatedJson> read_located_json(const std::filesystem::path& path) {
+  auto text = read_file(path);
+  if (!text) return text.error();
+  LocatedJson file;
+  file.path = path;
+  try {
+    file.document = nlohmann::ordered_json::parse(*text);
+  } catch (const nlohmann::ordered_json::parse_error& e) {
+    return Error{fmt::format("{}: not JSON: {}", path.string(), e.what())};
+  }
+  file.locations = JsonLocations(*text);
+  return file;
 }
 
 }  // namespace facewarp

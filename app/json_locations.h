@@ -2,11 +2,16 @@
 // scene error can say where in the file the offending value is. nlohmann::json keeps no positions.
 #pragma once
 
+#include <filesystem>
 #include <map>
 #include <string>
 #include <string_view>
 #include <utility>
 #include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "geometry/expected.h"
 
 namespace facewarp {
 
@@ -29,5 +34,17 @@ class JsonLocations {
   std::map<std::string, int> lines_;
   std::vector<std::pair<std::string, int>> duplicates_;
 };
+
+// A JSON file read with its values' lines, for the readers whose errors name the file and line (name
+// tables, farm batches).
+struct LocatedJson {
+  std::filesystem::path path;
+  nlohmann::ordered_json document;
+  JsonLocations locations;
+  // "FILE:LINE: what", LINE the line of the value at `pointer`; "FILE: what" where it is not known.
+  Error error(const std::string& pointer, const std::string& what) const;
+};
+// Fails, naming the file, for one that cannot be read or is not JSON.
+Expected<LocatedJson> read_located_json(const std::filesystem::path& path);
 
 }  // namespace facewarp

@@ -15,20 +15,10 @@ namespace facewarp {
 using ordered_json = nlohmann::ordered_json;
 
 Expected<NameTable> load_name_table(const std::filesystem::path& path) {
-  auto text = read_file(path);
-  if (!text) return text.error();
-  ordered_json document;
-  try {
-    document = ordered_json::parse(*text);
-  } catch (const ordered_json::parse_error& e) {
-    return Error{fmt::format("{}: not JSON: {}", path.string(), e.what())};
-  }
-  const JsonLocations locations(*text);
-  auto fail = [&](const std::string& pointer, const std::string& what) {
-    const int line = locations.line(pointer);
-    return Error{line > 0 ? fmt::format("{}:{}: {}", path.string(), line, what)
-                          : fmt::format("{}: {}", path.string(), what)};
-  };
+  auto file = read_located_json(path);
+  if (!file) return file.error();
+  const ordered_json& document = file->document;
+  auto fail = [&](const std::string& pointer, const std::string& what) { return file->error(pointer, what); };
   if (!document.is_object()) return fail("", "a name table is a JSON object");
   const ordered_json* names = &document;
   std::string base;

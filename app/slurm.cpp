@@ -88,6 +88,21 @@ Expected<std::string> submit_array(const Batch& batch, const std::string& kind, 
   return id;
 }
 
+// The batch's submitted jobs (.farm/jobs/ID.json), by job id.
+std::map<std::string, nlohmann::json> job_records(const Batch& batch) {
+  std::map<std::string, nlohmann::json> records;
+  std::error_code error;
+  for (const auto& entry : std::filesystem::directory_iterator(jobs_folder(batch), error)) {
+    if (entry.path().extension() != ".json") continue;
+    auto text = read_file(entry.path());
+    if (!text) continue;
+    auto record = nlohmann::json::parse(*text, nullptr, false);
+    if (record.is_object() && record.contains("job") && record["items"].is_array())
+      records[record.value("job", "")] = record;
+  }
+  return records;
+}
+
 }  // namespace
 
 std::filesystem::path bake_script_path(const Batch& batch) {
@@ -106,16 +121,7 @@ bool slurm_available() {
 
 Expected<SlurmQueue> slurm_queue(const Batch& batch) {
   SlurmQueue queue;
-  // The batch's jobs, by id.
-  std::map<std::string, nlohmann::json> records;
-  std::error_code error;
-  for (const auto& entry : std::filesystem::directory_iterator(jobs_folder(batch), error)) {
-    if (entry.path().extension() != ".json") continue;
-    auto text = read_file(entry.path());
-    if (!text) continue;
-    auto record = nlohmann::json::parse(*text, nullptr, false);
-    if (record.is_object() && record.contains("job")) records[record.value("job", "")] = record;
-  }
+  const auto records = job_records(batch);
   if (records.empty()) return queue;
   auto ran = run_process({"squeue", "--noheader", "--array", "--format=%i %t"});
   if (!ran) return ran.error();
@@ -156,14 +162,8 @@ Expected<SlurmQueue> slurm_queue(const Batch& batch) {
 
 std::map<int, std::string> slurm_endings(const Batch& batch) {
   std::map<int, std::pair<long long, std::string>> latest;  // chunk → (job, how)
-  std::error_code error;
-  for (const auto& entry : std::filesystem::directory_iterator(jobs_folder(batch), error)) {
-    if (entry.path().extension() != ".json") continue;
-    auto text = read_file(entry.path());
-    if (!text) continue;
-    auto record = nlohmann::json::parse(*text, nullptr, false);
-    if (!record.is_object() || record.value("kind", "") != "bake" || !record["items"].is_array()) continue;
-    const std::string job = record.value("job", "");
+  for (const auto& [job, record] : job_records(batch)) {
+    if (record.value("kind", "") != "bake") continue;
     long long number = 0;
     try {
       number = std::stoll(job);

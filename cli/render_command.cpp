@@ -62,7 +62,8 @@ Expected<int> run_program(const std::string& program, const std::vector<std::str
 
 int render_command(const std::vector<std::string>& words) {
   std::string scene, out_path;
-  std::optional<std::string> frames, overlay, shading, wrinkles, video, take, names;
+  std::optional<std::string> frames, overlay, shading, wrinkles, video;
+  std::string take, names;
   std::pair<int, int> size{1280, 720};
   bool texture_space = false;
   DeformerOption deformer_choice;
@@ -73,13 +74,7 @@ int render_command(const std::vector<std::string>& words) {
   command_line.positional("SCENE", scene, "the scene file (.json)");
   command_line.option("--out", out_path, "the output folder (created)").required().value_name("DIR");
   command_line.option("--frames", frames, "the take's frames, inclusive (A:, :B)").value_name("A:B");
-  command_line
-      .option("--take", take,
-              "another take of the scene's marker set instead of the scene's (its name table, clean-up and "
-              "retargeting kept)")
-      .value_name("FILE");
-  command_line.option("--names", names, "the take's name table from this file instead of the scene's")
-      .value_name("FILE.json");
+  take_options(command_line, take, names);
   image_size_option(command_line, size);
   command_line
       .option("--overlay", overlay,
@@ -105,8 +100,7 @@ int render_command(const std::vector<std::string>& words) {
 
   auto pipeline = pipeline_or_report(scene, Stage::binding);
   if (!pipeline) return failed;
-  if (auto used = use_take(pipeline->scene, take.value_or(""), names.value_or("")); !used)
-    return report_error(used.error());
+  if (auto used = use_take(pipeline->scene, take, names); !used) return report_error(used.error());
   std::optional<SceneAnimation> animation;
   if (!pipeline->scene.animation.empty()) {
     auto loaded = load_scene_animation(pipeline->scene, pipeline->topology.markers.positions);
