@@ -183,6 +183,24 @@ TEST_F(Farm, BatchErrorsNameTheFileAndLine) {
           "two takes bake into default/default_take");
 }
 
+TEST_F(Farm, TheShippedBatchPlansTheDefaultScenes) {
+  const auto dir = test::temporary_dir();
+  std::filesystem::create_directories(dir / "scenes");
+  for (const char* file :
+       {"farm_batch.json", "default.json", "default_mirrored.json", "default_head.obj", "default_take.trc"})
+    std::filesystem::copy_file(test::source_dir() / "scenes" / file, dir / "scenes" / file);
+  auto batch = load_batch(dir / "scenes/farm_batch.json");
+  ASSERT_TRUE(batch.ok()) << batch.error().message;
+  EXPECT_EQ(batch->output, dir / "out/farm");
+  ASSERT_EQ(batch->takes.size(), 2u);
+  EXPECT_EQ(batch->takes[1].name, "default_mirrored/default_take");
+  EXPECT_TRUE(batch->takes[0].error.empty()) << batch->takes[0].error;
+  EXPECT_EQ(batch->chunks.size(), 6u);  // 144 frames, chunks of 50
+  ASSERT_TRUE(batch->render.has_value());
+  EXPECT_TRUE(batch->render->video);
+  EXPECT_EQ(batch->formats.size(), 3u);
+}
+
 TEST_F(Farm, LocalWorkersBakeWhatThePlainBakeDoesAndABrokenTakeFailsAlone) {
   const auto dir = test::temporary_dir();
   const auto batch = write_batch(
